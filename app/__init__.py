@@ -1,0 +1,1 @@
+"""Front ends over the engine: the `como` CLI now, the `como-studio` GUI later."""

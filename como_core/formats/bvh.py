@@ -1,0 +1,343 @@
+"""BVH reading: text → ``BvhFile`` (exactly what the file said) → world joint positions.
+
+The parser is strict and names the line of every problem: hierarchy syntax, channel names and
+counts, duplicate joints, frame counts, non-numbers and non-finite values. It expects files from
+the wild: CRLF or CR line ends, names with spaces, childless joints, 0- to 6-channel joints, any
+rotation order. The writer (``bvh_writer.py``) mirrors it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import chain
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..errors import MotionFormatError
+from ..kinematics import forward_kinematics, resample_local
+from ..motion import CANONICAL_FPS, Motion
+from .common import finish_import, unit_scale
+from .retarget import resolve_joint_map, retarget
+
+MAX_JOINTS = 1024           # far beyond any real rig; stops pathological files early
+AXES = {"x": 0, "y": 1, "z": 2}
+CHANNEL_KINDS = ("position", "rotation")
+
+
+@dataclass(frozen=True)
+class BvhJoint:
+    name: str
+    parent: int                     # index into BvhFile.joints, -1 for the root
+    offset: np.ndarray              # (3,) rest offset from the parent, file units
+    channels: tuple[str, ...]       # as written, e.g. ("Xposition", ..., "Zrotation", ...)
+    end_site: np.ndarray | None     # (3,) End Site offset, if the joint has one
+    line: int                       # line of its ROOT/JOINT keyword
+
+    @property
+    def rotation_order(self) -> str:
+        """Rotation axes in channel order, upper case (intrinsic), e.g. 'ZXY'."""
+        return "".join(c[0].upper() for c in self.channels if c[1:].lower() == "rotation")
+
+
+@dataclass(frozen=True)
+class BvhFile:
+    joints: tuple[BvhJoint, ...]
+    frame_time: float
+    motion: np.ndarray              # (T, C) channel values, file units and degrees
+    source: str
+
+    @property
+    def fps(self) -> float:
+        return 1.0 / self.frame_time
+
+    @property
+    def names(self) -> list[str]:
+        return [j.name for j in self.joints]
+
+    @property
+    def parents(self) -> list[int]:
+        return [j.parent for j in self.joints]
+
+    def channel_starts(self) -> np.ndarray:
+        counts = [len(j.channels) for j in self.joints]
+        return np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(int)
+
+
+# ---------------------------------------------------------------- parsing
+
+
+def read_bvh(path: str | Path) -> BvhFile:
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise MotionFormatError(path, f"cannot read file ({exc.strerror or exc})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        text = raw.decode("latin-1")  # names in legacy encodings; numbers are ASCII anyway
+    return parse_bvh(text, str(path))
+
+
+def parse_bvh(text: str, source: str = "<bvh>") -> BvhFile:
+    lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+    joints, motion_line = _parse_hierarchy(lines, source)
+    frame_time, motion = _parse_motion(lines, motion_line, joints, source)
+    return BvhFile(tuple(joints), frame_time, motion, source)
+
+
+class _Tokens:
+    """Whitespace tokens with their 1-based line numbers; JOINT/ROOT names keep their spaces."""
+
+    def __init__(self, lines: list[str], source: str):
+        self.source = source
+        self.items: list[tuple[str, int]] = []
+        self.motion_line = None
+        for number, line in enumerate(lines, 1):
+            words = line.split()
+            if not words:
+                continue
+            if words[0].upper() == "MOTION":
+                self.motion_line = number
+                break
+            if words[0].upper() in ("ROOT", "JOINT") and len(words) > 1:
+                brace = words[-1] == "{"
+                name = " ".join(words[1:-1] if brace else words[1:])
+                self.items += [(words[0].upper(), number), (name, number)]
+                if brace:
+                    self.items.append(("{", number))
+            else:
+                self.items += [(w, number) for w in words]
+        self.pos = 0
+
+    def next(self, what: str) -> tuple[str, int]:
+        if self.pos >= len(self.items):
+            last = self.items[-1][1] if self.items else 1
+            raise MotionFormatError(self.source, f"file ends inside the hierarchy, expected {what}", last)
+        self.pos += 1
+        return self.items[self.pos - 1]
+
+    def expect(self, word: str) -> int:
+        token, line = self.next(f"'{word}'")
+        if token.upper() != word.upper():
+            raise MotionFormatError(self.source, f"expected '{word}', found '{token}'", line)
+        return line
+
+    def number(self, what: str) -> float:
+        token, line = self.next(what)
+        try:
+            value = float(token)
+        except ValueError:
+            raise MotionFormatError(self.source, f"{what} must be a number, found '{token}'", line) from None
+        if not np.isfinite(value):
+            raise MotionFormatError(self.source, f"{what} is not finite ('{token}')", line)
+        return value
+
+    def offset(self) -> np.ndarray:
+        return np.array([self.number(f"OFFSET {axis}") for axis in "XYZ"])
+
+
+def _parse_channels(tokens: _Tokens) -> tuple[str, ...]:
+    token, line = tokens.next("the channel count")
+    if not token.isdigit() or int(token) > 9:
+        raise MotionFormatError(tokens.source, f"CHANNELS count must be 0 to 9, found '{token}'", line)
+    names = tuple(tokens.next("a channel name")[0] for _ in range(int(token)))
+    for name in names:
+        if len(name) < 2 or name[0].lower() not in AXES or name[1:].lower() not in CHANNEL_KINDS:
+            raise MotionFormatError(tokens.source, f"unknown channel '{name}' (expected e.g. Xposition, Zrotation)", line)
+    if len({n.lower() for n in names}) != len(names):
+        raise MotionFormatError(tokens.source, f"a channel is repeated in {' '.join(names)}", line)
+    return names
+
+
+def _parse_hierarchy(lines: list[str], source: str) -> tuple[list[BvhJoint], int]:
+    tokens = _Tokens(lines, source)
+    if not tokens.items:
+        raise MotionFormatError(source, "empty file or no HIERARCHY section", 1)
+    tokens.expect("HIERARCHY")
+    kind, line = tokens.next("ROOT")
+    if kind != "ROOT":
+        raise MotionFormatError(source, f"expected ROOT, found '{kind}'", line)
+
+    joints: list[dict] = []
+    seen: dict[str, int] = {}
+    stack: list[int] = []           # open joints; -2 marks an open End Site
+    pending = ("ROOT", line)
+    while True:
+        if pending is not None:     # a ROOT/JOINT keyword was read: its name and '{' follow
+            kind, line = pending
+            name, _ = tokens.next("a joint name")
+            if name in seen:
+                raise MotionFormatError(source, f"duplicate joint name '{name}' (first on line {joints[seen[name]]['line']})", line)
+            if len(joints) >= MAX_JOINTS:
+                raise MotionFormatError(source, f"more than {MAX_JOINTS} joints", line)
+            tokens.expect("{")
+            seen[name] = len(joints)
+            parent = stack[-1] if stack else -1
+            joints.append(dict(name=name, parent=parent, offset=None, channels=None, end_site=None, line=line))
+            stack.append(len(joints) - 1)
+            pending = None
+        if not stack:
+            break
+        token, line = tokens.next("a joint section or '}'")
+        word = token.upper()
+        current = stack[-1]
+        if word == "OFFSET":
+            target = joints[current] if current >= 0 else None
+            value = tokens.offset()
+            if current == -2:
+                joints[stack[-2]]["end_site"] = value
+            elif target["offset"] is not None:
+                raise MotionFormatError(source, f"joint '{target['name']}' has two OFFSET lines", line)
+            else:
+                target["offset"] = value
+        elif word == "CHANNELS":
+            if current == -2:
+                raise MotionFormatError(source, "an End Site cannot have CHANNELS", line)
+            if joints[current]["channels"] is not None:
+                raise MotionFormatError(source, f"joint '{joints[current]['name']}' has two CHANNELS lines", line)
+            joints[current]["channels"] = _parse_channels(tokens)
+        elif word == "JOINT":
+            if current == -2:
+                raise MotionFormatError(source, "an End Site cannot have child joints", line)
+            pending = ("JOINT", line)
+        elif word == "END":
+            if current == -2:
+                raise MotionFormatError(source, "nested End Site", line)
+            tokens.expect("Site")
+            tokens.expect("{")
+            stack.append(-2)
+        elif word == "}":
+            closed = stack.pop()
+            if closed >= 0:
+                joint = joints[closed]
+                if joint["offset"] is None:
+                    raise MotionFormatError(source, f"joint '{joint['name']}' has no OFFSET", joint["line"])
+                if joint["channels"] is None:
+                    joint["channels"] = ()
+        elif word == "ROOT":
+            raise MotionFormatError(source, "a second ROOT is not supported", line)
+        else:
+            raise MotionFormatError(source, f"unexpected '{token}' in the hierarchy", line)
+
+    if tokens.pos < len(tokens.items):
+        token, line = tokens.items[tokens.pos]
+        raise MotionFormatError(source, f"unexpected '{token}' after the hierarchy", line)
+    if tokens.motion_line is None:
+        raise MotionFormatError(source, "no MOTION section", len(lines))
+    return [BvhJoint(**j) for j in joints], tokens.motion_line
+
+
+def _header_value(lines: list[str], index: int, key: str, source: str) -> str:
+    """Value of a 'Frames:' / 'Frame Time:' line at (0-based) index, checked for its key."""
+    if index >= len(lines):
+        raise MotionFormatError(source, f"file ends before '{key}'", len(lines))
+    line = lines[index].strip()
+    if not line.lower().startswith(key.lower()):
+        raise MotionFormatError(source, f"expected '{key} ...', found '{line[:40]}'", index + 1)
+    return line[len(key):].strip()
+
+
+def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], source: str):
+    index = motion_line            # 0-based index of the line after MOTION
+    while index < len(lines) and not lines[index].strip():
+        index += 1
+    frames_text = _header_value(lines, index, "Frames:", source)
+    if not frames_text.isdigit():
+        raise MotionFormatError(source, f"Frames must be a whole number, found '{frames_text}'", index + 1)
+    num_frames = int(frames_text)
+    if num_frames == 0:
+        raise MotionFormatError(source, "the motion has zero frames", index + 1)
+    time_text = _header_value(lines, index + 1, "Frame Time:", source)
+    try:
+        frame_time = float(time_text)
+    except ValueError:
+        raise MotionFormatError(source, f"Frame Time must be a number, found '{time_text}'", index + 2) from None
+    if not (np.isfinite(frame_time) and 1e-5 < frame_time < 10.0):
+        raise MotionFormatError(source, f"Frame Time {time_text} is out of range (1e-5 to 10 s)", index + 2)
+
+    first = index + 2              # 0-based index of the first data line
+    rows = [(n, line.split()) for n, line in enumerate(lines[first:], first + 1) if line.strip()]
+    num_channels = sum(len(j.channels) for j in joints)
+    # Checked before any allocation: a declared count is never trusted for sizing.
+    if len(rows) < num_frames:
+        last = rows[-1][0] if rows else first
+        raise MotionFormatError(source, f"truncated: Frames says {num_frames}, the file has {len(rows)} frame lines", last)
+    if len(rows) > num_frames:
+        raise MotionFormatError(source, f"Frames says {num_frames}, but there are more frame lines", rows[num_frames][0])
+    for number, words in rows:
+        if len(words) != num_channels:
+            raise MotionFormatError(source, f"expected {num_channels} values (the hierarchy's channels), found {len(words)}", number)
+    try:
+        values = np.array(list(chain.from_iterable(w for _, w in rows)), dtype=np.float64)
+    except ValueError:
+        _raise_first_non_number(rows, source)
+    motion = values.reshape(num_frames, num_channels)
+    bad = ~np.isfinite(motion)
+    if bad.any():
+        frame = int(np.argwhere(bad)[0][0])
+        raise MotionFormatError(source, "NaN or infinite channel value", rows[frame][0])
+    return frame_time, motion
+
+
+def _raise_first_non_number(rows, source):
+    for number, words in rows:
+        for word in words:
+            try:
+                float(word)
+            except ValueError:
+                raise MotionFormatError(source, f"'{word[:30]}' is not a number", number) from None
+    raise MotionFormatError(source, "unreadable frame values", rows[0][0])
+
+
+# ---------------------------------------------------------------- kinematics
+
+
+def local_transforms(bvh: BvhFile) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frame local rotations (T, J, 4) scalar-last and translations (T, J, 3), file units.
+
+    A joint's position channels, where present, replace its OFFSET (the common convention; Bandai
+    files repeat the OFFSET there and carry the root translation on Hips).
+    """
+    num_frames = len(bvh.motion)
+    quats = np.empty((num_frames, len(bvh.joints), 4))
+    trans = np.empty((num_frames, len(bvh.joints), 3))
+    for j, (joint, start) in enumerate(zip(bvh.joints, bvh.channel_starts())):
+        trans[:, j] = joint.offset
+        rot_cols = []
+        for k, name in enumerate(joint.channels):
+            if name[1:].lower() == "position":
+                trans[:, j, AXES[name[0].lower()]] = bvh.motion[:, start + k]
+            else:
+                rot_cols.append(start + k)
+        if rot_cols:
+            rot = Rotation.from_euler(joint.rotation_order, bvh.motion[:, rot_cols], degrees=True)
+            quats[:, j] = rot.as_quat()
+        else:
+            quats[:, j] = (0.0, 0.0, 0.0, 1.0)
+    return quats, trans
+
+
+def bvh_positions(bvh: BvhFile, fps: float | None = None) -> np.ndarray:
+    """World positions (T, J, 3) of every joint in file units, resampled to ``fps`` if given."""
+    quats, trans = local_transforms(bvh)
+    if fps is not None:
+        quats, trans = resample_local(quats, trans, bvh.fps, fps)
+    return forward_kinematics(bvh.parents, quats, trans)
+
+
+# ---------------------------------------------------------------- import as canonical motion
+
+
+def load_bvh(path: str | Path, joint_map: dict[str, str] | None = None, units: str | None = None,
+             fps: float = CANONICAL_FPS, canonical: bool = True) -> Motion:
+    """Read a BVH file as a canonical SMPL-22 motion (meters, Y up, ``fps``)."""
+    bvh = read_bvh(path)
+    scheme, mapping = resolve_joint_map(bvh.names, bvh.source, joint_map)
+    joints, filled = retarget(bvh_positions(bvh, fps), mapping)
+    units, scale = unit_scale(units, joints, bvh.source)
+    provenance = {"format": "bvh", "joint_scheme": scheme, "filled_joints": filled,
+                  "units": units, "source_fps": round(bvh.fps, 4), "source_frames": len(bvh.motion)}
+    return finish_import(joints * scale, bvh.source, "bvh", provenance, canonical, fps)

@@ -1,0 +1,55 @@
+"""Forward kinematics over local rotations, and resampling motions in rotation space.
+
+Shared by every format that stores joint rotations (BVH, DeepMimic): resampling rotations and then
+running forward kinematics keeps bone lengths exact, which resampling positions would not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+
+def forward_kinematics(parents, local_quat: np.ndarray, local_trans: np.ndarray) -> np.ndarray:
+    """World joint positions (T, J, 3).
+
+    parents: parent index per joint (parents come before children, -1 for roots).
+    local_quat: (T, J, 4) scalar-last unit quaternions, rotation of each joint in its parent's frame.
+    local_trans: (T, J, 3) translation of each joint in its parent's frame (the root's is world).
+    """
+    num_frames, num_joints = local_quat.shape[:2]
+    world_rot: list[Rotation] = []
+    world_pos = np.empty((num_frames, num_joints, 3))
+    for j, p in enumerate(parents):
+        rot = Rotation.from_quat(local_quat[:, j])
+        if p < 0:
+            world_rot.append(rot)
+            world_pos[:, j] = local_trans[:, j]
+        else:
+            world_rot.append(world_rot[p] * rot)
+            world_pos[:, j] = world_pos[:, p] + world_rot[p].apply(local_trans[:, j])
+    return world_pos
+
+
+def resample_times(num_frames: int, fps_in: float, fps_out: float) -> np.ndarray:
+    """Fractional source frame indices of the output frames, covering the same duration."""
+    duration = (num_frames - 1) / fps_in
+    n_out = int(np.floor(duration * fps_out + 1e-6)) + 1
+    return np.arange(n_out) * (fps_in / fps_out)
+
+
+def resample_local(local_quat: np.ndarray, local_trans: np.ndarray, fps_in: float,
+                   fps_out: float) -> tuple[np.ndarray, np.ndarray]:
+    """Resample (T, J, 4) quaternions (normalized lerp on the short arc) and (T, J, 3) translations."""
+    num_frames = len(local_quat)
+    if abs(fps_in - fps_out) < 1e-6 or num_frames < 2:
+        return local_quat, local_trans
+    pos = resample_times(num_frames, fps_in, fps_out)
+    i0 = np.minimum(np.floor(pos).astype(int), num_frames - 2)
+    w = (pos - i0)[:, None, None]
+    q0, q1 = local_quat[i0], local_quat[i0 + 1]
+    q1 = np.where((q0 * q1).sum(-1, keepdims=True) < 0, -q1, q1)
+    q = (1 - w) * q0 + w * q1
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    t = (1 - w) * local_trans[i0] + w * local_trans[i0 + 1]
+    return q, t
