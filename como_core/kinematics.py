@@ -32,10 +32,13 @@ def forward_kinematics(parents, local_quat: np.ndarray, local_trans: np.ndarray)
 
 
 def resample_times(num_frames: int, fps_in: float, fps_out: float) -> np.ndarray:
-    """Fractional source frame indices of the output frames, covering the same duration."""
+    """Fractional source frame indices of the output frames, covering the same duration.
+
+    Frame times in files are rounded (0.0333333 s), so a thousandth of a frame counts as whole.
+    """
     duration = (num_frames - 1) / fps_in
-    n_out = int(np.floor(duration * fps_out + 1e-6)) + 1
-    return np.arange(n_out) * (fps_in / fps_out)
+    n_out = int(np.floor(duration * fps_out + 1e-3)) + 1
+    return np.minimum(np.arange(n_out) * (fps_in / fps_out), num_frames - 1)
 
 
 def resample_local(local_quat: np.ndarray, local_trans: np.ndarray, fps_in: float,

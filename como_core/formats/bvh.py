@@ -292,6 +292,32 @@ def _raise_first_non_number(rows, source):
     raise MotionFormatError(source, "unreadable frame values", rows[0][0])
 
 
+def dump_bvh(bvh: BvhFile) -> str:
+    """The parser's mirror: a BvhFile back to BVH text (same joints, channels and values)."""
+    out = ["HIERARCHY"]
+    children: dict[int, list[int]] = {}
+    for i, joint in enumerate(bvh.joints):
+        children.setdefault(joint.parent, []).append(i)
+
+    def emit(i: int, depth: int) -> None:
+        joint, pad = bvh.joints[i], "  " * depth
+        out.append(f"{pad}{'ROOT' if joint.parent < 0 else 'JOINT'} {joint.name}")
+        out.append(pad + "{")
+        out.append(f"{pad}  OFFSET " + " ".join(f"{v:.6g}" for v in joint.offset))
+        out.append(f"{pad}  CHANNELS {len(joint.channels)} " + " ".join(joint.channels))
+        for child in children.get(i, []):
+            emit(child, depth + 1)
+        if joint.end_site is not None:
+            out.extend([f"{pad}  End Site", pad + "  {",
+                        f"{pad}    OFFSET " + " ".join(f"{v:.6g}" for v in joint.end_site), pad + "  }"])
+        out.append(pad + "}")
+
+    emit(0, 0)  # a recursion as deep as the rig; rigs are shallow and MAX_JOINTS bounds it
+    out += ["MOTION", f"Frames: {len(bvh.motion)}", f"Frame Time: {bvh.frame_time:.8g}"]
+    out += [" ".join(f"{v:.6g}" for v in row) for row in bvh.motion]
+    return "\n".join(out) + "\n"
+
+
 # ---------------------------------------------------------------- kinematics
 
 

@@ -1,0 +1,59 @@
+"""HumanML3D / KIT-ML ``.npy`` clips: ``new_joints`` (T,J,3) or ``new_joint_vecs`` (T,D).
+
+The two are told apart by shape: (T, 22, 3) / (T, 263) for HumanML3D (20 fps), (T, 21, 3) /
+(T, 251) for KIT-ML (12.5 fps). Feature files are turned into joints by the features module.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import atomic_path
+from ..errors import MotionFormatError
+from ..motion import Motion, check_joints
+from ..skeleton import KIT21, SKELETONS, SMPL22
+
+DATASET_FPS = {SMPL22.name: 20.0, KIT21.name: 12.5}
+
+
+def load_npy(path: str | Path) -> Motion:
+    source = str(path)
+    try:
+        arr = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        raise MotionFormatError(source, f"not a readable .npy array ({exc})") from None
+    if not isinstance(arr, np.ndarray) or not np.issubdtype(arr.dtype, np.number):
+        raise MotionFormatError(source, "expected a numeric array")
+    by_joints = {s.num_joints: s for s in SKELETONS.values()}
+    by_dim = {s.feature_dim: s for s in SKELETONS.values()}
+    if arr.ndim == 3 and arr.shape[2] == 3 and arr.shape[1] in by_joints:
+        skeleton = by_joints[arr.shape[1]]
+        joints, features, kind = check_joints(arr, source), None, "joints"
+    elif arr.ndim == 2 and arr.shape[1] in by_dim:
+        from ..features import features_to_joints
+
+        skeleton = by_dim[arr.shape[1]]
+        if len(arr) == 0 or not np.isfinite(arr).all():
+            raise MotionFormatError(source, "features are empty or hold NaN/infinite values")
+        features = arr.astype(np.float32)
+        joints, kind = features_to_joints(features, skeleton).astype(np.float32), "features"
+    else:
+        raise MotionFormatError(
+            source, f"shape {arr.shape} is neither joints (T, 22|21, 3) nor features (T, 263|251)")
+    return Motion(joints=joints, fps=DATASET_FPS[skeleton.name], skeleton=skeleton, source=source,
+                  source_format="humanml3d", features=features,
+                  provenance={"format": "humanml3d", "array": kind})
+
+
+def save_npy(motion: Motion, path: str | Path, features: bool = False) -> None:
+    """Write joints (default) or the 263-dim features, HumanML3D's two per-clip arrays."""
+    if features:
+        from ..features import joints_to_features
+
+        arr = motion.features if motion.features is not None else joints_to_features(motion.joints, motion.skeleton)
+    else:
+        arr = motion.joints
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        np.save(fh, np.asarray(arr, dtype=np.float32))
