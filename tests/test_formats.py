@@ -193,3 +193,18 @@ def test_npy_output_writes_joints_or_features(tmp_path, bandai_samples):
     assert np.load(tmp_path / "f.npy").shape == (motion.num_frames - 1, 263)
     back = load_motion(tmp_path / "f.npy")
     assert np.abs(back.joints - motion.joints[:-1]).max() < 1e-3
+
+
+def test_forward_kinematics_agrees_with_bvhio(bandai_samples):
+    """bvhio (PyPI) is an independent BVH implementation: our world positions must match it."""
+    import bvhio
+    path = bandai_samples[3]
+    root = bvhio.readAsHierarchy(str(path))
+    layout = root.layout()
+    names = [joint.Name for joint, _, _ in layout]
+    ours = bvh_positions(read_bvh(path))
+    order = [read_bvh(path).names.index(n) for n in names]
+    for frame in (0, len(ours) // 2, len(ours) - 1):
+        root.loadPose(frame)
+        theirs = np.array([[j.PositionWorld.x, j.PositionWorld.y, j.PositionWorld.z] for j, _, _ in layout])
+        assert np.abs(ours[frame, order] - theirs).max() < 1e-3  # centimeters
