@@ -67,7 +67,7 @@ def cmd_encode(args) -> int:
     steps = len(levels)
     print(f"{args.input}: {motion.num_frames} frames → {steps} code steps "
           f"({codebook.NUM_CATEGORIES} categories, {codebook.NUM_CODES} codes)")
-    print(captions.summarize(levels))
+    print("\n".join(captions.summarize(levels)))
     if args.output:
         print(f"wrote {args.output} (levels {levels.shape}, khot {khot.shape})")
     return 0

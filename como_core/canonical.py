@@ -26,16 +26,21 @@ def heading_angles(joints: np.ndarray, skeleton: Skeleton = SMPL22) -> np.ndarra
     return np.arctan2(fwd[:, 0], fwd[:, 2])
 
 
-def canonicalize(joints: np.ndarray, skeleton: Skeleton = SMPL22) -> np.ndarray:
-    """Put the lowest foot point on y = 0, the first root at x = z = 0, and face +Z at frame 0."""
+def canonicalize(joints: np.ndarray, skeleton: Skeleton = SMPL22, floor: str = "feet",
+                 dtype=np.float32) -> np.ndarray:
+    """Put the floor on y = 0, the first root at x = z = 0, and face +Z at frame 0.
+
+    floor="feet": the lowest foot point of the clip (DESIGN §3); floor="all": the lowest joint,
+    as HumanML3D measured it before computing its features.
+    """
     out = np.asarray(joints, dtype=np.float64).copy()
-    feet = [j for side in skeleton.feet for j in side]
+    feet = [j for side in skeleton.feet for j in side] if floor == "feet" else slice(None)
     out[..., 1] -= out[:, feet, 1].min()
     out[..., [0, 2]] -= out[0, 0, [0, 2]]
     yaw = heading_angles(out[:1], skeleton)[0]
     turn = Rotation.from_rotvec([0.0, -yaw, 0.0])
     out = turn.apply(out.reshape(-1, 3)).reshape(out.shape)
-    return out.astype(np.float32)
+    return out.astype(dtype, copy=False)
 
 
 def resample_positions(joints: np.ndarray, fps_in: float, fps_out: float) -> np.ndarray:
