@@ -45,10 +45,16 @@ def check_joints(joints: np.ndarray, source: str, num_joints: int | None = None)
         raise MotionFormatError(source, f"expected {num_joints} joints, got {arr.shape[1]}")
     if arr.shape[0] == 0:
         raise MotionFormatError(source, "the motion has zero frames")
-    if not np.issubdtype(arr.dtype, np.number):
-        raise MotionFormatError(source, f"joints must be numbers, got dtype {arr.dtype}")
+    # Real numbers only: complex would lose its imaginary part in the cast (np.number allows it).
+    if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
+        raise MotionFormatError(source, f"joints must be real numbers, got dtype {arr.dtype}")
     bad = ~np.isfinite(arr)
     if bad.any():
         frame = int(np.argwhere(bad)[0][0])
         raise MotionFormatError(source, f"joints hold NaN or infinite values (first at frame {frame})")
+    # Finite in float64 is not enough: 1e39 becomes inf in the float32 we return.
+    huge = np.abs(arr) > np.finfo(np.float32).max
+    if huge.any():
+        frame = int(np.argwhere(huge)[0][0])
+        raise MotionFormatError(source, f"joints hold values too large for float32 (first at frame {frame})")
     return arr.astype(np.float32, copy=False)

@@ -1,9 +1,10 @@
 """BVH reading: text → ``BvhFile`` (exactly what the file said) → world joint positions.
 
 The parser is strict and names the line of every problem: hierarchy syntax, channel names and
-counts, duplicate joints, frame counts, non-numbers and non-finite values. It expects files from
-the wild: CRLF or CR line ends, names with spaces, childless joints, 0- to 6-channel joints, any
-rotation order. The writer (``bvh_writer.py``) mirrors it.
+counts, duplicate joints, frame counts, non-numbers, non-finite and absurdly large values, binary
+data. It expects files from the wild: CRLF or CR line ends, UTF-8 or UTF-16 byte-order marks,
+names with spaces, childless joints, 0- to 6-channel joints, any rotation order. The writer
+(``bvh_writer.py``) mirrors it.
 """
 
 from __future__ import annotations
@@ -18,10 +19,11 @@ from scipy.spatial.transform import Rotation
 from ..errors import MotionFormatError
 from ..kinematics import forward_kinematics, resample_local
 from ..motion import CANONICAL_FPS, Motion
-from .common import finish_import, unit_scale
+from .common import MAX_ABS_VALUE, finish_import, unit_scale
 from .retarget import resolve_joint_map, retarget
 
 MAX_JOINTS = 1024           # far beyond any real rig; stops pathological files early
+MAX_DURATION_S = 4 * 3600   # Frames × Frame Time; resampling a longer clip could exhaust memory
 AXES = {"x": 0, "y": 1, "z": 2}
 CHANNEL_KINDS = ("position", "rotation")
 
@@ -74,15 +76,23 @@ def read_bvh(path: str | Path) -> BvhFile:
         raw = path.read_bytes()
     except OSError as exc:
         raise MotionFormatError(path, f"cannot read file ({exc.strerror or exc})") from None
+    return parse_bvh(_decode(raw), str(path))
+
+
+def _decode(raw: bytes) -> str:
+    """UTF-8 with or without a BOM (which would glue itself to 'HIERARCHY'), UTF-16 with a BOM
+    (Windows tools write it), else latin-1: names in legacy encodings; numbers are ASCII anyway."""
     try:
-        text = raw.decode("utf-8")
+        return raw.decode("utf-16" if raw[:2] in (b"\xff\xfe", b"\xfe\xff") else "utf-8-sig")
     except UnicodeDecodeError:
-        text = raw.decode("latin-1")  # names in legacy encodings; numbers are ASCII anyway
-    return parse_bvh(text, str(path))
+        return raw.decode("latin-1")
 
 
 def parse_bvh(text: str, source: str = "<bvh>") -> BvhFile:
     lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+    if "\x00" in text:  # no text holds NUL; said here, not as a garbage token further on
+        line = next(n for n, content in enumerate(lines, 1) if "\x00" in content)
+        raise MotionFormatError(source, "binary data (a NUL byte): not a BVH text file", line)
     joints, motion_line = _parse_hierarchy(lines, source)
     frame_time, motion = _parse_motion(lines, motion_line, joints, source)
     return BvhFile(tuple(joints), frame_time, motion, source)
@@ -114,6 +124,9 @@ class _Tokens:
 
     def next(self, what: str) -> tuple[str, int]:
         if self.pos >= len(self.items):
+            if self.motion_line is not None:  # "file ends" would point at the wrong place
+                raise MotionFormatError(self.source, f"MOTION comes before the hierarchy is closed "
+                                                     f"(expected {what}; unbalanced braces?)", self.motion_line)
             last = self.items[-1][1] if self.items else 1
             raise MotionFormatError(self.source, f"file ends inside the hierarchy, expected {what}", last)
         self.pos += 1
@@ -122,7 +135,7 @@ class _Tokens:
     def expect(self, word: str) -> int:
         token, line = self.next(f"'{word}'")
         if token.upper() != word.upper():
-            raise MotionFormatError(self.source, f"expected '{word}', found '{token}'", line)
+            raise MotionFormatError(self.source, f"expected '{word}', found '{_shown(token)}'", line)
         return line
 
     def number(self, what: str) -> float:
@@ -130,23 +143,31 @@ class _Tokens:
         try:
             value = float(token)
         except ValueError:
-            raise MotionFormatError(self.source, f"{what} must be a number, found '{token}'", line) from None
+            raise MotionFormatError(self.source, f"{what} must be a number, found '{_shown(token)}'", line) from None
         if not np.isfinite(value):
-            raise MotionFormatError(self.source, f"{what} is not finite ('{token}')", line)
+            raise MotionFormatError(self.source, f"{what} is not finite ('{_shown(token)}')", line)
+        if abs(value) > MAX_ABS_VALUE:
+            raise MotionFormatError(self.source, f"{what} is absurdly large ('{_shown(token)}')", line)
         return value
 
     def offset(self) -> np.ndarray:
         return np.array([self.number(f"OFFSET {axis}") for axis in "XYZ"])
 
 
+def _shown(token: str) -> str:
+    """A token as quoted in a message: a megabyte of garbage must not become the message."""
+    return token if len(token) <= 40 else token[:40] + "..."
+
+
 def _parse_channels(tokens: _Tokens) -> tuple[str, ...]:
     token, line = tokens.next("the channel count")
-    if not token.isdigit() or int(token) > 9:
-        raise MotionFormatError(tokens.source, f"CHANNELS count must be 0 to 9, found '{token}'", line)
+    # isascii: '²'.isdigit() holds but int('²') fails; the length: int() refuses 4300+ digits.
+    if not (token.isascii() and token.isdigit() and len(token) <= 2 and int(token) <= 9):
+        raise MotionFormatError(tokens.source, f"CHANNELS count must be 0 to 9, found '{_shown(token)}'", line)
     names = tuple(tokens.next("a channel name")[0] for _ in range(int(token)))
     for name in names:
         if len(name) < 2 or name[0].lower() not in AXES or name[1:].lower() not in CHANNEL_KINDS:
-            raise MotionFormatError(tokens.source, f"unknown channel '{name}' (expected e.g. Xposition, Zrotation)", line)
+            raise MotionFormatError(tokens.source, f"unknown channel '{_shown(name)}' (expected e.g. Xposition, Zrotation)", line)
     if len({n.lower() for n in names}) != len(names):
         raise MotionFormatError(tokens.source, f"a channel is repeated in {' '.join(names)}", line)
     return names
@@ -159,7 +180,7 @@ def _parse_hierarchy(lines: list[str], source: str) -> tuple[list[BvhJoint], int
     tokens.expect("HIERARCHY")
     kind, line = tokens.next("ROOT")
     if kind != "ROOT":
-        raise MotionFormatError(source, f"expected ROOT, found '{kind}'", line)
+        raise MotionFormatError(source, f"expected ROOT, found '{_shown(kind)}'", line)
 
     joints: list[dict] = []
     seen: dict[str, int] = {}
@@ -169,8 +190,10 @@ def _parse_hierarchy(lines: list[str], source: str) -> tuple[list[BvhJoint], int
         if pending is not None:     # a ROOT/JOINT keyword was read: its name and '{' follow
             kind, line = pending
             name, _ = tokens.next("a joint name")
+            if not name:  # 'JOINT {': the writer could not give it back
+                raise MotionFormatError(source, f"a {kind} without a name", line)
             if name in seen:
-                raise MotionFormatError(source, f"duplicate joint name '{name}' (first on line {joints[seen[name]]['line']})", line)
+                raise MotionFormatError(source, f"duplicate joint name '{_shown(name)}' (first on line {joints[seen[name]]['line']})", line)
             if len(joints) >= MAX_JOINTS:
                 raise MotionFormatError(source, f"more than {MAX_JOINTS} joints", line)
             tokens.expect("{")
@@ -220,11 +243,11 @@ def _parse_hierarchy(lines: list[str], source: str) -> tuple[list[BvhJoint], int
         elif word == "ROOT":
             raise MotionFormatError(source, "a second ROOT is not supported", line)
         else:
-            raise MotionFormatError(source, f"unexpected '{token}' in the hierarchy", line)
+            raise MotionFormatError(source, f"unexpected '{_shown(token)}' in the hierarchy", line)
 
     if tokens.pos < len(tokens.items):
         token, line = tokens.items[tokens.pos]
-        raise MotionFormatError(source, f"unexpected '{token}' after the hierarchy", line)
+        raise MotionFormatError(source, f"unexpected '{_shown(token)}' after the hierarchy", line)
     if tokens.motion_line is None:
         raise MotionFormatError(source, "no MOTION section", len(lines))
     return [BvhJoint(**j) for j in joints], tokens.motion_line
@@ -245,8 +268,10 @@ def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], so
     while index < len(lines) and not lines[index].strip():
         index += 1
     frames_text = _header_value(lines, index, "Frames:", source)
-    if not frames_text.isdigit():
-        raise MotionFormatError(source, f"Frames must be a whole number, found '{frames_text}'", index + 1)
+    if not (frames_text.isascii() and frames_text.isdigit()):  # '²'.isdigit() holds, int('²') fails
+        raise MotionFormatError(source, f"Frames must be a whole number, found '{_shown(frames_text)}'", index + 1)
+    if len(frames_text.lstrip("0")) > 15:  # int() refuses 4300+ digits; no file holds 10**15 frames
+        raise MotionFormatError(source, f"Frames {_shown(frames_text)} is absurdly large", index + 1)
     num_frames = int(frames_text)
     if num_frames == 0:
         raise MotionFormatError(source, "the motion has zero frames", index + 1)
@@ -254,9 +279,9 @@ def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], so
     try:
         frame_time = float(time_text)
     except ValueError:
-        raise MotionFormatError(source, f"Frame Time must be a number, found '{time_text}'", index + 2) from None
+        raise MotionFormatError(source, f"Frame Time must be a number, found '{_shown(time_text)}'", index + 2) from None
     if not (np.isfinite(frame_time) and 1e-5 < frame_time < 10.0):
-        raise MotionFormatError(source, f"Frame Time {time_text} is out of range (1e-5 to 10 s)", index + 2)
+        raise MotionFormatError(source, f"Frame Time {_shown(time_text)} is out of range (1e-5 to 10 s)", index + 2)
 
     first = index + 2              # 0-based index of the first data line
     rows = [(n, line.split()) for n, line in enumerate(lines[first:], first + 1) if line.strip()]
@@ -279,6 +304,13 @@ def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], so
     if bad.any():
         frame = int(np.argwhere(bad)[0][0])
         raise MotionFormatError(source, "NaN or infinite channel value", rows[frame][0])
+    huge = np.abs(motion) > MAX_ABS_VALUE
+    if huge.any():
+        frame, column = np.argwhere(huge)[0]
+        raise MotionFormatError(source, f"absurdly large channel value {motion[frame, column]:g}", rows[frame][0])
+    if num_frames * frame_time > MAX_DURATION_S:
+        raise MotionFormatError(source, f"the clip lasts {num_frames * frame_time / 3600:.1f} h (Frames × Frame Time); "
+                                        f"at most {MAX_DURATION_S // 3600} h are supported", index + 2)
     return frame_time, motion
 
 
@@ -288,7 +320,7 @@ def _raise_first_non_number(rows, source):
             try:
                 float(word)
             except ValueError:
-                raise MotionFormatError(source, f"'{word[:30]}' is not a number", number) from None
+                raise MotionFormatError(source, f"'{_shown(word)}' is not a number", number) from None
     raise MotionFormatError(source, "unreadable frame values", rows[0][0])
 
 
@@ -299,20 +331,25 @@ def dump_bvh(bvh: BvhFile) -> str:
     for i, joint in enumerate(bvh.joints):
         children.setdefault(joint.parent, []).append(i)
 
-    def emit(i: int, depth: int) -> None:
+    # Depth first with an explicit stack, like the parser: a chain of MAX_JOINTS joints is deeper
+    # than Python's recursion limit. Entries are (joint, depth) to open, or the text that closes
+    # a joint once its children are written.
+    stack: list[tuple[int, int] | str] = [(0, 0)]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, str):
+            out.append(item)
+            continue
+        i, depth = item
         joint, pad = bvh.joints[i], "  " * depth
         out.append(f"{pad}{'ROOT' if joint.parent < 0 else 'JOINT'} {joint.name}")
         out.append(pad + "{")
         out.append(f"{pad}  OFFSET " + " ".join(f"{v:.6g}" for v in joint.offset))
         out.append(f"{pad}  CHANNELS {len(joint.channels)} " + " ".join(joint.channels))
-        for child in children.get(i, []):
-            emit(child, depth + 1)
-        if joint.end_site is not None:
-            out.extend([f"{pad}  End Site", pad + "  {",
-                        f"{pad}    OFFSET " + " ".join(f"{v:.6g}" for v in joint.end_site), pad + "  }"])
-        out.append(pad + "}")
-
-    emit(0, 0)  # a recursion as deep as the rig; rigs are shallow and MAX_JOINTS bounds it
+        end = [] if joint.end_site is None else [
+            f"{pad}  End Site", pad + "  {", f"{pad}    OFFSET " + " ".join(f"{v:.6g}" for v in joint.end_site), pad + "  }"]
+        stack.append("\n".join(end + [pad + "}"]))
+        stack.extend((child, depth + 1) for child in reversed(children.get(i, [])))
     out += ["MOTION", f"Frames: {len(bvh.motion)}", f"Frame Time: {bvh.frame_time:.8g}"]
     out += [" ".join(f"{v:.6g}" for v in row) for row in bvh.motion]
     return "\n".join(out) + "\n"

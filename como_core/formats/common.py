@@ -12,21 +12,30 @@ from ..skeleton import SMPL22
 # File unit → meters. A rig's units are guessed from its size when the user does not say.
 UNIT_SCALES = {"m": 1.0, "dm": 0.1, "in": 0.0254, "cm": 0.01, "mm": 0.001}
 TYPICAL_SIZE_M = 1.3   # hip→knee→ankle plus pelvis→neck of an adult, roughly
+# Largest magnitude a file may hold (positions in any unit, angles in degrees): far beyond real
+# motion, and small enough that forward kinematics and float32 never overflow to inf or NaN.
+MAX_ABS_VALUE = 1e9
 
 
-def guess_units(joints: np.ndarray) -> str:
-    """The unit that makes the first frame's leg + trunk length closest to an adult's."""
+def guess_units(joints: np.ndarray) -> str | None:
+    """The unit that makes the first frame's leg + trunk length closest to an adult's.
+
+    None when there is no length to measure: a rig collapsed to a point.
+    """
     j = SMPL22.index
     first = joints[0]
     size = sum(np.linalg.norm(first[a] - first[b]) for a, b in
                ((j("L_hip"), j("L_knee")), (j("L_knee"), j("L_ankle")), (j("pelvis"), j("neck"))))
     if not np.isfinite(size) or size <= 0:
-        return "m"
+        return None
     return min(UNIT_SCALES, key=lambda u: abs(np.log(size * UNIT_SCALES[u] / TYPICAL_SIZE_M)))
 
 
 def unit_scale(units: str | None, joints: np.ndarray, source: str) -> tuple[str, float]:
     units = units or guess_units(joints)
+    if units is None:  # a degenerate rig; falling back to "m" would hide it
+        raise MotionFormatError(source, "cannot guess the units: the legs and trunk have zero length "
+                                        "in the first frame (all joints at one point); pass the units")
     if units not in UNIT_SCALES:
         raise MotionFormatError(source, f"unknown units '{units}' (use one of {', '.join(UNIT_SCALES)})")
     return units, UNIT_SCALES[units]

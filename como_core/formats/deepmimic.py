@@ -20,7 +20,7 @@ from ..errors import MotionFormatError
 from ..kinematics import forward_kinematics, resample_local
 from ..motion import CANONICAL_FPS, Motion
 from ..skeleton import SMPL22
-from .common import finish_import
+from .common import MAX_ABS_VALUE, finish_import
 
 URDF_SCALE = 0.25
 FRAME_JOINTS = ("chest", "neck", "right_hip", "right_knee", "right_ankle", "right_shoulder",
@@ -95,8 +95,10 @@ def _read_frames(path: Path) -> np.ndarray:
         data = json.loads(path.read_text())
     except OSError as exc:
         raise MotionFormatError(path, f"cannot read file ({exc.strerror or exc})") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+    except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError, an int of 4300+ digits
         raise MotionFormatError(path, f"not valid JSON ({exc})", getattr(exc, "lineno", None)) from None
+    except RecursionError:
+        raise MotionFormatError(path, "not valid JSON (nested too deeply)") from None
     frames = data.get("Frames") if isinstance(data, dict) else None
     if not isinstance(frames, list) or not frames:
         raise MotionFormatError(path, "no 'Frames' list, or it is empty")
@@ -104,14 +106,21 @@ def _read_frames(path: Path) -> np.ndarray:
     for i, frame in enumerate(frames):
         if not isinstance(frame, list) or len(frame) != width:
             raise MotionFormatError(path, f"Frames[{i}] must be a list of {width} numbers")
+        # np.array(..., float) would take "1.5" and true silently; bool is an int subclass.
+        if not all(type(v) in (int, float) for v in frame):
+            raise MotionFormatError(path, f"Frames[{i}] holds values that are not numbers")
     try:
         arr = np.array(frames, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise MotionFormatError(path, "Frames hold values that are not numbers") from None
+    except OverflowError:  # JSON integers have no size limit
+        raise MotionFormatError(path, "Frames hold an integer too large for a float") from None
     if not np.isfinite(arr).all():
         raise MotionFormatError(path, f"Frames[{int(np.argwhere(~np.isfinite(arr))[0][0])}] holds NaN or infinity")
-    if arr[0, 0] <= 0:
-        raise MotionFormatError(path, "Frames[0] has a non-positive duration")
+    huge = np.abs(arr) > MAX_ABS_VALUE
+    if huge.any():
+        raise MotionFormatError(path, f"Frames[{int(np.argwhere(huge)[0][0])}] holds an absurdly large value")
+    # Bounded like a BVH Frame Time: a huge duration would make resampling allocate without end.
+    if not 1e-5 < arr[0, 0] < 10.0:
+        raise MotionFormatError(path, f"Frames[0] has a frame duration of {arr[0, 0]:g} s (expected 1e-5 to 10)")
     return arr
 
 
@@ -145,7 +154,10 @@ def load_deepmimic(path: str | Path, urdf: str | Path | None = None,
             col += 4
     for k, link in enumerate(links[1:], 1):
         trans[:, k] = link_joint[link].origin
-    quats /= np.linalg.norm(quats, axis=-1, keepdims=True)
+    norms = np.linalg.norm(quats, axis=-1, keepdims=True)
+    if (norms < 1e-6).any():  # normalizing it would give NaN joints
+        raise MotionFormatError(path, f"Frames[{int(np.argwhere(norms < 1e-6)[0][0])}] holds a zero quaternion")
+    quats /= norms
     source_fps = 1.0 / frames[0, 0]
     quats, trans = resample_local(quats, trans, source_fps, fps)
 

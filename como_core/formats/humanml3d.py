@@ -6,6 +6,7 @@ The two are told apart by shape: (T, 22, 3) / (T, 263) for HumanML3D (20 fps), (
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,8 @@ from ..atomic import atomic_path
 from ..errors import MotionFormatError
 from ..motion import Motion, check_joints
 from ..skeleton import KIT21, SKELETONS, SMPL22
+from .common import MAX_ABS_VALUE
+from .npz import check_npy_header
 
 DATASET_FPS = {SMPL22.name: 20.0, KIT21.name: 12.5}
 
@@ -21,11 +24,16 @@ DATASET_FPS = {SMPL22.name: 20.0, KIT21.name: 12.5}
 def load_npy(path: str | Path) -> Motion:
     source = str(path)
     try:
+        with open(path, "rb") as fh:  # checked first: np.load would try a pickle or a zip
+            check_npy_header(fh, os.fstat(fh.fileno()).st_size, source)
         arr = np.load(path, allow_pickle=False)
+    except MotionFormatError:
+        raise
     except (OSError, ValueError, EOFError) as exc:
         raise MotionFormatError(source, f"not a readable .npy array ({exc})") from None
-    if not isinstance(arr, np.ndarray) or not np.issubdtype(arr.dtype, np.number):
-        raise MotionFormatError(source, "expected a numeric array")
+    # Real numbers: complex passes np.number but loses its imaginary part in the cast.
+    if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
+        raise MotionFormatError(source, f"expected an array of real numbers, got dtype {arr.dtype}")
     by_joints = {s.num_joints: s for s in SKELETONS.values()}
     by_dim = {s.feature_dim: s for s in SKELETONS.values()}
     if arr.ndim == 3 and arr.shape[2] == 3 and arr.shape[1] in by_joints:
@@ -35,10 +43,10 @@ def load_npy(path: str | Path) -> Motion:
         from ..features import features_to_joints
 
         skeleton = by_dim[arr.shape[1]]
-        if len(arr) == 0 or not np.isfinite(arr).all():
-            raise MotionFormatError(source, "features are empty or hold NaN/infinite values")
+        if len(arr) == 0 or not (np.abs(arr) <= MAX_ABS_VALUE).all():  # the bound keeps FK finite
+            raise MotionFormatError(source, "features are empty or hold NaN, infinite or absurdly large values")
         features = arr.astype(np.float32)
-        joints, kind = features_to_joints(features, skeleton).astype(np.float32), "features"
+        joints, kind = check_joints(features_to_joints(features, skeleton), source), "features"
     else:
         raise MotionFormatError(
             source, f"shape {arr.shape} is neither joints (T, 22|21, 3) nor features (T, 263|251)")

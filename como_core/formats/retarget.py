@@ -96,7 +96,8 @@ def resolve_joint_map(names: list[str], source: str, user_map: dict[str, str] | 
     found, missing = _match(SCHEMES[scheme], lookup)
     if not _unfillable(found, missing):
         return scheme, found
-    shown = ", ".join(names[:12]) + (", ..." if len(names) > 12 else "")
+    # Clipped names: the message is one line a user reads, whatever the file holds.
+    shown = ", ".join(n if len(n) <= 40 else n[:40] + "..." for n in names[:12]) + (", ..." if len(names) > 12 else "")
     raise MotionFormatError(
         source,
         f"unknown skeleton: no built-in joint map fits (closest: {scheme}, missing "
