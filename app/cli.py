@@ -86,6 +86,60 @@ def cmd_codebook(args) -> int:
     return 0
 
 
+def cmd_data_build(args) -> int:
+    from como_core.training.dataset import BuildInputs, build_dataset, default_data_dir, describe
+
+    inputs = BuildInputs.shared_defaults(Path(args.shared) if args.shared else None)
+    if args.bandai:
+        inputs.bandai = [Path(p) for p in args.bandai]
+    if args.no_bandai:
+        inputs.bandai = []
+    if args.deepmimic:
+        inputs.deepmimic = Path(args.deepmimic)
+    if args.no_deepmimic:
+        inputs.deepmimic = None
+    inputs.humanml3d = [Path(p) for p in args.humanml3d]
+    inputs.cache_dir = Path(args.cache) if args.cache else None
+    for p in inputs.bandai + inputs.humanml3d + ([inputs.deepmimic] if inputs.deepmimic else []):
+        if not p.exists():
+            raise MotionFormatError(p, "no such file or folder")
+    if not (inputs.bandai or inputs.deepmimic or inputs.humanml3d):
+        raise MotionFormatError("como data build", "no inputs (the shared data folder was not "
+                                "found; pass --bandai, --deepmimic or --humanml3d)")
+    out = Path(args.out) if args.out else default_data_dir()
+    try:
+        manifest = build_dataset(out, inputs, force=args.force, workers=args.workers)
+    except (OSError, ValueError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"dataset: {out}")
+    print("\n".join(describe(manifest)))
+    return 0
+
+
+def cmd_train_decoder(args) -> int:
+    from como_core.models.decoder import DecoderConfig
+    from como_core.training.dataset import default_data_dir
+    from como_core.training.train_decoder import TrainConfig, train_decoder
+
+    cfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, window_steps=args.window,
+                      lr=args.lr, val_every=args.val_every, log_every=args.log_every,
+                      seed=args.seed, threads=args.threads)
+    model_cfg = DecoderConfig(width=args.width, code_dim=args.code_dim or args.width,
+                              depth=args.depth)
+    data = Path(args.data) if args.data else default_data_dir()
+    try:
+        summary = train_decoder(data, args.out, cfg, model_cfg, resume=args.resume)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    best = summary["best"]
+    print(f"trained to step {summary['step']}; best val MPJPE "
+          + (f"{best['mpjpe_mm']:.1f} mm at step {best['step']}" if best else "n/a")
+          + f"; checkpoints in {summary['out']}")
+    return 0
+
+
 def _input_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", help="motion file: .bvh, .npz, HumanML3D .npy, DeepMimic .txt")
     p.add_argument("--joint-map", metavar="JSON",
@@ -119,6 +173,47 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("codebook", help="print the 70 categories and 392 codes")
     p.add_argument("--json", action="store_true", help="machine-readable list of categories")
     p.set_defaults(func=cmd_codebook)
+
+    p = sub.add_parser("data", help="build the training dataset cache")
+    data_sub = p.add_subparsers(dest="data_command", required=True, metavar="ACTION")
+    p = data_sub.add_parser("build", help="import Bandai, DeepMimic and HumanML3D/KIT-layout data "
+                                          "into a dataset cache (reused when the inputs are unchanged)")
+    p.add_argument("--out", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
+    p.add_argument("--humanml3d", metavar="DIR", action="append", default=[],
+                   help="a HumanML3D-layout folder (new_joints/, new_joint_vecs/, texts/, "
+                        "train/val/test.txt); repeatable")
+    p.add_argument("--bandai", metavar="TAR", action="append",
+                   help="a Bandai .tar.xz archive; repeatable (default: the shared data's)")
+    p.add_argument("--deepmimic", metavar="DIR", help="folder of DeepMimic humanoid3d_*.txt clips "
+                                                      "(default: the shared data's)")
+    p.add_argument("--no-bandai", action="store_true", help="leave the Bandai archives out")
+    p.add_argument("--no-deepmimic", action="store_true", help="leave the DeepMimic clips out")
+    p.add_argument("--shared", metavar="DIR", help="the shared data folder (default: found)")
+    p.add_argument("--cache", metavar="DIR",
+                   help="where archives are extracted (default: ~/.cache/como/bandai)")
+    p.add_argument("--workers", type=int, default=1, help="import processes (default 1)")
+    p.add_argument("--force", action="store_true", help="rebuild even if the inputs are unchanged")
+    p.set_defaults(func=cmd_data_build)
+
+    p = sub.add_parser("train", help="train a network")
+    train_sub = p.add_subparsers(dest="train_command", required=True, metavar="NETWORK")
+    p = train_sub.add_parser("decoder", help="train the code-grid → motion decoder")
+    p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
+    p.add_argument("--out", metavar="DIR", default="artifacts/decoder",
+                   help="checkpoints and train.log (default: artifacts/decoder)")
+    p.add_argument("--steps", type=int, default=6000, help="total optimizer steps (default 6000)")
+    p.add_argument("--resume", action="store_true", help="continue from <out>/last")
+    p.add_argument("--batch-size", type=int, default=32, help="windows per step (default 32)")
+    p.add_argument("--window", type=int, default=16, help="code steps per window (default 16 = 64 frames)")
+    p.add_argument("--lr", type=float, default=3e-4, help="peak learning rate (default 3e-4)")
+    p.add_argument("--width", type=int, default=256, help="decoder channels (default 256)")
+    p.add_argument("--code-dim", type=int, help="codebook row width (default: the width)")
+    p.add_argument("--depth", type=int, default=3, help="residual blocks per resolution (default 3)")
+    p.add_argument("--val-every", type=int, default=500, help="steps between validations (default 500)")
+    p.add_argument("--log-every", type=int, default=50, help="steps between log lines (default 50)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.set_defaults(func=cmd_train_decoder)
     return parser
 
 

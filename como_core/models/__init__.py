@@ -1,0 +1,1 @@
+"""Networks: the decoder (codes → motion); the generator and text encoders follow."""

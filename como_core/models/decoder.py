@@ -1,0 +1,174 @@
+"""The motion decoder (DESIGN §5): a pose-code grid (L steps) → 4L frames of HumanML3D features.
+
+Each step's latent is the sum of the learnable codebook rows of its active codes (one per
+category, so 70 of 392 rows; a K-hot vector times the codebook, which also takes soft or edited
+inputs). A 1D convolutional stack in the style of T2M-GPT's decoder turns latents into frames:
+
+    khot (B, L, N) ─ @ codebook (N, d_c) → (B, L, d_c) → conv_in + ReLU → (B, C, L)
+      ─ stage 1: residual dilated blocks, ×2 nearest upsampling, conv → (B, C, 2L)
+      ─ stage 2: residual dilated blocks, ×2 nearest upsampling, conv → (B, C, 4L)
+      ─ conv + ReLU, conv_out → (B, 4L, D) normalized features
+
+Features are normalized with the training set's Mean/Std, which the module keeps as buffers, so
+that a checkpoint alone decodes a grid into joints (``decode_levels``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+from ..codebook import PAPER_CODEBOOK, Codebook
+from ..features import denormalize, features_to_joints, features_to_joints_torch
+
+
+@dataclass
+class DecoderConfig:
+    num_codes: int = 392          # rows of the learnable codebook (the codebook's codes)
+    num_categories: int = 70      # codes active per step (one per category)
+    code_dim: int = 256           # d_c, width of a codebook row (paper: 512)
+    width: int = 256              # channels of the convolution stack
+    depth: int = 3                # residual blocks per resolution
+    dilation_growth: int = 3      # block k dilates by growth**k (1, 3, 9), applied largest first
+    upsamplings: int = 2          # ×2 nearest upsamplings: 2**upsamplings frames per code step
+    feature_dim: int = 263        # output features per frame (HumanML3D SMPL-22)
+    codebook: str = "paper"       # which codebook the code ids belong to
+
+    @property
+    def frames_per_step(self) -> int:
+        return 2 ** self.upsamplings
+
+
+class ResBlock(nn.Module):
+    """x + conv1(relu(conv3_dilated(relu(x)))): T2M-GPT's ResConv1DBlock."""
+
+    def __init__(self, width: int, dilation: int):
+        super().__init__()
+        self.conv1 = nn.Conv1d(width, width, 3, padding=dilation, dilation=dilation)
+        self.conv2 = nn.Conv1d(width, width, 1)
+
+    def forward(self, x):                                       # (B, C, T)
+        return x + self.conv2(F.relu(self.conv1(F.relu(x))))    # (B, C, T)
+
+
+class UpStage(nn.Module):
+    """Residual blocks at one resolution, then ×2 nearest upsampling and a 3-tap conv."""
+
+    def __init__(self, config: DecoderConfig):
+        super().__init__()
+        dilations = [config.dilation_growth ** k for k in range(config.depth)][::-1]
+        self.blocks = nn.Sequential(*[ResBlock(config.width, d) for d in dilations])
+        self.conv = nn.Conv1d(config.width, config.width, 3, padding=1)
+
+    def forward(self, x):                                       # (B, C, T)
+        x = self.blocks(x)                                      # (B, C, T)
+        x = F.interpolate(x, scale_factor=2, mode="nearest")    # (B, C, 2T)
+        return self.conv(x)                                     # (B, C, 2T)
+
+
+# codebook names a config may give; an extended codebook (trajectory codes) registers here
+CODEBOOKS: dict[str, Codebook] = {"paper": PAPER_CODEBOOK}
+
+
+class Decoder(nn.Module):
+    def __init__(self, config: DecoderConfig, codebook: Codebook | None = None):
+        super().__init__()
+        if codebook is None:
+            if config.codebook not in CODEBOOKS:
+                raise ValueError(f"unknown codebook {config.codebook!r} (known: {', '.join(CODEBOOKS)})")
+            codebook = CODEBOOKS[config.codebook]
+        if codebook.num_codes != config.num_codes or codebook.num_categories != config.num_categories:
+            raise ValueError(f"the codebook has {codebook.num_categories} categories and "
+                             f"{codebook.num_codes} codes, the config says "
+                             f"{config.num_categories} and {config.num_codes}")
+        self.config = config
+        # each step sums num_categories rows: scale them so the sum starts near unit variance
+        self.codes = nn.Parameter(torch.randn(config.num_codes, config.code_dim)
+                                  / math.sqrt(config.num_categories))
+        self.conv_in = nn.Conv1d(config.code_dim, config.width, 3, padding=1)
+        self.stages = nn.ModuleList([UpStage(config) for _ in range(config.upsamplings)])
+        self.conv_mid = nn.Conv1d(config.width, config.width, 3, padding=1)
+        self.conv_out = nn.Conv1d(config.width, config.feature_dim, 3, padding=1)
+        self.register_buffer("offsets", torch.as_tensor(codebook.offsets, dtype=torch.long))
+        self.register_buffer("mean", torch.zeros(config.feature_dim))
+        self.register_buffer("std", torch.ones(config.feature_dim))
+
+    # -- inputs --------------------------------------------------------------------------------
+
+    def khot(self, levels: torch.Tensor) -> torch.Tensor:
+        """(..., K) integer levels → (..., N) float K-hot vectors."""
+        out = torch.zeros(*levels.shape[:-1], self.config.num_codes, device=self.codes.device)
+        return out.scatter_(-1, levels.long() + self.offsets, 1.0)
+
+    # -- network -------------------------------------------------------------------------------
+
+    def forward(self, khot: torch.Tensor) -> torch.Tensor:
+        """(B, L, N) K-hot steps (or per-code weights) → (B, 4L, D) normalized features."""
+        z = khot @ self.codes                                   # (B, L, d_c)
+        x = F.relu(self.conv_in(z.transpose(1, 2)))             # (B, C, L)
+        for stage in self.stages:
+            x = stage(x)                                        # (B, C, 2L), then (B, C, 4L)
+        x = self.conv_out(F.relu(self.conv_mid(x)))             # (B, D, 4L)
+        return x.transpose(1, 2)                                # (B, 4L, D)
+
+    def forward_levels(self, levels: torch.Tensor) -> torch.Tensor:
+        """(B, L, K) levels → (B, 4L, D) normalized features."""
+        return self(self.khot(levels))
+
+    def set_normalization(self, mean, std) -> None:
+        self.mean.copy_(torch.as_tensor(np.asarray(mean), dtype=torch.float32))
+        self.std.copy_(torch.as_tensor(np.asarray(std), dtype=torch.float32))
+
+    def features(self, normalized: torch.Tensor) -> torch.Tensor:
+        """Normalized network output → raw HumanML3D features."""
+        return denormalize(normalized, self.mean, self.std)
+
+    def joints(self, normalized: torch.Tensor) -> torch.Tensor:
+        """(B, T, D) normalized features → (B, T, J, 3) joints, differentiably."""
+        return features_to_joints_torch(self.features(normalized))
+
+    @torch.inference_mode()
+    def decode_levels(self, levels) -> np.ndarray:
+        """(L, K) level grid → (4L, 22, 3) float32 joints (meters, canonical placement)."""
+        lv = torch.as_tensor(np.asarray(levels), dtype=torch.long, device=self.codes.device)
+        if lv.dim() != 2 or lv.shape[-1] != self.config.num_categories:
+            raise ValueError(f"levels must have shape (L, {self.config.num_categories}), "
+                             f"got {tuple(lv.shape)}")
+        out = self.features(self.forward_levels(lv[None]))[0]    # (4L, D)
+        return features_to_joints(out.float().cpu().numpy())
+
+    def num_parameters(self) -> int:
+        return sum(p.numel() for p in self.parameters())
+
+    def config_dict(self) -> dict:
+        return asdict(self.config)
+
+
+def reconstruction_loss(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor | None = None,
+                        velocity_weight: float = 0.5) -> tuple[torch.Tensor, dict[str, float]]:
+    """Smooth L1 on (normalized) features + velocity_weight × smooth L1 on their frame-to-frame
+    differences. pred, target (B, T, D); mask (B, T) bool marks real (unpadded) frames."""
+    if mask is None:
+        mask = torch.ones(pred.shape[:2], dtype=torch.bool, device=pred.device)
+    m = mask[..., None].to(pred.dtype)                                      # (B, T, 1)
+    per = F.smooth_l1_loss(pred, target, reduction="none")                  # (B, T, D)
+    feat = (per * m).sum() / (m.sum() * pred.shape[-1]).clamp(min=1)
+    mv = m[:, 1:] * m[:, :-1]                                               # (B, T-1, 1)
+    vel_per = F.smooth_l1_loss(pred[:, 1:] - pred[:, :-1], target[:, 1:] - target[:, :-1],
+                               reduction="none")                            # (B, T-1, D)
+    vel = (vel_per * mv).sum() / (mv.sum() * pred.shape[-1]).clamp(min=1)
+    total = feat + velocity_weight * vel
+    return total, {"loss": float(total.detach()), "feature": float(feat.detach()),
+                   "velocity": float(vel.detach())}
+
+
+def load_decoder(path, device: str | torch.device = "cpu") -> Decoder:
+    """A decoder from ``<path>.safetensors`` + ``<path>.json`` (either name may be given)."""
+    from ..training.checkpoint import load_model
+
+    return load_model(path, lambda cfg: Decoder(DecoderConfig(**cfg)), device=device)

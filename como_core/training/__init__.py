@@ -1,0 +1,1 @@
+"""Data building and trainers: dataset cache (dataset.py), augmentation, checkpoints, trainers."""

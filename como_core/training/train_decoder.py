@@ -1,0 +1,231 @@
+"""Train the decoder: random step-aligned windows of the training split, AdamW, a plain loop.
+
+    como train decoder --steps 6000 --out artifacts/decoder
+
+Every ``val_every`` steps the whole validation split is decoded clip by clip from its ground-truth
+grids and scored by MPJPE (mm, global positions after integrating the root) and root error; the
+best checkpoint by validation MPJPE is ``<out>/best``, the latest (with optimizer and sampler
+state, for ``--resume``) ``<out>/last``; both are safetensors + JSON pairs. ``<out>/train.log``
+gets one line per log interval and per validation.
+
+Augmentation: each window is mirrored left/right with probability ``mirror_prob`` (features by
+their signed permutation, grids by the codebook's mirror map).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ..codebook import PAPER_CODEBOOK
+from ..features import normalize
+from ..models.decoder import Decoder, DecoderConfig, reconstruction_loss
+from .augment import mirror_features
+from .checkpoint import load_optimizer, load_weights, read_checkpoint, save_checkpoint
+from .dataset import DatasetSplit, load_split, load_stats, read_manifest
+
+
+@dataclass
+class TrainConfig:
+    steps: int = 6000             # total optimizer steps (a resumed run continues to this)
+    batch_size: int = 32          # windows per step
+    window_steps: int = 16        # code steps per window (4 frames each: 16 → 64 frames)
+    lr: float = 3e-4              # peak learning rate
+    weight_decay: float = 1e-4    # AdamW weight decay
+    warmup_steps: int = 300       # linear warm-up, then cosine decay
+    min_lr_ratio: float = 0.05    # the cosine ends at lr × this
+    grad_clip: float = 1.0        # max gradient norm
+    velocity_weight: float = 0.5  # weight of the velocity term of the loss
+    mirror_prob: float = 0.5      # chance that a window is mirrored left/right
+    val_every: int = 500          # steps between validations (and "last" checkpoints)
+    log_every: int = 50           # steps between log lines
+    seed: int = 0                 # model init and window sampling
+    threads: int = 0              # torch CPU threads (0: torch's default)
+
+
+def learning_rate(step: int, cfg: TrainConfig) -> float:
+    if step < cfg.warmup_steps:
+        return cfg.lr * (step + 1) / cfg.warmup_steps
+    t = (step - cfg.warmup_steps) / max(1, cfg.steps - cfg.warmup_steps)
+    return cfg.lr * (cfg.min_lr_ratio + (1 - cfg.min_lr_ratio) * 0.5 * (1 + math.cos(math.pi * min(t, 1.0))))
+
+
+def make_batch(split: DatasetSplit, rng: np.random.Generator, cfg: TrainConfig, mean, std):
+    """levels (B, W, K) long, normalized features (B, 4W, D), mask (B, 4W), some mirrored."""
+    levels, feats, mask = split.sample_windows(rng, cfg.batch_size, cfg.window_steps)
+    flip = rng.random(cfg.batch_size) < cfg.mirror_prob                  # (B,)
+    if flip.any():
+        levels[flip] = PAPER_CODEBOOK.mirror_levels(levels[flip])
+        feats[flip] = mirror_features(feats[flip])
+    feats = normalize(feats, mean, std)
+    return (torch.from_numpy(levels), torch.from_numpy(np.ascontiguousarray(feats, np.float32)),
+            torch.from_numpy(mask))
+
+
+@torch.inference_mode()
+def evaluate(model: Decoder, split: DatasetSplit) -> dict[str, float]:
+    """Decode every clip from its own grid, frame-weighted over the split: MPJPE and root error
+    in mm (global positions, the root integrated from the decoded velocities), root-relative
+    MPJPE (each frame's pelvis put on the true one: the pose alone), feature loss."""
+    model.eval()
+    sq_joint, sq_root, sq_local, loss, frames = 0.0, 0.0, 0.0, 0.0, 0
+    mean, std = model.mean.numpy(), model.std.numpy()
+    for i in range(len(split)):
+        levels, feats, joints = split.clip(i)
+        pred = model.forward_levels(torch.from_numpy(levels)[None])          # (1, 4L, D)
+        target = torch.from_numpy(normalize(feats, mean, std).astype(np.float32))[None]
+        loss += reconstruction_loss(pred, target)[1]["loss"] * len(feats)
+        diff = model.joints(pred)[0] - torch.from_numpy(joints)              # (4L, J, 3)
+        err = diff.norm(dim=-1)                                               # (4L, J)
+        sq_joint += float(err.mean(-1).sum())
+        sq_root += float(err[:, 0].sum())
+        sq_local += float((diff - diff[:, :1]).norm(dim=-1).mean(-1).sum())
+        frames += len(feats)
+    model.train()
+    n = max(frames, 1)
+    return {"mpjpe_mm": 1000 * sq_joint / n, "root_mm": 1000 * sq_root / n,
+            "mpjpe_local_mm": 1000 * sq_local / n, "loss": loss / n,
+            "clips": len(split), "frames": frames}
+
+
+class _Log:
+    def __init__(self, path: Path, echo):
+        self.path, self.echo = path, echo
+
+    def __call__(self, line: str) -> None:
+        stamped = f"{time.strftime('%Y-%m-%d %H:%M:%S')} {line}"
+        with open(self.path, "a") as fh:
+            fh.write(stamped + "\n")
+        self.echo(line)
+
+
+def _meta(kind: str, model: Decoder, cfg: TrainConfig, step: int, best: dict | None,
+          data_dir: Path, rng: np.random.Generator | None = None, metrics: dict | None = None):
+    manifest = read_manifest(data_dir)
+    meta = {"kind": kind, "config": model.config_dict(), "train": asdict(cfg), "step": step,
+            "best": best, "metrics": metrics, "data": {"dir": str(data_dir),
+                                                       "built_at": manifest.get("built_at"),
+                                                       "splits": {k: {"clips": v["clips"], "frames": v["frames"]}
+                                                                  for k, v in manifest["splits"].items()}}}
+    if rng is not None:
+        meta["rng"] = rng.bit_generator.state
+    return meta
+
+
+def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | None = None,
+                  model_cfg: DecoderConfig | None = None, resume: bool = False,
+                  progress: bool = True, echo=print) -> dict:
+    """Train (or, with resume, continue) a decoder; returns the final summary."""
+    from tqdm import tqdm
+
+    import sys
+
+    data_dir, out = Path(data_dir), Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if progress and echo is print:
+        echo = tqdm.write                       # log lines above the progress bar
+    log = _Log(out / "train.log", echo)
+    cfg = cfg or TrainConfig()
+    if cfg.threads > 0:
+        torch.set_num_threads(cfg.threads)
+
+    train = load_split(data_dir, "train")
+    val = load_split(data_dir, "val")
+    if len(val) == 0:
+        log("the validation split is empty: validating on the training split")
+        val = train
+    mean, std = load_stats(data_dir)
+
+    last = out / "last"
+    state = None
+    if resume and last.with_suffix(".json").is_file():
+        meta, tensors = read_checkpoint(last)
+        saved = TrainConfig(**meta["train"])
+        cfg = TrainConfig(**{**asdict(saved), "steps": cfg.steps, "val_every": cfg.val_every,
+                             "log_every": cfg.log_every, "threads": cfg.threads})
+        model_cfg = DecoderConfig(**meta["config"])
+        state = (meta, tensors)
+    elif resume:
+        log(f"no checkpoint at {last} to resume: starting afresh")
+    model_cfg = model_cfg or DecoderConfig()
+
+    torch.manual_seed(cfg.seed)
+    model = Decoder(model_cfg)
+    model.set_normalization(mean, std)
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=(0.9, 0.99),
+                            weight_decay=cfg.weight_decay)
+    rng = np.random.default_rng(cfg.seed)
+    step, best = 0, None
+    if state is not None:
+        meta, tensors = state
+        load_weights(model, tensors, last)
+        load_optimizer(opt, meta, tensors)
+        rng.bit_generator.state = meta["rng"]
+        step, best = int(meta["step"]), meta.get("best")
+        log(f"resumed from {last} at step {step}")
+    else:
+        log(f"decoder {model.num_parameters():,} parameters, config {model.config_dict()}")
+        log(f"training {asdict(cfg)}")
+        log(f"data {data_dir}: train {len(train)} clips / {len(train.features)} frames, "
+            f"val {len(val)} clips / {len(val.features)} frames")
+
+    def save_last():
+        save_checkpoint(last, model, _meta("decoder-train", model, cfg, step, best, data_dir, rng), opt)
+
+    model.train()
+    bar = tqdm(total=cfg.steps, initial=step, desc="train decoder", unit=" steps",
+               disable=not progress, dynamic_ncols=True,
+               mininterval=1.0 if sys.stderr.isatty() else 60.0)   # sparse in a log file
+    window = {"loss": 0.0, "feature": 0.0, "velocity": 0.0, "n": 0}
+    tic = time.perf_counter()
+    try:
+        while step < cfg.steps:
+            lr = learning_rate(step, cfg)
+            for group in opt.param_groups:
+                group["lr"] = lr
+            levels, target, mask = make_batch(train, rng, cfg, mean, std)
+            pred = model.forward_levels(levels)                            # (B, 4W, D)
+            loss, parts = reconstruction_loss(pred, target, mask, cfg.velocity_weight)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
+            opt.step()
+            step += 1
+            for k in ("loss", "feature", "velocity"):
+                window[k] += parts[k]
+            window["n"] += 1
+            bar.update()
+            bar.set_postfix(loss=f"{parts['loss']:.4f}", lr=f"{lr:.1e}", refresh=False)
+
+            if step % cfg.log_every == 0 or step == cfg.steps:
+                rate = window["n"] / max(time.perf_counter() - tic, 1e-9)
+                n = window["n"]
+                log(f"step {step} loss {window['loss'] / n:.4f} feature {window['feature'] / n:.4f} "
+                    f"velocity {window['velocity'] / n:.4f} lr {lr:.2e} {rate:.2f} steps/s")
+                window = {"loss": 0.0, "feature": 0.0, "velocity": 0.0, "n": 0}
+                tic = time.perf_counter()
+            if step % cfg.val_every == 0 or step == cfg.steps:
+                t0 = time.perf_counter()
+                metrics = evaluate(model, val)
+                better = best is None or metrics["mpjpe_mm"] < best["mpjpe_mm"]
+                if better:
+                    best = {**metrics, "step": step}
+                    save_checkpoint(out / "best", model, _meta("decoder", model, cfg, step, best,
+                                                               data_dir, metrics=metrics))
+                save_last()
+                log(f"val step {step} mpjpe {metrics['mpjpe_mm']:.1f} mm root {metrics['root_mm']:.1f} mm "
+                    f"pose {metrics['mpjpe_local_mm']:.1f} mm "
+                    f"loss {metrics['loss']:.4f} ({time.perf_counter() - t0:.1f} s)"
+                    + (" best" if better else f" (best {best['mpjpe_mm']:.1f} at {best['step']})"))
+                tic += time.perf_counter() - t0
+    except KeyboardInterrupt:
+        save_last()
+        log(f"interrupted at step {step}: saved {last} (continue with --resume)")
+    finally:
+        bar.close()
+    return {"step": step, "best": best, "out": str(out), "parameters": model.num_parameters()}
