@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import os
+import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,3 +49,33 @@ def deepmimic_clips(shared_data) -> list[Path]:
 @pytest.fixture(scope="session")
 def humanml3d_dir() -> Path:
     return FIXTURES / "humanml3d"
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory, deepmimic_clips) -> Path:
+    """A built dataset: six DeepMimic clips and four HumanML3D-layout clips (two mirrored)."""
+    from como_core.skeleton import mirror_joints
+    from como_core.training.dataset import BuildInputs, build_dataset
+
+    root = tmp_path_factory.mktemp("tiny-data")
+    dm = root / "dm"
+    dm.mkdir()
+    for f in deepmimic_clips[:6]:
+        shutil.copy(f, dm / f.name)
+    hml = root / "hml"
+    (hml / "new_joints").mkdir(parents=True)
+    joints = np.load(FIXTURES / "humanml3d" / "new_joints" / "012314.npy")
+    for k, (a, b) in enumerate([(0, 120), (40, 170)], 1):
+        np.save(hml / "new_joints" / f"{k:06d}.npy", joints[a:b])
+        np.save(hml / "new_joints" / f"M{k:06d}.npy", mirror_joints(joints[a:b]))
+    out = root / "ds"
+    build_dataset(out, BuildInputs(deepmimic=dm, humanml3d=[hml]), progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
+def minilm():
+    """The real offline sentence encoder, loaded once per test session."""
+    from como_core.models.text_encoder import MiniLMEncoder
+
+    return MiniLMEncoder()

@@ -12,12 +12,10 @@ import torch
 from app.cli import main
 from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.models.decoder import Decoder, DecoderConfig, load_decoder, reconstruction_loss
-from como_core.skeleton import mirror_joints
 from como_core.training.checkpoint import CheckpointError, read_checkpoint, save_checkpoint
-from como_core.training.dataset import BuildInputs, build_dataset, load_split
+from como_core.training.dataset import load_split
 from como_core.training.train_decoder import TrainConfig, evaluate, make_batch, train_decoder
 
-FIXTURE = Path(__file__).parent / "fixtures" / "humanml3d"
 TINY = DecoderConfig(code_dim=24, width=24, depth=1)
 
 
@@ -31,22 +29,8 @@ def one_thread():
 
 
 @pytest.fixture(scope="module")
-def data_dir(tmp_path_factory, deepmimic_clips):
-    """Six DeepMimic clips and four HumanML3D-layout clips (two of them mirrored copies)."""
-    root = tmp_path_factory.mktemp("decoder-data")
-    dm = root / "dm"
-    dm.mkdir()
-    for f in deepmimic_clips[:6]:
-        shutil.copy(f, dm / f.name)
-    hml = root / "hml"
-    (hml / "new_joints").mkdir(parents=True)
-    joints = np.load(FIXTURE / "new_joints" / "012314.npy")
-    for k, (a, b) in enumerate([(0, 120), (40, 170)], 1):
-        np.save(hml / "new_joints" / f"{k:06d}.npy", joints[a:b])
-        np.save(hml / "new_joints" / f"M{k:06d}.npy", mirror_joints(joints[a:b]))
-    out = root / "ds"
-    build_dataset(out, BuildInputs(deepmimic=dm, humanml3d=[hml]), progress=False)
-    return out
+def data_dir(tiny_dataset):
+    return tiny_dataset
 
 
 def _random_levels(rng, shape):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from como_core.models.text_encoder import CachedEncoder, ClipTextEncoder, MiniLMEncoder, make_text_encoder
+from como_core.models.text_encoder import CachedEncoder, ClipTextEncoder, make_text_encoder
 
 
 class CountingEncoder:
@@ -17,11 +17,6 @@ class CountingEncoder:
     def encode(self, texts):
         self.seen += len(texts)
         return self.inner.encode(texts)
-
-
-@pytest.fixture(scope="module")
-def minilm():
-    return MiniLMEncoder()
 
 
 def test_minilm_embeds_offline_and_knows_what_is_similar(minilm):

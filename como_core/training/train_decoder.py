@@ -14,7 +14,6 @@ their signed permutation, grids by the codebook's mirror map).
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -27,7 +26,8 @@ from ..features import normalize
 from ..models.decoder import Decoder, DecoderConfig, reconstruction_loss
 from .augment import mirror_features
 from .checkpoint import load_optimizer, load_weights, read_checkpoint, save_checkpoint
-from .dataset import DatasetSplit, load_split, load_stats, read_manifest
+from .loop import TrainLog, learning_rate, run_meta
+from .dataset import DatasetSplit, load_split, load_stats
 
 
 @dataclass
@@ -46,13 +46,6 @@ class TrainConfig:
     log_every: int = 50           # steps between log lines
     seed: int = 0                 # model init and window sampling
     threads: int = 0              # torch CPU threads (0: torch's default)
-
-
-def learning_rate(step: int, cfg: TrainConfig) -> float:
-    if step < cfg.warmup_steps:
-        return cfg.lr * (step + 1) / cfg.warmup_steps
-    t = (step - cfg.warmup_steps) / max(1, cfg.steps - cfg.warmup_steps)
-    return cfg.lr * (cfg.min_lr_ratio + (1 - cfg.min_lr_ratio) * 0.5 * (1 + math.cos(math.pi * min(t, 1.0))))
 
 
 def make_batch(split: DatasetSplit, rng: np.random.Generator, cfg: TrainConfig, mean, std):
@@ -93,30 +86,6 @@ def evaluate(model: Decoder, split: DatasetSplit) -> dict[str, float]:
             "clips": len(split), "frames": frames}
 
 
-class _Log:
-    def __init__(self, path: Path, echo):
-        self.path, self.echo = path, echo
-
-    def __call__(self, line: str) -> None:
-        stamped = f"{time.strftime('%Y-%m-%d %H:%M:%S')} {line}"
-        with open(self.path, "a") as fh:
-            fh.write(stamped + "\n")
-        self.echo(line)
-
-
-def _meta(kind: str, model: Decoder, cfg: TrainConfig, step: int, best: dict | None,
-          data_dir: Path, rng: np.random.Generator | None = None, metrics: dict | None = None):
-    manifest = read_manifest(data_dir)
-    meta = {"kind": kind, "config": model.config_dict(), "train": asdict(cfg), "step": step,
-            "best": best, "metrics": metrics, "data": {"dir": str(data_dir),
-                                                       "built_at": manifest.get("built_at"),
-                                                       "splits": {k: {"clips": v["clips"], "frames": v["frames"]}
-                                                                  for k, v in manifest["splits"].items()}}}
-    if rng is not None:
-        meta["rng"] = rng.bit_generator.state
-    return meta
-
-
 def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | None = None,
                   model_cfg: DecoderConfig | None = None, resume: bool = False,
                   progress: bool = True, echo=print) -> dict:
@@ -129,7 +98,7 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
     out.mkdir(parents=True, exist_ok=True)
     if progress and echo is print:
         echo = tqdm.write                       # log lines above the progress bar
-    log = _Log(out / "train.log", echo)
+    log = TrainLog(out / "train.log", echo)
     cfg = cfg or TrainConfig()
     if cfg.threads > 0:
         torch.set_num_threads(cfg.threads)
@@ -175,7 +144,7 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
             f"val {len(val)} clips / {len(val.features)} frames")
 
     def save_last():
-        save_checkpoint(last, model, _meta("decoder-train", model, cfg, step, best, data_dir, rng), opt)
+        save_checkpoint(last, model, run_meta("decoder-train", model, cfg, step, best, data_dir, rng), opt)
 
     model.train()
     bar = tqdm(total=cfg.steps, initial=step, desc="train decoder", unit=" steps",
@@ -215,7 +184,7 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
                 better = best is None or metrics["mpjpe_mm"] < best["mpjpe_mm"]
                 if better:
                     best = {**metrics, "step": step}
-                    save_checkpoint(out / "best", model, _meta("decoder", model, cfg, step, best,
+                    save_checkpoint(out / "best", model, run_meta("decoder", model, cfg, step, best,
                                                                data_dir, metrics=metrics))
                 save_last()
                 log(f"val step {step} mpjpe {metrics['mpjpe_mm']:.1f} mm root {metrics['root_mm']:.1f} mm "

@@ -30,7 +30,7 @@ from ..models.text_encoder import make_text_encoder
 from .augment import mirror_text
 from .checkpoint import load_optimizer, load_weights, read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split
-from .train_decoder import _Log, learning_rate, _meta
+from .loop import TrainLog, learning_rate, run_meta
 
 MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
 
@@ -168,7 +168,7 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
     out.mkdir(parents=True, exist_ok=True)
     if progress and echo is print:
         echo = tqdm.write
-    log = _Log(out / "train.log", echo)
+    log = TrainLog(out / "train.log", echo)
     cfg = cfg or TrainConfig()
     if cfg.threads > 0:
         torch.set_num_threads(cfg.threads)
@@ -205,7 +205,7 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
         log(f"training {asdict(cfg)}; data {data_dir}: train {len(train)} clips, val {len(val)} clips")
 
     def save_last():
-        save_checkpoint(last, model, _meta("generator-train", model, cfg, step, best, data_dir, rng), opt)
+        save_checkpoint(last, model, run_meta("generator-train", model, cfg, step, best, data_dir, rng), opt)
 
     model.train()
     bar = tqdm(total=cfg.steps, initial=step, desc="train generator", unit=" steps",
@@ -225,7 +225,7 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
             step += 1
             window.append(parts)
             bar.update()
-            bar.set_postfix(loss=f"{float(loss):.4f}", lr=f"{lr:.1e}", refresh=False)
+            bar.set_postfix(loss=f"{float(loss.detach()):.4f}", lr=f"{lr:.1e}", refresh=False)
             if step % cfg.log_every == 0 or step == cfg.steps:
                 rate = len(window) / max(time.perf_counter() - tic, 1e-9)
                 codes = np.mean([p["codes"] for p in window])
@@ -238,7 +238,7 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
                 better = best is None or metrics["loss"] < best["loss"]
                 if better:
                     best = {**metrics, "step": step}
-                    save_checkpoint(out / "best", model, _meta("generator", model, cfg, step, best,
+                    save_checkpoint(out / "best", model, run_meta("generator", model, cfg, step, best,
                                                                data_dir, metrics=metrics))
                 save_last()
                 log(f"val step {step} loss {metrics['loss']:.4f} cell accuracy "

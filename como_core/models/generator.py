@@ -1,0 +1,207 @@
+"""The generator: a decoder-only causal transformer that writes pose-code grids (DESIGN §5).
+
+Sequence: [text, 11 keywords, step_0, ..., step_{L-1}]. The output at the last condition token
+predicts step 0, the output at step t predicts step t+1, and the step after the last predicts
+End. Each step enters as its K-hot vector plus an End bit (K+1 = 393) through one linear layer;
+each output is K+1 independent Bernoulli logits (binary cross-entropy). At inference every
+category takes its most likely code (or samples among its own codes), which keeps grids valid by
+construction; generation stops when End is likely, or at a requested length. A key/value cache
+makes each new step cost one token.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+from ..codebook import PAPER_CODEBOOK, Codebook
+
+KEYWORD_PARTS = ("head", "torso", "left arm", "right arm", "left hand", "right hand",
+                 "left leg", "right leg", "left foot", "right foot", "mood")
+
+
+@dataclass
+class GeneratorConfig:
+    num_codes: int = PAPER_CODEBOOK.num_codes  # K: width of a step's K-hot vector
+    text_dim: int = 384          # size of the frozen text encoder's embeddings
+    width: int = 256             # transformer width
+    layers: int = 4              # transformer blocks
+    heads: int = 4               # attention heads
+    max_steps: int = 50          # longest grid (10 s at 5 steps/s)
+    dropout: float = 0.1         # dropout in attention and MLP
+
+    @property
+    def num_keywords(self) -> int:
+        return len(KEYWORD_PARTS)
+
+    @property
+    def num_conditions(self) -> int:
+        return 1 + self.num_keywords
+
+
+class CausalSelfAttention(nn.Module):
+    def __init__(self, cfg: GeneratorConfig):
+        super().__init__()
+        self.heads = cfg.heads
+        self.qkv = nn.Linear(cfg.width, 3 * cfg.width)
+        self.proj = nn.Linear(cfg.width, cfg.width)
+        self.dropout = cfg.dropout
+
+    def forward(self, x, cache=None):                       # x: (B, T, C)
+        b, t, c = x.shape
+        q, k, v = self.qkv(x).split(c, dim=2)
+        q, k, v = (z.view(b, t, self.heads, c // self.heads).transpose(1, 2) for z in (q, k, v))
+        if cache is not None:                                # (B, nh, T_past, hs) each
+            if cache[0] is not None:
+                k, v = torch.cat([cache[0], k], dim=2), torch.cat([cache[1], v], dim=2)
+            cache[0], cache[1] = k, v
+        # With a cache and one new token, the new token sees everything: no mask needed.
+        causal = cache is None or t > 1
+        y = F.scaled_dot_product_attention(q, k, v, is_causal=causal,
+                                           dropout_p=self.dropout if self.training else 0.0)
+        return self.proj(y.transpose(1, 2).reshape(b, t, c))   # (B, T, C)
+
+
+class Block(nn.Module):
+    def __init__(self, cfg: GeneratorConfig):
+        super().__init__()
+        self.ln1, self.ln2 = nn.LayerNorm(cfg.width), nn.LayerNorm(cfg.width)
+        self.attn = CausalSelfAttention(cfg)
+        self.mlp = nn.Sequential(nn.Linear(cfg.width, 4 * cfg.width), nn.GELU(),
+                                 nn.Linear(4 * cfg.width, cfg.width), nn.Dropout(cfg.dropout))
+
+    def forward(self, x, cache=None):
+        x = x + self.attn(self.ln1(x), cache)
+        return x + self.mlp(self.ln2(x))
+
+
+class Generator(nn.Module):
+    def __init__(self, cfg: GeneratorConfig, codebook: Codebook = PAPER_CODEBOOK):
+        super().__init__()
+        if codebook.num_codes != cfg.num_codes:
+            raise ValueError(f"codebook has {codebook.num_codes} codes, config says {cfg.num_codes}")
+        self.cfg, self.codebook = cfg, codebook
+        self.text_in = nn.Linear(cfg.text_dim, cfg.width)
+        self.keyword_in = nn.Linear(cfg.text_dim, cfg.width)
+        self.keyword_part = nn.Parameter(torch.zeros(cfg.num_keywords, cfg.width))
+        self.keyword_mask = nn.Parameter(torch.zeros(cfg.num_keywords, cfg.width))  # "no keyword"
+        self.step_in = nn.Linear(cfg.num_codes + 1, cfg.width)
+        self.position = nn.Parameter(torch.zeros(cfg.num_conditions + cfg.max_steps + 1, cfg.width))
+        self.drop = nn.Dropout(cfg.dropout)
+        self.blocks = nn.ModuleList(Block(cfg) for _ in range(cfg.layers))
+        self.ln_f = nn.LayerNorm(cfg.width)
+        self.head = nn.Linear(cfg.width, cfg.num_codes + 1)
+        for p in (self.keyword_part, self.keyword_mask, self.position):
+            nn.init.normal_(p, std=0.02)
+        # (70, S) code ids of each category's levels, -1 past its size: per-category choices
+        grid = np.full((codebook.num_categories, int(codebook.sizes.max())), -1)
+        for c, (start, size) in enumerate(zip(codebook.offsets, codebook.sizes)):
+            grid[c, :size] = np.arange(start, start + size)
+        self.register_buffer("code_grid", torch.as_tensor(grid), persistent=False)
+
+    # ------------------------------------------------------------------ sequence building
+
+    def conditions(self, text, keywords, keyword_present):
+        """text (B, E), keywords (B, 11, E), keyword_present (B, 11) bool → (B, 12, C)."""
+        kw = self.keyword_in(keywords) + self.keyword_part                    # (B, 11, C)
+        kw = torch.where(keyword_present[..., None], kw, self.keyword_mask.expand_as(kw))
+        return torch.cat([self.text_in(text)[:, None], kw], dim=1)
+
+    def forward(self, text, keywords, keyword_present, steps_in):
+        """steps_in (B, L, K+1) K-hot inputs → logits (B, L+1, K+1): position t predicts step t."""
+        cond = self.conditions(text, keywords, keyword_present)              # (B, 12, C)
+        x = torch.cat([cond, self.step_in(steps_in)], dim=1)                 # (B, 12+L, C)
+        x = self.drop(x + self.position[: x.shape[1]])
+        for block in self.blocks:
+            x = block(x)
+        n = self.cfg.num_conditions
+        return self.head(self.ln_f(x[:, n - 1:]))                            # (B, L+1, K+1)
+
+    def num_parameters(self) -> int:
+        return sum(p.numel() for p in self.parameters())
+
+    def config_dict(self) -> dict:
+        return asdict(self.cfg)
+
+    # ------------------------------------------------------------------ inference
+
+    def _category_choice(self, logits, temperature, top_k, generator):
+        """logits (B, K) → one level per category (B, 70): argmax, or sampled per category."""
+        z = logits[:, self.code_grid.clamp(min=0)]                           # (B, 70, S)
+        z = z.masked_fill(self.code_grid < 0, -math.inf)
+        if temperature <= 0:
+            return z.argmax(-1)
+        z = z / temperature
+        if top_k:
+            kth = z.topk(min(top_k, z.shape[-1]), dim=-1).values[..., -1:]
+            z = z.masked_fill(z < kth, -math.inf)
+        probs = F.softmax(z, -1).flatten(0, 1)                               # (B*70, S)
+        return torch.multinomial(probs, 1, generator=generator).view(logits.shape[0], -1)
+
+    @torch.inference_mode()
+    def generate(self, text, keywords, keyword_present, num_steps: int | None = None,
+                 temperature: float = 0.0, top_k: int = 0, seed: int | None = None,
+                 end_threshold: float = 0.5, min_steps: int = 2) -> list[np.ndarray]:
+        """Write grids for a batch of conditions; returns a list of (L_i, 70) level arrays.
+
+        num_steps: the grid length to write (End is then ignored); else stop at End or max_steps.
+        temperature 0 takes each category's most likely code; above 0 it samples (top_k limits
+        the choice within a category); seed makes sampling repeatable.
+        """
+        self.eval()
+        gen = torch.Generator().manual_seed(seed) if seed is not None else None
+        b = text.shape[0]
+        limit = min(num_steps or self.cfg.max_steps, self.cfg.max_steps)
+        caches = [[None, None] for _ in self.blocks]
+        x = self.conditions(text, keywords, keyword_present)                 # (B, 12, C)
+        pos, done = 0, torch.zeros(b, dtype=torch.bool)
+        lengths = torch.full((b,), limit, dtype=torch.long)
+        out = torch.empty(b, limit, self.codebook.num_categories, dtype=torch.long)
+        for t in range(limit):
+            h = x + self.position[pos:pos + x.shape[1]]
+            pos += x.shape[1]
+            for block, cache in zip(self.blocks, caches):
+                h = block(h, cache)
+            logits = self.head(self.ln_f(h[:, -1]))                          # (B, K+1)
+            if num_steps is None and t >= min_steps:
+                ended = (torch.sigmoid(logits[:, -1]) > end_threshold) & ~done
+                lengths[ended] = t
+                done |= ended
+                if done.all():
+                    break
+            levels = self._category_choice(logits[:, :-1], temperature, top_k, gen)
+            out[:, t] = levels
+            x = self.step_in(self.khot_input(levels))[:, None]               # (B, 1, C)
+        return [out[i, : int(lengths[i])].numpy() for i in range(b)]
+
+    def khot_input(self, levels: torch.Tensor, end: torch.Tensor | None = None) -> torch.Tensor:
+        """(..., 70) levels → (..., K+1) K-hot with the End bit (0 unless ``end``)."""
+        offsets = torch.as_tensor(self.codebook.offsets, device=levels.device)
+        khot = torch.zeros(*levels.shape[:-1], self.cfg.num_codes + 1, device=levels.device)
+        khot.scatter_(-1, levels + offsets, 1.0)
+        if end is not None:
+            khot[..., -1] = end.float()
+        return khot
+
+
+def generator_loss(logits, targets, step_mask, end_mask):
+    """BCE over K+1 bits. logits/targets (B, L+1, K+1); step_mask (B, L+1) marks positions with a
+    real next step (codes and End=0 are scored); end_mask (B, L+1) marks the End position (only
+    the End bit is scored there)."""
+    bits = F.binary_cross_entropy_with_logits(logits, targets, reduction="none")   # (B, L+1, K+1)
+    code_loss = (bits[..., :-1].mean(-1) * step_mask).sum() / step_mask.sum().clamp(min=1)
+    end_weight = step_mask + end_mask
+    end_loss = (bits[..., -1] * end_weight).sum() / end_weight.sum().clamp(min=1)
+    return code_loss + end_loss, {"codes": float(code_loss.detach()), "end": float(end_loss.detach())}
+
+
+def load_generator(path, device: str | torch.device = "cpu") -> Generator:
+    """A generator from ``<path>.safetensors`` + ``<path>.json`` (either name may be given)."""
+    from ..training.checkpoint import load_model
+
+    return load_model(path, lambda cfg: Generator(GeneratorConfig(**cfg)), device=device)

@@ -1,0 +1,109 @@
+"""The generator: cache-consistent decoding, valid grids, End handling, training, checkpoints."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from como_core.codebook import PAPER_CODEBOOK as CB
+from como_core.models.generator import Generator, GeneratorConfig, generator_loss, load_generator
+from como_core.models.text_encoder import CachedEncoder
+from como_core.training.checkpoint import save_checkpoint
+from como_core.training.dataset import load_split
+from como_core.training.train_generator import Conditions, TrainConfig, make_batch, train_generator
+
+TINY = GeneratorConfig(width=32, layers=2, heads=2, max_steps=20, dropout=0.0)
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def conditions(batch, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    return (torch.randn(batch, 384, generator=g), torch.randn(batch, 11, 384, generator=g),
+            torch.rand(batch, 11, generator=g) > 0.5)
+
+
+def test_cached_generation_equals_teacher_forced_argmax():
+    torch.manual_seed(0)
+    model = Generator(TINY).eval()
+    cond = conditions(3)
+    grids = model.generate(*cond, num_steps=12)
+    levels = torch.as_tensor(np.stack(grids))                                 # (3, 12, 70)
+    logits = model(*cond, model.khot_input(levels))                           # (3, 13, K+1)
+    again = model._category_choice(logits[:, :-1, :-1].reshape(36, -1), 0, 0, None).view(3, 12, 70)
+    assert torch.equal(again, levels)
+
+
+def test_grids_are_valid_and_sampling_is_seeded():
+    torch.manual_seed(1)
+    model = Generator(TINY).eval()
+    cond = conditions(2)
+    a = model.generate(*cond, num_steps=10, temperature=1.0, top_k=3, seed=7)
+    b = model.generate(*cond, num_steps=10, temperature=1.0, top_k=3, seed=7)
+    c = model.generate(*cond, num_steps=10, temperature=1.0, top_k=3, seed=8)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not all(np.array_equal(x, y) for x, y in zip(a, c))
+    for grid in a + c:
+        assert grid.shape == (10, 70)
+        CB.validate_levels(grid)
+
+
+def test_end_bit_stops_generation():
+    torch.manual_seed(2)
+    model = Generator(TINY).eval()
+    with torch.no_grad():                 # make End certain: generation stops at min_steps
+        model.head.bias[-1] = 50.0
+    assert [len(g) for g in model.generate(*conditions(2), min_steps=3)] == [3, 3]
+    with torch.no_grad():
+        model.head.bias[-1] = -50.0       # never End: runs to max_steps
+    assert [len(g) for g in model.generate(*conditions(1))] == [TINY.max_steps]
+
+
+def test_loss_scores_codes_before_end_and_only_end_after():
+    logits = torch.zeros(1, 3, CB.num_codes + 1)
+    targets = torch.zeros(1, 3, CB.num_codes + 1)
+    targets[0, 2, -1] = 1.0
+    step_mask, end_mask = torch.tensor([[1.0, 1.0, 0.0]]), torch.tensor([[0.0, 0.0, 1.0]])
+    total, parts = generator_loss(logits, targets, step_mask, end_mask)
+    assert parts["codes"] == pytest.approx(np.log(2), abs=1e-6)
+    assert parts["end"] == pytest.approx(np.log(2), abs=1e-6)
+    logits[0, 2, :-1] = 100.0             # codes at the End position are not scored
+    assert generator_loss(logits, targets, step_mask, end_mask)[1]["codes"] == pytest.approx(np.log(2), abs=1e-6)
+
+
+def test_batches_mirror_corrupt_and_mask(tiny_dataset, minilm):
+    split = load_split(tiny_dataset, "train")
+    conds = Conditions([split], CachedEncoder(minilm), log=lambda _: None)
+    model = Generator(TINY)
+    rng = np.random.default_rng(0)
+    cfg = TrainConfig(batch_size=8, corrupt_max=0.5)
+    (text, kw, present, steps_in), targets, step_mask, end_mask = make_batch(split, conds, rng, cfg, model)
+    assert targets.shape[:2] == step_mask.shape and steps_in.shape[1] + 1 == targets.shape[1]
+    # corruption touches inputs only: targets stay the clip's own (valid) codes
+    assert (targets[..., :-1].sum(-1)[step_mask.bool()] == CB.num_categories).all()
+    assert (steps_in[..., :-1] != targets[:, :-1, :-1]).any()
+    assert (end_mask.sum(1) <= 1).all() and end_mask.sum() > 0
+    assert 0 < present.float().mean() < 1
+
+
+def test_training_reduces_loss_and_checkpoints_round_trip(tiny_dataset, minilm, tmp_path):
+    cfg = TrainConfig(steps=40, batch_size=8, val_every=20, log_every=20, warmup_steps=5, lr=2e-3,
+                      threads=1)
+    summary = train_generator(tiny_dataset, tmp_path / "gen", cfg, TINY, progress=False,
+                              echo=lambda _: None, encoder=CachedEncoder(minilm))
+    log = (tmp_path / "gen" / "train.log").read_text().splitlines()
+    val = [float(line.split(" loss ")[1].split()[0]) for line in log if " val step " in line]
+    assert len(val) == 2 and val[1] < val[0]
+    assert summary["best"]["cell_accuracy"] > 0.3
+    model = load_generator(tmp_path / "gen" / "best")
+    cond = conditions(1)
+    save_checkpoint(tmp_path / "copy", model, {"config": model.config_dict()})
+    again = load_generator(tmp_path / "copy")
+    assert np.array_equal(model.generate(*cond, num_steps=5)[0], again.generate(*cond, num_steps=5)[0])
