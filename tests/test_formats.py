@@ -208,3 +208,15 @@ def test_forward_kinematics_agrees_with_bvhio(bandai_samples):
         root.loadPose(frame)
         theirs = np.array([[j.PositionWorld.x, j.PositionWorld.y, j.PositionWorld.z] for j, _, _ in layout])
         assert np.abs(ours[frame, order] - theirs).max() < 1e-3  # centimeters
+
+
+def test_saved_files_get_the_usual_permissions(tmp_path, humanml3d_dir):
+    import os
+    import stat
+
+    motion = load_motion(humanml3d_dir / "new_joints" / "012314.npy")
+    save_motion(motion, tmp_path / "clip.bvh")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(os.stat(tmp_path / "clip.bvh").st_mode) == 0o666 & ~mask
+    assert [p.name for p in tmp_path.iterdir()] == ["clip.bvh"]  # no temporary file left behind

@@ -1,0 +1,52 @@
+"""Package trained checkpoints as the embedded default: model-only, float16 safetensors + JSON.
+
+    como package-default --decoder artifacts/decoder/best --generator artifacts/generator/best
+
+Float16 halves the files (the default must stay small in the repository); models load back
+into float32. ``check_half_precision`` measures what the rounding costs and refuses a package
+that changes the decoded motion by more than a millimetre.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ..models.decoder import load_decoder
+from ..models.generator import load_generator
+from .checkpoint import read_checkpoint, save_checkpoint
+
+MAX_HALF_ERROR_M = 1e-3
+
+
+def _save_half(model: torch.nn.Module, meta: dict, path: Path) -> None:
+    half = copy.deepcopy(model)
+    for p in half.parameters():  # buffers (normalization statistics, code offsets) stay as they are
+        p.data = p.data.half()
+    keep = {k: meta[k] for k in ("kind", "config", "train", "step", "best", "metrics", "data") if k in meta}
+    save_checkpoint(path, half, {**keep, "dtype": "float16"})
+
+
+def check_half_precision(decoder_path: Path, packaged_path: Path, grid: np.ndarray) -> float:
+    """Max joint difference (m) between the full and the float16 decoder on one grid."""
+    full, half = load_decoder(decoder_path), load_decoder(packaged_path)
+    return float(np.abs(full.decode_levels(grid) - half.decode_levels(grid)).max())
+
+
+def package_default(decoder: str | Path, generator: str | Path, out_dir: str | Path,
+                    sample_grid: np.ndarray) -> dict:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    dec_meta, _ = read_checkpoint(decoder)
+    gen_meta, _ = read_checkpoint(generator)
+    _save_half(load_decoder(decoder), dec_meta, out / "decoder")
+    _save_half(load_generator(generator), gen_meta, out / "generator")
+    error = check_half_precision(Path(decoder), out / "decoder", sample_grid)
+    if error > MAX_HALF_ERROR_M:
+        raise ValueError(f"float16 changes the decoded joints by {error * 1000:.2f} mm (limit "
+                         f"{MAX_HALF_ERROR_M * 1000:.0f} mm): package in float32 instead")
+    sizes = {p.name: p.stat().st_size for p in sorted(out.glob("*.safetensors"))}
+    return {"half_precision_error_mm": error * 1000, "sizes": sizes}
