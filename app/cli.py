@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from como_core.errors import MotionFormatError
+from como_core.errors import CheckpointError, MotionFormatError
 
 
 def _load(args):
@@ -17,7 +17,7 @@ def _load(args):
     if getattr(args, "joint_map", None):
         try:
             joint_map = json.loads(Path(args.joint_map).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
+        except (OSError, json.JSONDecodeError, RecursionError) as exc:  # RecursionError: absurdly nested JSON
             raise MotionFormatError(args.joint_map, f"cannot read the joint map ({exc})") from None
         if not isinstance(joint_map, dict) or not all(isinstance(v, str) for v in joint_map.values()):
             raise MotionFormatError(args.joint_map, 'a joint map is a JSON object {"L_knee": "LeftLeg", ...}')
@@ -140,6 +140,31 @@ def cmd_train_decoder(args) -> int:
     return 0
 
 
+def cmd_generate(args) -> int:
+    from como_core.formats import save_motion
+    from como_core.generation import generate_motions, load_models, parse_keywords
+
+    try:
+        keywords = parse_keywords(args.keyword)
+    except ValueError as exc:
+        raise MotionFormatError("--keyword", str(exc)) from None
+    out = Path(args.output)
+    if out.suffix.lower() not in (".bvh", ".npz"):
+        raise MotionFormatError(out, "write .bvh or .npz")
+    models = load_models(args.models)
+    sampling = args.num_samples > 1 or args.seed is not None
+    temperature = args.temperature if args.temperature is not None else (1.0 if sampling else 0.0)
+    motions = generate_motions(models, args.text, keywords=keywords, seconds=args.seconds,
+                               num_samples=args.num_samples, temperature=temperature,
+                               top_k=args.top_k, seed=args.seed)
+    for k, motion in enumerate(motions):
+        path = out if len(motions) == 1 else out.with_name(f"{out.stem}_{k}{out.suffix}")
+        save_motion(motion, path)
+        print(f"wrote {path} ({motion.num_frames} frames, {motion.duration:.1f} s, "
+              f"{len(motion.levels)} code steps)")
+    return 0
+
+
 def _input_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", help="motion file: .bvh, .npz, HumanML3D .npy, DeepMimic .txt")
     p.add_argument("--joint-map", metavar="JSON",
@@ -173,6 +198,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("codebook", help="print the 70 categories and 392 codes")
     p.add_argument("--json", action="store_true", help="machine-readable list of categories")
     p.set_defaults(func=cmd_codebook)
+
+    p = sub.add_parser("generate", help="write a motion from text with the embedded default models")
+    p.add_argument("text", help='what the person does, e.g. "a person waves with the left hand"')
+    p.add_argument("-o", "--output", required=True, help="output .bvh or .npz (the NPZ also holds levels)")
+    p.add_argument("--keyword", action="append", default=[], metavar="PART=PHRASE",
+                   help="per-part keyword, repeatable; PART: head, torso, left/right arm|hand|leg|foot, mood")
+    p.add_argument("--seconds", type=float, help="length (default: the generator decides, up to 10 s)")
+    p.add_argument("--seed", type=int, help="sample with this seed (repeatable results)")
+    p.add_argument("--num-samples", type=int, default=1, help="write N samples as OUT_0, OUT_1, ...")
+    p.add_argument("--temperature", type=float,
+                   help="0 takes the most likely code per category; default 0, or 1 when sampling")
+    p.add_argument("--top-k", type=int, default=0, help="sample among the k likeliest codes of a category")
+    p.add_argument("--models", default=None, help="folder with decoder/generator checkpoints (default: assets/models)")
+    p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("data", help="build the training dataset cache")
     data_sub = p.add_subparsers(dest="data_command", required=True, metavar="ACTION")
@@ -221,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except MotionFormatError as exc:
+    except (MotionFormatError, CheckpointError) as exc:
         print(f"como: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # `como codebook | head`

@@ -16,3 +16,7 @@ class MotionFormatError(ValueError):
         self.line = line
         where = f"{self.source}, line {line}" if line is not None else self.source
         super().__init__(f"{where}: {problem}")
+
+
+class CheckpointError(ValueError):
+    """A checkpoint is missing, unreadable, or does not match what loads it."""

@@ -29,9 +29,9 @@ class MotionModels:
     text_encoder: CachedEncoder
 
 
-def load_models(model_dir: str | Path = DEFAULT_MODEL_DIR, text_encoder: CachedEncoder | None = None) -> MotionModels:
+def load_models(model_dir: str | Path | None = None, text_encoder: CachedEncoder | None = None) -> MotionModels:
     """The decoder and generator checkpoints ``<dir>/decoder`` and ``<dir>/generator``."""
-    model_dir = Path(model_dir)
+    model_dir = Path(model_dir or DEFAULT_MODEL_DIR)
     return MotionModels(load_decoder(model_dir / "decoder"), load_generator(model_dir / "generator"),
                         text_encoder or make_text_encoder())
 

@@ -16,13 +16,10 @@ from typing import Callable
 import torch
 
 from ..atomic import atomic_path, write_text_atomic
+from ..errors import CheckpointError  # noqa: F401  (raised here, re-exported)
 
 FORMAT = "como-checkpoint"
 VERSION = 1
-
-
-class CheckpointError(ValueError):
-    """A checkpoint is missing, unreadable, or does not match what loads it."""
 
 
 def checkpoint_stem(path: str | Path) -> Path:

@@ -1,0 +1,63 @@
+"""Model speed at batch 1 on the CPU: decode, generate (+ decode), load times, parameter counts.
+
+    .venv/bin/python benchmarks/bench_models.py [--models assets/models] [--threads N]
+
+196 frames = 49 code steps. Generation writes exactly 49 steps (End ignored) so that runs compare.
+Also times decoding only an edited window (with context) against decoding the whole grid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks.common import best_of  # noqa: E402
+from como_core.codebook import PAPER_CODEBOOK  # noqa: E402
+from como_core.generation import DEFAULT_MODEL_DIR, generate_grids, load_models  # noqa: E402
+from como_core.models.decoder import load_decoder  # noqa: E402
+from como_core.models.generator import load_generator  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--models", default=str(DEFAULT_MODEL_DIR))
+    parser.add_argument("--threads", type=int, default=1)
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    print(f"torch {torch.__version__}, {args.threads} thread(s), models {args.models}")
+    d = Path(args.models)
+    t = best_of(lambda: load_decoder(d / "decoder"), repeats=3)
+    print(f"load decoder: {t * 1e3:.0f} ms")
+    t = best_of(lambda: load_generator(d / "generator"), repeats=3)
+    print(f"load generator: {t * 1e3:.0f} ms")
+    tic = time.perf_counter()
+    models = load_models(d)
+    models.text_encoder.encoder.encode(["warm up"])
+    print(f"load text encoder (first use): {time.perf_counter() - tic:.1f} s")
+    print(f"parameters: decoder {models.decoder.num_parameters():,}, "
+          f"generator {models.generator.num_parameters():,}")
+
+    rng = np.random.default_rng(0)
+    grid = rng.integers(0, PAPER_CODEBOOK.sizes, size=(49, PAPER_CODEBOOK.num_categories))
+    t = best_of(lambda: models.decoder.decode_levels(grid), repeats=20)
+    print(f"decode 49 steps -> 196 frames (incl. features -> joints): {t * 1e3:.1f} ms (target <= 20 ms)")
+    text = "a person waves with the left hand"
+    generate_grids(models, text)  # embeds the text once (cached afterwards)
+    t = best_of(lambda: models.decoder.decode_levels(generate_grids(models, text, seconds=49 / 5)[0]),
+                repeats=5)
+    print(f"generate 49 steps + decode 196 frames: {t * 1e3:.1f} ms (target <= 150 ms)")
+    window = grid[20:28]
+    context = 4
+    t_win = best_of(lambda: models.decoder.decode_levels(grid[20 - context:28 + context]), repeats=20)
+    print(f"decode an 8-step edited window with {context} steps of context each side: "
+          f"{t_win * 1e3:.1f} ms ({len(window)} steps of 49)")
+
+
+if __name__ == "__main__":
+    main()
