@@ -1,0 +1,1 @@
+"""Editing code grids: operations, plans, the offline interpreter and the LLM protocol."""
