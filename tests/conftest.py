@@ -79,3 +79,14 @@ def minilm():
     from como_core.models.text_encoder import MiniLMEncoder
 
     return MiniLMEncoder()
+
+
+@pytest.fixture
+def one_thread():
+    """Tiny models run fastest on one thread (and leave the other core to other work)."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

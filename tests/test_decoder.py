@@ -19,13 +19,7 @@ from como_core.training.train_decoder import TrainConfig, evaluate, make_batch, 
 TINY = DecoderConfig(code_dim=24, width=24, depth=1)
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """Tiny models run fastest on one thread (and do not fight other processes for the cores)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 @pytest.fixture(scope="module")

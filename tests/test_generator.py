@@ -16,12 +16,7 @@ from como_core.training.train_generator import Conditions, TrainConfig, make_bat
 TINY = GeneratorConfig(width=32, layers=2, heads=2, max_steps=20, dropout=0.0)
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def conditions(batch, seed=0):
