@@ -1,0 +1,316 @@
+"""The offline interpreter's vocabulary, as tables: words → body parts, directions, speeds, actions,
+moods and time windows (timing.py). The interpreter reads these rows; it has no branch per word.
+
+Patterns are regular expressions over the normalized instruction (lower case, hyphens and
+punctuation turned into spaces), matched on word boundaries. Where a row names codes, it names them
+by the codebook's own words ("above", "bent to almost 90 degrees") and categories by their type and
+readable name, so a typo is caught by the tests against the codebook rather than producing a silent
+wrong edit. Signs are never written here: whether a word raises or lowers a level comes from where
+that word sits in its threshold type's word order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# -- body parts ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Part:
+    name: str                  # readable name ("hand")
+    singular: str              # pattern for one ("hand|wrist")
+    plural: str | None         # pattern for both ("hands|wrists"); None for midline parts
+    joints: tuple[str, ...]    # the joints the part moves; "{s}" is the side prefix, L or R
+    body_parts: tuple[str, ...] = ()  # codebook body parts ("{side} arm"), for holding a part
+
+
+PARTS: tuple[Part, ...] = (
+    Part("hand", r"hand|wrist", r"hands|wrists", ("{s}_wrist",), ("{side} hand",)),
+    Part("arm", r"arm", r"arms", ("{s}_elbow", "{s}_wrist"), ("{side} arm", "{side} hand")),
+    Part("elbow", r"elbow", r"elbows", ("{s}_elbow",), ("{side} arm",)),
+    Part("shoulder", r"shoulder", r"shoulders", ("{s}_shoulder",), ("{side} arm",)),
+    Part("knee", r"knee", r"knees", ("{s}_knee",), ("{side} leg",)),
+    Part("leg", r"leg", r"legs", ("{s}_knee", "{s}_ankle", "{s}_foot"),
+         ("{side} leg", "{side} foot")),
+    Part("foot", r"foot|ankle", r"feet|ankles", ("{s}_foot", "{s}_ankle"), ("{side} foot",)),
+    Part("hip", r"hip", r"hips", ("{s}_hip",), ("{side} leg",)),
+    Part("head", r"head|neck", None, ("neck",), ("head",)),
+    Part("torso", r"torso|upper body|body|chest|trunk", None, ("neck",), ("torso",)),
+)
+
+SIDES = {"left": ("L",), "right": ("R",), "both": ("L", "R")}
+SIDE_NAMES = {"L": "left", "R": "right"}
+
+# A part mention preceded by one of these is a reference point ("closer to the right shoulder",
+# "above the head"), not a part that moves.
+REFERENCE_WORDS = r"to|from|towards?|above|over|below|under|beneath|behind|of|than"
+
+# -- directions ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Direction:
+    name: str                              # readable ("raise")
+    pattern: str
+    kind: str                              # "verb"/"state" (absolute) or "comparative" (shift)
+    moves: tuple[tuple[str, str], ...]     # (threshold type, the word the codes move towards)
+    default_part: str | None = None        # a part the direction implies ("lean" → torso)
+
+
+_BEND = (("angle", "bent to almost 10 degrees"),)
+_STRAIGHTEN = (("angle", "straight"),)
+_RAISE = (("relpos_y", "above"), ("ground", "ground-ignored"))
+_LOWER = (("relpos_y", "below"), ("ground", "on the ground"))
+_SPREAD = (("distance", "very wide"),)
+_GATHER = (("distance", "very close"),)
+_FORWARD = (("relpos_z", "in front of"),)
+_BACKWARD = (("relpos_z", "behind"),)
+
+# In match order: longer phrases first, so that "lean back" is not read as "lean" + "back".
+DIRECTIONS: tuple[Direction, ...] = (
+    Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
+    Direction("lean forward", r"lean(?:s|ed|ing)?(?: forwards?| over)?|bow(?:s|ed|ing)?"
+              r"|bend(?:s|ing)? (?:down|over|forwards?)", "verb", _FORWARD, "torso"),
+    Direction("bend", r"deeper|more bent", "comparative", _BEND),
+    Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?|fold(?:s|ed|ing)?", "verb", _BEND),
+    Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
+    Direction("straighten", r"straighten(?:s|ed|ing)?|straight|extend(?:s|ed|ing)?|unbend",
+              "verb", _STRAIGHTEN),
+    Direction("raise", r"higher", "comparative", _RAISE),
+    Direction("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?|upwards?|up|high|above|overhead",
+              "verb", _RAISE),
+    # "lower the hand" is a verb; "keep the hand lower" a comparative
+    Direction("lower", r"(?<=\w )lower", "comparative", _LOWER),
+    Direction("lower", r"lower(?:s|ed|ing)?|drop(?:s|ped|ping)?|downwards?|down|below", "verb",
+              _LOWER),
+    Direction("spread", r"wider|further apart|farther apart", "comparative", _SPREAD),
+    Direction("spread", r"spread(?:s|ing)?|apart|wide|open", "verb", _SPREAD),
+    Direction("bring together", r"closer|narrower", "comparative", _GATHER),
+    Direction("bring together", r"together|close|narrow|join", "verb", _GATHER),
+    Direction("move forward", r"forwards?|in front|ahead", "verb", _FORWARD),
+    Direction("move back", r"backwards?|behind|back", "verb", _BACKWARD),
+    Direction("move left", r"to the left|leftwards?", "verb", (("relpos_x", "at the left of"),)),
+    Direction("move right", r"to the right|rightwards?", "verb",
+              (("relpos_x", "at the right of"),)),
+)
+
+# Words that make any direction comparative; -1 turns it around ("less bent" = straighter).
+COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "less": -1}
+
+# "swing the arms more" (a part or an action with more/less and no direction): how much wider
+# its angles and distances swing about their median.
+AMPLIFY = 1.5
+AMPLIFIED_TYPES = ("angle", "distance")
+
+# "keep the knees bent": the state holds over the window (absolute, default throughout).
+KEEP = r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain(?:s|ing)?"
+
+STRENGTHS = (
+    ("weak", r"slightly|a (?:little )?bit|a little|somewhat|a touch|a tad|mildly"),
+    ("strong", r"deeply|fully|very|much|a lot|far|really|way|completely|all the way|extremely"
+               r"|as (?:much|far|high) as possible"),
+)
+
+# Comparative shifts, in levels, per threshold type and strength (default: the other types).
+SHIFT_AMOUNTS = {
+    "angle": {"weak": 1, "normal": 3, "strong": 5},      # 10-degree bins
+    "distance": {"weak": 1, "normal": 2, "strong": 3},   # 10-centimetre bins
+    None: {"weak": 1, "normal": 1, "strong": 2},         # three-level positions, ground contact
+}
+
+# Absolute targets on the ordered scales, per (type, direction word) and strength: "keep the knees
+# deeply bent" means at least as bent as "bent to almost 90 degrees". Other types: the word itself.
+TARGETS = {
+    ("angle", "bent to almost 10 degrees"): {"weak": "bent to almost 150 degrees",
+                                             "normal": "bent to almost 120 degrees",
+                                             "strong": "bent to almost 90 degrees"},
+    ("angle", "straight"): {"weak": "bent to almost 170 degrees", "normal": "straight",
+                            "strong": "straight"},
+    ("distance", "very wide"): {"weak": "almost spread", "normal": "spread", "strong": "wide"},
+    ("distance", "very close"): {"weak": "close", "normal": "slightly close",
+                                 "strong": "very close"},
+}
+
+# Absolute positions say where a moving joint ends up relative to the body: "raise the hand" puts
+# the wrist above the neck, the shoulders and the hips, but "raise the knee" puts the knee above the
+# other knee only (not above the neck). Moving-joint kind → kinds of the joints it is compared to.
+ANCHORS = {
+    "above": {"wrist": ("neck", "shoulder", "hip", "wrist"), "elbow": ("elbow",),
+              "knee": ("knee",)},
+    "below": {"wrist": ("neck", "shoulder")},
+    "in front of": {"wrist": ("torso",), "foot": ("torso",), "neck": ("pelvis",)},
+    "behind": {"wrist": ("torso",), "foot": ("torso",), "neck": ("pelvis",)},
+    "at the left of": {"wrist": ("shoulder",), "foot": ("hip",), "neck": ("pelvis",)},
+    "at the right of": {"wrist": ("shoulder",), "foot": ("hip",), "neck": ("pelvis",)},
+}
+
+# -- speed --------------------------------------------------------------------------------------
+
+# (pattern, time-stretch factor): 2 plays the window at half speed. Generic "N times faster" is
+# read by the interpreter from NUMBER_TIMES.
+SPEEDS = (
+    (r"twice as fast|double (?:the )?speed|two times (?:as )?fast(?:er)?", 0.5),
+    (r"twice as slow(?:ly)?|half (?:the )?speed|half as fast|two times slower", 2.0),
+    (r"slow(?:er|ly)?(?: down)?|more slowly|leisurely|unhurried", 1.5),
+    (r"fast(?:er)?|quick(?:er|ly)?|more quickly|speed(?:s)? up|rapid(?:ly)?|hurr(?:y|ied|iedly)",
+     1 / 1.5),
+)
+NUMBER_TIMES = r"(\d+(?:\.\d+)?) times (?:as )?(faster|quicker|slower|fast|quick|slow)"
+SPEED_STRENGTH = {"weak": 0.5, "normal": 1.0, "strong": 2.0}   # exponent on the factor
+
+# -- actions ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Action:
+    name: str
+    pattern: str
+    body_parts: tuple[str, ...]   # codebook parts it moves, "{side}" filled in ("right arm")
+    sided: bool                   # one side at a time (a wave) or both (a clap)
+    codes: dict | None = None     # (type, category name) → code words: its pose, for adding it
+    mode: str = "cycle"           # "cycle": repeat the words; "once": spread them over the window
+
+
+# Sided actions are written for the right side; the left side is their mirror image through the
+# codebook's mirror map.
+ACTIONS: tuple[Action, ...] = (
+    Action("wave", r"wav(?:e|es|ed|ing)", ("{side} arm", "{side} hand"), True, {
+        ("relpos_y", "R-wrist vs neck"): ["above"],
+        ("relpos_y", "R-hand vs R-shoulder"): ["above"],
+        ("relpos_y", "R-hand vs R-hip"): ["above"],
+        ("angle", "R-elbow"): ["bent to almost 100 degrees", "bent to almost 100 degrees",
+                               "bent to almost 140 degrees", "bent to almost 140 degrees"],
+        ("relpos_x", "R-hand vs R-shoulder"): ["ignored", "ignored", "at the right of",
+                                               "at the right of"],
+    }),
+    Action("clap", r"clap(?:s|ped|ping)?", ("left hand", "right hand"), False, {
+        ("distance", "L-hand vs R-hand"): ["very close", "very close", "shoulder width apart",
+                                           "shoulder width apart"],
+        ("relpos_z", "L-hand vs torso"): ["in front of"],
+        ("relpos_z", "R-hand vs torso"): ["in front of"],
+        ("relpos_y", "L-hand vs L-hip"): ["above"],
+        ("relpos_y", "R-hand vs R-hip"): ["above"],
+        ("relpos_y", "L-wrist vs neck"): ["below"],
+        ("relpos_y", "R-wrist vs neck"): ["below"],
+    }),
+    Action("squat", r"squat(?:s|ted|ting)?|crouch(?:es|ed|ing)?|sit(?:s|ting)? down",
+           ("left leg", "right leg"), False, {
+        ("angle", "L-knee"): ["bent to almost 130 degrees", "bent to almost 90 degrees",
+                              "bent to almost 90 degrees", "bent to almost 130 degrees"],
+        ("angle", "R-knee"): ["bent to almost 130 degrees", "bent to almost 90 degrees",
+                              "bent to almost 90 degrees", "bent to almost 130 degrees"],
+        ("orientation", "L-hip vs L-knee"): ["ignored", "horizontal", "horizontal", "ignored"],
+        ("orientation", "R-hip vs R-knee"): ["ignored", "horizontal", "horizontal", "ignored"],
+        ("ground", "L-foot"): ["on the ground"],
+        ("ground", "R-foot"): ["on the ground"],
+    }, mode="once"),
+    Action("jump", r"jump(?:s|ed|ing)?|hop(?:s|ped|ping)?|leap(?:s|ed|ing)?",
+           ("left leg", "right leg", "left foot", "right foot"), False, {
+        ("angle", "L-knee"): ["bent to almost 110 degrees", "straight", "straight",
+                              "bent to almost 110 degrees"],
+        ("angle", "R-knee"): ["bent to almost 110 degrees", "straight", "straight",
+                              "bent to almost 110 degrees"],
+        ("ground", "L-foot"): ["on the ground", "ground-ignored", "ground-ignored",
+                               "on the ground"],
+        ("ground", "R-foot"): ["on the ground", "ground-ignored", "ground-ignored",
+                               "on the ground"],
+    }, mode="once"),
+    Action("kick", r"kick(?:s|ed|ing)?", ("{side} leg", "{side} foot"), True, {
+        ("angle", "R-knee"): ["bent to almost 90 degrees", "straight", "straight",
+                              "bent to almost 130 degrees"],
+        ("ground", "R-foot"): ["ground-ignored"],
+        ("relpos_z", "R-foot vs torso"): ["ignored", "in front of", "in front of", "ignored"],
+        ("relpos_y", "R-foot vs R-hip"): ["below", "ignored", "ignored", "below"],
+    }, mode="once"),
+    # known actions without a pose of their own: they can be stopped, or located for a speed edit
+    Action("walk", r"walk(?:s|ed|ing)?|step(?:s|ped|ping)?|strid(?:e|es|ing)|march(?:es|ing)?",
+           ("left leg", "right leg", "left foot", "right foot"), False),
+    Action("run", r"run(?:s|ning)?|jog(?:s|ging)?|sprint(?:s|ing)?",
+           ("left leg", "right leg", "left foot", "right foot"), False),
+    Action("punch", r"punch(?:es|ed|ing)?|box(?:es|ing)?", ("{side} arm", "{side} hand"), True),
+    Action("swing arms", r"swing(?:s|ing)?", ("left arm", "right arm", "left hand", "right hand"),
+           False),
+    Action("dance", r"danc(?:e|es|ed|ing)",
+           ("left arm", "right arm", "left leg", "right leg", "left foot", "right foot"), False),
+)
+
+# Verbs that start a new clause after "and" ("raise the left hand and bend the right knee"; but
+# "raise the left and right hands" is one clause).
+CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|straighten(?:s)?"
+                r"|extend(?:s)?|spread(?:s)?|open(?:s)?|bring(?:s)?|move(?:s)?|put(?:s)?|keep(?:s)?"
+                r"|hold(?:s)?|stop(?:s)?|don t|do not|wave(?:s)?|clap(?:s)?|squat(?:s)?"
+                r"|crouch(?:es)?|jump(?:s)?|hop(?:s)?|kick(?:s)?|walk(?:s)?|run(?:s)?|lean(?:s)?"
+                r"|bow(?:s)?|make(?:s)?|slow|speed|turn(?:s)?|mirror|swap|pause|freeze|cut|skip")
+
+# "stop waving halfway", "don't wave at the start", "no more walking"
+REMOVE = (r"stop(?:s|ped|ping)?|no longer|quit|ceas(?:e|es|ing)|don t|dont|do not|does not"
+          r"|doesn t|without|no more|remove|cut")
+
+# Whole-step edits: mirror a window, pause (insert held steps), cut a window out.
+MIRROR = (r"mirror(?:s|ed|ing)?|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides"
+          r"|(?:with|on|use) the (?:other|opposite) side")
+PAUSE = r"paus(?:e|es|ing)|freez(?:e|es|ing)|hold still|stand still|wait(?:s|ing)?"
+PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
+CUT = r"cut(?: out)?|skip|delete|trim"
+
+# -- style and mood -----------------------------------------------------------------------------
+
+ARMS, LEGS, KNEES, HANDS = ("arm",), ("leg",), ("knee",), ("hand",)   # PARTS names, both sides
+
+
+@dataclass(frozen=True)
+class Mood:
+    name: str
+    pattern: str
+    effects: tuple[tuple, ...]
+    # ("scale", parts, types, factor): swing the parts' codes more (> 1) or less about their median
+    # ("shift", parts, types, word, levels): move the parts towards a code word (sign: its type)
+    # ("stretch", factor): play the window slower (> 1) or faster
+
+
+MOODS: tuple[Mood, ...] = (
+    Mood("energetic", r"energetic(?:ally)?|vigorous(?:ly)?|lively|excited(?:ly)?"
+         r"|enthusiastic(?:ally)?|dynamic(?:ally)?|bouncy|powerful(?:ly)?|happ(?:y|ily)"
+         r"|cheerful(?:ly)?|joyful(?:ly)?", (
+             ("scale", ARMS + LEGS, ("angle", "distance"), 1.5),
+             ("stretch", 0.85))),
+    Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
+         r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued", (
+             ("scale", ARMS + LEGS, ("angle", "distance"), 0.6),
+             ("shift", ARMS + LEGS, ("angle",), "straight", 2),
+             ("shift", HANDS, ("relpos_y",), "below", 1),
+             ("stretch", 1.3))),
+    Mood("calm", r"calm(?:ly)?|relaxed(?:ly)?|gentle|gently|smooth(?:ly)?|peaceful(?:ly)?"
+         r"|casual(?:ly)?", (
+             ("scale", ARMS + LEGS, ("angle", "distance"), 0.7),
+             ("stretch", 1.15))),
+    Mood("angry", r"angr(?:y|ily)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?", (
+        ("scale", ARMS + LEGS, ("angle", "distance"), 1.5),
+        ("stretch", 0.8))),
+    Mood("cautious", r"sneak(?:y|ily|ing)|stealth(?:y|ily)|cautious(?:ly)?|careful(?:ly)?", (
+        ("shift", KNEES, ("angle",), "bent to almost 10 degrees", 2),
+        ("stretch", 1.4))),
+)
+
+# -- what the codes cannot carry ----------------------------------------------------------------
+
+UNSUPPORTED = (
+    (r"turn(?:s|ed|ing)?|rotat\w*|spin(?:s|ning)?|twist\w*|circle|zig ?zag",
+     "the pose codes say nothing about which way the body faces or travels"),
+    (r"fingers?|thumbs?|fists?|grip\w*|grab\w*|point(?:s|ing)? (?:at|to)",
+     "there are no codes for fingers or grip"),
+    (r"look(?:s|ed|ing)?|nod\w*|smil\w*|gaze|eyes?|face|tilt\w*",
+     "there are no codes for the head or face (the neck is only a reference point)"),
+    (r"distance|longer strides?|shorter strides?|across the room",
+     "travelled distance and stride length are not codes (the decoder infers them)"),
+)
+
+# Words that carry no edit of their own.
+STOPWORDS = frozenset("""
+a an the his her their its my your this that these those it he she they them person man woman
+character figure guy please should would could can will now just also and or then so while as
+is are be being do does make makes made let have has at on in of to with by for up hers own
+one some bit more less little move moves moving put puts bring brings get gets try motion
+movement clip animation pose position way
+""".split())
