@@ -488,6 +488,56 @@ NUM_CATEGORIES = PAPER_CODEBOOK.num_categories   # 70
 NUM_CODES = PAPER_CODEBOOK.num_codes             # 392
 
 
+# ----------------------------------------------------------------------------------------------
+# Beyond the paper: trajectory categories (issue 3)
+#
+# The paper's codes describe the pose only; these four say how the whole body travels. Each is
+# a *temporal* measure of the root (pelvis) over its code step's window (posecodes.MEASURES marks
+# them temporal): velocities in m/s in the heading frame of the step's sampled frame, and the yaw
+# rate of the facing direction in degrees/s, positive to the left (+X is the body's left).
+#
+# Cuts, from the 48,836 code steps of the training split (Bandai + DeepMimic, 0.2 s windows):
+# - forward: "walk" clips have a median of 1.18 m/s (80 % of their steps land in 0.9..1.8),
+#   "run" 2.69 m/s (66 % above 2.4, the rest mostly accelerating), "walk-back" −0.65 (95 %
+#   below −0.3); standing clips (waves, raises) stay within ±0.03, so ±0.3 is "still".
+# - lateral: walking sways the pelvis sideways by up to ±0.23 m/s (p90); the side-stepping
+#   "walk-left/right" clips move at a median 0.4 m/s, so ±0.3 keeps 96 % of walking steps at
+#   "no sideways motion" and puts 71-74 % of side-steps on their side.
+# - turn: walking straight oscillates the facing by about 11 degrees/s (median, p90 32); ±35
+#   keeps 92 % of straight walking steps "straight" while turning walks turn at 35-150 for about
+#   a quarter of their steps (their turning part); spins turn at a median 203, hence 150 for
+#   "fast".
+# - vertical: walking bobs the pelvis at up to ±0.45 m/s (p99); jumps and flips reach 1.5-1.8,
+#   getting up 0.8: ±0.5 keeps walking "level" on 99.5 % of its steps.
+
+_T_FWD, _T_LAT, _T_TURN, _T_VERT = "root_forward", "root_lateral", "root_turn", "root_vertical"
+
+TRAJECTORY_TYPES: dict[str, ThresholdType] = {t.name: t for t in (
+    ThresholdType(_T_FWD, "velocity", 1, (-0.3, 0.3, 0.9, 1.8, 2.4),
+                  ("moves backward", "stands still", "moves forward slowly",
+                   "moves forward at walking speed", "moves forward fast",
+                   "moves forward at running speed"), "m/s", "{name} forward speed",
+                  template="{word}", ignored=(1,), axis=2),
+    ThresholdType(_T_LAT, "velocity", 1, (-0.3, 0.3),
+                  ("moves to the right", "no sideways motion", "moves to the left"), "m/s",
+                  "{name} sideways speed", template="{word}", ignored=(1,), axis=0,
+                  mirror_sign=-1),
+    ThresholdType(_T_TURN, "yaw_rate", 1, (-150.0, -35.0, 35.0, 150.0),
+                  ("turns right fast", "turns right", "goes straight", "turns left",
+                   "turns left fast"), "degrees/s", "{name} turn rate", template="{word}",
+                  ignored=(2,), mirror_sign=-1),
+    ThresholdType(_T_VERT, "velocity", 1, (-0.5, 0.5), ("goes down", "stays level", "goes up"),
+                  "m/s", "{name} vertical speed", template="{word}", ignored=(1,), axis=1),
+)}
+
+TRAJECTORY_CATEGORIES: tuple[CategoryRow, ...] = tuple(
+    row for type_name in TRAJECTORY_TYPES
+    for row in _rows(type_name, ("root", ("pelvis",), (_T,))))
+
+# the paper's 70 categories unchanged (ids 0..69, codes 0..391), then the 4 trajectory ones
+TRAJECTORY_CODEBOOK = PAPER_CODEBOOK.extended(TRAJECTORY_CATEGORIES, TRAJECTORY_TYPES)
+
+
 def levels_to_khot(levels, codebook: Codebook = PAPER_CODEBOOK, dtype=np.float32) -> np.ndarray:
     return codebook.levels_to_khot(levels, dtype)
 

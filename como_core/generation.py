@@ -50,9 +50,14 @@ def parse_keywords(pairs: list[str]) -> dict[str, str]:
 
 
 def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | None = None,
-                   seconds: float | None = None, num_samples: int = 1, temperature: float = 0.0,
-                   top_k: int = 0, seed: int | None = None) -> list[np.ndarray]:
-    """(L, 70) level grids for one text; keywords not given are masked."""
+                   seconds: float | None = None, num_samples: int = 1, temperature: float = 1.0,
+                   top_k: int = 0, seed: int | None = 0) -> list[np.ndarray]:
+    """(L, 70) level grids for one text; keywords not given are masked.
+
+    Sampling each category's code (temperature 1, a fixed seed) is the default: taking every
+    category's most likely code (temperature 0) is myopic and can settle on the wrong mode
+    ("walk forward" walked backwards in 1 of 3 phrasings; sampling got 39 of 39 checks right).
+    """
     keywords = keywords or {}
     strings = [text] + [keywords[p] for p in KEYWORD_PARTS if keywords.get(p)]
     vectors = torch.from_numpy(models.text_encoder.encode(strings))

@@ -17,10 +17,19 @@ of canonical.heading_angles h directly, without the trigonometric round trip). O
 relative positions depend on it; distances, angles, heights and angles to the vertical do not, so
 the parser projects only those differences instead of rotating every joint. ``frame="world"``
 reads world X/Z instead. Heights are relative to y = 0, the floor of a canonical motion.
+
+Temporal measures (the trajectory categories of codebook.TRAJECTORY_CODEBOOK) read the motion
+over each step's window instead of one frame: frames ``index - offset`` to ``+ step`` (4i..4i+4
+for l = 4, centred on the sampled frame 4i + 2), shifted back to end on the last frame at the clip
+end, so that every window but a one-frame clip's has its full length. They see the points at the
+window's two ends, its duration and the sampled frame's basis (``StepWindow``). A measure
+declares itself temporal in ``MEASURES``; a codebook without temporal categories never builds a
+window, so the paper's parser runs exactly as before.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -87,13 +96,59 @@ def _height(p, t, basis):
     return p[:, 0, 1]
 
 
-MEASURES: dict[str, Callable[[np.ndarray, ThresholdType, np.ndarray], np.ndarray]] = {
-    "angle": _angle,
-    "distance": _distance,
-    "offset": _offset,
-    "orientation": _orientation,
-    "height": _height,
+# ----------------------------------------------------------------------------------------------
+# Temporal measurements: f(start (C, arity, 3, S), end (C, arity, 3, S), type, window) → (C, S)
+
+
+@dataclass(frozen=True)
+class StepWindow:
+    """What a temporal measure sees of each code step's window (S steps)."""
+    start: np.ndarray             # (J + V, 3, S) points at each window's first frame
+    end: np.ndarray               # (J + V, 3, S) points at its last frame
+    seconds: np.ndarray           # (S,) window duration; 0 only for a one-frame clip
+    basis: np.ndarray             # (3, 3, S) the sampled frame's basis (as for static measures)
+    forward_start: np.ndarray     # (3, S) facing direction at the first frame
+    forward_end: np.ndarray       # (3, S) facing direction at the last frame
+
+    def rate(self, change: np.ndarray) -> np.ndarray:
+        """change (C, S) over each window → per second (0 where the window has no length)."""
+        sec = self.seconds
+        return np.where(sec > 0, change / np.where(sec > 0, sec, 1.0), 0.0).astype(change.dtype)
+
+
+def _velocity(start, end, t, window):
+    """Displacement of the joint over the window along the type's axis, m/s."""
+    return window.rate(_dot(end[:, 0] - start[:, 0], window.basis[t.axis]))
+
+
+def _yaw_rate(start, end, t, window):
+    """Turn of the facing direction over the window, degrees/s, positive to the left (about +Y,
+    from +Z towards +X). The same for every category: it is the body's yaw, not a joint's."""
+    f0, f1 = window.forward_start, window.forward_end                      # (3, S)
+    turn = np.degrees(np.arctan2(f0[2] * f1[0] - f0[0] * f1[2], f0[0] * f1[0] + f0[2] * f1[2]))
+    return np.broadcast_to(window.rate(turn), (len(start), len(turn)))
+
+
+@dataclass(frozen=True)
+class Measure:
+    fn: Callable[..., np.ndarray]  # f(points, type, basis); temporal: f(start, end, type, window)
+    temporal: bool = False         # reads each step's window of the sequence, not its one frame
+
+
+MEASURES: dict[str, Measure] = {
+    "angle": Measure(_angle),
+    "distance": Measure(_distance),
+    "offset": Measure(_offset),
+    "orientation": Measure(_orientation),
+    "height": Measure(_height),
+    "velocity": Measure(_velocity, temporal=True),
+    "yaw_rate": Measure(_yaw_rate, temporal=True),
 }
+
+
+def has_temporal(codebook: Codebook) -> bool:
+    """Whether some category of the codebook reads the motion over time."""
+    return any(MEASURES[g.type.measure].temporal for g in codebook.groups)
 
 
 def _basis(points: np.ndarray, codebook: Codebook, frame: str) -> np.ndarray:
@@ -126,29 +181,68 @@ def _points(frames: np.ndarray, codebook: Codebook) -> np.ndarray:
     return points
 
 
-def _measure_points(points: np.ndarray, codebook: Codebook, frame: str) -> np.ndarray:
-    """(J + V, 3, S) points → (K, S) measurements."""
+def window_frames(num_frames: int, index: np.ndarray, step: int = STEP,
+                  offset: int = OFFSET) -> tuple[np.ndarray, np.ndarray]:
+    """First and last frame of each step's window: index - offset .. + step, shifted back at the
+    clip end so that it ends on the last frame (and clamped to the clip when it is shorter)."""
+    end = np.minimum(index - offset + step, num_frames - 1)
+    start = np.maximum(np.minimum(index - offset, end - step), 0)
+    return start, end
+
+
+def _step_window(joints: np.ndarray, index: np.ndarray, step: int, offset: int,
+                 codebook: Codebook, basis: np.ndarray) -> StepWindow:
+    start, end = window_frames(len(joints), index, step, offset)
+    p0, p1 = _points(joints[start], codebook), _points(joints[end], codebook)
+    skeleton = codebook.skeleton
+    return StepWindow(p0, p1, ((end - start) / CANONICAL_FPS).astype(p0.dtype), basis,
+                      facing_directions(joints[start], skeleton).T.astype(p0.dtype),
+                      facing_directions(joints[end], skeleton).T.astype(p0.dtype))
+
+
+def _measure_points(points: np.ndarray, codebook: Codebook, frame: str,
+                    window: Callable[[np.ndarray], StepWindow] | None = None) -> np.ndarray:
+    """(J + V, 3, S) points → (K, S) measurements; ``window(basis)`` builds the StepWindow that
+    temporal measures read (only called when the codebook has some)."""
     basis = _basis(points, codebook, frame)
     out = np.empty((codebook.num_categories, points.shape[-1]), dtype=points.dtype)
+    seen = None
     for g in codebook.groups:
-        out[g.columns] = MEASURES[g.type.measure](points[g.joint_index], g.type, basis)
+        m = MEASURES[g.type.measure]
+        if not m.temporal:
+            out[g.columns] = m.fn(points[g.joint_index], g.type, basis)
+            continue
+        if window is None:
+            cat = codebook.categories[g.columns[0]]
+            raise ValueError(f"category {cat.id} ({cat.meaning}) is measured over time: parse "
+                             f"the whole joint sequence (measure or encode), not sampled frames")
+        if seen is None:
+            seen = window(basis)
+        out[g.columns] = m.fn(seen.start[g.joint_index], seen.end[g.joint_index], g.type, seen)
     return out
 
 
 def measure_frames(frames: np.ndarray, codebook: Codebook = PAPER_CODEBOOK,
                    frame: str = "heading") -> np.ndarray:
-    """(S, J, 3) already-sampled frames → (S, K) float measurements, one column per category."""
+    """(S, J, 3) already-sampled frames → (S, K) float measurements, one column per category.
+    Static categories only: a temporal one needs the sequence around each frame."""
     return _measure_points(_points(np.asarray(frames), codebook), codebook, frame).T
 
 
 def _sampled_points(motion_or_joints, codebook: Codebook, step: int, offset: int):
+    """(J + V, 3, S) points of the sampled frames, their indices, and the StepWindow builder."""
     joints = _joints_of(motion_or_joints, codebook)
     if joints.ndim != 3:
         raise ValueError(f"joints must have shape (T, J, 3), got {joints.shape}")
     index = sample_indices(len(joints), step, offset)
     # a strided slice reads the sampled frames without an intermediate copy
     frames = joints[index[0]::step][:len(index)] if len(joints) >= step else joints[index]
-    return _points(frames, codebook), index
+    points = _points(frames, codebook)
+
+    def window(basis: np.ndarray) -> StepWindow:
+        return _step_window(joints, index, step, offset, codebook, basis)
+
+    return points, index, window
 
 
 def _check_finite(m: np.ndarray, index: np.ndarray, codebook: Codebook) -> None:
@@ -175,11 +269,12 @@ def measure(motion_or_joints, codebook: Codebook = PAPER_CODEBOOK, frame: str = 
             step: int = STEP, offset: int = OFFSET) -> np.ndarray:
     """(L, K) float measurements of the sampled frames (step=1, offset=0 for every frame).
 
-    Units follow each category's type: degrees for angles and orientations, meters otherwise.
+    Units follow each category's type: degrees for angles and orientations, meters otherwise,
+    m/s and degrees/s for the temporal (trajectory) ones.
     A Motion at another frame rate is first resampled to 20 fps.
     """
-    points, index = _sampled_points(motion_or_joints, codebook, step, offset)
-    m = _measure_points(points, codebook, frame)
+    points, index, window = _sampled_points(motion_or_joints, codebook, step, offset)
+    m = _measure_points(points, codebook, frame, window)
     _check_finite(m, index, codebook)
     return np.ascontiguousarray(m.T)
 
@@ -187,8 +282,8 @@ def measure(motion_or_joints, codebook: Codebook = PAPER_CODEBOOK, frame: str = 
 def encode(motion_or_joints, codebook: Codebook = PAPER_CODEBOOK, frame: str = "heading",
            step: int = STEP, offset: int = OFFSET) -> np.ndarray:
     """Motion or (T, J, 3) joints → (L, K) int64 code grid, L = max(1, T // step)."""
-    points, index = _sampled_points(motion_or_joints, codebook, step, offset)
-    m = _measure_points(points, codebook, frame)                         # (K, L)
+    points, index, window = _sampled_points(motion_or_joints, codebook, step, offset)
+    m = _measure_points(points, codebook, frame, window)                 # (K, L)
     _check_finite(m, index, codebook)
     small = np.int8 if codebook.sizes.max() <= 127 else np.int64         # int8 halves the time
     levels = np.empty(m.shape, dtype=small)                              # (K, L)

@@ -71,7 +71,9 @@ def test_scores_on_a_known_answer():
     joints = rng.normal(size=(40, 22, 3))
     counts = B.score_run(source, edited, B.step_map(_plan(), 10), reparsed, source, joints, joints)
     assert counts["edited"] == 4 and counts["realized"] == 3            # adherence 75 %
-    assert counts["untouched"] == 10 * 70 - 4
+    arm = len(PAPER_CODEBOOK.categories_for_part("right arm"))         # category 3: R-elbow
+    assert counts["companions"] == 4 * (arm - 1) and counts["completed"] == 0
+    assert counts["untouched"] == 10 * 70 - 4 - 4 * (arm - 1)          # other body parts
     assert counts["kept_source"] == counts["kept_unedited"] == counts["untouched"] - 1
     assert counts["retimed"] == 0
     assert counts["outside_frames"] == 6 * 4 and counts["outside_m"] == 0.0   # steps 0-5
@@ -129,6 +131,25 @@ def test_report_structure_and_refusals(tiny_dataset, decoder):
     lines = B.report_lines(report)
     assert lines[1].split()[:2] == ["edit", "type"] and len(lines) == 3 + 10 + 2
     assert "| edit type | splice |" in B.markdown(report)
+
+
+def test_completion_on_and_off_score_the_same_cells(tiny_dataset, decoder):
+    split = load_split(tiny_dataset, "train")
+    cases = (B.EditCase("raise the left hand at the end", "add/remove action", "any"),
+             B.EditCase("keep both knees deeply bent", "body part", "any"))
+    report = B.run_benchmark(decoder, split, cases, clips_per_case=1, methods=("crossfade",),
+                             completion=(True, False))
+    on, off = (report["table"]["all"][v] for v in ("crossfade", "crossfade, no completion"))
+    assert on["completion"] is True and off["completion"] is False
+    for key in ("edited", "untouched", "companions"):       # the user's edit decides the cells
+        assert on[key] == off[key]
+    assert on["completed"] > 0 and off["completed"] == 0
+    run = report["per_run"][0]
+    assert "complete_pose" in run["crossfade"]["operations"]
+    assert "complete_pose" not in run["crossfade, no completion"]["operations"]
+    lines = B.report_lines(report)
+    assert any(line.startswith("pose completion (crossfade): adherence") for line in lines)
+    assert "| edit type | splice | completion |" in B.markdown(report)
 
 
 def test_the_cases_cover_the_four_types_and_every_clip_group():

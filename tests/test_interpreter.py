@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 
@@ -10,9 +11,12 @@ import pytest
 
 from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.editing import vocabulary as V
-from como_core.editing.interpreter import interpret
+from como_core.editing import interpreter
 from como_core.editing.ops import apply_plan
 from como_core.editing.plan import EditNotUnderstood
+
+# The plans as read, without the pose completion appended after them (tests/test_complete.py)
+interpret = functools.partial(interpreter.interpret, complete=False)
 
 ROOT = Path(__file__).resolve().parents[1]
 

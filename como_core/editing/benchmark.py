@@ -4,12 +4,20 @@ Every case of ``CASES`` (an instruction, its edit type, the clips it makes sense
 clips of a dataset split, picked by their content labels (deterministically: the candidates
 sorted by a hash of instruction and clip name). Per run: the offline interpreter plans the edit on
 the clip's code grid, ``apply_plan`` edits the grid, each splice method of splice.py turns the
-edited grid into motion, and the motion is re-parsed with ``encode``.
+edited grid into motion, and the motion is re-parsed with ``encode``. With **pose completion**
+on (the interpreter's default), the plan ends its cell edits with ``complete_pose``
+(complete.py): each edited step's companion categories, those that share a body part with an
+edited one, are taken from the nearest real pose of the pose bank; off, the plan is the same
+without that operation.
 
 Each step of the edited grid plays a step of the source (``step_map`` replays the plan's
-stretches, inserts and cuts): a cell is **edited** when its level differs from the source cell it
-plays (or its step is new), **untouched** otherwise; a step is **retimed** when a stretch, a pause
-or a cut made it. Per edit type and splice method, pooled over the runs' cells and frames:
+stretches, inserts and cuts): a cell is **edited** when the edit asked for it (its level after
+the plan's other operations, pose completion left out, differs from the source cell it plays, or
+its step is new); a **companion** when it is not edited but its category shares a body part with
+an edited category of its step (what completion may rewrite); **untouched** otherwise (the body
+parts the edit did not touch). A step is **retimed** when a stretch, a pause or a cut made it.
+The same cells are edited, companions and untouched with completion on or off. Per edit type,
+splice method and completion mode, pooled over the runs' cells and frames:
 
 - **adherence**: the share of edited cells that the re-parse realizes (re-parsed = edited code);
   for speed edits, whose levels do not change, the share of the retimed steps' cells that the
@@ -27,7 +35,8 @@ or a cut made it. Per edit type and splice method, pooled over the runs' cells a
 - **time**: instruction to joints (interpret + apply + splice), median and p95 in ms, after one
   warm-up edit per method.
 - **refused**: runs the interpreter answered with EditNotUnderstood (once per run, not per
-  method); **no-op**: runs whose plan changed no cell and retimed no step.
+  method); **no-op**: runs whose plan changed no cell and retimed no step; **completed**: the
+  companion codes pose completion changed, per run.
 
 The "all" row gives each type's rate the same weight (the mean of the four), so that the
 thousands of cells of whole-clip stretches do not drown the few dozen of a raised hand; its
@@ -45,7 +54,9 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..canonical import facing_directions
+from ..codebook import PAPER_CODEBOOK
 from ..posecodes import STEP, encode
+from .complete import bank_for, companion_mask, forget_completions
 from .interpreter import interpret
 from .ops import apply_plan, stretched_length
 from .plan import EditNotUnderstood, EditPlan
@@ -194,19 +205,30 @@ def _pose(joints: np.ndarray) -> np.ndarray:
     return np.stack([c * x - s * z, d[..., 1], s * x + c * z], axis=-1)
 
 
-def score_run(source_grid, edited_grid, steps, reparsed, unedited, source_joints, joints) -> dict:
+def asked_grid(grid, plan: EditPlan, codebook=PAPER_CODEBOOK) -> np.ndarray:
+    """The grid after the plan's operations other than pose completion: what the user asked."""
+    ops = tuple(op for op in plan.operations if op.name != "complete_pose")
+    return apply_plan(grid, EditPlan(plan.instruction, plan.window, ops), codebook)
+
+
+def score_run(source_grid, edited_grid, steps, reparsed, unedited, source_joints, joints,
+              asked=None, codebook=PAPER_CODEBOOK) -> dict:
     """Cell and frame counts of one edit through one splice method. ``steps`` is step_map's
     (source step, retimed) pair; ``reparsed`` the parse of ``joints`` (the edited motion);
-    ``unedited`` the parse of the method's motion for the unedited grid."""
+    ``unedited`` the parse of the method's motion for the unedited grid; ``asked`` the grid the
+    edit asked for (asked_grid; the edited grid itself when None)."""
     idx, retimed = steps
     source, edited_grid = np.asarray(source_grid), np.asarray(edited_grid)
+    asked = edited_grid if asked is None else np.asarray(asked)
     reparsed, unedited = np.asarray(reparsed), np.asarray(unedited)
     new = idx < 0
     src_idx = np.where(new, 0, idx)
-    edited = new[:, None] | (edited_grid != source[src_idx])            # (L', K) level changed
-    keep = ~edited
+    edited = new[:, None] | (asked != source[src_idx])                  # (L', K) asked to change
+    companions = companion_mask(edited, codebook)                        # same body part
+    keep = ~edited & ~companions
     timing = retimed[:, None] & np.ones_like(edited)                     # retimed steps' cells
-    realized = reparsed == edited_grid
+    realized = reparsed == asked                                         # the asked codes
+    played = reparsed == edited_grid                                     # the grid decoded
     touched = np.flatnonzero(edited.any(1) | retimed)
     inside = np.zeros(len(idx), bool)
     if len(touched):
@@ -219,8 +241,9 @@ def score_run(source_grid, edited_grid, steps, reparsed, unedited, source_joints
     err = np.linalg.norm(a - b, axis=-1).mean(-1)                       # (F,) meters
     pose = np.linalg.norm(_pose(a) - _pose(b), axis=-1).mean(-1)
     return {"edited": int(edited.sum()), "realized": int((edited & realized).sum()),
-            "retimed": int(timing.sum()), "retimed_realized": int((timing & realized).sum()),
-            "untouched": int(keep.sum()),
+            "retimed": int(timing.sum()), "retimed_realized": int((timing & played).sum()),
+            "untouched": int(keep.sum()), "companions": int(companions.sum()),
+            "completed": int((edited_grid != asked).sum()),
             "kept_unedited": int((keep & (reparsed == unedited[src_idx])).sum()),
             "kept_source": int((keep & (reparsed == source[src_idx])).sum()),
             "outside_frames": int(len(frames)), "outside_m": float(err.sum()),
@@ -259,6 +282,7 @@ class Tally:
 
         t = np.asarray(self.times_ms)
         return {"runs": self.runs, "refused": refused, "noop": self.noop,
+                "completed_per_run": c.get("completed", 0) / self.runs if self.runs else None,
                 "adherence": ratio(*ADHERENCE_CELLS.get(kind, ("realized", "edited"))),
                 "timing": ratio("retimed_realized", "retimed"),
                 "preservation_unedited": ratio("kept_unedited", "untouched"),
@@ -266,8 +290,8 @@ class Tally:
                 "outside_mm": mm("outside_m"), "outside_pose_mm": mm("outside_pose_m"),
                 "time_ms_median": float(np.median(t)) if len(t) else None,
                 "time_ms_p95": float(np.percentile(t, 95)) if len(t) else None,
-                **{k: int(c.get(k, 0))
-                   for k in ("edited", "retimed", "untouched", "outside_frames")}}
+                **{k: int(c.get(k, 0)) for k in ("edited", "retimed", "untouched", "companions",
+                                                 "completed", "outside_frames")}}
 
 
 def overall(by_kind: list[dict], pooled: dict) -> dict:
@@ -283,35 +307,46 @@ def overall(by_kind: list[dict], pooled: dict) -> dict:
 
 # ---------------------------------------------------------------------------------- running
 
-def _timed_edit(instruction, grid, method, decoder, joints, codebook, margin):
+def _timed_edit(instruction, grid, method, decoder, joints, codebook, margin, complete=True):
+    forget_completions()                 # each timed edit searches the pose bank afresh
     t = time.perf_counter()
-    plan: EditPlan = interpret(instruction, grid, codebook=codebook)
+    plan: EditPlan = interpret(instruction, grid, codebook=codebook, complete=complete)
     edited = apply_plan(grid, plan, codebook)
     out = splice(method, decoder, joints, grid, edited, margin=margin)
     return plan, edited, out, 1000 * (time.perf_counter() - t)
 
 
+def variant(method: str, complete: bool) -> str:
+    """The report's key of a splice method and completion mode: "crossfade", "crossfade, no
+    completion"."""
+    return method if complete else f"{method}, no completion"
+
+
 def run_benchmark(decoder, split, cases=CASES, clips_per_case: int = 3,
-                  methods=tuple(SPLICES), margin: int = DEFAULT_MARGIN, progress=None) -> dict:
-    """The report (see the module notes) of ``cases`` on a DatasetSplit with a loaded decoder."""
+                  methods=tuple(SPLICES), margin: int = DEFAULT_MARGIN, progress=None,
+                  completion=(True,)) -> dict:
+    """The report (see the module notes) of ``cases`` on a DatasetSplit with a loaded decoder;
+    ``completion``: the pose completion modes to run (True: on, False: off), each with every
+    splice method."""
     cb = decoder.codebook
-    tallies = {(k, m): Tally() for k in (*KINDS, "all") for m in methods}
-    per_case = {(c.instruction, m): Tally() for c in cases for m in methods}
+    variants = {variant(m, c): (m, c) for c in completion for m in methods}
+    tallies = {(k, v): Tally() for k in (*KINDS, "all") for v in variants}
+    per_case = {(c.instruction, v): Tally() for c in cases for v in variants}
     refused = dict.fromkeys((*KINDS, "all"), 0)
     runs, refusals, unedited = [], [], {}
     warm = split.clip(0)
-    for m in methods:                                          # warm-up: first calls are slower
-        _timed_edit("raise the left hand", warm[0], m, decoder, warm[2], cb, margin)
+    for m, c in variants.values():                             # warm-up: first calls are slower
+        _timed_edit("raise the left hand", warm[0], m, decoder, warm[2], cb, margin, c)
     jobs = [(case, i) for case in cases for i in pick_clips(split, case, clips_per_case)]
     for n, (case, i) in enumerate(jobs):
         grid, _, joints = split.clip(i)
         name = split.clips[i]["name"]
         record = {"instruction": case.instruction, "kind": case.kind, "clip": name,
                   "content": split.clips[i].get("content"), "steps": int(len(grid))}
-        for m in methods:
+        for v, (m, complete) in variants.items():
             try:
                 plan, edited, out, ms = _timed_edit(case.instruction, grid, m, decoder, joints, cb,
-                                                    margin)
+                                                    margin, complete)
             except EditNotUnderstood as exc:
                 for k in (case.kind, "all"):
                     refused[k] += 1
@@ -321,30 +356,42 @@ def run_benchmark(decoder, split, cases=CASES, clips_per_case: int = 3,
             if (i, m) not in unedited:
                 unedited[i, m] = encode(splice(m, decoder, joints, grid, grid, margin=margin), cb)
             counts = score_run(grid, edited, step_map(plan, len(grid)), encode(out, cb),
-                               unedited[i, m], joints, out)
+                               unedited[i, m], joints, out, asked_grid(grid, plan, cb), cb)
             for k in (case.kind, "all"):
-                tallies[k, m].add(counts, ms)
-            per_case[case.instruction, m].add(counts, ms)
-            record.update(window=list(plan.window), steps_after=int(len(edited)),
-                          operations=[op.name for op in plan.operations])
-            record[m] = {**counts, "time_ms": ms}
+                tallies[k, v].add(counts, ms)
+            per_case[case.instruction, v].add(counts, ms)
+            record.update(window=list(plan.window), steps_after=int(len(edited)))
+            record[v] = {**counts, "time_ms": ms, "operations": [op.name for op in plan.operations]}
         runs.append(record)
         if progress:
             progress(n + 1, len(jobs))
-    table = {k: {m: tallies[k, m].summary(k, refused[k]) for m in methods} for k in KINDS}
-    table["all"] = {m: overall([table[k][m] for k in KINDS],
-                               tallies["all", m].summary("all", refused["all"])) for m in methods}
+    table = {k: {v: {**tallies[k, v].summary(k, refused[k]), "splice": m, "completion": c}
+                 for v, (m, c) in variants.items()} for k in KINDS}
+    table["all"] = {v: overall([table[k][v] for k in KINDS],
+                               {**tallies["all", v].summary("all", refused["all"]),
+                                "splice": m, "completion": c})
+                    for v, (m, c) in variants.items()}
+    first = {v: s for v, s in table["all"].items() if s["completion"] == completion[0]}
     return {"cases": len(cases), "runs": len(runs), "clips_per_case": clips_per_case,
-            "split": split.name, "methods": list(methods), "margin": margin,
-            "refused": refused["all"], "table": table, "verdict": verdict(table["all"]),
-            "targets": TARGETS,
-            "case_table": [{**asdict(c), **{m: per_case[c.instruction, m].summary(c.kind, 0)
-                                            for m in methods}} for c in cases],
+            "split": split.name, "methods": list(methods), "completion": list(completion),
+            "variants": list(variants), "margin": margin,
+            "refused": refused["all"], "table": table, "verdict": verdict(first),
+            "completion_verdict": completion_verdict(table["all"]),
+            "targets": TARGETS, "pose_bank": _bank_line(cb) if any(completion) else None,
+            "case_table": [{**asdict(c), **{v: per_case[c.instruction, v].summary(c.kind, 0)
+                                            for v in variants}} for c in cases],
             "refusals": refusals, "per_run": runs}
 
 
+def _bank_line(codebook) -> str | None:
+    bank = bank_for(codebook)
+    return None if bank is None else (f"`assets/posebank.npz`, {len(bank.rows)} rows: "
+                                      f"{bank.source}")
+
+
 def benchmark_edits(checkpoint, data_dir, split: str = "test", clips_per_case: int = 3,
-                    margin: int = DEFAULT_MARGIN, threads: int = 1, progress=None) -> dict:
+                    margin: int = DEFAULT_MARGIN, threads: int = 1, progress=None,
+                    completion=(True,)) -> dict:
     """run_benchmark with a decoder checkpoint and a dataset cache, and where and when it ran."""
     import torch
 
@@ -357,7 +404,7 @@ def benchmark_edits(checkpoint, data_dir, split: str = "test", clips_per_case: i
         decoder = load_decoder(checkpoint)
         data = load_split(data_dir, split, codebook=decoder.codebook)
         report = run_benchmark(decoder, data, clips_per_case=clips_per_case, margin=margin,
-                               progress=progress)
+                               progress=progress, completion=tuple(completion))
     finally:
         torch.set_num_threads(before)
     return {"checkpoint": str(checkpoint), "checkpoint_step": _trained_steps(checkpoint),
@@ -391,7 +438,20 @@ def verdict(all_row: dict) -> dict:
     adherence, preservation = best("adherence"), best("preservation_source")
     wins = {adherence, preservation} - {"tie", None}
     return {"adherence": adherence, "preservation": preservation,
-            "default": wins.pop() if len(wins) == 1 else None}
+            "default": all_row[wins.pop()]["splice"] if len(wins) == 1 else None}
+
+
+def completion_verdict(all_row: dict) -> list[dict]:
+    """Per splice method run both ways: the "all" row's adherence and preservation (vs source)
+    without and with pose completion."""
+    out = []
+    for v, s in all_row.items():
+        off = variant(s["splice"], False)
+        if s["completion"] and off in all_row:
+            out.append({"splice": s["splice"], **{
+                f"{key}_{mode}": row[key] for mode, row in (("off", all_row[off]), ("on", s))
+                for key in ("adherence", "preservation_source")}})
+    return out
 
 
 def machine() -> str:
@@ -407,9 +467,10 @@ def machine() -> str:
 
 # ---------------------------------------------------------------------------------- reporting
 
-COLUMNS = ("edit type", "splice", "runs", "refused", "no-op", "adherence", "timing",
-           "pres. vs unedited", "pres. vs source", "outside mm", "outside pose mm", "ms median",
-           "ms p95")
+COLUMNS = ("edit type", "splice", "completion", "runs", "refused", "no-op", "completed / run",
+           "adherence", "timing", "pres. vs unedited", "pres. vs source", "outside mm",
+           "outside pose mm", "ms median", "ms p95")
+TEXT_COLUMNS = 3            # left-aligned
 
 
 def _pct(v) -> str:
@@ -420,23 +481,31 @@ def _num(v) -> str:
     return "-" if v is None else f"{v:.1f}"
 
 
-def _row(kind: str, method: str, s: dict) -> list[str]:
-    return [kind, method, str(s["runs"]), str(s["refused"]), str(s["noop"]), _pct(s["adherence"]),
+def _row(kind: str, s: dict) -> list[str]:
+    return [kind, s["splice"], "on" if s["completion"] else "off", str(s["runs"]),
+            str(s["refused"]), str(s["noop"]), _num(s["completed_per_run"]), _pct(s["adherence"]),
             _pct(s["timing"]), _pct(s["preservation_unedited"]), _pct(s["preservation_source"]),
             _num(s["outside_mm"]), _num(s["outside_pose_mm"]), _num(s["time_ms_median"]),
             _num(s["time_ms_p95"])]
 
 
-def table_rows(report: dict) -> list[list[str]]:
-    return [_row(kind, m, s) for kind, by in report["table"].items() for m, s in by.items()]
+def table_rows(report: dict, completion: bool | None = None) -> list[list[str]]:
+    """The table's rows (of one completion mode, if given)."""
+    return [_row(kind, s) for kind, by in report["table"].items() for s in by.values()
+            if completion is None or s["completion"] == completion]
 
 
 def verdict_lines(report: dict) -> list[str]:
     v = report["verdict"]
-    lines = [f"better on adherence: {v['adherence']}; on preservation (vs source): "
-             f"{v['preservation']}"]
+    mode = "with" if report.get("completion", [True])[0] else "without"
+    lines = [f"better on adherence ({mode} pose completion): {v['adherence']}; on preservation "
+             f"(vs source): {v['preservation']}"]
     lines.append(f"make {v['default']} the default splice" if v["default"] else
                  "neither method is better on one without being worse on the other")
+    for c in report.get("completion_verdict", []):
+        lines.append(f"pose completion ({c['splice']}): adherence {_pct(c['adherence_off'])} → "
+                     f"{_pct(c['adherence_on'])}, preservation vs source "
+                     f"{_pct(c['preservation_source_off'])} → {_pct(c['preservation_source_on'])}")
     return lines
 
 
@@ -444,7 +513,7 @@ def report_lines(report: dict) -> list[str]:
     """The table as aligned text, for the terminal."""
     rows = [list(COLUMNS)] + table_rows(report)
     widths = [max(len(r[k]) for r in rows) for k in range(len(COLUMNS))]
-    fmt = lambda r: "  ".join(c.ljust(w) if k < 2 else c.rjust(w)  # noqa: E731
+    fmt = lambda r: "  ".join(c.ljust(w) if k < TEXT_COLUMNS else c.rjust(w)  # noqa: E731
                               for k, (c, w) in enumerate(zip(r, widths)))
     t = report["targets"]
     return ([f"{report['runs']} runs of {report['cases']} instructions on {report['split']} clips "
@@ -454,6 +523,8 @@ def report_lines(report: dict) -> list[str]:
             + verdict_lines(report))
 
 
+CAPTIONS = {True: "**With pose completion** (`como edit`'s default):",
+            False: "**Without pose completion** (`como edit --no-complete`):"}
 NOTES = "## Notes"     # a hand-written section of the markdown that a rerun keeps
 
 
@@ -462,11 +533,11 @@ def markdown(report: dict, notes: str = "") -> str:
     file's NOTES section, if any), what the numbers mean, the cases, the refusals."""
     md = lambda rows: "\n".join("| " + " | ".join(r) + " |" for r in rows)  # noqa: E731
     t = report["targets"]
-    head = [list(COLUMNS), ["---"] * 2 + ["---:"] * (len(COLUMNS) - 2)]
+    head = [list(COLUMNS), ["---"] * TEXT_COLUMNS + ["---:"] * (len(COLUMNS) - TEXT_COLUMNS)]
     clips: dict[str, set] = {}
     for r in report["per_run"]:
         clips.setdefault(r["instruction"], set()).add(r["clip"].rsplit("/", 1)[-1])
-    methods = report["methods"]
+    methods = report.get("variants", report["methods"])
     cases = [["instruction", "edit type", "suits", "clips"]
              + [f"adherence {m}" for m in methods] + [f"pres. vs source {m}" for m in methods]]
     cases.append(["---"] * 4 + ["---:"] * (2 * len(methods)))
@@ -487,11 +558,14 @@ def markdown(report: dict, notes: str = "") -> str:
         f"- data: `{report.get('data', '?')}`, split `{report['split']}`, "
         f"{report['clips_per_case']} clips per instruction",
         f"- machine: {report.get('machine', '?')}; {report.get('threads', 1)} torch thread(s)",
-        f"- crossfade margin: {report['margin']} frames", "",
+        f"- crossfade margin: {report['margin']} frames",
+        f"- pose completion: {', '.join('on' if c else 'off' for c in report.get('completion', [True]))}"
+        + (f" (pose bank: {report['pose_bank']})" if report.get("pose_bank") else ""), "",
         f"{report['runs']} runs of {report['cases']} instructions; the interpreter refused "
         f"{report['refused']}. Targets: adherence >= {100 * t['adherence']:.0f}%, preservation "
         f">= {100 * t['preservation']:.0f}%, instruction to joints <= {t['time_ms']:.0f} ms.", "",
-        md(head + table_rows(report)), "",
+        *[line for c in report.get("completion", [True])
+          for line in (CAPTIONS[c], "", md(head + table_rows(report, c)), "")],
         *[f"- {line}" for line in verdict_lines(report)], "",
         *([notes.strip(), ""] if notes.strip() else []),
         "## What the numbers mean", "", doc, "",

@@ -31,6 +31,7 @@ import numpy as np
 
 from ..codebook import PAPER_CODEBOOK, Codebook
 from . import vocabulary as V
+from .complete import completion
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .ops import apply_operation
@@ -79,8 +80,8 @@ class Interpreter:
 
     # -- the whole instruction ----------------------------------------------------------------
 
-    def interpret(self, instruction: str, grid, selection: tuple[int, int] | None = None
-                  ) -> EditPlan:
+    def interpret(self, instruction: str, grid, selection: tuple[int, int] | None = None,
+                  complete: bool = True) -> EditPlan:
         grid = self.codebook.validate_levels(grid)
         L = len(grid)
         if selection is not None:
@@ -104,6 +105,9 @@ class Interpreter:
             if r.leftover():
                 notes.append("ignored: " + ", ".join(f"'{w}'" for w in r.leftover()))
         steps = self.ordered(steps)
+        if complete and (found := completion(grid, [s.op for s in steps], self.codebook)):
+            steps.insert(found[0], Step(found[1], "complete the pose from the pose bank "
+                                                  "(companion codes of the edited body parts)"))
         window = (min(w[0] for w in windows), max(w[1] for w in windows))
         summary = ["understood: " + ", ".join(understood)]
         before = grid
@@ -270,7 +274,8 @@ def interpreter_for(codebook: Codebook) -> Interpreter:
 
 
 def interpret(instruction: str, grid, selection: tuple[int, int] | None = None,
-              codebook: Codebook = PAPER_CODEBOOK) -> EditPlan:
+              codebook: Codebook = PAPER_CODEBOOK, complete: bool = True) -> EditPlan:
     """Turn an instruction into an EditPlan for ``grid``; ``selection`` (code steps [start, end))
-    overrides any time phrase. Raises EditNotUnderstood, changing nothing, when it cannot."""
-    return interpreter_for(codebook).interpret(instruction, grid, selection)
+    overrides any time phrase; ``complete`` appends complete_pose (complete.py) after the cell
+    edits. Raises EditNotUnderstood, changing nothing, when it cannot."""
+    return interpreter_for(codebook).interpret(instruction, grid, selection, complete)

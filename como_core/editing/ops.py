@@ -13,6 +13,7 @@ from typing import Sequence
 import numpy as np
 
 from ..codebook import PAPER_CODEBOOK, Codebook
+from .complete import complete_pose
 from .plan import EditPlan
 
 
@@ -175,8 +176,10 @@ def mirror_window(grid, start: int, end: int, codebook: Codebook = PAPER_CODEBOO
 
 
 # The operations a plan may name; each maps (grid, **args, codebook) → a new grid.
+# complete_pose (complete.py): the edited steps' companion codes from the nearest real pose.
 OPERATIONS = {f.__name__: f for f in (set_codes, shift_levels, scale_range, time_stretch,
-                                      insert_steps, delete_steps, paste_steps, mirror_window)}
+                                      insert_steps, delete_steps, paste_steps, mirror_window,
+                                      complete_pose)}
 
 
 def apply_operation(grid, name: str, args: dict, codebook: Codebook = PAPER_CODEBOOK) -> np.ndarray:

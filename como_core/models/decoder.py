@@ -23,7 +23,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from ..codebook import PAPER_CODEBOOK, Codebook
+from ..codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
 from ..features import denormalize, features_to_joints, features_to_joints_torch
 
 
@@ -37,7 +37,14 @@ class DecoderConfig:
     dilation_growth: int = 3      # block k dilates by growth**k (1, 3, 9), applied largest first
     upsamplings: int = 2          # ×2 nearest upsamplings: 2**upsamplings frames per code step
     feature_dim: int = 263        # output features per frame (HumanML3D SMPL-22)
-    codebook: str = "paper"       # which codebook the code ids belong to
+    codebook: str = "paper"       # which codebook the code ids belong to (a key of CODEBOOKS)
+
+    @classmethod
+    def for_codebook(cls, name: str, **fields) -> "DecoderConfig":
+        """A config whose code and category counts are those of CODEBOOKS[name]."""
+        cb = codebook_named(name)
+        return cls(num_codes=cb.num_codes, num_categories=cb.num_categories, codebook=name,
+                   **fields)
 
     @property
     def frames_per_step(self) -> int:
@@ -71,22 +78,28 @@ class UpStage(nn.Module):
         return self.conv(x)                                     # (B, C, 2T)
 
 
-# codebook names a config may give; an extended codebook (trajectory codes) registers here
-CODEBOOKS: dict[str, Codebook] = {"paper": PAPER_CODEBOOK}
+# codebook names a config may give: the paper's 70 categories / 392 codes, and the same plus
+# the 4 trajectory categories (74 / 409, codebook.TRAJECTORY_CODEBOOK)
+CODEBOOKS: dict[str, Codebook] = {"paper": PAPER_CODEBOOK, "trajectory": TRAJECTORY_CODEBOOK}
+
+
+def codebook_named(name: str) -> Codebook:
+    if name not in CODEBOOKS:
+        raise ValueError(f"unknown codebook {name!r} (known: {', '.join(CODEBOOKS)})")
+    return CODEBOOKS[name]
 
 
 class Decoder(nn.Module):
     def __init__(self, config: DecoderConfig, codebook: Codebook | None = None):
         super().__init__()
         if codebook is None:
-            if config.codebook not in CODEBOOKS:
-                raise ValueError(f"unknown codebook {config.codebook!r} (known: {', '.join(CODEBOOKS)})")
-            codebook = CODEBOOKS[config.codebook]
+            codebook = codebook_named(config.codebook)
         if codebook.num_codes != config.num_codes or codebook.num_categories != config.num_categories:
             raise ValueError(f"the codebook has {codebook.num_categories} categories and "
                              f"{codebook.num_codes} codes, the config says "
                              f"{config.num_categories} and {config.num_codes}")
         self.config = config
+        self.codebook = codebook                   # what the input levels' columns mean
         # each step sums num_categories rows: scale them so the sum starts near unit variance
         self.codes = nn.Parameter(torch.randn(config.num_codes, config.code_dim)
                                   / math.sqrt(config.num_categories))

@@ -45,6 +45,7 @@ import numpy as np
 from ..atomic import atomic_path, write_text_atomic
 from ..canonical import canonicalize
 from ..captions import keywords
+from ..codebook import PAPER_CODEBOOK, Codebook
 from ..errors import MotionFormatError
 from ..features import (feature_blocks, features_to_joints, joints_to_features, load_mean_std,
                         reference_bone_lengths,
@@ -355,6 +356,7 @@ class DatasetSplit:
     step_start: np.ndarray     # (C,) first row of each clip in levels
     steps: np.ndarray          # (C,) code steps of each clip (its rows: 4 per step)
     clips: list[dict]          # records (name, source, take, texts, keywords, ...)
+    codebook: Codebook = PAPER_CODEBOOK   # the codebook the levels' columns belong to
 
     def __len__(self) -> int:
         return len(self.clips)
@@ -384,7 +386,42 @@ class DatasetSplit:
         return levels.astype(np.int64), self.features[rows], mask
 
 
-def load_split(data_dir: str | Path, split: str) -> DatasetSplit:
+def extended_levels(split: DatasetSplit, codebook: Codebook) -> np.ndarray:
+    """(S, K') level grids of a codebook that extends the split's (its first categories are the
+    split's, e.g. codebook.TRAJECTORY_CODEBOOK over the paper's): the stored columns as they are,
+    the extra categories parsed clip by clip from the stored joints (a few seconds for the whole
+    training split, so the paper cache needs no rebuild)."""
+    from ..posecodes import encode
+
+    base = split.codebook
+    k = base.num_categories
+    if codebook.rows[:k] != base.rows:
+        raise ValueError(f"the codebook does not extend the split's: its first {k} categories "
+                         f"differ from the {k} the dataset stores")
+    if codebook.num_categories == k:
+        return split.levels
+    extra = Codebook(codebook.rows[k:], codebook.types, codebook.skeleton,
+                     codebook.virtual_joints, codebook.body_parts)
+    small = np.int8 if codebook.sizes.max() <= 127 else np.int64
+    out = np.empty((len(split.levels), codebook.num_categories), dtype=small)
+    out[:, :k] = split.levels
+    for i in range(len(split)):
+        s, f, n = int(split.step_start[i]), int(split.frame_start[i]), int(split.steps[i])
+        out[s:s + n, k:] = encode(split.joints[f:f + STEP * n], extra)
+    return out
+
+
+def with_codebook(split: DatasetSplit, codebook: Codebook) -> DatasetSplit:
+    """The split with level grids of another codebook that extends its own (see extended_levels)."""
+    if codebook is split.codebook:
+        return split
+    return DatasetSplit(split.name, split.features, split.joints, extended_levels(split, codebook),
+                        split.frame_start, split.step_start, split.steps, split.clips, codebook)
+
+
+def load_split(data_dir: str | Path, split: str, codebook: Codebook | None = None) -> DatasetSplit:
+    """One split of a dataset cache; with ``codebook`` (one that extends the paper's, such as
+    codebook.TRAJECTORY_CODEBOOK) its levels hold that codebook's categories."""
     from safetensors.numpy import load_file
 
     data_dir = Path(data_dir)
@@ -393,8 +430,9 @@ def load_split(data_dir: str | Path, split: str) -> DatasetSplit:
         raise ValueError(f"unknown split {split!r} (one of {', '.join(SPLITS)})")
     t = load_file(str(data_dir / f"{split}.safetensors"))
     clips = json.loads((data_dir / f"{split}.json").read_text())
-    return DatasetSplit(split, t["features"], t["joints"], t["levels"], t["clip_frame_start"],
-                        t["clip_step_start"], t["clip_steps"], clips)
+    loaded = DatasetSplit(split, t["features"], t["joints"], t["levels"], t["clip_frame_start"],
+                          t["clip_step_start"], t["clip_steps"], clips)
+    return loaded if codebook is None else with_codebook(loaded, codebook)
 
 
 def load_stats(data_dir: str | Path) -> tuple[np.ndarray, np.ndarray]:

@@ -21,12 +21,15 @@ def learning_rate(step: int, cfg) -> float:
 
 
 class TrainLog:
-    """Timestamped lines to a log file, echoed (above the progress bar)."""
+    """Timestamped lines to a log file, echoed (above the progress bar); silent when not enabled
+    (the ranks other than 0 of a distributed run)."""
 
-    def __init__(self, path: Path, echo):
-        self.path, self.echo = path, echo
+    def __init__(self, path: Path, echo, enabled: bool = True):
+        self.path, self.echo, self.enabled = path, echo, enabled
 
     def __call__(self, line: str) -> None:
+        if not self.enabled:
+            return
         stamped = f"{time.strftime('%Y-%m-%d %H:%M:%S')} {line}"
         with open(self.path, "a") as fh:
             fh.write(stamped + "\n")
@@ -34,14 +37,27 @@ class TrainLog:
 
 
 def run_meta(kind: str, model, cfg, step: int, best: dict | None, data_dir: Path,
-             rng: np.random.Generator | None = None, metrics: dict | None = None) -> dict:
-    """The JSON half of a checkpoint: model config, training config, step, data provenance."""
+             rng_states: list[dict] | None = None, metrics: dict | None = None) -> dict:
+    """The JSON half of a checkpoint: model config, training config, step, data provenance, and
+    for resuming, the batch sampler's state (one per rank in a distributed run)."""
     manifest = read_manifest(data_dir)
     meta = {"kind": kind, "config": model.config_dict(), "train": asdict(cfg), "step": step,
             "best": best, "metrics": metrics, "data": {"dir": str(data_dir),
                                                        "built_at": manifest.get("built_at"),
                                                        "splits": {k: {"clips": v["clips"], "frames": v["frames"]}
                                                                   for k, v in manifest["splits"].items()}}}
-    if rng is not None:
-        meta["rng"] = rng.bit_generator.state
+    if rng_states:
+        meta["rng"] = rng_states[0]
+        if len(rng_states) > 1:
+            meta["rng_ranks"] = rng_states
     return meta
+
+
+def restore_sampler(rng: np.random.Generator, meta: dict, rank: int = 0) -> bool:
+    """Put this rank's saved batch-sampler state into ``rng``. False when the checkpoint holds
+    none for the rank (it was saved by fewer processes): rng keeps its fresh seed + rank stream."""
+    states = meta.get("rng_ranks") or [meta["rng"]]
+    if rank >= len(states):
+        return False
+    rng.bit_generator.state = states[rank]
+    return True

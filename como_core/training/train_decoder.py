@@ -8,6 +8,10 @@ best checkpoint by validation MPJPE is ``<out>/best``, the latest (with optimize
 state, for ``--resume``) ``<out>/last``; both are safetensors + JSON pairs. ``<out>/train.log``
 gets one line per log interval and per validation.
 
+Under ``torchrun --nproc_per_node N`` the same command trains data-parallel (distributed.py): each
+process samples its own ``batch_size`` windows, the logged losses are averaged over the processes,
+and process 0 validates, saves and logs.
+
 Augmentation: each window is mirrored left/right with probability ``mirror_prob`` (features by
 their signed permutation, grids by the codebook's mirror map).
 """
@@ -21,19 +25,19 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ..codebook import PAPER_CODEBOOK
 from ..features import normalize
-from ..models.decoder import Decoder, DecoderConfig, reconstruction_loss
+from ..models.decoder import Decoder, DecoderConfig, codebook_named, reconstruction_loss
 from .augment import mirror_features
 from .checkpoint import load_optimizer, load_weights, read_checkpoint, save_checkpoint
-from .loop import TrainLog, learning_rate, run_meta
 from .dataset import DatasetSplit, load_split, load_stats
+from .distributed import Distributed, to_device
+from .loop import TrainLog, learning_rate, restore_sampler, run_meta
 
 
 @dataclass
 class TrainConfig:
     steps: int = 6000             # total optimizer steps (a resumed run continues to this)
-    batch_size: int = 32          # windows per step
+    batch_size: int = 32          # windows per step and process (global batch: × torchrun's N)
     window_steps: int = 16        # code steps per window (4 frames each: 16 → 64 frames)
     lr: float = 3e-4              # peak learning rate
     weight_decay: float = 1e-4    # AdamW weight decay
@@ -44,7 +48,7 @@ class TrainConfig:
     mirror_prob: float = 0.5      # chance that a window is mirrored left/right
     val_every: int = 500          # steps between validations (and "last" checkpoints)
     log_every: int = 50           # steps between log lines
-    seed: int = 0                 # model init and window sampling
+    seed: int = 0                 # model init; window sampling uses seed + rank
     threads: int = 0              # torch CPU threads (0: torch's default)
 
 
@@ -53,7 +57,7 @@ def make_batch(split: DatasetSplit, rng: np.random.Generator, cfg: TrainConfig, 
     levels, feats, mask = split.sample_windows(rng, cfg.batch_size, cfg.window_steps)
     flip = rng.random(cfg.batch_size) < cfg.mirror_prob                  # (B,)
     if flip.any():
-        levels[flip] = PAPER_CODEBOOK.mirror_levels(levels[flip])
+        levels[flip] = split.codebook.mirror_levels(levels[flip])
         feats[flip] = mirror_features(feats[flip])
     feats = normalize(feats, mean, std)
     return (torch.from_numpy(levels), torch.from_numpy(np.ascontiguousarray(feats, np.float32)),
@@ -67,13 +71,14 @@ def evaluate(model: Decoder, split: DatasetSplit) -> dict[str, float]:
     MPJPE (each frame's pelvis put on the true one: the pose alone), feature loss."""
     model.eval()
     sq_joint, sq_root, sq_local, loss, frames = 0.0, 0.0, 0.0, 0.0, 0
-    mean, std = model.mean.numpy(), model.std.numpy()
+    device = model.mean.device
+    mean, std = model.mean.cpu().numpy(), model.std.cpu().numpy()
     for i in range(len(split)):
         levels, feats, joints = split.clip(i)
-        pred = model.forward_levels(torch.from_numpy(levels)[None])          # (1, 4L, D)
-        target = torch.from_numpy(normalize(feats, mean, std).astype(np.float32))[None]
+        pred = model.forward_levels(torch.from_numpy(levels)[None].to(device))   # (1, 4L, D)
+        target = torch.from_numpy(normalize(feats, mean, std).astype(np.float32))[None].to(device)
         loss += reconstruction_loss(pred, target)[1]["loss"] * len(feats)
-        diff = model.joints(pred)[0] - torch.from_numpy(joints)              # (4L, J, 3)
+        diff = model.joints(pred)[0].cpu() - torch.from_numpy(joints)        # (4L, J, 3)
         err = diff.norm(dim=-1)                                               # (4L, J)
         sq_joint += float(err.mean(-1).sum())
         sq_root += float(err[:, 0].sum())
@@ -96,19 +101,13 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
 
     data_dir, out = Path(data_dir), Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    ctx = Distributed.start()                   # rank 0 of 1 unless started by torchrun
     if progress and echo is print:
         echo = tqdm.write                       # log lines above the progress bar
-    log = TrainLog(out / "train.log", echo)
+    log = TrainLog(out / "train.log", echo, enabled=ctx.is_main)
     cfg = cfg or TrainConfig()
     if cfg.threads > 0:
         torch.set_num_threads(cfg.threads)
-
-    train = load_split(data_dir, "train")
-    val = load_split(data_dir, "val")
-    if len(val) == 0:
-        log("the validation split is empty: validating on the training split")
-        val = train
-    mean, std = load_stats(data_dir)
 
     last = out / "last"
     state = None
@@ -122,19 +121,28 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
     elif resume:
         log(f"no checkpoint at {last} to resume: starting afresh")
     model_cfg = model_cfg or DecoderConfig()
+    # the grids of the config's codebook (the paper's, or extended by trajectory categories)
+    codebook = codebook_named(model_cfg.codebook)
+    train = load_split(data_dir, "train", codebook)
+    val = load_split(data_dir, "val", codebook)
+    if len(val) == 0:
+        log("the validation split is empty: validating on the training split")
+        val = train
+    mean, std = load_stats(data_dir)
 
-    torch.manual_seed(cfg.seed)
+    torch.manual_seed(cfg.seed)                 # the same initial weights on every rank
     model = Decoder(model_cfg)
     model.set_normalization(mean, std)
+    model.to(ctx.device)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=(0.9, 0.99),
                             weight_decay=cfg.weight_decay)
-    rng = np.random.default_rng(cfg.seed)
+    rng = np.random.default_rng(cfg.seed + ctx.rank)   # but each rank its own windows
     step, best = 0, None
     if state is not None:
         meta, tensors = state
         load_weights(model, tensors, last)
         load_optimizer(opt, meta, tensors)
-        rng.bit_generator.state = meta["rng"]
+        restore_sampler(rng, meta, ctx.rank)
         step, best = int(meta["step"]), meta.get("best")
         log(f"resumed from {last} at step {step}")
     else:
@@ -142,13 +150,19 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
         log(f"training {asdict(cfg)}")
         log(f"data {data_dir}: train {len(train)} clips / {len(train.features)} frames, "
             f"val {len(val)} clips / {len(val.features)} frames")
+    if ctx.world_size > 1:
+        log(f"torchrun: {ctx.world_size} processes on {ctx.device.type}, "
+            f"global batch {ctx.world_size * cfg.batch_size}")
+    train_model = ctx.wrap(model)               # under torchrun, DDP: backward averages the gradients
 
-    def save_last():
-        save_checkpoint(last, model, run_meta("decoder-train", model, cfg, step, best, data_dir, rng), opt)
+    def save_last(rng_states):
+        if ctx.is_main:
+            save_checkpoint(last, model, run_meta("decoder-train", model, cfg, step, best, data_dir,
+                                                  rng_states), opt)
 
     model.train()
     bar = tqdm(total=cfg.steps, initial=step, desc="train decoder", unit=" steps",
-               disable=not progress, dynamic_ncols=True,
+               disable=not progress or not ctx.is_main, dynamic_ncols=True,
                mininterval=1.0 if sys.stderr.isatty() else 60.0)   # sparse in a log file
     window = {"loss": 0.0, "feature": 0.0, "velocity": 0.0, "n": 0}
     tic = time.perf_counter()
@@ -157,8 +171,8 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
             lr = learning_rate(step, cfg)
             for group in opt.param_groups:
                 group["lr"] = lr
-            levels, target, mask = make_batch(train, rng, cfg, mean, std)
-            pred = model.forward_levels(levels)                            # (B, 4W, D)
+            levels, target, mask = to_device(make_batch(train, rng, cfg, mean, std), ctx.device)
+            pred = train_model(model.khot(levels))     # (B, 4W, D), = forward_levels through DDP
             loss, parts = reconstruction_loss(pred, target, mask, cfg.velocity_weight)
             opt.zero_grad(set_to_none=True)
             loss.backward()
@@ -173,28 +187,33 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
 
             if step % cfg.log_every == 0 or step == cfg.steps:
                 rate = window["n"] / max(time.perf_counter() - tic, 1e-9)
-                n = window["n"]
-                log(f"step {step} loss {window['loss'] / n:.4f} feature {window['feature'] / n:.4f} "
-                    f"velocity {window['velocity'] / n:.4f} lr {lr:.2e} {rate:.2f} steps/s")
+                mean_of = ctx.mean({k: window[k] / window["n"] for k in ("loss", "feature", "velocity")})
+                log(f"step {step} loss {mean_of['loss']:.4f} feature {mean_of['feature']:.4f} "
+                    f"velocity {mean_of['velocity']:.4f} lr {lr:.2e} {rate:.2f} steps/s")
                 window = {"loss": 0.0, "feature": 0.0, "velocity": 0.0, "n": 0}
                 tic = time.perf_counter()
             if step % cfg.val_every == 0 or step == cfg.steps:
                 t0 = time.perf_counter()
-                metrics = evaluate(model, val)
-                better = best is None or metrics["mpjpe_mm"] < best["mpjpe_mm"]
-                if better:
-                    best = {**metrics, "step": step}
-                    save_checkpoint(out / "best", model, run_meta("decoder", model, cfg, step, best,
-                                                               data_dir, metrics=metrics))
-                save_last()
-                log(f"val step {step} mpjpe {metrics['mpjpe_mm']:.1f} mm root {metrics['root_mm']:.1f} mm "
-                    f"pose {metrics['mpjpe_local_mm']:.1f} mm "
-                    f"loss {metrics['loss']:.4f} ({time.perf_counter() - t0:.1f} s)"
-                    + (" best" if better else f" (best {best['mpjpe_mm']:.1f} at {best['step']})"))
+                rng_states = ctx.gather(rng.bit_generator.state)    # every rank's, for resume
+                if ctx.is_main:
+                    metrics = evaluate(model, val)
+                    better = best is None or metrics["mpjpe_mm"] < best["mpjpe_mm"]
+                    if better:
+                        best = {**metrics, "step": step}
+                        save_checkpoint(out / "best", model, run_meta("decoder", model, cfg, step, best,
+                                                                   data_dir, metrics=metrics))
+                    save_last(rng_states)
+                    log(f"val step {step} mpjpe {metrics['mpjpe_mm']:.1f} mm "
+                        f"root {metrics['root_mm']:.1f} mm pose {metrics['mpjpe_local_mm']:.1f} mm "
+                        f"loss {metrics['loss']:.4f} ({time.perf_counter() - t0:.1f} s)"
+                        + (" best" if better else f" (best {best['mpjpe_mm']:.1f} at {best['step']})"))
+                best = ctx.from_main(best)              # the other ranks wait here for rank 0
                 tic += time.perf_counter() - t0
     except KeyboardInterrupt:
-        save_last()
+        save_last([rng.bit_generator.state])    # no collective: the other ranks may be gone
         log(f"interrupted at step {step}: saved {last} (continue with --resume)")
     finally:
         bar.close()
-    return {"step": step, "best": best, "out": str(out), "parameters": model.num_parameters()}
+        ctx.close()
+    return {"step": step, "best": best, "out": str(out), "parameters": model.num_parameters(),
+            "rank": ctx.rank, "model": model}

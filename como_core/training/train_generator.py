@@ -13,6 +13,11 @@ after the last step of a clip, never after a crop that cuts the clip short.
 Text and keyword embeddings come from the frozen text encoder, computed once for every distinct
 string (and its mirror) and cached on disk. Validation: loss and teacher-forced per-cell accuracy
 on the val split; the best checkpoint by val loss is ``<out>/best``.
+
+Under ``torchrun --nproc_per_node N`` the same command trains data-parallel (distributed.py): each
+process samples its own ``batch_size`` clips, process 0 embeds the texts first (the others then
+read its disk cache), the logged losses are averaged over the processes, and process 0 validates,
+saves and logs.
 """
 
 from __future__ import annotations
@@ -30,7 +35,8 @@ from ..models.text_encoder import make_text_encoder
 from .augment import mirror_text
 from .checkpoint import load_optimizer, load_weights, read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split
-from .loop import TrainLog, learning_rate, run_meta
+from .distributed import Distributed, to_device
+from .loop import TrainLog, learning_rate, restore_sampler, run_meta
 
 MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
 
@@ -38,7 +44,7 @@ MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
 @dataclass
 class TrainConfig:
     steps: int = 4000             # total optimizer steps (a resumed run continues to this)
-    batch_size: int = 32          # clips per step
+    batch_size: int = 32          # clips per step and process (global batch: × torchrun's N)
     lr: float = 3e-4              # peak learning rate
     weight_decay: float = 0.01    # AdamW weight decay
     warmup_steps: int = 200       # linear warm-up, then cosine decay
@@ -50,7 +56,7 @@ class TrainConfig:
     corrupt_max: float = 0.2      # per-example code replacement rate is drawn in [0, this]
     val_every: int = 500          # steps between validations (and "last" checkpoints)
     log_every: int = 50           # steps between log lines
-    seed: int = 0                 # model init and sampling
+    seed: int = 0                 # model init; batch sampling uses seed + rank
     threads: int = 0              # torch CPU threads (0: torch's default)
 
 
@@ -139,11 +145,12 @@ def evaluate(model: Generator, split: DatasetSplit, conds: Conditions, batch: in
     """Val loss and teacher-forced cell accuracy (each category's argmax vs the true code)."""
     model.eval()
     rng = np.random.default_rng(0)
+    device = model.head.weight.device
     loss, correct, cells, n = 0.0, 0.0, 0.0, 0
     for start in range(0, len(split), batch):
         clips = np.arange(start, min(start + batch, len(split)))
-        inputs, targets, step_mask, end_mask = make_batch(split, conds, rng, _NO_AUGMENT, model,
-                                                          train=False, clips=clips)
+        inputs, targets, step_mask, end_mask = to_device(
+            make_batch(split, conds, rng, _NO_AUGMENT, model, train=False, clips=clips), device)
         logits = model(*inputs)
         loss += float(generator_loss(logits, targets, step_mask, end_mask)[0]) * len(clips)
         b, l1, _ = logits.shape
@@ -166,9 +173,10 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
 
     data_dir, out = Path(data_dir), Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    ctx = Distributed.start()                   # rank 0 of 1 unless started by torchrun
     if progress and echo is print:
         echo = tqdm.write
-    log = TrainLog(out / "train.log", echo)
+    log = TrainLog(out / "train.log", echo, enabled=ctx.is_main)
     cfg = cfg or TrainConfig()
     if cfg.threads > 0:
         torch.set_num_threads(cfg.threads)
@@ -176,7 +184,8 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
     if len(val) == 0:
         log("the validation split is empty: validating on the training split")
         val = train
-    conds = Conditions([train, val], encoder, log)
+    with ctx.main_first():                      # rank 0 fills the embedding cache, the rest read it
+        conds = Conditions([train, val], encoder, log)
 
     last, state = out / "last", None
     if resume and last.with_suffix(".json").is_file():
@@ -188,36 +197,44 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
         log(f"no checkpoint at {last} to resume: starting afresh")
     model_cfg = model_cfg or GeneratorConfig(text_dim=conds.vectors.shape[1])
 
-    torch.manual_seed(cfg.seed)
-    model = Generator(model_cfg)
+    torch.manual_seed(cfg.seed)                 # the same initial weights on every rank
+    model = Generator(model_cfg).to(ctx.device)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=(0.9, 0.99), weight_decay=cfg.weight_decay)
-    rng = np.random.default_rng(cfg.seed)
+    rng = np.random.default_rng(cfg.seed + ctx.rank)   # but each rank its own batches
     step, best = 0, None
     if state is not None:
         meta, tensors = state
         load_weights(model, tensors, last)
         load_optimizer(opt, meta, tensors)
-        rng.bit_generator.state = meta["rng"]
+        restore_sampler(rng, meta, ctx.rank)
         step, best = int(meta["step"]), meta.get("best")
         log(f"resumed from {last} at step {step}")
     else:
         log(f"generator {model.num_parameters():,} parameters, config {model.config_dict()}")
         log(f"training {asdict(cfg)}; data {data_dir}: train {len(train)} clips, val {len(val)} clips")
+    if ctx.world_size > 1:
+        log(f"torchrun: {ctx.world_size} processes on {ctx.device.type}, "
+            f"global batch {ctx.world_size * cfg.batch_size}")
+    train_model = ctx.wrap(model)               # under torchrun, DDP: backward averages the gradients
 
-    def save_last():
-        save_checkpoint(last, model, run_meta("generator-train", model, cfg, step, best, data_dir, rng), opt)
+    def save_last(rng_states):
+        if ctx.is_main:
+            save_checkpoint(last, model, run_meta("generator-train", model, cfg, step, best, data_dir,
+                                                  rng_states), opt)
 
     model.train()
     bar = tqdm(total=cfg.steps, initial=step, desc="train generator", unit=" steps",
-               disable=not progress, dynamic_ncols=True, mininterval=1.0 if sys.stderr.isatty() else 60.0)
+               disable=not progress or not ctx.is_main, dynamic_ncols=True,
+               mininterval=1.0 if sys.stderr.isatty() else 60.0)
     window, tic = [], time.perf_counter()
     try:
         while step < cfg.steps:
             lr = learning_rate(step, cfg)
             for group in opt.param_groups:
                 group["lr"] = lr
-            inputs, targets, step_mask, end_mask = make_batch(train, conds, rng, cfg, model)
-            loss, parts = generator_loss(model(*inputs), targets, step_mask, end_mask)
+            inputs, targets, step_mask, end_mask = to_device(make_batch(train, conds, rng, cfg, model),
+                                                             ctx.device)
+            loss, parts = generator_loss(train_model(*inputs), targets, step_mask, end_mask)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
@@ -228,26 +245,31 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
             bar.set_postfix(loss=f"{float(loss.detach()):.4f}", lr=f"{lr:.1e}", refresh=False)
             if step % cfg.log_every == 0 or step == cfg.steps:
                 rate = len(window) / max(time.perf_counter() - tic, 1e-9)
-                codes = np.mean([p["codes"] for p in window])
-                end = np.mean([p["end"] for p in window])
-                log(f"step {step} codes {codes:.4f} end {end:.4f} lr {lr:.2e} {rate:.2f} steps/s")
+                mean_of = ctx.mean({k: np.mean([p[k] for p in window]) for k in ("codes", "end")})
+                log(f"step {step} codes {mean_of['codes']:.4f} end {mean_of['end']:.4f} lr {lr:.2e} "
+                    f"{rate:.2f} steps/s")
                 window, tic = [], time.perf_counter()
             if step % cfg.val_every == 0 or step == cfg.steps:
                 t0 = time.perf_counter()
-                metrics = evaluate(model, val, conds)
-                better = best is None or metrics["loss"] < best["loss"]
-                if better:
-                    best = {**metrics, "step": step}
-                    save_checkpoint(out / "best", model, run_meta("generator", model, cfg, step, best,
-                                                               data_dir, metrics=metrics))
-                save_last()
-                log(f"val step {step} loss {metrics['loss']:.4f} cell accuracy "
-                    f"{100 * metrics['cell_accuracy']:.1f}% ({time.perf_counter() - t0:.1f} s)"
-                    + (" best" if better else f" (best {best['loss']:.4f} at {best['step']})"))
+                rng_states = ctx.gather(rng.bit_generator.state)    # every rank's, for resume
+                if ctx.is_main:
+                    metrics = evaluate(model, val, conds)
+                    better = best is None or metrics["loss"] < best["loss"]
+                    if better:
+                        best = {**metrics, "step": step}
+                        save_checkpoint(out / "best", model, run_meta("generator", model, cfg, step, best,
+                                                                   data_dir, metrics=metrics))
+                    save_last(rng_states)
+                    log(f"val step {step} loss {metrics['loss']:.4f} cell accuracy "
+                        f"{100 * metrics['cell_accuracy']:.1f}% ({time.perf_counter() - t0:.1f} s)"
+                        + (" best" if better else f" (best {best['loss']:.4f} at {best['step']})"))
+                best = ctx.from_main(best)              # the other ranks wait here for rank 0
                 tic += time.perf_counter() - t0
     except KeyboardInterrupt:
-        save_last()
+        save_last([rng.bit_generator.state])    # no collective: the other ranks may be gone
         log(f"interrupted at step {step}: saved {last} (continue with --resume)")
     finally:
         bar.close()
-    return {"step": step, "best": best, "out": str(out), "parameters": model.num_parameters()}
+        ctx.close()
+    return {"step": step, "best": best, "out": str(out), "parameters": model.num_parameters(),
+            "rank": ctx.rank, "model": model}

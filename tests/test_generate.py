@@ -1,0 +1,81 @@
+"""The embedded default models do what the words say, checked through the pose-code parser."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from como_core.codebook import PAPER_CODEBOOK
+from como_core.formats import load_motion
+from como_core.generation import decode_grid, generate_grids, load_models
+from como_core.models.text_encoder import CachedEncoder
+from como_core.posecodes import encode
+from como_core.skeleton import SMPL22
+
+CATEGORY = {c.name + "/" + c.type.name: i for i, c in enumerate(PAPER_CODEBOOK.categories)}
+ABOVE = 2  # relpos Y level "above"
+WRIST = {"left": SMPL22.index("L_wrist"), "right": SMPL22.index("R_wrist")}
+SEEDS = (0, 1, 2)
+pytestmark = pytest.mark.usefixtures("one_thread")
+
+
+@pytest.fixture(scope="module")
+def models(minilm):
+    return load_models(text_encoder=CachedEncoder(minilm))
+
+
+def motions(models, text):
+    for seed in SEEDS:
+        grid = generate_grids(models, text, seed=seed)[0]
+        PAPER_CODEBOOK.validate_levels(grid)
+        joints = decode_grid(models, grid, text).joints
+        yield joints, encode(joints)
+
+
+@pytest.mark.parametrize("side, other", [("left", "right"), ("right", "left")])
+def test_raise_a_hand_puts_that_wrist_above_the_neck(models, side, other):
+    for joints, levels in motions(models, f"raise the {side} hand"):
+        this = levels[:, CATEGORY[f"{side[0].upper()}-wrist vs neck/relpos_y"]] == ABOVE
+        that = levels[:, CATEGORY[f"{other[0].upper()}-wrist vs neck/relpos_y"]] == ABOVE
+        assert this.mean() > 0.2 and that.mean() < 0.1
+
+
+def test_walk_forward_moves_the_root_forward(models):
+    for joints, _ in motions(models, "walk forward"):
+        travel = joints[-1, 0] - joints[0, 0]
+        assert travel[2] > 1.0, travel          # the body faces +Z at frame 0
+
+
+@pytest.mark.parametrize("side, other", [("left", "right"), ("right", "left")])
+def test_wave_moves_the_named_wrist(models, side, other):
+    for joints, _ in motions(models, f"wave with the {side} hand"):
+        moving = joints[:, WRIST[side]].std(axis=0).sum()
+        still = joints[:, WRIST[other]].std(axis=0).sum()
+        assert moving > 1.5 * still
+
+
+def test_seconds_sets_the_length_and_keywords_are_used(models):
+    grid = generate_grids(models, "a person waves", seconds=3.0)[0]
+    assert grid.shape == (15, 70)
+    with_kw = generate_grids(models, "a person waves", keywords={"left hand": "raised high"})[0]
+    assert not np.array_equal(with_kw[: len(grid)], grid)
+
+
+def test_cli_generate_writes_bvh_and_npz(tmp_path):
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "app.cli", "generate", "a person raises the left hand",
+           "--seconds", "2", "-o", str(tmp_path / "out.npz"), "--num-samples", "2"]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    for k in (0, 1):
+        motion = load_motion(tmp_path / f"out_{k}.npz")
+        assert motion.num_frames == 40 and motion.levels.shape == (10, 70)
+    bvh = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "out.bvh"), "--keyword", "mood=happy"],
+                         capture_output=True, text=True, timeout=300)
+    assert bvh.returncode == 0, bvh.stderr
+    assert load_motion(tmp_path / "out.bvh").num_frames == 40
+    bad = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "x.bvh"), "--keyword", "tail=long"],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "PART=PHRASE" in bad.stderr and not (tmp_path / "x.bvh").exists()
