@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .checkpoint import save_checkpoint
 from .dataset import read_manifest
 
 
@@ -61,3 +62,23 @@ def restore_sampler(rng: np.random.Generator, meta: dict, rank: int = 0) -> bool
         return False
     rng.bit_generator.state = states[rank]
     return True
+
+
+def validation_round(ctx, *, step: int, best: dict | None, key: str, evaluate, describe,
+                     kind: str, model, cfg, data_dir: Path, out: Path, save_last, rng, log):
+    """One validation: rank 0 evaluates, keeps ``<out>/best`` by ``metrics[key]`` (lower is better)
+    and saves ``last``; every rank returns the new best. Also returns the seconds it took."""
+    t0 = time.perf_counter()
+    rng_states = ctx.gather(rng.bit_generator.state)    # every rank's, for resume
+    if ctx.is_main:
+        metrics = evaluate()
+        better = best is None or metrics[key] < best[key]
+        if better:
+            best = {**metrics, "step": step}
+            save_checkpoint(out / "best", model, run_meta(kind, model, cfg, step, best, data_dir,
+                                                          metrics=metrics))
+        save_last(rng_states)
+        log(f"val step {step} {describe(metrics)} ({time.perf_counter() - t0:.1f} s)"
+            + (" best" if better else f" (best {best[key]:.4g} at {best['step']})"))
+    best = ctx.from_main(best)              # the other ranks wait here for rank 0
+    return best, time.perf_counter() - t0

@@ -31,7 +31,7 @@ from .augment import mirror_features
 from .checkpoint import load_optimizer, load_weights, read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split, load_stats
 from .distributed import Distributed, to_device
-from .loop import TrainLog, learning_rate, restore_sampler, run_meta
+from .loop import TrainLog, learning_rate, restore_sampler, run_meta, validation_round
 
 
 @dataclass
@@ -193,22 +193,13 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
                 window = {"loss": 0.0, "feature": 0.0, "velocity": 0.0, "n": 0}
                 tic = time.perf_counter()
             if step % cfg.val_every == 0 or step == cfg.steps:
-                t0 = time.perf_counter()
-                rng_states = ctx.gather(rng.bit_generator.state)    # every rank's, for resume
-                if ctx.is_main:
-                    metrics = evaluate(model, val)
-                    better = best is None or metrics["mpjpe_mm"] < best["mpjpe_mm"]
-                    if better:
-                        best = {**metrics, "step": step}
-                        save_checkpoint(out / "best", model, run_meta("decoder", model, cfg, step, best,
-                                                                   data_dir, metrics=metrics))
-                    save_last(rng_states)
-                    log(f"val step {step} mpjpe {metrics['mpjpe_mm']:.1f} mm "
-                        f"root {metrics['root_mm']:.1f} mm pose {metrics['mpjpe_local_mm']:.1f} mm "
-                        f"loss {metrics['loss']:.4f} ({time.perf_counter() - t0:.1f} s)"
-                        + (" best" if better else f" (best {best['mpjpe_mm']:.1f} at {best['step']})"))
-                best = ctx.from_main(best)              # the other ranks wait here for rank 0
-                tic += time.perf_counter() - t0
+                best, seconds = validation_round(
+                    ctx, step=step, best=best, key="mpjpe_mm", evaluate=lambda: evaluate(model, val),
+                    describe=lambda m: (f"mpjpe {m['mpjpe_mm']:.1f} mm root {m['root_mm']:.1f} mm "
+                                        f"pose {m['mpjpe_local_mm']:.1f} mm loss {m['loss']:.4f}"),
+                    kind="decoder", model=model, cfg=cfg, data_dir=data_dir, out=out,
+                    save_last=save_last, rng=rng, log=log)
+                tic += seconds
     except KeyboardInterrupt:
         save_last([rng.bit_generator.state])    # no collective: the other ranks may be gone
         log(f"interrupted at step {step}: saved {last} (continue with --resume)")

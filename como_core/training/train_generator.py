@@ -36,7 +36,7 @@ from .augment import mirror_text
 from .checkpoint import load_optimizer, load_weights, read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split
 from .distributed import Distributed, to_device
-from .loop import TrainLog, learning_rate, restore_sampler, run_meta
+from .loop import TrainLog, learning_rate, restore_sampler, run_meta, validation_round
 
 MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
 
@@ -250,21 +250,12 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
                     f"{rate:.2f} steps/s")
                 window, tic = [], time.perf_counter()
             if step % cfg.val_every == 0 or step == cfg.steps:
-                t0 = time.perf_counter()
-                rng_states = ctx.gather(rng.bit_generator.state)    # every rank's, for resume
-                if ctx.is_main:
-                    metrics = evaluate(model, val, conds)
-                    better = best is None or metrics["loss"] < best["loss"]
-                    if better:
-                        best = {**metrics, "step": step}
-                        save_checkpoint(out / "best", model, run_meta("generator", model, cfg, step, best,
-                                                                   data_dir, metrics=metrics))
-                    save_last(rng_states)
-                    log(f"val step {step} loss {metrics['loss']:.4f} cell accuracy "
-                        f"{100 * metrics['cell_accuracy']:.1f}% ({time.perf_counter() - t0:.1f} s)"
-                        + (" best" if better else f" (best {best['loss']:.4f} at {best['step']})"))
-                best = ctx.from_main(best)              # the other ranks wait here for rank 0
-                tic += time.perf_counter() - t0
+                best, seconds = validation_round(
+                    ctx, step=step, best=best, key="loss", evaluate=lambda: evaluate(model, val, conds),
+                    describe=lambda m: f"loss {m['loss']:.4f} cell accuracy {100 * m['cell_accuracy']:.1f}%",
+                    kind="generator", model=model, cfg=cfg, data_dir=data_dir, out=out,
+                    save_last=save_last, rng=rng, log=log)
+                tic += seconds
     except KeyboardInterrupt:
         save_last([rng.bit_generator.state])    # no collective: the other ranks may be gone
         log(f"interrupted at step {step}: saved {last} (continue with --resume)")
