@@ -277,9 +277,9 @@ def test_the_command_line_process(tmp_path):
 
 
 def test_the_default_decoder_when_there_is_one(walk_clip, tmp_path, capsys):
-    from app.cli import _decoder_path
+    from app.commands.editing import decoder_path
 
-    if _decoder_path(types.SimpleNamespace(decoder=None), required=False) is None:
+    if decoder_path(types.SimpleNamespace(decoder=None), required=False) is None:
         pytest.skip("no trained decoder in assets/models or artifacts/decoder")
     out = tmp_path / "default.npz"
     assert edit(walk_clip, "keep both knees deeply bent", "-o", out) == 0

@@ -1,0 +1,1 @@
+"""The `como` subcommands, one module per family; each has register(subparsers)."""

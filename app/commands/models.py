@@ -1,0 +1,236 @@
+"""`como generate | data | train | eval | package-default`: the networks and their data."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from como_core.errors import MotionFormatError
+
+
+def cmd_data_build(args) -> int:
+    from como_core.training.dataset import BuildInputs, build_dataset, default_data_dir, describe
+
+    inputs = BuildInputs.shared_defaults(Path(args.shared) if args.shared else None)
+    if args.bandai:
+        inputs.bandai = [Path(p) for p in args.bandai]
+    if args.no_bandai:
+        inputs.bandai = []
+    if args.deepmimic:
+        inputs.deepmimic = Path(args.deepmimic)
+    if args.no_deepmimic:
+        inputs.deepmimic = None
+    inputs.humanml3d = [Path(p) for p in args.humanml3d]
+    inputs.cache_dir = Path(args.cache) if args.cache else None
+    for p in inputs.bandai + inputs.humanml3d + ([inputs.deepmimic] if inputs.deepmimic else []):
+        if not p.exists():
+            raise MotionFormatError(p, "no such file or folder")
+    if not (inputs.bandai or inputs.deepmimic or inputs.humanml3d):
+        raise MotionFormatError("como data build", "no inputs (the shared data folder was not "
+                                "found; pass --bandai, --deepmimic or --humanml3d)")
+    out = Path(args.out) if args.out else default_data_dir()
+    try:
+        manifest = build_dataset(out, inputs, force=args.force, workers=args.workers)
+    except (OSError, ValueError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"dataset: {out}")
+    print("\n".join(describe(manifest)))
+    return 0
+
+
+def cmd_train_decoder(args) -> int:
+    from como_core.models.decoder import DecoderConfig
+    from como_core.training.dataset import default_data_dir
+    from como_core.training.train_decoder import TrainConfig, train_decoder
+
+    cfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, window_steps=args.window,
+                      lr=args.lr, val_every=args.val_every, log_every=args.log_every,
+                      seed=args.seed, threads=args.threads)
+    model_cfg = DecoderConfig(width=args.width, code_dim=args.code_dim or args.width,
+                              depth=args.depth)
+    data = Path(args.data) if args.data else default_data_dir()
+    try:
+        summary = train_decoder(data, args.out, cfg, model_cfg, resume=args.resume)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    best = summary["best"]
+    if summary["rank"] == 0:                    # once, not per torchrun process
+        print(f"trained to step {summary['step']}; best val MPJPE "
+              + (f"{best['mpjpe_mm']:.1f} mm at step {best['step']}" if best else "n/a")
+              + f"; checkpoints in {summary['out']}")
+    return 0
+
+
+def cmd_train_generator(args) -> int:
+    from como_core.models.generator import GeneratorConfig
+    from como_core.training.dataset import default_data_dir
+    from como_core.training.train_generator import TrainConfig, train_generator
+
+    cfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
+                      val_every=args.val_every, log_every=args.log_every, seed=args.seed,
+                      threads=args.threads)
+    model_cfg = GeneratorConfig(width=args.width, layers=args.layers, heads=args.heads)
+    data = Path(args.data) if args.data else default_data_dir()
+    try:
+        summary = train_generator(data, args.out, cfg, model_cfg, resume=args.resume)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    best = summary["best"]
+    if summary["rank"] == 0:                    # once, not per torchrun process
+        print(f"trained to step {summary['step']}; best val loss "
+              + (f"{best['loss']:.4f} (cell accuracy {100 * best['cell_accuracy']:.1f}%) "
+                 f"at step {best['step']}" if best else "n/a")
+              + f"; checkpoints in {summary['out']}")
+    return 0
+
+
+def cmd_generate(args) -> int:
+    from como_core.formats import save_motion
+    from como_core.generation import generate_motions, load_models, parse_keywords
+
+    try:
+        keywords = parse_keywords(args.keyword)
+    except ValueError as exc:
+        raise MotionFormatError("--keyword", str(exc)) from None
+    out = Path(args.output)
+    if out.suffix.lower() not in (".bvh", ".npz"):
+        raise MotionFormatError(out, "write .bvh or .npz")
+    models = load_models(args.models)
+    motions = generate_motions(models, args.text, keywords=keywords, seconds=args.seconds,
+                               num_samples=args.num_samples, temperature=args.temperature,
+                               top_k=args.top_k, seed=args.seed)
+    for k, motion in enumerate(motions):
+        path = out if len(motions) == 1 else out.with_name(f"{out.stem}_{k}{out.suffix}")
+        save_motion(motion, path)
+        print(f"wrote {path} ({motion.num_frames} frames, {motion.duration:.1f} s, "
+              f"{len(motion.levels)} code steps)")
+    return 0
+
+
+def cmd_eval_decoder(args) -> int:
+    from como_core.errors import CheckpointError
+    from como_core.training.dataset import default_data_dir
+    from como_core.training.evaluate_decoder import evaluate_decoder, report_lines, write_report
+
+    data = Path(args.data) if args.data else default_data_dir()
+    try:
+        report = evaluate_decoder(args.checkpoint, data, args.split, threads=args.threads)
+    except (FileNotFoundError, ValueError, CheckpointError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    print("\n".join(report_lines(report)))
+    if args.json:
+        write_report(report, args.json)
+        print(f"wrote {args.json}")
+    return 0
+
+
+
+
+def cmd_package_default(args) -> int:
+    from como_core.training.dataset import default_data_dir, load_split
+    from como_core.training.package import package_default
+
+    grid = load_split(args.data or default_data_dir(), "val").clip(0)[0]
+    report = package_default(args.decoder, args.generator, args.out, grid)
+    sizes = ", ".join(f"{name} {size / 1e6:.1f} MB" for name, size in report["sizes"].items())
+    print(f"wrote {args.out}: {sizes}; float16 changes decoded joints by at most "
+          f"{report['half_precision_error_mm']:.2f} mm")
+    return 0
+
+
+def register(sub) -> None:
+    """Add this module's commands to the `como` subcommand parser."""
+    p = sub.add_parser("generate", help="write a motion from text with the embedded default models")
+    p.add_argument("text", help='what the person does, e.g. "a person waves with the left hand"')
+    p.add_argument("-o", "--output", required=True, help="output .bvh or .npz (the NPZ also holds levels)")
+    p.add_argument("--keyword", action="append", default=[], metavar="PART=PHRASE",
+                   help="per-part keyword, repeatable; PART: head, torso, left/right arm|hand|leg|foot, mood")
+    p.add_argument("--seconds", type=float, help="length (default: the generator decides, up to 10 s)")
+    p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0: repeatable results)")
+    p.add_argument("--num-samples", type=int, default=1, help="write N samples as OUT_0, OUT_1, ...")
+    p.add_argument("--temperature", type=float, default=1.0,
+                   help="sampling temperature per category (default 1; 0 takes the most likely code)")
+    p.add_argument("--top-k", type=int, default=0, help="sample among the k likeliest codes of a category")
+    p.add_argument("--models", default=None, help="folder with decoder/generator checkpoints (default: assets/models)")
+    p.set_defaults(func=cmd_generate)
+
+    p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")
+    p.add_argument("--decoder", required=True, help="decoder checkpoint, e.g. artifacts/decoder/best")
+    p.add_argument("--generator", required=True, help="generator checkpoint, e.g. artifacts/generator/best")
+    p.add_argument("--out", default="assets/models", help="folder (default assets/models)")
+    p.add_argument("--data", help="dataset cache (for the float16 check on a validation grid)")
+    p.set_defaults(func=cmd_package_default)
+
+    p = sub.add_parser("data", help="build the training dataset cache")
+    data_sub = p.add_subparsers(dest="data_command", required=True, metavar="ACTION")
+    p = data_sub.add_parser("build", help="import Bandai, DeepMimic and HumanML3D/KIT-layout data "
+                                          "into a dataset cache (reused when the inputs are unchanged)")
+    p.add_argument("--out", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
+    p.add_argument("--humanml3d", metavar="DIR", action="append", default=[],
+                   help="a HumanML3D-layout folder (new_joints/, new_joint_vecs/, texts/, "
+                        "train/val/test.txt); repeatable")
+    p.add_argument("--bandai", metavar="TAR", action="append",
+                   help="a Bandai .tar.xz archive; repeatable (default: the shared data's)")
+    p.add_argument("--deepmimic", metavar="DIR", help="folder of DeepMimic humanoid3d_*.txt clips "
+                                                      "(default: the shared data's)")
+    p.add_argument("--no-bandai", action="store_true", help="leave the Bandai archives out")
+    p.add_argument("--no-deepmimic", action="store_true", help="leave the DeepMimic clips out")
+    p.add_argument("--shared", metavar="DIR", help="the shared data folder (default: found)")
+    p.add_argument("--cache", metavar="DIR",
+                   help="where archives are extracted (default: ~/.cache/como/bandai)")
+    p.add_argument("--workers", type=int, default=1, help="import processes (default 1)")
+    p.add_argument("--force", action="store_true", help="rebuild even if the inputs are unchanged")
+    p.set_defaults(func=cmd_data_build)
+
+    p = sub.add_parser("train", help="train a network")
+    train_sub = p.add_subparsers(dest="train_command", required=True, metavar="NETWORK")
+    p = train_sub.add_parser("decoder", help="train the code-grid → motion decoder")
+    p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
+    p.add_argument("--out", metavar="DIR", default="artifacts/decoder",
+                   help="checkpoints and train.log (default: artifacts/decoder)")
+    p.add_argument("--steps", type=int, default=6000, help="total optimizer steps (default 6000)")
+    p.add_argument("--resume", action="store_true", help="continue from <out>/last")
+    p.add_argument("--batch-size", type=int, default=32, help="windows per step (default 32)")
+    p.add_argument("--window", type=int, default=16, help="code steps per window (default 16 = 64 frames)")
+    p.add_argument("--lr", type=float, default=3e-4, help="peak learning rate (default 3e-4)")
+    p.add_argument("--width", type=int, default=256, help="decoder channels (default 256)")
+    p.add_argument("--code-dim", type=int, help="codebook row width (default: the width)")
+    p.add_argument("--depth", type=int, default=3, help="residual blocks per resolution (default 3)")
+    p.add_argument("--val-every", type=int, default=500, help="steps between validations (default 500)")
+    p.add_argument("--log-every", type=int, default=50, help="steps between log lines (default 50)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.set_defaults(func=cmd_train_decoder)
+    p = train_sub.add_parser("generator", help="train the text → code-grid generator")
+    p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
+    p.add_argument("--out", metavar="DIR", default="artifacts/generator",
+                   help="checkpoints and train.log (default: artifacts/generator)")
+    p.add_argument("--steps", type=int, default=4000, help="total optimizer steps (default 4000)")
+    p.add_argument("--resume", action="store_true", help="continue from <out>/last")
+    p.add_argument("--batch-size", type=int, default=32, help="clips per step (default 32)")
+    p.add_argument("--lr", type=float, default=3e-4, help="peak learning rate (default 3e-4)")
+    p.add_argument("--width", type=int, default=256, help="transformer width (default 256)")
+    p.add_argument("--layers", type=int, default=4, help="transformer blocks (default 4)")
+    p.add_argument("--heads", type=int, default=4, help="attention heads (default 4)")
+    p.add_argument("--val-every", type=int, default=500, help="steps between validations (default 500)")
+    p.add_argument("--log-every", type=int, default=50, help="steps between log lines (default 50)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.set_defaults(func=cmd_train_generator)
+
+    p = sub.add_parser("eval", help="evaluate a trained network")
+    eval_sub = p.add_subparsers(dest="eval_command", required=True, metavar="NETWORK")
+    p = eval_sub.add_parser("decoder", help="reconstruction error and code fidelity of a decoder "
+                                            "on a dataset split, per source")
+    p.add_argument("checkpoint", help="decoder checkpoint (<path>.safetensors + <path>.json)")
+    p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
+    p.add_argument("--split", choices=["train", "val", "test"], default="test",
+                   help="which split (default: test)")
+    p.add_argument("--json", metavar="OUT", help="also write the full report (per source and "
+                                                 "per category) to this JSON file")
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.set_defaults(func=cmd_eval_decoder)
