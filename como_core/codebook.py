@@ -560,3 +560,12 @@ def code_table(codebook: Codebook = PAPER_CODEBOOK) -> dict[int, str]:
 
 def codebook_json(codebook: Codebook = PAPER_CODEBOOK) -> list[dict]:
     return codebook.to_json()
+
+# Codebooks by the name checkpoints store (DecoderConfig.codebook, GeneratorConfig.codebook).
+CODEBOOKS: dict[str, Codebook] = {"paper": PAPER_CODEBOOK, "trajectory": TRAJECTORY_CODEBOOK}
+
+
+def codebook_named(name: str) -> Codebook:
+    if name not in CODEBOOKS:
+        raise ValueError(f"unknown codebook {name!r} (known: {', '.join(CODEBOOKS)})")
+    return CODEBOOKS[name]

@@ -35,7 +35,7 @@ from typing import Callable
 import numpy as np
 
 from .canonical import facing_directions, resample_positions
-from .codebook import PAPER_CODEBOOK, Codebook, ThresholdType
+from .codebook import PAPER_CODEBOOK, Codebook
 from .motion import CANONICAL_FPS, Motion
 
 STEP = 4      # frames per code step (l in the paper)

@@ -9,6 +9,8 @@ import torch
 from app.cli import main
 from como_core.codebook import PAPER_CODEBOOK
 from como_core.editing import benchmark as B
+from como_core.editing import benchmark_cases as bench_cases
+from como_core.editing import benchmark_report as report_text
 from como_core.editing.ops import apply_plan
 from como_core.editing.plan import EditPlan, Operation
 from como_core.editing.splice import SPLICES, splice
@@ -107,14 +109,14 @@ def test_an_identity_plan_preserves_every_cell(clip, decoder):
 
 def test_report_structure_and_refusals(tiny_dataset, decoder):
     split = load_split(tiny_dataset, "train")
-    cases = (B.EditCase("raise the left hand at the end", "add/remove action", "any"),
-             B.EditCase("keep both knees deeply bent", "body part", "any"),
-             B.EditCase("twice as fast", "speed", "any"),
-             B.EditCase("more energetic", "style/mood", "any"),
-             B.EditCase("do a cartwheel", "add/remove action", "any"))
+    cases = (bench_cases.EditCase("raise the left hand at the end", "add/remove action", "any"),
+             bench_cases.EditCase("keep both knees deeply bent", "body part", "any"),
+             bench_cases.EditCase("twice as fast", "speed", "any"),
+             bench_cases.EditCase("more energetic", "style/mood", "any"),
+             bench_cases.EditCase("do a cartwheel", "add/remove action", "any"))
     report = B.run_benchmark(decoder, split, cases, clips_per_case=2)
     assert report["runs"] == 10 and report["refused"] == 2
-    assert set(report["table"]) == {*B.KINDS, "all"}
+    assert set(report["table"]) == {*bench_cases.KINDS, "all"}
     for kind, by in report["table"].items():
         assert set(by) == set(SPLICES)
         for s in by.values():
@@ -128,15 +130,15 @@ def test_report_structure_and_refusals(tiny_dataset, decoder):
     assert report["verdict"]["default"] in (*SPLICES, None)
     assert len(report["refusals"]) == 2 and "cartwheel" in report["refusals"][0]["instruction"]
     json.dumps(report)
-    lines = B.report_lines(report)
+    lines = report_text.report_lines(report)
     assert lines[1].split()[:2] == ["edit", "type"] and len(lines) == 3 + 10 + 2
-    assert "| edit type | splice |" in B.markdown(report)
+    assert "| edit type | splice |" in report_text.markdown(report)
 
 
 def test_completion_on_and_off_score_the_same_cells(tiny_dataset, decoder):
     split = load_split(tiny_dataset, "train")
-    cases = (B.EditCase("raise the left hand at the end", "add/remove action", "any"),
-             B.EditCase("keep both knees deeply bent", "body part", "any"))
+    cases = (bench_cases.EditCase("raise the left hand at the end", "add/remove action", "any"),
+             bench_cases.EditCase("keep both knees deeply bent", "body part", "any"))
     report = B.run_benchmark(decoder, split, cases, clips_per_case=1, methods=("crossfade",),
                              completion=(True, False))
     on, off = (report["table"]["all"][v] for v in ("crossfade", "crossfade, no completion"))
@@ -147,17 +149,17 @@ def test_completion_on_and_off_score_the_same_cells(tiny_dataset, decoder):
     run = report["per_run"][0]
     assert "complete_pose" in run["crossfade"]["operations"]
     assert "complete_pose" not in run["crossfade, no completion"]["operations"]
-    lines = B.report_lines(report)
+    lines = report_text.report_lines(report)
     assert any(line.startswith("pose completion (crossfade): adherence") for line in lines)
-    assert "| edit type | splice | completion |" in B.markdown(report)
+    assert "| edit type | splice | completion |" in report_text.markdown(report)
 
 
 def test_the_cases_cover_the_four_types_and_every_clip_group():
-    assert len(B.CASES) >= 40
-    assert {c.kind for c in B.CASES} == set(B.KINDS)
-    assert all(sum(c.kind == k for c in B.CASES) >= 10 for k in B.KINDS)
-    assert {c.suits for c in B.CASES} <= set(B.CLIP_GROUPS)
-    assert len({c.instruction for c in B.CASES}) == len(B.CASES)
+    assert len(bench_cases.CASES) >= 40
+    assert {c.kind for c in bench_cases.CASES} == set(bench_cases.KINDS)
+    assert all(sum(c.kind == k for c in bench_cases.CASES) >= 10 for k in bench_cases.KINDS)
+    assert {c.suits for c in bench_cases.CASES} <= set(bench_cases.CLIP_GROUPS)
+    assert len({c.instruction for c in bench_cases.CASES}) == len(bench_cases.CASES)
 
 
 def test_cli_writes_json_and_markdown(tiny_dataset, decoder, tmp_path, capsys):
@@ -168,7 +170,7 @@ def test_cli_writes_json_and_markdown(tiny_dataset, decoder, tmp_path, capsys):
                  "--split", "train", "--clips-per-case", "1", "--json", str(out),
                  "--markdown", str(md)]) == 0
     report = json.loads(out.read_text())
-    assert report["checkpoint"] == str(ckpt) and report["cases"] == len(B.CASES)
+    assert report["checkpoint"] == str(ckpt) and report["cases"] == len(bench_cases.CASES)
     assert report["threads"] == 1 and "core CPU" in report["machine"]
     text = md.read_text()
     assert "como bench edits" in text and str(ckpt) in text

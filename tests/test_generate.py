@@ -27,7 +27,7 @@ def models(minilm):
 def motions(models, text):
     for seed in SEEDS:
         grid = generate_grids(models, text, seed=seed)[0]
-        PAPER_CODEBOOK.validate_levels(grid)
+        models.generator.codebook.validate_levels(grid)
         joints = decode_grid(models, grid, text).joints
         yield joints, encode(joints)
 
@@ -56,7 +56,7 @@ def test_wave_moves_the_named_wrist(models, side, other):
 
 def test_seconds_sets_the_length_and_keywords_are_used(models):
     grid = generate_grids(models, "a person waves", seconds=3.0)[0]
-    assert grid.shape == (15, 70)
+    assert grid.shape == (15, models.generator.codebook.num_categories)
     with_kw = generate_grids(models, "a person waves", keywords={"left hand": "raised high"})[0]
     assert not np.array_equal(with_kw[: len(grid)], grid)
 
@@ -71,7 +71,7 @@ def test_cli_generate_writes_bvh_and_npz(tmp_path):
     assert out.returncode == 0, out.stderr
     for k in (0, 1):
         motion = load_motion(tmp_path / f"out_{k}.npz")
-        assert motion.num_frames == 40 and motion.levels.shape == (10, 70)
+        assert motion.num_frames == 40 and motion.levels.shape[0] == 10
     bvh = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "out.bvh"), "--keyword", "mood=happy"],
                          capture_output=True, text=True, timeout=300)
     assert bvh.returncode == 0, bvh.stderr

@@ -13,7 +13,8 @@ COMPLETION_MODES = {"on": (True,), "off": (False,), "both": (True, False)}   # c
 
 
 def cmd_bench_edits(args) -> int:
-    from como_core.editing.benchmark import benchmark_edits, kept_notes, markdown, report_lines
+    from como_core.editing.benchmark import benchmark_edits
+    from como_core.editing.benchmark_report import kept_notes, markdown, report_lines
     from como_core.training.dataset import default_data_dir
 
     decoder = decoder_path(args)

@@ -47,8 +47,8 @@ def cmd_train_decoder(args) -> int:
     cfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, window_steps=args.window,
                       lr=args.lr, val_every=args.val_every, log_every=args.log_every,
                       seed=args.seed, threads=args.threads)
-    model_cfg = DecoderConfig(width=args.width, code_dim=args.code_dim or args.width,
-                              depth=args.depth)
+    model_cfg = DecoderConfig.for_codebook(args.codebook, width=args.width,
+                                           code_dim=args.code_dim or args.width, depth=args.depth)
     data = Path(args.data) if args.data else default_data_dir()
     try:
         summary = train_decoder(data, args.out, cfg, model_cfg, resume=args.resume)
@@ -71,7 +71,8 @@ def cmd_train_generator(args) -> int:
     cfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
                       val_every=args.val_every, log_every=args.log_every, seed=args.seed,
                       threads=args.threads)
-    model_cfg = GeneratorConfig(width=args.width, layers=args.layers, heads=args.heads)
+    model_cfg = GeneratorConfig.for_codebook(args.codebook, width=args.width, layers=args.layers,
+                                             heads=args.heads)
     data = Path(args.data) if args.data else default_data_dir()
     try:
         summary = train_generator(data, args.out, cfg, model_cfg, resume=args.resume)
@@ -192,6 +193,8 @@ def register(sub) -> None:
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
     p.add_argument("--out", metavar="DIR", default="artifacts/decoder",
                    help="checkpoints and train.log (default: artifacts/decoder)")
+    p.add_argument("--codebook", choices=["paper", "trajectory"], default="paper",
+                   help="the paper's 70 categories, or those plus 4 trajectory categories (docs/ABLATION.md)")
     p.add_argument("--steps", type=int, default=6000, help="total optimizer steps (default 6000)")
     p.add_argument("--resume", action="store_true", help="continue from <out>/last")
     p.add_argument("--batch-size", type=int, default=32, help="windows per step (default 32)")
@@ -209,6 +212,8 @@ def register(sub) -> None:
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
     p.add_argument("--out", metavar="DIR", default="artifacts/generator",
                    help="checkpoints and train.log (default: artifacts/generator)")
+    p.add_argument("--codebook", choices=["paper", "trajectory"], default="paper",
+                   help="the paper's 70 categories, or those plus 4 trajectory categories (docs/ABLATION.md)")
     p.add_argument("--steps", type=int, default=4000, help="total optimizer steps (default 4000)")
     p.add_argument("--resume", action="store_true", help="continue from <out>/last")
     p.add_argument("--batch-size", type=int, default=32, help="clips per step (default 32)")

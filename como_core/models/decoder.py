@@ -23,7 +23,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from ..codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
+from ..codebook import Codebook, codebook_named
 from ..features import denormalize, features_to_joints, features_to_joints_torch
 
 
@@ -80,15 +80,6 @@ class UpStage(nn.Module):
 
 # codebook names a config may give: the paper's 70 categories / 392 codes, and the same plus
 # the 4 trajectory categories (74 / 409, codebook.TRAJECTORY_CODEBOOK)
-CODEBOOKS: dict[str, Codebook] = {"paper": PAPER_CODEBOOK, "trajectory": TRAJECTORY_CODEBOOK}
-
-
-def codebook_named(name: str) -> Codebook:
-    if name not in CODEBOOKS:
-        raise ValueError(f"unknown codebook {name!r} (known: {', '.join(CODEBOOKS)})")
-    return CODEBOOKS[name]
-
-
 class Decoder(nn.Module):
     def __init__(self, config: DecoderConfig, codebook: Codebook | None = None):
         super().__init__()

@@ -19,7 +19,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from ..codebook import PAPER_CODEBOOK, Codebook
+from ..codebook import PAPER_CODEBOOK, Codebook, codebook_named
 
 KEYWORD_PARTS = ("head", "torso", "left arm", "right arm", "left hand", "right hand",
                  "left leg", "right leg", "left foot", "right foot", "mood")
@@ -34,6 +34,12 @@ class GeneratorConfig:
     heads: int = 4               # attention heads
     max_steps: int = 50          # longest grid (10 s at 5 steps/s)
     dropout: float = 0.1         # dropout in attention and MLP
+    codebook: str = "paper"      # which codebook the grids belong to (a key of codebook.CODEBOOKS)
+
+    @classmethod
+    def for_codebook(cls, name: str, **fields) -> "GeneratorConfig":
+        """A config whose code count is that of CODEBOOKS[name]."""
+        return cls(num_codes=codebook_named(name).num_codes, codebook=name, **fields)
 
     @property
     def num_keywords(self) -> int:
@@ -81,8 +87,9 @@ class Block(nn.Module):
 
 
 class Generator(nn.Module):
-    def __init__(self, cfg: GeneratorConfig, codebook: Codebook = PAPER_CODEBOOK):
+    def __init__(self, cfg: GeneratorConfig, codebook: Codebook | None = None):
         super().__init__()
+        codebook = codebook or codebook_named(cfg.codebook)
         if codebook.num_codes != cfg.num_codes:
             raise ValueError(f"codebook has {codebook.num_codes} codes, config says {cfg.num_codes}")
         self.cfg, self.codebook = cfg, codebook

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ..codebook import PAPER_CODEBOOK
+from ..codebook import codebook_named
 from ..models.generator import KEYWORD_PARTS, Generator, GeneratorConfig, generator_loss
 from ..models.text_encoder import make_text_encoder
 from .augment import mirror_text
@@ -92,7 +92,7 @@ def clip_example(split: DatasetSplit, i: int, rng: np.random.Generator, cfg: Tra
     text = record["texts"][int(rng.integers(len(record["texts"])))]
     keywords = dict(record["keywords"])
     if rng.random() < cfg.mirror_prob:
-        levels = PAPER_CODEBOOK.mirror_levels(levels)
+        levels = split.codebook.mirror_levels(levels)
         text = mirror_text(text)
         keywords = {MIRRORED_PART[p]: mirror_text(v) for p, v in keywords.items()}
     return levels, text, keywords, reaches_end
@@ -180,13 +180,6 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
     cfg = cfg or TrainConfig()
     if cfg.threads > 0:
         torch.set_num_threads(cfg.threads)
-    train, val = load_split(data_dir, "train"), load_split(data_dir, "val")
-    if len(val) == 0:
-        log("the validation split is empty: validating on the training split")
-        val = train
-    with ctx.main_first():                      # rank 0 fills the embedding cache, the rest read it
-        conds = Conditions([train, val], encoder, log)
-
     last, state = out / "last", None
     if resume and last.with_suffix(".json").is_file():
         meta, tensors = read_checkpoint(last)
@@ -195,6 +188,14 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
         model_cfg, state = GeneratorConfig(**meta["config"]), (meta, tensors)
     elif resume:
         log(f"no checkpoint at {last} to resume: starting afresh")
+    # the grids of the config's codebook (the paper's, or extended by trajectory categories)
+    codebook = codebook_named(model_cfg.codebook if model_cfg else "paper")
+    train, val = load_split(data_dir, "train", codebook), load_split(data_dir, "val", codebook)
+    if len(val) == 0:
+        log("the validation split is empty: validating on the training split")
+        val = train
+    with ctx.main_first():                      # rank 0 fills the embedding cache, the rest read it
+        conds = Conditions([train, val], encoder, log)
     model_cfg = model_cfg or GeneratorConfig(text_dim=conds.vectors.shape[1])
 
     torch.manual_seed(cfg.seed)                 # the same initial weights on every rank
