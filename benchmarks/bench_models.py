@@ -18,7 +18,6 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.common import best_of  # noqa: E402
-from como_core.codebook import PAPER_CODEBOOK  # noqa: E402
 from como_core.generation import DEFAULT_MODEL_DIR, generate_grids, load_models  # noqa: E402
 from como_core.models.decoder import load_decoder  # noqa: E402
 from como_core.models.generator import load_generator  # noqa: E402
@@ -44,7 +43,8 @@ def main() -> None:
           f"generator {models.generator.num_parameters():,}")
 
     rng = np.random.default_rng(0)
-    grid = rng.integers(0, PAPER_CODEBOOK.sizes, size=(49, PAPER_CODEBOOK.num_categories))
+    book = models.generator.codebook          # the decoder reads the same codebook's grids
+    grid = rng.integers(0, book.sizes, size=(49, book.num_categories))
     t = best_of(lambda: models.decoder.decode_levels(grid), repeats=20)
     print(f"decode 49 steps -> 196 frames (incl. features -> joints): {t * 1e3:.1f} ms (target <= 20 ms)")
     text = "a person waves with the left hand"

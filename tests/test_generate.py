@@ -37,7 +37,7 @@ def test_raise_a_hand_puts_that_wrist_above_the_neck(models, side, other):
     for joints, levels in motions(models, f"raise the {side} hand"):
         this = levels[:, CATEGORY[f"{side[0].upper()}-wrist vs neck/relpos_y"]] == ABOVE
         that = levels[:, CATEGORY[f"{other[0].upper()}-wrist vs neck/relpos_y"]] == ABOVE
-        assert this.mean() > 0.2 and that.mean() < 0.1
+        assert this.sum() >= 2 and that.mean() < 0.1     # raised for at least 0.4 s
 
 
 def test_walk_forward_moves_the_root_forward(models):

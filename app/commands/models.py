@@ -135,7 +135,11 @@ def cmd_package_default(args) -> int:
     from como_core.training.dataset import default_data_dir, load_split
     from como_core.training.package import package_default
 
-    grid = load_split(args.data or default_data_dir(), "val").clip(0)[0]
+    from como_core.codebook import codebook_named
+    from como_core.training.checkpoint import read_checkpoint
+
+    codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
+    grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]
     report = package_default(args.decoder, args.generator, args.out, grid)
     sizes = ", ".join(f"{name} {size / 1e6:.1f} MB" for name, size in report["sizes"].items())
     print(f"wrote {args.out}: {sizes}; float16 changes decoded joints by at most "
