@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 class Operation:
     """One edit operation by name with its arguments, e.g. Operation("set_codes", {...}).
 
-    ``name`` is a function of ops.py (set_codes, shift_levels, time_stretch, insert_steps,
-    delete_steps, paste_steps, mirror_window); ``args`` are its keyword arguments besides the grid.
+    ``name`` is an entry of ops.py's operation table (set_codes, shift_levels, scale_range,
+    time_stretch, insert_steps, delete_steps, paste_steps, mirror_window, complete_pose); ``args``
+    are its keyword arguments besides the grid.
     """
 
     name: str
