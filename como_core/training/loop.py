@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .checkpoint import save_checkpoint
+from .checkpoint import load_optimizer, load_weights, save_checkpoint
 from .dataset import read_manifest
 
 
@@ -82,3 +82,14 @@ def validation_round(ctx, *, step: int, best: dict | None, key: str, evaluate, d
             + (" best" if better else f" (best {best[key]:.4g} at {best['step']})"))
     best = ctx.from_main(best)              # the other ranks wait here for rank 0
     return best, time.perf_counter() - t0
+
+
+def resume_from(state, model, opt, rng, rank: int, last: Path, log) -> tuple[int, dict | None]:
+    """Load a read ``last`` checkpoint (meta, tensors) into model, optimizer and this rank's
+    sampler; returns (step, best)."""
+    meta, tensors = state
+    load_weights(model, tensors, last)
+    load_optimizer(opt, meta, tensors)
+    restore_sampler(rng, meta, rank)
+    log(f"resumed from {last} at step {meta['step']}")
+    return int(meta["step"]), meta.get("best")

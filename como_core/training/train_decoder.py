@@ -28,10 +28,10 @@ import torch
 from ..features import normalize
 from ..models.decoder import Decoder, DecoderConfig, codebook_named, reconstruction_loss
 from .augment import mirror_features
-from .checkpoint import load_optimizer, load_weights, read_checkpoint, save_checkpoint
+from .checkpoint import read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split, load_stats
 from .distributed import Distributed, to_device
-from .loop import TrainLog, learning_rate, restore_sampler, run_meta, validation_round
+from .loop import TrainLog, learning_rate, resume_from, run_meta, validation_round
 
 
 @dataclass
@@ -139,12 +139,7 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
     rng = np.random.default_rng(cfg.seed + ctx.rank)   # but each rank its own windows
     step, best = 0, None
     if state is not None:
-        meta, tensors = state
-        load_weights(model, tensors, last)
-        load_optimizer(opt, meta, tensors)
-        restore_sampler(rng, meta, ctx.rank)
-        step, best = int(meta["step"]), meta.get("best")
-        log(f"resumed from {last} at step {step}")
+        step, best = resume_from(state, model, opt, rng, ctx.rank, last, log)
     else:
         log(f"decoder {model.num_parameters():,} parameters, config {model.config_dict()}")
         log(f"training {asdict(cfg)}")

@@ -33,10 +33,10 @@ from ..codebook import codebook_named
 from ..models.generator import KEYWORD_PARTS, Generator, GeneratorConfig, generator_loss
 from ..models.text_encoder import make_text_encoder
 from .augment import mirror_text
-from .checkpoint import load_optimizer, load_weights, read_checkpoint, save_checkpoint
+from .checkpoint import read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split
 from .distributed import Distributed, to_device
-from .loop import TrainLog, learning_rate, restore_sampler, run_meta, validation_round
+from .loop import TrainLog, learning_rate, resume_from, run_meta, validation_round
 
 MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
 
@@ -204,12 +204,7 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
     rng = np.random.default_rng(cfg.seed + ctx.rank)   # but each rank its own batches
     step, best = 0, None
     if state is not None:
-        meta, tensors = state
-        load_weights(model, tensors, last)
-        load_optimizer(opt, meta, tensors)
-        restore_sampler(rng, meta, ctx.rank)
-        step, best = int(meta["step"]), meta.get("best")
-        log(f"resumed from {last} at step {step}")
+        step, best = resume_from(state, model, opt, rng, ctx.rank, last, log)
     else:
         log(f"generator {model.num_parameters():,} parameters, config {model.config_dict()}")
         log(f"training {asdict(cfg)}; data {data_dir}: train {len(train)} clips, val {len(val)} clips")
