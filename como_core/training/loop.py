@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -93,3 +94,18 @@ def resume_from(state, model, opt, rng, rank: int, last: Path, log) -> tuple[int
     restore_sampler(rng, meta, rank)
     log(f"resumed from {last} at step {meta['step']}")
     return int(meta["step"]), meta.get("best")
+
+
+def progress_bar(desc: str, total: int, initial: int, enabled: bool):
+    """The trainers' tqdm bar: live in a terminal, a line a minute in a log file."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, desc=desc, unit=" steps", disable=not enabled,
+                dynamic_ncols=True, mininterval=1.0 if sys.stderr.isatty() else 60.0)
+
+
+def log_world(ctx, cfg, log) -> None:
+    """Under torchrun, say how many processes share the work and the global batch."""
+    if ctx.world_size > 1:
+        log(f"torchrun: {ctx.world_size} processes on {ctx.device.type}, "
+            f"global batch {ctx.world_size * cfg.batch_size}")

@@ -31,7 +31,8 @@ from .augment import mirror_features
 from .checkpoint import read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split, load_stats
 from .distributed import Distributed, to_device
-from .loop import TrainLog, learning_rate, resume_from, run_meta, validation_round
+from .loop import (TrainLog, learning_rate, log_world, progress_bar, resume_from, run_meta,
+                   validation_round)
 
 
 @dataclass
@@ -97,8 +98,6 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
     """Train (or, with resume, continue) a decoder; returns the final summary."""
     from tqdm import tqdm
 
-    import sys
-
     data_dir, out = Path(data_dir), Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ctx = Distributed.start()                   # rank 0 of 1 unless started by torchrun
@@ -145,9 +144,7 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
         log(f"training {asdict(cfg)}")
         log(f"data {data_dir}: train {len(train)} clips / {len(train.features)} frames, "
             f"val {len(val)} clips / {len(val.features)} frames")
-    if ctx.world_size > 1:
-        log(f"torchrun: {ctx.world_size} processes on {ctx.device.type}, "
-            f"global batch {ctx.world_size * cfg.batch_size}")
+    log_world(ctx, cfg, log)
     train_model = ctx.wrap(model)               # under torchrun, DDP: backward averages the gradients
 
     def save_last(rng_states):
@@ -156,9 +153,7 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
                                                   rng_states), opt)
 
     model.train()
-    bar = tqdm(total=cfg.steps, initial=step, desc="train decoder", unit=" steps",
-               disable=not progress or not ctx.is_main, dynamic_ncols=True,
-               mininterval=1.0 if sys.stderr.isatty() else 60.0)   # sparse in a log file
+    bar = progress_bar("train decoder", cfg.steps, step, progress and ctx.is_main)
     window = {"loss": 0.0, "feature": 0.0, "velocity": 0.0, "n": 0}
     tic = time.perf_counter()
     try:

@@ -36,7 +36,8 @@ from .augment import mirror_text
 from .checkpoint import read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split
 from .distributed import Distributed, to_device
-from .loop import TrainLog, learning_rate, resume_from, run_meta, validation_round
+from .loop import (TrainLog, learning_rate, log_world, progress_bar, resume_from, run_meta,
+                   validation_round)
 
 MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
 
@@ -167,8 +168,6 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
                     model_cfg: GeneratorConfig | None = None, resume: bool = False,
                     progress: bool = True, echo=print, encoder=None) -> dict:
     """Train (or, with resume, continue) a generator; returns the final summary."""
-    import sys
-
     from tqdm import tqdm
 
     data_dir, out = Path(data_dir), Path(out_dir)
@@ -208,9 +207,7 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
     else:
         log(f"generator {model.num_parameters():,} parameters, config {model.config_dict()}")
         log(f"training {asdict(cfg)}; data {data_dir}: train {len(train)} clips, val {len(val)} clips")
-    if ctx.world_size > 1:
-        log(f"torchrun: {ctx.world_size} processes on {ctx.device.type}, "
-            f"global batch {ctx.world_size * cfg.batch_size}")
+    log_world(ctx, cfg, log)
     train_model = ctx.wrap(model)               # under torchrun, DDP: backward averages the gradients
 
     def save_last(rng_states):
@@ -219,9 +216,7 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
                                                   rng_states), opt)
 
     model.train()
-    bar = tqdm(total=cfg.steps, initial=step, desc="train generator", unit=" steps",
-               disable=not progress or not ctx.is_main, dynamic_ncols=True,
-               mininterval=1.0 if sys.stderr.isatty() else 60.0)
+    bar = progress_bar("train generator", cfg.steps, step, progress and ctx.is_main)
     window, tic = [], time.perf_counter()
     try:
         while step < cfg.steps:
