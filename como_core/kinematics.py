@@ -56,3 +56,31 @@ def resample_local(local_quat: np.ndarray, local_trans: np.ndarray, fps_in: floa
     q /= np.linalg.norm(q, axis=-1, keepdims=True)
     t = (1 - w) * local_trans[i0] + w * local_trans[i0 + 1]
     return q, t
+
+
+def bone_lengths(joints: np.ndarray, parents) -> np.ndarray:
+    """(J,) median length of each joint's bone to its parent (0 for the root)."""
+    parents = np.asarray(parents)
+    j = np.asarray(joints, dtype=np.float64)
+    lengths = np.zeros(j.shape[1])
+    child = np.flatnonzero(parents >= 0)
+    lengths[child] = np.median(np.linalg.norm(j[:, child] - j[:, parents[child]], axis=-1), axis=0)
+    return lengths
+
+
+def with_bone_lengths(joints: np.ndarray, parents, lengths: np.ndarray) -> np.ndarray:
+    """Joints moved along their bone directions so every bone has the given length.
+
+    Decoded motions stretch bones by a centimetre or two from frame to frame; a rigid skeleton
+    (the viewport's, a BVH file's) cannot follow that, so the studio fixes the lengths to the
+    source's. Parents come before children in ``parents`` (true for SMPL-22 and KIT-21).
+    """
+    j = np.asarray(joints, dtype=np.float64)
+    out = j.copy()
+    for c, p in enumerate(parents):
+        if p < 0:
+            continue
+        d = j[:, c] - j[:, p]                                             # (T, 3)
+        n = np.linalg.norm(d, axis=-1, keepdims=True)
+        out[:, c] = out[:, p] + d / np.maximum(n, 1e-9) * lengths[c]
+    return out.astype(np.float32)

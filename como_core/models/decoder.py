@@ -139,7 +139,7 @@ class Decoder(nn.Module):
     @torch.inference_mode()
     def decode_levels(self, levels) -> np.ndarray:
         """(L, K) level grid → (4L, 22, 3) float32 joints (meters, canonical placement)."""
-        lv = torch.as_tensor(np.asarray(levels), dtype=torch.long, device=self.codes.device)
+        lv = torch.as_tensor(np.array(levels, dtype=np.int64), dtype=torch.long, device=self.codes.device)
         if lv.dim() != 2 or lv.shape[-1] != self.config.num_categories:
             raise ValueError(f"levels must have shape (L, {self.config.num_categories}), "
                              f"got {tuple(lv.shape)}")

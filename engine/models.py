@@ -1,0 +1,118 @@
+"""The models, loaded once and off the UI thread.
+
+Importing torch and reading the decoder takes about a second; the text encoder several more.
+The hub starts both on its own thread at once, so the studio draws its first frame while they
+load, and every caller that needs a model waits only for the part it needs.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
+
+from como_core.errors import CheckpointError
+
+
+def default_model_dir() -> Path:
+    # not generation.DEFAULT_MODEL_DIR: importing generation imports torch
+    return Path(__file__).resolve().parents[1] / "assets" / "models"
+
+
+def decoder_codebook_name(model_dir: str | Path) -> str:
+    """The codebook the decoder reads, from its JSON (no torch needed)."""
+    path = Path(model_dir) / "decoder.json"
+    try:
+        return json.loads(path.read_text())["config"].get("codebook", "paper")
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise CheckpointError(f"{path}: cannot read the decoder's codebook ({exc})") from None
+
+
+class ModelHub:
+    """Futures for the decoder and for the generator with its text encoder."""
+
+    def __init__(self, model_dir: str | Path | None = None, threads: int = 1):
+        self.model_dir = Path(model_dir or default_model_dir())
+        self.codebook_name = decoder_codebook_name(self.model_dir)
+        self.threads = threads
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="como-models")
+        self._lock = threading.RLock()      # generation_future takes it, then decoder_future
+        self._decoder: Future | None = None
+        self._generation: Future | None = None
+        self.timings: dict[str, float] = {}
+        # scipy asks sys.modules whether torch is there; while torch is half imported on the
+        # model thread that check fails, so file readers (scipy rotations) wait for the import.
+        self.torch_imported = threading.Event()
+
+    def start(self) -> None:
+        """Begin loading everything in the background (idempotent)."""
+        self.decoder_future()
+        self.generation_future()
+
+    def wait_for_torch(self) -> None:
+        """Returns once torch is imported (at once when the hub was never started)."""
+        with self._lock:
+            started = self._decoder is not None
+        if started:
+            self.torch_imported.wait()
+
+    def decoder_future(self) -> Future:
+        with self._lock:
+            if self._decoder is None:
+                self._decoder = self._pool.submit(self._load_decoder)
+            return self._decoder
+
+    def generation_future(self) -> Future:
+        with self._lock:
+            if self._generation is None:
+                self.decoder_future()
+                self._generation = self._pool.submit(self._load_generation)
+            return self._generation
+
+    def decoder(self, timeout: float | None = None):
+        return self.decoder_future().result(timeout)
+
+    def generation(self, timeout: float | None = None):
+        """generation.MotionModels with a warmed-up text encoder."""
+        return self.generation_future().result(timeout)
+
+    def status(self) -> dict[str, str]:
+        """'loading' / 'ready' / 'failed: why' per part, for the status bar."""
+        def state(f: Future | None) -> str:
+            if f is None:
+                return "not started"
+            if not f.done():
+                return "loading"
+            return "ready" if f.exception() is None else f"failed: {f.exception()}"
+        return {"decoder": state(self._decoder), "generator": state(self._generation)}
+
+    def _load_decoder(self):
+        t = time.perf_counter()
+        try:
+            import torch
+        finally:
+            self.torch_imported.set()
+        self.timings["torch_import_s"] = time.perf_counter() - t
+        from como_core.models.decoder import load_decoder
+
+        torch.set_num_threads(self.threads)
+        decoder = load_decoder(self.model_dir / "decoder")
+        self.timings["decoder_s"] = time.perf_counter() - t
+        return decoder
+
+    def _load_generation(self):
+        t = time.perf_counter()
+        from como_core.generation import MotionModels
+        from como_core.models.generator import load_generator
+        from como_core.models.text_encoder import make_text_encoder
+
+        encoder = make_text_encoder()
+        encoder.encode(["a person stands still"])     # loads the sentence model now, not on first use
+        models = MotionModels(self.decoder(), load_generator(self.model_dir / "generator"), encoder)
+        self.timings["generator_s"] = time.perf_counter() - t
+        return models
+
+    def shutdown(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)

@@ -1,0 +1,313 @@
+"""The editing engine without a screen: commands and undo, files, background work, autosave."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from como_core.errors import MotionFormatError
+from como_core.formats import load_motion
+from engine import Session
+from engine.autosave import Autosaver, recoverable
+from engine.project import read_project, save_project
+from engine.resynth import synthesize
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
+WALK = ROOT / "assets" / "samples" / "deepmimic_walk.txt"
+
+
+@pytest.fixture(scope="module")
+def session():
+    s = Session(threads=1)
+    s.open(SAMPLE)
+    yield s
+    s.close()
+
+
+@pytest.fixture
+def fresh(tmp_path):
+    s = Session(threads=1, autosave=Autosaver(tmp_path / "autosave", interval_s=0.0))
+    s.open(SAMPLE)
+    yield s
+    s.close()
+
+
+def random_command(rng: np.random.Generator, s: Session) -> tuple[str, dict]:
+    """One command with random arguments; some of them out of range on purpose."""
+    L, cb = s.state.num_steps, s.codebook
+    a = int(rng.integers(0, L))
+    b = int(rng.integers(a + 1, L + 2))          # may run past the end: must be refused cleanly
+    kind = rng.choice(["paint", "paint", "paint_cells", "paste", "mirror", "time_stretch", "insert",
+                       "delete", "set_text", "set_keywords", "apply_edit", "replace"])
+    if kind == "paint":
+        c = int(rng.integers(0, cb.num_categories))
+        return kind, dict(category=c, start=a, end=b, level=int(rng.integers(0, cb.sizes[c])))
+    if kind == "paint_cells":
+        return kind, dict(categories=rng.choice(cb.num_categories, 3).tolist(), start=a, end=b,
+                          level=int(rng.integers(0, 6)))
+    if kind == "paste":
+        block = s.state.grid[a:min(b, L)]
+        return kind, dict(start=int(rng.integers(0, L)), block=block,
+                          categories=None if rng.random() < 0.5 else rng.choice(cb.num_categories, 4).tolist())
+    if kind == "mirror":
+        return kind, dict(start=a, end=b)
+    if kind == "time_stretch":
+        return kind, dict(start=a, end=min(b, L), factor=float(rng.choice([0.5, 0.75, 1.5, 2.0])))
+    if kind == "insert":
+        return kind, dict(start=a, steps=int(rng.integers(1, 4)) if L < 80 else 0)
+    if kind == "delete":
+        return kind, dict(start=a, end=min(b, a + 4))
+    if kind == "set_text":
+        return kind, dict(text=f"take {rng.integers(1000)}")
+    if kind == "set_keywords":
+        return kind, dict(keywords={"left hand": f"raised {rng.integers(9)}", "mood": ""})
+    if kind == "apply_edit":
+        from como_core.editing.interpreter import interpret
+        what = rng.choice(["raise the left hand at the end", "bend both knees more at the start",
+                           "walk slower in the middle", "mirror the motion"])
+        try:
+            return kind, dict(plan=interpret(str(what), s.state.grid, codebook=cb, complete=False))
+        except ValueError:
+            return "mirror", dict(start=0, end=L)
+    other = s.read(WALK if rng.random() < 0.5 else SAMPLE)[0]
+    return "replace", dict(new=other, what="open")
+
+
+def test_thousand_random_commands_undo_and_redo_exactly(fresh):
+    s, rng = fresh, np.random.default_rng(7)
+    start = s.state
+    applied, refused = [], 0
+    while len(applied) < 1000:
+        name, args = random_command(rng, s)
+        before, labels = s.state, s.history.labels()
+        try:
+            s.run(name, **args)
+        except ValueError:
+            refused += 1                                   # a refused command changes nothing
+            assert s.state is before and s.history.labels() == labels
+            continue
+        assert s.state.grid.dtype == np.int16 and not s.state.grid.flags.writeable
+        s.codebook.validate_levels(s.state.grid)           # only valid codes, ever
+        applied.append(s.state)
+    end = s.state
+    assert refused > 0                                     # the generator does produce bad input
+    for k in range(999, -1, -1):
+        assert s.undo() is not None
+        prev = applied[k - 1] if k else start
+        assert s.state.same_content(prev)
+    assert s.state is start and not s.dirty and s.history.labels() == ["open humanml3d_012314.npy"]
+    for k in range(1000):
+        s.redo()
+        assert s.state.same_content(applied[k])
+    assert s.redo() is None and s.state.same_content(end) and s.dirty
+
+
+def test_commands_mark_what_they_changed(session):
+    s = session
+    n = s.state.num_steps
+    s.run("paint", category=18, start=3, end=9, level=5)
+    assert s.state.changed[3:9, 18].all() and s.state.changed.sum() <= 6
+    s.run("time_stretch", start=0, end=10, factor=2.0)
+    assert s.state.num_steps == n + 10 and s.state.changed[:20].all() and not s.state.changed[20:].any()
+    s.undo(), s.undo()
+    assert s.state.num_steps == n
+
+
+def test_bad_file_leaves_the_document_as_it_was(session, tmp_path):
+    s = session
+    before, labels = s.state, s.history.labels()
+    bad = tmp_path / "broken.bvh"
+    bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
+    with pytest.raises(MotionFormatError, match=r"broken\.bvh.*line 4"):
+        s.open(bad)
+    with pytest.raises(MotionFormatError, match="cannot open .xyz"):
+        s.open(tmp_path / "clip.xyz")
+    assert s.state is before and s.history.labels() == labels
+    s.open_async(bad)
+    s.wait()
+    assert s.state is before and "broken.bvh" in s.notices[-1].text and s.notices[-1].level == "error"
+
+
+def test_resynthesis_drops_stale_results_and_matches_the_splice(session):
+    s = session
+    s.wait()
+    for level in range(6):                               # a burst: only the last one may land
+        s.run("paint", category=18, start=10, end=20, level=level)
+    s.wait()
+    assert s.display_version == s.version
+    want = synthesize(s.hub.decoder(), s.state)
+    np.testing.assert_allclose(s.display, want, atol=1e-5)
+    # outside the edited window (and the crossfade margin) the source stays
+    np.testing.assert_allclose(s.display[:30], s.state.source[:30], atol=1e-4)
+    for _ in range(6):
+        s.undo()
+    s.wait()
+    assert s.display is s.state.source or np.allclose(s.display, s.state.source)
+
+
+def test_offline_instruction_chat_undo_and_revert(session):
+    s = session
+    start = s.state
+    e1 = s.instruct("raise the left hand at the end")
+    assert e1.status == "applied" and "left hand" in e1.plan and e1.changes and e1.seconds < 1.0
+    e2 = s.instruct("bend both knees more at the start")
+    assert e2.status == "applied" and s.applied(e1) and s.applied(e2)
+    s.undo_entry(e1)                                     # not the latest: its cells are reverted
+    assert not s.history.labels()[-1].startswith("edit") and s.applied(e2)
+    kept = s.state.changed
+    assert kept.any() and np.array_equal(s.state.grid[kept], start.grid[kept])
+    bad = s.instruct("make it more purple")
+    assert bad.status == "failed" and "purple" in bad.error
+    s.undo(), s.undo()                                   # the revert, then e2
+    assert not s.applied(e2) and s.applied(e1)
+    s.undo()
+    assert not s.applied(e1) and s.state.same_content(start)
+
+
+def test_llm_instruction_over_http(session):
+    sys.path.insert(0, str(Path(__file__).parent))
+    from llm_server import ScriptedLLM
+    from como_core.editing.llm import LLMConfig
+
+    s, cb = session, session.codebook
+    elbow = next(c.id for c in cb.categories if c.meaning == "L-elbow bend angle")
+    window = (30, 35)
+    answers = [json.dumps({"categories": [elbow]}),
+               json.dumps({"codes": [cb.code_id(elbow, 3)] * 5})]
+    with ScriptedLLM(answers) as llm:
+        s.llm = LLMConfig(llm.base_url, "scripted-model", api_key="sk-secret-never-saved", timeout=5.0)
+        try:
+            entry = s.instruct("bend the left elbow a lot", selection=window)
+            assert entry.status == "pending"               # the answer comes on the worker thread
+            s.wait()
+        finally:
+            s.llm = None
+    assert entry.status == "applied", entry.error
+    assert entry.backend == "scripted-model" and len(entry.transcript) > 0
+    assert (s.state.grid[30:35, elbow] == 3).all()
+    s.undo()
+
+
+def test_generate_lands_as_an_undoable_document(session):
+    s = session
+    before = s.state
+    with pytest.raises(ValueError, match="type what"):
+        s.generate("   ")
+    s.generate("a person walks forward", {"left hand": "raised high"}, seconds=4.0, seed=1)
+    s.wait(timeout=120)
+    assert s.history.labels()[-1] == "generate: a person walks forward"
+    assert s.state.text == "a person walks forward" and s.state.keyword_dict == {"left hand": "raised high"}
+    assert 15 <= s.state.num_steps <= 25 and s.display.shape[0] == 4 * s.state.num_steps
+    s.undo()
+    assert s.state is before
+
+
+def test_project_round_trip_dirty_flag_and_bad_projects(fresh, tmp_path):
+    s = fresh
+    assert not s.dirty
+    with pytest.raises(ValueError, match="no project file"):
+        s.save()
+    s.run("paint", category=18, start=0, end=5, level=2)
+    s.instruct("raise the left hand at the end")
+    assert s.dirty
+    path = s.save(tmp_path / "take")
+    assert path.name == "take.como" and not s.dirty and s.state.path == str(path)
+    s.undo()
+    assert s.dirty
+    s.redo()
+    assert not s.dirty                                   # back at the saved state
+    other = Session(start_models=False)
+    other.open(path)
+    assert other.state.same_content(s.state) and not other.dirty
+    assert [c.instruction for c in other.chat] == ["raise the left hand at the end"]
+    meta = json.loads(zipfile.ZipFile(path).read("project.json"))
+    assert meta["version"] == 1 and meta["edits"][-1].startswith("edit: raise")
+    assert "sk-" not in path.read_bytes().decode("latin-1")
+    other.close()
+
+    def broken(name, change):
+        p = tmp_path / name
+        with zipfile.ZipFile(path) as z, zipfile.ZipFile(p, "w") as out:
+            for item in z.namelist():
+                data = z.read(item)
+                out.writestr(item, change(item, data))
+        return p
+
+    newer = broken("newer.como", lambda n, d: json.dumps({**meta, "version": 9}).encode() if n == "project.json" else d)
+    with pytest.raises(MotionFormatError, match="newer CoMo Studio"):
+        read_project(newer)
+    grid = s.state.grid.copy()
+    grid[3, 18] = 99
+    import io
+    buf = io.BytesIO()
+    np.save(buf, grid)
+    bad_grid = broken("badgrid.como", lambda n, d: buf.getvalue() if n == "grid.npy" else d)
+    with pytest.raises(MotionFormatError, match=r"badgrid\.como \[grid\].*99"):
+        read_project(bad_grid)
+    truncated = tmp_path / "cut.como"
+    truncated.write_bytes(path.read_bytes()[:200])
+    with pytest.raises(MotionFormatError, match=r"cut\.como"):
+        read_project(truncated)
+    # a failed save (unwritable folder) keeps the old project file intact
+    before = path.read_bytes()
+    with pytest.raises(OSError):
+        save_project(tmp_path / "missing" / "x.como", s.state)
+    assert path.read_bytes() == before
+
+
+def test_export_bvh_and_npz(fresh, tmp_path):
+    s = fresh
+    s.instruct("raise the left hand at the end")
+    s.wait()
+    s.export(tmp_path / "out.bvh")
+    s.export(tmp_path / "out.npz")
+    from como_core.formats.bvh import load_bvh
+
+    bvh = load_bvh(tmp_path / "out.bvh", canonical=False, fps=20)
+    npz = load_motion(tmp_path / "out.npz")
+    shown = s.motion().joints
+    assert np.array_equal(npz.levels, s.state.grid) and np.allclose(npz.joints, shown)
+    assert bvh.num_frames == len(shown)
+    assert np.linalg.norm(bvh.joints - shown, axis=-1).mean() < 0.01    # metres
+    with pytest.raises(MotionFormatError, match="export to"):
+        s.export(tmp_path / "out.fbx")
+
+
+CRASH = """
+import os, sys
+sys.path.insert(0, {root!r})
+from engine import Session
+from engine.autosave import Autosaver
+s = Session(start_models=False, autosave=Autosaver(__import__('pathlib').Path({folder!r}), interval_s=0))
+s.open({sample!r})
+s.run("paint", category=18, start=0, end=9, level=4)
+s.poll(); s.autosave.wait()
+os._exit(0)            # a crash: no close(), the autosave stays
+"""
+
+
+def test_autosave_and_crash_recovery(tmp_path):
+    folder = tmp_path / "autosave"
+    code = CRASH.format(root=str(ROOT), folder=str(folder), sample=str(SAMPLE))
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+    found = recoverable(folder)
+    assert len(found) == 1 and found[0].edits == 2 and "humanml3d_012314" in found[0].origin
+    s = Session(start_models=False, autosave=Autosaver(folder, interval_s=0))
+    assert [f.path for f in recoverable(folder)] == [found[0].path]   # not its own file
+    s.recover(found[0].path)
+    assert (s.state.grid[0:9, 18] == 4).all() and s.dirty
+    s.poll()
+    s.autosave.wait()
+    s.poll()
+    assert not found[0].path.exists() and s.autosave.path.exists()     # its own autosave took over
+    s.close()
+    assert not s.autosave.path.exists() and recoverable(folder) == []  # a clean exit leaves nothing
