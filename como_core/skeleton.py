@@ -13,6 +13,8 @@ import numpy as np
 
 BODY_PARTS = ("head", "torso", "left arm", "right arm", "left hand", "right hand",
               "left leg", "right leg", "left foot", "right foot")
+# the generator's keyword slots (DESIGN §5): one phrase per body part, then the mood
+KEYWORD_PARTS = BODY_PARTS + ("mood",)
 
 
 @dataclass(frozen=True)

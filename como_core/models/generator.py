@@ -20,9 +20,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from ..codebook import PAPER_CODEBOOK, Codebook, codebook_named
-
-KEYWORD_PARTS = ("head", "torso", "left arm", "right arm", "left hand", "right hand",
-                 "left leg", "right leg", "left foot", "right foot", "mood")
+from ..skeleton import KEYWORD_PARTS  # re-exported: the generator's condition slots
 
 
 @dataclass

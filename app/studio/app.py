@@ -1,0 +1,117 @@
+"""The studio: one glfw window, a docked layout of the viewport, the timeline and the chat."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from imgui_bundle import imgui
+
+from engine import Session
+from engine.autosave import Autosaver, recoverable
+
+from . import dialogs
+from .actions import handle_shortcuts
+from .chat_panel import ChatPanel
+from .timeline import Timeline
+from .ui_state import UIState, load_recent
+from .viewport_panel import ViewportPanel
+from .window import Window
+
+WINDOWS = ("Viewport", "Timeline", "Chat")
+
+
+def llm_settings():
+    """The user's LLM endpoint, if configured; a broken config is reported, not fatal."""
+    try:
+        from como_core.editing.llm import load_config
+
+        return load_config(), ""
+    except Exception as exc:      # any config problem: stay offline and say why
+        return None, f"LLM config: {exc}"
+
+
+class Studio:
+    def __init__(self, path: str | Path | None, size: tuple[int, int] = (1600, 900), visible: bool = True,
+                 session: Session | None = None, autosave: bool = True, recover: bool = True):
+        t0 = time.perf_counter()
+        self.window = Window(*size, visible=visible)
+        self.session = session or Session(autosave=Autosaver() if autosave else None)
+        self.ui = UIState(recent=load_recent())
+        self.viewport = ViewportPanel(self.window.gl, self.session)
+        self.timeline = Timeline(self.session)
+        self.chat = ChatPanel(self.session, *llm_settings())
+        self.to_recover = recoverable() if recover and autosave else []
+        if path is not None:
+            dialogs.open_file(self.session, self.ui, path)
+        self.started = t0
+        self.first_frame_s: float | None = None
+        self.frame_times: list[float] = []
+        self._last = time.perf_counter()
+
+    # -- one UI frame ---------------------------------------------------------------------------
+
+    def frame(self, capture: bool = False):
+        t = time.perf_counter()
+        dt, self._last = t - self._last, t
+        w = self.window
+        w.begin_frame()
+        for path in w.dropped:                      # drag-and-drop onto the window
+            dialogs.open_file(self.session, self.ui, path)
+        w.dropped.clear()
+        self.session.poll()
+        self.viewport.advance(self.ui, dt)
+        dialogs.menu_bar(self.session, self.ui)
+        self._layout()
+        for name, panel in zip(WINDOWS, (self.viewport, self.timeline, self.chat)):
+            if imgui.begin(name)[0]:
+                panel.draw(self.ui)
+            imgui.end()
+        handle_shortcuts(self.session, self.ui)
+        dialogs.file_dialog(self.session, self.ui)
+        dialogs.error_modal(self.session, self.ui)
+        self.to_recover = dialogs.recovery_modal(self.session, self.ui, self.to_recover)
+        if self.ui.quit_requested:
+            w.close()
+        pixels = w.end_frame(capture)
+        spent = time.perf_counter() - t
+        self.frame_times.append(spent)
+        self.ui.frame_ms = spent * 1000
+        self.ui.fps = 0.9 * self.ui.fps + 0.1 / max(dt, 1e-4) if self.ui.fps else 1 / max(dt, 1e-4)
+        if self.first_frame_s is None:
+            self.first_frame_s = time.perf_counter() - self.started
+        return pixels
+
+    def _layout(self) -> None:
+        """The docked layout, declared once: viewport top left, timeline below, chat on the right."""
+        vp = imgui.get_main_viewport()
+        dock = imgui.dock_space_over_viewport(0, vp)
+        if self.ui.layout_done:
+            return
+        self.ui.layout_done = True
+        internal = imgui.internal
+        internal.dock_builder_remove_node(dock)
+        internal.dock_builder_add_node(dock, internal.DockNodeFlagsPrivate_.dock_space)
+        internal.dock_builder_set_node_size(dock, vp.work_size)
+        _, right, left = internal.dock_builder_split_node_py(dock, imgui.Dir.right, 0.27)
+        _, bottom, top = internal.dock_builder_split_node_py(left, imgui.Dir.down, 0.45)
+        internal.dock_builder_dock_window("Viewport", top)
+        internal.dock_builder_dock_window("Timeline", bottom)
+        internal.dock_builder_dock_window("Chat", right)
+        internal.dock_builder_finish(dock)
+
+    def ready(self) -> bool:
+        """Nothing loading or decoding and the document on screen (for screenshots and tests)."""
+        s = self.session
+        return (not s.busy and s.display_version == s.version and s.hub.status()["decoder"] == "ready"
+                and len(self.frame_times) > 3)
+
+    def run(self) -> None:
+        while not self.window.should_close:
+            self.frame()
+        self.close()
+
+    def close(self) -> None:
+        self.session.close()
+        self.viewport.target.release()
+        self.window.shutdown()

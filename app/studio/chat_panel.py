@@ -1,0 +1,133 @@
+"""Instructions with their plans, the backend choice, and generating a new clip from text."""
+
+from __future__ import annotations
+
+from como_core.skeleton import KEYWORD_PARTS
+from imgui_bundle import imgui
+
+from .ui_state import UIState
+
+STATUS_COLOR = {"applied": (0.45, 0.85, 0.45, 1), "failed": (1.0, 0.45, 0.4, 1),
+                "pending": (0.95, 0.8, 0.3, 1), "undone": (0.6, 0.6, 0.6, 1), "saved": (0.6, 0.7, 0.9, 1)}
+EXAMPLES = ("raise the left hand at the end", "keep both knees deeply bent", "walk faster at the start",
+            "mirror the motion")
+
+
+class ChatPanel:
+    def __init__(self, session, llm_config=None, llm_error: str = ""):
+        self.session = session
+        self.llm_config = llm_config          # from the environment / ~/.config/como/llm.toml
+        self.llm_error = llm_error
+        self.focus_input = True
+        self.scroll_to_end = False
+
+    def backends(self) -> list[str]:
+        out = ["offline interpreter"]
+        if self.llm_config is not None:
+            out.append(f"LLM: {self.llm_config.model} at {self.llm_config.display_url()}")
+        return out
+
+    def draw(self, ui: UIState) -> None:
+        s = self.session
+        imgui.set_next_item_width(-1)
+        _, ui.backend = imgui.combo("##backend", ui.backend, self.backends())
+        s.llm = self.llm_config if ui.backend == 1 else None
+        if self.llm_error:
+            imgui.text_colored(imgui.ImVec4(1, 0.6, 0.4, 1), self.llm_error)
+        elif self.llm_config is None:
+            imgui.text_disabled("no LLM configured (see README: Language models)")
+        h = imgui.get_content_region_avail().y - 330
+        imgui.begin_child("chat-history", imgui.ImVec2(0, max(h, 80)), imgui.ChildFlags_.borders)
+        for i, e in enumerate(s.chat):
+            self._entry(i, e)
+        if self.scroll_to_end:
+            imgui.set_scroll_here_y(1.0)
+            self.scroll_to_end = False
+        imgui.end_child()
+        self._input(ui)
+        imgui.separator()
+        self._generate(ui)
+
+    def _entry(self, i: int, e) -> None:
+        s = self.session
+        status = e.status if e.status != "applied" or s.applied(e) else "undone"
+        imgui.push_id(i)
+        imgui.text_colored(imgui.ImVec4(*STATUS_COLOR.get(status, (1, 1, 1, 1))), f"[{status}]")
+        imgui.same_line()
+        imgui.text_wrapped(e.instruction)
+        if e.error:
+            imgui.text_colored(imgui.ImVec4(1, 0.6, 0.5, 1), "")
+            imgui.same_line()
+            imgui.text_wrapped(e.error)
+        if e.plan and imgui.tree_node_ex(f"plan ({e.backend}, {e.seconds * 1000:.0f} ms)##plan"):
+            imgui.text_wrapped(e.plan)
+            for line in e.changes[:12]:
+                imgui.bullet_text(line[:160])
+            imgui.tree_pop()
+        if status == "applied" and imgui.small_button("undo this edit"):
+            try:
+                s.undo_entry(e)
+            except ValueError as exc:
+                e.error = str(exc)
+        imgui.separator()
+        imgui.pop_id()
+
+    def _input(self, ui: UIState) -> None:
+        s = self.session
+        if self.focus_input:
+            imgui.set_keyboard_focus_here()
+            self.focus_input = False
+        imgui.set_next_item_width(-70)
+        entered, ui.instruction = imgui.input_text_with_hint(
+            "##instruction", "e.g. raise the left hand at the end", ui.instruction,
+            imgui.InputTextFlags_.enter_returns_true)
+        if imgui.is_item_focused() and s.chat:
+            history = [e.instruction for e in s.chat]
+            if imgui.is_key_pressed(imgui.Key.up_arrow):
+                ui.history_index = max(0, (ui.history_index if ui.history_index >= 0 else len(history)) - 1)
+                ui.instruction = history[ui.history_index]
+            elif imgui.is_key_pressed(imgui.Key.down_arrow) and ui.history_index >= 0:
+                ui.history_index = min(len(history) - 1, ui.history_index + 1)
+                ui.instruction = history[ui.history_index]
+        imgui.same_line()
+        sent = imgui.button("Send", imgui.ImVec2(-1, 0))
+        if ui.selection:
+            _, ui.use_selection = imgui.checkbox(
+                f"only steps {ui.selection.start}-{ui.selection.end} (the selection)", ui.use_selection)
+        else:
+            imgui.text_disabled("tip: " + " / ".join(EXAMPLES[:2]))
+        if (entered or sent) and ui.instruction.strip():
+            selection = ui.selection.steps if ui.selection and ui.use_selection else None
+            s.instruct(ui.instruction, selection=selection)
+            ui.instruction, ui.history_index = "", -1
+            self.focus_input, self.scroll_to_end = True, True
+
+    def _generate(self, ui: UIState) -> None:
+        s = self.session
+        if not imgui.collapsing_header("Generate a new clip", imgui.TreeNodeFlags_.default_open):
+            return
+        imgui.set_next_item_width(-1)
+        _, ui.prompt = imgui.input_text_with_hint("##prompt", "a person walks forward and waves", ui.prompt)
+        imgui.set_next_item_width(120)
+        _, ui.seconds = imgui.slider_float("seconds", ui.seconds, 2.0, 10.0, "%.1f s")
+        imgui.same_line()
+        imgui.set_next_item_width(90)
+        _, ui.seed = imgui.input_int("seed", ui.seed)
+        if imgui.tree_node_ex("keywords per body part"):
+            if imgui.small_button("fill from the current codes"):
+                ui.keywords.update(s.suggest_keywords())
+            imgui.same_line()
+            if imgui.small_button("clear"):
+                ui.keywords = {p: "" for p in KEYWORD_PARTS}
+            for part in KEYWORD_PARTS:
+                imgui.set_next_item_width(-90)
+                _, ui.keywords[part] = imgui.input_text(part, ui.keywords.get(part, ""))
+            imgui.tree_pop()
+        generating = "generating" in s.busy
+        imgui.begin_disabled(generating or not ui.prompt.strip())
+        if imgui.button("Generating..." if generating else "Generate", imgui.ImVec2(-1, 0)):
+            s.generate(ui.prompt, ui.keywords, seconds=ui.seconds, seed=ui.seed)
+        imgui.end_disabled()
+        status = s.hub.status()["generator"]
+        if status != "ready":
+            imgui.text_disabled(f"generator and text encoder: {status}")
