@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .checkpoint import load_optimizer, load_weights, save_checkpoint
+from .checkpoint import load_optimizer, load_weights, read_checkpoint, save_checkpoint
 from .dataset import read_manifest
 
 
@@ -83,6 +83,20 @@ def validation_round(ctx, *, step: int, best: dict | None, key: str, evaluate, d
             + (" best" if better else f" (best {best[key]:.4g} at {best['step']})"))
     best = ctx.from_main(best)              # the other ranks wait here for rank 0
     return best, time.perf_counter() - t0
+
+
+def resume_state(last: Path, resume: bool, cfg, log):
+    """What ``--resume`` continues: (cfg, the saved model config dict, (meta, tensors)) of the
+    checkpoint ``last``, cfg being the saved training config with this run's steps, val_every,
+    log_every and threads; (cfg, None, None) when there is nothing to resume."""
+    if resume and last.with_suffix(".json").is_file():
+        meta, tensors = read_checkpoint(last)
+        cfg = type(cfg)(**{**meta["train"], "steps": cfg.steps, "val_every": cfg.val_every,
+                           "log_every": cfg.log_every, "threads": cfg.threads})
+        return cfg, meta["config"], (meta, tensors)
+    if resume:
+        log(f"no checkpoint at {last} to resume: starting afresh")
+    return cfg, None, None
 
 
 def resume_from(state, model, opt, rng, rank: int, last: Path, log) -> tuple[int, dict | None]:

@@ -33,11 +33,11 @@ from ..codebook import codebook_named
 from ..models.generator import KEYWORD_PARTS, Generator, GeneratorConfig, generator_loss
 from ..models.text_encoder import make_text_encoder
 from .augment import mirror_text
-from .checkpoint import read_checkpoint, save_checkpoint
+from .checkpoint import save_checkpoint
 from .dataset import DatasetSplit, load_split
 from .distributed import Distributed, to_device
-from .loop import (TrainLog, learning_rate, log_world, progress_bar, resume_from, run_meta,
-                   validation_round)
+from .loop import (TrainLog, learning_rate, log_world, progress_bar, resume_from, resume_state,
+                   run_meta, validation_round)
 
 MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
 
@@ -179,14 +179,10 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
     cfg = cfg or TrainConfig()
     if cfg.threads > 0:
         torch.set_num_threads(cfg.threads)
-    last, state = out / "last", None
-    if resume and last.with_suffix(".json").is_file():
-        meta, tensors = read_checkpoint(last)
-        cfg = TrainConfig(**{**meta["train"], "steps": cfg.steps, "val_every": cfg.val_every,
-                             "log_every": cfg.log_every, "threads": cfg.threads})
-        model_cfg, state = GeneratorConfig(**meta["config"]), (meta, tensors)
-    elif resume:
-        log(f"no checkpoint at {last} to resume: starting afresh")
+    last = out / "last"
+    cfg, saved_config, state = resume_state(last, resume, cfg, log)
+    if saved_config is not None:
+        model_cfg = GeneratorConfig(**saved_config)
     # the grids of the config's codebook (the paper's, or extended by trajectory categories)
     codebook = codebook_named(model_cfg.codebook if model_cfg else "paper")
     train, val = load_split(data_dir, "train", codebook), load_split(data_dir, "val", codebook)
