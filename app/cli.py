@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from app.commands import editing, models, motion_files
+from app.commands import editing, evaluation, models, motion_files
 from como_core.errors import CheckpointError, MotionFormatError
 
-COMMAND_FAMILIES = (motion_files, models, editing)   # help lists them in this order
+COMMAND_FAMILIES = (motion_files, models, evaluation, editing)   # help lists them in this order
 
 
 def build_parser() -> argparse.ArgumentParser:

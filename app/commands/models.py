@@ -1,4 +1,4 @@
-"""`como generate | data | train | eval | package-default`: the networks and their data."""
+"""`como generate | data | train | eval decoder | package-default`: the networks and their data."""
 
 from __future__ import annotations
 
@@ -88,6 +88,31 @@ def cmd_train_generator(args) -> int:
     return 0
 
 
+def cmd_train_evaluator(args) -> int:
+    from como_core.models.evaluator import EvaluatorConfig
+    from como_core.training.dataset import default_data_dir
+    from como_core.training.train_evaluator import TrainConfig, package_evaluator, train_evaluator
+
+    cfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
+                      val_every=args.val_every, log_every=args.log_every, seed=args.seed,
+                      threads=args.threads)
+    model_cfg = EvaluatorConfig(width=args.width, hidden=args.width, embed_dim=args.embed_dim)
+    data = Path(args.data) if args.data else default_data_dir()
+    try:
+        summary = train_evaluator(data, args.out, cfg, model_cfg, resume=args.resume)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    best = summary["best"]
+    print(f"trained to step {summary['step']}; best val loss "
+          + (f"{best['loss']:.4f} (R-precision top-1 {100 * best['r_precision'][0]:.1f}%) "
+             f"at step {best['step']}" if best else "n/a")
+          + f"; checkpoints in {summary['out']}")
+    if args.package and best:
+        print(f"wrote {package_evaluator(Path(summary['out']) / 'best', args.package)} (float16)")
+    return 0
+
+
 def cmd_generate(args) -> int:
     from como_core.formats import save_motion
     from como_core.generation import generate_motions, load_models, parse_keywords
@@ -147,6 +172,20 @@ def cmd_package_default(args) -> int:
     return 0
 
 
+def _training_options(p, network: str, steps: int, val_every: int) -> None:
+    """The options every `como train NETWORK` has."""
+    p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
+    p.add_argument("--out", metavar="DIR", default=f"artifacts/{network}",
+                   help=f"checkpoints and train.log (default: artifacts/{network})")
+    p.add_argument("--steps", type=int, default=steps, help=f"total optimizer steps (default {steps})")
+    p.add_argument("--resume", action="store_true", help="continue from <out>/last")
+    p.add_argument("--val-every", type=int, default=val_every,
+                   help=f"steps between validations (default {val_every})")
+    p.add_argument("--log-every", type=int, default=50, help="steps between log lines (default 50)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+
+
 def register(sub) -> None:
     """Add this module's commands to the `como` subcommand parser."""
     p = sub.add_parser("generate", help="write a motion from text with the embedded default models")
@@ -194,45 +233,40 @@ def register(sub) -> None:
     p = sub.add_parser("train", help="train a network")
     train_sub = p.add_subparsers(dest="train_command", required=True, metavar="NETWORK")
     p = train_sub.add_parser("decoder", help="train the code-grid → motion decoder")
-    p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
-    p.add_argument("--out", metavar="DIR", default="artifacts/decoder",
-                   help="checkpoints and train.log (default: artifacts/decoder)")
+    _training_options(p, "decoder", steps=6000, val_every=500)
     p.add_argument("--codebook", choices=["paper", "trajectory"], default="paper",
                    help="the paper's 70 categories, or those plus 4 trajectory categories (docs/ABLATION.md)")
-    p.add_argument("--steps", type=int, default=6000, help="total optimizer steps (default 6000)")
-    p.add_argument("--resume", action="store_true", help="continue from <out>/last")
     p.add_argument("--batch-size", type=int, default=32, help="windows per step (default 32)")
     p.add_argument("--window", type=int, default=16, help="code steps per window (default 16 = 64 frames)")
     p.add_argument("--lr", type=float, default=3e-4, help="peak learning rate (default 3e-4)")
     p.add_argument("--width", type=int, default=256, help="decoder channels (default 256)")
     p.add_argument("--code-dim", type=int, help="codebook row width (default: the width)")
     p.add_argument("--depth", type=int, default=3, help="residual blocks per resolution (default 3)")
-    p.add_argument("--val-every", type=int, default=500, help="steps between validations (default 500)")
-    p.add_argument("--log-every", type=int, default=50, help="steps between log lines (default 50)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
     p.set_defaults(func=cmd_train_decoder)
     p = train_sub.add_parser("generator", help="train the text → code-grid generator")
-    p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
-    p.add_argument("--out", metavar="DIR", default="artifacts/generator",
-                   help="checkpoints and train.log (default: artifacts/generator)")
+    _training_options(p, "generator", steps=4000, val_every=500)
     p.add_argument("--codebook", choices=["paper", "trajectory"], default="paper",
                    help="the paper's 70 categories, or those plus 4 trajectory categories (docs/ABLATION.md)")
-    p.add_argument("--steps", type=int, default=4000, help="total optimizer steps (default 4000)")
-    p.add_argument("--resume", action="store_true", help="continue from <out>/last")
     p.add_argument("--batch-size", type=int, default=32, help="clips per step (default 32)")
     p.add_argument("--lr", type=float, default=3e-4, help="peak learning rate (default 3e-4)")
     p.add_argument("--width", type=int, default=256, help="transformer width (default 256)")
     p.add_argument("--layers", type=int, default=4, help="transformer blocks (default 4)")
     p.add_argument("--heads", type=int, default=4, help="attention heads (default 4)")
-    p.add_argument("--val-every", type=int, default=500, help="steps between validations (default 500)")
-    p.add_argument("--log-every", type=int, default=50, help="steps between log lines (default 50)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
     p.set_defaults(func=cmd_train_generator)
+    p = train_sub.add_parser("evaluator", help="train the text-motion evaluator (FID, R-precision, "
+                                               "... of `como eval`) contrastively")
+    _training_options(p, "evaluator", steps=2500, val_every=250)
+    p.add_argument("--package", metavar="DIR",
+                   help="also write the best checkpoint as float16 DIR/evaluator (e.g. assets/evaluator)")
+    p.add_argument("--batch-size", type=int, default=128, help="clips per step (default 128)")
+    p.add_argument("--lr", type=float, default=1e-3, help="peak learning rate (default 1e-3)")
+    p.add_argument("--width", type=int, default=192, help="motion channels and GRU state (default 192)")
+    p.add_argument("--embed-dim", type=int, default=128, help="embedding size (default 128)")
+    p.set_defaults(func=cmd_train_evaluator)
 
-    p = sub.add_parser("eval", help="evaluate a trained network")
-    eval_sub = p.add_subparsers(dest="eval_command", required=True, metavar="NETWORK")
+
+def register_eval_decoder(eval_sub) -> None:
+    """`como eval decoder` (under the `eval` parser that app/commands/evaluation.py makes)."""
     p = eval_sub.add_parser("decoder", help="reconstruction error and code fidelity of a decoder "
                                             "on a dataset split, per source")
     p.add_argument("checkpoint", help="decoder checkpoint (<path>.safetensors + <path>.json)")

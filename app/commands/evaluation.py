@@ -1,0 +1,55 @@
+"""`como eval`: the paper's Table 1 with our text-motion evaluator (and `como eval decoder`)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from app.commands import models
+
+
+def cmd_eval_table(args) -> int:
+    from como_core.atomic import write_text_atomic
+    from como_core.errors import CheckpointError
+    from como_core.evaluation import eval_config, evaluate_table, report_lines
+    from como_core.training.dataset import default_data_dir
+
+    cfg = eval_config(args.quick, split=args.split, runs=args.runs, clips=args.clips,
+                      mm_texts=args.mm_texts, seed=args.seed)
+    data = Path(args.data) if args.data else default_data_dir()
+    try:
+        report = evaluate_table(data, cfg, args.models, args.evaluator, threads=args.threads,
+                                progress=not args.no_progress)
+    except (FileNotFoundError, ValueError, CheckpointError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    print("\n".join(report_lines(report)))
+    if args.json:
+        write_text_atomic(Path(args.json), json.dumps(report, indent=1))
+        print(f"wrote {args.json}")
+    return 0
+
+
+def register(sub) -> None:
+    """`como eval [options]` runs the table; `como eval decoder CHECKPOINT` scores a decoder."""
+    p = sub.add_parser("eval", help="Table 1 (FID, R-precision, MM-Dist, Diversity, MModality) of "
+                                    "the embedded models; `eval decoder` scores a decoder")
+    p.add_argument("--split", choices=["train", "val", "test"], help="which split (default: test)")
+    p.add_argument("--runs", type=int, help="repetitions for the 95 %% intervals (default 20; quick 3)")
+    p.add_argument("--quick", action="store_true",
+                   help="CI-sized: 3 runs on 128 clips, MModality over 16 texts (about a minute)")
+    p.add_argument("--clips", type=int, help="score a seeded subset of this many clips (default all)")
+    p.add_argument("--mm-texts", type=int, help="texts MModality generates 10 motions for (default 100)")
+    p.add_argument("--seed", type=int, help="seed of run 1 (run k uses seed + k - 1; default 0)")
+    p.add_argument("--json", metavar="OUT", help="also write the report (rows, intervals, every "
+                                                 "run's values, provenance) to this JSON file")
+    p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
+    p.add_argument("--models", metavar="DIR", help="decoder/generator folder (default: assets/models)")
+    p.add_argument("--evaluator", metavar="CKPT",
+                   help="evaluator checkpoint (default: assets/evaluator/evaluator)")
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_eval_table)
+    eval_sub = p.add_subparsers(dest="eval_command", required=False, metavar="NETWORK")
+    models.register_eval_decoder(eval_sub)
