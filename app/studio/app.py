@@ -64,7 +64,10 @@ class Studio:
         dialogs.menu_bar(self.session, self.ui)
         self._layout()
         for name, panel in zip(WINDOWS, (self.viewport, self.timeline, self.chat)):
-            if imgui.begin(name)[0]:
+            # Docked panels draw no background of their own: the frame's clear (window.py) paints
+            # the same color for free, while under llvmpipe every full-window layer of blended
+            # texels costs several milliseconds (docs/BENCHMARKS.md, studio).
+            if imgui.begin(name, None, imgui.WindowFlags_.no_background)[0]:
                 panel.draw(self.ui)
             imgui.end()
         handle_shortcuts(self.session, self.ui)
@@ -85,7 +88,12 @@ class Studio:
     def _layout(self) -> None:
         """The docked layout, declared once: viewport top left, timeline below, chat on the right."""
         vp = imgui.get_main_viewport()
-        dock = imgui.dock_space_over_viewport(0, vp)
+        # The dock space and its nodes draw no background either (see frame()): every pixel is a
+        # panel's, and the clear color is their background.
+        imgui.push_style_color(imgui.Col_.window_bg, imgui.ImVec4(0, 0, 0, 0))
+        imgui.push_style_color(imgui.Col_.docking_empty_bg, imgui.ImVec4(0, 0, 0, 0))
+        dock = imgui.dock_space_over_viewport(0, vp, imgui.DockNodeFlags_.passthru_central_node)
+        imgui.pop_style_color(2)
         if self.ui.layout_done:
             return
         self.ui.layout_done = True

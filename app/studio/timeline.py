@@ -62,6 +62,7 @@ class Timeline:
         self.rows: list[Row] = []
         self.origin = (0.0, 0.0)          # screen position of step 0 / first row (for automation)
         self.grid_rect = (0.0, 0.0, 0.0, 0.0)
+        self._fitted = None               # the document the zoom was fitted to
 
     # -- geometry (also used by the automation driver to click real cells) --------------------
 
@@ -88,6 +89,9 @@ class Timeline:
         L = len(grid)
         self._toolbar(ui, L)
         avail = imgui.get_content_region_avail()
+        if self._fitted is not s.state.source:            # a new document: fit its steps to the width
+            ui.cell_w = float(np.clip((avail.x - LABEL_W - 16) / max(L, 1), 4.0, 40.0))
+            ui.first_step, self._fitted = 0, s.state.source
         cols = max(1, int((avail.x - LABEL_W) / ui.cell_w))
         ui.first_step = int(np.clip(ui.first_step, 0, max(0, L - cols)))
         self._ruler(ui, L, cols)

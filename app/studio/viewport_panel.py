@@ -23,6 +23,8 @@ class ViewportPanel:
         self._trail_of = None                # the display array the trail was made from
         self._framed_origin = None           # the document the camera was fitted to
         self.image_rect = (0.0, 0.0, 0.0, 0.0)
+        self._drawn = None                   # what the target holds now
+        self.scene_draws = 0
 
     def joint_mask(self, category: int | None) -> np.ndarray | None:
         """The skeleton joints a timeline row is about (for the hover highlight)."""
@@ -51,8 +53,14 @@ class ViewportPanel:
         source = s.state.source
         ghost = source[min(f, len(source) - 1)] if ui.ghost and motion is not source else None
         hover = ui.hover[0] if ui.hover else None
-        self.renderer.render(self.target, self.camera, pose, ghost=ghost, highlight=self.joint_mask(hover),
-                             trail_upto=f if ui.trail else None, show_floor=True)
+        # draw the scene only when something in it changed: at 60 UI frames per second a 20 fps
+        # motion changes every third frame, and an idle scene not at all
+        key = (id(motion), f, ghost is not None, hover, ui.trail, w, h, self.camera.state_key())
+        if key != self._drawn:
+            self.renderer.render(self.target, self.camera, pose, ghost=ghost, highlight=self.joint_mask(hover),
+                                 trail_upto=f if ui.trail else None, show_floor=True)
+            self._drawn = key
+            self.scene_draws += 1
         p = imgui.get_cursor_screen_pos()
         self.image_rect = (p.x, p.y, float(w), float(h))
         imgui.image(imgui.ImTextureRef(self.target.texture.glo), imgui.ImVec2(w, h),

@@ -16,6 +16,9 @@ import imgui_bundle  # noqa: E402
 FONT = Path(imgui_bundle.__file__).resolve().parent / "assets" / "fonts" / "Roboto" / "Roboto-Regular.ttf"
 
 
+BACKGROUND = (0.075, 0.075, 0.085, 1.0)
+
+
 class WindowError(RuntimeError):
     pass
 
@@ -69,7 +72,7 @@ class Window:
         w, h = glfw.get_framebuffer_size(self.handle)
         self.gl.screen.use()
         self.gl.viewport = (0, 0, w, h)
-        self.gl.clear(0.09, 0.09, 0.10, 1.0)
+        self.gl.clear(*BACKGROUND)              # the docked panels' background (app.py)
         self.renderer.render(imgui.get_draw_data())
         pixels = self._read_back(w, h) if capture else None
         glfw.swap_buffers(self.handle)

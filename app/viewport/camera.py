@@ -30,6 +30,10 @@ class OrbitCamera:
     def __post_init__(self) -> None:
         self.target = np.asarray(self.target, dtype=np.float64).copy()
 
+    def state_key(self) -> tuple:
+        """Everything the view depends on, to tell whether a redraw is needed."""
+        return (*np.round(self.target, 6), self.distance, self.yaw, self.pitch, self.fov_deg)
+
     # -- interaction -----------------------------------------------------------------------
     def orbit(self, dx_pixels: float, dy_pixels: float) -> None:
         """Mouse drag: dragging right swings the scene right (eye left); dragging down looks from higher."""
