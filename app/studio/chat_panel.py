@@ -5,7 +5,7 @@ from __future__ import annotations
 from como_core.skeleton import KEYWORD_PARTS
 from imgui_bundle import imgui
 
-from .ui_state import UIState
+from .ui_state import UIState, mark
 
 STATUS_COLOR = {"applied": (0.45, 0.85, 0.45, 1), "failed": (1.0, 0.45, 0.4, 1),
                 "pending": (0.95, 0.8, 0.3, 1), "undone": (0.6, 0.6, 0.6, 1), "saved": (0.6, 0.7, 0.9, 1)}
@@ -81,6 +81,7 @@ class ChatPanel:
         entered, ui.instruction = imgui.input_text_with_hint(
             "##instruction", "e.g. raise the left hand at the end", ui.instruction,
             imgui.InputTextFlags_.enter_returns_true)
+        mark(ui, "instruction")
         if imgui.is_item_focused() and s.chat:
             history = [e.instruction for e in s.chat]
             if imgui.is_key_pressed(imgui.Key.up_arrow):
@@ -91,6 +92,7 @@ class ChatPanel:
                 ui.instruction = history[ui.history_index]
         imgui.same_line()
         sent = imgui.button("Send", imgui.ImVec2(-1, 0))
+        mark(ui, "send")
         if ui.selection:
             _, ui.use_selection = imgui.checkbox(
                 f"only steps {ui.selection.start}-{ui.selection.end} (the selection)", ui.use_selection)
@@ -108,6 +110,7 @@ class ChatPanel:
             return
         imgui.set_next_item_width(-1)
         _, ui.prompt = imgui.input_text_with_hint("##prompt", "a person walks forward and waves", ui.prompt)
+        mark(ui, "prompt")
         imgui.set_next_item_width(120)
         _, ui.seconds = imgui.slider_float("seconds", ui.seconds, 2.0, 10.0, "%.1f s")
         imgui.same_line()
@@ -126,7 +129,11 @@ class ChatPanel:
         generating = "generating" in s.busy
         imgui.begin_disabled(generating or not ui.prompt.strip())
         if imgui.button("Generating..." if generating else "Generate", imgui.ImVec2(-1, 0)):
-            s.generate(ui.prompt, ui.keywords, seconds=ui.seconds, seed=ui.seed)
+            try:
+                s.generate(ui.prompt, ui.keywords, seconds=ui.seconds, seed=ui.seed)
+            except ValueError as exc:
+                ui.errors.append(str(exc))
+        mark(ui, "generate")
         imgui.end_disabled()
         status = s.hub.status()["generator"]
         if status != "ready":

@@ -8,7 +8,7 @@ from pathlib import Path
 from imgui_bundle import imgui
 
 from .actions import ACTIONS, MENUS, run_action
-from .ui_state import FileDialog, UIState, remember
+from .ui_state import FileDialog, UIState, mark, remember
 
 SPINNER = "|/-\\"
 
@@ -103,6 +103,7 @@ def file_dialog(session, ui: UIState) -> None:
     imgui.end_child()
     imgui.set_next_item_width(-200)
     entered, d.name = imgui.input_text("##name", d.name, imgui.InputTextFlags_.enter_returns_true)
+    mark(ui, "file-name")
     imgui.same_line()
     if imgui.button(title, imgui.ImVec2(90, 0)) or entered:
         _finish(session, ui, d)
@@ -152,7 +153,9 @@ def error_modal(session, ui: UIState) -> None:
         imgui.text(ui.errors[0])
         imgui.pop_text_wrap_pos()
         imgui.text_disabled("the document was not changed")
-        if imgui.button("OK", imgui.ImVec2(120, 0)) or imgui.is_key_pressed(imgui.Key.enter):
+        ok = imgui.button("OK", imgui.ImVec2(120, 0))
+        mark(ui, "error-ok")
+        if ok or imgui.is_key_pressed(imgui.Key.enter):
             ui.errors.pop(0)
             imgui.close_current_popup()
         imgui.end_popup()

@@ -16,7 +16,7 @@ from como_core.posecodes import STEP
 from imgui_bundle import imgui
 
 from . import theme
-from .ui_state import Selection, UIState
+from .ui_state import Selection, UIState, mark
 
 ROW_H = 15.0
 LABEL_W = 270.0
@@ -117,8 +117,8 @@ class Timeline:
             r, y = self.rows[i], y0 + i * ROW_H
             if r.category is None:
                 dl.add_rect_filled(imgui.ImVec2(top.x, y), imgui.ImVec2(top.x + width, y + ROW_H), theme.HEADER_BG)
-                mark = "+" if r.group in ui.collapsed else "-"
-                dl.add_text(imgui.ImVec2(top.x + 4, y), theme.TEXT, f"{mark} {r.group}")
+                fold = "+" if r.group in ui.collapsed else "-"
+                dl.add_text(imgui.ImVec2(top.x + 4, y), theme.TEXT, f"{fold} {r.group}")
                 continue
             c = cb.categories[r.category]
             dl.add_text(imgui.ImVec2(top.x + 14, y), theme.DIM_TEXT, c.meaning)
@@ -265,8 +265,10 @@ class Timeline:
                 dl.add_rect_filled(p, imgui.ImVec2(p.x + 12, p.y + 14), self.palette[cat][level])
                 imgui.dummy(imgui.ImVec2(16, 14))
                 imgui.same_line()
-                mark = " (now)" if (current == level).all() else ""
-                if imgui.selectable(f"{level}: {c.code_meaning(level)}{mark}##code{level}", False)[0]:
+                now = " (now)" if (current == level).all() else ""
+                clicked = imgui.selectable(f"{level}: {c.code_meaning(level)}{now}##code{level}", False)[0]
+                mark(ui, f"code-{level}")
+                if clicked:
                     self.session.run("paint", category=cat, start=a, end=b, level=level)
                     ui.picker = None
             imgui.end_popup()

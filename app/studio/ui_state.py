@@ -65,7 +65,21 @@ class UIState:
     frame_ms: float = 0.0
     fps: float = 0.0
     layout_done: bool = False
+    rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)  # see mark()
     quit_requested: bool = False
+
+
+def mark(ui: UIState, name: str) -> None:
+    """Remember where the last widget was drawn (x0, y0, x1, y1), so scripts and tests can
+    click it like a user would."""
+    from imgui_bundle import imgui
+
+    a, b = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+    ui.rects[name] = (a.x, a.y, b.x, b.y)
+
+
+def center(rect: tuple[float, float, float, float]) -> tuple[float, float]:
+    return (rect[0] + rect[2]) / 2, (rect[1] + rect[3]) / 2
 
 
 def config_file() -> Path:
