@@ -13,6 +13,8 @@ import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
+
 from como_core.errors import CheckpointError
 
 
@@ -99,8 +101,20 @@ class ModelHub:
 
         torch.set_num_threads(self.threads)
         decoder = load_decoder(self.model_dir / "decoder")
+        decoder.decode_levels(np.zeros((4, decoder.config.num_categories), np.int64))  # first call's setup
         self.timings["decoder_s"] = time.perf_counter() - t
+        self._warm_editing()
         return decoder
+
+    def _warm_editing(self) -> None:
+        """Read the pose bank and build the interpreter now rather than on the first instruction."""
+        from como_core.codebook import codebook_named
+        from como_core.editing.complete import bank_for
+        from como_core.editing.interpreter import interpreter_for
+
+        codebook = codebook_named(self.codebook_name)
+        bank_for(codebook)
+        interpreter_for(codebook)
 
     def _load_generation(self):
         t = time.perf_counter()

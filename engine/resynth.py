@@ -38,7 +38,7 @@ def synthesize(decoder, state: DocState, method: str = "crossfade") -> np.ndarra
 
 
 class Resynthesizer:
-    def __init__(self, decoder: Callable[[], object], method: str = "crossfade", debounce_s: float = 0.02):
+    def __init__(self, decoder: Callable[[], object], method: str = "crossfade", debounce_s: float = 0.005):
         self._decoder = decoder              # returns the decoder, waiting for it if it is loading
         self.method = method
         self.debounce_s = debounce_s

@@ -14,7 +14,7 @@ from . import dialogs
 from .actions import handle_shortcuts
 from .chat_panel import ChatPanel
 from .timeline import Timeline
-from .ui_state import UIState, load_recent
+from .ui_state import UIState, load_recent, remember
 from .viewport_panel import ViewportPanel
 from .window import Window
 
@@ -36,14 +36,19 @@ class Studio:
                  session: Session | None = None, autosave: bool = True, recover: bool = True):
         t0 = time.perf_counter()
         self.window = Window(*size, visible=visible)
-        self.session = session or Session(autosave=Autosaver() if autosave else None)
+        # models start loading after the first frame: torch's import holds the GIL for seconds
+        self.session = session or Session(autosave=Autosaver() if autosave else None, start_models=False)
         self.ui = UIState(recent=load_recent())
         self.viewport = ViewportPanel(self.window.gl, self.session)
         self.timeline = Timeline(self.session)
         self.chat = ChatPanel(self.session, *llm_settings())
         self.to_recover = recoverable() if recover and autosave else []
-        if path is not None:
-            dialogs.open_file(self.session, self.ui, path)
+        if path is not None:           # read now, so the first frame shows it (tens of ms)
+            try:
+                self.session.open(path)
+                remember(self.ui, path)
+            except (ValueError, OSError) as exc:   # MotionFormatError is a ValueError
+                self.ui.errors.append(str(exc))
         self.started = t0
         self.first_frame_s: float | None = None
         self.frame_times: list[float] = []
@@ -83,6 +88,8 @@ class Studio:
         self.ui.fps = 0.9 * self.ui.fps + 0.1 / max(dt, 1e-4) if self.ui.fps else 1 / max(dt, 1e-4)
         if self.first_frame_s is None:
             self.first_frame_s = time.perf_counter() - self.started
+            self.first_frame_at = time.time()          # wall clock, for start-up benchmarks
+            self.session.hub.start()
         return pixels
 
     def _layout(self) -> None:
