@@ -89,9 +89,10 @@ class Timeline:
         L = len(grid)
         self._toolbar(ui, L)
         avail = imgui.get_content_region_avail()
-        if self._fitted is not s.state.source:            # a new document: fit its steps to the width
+        fit = (id(s.state.source), int(avail.x))
+        if fit != self._fitted:     # a new document or a new panel width: fit the steps to the width
             ui.cell_w = float(np.clip((avail.x - LABEL_W - 16) / max(L, 1), 4.0, 40.0))
-            ui.first_step, self._fitted = 0, s.state.source
+            ui.first_step, self._fitted = 0, fit
         cols = max(1, int((avail.x - LABEL_W) / ui.cell_w))
         ui.first_step = int(np.clip(ui.first_step, 0, max(0, L - cols)))
         self._ruler(ui, L, cols)
