@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
 SCRIPT = r'''
 import json, time
@@ -80,27 +81,21 @@ def run(studio, driver):
 '''
 
 
-def start_xvfb():
-    read, write = os.pipe()
-    proc = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1920x1080x24", "-nolisten", "tcp",
-                             "-noreset"], pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write)
-    number = os.read(read, 32).decode().strip()
-    os.close(read)
-    return proc, f":{number}"
-
-
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--size", default="1280x720")
     p.add_argument("--frames", type=int, default=300)
     p.add_argument("--json", help="write the measurements here")
     args = p.parse_args()
-    xvfb, env = None, dict(os.environ)
-    if not env.get("DISPLAY"):
+    from app.studio.automation import VirtualDisplay
+
+    xvfb = None
+    if not os.environ.get("DISPLAY"):
         if shutil.which("Xvfb") is None:
             raise SystemExit("no DISPLAY and no Xvfb: apt-get install xvfb")
-        xvfb, env["DISPLAY"] = start_xvfb()
+        xvfb = VirtualDisplay()
+        xvfb.__enter__()
+    env = dict(os.environ)
     tmp = Path(tempfile.mkdtemp())
     out = tmp / "report.json"
     script = tmp / "bench_script.py"
@@ -112,7 +107,7 @@ def main() -> int:
         subprocess.run([str(studio), "--script", str(script), "--size", args.size], env=env, check=True, timeout=600)
     finally:
         if xvfb:
-            xvfb.terminate()
+            xvfb.__exit__(None, None, None)
     r = json.loads(out.read_text())
     r["start_to_first_frame_s"] = r["first_frame_at"] - spawned
     r["size"], r["display"] = args.size, "Xvfb" if xvfb else env["DISPLAY"]

@@ -6,9 +6,7 @@ Screenshots are kept in tests/artifacts/studio_*.png.
 
 from __future__ import annotations
 
-import os
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -24,24 +22,13 @@ pytestmark = pytest.mark.gui
 
 @pytest.fixture(scope="module")
 def display():
-    """A private Xvfb screen (CI installs xvfb; on a desktop the test uses its own anyway)."""
+    """A private Xvfb screen (CI installs xvfb; on a desktop the tests use their own anyway)."""
     if shutil.which("Xvfb") is None:
         pytest.skip("Xvfb is not installed (apt-get install xvfb libgl1-mesa-dri libglx-mesa0)")
-    read, write = os.pipe()
-    proc = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1600x1000x24", "-nolisten", "tcp", "-noreset"],
-                            pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write)
-    number = os.read(read, 32).decode().strip()
-    os.close(read)
-    old = os.environ.get("DISPLAY")
-    os.environ["DISPLAY"] = f":{number}"
-    yield os.environ["DISPLAY"]
-    proc.terminate()
-    proc.wait(10)
-    if old is None:
-        os.environ.pop("DISPLAY", None)
-    else:
-        os.environ["DISPLAY"] = old
+    from app.studio.automation import VirtualDisplay
+
+    with VirtualDisplay("1600x1000x24") as name:
+        yield name
 
 
 @pytest.fixture

@@ -133,3 +133,48 @@ def screenshot(studio, path: str | Path, timeout: float = 60.0) -> Path:
     finally:
         studio.close()
     return Path(path)
+
+
+class VirtualDisplay:
+    """An Xvfb screen for tests and benchmarks: ``with VirtualDisplay() as name: ...`` sets
+    $DISPLAY for the block. Picks a free display number itself (Xvfb's -displayfd proved
+    unreliable under pytest) and waits for the server's socket."""
+
+    def __init__(self, size: str = "1920x1080x24", first: int = 90):
+        self.size, self.first = size, first
+        self.proc = None
+        self._old = None
+
+    def __enter__(self) -> str:
+        import os
+        import shutil
+        import subprocess
+
+        if shutil.which("Xvfb") is None:
+            raise FileNotFoundError("Xvfb is not installed (apt-get install xvfb libgl1-mesa-dri libglx-mesa0)")
+        for n in range(self.first, self.first + 100):
+            sock = Path(f"/tmp/.X11-unix/X{n}")
+            if Path(f"/tmp/.X{n}-lock").exists() or sock.exists():
+                continue
+            self.proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", self.size, "-nolisten", "tcp", "-noreset"],
+                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            end = time.monotonic() + 15
+            while time.monotonic() < end and self.proc.poll() is None and not sock.exists():
+                time.sleep(0.02)
+            if sock.exists() and self.proc.poll() is None:
+                self._old = os.environ.get("DISPLAY")
+                os.environ["DISPLAY"] = f":{n}"
+                return f":{n}"
+            self.proc.kill()
+        raise RuntimeError("could not start Xvfb on any display :%d-:%d" % (self.first, self.first + 99))
+
+    def __exit__(self, *exc) -> None:
+        import os
+
+        if self.proc is not None:
+            self.proc.terminate()
+            self.proc.wait(10)
+        if self._old is None:
+            os.environ.pop("DISPLAY", None)
+        else:
+            os.environ["DISPLAY"] = self._old
