@@ -14,7 +14,9 @@ from typing import Callable
 
 import numpy as np
 
-from como_core.editing.splice import splice
+from como_core.codebook import codebook_named
+from como_core.editing.refine import refine
+from como_core.editing.splice import changed_steps, splice
 from como_core.kinematics import bone_lengths, with_bone_lengths
 from como_core.skeleton import SMPL22
 
@@ -26,21 +28,37 @@ class Result:
     version: int
     joints: np.ndarray | None       # (4L, 22, 3) float32; None when it failed
     error: str = ""
-    seconds: float = 0.0            # decode + splice time
+    seconds: float = 0.0            # decode + splice (+ refinement) time
+    final: bool = True              # False: the crossfade draft, a refined motion follows
 
 
-def synthesize(decoder, state: DocState, method: str = "crossfade") -> np.ndarray:
-    """The motion a state shows: its source where the grid is unchanged, decoded elsewhere,
-    with the source's bone lengths (so the viewport and a BVH export show the same figure)."""
-    joints = splice(method, decoder, state.source, state.base_grid, state.grid)
+def draft(decoder, state: DocState) -> np.ndarray:
+    """The source where the grid is unchanged, decoded elsewhere (crossfaded), with the source's
+    bone lengths (so the viewport and a BVH export show the same figure)."""
+    joints = splice("crossfade", decoder, state.source, state.base_grid, state.grid)
     parents = SMPL22.parents
     return with_bone_lengths(joints, parents, bone_lengths(state.source, parents))
 
 
+def refined(decoder, state: DocState, joints: np.ndarray) -> np.ndarray:
+    """A draft with its edited steps moved until the parser reads their codes (refine.py)."""
+    p, q = changed_steps(state.base_grid, state.grid)
+    L = len(state.grid)
+    if len(state.base_grid) == L and p + q >= L:
+        return joints
+    return refine(joints, state.grid, (p, L - q), codebook_named(state.codebook))
+
+
+def synthesize(decoder, state: DocState, refine_edits: bool = True) -> np.ndarray:
+    """The motion a state shows."""
+    joints = draft(decoder, state)
+    return refined(decoder, state, joints) if refine_edits else joints
+
+
 class Resynthesizer:
-    def __init__(self, decoder: Callable[[], object], method: str = "crossfade", debounce_s: float = 0.005):
+    def __init__(self, decoder: Callable[[], object], refine_edits: bool = True, debounce_s: float = 0.005):
         self._decoder = decoder              # returns the decoder, waiting for it if it is loading
-        self.method = method
+        self.refine_edits = refine_edits     # post the crossfade draft, then the refined motion
         self.debounce_s = debounce_s
         self._cond = threading.Condition()
         self._pending: tuple[int, DocState] | None = None
@@ -95,11 +113,25 @@ class Resynthesizer:
                 self._pending = None
             t = time.perf_counter()
             try:
-                result = Result(version, synthesize(self._decoder(), state, self.method),
-                                seconds=time.perf_counter() - t)
+                decoder = self._decoder()
+                joints = draft(decoder, state)
+                self._post(Result(version, joints, seconds=time.perf_counter() - t,
+                                  final=not self.refine_edits), done=not self.refine_edits)
+                if self.refine_edits:
+                    with self._cond:
+                        newer = self._pending is not None
+                    if not newer:                 # a newer grid is waiting: its draft comes first
+                        self._post(Result(version, refined(decoder, state, joints),
+                                          seconds=time.perf_counter() - t))
+                    else:
+                        self._post(None)
             except Exception as exc:   # a failed decode must not kill the worker; the UI shows it
-                result = Result(version, None, error=f"{type(exc).__name__}: {exc}")
-            with self._cond:
+                self._post(Result(version, None, error=f"{type(exc).__name__}: {exc}"))
+
+    def _post(self, result: Result | None, done: bool = True) -> None:
+        with self._cond:
+            if result is not None:
                 self._results.append(result)
+            if done:
                 self._busy = False
-                self._cond.notify_all()
+            self._cond.notify_all()

@@ -65,7 +65,7 @@ class _Formatter(string.Formatter):
 
 class Session:
     def __init__(self, model_dir: str | Path | None = None, *, autosave: Autosaver | None = None,
-                 splice: str = "crossfade", start_models: bool = True, threads: int = 1):
+                 refine_edits: bool = True, start_models: bool = True, threads: int = 1):
         self.hub = ModelHub(model_dir, threads=threads)
         self.codebook = codebook_named(self.hub.codebook_name)
         self.history = History(empty_state(self.hub.codebook_name, self.codebook.num_categories), "new")
@@ -76,7 +76,8 @@ class Session:
         self.display = self.state.source  # the motion on screen (source spliced with the decoded edits)
         self.display_version = 0
         self.resynth_seconds = 0.0
-        self.resynth = Resynthesizer(self.hub.decoder, splice)
+        self.display_final = True         # False while a refined motion is still coming
+        self.resynth = Resynthesizer(self.hub.decoder, refine_edits)
         self._jobs = ThreadPoolExecutor(max_workers=1, thread_name_prefix="como-jobs")
         self._done: queue.Queue = queue.Queue()
         self._running: dict[str, int] = {}
@@ -106,6 +107,8 @@ class Session:
         out = [name for name, n in self._running.items() if n]
         if self.resynth.busy or self.display_version != self.version:
             out.append("re-synthesizing")
+        elif not self.display_final:
+            out.append("refining")
         status = self.hub.status()
         out += [f"loading {part}" for part, s in status.items() if s == "loading"]
         return out
@@ -124,6 +127,7 @@ class Session:
         s = self.state
         if s.grid.shape == s.base_grid.shape and np.array_equal(s.grid, s.base_grid):
             self.display, self.display_version = s.source, self.version   # nothing to decode
+            self.display_final = True
         else:
             self.resynth.request(self.version, s)
 
@@ -239,7 +243,8 @@ class Session:
     def motion(self) -> Motion:
         """The motion on screen as a Motion (decoded now if the worker has not caught up)."""
         s = self.state
-        joints = self.display if self.display_version == self.version else synthesize(self.hub.decoder(), s)
+        current = self.display_version == self.version and self.display_final
+        joints = self.display if current else synthesize(self.hub.decoder(), s, self.resynth.refine_edits)
         return Motion(joints=np.asarray(joints, np.float32), fps=CANONICAL_FPS, text=s.text,
                       source=s.origin, source_format="edited", levels=np.asarray(s.grid),
                       provenance={"format": "como-studio", "origin": s.origin, "edits": self.history.labels()})
@@ -386,7 +391,7 @@ class Session:
                 self.notices.append(Notice("error", f"re-synthesis failed: {result.error}"))
             else:
                 self.display, self.display_version = result.joints, result.version
-                self.resynth_seconds = result.seconds
+                self.display_final, self.resynth_seconds = result.final, result.seconds
                 changed = True
         if self.autosave is not None:
             self.autosave.tick(self.version, self.state, self.history.labels(), [c.to_json() for c in self.chat])
@@ -402,7 +407,8 @@ class Session:
         while time.monotonic() < end:
             self.resynth.wait_idle(max(0.0, end - time.monotonic()))
             self.poll()
-            if not any(self._running.values()) and not self.resynth.busy and self.display_version == self.version:
+            if (not any(self._running.values()) and not self.resynth.busy
+                    and self.display_version == self.version and self.display_final):
                 return
             time.sleep(0.005)
         raise TimeoutError(f"background work still running after {timeout} s: {', '.join(self.busy)}")

@@ -131,7 +131,7 @@ def test_report_structure_and_refusals(tiny_dataset, decoder):
     assert len(report["refusals"]) == 2 and "cartwheel" in report["refusals"][0]["instruction"]
     json.dumps(report)
     lines = report_text.report_lines(report)
-    assert lines[1].split()[:2] == ["edit", "type"] and len(lines) == 3 + 10 + 2
+    assert lines[1].split()[:2] == ["edit", "type"] and len(lines) == 3 + 5 * len(SPLICES) + 2
     assert "| edit type | splice |" in report_text.markdown(report)
 
 

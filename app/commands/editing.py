@@ -179,9 +179,11 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", help="output .bvh or .npz (the NPZ holds the edited levels, so edits stack)")
     p.add_argument("--frames", metavar="A:B", help="edit frames [A, B) at 20 fps (overrides time words)")
     p.add_argument("--dry-run", action="store_true", help="print the plan and the code changes; write nothing")
-    p.add_argument("--splice", choices=["decode", "crossfade"], default="crossfade",
-                   help="keep the source outside the edit, crossfaded (default: better preservation "
-                        "in docs/EDIT_BENCHMARK.md), or decode the whole edited grid")
+    p.add_argument("--splice", choices=["decode", "crossfade", "refine"], default="refine",
+                   help="refine (default): keep the source outside the edit (crossfaded), then move the "
+                        "edited frames until the parser reads the edited codes; crossfade: without that "
+                        "step (faster); decode: the whole edited grid (the paper's way). Measured in "
+                        "docs/EDIT_BENCHMARK.md")
     p.add_argument("--margin", type=int, default=6, help="crossfade frames at each seam (default 6)")
     p.add_argument("--no-complete", action="store_true",
                    help="leave the edited steps' other codes as they were (default: complete the edited body "

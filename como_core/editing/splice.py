@@ -1,6 +1,8 @@
 """Edited grid → motion, two ways with one signature (the edit benchmark measures which is better).
 
 - ``decode_whole``: decode the whole edited grid (the paper's way); the source motion is unused.
+- ``refine``: ``crossfade``, then the edited steps' joints moved (bone lengths kept) until the
+  parser's measurements fall in the edited codes' intervals (refine.py).
 - ``crossfade``: keep the source motion where the grid is unchanged and take the decoded motion
   over the edited steps. The decoded motion is moved (turned about Y and shifted on the floor) to
   meet the source where the edit begins, the source after the edit is moved to continue from the
@@ -117,7 +119,20 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
     return _blend(ref, dec, w).astype(np.float32)
 
 
-SPLICES = {"decode": decode_whole, "crossfade": crossfade}
+def crossfade_refined(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
+                      edited_grid: np.ndarray, margin: int = DEFAULT_MARGIN) -> np.ndarray:
+    """crossfade, then the edited steps moved until the parser reads their codes (refine.py)."""
+    from .protocol import codebook_for
+    from .refine import refine
+
+    out = crossfade(decoder, source_joints, source_grid, edited_grid, margin)
+    p, q = changed_steps(source_grid, edited_grid)
+    if len(source_grid) == len(edited_grid) and p + q >= len(edited_grid):
+        return out                                 # nothing changed
+    return refine(out, edited_grid, (p, len(edited_grid) - q), codebook_for(edited_grid))
+
+
+SPLICES = {"decode": decode_whole, "crossfade": crossfade, "refine": crossfade_refined}
 
 
 def splice(method: str, decoder, source_joints, source_grid, edited_grid,
