@@ -65,7 +65,7 @@ def run(studio, driver):
     yield from driver.wait_ready(120)
     report["playing"] = yield from phase(studio, driver, N)
     report["playing_and_resynthesizing"] = yield from phase(studio, driver, N, every=10)
-    lat = []
+    lat, refined = [], []
     for text in ["raise the left hand at the end", "bend both knees more at the start",
                  "raise the right hand in the middle", "walk slower at the start", "mirror the motion"] * 2:
         studio.session.undo() if studio.session.history.labels()[-1].startswith("edit") else None
@@ -76,7 +76,12 @@ def run(studio, driver):
             yield
         yield
         lat.append(time.perf_counter() - t0)
+        while not studio.session.display_final:
+            yield
+        yield
+        refined.append(time.perf_counter() - t0)
     report["instruction_to_screen"] = stats(lat)
+    report["instruction_to_refined"] = stats(refined)
     Path(OUT).write_text(json.dumps(report, indent=1))
 '''
 
@@ -119,9 +124,9 @@ def main() -> int:
         ph = r[name]
         print(f"{name:28s} {ph['fps']:6.1f} {ph['median_ms']:10.1f} ms {ph['p95_ms']:5.1f} ms {ph['max_ms']:5.1f} ms "
               f"{ph['frames_over_50ms']:7d} {ph['resyntheses_shown']:14d}")
-    lat = r["instruction_to_screen"]
+    lat, ref = r["instruction_to_screen"], r["instruction_to_refined"]
     print(f"instruction → new motion on screen (offline, {lat['frames']} edits): median {lat['median_ms']:.0f} ms, "
-          f"max {lat['max_ms']:.0f} ms")
+          f"max {lat['max_ms']:.0f} ms; → refined motion: median {ref['median_ms']:.0f} ms, max {ref['max_ms']:.0f} ms")
     if args.json:
         Path(args.json).write_text(json.dumps(r, indent=1) + "\n")
     return 0

@@ -7,6 +7,7 @@ load, and every caller that needs a model waits only for the part it needs.
 
 from __future__ import annotations
 
+import gc
 import json
 import threading
 import time
@@ -32,6 +33,14 @@ def decoder_codebook_name(model_dir: str | Path) -> str:
         raise CheckpointError(f"{path}: cannot read the decoder's codebook ({exc})") from None
 
 
+def _freeze_heap() -> None:
+    """Exclude what is loaded so far (torch, the models, the UI) from the cyclic garbage
+    collector: a full collection over that heap stalls every thread, the UI's included, for
+    100-250 ms, and none of it is garbage."""
+    gc.collect()
+    gc.freeze()
+
+
 class ModelHub:
     """Futures for the decoder and for the generator with its text encoder."""
 
@@ -39,7 +48,9 @@ class ModelHub:
         self.model_dir = Path(model_dir or default_model_dir())
         self.codebook_name = decoder_codebook_name(self.model_dir)
         self.threads = threads
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="como-models")
+        from .resynth import lower_priority
+
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="como-models", initializer=lower_priority)
         self._lock = threading.RLock()      # generation_future takes it, then decoder_future
         self._decoder: Future | None = None
         self._generation: Future | None = None
@@ -104,6 +115,7 @@ class ModelHub:
         decoder.decode_levels(np.zeros((4, decoder.config.num_categories), np.int64))  # first call's setup
         self.timings["decoder_s"] = time.perf_counter() - t
         self._warm_editing()
+        _freeze_heap()
         return decoder
 
     def _warm_editing(self) -> None:
@@ -126,6 +138,7 @@ class ModelHub:
         encoder.encode(["a person stands still"])     # loads the sentence model now, not on first use
         models = MotionModels(self.decoder(), load_generator(self.model_dir / "generator"), encoder)
         self.timings["generator_s"] = time.perf_counter() - t
+        _freeze_heap()
         return models
 
     def shutdown(self) -> None:

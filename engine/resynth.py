@@ -7,6 +7,7 @@ the session, so the motion on screen never goes back to an older grid.
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from dataclasses import dataclass
@@ -15,7 +16,6 @@ from typing import Callable
 import numpy as np
 
 from como_core.codebook import codebook_named
-from como_core.editing.refine import refine
 from como_core.editing.splice import changed_steps, splice
 from como_core.kinematics import bone_lengths, with_bone_lengths
 from como_core.skeleton import SMPL22
@@ -40,13 +40,62 @@ def draft(decoder, state: DocState) -> np.ndarray:
     return with_bone_lengths(joints, parents, bone_lengths(state.source, parents))
 
 
-def refined(decoder, state: DocState, joints: np.ndarray) -> np.ndarray:
-    """A draft with its edited steps moved until the parser reads their codes (refine.py)."""
+def _refine_job(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: str) -> np.ndarray:
+    from como_core.editing.refine import refine    # torch: imported where it runs, not at start-up
+
+    return refine(joints, grid, steps, codebook_named(codebook))
+
+
+def refined(decoder, state: DocState, joints: np.ndarray, pool: "RefinePool | None" = None) -> np.ndarray:
+    """A draft with its edited steps moved until the parser reads their codes (refine.py);
+    in ``pool``'s process when given."""
     p, q = changed_steps(state.base_grid, state.grid)
     L = len(state.grid)
     if len(state.base_grid) == L and p + q >= L:
         return joints
-    return refine(joints, state.grid, (p, L - q), codebook_named(state.codebook))
+    args = (joints, np.asarray(state.grid), (p, L - q), state.codebook)
+    return pool.run(*args) if pool is not None else _refine_job(*args)
+
+
+def _child_init() -> None:
+    import torch
+
+    torch.set_num_threads(1)
+    lower_priority()
+
+
+class RefinePool:
+    """Refinement in a process of its own. Its optimizer loop is many small torch calls that
+    hold the GIL; in a thread they stall the UI thread's every OpenGL call (ctypes releases and
+    re-takes the GIL), giving 100 ms frames. A process shares no GIL."""
+
+    def __init__(self):
+        self._pool = None
+        self._lock = threading.Lock()
+
+    def start(self) -> None:
+        with self._lock:
+            if self._pool is None:
+                import multiprocessing
+                from concurrent.futures import ProcessPoolExecutor
+
+                self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
+                                                 initializer=_child_init)
+                self._pool.submit(_warm_up)               # import torch there now, not on first use
+
+    def run(self, *args) -> np.ndarray:
+        self.start()
+        return self._pool.submit(_refine_job, *args).result()
+
+    def shutdown(self) -> None:
+        with self._lock:
+            if self._pool is not None:
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = None
+
+
+def _warm_up() -> None:
+    import como_core.editing.refine  # noqa: F401
 
 
 def synthesize(decoder, state: DocState, refine_edits: bool = True) -> np.ndarray:
@@ -55,10 +104,21 @@ def synthesize(decoder, state: DocState, refine_edits: bool = True) -> np.ndarra
     return refined(decoder, state, joints) if refine_edits else joints
 
 
+def lower_priority(niceness: int = 5) -> None:
+    """Make the calling worker thread yield the CPU to the UI thread (and to Mesa's render
+    threads) on a busy machine; Linux keeps a nice value per thread."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), niceness)
+    except (AttributeError, OSError):
+        pass                       # not Linux, or not allowed: same priority, still correct
+
+
 class Resynthesizer:
-    def __init__(self, decoder: Callable[[], object], refine_edits: bool = True, debounce_s: float = 0.005):
+    def __init__(self, decoder: Callable[[], object], refine_edits: bool = True, debounce_s: float = 0.005,
+                 pool: RefinePool | None = None):
         self._decoder = decoder              # returns the decoder, waiting for it if it is loading
         self.refine_edits = refine_edits     # post the crossfade draft, then the refined motion
+        self.pool = pool
         self.debounce_s = debounce_s
         self._cond = threading.Condition()
         self._pending: tuple[int, DocState] | None = None
@@ -98,8 +158,11 @@ class Resynthesizer:
         with self._cond:
             self._stop = True
             self._cond.notify_all()
+        if self.pool is not None:
+            self.pool.shutdown()
 
     def _run(self) -> None:
+        lower_priority()
         while True:
             with self._cond:
                 while self._pending is None and not self._stop:
@@ -121,7 +184,7 @@ class Resynthesizer:
                     with self._cond:
                         newer = self._pending is not None
                     if not newer:                 # a newer grid is waiting: its draft comes first
-                        self._post(Result(version, refined(decoder, state, joints),
+                        self._post(Result(version, refined(decoder, state, joints, self.pool),
                                           seconds=time.perf_counter() - t))
                     else:
                         self._post(None)

@@ -26,7 +26,7 @@ from .autosave import Autosaver
 from .history import History
 from .models import ModelHub
 from .project import read_project, save_project
-from .resynth import Resynthesizer, synthesize
+from .resynth import RefinePool, Resynthesizer, lower_priority, synthesize
 from .state import DocState, empty_state
 
 OPENABLE = (".bvh", ".npz", ".npy", ".txt", ".json", ".como")
@@ -65,7 +65,8 @@ class _Formatter(string.Formatter):
 
 class Session:
     def __init__(self, model_dir: str | Path | None = None, *, autosave: Autosaver | None = None,
-                 refine_edits: bool = True, start_models: bool = True, threads: int = 1):
+                 refine_edits: bool = True, refine_process: bool = True, start_models: bool = True,
+                 threads: int = 1):
         self.hub = ModelHub(model_dir, threads=threads)
         self.codebook = codebook_named(self.hub.codebook_name)
         self.history = History(empty_state(self.hub.codebook_name, self.codebook.num_categories), "new")
@@ -77,8 +78,9 @@ class Session:
         self.display_version = 0
         self.resynth_seconds = 0.0
         self.display_final = True         # False while a refined motion is still coming
-        self.resynth = Resynthesizer(self.hub.decoder, refine_edits)
-        self._jobs = ThreadPoolExecutor(max_workers=1, thread_name_prefix="como-jobs")
+        self.refine_pool = RefinePool() if refine_edits and refine_process else None
+        self.resynth = Resynthesizer(self.hub.decoder, refine_edits, pool=self.refine_pool)
+        self._jobs = ThreadPoolExecutor(max_workers=1, thread_name_prefix="como-jobs", initializer=lower_priority)
         self._done: queue.Queue = queue.Queue()
         self._running: dict[str, int] = {}
         self.chat: list[ChatEntry] = []
@@ -88,7 +90,13 @@ class Session:
         self.autosave = autosave
         self._recovered: list[Path] = []
         if start_models:
-            self.hub.start()
+            self.start_models()
+
+    def start_models(self) -> None:
+        """Load the models (and start the refinement process) in the background."""
+        self.hub.start()
+        if self.refine_pool is not None:
+            self.refine_pool.start()
 
     # -- the document --------------------------------------------------------------------------
 

@@ -33,7 +33,8 @@ def llm_settings():
 
 class Studio:
     def __init__(self, path: str | Path | None, size: tuple[int, int] = (1600, 900), visible: bool = True,
-                 session: Session | None = None, autosave: bool = True, recover: bool = True):
+                 session: Session | None = None, autosave: bool = True, recover: bool = True,
+                 max_fps: float = 60.0):
         t0 = time.perf_counter()
         self.window = Window(*size, visible=visible)
         # models start loading after the first frame: torch's import holds the GIL for seconds
@@ -50,6 +51,7 @@ class Studio:
             except (ValueError, OSError) as exc:   # MotionFormatError is a ValueError
                 self.ui.errors.append(str(exc))
         self.started = t0
+        self.max_fps = max_fps          # frames are paced to this; the CPU left over goes to the workers
         self.first_frame_s: float | None = None
         self.frame_times: list[float] = []
         self._last = time.perf_counter()
@@ -86,10 +88,12 @@ class Studio:
         self.frame_times.append(spent)
         self.ui.frame_ms = spent * 1000
         self.ui.fps = 0.9 * self.ui.fps + 0.1 / max(dt, 1e-4) if self.ui.fps else 1 / max(dt, 1e-4)
+        if self.max_fps:
+            time.sleep(max(0.0, t + 1.0 / self.max_fps - time.perf_counter()))
         if self.first_frame_s is None:
             self.first_frame_s = time.perf_counter() - self.started
             self.first_frame_at = time.time()          # wall clock, for start-up benchmarks
-            self.session.hub.start()
+            self.session.start_models()
         return pixels
 
     def _layout(self) -> None:

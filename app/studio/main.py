@@ -26,6 +26,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--screenshot", metavar="PNG", help="render until the scene is ready, save a screenshot, exit")
     p.add_argument("--size", type=_size, default=(1600, 900), metavar="WxH", help="window size (default 1600x900)")
     p.add_argument("--script", metavar="PY", help="drive the studio with a script's run(studio, driver) generator")
+    p.add_argument("--max-fps", type=float, default=60.0,
+                   help="pace the UI to this many frames per second (default 60; 0: as fast as it goes)")
     p.add_argument("--no-autosave", action="store_true", help="do not autosave (and offer no recovery)")
     return p
 
@@ -40,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
 
         headless = bool(args.screenshot or args.script)
         studio = Studio(path, size=args.size, visible=not headless, autosave=not args.no_autosave and not headless,
-                        recover=not headless)
+                        recover=not headless, max_fps=args.max_fps)
     except WindowError as exc:
         print(f"como-studio: error: {exc}", file=sys.stderr)
         return 2
