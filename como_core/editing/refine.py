@@ -103,7 +103,10 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     # frames the correction may touch, with a smoothstep ramp at both ends
     f0, f1 = max(0, int(index[a]) - OFFSET - fade), min(T, int(index[b - 1]) - OFFSET + STEP + fade)
     t = np.arange(f0, f1)
-    ramp = np.clip(np.minimum(t - f0, f1 - 1 - t) / max(fade, 1), 0, 1)
+    # fade in and out where the window meets unchanged frames; a clip's own ends need none
+    rise = (t - f0) / max(fade, 1) if f0 > 0 else np.ones(len(t))
+    fall = (f1 - 1 - t) / max(fade, 1) if f1 < T else np.ones(len(t))
+    ramp = np.clip(np.minimum(rise, fall), 0, 1)
     ramp = torch.as_tensor(ramp * ramp * (3 - 2 * ramp))[:, None, None]            # (W, 1, 1)
     levels = _levels(parents)
 
