@@ -40,10 +40,11 @@ def draft(decoder, state: DocState) -> np.ndarray:
     return with_bone_lengths(joints, parents, bone_lengths(state.source, parents))
 
 
-def _refine_job(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: str) -> np.ndarray:
+def _refine_job(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: str,
+                focus: np.ndarray | None) -> np.ndarray:
     from como_core.editing.refine import refine    # torch: imported where it runs, not at start-up
 
-    return refine(joints, grid, steps, codebook_named(codebook))
+    return refine(joints, grid, steps, codebook_named(codebook), focus=focus)
 
 
 def refined(decoder, state: DocState, joints: np.ndarray, pool: "RefinePool | None" = None) -> np.ndarray:
@@ -53,7 +54,9 @@ def refined(decoder, state: DocState, joints: np.ndarray, pool: "RefinePool | No
     L = len(state.grid)
     if len(state.base_grid) == L and p + q >= L:
         return joints
-    args = (joints, np.asarray(state.grid), (p, L - q), state.codebook)
+    # the cells this edit changed lead; after a length change every cell weighs the same
+    focus = state.grid != state.base_grid if state.grid.shape == state.base_grid.shape else None
+    args = (joints, np.asarray(state.grid), (p, L - q), state.codebook, focus)
     return pool.run(*args) if pool is not None else _refine_job(*args)
 
 

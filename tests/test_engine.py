@@ -137,21 +137,43 @@ def test_bad_file_leaves_the_document_as_it_was(session, tmp_path):
     assert s.state is before and "broken.bvh" in s.notices[-1].text and s.notices[-1].level == "error"
 
 
-def test_resynthesis_drops_stale_results_and_matches_the_splice(session):
-    s = session
+def test_resynthesis_drops_stale_results_and_matches_the_splice():
+    """Without refinement the motion shown is exactly the crossfade of the last grid."""
+    s = Session(threads=1, refine_edits=False)
+    s.open(SAMPLE)
     s.wait()
     for level in range(6):                               # a burst: only the last one may land
         s.run("paint", category=18, start=10, end=20, level=level)
     s.wait()
-    assert s.display_version == s.version
-    want = synthesize(s.hub.decoder(), s.state)
+    assert s.display_version == s.version and s.display_final
+    want = synthesize(s.hub.decoder(), s.state, refine_edits=False)
     np.testing.assert_allclose(s.display, want, atol=1e-5)
     # outside the edited window (and the crossfade margin) the source stays
     np.testing.assert_allclose(s.display[:30], s.state.source[:30], atol=1e-4)
     for _ in range(6):
         s.undo()
     s.wait()
-    assert s.display is s.state.source or np.allclose(s.display, s.state.source)
+    assert s.display is s.state.source
+    s.close()
+
+
+def test_refined_motion_follows_the_draft(session):
+    """With refinement (the default, in its own process) the draft lands first, then a motion
+    that realizes more of the painted codes; frames away from the edit stay the source's."""
+    s, cb = session, session.codebook
+    s.wait()
+    elbow = next(c.id for c in cb.categories if c.meaning == "R-elbow bend angle")
+    s.run("paint", category=elbow, start=12, end=22, level=6)
+    s.poll()
+    s.wait()
+    assert s.display_final and s.display_version == s.version
+    draft = synthesize(s.hub.decoder(), s.state, refine_edits=False)
+    from como_core.posecodes import encode
+    hit = lambda joints: (encode(joints, codebook=cb)[12:22, elbow] == 6).mean()
+    assert hit(s.display) >= hit(draft) + 0.5, (hit(draft), hit(s.display))
+    np.testing.assert_allclose(s.display[:30], s.state.source[:30], atol=1e-4)
+    s.undo()
+    s.wait()
 
 
 def test_offline_instruction_chat_undo_and_revert(session):

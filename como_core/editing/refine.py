@@ -86,10 +86,13 @@ def _fk(root, dirs, lengths, levels):
 
 def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: Codebook,
            iterations: int = 40, lr: float = 0.02, fade: int = 6, smooth: float = 20.0,
-           stay: float = 0.5) -> np.ndarray:
+           stay: float = 0.5, focus: np.ndarray | None = None, others: float = 0.2) -> np.ndarray:
     """(T, J, 3) joints whose code steps [start, end) are moved towards ``grid``'s codes.
 
-    Frames outside the steps (beyond a ``fade``-frame ramp) are returned unchanged.
+    ``focus`` (L, K) marks the cells the user changed: they weigh 1, the other cells of the
+    steps ``others`` (a painted elbow must win over the unchanged hand codes that contradict
+    it; without a focus every cell weighs 1). Frames outside the steps (beyond a ``fade``-frame
+    ramp) are returned unchanged.
     """
     j0 = np.asarray(joints, dtype=np.float64)
     T = len(j0)
@@ -131,7 +134,9 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
             continue
         lo, hi = _intervals(codebook, np.asarray(grid)[a:b], g.columns, g.type)
         scale = SCALES[g.type.measure]
-        targets.append((g, torch.as_tensor(lo + MARGIN * scale), torch.as_tensor(hi - MARGIN * scale), scale))
+        w = np.ones(lo.shape) if focus is None else np.where(np.asarray(focus)[a:b, g.columns].T, 1.0, others)
+        targets.append((g, torch.as_tensor(lo + MARGIN * scale), torch.as_tensor(hi - MARGIN * scale), scale,
+                        torch.as_tensor(w)))
     opt = torch.optim.Adam([root, dirs], lr=lr)
     for _ in range(iterations):
         opt.zero_grad()
@@ -141,9 +146,9 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
         pts = torch.cat([frames] + [frames[:, v].mean(dim=1, keepdim=True) for v in virtual], dim=1)
         pts = pts.permute(1, 2, 0)                                                   # (J+V, 3, S)
         loss = 0.0
-        for g, lo, hi, scale in targets:
+        for g, lo, hi, scale, w in targets:
             m = MEASURES[g.type.measure](pts[torch.as_tensor(g.joint_index)], g.type, basis)  # (C, S)
-            loss = loss + ((torch.relu(lo - m) + torch.relu(m - hi)) / scale).pow(2).sum()
+            loss = loss + (w * ((torch.relu(lo - m) + torch.relu(m - hi)) / scale).pow(2)).sum()
         delta = out - base
         acc = delta[2:] - 2 * delta[1:-1] + delta[:-2]
         loss = loss + smooth * acc.pow(2).sum() + stay * delta.pow(2).sum()

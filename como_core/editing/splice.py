@@ -129,7 +129,9 @@ def crossfade_refined(decoder, source_joints: np.ndarray, source_grid: np.ndarra
     p, q = changed_steps(source_grid, edited_grid)
     if len(source_grid) == len(edited_grid) and p + q >= len(edited_grid):
         return out                                 # nothing changed
-    return refine(out, edited_grid, (p, len(edited_grid) - q), codebook_for(edited_grid))
+    same = np.shape(source_grid) == np.shape(edited_grid)
+    focus = np.asarray(edited_grid) != np.asarray(source_grid) if same else None   # the cells it asked for lead
+    return refine(out, edited_grid, (p, len(edited_grid) - q), codebook_for(edited_grid), focus=focus)
 
 
 SPLICES = {"decode": decode_whole, "crossfade": crossfade, "refine": crossfade_refined}
