@@ -83,11 +83,13 @@ class Studio:
         self.to_recover = dialogs.recovery_modal(self.session, self.ui, self.to_recover)
         if self.ui.quit_requested:
             w.close()
+        w.set_title(f"{dialogs.document_title(self.session)} - CoMo Studio")   # the task bar's name
         pixels = w.end_frame(capture)
         spent = time.perf_counter() - t
         self.frame_times.append(spent)
         self.ui.frame_ms = spent * 1000
-        self.ui.fps = 0.9 * self.ui.fps + 0.1 / max(dt, 1e-4) if self.ui.fps else 1 / max(dt, 1e-4)
+        if self.first_frame_s is not None:   # the first frame's dt runs from __init__: it read 10000 fps
+            self.ui.fps = 0.9 * self.ui.fps + 0.1 / max(dt, 1e-4) if self.ui.fps else 1 / max(dt, 1e-4)
         if self.max_fps:
             time.sleep(max(0.0, t + 1.0 / self.max_fps - time.perf_counter()))
         if self.first_frame_s is None:

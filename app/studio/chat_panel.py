@@ -24,13 +24,14 @@ class ChatPanel:
     def backends(self) -> list[str]:
         out = ["offline interpreter"]
         if self.llm_config is not None:
-            out.append(f"LLM: {self.llm_config.model} at {self.llm_config.display_url()}")
+            # display_url is a property (the URL without credentials): calling it raised a
+            # TypeError on the first frame of any studio with an LLM configured
+            out.append(f"LLM: {self.llm_config.model} at {self.llm_config.display_url}")
         return out
 
     def draw(self, ui: UIState) -> None:
         s = self.session
-        imgui.set_next_item_width(-1)
-        _, ui.backend = imgui.combo("##backend", ui.backend, self.backends())
+        self._backend(ui)
         s.llm = self.llm_config if ui.backend == 1 else None
         if self.llm_error:
             imgui.text_colored(imgui.ImVec4(1, 0.6, 0.4, 1), self.llm_error)
@@ -47,6 +48,20 @@ class ChatPanel:
         self._input(ui)
         imgui.separator()
         self._generate(ui)
+
+    def _backend(self, ui: UIState) -> None:
+        """The backend selector; a combo of marked entries, so scripts can pick one by clicking."""
+        names = self.backends()
+        ui.backend = min(ui.backend, len(names) - 1)
+        imgui.set_next_item_width(-1)
+        opened = imgui.begin_combo("##backend", names[ui.backend])
+        mark(ui, "backend")
+        if opened:
+            for i, name in enumerate(names):
+                if imgui.selectable(name, i == ui.backend)[0]:
+                    ui.backend = i
+                mark(ui, f"backend-{i}")
+            imgui.end_combo()
 
     def _entry(self, i: int, e) -> None:
         s = self.session

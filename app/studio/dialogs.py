@@ -48,11 +48,16 @@ def _recent_menu(session, ui: UIState) -> None:
         imgui.end_menu()
 
 
+def document_title(session) -> str:
+    """The document's file name, with " *" while it has unsaved changes."""
+    name = Path(session.state.path or session.state.origin or "untitled").name
+    return f"{name}{' *' if session.dirty else ''}"
+
+
 def _status(session, ui: UIState) -> None:
     """Right side of the menu bar: what runs in the background, the document, frame rate."""
     busy = session.busy
-    name = Path(session.state.path or session.state.origin or "untitled").name
-    text = f"{name}{' *' if session.dirty else ''}   {ui.fps:4.0f} fps"
+    text = f"{document_title(session)}   {ui.fps:4.0f} fps"
     if busy:
         spin = SPINNER[int(imgui.get_time() * 8) % 4]
         text = f"{spin} {', '.join(busy)}   " + text
@@ -175,18 +180,24 @@ def recovery_modal(session, ui: UIState, found: list) -> list:
     imgui.text(f"A session that did not exit cleanly left unsaved work ({r.saved_at}):")
     imgui.text(f"  {r.origin or 'untitled'}, {r.edits} changes")
     keep = found
-    if imgui.button("Recover", imgui.ImVec2(120, 0)):
+    clicked = imgui.button("Recover", imgui.ImVec2(120, 0))
+    mark(ui, "recover")
+    if clicked:
         try:
             session.recover(r.path)
         except ValueError as exc:
             ui.errors.append(str(exc))
         keep = found[1:]
     imgui.same_line()
-    if imgui.button("Discard", imgui.ImVec2(120, 0)):
+    clicked = imgui.button("Discard", imgui.ImVec2(120, 0))
+    mark(ui, "discard")
+    if clicked:
         r.path.unlink(missing_ok=True)
         keep = found[1:]
     imgui.same_line()
-    if imgui.button("Later", imgui.ImVec2(120, 0)):
+    clicked = imgui.button("Later", imgui.ImVec2(120, 0))
+    mark(ui, "later")
+    if clicked:
         keep = []
     if keep is not found:
         imgui.close_current_popup()

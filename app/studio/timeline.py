@@ -191,7 +191,9 @@ class Timeline:
                 a = imgui.ImVec2(x0 + (sel.start - ui.first_step) * ui.cell_w, y0 + min(rows) * ROW_H)
                 b = imgui.ImVec2(x0 + (sel.end - ui.first_step) * ui.cell_w, y0 + (max(rows) + 1) * ROW_H)
                 dl.add_rect_filled(a, b, theme.SELECTION)
-                dl.add_rect(a, b, theme.SELECTION_EDGE, 0.0, 0, 2.0)
+                # imgui-bundle's add_rect is (p_min, p_max, col, rounding, thickness, flags): the
+                # old positional (0.0, 0, 2.0) put 2.0 in flags, a TypeError whenever a selection showed
+                dl.add_rect(a, b, theme.SELECTION_EDGE, rounding=0.0, thickness=2.0)
         if ui.drag and not ui.drag[2]:                     # the range a drag is about to paint
             row, start, _ = ui.drag
             _, now = self._hit(ui, *imgui.get_mouse_pos())
@@ -207,7 +209,8 @@ class Timeline:
         io = imgui.get_io()
         mx, my = imgui.get_mouse_pos()
         row, step = self._hit(ui, mx, my)
-        inside = hovered and 0 <= row < len(self.rows) and mx >= self.origin[0]
+        on_row = hovered and 0 <= row < len(self.rows)
+        inside = on_row and mx >= self.origin[0]          # over the cells, not the labels
         ui.hover = None
         if inside and 0 <= step < L and self.rows[row].category is not None:
             ui.hover = (self.rows[row].category, step)
@@ -220,13 +223,13 @@ class Timeline:
                 ui.cell_w = float(np.clip(ui.cell_w * (1.15 ** io.mouse_wheel), 4.0, 40.0))
             elif io.key_shift:
                 ui.first_step = int(ui.first_step - io.mouse_wheel * 4)
-        if imgui.is_mouse_clicked(imgui.MouseButton_.left) and inside:
-            if self.rows[row].category is None:            # a group header: fold or unfold
-                g = self.rows[row].group
-                ui.collapsed ^= {g}
-                return
-            if mx >= self.origin[0] and 0 <= step < L:
-                ui.drag = (row, step, io.key_shift)
+        # A group header folds from anywhere on its row: its "- group" label and fold marker are
+        # drawn in the label column, where a click used to do nothing (only the cells counted).
+        if imgui.is_mouse_clicked(imgui.MouseButton_.left) and on_row and self.rows[row].category is None:
+            ui.collapsed ^= {self.rows[row].group}
+            return
+        if imgui.is_mouse_clicked(imgui.MouseButton_.left) and inside and 0 <= step < L:
+            ui.drag = (row, step, io.key_shift)
         if imgui.is_mouse_clicked(imgui.MouseButton_.right) and inside and ui.hover:
             imgui.open_popup("timeline-context")
         if ui.drag and not imgui.is_mouse_down(imgui.MouseButton_.left):

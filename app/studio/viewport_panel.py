@@ -41,7 +41,10 @@ class ViewportPanel:
         w, h = int(max(avail.x, 16)), int(max(avail.y - TRANSPORT_H, 16))
         self.target.resize(w, h)
         if self._framed_origin is not s.state.source:      # a new document: fit it in view
-            self.camera.frame(motion, self.target.aspect)
+            # by its source, not the display: a document that arrives with edits (a project, a
+            # recovered autosave) shows the previous document's motion until its re-synthesis
+            # lands, and the camera was fitted to that (for the empty start, a point: zoomed in)
+            self.camera.frame(s.state.source, self.target.aspect)
             self._framed_origin = s.state.source
         if self._trail_of is not motion:
             self.renderer.set_trail(motion[:, 0, [0, 2]])

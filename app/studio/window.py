@@ -35,6 +35,7 @@ class Window:
         glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
         glfw.window_hint(glfw.VISIBLE, visible)
         self.handle = glfw.create_window(width, height, title, None, None)
+        self.title = title
         if not self.handle:
             glfw.terminate()
             raise WindowError("cannot create an OpenGL 3.3 core window (is a GL driver installed? "
@@ -53,6 +54,11 @@ class Window:
         self.gl = moderngl.create_context()
         self.dropped: list[str] = []
         glfw.set_drop_callback(self.handle, lambda _w, paths: self.dropped.extend(paths))
+
+    def set_title(self, title: str) -> None:
+        if title != self.title:               # an X round trip: only when it changed
+            glfw.set_window_title(self.handle, title)
+            self.title = title
 
     @property
     def should_close(self) -> bool:
