@@ -18,7 +18,7 @@ class ChatPanel:
         self.session = session
         self.llm_config = llm_config          # from the environment / ~/.config/como/llm.toml
         self.llm_error = llm_error
-        self.focus_input = True
+        self.focus_input = False          # at start the keyboard belongs to the shortcuts
         self.scroll_to_end = False
 
     def backends(self) -> list[str]:

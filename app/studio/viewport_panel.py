@@ -59,15 +59,25 @@ class ViewportPanel:
         # draw the scene only when something in it changed: at 60 UI frames per second a 20 fps
         # motion changes every third frame, and an idle scene not at all
         key = (id(motion), f, ghost is not None, hover, ui.trail, w, h, self.camera.state_key())
+        empty = float(np.ptp(motion)) < 1e-6          # the placeholder before anything is open
         if key != self._drawn:
-            self.renderer.render(self.target, self.camera, pose, ghost=ghost, highlight=self.joint_mask(hover),
-                                 trail_upto=f if ui.trail else None, show_floor=True)
+            if empty:
+                self.target.fbo.clear(*self.renderer.style.background, 1.0)
+                self.renderer.ctx.screen.use()
+            else:
+                self.renderer.render(self.target, self.camera, pose, ghost=ghost, highlight=self.joint_mask(hover),
+                                     trail_upto=f if ui.trail else None, show_floor=True)
             self._drawn = key
             self.scene_draws += 1
         p = imgui.get_cursor_screen_pos()
         self.image_rect = (p.x, p.y, float(w), float(h))
         imgui.image(imgui.ImTextureRef(self.target.texture.glo), imgui.ImVec2(w, h),
                     imgui.ImVec2(0, 1), imgui.ImVec2(1, 0))
+        if empty:
+            hint = "Open a motion (Ctrl+O, or drop a file here) or generate one in the chat panel"
+            size = imgui.calc_text_size(hint)
+            imgui.get_window_draw_list().add_text(imgui.ImVec2(p.x + (w - size.x) / 2, p.y + (h - size.y) / 2),
+                                                  imgui.IM_COL32(200, 200, 210, 255), hint)
         self._mouse(h)
         self._transport(ui, n)
 
