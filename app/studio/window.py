@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
 import glfw
@@ -25,7 +26,10 @@ class WindowError(RuntimeError):
 
 class Window:
     def __init__(self, width: int, height: int, title: str = "CoMo Studio", visible: bool = True):
-        if not glfw.init():
+        with warnings.catch_warnings():         # glfw warns, then fails; the error below says more
+            warnings.simplefilter("ignore", glfw.GLFWError)
+            ok = glfw.init()
+        if not ok:
             display = os.environ.get("DISPLAY", "")
             raise WindowError(f"cannot open a window: glfw found no display (DISPLAY={display!r}); "
                               f"on a headless machine run it under Xvfb (xvfb-run -s '-screen 0 1920x1080x24' ...)")
