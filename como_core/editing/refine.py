@@ -86,7 +86,7 @@ def _fk(root, dirs, lengths, levels):
 
 def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: Codebook,
            iterations: int = 40, lr: float = 0.02, fade: int = 6, smooth: float = 1.0,
-           stay: float = 0.5, focus: np.ndarray | None = None, others: float = 0.2) -> np.ndarray:
+           stay: float = 0.5, focus: np.ndarray | None = None, others: float = 0.1) -> np.ndarray:
     """(T, J, 3) joints whose code steps [start, end) are moved towards ``grid``'s codes.
 
     ``focus`` (L, K) marks the cells the user changed: they weigh 1, the other cells of the
