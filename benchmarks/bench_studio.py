@@ -91,6 +91,7 @@ def main() -> int:
     p.add_argument("--size", default="1280x720")
     p.add_argument("--frames", type=int, default=300)
     p.add_argument("--json", help="write the measurements here")
+    p.add_argument("--max-fps", type=float, default=60.0, help="the studio's frame pacing (0: uncapped)")
     args = p.parse_args()
     from app.studio.automation import VirtualDisplay
 
@@ -109,13 +110,14 @@ def main() -> int:
     studio = Path(sys.executable).parent / "como-studio"
     try:
         spawned = time.time()
-        subprocess.run([str(studio), "--script", str(script), "--size", args.size], env=env, check=True, timeout=600)
+        subprocess.run([str(studio), "--script", str(script), "--size", args.size, "--max-fps", str(args.max_fps)],
+                       env=env, check=True, timeout=600)
     finally:
         if xvfb:
             xvfb.__exit__(None, None, None)
     r = json.loads(out.read_text())
     r["start_to_first_frame_s"] = r["first_frame_at"] - spawned
-    r["size"], r["display"] = args.size, "Xvfb" if xvfb else env["DISPLAY"]
+    r["size"], r["display"], r["max_fps"] = args.size, "Xvfb" if xvfb else env["DISPLAY"], args.max_fps
     print(f"studio at {args.size} ({r['display']}, Mesa llvmpipe): start to first frame "
           f"{r['start_to_first_frame_s']:.2f} s, all models (decoder, generator, text encoder) ready "
           f"{r['ready_after_first_frame_s']:.2f} s later")
