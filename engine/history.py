@@ -16,13 +16,15 @@ from .state import DocState
 class Entry:
     label: str
     state: DocState
+    serial: int = 0             # unique per command, kept when the state is replaced (Save As)
 
 
 class History:
     def __init__(self, initial: DocState, label: str = "start", limit: int = 10_000):
-        self.entries: list[Entry] = [Entry(label, initial)]
+        self.entries: list[Entry] = [Entry(label, initial, 0)]
         self.position = 0              # index of the current entry
         self.limit = limit             # oldest entries are dropped beyond this
+        self._serial = 0
 
     @property
     def current(self) -> DocState:
@@ -31,14 +33,25 @@ class History:
     def push(self, label: str, state: DocState) -> None:
         """A new state after the current one; anything that was undone is discarded."""
         del self.entries[self.position + 1:]
-        self.entries.append(Entry(label, state))
+        self._serial += 1
+        self.entries.append(Entry(label, state, self._serial))
         if len(self.entries) > self.limit:
             del self.entries[0]
         self.position = len(self.entries) - 1
 
     def replace_current(self, state: DocState) -> None:
         """Change the current state without an undo step (e.g. the project path after Save As)."""
-        self.entries[self.position] = Entry(self.entries[self.position].label, state)
+        old = self.entries[self.position]
+        self.entries[self.position] = Entry(old.label, state, old.serial)
+
+    @property
+    def serial(self) -> int:
+        """The current entry's serial number."""
+        return self.entries[self.position].serial
+
+    def index_of(self, serial: int) -> int | None:
+        """Where the entry with this serial is, if it is still in the history."""
+        return next((i for i, e in enumerate(self.entries) if e.serial == serial), None)
 
     @property
     def can_undo(self) -> bool:

@@ -70,8 +70,6 @@ class Session:
         self.hub = ModelHub(model_dir, threads=threads)
         self.codebook = codebook_named(self.hub.codebook_name)
         self.history = History(empty_state(self.hub.codebook_name, self.codebook.num_categories), "new")
-        self._serials = [0]               # serial number per history entry (kept across saves)
-        self._next_serial = 1
         self._saved = self.history.current
         self.version = 0                  # increments on every change of the current state
         self.display = self.state.source  # the motion on screen (source spliced with the decoded edits)
@@ -123,11 +121,6 @@ class Session:
 
     def _push(self, label: str, state: DocState) -> None:
         self.history.push(label, state)
-        del self._serials[self.history.position:]
-        self._serials.append(self._next_serial)
-        self._next_serial += 1
-        if len(self._serials) > len(self.history.entries):     # the history dropped its oldest
-            del self._serials[:len(self._serials) - len(self.history.entries)]
         self._changed()
 
     def _changed(self) -> None:
@@ -167,11 +160,12 @@ class Session:
 
     @property
     def serial(self) -> int:
-        return self._serials[self.history.position]
+        return self.history.serial
 
     def applied(self, entry: ChatEntry) -> bool:
         """Whether a chat entry's edit is in the document now (not undone)."""
-        return entry.status == "applied" and entry.serial in self._serials[:self.history.position + 1]
+        at = self.history.index_of(entry.serial)
+        return entry.status == "applied" and at is not None and at <= self.history.position
 
     # -- files ---------------------------------------------------------------------------------
 
@@ -326,7 +320,7 @@ class Session:
         if entry.serial == self.serial:
             self.undo()
             return
-        at = self._serials.index(entry.serial)
+        at = self.history.index_of(entry.serial)
         before, after = self.history.entries[at - 1].state.grid, self.history.entries[at].state.grid
         now = self.state.grid
         if not before.shape == after.shape == now.shape:
