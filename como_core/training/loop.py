@@ -85,6 +85,22 @@ def validation_round(ctx, *, step: int, best: dict | None, key: str, evaluate, d
     return best, time.perf_counter() - t0
 
 
+def open_run(out_dir, cfg, ctx, progress: bool, echo):
+    """What every trainer does first: the output folder, its train.log (log lines above the
+    progress bar when there is one; only rank 0 writes), the torch thread count."""
+    import torch
+    from tqdm import tqdm
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if progress and echo is print:
+        echo = tqdm.write
+    log = TrainLog(out / "train.log", echo, enabled=ctx.is_main)
+    if cfg.threads > 0:
+        torch.set_num_threads(cfg.threads)
+    return out, log
+
+
 def resume_state(last: Path, resume: bool, cfg, log):
     """What ``--resume`` continues: (cfg, the saved model config dict, (meta, tensors)) of the
     checkpoint ``last``, cfg being the saved training config with this run's steps, val_every,

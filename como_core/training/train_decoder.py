@@ -28,10 +28,10 @@ import torch
 from ..features import normalize
 from ..models.decoder import Decoder, DecoderConfig, codebook_named, reconstruction_loss
 from .augment import mirror_features
-from .checkpoint import read_checkpoint, save_checkpoint
+from .checkpoint import save_checkpoint
 from .dataset import DatasetSplit, load_split, load_stats
 from .distributed import Distributed, to_device
-from .loop import (TrainLog, learning_rate, log_world, progress_bar, resume_from, run_meta,
+from .loop import (learning_rate, open_run, resume_state, log_world, progress_bar, resume_from, run_meta,
                    validation_round)
 
 
@@ -96,29 +96,14 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
                   model_cfg: DecoderConfig | None = None, resume: bool = False,
                   progress: bool = True, echo=print) -> dict:
     """Train (or, with resume, continue) a decoder; returns the final summary."""
-    from tqdm import tqdm
-
-    data_dir, out = Path(data_dir), Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    data_dir = Path(data_dir)
     ctx = Distributed.start()                   # rank 0 of 1 unless started by torchrun
-    if progress and echo is print:
-        echo = tqdm.write                       # log lines above the progress bar
-    log = TrainLog(out / "train.log", echo, enabled=ctx.is_main)
     cfg = cfg or TrainConfig()
-    if cfg.threads > 0:
-        torch.set_num_threads(cfg.threads)
-
+    out, log = open_run(out_dir, cfg, ctx, progress, echo)
     last = out / "last"
-    state = None
-    if resume and last.with_suffix(".json").is_file():
-        meta, tensors = read_checkpoint(last)
-        saved = TrainConfig(**meta["train"])
-        cfg = TrainConfig(**{**asdict(saved), "steps": cfg.steps, "val_every": cfg.val_every,
-                             "log_every": cfg.log_every, "threads": cfg.threads})
-        model_cfg = DecoderConfig(**meta["config"])
-        state = (meta, tensors)
-    elif resume:
-        log(f"no checkpoint at {last} to resume: starting afresh")
+    cfg, saved_config, state = resume_state(last, resume, cfg, log)
+    if saved_config is not None:
+        model_cfg = DecoderConfig(**saved_config)
     model_cfg = model_cfg or DecoderConfig()
     # the grids of the config's codebook (the paper's, or extended by trajectory categories)
     codebook = codebook_named(model_cfg.codebook)

@@ -33,7 +33,7 @@ from .augment import mirror_features, mirror_text
 from .checkpoint import read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split, load_stats
 from .distributed import Distributed
-from .loop import (TrainLog, learning_rate, progress_bar, resume_from, resume_state, run_meta,
+from .loop import (learning_rate, open_run, progress_bar, resume_from, resume_state, run_meta,
                    validation_round)
 from .train_generator import Conditions
 
@@ -132,19 +132,12 @@ def train_evaluator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
                     model_cfg: EvaluatorConfig | None = None, resume: bool = False,
                     progress: bool = True, echo=print, encoder=None) -> dict:
     """Train (or, with resume, continue) an evaluator; returns the final summary."""
-    from tqdm import tqdm
-
-    data_dir, out = Path(data_dir), Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    data_dir = Path(data_dir)
     ctx = Distributed.start()
     if ctx.world_size > 1:
         raise ValueError("the evaluator trains in one process (it is small): run it without torchrun")
-    if progress and echo is print:
-        echo = tqdm.write
-    log = TrainLog(out / "train.log", echo)
     cfg = cfg or TrainConfig()
-    if cfg.threads > 0:
-        torch.set_num_threads(cfg.threads)
+    out, log = open_run(out_dir, cfg, ctx, progress, echo)
     last = out / "last"
     cfg, saved_config, state = resume_state(last, resume, cfg, log)
     if saved_config is not None:

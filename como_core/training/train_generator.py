@@ -36,7 +36,7 @@ from .augment import mirror_text
 from .checkpoint import save_checkpoint
 from .dataset import DatasetSplit, load_split
 from .distributed import Distributed, to_device
-from .loop import (TrainLog, learning_rate, log_world, progress_bar, resume_from, resume_state,
+from .loop import (learning_rate, open_run, log_world, progress_bar, resume_from, resume_state,
                    run_meta, validation_round)
 
 MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
@@ -168,17 +168,10 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
                     model_cfg: GeneratorConfig | None = None, resume: bool = False,
                     progress: bool = True, echo=print, encoder=None) -> dict:
     """Train (or, with resume, continue) a generator; returns the final summary."""
-    from tqdm import tqdm
-
-    data_dir, out = Path(data_dir), Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    data_dir = Path(data_dir)
     ctx = Distributed.start()                   # rank 0 of 1 unless started by torchrun
-    if progress and echo is print:
-        echo = tqdm.write
-    log = TrainLog(out / "train.log", echo, enabled=ctx.is_main)
     cfg = cfg or TrainConfig()
-    if cfg.threads > 0:
-        torch.set_num_threads(cfg.threads)
+    out, log = open_run(out_dir, cfg, ctx, progress, echo)
     last = out / "last"
     cfg, saved_config, state = resume_state(last, resume, cfg, log)
     if saved_config is not None:
