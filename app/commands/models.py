@@ -39,21 +39,29 @@ def cmd_data_build(args) -> int:
     return 0
 
 
-def cmd_train_decoder(args) -> int:
-    from como_core.models.decoder import DecoderConfig
+def _run_training(train, config_type, model_cfg, args, **fields):
+    """What `como train NETWORK` shares: the training config from the common flags (plus
+    ``fields``), the data folder, one clear line on bad data; the summary, or None on an error."""
     from como_core.training.dataset import default_data_dir
-    from como_core.training.train_decoder import TrainConfig, train_decoder
 
-    cfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, window_steps=args.window,
-                      lr=args.lr, val_every=args.val_every, log_every=args.log_every,
-                      seed=args.seed, threads=args.threads)
-    model_cfg = DecoderConfig.for_codebook(args.codebook, width=args.width,
-                                           code_dim=args.code_dim or args.width, depth=args.depth)
+    cfg = config_type(steps=args.steps, batch_size=args.batch_size, lr=args.lr, val_every=args.val_every,
+                      log_every=args.log_every, seed=args.seed, threads=args.threads, **fields)
     data = Path(args.data) if args.data else default_data_dir()
     try:
-        summary = train_decoder(data, args.out, cfg, model_cfg, resume=args.resume)
+        return train(data, args.out, cfg, model_cfg, resume=args.resume)
     except (FileNotFoundError, ValueError) as exc:
         print(f"como: error: {exc}", file=sys.stderr)
+        return None
+
+
+def cmd_train_decoder(args) -> int:
+    from como_core.models.decoder import DecoderConfig
+    from como_core.training.train_decoder import TrainConfig, train_decoder
+
+    model_cfg = DecoderConfig.for_codebook(args.codebook, width=args.width,
+                                           code_dim=args.code_dim or args.width, depth=args.depth)
+    summary = _run_training(train_decoder, TrainConfig, model_cfg, args, window_steps=args.window)
+    if summary is None:
         return 2
     best = summary["best"]
     if summary["rank"] == 0:                    # once, not per torchrun process
@@ -65,19 +73,12 @@ def cmd_train_decoder(args) -> int:
 
 def cmd_train_generator(args) -> int:
     from como_core.models.generator import GeneratorConfig
-    from como_core.training.dataset import default_data_dir
     from como_core.training.train_generator import TrainConfig, train_generator
 
-    cfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
-                      val_every=args.val_every, log_every=args.log_every, seed=args.seed,
-                      threads=args.threads)
     model_cfg = GeneratorConfig.for_codebook(args.codebook, width=args.width, layers=args.layers,
                                              heads=args.heads)
-    data = Path(args.data) if args.data else default_data_dir()
-    try:
-        summary = train_generator(data, args.out, cfg, model_cfg, resume=args.resume)
-    except (FileNotFoundError, ValueError) as exc:
-        print(f"como: error: {exc}", file=sys.stderr)
+    summary = _run_training(train_generator, TrainConfig, model_cfg, args)
+    if summary is None:
         return 2
     best = summary["best"]
     if summary["rank"] == 0:                    # once, not per torchrun process
@@ -90,18 +91,11 @@ def cmd_train_generator(args) -> int:
 
 def cmd_train_evaluator(args) -> int:
     from como_core.models.evaluator import EvaluatorConfig
-    from como_core.training.dataset import default_data_dir
     from como_core.training.train_evaluator import TrainConfig, package_evaluator, train_evaluator
 
-    cfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
-                      val_every=args.val_every, log_every=args.log_every, seed=args.seed,
-                      threads=args.threads)
     model_cfg = EvaluatorConfig(width=args.width, hidden=args.width, embed_dim=args.embed_dim)
-    data = Path(args.data) if args.data else default_data_dir()
-    try:
-        summary = train_evaluator(data, args.out, cfg, model_cfg, resume=args.resume)
-    except (FileNotFoundError, ValueError) as exc:
-        print(f"como: error: {exc}", file=sys.stderr)
+    summary = _run_training(train_evaluator, TrainConfig, model_cfg, args)
+    if summary is None:
         return 2
     best = summary["best"]
     print(f"trained to step {summary['step']}; best val loss "
