@@ -28,7 +28,6 @@ class Result:
     version: int
     joints: np.ndarray | None       # (4L, 22, 3) float32; None when it failed
     error: str = ""
-    seconds: float = 0.0            # decode + splice (+ refinement) time
     final: bool = True              # False: the crossfade draft, a refined motion follows
 
 
@@ -177,18 +176,15 @@ class Resynthesizer:
             with self._cond:
                 version, state = self._pending
                 self._pending = None
-            t = time.perf_counter()
             try:
                 decoder = self._decoder()
                 joints = draft(decoder, state)
-                self._post(Result(version, joints, seconds=time.perf_counter() - t,
-                                  final=not self.refine_edits), done=not self.refine_edits)
+                self._post(Result(version, joints, final=not self.refine_edits), done=not self.refine_edits)
                 if self.refine_edits:
                     with self._cond:
                         newer = self._pending is not None
                     if not newer:                 # a newer grid is waiting: its draft comes first
-                        self._post(Result(version, refined(decoder, state, joints, self.pool),
-                                          seconds=time.perf_counter() - t))
+                        self._post(Result(version, refined(decoder, state, joints, self.pool)))
                     else:
                         self._post(None)
             except Exception as exc:   # a failed decode must not kill the worker; the UI shows it

@@ -74,7 +74,6 @@ class Session:
         self.version = 0                  # increments on every change of the current state
         self.display = self.state.source  # the motion on screen (source spliced with the decoded edits)
         self.display_version = 0
-        self.resynth_seconds = 0.0
         self.display_final = True         # False while a refined motion is still coming
         self.refine_pool = RefinePool() if refine_edits and refine_process else None
         self.resynth = Resynthesizer(self.hub.decoder, refine_edits, pool=self.refine_pool)
@@ -393,7 +392,7 @@ class Session:
                 self.notices.append(Notice("error", f"re-synthesis failed: {result.error}"))
             else:
                 self.display, self.display_version = result.joints, result.version
-                self.display_final, self.resynth_seconds = result.final, result.seconds
+                self.display_final = result.final
                 changed = True
         if self.autosave is not None:
             self.autosave.tick(self.version, self.state, self.history.labels(), [c.to_json() for c in self.chat])

@@ -87,7 +87,6 @@ class Studio:
         pixels = w.end_frame(capture)
         spent = time.perf_counter() - t
         self.frame_times.append(spent)
-        self.ui.frame_ms = spent * 1000
         if self.first_frame_s is not None:   # the first frame's dt runs from __init__: it read 10000 fps
             self.ui.fps = 0.9 * self.ui.fps + 0.1 / max(dt, 1e-4) if self.ui.fps else 1 / max(dt, 1e-4)
         if self.max_fps:

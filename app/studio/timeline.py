@@ -61,7 +61,6 @@ class Timeline:
         self.palette = theme.category_palette(self.codebook)
         self.rows: list[Row] = []
         self.origin = (0.0, 0.0)          # screen position of step 0 / first row (for automation)
-        self.grid_rect = (0.0, 0.0, 0.0, 0.0)
         self._fitted = None               # the document the zoom was fitted to
 
     # -- geometry (also used by the automation driver to click real cells) --------------------

@@ -62,7 +62,6 @@ class UIState:
     errors: list[str] = field(default_factory=list)   # shown one by one in a modal
     notices_seen: int = 0
     recent: list[str] = field(default_factory=list)
-    frame_ms: float = 0.0
     fps: float = 0.0
     layout_done: bool = False
     rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)  # see mark()

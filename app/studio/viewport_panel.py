@@ -24,7 +24,6 @@ class ViewportPanel:
         self._framed_origin = None           # the document the camera was fitted to
         self.image_rect = (0.0, 0.0, 0.0, 0.0)
         self._drawn = None                   # what the target holds now
-        self.scene_draws = 0
 
     def joint_mask(self, category: int | None) -> np.ndarray | None:
         """The skeleton joints a timeline row is about (for the hover highlight)."""
@@ -68,7 +67,6 @@ class ViewportPanel:
                 self.renderer.render(self.target, self.camera, pose, ghost=ghost, highlight=self.joint_mask(hover),
                                      trail_upto=f if ui.trail else None, show_floor=True)
             self._drawn = key
-            self.scene_draws += 1
         p = imgui.get_cursor_screen_pos()
         self.image_rect = (p.x, p.y, float(w), float(h))
         imgui.image(imgui.ImTextureRef(self.target.texture.glo), imgui.ImVec2(w, h),

@@ -163,7 +163,7 @@ class Interpreter:
         moods = [mood for mood in V.MOODS if r.find(mood.pattern, f"mood: {mood.name}")]
         actions = [a for a in V.ACTIONS if r.find(a.pattern, f"action: {a.name}")]
         remove = bool(r.find(V.REMOVE, "remove"))
-        keep = bool(r.find(V.KEEP, "keep"))
+        r.find(V.KEEP, "keep")             # "keep" says nothing more than the edit itself: understood
         strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                         "normal")
         markers = [V.COMPARATIVE_MARKERS[m[0]]
