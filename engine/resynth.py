@@ -100,10 +100,10 @@ def _warm_up() -> None:
     import como_core.editing.refine  # noqa: F401
 
 
-def synthesize(decoder, state: DocState, refine_edits: bool = True) -> np.ndarray:
-    """The motion a state shows."""
+def synthesize(decoder, state: DocState, refine_edits: bool = True, pool: "RefinePool | None" = None) -> np.ndarray:
+    """The motion a state shows (refined in ``pool``'s process when given)."""
     joints = draft(decoder, state)
-    return refined(decoder, state, joints) if refine_edits else joints
+    return refined(decoder, state, joints, pool) if refine_edits else joints
 
 
 def lower_priority(niceness: int = 5) -> None:

@@ -245,7 +245,8 @@ class Session:
         """The motion on screen as a Motion (decoded now if the worker has not caught up)."""
         s = self.state
         current = self.display_version == self.version and self.display_final
-        joints = self.display if current else synthesize(self.hub.decoder(), s, self.resynth.refine_edits)
+        joints = (self.display if current
+                  else synthesize(self.hub.decoder(), s, self.resynth.refine_edits, self.refine_pool))
         return Motion(joints=np.asarray(joints, np.float32), fps=CANONICAL_FPS, text=s.text,
                       source=s.origin, source_format="edited", levels=np.asarray(s.grid),
                       provenance={"format": "como-studio", "origin": s.origin, "edits": self.history.labels()})
