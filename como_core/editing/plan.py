@@ -24,12 +24,60 @@ class Operation:
 
 
 @dataclass(frozen=True)
+class JointGoal:
+    """A target the codebook cannot state: ``joint`` within ``within`` m of ``target`` (+ offset).
+
+    ``target`` is a canonical joint name (skeleton.py) or a body point of ``BODY_POINTS``; the
+    offset is in the body's heading frame (x: the body's left, y: up, z: forward), so "hand
+    20 cm in front of the chest" is JointGoal("R_wrist", "spine3", (a, b), 0.08, (0, 0, 0.2)).
+    """
+
+    joint: str
+    target: str
+    steps: tuple[int, int]                          # code steps [start, end)
+    within: float = 0.10                            # meters
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class RootGoal:
+    """The root's horizontal speed over a window (stop: max_speed 0.1 and plant_feet)."""
+
+    steps: tuple[int, int]
+    max_speed: float | None = None                  # m/s
+    min_speed: float | None = None                  # m/s
+    plant_feet: bool = False                        # feet on the floor and not sliding
+
+
+@dataclass(frozen=True)
+class MeasureGoal:
+    """Move one category's measured quantity past its code (a degree beyond the last level).
+
+    ``direction`` +1 asks for more of the category's measure (a larger angle, distance, offset
+    along its axis, tilt from vertical or height), -1 for less, by ``margin`` in the measure's
+    units (degrees or meters) beyond what the source shows in the window.
+    """
+
+    category: int                                   # codebook category id
+    steps: tuple[int, int]
+    direction: int                                  # +1 or -1
+    margin: float
+
+
+# body points a JointGoal may aim at besides the joints: the torso centre (as in the codebook)
+# and the floor below the joint itself
+BODY_POINTS = ("torso", "floor")
+Goal = JointGoal | RootGoal | MeasureGoal
+
+
+@dataclass(frozen=True)
 class EditPlan:
     instruction: str
     window: tuple[int, int]                 # code steps [start, end) the edit is about
     operations: tuple[Operation, ...]       # applied in order
     summary: tuple[str, ...] = ()           # the change in words, one line per operation
     backend: str = "offline"                # "offline" or the LLM model that answered
+    goals: tuple[Goal, ...] = ()            # joint-space targets refinement realizes next to the codes
     transcript: tuple[dict, ...] = field(default=(), compare=False)  # LLM messages, if any
 
     def describe(self) -> str:
