@@ -78,6 +78,10 @@ class EditPlan:
     summary: tuple[str, ...] = ()           # the change in words, one line per operation
     backend: str = "offline"                # "offline" or the LLM model that answered
     goals: tuple[Goal, ...] = ()            # joint-space targets refinement realizes next to the codes
+    # the body parts the instruction names (skeleton.BODY_PARTS, plus "trajectory" for the root's
+    # path and speed); refinement holds every other part and the trajectory as they were.
+    # Empty: not stated (older plans), nothing is held.
+    parts: tuple[str, ...] = ()
     transcript: tuple[dict, ...] = field(default=(), compare=False)  # LLM messages, if any
 
     def describe(self) -> str:
