@@ -237,7 +237,7 @@ def test_absurd_frame_count_fails_fast_without_allocating(tmp_path, walk_lines, 
     tracemalloc.start()
     start = time.perf_counter()
     try:
-        fails(path, "truncated: Frames says 999999999999|absurdly large", None)
+        fails(path, "truncated: Frames says 999999999999|absurdly large|the clip lasts", None)
         elapsed = time.perf_counter() - start
         peak = tracemalloc.get_traced_memory()[1]
     finally:
@@ -487,7 +487,7 @@ def test_npz_not_an_archive(tmp_path, walk, walk_motion):
     broken = bytearray(raw)
     member = broken.find(b"joints.npy") + 200   # inside the compressed joints
     broken[member:member + 8] = b"\xff" * 8
-    fails(write(tmp_path, "crc.npz", bytes(broken)), "not a readable NPZ|malformed field|not an NPZ")
+    fails(write(tmp_path, "crc.npz", bytes(broken)), "not a readable NPZ|malformed field|not an NPZ|cannot read the array")
 
 
 def test_npz_missing_and_misshapen_fields(tmp_path, walk_motion):
@@ -497,12 +497,12 @@ def test_npz_missing_and_misshapen_fields(tmp_path, walk_motion):
     fails(_npz(tmp_path, "xy.npz", joints=joints[..., :2]), r"shape \(T, J, 3\)")
     fails(_npz(tmp_path, "23.npz", joints=np.zeros((5, 23, 3), np.float32)), "unknown skeleton with 23 joints")
     fails(_npz(tmp_path, "zero.npz", joints=joints[:0]), "zero frames")
-    fails(_npz(tmp_path, "fps.npz", joints=joints, fps=np.zeros(3)), "malformed field")
-    fails(_npz(tmp_path, "fps0.npz", joints=joints, fps=np.float32(0)), r"fps must be in \(0, 1000\]")
+    fails(_npz(tmp_path, "fps.npz", joints=joints, fps=np.zeros(3)), "expected one number")
+    fails(_npz(tmp_path, "fps0.npz", joints=joints, fps=np.float32(0)), r"fps must be in \[0.1, 1000\]")
     fails(_npz(tmp_path, "feat.npz", joints=joints, features=np.zeros((5, 100), np.float32)), r"expected \(T-1, 263\)")
     fails(_npz(tmp_path, "levels.npz", joints=joints, levels=np.zeros(70, np.int16)), r"\(L, categories\)")
-    fails(_npz(tmp_path, "prov.npz", joints=joints, provenance=np.str_("{not json")), "malformed field")
-    fails(_npz(tmp_path, "prov2.npz", joints=joints, provenance=np.str_("[" * 100_000)), "malformed field")
+    fails(_npz(tmp_path, "prov.npz", joints=joints, provenance=np.str_("{not json")), "not valid JSON")
+    fails(_npz(tmp_path, "prov2.npz", joints=joints, provenance=np.str_("[" * 100_000)), "not valid JSON")
     fails(_npz(tmp_path, "str.npz", joints=joints.astype(str)), "real numbers")
     fails(_npz(tmp_path, "cplx.npz", joints=joints.astype(np.complex64)), "real numbers")
 

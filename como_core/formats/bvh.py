@@ -9,6 +9,7 @@ names with spaces, childless joints, 0- to 6-channel joints, any rotation order.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from itertools import chain
 from pathlib import Path
@@ -18,12 +19,13 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import MotionFormatError
 from ..kinematics import forward_kinematics, resample_local
+from ..limits import MAX_BVH_BYTES, MAX_DURATION_S, MAX_FPS, MIN_FPS, MiB
 from ..motion import CANONICAL_FPS, Motion
 from .common import MAX_ABS_VALUE, finish_import, unit_scale
 from .retarget import resolve_joint_map, retarget
 
 MAX_JOINTS = 1024           # far beyond any real rig; stops pathological files early
-MAX_DURATION_S = 4 * 3600   # Frames × Frame Time; resampling a longer clip could exhaust memory
+ROWS_PER_BLOCK = 4096       # frame lines converted to numbers at a time
 AXES = {"x": 0, "y": 1, "z": 2}
 CHANNEL_KINDS = ("position", "rotation")
 
@@ -73,10 +75,15 @@ class BvhFile:
 def read_bvh(path: str | Path) -> BvhFile:
     path = Path(path)
     try:
-        raw = path.read_bytes()
+        with open(path, "rb") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            if size > MAX_BVH_BYTES:   # parsing costs a few times the size: refused before reading
+                raise MotionFormatError(path, f"the file is {size / MiB:.0f} MiB; BVH files up to "
+                                              f"{MAX_BVH_BYTES // MiB} MiB are read")
+            text = _decode(fh.read())
     except OSError as exc:
         raise MotionFormatError(path, f"cannot read file ({exc.strerror or exc})") from None
-    return parse_bvh(_decode(raw), str(path))
+    return parse_bvh(text, str(path))
 
 
 def _decode(raw: bytes) -> str:
@@ -280,11 +287,16 @@ def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], so
         frame_time = float(time_text)
     except ValueError:
         raise MotionFormatError(source, f"Frame Time must be a number, found '{_shown(time_text)}'", index + 2) from None
-    if not (np.isfinite(frame_time) and 1e-5 < frame_time < 10.0):
-        raise MotionFormatError(source, f"Frame Time {_shown(time_text)} is out of range (1e-5 to 10 s)", index + 2)
+    if not (np.isfinite(frame_time) and 1 / MAX_FPS <= frame_time <= 1 / MIN_FPS):
+        raise MotionFormatError(source, f"Frame Time {_shown(time_text)} is out of range "
+                                        f"({1 / MAX_FPS:g} to {1 / MIN_FPS:g} s)", index + 2)
+
+    if num_frames * frame_time > MAX_DURATION_S:   # before anything is allocated for the frames
+        raise MotionFormatError(source, f"the clip lasts {num_frames * frame_time / 3600:.1f} h (Frames × Frame Time); "
+                                        f"at most {MAX_DURATION_S // 3600} h are supported", index + 2)
 
     first = index + 2              # 0-based index of the first data line
-    rows = [(n, line.split()) for n, line in enumerate(lines[first:], first + 1) if line.strip()]
+    rows = [(n, line) for n, line in enumerate(lines[first:], first + 1) if line.strip()]
     num_channels = sum(len(j.channels) for j in joints)
     # Checked before any allocation: a declared count is never trusted for sizing.
     if len(rows) < num_frames:
@@ -292,14 +304,18 @@ def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], so
         raise MotionFormatError(source, f"truncated: Frames says {num_frames}, the file has {len(rows)} frame lines", last)
     if len(rows) > num_frames:
         raise MotionFormatError(source, f"Frames says {num_frames}, but there are more frame lines", rows[num_frames][0])
-    for number, words in rows:
-        if len(words) != num_channels:
-            raise MotionFormatError(source, f"expected {num_channels} values (the hierarchy's channels), found {len(words)}", number)
-    try:
-        values = np.array(list(chain.from_iterable(w for _, w in rows)), dtype=np.float64)
-    except ValueError:
-        _raise_first_non_number(rows, source)
-    motion = values.reshape(num_frames, num_channels)
+    motion = np.empty((num_frames, num_channels))
+    # In blocks of rows: one list of words for the whole file would cost ~8x the file's size.
+    for at in range(0, num_frames, ROWS_PER_BLOCK):
+        block = [(number, line.split()) for number, line in rows[at:at + ROWS_PER_BLOCK]]
+        for number, words in block:
+            if len(words) != num_channels:
+                raise MotionFormatError(source, f"expected {num_channels} values (the hierarchy's channels), found {len(words)}", number)
+        try:
+            values = np.array(list(chain.from_iterable(w for _, w in block)), dtype=np.float64)
+        except ValueError:
+            _raise_first_non_number(block, source)
+        motion[at:at + len(block)] = values.reshape(len(block), num_channels)
     bad = ~np.isfinite(motion)
     if bad.any():
         frame = int(np.argwhere(bad)[0][0])
@@ -308,9 +324,6 @@ def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], so
     if huge.any():
         frame, column = np.argwhere(huge)[0]
         raise MotionFormatError(source, f"absurdly large channel value {motion[frame, column]:g}", rows[frame][0])
-    if num_frames * frame_time > MAX_DURATION_S:
-        raise MotionFormatError(source, f"the clip lasts {num_frames * frame_time / 3600:.1f} h (Frames × Frame Time); "
-                                        f"at most {MAX_DURATION_S // 3600} h are supported", index + 2)
     return frame_time, motion
 
 

@@ -43,8 +43,10 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..atomic import atomic_path
+from ..errors import MotionFormatError
 from ..motion import Motion, check_joints
 from ..skeleton import SMPL22
+from .common import check_exportable
 
 NUMBER_FORMAT = "%.6g"   # 6 significant digits: ≤ 5 µm under 1 m, ≤ 0.0005° under 100°
 
@@ -267,7 +269,8 @@ def bvh_text(joints: np.ndarray, fps: float, order: str | None = None) -> str:
 def save_bvh(motion: Motion, path: str | Path) -> None:
     """Write a canonical SMPL-22 motion as BVH (meters, Y up), atomically."""
     if motion.skeleton.name != SMPL22.name:
-        raise ValueError(f"BVH export needs the SMPL-22 skeleton, not {motion.skeleton.name}")
+        raise MotionFormatError(path, f"BVH export needs the SMPL-22 skeleton, not {motion.skeleton.name}")
+    check_exportable(motion, str(path))
     text = bvh_text(motion.joints, motion.fps)
     with atomic_path(path) as tmp:
         Path(tmp).write_text(text)

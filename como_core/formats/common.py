@@ -6,6 +6,7 @@ import numpy as np
 
 from ..canonical import canonicalize
 from ..errors import MotionFormatError
+from ..limits import check_duration, check_rate
 from ..motion import CANONICAL_FPS, Motion, check_joints
 from ..skeleton import SMPL22
 
@@ -49,3 +50,14 @@ def finish_import(joints: np.ndarray, source: str, source_format: str, provenanc
         joints = canonicalize(joints)
     return Motion(joints=joints, fps=fps, source=source, source_format=source_format,
                   provenance=provenance)
+
+
+def check_exportable(motion: Motion, target: str) -> None:
+    """Refuse to write what this project's own readers would refuse: an export must read back."""
+    joints = np.asarray(motion.joints)
+    if joints.size and not (np.isfinite(joints).all() and np.abs(joints).max() <= MAX_ABS_VALUE):
+        raise MotionFormatError(target, f"not exported: the joints hold NaN, infinite or absurdly large "
+                                        f"values (beyond {MAX_ABS_VALUE:g} m)")
+    problem = check_rate(float(motion.fps)) or check_duration(len(joints), float(motion.fps))
+    if problem:
+        raise MotionFormatError(target, f"not exported: {problem}")

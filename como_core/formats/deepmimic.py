@@ -9,6 +9,7 @@ SMPL-22 joints are markers on the URDF's links (``MARKERS``), in unscaled URDF u
 from __future__ import annotations
 
 import json
+import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import MotionFormatError
 from ..kinematics import forward_kinematics, resample_local
+from ..limits import MAX_FPS, MAX_JSON_BYTES, MIN_FPS, MiB, check_duration
 from ..motion import CANONICAL_FPS, Motion
 from ..skeleton import SMPL22
 from .common import MAX_ABS_VALUE, finish_import
@@ -92,7 +94,12 @@ def default_urdf() -> Path:
 
 def _read_frames(path: Path) -> np.ndarray:
     try:
-        data = json.loads(path.read_text())
+        with open(path, "rb") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            if size > MAX_JSON_BYTES:   # json holds several times a file's size as Python objects
+                raise MotionFormatError(path, f"the file is {size / MiB:.0f} MiB; DeepMimic clips up to "
+                                              f"{MAX_JSON_BYTES // MiB} MiB are read")
+            data = json.loads(fh.read())
     except OSError as exc:
         raise MotionFormatError(path, f"cannot read file ({exc.strerror or exc})") from None
     except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError, an int of 4300+ digits
@@ -119,8 +126,12 @@ def _read_frames(path: Path) -> np.ndarray:
     if huge.any():
         raise MotionFormatError(path, f"Frames[{int(np.argwhere(huge)[0][0])}] holds an absurdly large value")
     # Bounded like a BVH Frame Time: a huge duration would make resampling allocate without end.
-    if not 1e-5 < arr[0, 0] < 10.0:
-        raise MotionFormatError(path, f"Frames[0] has a frame duration of {arr[0, 0]:g} s (expected 1e-5 to 10)")
+    if not 1 / MAX_FPS <= arr[0, 0] <= 1 / MIN_FPS:
+        raise MotionFormatError(path, f"Frames[0] has a frame duration of {arr[0, 0]:g} s "
+                                      f"(expected {1 / MAX_FPS:g} to {1 / MIN_FPS:g})")
+    problem = check_duration(len(arr), 1.0 / arr[0, 0])
+    if problem:
+        raise MotionFormatError(path, problem)
     return arr
 
 

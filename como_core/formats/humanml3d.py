@@ -13,10 +13,11 @@ import numpy as np
 
 from ..atomic import atomic_path
 from ..errors import MotionFormatError
+from ..limits import MAX_MEMBER_BYTES, MiB, check_duration
 from ..motion import Motion, check_joints
 from ..skeleton import KIT21, SKELETONS, SMPL22
-from .common import MAX_ABS_VALUE
-from .npz import check_npy_header
+from .common import MAX_ABS_VALUE, check_exportable
+from .npy import read_npy
 
 DATASET_FPS = {SMPL22.name: 20.0, KIT21.name: 12.5}
 
@@ -25,11 +26,12 @@ def load_npy(path: str | Path) -> Motion:
     source = str(path)
     try:
         with open(path, "rb") as fh:  # checked first: np.load would try a pickle or a zip
-            check_npy_header(fh, os.fstat(fh.fileno()).st_size, source)
-        arr = np.load(path, allow_pickle=False)
-    except MotionFormatError:
-        raise
-    except (OSError, ValueError, EOFError) as exc:
+            size = os.fstat(fh.fileno()).st_size
+            if size > MAX_MEMBER_BYTES:
+                raise MotionFormatError(source, f"the file is {size / MiB:.0f} MiB; .npy clips up to "
+                                                f"{MAX_MEMBER_BYTES // MiB} MiB are read")
+            arr = read_npy(fh, size, source)
+    except OSError as exc:
         raise MotionFormatError(source, f"not a readable .npy array ({exc})") from None
     # Real numbers: complex passes np.number but loses its imaginary part in the cast.
     if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
@@ -50,6 +52,9 @@ def load_npy(path: str | Path) -> Motion:
     else:
         raise MotionFormatError(
             source, f"shape {arr.shape} is neither joints (T, 22|21, 3) nor features (T, 263|251)")
+    problem = check_duration(len(joints), DATASET_FPS[skeleton.name])
+    if problem:
+        raise MotionFormatError(source, problem)
     return Motion(joints=joints, fps=DATASET_FPS[skeleton.name], skeleton=skeleton, source=source,
                   source_format="humanml3d", features=features,
                   provenance={"format": "humanml3d", "array": kind})
@@ -63,5 +68,6 @@ def save_npy(motion: Motion, path: str | Path, features: bool = False) -> None:
         arr = motion.features if motion.features is not None else joints_to_features(motion.joints, motion.skeleton)
     else:
         arr = motion.joints
+    check_exportable(motion, str(path))
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         np.save(fh, np.asarray(arr, dtype=np.float32))
