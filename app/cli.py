@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 
 from app.commands import editing, evaluation, models, motion_files
 from como_core.errors import CheckpointError, MotionFormatError
@@ -19,15 +20,35 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# Failures that are the input's or the system's, not the program's: one line, exit 2.
+EXPECTED = (MotionFormatError, CheckpointError, OSError)
+BUG_EXIT = 70   # EX_SOFTWARE: an internal error
+BUG_REPORT = ("this is a bug in CoMo Studio, not a problem with your input: please report it on the "
+              "project's issue tracker (README, \"Reporting a bug\") with the command and the trace below")
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        return f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (MotionFormatError, CheckpointError) as exc:
-        print(f"como: error: {exc}", file=sys.stderr)
-        return 2
     except BrokenPipeError:  # `como codebook | head`
         return 0
+    except EXPECTED as exc:
+        print(f"como: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("como: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001  (anything else is ours to fix: say so, and how to report it)
+        print(f"como: internal error: {type(exc).__name__}: {_one_line(exc)}\n{BUG_REPORT}", file=sys.stderr)
+        traceback.print_exc(file=sys.stderr)
+        return BUG_EXIT
 
 
 if __name__ == "__main__":

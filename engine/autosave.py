@@ -8,15 +8,15 @@ whose owner process is gone is what a crash left behind, offered for recovery at
 
 from __future__ import annotations
 
-import json
 import os
 import threading
 import time
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from .project import save_project
+from como_core.errors import MotionFormatError
+
+from .project import read_project, save_project
 from .state import DocState
 
 
@@ -37,6 +37,27 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def process_start(pid: int) -> int | None:
+    """When process ``pid`` started (clock ticks since boot), or None where /proc cannot say.
+    Stored beside the PID, it tells the owner from a later process that got the same PID."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return int(stat.rsplit(")", 1)[1].split()[19])   # field 22; the name in () may hold spaces
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def owner_running(meta: dict) -> bool:
+    """Whether the studio that wrote an autosave still runs (then the file is not offered)."""
+    pid = meta.get("autosave_pid")
+    if not isinstance(pid, int) or isinstance(pid, bool) or pid <= 0:
+        return False                     # -1 or 0 would ask about a whole process group
+    if pid == os.getpid() or not _alive(pid):
+        return False
+    started = meta.get("autosave_started")
+    return started is None or process_start(pid) in (None, started)
+
+
 @dataclass(frozen=True)
 class Recoverable:
     path: Path
@@ -45,21 +66,43 @@ class Recoverable:
     edits: int
 
 
+def scan(folder: Path | None = None) -> tuple[list[Recoverable], list[str]]:
+    """Autosaves left by sessions that did not exit cleanly, newest first, and what was wrong
+    with the ones that cannot be read (moved aside to ``*.unreadable``, so they are told once)."""
+    folder = folder or autosave_dir()
+    found, problems = [], []
+    try:
+        paths = sorted(folder.glob("*.como"), key=_mtime, reverse=True)
+    except OSError as exc:
+        return [], [f"autosave folder {folder}: {exc}"]
+    for path in paths:
+        try:
+            _, meta = read_project(path)
+        except MotionFormatError as exc:
+            aside = path.with_name(path.name + ".unreadable")
+            try:
+                path.replace(aside)
+            except OSError:
+                aside = path
+            problems.append(f"an autosave could not be read and was skipped (kept as {aside}): {exc}")
+            continue
+        if owner_running(meta):
+            continue                      # another running studio's file
+        found.append(Recoverable(path, meta.get("saved_at", ""), meta.get("origin", ""),
+                                 len(meta.get("edits", []))))
+    return found, problems
+
+
+def _mtime(path: Path) -> float:
+    try:
+        return path.stat().st_mtime
+    except OSError:
+        return 0.0
+
+
 def recoverable(folder: Path | None = None) -> list[Recoverable]:
     """Autosaves left by sessions that did not exit cleanly, newest first."""
-    folder = folder or autosave_dir()
-    found = []
-    for path in sorted(folder.glob("*.como"), key=lambda p: p.stat().st_mtime, reverse=True):
-        try:
-            with zipfile.ZipFile(path) as z:
-                meta = json.loads(z.read("project.json"))
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile):
-            continue                      # half-written or foreign: not offered
-        if _alive(int(meta.get("autosave_pid", -1))) and meta.get("autosave_pid") != os.getpid():
-            continue                      # another running studio's file
-        found.append(Recoverable(path, str(meta.get("saved_at", "")), str(meta.get("origin", "")),
-                                 len(meta.get("edits", []))))
-    return found
+    return scan(folder)[0]
 
 
 class Autosaver:
@@ -71,6 +114,8 @@ class Autosaver:
         self._last = time.monotonic()
         self._thread: threading.Thread | None = None
         self.error = ""
+        self._owner = {"autosave_pid": os.getpid(), **({"autosave_started": started}
+                                                       if (started := process_start(os.getpid())) is not None else {})}
 
     def tick(self, version: int, state: DocState, edits: list[str], chat: list[dict], force: bool = False) -> bool:
         """Start a background write when the document changed and the interval has passed."""
@@ -90,7 +135,7 @@ class Autosaver:
     def _write(self, version, state, edits, chat) -> None:
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
-            save_project(self.path, state, edits, chat, extra={"autosave_pid": os.getpid()})
+            save_project(self.path, state, edits, chat, extra=self._owner)
             self._saved_version, self.error = version, ""
         except OSError as exc:      # a full disk must not take the editor down; the UI shows it
             self.error = f"autosave failed: {exc}"

@@ -25,7 +25,11 @@ import numpy as np
 from como_core.atomic import atomic_path
 from como_core.codebook import CODEBOOKS, codebook_named
 from como_core.errors import MotionFormatError
-from como_core.motion import check_joints
+from como_core.formats.archive import ZIP_ERRORS, open_archive, read_member
+from como_core.formats.npy import read_npy
+from como_core.limits import MAX_GRID_STEPS, MAX_JSON_BYTES, MiB, check_duration
+from como_core.motion import CANONICAL_FPS, check_joints
+from como_core.posecodes import sample_indices
 
 from .state import DocState
 
@@ -53,51 +57,94 @@ def save_project(path: str | Path, state: DocState, edits: list[str] = (), chat:
             z.writestr(f"{name}.npy", _npy(getattr(state, name)))
 
 
-def _field(meta: dict, name: str, kind, where: str):
-    value = meta.get(name)
-    if not isinstance(value, kind):
-        raise MotionFormatError(where, f"field '{name}' must be {kind.__name__ if isinstance(kind, type) else 'valid'}, got {type(value).__name__}")
+def _field(meta: dict, name: str, kind, where: str, default=None):
+    value = meta.get(name, default)
+    if not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
+        raise MotionFormatError(where, f"field '{name}' must be {KIND_NAMES.get(kind, 'valid')}, got {type(value).__name__}")
     return value
 
 
-def read_project(path: str | Path) -> tuple[DocState, dict]:
-    """The state and the metadata (edits, chat, ...) of a project file."""
-    path = Path(path)
-    where = str(path)
+KIND_NAMES = {str: "a string", list: "a list", int: "an integer", dict: "an object"}
+# A saved chat entry's fields and their types (ChatEntry.to_json)
+CHAT_FIELDS = {"instruction": str, "backend": str, "status": str, "plan": str, "error": str}
+
+
+def _chat(meta: dict, where: str) -> list[dict]:
+    chat = _field(meta, "chat", list, where, [])
+    for i, entry in enumerate(chat):
+        if not isinstance(entry, dict):
+            raise MotionFormatError(where, f"field 'chat[{i}]' must be an object, got {type(entry).__name__}")
+        for key, kind in CHAT_FIELDS.items():
+            _field(entry, key, kind, f"{where} chat[{i}]", "")
+        changes = _field(entry, "changes", list, f"{where} chat[{i}]", [])
+        if not all(isinstance(c, str) for c in changes):
+            raise MotionFormatError(where, f"field 'chat[{i}].changes' must be a list of strings")
+    return chat
+
+
+def _meta(z, where: str) -> dict:
+    """project.json, parsed and checked field by field."""
+    jwhere = f"{where} [project.json]"
+    if z.getinfo("project.json").file_size > MAX_JSON_BYTES:
+        raise MotionFormatError(jwhere, f"larger than {MAX_JSON_BYTES // MiB} MiB")
     try:
-        with zipfile.ZipFile(path) as z:
-            names = set(z.namelist())
-            missing = [n for n in ["project.json"] + [f"{a}.npy" for a in ARRAYS] if n not in names]
-            if missing:
-                raise MotionFormatError(where, f"not a CoMo project: missing {', '.join(missing)}")
-            meta = json.loads(z.read("project.json").decode("utf-8"))
-            arrays = {}
-            for name in ARRAYS:
-                try:
-                    arrays[name] = np.load(io.BytesIO(z.read(f"{name}.npy")), allow_pickle=False)
-                except ValueError as exc:
-                    raise MotionFormatError(f"{where} [{name}]", f"not a plain array ({exc})") from None
-    except (zipfile.BadZipFile, OSError) as exc:
-        raise MotionFormatError(where, f"not a CoMo project (a ZIP archive): {exc}") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise MotionFormatError(f"{where} [project.json]", f"not valid JSON: {exc}") from None
+        meta = json.loads(read_member(z, "project.json", where).decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as exc:   # ValueError: bad JSON, or an int of 4300+ digits
+        raise MotionFormatError(jwhere, f"not valid JSON: {str(exc)[:200]}") from None
+    except RecursionError:
+        raise MotionFormatError(jwhere, "not valid JSON: nested too deeply") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise MotionFormatError(f"{where} [project.json]", f"field 'format' must be '{FORMAT}'")
+        raise MotionFormatError(jwhere, f"field 'format' must be '{FORMAT}'")
     version = meta.get("version")
-    if not isinstance(version, int) or version < 1:
-        raise MotionFormatError(f"{where} [project.json]", f"field 'version' must be a positive integer, got {version!r}")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise MotionFormatError(jwhere, f"field 'version' must be a positive integer, got {str(version)[:40]!r}")
     if version > VERSION:
         raise MotionFormatError(where, f"written by a newer CoMo Studio (project version {version}; "
                                        f"this one reads up to {VERSION})")
-    jwhere = f"{where} [project.json]"
     name = _field(meta, "codebook", str, jwhere)
     if name not in CODEBOOKS:
-        raise MotionFormatError(jwhere, f"field 'codebook' must be one of {', '.join(CODEBOOKS)}, got {name!r}")
-    cb = codebook_named(name)
+        raise MotionFormatError(jwhere, f"field 'codebook' must be one of {', '.join(CODEBOOKS)}, got {name[:40]!r}")
     keywords = _field(meta, "keywords", list, jwhere)
     if not all(isinstance(k, list) and len(k) == 2 and all(isinstance(s, str) for s in k) for k in keywords):
         raise MotionFormatError(jwhere, "field 'keywords' must be a list of [part, phrase] pairs")
+    _field(meta, "text", str, jwhere)
+    for key in ("origin", "saved_at"):
+        _field(meta, key, str, jwhere, "")
+    edits = _field(meta, "edits", list, jwhere, [])
+    if not all(isinstance(e, str) for e in edits):
+        raise MotionFormatError(jwhere, "field 'edits' must be a list of strings")
+    _chat(meta, jwhere)
+    for key in ("autosave_pid", "autosave_started"):
+        if key in meta:
+            _field(meta, key, int, jwhere)
+    return meta
+
+
+def read_project(path: str | Path) -> tuple[DocState, dict]:
+    """The state and the metadata (edits, chat, ...) of a project file, every field checked."""
+    path = Path(path)
+    where = str(path)
+    with open_archive(path, where, "a CoMo project (a ZIP archive)") as z:
+        names = set(z.namelist())
+        missing = [n for n in ["project.json"] + [f"{a}.npy" for a in ARRAYS] if n not in names]
+        if missing:
+            raise MotionFormatError(where, f"not a CoMo project: missing {', '.join(missing)}")
+        meta = _meta(z, where)
+        arrays = {}
+        for name in ARRAYS:
+            info = z.getinfo(f"{name}.npy")
+            try:
+                with z.open(info) as fh:
+                    arrays[name] = read_npy(fh, info.file_size, f"{where} [{name}]")
+            except MotionFormatError:
+                raise
+            except (*ZIP_ERRORS, RuntimeError, ValueError) as exc:
+                raise MotionFormatError(f"{where} [{name}]", f"cannot read the member ({str(exc)[:200]})") from None
+    cb = codebook_named(meta["codebook"])
     source = check_joints(arrays["source"], f"{where} [source]", num_joints=22)
+    problem = check_duration(len(source), CANONICAL_FPS)
+    if problem:
+        raise MotionFormatError(f"{where} [source]", problem)
     grids = {}
     for g in ("base_grid", "grid"):
         a = arrays[g]
@@ -108,7 +155,14 @@ def read_project(path: str | Path) -> tuple[DocState, dict]:
             grids[g] = cb.validate_levels(a)
         except ValueError as exc:
             raise MotionFormatError(f"{where} [{g}]", str(exc)) from None
-    state = DocState(source=source, base_grid=grids["base_grid"], grid=grids["grid"], codebook=name,
-                     text=_field(meta, "text", str, jwhere), keywords=tuple(map(tuple, keywords)),
-                     origin=str(meta.get("origin", "")), path=str(path))
+    # the source's own codes: one step per STEP frames; edits may change the edited grid's length
+    expected = len(sample_indices(len(source)))
+    if len(grids["base_grid"]) != expected:
+        raise MotionFormatError(f"{where} [base_grid]", f"{len(grids['base_grid'])} steps, but the source's "
+                                                        f"{len(source)} frames give {expected}")
+    if len(grids["grid"]) > MAX_GRID_STEPS:
+        raise MotionFormatError(f"{where} [grid]", f"{len(grids['grid'])} steps; at most {MAX_GRID_STEPS} (4 h)")
+    state = DocState(source=source, base_grid=grids["base_grid"], grid=grids["grid"], codebook=meta["codebook"],
+                     text=meta["text"], keywords=tuple(map(tuple, meta["keywords"])),
+                     origin=meta.get("origin", ""), path=str(path))
     return state, meta

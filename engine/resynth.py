@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import threading
 import time
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Callable
 
@@ -74,6 +75,7 @@ class RefinePool:
     def __init__(self):
         self._pool = None
         self._lock = threading.Lock()
+        self.restarts = 0               # how often a dead process was replaced (the busy bar, tests)
 
     def start(self) -> None:
         with self._lock:
@@ -86,14 +88,41 @@ class RefinePool:
                 self._pool.submit(_warm_up)               # import torch there now, not on first use
 
     def run(self, *args) -> np.ndarray:
-        self.start()
-        return self._pool.submit(_refine_job, *args).result()
+        """Refine in the process; when it has died (killed, out of memory), start a new one and
+        try the job once more there."""
+        for attempt in (1, 2):
+            self.start()
+            pool = self._pool
+            try:
+                return pool.submit(_refine_job, *args).result()
+            except BrokenProcessPool:
+                self._replace(pool)
+                if attempt == 2:
+                    raise
+        raise AssertionError("unreachable")
+
+    def _replace(self, broken) -> None:
+        with self._lock:
+            if self._pool is broken:        # another thread may have replaced it already
+                broken.shutdown(wait=False, cancel_futures=True)
+                self._pool = None
+                self.restarts += 1
+
+    def pid(self) -> int | None:
+        """The refinement process's id, once it runs (tests kill it)."""
+        with self._lock:
+            procs = list(getattr(self._pool, "_processes", {}) or {})
+        return procs[0] if procs else None
 
     def shutdown(self) -> None:
         with self._lock:
-            if self._pool is not None:
-                self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = None
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            # concurrent.futures joins a pool's manager thread at exit, which waits for the job
+            # in hand: end the process so that quitting never waits for a refinement.
+            for proc in list((getattr(pool, "_processes", None) or {}).values()):
+                proc.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _warm_up() -> None:

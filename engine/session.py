@@ -11,7 +11,6 @@ from __future__ import annotations
 import queue
 import string
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -24,12 +23,14 @@ from como_core.motion import CANONICAL_FPS, Motion
 from . import commands
 from .autosave import Autosaver
 from .history import History
+from .jobs import CancellableChat, JobQueue
 from .models import ModelHub
 from .project import read_project, save_project
-from .resynth import RefinePool, Resynthesizer, lower_priority, synthesize
+from .resynth import RefinePool, Resynthesizer, synthesize
 from .state import DocState, empty_state
 
 OPENABLE = (".bvh", ".npz", ".npy", ".txt", ".json", ".como")
+JOB_KINDS = ("llm", "files", "generation")
 EXPORTABLE = (".bvh", ".npz", ".npy")
 
 
@@ -77,7 +78,8 @@ class Session:
         self.display_final = True         # False while a refined motion is still coming
         self.refine_pool = RefinePool() if refine_edits and refine_process else None
         self.resynth = Resynthesizer(self.hub.decoder, refine_edits, pool=self.refine_pool)
-        self._jobs = ThreadPoolExecutor(max_workers=1, thread_name_prefix="como-jobs", initializer=lower_priority)
+        # one queue per kind of work: a stalled LLM call never holds up a file load or generation
+        self._queues = {kind: JobQueue(kind) for kind in JOB_KINDS}
         self._done: queue.Queue = queue.Queue()
         self._running: dict[str, int] = {}
         self.chat: list[ChatEntry] = []
@@ -173,7 +175,7 @@ class Session:
         from como_core.canonical import resample_positions
         from como_core.errors import MotionFormatError
         from como_core.formats import load_motion
-        from como_core.posecodes import encode
+        from como_core.posecodes import encode, sample_indices
 
         path = Path(path)
         if path.suffix.lower() not in OPENABLE:
@@ -196,6 +198,10 @@ class Session:
                 grid = self.codebook.validate_levels(motion.levels)
             except ValueError as exc:
                 raise MotionFormatError(f"{path} [levels]", str(exc)) from None
+            expected = len(sample_indices(len(joints)))
+            if len(grid) != expected:
+                raise MotionFormatError(f"{path} [levels]", f"{len(grid)} steps, but the motion's {len(joints)} "
+                                                            f"frames at 20 fps give {expected}")
         if grid is None:
             grid = encode(joints, codebook=self.codebook)
         return DocState(source=joints, base_grid=grid, grid=grid, codebook=self.hub.codebook_name,
@@ -204,22 +210,24 @@ class Session:
     def open(self, path: str | Path) -> DocState:
         """Open a motion or a project as the document (undoable; a bad file changes nothing)."""
         state, meta = self.read(path)
-        self._push(f"open {Path(path).name}", state)
-        self._saved = self.state
-        self.chat = self._saved_chat(meta)
+        self._take(f"open {Path(path).name}", state, self._saved_chat(meta))
         return self.state
+
+    def _take(self, label: str, state: DocState, chat: list) -> None:
+        """Make a read file the document: everything was checked before this first change."""
+        self._push(label, state)
+        self._saved = self.state
+        self.chat = chat
 
     def open_async(self, path: str | Path) -> None:
         """open() with the reading on the worker thread (a long BVH does not stall the UI);
         a bad file becomes an error notice and the document stays as it was."""
-        def done(result):
-            state, meta = result
-            self._push(f"open {Path(path).name}", state)
-            self._saved = self.state
-            self.chat = self._saved_chat(meta)
+        def work():
+            state, meta = self.read(path)
+            return state, self._saved_chat(meta)
 
-        self._submit("opening", lambda: self.read(path), done,
-                     lambda exc: self.notices.append(Notice("error", str(exc))))
+        self._submit("opening", work, lambda result: self._take(f"open {Path(path).name}", *result),
+                     lambda exc: self.notices.append(Notice("error", str(exc))), kind="files")
 
     @staticmethod
     def _saved_chat(meta: dict) -> list[ChatEntry]:
@@ -288,11 +296,12 @@ class Session:
         from como_core.editing.protocol import plan_with_llm
 
         config, grid = self.llm, self.state.grid
+        client = CancellableChat(ChatClient(config), self._queues["llm"].cancelled)
         self._submit("asking the LLM",
-                     lambda: plan_with_llm(entry.instruction, grid, ChatClient(config), window=selection,
+                     lambda: plan_with_llm(entry.instruction, grid, client, window=selection,
                                            codebook=self.codebook),
                      lambda plan: self._apply_plan(entry, plan, started),
-                     lambda exc: self._fail(entry, exc))
+                     lambda exc: self._fail(entry, exc), kind="llm")
         return entry
 
     def _apply_plan(self, entry: ChatEntry, plan, started: float) -> None:
@@ -347,7 +356,8 @@ class Session:
                             text=text, keywords=tuple(keywords.items()), origin=f"generated: {text}")
 
         self._submit("generating", work, lambda state: self._push(f"generate: {text}", state),
-                     lambda exc: self.notices.append(Notice("error", f"generation failed: {exc}")))
+                     lambda exc: self.notices.append(Notice("error", f"generation failed: {exc}")),
+                     kind="generation")
 
     def suggest_keywords(self) -> dict[str, str]:
         """Per-part phrases read from the current grid (the offline keywords)."""
@@ -358,14 +368,16 @@ class Session:
     def recover(self, path: str | Path) -> DocState:
         """Open an autosave a crashed session left; the file goes once this session has its own."""
         state, meta = read_project(path)
+        chat = self._saved_chat(meta)
         self._push("recover autosave", state.with_(path=""))
-        self.chat = self._saved_chat(meta)
+        self.chat = chat
         self._recovered.append(Path(path))
         return self.state
 
     # -- the worker side -----------------------------------------------------------------------
 
-    def _submit(self, name: str, work: Callable, done: Callable, failed: Callable) -> None:
+    def _submit(self, name: str, work: Callable, done: Callable, failed: Callable, kind: str) -> None:
+        """Run ``work`` on the ``kind`` queue; ``done(result)`` or ``failed(exc)`` runs in poll()."""
         self._running[name] = self._running.get(name, 0) + 1
 
         def job():
@@ -373,7 +385,7 @@ class Session:
                 self._done.put((name, done, work()))
             except Exception as exc:    # reported on the UI thread, never lost in the worker
                 self._done.put((name, failed, exc))
-        self._jobs.submit(job)
+        self._queues[kind].submit(job)
 
     def poll(self) -> bool:
         """Bring finished background work in; returns True when the motion on screen changed."""
@@ -416,9 +428,10 @@ class Session:
         raise TimeoutError(f"background work still running after {timeout} s: {', '.join(self.busy)}")
 
     def close(self) -> None:
-        """A clean exit: stop the workers and drop the autosave."""
+        """A clean exit: cancel what runs (nothing waits for a stalled request), drop the autosave."""
+        for q in self._queues.values():
+            q.close()
         self.resynth.stop()
-        self._jobs.shutdown(wait=False, cancel_futures=True)
         self.hub.shutdown()
         if self.autosave is not None:
             self.autosave.discard()

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from como_core.errors import MotionFormatError
+from como_core.skeleton import SMPL22
 
 
 def load_input(args):
@@ -16,8 +17,8 @@ def load_input(args):
     if getattr(args, "joint_map", None):
         try:
             joint_map = json.loads(Path(args.joint_map).read_text())
-        except (OSError, json.JSONDecodeError, RecursionError) as exc:  # RecursionError: absurdly nested JSON
-            raise MotionFormatError(args.joint_map, f"cannot read the joint map ({exc})") from None
+        except (OSError, ValueError, RecursionError) as exc:  # binary: UnicodeDecodeError; RecursionError: deep JSON
+            raise MotionFormatError(args.joint_map, f"cannot read the joint map ({str(exc)[:200]})") from None
         if not isinstance(joint_map, dict) or not all(isinstance(v, str) for v in joint_map.values()):
             raise MotionFormatError(args.joint_map, 'a joint map is a JSON object {"L_knee": "LeftLeg", ...}')
     return load_motion(args.input, joint_map=joint_map, units=getattr(args, "units", None))
@@ -59,6 +60,9 @@ def cmd_encode(args) -> int:
     from como_core.posecodes import encode
 
     motion = load_input(args)
+    if motion.skeleton.name != SMPL22.name:
+        raise MotionFormatError(args.input, f"pose codes are measured on SMPL-22 joints; this file holds the "
+                                            f"{motion.skeleton.name} skeleton ({motion.skeleton.num_joints} joints)")
     levels = encode(motion.joints, frame=args.frame)
     khot = codebook.levels_to_khot(levels)
     if args.output:

@@ -8,7 +8,7 @@ from pathlib import Path
 from imgui_bundle import imgui
 
 from engine import Session
-from engine.autosave import Autosaver, recoverable
+from engine.autosave import Autosaver, scan
 
 from . import dialogs
 from .actions import handle_shortcuts
@@ -43,7 +43,8 @@ class Studio:
         self.viewport = ViewportPanel(self.window.gl, self.session)
         self.timeline = Timeline(self.session)
         self.chat = ChatPanel(self.session, *llm_settings())
-        self.to_recover = recoverable() if recover and autosave else []
+        self.to_recover, skipped = scan() if recover and autosave else ([], [])
+        self.ui.errors += skipped           # a bad autosave is told about, never fatal
         if path is not None:           # read now, so the first frame shows it (tens of ms)
             try:
                 self.session.open(path)
