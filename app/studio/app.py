@@ -81,7 +81,8 @@ class Studio:
         handle_shortcuts(self.session, self.ui)
         dialogs.file_dialog(self.session, self.ui)
         dialogs.error_modal(self.session, self.ui)
-        self.to_recover = dialogs.recovery_modal(self.session, self.ui, self.to_recover)
+        if not self.ui.errors:          # one modal at a time: opening a second would close the first
+            self.to_recover = dialogs.recovery_modal(self.session, self.ui, self.to_recover)
         if self.ui.quit_requested:
             w.close()
         w.set_title(f"{dialogs.document_title(self.session)} - CoMo Studio")   # the task bar's name
