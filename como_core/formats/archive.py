@@ -41,7 +41,7 @@ def check_members(archive: zipfile.ZipFile, source: str, member_cap: int, total_
     infos = archive.infolist()
     if len(infos) > MAX_MEMBERS:
         raise MotionFormatError(source, f"{len(infos)} members; at most {MAX_MEMBERS} are read")
-    total = 0
+    total, size = 0, archive.fp.seek(0, 2)
     for info in infos:
         where = f"{source} [{info.filename[:80]}]"
         if info.flag_bits & 0x1:
@@ -49,6 +49,9 @@ def check_members(archive: zipfile.ZipFile, source: str, member_cap: int, total_
         if info.compress_type not in METHODS:
             raise MotionFormatError(where, f"unknown compression method {info.compress_type} "
                                            f"(read: {', '.join(METHODS.values())})")
+        if info.header_offset + info.compress_size > size:   # a read would allocate what it states
+            raise MotionFormatError(where, f"states {info.compress_size} compressed bytes at offset "
+                                           f"{info.header_offset}, beyond the file's {size} bytes")
         if info.file_size > member_cap:
             raise MotionFormatError(where, f"uncompressed it is {info.file_size / MiB:.0f} MiB; "
                                            f"at most {member_cap // MiB} MiB per member are read")
