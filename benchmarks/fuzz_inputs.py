@@ -2,6 +2,7 @@
 
     nice .venv/bin/python benchmarks/fuzz_inputs.py [--cases 100000] [--seed 13] [--formats bvh,npz,...]
     .venv/bin/python benchmarks/fuzz_inputs.py --replay npz:4711 --seed 13     # one case again
+    .venv/bin/python benchmarks/fuzz_inputs.py --hostile      # full-size bombs: time and peak memory
 
 Each case is a file made from a real seed file by mutation (bytes, text, JSON, arrays, archive
 headers) or generated from scratch, then read with ``load_motion`` / ``read_project``. A case
@@ -433,7 +434,7 @@ def run_case(fmt: str, index: int, seed: int, seeds: Seeds, folder: Path) -> Out
         warnings.simplefilter("ignore")        # casts while making a case are the point
         try:
             raw = CASES[fmt](rng, seeds)
-        except (ValueError, TypeError, OverflowError, KeyError, IndexError, RecursionError):  # not makeable
+        except Exception:  # noqa: BLE001  (a mutation numpy cannot make, e.g. reloading a broken header)
             raw = mutate_bytes(rng, seeds.raw[fmt])
     path.write_bytes(raw)
     start = time.perf_counter()
@@ -488,6 +489,27 @@ def run(cases: int, seed: int, formats: tuple[str, ...], progress: bool = True) 
     return summary
 
 
+def hostile() -> list[str]:
+    """The full-size attacks of benchmarks/hostile_files.py, each read in a fresh process under
+    the 500 MB address-space cap: what it gave, how long the refusal took, the peak RSS."""
+    from benchmarks.hostile_files import HOSTILE, attack, real_project
+
+    lines = ["| attack | file size | result | refusal time | peak RSS (process) |", "|---|---|---|---|---|"]
+    with tempfile.TemporaryDirectory() as tmp:
+        project = real_project(Path(tmp) / "seed.como")
+        for name, (what, make, reader) in HOSTILE.items():
+            folder = Path(tmp) / name
+            folder.mkdir()
+            path = make(folder, project)
+            (out,) = attack(f"{reader}({str(path)!r})")
+            result = "accepted (!)" if out.get("accepted") else "refused: " + out["error"].split(": ", 1)[1][:70]
+            lines.append(f"| {what} | {path.stat().st_size / 2**20:.2f} MiB | {result} | "
+                         f"{out['seconds'] * 1000:.1f} ms | {out['peak_mib']:.0f} MiB |")
+            for p in folder.iterdir():
+                p.unlink()
+    return lines
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--cases", type=int, default=100_000, help="cases in all, split evenly over the formats")
@@ -496,7 +518,11 @@ def main() -> int:
     p.add_argument("--memory-mb", type=int, default=500, help="address-space cap of this process (0: none)")
     p.add_argument("--replay", metavar="FORMAT:INDEX", help="run one case and show what it gave")
     p.add_argument("--json", help="write the summary here too")
+    p.add_argument("--hostile", action="store_true", help="time the full-size attacks (bombs) instead")
     args = p.parse_args()
+    if args.hostile:
+        print("\n".join(hostile()))
+        return 0
     if args.memory_mb:
         cap = args.memory_mb * 2**20
         resource.setrlimit(resource.RLIMIT_AS, (cap, cap))

@@ -23,42 +23,9 @@ import pytest
 
 from app.cli import main as como
 from como_core.errors import MotionFormatError
+from benchmarks.hostile_files import (ROOT, SAMPLE, attack, bomb_archive, deflated_zeros, npy_header,  # noqa: F401
+                                      patch_member, project_with, real_project, rewrite_project)
 from como_core.limits import MAX_ARCHIVE_BYTES, MAX_BVH_BYTES, MAX_JSON_BYTES, MAX_MEMBER_BYTES, MiB
-
-ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
-NUMPY_CAP = 500 * MiB        # readers that import numpy and scipy only (about 215 MB mapped at start)
-
-ATTACK = """
-import json, resource, sys
-resource.setrlimit(resource.RLIMIT_AS, ({cap}, {cap}))
-sys.path.insert(0, {root!r})
-from como_core.errors import MotionFormatError
-from como_core.formats import load_motion
-from engine.project import read_project
-for call in {calls!r}:
-    try:
-        eval(call)
-        out = {{"accepted": True}}
-    except MotionFormatError as exc:
-        out = {{"error": str(exc), "source": exc.source}}
-    out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(json.dumps(out), flush=True)
-"""
-
-
-def attack(*calls: str, cap: int = NUMPY_CAP) -> list[dict]:
-    """Run each call (a Python expression, e.g. load_motion('x.npz')) in one process limited to
-    ``cap`` bytes of address space; what each gave (a MemoryError or any other crash fails here).
-    ``peak_mib`` is the process's peak so far, so it bounds every call before it too."""
-    code = ATTACK.format(cap=cap, root=str(ROOT), calls=list(calls))
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
-    assert result.returncode == 0, result.stderr[-3000:]
-    outs = [json.loads(line) for line in result.stdout.strip().splitlines()]
-    assert len(outs) == len(calls), result.stdout
-    return outs
-
 
 def refused_all(*cases: tuple) -> list[dict]:
     """Each (path, field, problem[, reader]) gives MotionFormatError naming the file, the field
@@ -75,95 +42,6 @@ def refused_all(*cases: tuple) -> list[dict]:
 
 def refused(path: Path, field: str, problem: str, reader: str = "load_motion") -> dict:
     return refused_all((path, field, problem, reader))[0]
-
-
-def npy_header(shape: tuple, descr: str = "<f4", version: tuple = (1, 0)) -> bytes:
-    buf = io.BytesIO()
-    header = {"descr": descr, "fortran_order": False, "shape": shape}
-    writer = np.lib.format.write_array_header_1_0 if version == (1, 0) else np.lib.format.write_array_header_2_0
-    writer(buf, header)
-    return buf.getvalue()
-
-
-def deflated_zeros(z: zipfile.ZipFile, name: str, header: bytes, size: int) -> None:
-    """A member of ``size`` bytes: the header, then zeros, streamed (never held in memory)."""
-    chunk = bytes(16 * MiB)
-    with z.open(name, "w", force_zip64=True) as fh:
-        fh.write(header)
-        left = size - len(header)
-        while left > 0:
-            fh.write(chunk[:min(left, len(chunk))])
-            left -= len(chunk)
-
-
-def bomb_archive(path: Path, members: dict[str, int]) -> Path:
-    """An archive whose members (name → bytes) are float32 arrays of zeros, deflated."""
-    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as z:
-        for name, size in members.items():
-            header = npy_header(((size - 128) // 264, 22, 3))
-            deflated_zeros(z, name, header, len(header) + (size - 128) // 264 * 264)
-    return path
-
-
-def real_project(path: Path) -> Path:
-    """A valid project of the bundled sample, written by the project writer."""
-    from como_core.codebook import codebook_named
-    from como_core.posecodes import encode
-    from engine.project import save_project
-    from engine.state import DocState
-
-    joints = np.load(SAMPLE)
-    grid = encode(joints, codebook=codebook_named("trajectory"))
-    save_project(path, DocState(source=joints, base_grid=grid, grid=grid, codebook="trajectory", text="walk"))
-    return path
-
-
-def rewrite_project(src: Path, dst: Path, meta=None, arrays: dict | None = None, raw: dict | None = None) -> Path:
-    """``src`` with project.json changed by ``meta(dict)``, arrays replaced, or members as raw bytes."""
-    with zipfile.ZipFile(src) as z:
-        members = {n: z.read(n) for n in z.namelist()}
-    if meta is not None:
-        m = json.loads(members["project.json"])
-        meta(m)
-        members["project.json"] = json.dumps(m).encode()
-    for name, array in (arrays or {}).items():
-        buf = io.BytesIO()
-        np.save(buf, array)
-        members[f"{name}.npy"] = buf.getvalue()
-    members.update(raw or {})
-    with zipfile.ZipFile(dst, "w") as z:
-        for name, data in members.items():
-            z.writestr(name, data)
-    return dst
-
-
-def _central_entry(raw: bytes, name: str) -> int:
-    """Offset of the central-directory entry naming ``name``."""
-    at = raw.find(b"PK\x01\x02")
-    while at >= 0:
-        n = int.from_bytes(raw[at + 28:at + 30], "little")
-        if raw[at + 46:at + 46 + n] == name.encode():
-            return at
-        at = raw.find(b"PK\x01\x02", at + 4)
-    raise AssertionError(f"no central entry for {name}")
-
-
-def patch_member(path: Path, name: str, flag_bits: int = 0, method: int | None = None,
-                 stated_size: int | None = None) -> Path:
-    """Set a member's flag bits or compression method (in both of its headers), or the
-    uncompressed size its central-directory entry states."""
-    raw = bytearray(path.read_bytes())
-    with zipfile.ZipFile(path) as z:
-        local = z.getinfo(name).header_offset
-    central = _central_entry(raw, name)
-    for offset, flags_at, method_at in ((local, 6, 8), (central, 8, 10)):
-        raw[offset + flags_at] |= flag_bits
-        if method is not None:
-            raw[offset + method_at:offset + method_at + 2] = method.to_bytes(2, "little")
-    if stated_size is not None:
-        raw[central + 24:central + 28] = stated_size.to_bytes(4, "little")
-    path.write_bytes(bytes(raw))
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -195,21 +73,11 @@ def test_npz_member_that_inflates_past_its_stated_size(tmp_path):
     assert out["peak_mib"] < 200
 
 
-def _project_with(project: Path, path: Path, name: str, header: bytes, size: int) -> Path:
-    """``project`` with member ``name`` replaced by ``header`` and zeros, ``size`` bytes in all."""
-    with zipfile.ZipFile(project) as p, zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as out:
-        for member in p.namelist():
-            if member != name:
-                out.writestr(member, p.read(member))
-        deflated_zeros(out, name, header, size)
-    return path
-
-
 def test_project_member_bombs(tmp_path, project):
     frames = (MAX_MEMBER_BYTES + 64 * MiB) // 264
-    source = _project_with(project, tmp_path / "source.como", "source.npy", npy_header((frames, 22, 3)),
+    source = project_with(project, tmp_path / "source.como", "source.npy", npy_header((frames, 22, 3)),
                            len(npy_header((frames, 22, 3))) + frames * 264)
-    meta = _project_with(project, tmp_path / "json.como", "project.json",
+    meta = project_with(project, tmp_path / "json.como", "project.json",
                          b'{"format": "como-project", "pad": "', MAX_JSON_BYTES + MiB)
     outs = refused_all((source, "[source.npy]", "per member", "read_project"),
                        (meta, "[project.json]", f"larger than {MAX_JSON_BYTES // MiB} MiB", "read_project"))

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.test_hostile_inputs import patch_member, real_project, rewrite_project
+from benchmarks.hostile_files import patch_member, real_project, rewrite_project
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
