@@ -45,7 +45,7 @@ def load_npy(path: str | Path) -> Motion:
         from ..features import features_to_joints
 
         skeleton = by_dim[arr.shape[1]]
-        if len(arr) == 0 or not (np.abs(arr) <= MAX_ABS_VALUE).all():  # the bound keeps FK finite
+        if len(arr) == 0 or not _within(arr, MAX_ABS_VALUE):  # the bound keeps FK finite
             raise MotionFormatError(source, "features are empty or hold NaN, infinite or absurdly large values")
         features = arr.astype(np.float32)
         joints, kind = check_joints(features_to_joints(features, skeleton), source), "features"
@@ -58,6 +58,14 @@ def load_npy(path: str | Path) -> Motion:
     return Motion(joints=joints, fps=DATASET_FPS[skeleton.name], skeleton=skeleton, source=source,
                   source_format="humanml3d", features=features,
                   provenance={"format": "humanml3d", "array": kind})
+
+
+def _within(arr: np.ndarray, bound: float) -> bool:
+    """All values finite and of magnitude at most ``bound``, without overflowing on the way
+    (float16 cannot hold 1e9; abs(INT_MIN) wraps to a negative)."""
+    if np.issubdtype(arr.dtype, np.floating):
+        return bool(np.isfinite(arr).all()) and (float(np.finfo(arr.dtype).max) <= bound or bool((np.abs(arr) <= bound).all()))
+    return bool(((arr >= -bound) & (arr <= bound)).all())
 
 
 def save_npy(motion: Motion, path: str | Path, features: bool = False) -> None:
