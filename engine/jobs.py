@@ -1,4 +1,5 @@
-"""Background job queues: one worker thread per kind of work (LLM calls, file loads, generation).
+"""Background job queues: one worker thread per kind of work (LLM calls, file loads, generation,
+model loading).
 
 A stalled LLM request then delays only the next LLM request, never opening a file or generating
 a clip. Workers are daemon threads, and closing a queue drops what waits in it, so quitting never
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import queue
 import threading
+from concurrent.futures import Future
 from typing import Callable
 
 from .resynth import lower_priority
@@ -23,6 +25,7 @@ class JobQueue:
         self.name = name
         self.cancelled = threading.Event()    # set by close(); long jobs check it between steps
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._futures: list[Future] = []
         self._thread = threading.Thread(target=self._run, name=f"como-{name}", daemon=True)
         self._thread.start()
 
@@ -31,10 +34,26 @@ class JobQueue:
             raise Cancelled(f"the {self.name} queue is closed")
         self._queue.put(job)
 
+    def submit_future(self, fn: Callable[[], object]) -> Future:
+        """``fn()`` on this queue as a Future; cancelled if the queue closes before it starts."""
+        future: Future = Future()
+
+        def job():
+            if future.set_running_or_notify_cancel():
+                try:
+                    future.set_result(fn())
+                except BaseException as exc:  # noqa: BLE001  (handed to whoever waits on the future)
+                    future.set_exception(exc)
+        self._futures.append(future)
+        self.submit(job)
+        return future
+
     def close(self) -> None:
         """Cancel: the job running is told (``cancelled``), the waiting ones never start."""
         self.cancelled.set()
         self._queue.put(None)
+        for future in self._futures:
+            future.cancel()                   # a waiter on one that never ran is not left hanging
 
     def join(self, timeout: float | None = None) -> bool:
         """Whether the worker has stopped within ``timeout`` (tests)."""

@@ -11,7 +11,7 @@ import gc
 import json
 import threading
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future
 from pathlib import Path
 
 import numpy as np
@@ -48,9 +48,9 @@ class ModelHub:
         self.model_dir = Path(model_dir or default_model_dir())
         self.codebook_name = decoder_codebook_name(self.model_dir)
         self.threads = threads
-        from .resynth import lower_priority
+        from .jobs import JobQueue
 
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="como-models", initializer=lower_priority)
+        self._pool = JobQueue("models")      # a daemon worker: quitting never waits for a load
         self._lock = threading.RLock()      # generation_future takes it, then decoder_future
         self._decoder: Future | None = None
         self._generation: Future | None = None
@@ -74,14 +74,14 @@ class ModelHub:
     def decoder_future(self) -> Future:
         with self._lock:
             if self._decoder is None:
-                self._decoder = self._pool.submit(self._load_decoder)
+                self._decoder = self._pool.submit_future(self._load_decoder)
             return self._decoder
 
     def generation_future(self) -> Future:
         with self._lock:
             if self._generation is None:
                 self.decoder_future()
-                self._generation = self._pool.submit(self._load_generation)
+                self._generation = self._pool.submit_future(self._load_generation)
             return self._generation
 
     def decoder(self, timeout: float | None = None):
@@ -98,6 +98,8 @@ class ModelHub:
                 return "not started"
             if not f.done():
                 return "loading"
+            if f.cancelled():                   # the session closed before it started
+                return "cancelled"
             return "ready" if f.exception() is None else f"failed: {f.exception()}"
         return {"decoder": state(self._decoder), "generator": state(self._generation)}
 
@@ -142,4 +144,4 @@ class ModelHub:
         return models
 
     def shutdown(self) -> None:
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool.close()

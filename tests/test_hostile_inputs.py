@@ -333,6 +333,29 @@ def test_a_stalled_llm_call_blocks_neither_opening_nor_quitting():
         assert out.splitlines() == ["opened pending", "closed"], out
 
 
+QUIT_WHILE_LOADING = """
+import atexit, sys, time
+sys.path.insert(0, {root!r})
+from engine import Session
+s = Session(refine_edits=False)      # starts loading the models in the background
+s.hub.decoder()
+loading = s.hub.generation_future()  # the generator and text encoder: seconds more
+while not (loading.running() or loading.done()):
+    time.sleep(0.01)
+s.close()
+# atexit runs after the interpreter has joined every non-daemon thread: a load still running
+# here is one that quitting did not wait for.
+atexit.register(lambda: print("at exit:", s.hub.status()["decoder"], s.hub.status()["generator"], flush=True))
+"""
+
+
+def test_quitting_does_not_wait_for_the_models_to_load():
+    code = QUIT_WHILE_LOADING.format(root=str(ROOT))
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.splitlines() == ["at exit: ready loading"], result.stdout
+
+
 # ---------------------------------------------------------------- 11. atomic saves
 
 
