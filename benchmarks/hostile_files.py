@@ -40,7 +40,9 @@ for call in {calls!r}:
     except MotionFormatError as exc:
         out = {{"error": str(exc), "source": exc.source}}
     out["seconds"] = time.perf_counter() - start
-    out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    # VmHWM, not ru_maxrss: Linux carries the parent's peak over fork and exec into ru_maxrss
+    hwm = [l for l in open("/proc/self/status") if l.startswith("VmHWM:")]
+    out["peak_mib"] = int(hwm[0].split()[1]) / 1024 if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(json.dumps(out), flush=True)
 """
 
@@ -167,6 +169,21 @@ def _bvh_over_cap(folder: Path, project: Path) -> Path:
     return path
 
 
+def _bvh_bad_last_line(folder: Path, project: Path) -> Path:
+    """The walk sample's frames repeated to just under the size cap, the last line one value short:
+    the worst case for a refusal (every line is read before the bad one)."""
+    from benchmarks.common import default_walk_path
+
+    lines = default_walk_path().read_text().split("\n")
+    m = lines.index("MOTION")
+    frames = [line for line in lines[m + 3:] if line.strip()]
+    body = frames * ((MAX_BVH_BYTES - MiB) // sum(len(f) + 1 for f in frames))
+    body[-1] = body[-1].rsplit(" ", 1)[0]
+    path = folder / "bad_last_line.bvh"
+    path.write_text("\n".join(lines[:m + 1] + [f"Frames: {len(body)}", lines[m + 2]] + body) + "\n")
+    return path
+
+
 def _fps(value: float):
     def make(folder: Path, project: Path) -> Path:
         np.savez(folder / "fps.npz", joints=np.load(SAMPLE), fps=np.float64(value))
@@ -205,6 +222,10 @@ HOSTILE = {
     "npz-fps-1e-300": ("NPZ with fps 1e-300", _fps(1e-300), "load_motion"),
     "npz-fps-0.001": ("NPZ with fps 0.001", _fps(0.001), "load_motion"),
     "como-100k-grid": (".como, 100,000-step grid on a 170-frame clip", _long_grid, "read_project"),
-    "bvh-over-cap": ("BVH of 257 MiB (sparse)", _bvh_over_cap, "load_motion"),
+    "bvh-over-cap": ("BVH over the size cap (sparse)", _bvh_over_cap, "load_motion"),
+    "bvh-bad-last-line": ("BVH just under the cap, its last line one value short", _bvh_bad_last_line, "load_motion"),
     "como-nested-json": (".como, project.json nested 100,000 deep", _nested, "read_project"),
 }
+# Address-space caps other than NUMPY_CAP: parsing a near-cap BVH maps more than 500 MB (its RSS
+# peak, what the benchmark reports, stays under 500 MB)
+CAPS = {"bvh-bad-last-line": 1024 * MiB}

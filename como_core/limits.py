@@ -11,7 +11,7 @@ MiB = 2**20
 
 MAX_DURATION_S = 4 * 3600          # any clip: frames / fps; resampling a longer one could exhaust memory
 MIN_FPS, MAX_FPS = 0.1, 1000.0     # any clip's frame rate (a BVH Frame Time of 10 s .. 1 ms)
-MAX_BVH_BYTES = 256 * MiB          # a BVH costs a few times its size while parsed
+MAX_BVH_BYTES = 128 * MiB          # a BVH costs about 4 times its size while parsed; the worst refusal stays seconds
 MAX_JSON_BYTES = 64 * MiB          # DeepMimic clips; a project's project.json
 MAX_MEMBER_BYTES = 320 * MiB       # one array in an NPZ or project, uncompressed (4 h of features at 20 fps: 303 MB)
 MAX_ARCHIVE_BYTES = 512 * MiB      # all of an NPZ's or project's members together, uncompressed

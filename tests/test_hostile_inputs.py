@@ -145,17 +145,17 @@ def test_bvh_over_the_size_cap_is_refused_unread(tmp_path):
 
 
 def test_bvh_frames_are_read_in_blocks(tmp_path, bandai_samples):
-    """A 40 MB BVH imports in a small multiple of its size (the whole-file word list cost ~13x)."""
+    """A 16 MB BVH is read in a small multiple of its size (a whole-file word list cost ~13x)."""
     walk = next(p for p in bandai_samples if "walk" in p.name)
     lines = walk.read_text().split("\n")
     motion = lines.index("MOTION")
     frames = [line for line in lines[motion + 3:] if line.strip()]
-    body = frames * (40 * MiB // sum(len(f) + 1 for f in frames) + 1)
+    body = frames * (16 * MiB // sum(len(f) + 1 for f in frames) + 1)
     path = tmp_path / "long.bvh"
     path.write_text("\n".join(lines[:motion + 1] + [f"Frames: {len(body)}", lines[motion + 2]] + body) + "\n")
     (out,) = attack(f"__import__('como_core.formats.bvh').formats.bvh.read_bvh({str(path)!r})")
     assert out.get("accepted"), out
-    assert out["peak_mib"] < 70 + 6 * path.stat().st_size / MiB, out
+    assert out["peak_mib"] < 70 + 4 * path.stat().st_size / MiB, out
 
 
 # ---------------------------------------------------------------- 6 and 7. projects: own errors, nothing changed

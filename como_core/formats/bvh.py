@@ -73,17 +73,20 @@ class BvhFile:
 
 
 def read_bvh(path: str | Path) -> BvhFile:
-    path = Path(path)
+    # the text is handed over, not kept here: parse_bvh drops it once it has the lines
+    return parse_bvh(_read_text(Path(path)), str(path))
+
+
+def _read_text(path: Path) -> str:
     try:
         with open(path, "rb") as fh:
             size = os.fstat(fh.fileno()).st_size
             if size > MAX_BVH_BYTES:   # parsing costs a few times the size: refused before reading
                 raise MotionFormatError(path, f"the file is {size / MiB:.0f} MiB; BVH files up to "
                                               f"{MAX_BVH_BYTES // MiB} MiB are read")
-            text = _decode(fh.read())
+            return _decode(fh.read())
     except OSError as exc:
         raise MotionFormatError(path, f"cannot read file ({exc.strerror or exc})") from None
-    return parse_bvh(text, str(path))
 
 
 def _decode(raw: bytes) -> str:
@@ -96,8 +99,10 @@ def _decode(raw: bytes) -> str:
 
 
 def parse_bvh(text: str, source: str = "<bvh>") -> BvhFile:
+    binary = "\x00" in text
     lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
-    if "\x00" in text:  # no text holds NUL; said here, not as a garbage token further on
+    del text                # the lines hold it all: one copy fewer while the frames are read
+    if binary:  # no text holds NUL; said here, not as a garbage token further on
         line = next(n for n, content in enumerate(lines, 1) if "\x00" in content)
         raise MotionFormatError(source, "binary data (a NUL byte): not a BVH text file", line)
     joints, motion_line = _parse_hierarchy(lines, source)
@@ -304,18 +309,7 @@ def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], so
         raise MotionFormatError(source, f"truncated: Frames says {num_frames}, the file has {len(rows)} frame lines", last)
     if len(rows) > num_frames:
         raise MotionFormatError(source, f"Frames says {num_frames}, but there are more frame lines", rows[num_frames][0])
-    motion = np.empty((num_frames, num_channels))
-    # In blocks of rows: one list of words for the whole file would cost ~8x the file's size.
-    for at in range(0, num_frames, ROWS_PER_BLOCK):
-        block = [(number, line.split()) for number, line in rows[at:at + ROWS_PER_BLOCK]]
-        for number, words in block:
-            if len(words) != num_channels:
-                raise MotionFormatError(source, f"expected {num_channels} values (the hierarchy's channels), found {len(words)}", number)
-        try:
-            values = np.array(list(chain.from_iterable(w for _, w in block)), dtype=np.float64)
-        except ValueError:
-            _raise_first_non_number(block, source)
-        motion[at:at + len(block)] = values.reshape(len(block), num_channels)
+    motion = _frame_values(rows, num_frames, num_channels, source)
     bad = ~np.isfinite(motion)
     if bad.any():
         frame = int(np.argwhere(bad)[0][0])
@@ -325,6 +319,34 @@ def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], so
         frame, column = np.argwhere(huge)[0]
         raise MotionFormatError(source, f"absurdly large channel value {motion[frame, column]:g}", rows[frame][0])
     return frame_time, motion
+
+
+def _frame_values(rows: list[tuple[int, str]], num_frames: int, num_channels: int, source: str) -> np.ndarray:
+    """(num_frames, num_channels) values of the frame lines, read block by block into one array:
+    numpy's C reader first (fast); where it refuses a block, the checked reader names the line,
+    or takes what Python's float() takes and numpy does not ('1_0', non-ASCII digits)."""
+    motion = np.empty((num_frames, num_channels))
+    for at in range(0, num_frames, ROWS_PER_BLOCK):
+        block = rows[at:at + ROWS_PER_BLOCK]
+        try:
+            values = np.loadtxt([line for _, line in block], dtype=np.float64, comments=None, ndmin=2)
+        except ValueError:
+            values = None
+        if values is None or values.shape != (len(block), num_channels):
+            values = _checked_values(block, num_channels, source)
+        motion[at:at + len(block)] = values
+    return motion
+
+
+def _checked_values(block: list[tuple[int, str]], num_channels: int, source: str) -> np.ndarray:
+    words = [(number, line.split()) for number, line in block]
+    for number, values in words:
+        if len(values) != num_channels:
+            raise MotionFormatError(source, f"expected {num_channels} values (the hierarchy's channels), found {len(values)}", number)
+    try:
+        return np.array(list(chain.from_iterable(w for _, w in words)), dtype=np.float64).reshape(len(block), num_channels)
+    except ValueError:
+        _raise_first_non_number(words, source)
 
 
 def _raise_first_non_number(rows, source):
