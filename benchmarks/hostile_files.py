@@ -170,7 +170,7 @@ def _bvh_over_cap(folder: Path, project: Path) -> Path:
 
 
 def _bvh_bad_last_line(folder: Path, project: Path) -> Path:
-    """The walk sample's frames repeated to just under the size cap, the last line one value short:
+    """The walk sample's frames repeated to just under the size cap, the last line one value too many:
     the worst case for a refusal (every line is read before the bad one)."""
     from benchmarks.common import default_walk_path
 
@@ -178,7 +178,7 @@ def _bvh_bad_last_line(folder: Path, project: Path) -> Path:
     m = lines.index("MOTION")
     frames = [line for line in lines[m + 3:] if line.strip()]
     body = frames * ((MAX_BVH_BYTES - MiB) // sum(len(f) + 1 for f in frames))
-    body[-1] = body[-1].rsplit(" ", 1)[0]
+    body[-1] += " 0"
     path = folder / "bad_last_line.bvh"
     path.write_text("\n".join(lines[:m + 1] + [f"Frames: {len(body)}", lines[m + 2]] + body) + "\n")
     return path
@@ -223,7 +223,7 @@ HOSTILE = {
     "npz-fps-0.001": ("NPZ with fps 0.001", _fps(0.001), "load_motion"),
     "como-100k-grid": (".como, 100,000-step grid on a 170-frame clip", _long_grid, "read_project"),
     "bvh-over-cap": ("BVH over the size cap (sparse)", _bvh_over_cap, "load_motion"),
-    "bvh-bad-last-line": ("BVH just under the cap, its last line one value short", _bvh_bad_last_line, "load_motion"),
+    "bvh-bad-last-line": ("BVH just under the cap, its last line one value long", _bvh_bad_last_line, "load_motion"),
     "como-nested-json": (".como, project.json nested 100,000 deep", _nested, "read_project"),
 }
 # Address-space caps other than NUMPY_CAP: parsing a near-cap BVH maps more than 500 MB (its RSS

@@ -12,10 +12,10 @@ class MotionFormatError(ValueError):
 
     def __init__(self, source: str, problem: str, line: int | None = None):
         self.source = str(source)
-        self.problem = problem
+        self.problem = " ".join(problem.splitlines())   # one line, even quoting another library's error
         self.line = line
         where = f"{self.source}, line {line}" if line is not None else self.source
-        super().__init__(f"{where}: {problem}")
+        super().__init__(f"{where}: {self.problem}")
 
 
 class CheckpointError(ValueError):

@@ -11,12 +11,12 @@ MiB = 2**20
 
 MAX_DURATION_S = 4 * 3600          # any clip: frames / fps; resampling a longer one could exhaust memory
 MIN_FPS, MAX_FPS = 0.1, 1000.0     # any clip's frame rate (a BVH Frame Time of 10 s .. 1 ms)
-MAX_BVH_BYTES = 128 * MiB          # a BVH costs about 4 times its size while parsed; the worst refusal stays seconds
+MAX_BVH_BYTES = 64 * MiB           # a BVH costs about 3 times its size while parsed; refusing the worst takes seconds
 MAX_JSON_BYTES = 64 * MiB          # DeepMimic clips; a project's project.json
 MAX_MEMBER_BYTES = 320 * MiB       # one array in an NPZ or project, uncompressed (4 h of features at 20 fps: 303 MB)
 MAX_ARCHIVE_BYTES = 512 * MiB      # all of an NPZ's or project's members together, uncompressed
 MAX_MEMBERS = 256                  # members of an NPZ or project archive
-MAX_NPY_HEADER_BYTES = 64 * 1024   # numpy reads a declared header whole before it checks its length
+MAX_NPY_HEADER_BYTES = 10_000      # numpy's own cap, checked before numpy reads a declared header whole
 MAX_GRID_STEPS = MAX_DURATION_S * 5  # a code grid: 5 steps per second of 20-fps motion
 
 
