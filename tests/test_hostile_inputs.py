@@ -333,6 +333,28 @@ def test_a_stalled_llm_call_blocks_neither_opening_nor_quitting():
         assert out.splitlines() == ["opened pending", "closed"], out
 
 
+def test_closing_a_queue_cancels_what_waits_and_stops_the_llm_protocol():
+    from como_core.editing.llm import ChatClient, LLMConfig
+    from engine.jobs import CancellableChat, Cancelled, JobQueue
+    from tests.llm_server import ScriptedLLM
+
+    q = JobQueue("test")
+    started, release, ran = threading.Event(), threading.Event(), []
+    q.submit(lambda: (started.set(), release.wait(60)))
+    waiting = q.submit_future(lambda: ran.append("ran"))
+    assert started.wait(60)
+    q.close()
+    release.set()
+    assert q.join(60) and waiting.cancelled() and ran == []
+    with pytest.raises(Cancelled):
+        q.submit(lambda: None)
+    with ScriptedLLM(['{"start": 0, "end": 5}']) as llm:
+        client = CancellableChat(ChatClient(LLMConfig(llm.base_url, "m")), q.cancelled)
+        with pytest.raises(Cancelled):
+            client.complete([{"role": "user", "content": "which frames?"}])
+        assert llm.requests == []                 # the cancelled protocol asked nothing more
+
+
 QUIT_WHILE_LOADING = """
 import atexit, sys, time
 sys.path.insert(0, {root!r})
