@@ -18,6 +18,13 @@ MAX_ARCHIVE_BYTES = 512 * MiB      # all of an NPZ's or project's members togeth
 MAX_MEMBERS = 256                  # members of an NPZ or project archive
 MAX_NPY_HEADER_BYTES = 10_000      # numpy's own cap, checked before numpy reads a declared header whole
 MAX_GRID_STEPS = MAX_DURATION_S * 5  # a code grid: 5 steps per second of 20-fps motion
+EDIT_GROWTH, EDIT_EXTRA_STEPS = 4, 300  # edits may make a clip 4 times as long plus a minute
+
+
+def max_edited_steps(base_steps: int) -> int:
+    """The longest an edited grid may grow from a clip of ``base_steps`` steps: decoding it costs
+    memory in proportion, so a project cannot ask for hours of motion from a few seconds."""
+    return min(MAX_GRID_STEPS, EDIT_GROWTH * base_steps + EDIT_EXTRA_STEPS)
 
 
 def check_rate(fps: float) -> str | None:

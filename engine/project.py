@@ -27,7 +27,7 @@ from como_core.codebook import CODEBOOKS, codebook_named
 from como_core.errors import MotionFormatError
 from como_core.formats.archive import ZIP_ERRORS, open_archive, read_member
 from como_core.formats.npy import read_npy
-from como_core.limits import MAX_GRID_STEPS, MAX_JSON_BYTES, MiB, check_duration
+from como_core.limits import MAX_JSON_BYTES, MiB, check_duration, max_edited_steps
 from como_core.motion import CANONICAL_FPS, check_joints
 from como_core.posecodes import sample_indices
 
@@ -160,8 +160,10 @@ def read_project(path: str | Path) -> tuple[DocState, dict]:
     if len(grids["base_grid"]) != expected:
         raise MotionFormatError(f"{where} [base_grid]", f"{len(grids['base_grid'])} steps, but the source's "
                                                         f"{len(source)} frames give {expected}")
-    if len(grids["grid"]) > MAX_GRID_STEPS:
-        raise MotionFormatError(f"{where} [grid]", f"{len(grids['grid'])} steps; at most {MAX_GRID_STEPS} (4 h)")
+    most = max_edited_steps(expected)
+    if len(grids["grid"]) > most:
+        raise MotionFormatError(f"{where} [grid]", f"{len(grids['grid'])} steps; a clip of {expected} steps is "
+                                                   f"edited to at most {most}")
     state = DocState(source=source, base_grid=grids["base_grid"], grid=grids["grid"], codebook=meta["codebook"],
                      text=meta["text"], keywords=tuple(map(tuple, meta["keywords"])),
                      origin=meta.get("origin", ""), path=str(path))

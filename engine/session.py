@@ -18,6 +18,7 @@ from typing import Callable
 import numpy as np
 
 from como_core.codebook import codebook_named
+from como_core.limits import max_edited_steps
 from como_core.motion import CANONICAL_FPS, Motion
 
 from . import commands
@@ -137,6 +138,10 @@ class Session:
         """Apply a command of commands.COMMANDS; ValueError leaves the document unchanged."""
         fn, label = commands.COMMANDS[name]
         new = fn(self.state, **args)
+        most = max_edited_steps(len(new.base_grid))
+        if len(new.grid) > most:   # the project could not be opened again (engine/project.py)
+            raise ValueError(f"the edit would make the clip {len(new.grid)} steps long; a clip of "
+                             f"{len(new.base_grid)} steps is edited to at most {most}")
         context = dict(args)
         if "category" in args:
             context["category_name"] = self.codebook.categories[int(args["category"])].name

@@ -115,8 +115,25 @@ def test_project_grid_longer_than_its_clip_allows(tmp_path, project):
         grid = np.load(io.BytesIO(z.read("grid.npy")))
     huge = rewrite_project(project, tmp_path / "huge.como", arrays={"grid": np.zeros((100_000, grid.shape[1]), np.int16)})
     base = rewrite_project(project, tmp_path / "base.como", arrays={"base_grid": np.zeros((500, grid.shape[1]), np.int16)})
-    refused_all((huge, "[grid]", "at most 72000", "read_project"),
+    refused_all((huge, "[grid]", "100000 steps; a clip of 42 steps is edited to at most 468", "read_project"),
                 (base, "[base_grid]", "170 frames give 42", "read_project"))
+
+
+def test_an_edit_cannot_grow_the_clip_past_what_a_project_may_hold(tmp_path):
+    from engine import Session
+
+    s = Session(start_models=False, refine_edits=False)
+    s.open(SAMPLE)                                   # 42 steps: edited to at most 468
+    s.run("time_stretch", start=0, end=42, factor=10.0)
+    before = s.state
+    with pytest.raises(ValueError, match="would make the clip 840 steps long; .* at most 468"):
+        s.run("time_stretch", start=0, end=420, factor=2.0)
+    assert s.state is before
+    s.save(tmp_path / "long.como")
+    s.close()
+    from engine.project import read_project
+
+    assert len(read_project(tmp_path / "long.como")[0].grid) == 420     # what it saved opens again
 
 
 def test_npz_levels_must_fit_the_frames(tmp_path):
