@@ -492,21 +492,19 @@ def run(cases: int, seed: int, formats: tuple[str, ...], progress: bool = True) 
 def hostile() -> list[str]:
     """The full-size attacks of benchmarks/hostile_files.py, each read in a fresh process under
     the 500 MB address-space cap: what it gave, how long the refusal took, the peak RSS."""
-    from benchmarks.hostile_files import CAPS, HOSTILE, NUMPY_CAP, attack, real_project
+    from benchmarks.hostile_files import HOSTILE, attack, real_project
 
-    lines = ["| attack | file size | result | refusal time | peak RSS (process) | address-space cap |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| attack | file size | result | refusal time | peak RSS (process) |", "|---|---|---|---|---|"]
     with tempfile.TemporaryDirectory() as tmp:
         project = real_project(Path(tmp) / "seed.como")
         for name, (what, make, reader) in HOSTILE.items():
             folder = Path(tmp) / name
             folder.mkdir()
             path = make(folder, project)
-            (out,) = attack(f"{reader}({str(path)!r})", cap=CAPS.get(name, NUMPY_CAP))
+            (out,) = attack(f"{reader}({str(path)!r})")
             result = "accepted (!)" if out.get("accepted") else "refused: " + out["error"].split(": ", 1)[1][:70]
             lines.append(f"| {what} | {path.stat().st_size / 2**20:.2f} MiB | {result} | "
-                         f"{out['seconds'] * 1000:.1f} ms | {out['peak_mib']:.0f} MiB | "
-                         f"{CAPS.get(name, NUMPY_CAP) // 2**20} MiB |")
+                         f"{out['seconds'] * 1000:.1f} ms | {out['peak_mib']:.0f} MiB |")
             for p in folder.iterdir():
                 p.unlink()
     return lines

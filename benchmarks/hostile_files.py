@@ -226,6 +226,3 @@ HOSTILE = {
     "bvh-bad-last-line": ("BVH just under the cap, its last line one value long", _bvh_bad_last_line, "load_motion"),
     "como-nested-json": (".como, project.json nested 100,000 deep", _nested, "read_project"),
 }
-# Address-space caps other than NUMPY_CAP: parsing a near-cap BVH maps more than 500 MB (its RSS
-# peak, what the benchmark reports, stays under 500 MB)
-CAPS = {"bvh-bad-last-line": 1024 * MiB}

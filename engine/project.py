@@ -145,25 +145,25 @@ def read_project(path: str | Path) -> tuple[DocState, dict]:
     problem = check_duration(len(source), CANONICAL_FPS)
     if problem:
         raise MotionFormatError(f"{where} [source]", problem)
+    # the source's own codes: one step per STEP frames; edits may change the edited grid's length
+    expected = len(sample_indices(len(source)))
+    longest = {"base_grid": expected, "grid": max_edited_steps(expected)}
     grids = {}
-    for g in ("base_grid", "grid"):
+    for g, most in longest.items():   # lengths before levels: a length is cheap to check
         a = arrays[g]
         if a.ndim != 2 or a.shape[1] != cb.num_categories or len(a) == 0 or not np.issubdtype(a.dtype, np.integer):
             raise MotionFormatError(f"{where} [{g}]", f"must be a non-empty integer (L, {cb.num_categories}) "
                                                       f"grid, got {a.dtype} {a.shape}")
+        if g == "base_grid" and len(a) != expected:
+            raise MotionFormatError(f"{where} [{g}]", f"{len(a)} steps, but the source's {len(source)} frames "
+                                                      f"give {expected}")
+        if len(a) > most:
+            raise MotionFormatError(f"{where} [{g}]", f"{len(a)} steps; a clip of {expected} steps is edited "
+                                                      f"to at most {most}")
         try:
             grids[g] = cb.validate_levels(a)
         except ValueError as exc:
             raise MotionFormatError(f"{where} [{g}]", str(exc)) from None
-    # the source's own codes: one step per STEP frames; edits may change the edited grid's length
-    expected = len(sample_indices(len(source)))
-    if len(grids["base_grid"]) != expected:
-        raise MotionFormatError(f"{where} [base_grid]", f"{len(grids['base_grid'])} steps, but the source's "
-                                                        f"{len(source)} frames give {expected}")
-    most = max_edited_steps(expected)
-    if len(grids["grid"]) > most:
-        raise MotionFormatError(f"{where} [grid]", f"{len(grids['grid'])} steps; a clip of {expected} steps is "
-                                                   f"edited to at most {most}")
     state = DocState(source=source, base_grid=grids["base_grid"], grid=grids["grid"], codebook=meta["codebook"],
                      text=meta["text"], keywords=tuple(map(tuple, meta["keywords"])),
                      origin=meta.get("origin", ""), path=str(path))
