@@ -1,220 +1,67 @@
 """A chat client for any OpenAI-compatible endpoint (OpenAI, Ollama, llama.cpp server, vLLM,
-LM Studio: all serve POST {base_url}/chat/completions).
+LM Studio, llama-cpp-python: all serve POST {base_url}/chat/completions).
 
-Configuration, first found wins for each field:
+Settings come from llm_config.py (arguments, environment, the user's config file).
 
-1. arguments to :func:`load_config` (the CLI's ``--llm URL --model M``; there is no key option,
-   since command lines are visible to other users of the machine);
-2. environment: ``COMO_LLM_BASE_URL``, ``COMO_LLM_MODEL``, ``COMO_LLM_API_KEY``,
-   ``COMO_LLM_TIMEOUT``;
-3. the user's config file: ``$COMO_LLM_CONFIG``, else ``$XDG_CONFIG_HOME/como/llm.toml`` (or
-   ``llm.json``), ``~/.config/como/llm.toml`` (or ``.json``) when XDG_CONFIG_HOME is unset;
-4. for the key only, ``OPENAI_API_KEY``.
-
-The file holds flat keys (TOML shown; JSON takes the same names)::
-
-    base_url = "http://127.0.0.1:11434/v1"   # required to use an LLM; "/v1" is added if no path
-    model = "llama3.1:8b"                     # required
-    api_key = "sk-..."                        # optional (local servers need none), or instead:
-    api_key_env = "MY_PROVIDER_KEY"           # the name of an environment variable holding it
-    timeout = 60                              # seconds per request
-    max_retries = 4                           # re-sends after HTTP 429 / 5xx
-    backoff = 1.0                             # first wait in seconds, doubled each time
-    total_timeout = 180                       # bound on one question, waits included
-    temperature = 0.0                         # omit to use the server's default
-
-With no base URL anywhere, :func:`load_config` returns None and the editor stays offline (merely
-having OPENAI_API_KEY set never turns the network on).
-
-The key is held by :class:`LLMConfig` outside its repr, sent only in the request's
-Authorization header, and scrubbed from every message this module logs or raises; errors name
-the endpoint URL (without any user:password part), never the key.
+- **Answers in a JSON schema.** ``complete(messages, schema=S)`` sends S as the request's
+  ``response_format`` in the configured dialect (llm_config.DIALECTS). When the first request
+  that carries a response_format is refused (HTTP 400, 422 or 500: llama-cpp-python answers
+  500 to a dialect it does not take), the client asks once more without it and sends no
+  response_format from then on; that 500 is never retried as a server fault.
+- **Bounded.** Each request ends within ``timeout`` seconds of wall-clock, headers and body
+  together, however slowly the server sends; its reply is refused past ``max_reply_bytes``,
+  decoded or not (llm_http.py). ``total_timeout`` bounds one question with its retries, and
+  the caller's ``deadline`` (protocol.Deadline) bounds a whole edit.
+- **Retries** (exponential back-off, honouring Retry-After) only for HTTP 429 and 5xx; a
+  timeout, a refused connection or another 4xx fails at once with an :class:`LLMError`.
+- **The key** is held by :class:`LLMConfig` outside its repr, sent only in the request's
+  Authorization header, and scrubbed (redact.py: whole, split, partial, URL- or
+  base64-encoded) from every message this module logs or raises and from every reply it
+  returns; errors name the endpoint URL (without any user:password part), never the key.
 """
 
 from __future__ import annotations
 
 import json
 import logging
-import os
-import stat
 import time
-import tomllib
-from dataclasses import dataclass, field, fields
-from pathlib import Path
-from typing import Callable, Mapping
-from urllib.parse import urlsplit, urlunsplit
+from typing import Callable
 
+import httpx2
 import openai
+
+from . import llm_http
+from .llm_config import (DIALECTS, ENV_API_KEY, ENV_BASE_URL, ENV_CONFIG,  # noqa: F401 (API)
+                         ENV_MODEL, ENV_OPENAI_KEY, ENV_TIMEOUT, LLMConfig, LLMConfigError,
+                         LLMError, LLMHTTPError, LLMReplyError, LLMTimeout, LLMUnreachable,
+                         config_path, display_url, load_config, normalize_base_url,
+                         read_config_file)
+from .redact import redact
 
 log = logging.getLogger("como.llm")
 
-ENV_BASE_URL = "COMO_LLM_BASE_URL"
-ENV_MODEL = "COMO_LLM_MODEL"
-ENV_API_KEY = "COMO_LLM_API_KEY"
-ENV_TIMEOUT = "COMO_LLM_TIMEOUT"
-ENV_CONFIG = "COMO_LLM_CONFIG"
-ENV_OPENAI_KEY = "OPENAI_API_KEY"
 NO_KEY = "no-key"            # sent when no key is configured (the openai client requires one)
 
 
-class LLMError(RuntimeError):
-    """The endpoint could not give an answer (unreachable, timed out, refused, misconfigured)."""
+def response_format(dialect: str, name: str, schema: dict) -> dict | None:
+    """The ``response_format`` that asks a server of this dialect for JSON in ``schema``."""
+    return {
+        "json_schema": lambda: {"type": "json_schema",
+                                "json_schema": {"name": name, "strict": True, "schema": schema}},
+        "json_object+schema": lambda: {"type": "json_object", "schema": schema},
+        "json_object": lambda: {"type": "json_object"},
+        "plain": lambda: None,
+    }[dialect]()
 
 
-class LLMUnreachable(LLMError):
-    pass
-
-
-class LLMTimeout(LLMError):
-    pass
-
-
-class LLMHTTPError(LLMError):
-    def __init__(self, message: str, status: int):
-        super().__init__(message)
-        self.status = status
-
-
-class LLMConfigError(LLMError, ValueError):
-    pass
-
-
-@dataclass(frozen=True)
-class LLMConfig:
-    base_url: str                 # e.g. "https://api.openai.com/v1", "http://127.0.0.1:8080/v1"
-    model: str                    # model name the endpoint knows
-    api_key: str | None = field(default=None, repr=False)  # never in repr, logs or errors
-    timeout: float = 60.0         # seconds per HTTP request
-    max_retries: int = 4          # re-sends after HTTP 429 or 5xx
-    backoff: float = 1.0          # first wait before a re-send, doubled each time (seconds)
-    total_timeout: float = 180.0  # bound on one complete() call, waits included (seconds)
-    temperature: float | None = 0.0  # None: leave it to the server
-
-    @property
-    def display_url(self) -> str:
-        return display_url(self.base_url)
-
-
-def display_url(url: str) -> str:
-    """The URL without user:password@ and without a query (either may carry a secret)."""
-    try:
-        parts = urlsplit(url)
-        netloc = parts.netloc.rpartition("@")[2]
-        return urlunsplit((parts.scheme, netloc, parts.path, "", ""))
-    except ValueError:
-        return "<unparseable URL>"
-
-
-def normalize_base_url(url: str) -> str:
-    url = url.strip()
-    parts = urlsplit(url)
-    if parts.scheme not in ("http", "https") or not parts.netloc:
-        raise LLMConfigError(f"LLM base URL {display_url(url)!r} must start with http:// or "
-                             f"https:// and name a host")
-    if parts.path in ("", "/"):          # "http://localhost:11434" → the usual /v1 mount
-        url = urlunsplit((parts.scheme, parts.netloc, "/v1", parts.query, ""))
-    return url.rstrip("/")
-
-
-# ----------------------------------------------------------------------------------------------
-# configuration
-
-
-_FILE_KEYS = {"base_url", "model", "api_key", "api_key_env", "timeout", "max_retries",
-              "backoff", "total_timeout", "temperature"}
-
-
-def config_path(env: Mapping[str, str] | None = None) -> Path | None:
-    """The user's config file, if there is one (see the module docstring for the order)."""
-    env = os.environ if env is None else env
-    if env.get(ENV_CONFIG):
-        return Path(env[ENV_CONFIG]).expanduser()
-    base = Path(env["XDG_CONFIG_HOME"]) if env.get("XDG_CONFIG_HOME") else Path.home() / ".config"
-    for name in ("llm.toml", "llm.json"):
-        if (base / "como" / name).is_file():
-            return base / "como" / name
-    return None
-
-
-def read_config_file(path: str | Path) -> dict:
-    """The file's settings, checked for unknown keys and types (values never in messages)."""
-    path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as e:
-        raise LLMConfigError(f"LLM config {path}: cannot read it ({e.strerror})") from None
-    try:
-        data = (json.loads(raw) if path.suffix.lower() == ".json"
-                else tomllib.loads(raw.decode("utf-8")))
-    except (ValueError, UnicodeDecodeError) as e:
-        # the parsers' messages quote no values beyond a position, but keep only the kind
-        raise LLMConfigError(f"LLM config {path}: not valid "
-                             f"{'JSON' if path.suffix.lower() == '.json' else 'TOML'} "
-                             f"({type(e).__name__})") from None
-    if not isinstance(data, dict):
-        raise LLMConfigError(f"LLM config {path}: expected a table of settings")
-    unknown = sorted(set(data) - _FILE_KEYS)
-    if unknown:
-        raise LLMConfigError(f"LLM config {path}: unknown setting(s) {', '.join(unknown)}; "
-                             f"known: {', '.join(sorted(_FILE_KEYS))}")
-    for key in ("base_url", "model", "api_key", "api_key_env"):
-        if key in data and not isinstance(data[key], str):
-            raise LLMConfigError(f"LLM config {path}: {key} must be a string")
-    for key in ("timeout", "backoff", "total_timeout", "temperature", "max_retries"):
-        v = data.get(key)
-        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0):
-            raise LLMConfigError(f"LLM config {path}: {key} must be a number >= 0")
-    if "api_key" in data:
-        try:
-            if path.stat().st_mode & (stat.S_IRWXG | stat.S_IRWXO):
-                log.warning("LLM config %s holds an API key and is readable by others; "
-                            "chmod 600 it", path)
-        except OSError:
-            pass
-    return data
-
-
-def load_config(base_url: str | None = None, model: str | None = None,
-                api_key: str | None = None, *, path: str | Path | None = None,
-                env: Mapping[str, str] | None = None) -> LLMConfig | None:
-    """The LLM settings from arguments, environment and config file; None when no base URL is
-    configured anywhere (the editor then stays offline)."""
-    env = os.environ if env is None else env
-    path = Path(path) if path is not None else config_path(env)
-    data = read_config_file(path) if path is not None else {}   # a named file must exist
-    url = base_url or env.get(ENV_BASE_URL) or data.get("base_url")
-    if not url:
-        return None
-    name = model or env.get(ENV_MODEL) or data.get("model")
-    if not name:
-        raise LLMConfigError(f"an LLM base URL is set ({display_url(url)}) but no model: pass "
-                             f"--model, set {ENV_MODEL}, or add model = \"...\" to the config "
-                             f"file")
-    key = (api_key or env.get(ENV_API_KEY) or data.get("api_key")
-           or (env.get(data["api_key_env"]) if data.get("api_key_env") else None)
-           or env.get(ENV_OPENAI_KEY))
-    numbers = {f.name: data[f.name] for f in fields(LLMConfig)
-               if f.name in data and f.name not in ("base_url", "model", "api_key")}
-    if env.get(ENV_TIMEOUT):
-        try:
-            numbers["timeout"] = float(env[ENV_TIMEOUT])
-        except ValueError:
-            raise LLMConfigError(f"{ENV_TIMEOUT} must be a number of seconds") from None
-    if "max_retries" in numbers:
-        numbers["max_retries"] = int(numbers["max_retries"])
-    return LLMConfig(normalize_base_url(url), name, key or None, **numbers)
-
-
-# ----------------------------------------------------------------------------------------------
-# the client
+FORMAT_REJECTED = (400, 422, 500)   # what servers answer to a response_format they do not take
+# a 400 naming one of these request fields: ask again without it (None) or under another name
+FIELD_FALLBACKS = {"temperature": None, "max_tokens": "max_completion_tokens"}
 
 
 class ChatClient:
-    """``complete(messages) -> str``: one chat completion, with our own bounded retry loop.
-
-    Retries (exponential back-off, honouring Retry-After) only for HTTP 429 and 5xx; a timeout,
-    a refused connection or another 4xx fails at once with an :class:`LLMError` naming the URL.
-    """
+    """``complete(messages, schema=..., max_tokens=..., deadline=...) -> str``: one chat
+    completion, bounded in time and size, with our own bounded retry loop."""
 
     def __init__(self, config: LLMConfig, sleep: Callable[[float], None] = time.sleep):
         self.config = config
@@ -222,8 +69,11 @@ class ChatClient:
         self._sleep = sleep
         self._openai = openai.OpenAI(base_url=normalize_base_url(config.base_url),
                                      api_key=config.api_key or NO_KEY,
-                                     timeout=config.timeout, max_retries=0)
-        self._send_temperature = config.temperature is not None
+                                     timeout=config.timeout, max_retries=0,
+                                     http_client=llm_http.bounded_client(config.max_reply_bytes))
+        self._dropped: dict[str, str | None] = {}   # request field → replacement name or None
+        self._format = config.dialect != "plain"    # False once the server refused it
+        self._format_accepted = False
 
     @classmethod
     def from_config(cls, **overrides) -> "ChatClient":
@@ -234,31 +84,44 @@ class ChatClient:
                                  f"or write ~/.config/como/llm.toml")
         return cls(cfg)
 
+    @property
+    def deadline(self) -> float:
+        """Seconds a whole edit may take (the protocol's default deadline)."""
+        return self.config.deadline
+
     def __repr__(self) -> str:
         return f"ChatClient(model={self.model!r}, base_url={self.config.display_url!r})"
 
     def _scrub(self, text: str) -> str:
-        key = self.config.api_key
-        if key:
-            text = text.replace(key, "***")
-        return text
+        return redact(text, self.config.api_key)
 
-    def complete(self, messages: list[dict]) -> str:
-        """The assistant's reply text ("" when the server sent no content)."""
+    def complete(self, messages: list[dict], *, schema: dict | None = None,
+                 max_tokens: int | None = None, deadline=None) -> str:
+        """The assistant's reply text ("" when the server sent no content).
+
+        ``schema``: the JSON schema the answer must follow (its "title" names it);
+        ``max_tokens``: the longest answer wanted; ``deadline``: a protocol.Deadline (or any
+        object with ``at``, a time.monotonic() value, and ``seconds``) the answer must beat.
+        """
         cfg, url = self.config, self.config.display_url
-        deadline = time.monotonic() + cfg.total_timeout
+        end = time.monotonic() + cfg.total_timeout
+        if deadline is not None and deadline.at < end:
+            end = deadline.at
         tries = 0
         while True:
             tries += 1
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                raise LLMTimeout(f"the LLM at {url} gave no answer within "
-                                 f"{cfg.total_timeout:g} s ({tries - 1} tries)")
+            now = time.monotonic()
+            if now >= end:
+                raise self._out_of_time(deadline, end, tries - 1)
             log.debug("LLM request to %s: model %s, %d messages, try %d", url, self.model,
                       len(messages), tries)
-            failure, wait = self._try_once(messages, min(cfg.timeout, remaining))
+            until = min(now + cfg.timeout, end)
+            failure, wait = self._try_once(lambda: self._body(messages, schema, max_tokens),
+                                           until)
             if isinstance(failure, str):
                 return failure
+            if isinstance(failure, LLMTimeout) and until == end:
+                raise self._out_of_time(deadline, end, tries)
             retryable = isinstance(failure, LLMHTTPError) and (failure.status == 429 or
                                                                failure.status >= 500)
             if not retryable or tries > cfg.max_retries:
@@ -267,40 +130,88 @@ class ChatClient:
                                            failure.status)
                 raise failure
             wait = cfg.backoff * 2 ** (tries - 1) if wait is None else wait
-            if time.monotonic() + wait >= deadline:
+            if time.monotonic() + wait >= end:
                 raise LLMHTTPError(f"{failure} (gave up after {tries} tries: waiting "
-                                   f"{wait:.1f} s more would pass the {cfg.total_timeout:g} s "
-                                   f"bound)", failure.status)
+                                   f"{wait:.1f} s more would pass the "
+                                   f"{self._bound_words(deadline, end)})", failure.status)
             log.warning("%s; trying again in %.1f s (try %d of %d)", failure, wait, tries + 1,
                         cfg.max_retries + 1)
             self._sleep(wait)
 
-    def _try_once(self, messages: list[dict], timeout: float):
+    def _bound_words(self, deadline, end: float) -> str:
+        if deadline is not None and end == deadline.at:
+            return f"edit's {deadline.seconds:g} s deadline"
+        return f"{self.config.total_timeout:g} s bound on one question"
+
+    def _out_of_time(self, deadline, end: float, tries: int) -> LLMTimeout:
+        return LLMTimeout(f"the LLM at {self.config.display_url} gave no answer within the "
+                          f"{self._bound_words(deadline, end)} ({tries} "
+                          f"tr{'y' if tries == 1 else 'ies'})")
+
+    def _body(self, messages: list[dict], schema: dict | None, max_tokens: int | None) -> dict:
+        body = {"model": self.model, "messages": list(messages)}
+        if self.config.temperature is not None:
+            body["temperature"] = self.config.temperature
+        if max_tokens is not None:
+            body["max_tokens"] = max_tokens
+        if schema is not None and self._format:
+            fmt = response_format(self.config.dialect, schema.get("title", "answer"), schema)
+            if fmt is not None:
+                body["response_format"] = fmt
+        for name, new in self._dropped.items():
+            if name in body:
+                value = body.pop(name)
+                if new is not None:
+                    body[new] = value
+        return body
+
+    def _fallback(self, body: dict, status: int, detail: str) -> bool:
+        """Whether the request should be sent again with a field dropped (recorded here)."""
+        if "response_format" in body and not self._format_accepted and status in FORMAT_REJECTED:
+            self._format = False
+            log.info("the LLM at %s refused response_format (HTTP %d); asking for plain JSON "
+                     "from now on", self.config.display_url, status)
+            return True
+        if status == 400:
+            for name, new in FIELD_FALLBACKS.items():
+                if name in body and name in detail.lower() and name not in self._dropped:
+                    self._dropped[name] = new
+                    log.info("the model %s takes no %s; asking without it", self.model, name)
+                    return True
+        return False
+
+    def _try_once(self, build: Callable[[], dict], until: float):
         """(reply text, None) or (LLMError, seconds to wait before retrying or None).
+
+        ``build()`` gives the request body; it is built again after a fallback drops a field.
 
         The error is built here and raised by the caller outside any ``except`` block, so no
         exception of the openai/httpx stack (whose request objects hold the Authorization
         header) is chained to what we raise.
         """
-        url = self.config.display_url
-        kwargs = {"model": self.model, "messages": messages, "timeout": timeout}
-        if self._send_temperature:
-            kwargs["temperature"] = self.config.temperature
+        url, body = self.config.display_url, build()
+        timeout = max(until - time.monotonic(), 0.001)
         try:
-            response = self._openai.chat.completions.create(**kwargs)
+            with llm_http.deadline(until):
+                response = self._openai.chat.completions.create(**body, timeout=timeout)
         except openai.APITimeoutError:
-            return LLMTimeout(f"the LLM at {url} did not answer within {timeout:g} s"), None
+            return LLMTimeout(f"the LLM at {url} did not answer within {timeout:.3g} s"), None
         except openai.APIConnectionError as e:
+            cause = e.__cause__
+            if isinstance(cause, llm_http.ReplyTooLarge):
+                return LLMReplyError(f"the LLM at {url} sent a reply too large to read: "
+                                     f"{cause}; refused"), None
+            if isinstance(cause, httpx2.DecodingError):
+                return LLMReplyError(f"the LLM at {url} sent a reply that cannot be read "
+                                     f"({self._scrub(str(cause))[:200]})"), None
             return LLMUnreachable(f"cannot reach the LLM at {url} "
                                   f"({self._scrub(_reason(e))})"), None
         except openai.APIStatusError as e:
             status = e.status_code
-            detail = self._scrub(_server_message(e))
-            if (status == 400 and self._send_temperature and "temperature" in detail.lower()):
-                # some models take no temperature: ask again once without it
-                self._send_temperature = False
-                log.info("the model %s takes no temperature; asking without it", self.model)
-                return self._try_once(messages, timeout)
+            # scrubbed whole before it is cut, so no part of a key survives at the cut
+            detail = self._scrub(_server_message(e))[:200]
+            if self._fallback(body, status, detail):
+                return self._try_once(build, until)
             if status in (401, 403):
                 msg = (f"the LLM at {url} refused the request (HTTP {status}): check the API "
                        f"key ({ENV_API_KEY} or the config file)")
@@ -312,11 +223,13 @@ class ChatClient:
             return LLMHTTPError(msg, status), _retry_after(e)
         except openai.OpenAIError as e:
             return LLMError(f"the LLM at {url} failed ({type(e).__name__})"), None
+        if "response_format" in body:
+            self._format_accepted = True
         try:
             content = response.choices[0].message.content
         except (AttributeError, IndexError, TypeError):
             return LLMError(f"the LLM at {url} sent a reply without choices[0].message"), None
-        return content or "", None
+        return self._scrub(content or ""), None
 
 
 def _reason(e: Exception) -> str:
@@ -332,7 +245,7 @@ def _server_message(e: "openai.APIStatusError") -> str:
         if isinstance(body, dict):
             body = body.get("message", body)
     text = body if isinstance(body, str) else (json.dumps(body) if body is not None else "")
-    return (text or e.message or "no detail")[:200]
+    return (text or e.message or "no detail")[:2000]
 
 
 def _retry_after(e: "openai.APIStatusError", cap: float = 30.0) -> float | None:
