@@ -8,6 +8,8 @@ Each POST /v1/chat/completions takes the next item of the script:
   (``Reply(None)`` sends a null content);
 - ``Status(code, retry_after=None)``: that HTTP status with an OpenAI-style error body;
 - ``Slow(seconds, content)``: waits, then answers (the client has usually given up by then);
+- ``Raw(write)``: ``write(wfile, stop)`` sends the whole HTTP reply itself, bytes as it
+  likes (a drip, a gzip bomb); ``stop`` is an Event set at shutdown, to wait on between writes;
 - a callable: called with the request's JSON body, returns one of the above.
 An empty script answers HTTP 400 "script exhausted" (not retried), so an unexpected extra
 request fails the test clearly. Every request is recorded in ``requests`` (path, headers, body).
@@ -40,6 +42,11 @@ class Status:
 class Slow:
     seconds: float
     content: str
+
+
+@dataclass
+class Raw:
+    write: object            # (wfile, stop: threading.Event) -> None
 
 
 class ScriptedLLM:
@@ -128,6 +135,13 @@ class ScriptedLLM:
                     self._send(404, {"error": {"message": f"no route {self.path}"}})
                     return
                 item = server._next(record)
+                if isinstance(item, Raw):
+                    self.close_connection = True
+                    try:
+                        item.write(self.wfile, server._stop)
+                    except (BrokenPipeError, ConnectionResetError):
+                        pass                      # the client hung up: what the tests want
+                    return
                 if isinstance(item, Slow):
                     if server._stop.wait(item.seconds):
                         return

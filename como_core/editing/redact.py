@@ -12,12 +12,13 @@ from __future__ import annotations
 import base64
 import re
 from functools import lru_cache
-from urllib.parse import quote, quote_plus
 
 MASK = "***"
 MIN_RUN = 6        # shorter runs of key characters give away too little to mask every match
-# what a server may put inside an echoed key: whitespace, escaped line breaks, %0A / %0D
-_GAP = re.compile(r"\s+|\\[nrt]|%0[aAdD]|%20")
+# read piece by piece: a gap a server may put inside an echoed key (whitespace, escaped line
+# breaks), dropped; a percent-escape (any character may be URL-encoded), read as its character;
+# else one character
+_PIECE = re.compile(r"(?P<gap>\s+|\\[nrt]|%0[aAdD]|%20)|%(?P<hex>[0-9A-Fa-f]{2})|.", re.DOTALL)
 
 
 def _base64_cores(raw: bytes) -> list[str]:
@@ -35,20 +36,19 @@ def _base64_cores(raw: bytes) -> list[str]:
 
 @lru_cache(maxsize=8)
 def _forms(secret: str) -> tuple[str, ...]:
-    forms = {secret, quote(secret, safe=""), quote_plus(secret), *_base64_cores(secret.encode())}
+    forms = {secret, *_base64_cores(secret.encode())}
     return tuple(f for f in forms if f)
 
 
-def _squeeze(text: str) -> tuple[str, list[int]]:
-    """``text`` without gaps, and for each kept character its index in ``text``."""
-    kept, where, i = [], [], 0
-    for m in _GAP.finditer(text):
-        kept.append(text[i:m.start()])
-        where.extend(range(i, m.start()))
-        i = m.end()
-    kept.append(text[i:])
-    where.extend(range(i, len(text)))
-    return "".join(kept), where
+def _squeeze(text: str) -> tuple[str, list[tuple[int, int]]]:
+    """``text`` read without gaps and escapes, and for each character read its span in text."""
+    kept, spans = [], []
+    for m in _PIECE.finditer(text):
+        if m.group("gap"):
+            continue
+        kept.append(chr(int(m.group("hex"), 16)) if m.group("hex") else m.group())
+        spans.append(m.span())
+    return "".join(kept), spans
 
 
 def _runs(text: str, form: str, min_run: int):
@@ -71,11 +71,11 @@ def redact(text: str, secret: str | None, min_run: int = MIN_RUN) -> str:
     """``text`` with every trace of ``secret`` replaced by ``***``."""
     if not secret or not text:
         return text
-    squeezed, where = _squeeze(text)
+    squeezed, spans = _squeeze(text)
     masked = [False] * len(text)
     for form in _forms(secret):
         for a, b in _runs(squeezed, form, min_run):
-            for k in range(where[a], where[b - 1] + 1):   # the gaps inside the run go too
+            for k in range(spans[a][0], spans[b - 1][1]):   # the gaps inside the run go too
                 masked[k] = True
     if not any(masked):
         return text
