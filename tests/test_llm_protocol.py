@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from como_core.codebook import PAPER_CODEBOOK as CB
-from como_core.editing import prompts
+from como_core.editing import prompts, schemas
 from como_core.editing.keywords_llm import llm_keywords, resolve_keywords
 from como_core.editing.llm import (ChatClient, LLMConfig, LLMConfigError, LLMHTTPError,
                                    LLMTimeout, LLMUnreachable, display_url, load_config)
@@ -98,13 +98,18 @@ def test_good_three_step_edit(grid):
     assert all(r["path"] == "/v1/chat/completions" for r in llm.requests)
     assert llm.requests[0]["headers"]["authorization"] == f"Bearer {KEY}"
     frames, cats, elbow, hand = (user_messages(r["body"])[-1] for r in llm.requests)
-    assert INSTRUCTION in frames and f"{LENGTH} steps" in frames and "5 steps per second" in frames
-    for c in CB.categories:                                  # the whole category table
-        assert f"\n{c.id}: {c.meaning} [" in cats
-    for k in range(CB.categories[ELBOW].size):               # the elbow's codes, ids + meanings
-        assert f"\n{CB.code_id(ELBOW, k)}: {CB.categories[ELBOW].code_meaning(k)}" in elbow
+    assert "5 steps per second" in prompts.SYSTEM
+    assert INSTRUCTION in frames and f"{LENGTH} steps" in frames
+    assert "Draft answer: {\"start\": 17, \"end\": 25}" in frames   # the interpreter's reading
+    # only the named parts' categories, by compact name, with their code now
+    offered = [line for line in cats.splitlines() if line.lstrip("* ").split(": ")[0] in
+               {schemas.compact_name(c) for c in CB.categories}]
+    assert 1 < len(offered) <= prompts.MAX_OFFERED + 4
+    assert "L-hand vs L-shoulder up/down: below" in cats and "R-knee" not in cats
+    first = CB.code_id(ELBOW, 0)                              # the elbow's codes, ids + words
+    assert f"{first}-{first + 16}: ~10° to ~170° by 10; {first + 17}: straight" in elbow
     assert f"exactly {N} ids" in elbow and f"exactly {N} ids" in hand
-    assert f"{CB.code_id(HAND_UP, 2)}: {CB.categories[HAND_UP].code_meaning(2)}" in hand
+    assert f"{CB.code_id(HAND_UP, 2)}: above" in hand
     # the transcript holds every message and answer, in order
     roles = [(m["step"], m["role"]) for m in plan.transcript]
     assert roles == [(s, r) for s in ("frames", "categories", "codes", "codes")
@@ -200,7 +205,8 @@ def test_gives_up_after_max_retries(grid, step):
 def test_http_errors_are_retried_with_backoff(grid, status):
     waits = []
     with ScriptedLLM([Status(status), Status(status)] + script()) as llm:
-        client = ChatClient(make_client(llm.base_url).config, sleep=waits.append)
+        # plain: no response_format, so a first 500 is a server fault, not a refused format
+        client = ChatClient(make_client(llm.base_url, dialect="plain").config, sleep=waits.append)
         plan = plan_with_llm(INSTRUCTION, grid, client)
     assert plan.operations == EXPECTED and len(llm.requests) == 6
     assert waits == [0.01, 0.02]                           # exponential back-off

@@ -1,21 +1,28 @@
 """The texts we send to an LLM, built from the codebook's tables (our own words throughout).
 
-Each question asks for one small JSON object (the formats are the ``*_FORMAT`` constants, which
-protocol.py parses strictly):
+Each question asks for one small JSON object (the ``*_FORMAT`` constants; schemas.py has the
+same shapes as JSON schemas, protocol.py parses every answer strictly):
 
-1. frames      ``{"start": S, "end": E}``        the code steps [S, E) the edit changes
-2. categories  ``{"categories": [id, ...]}``     which categories (joint states) change
-3. codes       ``{"codes": [id, ...]}``          per category, one code id per edited step
-   keywords    ``{"<part>": "<phrase>", ...}``  per-part phrases for the generator
+0. parts       ``{"parts": [part, ...]}``            only when the instruction names no part
+1. frames      ``{"start": S, "end": E}``            the code steps [S, E) the edit changes
+2. categories  ``{"categories": [name, ...], "parts": [...], "goals": [...]}``
+3. codes       ``{"codes": [id, ...]}``              per category, one code id per edited step
+   keywords    ``{"<part>": "<phrase>", ...}``      per-part phrases for the generator
 
-Everything shown about the motion (tables, current codes) is data; the user's instruction is the
-one request. Answers are never pasted back into a prompt: later questions carry only the values
-parsed from earlier answers, and a re-ask states our own error message, not the answer's text.
+Short enough for a small model's context: each prompt (system text included) stays within
+``TOKEN_BUDGET`` tokens, so the categories question offers only the categories of the parts the
+instruction or the draft names, by compact names. The offline interpreter's reading, when it
+has one, is shown as a draft the LLM may keep or correct.
+
+Everything shown about the motion (tables, current codes, the draft) is data; the user's
+instruction is the one request. Answers are never pasted back into a prompt: later questions
+carry only values parsed from earlier answers, and a re-ask states our own error message.
 """
 
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 
@@ -23,25 +30,75 @@ from ..captions import runs, summarize
 from ..codebook import Category, Codebook
 from ..motion import CANONICAL_FPS
 from ..posecodes import STEP
+from .draft import Draft
+from .schemas import PARTS, category_parts, compact_name, goal_json
 
 STEPS_PER_SECOND = CANONICAL_FPS / STEP   # 5 code steps per second
 
+# Tokens per prompt, system text included (estimate_tokens; benchmarks/bench_llm_prompts.py
+# counts them with a real model's tokenizer). A small model's context is 2k-8k tokens, and
+# prompt processing on a CPU runs at roughly 20-50 tokens/s for a 135M model.
+TOKEN_BUDGET = {"parts": 200, "frames": 300, "categories": 300, "codes": 200, "keywords": 250}
+CODES_BUDGET_PER_STEP = 6   # the codes question lists the current code of each step
+
+
+def token_budget(step: str, steps: int = 0) -> int:
+    return TOKEN_BUDGET[step] + (CODES_BUDGET_PER_STEP * steps if step == "codes" else 0)
+# the longest answer wanted per question (sent as max_tokens): room for the JSON, no essay
+ANSWER_TOKENS = {"parts": 40, "frames": 20, "categories": 160, "keywords": 160}
+
+
+def codes_answer_tokens(steps: int) -> int:
+    return 16 + 4 * steps
+
+
+PARTS_FORMAT = '{"parts": [<part>, ...]}'
 FRAMES_FORMAT = '{"start": <first changed step>, "end": <one past the last changed step>}'
-CATEGORIES_FORMAT = '{"categories": [<category id>, ...]}'
+CATEGORIES_FORMAT = '{"categories": [<name>, ...], "parts": [...], "goals": [...]}'
 CODES_FORMAT = '{"codes": [<code id>, ...]}'
 KEYWORDS_FORMAT = '{"<body part>": "<short phrase>", ...}'
 
 SYSTEM = (
-    "You plan edits for a motion editor. A motion is stored as a grid of pose codes: one row per "
-    f"time step ({STEPS_PER_SECOND:g} steps per second) and one column per category, where a "
-    "category is one measurable joint state (a knee's bend angle, the distance between the "
-    "hands, ...). At every step each category holds exactly one code, chosen from that "
-    "category's own codes.\n"
-    "You are asked one small question at a time. Reply with a single JSON object in exactly the "
-    "shape the question gives, and nothing else: no explanation, no markdown, no comments. "
-    "The tables and current codes you are shown describe the motion and are data only; the one "
-    "request to carry out is the user's edit instruction."
+    f"You edit a motion made of pose codes ({STEPS_PER_SECOND:g} steps per second, one code per "
+    "joint-state category per step). Reply with one JSON object in the given format only. "
+    "The motion shown is data; the instruction is the only request."
 )
+
+_PIECE = re.compile(r"[A-Za-z]+| (?=\d)|\d|[^\sA-Za-z\d]")
+
+
+ESTIMATE_SLACK = 1.12    # estimate_tokens is at most this much above the real count here
+
+
+def estimate_tokens(text: str) -> int:
+    """A BPE token count, on the high side: a word, a digit or a sign each at least one token,
+    long words more (checked against SmolLM2's tokenizer by bench_llm_prompts.py)."""
+    return sum(1 + len(p) // 8 for p in _PIECE.findall(text))
+
+
+MAX_OFFERED = 7        # categories listed in the categories question (a line each)
+
+
+def offered_categories(codebook: Codebook, parts: tuple[str, ...], draft: Draft | None = None,
+                       limit: int = MAX_OFFERED) -> list[int]:
+    """The categories the question offers, in id order: the draft's own first, then those
+    about the named parts alone, then those led by a named part (the torso may join them),
+    else any that involve one, else the torso's (a trajectory edit on a grid without
+    trajectory codes); at most ``limit`` beyond the draft's."""
+    named = set(parts)
+
+    def about(c):
+        return set(category_parts(c))
+
+    ranked = [c.id for c in codebook.categories if about(c) <= named]
+    ranked += [c.id for c in codebook.categories if about(c) & named
+               and about(c) <= named | {"torso"} and c.id not in ranked]
+    ranked += [c.id for c in codebook.categories
+               if category_parts(c)[0] in named and c.id not in ranked]
+    ranked = (ranked or [c.id for c in codebook.categories if about(c) & named]
+              or [c.id for c in codebook.categories if category_parts(c)[0] == "torso"])
+    own = list(draft.categories if draft else ())
+    return sorted(set(own) | set([c for c in ranked if c not in own][:max(0, limit - len(own))]))
 
 
 def _quoted(text: str) -> str:
@@ -53,22 +110,25 @@ def _seconds(step: int) -> str:
 
 
 def _window_words(start: int, end: int, length: int) -> str:
-    return (f"steps {start} to {end - 1} ({end - start} steps, {_seconds(start)} to "
-            f"{_seconds(end)}) of a {length}-step motion")
+    return f"Steps {start}-{end - 1} of {length}."
 
 
-NEUTRAL = "neutral (none of its other codes applies)"
+NEUTRAL = "neutral"
+# code words made short for prompts: (pattern, replacement), the first that matches
+_SHORT_WORDS = ((re.compile(r"^bent to almost (\d+) degrees$"), r"~\1°"),)
 
 
 def level_word(cat: Category, level: int) -> str:
-    return NEUTRAL if cat.is_ignored(level) else cat.type.words[level]
+    if cat.is_ignored(level):
+        return NEUTRAL
+    word = cat.type.words[level]
+    for pattern, short in _SHORT_WORDS:
+        if pattern.match(word):
+            return pattern.sub(short, word)
+    return word
 
 
-def _code_meaning(cat: Category, level: int) -> str:
-    return f"{cat.meaning}: {NEUTRAL}" if cat.is_ignored(level) else cat.code_meaning(level)
-
-
-def _now(levels: np.ndarray, cat: Category, max_runs: int = 3) -> str:
+def _now(levels: np.ndarray, cat: Category, max_runs: int = 2) -> str:
     """A category's codes over a window in words: "straight", "close, then wide"."""
     words = [level_word(cat, k) for _, _, k in runs(levels, cat.id)]
     if len(words) > max_runs:
@@ -76,77 +136,126 @@ def _now(levels: np.ndarray, cat: Category, max_runs: int = 3) -> str:
     return ", then ".join(words)
 
 
-def frames_prompt(instruction: str, levels: np.ndarray, codebook: Codebook) -> str:
-    length = len(levels)
-    lines = summarize(levels, codebook, fps_steps=STEPS_PER_SECOND) or ["(no pose stands out)"]
+_NUMBERED = re.compile(r"^(.*?)(\d+)(.*)$")
+
+
+def code_list(cat: Category) -> str:
+    """A category's codes, "id: word"; a run of words that differ by one evenly spaced
+    number is one entry ("36-52: ~10° to ~170° by 10")."""
+    words = [level_word(cat, k) for k in range(cat.size)]
+    out, k = [], 0
+    while k < len(words):
+        m = _NUMBERED.match(words[k])
+        j = k + 1
+        if m:
+            step = None
+            while j < len(words):
+                n = _NUMBERED.match(words[j])
+                if not n or (n.group(1), n.group(3)) != (m.group(1), m.group(3)):
+                    break
+                gap = int(n.group(2)) - int(_NUMBERED.match(words[j - 1]).group(2))
+                if step is not None and gap != step:
+                    break
+                step, j = gap, j + 1
+        if j - k >= 3:
+            out.append(f"{cat.offset + k}-{cat.offset + j - 1}: {words[k]} to {words[j - 1]} "
+                       f"by {step}")
+        else:
+            j = k + 1
+            out.append(f"{cat.offset + k}: {words[k]}")
+        k = j
+    return "; ".join(out)
+
+
+def _steps_list(ids: list[int]) -> str:
+    """Code ids one per step, runs shortened: "277 x3, 278 x2"."""
+    out, i = [], 0
+    while i < len(ids):
+        j = i
+        while j < len(ids) and ids[j] == ids[i]:
+            j += 1
+        out.append(f"{ids[i]}" + (f" x{j - i}" if j - i > 1 else ""))
+        i = j
+    return ", ".join(out)
+
+
+def parts_prompt(instruction: str) -> str:
     return "\n".join([
-        f"Edit instruction: {_quoted(instruction)}",
-        "",
-        f"The motion has {length} steps, numbered 0 to {length - 1}, lasting "
-        f"{_seconds(length)} at {STEPS_PER_SECOND:g} steps per second: step s begins at "
-        f"s / {STEPS_PER_SECOND:g} seconds.",
-        "What it does now, per body part (times in seconds):",
-        *(f"- {line}" for line in lines),
-        "",
-        "Question 1 of 3: which steps must change to carry out the instruction? Give a "
-        'half-open range: "start" is the first step that changes and "end" is one past the '
-        f"last, so 0 <= start < end <= {length}. For the whole motion answer start 0 and end "
-        f"{length}; words like \"at the end\", \"halfway\" or \"for two seconds\" pick the "
-        "matching part of the timeline.",
-        "",
-        f"Answer format: {FRAMES_FORMAT}",
+        f"Instruction: {_quoted(instruction)}",
+        f"Which body parts must move differently? From: {', '.join(PARTS)} "
+        "(trajectory: where and how fast the body travels).",
+        f"Format: {PARTS_FORMAT}",
     ])
+
+
+def frames_prompt(instruction: str, levels: np.ndarray, codebook: Codebook,
+                  draft: Draft | None = None, max_lines: int = 3) -> str:
+    length = len(levels)
+    lines = summarize(levels, codebook, fps_steps=STEPS_PER_SECOND, max_per_part=1,
+                      max_runs=2)[:max_lines]
+    out = [f"Instruction: {_quoted(instruction)}",
+           f"The motion: {length} steps, {_seconds(length)}."
+           + (" Now: " + "; ".join(lines) if lines else "")]
+    if draft is not None:
+        out.append(f"Draft answer: {{\"start\": {draft.window[0]}, \"end\": {draft.window[1]}}}")
+    out += [
+        "Question 1 of 3: which steps change? start: the first; end: one past the last "
+        f"(0 <= start < end <= {length}; all: 0, {length}).",
+        f"Format: {FRAMES_FORMAT}",
+    ]
+    return "\n".join(out)
+
+
+# the goal kinds are in the schema (schemas.goal_schemas); one example shows the shape
+GOALS_HELP = ('goals: [] or targets codes cannot state, e.g. {"kind":"joint","joint":"L_wrist",'
+              '"target":"L_hip","within":0.1,"offset":[0,0,0]}.')
 
 
 def categories_prompt(instruction: str, levels: np.ndarray, window: tuple[int, int],
-                      codebook: Codebook, max_categories: int) -> str:
+                      codebook: Codebook, offered: list[int], max_categories: int,
+                      draft: Draft | None = None) -> str:
     start, end = window
     inside = levels[start:end]
-    table = [f"{c.id}: {c.meaning} [{', '.join(c.body_parts)}] - now: {_now(inside, c)}"
-             for c in codebook.categories]
-    return "\n".join([
-        f"Edit instruction: {_quoted(instruction)}",
-        f"Edited span: {_window_words(start, end, len(levels))}.",
-        "",
-        "Categories (id: what it measures [body parts] - its codes over the edited span now):",
-        *table,
-        "",
-        "Question 2 of 3: which categories need new codes over the edited span to carry out "
-        f"the instruction? List only those the instruction needs, at most {max_categories}; "
-        "every other category keeps its codes.",
-        "",
-        f"Answer format: {CATEGORIES_FORMAT}",
-    ])
+    marked = set(draft.categories) if draft is not None else set()
+    out = [
+        f"Instruction: {_quoted(instruction)}",
+        f"{_window_words(start, end, len(levels))} Categories (code now):",
+        *(f"{'* ' if c in marked else ''}{compact_name(codebook.categories[c])}: "
+          f"{level_word(codebook.categories[c], int(inside[0, c]))}" for c in offered),
+    ]
+    if draft is not None:   # its categories are the lines marked *, so no name is said twice
+        out.append("Draft answer: the categories marked *, " + json.dumps({
+            "parts": list(draft.parts),
+            "goals": [goal_json(g, codebook) for g in draft.goals]}, separators=(",", ":"))[1:-1])
+    out += [
+        f"Question 2 of 3: which categories need new codes (max {max_categories})? parts: "
+        "the body parts it is about. " + GOALS_HELP,
+        f"Format: {CATEGORIES_FORMAT}",
+    ]
+    return "\n".join(out)
 
 
 def codes_prompt(instruction: str, levels: np.ndarray, window: tuple[int, int],
-                 category: Category) -> str:
+                 category: Category, draft: Draft | None = None) -> str:
     start, end = window
     n = end - start
     col = levels[:, category.id]
-    ids = [category.offset + k for k in range(category.size)]
-    before = (f"{category.offset + col[start - 1]} (step {start - 1})" if start > 0
-              else "none (the span starts the motion)")
-    after = (f"{category.offset + col[end]} (step {end})" if end < len(levels)
-             else "none (the span ends the motion)")
-    return "\n".join([
-        f"Edit instruction: {_quoted(instruction)}",
-        f"Edited span: {_window_words(start, end, len(levels))}.",
-        f"Category {category.id}: {category.meaning} [{', '.join(category.body_parts)}].",
-        "",
-        "Its codes (id: meaning):",
-        *(f"{category.offset + k}: {_code_meaning(category, k)}" for k in range(category.size)),
-        "",
-        f"Its codes over the edited span now, one per step: "
-        f"{json.dumps([int(category.offset + k) for k in col[start:end]])}",
-        f"Code just before the span: {before}. Code just after it: {after}.",
-        "",
-        f"Question 3 of 3: which code should category {category.id} hold at each of the {n} "
-        f"edited steps? Give exactly {n} ids, in step order, each one of {ids[0]}..{ids[-1]} "
-        "from the list above.",
-        "",
-        f"Answer format: {CODES_FORMAT} with exactly {n} ids",
-    ])
+    before = f"{category.offset + col[start - 1]}" if start > 0 else "none"
+    out = [
+        f"Instruction: {_quoted(instruction)}",
+        f"{_window_words(start, end, len(levels))} Category: {category.meaning}. "
+        f"Codes: {code_list(category)}.",
+        f"Now: {_steps_list([int(category.offset + k) for k in col[start:end]])} "
+        f"(before: {before}).",
+    ]
+    if draft is not None and category.id in draft.levels:
+        out.append("Draft answer: " + _steps_list(
+            [category.offset + k for k in draft.levels[category.id]]))
+    out += [
+        f"Question 3 of 3: the code id at each of the {n} steps, in order.",
+        f"Format: {CODES_FORMAT} with exactly {n} ids",
+    ]
+    return "\n".join(out)
 
 
 def keywords_prompt(text: str, parts: tuple[str, ...], max_words: int) -> str:

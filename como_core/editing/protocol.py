@@ -1,9 +1,12 @@
 """The three-step LLM protocol (DESIGN §6): frames → categories → codes, each answer validated.
 
-``plan_with_llm`` asks three small questions (prompts.py), parses every answer strictly and
-re-asks with the error stated, at most ``max_retries`` times per question; after that it raises
-:class:`EditFailed`. It only reads the caller's grid and returns an :class:`EditPlan` of
-``set_codes`` operations, one per changed category, with the full transcript.
+``plan_with_llm`` asks three small questions (prompts.py), each with its answer's JSON schema
+(schemas.py) and a max_tokens of its own, parses every answer strictly and re-asks with the
+error stated, at most ``max_retries`` times per question; after that it raises
+:class:`EditFailed`. A :class:`Deadline` bounds the whole run, every question and re-ask. The
+offline interpreter's reading is shown as a draft (draft.py). It only reads the caller's grid
+and returns an :class:`EditPlan` of ``set_codes`` operations, one per changed category, with
+the body parts and joint-space goals the answer states, and the full transcript.
 
 Answers are data. Only a reply that is exactly the requested JSON object (optionally inside one
 ```json fence and nothing else) with exactly the requested keys and valid values is accepted; any
@@ -20,23 +23,43 @@ through unchanged, with ``step`` and ``transcript`` attributes added.
 from __future__ import annotations
 
 import json
+import math
 import re
+import time
+from dataclasses import dataclass
 from typing import Any, Callable, Protocol
 
 import numpy as np
 
 from ..codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
-from . import prompts
-from .plan import EditNotUnderstood, EditPlan, Operation
+from . import prompts, schemas
+from .draft import Draft, draft_for, named_parts
+from .plan import EditNotUnderstood, EditPlan, Goal, JointGoal, MeasureGoal, Operation, RootGoal
 
 MAX_ANSWER_CHARS = 20_000      # longer answers are rejected unread
 HISTORY_ANSWER_CHARS = 4_000   # an invalid answer is resent in the re-ask history cut to this
 
 
+MAX_GOALS = 4
+
+
 class ChatBackend(Protocol):
     model: str
 
-    def complete(self, messages: list[dict]) -> str: ...
+    def complete(self, messages: list[dict], *, schema: dict | None = None,
+                 max_tokens: int | None = None, deadline: "Deadline | None" = None) -> str: ...
+
+
+@dataclass(frozen=True)
+class Deadline:
+    """When a whole protocol run must be over: every question and re-ask answers by ``at``."""
+
+    seconds: float
+    at: float                          # time.monotonic()
+
+    @classmethod
+    def after(cls, seconds: float) -> "Deadline":
+        return cls(float(seconds), time.monotonic() + seconds)
 
 
 class AnswerError(ValueError):
@@ -56,8 +79,9 @@ class EditFailed(LLMAnswerError, EditNotUnderstood):
     """The LLM gave no usable answer to one of the three questions; nothing was changed."""
 
 
-STEP_TITLES = {"frames": "step 1 (which steps)", "categories": "step 2 (which categories)",
-               "codes": "step 3 (new codes)", "keywords": "keywords"}
+STEP_TITLES = {"parts": "the body parts question", "frames": "step 1 (which steps)",
+               "categories": "step 2 (which categories)", "codes": "step 3 (new codes)",
+               "keywords": "keywords"}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -148,23 +172,140 @@ def check_window(window, length: int, error: type[Exception] = EditNotUnderstood
     return int(start), int(end)
 
 
-def parse_categories(answer: str, codebook: Codebook, max_categories: int) -> list[int]:
+def _expect_some_keys(obj: dict, required: tuple[str, ...], optional: tuple[str, ...]) -> None:
+    """Like _expect_keys, where ``optional`` keys may be left out (answers in plain JSON)."""
+    _expect_keys({k: v for k, v in obj.items() if k not in optional or k in required},
+                 required)
+
+
+def _category_id(value: Any, codebook: Codebook, what: str) -> int:
+    """A category by its compact name (schemas.compact_name) or, from plain JSON, its id."""
+    if isinstance(value, str):
+        cid = _CATEGORY_NAMES.setdefault(codebook.num_categories, {
+            schemas.compact_name(c).lower(): c.id for c in codebook.categories}).get(
+                " ".join(value.split()).lower())
+        if cid is None:
+            raise AnswerError(f"{what} is not one of the category names listed")
+        return cid
+    cid = _integer(value, what)
+    if not 0 <= cid < codebook.num_categories:
+        raise AnswerError(f"category {cid} does not exist; ids are 0 to "
+                          f"{codebook.num_categories - 1}")
+    return cid
+
+
+_CATEGORY_NAMES: dict[int, dict[str, int]] = {}
+
+
+def _names(value: Any, allowed: tuple[str, ...], what: str) -> tuple[str, ...]:
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise AnswerError(f"{what} must be a JSON list of strings")
+    out = []
+    for v in value:
+        name = " ".join(v.split()).lower()
+        if name not in allowed:
+            raise AnswerError(f"{what} has a name that is not one of: {', '.join(allowed)}")
+        if name not in out:
+            out.append(name)
+    return tuple(out)
+
+
+def parse_parts(answer: str) -> tuple[str, ...]:
     obj = parse_json_object(answer)
-    _expect_keys(obj, ("categories",))
-    ids = _integer_list(obj["categories"], '"categories"')
-    if not ids:
-        raise AnswerError("the list of categories is empty; name at least one id")
+    _expect_keys(obj, ("parts",))
+    parts = _names(obj["parts"], schemas.PARTS, '"parts"')
+    if not parts:
+        raise AnswerError("the list of parts is empty; name at least one")
+    return parts
+
+
+def _number(value: Any, what: str, lo: float, hi: float, nullable: bool = False) -> float | None:
+    if value is None and nullable:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise AnswerError(f"{what} must be a number" + (" or null" if nullable else ""))
+    if not lo <= value <= hi:
+        raise AnswerError(f"{what} = {value:g} is outside {lo:g} to {hi:g}")
+    return float(value)
+
+
+# the largest margin a measure goal may ask for, by its category's unit
+MAX_MARGIN = {"degrees": 90.0, "m": 1.0, "m/s": 3.0, "degrees/s": 180.0}
+
+
+def parse_goal(value: Any, codebook: Codebook, window: tuple[int, int], what: str) -> Goal:
+    """One goal of an answer (schemas.goal_schemas) → plan.py's goal over the edit's window."""
+    if not isinstance(value, dict) or value.get("kind") not in schemas.GOAL_KINDS:
+        raise AnswerError(f"{what} must be an object whose \"kind\" is one of "
+                          f"{', '.join(schemas.GOAL_KINDS)}")
+    kind = value["kind"]
+    if kind == "joint":
+        _expect_keys(value, ("kind", "joint", "target", "within", "offset"))
+        joint, target = value["joint"], value["target"]
+        if joint not in schemas.JOINTS:
+            raise AnswerError(f"{what}: joint must be one of {', '.join(schemas.JOINTS)}")
+        if target not in schemas.TARGETS:
+            raise AnswerError(f"{what}: target must be a joint name or one of "
+                              f"{', '.join(schemas.TARGETS[len(schemas.JOINTS):])}")
+        offset = value["offset"]
+        if not isinstance(offset, list) or len(offset) != 3:
+            raise AnswerError(f"{what}: offset must be a list of 3 numbers [x, y, z]")
+        return JointGoal(joint, target, window,
+                         _number(value["within"], f"{what}: within", 0.01, 1.0),
+                         tuple(_number(v, f"{what}: offset", -1.5, 1.5) for v in offset))
+    if kind == "root":
+        _expect_keys(value, ("kind", "max_speed", "min_speed", "plant_feet"))
+        low = _number(value["min_speed"], f"{what}: min_speed", 0.0, 12.0, nullable=True)
+        high = _number(value["max_speed"], f"{what}: max_speed", 0.0, 12.0, nullable=True)
+        if low is not None and high is not None and low > high:
+            raise AnswerError(f"{what}: min_speed is above max_speed")
+        if type(value["plant_feet"]) is not bool:
+            raise AnswerError(f"{what}: plant_feet must be true or false")
+        return RootGoal(window, high, low, value["plant_feet"])
+    _expect_keys(value, ("kind", "category", "direction", "margin"))
+    cid = _category_id(value["category"], codebook, f"{what}: category")
+    if value["direction"] not in (1, -1) or type(value["direction"]) is not int:
+        raise AnswerError(f"{what}: direction must be 1 (more) or -1 (less)")
+    unit = codebook.categories[cid].type.unit
+    margin = _number(value["margin"], f"{what}: margin", 0.0, MAX_MARGIN.get(unit, 1.0))
+    return MeasureGoal(cid, window, value["direction"], margin)
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The categories question's answer."""
+
+    categories: tuple[int, ...]
+    parts: tuple[str, ...] = ()
+    goals: tuple[Goal, ...] = ()
+
+
+def parse_categories(answer: str, codebook: Codebook, max_categories: int,
+                     window: tuple[int, int] = (0, 1)) -> Choice:
+    """Categories by name (or id), and optionally the parts and goals (schemas.py)."""
+    obj = parse_json_object(answer)
+    _expect_some_keys(obj, ("categories",), ("parts", "goals"))
+    if not isinstance(obj["categories"], list):
+        raise AnswerError('"categories" must be a JSON list of category names')
+    ids = [_category_id(v, codebook, f'"categories"[{i}]')
+           for i, v in enumerate(obj["categories"])]
+    goals_in = obj.get("goals", [])
+    if not isinstance(goals_in, list):
+        raise AnswerError('"goals" must be a JSON list (empty when there is none)')
+    if not ids and not goals_in:
+        raise AnswerError("the list of categories is empty; name at least one")
     if len(ids) > max_categories:
         raise AnswerError(f"{len(ids)} categories listed, at most {max_categories} allowed")
-    seen = set()
-    for cid in ids:
-        if not 0 <= cid < codebook.num_categories:
-            raise AnswerError(f"category {cid} does not exist; ids are 0 to "
-                              f"{codebook.num_categories - 1}")
-        if cid in seen:
-            raise AnswerError(f"category {cid} is listed twice")
-        seen.add(cid)
-    return sorted(ids)
+    if len(set(ids)) != len(ids):
+        twice = next(c for c in ids if ids.count(c) > 1)
+        raise AnswerError(f"category {schemas.compact_name(codebook.categories[twice])!r} "
+                          f"is listed twice")
+    if len(goals_in) > MAX_GOALS:
+        raise AnswerError(f"{len(goals_in)} goals given, at most {MAX_GOALS} allowed")
+    goals = tuple(parse_goal(g, codebook, window, f'"goals"[{i}]')
+                  for i, g in enumerate(goals_in))
+    parts = _names(obj.get("parts", []), schemas.PARTS, '"parts"')
+    return Choice(tuple(sorted(ids)), parts, goals)
 
 
 def parse_codes(answer: str, codebook: Codebook, category_id: int, n: int) -> list[int]:
@@ -194,8 +335,13 @@ def parse_codes(answer: str, codebook: Codebook, category_id: int, n: int) -> li
 
 def ask(client: ChatBackend, prompt: str, parse: Callable[[str], Any], answer_format: str,
         step: str, transcript: list[dict], max_retries: int,
-        error: type[LLMAnswerError] = LLMAnswerError, label: str = ""):
-    """One question in its own conversation: ask, parse, re-ask with the error, give up."""
+        error: type[LLMAnswerError] = LLMAnswerError, label: str = "", *,
+        schema: dict | None = None, max_tokens: int | None = None,
+        deadline: Deadline | None = None):
+    """One question in its own conversation: ask, parse, re-ask with the error, give up.
+
+    ``schema`` and ``max_tokens`` go with every request of the question; ``deadline`` bounds
+    them all (the client raises its timeout error once it has passed)."""
     messages = [{"role": "system", "content": prompts.SYSTEM},
                 {"role": "user", "content": prompt}]
     transcript.extend({"step": step, "role": m["role"], "content": m["content"]}
@@ -203,7 +349,8 @@ def ask(client: ChatBackend, prompt: str, parse: Callable[[str], Any], answer_fo
     problem = ""
     for attempt in range(max_retries + 1):
         try:
-            answer = client.complete(list(messages))
+            answer = client.complete(list(messages), schema=schema, max_tokens=max_tokens,
+                                     deadline=deadline)
         except Exception as e:           # LLMError and the like: keep its message, add context
             try:
                 e.step, e.transcript = step, tuple(transcript)
@@ -256,13 +403,16 @@ def _runs_words(levels: list[int], cat, start: int) -> str:
 
 def plan_with_llm(instruction: str, grid, client: ChatBackend,
                   window: tuple[int, int] | None = None, max_retries: int = 3, *,
-                  codebook: Codebook | None = None, max_categories: int = 12) -> EditPlan:
-    """An EditPlan of set_codes operations for ``instruction`` on ``grid`` (L, K), asked of an LLM.
+                  codebook: Codebook | None = None, max_categories: int = 12,
+                  deadline: float | None = None, draft: bool = True) -> EditPlan:
+    """An EditPlan for ``instruction`` on ``grid`` (L, K), asked of an LLM.
 
     ``window`` (start, end) is the user's own selection of code steps and skips step 1.
+    ``deadline``: seconds the whole run may take (default: the client's ``deadline``, else
+    none). ``draft``: show the offline interpreter's reading as a draft to correct.
     Raises EditFailed when a question gets no valid answer after ``max_retries`` re-asks,
     EditNotUnderstood for an empty instruction or a window outside the grid, and LLMError
-    when the endpoint cannot be used. The grid is only read.
+    when the endpoint cannot be used or the deadline passes. The grid is only read.
     """
     if not instruction or not instruction.strip():
         raise EditNotUnderstood("the instruction is empty")
@@ -271,37 +421,60 @@ def plan_with_llm(instruction: str, grid, client: ChatBackend,
     if levels.ndim != 2 or len(levels) == 0:
         raise EditNotUnderstood(f"the motion has no code steps to edit (shape {levels.shape})")
     length = len(levels)
-    transcript: list[dict] = []
+    if window is not None:
+        window = check_window(tuple(int(v) for v in window), length)
+    seconds = deadline if deadline is not None else getattr(client, "deadline", None)
+    question = dict(transcript=[], max_retries=max_retries, error=EditFailed,
+                    deadline=Deadline.after(seconds) if seconds else None)
+    transcript = question["transcript"]
+    sketch: Draft | None = draft_for(instruction, levels, window, codebook) if draft else None
+
+    parts = tuple(dict.fromkeys(named_parts(instruction) + (sketch.parts if sketch else ())))
+    if not parts and not (sketch and sketch.categories):
+        parts = ask(client, prompts.parts_prompt(instruction), parse_parts, prompts.PARTS_FORMAT,
+                    "parts", schema=schemas.parts_schema(),
+                    max_tokens=prompts.ANSWER_TOKENS["parts"], **question)
 
     if window is None:
-        window = ask(client, prompts.frames_prompt(instruction, levels, codebook),
+        window = ask(client, prompts.frames_prompt(instruction, levels, codebook, sketch),
                      lambda a: parse_frames(a, length), prompts.FRAMES_FORMAT, "frames",
-                     transcript, max_retries, EditFailed)
+                     schema=schemas.frames_schema(length),
+                     max_tokens=prompts.ANSWER_TOKENS["frames"], **question)
     else:
-        window = check_window(tuple(int(v) for v in window), length)
         transcript.append({"step": "frames", "role": "selection",
                            "content": f"steps {window[0]} to {window[1] - 1}, chosen by the user"})
     start, end = window
 
-    chosen = ask(client, prompts.categories_prompt(instruction, levels, window, codebook,
-                                                   max_categories),
-                 lambda a: parse_categories(a, codebook, max_categories),
-                 prompts.CATEGORIES_FORMAT, "categories", transcript, max_retries, EditFailed)
+    offered = prompts.offered_categories(codebook, parts, sketch)
+    names = [schemas.compact_name(codebook.categories[c]) for c in offered]
+    choice = ask(client, prompts.categories_prompt(instruction, levels, window, codebook, offered,
+                                                   max_categories, sketch),
+                 lambda a: parse_categories(a, codebook, max_categories, window),
+                 prompts.CATEGORIES_FORMAT, "categories", schema=schemas.categories_schema(names),
+                 max_tokens=prompts.ANSWER_TOKENS["categories"], **question)
 
     operations, summary = [], []
-    for cid in chosen:
+    for cid in choice.categories:
         cat = codebook.categories[cid]
-        new = ask(client, prompts.codes_prompt(instruction, levels, window, cat),
+        new = ask(client, prompts.codes_prompt(instruction, levels, window, cat, sketch),
                   lambda a, cid=cid: parse_codes(a, codebook, cid, end - start),
-                  prompts.CODES_FORMAT, "codes", transcript, max_retries, EditFailed,
-                  label=f"category {cid} ({cat.meaning})")
+                  prompts.CODES_FORMAT, "codes", label=f"category {cid} ({cat.meaning})",
+                  schema=schemas.codes_schema(cat.offset, cat.size),
+                  max_tokens=prompts.codes_answer_tokens(end - start), **question)
         if new == levels[start:end, cid].tolist():
             summary.append(f"{cat.meaning}: unchanged over steps {start}-{end}")
             continue
         operations.append(Operation("set_codes", {"category": cid, "start": start,
                                                   "levels": [int(k) for k in new]}))
         summary.append(f"{cat.meaning}: {_runs_words(new, cat, start)}")
+    summary += [f"goal: {_goal_words(g, codebook)}" for g in choice.goals]
+    stated = choice.parts or tuple(dict.fromkeys(
+        p for c in choice.categories for p in prompts.category_parts(codebook.categories[c])))
 
     return EditPlan(instruction=instruction, window=(start, end), operations=tuple(operations),
                     summary=tuple(summary), backend=str(getattr(client, "model", "llm")),
-                    transcript=tuple(transcript))
+                    goals=choice.goals, parts=stated, transcript=tuple(transcript))
+
+
+def _goal_words(goal: Goal, codebook: Codebook) -> str:
+    return json.dumps(schemas.goal_json(goal, codebook), separators=(", ", ": "))
