@@ -66,6 +66,10 @@ def script(**bad) -> list:
 
 @pytest.fixture
 def grid() -> np.ndarray:
+    return random_grid()
+
+
+def random_grid() -> np.ndarray:
     rng = np.random.default_rng(4)
     g = rng.integers(0, CB.sizes, size=(LENGTH, CB.num_categories))
     g[:, ELBOW] = 17                                       # straight arm, hand at the side

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
 from como_core.codebook import PAPER_CODEBOOK as CB
@@ -16,7 +15,12 @@ from como_core.editing.protocol import plan_with_llm
 
 from llm_server import ScriptedLLM, Slow, Status
 from test_llm_protocol import (ELBOW, GOOD, HAND_UP, INSTRUCTION, LENGTH, N, NEW_ELBOW,
-                               NEW_HAND, WINDOW, codes, grid, make_client)  # noqa: F401
+                               NEW_HAND, WINDOW, codes, make_client, random_grid)
+
+
+@pytest.fixture
+def grid():
+    return random_grid()
 
 NAMES = [schemas.compact_name(CB.categories[c]) for c in (HAND_UP, ELBOW)]
 BY_NAME = [GOOD["frames"], json.dumps({"categories": NAMES, "parts": ["left hand"],

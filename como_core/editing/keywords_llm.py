@@ -1,7 +1,8 @@
 """Per-part keywords for the generator from an LLM (as in the paper), parsed strictly.
 
 ``llm_keywords(text, client)`` asks once (re-asking on an invalid answer) for a phrase per body
-part and mood; parts the answer leaves out stay "" (the generator masks them). Offline, the
+part and mood, with the answer's schema (every part a key; "" for a part the text says nothing
+of); parts the answer leaves out or leaves empty stay "" (the generator masks them). Offline, the
 keywords come from the user (``generation.parse_keywords``) or from a grid's captions
 (``captions.keywords``); :func:`resolve_keywords` puts the three together.
 """
@@ -9,8 +10,8 @@ keywords come from the user (``generation.parse_keywords``) or from a grid's cap
 from __future__ import annotations
 
 from ..models.generator import KEYWORD_PARTS
-from . import prompts
-from .protocol import AnswerError, ChatBackend, ask, parse_json_object
+from . import prompts, schemas
+from .protocol import AnswerError, ChatBackend, Deadline, ask, parse_json_object
 
 MAX_WORDS = 10        # a keyword phrase is short; the prompt asks for at most this many words
 MAX_CHARS = 100
@@ -55,9 +56,13 @@ def llm_keywords(text: str, client: ChatBackend, max_retries: int = 2,
     """
     if not text or not text.strip():
         return {p: "" for p in KEYWORD_PARTS}
+    seconds = getattr(client, "deadline", None)
     return ask(client, prompts.keywords_prompt(text, KEYWORD_PARTS, MAX_WORDS),
                parse_keywords_answer, prompts.KEYWORDS_FORMAT, "keywords",
-               [] if transcript is None else transcript, max_retries)
+               [] if transcript is None else transcript, max_retries,
+               schema=schemas.keywords_schema(KEYWORD_PARTS),
+               max_tokens=prompts.ANSWER_TOKENS["keywords"],
+               deadline=Deadline.after(seconds) if seconds else None)
 
 
 def resolve_keywords(text: str, user: dict[str, str] | None = None,

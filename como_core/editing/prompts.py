@@ -267,8 +267,8 @@ def keywords_prompt(text: str, parts: tuple[str, ...], max_words: int) -> str:
         f"{', '.join(body)}" + (", and mood (the manner or feeling of the whole motion)."
                                 if "mood" in parts else "."),
         f"For each part the description says something about, write what that part does in at "
-        f"most {max_words} words (for example \"bent at the elbow, hand above the head\"). Leave "
-        "out the parts it says nothing about.",
+        f"most {max_words} words (for example \"bent at the elbow, hand above the head\"); "
+        "leave the other parts out, or \"\".",
         "",
         f"Answer format: {KEYWORDS_FORMAT} with the part names above as keys",
     ])
