@@ -155,7 +155,9 @@ class ChatClient:
         if max_tokens is not None:
             body["max_tokens"] = max_tokens
         if schema is not None and self._format:
-            fmt = response_format(self.config.dialect, schema.get("title", "answer"), schema)
+            # the title names the schema; strict servers take only the shape itself
+            shape = {k: v for k, v in schema.items() if k != "title"}
+            fmt = response_format(self.config.dialect, schema.get("title", "answer"), shape)
             if fmt is not None:
                 body["response_format"] = fmt
         for name, new in self._dropped.items():
@@ -166,18 +168,20 @@ class ChatClient:
         return body
 
     def _fallback(self, body: dict, status: int, detail: str) -> bool:
-        """Whether the request should be sent again with a field dropped (recorded here)."""
-        if "response_format" in body and not self._format_accepted and status in FORMAT_REJECTED:
-            self._format = False
-            log.info("the LLM at %s refused response_format (HTTP %d); asking for plain JSON "
-                     "from now on", self.config.display_url, status)
-            return True
+        """Whether the request should be sent again with a field dropped (recorded here): a
+        400 naming a field of FIELD_FALLBACKS, else a refused response_format (only until the
+        server has once taken one)."""
         if status == 400:
             for name, new in FIELD_FALLBACKS.items():
                 if name in body and name in detail.lower() and name not in self._dropped:
                     self._dropped[name] = new
                     log.info("the model %s takes no %s; asking without it", self.model, name)
                     return True
+        if "response_format" in body and not self._format_accepted and status in FORMAT_REJECTED:
+            self._format = False
+            log.info("the LLM at %s refused response_format (HTTP %d); asking for plain JSON "
+                     "from now on", self.config.display_url, status)
+            return True
         return False
 
     def _try_once(self, build: Callable[[], dict], until: float):
