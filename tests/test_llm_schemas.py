@@ -4,6 +4,7 @@ of the LLM protocol, against a real loopback server."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -203,3 +204,47 @@ def test_prompts_stay_within_their_token_budget(grid, text):
     for step, prompt in rec.seen:
         allowed = prompts.token_budget(step, LENGTH) * prompts.ESTIMATE_SLACK
         assert prompts.estimate_tokens(prompt) <= allowed, (step, prompt)
+
+
+def test_como_edit_keeps_to_the_deadline(tmp_path, capsys, monkeypatch):
+    """`como edit --llm` takes the deadline from the environment: one line, exit 2."""
+    from app.cli import main
+
+    for name in ("COMO_LLM_API_KEY", "OPENAI_API_KEY", "COMO_LLM_CONFIG"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "no-config"))
+    monkeypatch.setenv("COMO_LLM_DEADLINE", "0.5")
+    walk = Path(__file__).resolve().parents[1] / "assets" / "samples" / "deepmimic_walk.txt"
+    with ScriptedLLM([Slow(0.4, a) for a in BY_NAME]) as llm:
+        assert main(["edit", str(walk), "raise the left hand", "--dry-run", "--llm",
+                     llm.base_url, "--model", "m"]) == 2
+    err = capsys.readouterr().err
+    assert "edit's 0.5 s deadline" in err and err.count("\n") == 1
+
+
+def test_the_studio_session_keeps_to_the_deadline():
+    """The studio's call path (engine.Session.instruct on its worker) gets the same bound."""
+    from como_core.editing.llm import LLMConfig
+    from engine import Session
+
+    s = Session(threads=1, start_models=False, refine_process=False)
+    try:
+        s.open(Path(__file__).resolve().parents[1] / "assets" / "samples" / "deepmimic_walk.txt")
+        before = s.state
+        with ScriptedLLM([Slow(0.4, a) for a in BY_NAME]) as llm:
+            s.llm = LLMConfig(llm.base_url, "m", timeout=5.0, deadline=0.5)
+            entry = s.instruct("raise the left hand")
+            s.wait(timeout=60)
+        assert entry.status == "failed" and "edit's 0.5 s deadline" in entry.error
+        assert s.state is before
+    finally:
+        s.close()
+
+
+def test_a_400_about_temperature_keeps_the_format(grid):
+    with ScriptedLLM([Status(400, message="Unsupported value: 'temperature'")] + BY_NAME) as llm:
+        plan_with_llm(INSTRUCTION, grid, make_client(llm.base_url))
+    bodies = llm.bodies()
+    assert len(bodies) == 5 and "temperature" in bodies[0]
+    assert all("response_format" in b and "temperature" not in b for b in bodies[1:])
+    assert "title" not in bodies[1]["response_format"]["json_schema"]["schema"]
