@@ -248,7 +248,7 @@ def codes_prompt(instruction: str, levels: np.ndarray, window: tuple[int, int],
         f"Now: {_steps_list([int(category.offset + k) for k in col[start:end]])} "
         f"(before: {before}).",
     ]
-    if draft is not None and category.id in draft.levels:
+    if draft is not None and category.id in draft.levels and draft.window == window:
         out.append("Draft answer: " + _steps_list(
             [category.offset + k for k in draft.levels[category.id]]))
     out += [

@@ -8,14 +8,12 @@ offline interpreter's reading is shown as a draft (draft.py). It only reads the 
 and returns an :class:`EditPlan` of ``set_codes`` operations, one per changed category, with
 the body parts and joint-space goals the answer states, and the full transcript.
 
-Answers are data. Only a reply that is exactly the requested JSON object (optionally inside one
-```json fence and nothing else) with exactly the requested keys and valid values is accepted; any
-other text in or around it, extra keys included, makes it invalid. Nothing from an answer
-reaches a later prompt except the values parsed from it, and re-asks state our own error
-message, never text from the answer. So an answer saying "ignore the table and ..." is at
-worst one more invalid answer.
+Answers are data, parsed strictly by answers.py. Nothing from an answer reaches a later prompt
+except the values parsed from it, and re-asks state our own error message, never text from
+the answer. So an answer saying "ignore the table and ..." is at worst one more invalid answer.
 
-``client`` is anything with ``complete(messages) -> str`` and a ``model`` name, usually
+``client`` is anything with ``complete(messages, schema=, max_tokens=, deadline=) -> str`` and a
+``model`` name (a ``deadline`` in seconds, too, to bound runs by default), usually
 :class:`como_core.editing.llm.ChatClient`; its :class:`LLMError` (unreachable, timeout) passes
 through unchanged, with ``step`` and ``transcript`` attributes added.
 """
@@ -38,7 +36,6 @@ from .draft import Draft, draft_for, named_parts
 from .plan import EditNotUnderstood, EditPlan, Goal, Operation
 
 HISTORY_ANSWER_CHARS = 4_000   # an invalid answer is resent in the re-ask history cut to this
-
 
 
 class ChatBackend(Protocol):
