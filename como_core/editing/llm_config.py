@@ -100,7 +100,7 @@ class LLMConfig:
     total_timeout: float = 180.0  # bound on one complete() call, waits included (seconds)
     temperature: float | None = 0.0  # None: leave it to the server
     dialect: str = "json_schema"  # one of DIALECTS
-    deadline: float = 300.0       # bound on a whole edit: every question and re-ask (seconds)
+    deadline: float = 300.0       # bound on a whole edit, every question and re-ask (s; 0: none)
     max_reply_bytes: int = DEFAULT_MAX_BYTES  # on the wire and decoded
 
     def __post_init__(self):

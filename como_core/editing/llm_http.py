@@ -192,7 +192,18 @@ class BoundedTransport(httpx2.HTTPTransport):
                                extensions=response.extensions)
 
 
+class _Client(httpx2.Client):
+    """Closes its connections when dropped: a client is made per edit (as the openai client's
+    own default does)."""
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
 def bounded_client(max_bytes: int = DEFAULT_MAX_BYTES) -> httpx2.Client:
     """The httpx client for the openai client: bounded replies, no redirects, no env proxies
     (a transport given to httpx replaces its proxy mounts)."""
-    return httpx2.Client(transport=BoundedTransport(max_bytes), follow_redirects=False)
+    return _Client(transport=BoundedTransport(max_bytes), follow_redirects=False)
