@@ -37,7 +37,9 @@ CHILD = textwrap.dedent("""
         print("ended: answered")
     except BaseException as e:
         print("ended:", type(e).__name__, str(e)[-70:])
-    print("peak RSS MB:", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+    # VmHWM: this process's own peak (ru_maxrss would count the parent's pages at the fork)
+    hwm = next(l for l in open("/proc/self/status") if l.startswith("VmHWM"))
+    print("peak RSS MB:", int(hwm.split()[1]) // 1024)
 """)
 
 

@@ -123,7 +123,9 @@ BOMB_CHILD = textwrap.dedent("""
         c.complete([{"role": "user", "content": "hi"}])
     except LLMReplyError as e:
         print("REFUSED", e)
-    print("MAXRSS_MB", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+    # VmHWM: this process's own peak (ru_maxrss would count the parent's pages at the fork)
+    hwm = next(l for l in open("/proc/self/status") if l.startswith("VmHWM"))
+    print("MAXRSS_MB", int(hwm.split()[1]) // 1024)
 """)
 
 

@@ -189,10 +189,13 @@ def parts_prompt(instruction: str) -> str:
 
 
 def frames_prompt(instruction: str, levels: np.ndarray, codebook: Codebook,
-                  draft: Draft | None = None, max_lines: int = 3) -> str:
+                  draft: Draft | None = None, parts: tuple[str, ...] = (),
+                  max_lines: int = 3) -> str:
+    """The steps question; the motion is summed up by the named parts first."""
     length = len(levels)
-    lines = summarize(levels, codebook, fps_steps=STEPS_PER_SECOND, max_per_part=1,
-                      max_runs=2)[:max_lines]
+    lines = summarize(levels, codebook, fps_steps=STEPS_PER_SECOND, max_per_part=1, max_runs=2)
+    lines = ([line for line in lines if line.split(":")[0] in parts]
+             + [line for line in lines if line.split(":")[0] not in parts])[:max_lines]
     out = [f"Instruction: {_quoted(instruction)}",
            f"The motion: {length} steps, {_seconds(length)}."
            + (" Now: " + "; ".join(lines) if lines else "")]
@@ -228,7 +231,8 @@ def categories_prompt(instruction: str, levels: np.ndarray, window: tuple[int, i
             "parts": list(draft.parts),
             "goals": [goal_json(g, codebook) for g in draft.goals]}, separators=(",", ":"))[1:-1])
     out += [
-        f"Question 2 of 3: which categories need new codes (max {max_categories})? parts: "
+        f"Question 2 of 3: which categories need new codes (max "
+        f"{min(max_categories, len(offered))})? parts: "
         "the body parts it is about. " + GOALS_HELP,
         f"Format: {CATEGORIES_FORMAT}",
     ]

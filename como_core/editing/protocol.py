@@ -182,7 +182,7 @@ def plan_with_llm(instruction: str, grid, client: ChatBackend,
                     max_tokens=prompts.ANSWER_TOKENS["parts"], **question)
 
     if window is None:
-        window = ask(client, prompts.frames_prompt(instruction, levels, codebook, sketch),
+        window = ask(client, prompts.frames_prompt(instruction, levels, codebook, sketch, parts),
                      lambda a: parse_frames(a, length), prompts.FRAMES_FORMAT, "frames",
                      schema=schemas.frames_schema(length),
                      max_tokens=prompts.ANSWER_TOKENS["frames"], **question)
