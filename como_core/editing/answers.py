@@ -12,6 +12,7 @@ import json
 import math
 import re
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 from ..codebook import Codebook
@@ -116,12 +117,15 @@ def _expect_some_keys(obj: dict, required: tuple[str, ...], optional: tuple[str,
                  required)
 
 
+@lru_cache(maxsize=4)
+def _category_names(codebook: Codebook) -> dict[str, int]:
+    return {schemas.compact_name(c).lower(): c.id for c in codebook.categories}
+
+
 def _category_id(value: Any, codebook: Codebook, what: str) -> int:
     """A category by its compact name (schemas.compact_name) or, from plain JSON, its id."""
     if isinstance(value, str):
-        cid = _CATEGORY_NAMES.setdefault(codebook.num_categories, {
-            schemas.compact_name(c).lower(): c.id for c in codebook.categories}).get(
-                " ".join(value.split()).lower())
+        cid = _category_names(codebook).get(" ".join(value.split()).lower())
         if cid is None:
             raise AnswerError(f"{what} is not one of the category names listed")
         return cid
@@ -130,9 +134,6 @@ def _category_id(value: Any, codebook: Codebook, what: str) -> int:
         raise AnswerError(f"category {cid} does not exist; ids are 0 to "
                           f"{codebook.num_categories - 1}")
     return cid
-
-
-_CATEGORY_NAMES: dict[int, dict[str, int]] = {}
 
 
 def _names(value: Any, allowed: tuple[str, ...], what: str) -> tuple[str, ...]:
