@@ -290,7 +290,7 @@ class Session:
         config, grid = self.llm, self.state.grid
         self._submit("asking the LLM",
                      lambda: plan_with_llm(entry.instruction, grid, ChatClient(config), window=selection,
-                                           codebook=self.codebook),
+                                           codebook=self.codebook, deadline=config.deadline),
                      lambda plan: self._apply_plan(entry, plan, started),
                      lambda exc: self._fail(entry, exc))
         return entry
