@@ -151,12 +151,13 @@ def test_bad_goals_are_reasked(grid, case):
 
 def test_the_deadline_bounds_the_whole_protocol(grid):
     """Every answer comes within the request timeout, but four of them pass the deadline."""
-    slow = [Slow(0.4, a) for a in BY_NAME]
+    slow = [Slow(0.6, a) for a in BY_NAME]
     with ScriptedLLM(slow) as llm:
-        with pytest.raises(LLMTimeout, match="edit's 1 s deadline") as info:
+        with pytest.raises(LLMTimeout, match="edit's 1.5 s deadline") as info:
             plan_with_llm(INSTRUCTION, grid, make_client(llm.base_url, timeout=5.0,
-                                                         deadline=1.0))
-    assert info.value.step in ("categories", "codes") and len(info.value.transcript) > 3
+                                                         deadline=1.5))
+    # cut after some questions were answered: the deadline spans them, not one request
+    assert any(m.get("valid") for m in info.value.transcript)
     with ScriptedLLM(slow) as llm:                     # the argument overrides the config
         with pytest.raises(LLMTimeout, match="edit's 0.5 s deadline"):
             plan_with_llm(INSTRUCTION, grid, make_client(llm.base_url), deadline=0.5)

@@ -169,11 +169,12 @@ def plan_with_llm(instruction: str, grid, client: ChatBackend,
     length = len(levels)
     if window is not None:
         window = check_window(tuple(int(v) for v in window), length)
+    sketch: Draft | None = draft_for(instruction, levels, window, codebook) if draft else None
+    # the deadline bounds the questions (the draft above is local work, done before it runs)
     seconds = deadline if deadline is not None else getattr(client, "deadline", None)
     question = dict(transcript=[], max_retries=max_retries, error=EditFailed,
                     deadline=Deadline.after(seconds) if seconds else None)
     transcript = question["transcript"]
-    sketch: Draft | None = draft_for(instruction, levels, window, codebook) if draft else None
 
     parts = tuple(dict.fromkeys(named_parts(instruction) + (sketch.parts if sketch else ())))
     if not parts and not (sketch and sketch.categories):
