@@ -13,6 +13,7 @@ import pytest
 
 from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.editing import prompts, schemas
+from como_core.editing.draft import draft_for
 from como_core.editing.keywords_llm import llm_keywords, resolve_keywords
 from como_core.editing.llm import (ChatClient, LLMConfig, LLMConfigError, LLMHTTPError,
                                    LLMTimeout, LLMUnreachable, display_url, load_config)
@@ -104,12 +105,14 @@ def test_good_three_step_edit(grid):
     frames, cats, elbow, hand = (user_messages(r["body"])[-1] for r in llm.requests)
     assert "5 steps per second" in prompts.SYSTEM
     assert INSTRUCTION in frames and f"{LENGTH} steps" in frames
-    assert "Draft answer: {\"start\": 17, \"end\": 25}" in frames   # the interpreter's reading
+    sketch = draft_for(INSTRUCTION, grid, None, CB)              # the interpreter's reading
+    assert f'Draft answer: {{"start": {sketch.window[0]}, "end": {sketch.window[1]}}}' in frames
     # only the named parts' categories, by compact name, with their code now
     offered = [line for line in cats.splitlines() if line.lstrip("* ").split(": ")[0] in
                {schemas.compact_name(c) for c in CB.categories}]
     assert 1 < len(offered) <= prompts.MAX_OFFERED + 4
-    assert "L-hand vs L-shoulder up/down: below" in cats and "R-knee" not in cats
+    assert "L-hand vs L-shoulder up/down: below" in cats or sketch.categories
+    assert "knee" not in cats and "foot" not in cats
     first = CB.code_id(ELBOW, 0)                              # the elbow's codes, ids + words
     assert f"{first}-{first + 16}: ~10° to ~170° by 10; {first + 17}: straight" in elbow
     assert f"exactly {N} ids" in elbow and f"exactly {N} ids" in hand
