@@ -97,6 +97,8 @@ def main() -> None:
     print(f"prompt tokens per question ({args.model} tokenizer), {len(INSTRUCTIONS)} "
           f"instructions on {CLIP.name} ({len(grid)} steps):")
     print(f"{'question':<12}{'asked':>6}{'median':>8}{'max':>6}{'budget':>8}{'estimate max':>14}")
+    print("budget: the base; the codes question adds 6 per edited step, the categories "
+          "question 45 per draft goal shown (prompts.token_budget)")
     for step in ("parts", "frames", "categories", "codes"):
         if real[step]:
             values = sorted(real[step])

@@ -10,6 +10,7 @@ import pytest
 
 from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.editing import prompts, schemas
+from como_core.editing.draft import draft_for
 from como_core.editing.llm import DIALECTS, LLMTimeout
 from como_core.editing.plan import JointGoal, MeasureGoal, RootGoal
 from como_core.editing.protocol import plan_with_llm
@@ -201,9 +202,11 @@ def test_prompts_stay_within_their_token_budget(grid, text):
     rec = Recorder()
     rec.seen = []
     plan_with_llm(text, grid, rec)
+    sketch = draft_for(text, grid, None, CB)
+    goals = len(sketch.goals) if sketch else 0
     assert {step for step, _ in rec.seen} >= {"frames", "categories", "codes"}
     for step, prompt in rec.seen:
-        allowed = prompts.token_budget(step, LENGTH) * prompts.ESTIMATE_SLACK
+        allowed = prompts.token_budget(step, LENGTH, goals) * prompts.ESTIMATE_SLACK
         assert prompts.estimate_tokens(prompt) <= allowed, (step, prompt)
 
 

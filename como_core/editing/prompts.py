@@ -40,10 +40,15 @@ STEPS_PER_SECOND = CANONICAL_FPS / STEP   # 5 code steps per second
 # prompt processing on a CPU runs at roughly 20-50 tokens/s for a 135M model.
 TOKEN_BUDGET = {"parts": 200, "frames": 300, "categories": 300, "codes": 200, "keywords": 250}
 CODES_BUDGET_PER_STEP = 6   # the codes question lists the current code of each step
+GOAL_BUDGET = 45            # the categories question shows the draft's goals (at most 2) in full
 
 
-def token_budget(step: str, steps: int = 0) -> int:
-    return TOKEN_BUDGET[step] + (CODES_BUDGET_PER_STEP * steps if step == "codes" else 0)
+def token_budget(step: str, steps: int = 0, draft_goals: int = 0) -> int:
+    """The question's budget: its base, plus 6 per edited step for the codes question and 45
+    per goal of the draft shown in the categories question."""
+    extra = {"codes": CODES_BUDGET_PER_STEP * steps,
+             "categories": GOAL_BUDGET * min(draft_goals, MAX_DRAFT_GOALS)}
+    return TOKEN_BUDGET[step] + extra.get(step, 0)
 # the longest answer wanted per question (sent as max_tokens): room for the JSON, no essay
 ANSWER_TOKENS = {"parts": 40, "frames": 20, "categories": 160, "keywords": 160}
 
@@ -76,7 +81,8 @@ def estimate_tokens(text: str) -> int:
     return sum(1 + len(p) // 8 for p in _PIECE.findall(text))
 
 
-MAX_OFFERED = 7        # categories listed in the categories question (a line each)
+MAX_DRAFT_GOALS = 2   # goals of the draft shown in full (the rest are counted)
+MAX_OFFERED = 6        # categories listed in the categories question (a line each)
 
 
 def offered_categories(codebook: Codebook, parts: tuple[str, ...], draft: Draft | None = None,
@@ -84,7 +90,7 @@ def offered_categories(codebook: Codebook, parts: tuple[str, ...], draft: Draft 
     """The categories the question offers, in id order: the draft's own first, then those
     about the named parts alone, then those led by a named part (the torso may join them),
     else any that involve one, else the torso's (a trajectory edit on a grid without
-    trajectory codes); at most ``limit`` beyond the draft's."""
+    trajectory codes); ``limit`` in all (a draft that changes more is shown in part)."""
     named = set(parts)
 
     def about(c):
@@ -97,7 +103,7 @@ def offered_categories(codebook: Codebook, parts: tuple[str, ...], draft: Draft 
                if category_parts(c)[0] in named and c.id not in ranked]
     ranked = (ranked or [c.id for c in codebook.categories if about(c) & named]
               or [c.id for c in codebook.categories if category_parts(c)[0] == "torso"])
-    own = list(draft.categories if draft else ())
+    own = list(draft.categories if draft else ())[:limit]
     return sorted(set(own) | set([c for c in ranked if c not in own][:max(0, limit - len(own))]))
 
 
@@ -227,13 +233,16 @@ def categories_prompt(instruction: str, levels: np.ndarray, window: tuple[int, i
           f"{level_word(codebook.categories[c], int(inside[0, c]))}" for c in offered),
     ]
     if draft is not None:   # its categories are the lines marked *, so no name is said twice
-        out.append("Draft answer: the categories marked *, " + json.dumps({
-            "parts": list(draft.parts),
-            "goals": [goal_json(g, codebook) for g in draft.goals]}, separators=(",", ":"))[1:-1])
+        shown = draft.goals[:MAX_DRAFT_GOALS]
+        goals = json.dumps([goal_json(g, codebook) for g in shown], separators=(",", ":"))
+        more = len(draft.goals) - len(shown)
+        out.append("Draft answer: categories: " + ("those marked *" if marked else "none")
+                   + f"; parts: {', '.join(draft.parts) or 'none'}; goals: {goals}"
+                   + (f" and {more} more of the same kind" if more else ""))
     out += [
         f"Question 2 of 3: which categories need new codes (max "
-        f"{min(max_categories, len(offered))})? parts: "
-        "the body parts it is about. " + GOALS_HELP,
+        f"{min(max_categories, len(offered))})? parts: the body parts it is about. "
+        + ("goals: as the draft's, or []." if draft is not None and draft.goals else GOALS_HELP),
         f"Format: {CATEGORIES_FORMAT}",
     ]
     return "\n".join(out)

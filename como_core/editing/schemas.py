@@ -80,8 +80,15 @@ def goal_json(goal: Goal, codebook) -> dict:
     if "category" in fields:
         fields["category"] = compact_name(codebook.categories[goal.category])
     if "offset" in fields:
-        fields["offset"] = list(fields["offset"])
-    return {"kind": kind, **fields}
+        fields["offset"] = [_short(v) for v in fields["offset"]]
+    return {"kind": kind, **{k: _short(v) for k, v in fields.items()}}
+
+
+def _short(value):
+    """0.0 → 0, 0.1200000001 → 0.12: numbers as a person (and a tokenizer) would like them."""
+    if isinstance(value, float):
+        return int(value) if value.is_integer() else round(value, 3)
+    return value
 
 
 def goal_schemas(category_names: list[str]) -> dict:
