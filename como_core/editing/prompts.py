@@ -49,6 +49,8 @@ def token_budget(step: str, steps: int = 0, draft_goals: int = 0) -> int:
     extra = {"codes": CODES_BUDGET_PER_STEP * steps,
              "categories": GOAL_BUDGET * min(draft_goals, MAX_DRAFT_GOALS)}
     return TOKEN_BUDGET[step] + extra.get(step, 0)
+
+
 # the longest answer wanted per question (sent as max_tokens): room for the JSON, no essay
 ANSWER_TOKENS = {"parts": 40, "frames": 20, "categories": 160, "keywords": 160}
 
