@@ -166,19 +166,19 @@ def test_cli_writes_json_and_markdown(tiny_dataset, decoder, tmp_path, capsys):
     ckpt = tmp_path / "dec"
     save_checkpoint(ckpt, decoder, {"kind": "decoder", "config": decoder.config_dict()})
     out, md = tmp_path / "r.json", tmp_path / "r.md"
-    assert main(["bench", "edits", "--decoder", str(ckpt), "--data", str(tiny_dataset),
+    assert main(["bench", "plans", "--decoder", str(ckpt), "--data", str(tiny_dataset),
                  "--split", "train", "--clips-per-case", "1", "--json", str(out),
                  "--markdown", str(md)]) == 0
     report = json.loads(out.read_text())
     assert report["checkpoint"] == str(ckpt) and report["cases"] == len(bench_cases.CASES)
     assert report["threads"] == 1 and "core CPU" in report["machine"]
     text = md.read_text()
-    assert "como bench edits" in text and str(ckpt) in text
+    assert "como bench plans" in text and str(ckpt) in text
     assert "pres. vs source" in capsys.readouterr().out
     # a rerun rewrites the tables and keeps the hand-written notes
     md.write_text(text.replace("## What the numbers mean", "## Notes\n\nby hand\n\n"
                                                            "## What the numbers mean"))
-    assert main(["bench", "edits", "--decoder", str(ckpt), "--data", str(tiny_dataset),
+    assert main(["bench", "plans", "--decoder", str(ckpt), "--data", str(tiny_dataset),
                  "--split", "train", "--clips-per-case", "1", "--markdown", str(md)]) == 0
     again = md.read_text()
     assert again.count("by hand") == 1 and again.index("## Notes") < again.index("## The cases")

@@ -1,4 +1,5 @@
-"""`como edit | bench edits`: editing motions by instruction, and the edit benchmark."""
+"""`como edit | bench edits | bench plans`: editing motions by instruction, and the two edit
+benchmarks (judged on output joints: benchmarks/edits/; plan adherence: como_core/editing/benchmark.py)."""
 
 from __future__ import annotations
 
@@ -9,10 +10,10 @@ from pathlib import Path
 from app.commands.motion_files import add_input_arguments, load_input
 from como_core.errors import CheckpointError, MotionFormatError
 
-COMPLETION_MODES = {"on": (True,), "off": (False,), "both": (True, False)}   # como bench edits --completion
+COMPLETION_MODES = {"on": (True,), "off": (False,), "both": (True, False)}   # como bench plans --completion
 
 
-def cmd_bench_edits(args) -> int:
+def cmd_bench_plans(args) -> int:
     from como_core.editing.benchmark import benchmark_edits
     from como_core.editing.benchmark_report import kept_notes, markdown, report_lines
     from como_core.training.dataset import default_data_dir
@@ -28,7 +29,7 @@ def cmd_bench_edits(args) -> int:
         print(f"como: error: {exc}", file=sys.stderr)
         return 2
     report["command"] = " ".join(
-        ["como bench edits", f"--decoder {decoder}", f"--split {args.split}",
+        ["como bench plans", f"--decoder {decoder}", f"--split {args.split}",
          f"--clips-per-case {args.clips_per_case}", f"--margin {args.margin}", f"--threads {args.threads}",
          f"--completion {args.completion}"]
         + [f"--{k} {v}" for k, v in (("markdown", args.markdown), ("json", args.json)) if v])
@@ -41,6 +42,45 @@ def cmd_bench_edits(args) -> int:
         print(f"wrote {md}")
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _edit_benchmark():
+    """benchmarks/edits (the harness and its cases), which lives in the repository, not the package."""
+    root = Path(__file__).resolve().parents[2]
+    if not (root / "benchmarks" / "edits" / "harness.py").is_file():
+        raise MotionFormatError("como bench edits", "needs the repository's benchmarks/edits folder: "
+                                "run it from a checkout of CoMo Studio")
+    if str(root) not in sys.path:
+        sys.path.insert(0, str(root))
+    from benchmarks.edits import harness, markdown, report
+
+    return harness, report, markdown
+
+
+def cmd_bench_edits(args) -> int:
+    harness, report, markdown = _edit_benchmark()
+    cfg = harness.BenchConfig(split=args.split, kinds=tuple(args.kind or ()), decoder=args.decoder,
+                              margin=args.margin, threads=args.threads, llm=args.llm, model=args.model)
+    try:
+        result = harness.run_benchmark(cfg, progress=not args.no_progress)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    result["command"] = " ".join(
+        ["como bench edits", f"--split {args.split}"] + [f"--kind {k}" for k in args.kind or ()]
+        + [f"--{k} {v}" for k, v in (("decoder", args.decoder), ("llm", args.llm), ("model", args.model))
+           if v]
+        + ([f"--threads {args.threads}"] if args.threads != 1 else []))
+    print(f"{len(result['cases'])} cases of the {args.split} split, backend {result['config']['backend']}, "
+          f"splice {harness.REFINED} (draft: {harness.DRAFT})")
+    print("\n".join(report.table_lines(result["summary"])))
+    if args.markdown:
+        markdown.update_file(Path(args.markdown), result)
+        print(f"wrote {args.markdown}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
         print(f"wrote {args.json}")
     return 0
 
@@ -183,7 +223,7 @@ def register(sub) -> None:
                    help="refine (default): keep the source outside the edit (crossfaded), then move the "
                         "edited frames until the parser reads the edited codes; crossfade: without that "
                         "step (faster); decode: the whole edited grid (the paper's way). Measured in "
-                        "docs/EDIT_BENCHMARK.md")
+                        "docs/PLAN_BENCHMARK.md and docs/EDIT_BENCHMARK.md")
     p.add_argument("--margin", type=int, default=6, help="crossfade frames at each seam (default 6)")
     p.add_argument("--no-complete", action="store_true",
                    help="leave the edited steps' other codes as they were (default: complete the edited body "
@@ -195,8 +235,24 @@ def register(sub) -> None:
 
     p = sub.add_parser("bench", help="benchmark the editor")
     bench_sub = p.add_subparsers(dest="bench_command", required=True, metavar="WHAT")
-    p = bench_sub.add_parser("edits", help="instruction cases of the four edit types on test clips: "
-                                           "adherence, preservation, joint error, time per splice")
+    p = bench_sub.add_parser("edits", help="held-out instructions judged on the output joints: success per kind, "
+                                           "refusals, foot float/skate/penetration, unnamed-part change, latency")
+    p.add_argument("--split", choices=["test", "dev", "all"], default="test",
+                   help="test (default; never tune on it), dev (for tuning) or all")
+    p.add_argument("--kind", action="append", metavar="K", help="only this kind of case (repeatable), e.g. stop")
+    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: assets/models/decoder)")
+    p.add_argument("--llm", metavar="URL", help="plan with an OpenAI-compatible endpoint, as como edit --llm")
+    p.add_argument("--model", metavar="M", help="the endpoint's model name (with --llm)")
+    p.add_argument("--margin", type=int, default=6, help="crossfade frames at each seam (default 6)")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--markdown", metavar="OUT", help="write this split's table into a markdown file (e.g. "
+                                                     "docs/EDIT_BENCHMARK.md), keeping the rest of it")
+    p.add_argument("--json", metavar="OUT", help="write every case's record and the summary as JSON")
+    p.set_defaults(func=cmd_bench_edits)
+
+    p = bench_sub.add_parser("plans", help="the older benchmark: does the motion realize the plan's codes "
+                                           "(adherence, preservation, joint error, time per splice)")
     p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: assets/models/decoder, "
                                                      "else artifacts/decoder/best)")
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
@@ -206,6 +262,6 @@ def register(sub) -> None:
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
     p.add_argument("--completion", choices=sorted(COMPLETION_MODES), default="on",
                    help="pose completion after the edit: on (como edit's default), off (--no-complete), or both")
-    p.add_argument("--markdown", metavar="OUT", help="write the report as markdown (e.g. docs/EDIT_BENCHMARK.md)")
+    p.add_argument("--markdown", metavar="OUT", help="write the report as markdown (e.g. docs/PLAN_BENCHMARK.md)")
     p.add_argument("--json", metavar="OUT", help="write the full report, every run included, as JSON")
-    p.set_defaults(func=cmd_bench_edits)
+    p.set_defaults(func=cmd_bench_plans)

@@ -1,4 +1,4 @@
-"""The edit benchmark (`como bench edits`): does an edit change what was asked and keep the rest?
+"""The plan-adherence benchmark (`como bench plans`): does an edit change what was asked and keep the rest?
 
 Every case of ``CASES`` (an instruction, its edit type, the clips it makes sense on) runs on a few
 clips of a dataset split, picked by their content labels (deterministically: the candidates

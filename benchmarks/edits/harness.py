@@ -1,0 +1,177 @@
+"""The edit benchmark's harness: every case through the editor as `como edit` runs it, judged on
+the output joints.
+
+Per case: load the clip (canonical, 20 fps), parse its grid, plan the instruction (the offline
+interpreter, or an OpenAI-compatible endpoint with ``llm``), apply the plan, synthesize the draft
+(crossfade) and the refined motion (the default splice, refine) with the decoder, then run the
+case's checks (checks.py) on both and the physics metrics (physics.py) on the refined motion.
+Times: instruction to draft and instruction to refined joints, in-process, after one warm-up.
+A refusal (EditNotUnderstood) passes only a case marked ``expect: refuse``; any other outcome of
+such a case (an edit) fails it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import time
+from dataclasses import dataclass, field
+
+from .cases import load_cases, load_clip
+from .checks import CaseError, Pair, run_check
+from .physics import physics
+
+DRAFT, REFINED = "crossfade", "refine"
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    split: str = "test"                      # test, dev or all
+    kinds: tuple[str, ...] = ()              # only these kinds (empty: all)
+    decoder: str | None = None               # checkpoint stem (None: the embedded default)
+    margin: int = 6                          # crossfade frames at each seam, as `como edit`
+    threads: int = 1                         # torch CPU threads
+    llm: str | None = None                   # OpenAI-compatible base URL (None: offline interpreter)
+    model: str | None = None                 # the endpoint's model
+    ids: tuple[str, ...] = field(default=())  # only these case ids (tests, debugging)
+
+
+class Editor:
+    """The editing path of `como edit`: plan (offline or LLM), apply, splice."""
+
+    def __init__(self, cfg: BenchConfig):
+        from app.commands.editing import _decoder_codebook, decoder_path
+        from como_core.models.decoder import load_decoder
+
+        self.cfg = cfg
+        self.checkpoint = decoder_path(argparse.Namespace(decoder=cfg.decoder))
+        self.codebook = _decoder_codebook(self.checkpoint)
+        self.decoder = load_decoder(self.checkpoint)
+
+    def plan(self, instruction: str, grid, selection):
+        from app.commands.editing import _plan_edit
+
+        args = argparse.Namespace(instruction=instruction, llm=self.cfg.llm, model=self.cfg.model,
+                                  no_complete=False)
+        return _plan_edit(args, grid, selection, self.codebook)
+
+    def synthesize(self, method: str, joints, grid, edited, plan):
+        from como_core.editing.splice import splice
+
+        # refinement that reads the plan's goals and parts takes it as ``plan=``; older splices do not
+        extra = {"plan": plan} if "plan" in inspect.signature(splice).parameters else {}
+        return splice(method, self.decoder, joints, grid, edited, margin=self.cfg.margin, **extra)
+
+    def edit(self, instruction: str, joints, grid, selection) -> dict:
+        """Plan + apply + draft, and plan + apply + refined, each timed from the instruction."""
+        from como_core.editing.ops import apply_plan
+
+        out = {}
+        for method in (DRAFT, REFINED):
+            _forget_completions()
+            t = time.perf_counter()
+            plan = self.plan(instruction, grid, selection)
+            edited = apply_plan(grid, plan, self.codebook)
+            motion = self.synthesize(method, joints, grid, edited, plan)
+            out[method] = (motion, 1000 * (time.perf_counter() - t))
+        out["plan"] = plan
+        return out
+
+
+def _forget_completions() -> None:
+    """Each timed edit searches the pose bank afresh (the interpreter caches completions)."""
+    try:
+        from como_core.editing.complete import forget_completions
+    except ImportError:
+        return
+    forget_completions()
+
+
+def _selection(case: dict, num_steps: int):
+    if "frames" not in case:
+        return None
+    from app.commands.editing import _frames_to_steps
+
+    a, b = case["frames"]
+    return _frames_to_steps(f"{a}:{b}", num_steps)
+
+
+def run_case(editor: Editor, case: dict) -> dict:
+    """One case's record: outcome (pass, fail, refused, error), checks, physics, times."""
+    from como_core.editing.plan import EditNotUnderstood
+    from como_core.posecodes import encode
+
+    rec = {k: case[k] for k in ("id", "kind", "split", "clip", "instruction", "expect")}
+    joints = load_clip(case["clip"])
+    grid = encode(joints, codebook=editor.codebook)
+    try:
+        result = editor.edit(case["instruction"], joints, grid, _selection(case, len(grid)))
+    except EditNotUnderstood as exc:
+        return {**rec, "outcome": "refused", "passed": case["expect"] == "refuse", "reason": str(exc)}
+    except (ValueError, OSError) as exc:      # the CLI's "the edit failed": a fail, said why
+        return {**rec, "outcome": "error", "passed": False, "reason": f"{type(exc).__name__}: {exc}"}
+    plan = result["plan"]
+    rec.update(plan=plan.describe().splitlines(), parts_planned=list(getattr(plan, "parts", ())),
+               ms_draft=result[DRAFT][1], ms_refined=result[REFINED][1])
+    if case["expect"] == "refuse":
+        motion = result[REFINED][0]
+        rec["physics"] = physics(Pair(joints, motion), case["parts"])
+        return {**rec, "outcome": "fail", "passed": False, "reason": "edited an impossible instruction"}
+    try:
+        checks = {}
+        for method in (DRAFT, REFINED):
+            pair = Pair(joints, result[method][0])
+            checks[method] = [run_check(pair, c) for c in case["checks"]]
+        source_pair = Pair(joints, joints)
+        on_source = all(run_check(source_pair, c)[0] for c in case["checks"])
+    except CaseError as exc:
+        return {**rec, "outcome": "case_error", "passed": False, "reason": str(exc)}
+    passed = all(ok for ok, _ in checks[REFINED])
+    rec.update(outcome="pass" if passed else "fail", passed=passed,
+               passed_draft=all(ok for ok, _ in checks[DRAFT]), passes_on_source=on_source,
+               checks=[{"type": c["type"], "ok": ok, "value": v}
+                       for c, (ok, v) in zip(case["checks"], checks[REFINED])],
+               physics=physics(Pair(joints, result[REFINED][0]), case["parts"]))
+    return rec
+
+
+def select_cases(cfg: BenchConfig) -> list[dict]:
+    cases = load_cases(cfg.split)
+    if cfg.kinds:
+        known = {c["kind"] for c in cases}
+        unknown = sorted(set(cfg.kinds) - known)
+        if unknown:
+            raise ValueError(f"--kind {', '.join(unknown)}: no such kind (known: {', '.join(sorted(known))})")
+        cases = [c for c in cases if c["kind"] in cfg.kinds]
+    if cfg.ids:
+        cases = [c for c in cases if c["id"] in cfg.ids]
+    return cases
+
+
+def run_benchmark(cfg: BenchConfig, progress: bool = True) -> dict:
+    """All selected cases: per-case records and the per-kind summary (report.py)."""
+    import torch
+    from tqdm import tqdm
+
+    from .report import summarize
+
+    cases = select_cases(cfg)
+    before = torch.get_num_threads()
+    torch.set_num_threads(max(1, cfg.threads))
+    try:
+        editor = Editor(cfg)
+        warm = load_clip(cases[0]["clip"]) if cases else None
+        if warm is not None:                   # first calls are slower (lazy imports, allocations)
+            from como_core.posecodes import encode
+            try:
+                editor.edit("raise the left hand", warm, encode(warm, codebook=editor.codebook), None)
+            except ValueError:
+                pass
+        records = [run_case(editor, c) for c in tqdm(cases, desc="edit cases", unit=" case",
+                                                      disable=not progress, mininterval=1.0)]
+    finally:
+        torch.set_num_threads(before)
+    return {"config": {"split": cfg.split, "kinds": list(cfg.kinds), "decoder": str(editor.checkpoint),
+                       "margin": cfg.margin, "threads": cfg.threads, "backend": cfg.llm and f"{cfg.llm} {cfg.model}"
+                       or "offline", "splice": REFINED, "draft": DRAFT},
+            "date": time.strftime("%Y-%m-%d"), "summary": summarize(records), "cases": records}
