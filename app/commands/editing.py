@@ -62,7 +62,8 @@ def _edit_benchmark():
 def cmd_bench_edits(args) -> int:
     harness, report, markdown = _edit_benchmark()
     cfg = harness.BenchConfig(split=args.split, kinds=tuple(args.kind or ()), decoder=args.decoder,
-                              margin=args.margin, threads=args.threads, llm=args.llm, model=args.model)
+                              margin=args.margin, threads=args.threads, llm=args.llm, model=args.model,
+                              timing_repeats=args.timing_repeats)
     try:
         result = harness.run_benchmark(cfg, progress=not args.no_progress)
     except (FileNotFoundError, ValueError) as exc:
@@ -72,7 +73,8 @@ def cmd_bench_edits(args) -> int:
         ["como bench edits", f"--split {args.split}"] + [f"--kind {k}" for k in args.kind or ()]
         + [f"--{k} {v}" for k, v in (("decoder", args.decoder), ("llm", args.llm), ("model", args.model))
            if v]
-        + ([f"--threads {args.threads}"] if args.threads != 1 else []))
+        + ([f"--threads {args.threads}"] if args.threads != 1 else [])
+        + ([f"--timing-repeats {args.timing_repeats}"] if args.timing_repeats != 1 else []))
     print(f"{len(result['cases'])} cases of the {args.split} split, backend {result['config']['backend']}, "
           f"splice {harness.REFINED} (draft: {harness.DRAFT})")
     print("\n".join(report.table_lines(result["summary"])))
@@ -245,6 +247,8 @@ def register(sub) -> None:
     p.add_argument("--model", metavar="M", help="the endpoint's model name (with --llm)")
     p.add_argument("--margin", type=int, default=6, help="crossfade frames at each seam (default 6)")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    p.add_argument("--timing-repeats", type=int, default=1, metavar="N",
+                   help="time each edit N times and keep the fastest (default 1; a busy machine inflates times)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--markdown", metavar="OUT", help="write this split's table into a markdown file (e.g. "
                                                      "docs/EDIT_BENCHMARK.md), keeping the rest of it")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -34,6 +35,7 @@ class BenchConfig:
     llm: str | None = None                   # OpenAI-compatible base URL (None: offline interpreter)
     model: str | None = None                 # the endpoint's model
     ids: tuple[str, ...] = field(default=())  # only these case ids (tests, debugging)
+    timing_repeats: int = 1                  # time each edit this often, keep the fastest (a busy machine)
 
 
 class Editor:
@@ -62,18 +64,22 @@ class Editor:
         extra = {"plan": plan} if "plan" in inspect.signature(splice).parameters else {}
         return splice(method, self.decoder, joints, grid, edited, margin=self.cfg.margin, **extra)
 
-    def edit(self, instruction: str, joints, grid, selection) -> dict:
-        """Plan + apply + draft, and plan + apply + refined, each timed from the instruction."""
+    def edit(self, instruction: str, joints, grid, selection, repeats: int = 1) -> dict:
+        """Plan + apply + draft, and plan + apply + refined, each timed from the instruction
+        (the fastest of ``repeats`` runs: the others lost time to other jobs, not to the edit)."""
         from como_core.editing.ops import apply_plan
 
         out = {}
         for method in (DRAFT, REFINED):
-            _forget_completions()
-            t = time.perf_counter()
-            plan = self.plan(instruction, grid, selection)
-            edited = apply_plan(grid, plan, self.codebook)
-            motion = self.synthesize(method, joints, grid, edited, plan)
-            out[method] = (motion, 1000 * (time.perf_counter() - t))
+            best = float("inf")
+            for _ in range(max(1, repeats)):
+                _forget_completions()
+                t = time.perf_counter()
+                plan = self.plan(instruction, grid, selection)
+                edited = apply_plan(grid, plan, self.codebook)
+                motion = self.synthesize(method, joints, grid, edited, plan)
+                best = min(best, 1000 * (time.perf_counter() - t))
+            out[method] = (motion, best)
         out["plan"] = plan
         return out
 
@@ -105,7 +111,8 @@ def run_case(editor: Editor, case: dict) -> dict:
     joints = load_clip(case["clip"])
     grid = encode(joints, codebook=editor.codebook)
     try:
-        result = editor.edit(case["instruction"], joints, grid, _selection(case, len(grid)))
+        result = editor.edit(case["instruction"], joints, grid, _selection(case, len(grid)),
+                             editor.cfg.timing_repeats)
     except EditNotUnderstood as exc:
         return {**rec, "outcome": "refused", "passed": case["expect"] == "refuse", "reason": str(exc)}
     except (ValueError, OSError) as exc:      # the CLI's "the edit failed": a fail, said why
@@ -156,6 +163,7 @@ def run_benchmark(cfg: BenchConfig, progress: bool = True) -> dict:
     from .report import summarize
 
     cases = select_cases(cfg)
+    load_before = os.getloadavg()
     before = torch.get_num_threads()
     torch.set_num_threads(max(1, cfg.threads))
     try:
@@ -172,6 +180,9 @@ def run_benchmark(cfg: BenchConfig, progress: bool = True) -> dict:
     finally:
         torch.set_num_threads(before)
     return {"config": {"split": cfg.split, "kinds": list(cfg.kinds), "decoder": str(editor.checkpoint),
-                       "margin": cfg.margin, "threads": cfg.threads, "backend": cfg.llm and f"{cfg.llm} {cfg.model}"
-                       or "offline", "splice": REFINED, "draft": DRAFT},
+                       "margin": cfg.margin, "threads": cfg.threads, "timing_repeats": cfg.timing_repeats,
+                       "backend": cfg.llm and f"{cfg.llm} {cfg.model}"
+                       or "offline", "splice": REFINED, "draft": DRAFT,
+                       # the 1-minute load average before and after: the latencies depend on it
+                       "load_average": [round(load_before[0], 1), round(os.getloadavg()[0], 1)]},
             "date": time.strftime("%Y-%m-%d"), "summary": summarize(records), "cases": records}
