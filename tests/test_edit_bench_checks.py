@@ -198,3 +198,14 @@ def test_physics_on_constructed_feet():
     assert p["unnamed_cm"] == 0                                       # only the named foot moved
     assert physics(Pair(src, sliding), [])["unnamed_cm"] > 0
     assert physics(Pair(src, src), ["trajectory"])["trajectory_cm"] is None
+
+
+def test_align_matches_a_retimed_motion_frame_for_frame():
+    walk = walking(60)
+    assert (body.align(walk, walk) == np.arange(60)).all()
+    slow = retime(walk, 1.5)                                          # 90 frames
+    fmap = body.align(walk, slow)
+    assert len(fmap) == 60 and (np.diff(fmap) >= 0).all()
+    assert np.abs(fmap - np.arange(60) * 1.5).max() <= 3             # within a few frames of the truth
+    # so a pose comparison across the retiming sees no change
+    assert physics(Pair(walk, slow), ["trajectory"])["unnamed_cm"] < 1.0
