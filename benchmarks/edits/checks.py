@@ -94,6 +94,10 @@ def _bounds(x: np.ndarray, check: dict) -> np.ndarray:
     return ok
 
 
+def _within(value: float, check: dict) -> bool:
+    return bool(_bounds(np.array([value]), check)[0])
+
+
 def _share(x: np.ndarray, check: dict) -> tuple[bool, float]:
     """Per-frame values x in the window: the share within [min, max] against the case's share."""
     s = float(_bounds(x, check).mean())
@@ -231,8 +235,7 @@ def check_duration_ratio(pair: Pair, c: dict):
         ta = float(np.interp(ps[a], pe_m, frames_e))
         tb = float(np.interp(ps[min(b, len(ps) - 1)], pe_m, frames_e))
     ratio = (tb - ta) / max(b - a, 1)
-    ok = ("min" not in c or ratio >= c["min"]) and ("max" not in c or ratio <= c["max"])
-    return ok, ratio
+    return _within(ratio, c), ratio
 
 
 def check_activity_ratio(pair: Pair, c: dict):
@@ -243,8 +246,7 @@ def check_activity_ratio(pair: Pair, c: dict):
     ea, eb = pair.edit_window(c["window"])
     speed = lambda m: np.linalg.norm(body.velocity(body.smooth(body.body_pose(m)[:, joints])), axis=-1)  # noqa: E731
     ratio = float(speed(pair.edit)[ea:eb].mean() / max(speed(pair.source)[a:b].mean(), 1e-6))
-    ok = ("min" not in c or ratio >= c["min"]) and ("max" not in c or ratio <= c["max"])
-    return ok, ratio
+    return _within(ratio, c), ratio
 
 
 def check_action(pair: Pair, c: dict):
