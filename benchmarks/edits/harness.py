@@ -17,6 +17,7 @@ import inspect
 import os
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from .cases import load_cases, load_clip
 from .checks import CaseError, Pair, run_check
@@ -179,7 +180,10 @@ def run_benchmark(cfg: BenchConfig, progress: bool = True) -> dict:
                                                       disable=not progress, mininterval=1.0)]
     finally:
         torch.set_num_threads(before)
-    return {"config": {"split": cfg.split, "kinds": list(cfg.kinds), "decoder": str(editor.checkpoint),
+    decoder = Path(editor.checkpoint)
+    if decoder.is_absolute() and decoder.is_relative_to(Path.cwd()):
+        decoder = decoder.relative_to(Path.cwd())            # as the report names it
+    return {"config": {"split": cfg.split, "kinds": list(cfg.kinds), "decoder": str(decoder),
                        "margin": cfg.margin, "threads": cfg.threads, "timing_repeats": cfg.timing_repeats,
                        "backend": cfg.llm and f"{cfg.llm} {cfg.model}"
                        or "offline", "splice": REFINED, "draft": DRAFT,
