@@ -5,6 +5,9 @@
     .venv/bin/python benchmarks/bench_local_llm.py [--model smollm2-135m|gemma3-270m]
         [--split test] [--deadline 600] [-- EXTRA ARGS FOR como bench edits]
 
+A whole split is 182 cases; at the 2-3 minutes per plan a 135M model took on 2 cores, that is
+hours: ``-- --kind contact`` (any ``como bench edits`` option after ``--``) runs one kind.
+
 Starts ``python -m llama_cpp.server`` with the model on a free loopback port, waits until it
 answers, runs ``como bench edits --llm URL --model M`` (the dialect set to llama-cpp-python's
 ``json_object+schema``), prints its table, and stops the server, also on failure or Ctrl-C.
