@@ -252,3 +252,22 @@ def test_a_400_about_temperature_keeps_the_format(grid):
     assert len(bodies) == 5 and "temperature" in bodies[0]
     assert all("response_format" in b and "temperature" not in b for b in bodies[1:])
     assert "title" not in bodies[1]["response_format"]["json_schema"]["schema"]
+
+
+def test_the_dialect_setting(tmp_path):
+    from como_core.editing.llm import LLMConfigError, load_config
+
+    env = {"COMO_LLM_BASE_URL": "http://127.0.0.1:9/v1", "COMO_LLM_MODEL": "m",
+           "XDG_CONFIG_HOME": str(tmp_path)}
+    assert load_config(env=env).dialect == "json_schema"
+    assert load_config(env={**env, "COMO_LLM_DIALECT": "json_object+schema"}).dialect == \
+        "json_object+schema"
+    with pytest.raises(LLMConfigError, match="COMO_LLM_DIALECT: dialect must be one of"):
+        load_config(env={**env, "COMO_LLM_DIALECT": "grammar"})
+    toml = tmp_path / "llm.toml"
+    toml.write_text('base_url = "http://h:1/v1"\nmodel = "m"\ndialect = "plain"\ndeadline = 9\n')
+    cfg = load_config(path=toml, env={})
+    assert (cfg.dialect, cfg.deadline) == ("plain", 9)
+    toml.write_text('base_url = "http://h:1/v1"\nmodel = "m"\ndialect = "xml"\n')
+    with pytest.raises(LLMConfigError, match="llm.toml: dialect must be one of"):
+        load_config(path=toml, env={})

@@ -222,6 +222,9 @@ def load_config(base_url: str | None = None, model: str | None = None,
                 settings[setting] = kind(env[variable])
             except ValueError:
                 raise LLMConfigError(f"{variable} must be a number of seconds") from None
+    if settings.get("dialect", DIALECTS[0]) not in DIALECTS:
+        where = ENV_SETTINGS["dialect"][0] if env.get(ENV_SETTINGS["dialect"][0]) else path
+        raise LLMConfigError(f"{where}: dialect must be one of {', '.join(DIALECTS)}")
     for setting in _INTEGER_KEYS:
         if setting in settings:
             settings[setting] = int(settings[setting])
