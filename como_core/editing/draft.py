@@ -12,6 +12,7 @@ categories question offers only those parts' categories (a short prompt for a sm
 
 from __future__ import annotations
 
+import logging
 import re
 from dataclasses import dataclass, field
 
@@ -20,6 +21,8 @@ import numpy as np
 from ..codebook import Codebook
 from .plan import EditNotUnderstood, EditPlan, Goal
 from .schemas import PARTS
+
+log = logging.getLogger("como.llm")
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,10 @@ def draft_for(instruction: str, levels: np.ndarray, selection: tuple[int, int] |
                                    complete=False)
         edited = apply_plan(levels, plan, codebook)
     except (EditNotUnderstood, ValueError):
+        return None
+    except Exception:   # the draft only helps: whatever breaks it, the LLM answers alone
+        log.warning("the offline reading of %r failed; asking the LLM without a draft",
+                    instruction[:80], exc_info=True)
         return None
     start, end = plan.window
     if edited.shape != levels.shape:         # steps inserted or cut: no cell-by-cell reading
