@@ -77,7 +77,11 @@ class CancellableChat:
         self._client = client
         self._cancelled = cancelled
 
-    def complete(self, messages: list[dict]) -> str:
+    def __getattr__(self, name: str):
+        return getattr(self._client, name)   # model, config, ...: the client's own
+
+    def complete(self, messages: list[dict], **options) -> str:
+        """The client's complete() (schema, max_tokens, deadline pass through), unless cancelled."""
         if self._cancelled.is_set():
             raise Cancelled("the session closed")
-        return self._client.complete(messages)
+        return self._client.complete(messages, **options)

@@ -304,7 +304,7 @@ class Session:
         client = CancellableChat(ChatClient(config), self._queues["llm"].cancelled)
         self._submit("asking the LLM",
                      lambda: plan_with_llm(entry.instruction, grid, client, window=selection,
-                                           codebook=self.codebook),
+                                           codebook=self.codebook, deadline=config.deadline),
                      lambda plan: self._apply_plan(entry, plan, started),
                      lambda exc: self._fail(entry, exc), kind="llm")
         return entry
