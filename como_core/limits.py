@@ -29,7 +29,7 @@ def max_edited_steps(base_steps: int) -> int:
 
 def check_rate(fps: float) -> str | None:
     """Why ``fps`` is not a frame rate a clip may have, or None when it is."""
-    if not (fps == fps and MIN_FPS <= fps <= MAX_FPS):   # fps == fps: False for NaN
+    if not MIN_FPS <= fps <= MAX_FPS:   # NaN compares False: refused too
         return f"fps must be in [{MIN_FPS:g}, {MAX_FPS:g}], got {fps:g}"
     return None
 

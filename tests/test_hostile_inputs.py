@@ -31,7 +31,7 @@ def refused_all(*cases: tuple) -> list[dict]:
     """Each (path, field, problem[, reader]) gives MotionFormatError naming the file, the field
     (in its source) and the problem, on one line; all read in one capped process."""
     outs = attack(*(f"{case[3] if len(case) > 3 else 'load_motion'}({str(case[0])!r})" for case in cases))
-    for (path, field, problem, *_), out in zip(cases, outs):
+    for (path, field, problem, *_), out in zip(cases, outs, strict=True):
         assert "error" in out, f"{path} accepted: {out}"
         assert out["error"].startswith(str(path)), out["error"]
         assert field in out["source"], out
