@@ -106,12 +106,34 @@ def stretched_length(steps: int, factor: float) -> int:
     return max(1, int(np.floor(steps * factor + 0.5)))
 
 
+def level_values(t) -> np.ndarray:
+    """(levels,) a typical measurement per level of a threshold type: the middle of its interval,
+    half the neighbouring interval's width past the last cut at the open ends (a forward speed's
+    levels: -0.6, 0, 0.6, 1.35, 2.1, 2.7 m/s; runs in the data have a median of 2.69)."""
+    cuts = np.asarray(t.cuts, dtype=np.float64)
+    inner = (cuts[:-1] + cuts[1:]) / 2
+    edge = (cuts[-1] - cuts[0]) / 2 if len(cuts) > 1 else max(abs(cuts[0]), 1.0)
+    first = cuts[0] - (cuts[1] - cuts[0] if len(cuts) > 1 else edge) / 2
+    last = cuts[-1] + (cuts[-1] - cuts[-2] if len(cuts) > 1 else edge) / 2
+    return np.concatenate([[first], inner, [last]])
+
+
+def _per_second(codebook: Codebook):
+    """The category groups whose measure is a rate (speeds, turn rate): they scale with time."""
+    from ..posecodes import MEASURES
+
+    return [g for g in codebook.groups if MEASURES[g.type.measure].temporal]
+
+
 def time_stretch(grid, start: int, end: int, factor: float,
                  codebook: Codebook = PAPER_CODEBOOK) -> np.ndarray:
     """Play a window ``factor`` times as long (2 = half speed), by nearest-step resampling.
 
-    The grid's length changes by the window's change; the steps after it shift. Stretching by
-    f >= 1 and then by 1/f gives the grid back exactly.
+    The grid's length changes by the window's change; the steps after it shift. Codes of rates
+    (the trajectory's speeds and turn rate) are divided by the factor through their levels'
+    typical values (level_values), so a run played twice as long travels at walking speed
+    instead of skating at running speed. Without rate codes, stretching by f >= 1 and then by
+    1/f gives the grid back exactly.
     """
     g = _grid(grid, codebook)
     start, end = _window(g, start, end)
@@ -120,7 +142,11 @@ def time_stretch(grid, start: int, end: int, factor: float,
     n = end - start
     m = stretched_length(n, factor)
     src = start + np.minimum(((np.arange(m) + 0.5) * n / m).astype(np.int64), n - 1)  # (m,)
-    return np.concatenate([g[:start], g[src], g[end:]])
+    window = g[src]
+    for group in _per_second(codebook):
+        values = level_values(group.type)[window[:, group.columns]] / factor
+        window[:, group.columns] = group.type.quantize(values)
+    return np.concatenate([g[:start], window, g[end:]])
 
 
 def insert_steps(grid, start: int, steps, codebook: Codebook = PAPER_CODEBOOK) -> np.ndarray:

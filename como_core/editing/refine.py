@@ -1,26 +1,62 @@
-"""Code-consistent refinement: nudge a decoded motion until the parser reads the edited codes.
+"""Refinement: nudge a spliced motion until the parser reads the edited codes, the plan's goals
+hold, and the feet stay on the floor.
 
 The decoder realizes about 70 % of an edited grid's angle codes (docs/EDIT_BENCHMARK.md): it has
 seen only real code combinations, and an edit makes new ones. Refinement closes the gap the
 way an animator would with IK: it moves the joints of the edited frames, keeping bone lengths,
-until each static measurement of the parser (angles, distances, offsets, orientations, heights,
-as in posecodes.py, here in torch so it has gradients) falls inside its code's interval, with a
-smooth, small correction that fades out at the window's edges. Trajectory codes are left to the
-decoder.
+with a smooth, small correction that fades out at the window's edges, until
+
+- each static measurement of the parser (angles, distances, offsets, orientations, heights, as in
+  posecodes.py, here in torch so it has gradients) falls inside its code's interval;
+- the plan's goals hold (plan.py): a joint near a joint or body point (JointGoal), the root's
+  horizontal speed within bounds with the feet planted (RootGoal), a category's measure past
+  the source's by a margin (MeasureGoal);
+- the feet keep the source's contacts (physics.py): at the heights the source had and sliding
+  no faster than it did; in a retimed window, where the reference has no frame, a foot near the
+  floor slides no faster than the source's feet do on average; and no joint goes below the floor.
+
+Only the joints of the parts the plan names move (parts.py), and the root only where its path or
+height is the edit's. Trajectory codes are left to the decoder.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import torch
 
 from ..codebook import Codebook
 from ..kinematics import bone_lengths
+from ..motion import CANONICAL_FPS
 from ..posecodes import OFFSET, STEP, _basis, _points, sample_indices
+from . import physics
+from .parts import Hold
+from .plan import JointGoal, MeasureGoal, RootGoal
 
 # measurement scale per measure: hinge losses are in these units, margins a fraction of them
 SCALES = {"angle": 10.0, "distance": 0.1, "offset": 0.1, "orientation": 10.0, "height": 0.05}
 MARGIN = 0.15                     # stay this share of a scale inside the interval
+HEIGHT_SCALE = 0.05               # m: contact heights, the floor, planted feet
+SLIDE_SCALE = 0.01                # m per frame of foot slide beyond the allowed
+SPEED_SCALE = 0.1                 # m/s: root speed bounds
+REACH_SCALE = 0.05                # m: joint goals
+
+
+@dataclass(frozen=True)
+class RefineConfig:
+    iterations: int = 40          # Adam steps
+    lr: float = 0.02              # Adam step size (meters of bone direction, root position)
+    fade: int = 6                 # frames of ramp where the window meets unchanged frames
+    smooth: float = 1.0           # weight of the correction's acceleration
+    stay: float = 0.5             # weight of the correction's size
+    others: float = 0.1           # weight of unchanged cells when a focus is given
+    goal: float = 4.0             # weight of the plan's goals
+    contact: float = 1.0          # weight of the feet's contact heights and slide
+    floor: float = 10.0           # weight of joints below the floor
+
+
+DEFAULT = RefineConfig()
 
 
 def _dot(a, b):
@@ -63,46 +99,223 @@ def _intervals(codebook: Codebook, grid: np.ndarray, columns: np.ndarray, t) -> 
     return cuts[lv], cuts[lv + 1]
 
 
-def _levels(parents) -> list[tuple[torch.Tensor, torch.Tensor]]:
-    """(children, their parents) per depth below the root: FK runs one depth at a time."""
-    depth = [0] * len(parents)
-    for c in range(1, len(parents)):
-        depth[c] = depth[parents[c]] + 1
-    out = []
-    for d in range(1, max(depth) + 1):
-        ch = [c for c in range(len(parents)) if depth[c] == d]
-        out.append((torch.tensor(ch), torch.tensor([parents[c] for c in ch])))
-    return out
+def _ancestry(parents) -> np.ndarray:
+    """(J, J) A[j, k] = 1 when bone k (the bone into joint k) lies on the path from the root to
+    joint j: forward kinematics is then one matrix product, joints = root + A @ bones."""
+    J = len(parents)
+    A = np.zeros((J, J))
+    for j in range(1, J):
+        k = j
+        while k > 0:
+            A[j, k] = 1.0
+            k = parents[k]
+    return A
 
 
-def _fk(root, dirs, lengths, levels):
+def _fk(root, dirs, lengths, ancestry):
     """root (W, 3), dirs (W, J, 3) (the root's row unused) → joints (W, J, 3)."""
     bones = dirs / dirs.norm(dim=-1, keepdim=True).clamp_min(1e-9) * lengths[:, None]
-    pos = root[:, None].expand(-1, dirs.shape[1], -1)
-    for ch, par in levels:       # a joint is its parent plus its bone, one depth at a time
-        pos = pos.index_copy(1, ch, pos[:, par] + bones[:, ch])
-    return pos
+    return root[:, None] + torch.einsum("jk,wkd->wjd", ancestry, bones)
+
+
+def _step_frames(steps: tuple[int, int], index: np.ndarray, f0: int, f1: int) -> np.ndarray:
+    """Window-relative frames of code steps [s0, s1) that fall inside [f0, f1)."""
+    s0, s1 = max(0, steps[0]), min(len(index), steps[1])
+    if s0 >= s1:
+        return np.zeros(0, np.int64)
+    lo, hi = int(index[s0]) - OFFSET, int(index[s1 - 1]) - OFFSET + STEP
+    return np.arange(max(lo, f0), min(hi, f1)) - f0
+
+
+def _span(steps: tuple[int, int], goals, num_steps: int) -> tuple[int, int]:
+    """The code steps to refine: the edited ones and every goal's."""
+    spans = [tuple(steps)] + [tuple(g.steps) for g in goals]
+    spans = [(max(0, a), min(num_steps, b)) for a, b in spans if min(num_steps, b) > max(0, a)]
+    if not spans:
+        return 0, 0
+    return min(a for a, _ in spans), max(b for _, b in spans)
+
+
+class _Terms:
+    """The loss terms of one refinement, set up once (numpy, indices, targets) and evaluated
+    each iteration on the moved window ``out`` (W, J, 3)."""
+
+    def __init__(self, base: np.ndarray, f0: int, f1: int, index: np.ndarray, a: int, b: int,
+                 grid: np.ndarray, codebook: Codebook, focus, goals, reference, moving: np.ndarray,
+                 lifts: bool, feet_move: bool, cfg: RefineConfig):
+        self.cfg = cfg
+        skeleton = codebook.skeleton
+        W = len(base)
+        basis_all = _basis(_points(base, codebook), codebook, "heading")          # (3, 3, W)
+        self.local = torch.as_tensor(index[a:b] - f0)
+        self.basis = torch.as_tensor(basis_all[:, :, index[a:b] - f0])
+        self.virtual = [list(v) for v in codebook.virtual_index]
+        self.codebook = codebook
+        self.codes = []
+        for g in codebook.groups:
+            if g.type.measure not in MEASURES:
+                continue
+            live = moving[g.joint_index].any(axis=1) | (lifts and g.type.measure == "height")   # (C,)
+            if not live.any():
+                continue
+            cols, joint_index = g.columns[live], g.joint_index[live]
+            lo, hi = _intervals(codebook, np.asarray(grid)[a:b], cols, g.type)
+            scale = SCALES[g.type.measure]
+            w = np.ones(lo.shape) if focus is None else np.where(np.asarray(focus)[a:b, cols].T, 1.0, cfg.others)
+            self.codes.append((g, torch.as_tensor(joint_index), torch.as_tensor(lo + MARGIN * scale),
+                               torch.as_tensor(hi - MARGIN * scale), scale, torch.as_tensor(w)))
+        self.feet = physics.foot_joints(skeleton)
+        ref = None if reference is None else np.asarray(reference, np.float64)
+        aligned = np.zeros(len(base), bool) if ref is None else np.isfinite(ref[f0:f1]).all(axis=(1, 2))
+        known = ref[np.isfinite(ref).all(axis=(1, 2))] if ref is not None else base
+        floor = physics.floor_heights(known if len(known) else base, skeleton)            # (F,)
+        self.floor_h = torch.as_tensor(floor)
+        self.contact = None
+        if feet_move:
+            self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton)
+        self.goals = [self._goal(g, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton)
+                      for g in goals]
+        self.goals = [g for g in self.goals if g is not None]
+        del W
+
+    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton):
+        """Where each foot joint keeps a height and how far it may slide per frame: at the
+        reference's contacts its height and its slide there; in retimed frames (no reference)
+        a foot near the floor slides no more than the source's feet do on average."""
+        on = physics.near_floor(base, floor, skeleton)                                   # (W, F)
+        keep = np.zeros(on.shape, bool)
+        y = np.broadcast_to(floor, on.shape).copy()
+        limit = np.full(on.shape, physics.skate(known, floor, skeleton) / CANONICAL_FPS)
+        if aligned.any():
+            full = np.where(np.isfinite(ref).all(axis=(1, 2))[:, None, None], ref, 0.0)
+            c = physics.contacts(full, skeleton, floor)[f0:f1]
+            on[aligned] = keep[aligned] = c[aligned]
+            y[aligned] = ref[f0:f1][aligned][:, self.feet, 1]
+            step = np.linalg.norm(np.diff(ref[f0:f1][:, self.feet][..., [0, 2]], axis=0), axis=-1)  # (W-1, F)
+            step = np.concatenate([step, step[-1:]]) if len(step) else np.zeros_like(y)
+            limit[aligned] = np.nan_to_num(step[aligned], nan=0.0)
+        if not on.any():
+            return None
+        both = on[1:] & on[:-1]                                                          # (W-1, F)
+        return (torch.as_tensor(keep), torch.as_tensor(y), torch.as_tensor(both),
+                torch.as_tensor(np.minimum(limit[1:], limit[:-1])))
+
+    def _goal(self, goal, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton):
+        frames = _step_frames(goal.steps, index, f0, f1)
+        if isinstance(goal, JointGoal):
+            if not len(frames):
+                return None
+            off = np.einsum("k,kdw->wd", np.asarray(goal.offset, np.float64), basis_all[:, :, frames])
+            target = goal.target
+            kind = target if target in ("torso", "floor") else "joint"
+            tj = skeleton.index(target) if kind == "joint" else [skeleton.index(n) for n in codebook.virtual_joints["torso"]] if kind == "torso" else None
+            return ("joint", torch.as_tensor(frames), skeleton.index(goal.joint), kind, tj,
+                    torch.as_tensor(off), goal.within * (1 - MARGIN))
+        if isinstance(goal, RootGoal):
+            if len(frames) < 2:
+                return None
+            return ("root", torch.as_tensor(frames), goal.min_speed, goal.max_speed, goal.plant_feet)
+        if isinstance(goal, MeasureGoal):
+            g, col = next((g, list(g.columns).index(goal.category)) for g in codebook.groups
+                          if goal.category in g.columns)
+            if g.type.measure not in MEASURES:
+                return None                               # temporal measures: RootGoal's job
+            s0, s1 = max(goal.steps[0], 0), min(goal.steps[1], len(index))
+            rel = index[s0:s1] - f0
+            keep = (rel >= 0) & (rel < len(base))
+            if not keep.any():
+                return None
+            rel = rel[keep]
+            source = ref[f0:f1] if ref is not None and aligned[rel].all() else base
+            joints = torch.as_tensor(g.joint_index[col:col + 1])
+            basis = torch.as_tensor(basis_all[:, :, rel])
+            start = MEASURES[g.type.measure](self._points(torch.as_tensor(source[rel]))[joints], g.type, basis)
+            return ("measure", torch.as_tensor(rel), g, joints, basis, start.detach(),
+                    goal.direction, goal.margin, SCALES[g.type.measure])
+        raise ValueError(f"unknown goal {goal!r}")
+
+    def _points(self, frames):
+        """(S, J, 3) → (J + V, 3, S), the codebook's virtual joints appended."""
+        pts = torch.cat([frames] + [frames[:, v].mean(dim=1, keepdim=True) for v in self.virtual], dim=1)
+        return pts.permute(1, 2, 0)
+
+    def loss(self, out):
+        cfg = self.cfg
+        loss = 0.0
+        if self.codes:
+            pts = self._points(out[self.local])                                           # (J+V, 3, S)
+            for g, joints, lo, hi, scale, w in self.codes:
+                m = MEASURES[g.type.measure](pts[joints], g.type, self.basis)             # (C, S)
+                loss = loss + (w * ((torch.relu(lo - m) + torch.relu(m - hi)) / scale).pow(2)).sum()
+        y = out[..., 1]
+        loss = loss + cfg.floor * (torch.relu(-y) / HEIGHT_SCALE).pow(2).sum()
+        if self.contact is not None:
+            keep, height, both, limit = self.contact
+            feet = out[:, self.feet]                                                     # (W, F, 3)
+            loss = loss + cfg.contact * (keep * ((feet[..., 1] - height) / HEIGHT_SCALE).pow(2)).sum()
+            d = feet[1:, :, [0, 2]] - feet[:-1, :, [0, 2]]
+            slide = torch.sqrt((d * d).sum(-1) + 1e-12)
+            loss = loss + cfg.contact * (both * (torch.relu(slide - limit) / SLIDE_SCALE).pow(2)).sum()
+        for goal in self.goals:
+            loss = loss + cfg.goal * getattr(self, f"_{goal[0]}_loss")(out, *goal[1:])
+        return loss
+
+    def _joint_loss(self, out, frames, joint, kind, target, offset, within):
+        o = out[frames]
+        p = o[:, joint]
+        if kind == "joint":
+            t = o[:, target]
+        elif kind == "torso":
+            t = o[:, target].mean(dim=1)
+        else:                                                   # the floor below the joint
+            t = p * torch.as_tensor([1.0, 0.0, 1.0], dtype=p.dtype)
+        dist = torch.sqrt(((p - t - offset) ** 2).sum(-1) + 1e-12)
+        return (torch.relu(dist - within) / REACH_SCALE).pow(2).sum()
+
+    def _root_loss(self, out, frames, low, high, plant):
+        o = out[frames]
+        d = o[1:, 0, [0, 2]] - o[:-1, 0, [0, 2]]
+        speed = torch.sqrt((d * d).sum(-1) + 1e-12) * CANONICAL_FPS
+        loss = 0.0
+        if high is not None:
+            loss = loss + (torch.relu(speed - high) / SPEED_SCALE).pow(2).sum()
+        if low is not None:
+            loss = loss + (torch.relu(low - speed) / SPEED_SCALE).pow(2).sum()
+        if plant:
+            feet = o[:, self.feet]
+            f = feet[1:, :, [0, 2]] - feet[:-1, :, [0, 2]]
+            loss = loss + (torch.sqrt((f * f).sum(-1) + 1e-12) * CANONICAL_FPS / SPEED_SCALE).pow(2).sum()
+            loss = loss + ((feet[..., 1] - self.floor_h) / HEIGHT_SCALE).pow(2).sum()
+        return loss
+
+    def _measure_loss(self, out, frames, g, joints, basis, start, direction, margin, scale):
+        m = MEASURES[g.type.measure](self._points(out[frames])[joints], g.type, basis)
+        return (torch.relu(margin - direction * (m - start)) / scale).pow(2).sum()
 
 
 def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: Codebook,
-           iterations: int = 40, lr: float = 0.02, fade: int = 6, smooth: float = 1.0,
-           stay: float = 0.5, focus: np.ndarray | None = None, others: float = 0.1) -> np.ndarray:
-    """(T, J, 3) joints whose code steps [start, end) are moved towards ``grid``'s codes.
+           focus: np.ndarray | None = None, goals=(), parts=(), reference: np.ndarray | None = None,
+           config: RefineConfig = DEFAULT) -> np.ndarray:
+    """(T, J, 3) joints whose code steps [start, end) (and the goals' steps) are moved towards
+    ``grid``'s codes and the ``goals``.
 
     ``focus`` (L, K) marks the cells the user changed: they weigh 1, the other cells of the
-    steps ``others`` (a painted elbow must win over the unchanged hand codes that contradict
-    it; without a focus every cell weighs 1). Frames outside the steps (beyond a ``fade``-frame
-    ramp) are returned unchanged.
+    steps ``config.others`` (a painted elbow must win over the unchanged hand codes that
+    contradict it; without a focus every cell weighs 1). ``parts``: the body parts the edit
+    names (parts.py); the others do not move. ``reference`` (T, J, 3): the source frame that
+    each frame plays (NaN rows where a retimed window has none), for the feet's contacts and the
+    measure goals. Frames outside the steps (beyond a ``fade``-frame ramp) are returned unchanged.
     """
+    cfg = config
     j0 = np.asarray(joints, dtype=np.float64)
     T = len(j0)
     index = sample_indices(T)
-    a, b = steps
-    b = min(b, len(index))
+    a, b = _span(steps, goals, len(index))
     if a >= b:
         return np.asarray(joints, np.float32)
     parents = list(codebook.skeleton.parents)
     lengths = torch.as_tensor(bone_lengths(j0, parents))
+    fade = cfg.fade
     # frames the correction may touch, with a smoothstep ramp at both ends
     f0, f1 = max(0, int(index[a]) - OFFSET - fade), min(T, int(index[b - 1]) - OFFSET + STEP + fade)
     t = np.arange(f0, f1)
@@ -111,51 +324,46 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     fall = (f1 - 1 - t) / max(fade, 1) if f1 < T else np.ones(len(t))
     ramp = np.clip(np.minimum(rise, fall), 0, 1)
     ramp = torch.as_tensor(ramp * ramp * (3 - 2 * ramp))[:, None, None]            # (W, 1, 1)
-    levels = _levels(parents)
-
-    base = torch.as_tensor(j0[f0:f1])                                               # (W, J, 3)
-    dirs0 = torch.zeros_like(base)
-    dirs0[:, 1:] = base[:, 1:] - base[:, parents[1:]]
-    root = base[:, 0].clone().requires_grad_(True)
-    dirs = dirs0.clone().requires_grad_(True)
+    hold = Hold(parts, codebook.skeleton)
+    path_free = not hold.path or any(isinstance(g, RootGoal) for g in goals)
+    root_axes = torch.as_tensor([path_free, not hold.height, path_free], dtype=torch.float64)
     # Bones that leave a branching joint (pelvis → hips and spine, upper spine → neck and
     # collars) keep their directions: they are rigid triangles in a real skeleton (and in BVH).
     counts = np.bincount([q for q in parents if q >= 0], minlength=len(parents))
-    free = torch.as_tensor([[0.0] if q >= 0 and counts[q] > 1 else [1.0] for q in parents])   # (J, 1)
-    # the heading frame of the input: held fixed so the correction cannot turn the body to cheat
-    sampled = index[a:b]
-    local = torch.as_tensor(sampled - f0)
-    pts0 = _points(j0[sampled], codebook)                                            # (J+V, 3, S)
-    basis = torch.as_tensor(_basis(pts0, codebook, "heading"))
-    virtual = [list(v) for v in codebook.virtual_index]
-    targets = []
-    for g in codebook.groups:
-        if g.type.measure not in MEASURES:
-            continue
-        lo, hi = _intervals(codebook, np.asarray(grid)[a:b], g.columns, g.type)
-        scale = SCALES[g.type.measure]
-        w = np.ones(lo.shape) if focus is None else np.where(np.asarray(focus)[a:b, g.columns].T, 1.0, others)
-        targets.append((g, torch.as_tensor(lo + MARGIN * scale), torch.as_tensor(hi - MARGIN * scale), scale,
-                        torch.as_tensor(w)))
-    opt = torch.optim.Adam([root, dirs], lr=lr)
-    for _ in range(iterations):
+    rigid = np.asarray([q >= 0 and counts[q] > 1 for q in parents])
+    free = torch.as_tensor((~rigid & hold.joints).astype(np.float64))[:, None]         # (J, 1)
+    ancestry = _ancestry(parents)
+    bent = ancestry @ free.numpy()[:, 0] > 0                 # (J,) joints a free bone moves
+    # the codes' measures are all translation-free but the heights: a category whose joints
+    # nothing moves need not be evaluated
+    moving = np.concatenate([bent, [bent[list(v)].any() for v in codebook.virtual_index]])
+    feet = physics.foot_joints(codebook.skeleton)
+    feet_move = bool(root_axes.any()) or bool(bent[feet].any())
+    ancestry = torch.as_tensor(ancestry)
+
+    base = torch.as_tensor(j0[f0:f1])                                               # (W, J, 3)
+    terms = _Terms(j0[f0:f1], f0, f1, index, a, b, grid, codebook, focus, goals, reference,
+                   moving, bool(root_axes[1]), feet_move, cfg)
+    dirs0 = torch.zeros_like(base)
+    dirs0[:, 1:] = base[:, 1:] - base[:, parents[1:]]
+    root0 = base[:, 0]
+    root = root0.clone().requires_grad_(True)
+    dirs = dirs0.clone().requires_grad_(True)
+
+    def moved():
+        return _fk(root0 + (root - root0) * root_axes, dirs0 + (dirs - dirs0) * free, lengths, ancestry)
+
+    opt = torch.optim.Adam([root, dirs], lr=cfg.lr)
+    for _ in range(cfg.iterations):
         opt.zero_grad()
-        moved = _fk(root, dirs0 + (dirs - dirs0) * free, lengths, levels)
-        out = base + (moved - base) * ramp
-        frames = out[local]                                                          # (S, J, 3)
-        pts = torch.cat([frames] + [frames[:, v].mean(dim=1, keepdim=True) for v in virtual], dim=1)
-        pts = pts.permute(1, 2, 0)                                                   # (J+V, 3, S)
-        loss = 0.0
-        for g, lo, hi, scale, w in targets:
-            m = MEASURES[g.type.measure](pts[torch.as_tensor(g.joint_index)], g.type, basis)  # (C, S)
-            loss = loss + (w * ((torch.relu(lo - m) + torch.relu(m - hi)) / scale).pow(2)).sum()
+        out = base + (moved() - base) * ramp
         delta = out - base
         acc = delta[2:] - 2 * delta[1:-1] + delta[:-2]
-        loss = loss + smooth * acc.pow(2).sum() + stay * delta.pow(2).sum()
+        loss = terms.loss(out) + cfg.smooth * acc.pow(2).sum() + cfg.stay * delta.pow(2).sum()
         loss.backward()
         opt.step()
     with torch.no_grad():
-        out = base + (_fk(root, dirs0 + (dirs - dirs0) * free, lengths, levels) - base) * ramp
+        out = base + (moved() - base) * ramp
     result = j0.copy()
     result[f0:f1] = out.numpy()
     return result.astype(np.float32)

@@ -2,7 +2,8 @@
 
 - ``decode_whole``: decode the whole edited grid (the paper's way); the source motion is unused.
 - ``refine``: ``crossfade``, then the edited steps' joints moved (bone lengths kept) until the
-  parser's measurements fall in the edited codes' intervals (refine.py).
+  parser's measurements fall in the edited codes' intervals, the plan's goals hold and the feet
+  keep the source's contacts (refine.py).
 - ``crossfade``: keep the source motion where the grid is unchanged and take the decoded motion
   over the edited steps. The decoded motion is moved (turned about Y and shifted on the floor) to
   meet the source where the edit begins, the source after the edit is moved to continue from the
@@ -14,6 +15,13 @@ The edited steps are found by comparing the grids (common first and last steps),
 stretch, an insert or a delete is handled: the source after the edit shifts by the change in
 length. Both return (4 L', J, 3) joints for an edited grid of L' steps at 20 fps.
 
+``parts`` (the body parts the plan names, parts.py) hold the rest of the body at the source's in
+``crossfade`` and ``refine`` when the edit keeps the clip's length: over the edited steps, the
+bones of the named parts come from the decoded motion (in its heading frame) and every other
+bone, the root's path and heading (unless "trajectory" is named) and the pelvis height (unless
+a leg is) from the source. So an edited arm no longer slows the walk the decoder re-synthesized
+around it. ``goals`` (plan.py) are realized by ``refine``.
+
 ``decoder`` is anything with ``decode_levels(levels) -> (4L, J, 3) joints`` (models.decoder).
 """
 
@@ -23,6 +31,9 @@ import numpy as np
 
 from ..canonical import facing_directions
 from ..posecodes import STEP
+from ..skeleton import SMPL22
+from .parts import Hold
+from .physics import lift_above_floor
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
 
@@ -39,8 +50,8 @@ def changed_steps(source_grid: np.ndarray, edited_grid: np.ndarray) -> tuple[int
 
 
 def decode_whole(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
-                 edited_grid: np.ndarray, margin: int = DEFAULT_MARGIN) -> np.ndarray:
-    """The decoder's motion for the whole edited grid."""
+                 edited_grid: np.ndarray, margin: int = DEFAULT_MARGIN, goals=(), parts=()) -> np.ndarray:
+    """The decoder's motion for the whole edited grid (the paper's way: nothing held)."""
     return np.asarray(decoder.decode_levels(edited_grid), dtype=np.float32)
 
 
@@ -91,13 +102,41 @@ def _ramp(x: np.ndarray) -> np.ndarray:
     return x * x * (3 - 2 * x)                                          # smoothstep
 
 
+def hold_parts(source: np.ndarray, edited: np.ndarray, hold: Hold, skeleton=SMPL22) -> np.ndarray:
+    """(T, J, 3): ``edited``'s bones for the joints ``hold`` lets move, the source's for the
+    others, each in its own motion's heading frame, chained from the source's root (or the
+    edited one's where the edit owns the path or the height). Same length."""
+    src, out = np.asarray(source, np.float64), np.asarray(edited, np.float64)
+    if not hold.anything:
+        return out
+    parents = np.asarray(skeleton.parents)
+    ys, ye = _yaw(src), _yaw(out)
+    bones = np.zeros_like(src)
+    bones[:, 1:] = np.where(hold.joints[1:, None],
+                            _turn(out[:, 1:] - out[:, parents[1:]], -ye[:, None]),
+                            _turn(src[:, 1:] - src[:, parents[1:]], -ys[:, None]))
+    root = (src if hold.path else out)[:, 0].copy()
+    root[:, 1] = (src if hold.height else out)[:, 0, 1]
+    bones = _turn(bones, (ys if hold.path else ye)[:, None])
+    pos = np.empty_like(src)
+    pos[:, 0] = root
+    for parent, child in skeleton.bones():                             # parents come first
+        pos[:, child] = pos[:, parent] + bones[:, child]
+    return pos
+
+
+def _fit(source_joints: np.ndarray, steps: int) -> np.ndarray:
+    src = np.asarray(source_joints, dtype=np.float64)[:STEP * steps]
+    if len(src) < STEP * steps:                    # a clip shorter than one step: hold its end
+        src = np.concatenate([src, np.repeat(src[-1:], STEP * steps - len(src), axis=0)])
+    return src
+
+
 def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
-              edited_grid: np.ndarray, margin: int = DEFAULT_MARGIN) -> np.ndarray:
+              edited_grid: np.ndarray, margin: int = DEFAULT_MARGIN, goals=(), parts=()) -> np.ndarray:
     """The source outside the edited steps, the decoded motion inside, blended at the seams."""
     Ls, Le = len(source_grid), len(edited_grid)
-    src = np.asarray(source_joints, dtype=np.float64)[:STEP * Ls]
-    if len(src) < STEP * Ls:                       # a clip shorter than one step: hold its end
-        src = np.concatenate([src, np.repeat(src[-1:], STEP * Ls - len(src), axis=0)])
+    src = _fit(source_joints, Ls)
     p, q = changed_steps(source_grid, edited_grid)
     if Ls == Le and p + q >= Ls:
         return src.astype(np.float32)              # nothing changed
@@ -106,7 +145,11 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
     entry, exit_out = STEP * p, STEP * (Le - q)    # edited frames [entry, exit_out) of the output
     dec = np.asarray(decoder.decode_levels(edited_grid), dtype=np.float64)[:n]
     dec = _place(dec, min(entry, n - 1), src, min(entry, len(src) - 1))
-    tail = _place(src, min(exit_out - shift, len(src) - 1), dec, min(exit_out, n - 1))
+    hold = Hold(parts)
+    if Ls == Le and hold.anything:
+        dec, tail = hold_parts(src, dec, hold), src
+    else:
+        tail = _place(src, min(exit_out - shift, len(src) - 1), dec, min(exit_out, n - 1))
 
     t = np.arange(n, dtype=np.float64)
     m = max(float(margin), 1e-6)
@@ -116,29 +159,60 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
     head = src[np.clip(t.astype(int), 0, len(src) - 1)]
     back = tail[np.clip(t.astype(int) - shift, 0, len(src) - 1)]
     ref = np.where((t < (entry + exit_out) / 2)[:, None, None], head, back)
-    return _blend(ref, dec, w).astype(np.float32)
+    return lift_above_floor(_blend(ref, dec, w))
 
 
-def crossfade_refined(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
-                      edited_grid: np.ndarray, margin: int = DEFAULT_MARGIN) -> np.ndarray:
-    """crossfade, then the edited steps moved until the parser reads their codes (refine.py)."""
+def aligned_source(source_joints: np.ndarray, source_grid: np.ndarray, edited_grid: np.ndarray) -> np.ndarray:
+    """(4 L', J, 3): the source frame each frame of the edited motion plays, NaN over a window
+    whose length the edit changed (a stretch, an insert, a cut): no source frame matches there."""
+    Ls, Le = len(source_grid), len(edited_grid)
+    src = _fit(source_joints, Ls)
+    if Ls == Le:
+        return src
+    p, q = changed_steps(source_grid, edited_grid)
+    out = np.full((STEP * Le,) + src.shape[1:], np.nan)
+    out[:STEP * p] = src[:STEP * p]
+    if q:
+        out[STEP * (Le - q):] = src[STEP * (Ls - q):]
+    return out
+
+
+def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np.ndarray,
+                   edited_grid: np.ndarray, codebook_name: str | None = None, goals=(), parts=()) -> np.ndarray:
+    """A spliced draft with its edited steps (and its goals' steps) refined (refine.py)."""
     from .protocol import codebook_for
     from .refine import refine
 
-    out = crossfade(decoder, source_joints, source_grid, edited_grid, margin)
     p, q = changed_steps(source_grid, edited_grid)
-    if len(source_grid) == len(edited_grid) and p + q >= len(edited_grid):
-        return out                                 # nothing changed
+    L = len(edited_grid)
+    if len(source_grid) == L and p + q >= L and not goals:
+        return np.asarray(draft, np.float32)       # nothing changed
     same = np.shape(source_grid) == np.shape(edited_grid)
     focus = np.asarray(edited_grid) != np.asarray(source_grid) if same else None   # the cells it asked for lead
-    return refine(out, edited_grid, (p, len(edited_grid) - q), codebook_for(edited_grid), focus=focus)
+    steps = (p, L - q) if p + q < L else (0, 0)    # (0, 0): goals only, no code step changed
+    if codebook_name is None:
+        codebook = codebook_for(edited_grid)
+    else:
+        from ..codebook import codebook_named
+        codebook = codebook_named(codebook_name)
+    out = refine(draft, edited_grid, steps, codebook, focus=focus, goals=tuple(goals),
+                 parts=tuple(parts), reference=aligned_source(source_joints, source_grid, edited_grid))
+    return lift_above_floor(out)
+
+
+def crossfade_refined(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
+                      edited_grid: np.ndarray, margin: int = DEFAULT_MARGIN, goals=(), parts=()) -> np.ndarray:
+    """crossfade, then refined until the parser reads the edited codes and the goals hold."""
+    out = crossfade(decoder, source_joints, source_grid, edited_grid, margin, parts=parts)
+    return refine_spliced(out, source_joints, source_grid, edited_grid, goals=goals, parts=parts)
 
 
 SPLICES = {"decode": decode_whole, "crossfade": crossfade, "refine": crossfade_refined}
 
 
 def splice(method: str, decoder, source_joints, source_grid, edited_grid,
-           margin: int = DEFAULT_MARGIN) -> np.ndarray:
+           margin: int = DEFAULT_MARGIN, goals=(), parts=()) -> np.ndarray:
+    """The motion of ``edited_grid`` by one of SPLICES; ``goals`` and ``parts`` are an EditPlan's."""
     if method not in SPLICES:
         raise ValueError(f"unknown splice {method!r} (known: {', '.join(SPLICES)})")
-    return SPLICES[method](decoder, source_joints, source_grid, edited_grid, margin)
+    return SPLICES[method](decoder, source_joints, source_grid, edited_grid, margin, goals=goals, parts=parts)
