@@ -107,3 +107,54 @@ def lift_above_floor(joints: np.ndarray, radius: int = 3) -> np.ndarray:
     out = j.copy()
     out[..., 1] += lift[:, None]
     return out.astype(np.float32)
+
+
+def bound_root_speed(joints: np.ndarray, frames: tuple[int, int], low: float | None = None,
+                     high: float | None = None, fps: float = CANONICAL_FPS) -> np.ndarray:
+    """The motion moved on the floor so that over frames [a, b) the root's horizontal speed lies
+    in [low, high] m/s: each frame's step is shortened (or lengthened, along its direction) to
+    fit and the whole body follows; the frames after keep the offset the window ends with."""
+    j = np.asarray(joints, dtype=np.float64)
+    a, b = max(0, frames[0]), min(len(j), frames[1])
+    if b - a < 2:
+        return j.astype(np.float32)
+    root = j[a:b, 0, [0, 2]]
+    step = np.diff(root, axis=0)                                       # (n-1, 2)
+    length = np.linalg.norm(step, axis=-1)
+    lo = 0.0 if low is None else low / fps
+    hi = np.inf if high is None else high / fps
+    scale = np.where(length > 1e-9, np.clip(length, lo, hi) / np.maximum(length, 1e-9), 1.0)
+    moved = root[0] + np.concatenate([np.zeros((1, 2)), np.cumsum(step * scale[:, None], axis=0)])
+    shift = np.zeros((len(j), 3))
+    shift[a:b, [0, 2]] = moved - root
+    shift[b:, [0, 2]] = moved[-1] - root[-1]
+    return (j + shift[:, None]).astype(np.float32)
+
+
+def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
+               skeleton: Skeleton = SMPL22) -> np.ndarray:
+    """Over frames [a, b): the body lowered until its lower ankle stands at its floor height,
+    and each toe turned about its ankle (bone length kept) down to its own floor height, so a
+    standing figure stands on flat feet instead of hovering on tiptoe. The refinement then
+    holds the feet still."""
+    j = np.asarray(joints, dtype=np.float64).copy()
+    a, b = max(0, frames[0]), min(len(j), frames[1])
+    if a >= b:
+        return j.astype(np.float32)
+    ankles = [foot[0] for foot in skeleton.feet]
+    f = list(foot_joints(skeleton))
+    lower = (j[a:b, ankles, 1] - np.asarray(floor)[[f.index(k) for k in ankles]]).min(axis=1)
+    j[a:b, :, 1] -= np.clip(lower, 0, None)[:, None]
+    for foot in skeleton.feet:
+        ankle, toe = foot[0], foot[-1]
+        if ankle == toe:
+            continue
+        bone = j[a:b, toe] - j[a:b, ankle]
+        length = np.linalg.norm(bone, axis=-1)
+        drop = np.clip(floor[f.index(toe)] - j[a:b, ankle, 1], -length, length)   # toe's new height - ankle's
+        flat = np.linalg.norm(bone[:, [0, 2]], axis=-1).clip(1e-9)
+        reach = np.sqrt(np.clip(length ** 2 - drop ** 2, 0, None)) / flat
+        j[a:b, toe, 0] = j[a:b, ankle, 0] + bone[:, 0] * reach
+        j[a:b, toe, 2] = j[a:b, ankle, 2] + bone[:, 2] * reach
+        j[a:b, toe, 1] = j[a:b, ankle, 1] + drop
+    return j.astype(np.float32)

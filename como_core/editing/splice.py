@@ -30,10 +30,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..canonical import facing_directions
+from ..kinematics import bone_lengths
 from ..posecodes import STEP
 from ..skeleton import SMPL22
 from .parts import Hold
-from .physics import lift_above_floor
+from .physics import bound_root_speed, floor_heights, lift_above_floor, plant_feet
+from .plan import RootGoal
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
 
@@ -102,6 +104,18 @@ def _ramp(x: np.ndarray) -> np.ndarray:
     return x * x * (3 - 2 * x)                                          # smoothstep
 
 
+def _leg(joints: np.ndarray, skeleton) -> float:
+    """Mean length of the bone chains from the pelvis down to each ankle."""
+    lengths, parents = bone_lengths(joints, skeleton.parents), skeleton.parents
+    total = []
+    for foot in skeleton.feet:
+        j, n = foot[0], 0.0
+        while parents[j] >= 0:
+            j, n = parents[j], n + lengths[j]
+        total.append(n)
+    return max(float(np.mean(total)), 1e-6)
+
+
 def hold_parts(source: np.ndarray, edited: np.ndarray, hold: Hold, skeleton=SMPL22) -> np.ndarray:
     """(T, J, 3): ``edited``'s bones for the joints ``hold`` lets move, the source's for the
     others, each in its own motion's heading frame, chained from the source's root (or the
@@ -111,12 +125,15 @@ def hold_parts(source: np.ndarray, edited: np.ndarray, hold: Hold, skeleton=SMPL
         return out
     parents = np.asarray(skeleton.parents)
     ys, ye = _yaw(src), _yaw(out)
+    moved = out[:, 1:] - out[:, parents[1:]]                           # (T, J-1, 3)
+    # the decoder's bones, at the source's lengths: one figure, whichever motion a bone is from
+    moved *= bone_lengths(src, parents)[1:, None] / np.linalg.norm(moved, axis=-1, keepdims=True).clip(1e-9)
     bones = np.zeros_like(src)
-    bones[:, 1:] = np.where(hold.joints[1:, None],
-                            _turn(out[:, 1:] - out[:, parents[1:]], -ye[:, None]),
+    bones[:, 1:] = np.where(hold.joints[1:, None], _turn(moved, -ye[:, None]),
                             _turn(src[:, 1:] - src[:, parents[1:]], -ys[:, None]))
     root = (src if hold.path else out)[:, 0].copy()
-    root[:, 1] = (src if hold.height else out)[:, 0, 1]
+    # the decoder's pelvis height, scaled by how much longer the source's legs are than its
+    root[:, 1] = src[:, 0, 1] if hold.height else out[:, 0, 1] * _leg(src, skeleton) / _leg(out, skeleton)
     bones = _turn(bones, (ys if hold.path else ye)[:, None])
     pos = np.empty_like(src)
     pos[:, 0] = root
@@ -138,8 +155,8 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
     Ls, Le = len(source_grid), len(edited_grid)
     src = _fit(source_joints, Ls)
     p, q = changed_steps(source_grid, edited_grid)
-    if Ls == Le and p + q >= Ls:
-        return src.astype(np.float32)              # nothing changed
+    if Ls == Le and p + q >= Ls:                   # no code changed
+        return lift_above_floor(with_root_goals(src, goals, floor_heights(src)))
     n = STEP * Le
     shift = STEP * (Le - Ls)                       # source frame of output frame t after the edit
     entry, exit_out = STEP * p, STEP * (Le - q)    # edited frames [entry, exit_out) of the output
@@ -159,7 +176,22 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
     head = src[np.clip(t.astype(int), 0, len(src) - 1)]
     back = tail[np.clip(t.astype(int) - shift, 0, len(src) - 1)]
     ref = np.where((t < (entry + exit_out) / 2)[:, None, None], head, back)
-    return lift_above_floor(_blend(ref, dec, w))
+    return lift_above_floor(with_root_goals(_blend(ref, dec, w), goals, floor_heights(src)))
+
+
+def with_root_goals(joints: np.ndarray, goals, floor: np.ndarray) -> np.ndarray:
+    """The motion with each RootGoal's speed bounds met by moving the body on the floor (a stop
+    stops at once) and, where it asks, the feet put flat on the floor (``floor``: the source's
+    foot floor heights); the refinement then holds the feet still."""
+    for g in goals:
+        if not isinstance(g, RootGoal):
+            continue
+        frames = (STEP * g.steps[0], STEP * g.steps[1])
+        if g.min_speed is not None or g.max_speed is not None:
+            joints = bound_root_speed(joints, frames, g.min_speed, g.max_speed)
+        if g.plant_feet:
+            joints = plant_feet(joints, frames, floor)
+    return joints
 
 
 def aligned_source(source_joints: np.ndarray, source_grid: np.ndarray, edited_grid: np.ndarray) -> np.ndarray:
@@ -195,15 +227,17 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
     else:
         from ..codebook import codebook_named
         codebook = codebook_named(codebook_name)
+    reference = aligned_source(source_joints, source_grid, edited_grid)
     out = refine(draft, edited_grid, steps, codebook, focus=focus, goals=tuple(goals),
-                 parts=tuple(parts), reference=aligned_source(source_joints, source_grid, edited_grid))
-    return lift_above_floor(out)
+                 parts=tuple(parts), reference=reference)
+    # the root's goals once more: the codes may have pulled a planted figure up on its toes
+    return lift_above_floor(with_root_goals(out, goals, floor_heights(_fit(source_joints, len(source_grid)))))
 
 
 def crossfade_refined(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
                       edited_grid: np.ndarray, margin: int = DEFAULT_MARGIN, goals=(), parts=()) -> np.ndarray:
     """crossfade, then refined until the parser reads the edited codes and the goals hold."""
-    out = crossfade(decoder, source_joints, source_grid, edited_grid, margin, parts=parts)
+    out = crossfade(decoder, source_joints, source_grid, edited_grid, margin, goals=goals, parts=parts)
     return refine_spliced(out, source_joints, source_grid, edited_grid, goals=goals, parts=parts)
 
 
