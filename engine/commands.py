@@ -12,7 +12,9 @@ import numpy as np
 
 from como_core.codebook import codebook_named
 from como_core.editing import ops
-from como_core.editing.plan import EditPlan
+from como_core.editing.parts import merge_parts
+from como_core.editing.plan import EditPlan, shift_goal
+from como_core.editing.splice import changed_steps
 
 from .state import DocState
 
@@ -27,8 +29,32 @@ def _changed(before: np.ndarray, after: np.ndarray, window: tuple[int, int] | No
     return mask
 
 
-def _with_grid(state: DocState, grid: np.ndarray, window: tuple[int, int] | None = None) -> DocState:
-    return state.with_(grid=grid, changed=_changed(state.grid, grid, window))
+def retimed_goals(goals, before: np.ndarray, after: np.ndarray) -> tuple:
+    """Goals on ``before``'s steps moved to ``after``'s: steps before the change stay, steps after
+    it shift by the change in length, steps inside scale with it; a goal left empty is dropped."""
+    if len(before) == len(after) or not goals:
+        return tuple(goals)
+    p, q = changed_steps(before, after)
+    lo, ln = len(before), len(after)
+
+    def at(step: int) -> int:
+        if step <= p:
+            return step
+        if step >= lo - q:
+            return step + ln - lo
+        return p + int(round((step - p) * (ln - q - p) / max(lo - q - p, 1)))
+
+    moved = [shift_goal(g, at(g.steps[0]), min(at(g.steps[1]), ln)) for g in goals]
+    return tuple(g for g in moved if g.steps[1] > g.steps[0])
+
+
+def _with_grid(state: DocState, grid: np.ndarray, window: tuple[int, int] | None = None,
+               plan: EditPlan | None = None) -> DocState:
+    """The state with a new grid; a plan's goals join the document's, its parts the parts named
+    so far (any other change names every part: nothing is held back after it)."""
+    goals = retimed_goals(state.goals, state.grid, grid) + (tuple(plan.goals) if plan else ())
+    parts = merge_parts(state.parts, plan.parts if plan else ())
+    return state.with_(grid=grid, changed=_changed(state.grid, grid, window), goals=goals, parts=parts)
 
 
 def paint(state: DocState, category: int, start: int, end: int, level: int) -> DocState:
@@ -92,7 +118,7 @@ def delete(state: DocState, start: int, end: int) -> DocState:
 def apply_edit(state: DocState, plan: EditPlan) -> DocState:
     """An instruction's plan (offline interpreter or LLM) applied to the grid."""
     grid = ops.apply_plan(state.grid, plan, codebook=codebook_named(state.codebook))
-    return _with_grid(state, grid, plan.window)
+    return _with_grid(state, grid, plan.window, plan)
 
 
 def set_text(state: DocState, text: str) -> DocState:

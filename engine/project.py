@@ -4,7 +4,9 @@ A project is a ZIP archive (stored, not compressed: the arrays are small) holdin
 
 - ``project.json``: ``{"format": "como-project", "version": 1, "codebook", "text", "keywords":
   [[part, phrase], ...], "origin", "edits": [labels of the applied commands], "chat": [...],
-  "saved_at"}``;
+  "saved_at"}``; since version 2 also ``"goals"`` (the instructions' joint-space goals,
+  plan.goal_to_json objects) and ``"parts"`` (the body parts they named); version 1 files read
+  with none;
 - ``source.npy`` (T, 22, 3) float32, the reference motion at 20 fps;
 - ``base_grid.npy`` (L0, K) int16, the source's own codes; ``grid.npy`` (L, K) int16, the edited codes.
 
@@ -24,13 +26,15 @@ import numpy as np
 
 from como_core.atomic import atomic_path
 from como_core.codebook import CODEBOOKS, codebook_named
+from como_core.editing.parts import check_parts
+from como_core.editing.plan import goal_from_json, goal_to_json
 from como_core.errors import MotionFormatError
 from como_core.motion import check_joints
 
 from .state import DocState
 
 FORMAT = "como-project"
-VERSION = 1
+VERSION = 2
 ARRAYS = {"source": np.float32, "base_grid": np.int16, "grid": np.int16}
 
 
@@ -46,6 +50,7 @@ def save_project(path: str | Path, state: DocState, edits: list[str] = (), chat:
     meta = {"format": FORMAT, "version": VERSION, "codebook": state.codebook, "text": state.text,
             "keywords": [list(k) for k in state.keywords], "origin": state.origin,
             "edits": list(edits), "chat": list(chat),
+            "goals": [goal_to_json(g) for g in state.goals], "parts": list(state.parts),
             "saved_at": time.strftime("%Y-%m-%d %H:%M:%S"), **(extra or {})}
     with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED) as z:
         z.writestr("project.json", json.dumps(meta, indent=1))
@@ -108,7 +113,29 @@ def read_project(path: str | Path) -> tuple[DocState, dict]:
             grids[g] = cb.validate_levels(a)
         except ValueError as exc:
             raise MotionFormatError(f"{where} [{g}]", str(exc)) from None
+    goals, parts = _goals_and_parts(meta, jwhere, len(grids["grid"]))
     state = DocState(source=source, base_grid=grids["base_grid"], grid=grids["grid"], codebook=name,
                      text=_field(meta, "text", str, jwhere), keywords=tuple(map(tuple, keywords)),
-                     origin=str(meta.get("origin", "")), path=str(path))
+                     origin=str(meta.get("origin", "")), path=str(path), goals=goals, parts=parts)
     return state, meta
+
+
+def _goals_and_parts(meta: dict, where: str, num_steps: int) -> tuple[tuple, tuple]:
+    """The version-2 fields (absent: none), each checked."""
+    goals = meta.get("goals", [])
+    if not isinstance(goals, list):
+        raise MotionFormatError(where, f"field 'goals' must be a list, got {type(goals).__name__}")
+    try:
+        out = tuple(goal_from_json(g, f"goals[{k}]") for k, g in enumerate(goals))
+    except ValueError as exc:
+        raise MotionFormatError(where, f"field {exc}") from None
+    for k, g in enumerate(out):
+        if g.steps[1] > num_steps:
+            raise MotionFormatError(where, f"field goals[{k}]: steps {list(g.steps)} run past the grid's {num_steps}")
+    parts = meta.get("parts", [])
+    if not isinstance(parts, list) or not all(isinstance(p, str) for p in parts):
+        raise MotionFormatError(where, "field 'parts' must be a list of body part names")
+    try:
+        return out, check_parts(parts)
+    except ValueError as exc:
+        raise MotionFormatError(where, f"field 'parts': {exc}") from None

@@ -15,8 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from como_core.codebook import codebook_named
-from como_core.editing.splice import changed_steps, splice
+from como_core.editing.splice import changed_steps, refine_spliced, splice
 from como_core.kinematics import bone_lengths, with_bone_lengths
 from como_core.skeleton import SMPL22
 
@@ -32,30 +31,29 @@ class Result:
 
 
 def draft(decoder, state: DocState) -> np.ndarray:
-    """The source where the grid is unchanged, decoded elsewhere (crossfaded), with the source's
-    bone lengths (so the viewport and a BVH export show the same figure)."""
-    joints = splice("crossfade", decoder, state.source, state.base_grid, state.grid)
+    """The source where the grid is unchanged, decoded elsewhere (crossfaded, the parts the
+    instructions did not name held, the root's goals met), with the source's bone lengths (so
+    the viewport and a BVH export show the same figure)."""
+    joints = splice("crossfade", decoder, state.source, state.base_grid, state.grid,
+                    goals=state.goals, parts=state.parts)
     parents = SMPL22.parents
     return with_bone_lengths(joints, parents, bone_lengths(state.source, parents))
 
 
-def _refine_job(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: str,
-                focus: np.ndarray | None) -> np.ndarray:
-    from como_core.editing.refine import refine    # torch: imported where it runs, not at start-up
-
-    return refine(joints, grid, steps, codebook_named(codebook), focus=focus)
+def _refine_job(joints: np.ndarray, source: np.ndarray, base_grid: np.ndarray, grid: np.ndarray,
+                codebook: str, goals: tuple, parts: tuple) -> np.ndarray:
+    return refine_spliced(joints, source, base_grid, grid, codebook, goals=goals, parts=parts)
 
 
 def refined(decoder, state: DocState, joints: np.ndarray, pool: "RefinePool | None" = None) -> np.ndarray:
-    """A draft with its edited steps moved until the parser reads their codes (refine.py);
-    in ``pool``'s process when given."""
+    """A draft with its edited steps moved until the parser reads their codes and the goals
+    hold (refine.py); in ``pool``'s process when given."""
     p, q = changed_steps(state.base_grid, state.grid)
     L = len(state.grid)
-    if len(state.base_grid) == L and p + q >= L:
+    if len(state.base_grid) == L and p + q >= L and not state.goals:
         return joints
-    # the cells this edit changed lead; after a length change every cell weighs the same
-    focus = state.grid != state.base_grid if state.grid.shape == state.base_grid.shape else None
-    args = (joints, np.asarray(state.grid), (p, L - q), state.codebook, focus)
+    args = (joints, state.source, np.asarray(state.base_grid), np.asarray(state.grid), state.codebook,
+            state.goals, state.parts)
     return pool.run(*args) if pool is not None else _refine_job(*args)
 
 

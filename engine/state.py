@@ -35,6 +35,11 @@ class DocState:
     keywords: tuple[tuple[str, str], ...] = ()   # (body part, phrase) pairs for the generator
     origin: str = ""                    # the file the motion came from
     path: str = ""                      # the .como project file, once saved
+    # what the instructions applied so far asked beyond codes (plan.py): joint-space goals the
+    # refinement realizes at every re-synthesis (steps of ``grid``), and the body parts they
+    # named (parts.merge_parts: every part once any change did not say)
+    goals: tuple = ()
+    parts: tuple[str, ...] = ()
     changed: np.ndarray | None = field(default=None, compare=False)  # (L, K) bool: last edit's cells
 
     def __post_init__(self):
@@ -44,6 +49,8 @@ class DocState:
         if self.changed is not None:
             object.__setattr__(self, "changed", frozen(self.changed, bool))
         object.__setattr__(self, "keywords", tuple((str(p), str(w)) for p, w in self.keywords))
+        object.__setattr__(self, "goals", tuple(self.goals))
+        object.__setattr__(self, "parts", tuple(self.parts))
 
     @property
     def num_steps(self) -> int:
@@ -61,8 +68,9 @@ class DocState:
         return (np.array_equal(self.source, other.source)
                 and np.array_equal(self.base_grid, other.base_grid)
                 and np.array_equal(self.grid, other.grid)
-                and (self.codebook, self.text, self.keywords, self.origin, self.path)
-                == (other.codebook, other.text, other.keywords, other.origin, other.path))
+                and (self.codebook, self.text, self.keywords, self.origin, self.path, self.goals, self.parts)
+                == (other.codebook, other.text, other.keywords, other.origin, other.path, other.goals,
+                    other.parts))
 
 
 def empty_state(codebook: str = "trajectory", num_categories: int = 74) -> DocState:

@@ -17,7 +17,7 @@ from como_core.errors import MotionFormatError
 from como_core.formats import load_motion
 from engine import Session
 from engine.autosave import Autosaver, recoverable
-from engine.project import read_project, save_project
+from engine.project import VERSION, read_project, save_project
 from engine.resynth import synthesize
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -252,7 +252,7 @@ def test_project_round_trip_dirty_flag_and_bad_projects(fresh, tmp_path):
     assert other.state.same_content(s.state) and not other.dirty
     assert [c.instruction for c in other.chat] == ["raise the left hand at the end"]
     meta = json.loads(zipfile.ZipFile(path).read("project.json"))
-    assert meta["version"] == 1 and meta["edits"][-1].startswith("edit: raise")
+    assert meta["version"] == VERSION and meta["edits"][-1].startswith("edit: raise")
     assert "sk-" not in path.read_bytes().decode("latin-1")
     other.close()
 

@@ -162,7 +162,8 @@ def cmd_edit(args) -> int:
     from como_core.models.decoder import load_decoder
 
     decoder = load_decoder(checkpoint)
-    new_joints = splice(args.splice, decoder, joints, grid, edited, margin=args.margin)
+    new_joints = splice(args.splice, decoder, joints, grid, edited, margin=args.margin, goals=plan.goals,
+                        parts=plan.parts)
     edits = list(motion.provenance.get("edits", [])) + [args.instruction]
     result = motion.with_(joints=new_joints, fps=CANONICAL_FPS, features=None, levels=edited,
                           source_format="edited", provenance={**motion.provenance, "edits": edits})

@@ -211,7 +211,7 @@ def _timed_edit(instruction, grid, method, decoder, joints, codebook, margin, co
     t = time.perf_counter()
     plan: EditPlan = interpret(instruction, grid, codebook=codebook, complete=complete)
     edited = apply_plan(grid, plan, codebook)
-    out = splice(method, decoder, joints, grid, edited, margin=margin)
+    out = splice(method, decoder, joints, grid, edited, margin=margin, goals=plan.goals, parts=plan.parts)
     return plan, edited, out, 1000 * (time.perf_counter() - t)
 
 

@@ -7,7 +7,7 @@ show ``describe()`` to the user. Steps are code steps (5 per second), windows ar
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields, replace
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,59 @@ class MeasureGoal:
 # and the floor below the joint itself
 BODY_POINTS = ("torso", "floor")
 Goal = JointGoal | RootGoal | MeasureGoal
+
+
+# goals as JSON objects (project files, the LLM's answers): {"type": "joint", "joint": ...}
+GOAL_TYPES = {"joint": JointGoal, "root": RootGoal, "measure": MeasureGoal}
+
+
+def goal_to_json(goal: Goal) -> dict:
+    """A goal as a JSON object: its fields and ``type`` (a key of GOAL_TYPES)."""
+    kind = next(k for k, cls in GOAL_TYPES.items() if isinstance(goal, cls))
+    return {"type": kind, **{k: list(v) if isinstance(v, tuple) else v for k, v in asdict(goal).items()}}
+
+
+def goal_from_json(data, where: str = "goal") -> Goal:
+    """goal_to_json's inverse; a bad object raises ValueError naming ``where`` and the field."""
+    if not isinstance(data, dict) or data.get("type") not in GOAL_TYPES:
+        raise ValueError(f"{where}: must be an object with 'type' one of {', '.join(GOAL_TYPES)}")
+    cls = GOAL_TYPES[data["type"]]
+    known = {f.name: f for f in fields(cls)}
+    extra = sorted(set(data) - set(known) - {"type"})
+    if extra:
+        raise ValueError(f"{where}: unknown field {extra[0]!r} for a {data['type']} goal")
+    args = {}
+    for name, value in data.items():
+        if name == "type":
+            continue
+        if isinstance(value, list):
+            if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+                raise ValueError(f"{where}: field {name!r} must hold numbers, got {value!r}")
+            value = tuple(value)
+        args[name] = value
+    try:
+        goal = cls(**args)
+    except TypeError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+    steps = goal.steps
+    if (len(steps) != 2 or not all(isinstance(v, int) for v in steps) or not 0 <= steps[0] < steps[1]):
+        raise ValueError(f"{where}: field 'steps' must be [start, end) code steps, got {list(steps)!r}")
+    if isinstance(goal, JointGoal):
+        from ..skeleton import SMPL22
+
+        for name, value in (("joint", goal.joint), ("target", goal.target)):
+            if value not in SMPL22.joints and (name == "joint" or value not in BODY_POINTS):
+                raise ValueError(f"{where}: field {name!r}: unknown joint {value!r}")
+        if len(goal.offset) != 3:
+            raise ValueError(f"{where}: field 'offset' must be [x, y, z] meters")
+    if isinstance(goal, MeasureGoal) and goal.direction not in (-1, 1):
+        raise ValueError(f"{where}: field 'direction' must be 1 or -1, got {goal.direction!r}")
+    return goal
+
+
+def shift_goal(goal: Goal, start: int, end: int) -> Goal:
+    """The goal over code steps [start, end) instead."""
+    return replace(goal, steps=(int(start), int(end)))
 
 
 @dataclass(frozen=True)
