@@ -146,15 +146,117 @@ def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
     lower = (j[a:b, ankles, 1] - np.asarray(floor)[[f.index(k) for k in ankles]]).min(axis=1)
     j[a:b, :, 1] -= np.clip(lower, 0, None)[:, None]
     for foot in skeleton.feet:
-        ankle, toe = foot[0], foot[-1]
-        if ankle == toe:
-            continue
-        bone = j[a:b, toe] - j[a:b, ankle]
-        length = np.linalg.norm(bone, axis=-1)
-        drop = np.clip(floor[f.index(toe)] - j[a:b, ankle, 1], -length, length)   # toe's new height - ankle's
-        flat = np.linalg.norm(bone[:, [0, 2]], axis=-1).clip(1e-9)
-        reach = np.sqrt(np.clip(length ** 2 - drop ** 2, 0, None)) / flat
-        j[a:b, toe, 0] = j[a:b, ankle, 0] + bone[:, 0] * reach
-        j[a:b, toe, 2] = j[a:b, ankle, 2] + bone[:, 2] * reach
-        j[a:b, toe, 1] = j[a:b, ankle, 1] + drop
+        if len(foot) > 1:
+            j[a:b] = _toe_to(j[a:b], foot[0], foot[-1], np.full(b - a, floor[f.index(foot[-1])]))
+    return j.astype(np.float32)
+
+
+def _toe_to(j: np.ndarray, ankle: int, toe: int, height: np.ndarray) -> np.ndarray:
+    """(T, J, 3) with each frame's toe turned about its ankle (bone length and heading kept)
+    to ``height`` (T,), as near as the bone reaches; NaN heights leave the frame as it was."""
+    j = j.copy()
+    bone = j[:, toe] - j[:, ankle]
+    length = np.linalg.norm(bone, axis=-1)
+    want = np.where(np.isnan(height), j[:, toe, 1], height)
+    drop = np.clip(want - j[:, ankle, 1], -length, length)                # toe height - ankle's
+    flat = np.linalg.norm(bone[:, [0, 2]], axis=-1).clip(1e-9)
+    reach = np.sqrt(np.clip(length ** 2 - drop ** 2, 0, None)) / flat
+    j[:, toe, 0] = j[:, ankle, 0] + bone[:, 0] * reach
+    j[:, toe, 2] = j[:, ankle, 2] + bone[:, 2] * reach
+    j[:, toe, 1] = j[:, ankle, 1] + drop
+    return j
+
+
+def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) runs of True in a (T,) bool array."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    return list(zip(edges[::2], edges[1::2]))
+
+
+def _two_bone(hip, knee, ankle, target):
+    """Knee and ankle (N, 3) moved so the ankle reaches ``target`` (or as near as the leg's
+    length allows), bone lengths kept, the knee staying in its current bending plane."""
+    a = np.linalg.norm(knee - hip, axis=-1, keepdims=True)
+    b = np.linalg.norm(ankle - knee, axis=-1, keepdims=True)
+    reach = target - hip
+    d = np.linalg.norm(reach, axis=-1, keepdims=True).clip(1e-9)
+    u = reach / d
+    d = np.clip(d, np.abs(a - b) + 1e-6, a + b - 1e-6)
+    pole = (knee - hip) - ((knee - hip) * u).sum(-1, keepdims=True) * u
+    v = pole / np.linalg.norm(pole, axis=-1, keepdims=True).clip(1e-9)
+    x = (a * a - b * b + d * d) / (2 * d)
+    r = np.sqrt(np.clip(a * a - x * x, 0, None))
+    new_knee = hip + x * u + r * v
+    return new_knee, hip + d * u
+
+
+def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SMPL22,
+              follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None) -> np.ndarray:
+    """The feet put back on the reference's contacts with two-bone IK (hip, knee, ankle; the
+    toe follows its ankle): at each contact frame of ``reference`` (same length, NaN rows where
+    none aligns) an ankle goes to the reference's height and, with ``follow`` (the root's path is
+    the reference's), to its place on the floor; otherwise each contact keeps the place the
+    foot had at its first frame (no slide). Where a leg cannot reach, the body is lowered first.
+    The correction eases in and out over ``ease`` frames around each contact. ``grounded`` (T,
+    feet) bool: where the edit's codes still have each foot on the ground (default: everywhere);
+    elsewhere the edit lifted it on purpose and it is left where it is."""
+    j = np.asarray(joints, dtype=np.float64).copy()
+    ref = np.asarray(reference, dtype=np.float64)
+    T = len(j)
+    known = np.isfinite(ref).all(axis=(1, 2))
+    if not known.any():
+        return j.astype(np.float32)
+    floor = floor_heights(ref[known], skeleton)
+    on = np.zeros((T, len(foot_joints(skeleton))), bool)
+    on[known] = contacts(np.where(known[:, None, None], ref, 0.0), skeleton, floor)[known]
+    f = list(foot_joints(skeleton))
+    if grounded is not None:
+        on &= np.repeat(np.asarray(grounded, bool)[:T], [len(foot) for foot in skeleton.feet], axis=1)
+    parents = skeleton.parents
+    targets, weights = [], []
+    for foot in skeleton.feet:
+        ankle = foot[0]
+        c = on[:, f.index(ankle)]
+        target = j[:, ankle].copy()
+        target[c, 1] = ref[c, ankle, 1]
+        for s, e in _segments(c):
+            target[s:e, [0, 2]] = ref[s:e, ankle][:, [0, 2]] if follow else j[s, ankle, [0, 2]]
+        w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
+        w = np.clip(np.maximum(w * 2, c), 0, 1)                            # full weight on contact
+        targets.append(target)
+        weights.append(w)
+    # lower the body where a leg cannot reach its target
+    drop = np.zeros(T)
+    for foot, target in zip(skeleton.feet, targets):
+        ankle = foot[0]
+        knee, hip = parents[ankle], parents[parents[ankle]]
+        length = (np.linalg.norm(j[:, knee] - j[:, hip], axis=-1)
+                  + np.linalg.norm(j[:, ankle] - j[:, knee], axis=-1)) * 0.995
+        gap = target - j[:, hip]
+        flat = np.linalg.norm(gap[:, [0, 2]], axis=-1)
+        need = np.clip(np.abs(gap[:, 1]) - np.sqrt(np.clip(length ** 2 - flat ** 2, 0, None)), 0, None)
+        drop = np.maximum(drop, np.where(on[:, f.index(ankle)], need, 0.0))
+    if drop.any():
+        k = 2 * ease + 1
+        drop = np.convolve(np.lib.stride_tricks.sliding_window_view(np.pad(drop, ease), k).max(axis=1),
+                           np.ones(k) / k, mode="same")
+        j[..., 1] -= drop[:, None]
+    for foot, target, w in zip(skeleton.feet, targets, weights):
+        ankle = foot[0]
+        knee, hip = parents[ankle], parents[parents[ankle]]
+        goal = j[:, ankle] + w[:, None] * (target - j[:, ankle])
+        new_knee, new_ankle = _two_bone(j[:, hip], j[:, knee], j[:, ankle], goal)
+        moved = new_ankle - j[:, ankle]
+        j[:, knee] = new_knee
+        for toe in foot[1:]:
+            j[:, toe] += moved
+        j[:, ankle] = new_ankle
+        # the toe: down to the reference's height at its contacts, and never under the floor
+        toe = foot[-1]
+        if toe != ankle:
+            c = on[:, f.index(toe)]
+            height = np.where(c, ref[:, toe, 1], np.nan)
+            under = j[:, toe, 1] < floor[f.index(toe)]
+            height = np.where(~c & under, floor[f.index(toe)], height)
+            j = _toe_to(j, ankle, toe, height)
     return j.astype(np.float32)

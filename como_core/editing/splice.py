@@ -34,7 +34,7 @@ from ..kinematics import bone_lengths
 from ..posecodes import STEP
 from ..skeleton import SMPL22
 from .parts import Hold
-from .physics import bound_root_speed, floor_heights, lift_above_floor, plant_feet
+from .physics import bound_root_speed, floor_heights, lift_above_floor, lock_feet, plant_feet
 from .plan import RootGoal
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
@@ -176,7 +176,39 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
     head = src[np.clip(t.astype(int), 0, len(src) - 1)]
     back = tail[np.clip(t.astype(int) - shift, 0, len(src) - 1)]
     ref = np.where((t < (entry + exit_out) / 2)[:, None, None], head, back)
-    return lift_above_floor(with_root_goals(_blend(ref, dec, w), goals, floor_heights(src)))
+    return grounded(_blend(ref, dec, w), source_joints, source_grid, edited_grid, goals, parts)
+
+
+def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndarray,
+             edited_grid: np.ndarray, goals=(), parts=()) -> np.ndarray:
+    """A spliced motion with its feet back on the source's contacts (physics.lock_feet, unless
+    the legs are held and cannot have left them), the root's goals met and nothing under the
+    floor."""
+    src = _fit(source_joints, len(source_grid))
+    hold = Hold(parts)
+    out = joints
+    if not (hold.path and hold.height and not hold.joints[list(SMPL22.feet[0] + SMPL22.feet[1])].any()):
+        out = lock_feet(out, aligned_source(source_joints, source_grid, edited_grid), follow=hold.path,
+                        grounded=feet_on_ground(edited_grid))
+    return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
+
+
+def feet_on_ground(grid: np.ndarray, skeleton=SMPL22) -> np.ndarray:
+    """(4 L, feet) bool: where the grid's ground-contact codes of each foot's joints say it is on
+    the ground (True where the codebook has no such code for a foot)."""
+    from .protocol import codebook_for
+
+    codebook = codebook_for(grid)
+    out = np.ones((len(grid), len(skeleton.feet)), bool)
+    for g in codebook.groups:
+        if g.type.measure != "height":
+            continue
+        touching = int(g.type.quantize(np.zeros(1))[0])               # the level of height 0
+        for col, joints in zip(g.columns, g.joint_index):
+            for k, foot in enumerate(skeleton.feet):
+                if joints[0] in foot:
+                    out[:, k] &= np.asarray(grid)[:, col] == touching
+    return np.repeat(out, STEP, axis=0)
 
 
 def with_root_goals(joints: np.ndarray, goals, floor: np.ndarray) -> np.ndarray:
@@ -230,8 +262,8 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
     reference = aligned_source(source_joints, source_grid, edited_grid)
     out = refine(draft, edited_grid, steps, codebook, focus=focus, goals=tuple(goals),
                  parts=tuple(parts), reference=reference)
-    # the root's goals once more: the codes may have pulled a planted figure up on its toes
-    return lift_above_floor(with_root_goals(out, goals, floor_heights(_fit(source_joints, len(source_grid)))))
+    # the contacts and the root's goals once more: the codes may have pulled a foot up
+    return grounded(out, source_joints, source_grid, edited_grid, goals, parts)
 
 
 def crossfade_refined(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
