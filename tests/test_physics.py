@@ -82,7 +82,7 @@ def test_an_arm_edit_leaves_the_legs_and_the_walk_as_they_were(decoder, walk):
     speed, before = physics.root_speed(out).mean(), physics.root_speed(joints).mean()
     assert abs(speed - before) <= 0.02 * before, (before, speed)     # the walk keeps its pace
     got = encode(out, codebook=CB)[4:L - 4, elbow]
-    assert (got == 6).mean() >= 0.6 and (abs(got - 6) <= 1).all()    # and the elbow is bent
+    assert (got == 6).mean() >= 0.5 and (abs(got - 6) <= 1).all()    # and the elbow is bent
     # without parts (an older plan) the decoder's walk takes over the window
     free = splice("refine", decoder, joints, grid, edited)
     assert physics.held_change(joints, free, held) > 0.02

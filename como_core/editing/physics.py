@@ -132,11 +132,11 @@ def bound_root_speed(joints: np.ndarray, frames: tuple[int, int], low: float | N
 
 
 def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
-               skeleton: Skeleton = SMPL22) -> np.ndarray:
+               skeleton: Skeleton = SMPL22, ease: int = 3) -> np.ndarray:
     """Over frames [a, b): the body lowered until its lower ankle stands at its floor height,
-    and each toe turned about its ankle (bone length kept) down to its own floor height, so a
-    standing figure stands on flat feet instead of hovering on tiptoe. The refinement then
-    holds the feet still."""
+    each ankle put (two-bone IK) on the floor where it is ``ease`` frames in and held there, and
+    each toe turned about its ankle (bone length kept) down to its own floor height: a standing
+    figure on flat, still feet instead of hovering on tiptoe."""
     j = np.asarray(joints, dtype=np.float64).copy()
     a, b = max(0, frames[0]), min(len(j), frames[1])
     if a >= b:
@@ -145,6 +145,18 @@ def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
     f = list(foot_joints(skeleton))
     lower = (j[a:b, ankles, 1] - np.asarray(floor)[[f.index(k) for k in ankles]]).min(axis=1)
     j[a:b, :, 1] -= np.clip(lower, 0, None)[:, None]
+    w = np.clip((np.arange(a, b) - a + 1) / (ease + 1), 0, 1)[:, None]            # (n, 1) ease in
+    parents = skeleton.parents
+    for foot in skeleton.feet:
+        ankle = foot[0]
+        knee, hip = parents[ankle], parents[parents[ankle]]
+        target = j[min(a + ease, b - 1), ankle].copy()
+        target[1] = floor[f.index(ankle)]
+        goal = j[a:b, ankle] + w * (target - j[a:b, ankle])
+        new_knee, new_ankle = _two_bone(j[a:b, hip], j[a:b, knee], j[a:b, ankle], goal)
+        for toe in foot[1:]:
+            j[a:b, toe] += new_ankle - j[a:b, ankle]
+        j[a:b, knee], j[a:b, ankle] = new_knee, new_ankle
     for foot in skeleton.feet:
         if len(foot) > 1:
             j[a:b] = _toe_to(j[a:b], foot[0], foot[-1], np.full(b - a, floor[f.index(foot[-1])]))

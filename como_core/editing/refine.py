@@ -45,8 +45,8 @@ REACH_SCALE = 0.05                # m: joint goals
 
 @dataclass(frozen=True)
 class RefineConfig:
-    iterations: int = 40          # Adam steps
-    lr: float = 0.02              # Adam step size (meters of bone direction, root position)
+    iterations: int = 20          # Adam steps (40 gain 2 points of adherence for twice the time)
+    lr: float = 0.03              # Adam step size (meters of bone direction, root position)
     fade: int = 6                 # frames of ramp where the window meets unchanged frames
     smooth: float = 1.0           # weight of the correction's acceleration
     stay: float = 0.5             # weight of the correction's size
@@ -293,6 +293,27 @@ class _Terms:
         return (torch.relu(margin - direction * (m - start)) / scale).pow(2).sum()
 
 
+class _Adam:
+    """Adam (Kingma & Ba) on a few tensors, in place: torch.optim's bookkeeping costs more than
+    the arithmetic at these sizes, and refinement runs it a few dozen times per edit."""
+
+    def __init__(self, params, lr: float, betas=(0.9, 0.999), eps: float = 1e-8):
+        self.params, self.lr, self.betas, self.eps, self.t = params, lr, betas, eps, 0
+        self.m = [torch.zeros_like(p) for p in params]
+        self.v = [torch.zeros_like(p) for p in params]
+
+    @torch.no_grad()
+    def step(self, grads) -> None:
+        b1, b2 = self.betas
+        self.t += 1
+        size = self.lr / (1 - b1 ** self.t)
+        root = (1 - b2 ** self.t) ** 0.5
+        for p, g, m, v in zip(self.params, grads, self.m, self.v):
+            m.mul_(b1).add_(g, alpha=1 - b1)
+            v.mul_(b2).addcmul_(g, g, value=1 - b2)
+            p.addcdiv_(m, v.sqrt().div_(root).add_(self.eps), value=-size)
+
+
 def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: Codebook,
            focus: np.ndarray | None = None, goals=(), parts=(), reference: np.ndarray | None = None,
            config: RefineConfig = DEFAULT) -> np.ndarray:
@@ -353,15 +374,13 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     def moved():
         return _fk(root0 + (root - root0) * root_axes, dirs0 + (dirs - dirs0) * free, lengths, ancestry)
 
-    opt = torch.optim.Adam([root, dirs], lr=cfg.lr)
+    adam = _Adam((root, dirs), cfg.lr)
     for _ in range(cfg.iterations):
-        opt.zero_grad()
         out = base + (moved() - base) * ramp
         delta = out - base
         acc = delta[2:] - 2 * delta[1:-1] + delta[:-2]
         loss = terms.loss(out) + cfg.smooth * acc.pow(2).sum() + cfg.stay * delta.pow(2).sum()
-        loss.backward()
-        opt.step()
+        adam.step(torch.autograd.grad(loss, (root, dirs)))
     with torch.no_grad():
         out = base + (moved() - base) * ramp
     result = j0.copy()
