@@ -147,12 +147,16 @@ def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
     j[a:b, :, 1] -= np.clip(lower, 0, None)[:, None]
     w = np.clip((np.arange(a, b) - a + 1) / (ease + 1), 0, 1)[:, None]            # (n, 1) ease in
     parents = skeleton.parents
+    goals = []
     for foot in skeleton.feet:
+        target = j[min(a + ease, b - 1), foot[0]].copy()
+        target[1] = floor[f.index(foot[0])]
+        goals.append(j[a:b, foot[0]] + w * (target - j[a:b, foot[0]]))
+    window = j[a:b]                                       # a view: lowered in place where legs fall short
+    window[..., 1] -= _reach_drop(window, goals, [np.ones(b - a, bool)] * len(goals), skeleton, ease)[:, None]
+    for foot, goal in zip(skeleton.feet, goals):
         ankle = foot[0]
         knee, hip = parents[ankle], parents[parents[ankle]]
-        target = j[min(a + ease, b - 1), ankle].copy()
-        target[1] = floor[f.index(ankle)]
-        goal = j[a:b, ankle] + w * (target - j[a:b, ankle])
         new_knee, new_ankle = _two_bone(j[a:b, hip], j[a:b, knee], j[a:b, ankle], goal)
         for toe in foot[1:]:
             j[a:b, toe] += new_ankle - j[a:b, ankle]
@@ -202,6 +206,27 @@ def _two_bone(hip, knee, ankle, target):
     return new_knee, hip + d * u
 
 
+def _reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) -> np.ndarray:
+    """(T,) how far to lower the body so that each leg reaches its ankle target (T, 3) on the
+    frames of its mask, eased over ``ease`` frames (running max, then moving mean)."""
+    parents = skeleton.parents
+    drop = np.zeros(len(j))
+    for foot, target, mask in zip(skeleton.feet, targets, masks):
+        ankle = foot[0]
+        knee, hip = parents[ankle], parents[parents[ankle]]
+        length = (np.linalg.norm(j[:, knee] - j[:, hip], axis=-1)
+                  + np.linalg.norm(j[:, ankle] - j[:, knee], axis=-1)) * 0.995
+        gap = target - j[:, hip]
+        flat = np.linalg.norm(gap[:, [0, 2]], axis=-1)
+        need = np.clip(np.abs(gap[:, 1]) - np.sqrt(np.clip(length ** 2 - flat ** 2, 0, None)), 0, None)
+        drop = np.maximum(drop, np.where(mask, need, 0.0))
+    if not drop.any():
+        return drop
+    k = 2 * ease + 1
+    peak = np.lib.stride_tricks.sliding_window_view(np.pad(drop, ease), k).max(axis=1)
+    return np.convolve(np.pad(peak, ease, mode="edge"), np.ones(k) / k, mode="valid")
+
+
 def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SMPL22,
               follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None) -> np.ndarray:
     """The feet put back on the reference's contacts with two-bone IK (hip, knee, ankle; the
@@ -238,21 +263,8 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         targets.append(target)
         weights.append(w)
     # lower the body where a leg cannot reach its target
-    drop = np.zeros(T)
-    for foot, target in zip(skeleton.feet, targets):
-        ankle = foot[0]
-        knee, hip = parents[ankle], parents[parents[ankle]]
-        length = (np.linalg.norm(j[:, knee] - j[:, hip], axis=-1)
-                  + np.linalg.norm(j[:, ankle] - j[:, knee], axis=-1)) * 0.995
-        gap = target - j[:, hip]
-        flat = np.linalg.norm(gap[:, [0, 2]], axis=-1)
-        need = np.clip(np.abs(gap[:, 1]) - np.sqrt(np.clip(length ** 2 - flat ** 2, 0, None)), 0, None)
-        drop = np.maximum(drop, np.where(on[:, f.index(ankle)], need, 0.0))
-    if drop.any():
-        k = 2 * ease + 1
-        drop = np.convolve(np.lib.stride_tricks.sliding_window_view(np.pad(drop, ease), k).max(axis=1),
-                           np.ones(k) / k, mode="same")
-        j[..., 1] -= drop[:, None]
+    masks = [on[:, f.index(foot[0])] for foot in skeleton.feet]
+    j[..., 1] -= _reach_drop(j, targets, masks, skeleton, ease)[:, None]
     for foot, target, w in zip(skeleton.feet, targets, weights):
         ankle = foot[0]
         knee, hip = parents[ankle], parents[parents[ankle]]
