@@ -59,6 +59,14 @@ class RefineConfig:
 DEFAULT = RefineConfig()
 
 
+DTYPE = torch.float32        # single precision: millimetres are plenty, and it runs faster
+
+
+def _f(x) -> torch.Tensor:
+    """A float tensor of the refinement's dtype from numbers, bools or an array."""
+    return torch.as_tensor(np.asarray(x, dtype=np.float64), dtype=DTYPE)
+
+
 def _dot(a, b):
     return (a * b).sum(dim=-2)
 
@@ -148,7 +156,7 @@ class _Terms:
         W = len(base)
         basis_all = _basis(_points(base, codebook), codebook, "heading")          # (3, 3, W)
         self.local = torch.as_tensor(index[a:b] - f0)
-        self.basis = torch.as_tensor(basis_all[:, :, index[a:b] - f0])
+        self.basis = _f(basis_all[:, :, index[a:b] - f0])
         self.virtual = [list(v) for v in codebook.virtual_index]
         self.codebook = codebook
         self.codes = []
@@ -162,14 +170,14 @@ class _Terms:
             lo, hi = _intervals(codebook, np.asarray(grid)[a:b], cols, g.type)
             scale = SCALES[g.type.measure]
             w = np.ones(lo.shape) if focus is None else np.where(np.asarray(focus)[a:b, cols].T, 1.0, cfg.others)
-            self.codes.append((g, torch.as_tensor(joint_index), torch.as_tensor(lo + MARGIN * scale),
-                               torch.as_tensor(hi - MARGIN * scale), scale, torch.as_tensor(w)))
+            self.codes.append((g, torch.as_tensor(joint_index), _f(lo + MARGIN * scale),
+                               _f(hi - MARGIN * scale), scale, _f(w)))
         self.feet = physics.foot_joints(skeleton)
         ref = None if reference is None else np.asarray(reference, np.float64)
         aligned = np.zeros(len(base), bool) if ref is None else np.isfinite(ref[f0:f1]).all(axis=(1, 2))
         known = ref[np.isfinite(ref).all(axis=(1, 2))] if ref is not None else base
         floor = physics.floor_heights(known if len(known) else base, skeleton)            # (F,)
-        self.floor_h = torch.as_tensor(floor)
+        self.floor_h = _f(floor)
         self.contact = None
         if feet_move:
             self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton)
@@ -197,8 +205,8 @@ class _Terms:
         if not on.any():
             return None
         both = on[1:] & on[:-1]                                                          # (W-1, F)
-        return (torch.as_tensor(keep), torch.as_tensor(y), torch.as_tensor(both),
-                torch.as_tensor(np.minimum(limit[1:], limit[:-1])))
+        return (_f(keep), _f(y), _f(both),
+                _f(np.minimum(limit[1:], limit[:-1])))
 
     def _goal(self, goal, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton):
         frames = _step_frames(goal.steps, index, f0, f1)
@@ -210,7 +218,7 @@ class _Terms:
             kind = target if target in ("torso", "floor") else "joint"
             tj = skeleton.index(target) if kind == "joint" else [skeleton.index(n) for n in codebook.virtual_joints["torso"]] if kind == "torso" else None
             return ("joint", torch.as_tensor(frames), skeleton.index(goal.joint), kind, tj,
-                    torch.as_tensor(off), goal.within * (1 - MARGIN))
+                    _f(off), goal.within * (1 - MARGIN))
         if isinstance(goal, RootGoal):
             if len(frames) < 2:
                 return None
@@ -228,8 +236,8 @@ class _Terms:
             rel = rel[keep]
             source = ref[f0:f1] if ref is not None and aligned[rel].all() else base
             joints = torch.as_tensor(g.joint_index[col:col + 1])
-            basis = torch.as_tensor(basis_all[:, :, rel])
-            start = MEASURES[g.type.measure](self._points(torch.as_tensor(source[rel]))[joints], g.type, basis)
+            basis = _f(basis_all[:, :, rel])
+            start = MEASURES[g.type.measure](self._points(_f(source[rel]))[joints], g.type, basis)
             return ("measure", torch.as_tensor(rel), g, joints, basis, start.detach(),
                     goal.direction, goal.margin, SCALES[g.type.measure])
         raise ValueError(f"unknown goal {goal!r}")
@@ -335,7 +343,7 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     if a >= b:
         return np.asarray(joints, np.float32)
     parents = list(codebook.skeleton.parents)
-    lengths = torch.as_tensor(bone_lengths(j0, parents))
+    lengths = _f(bone_lengths(j0, parents))
     fade = cfg.fade
     # frames the correction may touch, with a smoothstep ramp at both ends
     f0, f1 = max(0, int(index[a]) - OFFSET - fade), min(T, int(index[b - 1]) - OFFSET + STEP + fade)
@@ -344,15 +352,15 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     rise = (t - f0) / max(fade, 1) if f0 > 0 else np.ones(len(t))
     fall = (f1 - 1 - t) / max(fade, 1) if f1 < T else np.ones(len(t))
     ramp = np.clip(np.minimum(rise, fall), 0, 1)
-    ramp = torch.as_tensor(ramp * ramp * (3 - 2 * ramp))[:, None, None]            # (W, 1, 1)
+    ramp = _f(ramp * ramp * (3 - 2 * ramp))[:, None, None]            # (W, 1, 1)
     hold = Hold(parts, codebook.skeleton)
     path_free = not hold.path or any(isinstance(g, RootGoal) for g in goals)
-    root_axes = torch.as_tensor([path_free, not hold.height, path_free], dtype=torch.float64)
+    root_axes = _f([path_free, not hold.height, path_free])
     # Bones that leave a branching joint (pelvis → hips and spine, upper spine → neck and
     # collars) keep their directions: they are rigid triangles in a real skeleton (and in BVH).
     counts = np.bincount([q for q in parents if q >= 0], minlength=len(parents))
     rigid = np.asarray([q >= 0 and counts[q] > 1 for q in parents])
-    free = torch.as_tensor((~rigid & hold.joints).astype(np.float64))[:, None]         # (J, 1)
+    free = _f(~rigid & hold.joints)[:, None]         # (J, 1)
     ancestry = _ancestry(parents)
     bent = ancestry @ free.numpy()[:, 0] > 0                 # (J,) joints a free bone moves
     # the codes' measures are all translation-free but the heights: a category whose joints
@@ -360,9 +368,9 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     moving = np.concatenate([bent, [bent[list(v)].any() for v in codebook.virtual_index]])
     feet = physics.foot_joints(codebook.skeleton)
     feet_move = bool(root_axes.any()) or bool(bent[feet].any())
-    ancestry = torch.as_tensor(ancestry)
+    ancestry = _f(ancestry)
 
-    base = torch.as_tensor(j0[f0:f1])                                               # (W, J, 3)
+    base = _f(j0[f0:f1])                                               # (W, J, 3)
     terms = _Terms(j0[f0:f1], f0, f1, index, a, b, grid, codebook, focus, goals, reference,
                    moving, bool(root_axes[1]), feet_move, cfg)
     dirs0 = torch.zeros_like(base)
