@@ -228,15 +228,17 @@ def _reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) ->
 
 
 def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SMPL22,
-              follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None) -> np.ndarray:
+              follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None,
+              frames: np.ndarray | None = None) -> np.ndarray:
     """The feet put back on the reference's contacts with two-bone IK (hip, knee, ankle; the
     toe follows its ankle): at each contact frame of ``reference`` (same length, NaN rows where
     none aligns) an ankle goes to the reference's height and, with ``follow`` (the root's path is
-    the reference's), to its place on the floor; otherwise each contact keeps the place the
-    foot had at its first frame (no slide). Where a leg cannot reach, the body is lowered first.
+    the reference's), to its place on the floor; otherwise each contact starts where the foot
+    is at its first frame and slides no more than the reference's does. Where a leg cannot reach, the body is lowered first.
     The correction eases in and out over ``ease`` frames around each contact. ``grounded`` (T,
     feet) bool: where the edit's codes still have each foot on the ground (default: everywhere);
-    elsewhere the edit lifted it on purpose and it is left where it is."""
+    elsewhere the edit lifted it on purpose and it is left where it is. ``frames`` (T,) bool:
+    the frames that may change (default: all)."""
     j = np.asarray(joints, dtype=np.float64).copy()
     ref = np.asarray(reference, dtype=np.float64)
     T = len(j)
@@ -257,18 +259,23 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         target = j[:, ankle].copy()
         target[c, 1] = ref[c, ankle, 1]
         for s, e in _segments(c):
-            target[s:e, [0, 2]] = ref[s:e, ankle][:, [0, 2]] if follow else j[s, ankle, [0, 2]]
+            slide = ref[s:e, ankle][:, [0, 2]]                # the reference's own, kept
+            target[s:e, [0, 2]] = slide if follow else j[s, ankle, [0, 2]] + slide - slide[0]
         w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
         w = np.clip(np.maximum(w * 2, c), 0, 1)                            # full weight on contact
+        if frames is not None:
+            w = w * frames
         targets.append(target)
         weights.append(w)
     # lower the body where a leg cannot reach its target
-    masks = [on[:, f.index(foot[0])] for foot in skeleton.feet]
+    masks = [on[:, f.index(foot[0])] & (True if frames is None else frames) for foot in skeleton.feet]
+    # the ankles' goals from where they were: lowering the body must not push a foot under
+    goals = [j[:, foot[0]] + w[:, None] * (target - j[:, foot[0]]) for foot, target, w in
+             zip(skeleton.feet, targets, weights)]
     j[..., 1] -= _reach_drop(j, targets, masks, skeleton, ease)[:, None]
-    for foot, target, w in zip(skeleton.feet, targets, weights):
+    for foot, goal in zip(skeleton.feet, goals):
         ankle = foot[0]
         knee, hip = parents[ankle], parents[parents[ankle]]
-        goal = j[:, ankle] + w[:, None] * (target - j[:, ankle])
         new_knee, new_ankle = _two_bone(j[:, hip], j[:, knee], j[:, ankle], goal)
         moved = new_ankle - j[:, ankle]
         j[:, knee] = new_knee
@@ -278,9 +285,10 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         # the toe: down to the reference's height at its contacts, and never under the floor
         toe = foot[-1]
         if toe != ankle:
-            c = on[:, f.index(toe)]
+            free = np.ones(T, bool) if frames is None else np.asarray(frames, bool)
+            c = on[:, f.index(toe)] & free
             height = np.where(c, ref[:, toe, 1], np.nan)
-            under = j[:, toe, 1] < floor[f.index(toe)]
+            under = (j[:, toe, 1] < floor[f.index(toe)]) & free
             height = np.where(~c & under, floor[f.index(toe)], height)
             j = _toe_to(j, ankle, toe, height)
     return j.astype(np.float32)

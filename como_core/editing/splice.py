@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..canonical import facing_directions
-from ..kinematics import bone_lengths
+from ..kinematics import bone_lengths, with_bone_lengths
 from ..posecodes import STEP
 from ..skeleton import SMPL22
 from .parts import Hold
@@ -176,7 +176,12 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
     head = src[np.clip(t.astype(int), 0, len(src) - 1)]
     back = tail[np.clip(t.astype(int) - shift, 0, len(src) - 1)]
     ref = np.where((t < (entry + exit_out) / 2)[:, None, None], head, back)
-    return grounded(_blend(ref, dec, w), source_joints, source_grid, edited_grid, goals, parts)
+    # the source's bone lengths first (where the decoded motion is blended in): fixing them later
+    # (the studio does) would move the feet again
+    out = _blend(ref, dec, w)
+    fixed = with_bone_lengths(out, SMPL22.parents, bone_lengths(src, SMPL22.parents))
+    out = np.where((w > 0)[:, None, None], fixed, out)
+    return grounded(out, source_joints, source_grid, edited_grid, goals, parts)
 
 
 def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndarray,
@@ -188,8 +193,10 @@ def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndar
     hold = Hold(parts)
     out = joints
     if not (hold.path and hold.height and not hold.joints[list(SMPL22.feet[0] + SMPL22.feet[1])].any()):
-        out = lock_feet(out, aligned_source(source_joints, source_grid, edited_grid), follow=hold.path,
-                        grounded=feet_on_ground(edited_grid))
+        ref = aligned_source(source_joints, source_grid, edited_grid)
+        # only where the motion is not the source's own
+        moved = ~np.isfinite(ref).all(axis=(1, 2)) | (np.abs(out - np.nan_to_num(ref)).max(axis=(1, 2)) > 1e-6)
+        out = lock_feet(out, ref, follow=hold.path, grounded=feet_on_ground(edited_grid), frames=moved)
     return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
 
 
