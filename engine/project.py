@@ -128,7 +128,7 @@ def _goals_and_parts(meta: dict, where: str, num_steps: int) -> tuple[tuple, tup
     try:
         out = tuple(goal_from_json(g, f"goals[{k}]") for k, g in enumerate(goals))
     except ValueError as exc:
-        raise MotionFormatError(where, f"field {exc}") from None
+        raise MotionFormatError(where, str(exc)) from None
     for k, g in enumerate(out):
         if g.steps[1] > num_steps:
             raise MotionFormatError(where, f"field goals[{k}]: steps {list(g.steps)} run past the grid's {num_steps}")

@@ -166,3 +166,44 @@ def test_the_draft_keeps_the_floor_too(decoder, walk):
     # the rest of the body keeps its pose about the pelvis (which rises with a straight knee)
     held = np.flatnonzero(~Hold(plan.parts).joints)
     assert physics.held_change(joints - joints[:, :1], out - out[:, :1], held) <= 0.02
+
+
+def test_the_document_keeps_goals_and_parts(walk, tmp_path):
+    from engine import commands
+    from engine.project import read_project, save_project
+    from engine.state import DocState
+
+    joints, grid = walk
+    state = DocState(source=joints, base_grid=grid, grid=grid)
+    goal = JointGoal("L_wrist", "L_hip", (20, 30))
+    plan = EditPlan("left hand on the hip", (20, 30), (), goals=(goal,), parts=("left hand",))
+    state = commands.apply_edit(state, plan)
+    assert state.goals == (goal,) and state.parts == ("left hand",)
+    # a later stretch before the goal moves it with its steps; an unstated edit frees every part
+    later = commands.time_stretch(state, 0, 10, 1.5)
+    assert later.goals[0].steps == (25, 35) and set(later.parts) >= {"trajectory", "left leg"}
+    save_project(tmp_path / "p.como", state)
+    back, meta = read_project(tmp_path / "p.como")
+    assert back.goals == state.goals and back.parts == state.parts and meta["version"] == 2
+
+
+def test_a_project_with_a_bad_goal_names_it(walk, tmp_path):
+    import json
+    import zipfile
+
+    from como_core.errors import MotionFormatError
+    from engine.project import read_project, save_project
+    from engine.state import DocState
+
+    joints, grid = walk
+    path = tmp_path / "p.como"
+    save_project(path, DocState(source=joints, base_grid=grid, grid=grid))
+    with zipfile.ZipFile(path) as z:
+        files = {n: z.read(n) for n in z.namelist()}
+    meta = json.loads(files["project.json"])
+    meta["goals"] = [{"type": "joint", "joint": "L_wrist", "target": "nose", "steps": [0, 2]}]
+    with zipfile.ZipFile(path, "w") as z:
+        for n, data in files.items():
+            z.writestr(n, json.dumps(meta) if n == "project.json" else data)
+    with pytest.raises(MotionFormatError, match=r"goals\[0\]: field 'target': unknown joint 'nose'"):
+        read_project(path)
