@@ -284,8 +284,11 @@ SPLICES = {"decode": decode_whole, "crossfade": crossfade, "refine": crossfade_r
 
 
 def splice(method: str, decoder, source_joints, source_grid, edited_grid,
-           margin: int = DEFAULT_MARGIN, goals=(), parts=()) -> np.ndarray:
-    """The motion of ``edited_grid`` by one of SPLICES; ``goals`` and ``parts`` are an EditPlan's."""
+           margin: int = DEFAULT_MARGIN, goals=(), parts=(), plan=None) -> np.ndarray:
+    """The motion of ``edited_grid`` by one of SPLICES; ``goals`` and ``parts`` are an EditPlan's
+    (or give the ``plan``)."""
+    if plan is not None:
+        goals, parts = plan.goals, plan.parts
     if method not in SPLICES:
         raise ValueError(f"unknown splice {method!r} (known: {', '.join(SPLICES)})")
     return SPLICES[method](decoder, source_joints, source_grid, edited_grid, margin, goals=goals, parts=parts)
