@@ -332,7 +332,7 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     steps ``config.others`` (a painted elbow must win over the unchanged hand codes that
     contradict it; without a focus every cell weighs 1). ``parts``: the body parts the edit
     names (parts.py); the others do not move. ``reference`` (T, J, 3): the source frame that
-    each frame plays (NaN rows where a retimed window has none), for the feet's contacts and the
+    each frame plays (splice.aligned_source; NaN rows: none), for the feet's contacts and the
     measure goals. Frames outside the steps (beyond a ``fade``-frame ramp) are returned unchanged.
     """
     cfg = config

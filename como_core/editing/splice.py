@@ -234,17 +234,29 @@ def with_root_goals(joints: np.ndarray, goals, floor: np.ndarray) -> np.ndarray:
 
 
 def aligned_source(source_joints: np.ndarray, source_grid: np.ndarray, edited_grid: np.ndarray) -> np.ndarray:
-    """(4 L', J, 3): the source frame each frame of the edited motion plays, NaN over a window
-    whose length the edit changed (a stretch, an insert, a cut): no source frame matches there."""
+    """(4 L', J, 3): the source frame each frame of the edited motion plays. Over a window whose
+    length the edit changed, the source's window played at the new length (linear in time: a
+    stretch slows it, a squeeze speeds it up; an inserted pause holds the frame before it), so
+    a retimed window still has contacts to keep (as warped joints, not a real motion)."""
     Ls, Le = len(source_grid), len(edited_grid)
     src = _fit(source_joints, Ls)
     if Ls == Le:
         return src
     p, q = changed_steps(source_grid, edited_grid)
-    out = np.full((STEP * Le,) + src.shape[1:], np.nan)
+    out = np.empty((STEP * Le,) + src.shape[1:])
     out[:STEP * p] = src[:STEP * p]
     if q:
         out[STEP * (Le - q):] = src[STEP * (Ls - q):]
+    a, n, m = STEP * p, STEP * (Ls - q - p), STEP * (Le - q - p)       # window start, old and new length
+    if m > 0:
+        if n > 0:
+            t = np.clip(a + (np.arange(m) + 0.5) * n / m - 0.5, a, a + n - 1)
+            lo = np.floor(t).astype(int)
+            hi = np.minimum(lo + 1, a + n - 1)
+            w = (t - lo)[:, None, None]
+            out[a:a + m] = (1 - w) * src[lo] + w * src[hi]
+        else:
+            out[a:a + m] = src[max(a - 1, 0)]
     return out
 
 
