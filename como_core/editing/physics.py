@@ -167,18 +167,21 @@ def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
     return j.astype(np.float32)
 
 
-def _toe_to(j: np.ndarray, ankle: int, toe: int, height: np.ndarray) -> np.ndarray:
-    """(T, J, 3) with each frame's toe turned about its ankle (bone length and heading kept)
-    to ``height`` (T,), as near as the bone reaches; NaN heights leave the frame as it was."""
+def _toe_to(j: np.ndarray, ankle: int, toe: int, height: np.ndarray, aim: np.ndarray | None = None) -> np.ndarray:
+    """(T, J, 3) with each frame's toe turned about its ankle (bone length kept) to ``height``
+    (T,), as near as the bone reaches, pointing where it pointed or, where ``aim`` (T, 2) is
+    finite, towards that place on the floor (x, z); NaN heights keep the frame's height."""
     j = j.copy()
     bone = j[:, toe] - j[:, ankle]
     length = np.linalg.norm(bone, axis=-1)
     want = np.where(np.isnan(height), j[:, toe, 1], height)
     drop = np.clip(want - j[:, ankle, 1], -length, length)                # toe height - ankle's
-    flat = np.linalg.norm(bone[:, [0, 2]], axis=-1).clip(1e-9)
-    reach = np.sqrt(np.clip(length ** 2 - drop ** 2, 0, None)) / flat
-    j[:, toe, 0] = j[:, ankle, 0] + bone[:, 0] * reach
-    j[:, toe, 2] = j[:, ankle, 2] + bone[:, 2] * reach
+    ahead = bone[:, [0, 2]]
+    if aim is not None:
+        ahead = np.where(np.isfinite(aim).all(axis=-1)[:, None], aim - j[:, ankle][:, [0, 2]], ahead)
+    reach = np.sqrt(np.clip(length ** 2 - drop ** 2, 0, None)) / np.linalg.norm(ahead, axis=-1).clip(1e-9)
+    j[:, toe, 0] = j[:, ankle, 0] + ahead[:, 0] * reach
+    j[:, toe, 2] = j[:, ankle, 2] + ahead[:, 1] * reach
     j[:, toe, 1] = j[:, ankle, 1] + drop
     return j
 
@@ -290,5 +293,9 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
             height = np.where(c, ref[:, toe, 1], np.nan)
             under = (j[:, toe, 1] < floor[f.index(toe)]) & free
             height = np.where(~c & under, floor[f.index(toe)], height)
-            j = _toe_to(j, ankle, toe, height)
+            aim = np.full((T, 2), np.nan)                     # a toe on the floor slides no more
+            for s, e in _segments(c):                         # than the reference's does
+                slide = ref[s:e, toe][:, [0, 2]]
+                aim[s:e] = slide if follow else j[s, toe, [0, 2]] + slide - slide[0]
+            j = _toe_to(j, ankle, toe, height, aim)
     return j.astype(np.float32)
