@@ -196,6 +196,9 @@ def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndar
         ref = aligned_source(source_joints, source_grid, edited_grid)
         # only where the motion is not the source's own
         moved = ~np.isfinite(ref).all(axis=(1, 2)) | (np.abs(out - np.nan_to_num(ref)).max(axis=(1, 2)) > 1e-6)
+        for g in goals:                            # planted feet are held by their goal instead
+            if isinstance(g, RootGoal) and g.plant_feet:
+                moved[STEP * g.steps[0]:STEP * g.steps[1]] = False
         out = lock_feet(out, ref, follow=hold.path, grounded=feet_on_ground(edited_grid), frames=moved)
     return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
 
