@@ -18,9 +18,10 @@ TRAJECTORY = "trajectory"
 ALL_PARTS = BODY_PARTS + (TRAJECTORY,)
 
 # A named part moves the parts it carries: a hand hangs off its arm and an arm ends in its
-# hand (the wrist's bone is the forearm), a leg and its foot likewise; the root's path is walked
-# by the legs.
+# hand (the wrist's bone is the forearm), a leg and its foot likewise; a bending torso takes the
+# neck and head with it; the root's path is walked by the legs.
 CARRIES = {
+    "torso": ("head",),
     "left arm": ("left hand",), "left hand": ("left arm",),
     "right arm": ("right hand",), "right hand": ("right arm",),
     "left leg": ("left foot",), "left foot": ("left leg",),
