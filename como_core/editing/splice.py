@@ -34,7 +34,8 @@ from ..kinematics import bone_lengths, with_bone_lengths
 from ..posecodes import STEP
 from ..skeleton import SMPL22
 from .parts import Hold
-from .physics import bound_root_speed, floor_heights, lift_above_floor, lock_feet, plant_feet
+from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet
+from .physics import floor_heights
 from .plan import RootGoal
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
@@ -186,7 +187,7 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
 
 def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndarray,
              edited_grid: np.ndarray, goals=(), parts=()) -> np.ndarray:
-    """A spliced motion with its feet back on the source's contacts (physics.lock_feet, unless
+    """A spliced motion with its feet back on the source's contacts (footing.lock_feet, unless
     the legs are held and cannot have left them), the root's goals met and nothing under the
     floor."""
     src = _fit(source_joints, len(source_grid))

@@ -1,0 +1,224 @@
+"""Passes that put an edited motion back on its feet (numpy, no model): the floor, the root's
+speed bounds, planted feet and the source's contacts (definitions in physics.py).
+
+The splices (splice.py) run them on the draft and again after the refinement: a two-bone leg IK
+(hip, knee, ankle; the knee stays in its bending plane) moves ankles to their targets, toes turn
+about their ankles, and the body is lowered where a leg cannot reach.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..motion import CANONICAL_FPS
+from ..skeleton import SMPL22, Skeleton
+from .physics import contacts, floor_heights, foot_joints
+
+
+def lift_above_floor(joints: np.ndarray, radius: int = 3) -> np.ndarray:
+    """The motion raised where a joint went below the floor, by as much as it went under,
+    eased over ``radius`` frames each side (a running max, then a moving mean, which stays at or
+    above each frame's need). Frames that need no lift nearby are returned unchanged."""
+    j = np.asarray(joints, dtype=np.float64)
+    need = np.clip(-j[..., 1].min(axis=1), 0, None)                     # (T,)
+    if not need.any():
+        return np.asarray(joints, np.float32)
+    k = 2 * radius + 1
+    padded = np.pad(need, radius)
+    peak = np.lib.stride_tricks.sliding_window_view(padded, k).max(axis=1)
+    lift = np.convolve(np.pad(peak, radius, mode="edge"), np.ones(k) / k, mode="valid")
+    out = j.copy()
+    out[..., 1] += lift[:, None]
+    return out.astype(np.float32)
+
+
+def bound_root_speed(joints: np.ndarray, frames: tuple[int, int], low: float | None = None,
+                     high: float | None = None, fps: float = CANONICAL_FPS) -> np.ndarray:
+    """The motion moved on the floor so that over frames [a, b) the root's horizontal speed lies
+    in [low, high] m/s: each frame's step is shortened (or lengthened, along its direction) to
+    fit and the whole body follows; the frames after keep the offset the window ends with."""
+    j = np.asarray(joints, dtype=np.float64)
+    a, b = max(0, frames[0]), min(len(j), frames[1])
+    if b - a < 2:
+        return j.astype(np.float32)
+    root = j[a:b, 0, [0, 2]]
+    step = np.diff(root, axis=0)                                       # (n-1, 2)
+    length = np.linalg.norm(step, axis=-1)
+    lo = 0.0 if low is None else low / fps
+    hi = np.inf if high is None else high / fps
+    scale = np.where(length > 1e-9, np.clip(length, lo, hi) / np.maximum(length, 1e-9), 1.0)
+    moved = root[0] + np.concatenate([np.zeros((1, 2)), np.cumsum(step * scale[:, None], axis=0)])
+    shift = np.zeros((len(j), 3))
+    shift[a:b, [0, 2]] = moved - root
+    shift[b:, [0, 2]] = moved[-1] - root[-1]
+    return (j + shift[:, None]).astype(np.float32)
+
+
+def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
+               skeleton: Skeleton = SMPL22, ease: int = 3) -> np.ndarray:
+    """Over frames [a, b): the body lowered until its lower ankle stands at its floor height,
+    each ankle put (two-bone IK) on the floor where it is ``ease`` frames in and held there, and
+    each toe turned about its ankle (bone length kept) down to its own floor height: a standing
+    figure on flat, still feet instead of hovering on tiptoe."""
+    j = np.asarray(joints, dtype=np.float64).copy()
+    a, b = max(0, frames[0]), min(len(j), frames[1])
+    if a >= b:
+        return j.astype(np.float32)
+    ankles = [foot[0] for foot in skeleton.feet]
+    f = list(foot_joints(skeleton))
+    lower = (j[a:b, ankles, 1] - np.asarray(floor)[[f.index(k) for k in ankles]]).min(axis=1)
+    j[a:b, :, 1] -= np.clip(lower, 0, None)[:, None]
+    w = np.clip((np.arange(a, b) - a + 1) / (ease + 1), 0, 1)[:, None]            # (n, 1) ease in
+    parents = skeleton.parents
+    goals = []
+    for foot in skeleton.feet:
+        target = j[min(a + ease, b - 1), foot[0]].copy()
+        target[1] = floor[f.index(foot[0])]
+        goals.append(j[a:b, foot[0]] + w * (target - j[a:b, foot[0]]))
+    window = j[a:b]                                       # a view: lowered in place where legs fall short
+    window[..., 1] -= _reach_drop(window, goals, [np.ones(b - a, bool)] * len(goals), skeleton, ease)[:, None]
+    for foot, goal in zip(skeleton.feet, goals):
+        ankle = foot[0]
+        knee, hip = parents[ankle], parents[parents[ankle]]
+        new_knee, new_ankle = _two_bone(j[a:b, hip], j[a:b, knee], j[a:b, ankle], goal)
+        for toe in foot[1:]:
+            j[a:b, toe] += new_ankle - j[a:b, ankle]
+        j[a:b, knee], j[a:b, ankle] = new_knee, new_ankle
+    for foot in skeleton.feet:
+        if len(foot) > 1:
+            j[a:b] = _toe_to(j[a:b], foot[0], foot[-1], np.full(b - a, floor[f.index(foot[-1])]))
+    return j.astype(np.float32)
+
+
+def _toe_to(j: np.ndarray, ankle: int, toe: int, height: np.ndarray, aim: np.ndarray | None = None) -> np.ndarray:
+    """(T, J, 3) with each frame's toe turned about its ankle (bone length kept) to ``height``
+    (T,), as near as the bone reaches, pointing where it pointed or, where ``aim`` (T, 2) is
+    finite, towards that place on the floor (x, z); NaN heights keep the frame's height."""
+    j = j.copy()
+    bone = j[:, toe] - j[:, ankle]
+    length = np.linalg.norm(bone, axis=-1)
+    want = np.where(np.isnan(height), j[:, toe, 1], height)
+    drop = np.clip(want - j[:, ankle, 1], -length, length)                # toe height - ankle's
+    ahead = bone[:, [0, 2]]
+    if aim is not None:
+        ahead = np.where(np.isfinite(aim).all(axis=-1)[:, None], aim - j[:, ankle][:, [0, 2]], ahead)
+    reach = np.sqrt(np.clip(length ** 2 - drop ** 2, 0, None)) / np.linalg.norm(ahead, axis=-1).clip(1e-9)
+    j[:, toe, 0] = j[:, ankle, 0] + ahead[:, 0] * reach
+    j[:, toe, 2] = j[:, ankle, 2] + ahead[:, 1] * reach
+    j[:, toe, 1] = j[:, ankle, 1] + drop
+    return j
+
+
+def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) runs of True in a (T,) bool array."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    return list(zip(edges[::2], edges[1::2]))
+
+
+def _two_bone(hip, knee, ankle, target):
+    """Knee and ankle (N, 3) moved so the ankle reaches ``target`` (or as near as the leg's
+    length allows), bone lengths kept, the knee staying in its current bending plane."""
+    a = np.linalg.norm(knee - hip, axis=-1, keepdims=True)
+    b = np.linalg.norm(ankle - knee, axis=-1, keepdims=True)
+    reach = target - hip
+    d = np.linalg.norm(reach, axis=-1, keepdims=True).clip(1e-9)
+    u = reach / d
+    d = np.clip(d, np.abs(a - b) + 1e-6, a + b - 1e-6)
+    pole = (knee - hip) - ((knee - hip) * u).sum(-1, keepdims=True) * u
+    v = pole / np.linalg.norm(pole, axis=-1, keepdims=True).clip(1e-9)
+    x = (a * a - b * b + d * d) / (2 * d)
+    r = np.sqrt(np.clip(a * a - x * x, 0, None))
+    new_knee = hip + x * u + r * v
+    return new_knee, hip + d * u
+
+
+def _reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) -> np.ndarray:
+    """(T,) how far to lower the body so that each leg reaches its ankle target (T, 3) on the
+    frames of its mask, eased over ``ease`` frames (running max, then moving mean)."""
+    parents = skeleton.parents
+    drop = np.zeros(len(j))
+    for foot, target, mask in zip(skeleton.feet, targets, masks):
+        ankle = foot[0]
+        knee, hip = parents[ankle], parents[parents[ankle]]
+        length = (np.linalg.norm(j[:, knee] - j[:, hip], axis=-1)
+                  + np.linalg.norm(j[:, ankle] - j[:, knee], axis=-1)) * 0.995
+        gap = target - j[:, hip]
+        flat = np.linalg.norm(gap[:, [0, 2]], axis=-1)
+        need = np.clip(np.abs(gap[:, 1]) - np.sqrt(np.clip(length ** 2 - flat ** 2, 0, None)), 0, None)
+        drop = np.maximum(drop, np.where(mask, need, 0.0))
+    if not drop.any():
+        return drop
+    k = 2 * ease + 1
+    peak = np.lib.stride_tricks.sliding_window_view(np.pad(drop, ease), k).max(axis=1)
+    return np.convolve(np.pad(peak, ease, mode="edge"), np.ones(k) / k, mode="valid")
+
+
+def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SMPL22,
+              follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None,
+              frames: np.ndarray | None = None) -> np.ndarray:
+    """The feet put back on the reference's contacts with two-bone IK (hip, knee, ankle; the
+    toe follows its ankle): at each contact frame of ``reference`` (same length, NaN rows where
+    none aligns) an ankle goes to the reference's height and, with ``follow`` (the root's path is
+    the reference's), to its place on the floor; otherwise each contact starts where the foot
+    is at its first frame and slides no more than the reference's does. Where a leg cannot reach, the body is lowered first.
+    The correction eases in and out over ``ease`` frames around each contact. ``grounded`` (T,
+    feet) bool: where the edit's codes still have each foot on the ground (default: everywhere);
+    elsewhere the edit lifted it on purpose and it is left where it is. ``frames`` (T,) bool:
+    the frames that may change (default: all)."""
+    j = np.asarray(joints, dtype=np.float64).copy()
+    ref = np.asarray(reference, dtype=np.float64)
+    T = len(j)
+    known = np.isfinite(ref).all(axis=(1, 2))
+    if not known.any():
+        return j.astype(np.float32)
+    floor = floor_heights(ref[known], skeleton)
+    on = np.zeros((T, len(foot_joints(skeleton))), bool)
+    on[known] = contacts(np.where(known[:, None, None], ref, 0.0), skeleton, floor)[known]
+    f = list(foot_joints(skeleton))
+    if grounded is not None:
+        on &= np.repeat(np.asarray(grounded, bool)[:T], [len(foot) for foot in skeleton.feet], axis=1)
+    parents = skeleton.parents
+    targets, weights = [], []
+    for foot in skeleton.feet:
+        ankle = foot[0]
+        c = on[:, f.index(ankle)]
+        target = j[:, ankle].copy()
+        target[c, 1] = ref[c, ankle, 1]
+        for s, e in _segments(c):
+            slide = ref[s:e, ankle][:, [0, 2]]                # the reference's own, kept
+            target[s:e, [0, 2]] = slide if follow else j[s, ankle, [0, 2]] + slide - slide[0]
+        w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
+        w = np.clip(np.maximum(w * 2, c), 0, 1)                            # full weight on contact
+        if frames is not None:
+            w = w * frames
+        targets.append(target)
+        weights.append(w)
+    # lower the body where a leg cannot reach its target
+    masks = [on[:, f.index(foot[0])] & (True if frames is None else frames) for foot in skeleton.feet]
+    # the ankles' goals from where they were: lowering the body must not push a foot under
+    goals = [j[:, foot[0]] + w[:, None] * (target - j[:, foot[0]]) for foot, target, w in
+             zip(skeleton.feet, targets, weights)]
+    j[..., 1] -= _reach_drop(j, targets, masks, skeleton, ease)[:, None]
+    for foot, goal in zip(skeleton.feet, goals):
+        ankle = foot[0]
+        knee, hip = parents[ankle], parents[parents[ankle]]
+        new_knee, new_ankle = _two_bone(j[:, hip], j[:, knee], j[:, ankle], goal)
+        moved = new_ankle - j[:, ankle]
+        j[:, knee] = new_knee
+        for toe in foot[1:]:
+            j[:, toe] += moved
+        j[:, ankle] = new_ankle
+        # the toe: down to the reference's height at its contacts, and never under the floor
+        toe = foot[-1]
+        if toe != ankle:
+            free = np.ones(T, bool) if frames is None else np.asarray(frames, bool)
+            c = on[:, f.index(toe)] & free
+            height = np.where(c, ref[:, toe, 1], np.nan)
+            under = (j[:, toe, 1] < floor[f.index(toe)]) & free
+            height = np.where(~c & under, floor[f.index(toe)], height)
+            aim = np.full((T, 2), np.nan)                     # a toe on the floor slides no more
+            for s, e in _segments(c):                         # than the reference's does
+                slide = ref[s:e, toe][:, [0, 2]]
+                aim[s:e] = slide if follow else j[s, toe, [0, 2]] + slide - slide[0]
+            j = _toe_to(j, ankle, toe, height, aim)
+    return j.astype(np.float32)
