@@ -59,6 +59,7 @@ class Seeds:
 
 def load_seeds() -> Seeds:
     from como_core.codebook import codebook_named
+    from como_core.editing.plan import JointGoal, RootGoal
     from como_core.formats.npz import save_npz
     from como_core.motion import Motion
     from como_core.posecodes import encode
@@ -78,8 +79,10 @@ def load_seeds() -> Seeds:
         save_npz(Motion(joints=joints, fps=20.0, text="a walk", levels=encode(joints)), Path(tmp) / "s.npz")
         with np.load(Path(tmp) / "s.npz") as z:
             npz = {k: z[k] for k in z.files}
+        goals = (JointGoal("R_wrist", "spine3", (2, 8), 0.08, (0.0, 0.0, 0.2)), RootGoal((0, 4), max_speed=0.1))
         save_project(Path(tmp) / "s.como", DocState(source=joints, base_grid=grid, grid=grid, codebook="trajectory",
-                                                     text="a walk", keywords=(("left arm", "waves"),)),
+                                                     text="a walk", keywords=(("left arm", "waves"),),
+                                                     goals=goals, parts=("right arm", "trajectory")),
                      ["open", "paint"], [{"instruction": "raise it", "backend": "offline", "status": "applied",
                                           "plan": "p", "changes": ["c"], "error": ""}])
         with zipfile.ZipFile(Path(tmp) / "s.como") as z:
