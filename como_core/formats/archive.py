@@ -28,7 +28,7 @@ def open_archive(path: str | Path, source: str, what: str = "a ZIP archive",
     """The archive at ``path``, every member checked for encryption, method and size."""
     try:
         archive = zipfile.ZipFile(path)
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
+    except (*ZIP_ERRORS, ValueError) as exc:   # NotImplementedError: "zip file version 25.5"
         raise MotionFormatError(source, f"not {what} ({exc})") from None
     try:
         check_members(archive, source, member_cap, total_cap)
