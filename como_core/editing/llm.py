@@ -117,7 +117,7 @@ class ChatClient:
                       len(messages), tries)
             until = min(now + cfg.timeout, end)
             failure, wait = self._try_once(lambda: self._body(messages, schema, max_tokens),
-                                           until)
+                                           until, until - now)
             if isinstance(failure, str):
                 return failure
             if isinstance(failure, LLMTimeout) and until == end:
@@ -184,7 +184,7 @@ class ChatClient:
             return True
         return False
 
-    def _try_once(self, build: Callable[[], dict], until: float):
+    def _try_once(self, build: Callable[[], dict], until: float, budget: float):
         """(reply text, None) or (LLMError, seconds to wait before retrying or None).
 
         ``build()`` gives the request body; it is built again after a fallback drops a field.
@@ -194,12 +194,14 @@ class ChatClient:
         header) is chained to what we raise.
         """
         url, body = self.config.display_url, build()
+        # ``budget`` is the time this try was given (named in the error: what is left when the
+        # request goes out is a little less, and depends on how busy the machine is)
         timeout = max(until - time.monotonic(), 0.001)
         try:
             with llm_http.deadline(until):
                 response = self._openai.chat.completions.create(**body, timeout=timeout)
         except openai.APITimeoutError:
-            return LLMTimeout(f"the LLM at {url} did not answer within {timeout:.3g} s"), None
+            return LLMTimeout(f"the LLM at {url} did not answer within {budget:.3g} s"), None
         except openai.APIConnectionError as e:
             cause = e.__cause__
             if isinstance(cause, llm_http.ReplyTooLarge):
@@ -215,7 +217,7 @@ class ChatClient:
             # scrubbed whole before it is cut, so no part of a key survives at the cut
             detail = self._scrub(_server_message(e))[:200]
             if self._fallback(body, status, detail):
-                return self._try_once(build, until)
+                return self._try_once(build, until, budget)
             if status in (401, 403):
                 msg = (f"the LLM at {url} refused the request (HTTP {status}): check the API "
                        f"key ({ENV_API_KEY} or the config file)")
