@@ -60,7 +60,14 @@ def cmd_train_decoder(args) -> int:
 
     model_cfg = DecoderConfig.for_codebook(args.codebook, width=args.width,
                                            code_dim=args.code_dim or args.width, depth=args.depth)
-    summary = _run_training(train_decoder, TrainConfig, model_cfg, args, window_steps=args.window)
+    try:
+        low, high = (float(x) for x in args.stature.split(":"))
+    except ValueError:
+        raise MotionFormatError("--stature", f"expected MIN:MAX metres, got {args.stature!r}") from None
+    summary = _run_training(train_decoder, TrainConfig, model_cfg, args, window_steps=args.window,
+                            body_prob=args.body_prob, bone_jitter=args.bone_jitter,
+                            stature_min=low, stature_max=high, turn_prob=args.turn_prob,
+                            max_turn=args.max_turn, init=args.init or "")
     if summary is None:
         return 2
     best = summary["best"]
@@ -236,6 +243,18 @@ def register(sub) -> None:
     p.add_argument("--width", type=int, default=256, help="decoder channels (default 256)")
     p.add_argument("--code-dim", type=int, help="codebook row width (default: the width)")
     p.add_argument("--depth", type=int, default=3, help="residual blocks per resolution (default 3)")
+    p.add_argument("--init", metavar="CHECKPOINT",
+                   help="start from these weights (fine-tune), e.g. assets/models/decoder")
+    p.add_argument("--body-prob", type=float, default=0.0,
+                   help="chance a window is moved onto a random body (default 0)")
+    p.add_argument("--bone-jitter", type=float, default=0.15,
+                   help="per-segment length factor in 1 ± this (default 0.15)")
+    p.add_argument("--stature", default="1.4:2.0", metavar="MIN:MAX",
+                   help="random bodies' standing height, metres (default 1.4:2.0)")
+    p.add_argument("--turn-prob", type=float, default=0.5,
+                   help="chance a moved window also turns (default 0.5)")
+    p.add_argument("--max-turn", type=float, default=90.0,
+                   help="that extra turn rate in ± this, degrees/s (default 90)")
     p.set_defaults(func=cmd_train_decoder)
     p = train_sub.add_parser("generator", help="train the text → code-grid generator")
     _training_options(p, "generator", steps=4000, val_every=500)

@@ -367,17 +367,30 @@ class DatasetSplit:
         return (self.levels[s:s + n].astype(np.int64), self.features[f:f + STEP * n],
                 self.joints[f:f + STEP * n])
 
-    def sample_windows(self, rng: np.random.Generator, batch: int, window: int):
-        """A batch of windows of ``window`` code steps, aligned to the step.
-
-        Clips are drawn in proportion to their length, the start step uniformly. A clip shorter
-        than the window is padded by repeating its last step and rows; ``mask`` is False there.
-        Returns levels (B, W, K) int64, features (B, 4W, D) float32, mask (B, 4W) bool.
-        """
+    def sample_window_starts(self, rng: np.random.Generator, batch: int, window: int):
+        """(B,) clip indices, drawn in proportion to their length, and (B,) start steps, uniform
+        over the starts that keep a window of ``window`` steps inside the clip (0 if shorter)."""
         weights = self.steps / self.steps.sum()
         clip = rng.choice(len(self.steps), size=batch, p=weights)            # (B,)
         n = self.steps[clip]                                                  # (B,)
         start = (rng.random(batch) * np.maximum(n - window + 1, 1)).astype(np.int64)
+        return clip, start
+
+    def clip_joints(self, i: int) -> np.ndarray:
+        """(4L, J, 3) stored joints of clip i."""
+        f, n = int(self.frame_start[i]), int(self.steps[i])
+        return self.joints[f:f + STEP * n]
+
+    def sample_windows(self, rng: np.random.Generator, batch: int, window: int, starts=None):
+        """A batch of windows of ``window`` code steps, aligned to the step.
+
+        Clips are drawn in proportion to their length, the start step uniformly. A clip shorter
+        than the window is padded by repeating its last step and rows; ``mask`` is False there.
+        Returns levels (B, W, K) int64, features (B, 4W, D) float32, mask (B, 4W) bool; with
+        ``starts`` ((clip, start) from sample_window_starts) those windows.
+        """
+        clip, start = starts if starts is not None else self.sample_window_starts(rng, batch, window)
+        n = self.steps[clip]                                                  # (B,)
         k = start[:, None] + np.arange(window)                                # (B, W)
         levels = self.levels[self.step_start[clip, None] + np.minimum(k, n[:, None] - 1)]
         rows = STEP * start[:, None] + np.arange(STEP * window)               # (B, 4W)

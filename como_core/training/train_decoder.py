@@ -13,7 +13,11 @@ process samples its own ``batch_size`` windows, the logged losses are averaged o
 and process 0 validates, saves and logs.
 
 Augmentation: each window is mirrored left/right with probability ``mirror_prob`` (features by
-their signed permutation, grids by the codebook's mirror map).
+their signed permutation, grids by the codebook's mirror map); with probability ``body_prob`` it
+is first moved onto a random body (segments ±``bone_jitter``, statures ``stature_min`` to
+``stature_max`` m) and, with probability ``turn_prob``, given an extra turn of up to
+``max_turn`` degrees/s, its features and grid recomputed from the new joints (body_augment.py).
+``init`` starts from another checkpoint's weights (fine-tuning, e.g. the embedded default).
 """
 
 from __future__ import annotations
@@ -28,7 +32,8 @@ import torch
 from ..features import normalize
 from ..models.decoder import Decoder, DecoderConfig, codebook_named, reconstruction_loss
 from .augment import mirror_features
-from .checkpoint import save_checkpoint
+from .body_augment import BodyAugment, augmented_window
+from .checkpoint import load_weights, read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split, load_stats
 from .distributed import Distributed, to_device
 from .loop import (learning_rate, open_run, resume_state, log_world, progress_bar, resume_from, run_meta,
@@ -47,6 +52,13 @@ class TrainConfig:
     grad_clip: float = 1.0        # max gradient norm
     velocity_weight: float = 0.5  # weight of the velocity term of the loss
     mirror_prob: float = 0.5      # chance that a window is mirrored left/right
+    body_prob: float = 0.0        # chance that a window is moved onto a random body
+    bone_jitter: float = 0.15     # per-segment length factor in 1 ± this (mirror pairs alike)
+    stature_min: float = 1.4      # the random body's standing height range, metres
+    stature_max: float = 2.0
+    turn_prob: float = 0.5        # chance that a moved window also turns
+    max_turn: float = 90.0        # its extra yaw rate in ± this, degrees/s
+    init: str = ""                # checkpoint whose weights to start from ("": random init)
     val_every: int = 500          # steps between validations (and "last" checkpoints)
     log_every: int = 50           # steps between log lines
     seed: int = 0                 # model init; window sampling uses seed + rank
@@ -55,7 +67,15 @@ class TrainConfig:
 
 def make_batch(split: DatasetSplit, rng: np.random.Generator, cfg: TrainConfig, mean, std):
     """levels (B, W, K) long, normalized features (B, 4W, D), mask (B, 4W), some mirrored."""
-    levels, feats, mask = split.sample_windows(rng, cfg.batch_size, cfg.window_steps)
+    starts = split.sample_window_starts(rng, cfg.batch_size, cfg.window_steps)
+    levels, feats, mask = split.sample_windows(rng, cfg.batch_size, cfg.window_steps, starts)
+    if cfg.body_prob > 0:
+        aug = BodyAugment(cfg.bone_jitter, (cfg.stature_min, cfg.stature_max), cfg.max_turn,
+                          cfg.turn_prob)
+        for b in np.flatnonzero(rng.random(cfg.batch_size) < cfg.body_prob):
+            clip, start = int(starts[0][b]), int(starts[1][b])
+            levels[b], feats[b], mask[b] = augmented_window(
+                split.clip_joints(clip), start, cfg.window_steps, rng, aug, split.codebook)
     flip = rng.random(cfg.batch_size) < cfg.mirror_prob                  # (B,)
     if flip.any():
         levels[flip] = split.codebook.mirror_levels(levels[flip])
@@ -117,6 +137,10 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
     torch.manual_seed(cfg.seed)                 # the same initial weights on every rank
     model = Decoder(model_cfg)
     model.set_normalization(mean, std)
+    if cfg.init and state is None:
+        load_weights(model, read_checkpoint(cfg.init)[1], cfg.init)
+        # its weights were fitted to its own statistics: targets are normalized with them
+        mean, std = model.mean.numpy().copy(), model.std.numpy().copy()
     model.to(ctx.device)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=(0.9, 0.99),
                             weight_decay=cfg.weight_decay)
@@ -126,7 +150,7 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
         step, best = resume_from(state, model, opt, rng, ctx.rank, last, log)
     else:
         log(f"decoder {model.num_parameters():,} parameters, config {model.config_dict()}")
-        log(f"training {asdict(cfg)}")
+        log(f"training {asdict(cfg)}" + (f", weights from {cfg.init}" if cfg.init else ""))
         log(f"data {data_dir}: train {len(train)} clips / {len(train.features)} frames, "
             f"val {len(val)} clips / {len(val.features)} frames")
     log_world(ctx, cfg, log)
