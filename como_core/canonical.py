@@ -33,14 +33,27 @@ def canonicalize(joints: np.ndarray, skeleton: Skeleton = SMPL22, floor: str = "
     floor="feet": the lowest foot point of the clip (DESIGN §3); floor="all": the lowest joint,
     as HumanML3D measured it before computing its features.
     """
-    out = np.asarray(joints, dtype=np.float64).copy()
-    feet = [j for side in skeleton.feet for j in side] if floor == "feet" else slice(None)
-    out[..., 1] -= out[:, feet, 1].min()
-    out[..., [0, 2]] -= out[0, 0, [0, 2]]
-    yaw = heading_angles(out[:1], skeleton)[0]
+    out = np.asarray(joints, dtype=np.float64)
+    yaw, offset = placement(out, skeleton, floor)
     turn = Rotation.from_rotvec([0.0, -yaw, 0.0])
-    out = turn.apply(out.reshape(-1, 3)).reshape(out.shape)
+    out = turn.apply((out - offset).reshape(-1, 3)).reshape(out.shape)
     return out.astype(dtype, copy=False)
+
+
+def placement(joints: np.ndarray, skeleton: Skeleton = SMPL22, floor: str = "feet") -> tuple[float, np.ndarray]:
+    """(yaw, offset) of canonicalize: canonical = R_y(-yaw) (joints - offset), offset (3,) the
+    first root's ground point at floor height. Kept by importers that export back (same rig)."""
+    out = np.asarray(joints, dtype=np.float64)
+    feet = [j for side in skeleton.feet for j in side] if floor == "feet" else slice(None)
+    offset = np.array([out[0, 0, 0], out[:, feet, 1].min(), out[0, 0, 2]])
+    return float(heading_angles(out[:1] - offset, skeleton)[0]), offset
+
+
+def uncanonicalize(joints: np.ndarray, yaw: float, offset: np.ndarray) -> np.ndarray:
+    """The inverse of canonicalize with this placement: R_y(yaw) joints + offset."""
+    turn = Rotation.from_rotvec([0.0, yaw, 0.0])
+    j = np.asarray(joints, dtype=np.float64)
+    return turn.apply(j.reshape(-1, 3)).reshape(j.shape) + offset
 
 
 def resample_positions(joints: np.ndarray, fps_in: float, fps_out: float) -> np.ndarray:

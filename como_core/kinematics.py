@@ -10,12 +10,16 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 
-def forward_kinematics(parents, local_quat: np.ndarray, local_trans: np.ndarray) -> np.ndarray:
-    """World joint positions (T, J, 3).
+def forward_kinematics(parents, local_quat: np.ndarray, local_trans: np.ndarray,
+                       tips: list[tuple[int, np.ndarray]] | None = None,
+                       world: list | None = None) -> np.ndarray:
+    """World joint positions (T, J, 3), or (T, J + len(tips), 3) with ``tips``.
 
     parents: parent index per joint (parents come before children, -1 for roots).
     local_quat: (T, J, 4) scalar-last unit quaternions, rotation of each joint in its parent's frame.
     local_trans: (T, J, 3) translation of each joint in its parent's frame (the root's is world).
+    tips: (joint, offset (3,)) points fixed in a joint's frame (BVH End Sites), appended.
+    world: a list that receives each joint's world Rotation (T frames).
     """
     num_frames, num_joints = local_quat.shape[:2]
     world_rot: list[Rotation] = []
@@ -28,6 +32,12 @@ def forward_kinematics(parents, local_quat: np.ndarray, local_trans: np.ndarray)
         else:
             world_rot.append(world_rot[p] * rot)
             world_pos[:, j] = world_pos[:, p] + world_rot[p].apply(local_trans[:, j])
+    if world is not None:
+        world.extend(world_rot)
+    if tips:
+        ends = [world_pos[:, j] + world_rot[j].apply(np.broadcast_to(off, (num_frames, 3)))
+                for j, off in tips]
+        world_pos = np.concatenate([world_pos, np.stack(ends, axis=1)], axis=1)
     return world_pos
 
 

@@ -23,6 +23,7 @@ class Motion:
     features: np.ndarray | None = None  # (T-1, D) HumanML3D features when known
     levels: np.ndarray | None = None    # (L, 70) code grid when known
     provenance: dict = field(default_factory=dict)
+    rig: object | None = None           # formats.rig.SourceRig of a BVH import (same-rig export)
 
     @property
     def num_frames(self) -> int:

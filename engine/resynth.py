@@ -35,8 +35,14 @@ def draft(decoder, state: DocState) -> np.ndarray:
     """The source where the grid is unchanged, decoded elsewhere (crossfaded), with the source's
     bone lengths (so the viewport and a BVH export show the same figure)."""
     joints = splice("crossfade", decoder, state.source, state.base_grid, state.grid)
+    return rigid_source_bones(state.source, joints)
+
+
+def rigid_source_bones(source: np.ndarray, joints: np.ndarray) -> np.ndarray:
+    """``joints`` with every bone at the source's median length; of the source itself, what an
+    unedited document shows (a same-rig export compares the shown motion with it)."""
     parents = SMPL22.parents
-    return with_bone_lengths(joints, parents, bone_lengths(state.source, parents))
+    return with_bone_lengths(joints, parents, bone_lengths(source, parents))
 
 
 def _refine_job(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: str,

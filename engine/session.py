@@ -12,7 +12,7 @@ import queue
 import string
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -26,7 +26,7 @@ from .autosave import Autosaver
 from .history import History
 from .models import ModelHub
 from .project import read_project, save_project
-from .resynth import RefinePool, Resynthesizer, lower_priority, synthesize
+from .resynth import RefinePool, Resynthesizer, lower_priority, rigid_source_bones, synthesize
 from .state import DocState, empty_state
 
 OPENABLE = (".bvh", ".npz", ".npy", ".txt", ".json", ".como")
@@ -199,7 +199,7 @@ class Session:
         if grid is None:
             grid = encode(joints, codebook=self.codebook)
         return DocState(source=joints, base_grid=grid, grid=grid, codebook=self.hub.codebook_name,
-                        text=motion.text, origin=str(path)), {}
+                        text=motion.text, origin=str(path), rig=motion.rig), {}
 
     def open(self, path: str | Path) -> DocState:
         """Open a motion or a project as the document (undoable; a bad file changes nothing)."""
@@ -247,19 +247,29 @@ class Session:
         current = self.display_version == self.version and self.display_final
         joints = (self.display if current
                   else synthesize(self.hub.decoder(), s, self.resynth.refine_edits, self.refine_pool))
+        rig = None
+        if s.rig is not None:    # the shown source: what same-rig export leaves untouched
+            rig = replace(s.rig, joints=rigid_source_bones(s.source, s.source))
         return Motion(joints=np.asarray(joints, np.float32), fps=CANONICAL_FPS, text=s.text,
                       source=s.origin, source_format="edited", levels=np.asarray(s.grid),
-                      provenance={"format": "como-studio", "origin": s.origin, "edits": self.history.labels()})
+                      provenance={"format": "como-studio", "origin": s.origin, "edits": self.history.labels()},
+                      rig=rig)
 
-    def export(self, path: str | Path) -> Path:
-        """The current motion as BVH, NPZ (with its levels) or HumanML3D .npy, atomically."""
+    def export(self, path: str | Path, rig: str | None = None) -> Path:
+        """The current motion as BVH, NPZ (with its levels) or HumanML3D .npy, atomically.
+        BVH: ``rig="source"`` onto the opened BVH's own hierarchy (the default when there is
+        one), ``"smpl"`` the SMPL-22 hierarchy."""
         from como_core.errors import MotionFormatError
         from como_core.formats import save_motion
 
         path = Path(path)
         if path.suffix.lower() not in EXPORTABLE:
             raise MotionFormatError(path, f"export to {', '.join(EXPORTABLE)}")
-        save_motion(self.motion(), path)
+        motion = self.motion()
+        if rig == "source" and motion.rig is None:
+            raise MotionFormatError(path, "no source rig to export onto (the document was not "
+                                          "opened from a BVH file): export on the SMPL rig")
+        save_motion(motion, path, **({"rig": rig} if path.suffix.lower() == ".bvh" else {}))
         self.notices.append(Notice("info", f"exported {path}"))
         return path
 

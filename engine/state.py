@@ -36,6 +36,7 @@ class DocState:
     origin: str = ""                    # the file the motion came from
     path: str = ""                      # the .como project file, once saved
     changed: np.ndarray | None = field(default=None, compare=False)  # (L, K) bool: last edit's cells
+    rig: object | None = field(default=None, compare=False)  # formats.rig.SourceRig of a BVH source
 
     def __post_init__(self):
         object.__setattr__(self, "source", frozen(self.source, np.float32))

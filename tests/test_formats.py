@@ -150,8 +150,12 @@ def test_cmu_and_mixamo_names_and_user_maps(bandai_samples, tmp_path):
     assert np.allclose(mixamo.joints, reference, atol=1e-6)
 
     odd = text.replace("JOINT LowerLeg_L\n", "JOINT knee of the left leg\n")
-    with pytest.raises(Exception, match="unknown skeleton.*L_knee"):
-        load_bvh(write(tmp_path, odd, "odd.bvh"))
+    by_topology = load_bvh(write(tmp_path, odd, "odd.bvh"))     # no scheme fits; the tree does
+    assert by_topology.provenance["joint_scheme"] == "names+topology"
+    assert np.allclose(by_topology.joints, reference, atol=1e-6)
+    handless = text.replace("JOINT Hand_L\n", "JOINT thing\n")
+    with pytest.raises(Exception, match="L_wrist not found.*Joints in the file: joint_Root, Hips.*--joint-map"):
+        load_bvh(write(tmp_path, handless, "handless.bvh"))
     bandai_map = {"pelvis": "Hips", "spine1": "Spine", "spine3": "Chest", "neck": "Neck", "head": "Head"}
     for side in "LR":
         bandai_map |= {f"{side}_hip": f"UpperLeg_{side}", f"{side}_knee": f"LowerLeg_{side}",

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from app.commands.motion_files import add_input_arguments, load_input
+from app.commands.motion_files import add_input_arguments, add_rig_argument, load_input, rig_option
 from como_core.errors import CheckpointError, MotionFormatError
 
 COMPLETION_MODES = {"on": (True,), "off": (False,), "both": (True, False)}   # como bench edits --completion
@@ -128,6 +128,7 @@ def cmd_edit(args) -> int:
     checkpoint = decoder_path(args, required=not args.dry_run)
     cb = _decoder_codebook(checkpoint)
     motion = load_input(args)
+    options = {"rig": rig_option(args, motion)} if out is not None and out.suffix.lower() == ".bvh" else {}
     joints = resample_positions(motion.joints, motion.fps, CANONICAL_FPS)
     grid = None
     if motion.levels is not None:  # an earlier edit's grid: edits stack
@@ -166,8 +167,9 @@ def cmd_edit(args) -> int:
     edits = list(motion.provenance.get("edits", [])) + [args.instruction]
     result = motion.with_(joints=new_joints, fps=CANONICAL_FPS, features=None, levels=edited,
                           source_format="edited", provenance={**motion.provenance, "edits": edits})
-    save_motion(result, out)
-    print(f"wrote {out} ({result.num_frames} frames, {len(edited)} code steps, splice: {args.splice})")
+    save_motion(result, out, **options)
+    print(f"wrote {out} ({result.num_frames} frames, {len(edited)} code steps, splice: {args.splice}"
+          + (f", rig: {options['rig']})" if options else ")"))
     return 0
 
 
@@ -179,6 +181,7 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", help="output .bvh or .npz (the NPZ holds the edited levels, so edits stack)")
     p.add_argument("--frames", metavar="A:B", help="edit frames [A, B) at 20 fps (overrides time words)")
     p.add_argument("--dry-run", action="store_true", help="print the plan and the code changes; write nothing")
+    add_rig_argument(p)
     p.add_argument("--splice", choices=["decode", "crossfade", "refine"], default="refine",
                    help="refine (default): keep the source outside the edit (crossfaded), then move the "
                         "edited frames until the parser reads the edited codes; crossfade: without that "

@@ -67,7 +67,7 @@ def cmd_train_decoder(args) -> int:
     summary = _run_training(train_decoder, TrainConfig, model_cfg, args, window_steps=args.window,
                             body_prob=args.body_prob, bone_jitter=args.bone_jitter,
                             stature_min=low, stature_max=high, turn_prob=args.turn_prob,
-                            max_turn=args.max_turn, init=args.init or "")
+                            min_turn=args.turn[0], max_turn=args.turn[1], init=args.init or "")
     if summary is None:
         return 2
     best = summary["best"]
@@ -137,6 +137,38 @@ def cmd_generate(args) -> int:
     return 0
 
 
+def cmd_decode(args) -> int:
+    from como_core.formats import save_motion
+    from como_core.formats.npz import load_levels
+    from como_core.generation import DEFAULT_MODEL_DIR
+    from como_core.models.decoder import load_decoder
+    from como_core.motion import CANONICAL_FPS, Motion
+
+    out = Path(args.output)
+    if out.suffix.lower() not in (".bvh", ".npz"):
+        raise MotionFormatError(out, "write .bvh or .npz")
+    levels = load_levels(args.grid)
+    decoder = load_decoder(Path(args.models or DEFAULT_MODEL_DIR) / "decoder")
+    codebook = decoder.codebook
+    if levels.shape[1] != codebook.num_categories:
+        raise MotionFormatError(f"{args.grid} [levels]", f"{levels.shape[1]} categories per step; the decoder "
+                                f"reads {codebook.num_categories} ({decoder.config.codebook} codebook: "
+                                f"`como encode --codebook {decoder.config.codebook}` writes such grids)")
+    try:
+        levels = codebook.validate_levels(levels)
+    except ValueError as exc:
+        raise MotionFormatError(f"{args.grid} [levels]", str(exc)) from None
+    import torch
+
+    with torch.inference_mode():
+        joints = decoder.decode_levels(levels)
+    motion = Motion(joints=joints, fps=CANONICAL_FPS, source=str(args.grid), source_format="decoded",
+                    levels=levels, provenance={"decoded_from": str(args.grid)})
+    save_motion(motion, out)
+    print(f"wrote {out} ({motion.num_frames} frames, {motion.duration:.1f} s, {len(levels)} code steps)")
+    return 0
+
+
 def cmd_eval_decoder(args) -> int:
     from como_core.errors import CheckpointError
     from como_core.training.dataset import default_data_dir
@@ -203,6 +235,12 @@ def register(sub) -> None:
     p.add_argument("--models", default=None, help="folder with decoder/generator checkpoints (default: assets/models)")
     p.set_defaults(func=cmd_generate)
 
+    p = sub.add_parser("decode", help="decode a code grid (an NPZ with levels) to motion")
+    p.add_argument("grid", help="an .npz holding levels (L, categories), e.g. from `como encode` or a script")
+    p.add_argument("-o", "--output", required=True, help="output .bvh (SMPL-22) or .npz (joints and levels)")
+    p.add_argument("--models", default=None, help="folder with the decoder checkpoint (default: assets/models)")
+    p.set_defaults(func=cmd_decode)
+
     p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")
     p.add_argument("--decoder", required=True, help="decoder checkpoint, e.g. artifacts/decoder/best")
     p.add_argument("--generator", required=True, help="generator checkpoint, e.g. artifacts/generator/best")
@@ -251,10 +289,10 @@ def register(sub) -> None:
                    help="per-segment length factor in 1 ± this (default 0.15)")
     p.add_argument("--stature", default="1.4:2.0", metavar="MIN:MAX",
                    help="random bodies' standing height, metres (default 1.4:2.0)")
-    p.add_argument("--turn-prob", type=float, default=0.5,
-                   help="chance a moved window also turns (default 0.5)")
-    p.add_argument("--max-turn", type=float, default=90.0,
-                   help="that extra turn rate in ± this, degrees/s (default 90)")
+    p.add_argument("--turn-prob", type=float, default=0.3,
+                   help="chance a moved window also turns (default 0.3)")
+    p.add_argument("--turn", type=float, nargs=2, default=(45.0, 120.0), metavar=("MIN", "MAX"),
+                   help="that extra turn rate, degrees/s either way (default 45 120)")
     p.set_defaults(func=cmd_train_decoder)
     p = train_sub.add_parser("generator", help="train the text → code-grid generator")
     _training_options(p, "generator", steps=4000, val_every=500)

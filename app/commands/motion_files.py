@@ -9,18 +9,40 @@ from pathlib import Path
 from como_core.errors import MotionFormatError
 
 
+def read_joint_map(value: str) -> dict[str, str]:
+    """--joint-map: an inline JSON object ('{"L_knee": "LeftLeg"}') or a file holding one."""
+    inline = value.lstrip().startswith("{")
+    where = "--joint-map" if inline else value
+    try:
+        joint_map = json.loads(value if inline else Path(value).read_text())
+    except (OSError, json.JSONDecodeError, RecursionError) as exc:  # RecursionError: absurdly nested JSON
+        raise MotionFormatError(where, f"cannot read the joint map ({exc})") from None
+    if not isinstance(joint_map, dict) or not all(isinstance(v, str) for v in joint_map.values()):
+        raise MotionFormatError(where, 'a joint map is a JSON object {"L_knee": "LeftLeg", ...}')
+    return joint_map
+
+
 def load_input(args):
     from como_core.formats import load_motion
 
-    joint_map = None
-    if getattr(args, "joint_map", None):
-        try:
-            joint_map = json.loads(Path(args.joint_map).read_text())
-        except (OSError, json.JSONDecodeError, RecursionError) as exc:  # RecursionError: absurdly nested JSON
-            raise MotionFormatError(args.joint_map, f"cannot read the joint map ({exc})") from None
-        if not isinstance(joint_map, dict) or not all(isinstance(v, str) for v in joint_map.values()):
-            raise MotionFormatError(args.joint_map, 'a joint map is a JSON object {"L_knee": "LeftLeg", ...}')
+    joint_map = read_joint_map(args.joint_map) if getattr(args, "joint_map", None) else None
     return load_motion(args.input, joint_map=joint_map, units=getattr(args, "units", None))
+
+
+def rig_option(args, motion) -> str:
+    """--rig: "source" (the default for a motion imported from BVH) or "smpl"; a clear error
+    for "source" when the motion has no source rig."""
+    rig = getattr(args, "rig", None) or ("source" if motion.rig is not None else "smpl")
+    if rig == "source" and motion.rig is None:
+        raise MotionFormatError("--rig source", "the motion has no source rig (it was not imported "
+                                                "from a BVH file): use --rig smpl")
+    return rig
+
+
+def add_rig_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--rig", choices=["source", "smpl"],
+                   help="BVH output: onto the input's own hierarchy (source, the default for a BVH "
+                        "input: its joint names, offsets, channels and frame rate) or SMPL-22 (smpl)")
 
 
 def cmd_info(args) -> int:
@@ -41,6 +63,14 @@ def cmd_info(args) -> int:
     print(f"duration:  {motion.duration:.2f} s")
     if motion.text:
         print(f"text:      {motion.text}")
+    if motion.rig is not None:
+        rig = motion.rig
+        print(f"joint map ({rig.mapping.method}; file joint → canonical joint):")
+        print("\n".join(f"  {line}" for line in rig.describe()))
+        used = set(rig.mapping.joints.values())
+        print(f"  synthesized: {', '.join(rig.mapping.synthesized) or 'none'}; "
+              f"ignored: {len(rig.bvh.joints) - len(used)} of {len(rig.bvh.joints)} file joints "
+              f"(kept as they are in a same-rig export)")
     return 0
 
 
@@ -48,7 +78,8 @@ def cmd_convert(args) -> int:
     from como_core.formats import save_motion
 
     motion = load_input(args)
-    save_motion(motion, args.output, features=args.features)
+    options = {"rig": rig_option(args, motion)} if Path(args.output).suffix.lower() == ".bvh" else {}
+    save_motion(motion, args.output, features=args.features, **options)
     print(f"wrote {args.output} ({motion.num_frames} frames at {motion.fps:g} fps)")
     return 0
 
@@ -59,14 +90,15 @@ def cmd_encode(args) -> int:
     from como_core.posecodes import encode
 
     motion = load_input(args)
-    levels = encode(motion.joints, frame=args.frame)
-    khot = codebook.levels_to_khot(levels)
+    book = codebook.codebook_named(args.codebook)
+    levels = encode(motion.joints, book, frame=args.frame)
+    khot = book.levels_to_khot(levels)
     if args.output:
         save_npz(motion.with_(levels=levels), args.output, extra={"khot": khot})
     steps = len(levels)
     print(f"{args.input}: {motion.num_frames} frames → {steps} code steps "
-          f"({codebook.NUM_CATEGORIES} categories, {codebook.NUM_CODES} codes)")
-    print("\n".join(captions.summarize(levels)))
+          f"({book.num_categories} categories, {book.num_codes} codes)")
+    print("\n".join(captions.summarize(levels[:, :codebook.NUM_CATEGORIES])))
     if args.output:
         print(f"wrote {args.output} (levels {levels.shape}, khot {khot.shape})")
     return 0
@@ -88,7 +120,9 @@ def cmd_codebook(args) -> int:
 def add_input_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", help="motion file: .bvh, .npz, HumanML3D .npy, DeepMimic .txt")
     p.add_argument("--joint-map", metavar="JSON",
-                   help='BVH only: JSON object mapping canonical joints to file joints, e.g. {"L_knee": "LeftLeg"}')
+                   help='BVH only: a JSON object (inline, or a file holding it) mapping canonical joints '
+                        'to file joints, e.g. \'{"L_knee": "LeftLeg"}\'; overrides the automatic map '
+                        'for the joints it names')
     p.add_argument("--units", choices=["m", "dm", "in", "cm", "mm"],
                    help="BVH only: file units (default: guessed from the rig's size)")
 
@@ -104,11 +138,15 @@ def register(sub) -> None:
     p.add_argument("output", help="output file: .bvh, .npz or .npy")
     p.add_argument("--features", action="store_true",
                    help=".npy output: write the 263-dim features instead of joints")
+    add_rig_argument(p)
     p.set_defaults(func=cmd_convert)
 
     p = sub.add_parser("encode", help="parse a motion into its pose-code grid")
     add_input_arguments(p)
     p.add_argument("-o", "--output", help="write levels (L,70) and khot (L,392) to this .npz")
+    p.add_argument("--codebook", choices=["paper", "trajectory"], default="paper",
+                   help="the paper's 70 categories (default) or those plus the 4 trajectory ones, "
+                        "which the embedded decoder reads (`como decode`)")
     p.add_argument("--frame", choices=["heading", "world"], default="heading",
                    help="measure relative positions in the body's heading frame (default) or world axes")
     p.set_defaults(func=cmd_encode)

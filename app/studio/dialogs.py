@@ -116,6 +116,10 @@ def file_dialog(session, ui: UIState) -> None:
     if imgui.button("Cancel", imgui.ImVec2(90, 0)) or imgui.is_key_pressed(imgui.Key.escape):
         ui.dialog = None
     imgui.text_disabled(" ".join(d.extensions))
+    if d.mode == "export" and ".bvh" in d.extensions and session.state.rig is not None:
+        imgui.same_line()
+        _, d.source_rig = imgui.checkbox("onto the source rig (its joints, offsets, frame rate)",
+                                         d.source_rig)
     if ui.dialog is None:
         imgui.close_current_popup()
     imgui.end_popup()
@@ -135,7 +139,8 @@ def _finish(session, ui: UIState, d: FileDialog) -> None:
         elif d.mode == "save":
             remember(ui, session.save(path))
         else:
-            session.export(path if path.suffix else path.with_suffix(d.extensions[0]))
+            rig = None if session.state.rig is None else "source" if d.source_rig else "smpl"
+            session.export(path if path.suffix else path.with_suffix(d.extensions[0]), rig=rig)
     except (ValueError, OSError) as exc:     # MotionFormatError is a ValueError
         ui.errors.append(str(exc))
     ui.dialog = None

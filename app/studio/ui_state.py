@@ -31,6 +31,7 @@ class FileDialog:
     folder: str
     name: str = ""
     extensions: tuple[str, ...] = ()
+    source_rig: bool = True        # BVH export: onto the opened BVH's own rig (when it has one)
 
 
 @dataclass

@@ -17,7 +17,7 @@ READERS = {
     ".json": ("deepmimic", "load_deepmimic", ("urdf",)),
 }
 WRITERS = {
-    ".bvh": ("bvh_writer", "save_bvh", ()),
+    ".bvh": ("bvh_writer", "save_bvh", ("rig",)),
     ".npz": ("npz", "save_npz", ()),
     ".npy": ("humanml3d", "save_npy", ("features",)),
 }
@@ -45,7 +45,8 @@ def load_motion(path: str | Path, **options) -> Motion:
 
 
 def save_motion(motion: Motion, path: str | Path, **options) -> None:
-    """Write a motion by extension (.bvh, .npz, .npy); options: features=True for .npy."""
+    """Write a motion by extension (.bvh, .npz, .npy); options: features=True for .npy,
+    rig="source"|"smpl" for .bvh (default: the source rig when the motion has one)."""
     path = Path(path)
     func, kwargs = _resolve(WRITERS, path, "write", options)
     func(motion, path, **kwargs)

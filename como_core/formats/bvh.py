@@ -20,7 +20,8 @@ from ..errors import MotionFormatError
 from ..kinematics import forward_kinematics, resample_local
 from ..motion import CANONICAL_FPS, Motion
 from .common import MAX_ABS_VALUE, finish_import, unit_scale
-from .retarget import resolve_joint_map, retarget
+from ..canonical import placement
+from .retarget import map_rig, retarget
 
 MAX_JOINTS = 1024           # far beyond any real rig; stops pathological files early
 MAX_DURATION_S = 4 * 3600   # Frames × Frame Time; resampling a longer clip could exhaust memory
@@ -383,12 +384,15 @@ def local_transforms(bvh: BvhFile) -> tuple[np.ndarray, np.ndarray]:
     return quats, trans
 
 
-def bvh_positions(bvh: BvhFile, fps: float | None = None) -> np.ndarray:
-    """World positions (T, J, 3) of every joint in file units, resampled to ``fps`` if given."""
+def bvh_positions(bvh: BvhFile, fps: float | None = None,
+                  end_sites: list[int] | None = None) -> np.ndarray:
+    """World positions (T, J, 3) of every joint in file units, resampled to ``fps`` if given;
+    with ``end_sites`` (joint indices), those joints' End Site positions appended."""
     quats, trans = local_transforms(bvh)
     if fps is not None:
         quats, trans = resample_local(quats, trans, bvh.fps, fps)
-    return forward_kinematics(bvh.parents, quats, trans)
+    tips = [(j, bvh.joints[j].end_site) for j in end_sites or []]
+    return forward_kinematics(bvh.parents, quats, trans, tips)
 
 
 # ---------------------------------------------------------------- import as canonical motion
@@ -396,11 +400,29 @@ def bvh_positions(bvh: BvhFile, fps: float | None = None) -> np.ndarray:
 
 def load_bvh(path: str | Path, joint_map: dict[str, str] | None = None, units: str | None = None,
              fps: float = CANONICAL_FPS, canonical: bool = True) -> Motion:
-    """Read a BVH file as a canonical SMPL-22 motion (meters, Y up, ``fps``)."""
+    """Read a BVH file as a canonical SMPL-22 motion (meters, Y up, ``fps``); the motion keeps
+    the file and the mapping (``Motion.rig``) for exporting back onto the same rig."""
+    from .rig import SourceRig
+
     bvh = read_bvh(path)
-    scheme, mapping = resolve_joint_map(bvh.names, bvh.source, joint_map)
-    joints, filled = retarget(bvh_positions(bvh, fps), mapping)
+    names = bvh.names
+    has_end = [j.end_site is not None for j in bvh.joints]
+    # frame 0 gives the sides where names do not
+    mapping = map_rig(names, bvh.parents, bvh_positions(_first_frame(bvh))[0], bvh.source,
+                      joint_map, has_end)
+    wanted = sorted(set(mapping.end_sites.values()))
+    positions = bvh_positions(bvh, fps, wanted)
+    tip = {j: positions[:, len(names) + k] for k, j in enumerate(wanted)}
+    joints, filled = retarget(positions, mapping.joints,
+                              {c: tip[j] for c, j in mapping.end_sites.items()})
     units, scale = unit_scale(units, joints, bvh.source)
-    provenance = {"format": "bvh", "joint_scheme": scheme, "filled_joints": filled,
+    provenance = {"format": "bvh", "joint_scheme": mapping.method, "filled_joints": filled,
                   "units": units, "source_fps": round(bvh.fps, 4), "source_frames": len(bvh.motion)}
-    return finish_import(joints * scale, bvh.source, "bvh", provenance, canonical, fps)
+    motion = finish_import(joints * scale, bvh.source, "bvh", provenance, canonical, fps)
+    yaw, offset = placement(joints * scale) if canonical else (0.0, np.zeros(3))
+    rig = SourceRig(bvh, mapping, scale, yaw, offset, motion.joints, fps)
+    return motion.with_(rig=rig)
+
+
+def _first_frame(bvh: BvhFile) -> BvhFile:
+    return BvhFile(bvh.joints, bvh.frame_time, bvh.motion[:1], bvh.source)

@@ -138,8 +138,8 @@ def _swing(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def _kabsch(rest: np.ndarray, observed: np.ndarray) -> np.ndarray:
-    """(T, 3, 3) rotations that best map rest vectors (K, 3) onto observed vectors (T, K, 3)."""
-    h = np.einsum("kd,tke->tde", rest, observed)                         # (T, 3, 3)
+    """(T, 3, 3) rotations that best map rest vectors (K, 3) or (T, K, 3) onto observed (T, K, 3)."""
+    h = np.einsum("...kd,...ke->...de", rest, observed)                  # (T, 3, 3)
     u, _, vt = np.linalg.svd(h)
     v, ut = vt.transpose(0, 2, 1), u.transpose(0, 2, 1)
     fix = np.ones((len(h), 3))
@@ -264,8 +264,20 @@ def bvh_text(joints: np.ndarray, fps: float, order: str | None = None) -> str:
     return "\n".join(lines) + "\n" + (row * len(values)) % tuple(values.ravel().tolist())
 
 
-def save_bvh(motion: Motion, path: str | Path) -> None:
-    """Write a canonical SMPL-22 motion as BVH (meters, Y up), atomically."""
+RIGS = ("source", "smpl")
+
+
+def save_bvh(motion: Motion, path: str | Path, rig: str | None = None) -> None:
+    """Write a motion as BVH, atomically. ``rig="source"``: onto the hierarchy it was imported
+    from (bvh_rig_writer.py); ``"smpl"``: the canonical SMPL-22 hierarchy (meters, Y up);
+    None: the source's when the motion has one, else SMPL-22."""
+    if rig not in (None, *RIGS):
+        raise ValueError(f"rig must be one of {', '.join(RIGS)}, got {rig!r}")
+    if rig == "source" or (rig is None and motion.rig is not None):
+        from .bvh_rig_writer import save_rig_bvh
+
+        save_rig_bvh(motion, path)
+        return
     if motion.skeleton.name != SMPL22.name:
         raise ValueError(f"BVH export needs the SMPL-22 skeleton, not {motion.skeleton.name}")
     text = bvh_text(motion.joints, motion.fps)

@@ -84,15 +84,20 @@ def _text(data, key: str, default: str = "") -> str:
     return str(data[key][()]) if key in data.files else default
 
 
-def load_npz(path: str | Path) -> Motion:
-    source = str(path)
+def _open_npz(path: str | Path, source: str):
+    """np.load of a checked archive; a clear MotionFormatError for anything unreadable."""
     try:
         _check_archive(path, source)
-        data = np.load(path, allow_pickle=False)
+        return np.load(path, allow_pickle=False)
     except MotionFormatError:
         raise
     except (OSError, ValueError, *ZIP_ERRORS) as exc:
         raise MotionFormatError(source, f"not a readable NPZ file ({exc})") from None
+
+
+def load_npz(path: str | Path) -> Motion:
+    source = str(path)
+    data = _open_npz(path, source)
     with data:
         if not isinstance(data, np.lib.npyio.NpzFile):
             raise MotionFormatError(source, "expected an .npz archive, found a single array")
@@ -129,3 +134,20 @@ def load_npz(path: str | Path) -> Motion:
                       source_format=_text(data, "source_format", "npz") or "npz",
                       text=_text(data, "text"), features=features, levels=levels,
                       provenance=provenance if isinstance(provenance, dict) else {})
+
+
+def load_levels(path: str | Path) -> np.ndarray:
+    """(L, K) int64 code grid from an NPZ's ``levels`` (as `como encode` and `como edit` write
+    it, or any script: the other fields are optional)."""
+    source = str(path)
+    with _open_npz(path, source) as data:
+        if "levels" not in data.files:
+            raise MotionFormatError(source, f"field 'levels' is missing (fields: {', '.join(data.files) or 'none'})")
+        try:
+            levels = data["levels"]
+        except (ValueError, *ZIP_ERRORS) as exc:
+            raise MotionFormatError(f"{source} [levels]", f"unreadable ({exc})") from None
+    if levels.ndim != 2 or not np.issubdtype(levels.dtype, np.integer) or len(levels) == 0:
+        raise MotionFormatError(f"{source} [levels]",
+                                f"expected a non-empty integer (L, categories) grid, got {levels.dtype} {levels.shape}")
+    return levels.astype(np.int64)

@@ -1,8 +1,10 @@
-"""Map a foreign skeleton's joint positions onto SMPL-22 by joint names.
+"""Map a foreign skeleton's joint positions onto SMPL-22: by naming scheme, else by topology.
 
 Naming schemes are data: each maps canonical joints to source names. The first scheme whose names
-all occur in a file wins; a user map (canonical → source name) overrides. Canonical joints a rig
-lacks (extra spine segments, collars, ...) are interpolated by the rules in ``FILL_RULES``.
+all occur in a file wins; a rig no scheme fits is mapped by its hierarchy and names together
+(``rig_mapping.py``); a user map (canonical → source name) overrides either. Canonical joints a
+rig lacks (extra spine segments, neck, collars, ...) are interpolated by the rules in
+``FILL_RULES``.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import numpy as np
 
 from ..errors import MotionFormatError
 from ..skeleton import SMPL22
+from .rig_mapping import RigMapping, map_by_topology, rig_error
 
 
 def _sided(mapping: dict[str, str], left: str, right: str) -> dict[str, str]:
@@ -77,32 +80,80 @@ def resolve_joint_map(names: list[str], source: str, user_map: dict[str, str] | 
     """
     lookup = {normalize_name(n): i for i, n in enumerate(names)}
     if user_map:
-        found, missing = _match(user_map, lookup)
-        unknown = sorted(set(user_map) - set(SMPL22.joints))
-        if unknown:
-            raise MotionFormatError(source, f"joint map names unknown canonical joints {unknown}")
-        if missing:
-            raise MotionFormatError(source, f"joint map names joints not in the file: {missing}")
+        found = _user_joints(names, source, user_map)
         return "user", found
-    best = None
-    for scheme, mapping in SCHEMES.items():
-        found, missing = _match(mapping, lookup)
-        if not missing:
-            return scheme, found
-        if best is None or len(missing) < len(best[1]):
-            best = (scheme, missing)
-    # A partial match is still usable when only fillable joints are missing.
-    scheme, _ = best
-    found, missing = _match(SCHEMES[scheme], lookup)
-    if not _unfillable(found, missing):
-        return scheme, found
+    scheme = _scheme_map(lookup)
+    if scheme is not None:
+        return scheme
+    found, missing = _match(SCHEMES[_closest_scheme(lookup)], lookup)
     # Clipped names: the message is one line a user reads, whatever the file holds.
     shown = ", ".join(n if len(n) <= 40 else n[:40] + "..." for n in names[:12]) + (", ..." if len(names) > 12 else "")
     raise MotionFormatError(
         source,
-        f"unknown skeleton: no built-in joint map fits (closest: {scheme}, missing "
+        f"unknown skeleton: no built-in joint map fits (closest: {_closest_scheme(lookup)}, missing "
         f"{', '.join(_unfillable(found, missing))}); joints in the file: {shown}. "
         "Pass a joint map (canonical name → file name).")
+
+
+def _user_joints(names: list[str], source: str, user_map: dict[str, str]) -> dict[str, int]:
+    """A user map (canonical → file joint name) as indices; exact names first, then normalized."""
+    unknown = sorted(set(user_map) - set(SMPL22.joints))
+    if unknown:
+        raise MotionFormatError(source, f"joint map names unknown canonical joints {unknown} "
+                                        f"(canonical names: {', '.join(SMPL22.joints)})")
+    exact = {n: i for i, n in enumerate(names)}
+    lookup = {normalize_name(n): i for i, n in enumerate(names)}
+    found, lacking = {}, []
+    for canon, name in user_map.items():
+        index = exact.get(name, lookup.get(normalize_name(name)))
+        if index is None:
+            lacking.append(f"{canon}: {name!r}")
+        else:
+            found[canon] = index
+    if lacking:
+        raise MotionFormatError(source, f"joint map names joints not in the file: {', '.join(lacking)}")
+    return found
+
+
+def _scheme_map(lookup: dict[str, int]):
+    """(scheme, found) of the first built-in scheme that fits (fully, or missing only joints the
+    fill rules make), else None."""
+    for scheme, mapping in SCHEMES.items():
+        found, missing = _match(mapping, lookup)
+        if not missing:
+            return scheme, found
+    scheme = _closest_scheme(lookup)
+    found, missing = _match(SCHEMES[scheme], lookup)
+    return None if _unfillable(found, missing) else (scheme, found)
+
+
+def _closest_scheme(lookup: dict[str, int]) -> str:
+    return min(SCHEMES, key=lambda s: len(_match(SCHEMES[s], lookup)[1]))
+
+
+def map_rig(names: list[str], parents: list[int], first_frame: np.ndarray, source: str,
+            user_map: dict[str, str] | None = None, end_site: list[bool] | None = None) -> RigMapping:
+    """The canonical joints of a rig: a built-in naming scheme when one fits, else topology and
+    names together (rig_mapping.py); a user map (canonical → file joint name) overrides either
+    for the joints it names. Raises MotionFormatError naming what is missing, the file's joints
+    and an example ``--joint-map`` when legs, arms or head cannot be found."""
+    lookup = {normalize_name(n): i for i, n in enumerate(names)}
+    user = _user_joints(names, source, user_map) if user_map else {}
+    scheme = _scheme_map(lookup)
+    if scheme is not None:
+        method, found, ends, missing = scheme[0], scheme[1], {}, []
+    else:
+        found, ends, missing = map_by_topology(names, parents, first_frame, end_site)
+        method = "names+topology"
+    if user:
+        method = "user" if found.keys() <= user.keys() else f"user+{method}"
+        found = {**found, **user}
+        ends = {c: j for c, j in ends.items() if c not in user}
+    unfillable = _unfillable({**found, **ends}, [])
+    if unfillable:
+        raise rig_error(source, names, unfillable if user or not missing else missing)
+    synthesized = [c for c in SMPL22.joints if c not in found and c not in ends]
+    return RigMapping(found, method, synthesized, ends)
 
 
 def _match(mapping: dict[str, str], lookup: dict[str, int]):
@@ -119,9 +170,12 @@ def _unfillable(found: dict, missing: list[str]) -> list[str]:
     return [c for c in SMPL22.joints if c not in have]
 
 
-def retarget(positions: np.ndarray, joint_map: dict[str, int]) -> tuple[np.ndarray, list[str]]:
-    """(T, J_src, 3) source positions → (T, 22, 3) SMPL-22, and the names of filled joints."""
+def retarget(positions: np.ndarray, joint_map: dict[str, int],
+             extra: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, list[str]]:
+    """(T, J_src, 3) source positions → (T, 22, 3) SMPL-22, and the names of filled joints.
+    ``extra``: canonical joints given as (T, 3) positions (End Sites)."""
     canon: dict[str, np.ndarray] = {c: positions[:, i] for c, i in joint_map.items()}
+    canon.update(extra or {})
     filled = []
     for target, a, b, t in FILL_RULES:
         if target not in canon and a in canon and b in canon:

@@ -10,9 +10,11 @@ that the three always agree:
   factor for a left bone and its mirror image), then the whole body scaled to a stature drawn
   uniformly from ``stature`` metres (features.uniform_skeleton: bone directions kept, the root
   path scaled by the leg ratio so strides fit the new legs).
-- **Turning**: a constant extra yaw rate (uniform in ±``max_turn`` degrees/s) added to the
-  window: the body turns about its pelvis and its path bends with it, so the decoder sees every
-  kind of motion while turning and the turn codes keep their meaning on any content.
+- **Turning**: a constant extra yaw rate (``min_turn`` to ``max_turn`` degrees/s, either way)
+  added to the window: the body turns about its pelvis and its path bends with it, so the
+  decoder sees every kind of motion while turning and the turn codes keep their meaning on any
+  content. The rate stays out of the "goes straight" band (±35 degrees/s): a window that turned
+  steadily while its codes said "straight" would teach the decoder to drift.
 
 A window is cut from the augmented clip with context each side (features read frame t + 1 and a
 smoothed heading), its features placed on the clip's floor (not the window's lowest joint, which a jump would move),
@@ -39,8 +41,9 @@ CONTEXT = 40             # frames of context each side (twice the IK's heading s
 class BodyAugment:
     jitter: float = 0.15                     # per-segment length factor in 1 ± jitter
     stature: tuple[float, float] = (1.4, 2.0)  # standing height range, metres
-    max_turn: float = 90.0                   # extra yaw rate in ± this, degrees/s
-    turn_prob: float = 0.5                   # chance an augmented window also turns
+    min_turn: float = 45.0                   # extra yaw rate, degrees/s, either way: at least
+    max_turn: float = 120.0                  # ... and at most this
+    turn_prob: float = 0.3                   # chance an augmented window also turns
 
 
 def rest_stature(lengths: np.ndarray, skeleton: Skeleton = SMPL22) -> float:
@@ -109,7 +112,7 @@ def augmented_window(clip_joints: np.ndarray, start_step: int, window: int, rng:
     body[..., 1] -= body[-1, :, 1].min()
     body = body[:-1]
     if rng.random() < aug.turn_prob:
-        body = add_turning(body, rng.uniform(-aug.max_turn, aug.max_turn))
+        body = add_turning(body, rng.choice([-1.0, 1.0]) * rng.uniform(aug.min_turn, aug.max_turn))
     feats = joints_to_features(body)[a - lo:a - lo + rows]                  # (<= 4W, D)
     # joints_to_features floors at the segment's lowest joint; put it back on the clip's floor
     lift = body[..., 1].min()

@@ -15,7 +15,7 @@ and process 0 validates, saves and logs.
 Augmentation: each window is mirrored left/right with probability ``mirror_prob`` (features by
 their signed permutation, grids by the codebook's mirror map); with probability ``body_prob`` it
 is first moved onto a random body (segments ±``bone_jitter``, statures ``stature_min`` to
-``stature_max`` m) and, with probability ``turn_prob``, given an extra turn of up to
+``stature_max`` m) and, with probability ``turn_prob``, given an extra turn of ``min_turn`` to
 ``max_turn`` degrees/s, its features and grid recomputed from the new joints (body_augment.py).
 ``init`` starts from another checkpoint's weights (fine-tuning, e.g. the embedded default).
 """
@@ -56,8 +56,9 @@ class TrainConfig:
     bone_jitter: float = 0.15     # per-segment length factor in 1 ± this (mirror pairs alike)
     stature_min: float = 1.4      # the random body's standing height range, metres
     stature_max: float = 2.0
-    turn_prob: float = 0.5        # chance that a moved window also turns
-    max_turn: float = 90.0        # its extra yaw rate in ± this, degrees/s
+    turn_prob: float = 0.3        # chance that a moved window also turns
+    min_turn: float = 45.0        # its extra yaw rate, degrees/s either way, from this
+    max_turn: float = 120.0       # ... to this (outside the "goes straight" band)
     init: str = ""                # checkpoint whose weights to start from ("": random init)
     val_every: int = 500          # steps between validations (and "last" checkpoints)
     log_every: int = 50           # steps between log lines
@@ -70,8 +71,8 @@ def make_batch(split: DatasetSplit, rng: np.random.Generator, cfg: TrainConfig, 
     starts = split.sample_window_starts(rng, cfg.batch_size, cfg.window_steps)
     levels, feats, mask = split.sample_windows(rng, cfg.batch_size, cfg.window_steps, starts)
     if cfg.body_prob > 0:
-        aug = BodyAugment(cfg.bone_jitter, (cfg.stature_min, cfg.stature_max), cfg.max_turn,
-                          cfg.turn_prob)
+        aug = BodyAugment(cfg.bone_jitter, (cfg.stature_min, cfg.stature_max), cfg.min_turn,
+                          cfg.max_turn, cfg.turn_prob)
         for b in np.flatnonzero(rng.random(cfg.batch_size) < cfg.body_prob):
             clip, start = int(starts[0][b]), int(starts[1][b])
             levels[b], feats[b], mask[b] = augmented_window(

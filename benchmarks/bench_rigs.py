@@ -1,0 +1,129 @@
+"""Decoders on bodies that are not the training body: reconstruction fidelity, pose and heading.
+
+    .venv/bin/python benchmarks/bench_rigs.py [--decoder DIR/STEM ...] [--json OUT]
+
+For every clip of each set: grid = encode(clip), motion = decode(grid), and
+
+- fidelity: the share of grid cells that re-parsing the decoded motion gives back (all the
+  decoder's categories, and the paper's 70 alone);
+- pose error: mean joint error in mm with each frame's pelvis on the source's and both bodies
+  turned to face +Z (the pose alone, whatever the path and heading);
+- heading error: mean over frames of the angle between the facing directions (degrees, 0-180;
+  both motions start facing +Z), and the net-turn error at the clip's end (unwrapped: a spin
+  decoded as standing still counts 360).
+
+Sets (fixed before any tuning; the scaled bodies use their own seed and ranges, not training's):
+
+- deepmimic: the 15 DeepMimic clips on the DeepMimic humanoid's own proportions (13 of them are
+  training clips, there on HumanML3D's body: this set measures the rig, not new content);
+- humanml3d: the HumanML3D sample clip (HumanML3D's body, not a training clip);
+- bandai-test: the Bandai test split as the dataset stores it (the training body);
+- bandai-test-scaled: the same clips moved onto a random body each (segments ±12 %, statures
+  1.45-1.95 m, seed 2026).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks.common import shared_data  # noqa: E402
+from como_core.canonical import canonicalize, heading_angles  # noqa: E402
+from como_core.features import reference_bone_lengths, uniform_skeleton  # noqa: E402
+from como_core.formats import load_motion  # noqa: E402
+from como_core.models.decoder import load_decoder  # noqa: E402
+from como_core.posecodes import STEP, encode  # noqa: E402
+from como_core.training.body_augment import BodyAugment, random_bone_lengths  # noqa: E402
+from como_core.training.dataset import default_data_dir, load_split  # noqa: E402
+
+PAPER = 70
+SCALED = BodyAugment(jitter=0.12, stature=(1.45, 1.95), turn_prob=0.0)
+SCALED_SEED = 2026
+
+
+def foreign_sets(data_dir: Path) -> dict[str, list[np.ndarray]]:
+    """Set name -> clips (T, 22, 3), canonical placement, 20 fps."""
+    shared = shared_data()
+    sets = {"deepmimic": [load_motion(p).joints for p in sorted((shared / "deepmimic").glob("humanoid3d_*.txt"))],
+            "humanml3d": [load_motion(p).joints for p in sorted((shared / "humanml3d-sample" / "new_joints").glob("*.npy"))]}
+    test = load_split(data_dir, "test")
+    stored = [test.clip_joints(i) for i in range(len(test))]
+    sets["bandai-test"] = stored
+    rng = np.random.default_rng(SCALED_SEED)
+    ref = reference_bone_lengths()
+    sets["bandai-test-scaled"] = [canonicalize(uniform_skeleton(j, random_bone_lengths(rng, ref, SCALED)))
+                                  for j in stored]
+    return sets
+
+
+def _facing_frame(joints: np.ndarray) -> np.ndarray:
+    """Each frame with its pelvis at the origin, turned to face +Z."""
+    yaw = heading_angles(joints)
+    c, s = np.cos(-yaw)[:, None], np.sin(-yaw)[:, None]
+    rel = joints - joints[:, :1]
+    return np.stack([c * rel[..., 0] + s * rel[..., 2], rel[..., 1], -s * rel[..., 0] + c * rel[..., 2]], -1)
+
+
+@torch.inference_mode()
+def score(decoder, clips: list[np.ndarray]) -> dict:
+    cells = agree = agree_paper = frames = 0
+    pose_m = heading_deg = 0.0
+    net = []
+    codebook = decoder.codebook
+    for joints in clips:
+        levels = encode(joints, codebook)
+        n = STEP * len(levels)
+        src = joints[:n]
+        out = decoder.decode_levels(levels)[:len(src)]
+        src = src[:len(out)]
+        same = encode(out, codebook)[:len(levels)] == levels[:len(out) // STEP]
+        cells += same.size
+        agree += int(same.sum())
+        agree_paper += int(same[:, :PAPER].sum())
+        pose_m += float(np.linalg.norm(_facing_frame(out) - _facing_frame(src), axis=-1).mean(-1).sum())
+        h_src, h_out = np.unwrap(heading_angles(src)), np.unwrap(heading_angles(out))
+        turn = (h_out - h_out[0]) - (h_src - h_src[0])                  # (T,) radians
+        wrapped = np.degrees(np.abs((turn + np.pi) % (2 * np.pi) - np.pi))
+        heading_deg += float(wrapped.sum())
+        net.append(float(np.degrees(abs(turn[-1]))))
+        frames += len(src)
+    k = codebook.num_categories
+    return {"clips": len(clips), "frames": frames, "fidelity": agree / cells,
+            "fidelity_paper": agree_paper / (cells / k * PAPER), "pose_mm": 1000 * pose_m / frames,
+            "heading_deg": heading_deg / frames, "net_turn_deg": float(np.mean(net))}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--decoder", action="append", help="checkpoint (default: assets/models/decoder)")
+    p.add_argument("--data", help="dataset cache (default ~/.cache/como/dataset)")
+    p.add_argument("--json", help="write the results here")
+    args = p.parse_args(argv)
+    torch.set_num_threads(1)
+    sets = foreign_sets(Path(args.data) if args.data else default_data_dir())
+    results = {}
+    print(f"{'decoder':<36} {'set':<19} {'clips':>5} {'fidelity':>8} {'paper':>6} {'pose':>6} "
+          f"{'heading':>7} {'net turn':>8}")
+    print(f"{'':<36} {'':<19} {'':>5} {'%':>8} {'%':>6} {'mm':>6} {'deg':>7} {'deg':>8}")
+    for path in args.decoder or ["assets/models/decoder"]:
+        decoder = load_decoder(path)
+        results[path] = {}
+        for name, clips in sets.items():
+            m = score(decoder, clips)
+            results[path][name] = m
+            print(f"{path:<36} {name:<19} {m['clips']:>5} {100 * m['fidelity']:8.1f} "
+                  f"{100 * m['fidelity_paper']:6.1f} {m['pose_mm']:6.1f} {m['heading_deg']:7.1f} "
+                  f"{m['net_turn_deg']:8.1f}", flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
