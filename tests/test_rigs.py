@@ -2,9 +2,9 @@
 rotation orders and frame rates; mapping by topology; same-rig export; `como decode`."""
 
 import json
-import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -18,13 +18,20 @@ from como_core.skeleton import SMPL22
 sys.path.insert(0, str(Path(__file__).parent))
 from rigs import biped_rig, cc_rig, issue_rig, write_rig  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
 WALK = "dataset-1_walk_normal_001.bvh"
 
 
-def como(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "app.cli", *map(str, args)], capture_output=True,
-                          text=True, cwd=cwd or ROOT)
+@pytest.fixture
+def como(capsys):
+    """The `como` command line, in-process: (returncode, stdout, stderr)."""
+    from app.cli import main
+
+    def run(*args):
+        capsys.readouterr()
+        code = main([str(a) for a in args])
+        out = capsys.readouterr()
+        return SimpleNamespace(returncode=code, stdout=out.out, stderr=out.err)
+    return run
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +77,7 @@ def test_foreign_rigs_import_with_no_map(tmp_path, walk, rig, fps, order, scheme
     assert any("Index" in n or "Finger" in n or "Twist" in n for n in ignored)
 
 
-def test_the_issue_rig_synthesizes_spine_and_neck_and_info_prints_the_map(tmp_path, walk):
+def test_the_issue_rig_synthesizes_spine_and_neck_and_info_prints_the_map(tmp_path, walk, como):
     path = write_rig(tmp_path / "lab.bvh", walk.joints, issue_rig(), fps=120, order="XYZ")
     mapping = load_bvh(path).rig.mapping
     assert set(mapping.synthesized) == {"spine1", "spine2", "neck"}
@@ -104,7 +111,7 @@ def test_sides_from_geometry_when_names_have_none(tmp_path, walk):
     assert _mapped_error(motion, walk.joints, motion.rig.mapping) < 2e-3
 
 
-def test_rigs_without_legs_or_with_a_wrong_map_fail_clearly(tmp_path, walk):
+def test_rigs_without_legs_or_with_a_wrong_map_fail_clearly(tmp_path, walk, como):
     armless = [r for r in issue_rig() if "Left" not in r[0] or "Leg" in r[0] or "Foot" in r[0] or "Toe" in r[0]]
     path = write_rig(tmp_path / "armless.bvh", walk.joints, armless)
     r = como("info", path)
@@ -159,7 +166,7 @@ def test_same_rig_export_keeps_the_hierarchy_and_the_untouched_frames(tmp_path, 
         np.testing.assert_allclose(b.motion[:, cols], a.motion[:, cols], atol=1e-3)
 
 
-def test_rig_option_and_a_length_change(tmp_path, walk):
+def test_rig_option_and_a_length_change(tmp_path, walk, como):
     src = write_rig(tmp_path / "lab.bvh", walk.joints, issue_rig(), fps=60, order="ZXY")
     r = como("convert", src, tmp_path / "smpl.bvh", "--rig", "smpl")
     assert r.returncode == 0, r.stderr
@@ -179,7 +186,7 @@ def test_rig_option_and_a_length_change(tmp_path, walk):
     assert len(out.motion) == pytest.approx(2 * len(read_bvh(src).motion), abs=4)
 
 
-def test_como_decode_writes_motion_and_refuses_bad_grids(tmp_path, shared_samples):
+def test_como_decode_writes_motion_and_refuses_bad_grids(tmp_path, shared_samples, como):
     r = como("encode", shared_samples / WALK, "--codebook", "trajectory", "-o", tmp_path / "grid.npz")
     assert r.returncode == 0, r.stderr
     for out in ("m.bvh", "m.npz"):
