@@ -7,7 +7,6 @@ running forward kinematics keeps bone lengths exact, which resampling positions 
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 
 def forward_kinematics(parents, local_quat: np.ndarray, local_trans: np.ndarray,
@@ -19,26 +18,55 @@ def forward_kinematics(parents, local_quat: np.ndarray, local_trans: np.ndarray,
     local_quat: (T, J, 4) scalar-last unit quaternions, rotation of each joint in its parent's frame.
     local_trans: (T, J, 3) translation of each joint in its parent's frame (the root's is world).
     tips: (joint, offset (3,)) points fixed in a joint's frame (BVH End Sites), appended.
-    world: a list that receives each joint's world Rotation (T frames).
+    world: a list that receives each joint's (T, 4) world rotation quaternion.
     """
     num_frames, num_joints = local_quat.shape[:2]
-    world_rot: list[Rotation] = []
+    world_rot: list[np.ndarray] = []
     world_pos = np.empty((num_frames, num_joints, 3))
     for j, p in enumerate(parents):
-        rot = Rotation.from_quat(local_quat[:, j])
         if p < 0:
-            world_rot.append(rot)
+            world_rot.append(np.asarray(local_quat[:, j], dtype=np.float64))
             world_pos[:, j] = local_trans[:, j]
         else:
-            world_rot.append(world_rot[p] * rot)
-            world_pos[:, j] = world_pos[:, p] + world_rot[p].apply(local_trans[:, j])
+            world_rot.append(_qmul_xyzw(world_rot[p], local_quat[:, j]))
+            world_pos[:, j] = world_pos[:, p] + quat_apply(world_rot[p], local_trans[:, j])
     if world is not None:
         world.extend(world_rot)
     if tips:
-        ends = [world_pos[:, j] + world_rot[j].apply(np.broadcast_to(off, (num_frames, 3)))
+        ends = [world_pos[:, j] + quat_apply(world_rot[j], np.broadcast_to(off, (num_frames, 3)))
                 for j, off in tips]
         world_pos = np.concatenate([world_pos, np.stack(ends, axis=1)], axis=1)
     return world_pos
+
+
+def quat_apply(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors v (..., 3) by unit scalar-last quaternions q (..., 4)."""
+    u, w = q[..., :3], q[..., 3:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def euler_to_quat(order: str, degrees: np.ndarray) -> np.ndarray:
+    """(..., 3) intrinsic Euler angles in ``order`` (e.g. "ZXY": R = Rz Rx Ry) → (..., 4)
+    scalar-last quaternions; scipy's from_euler, several times faster on long clips."""
+    half = np.radians(np.asarray(degrees, dtype=np.float64)) / 2.0
+    out = np.zeros(half.shape[:-1] + (4,))
+    out[..., 3] = 1.0
+    for k, axis in enumerate(order.upper()):          # intrinsic: multiply on the right
+        q = np.zeros_like(out)
+        q[..., "XYZ".index(axis)] = np.sin(half[..., k])
+        q[..., 3] = np.cos(half[..., k])
+        out = _qmul_xyzw(out, q)
+    return out
+
+
+def _qmul_xyzw(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ax, ay, az, aw = np.moveaxis(a, -1, 0)
+    bx, by, bz, bw = np.moveaxis(b, -1, 0)
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
 
 
 def resample_times(num_frames: int, fps_in: float, fps_out: float) -> np.ndarray:
@@ -57,14 +85,26 @@ def resample_local(local_quat: np.ndarray, local_trans: np.ndarray, fps_in: floa
     num_frames = len(local_quat)
     if abs(fps_in - fps_out) < 1e-6 or num_frames < 2:
         return local_quat, local_trans
+    i0, w = resample_pairs(num_frames, fps_in, fps_out)
+    return blend_local(local_quat, local_trans, i0, i0 + 1, w)
+
+
+def resample_pairs(num_frames: int, fps_in: float, fps_out: float) -> tuple[np.ndarray, np.ndarray]:
+    """For each output frame, the source frame before it and the weight of the one after."""
     pos = resample_times(num_frames, fps_in, fps_out)
     i0 = np.minimum(np.floor(pos).astype(int), num_frames - 2)
-    w = (pos - i0)[:, None, None]
-    q0, q1 = local_quat[i0], local_quat[i0 + 1]
+    return i0, pos - i0
+
+
+def blend_local(local_quat: np.ndarray, local_trans: np.ndarray, a: np.ndarray, b: np.ndarray,
+                w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Frames a and b blended by w (N,): normalized lerp on the short arc, linear translations."""
+    w = w[:, None, None]
+    q0, q1 = local_quat[a], local_quat[b]
     q1 = np.where((q0 * q1).sum(-1, keepdims=True) < 0, -q1, q1)
     q = (1 - w) * q0 + w * q1
     q /= np.linalg.norm(q, axis=-1, keepdims=True)
-    t = (1 - w) * local_trans[i0] + w * local_trans[i0 + 1]
+    t = (1 - w) * local_trans[a] + w * local_trans[b]
     return q, t
 
 

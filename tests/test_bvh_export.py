@@ -67,7 +67,7 @@ def round_trips(shared_data, tmp_path_factory) -> list[dict]:
     for path in clip_paths(shared_data):
         motion = load_motion(path)
         target = out / f"{path.stem}.bvh"
-        save_bvh(motion, target)
+        save_bvh(motion, target, rig="smpl")
         bvh = read_bvh(target)
         fk = joint_errors(in_smpl_order(bvh, bvh_positions(bvh)), motion.joints)
         back = load_bvh(target, canonical=False, fps=motion.fps)
@@ -102,7 +102,7 @@ def test_import_reads_the_export_as_smpl_in_meters(round_trips):
 def test_written_file_structure(shared_data, tmp_path):
     walk = load_motion(shared_data / "samples" / "dataset-1_walk_normal_001.bvh")
     target = tmp_path / "walk.bvh"
-    save_motion(walk, target)                      # through the WRITERS table
+    save_motion(walk, target, rig="smpl")          # through the WRITERS table
     assert sorted(p.name for p in tmp_path.iterdir()) == ["walk.bvh"], "a temporary file was left"
     bvh = read_bvh(target)
     assert sorted(bvh.names) == sorted(SMPL22.joints) and bvh.names[0] == "pelvis"
@@ -196,7 +196,7 @@ def blender_positions(bvh_path: Path, json_path: Path) -> dict:
                                   "deepmimic/humanoid3d_cartwheel.txt"])
 def test_blender_imports_the_same_motion(shared_data, tmp_path, clip):
     motion = load_motion(shared_data / clip)
-    save_bvh(motion, tmp_path / "clip.bvh")
+    save_bvh(motion, tmp_path / "clip.bvh", rig="smpl")
     out = blender_positions(tmp_path / "clip.bvh", tmp_path / "clip.json")
     assert sorted(out["bones"]) == sorted(SMPL22.joints)
     # BVH frame i is Blender frame frame_start + i; the scene's fps is left as it was (the

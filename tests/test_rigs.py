@@ -210,3 +210,22 @@ def test_user_map_naming_a_joint_the_file_lacks(walk, tmp_path):
     path = write_rig(tmp_path / "lab.bvh", walk.joints, issue_rig())
     with pytest.raises(MotionFormatError, match="joint map names joints not in the file: neck: 'Neck'"):
         load_bvh(path, joint_map={"neck": "Neck"})
+
+
+@pytest.mark.blender
+def test_blender_imports_a_same_rig_export(tmp_path, walk):
+    from test_bvh_export import blender_positions
+
+    src = write_rig(tmp_path / "lab.bvh", walk.joints, issue_rig(), fps=60, order="XYZ")
+    motion = load_bvh(src)
+    save_motion(motion.with_(joints=_rotate_left_arm(motion.joints, slice(40, 80), 45.0)),
+                tmp_path / "out.bvh")
+    out = blender_positions(tmp_path / "out.bvh", tmp_path / "out.json")
+    bvh = read_bvh(tmp_path / "out.bvh")
+    assert sorted(out["bones"]) == sorted(bvh.names)
+    blender = np.array(out["frames"])                    # (T, J, 3), Blender axes, file units
+    ours_axes = np.stack([blender[..., 0], blender[..., 2], -blender[..., 1]], axis=-1)
+    ours_axes = ours_axes[:, [out["bones"].index(n) for n in bvh.names]]
+    err = np.linalg.norm(ours_axes - bvh_positions(bvh), axis=-1) / 100.0   # cm → m
+    print(f"\nBlender import of a same-rig export: mean {err.mean() * 1e3:.4f} mm, max {err.max() * 1e3:.4f} mm")
+    assert err.max() < 0.01

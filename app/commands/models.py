@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from app.commands.motion_files import add_rig_argument
 from como_core.errors import MotionFormatError
 
 
@@ -125,13 +126,16 @@ def cmd_generate(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in (".bvh", ".npz"):
         raise MotionFormatError(out, "write .bvh or .npz")
+    if args.rig == "source":
+        raise MotionFormatError("--rig source", "a generated motion has no source rig: use --rig smpl")
+    options = {"rig": "smpl"} if out.suffix.lower() == ".bvh" else {}
     models = load_models(args.models)
     motions = generate_motions(models, args.text, keywords=keywords, seconds=args.seconds,
                                num_samples=args.num_samples, temperature=args.temperature,
                                top_k=args.top_k, seed=args.seed)
     for k, motion in enumerate(motions):
         path = out if len(motions) == 1 else out.with_name(f"{out.stem}_{k}{out.suffix}")
-        save_motion(motion, path)
+        save_motion(motion, path, **options)
         print(f"wrote {path} ({motion.num_frames} frames, {motion.duration:.1f} s, "
               f"{len(motion.levels)} code steps)")
     return 0
@@ -233,6 +237,7 @@ def register(sub) -> None:
                    help="sampling temperature per category (default 1; 0 takes the most likely code)")
     p.add_argument("--top-k", type=int, default=0, help="sample among the k likeliest codes of a category")
     p.add_argument("--models", default=None, help="folder with decoder/generator checkpoints (default: assets/models)")
+    add_rig_argument(p)
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("decode", help="decode a code grid (an NPZ with levels) to motion")

@@ -14,10 +14,9 @@ from itertools import chain
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ..errors import MotionFormatError
-from ..kinematics import forward_kinematics, resample_local
+from ..kinematics import blend_local, euler_to_quat, forward_kinematics, resample_pairs
 from ..motion import CANONICAL_FPS, Motion
 from .common import MAX_ABS_VALUE, finish_import, unit_scale
 from ..canonical import placement
@@ -377,8 +376,7 @@ def local_transforms(bvh: BvhFile) -> tuple[np.ndarray, np.ndarray]:
             else:
                 rot_cols.append(start + k)
         if rot_cols:
-            rot = Rotation.from_euler(joint.rotation_order, bvh.motion[:, rot_cols], degrees=True)
-            quats[:, j] = rot.as_quat()
+            quats[:, j] = euler_to_quat(joint.rotation_order, bvh.motion[:, rot_cols])
         else:
             quats[:, j] = (0.0, 0.0, 0.0, 1.0)
     return quats, trans
@@ -388,9 +386,14 @@ def bvh_positions(bvh: BvhFile, fps: float | None = None,
                   end_sites: list[int] | None = None) -> np.ndarray:
     """World positions (T, J, 3) of every joint in file units, resampled to ``fps`` if given;
     with ``end_sites`` (joint indices), those joints' End Site positions appended."""
-    quats, trans = local_transforms(bvh)
-    if fps is not None:
-        quats, trans = resample_local(quats, trans, bvh.fps, fps)
+    if fps is not None and abs(bvh.fps - fps) > 1e-6 and len(bvh.motion) > 1:
+        # only the source frames the output frames blend: a 120 fps clip read at 20 fps needs a third
+        i0, w = resample_pairs(len(bvh.motion), bvh.fps, fps)
+        needed, where = np.unique(np.concatenate([i0, i0 + 1]), return_inverse=True)
+        quats, trans = local_transforms(BvhFile(bvh.joints, bvh.frame_time, bvh.motion[needed], bvh.source))
+        quats, trans = blend_local(quats, trans, where[:len(i0)], where[len(i0):], w)
+    else:
+        quats, trans = local_transforms(bvh)
     tips = [(j, bvh.joints[j].end_site) for j in end_sites or []]
     return forward_kinematics(bvh.parents, quats, trans, tips)
 

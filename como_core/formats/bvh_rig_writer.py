@@ -65,9 +65,10 @@ def pose_rig(bvh: BvhFile, ref_quat: np.ndarray, ref_trans: np.ndarray, targets:
     (joint → (T, 3) file-space positions) where asked, starting from the reference pose."""
     parents = bvh.parents
     num_frames, num_joints = ref_quat.shape[:2]
-    world_ref: list[Rotation] = []
+    world_ref: list[np.ndarray] = []
     pos_ref = forward_kinematics(parents, ref_quat, ref_trans, world=world_ref)
-    w_ref = np.stack([r.as_matrix() for r in world_ref], axis=1)             # (T, J, 3, 3)
+    w_ref = Rotation.from_quat(np.stack(world_ref, axis=1).reshape(-1, 4)).as_matrix().reshape(
+        num_frames, num_joints, 3, 3)                                       # (T, J, 3, 3)
     l_ref = Rotation.from_quat(ref_quat.reshape(-1, 4)).as_matrix().reshape(num_frames, num_joints, 3, 3)
     above_pelvis = set()
     j = parents[pelvis]

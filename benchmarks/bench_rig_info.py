@@ -1,0 +1,59 @@
+"""`como info` on a foreign rig: a 10 s, 120 fps BVH with fingers and a prop, no built-in scheme.
+
+    .venv/bin/python benchmarks/bench_rig_info.py
+
+The rig is the one of issue 12 (Mixamo-like names, one spine joint, no neck, fingers; XYZ
+rotation order), written by the tests' rig maker from the Bandai walk sample looped to 10 s.
+Times the whole command in-process (parse, map by topology, forward kinematics, 20 fps
+resampling, canonical placement, printing), best of 7, and a same-rig export of the clip.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+from benchmarks.common import best_of, default_walk_path  # noqa: E402
+from rigs import issue_rig, write_rig  # noqa: E402
+
+from app.cli import main  # noqa: E402
+from como_core.formats import save_motion  # noqa: E402
+from como_core.formats.bvh import load_bvh, read_bvh  # noqa: E402
+
+
+def main_bench() -> int:
+    walk = load_bvh(default_walk_path()).joints
+    loops = int(np.ceil(201 / len(walk)))
+    step = walk[-1, 0] - walk[0, 0]
+    step[1] = 0.0
+    joints = np.concatenate([walk + k * step for k in range(loops)])[:201]      # 10 s at 20 fps
+    with tempfile.TemporaryDirectory() as tmp:
+        path = write_rig(Path(tmp) / "lab.bvh", joints, issue_rig(), fps=120, order="XYZ")
+        bvh = read_bvh(path)
+        print(f"{path.name}: {len(bvh.motion)} frames at {bvh.fps:.0f} fps, {len(bvh.joints)} joints, "
+              f"{bvh.motion.shape[1]} channels")
+
+        def info():
+            with contextlib.redirect_stdout(io.StringIO()):
+                assert main(["info", str(path)]) == 0
+
+        motion = load_bvh(path)
+        print(f"como info (in-process): {best_of(info) * 1e3:.1f} ms")
+        export = lambda: save_motion(motion, Path(tmp) / "out.bvh", rig="source")   # noqa: E731
+        print(f"same-rig export, unedited (rows copied): {best_of(export) * 1e3:.1f} ms")
+        edited = motion.with_(joints=motion.joints + np.float32(0.01))
+        export = lambda: save_motion(edited, Path(tmp) / "out.bvh", rig="source")   # noqa: E731
+        print(f"same-rig export, every frame edited (posed): {best_of(export, 3) * 1e3:.1f} ms")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main_bench())
