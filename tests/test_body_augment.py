@@ -113,3 +113,10 @@ def test_training_batches_move_windows_onto_other_bodies_and_fine_tune_from_weig
     tuned = load_decoder(tmp_path / "run" / "last")
     for a, b in zip(start.state_dict().values(), tuned.state_dict().values()):
         assert torch.equal(a, b)       # learning rate 0: the run kept the weights it started from
+    # the decoder alone can be packaged (the generator's files are someone else's to write)
+    from como_core.training.package import package_default
+
+    report = package_default(tmp_path / "run" / "last", None, tmp_path / "pkg",
+                             np.zeros((3, 74), np.int64))
+    assert sorted(p.name for p in (tmp_path / "pkg").iterdir()) == ["decoder.json", "decoder.safetensors"]
+    assert report["half_precision_error_mm"] < 1.0

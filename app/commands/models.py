@@ -200,12 +200,18 @@ def cmd_package_default(args) -> int:
     from como_core.codebook import codebook_named
     from como_core.training.checkpoint import read_checkpoint
 
-    codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
-    grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]
+    if not (args.decoder or args.generator):
+        raise MotionFormatError("como package-default", "pass --decoder and/or --generator")
+    grid = None
+    if args.decoder:
+        codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
+        grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]
     report = package_default(args.decoder, args.generator, args.out, grid)
     sizes = ", ".join(f"{name} {size / 1e6:.1f} MB" for name, size in report["sizes"].items())
-    print(f"wrote {args.out}: {sizes}; float16 changes decoded joints by at most "
-          f"{report['half_precision_error_mm']:.2f} mm")
+    written = " and ".join(n for n, a in (("decoder", args.decoder), ("generator", args.generator)) if a)
+    print(f"wrote the {written} to {args.out}: {sizes}" + (
+        f"; float16 changes decoded joints by at most {report['half_precision_error_mm']:.2f} mm"
+        if args.decoder else ""))
     return 0
 
 
@@ -247,8 +253,8 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_decode)
 
     p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")
-    p.add_argument("--decoder", required=True, help="decoder checkpoint, e.g. artifacts/decoder/best")
-    p.add_argument("--generator", required=True, help="generator checkpoint, e.g. artifacts/generator/best")
+    p.add_argument("--decoder", help="decoder checkpoint, e.g. artifacts/decoder/best (omit: keep the packaged one)")
+    p.add_argument("--generator", help="generator checkpoint, e.g. artifacts/generator/best (omit: keep the packaged one)")
     p.add_argument("--out", default="assets/models", help="folder (default assets/models)")
     p.add_argument("--data", help="dataset cache (for the float16 check on a validation grid)")
     p.set_defaults(func=cmd_package_default)

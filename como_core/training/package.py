@@ -1,6 +1,7 @@
 """Package trained checkpoints as the embedded default: model-only, float16 safetensors + JSON.
 
     como package-default --decoder artifacts/decoder/best --generator artifacts/generator/best
+    como package-default --decoder artifacts/decoder/best        # the decoder alone
 
 Float16 halves the files (the default must stay small in the repository); models load back
 into float32. ``check_half_precision`` measures what the rounding costs and refuses a package
@@ -36,14 +37,19 @@ def check_half_precision(decoder_path: Path, packaged_path: Path, grid: np.ndarr
     return float(np.abs(full.decode_levels(grid) - half.decode_levels(grid)).max())
 
 
-def package_default(decoder: str | Path, generator: str | Path, out_dir: str | Path,
-                    sample_grid: np.ndarray) -> dict:
+def package_default(decoder: str | Path | None, generator: str | Path | None, out_dir: str | Path,
+                    sample_grid: np.ndarray | None) -> dict:
+    """Write the decoder and/or the generator (either may be None: that file is left as it is)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    if generator is not None:
+        gen_meta, _ = read_checkpoint(generator)
+        _save_half(load_generator(generator), gen_meta, out / "generator")
+    sizes = {p.name: p.stat().st_size for p in sorted(out.glob("*.safetensors"))}
+    if decoder is None:
+        return {"half_precision_error_mm": None, "sizes": sizes}
     dec_meta, _ = read_checkpoint(decoder)
-    gen_meta, _ = read_checkpoint(generator)
     _save_half(load_decoder(decoder), dec_meta, out / "decoder")
-    _save_half(load_generator(generator), gen_meta, out / "generator")
     error = check_half_precision(Path(decoder), out / "decoder", sample_grid)
     if error > MAX_HALF_ERROR_M:
         raise ValueError(f"float16 changes the decoded joints by {error * 1000:.2f} mm (limit "
