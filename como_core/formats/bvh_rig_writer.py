@@ -14,7 +14,8 @@ writes that file back with new channel values:
   plus the edit's change (interpolated from 20 fps), so an edit does not flatten what 20 fps
   cannot hold;
 - a motion whose length changed (time stretch, inserted steps) is posed on every frame at the
-  source's frame rate, each frame from the source frame at the same time (clamped).
+  source's frame rate, each frame from the source frame at the same time (clamped); one that
+  only lost the frames after its last whole code step (a decoded grid) keeps the source's there.
 
 Euler angles are written in each joint's own channel order, each triple the one of its two
 equivalent solutions nearest the source's values at that frame, unwrapped towards them.
@@ -32,6 +33,7 @@ from ..atomic import atomic_path
 from ..errors import MotionFormatError
 from ..kinematics import forward_kinematics
 from ..motion import Motion
+from ..posecodes import STEP
 from ..skeleton import SMPL22
 from .bvh import AXES, BvhFile, dump_bvh, local_transforms
 from .bvh_writer import _kabsch, _swing
@@ -137,7 +139,12 @@ def rig_bvh(motion: Motion) -> BvhFile:
                                 "(not imported from a BVH file): export with --rig smpl")
     bvh = rig.bvh
     fps_src, n_src = bvh.fps, len(bvh.motion)
-    edited = rig.to_file(motion.joints)                                       # (T20, 22, 3)
+    joints = motion.joints
+    if 0 < len(rig.joints) - len(joints) < STEP:
+        # a decoded grid ends on its last whole code step: the frames after it were never edited
+        joints = np.concatenate([joints, rig.joints[len(joints):]])
+        motion = motion.with_(joints=joints)
+    edited = rig.to_file(joints)                                              # (T20, 22, 3)
     same_length = motion.num_frames == len(rig.joints)
     n_out = n_src if same_length else int(np.floor((motion.num_frames - 1) / motion.fps * fps_src + 1e-3)) + 1
     u = np.minimum(np.arange(n_out) * motion.fps / fps_src, motion.num_frames - 1)   # 20 fps index
