@@ -5,7 +5,8 @@
 The rig is the one of issue 12 (Mixamo-like names, one spine joint, no neck, fingers; XYZ
 rotation order), written by the tests' rig maker from the Bandai walk sample looped to 10 s.
 Times the whole command in-process (parse, map by topology, forward kinematics, 20 fps
-resampling, canonical placement, printing), best of 7, and a same-rig export of the clip.
+resampling, canonical placement, printing), best of 7, a same-rig export of the clip, and a
+`como edit` round trip onto the same rig.
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ from benchmarks.common import best_of, default_walk_path  # noqa: E402
 from rigs import issue_rig, write_rig  # noqa: E402
 
 from app.cli import main  # noqa: E402
-from como_core.formats import save_motion  # noqa: E402
-from como_core.formats.bvh import load_bvh, read_bvh  # noqa: E402
+from como_core.formats import load_motion, save_motion  # noqa: E402
+from como_core.formats.bvh import bvh_positions, load_bvh, read_bvh  # noqa: E402
+from como_core.skeleton import SMPL22  # noqa: E402
 
 
 def main_bench() -> int:
@@ -52,7 +54,30 @@ def main_bench() -> int:
         edited = motion.with_(joints=motion.joints + np.float32(0.01))
         export = lambda: save_motion(edited, Path(tmp) / "out.bvh", rig="source")   # noqa: E731
         print(f"same-rig export, every frame edited (posed): {best_of(export, 3) * 1e3:.1f} ms")
+        round_trip(path, Path(tmp))
     return 0
+
+
+def round_trip(path: Path, tmp: Path, instruction: str = "raise the left hand at the end") -> None:
+    """`como edit` onto the same rig: frames outside the edit against the source, the edited
+    frames' joints (re-imported) against the edit's own joints (its NPZ)."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        for out in ("edited.bvh", "edited.npz"):
+            assert main(["edit", str(path), instruction, "-o", str(tmp / out)]) == 0
+    a, b = read_bvh(path), read_bvh(tmp / "edited.bvh")
+    pa, pb = bvh_positions(a), bvh_positions(b)
+    moved = np.abs(pb - pa).max(axis=(1, 2)) > 0.1                    # 1 mm in cm
+    first = int(np.argmax(moved))
+    print(f"como edit \"{instruction}\" onto the source rig: {len(b.motion)} frames at {b.fps:.0f} fps, "
+          f"same names/offsets/channels: {b.names == a.names}; frames before the edit ({first}): "
+          f"max {10 * np.abs(pb[:first] - pa[:first]).max():.4f} mm from the source")
+    target = load_motion(tmp / "edited.npz").joints
+    again = load_bvh(tmp / "edited.bvh")
+    have = [SMPL22.index(c) for c in again.rig.mapping.joints]           # the rig's own joints
+    err = np.linalg.norm(again.joints[:len(target)] - target, axis=-1)[first // 6:]
+    print(f"  edited frames re-imported vs the edit's joints: the rig's {len(have)} mapped joints "
+          f"mean {1e3 * err[:, have].mean():.1f} mm, max {1e3 * err[:, have].max():.1f} mm; all 22 "
+          f"(synthesized ones too) mean {1e3 * err.mean():.1f} mm")
 
 
 if __name__ == "__main__":

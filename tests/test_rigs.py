@@ -229,3 +229,26 @@ def test_blender_imports_a_same_rig_export(tmp_path, walk):
     err = np.linalg.norm(ours_axes - bvh_positions(bvh), axis=-1) / 100.0   # cm → m
     print(f"\nBlender import of a same-rig export: mean {err.mean() * 1e3:.4f} mm, max {err.max() * 1e3:.4f} mm")
     assert err.max() < 0.01
+
+
+def test_the_studio_exports_onto_the_source_rig(tmp_path, walk):
+    from engine import Session
+
+    src = write_rig(tmp_path / "lab.bvh", walk.joints, issue_rig(), fps=60, order="XYZ")
+    s = Session(threads=1, refine_edits=False)
+    try:
+        s.open(src)
+        s.wait()
+        s.export(tmp_path / "same.bvh")                       # the default: the source rig
+        s.export(tmp_path / "smpl.bvh", rig="smpl")
+        s.instruct("raise the left hand at the end")
+        s.wait()
+        s.export(tmp_path / "edited.bvh")
+    finally:
+        s.close()
+    a = read_bvh(src)
+    same, edited = read_bvh(tmp_path / "same.bvh"), read_bvh(tmp_path / "edited.bvh")
+    assert same.names == edited.names == a.names and read_bvh(tmp_path / "smpl.bvh").names[0] == "pelvis"
+    np.testing.assert_allclose(same.motion, a.motion, atol=1e-3)
+    changed = np.flatnonzero(np.abs(edited.motion - a.motion).max(axis=1) > 1e-3)
+    assert len(changed) and changed.min() > len(a.motion) // 2      # "at the end": the start is the source's
