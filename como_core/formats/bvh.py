@@ -366,7 +366,9 @@ def local_transforms(bvh: BvhFile) -> tuple[np.ndarray, np.ndarray]:
     """
     num_frames = len(bvh.motion)
     quats = np.empty((num_frames, len(bvh.joints), 4))
+    quats[:] = (0.0, 0.0, 0.0, 1.0)
     trans = np.empty((num_frames, len(bvh.joints), 3))
+    by_order: dict[str, tuple[list[int], list[list[int]]]] = {}   # order → (joints, their columns)
     for j, (joint, start) in enumerate(zip(bvh.joints, bvh.channel_starts())):
         trans[:, j] = joint.offset
         rot_cols = []
@@ -376,9 +378,11 @@ def local_transforms(bvh: BvhFile) -> tuple[np.ndarray, np.ndarray]:
             else:
                 rot_cols.append(start + k)
         if rot_cols:
-            quats[:, j] = euler_to_quat(joint.rotation_order, bvh.motion[:, rot_cols])
-        else:
-            quats[:, j] = (0.0, 0.0, 0.0, 1.0)
+            group = by_order.setdefault(joint.rotation_order, ([], []))
+            group[0].append(j)
+            group[1].append(rot_cols)
+    for order, (joints, cols) in by_order.items():   # one call per rotation order, not per joint
+        quats[:, joints] = euler_to_quat(order, bvh.motion[:, np.array(cols)])
     return quats, trans
 
 

@@ -10,6 +10,7 @@ rig lacks (extra spine segments, neck, collars, ...) are interpolated by the rul
 from __future__ import annotations
 
 import re
+from functools import lru_cache
 
 import numpy as np
 
@@ -67,6 +68,7 @@ FILL_RULES: tuple[tuple[str, str, str, float], ...] = (
 )
 
 
+@lru_cache(maxsize=4096)
 def normalize_name(name: str) -> str:
     """'mixamorig:LeftUpLeg' → 'leftupleg', 'UpperLeg_L' → 'upperlegl'."""
     return re.sub(r"[^0-9a-z]", "", re.split(r"[:|]", name)[-1].lower())
