@@ -306,12 +306,16 @@ def test_bad_offsets(tmp_path, walk_lines, value, problem):
 
 
 def test_unknown_skeleton(tmp_path, walk_lines):
+    # names no scheme knows still map by topology while they say head, hand, foot and the sides
     renamed = [re.sub(r"JOINT (\w+)", r"JOINT bone_\1", line) for line in walk_lines]
-    err = fails(write(tmp_path, "renamed.bvh", renamed), "unknown skeleton: no built-in joint map fits")
+    assert load_bvh(write(tmp_path, "renamed.bvh", renamed)).provenance["joint_scheme"] == "names+topology"
+    counter = iter(range(1000))
+    numbered = [re.sub(r"JOINT (\w+)", lambda m: f"JOINT bone_{next(counter)}", line) for line in walk_lines]
+    err = fails(write(tmp_path, "numbered.bvh", numbered), "cannot map the rig onto the body: head, L_ankle")
     assert err.line is None
-    assert "bone_Hips" in err.problem and "Pass a joint map" in err.problem
-    long_name = [line.replace("JOINT Hips", "JOINT " + "x" * 5000) for line in walk_lines]
-    fails(write(tmp_path, "long.bvh", long_name), r"unknown skeleton.*x{40}\.\.\., Spine")  # clipped
+    assert "bone_0, bone_1" in err.problem and "--joint-map" in err.problem
+    long_name = [re.sub(r"JOINT bone_0\s*$", "JOINT " + "x" * 5000, line) for line in numbered]
+    fails(write(tmp_path, "long.bvh", long_name), r"cannot map.*x{40}\.\.\., bone_1")  # clipped
 
 
 def test_zero_offsets_and_zero_length_bones_import_finite(tmp_path, walk_lines, walk):

@@ -216,15 +216,19 @@ def map_by_topology(names: list[str], parents: list[int], first_frame: np.ndarra
     return out, ends, missing
 
 
+def _clipped(name: str) -> str:
+    return name if len(name) <= 40 else name[:40] + "..."
+
+
 def describe_hierarchy(names: list[str], limit: int = 60) -> str:
     """The file's joint names for an error message, clipped."""
-    shown = [n if len(n) <= 40 else n[:40] + "..." for n in names[:limit]]
+    shown = [_clipped(n) for n in names[:limit]]
     return ", ".join(shown) + (f", ... ({len(names)} joints)" if len(names) > limit else "")
 
 
 def example_joint_map(names: list[str]) -> str:
     return ('--joint-map \'{"pelvis": "%s", "L_hip": "...", "L_knee": "...", "L_ankle": "...", '
-            '"L_shoulder": "...", "L_elbow": "...", "L_wrist": "...", "head": "..."}\'' % names[0])
+            '"L_shoulder": "...", "L_elbow": "...", "L_wrist": "...", "head": "..."}\'' % _clipped(names[0]))
 
 
 def rig_error(source: str, names: list[str], missing: list[str]) -> MotionFormatError:
