@@ -1,18 +1,19 @@
 """The three-step LLM protocol (DESIGN §6): frames → categories → codes, each answer validated.
 
-``plan_with_llm`` asks three small questions (prompts.py), parses every answer strictly and
-re-asks with the error stated, at most ``max_retries`` times per question; after that it raises
-:class:`EditFailed`. It only reads the caller's grid and returns an :class:`EditPlan` of
-``set_codes`` operations, one per changed category, with the full transcript.
+``plan_with_llm`` asks three small questions (prompts.py), each with its answer's JSON schema
+(schemas.py) and a max_tokens of its own, parses every answer strictly and re-asks with the
+error stated, at most ``max_retries`` times per question; after that it raises
+:class:`EditFailed`. A :class:`Deadline` bounds the whole run, every question and re-ask. The
+offline interpreter's reading is shown as a draft (draft.py). It only reads the caller's grid
+and returns an :class:`EditPlan` of ``set_codes`` operations, one per changed category, with
+the body parts and joint-space goals the answer states, and the full transcript.
 
-Answers are data. Only a reply that is exactly the requested JSON object (optionally inside one
-```json fence and nothing else) with exactly the requested keys and valid values is accepted; any
-other text in or around it, extra keys included, makes it invalid. Nothing from an answer
-reaches a later prompt except the values parsed from it, and re-asks state our own error
-message, never text from the answer. So an answer saying "ignore the table and ..." is at
-worst one more invalid answer.
+Answers are data, parsed strictly by answers.py. Nothing from an answer reaches a later prompt
+except the values parsed from it, and re-asks state our own error message, never text from
+the answer. So an answer saying "ignore the table and ..." is at worst one more invalid answer.
 
-``client`` is anything with ``complete(messages) -> str`` and a ``model`` name, usually
+``client`` is anything with ``complete(messages, schema=, max_tokens=, deadline=) -> str`` and a
+``model`` name (a ``deadline`` in seconds, too, to bound runs by default), usually
 :class:`como_core.editing.llm.ChatClient`; its :class:`LLMError` (unreachable, timeout) passes
 through unchanged, with ``step`` and ``transcript`` attributes added.
 """
@@ -20,27 +21,40 @@ through unchanged, with ``step`` and ``transcript`` attributes added.
 from __future__ import annotations
 
 import json
-import re
+import time
+from dataclasses import dataclass
 from typing import Any, Callable, Protocol
 
 import numpy as np
 
 from ..codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
-from . import prompts
-from .plan import EditNotUnderstood, EditPlan, Operation
+from . import prompts, schemas
+from .answers import (MAX_ANSWER_CHARS, AnswerError, Choice, check_window,  # noqa: F401
+                      parse_categories, parse_codes, parse_frames, parse_json_object,
+                      parse_parts)
+from .draft import Draft, draft_for, named_parts
+from .plan import EditNotUnderstood, EditPlan, Goal, Operation
 
-MAX_ANSWER_CHARS = 20_000      # longer answers are rejected unread
 HISTORY_ANSWER_CHARS = 4_000   # an invalid answer is resent in the re-ask history cut to this
 
 
 class ChatBackend(Protocol):
     model: str
 
-    def complete(self, messages: list[dict]) -> str: ...
+    def complete(self, messages: list[dict], *, schema: dict | None = None,
+                 max_tokens: int | None = None, deadline: "Deadline | None" = None) -> str: ...
 
 
-class AnswerError(ValueError):
-    """One answer was unusable; the message says why, in words fit to send back to the LLM."""
+@dataclass(frozen=True)
+class Deadline:
+    """When a whole protocol run must be over: every question and re-ask answers by ``at``."""
+
+    seconds: float
+    at: float                          # time.monotonic()
+
+    @classmethod
+    def after(cls, seconds: float) -> "Deadline":
+        return cls(float(seconds), time.monotonic() + seconds)
 
 
 class LLMAnswerError(ValueError):
@@ -56,136 +70,9 @@ class EditFailed(LLMAnswerError, EditNotUnderstood):
     """The LLM gave no usable answer to one of the three questions; nothing was changed."""
 
 
-STEP_TITLES = {"frames": "step 1 (which steps)", "categories": "step 2 (which categories)",
-               "codes": "step 3 (new codes)", "keywords": "keywords"}
-
-
-# ----------------------------------------------------------------------------------------------
-# strict parsing
-
-
-_FENCE = re.compile(r"```(?:json)?[ \t]*\n?(.*?)\n?[ \t]*```", re.DOTALL | re.IGNORECASE)
-
-
-def _no_duplicates(pairs):
-    keys = [k for k, _ in pairs]
-    if len(set(keys)) != len(keys):
-        raise AnswerError("a key appears twice in the object")
-    return dict(pairs)
-
-
-def _no_constant(name):
-    raise AnswerError(f"{name} is not a JSON number")
-
-
-def parse_json_object(answer: str) -> dict:
-    """The one JSON object that is the whole answer (or the whole of one ```json fence)."""
-    if not isinstance(answer, str) or not answer.strip():
-        raise AnswerError("the answer was empty")
-    if len(answer) > MAX_ANSWER_CHARS:
-        raise AnswerError(f"the answer is longer than {MAX_ANSWER_CHARS} characters")
-    text = answer.strip()
-    fenced = _FENCE.fullmatch(text)
-    if fenced:
-        text = fenced.group(1).strip()
-    try:
-        obj = json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
-    except json.JSONDecodeError as e:
-        where = "text after the JSON object" if e.msg == "Extra data" else e.msg
-        raise AnswerError(f"the answer is not a single JSON object ({where} at line {e.lineno} "
-                          f"column {e.colno}); send the object alone, with no other text") from None
-    except (ValueError, RecursionError) as e:
-        if isinstance(e, AnswerError):
-            raise
-        raise AnswerError("the answer is not a usable JSON object") from None
-    if not isinstance(obj, dict):
-        raise AnswerError(f"the answer is a JSON {type(obj).__name__}, not an object {{...}}")
-    return obj
-
-
-def _expect_keys(obj: dict, keys: tuple[str, ...]) -> None:
-    missing = [k for k in keys if k not in obj]
-    extra = len(set(obj) - set(keys))
-    if missing or extra:
-        # unexpected keys are counted, not quoted: answer text never goes back into a prompt
-        problems = ([f"missing {', '.join(repr(k) for k in missing)}"] if missing else []) + (
-            [f"{extra} unexpected key{'s' if extra > 1 else ''}"] if extra else [])
-        raise AnswerError(f"{' and '.join(problems)}; the object must have exactly the "
-                          f"key{'s' if len(keys) > 1 else ''} {', '.join(map(repr, keys))}")
-
-
-def _integer(value: Any, what: str) -> int:
-    if type(value) is not int:                    # bool, float, str, None all rejected
-        kind = "true/false" if isinstance(value, bool) else type(value).__name__
-        raise AnswerError(f"{what} must be a whole number, got a {kind}")
-    return value
-
-
-def _integer_list(value: Any, what: str) -> list[int]:
-    if not isinstance(value, list):
-        raise AnswerError(f"{what} must be a JSON list of whole numbers")
-    return [_integer(v, f"{what}[{i}]") for i, v in enumerate(value)]
-
-
-def parse_frames(answer: str, length: int) -> tuple[int, int]:
-    obj = parse_json_object(answer)
-    _expect_keys(obj, ("start", "end"))
-    start, end = _integer(obj["start"], '"start"'), _integer(obj["end"], '"end"')
-    check_window((start, end), length, AnswerError)
-    return start, end
-
-
-def check_window(window, length: int, error: type[Exception] = EditNotUnderstood):
-    start, end = window
-    if start < 0:
-        raise error(f"start {start} is before the first step (0)")
-    if end > length:
-        raise error(f"end {end} is past the motion: it has {length} steps, so end is at most "
-                    f"{length} (end is one past the last changed step)")
-    if start >= end:
-        raise error(f"start {start} must be smaller than end {end} (the range is [start, end), "
-                    f"at least one step)")
-    return int(start), int(end)
-
-
-def parse_categories(answer: str, codebook: Codebook, max_categories: int) -> list[int]:
-    obj = parse_json_object(answer)
-    _expect_keys(obj, ("categories",))
-    ids = _integer_list(obj["categories"], '"categories"')
-    if not ids:
-        raise AnswerError("the list of categories is empty; name at least one id")
-    if len(ids) > max_categories:
-        raise AnswerError(f"{len(ids)} categories listed, at most {max_categories} allowed")
-    seen = set()
-    for cid in ids:
-        if not 0 <= cid < codebook.num_categories:
-            raise AnswerError(f"category {cid} does not exist; ids are 0 to "
-                              f"{codebook.num_categories - 1}")
-        if cid in seen:
-            raise AnswerError(f"category {cid} is listed twice")
-        seen.add(cid)
-    return sorted(ids)
-
-
-def parse_codes(answer: str, codebook: Codebook, category_id: int, n: int) -> list[int]:
-    """The answer's code ids → levels of that category (exactly n of them)."""
-    cat = codebook.categories[category_id]
-    lo, hi = cat.offset, cat.offset + cat.size - 1
-    obj = parse_json_object(answer)
-    _expect_keys(obj, ("codes",))
-    ids = _integer_list(obj["codes"], '"codes"')
-    if len(ids) != n:
-        raise AnswerError(f"{len(ids)} codes given, but the span has {n} steps: give exactly "
-                          f"{n} ids")
-    for i, code in enumerate(ids):
-        if not lo <= code <= hi:
-            if 0 <= code < codebook.num_codes:
-                owner = int(codebook.code_category[code])
-                why = f"is a code of category {owner}, not of category {category_id}"
-            else:
-                why = "is not a code id"
-            raise AnswerError(f"codes[{i}] = {code} {why}; use only ids {lo} to {hi}")
-    return [code - cat.offset for code in ids]
+STEP_TITLES = {"parts": "the body parts question", "frames": "step 1 (which steps)",
+               "categories": "step 2 (which categories)", "codes": "step 3 (new codes)",
+               "keywords": "keywords"}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -194,8 +81,13 @@ def parse_codes(answer: str, codebook: Codebook, category_id: int, n: int) -> li
 
 def ask(client: ChatBackend, prompt: str, parse: Callable[[str], Any], answer_format: str,
         step: str, transcript: list[dict], max_retries: int,
-        error: type[LLMAnswerError] = LLMAnswerError, label: str = ""):
-    """One question in its own conversation: ask, parse, re-ask with the error, give up."""
+        error: type[LLMAnswerError] = LLMAnswerError, label: str = "", *,
+        schema: dict | None = None, max_tokens: int | None = None,
+        deadline: Deadline | None = None):
+    """One question in its own conversation: ask, parse, re-ask with the error, give up.
+
+    ``schema`` and ``max_tokens`` go with every request of the question; ``deadline`` bounds
+    them all (the client raises its timeout error once it has passed)."""
     messages = [{"role": "system", "content": prompts.SYSTEM},
                 {"role": "user", "content": prompt}]
     transcript.extend({"step": step, "role": m["role"], "content": m["content"]}
@@ -203,7 +95,8 @@ def ask(client: ChatBackend, prompt: str, parse: Callable[[str], Any], answer_fo
     problem = ""
     for attempt in range(max_retries + 1):
         try:
-            answer = client.complete(list(messages))
+            answer = client.complete(list(messages), schema=schema, max_tokens=max_tokens,
+                                     deadline=deadline)
         except Exception as e:           # LLMError and the like: keep its message, add context
             try:
                 e.step, e.transcript = step, tuple(transcript)
@@ -256,13 +149,16 @@ def _runs_words(levels: list[int], cat, start: int) -> str:
 
 def plan_with_llm(instruction: str, grid, client: ChatBackend,
                   window: tuple[int, int] | None = None, max_retries: int = 3, *,
-                  codebook: Codebook | None = None, max_categories: int = 12) -> EditPlan:
-    """An EditPlan of set_codes operations for ``instruction`` on ``grid`` (L, K), asked of an LLM.
+                  codebook: Codebook | None = None, max_categories: int = 12,
+                  deadline: float | None = None, draft: bool = True) -> EditPlan:
+    """An EditPlan for ``instruction`` on ``grid`` (L, K), asked of an LLM.
 
     ``window`` (start, end) is the user's own selection of code steps and skips step 1.
+    ``deadline``: seconds the whole run may take (default: the client's ``deadline``, else
+    none). ``draft``: show the offline interpreter's reading as a draft to correct.
     Raises EditFailed when a question gets no valid answer after ``max_retries`` re-asks,
     EditNotUnderstood for an empty instruction or a window outside the grid, and LLMError
-    when the endpoint cannot be used. The grid is only read.
+    when the endpoint cannot be used or the deadline passes. The grid is only read.
     """
     if not instruction or not instruction.strip():
         raise EditNotUnderstood("the instruction is empty")
@@ -271,37 +167,61 @@ def plan_with_llm(instruction: str, grid, client: ChatBackend,
     if levels.ndim != 2 or len(levels) == 0:
         raise EditNotUnderstood(f"the motion has no code steps to edit (shape {levels.shape})")
     length = len(levels)
-    transcript: list[dict] = []
+    if window is not None:
+        window = check_window(tuple(int(v) for v in window), length)
+    sketch: Draft | None = draft_for(instruction, levels, window, codebook) if draft else None
+    # the deadline bounds the questions (the draft above is local work, done before it runs)
+    seconds = deadline if deadline is not None else getattr(client, "deadline", None)
+    question = dict(transcript=[], max_retries=max_retries, error=EditFailed,
+                    deadline=Deadline.after(seconds) if seconds else None)
+    transcript = question["transcript"]
+
+    parts = tuple(dict.fromkeys(named_parts(instruction) + (sketch.parts if sketch else ())))
+    if not parts and not (sketch and sketch.categories):
+        parts = ask(client, prompts.parts_prompt(instruction), parse_parts, prompts.PARTS_FORMAT,
+                    "parts", schema=schemas.parts_schema(),
+                    max_tokens=prompts.ANSWER_TOKENS["parts"], **question)
 
     if window is None:
-        window = ask(client, prompts.frames_prompt(instruction, levels, codebook),
+        window = ask(client, prompts.frames_prompt(instruction, levels, codebook, sketch, parts),
                      lambda a: parse_frames(a, length), prompts.FRAMES_FORMAT, "frames",
-                     transcript, max_retries, EditFailed)
+                     schema=schemas.frames_schema(length),
+                     max_tokens=prompts.ANSWER_TOKENS["frames"], **question)
     else:
-        window = check_window(tuple(int(v) for v in window), length)
         transcript.append({"step": "frames", "role": "selection",
                            "content": f"steps {window[0]} to {window[1] - 1}, chosen by the user"})
     start, end = window
 
-    chosen = ask(client, prompts.categories_prompt(instruction, levels, window, codebook,
-                                                   max_categories),
-                 lambda a: parse_categories(a, codebook, max_categories),
-                 prompts.CATEGORIES_FORMAT, "categories", transcript, max_retries, EditFailed)
+    offered = prompts.offered_categories(codebook, parts, sketch)
+    names = [schemas.compact_name(codebook.categories[c]) for c in offered]
+    choice = ask(client, prompts.categories_prompt(instruction, levels, window, codebook, offered,
+                                                   max_categories, sketch),
+                 lambda a: parse_categories(a, codebook, max_categories, window),
+                 prompts.CATEGORIES_FORMAT, "categories", schema=schemas.categories_schema(names),
+                 max_tokens=prompts.ANSWER_TOKENS["categories"], **question)
 
     operations, summary = [], []
-    for cid in chosen:
+    for cid in choice.categories:
         cat = codebook.categories[cid]
-        new = ask(client, prompts.codes_prompt(instruction, levels, window, cat),
+        new = ask(client, prompts.codes_prompt(instruction, levels, window, cat, sketch),
                   lambda a, cid=cid: parse_codes(a, codebook, cid, end - start),
-                  prompts.CODES_FORMAT, "codes", transcript, max_retries, EditFailed,
-                  label=f"category {cid} ({cat.meaning})")
+                  prompts.CODES_FORMAT, "codes", label=f"category {cid} ({cat.meaning})",
+                  schema=schemas.codes_schema(cat.offset, cat.size),
+                  max_tokens=prompts.codes_answer_tokens(end - start), **question)
         if new == levels[start:end, cid].tolist():
             summary.append(f"{cat.meaning}: unchanged over steps {start}-{end}")
             continue
         operations.append(Operation("set_codes", {"category": cid, "start": start,
                                                   "levels": [int(k) for k in new]}))
         summary.append(f"{cat.meaning}: {_runs_words(new, cat, start)}")
+    summary += [f"goal: {_goal_words(g, codebook)}" for g in choice.goals]
+    stated = choice.parts or tuple(dict.fromkeys(
+        p for c in choice.categories for p in prompts.category_parts(codebook.categories[c])))
 
     return EditPlan(instruction=instruction, window=(start, end), operations=tuple(operations),
                     summary=tuple(summary), backend=str(getattr(client, "model", "llm")),
-                    transcript=tuple(transcript))
+                    goals=choice.goals, parts=stated, transcript=tuple(transcript))
+
+
+def _goal_words(goal: Goal, codebook: Codebook) -> str:
+    return json.dumps(schemas.goal_json(goal, codebook), separators=(", ", ": "))
