@@ -3,8 +3,8 @@
 An imported BVH keeps its file and joint mapping (``rig.SourceRig``). Exporting an edited motion
 writes that file back with new channel values:
 
-- frames the edit left alone (the canonical joints equal the imported ones at both 20 fps samples
-  around the frame) are the source's rows, copied;
+- frames the edit left alone (the canonical joints within half a millimetre of the imported ones
+  at both 20 fps samples around the frame) are the source's rows, copied;
 - other frames are posed from the source's own pose at that time: each joint's world rotation is
   the source's, turned by the smallest rotation (a swing, or a Kabsch fit where several mapped
   joints hang below it) that points it from where forward kinematics has put it at the edited
@@ -38,7 +38,10 @@ from ..skeleton import SMPL22
 from .bvh import AXES, BvhFile, dump_bvh, local_transforms
 from .bvh_writer import _kabsch, _swing
 
-UNTOUCHED_M = 1e-5   # a canonical joint closer than this to its imported position is unedited
+# A frame whose canonical joints all stay this close to the imported ones is the source's row:
+# the editor's foot passes nudge single frames outside an edit by a fraction of a millimetre,
+# which is not worth re-posing (and would lose the source's exact rows).
+UNTOUCHED_M = 5e-4
 
 
 def _aims(bvh: BvhFile, targets: set[int]) -> list[list[int]]:
