@@ -66,11 +66,13 @@ def round_trip(path: Path, tmp: Path, instruction: str = "raise the left hand at
             assert main(["edit", str(path), instruction, "-o", str(tmp / out)]) == 0
     a, b = read_bvh(path), read_bvh(tmp / "edited.bvh")
     pa, pb = bvh_positions(a), bvh_positions(b)
-    moved = np.abs(pb - pa).max(axis=(1, 2)) > 0.1                    # 1 mm in cm
-    first = int(np.argmax(moved))
+    half = len(pa) // 2                                  # "at the end": the first half is untouched
+    copied = (b.motion[:half] == a.motion[:half]).all(axis=1).mean()
+    first = int(np.argmax(np.abs(pb - pa).max(axis=(1, 2)) > 0.1))  # first frame moved > 1 mm
     print(f"como edit \"{instruction}\" onto the source rig: {len(b.motion)} frames at {b.fps:.0f} fps, "
-          f"same names/offsets/channels: {b.names == a.names}; frames before the edit ({first}): "
-          f"max {10 * np.abs(pb[:first] - pa[:first]).max():.4f} mm from the source")
+          f"same names/offsets/channels: {b.names == a.names}; first half ({half} frames): max "
+          f"{10 * np.abs(pb[:half] - pa[:half]).max():.4f} mm from the source, {100 * copied:.1f} % "
+          f"of its rows the source's exactly; first frame moved > 1 mm: {first}")
     target = load_motion(tmp / "edited.npz").joints
     again = load_bvh(tmp / "edited.bvh")
     have = [SMPL22.index(c) for c in again.rig.mapping.joints]           # the rig's own joints
