@@ -37,8 +37,14 @@ def draft(decoder, state: DocState) -> np.ndarray:
     the viewport and a BVH export show the same figure)."""
     joints = splice("crossfade", decoder, state.source, state.base_grid, state.grid,
                     goals=state.goals, parts=state.parts)
+    return rigid_source_bones(state.source, joints)
+
+
+def rigid_source_bones(source: np.ndarray, joints: np.ndarray) -> np.ndarray:
+    """``joints`` with every bone at the source's median length; of the source itself, what an
+    unedited document shows (a same-rig export compares the shown motion with it)."""
     parents = SMPL22.parents
-    return with_bone_lengths(joints, parents, bone_lengths(state.source, parents))
+    return with_bone_lengths(joints, parents, bone_lengths(source, parents))
 
 
 def _refine_job(joints: np.ndarray, source: np.ndarray, base_grid: np.ndarray, grid: np.ndarray,

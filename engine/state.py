@@ -41,6 +41,7 @@ class DocState:
     goals: tuple = ()
     parts: tuple[str, ...] = ()
     changed: np.ndarray | None = field(default=None, compare=False)  # (L, K) bool: last edit's cells
+    rig: object | None = field(default=None, compare=False)  # formats.rig.SourceRig of a BVH source
 
     def __post_init__(self):
         object.__setattr__(self, "source", frozen(self.source, np.float32))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from app.commands.motion_files import add_rig_argument
 from como_core.errors import MotionFormatError
 
 
@@ -60,7 +61,14 @@ def cmd_train_decoder(args) -> int:
 
     model_cfg = DecoderConfig.for_codebook(args.codebook, width=args.width,
                                            code_dim=args.code_dim or args.width, depth=args.depth)
-    summary = _run_training(train_decoder, TrainConfig, model_cfg, args, window_steps=args.window)
+    try:
+        low, high = (float(x) for x in args.stature.split(":"))
+    except ValueError:
+        raise MotionFormatError("--stature", f"expected MIN:MAX metres, got {args.stature!r}") from None
+    summary = _run_training(train_decoder, TrainConfig, model_cfg, args, window_steps=args.window,
+                            body_prob=args.body_prob, bone_jitter=args.bone_jitter,
+                            stature_min=low, stature_max=high, turn_prob=args.turn_prob,
+                            min_turn=args.turn[0], max_turn=args.turn[1], init=args.init or "")
     if summary is None:
         return 2
     best = summary["best"]
@@ -118,15 +126,50 @@ def cmd_generate(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in (".bvh", ".npz"):
         raise MotionFormatError(out, "write .bvh or .npz")
+    if args.rig == "source":
+        raise MotionFormatError("--rig source", "a generated motion has no source rig: use --rig smpl")
+    options = {"rig": "smpl"} if out.suffix.lower() == ".bvh" else {}
     models = load_models(args.models)
     motions = generate_motions(models, args.text, keywords=keywords, seconds=args.seconds,
                                num_samples=args.num_samples, temperature=args.temperature,
                                top_k=args.top_k, seed=args.seed)
     for k, motion in enumerate(motions):
         path = out if len(motions) == 1 else out.with_name(f"{out.stem}_{k}{out.suffix}")
-        save_motion(motion, path)
+        save_motion(motion, path, **options)
         print(f"wrote {path} ({motion.num_frames} frames, {motion.duration:.1f} s, "
               f"{len(motion.levels)} code steps)")
+    return 0
+
+
+def cmd_decode(args) -> int:
+    from como_core.formats import save_motion
+    from como_core.formats.npz import load_levels
+    from como_core.generation import DEFAULT_MODEL_DIR
+    from como_core.models.decoder import load_decoder
+    from como_core.motion import CANONICAL_FPS, Motion
+
+    out = Path(args.output)
+    if out.suffix.lower() not in (".bvh", ".npz"):
+        raise MotionFormatError(out, "write .bvh or .npz")
+    levels = load_levels(args.grid)
+    decoder = load_decoder(Path(args.models or DEFAULT_MODEL_DIR) / "decoder")
+    codebook = decoder.codebook
+    if levels.shape[1] != codebook.num_categories:
+        raise MotionFormatError(f"{args.grid} [levels]", f"{levels.shape[1]} categories per step; the decoder "
+                                f"reads {codebook.num_categories} ({decoder.config.codebook} codebook: "
+                                f"`como encode --codebook {decoder.config.codebook}` writes such grids)")
+    try:
+        levels = codebook.validate_levels(levels)
+    except ValueError as exc:
+        raise MotionFormatError(f"{args.grid} [levels]", str(exc)) from None
+    import torch
+
+    with torch.inference_mode():
+        joints = decoder.decode_levels(levels)
+    motion = Motion(joints=joints, fps=CANONICAL_FPS, source=str(args.grid), source_format="decoded",
+                    levels=levels, provenance={"decoded_from": str(args.grid)})
+    save_motion(motion, out)
+    print(f"wrote {out} ({motion.num_frames} frames, {motion.duration:.1f} s, {len(levels)} code steps)")
     return 0
 
 
@@ -157,12 +200,18 @@ def cmd_package_default(args) -> int:
     from como_core.codebook import codebook_named
     from como_core.training.checkpoint import read_checkpoint
 
-    codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
-    grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]
+    if not (args.decoder or args.generator):
+        raise MotionFormatError("como package-default", "pass --decoder and/or --generator")
+    grid = None
+    if args.decoder:
+        codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
+        grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]
     report = package_default(args.decoder, args.generator, args.out, grid)
     sizes = ", ".join(f"{name} {size / 1e6:.1f} MB" for name, size in report["sizes"].items())
-    print(f"wrote {args.out}: {sizes}; float16 changes decoded joints by at most "
-          f"{report['half_precision_error_mm']:.2f} mm")
+    written = " and ".join(n for n, a in (("decoder", args.decoder), ("generator", args.generator)) if a)
+    print(f"wrote the {written} to {args.out}: {sizes}" + (
+        f"; float16 changes decoded joints by at most {report['half_precision_error_mm']:.2f} mm"
+        if args.decoder else ""))
     return 0
 
 
@@ -194,11 +243,18 @@ def register(sub) -> None:
                    help="sampling temperature per category (default 1; 0 takes the most likely code)")
     p.add_argument("--top-k", type=int, default=0, help="sample among the k likeliest codes of a category")
     p.add_argument("--models", default=None, help="folder with decoder/generator checkpoints (default: assets/models)")
+    add_rig_argument(p)
     p.set_defaults(func=cmd_generate)
 
+    p = sub.add_parser("decode", help="decode a code grid (an NPZ with levels) to motion")
+    p.add_argument("grid", help="an .npz holding levels (L, categories), e.g. from `como encode` or a script")
+    p.add_argument("-o", "--output", required=True, help="output .bvh (SMPL-22) or .npz (joints and levels)")
+    p.add_argument("--models", default=None, help="folder with the decoder checkpoint (default: assets/models)")
+    p.set_defaults(func=cmd_decode)
+
     p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")
-    p.add_argument("--decoder", required=True, help="decoder checkpoint, e.g. artifacts/decoder/best")
-    p.add_argument("--generator", required=True, help="generator checkpoint, e.g. artifacts/generator/best")
+    p.add_argument("--decoder", help="decoder checkpoint, e.g. artifacts/decoder/best (omit: keep the packaged one)")
+    p.add_argument("--generator", help="generator checkpoint, e.g. artifacts/generator/best (omit: keep the packaged one)")
     p.add_argument("--out", default="assets/models", help="folder (default assets/models)")
     p.add_argument("--data", help="dataset cache (for the float16 check on a validation grid)")
     p.set_defaults(func=cmd_package_default)
@@ -236,6 +292,18 @@ def register(sub) -> None:
     p.add_argument("--width", type=int, default=256, help="decoder channels (default 256)")
     p.add_argument("--code-dim", type=int, help="codebook row width (default: the width)")
     p.add_argument("--depth", type=int, default=3, help="residual blocks per resolution (default 3)")
+    p.add_argument("--init", metavar="CHECKPOINT",
+                   help="start from these weights (fine-tune), e.g. assets/models/decoder")
+    p.add_argument("--body-prob", type=float, default=0.0,
+                   help="chance a window is moved onto a random body (default 0)")
+    p.add_argument("--bone-jitter", type=float, default=0.15,
+                   help="per-segment length factor in 1 ± this (default 0.15)")
+    p.add_argument("--stature", default="1.4:2.0", metavar="MIN:MAX",
+                   help="random bodies' standing height, metres (default 1.4:2.0)")
+    p.add_argument("--turn-prob", type=float, default=0.3,
+                   help="chance a moved window also turns (default 0.3)")
+    p.add_argument("--turn", type=float, nargs=2, default=(45.0, 120.0), metavar=("MIN", "MAX"),
+                   help="that extra turn rate, degrees/s either way (default 45 120)")
     p.set_defaults(func=cmd_train_decoder)
     p = train_sub.add_parser("generator", help="train the text → code-grid generator")
     _training_options(p, "generator", steps=4000, val_every=500)

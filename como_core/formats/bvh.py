@@ -15,14 +15,14 @@ from itertools import chain
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ..errors import MotionFormatError
-from ..kinematics import forward_kinematics, resample_local
+from ..kinematics import blend_local, euler_to_quat, forward_kinematics, resample_pairs
 from ..limits import MAX_BVH_BYTES, MAX_DURATION_S, MAX_FPS, MIN_FPS, MiB
 from ..motion import CANONICAL_FPS, Motion
 from .common import MAX_ABS_VALUE, finish_import, unit_scale
-from .retarget import resolve_joint_map, retarget
+from ..canonical import placement
+from .retarget import map_rig, retarget
 
 MAX_JOINTS = 1024           # far beyond any real rig; stops pathological files early
 ROWS_PER_BLOCK = 4096       # frame lines converted to numbers at a time
@@ -401,7 +401,9 @@ def local_transforms(bvh: BvhFile) -> tuple[np.ndarray, np.ndarray]:
     """
     num_frames = len(bvh.motion)
     quats = np.empty((num_frames, len(bvh.joints), 4))
+    quats[:] = (0.0, 0.0, 0.0, 1.0)
     trans = np.empty((num_frames, len(bvh.joints), 3))
+    by_order: dict[str, tuple[list[int], list[list[int]]]] = {}   # order → (joints, their columns)
     for j, (joint, start) in enumerate(zip(bvh.joints, bvh.channel_starts())):
         trans[:, j] = joint.offset
         rot_cols = []
@@ -411,19 +413,28 @@ def local_transforms(bvh: BvhFile) -> tuple[np.ndarray, np.ndarray]:
             else:
                 rot_cols.append(start + k)
         if rot_cols:
-            rot = Rotation.from_euler(joint.rotation_order, bvh.motion[:, rot_cols], degrees=True)
-            quats[:, j] = rot.as_quat()
-        else:
-            quats[:, j] = (0.0, 0.0, 0.0, 1.0)
+            group = by_order.setdefault(joint.rotation_order, ([], []))
+            group[0].append(j)
+            group[1].append(rot_cols)
+    for order, (joints, cols) in by_order.items():   # one call per rotation order, not per joint
+        quats[:, joints] = euler_to_quat(order, bvh.motion[:, np.array(cols)])
     return quats, trans
 
 
-def bvh_positions(bvh: BvhFile, fps: float | None = None) -> np.ndarray:
-    """World positions (T, J, 3) of every joint in file units, resampled to ``fps`` if given."""
-    quats, trans = local_transforms(bvh)
-    if fps is not None:
-        quats, trans = resample_local(quats, trans, bvh.fps, fps)
-    return forward_kinematics(bvh.parents, quats, trans)
+def bvh_positions(bvh: BvhFile, fps: float | None = None,
+                  end_sites: list[int] | None = None) -> np.ndarray:
+    """World positions (T, J, 3) of every joint in file units, resampled to ``fps`` if given;
+    with ``end_sites`` (joint indices), those joints' End Site positions appended."""
+    if fps is not None and abs(bvh.fps - fps) > 1e-6 and len(bvh.motion) > 1:
+        # only the source frames the output frames blend: a 120 fps clip read at 20 fps needs a third
+        i0, w = resample_pairs(len(bvh.motion), bvh.fps, fps)
+        needed, where = np.unique(np.concatenate([i0, i0 + 1]), return_inverse=True)
+        quats, trans = local_transforms(BvhFile(bvh.joints, bvh.frame_time, bvh.motion[needed], bvh.source))
+        quats, trans = blend_local(quats, trans, where[:len(i0)], where[len(i0):], w)
+    else:
+        quats, trans = local_transforms(bvh)
+    tips = [(j, bvh.joints[j].end_site) for j in end_sites or []]
+    return forward_kinematics(bvh.parents, quats, trans, tips)
 
 
 # ---------------------------------------------------------------- import as canonical motion
@@ -431,11 +442,29 @@ def bvh_positions(bvh: BvhFile, fps: float | None = None) -> np.ndarray:
 
 def load_bvh(path: str | Path, joint_map: dict[str, str] | None = None, units: str | None = None,
              fps: float = CANONICAL_FPS, canonical: bool = True) -> Motion:
-    """Read a BVH file as a canonical SMPL-22 motion (meters, Y up, ``fps``)."""
+    """Read a BVH file as a canonical SMPL-22 motion (meters, Y up, ``fps``); the motion keeps
+    the file and the mapping (``Motion.rig``) for exporting back onto the same rig."""
+    from .rig import SourceRig
+
     bvh = read_bvh(path)
-    scheme, mapping = resolve_joint_map(bvh.names, bvh.source, joint_map)
-    joints, filled = retarget(bvh_positions(bvh, fps), mapping)
+    names = bvh.names
+    has_end = [j.end_site is not None for j in bvh.joints]
+    # frame 0 gives the sides where names do not
+    mapping = map_rig(names, bvh.parents, bvh_positions(_first_frame(bvh))[0], bvh.source,
+                      joint_map, has_end)
+    wanted = sorted(set(mapping.end_sites.values()))
+    positions = bvh_positions(bvh, fps, wanted)
+    tip = {j: positions[:, len(names) + k] for k, j in enumerate(wanted)}
+    joints, filled = retarget(positions, mapping.joints,
+                              {c: tip[j] for c, j in mapping.end_sites.items()})
     units, scale = unit_scale(units, joints, bvh.source)
-    provenance = {"format": "bvh", "joint_scheme": scheme, "filled_joints": filled,
+    provenance = {"format": "bvh", "joint_scheme": mapping.method, "filled_joints": filled,
                   "units": units, "source_fps": round(bvh.fps, 4), "source_frames": len(bvh.motion)}
-    return finish_import(joints * scale, bvh.source, "bvh", provenance, canonical, fps)
+    motion = finish_import(joints * scale, bvh.source, "bvh", provenance, canonical, fps)
+    yaw, offset = placement(joints * scale) if canonical else (0.0, np.zeros(3))
+    rig = SourceRig(bvh, mapping, scale, yaw, offset, motion.joints, fps)
+    return motion.with_(rig=rig)
+
+
+def _first_frame(bvh: BvhFile) -> BvhFile:
+    return BvhFile(bvh.joints, bvh.frame_time, bvh.motion[:1], bvh.source)

@@ -133,3 +133,21 @@ def _provenance(data: dict, source: str) -> dict:
     if not isinstance(value, dict):
         raise MotionFormatError(f"{source} [provenance]", f"expected a JSON object, got {type(value).__name__}")
     return value
+
+
+def load_levels(path: str | Path) -> np.ndarray:
+    """(L, K) int64 code grid from an NPZ's ``levels`` (as `como encode` and `como edit` write
+    it, or any script: the other fields are optional)."""
+    source = str(path)
+    if not zipfile.is_zipfile(path):
+        raise MotionFormatError(source, "not an NPZ archive (not a zip file)")
+    with open_archive(path, source, "an NPZ archive") as archive:
+        data = read_arrays(archive, source)
+    if "levels" not in data:
+        raise MotionFormatError(source, f"field 'levels' is missing (fields: {', '.join(data) or 'none'})")
+    levels = data["levels"]
+    if levels.ndim != 2 or not np.issubdtype(levels.dtype, np.integer) or not 1 <= len(levels) <= MAX_GRID_STEPS:
+        raise MotionFormatError(f"{source} [levels]",
+                                f"expected an integer (L, categories) grid of 1 to {MAX_GRID_STEPS} steps, "
+                                f"got {levels.dtype} {levels.shape}")
+    return levels.astype(np.int64)
