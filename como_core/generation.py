@@ -14,6 +14,8 @@ import torch
 
 from .models.decoder import Decoder, load_decoder
 from .models.generator import KEYWORD_PARTS, Generator, load_generator
+from .generation_options import (DEFAULT_GUIDANCE, MAX_GUIDANCE, MAX_KEYWORD_CHARS,  # noqa: F401
+                                 check_keyword, parse_keywords)
 from .models.text_encoder import CachedEncoder, make_text_encoder
 from .motion import CANONICAL_FPS, Motion
 from .posecodes import STEP
@@ -36,27 +38,17 @@ def load_models(model_dir: str | Path | None = None, text_encoder: CachedEncoder
                         text_encoder or make_text_encoder())
 
 
-def parse_keywords(pairs: list[str]) -> dict[str, str]:
-    """['left hand=raised high', ...] → {'left hand': 'raised high'}; parts from KEYWORD_PARTS."""
-    out = {}
-    for pair in pairs:
-        part, sep, phrase = pair.partition("=")
-        part = part.strip().lower().replace("_", " ").replace("-", " ")
-        if not sep or part not in KEYWORD_PARTS or not phrase.strip():
-            raise ValueError(f"keyword '{pair}': expected PART=PHRASE with PART one of "
-                             f"{', '.join(KEYWORD_PARTS)}")
-        out[part] = phrase.strip()
-    return out
-
-
 def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | None = None,
                    seconds: float | None = None, num_samples: int = 1, temperature: float = 1.0,
-                   top_k: int = 0, seed: int | None = 0) -> list[np.ndarray]:
+                   top_k: int = 0, seed: int | None = 0,
+                   guidance: float = DEFAULT_GUIDANCE) -> list[np.ndarray]:
     """(L, 70) level grids for one text; keywords not given are masked.
 
     Sampling each category's code (temperature 1, a fixed seed) is the default: taking every
     category's most likely code (temperature 0) is myopic and can settle on the wrong mode
     ("walk forward" walked backwards in 1 of 3 phrasings; sampling got 39 of 39 checks right).
+    Without ``seconds`` the length is the generator's length head's for the text (a generator
+    without one stops at End). ``guidance``: the classifier-free guidance scale (1: none).
     """
     keywords = keywords or {}
     strings = [text] + [keywords[p] for p in KEYWORD_PARTS if keywords.get(p)]
@@ -69,11 +61,16 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
     for k, part in enumerate(KEYWORD_PARTS):
         if keywords.get(part):
             kw[k], present[k], row = vectors[row], True, row + 1
-    steps = None if seconds is None else max(2, int(round(seconds * STEPS_PER_SECOND)))
+    if seconds is None:
+        predicted = models.generator.predict_steps(vectors[:1])
+        steps = None if predicted is None else int(predicted[0])
+    else:
+        steps = max(2, int(round(seconds * STEPS_PER_SECOND)))
     n = num_samples
     return models.generator.generate(vectors[:1].expand(n, -1), kw[None].expand(n, -1, -1),
                                      present[None].expand(n, -1), num_steps=steps,
-                                     temperature=temperature, top_k=top_k, seed=seed)
+                                     temperature=temperature, top_k=top_k, seed=seed,
+                                     guidance=guidance)
 
 
 def decode_grid(models: MotionModels, levels: np.ndarray, text: str = "") -> Motion:

@@ -11,7 +11,8 @@ from como_core.models.generator import Generator, GeneratorConfig, generator_los
 from como_core.models.text_encoder import CachedEncoder
 from como_core.training.checkpoint import save_checkpoint
 from como_core.training.dataset import load_split
-from como_core.training.train_generator import Conditions, TrainConfig, make_batch, train_generator
+from como_core.training.train_generator import (Conditions, TrainConfig, evaluate, make_batch,
+                                                 train_generator)
 
 TINY = GeneratorConfig(width=32, layers=2, heads=2, max_steps=20, dropout=0.0)
 
@@ -79,7 +80,9 @@ def test_batches_mirror_corrupt_and_mask(tiny_dataset, minilm):
     model = Generator(TINY)
     rng = np.random.default_rng(0)
     cfg = TrainConfig(batch_size=8, corrupt_max=0.5)
-    (text, kw, present, steps_in), targets, step_mask, end_mask = make_batch(split, conds, rng, cfg, model)
+    (text, kw, present, steps_in), targets, step_mask, end_mask, log_steps = make_batch(
+        split, conds, rng, cfg, model)
+    assert log_steps.shape == (8,) and (log_steps >= 0).all()
     assert targets.shape[:2] == step_mask.shape and steps_in.shape[1] + 1 == targets.shape[1]
     # corruption touches inputs only: targets stay the clip's own (valid) codes
     assert (targets[..., :-1].sum(-1)[step_mask.bool()] == CB.num_categories).all()
@@ -89,13 +92,20 @@ def test_batches_mirror_corrupt_and_mask(tiny_dataset, minilm):
 
 
 def test_training_reduces_loss_and_checkpoints_round_trip(tiny_dataset, minilm, tmp_path):
+    # uniform clips, no composites or dropped conditions: a 40-step run on a tiny set shows learning plainly
     cfg = TrainConfig(steps=40, batch_size=8, val_every=20, log_every=20, warmup_steps=5, lr=2e-3,
-                      threads=1)
+                      threads=1, compose_prob=0.0, cond_drop=0.0, balance=0.0)
+    encoder = CachedEncoder(minilm)
+    torch.manual_seed(cfg.seed)                      # the initial weights the trainer starts from
+    untrained = Generator(TINY)
+    val = load_split(tiny_dataset, "val")
+    val = val if len(val) else load_split(tiny_dataset, "train")
+    before = evaluate(untrained, val, Conditions([val], encoder, log=lambda _: None))["loss"]
     summary = train_generator(tiny_dataset, tmp_path / "gen", cfg, TINY, progress=False,
-                              echo=lambda _: None, encoder=CachedEncoder(minilm))
+                              echo=lambda _: None, encoder=encoder)
     log = (tmp_path / "gen" / "train.log").read_text().splitlines()
-    val = [float(line.split(" loss ")[1].split()[0]) for line in log if " val step " in line]
-    assert len(val) == 2 and val[1] < val[0]
+    losses = [float(line.split(" loss ")[1].split()[0]) for line in log if " val step " in line]
+    assert len(losses) == 2 and summary["best"]["loss"] < 0.8 * before
     assert summary["best"]["cell_accuracy"] > 0.3
     model = load_generator(tmp_path / "gen" / "best")
     cond = conditions(1)

@@ -76,8 +76,10 @@ def cmd_train_generator(args) -> int:
     from como_core.training.train_generator import TrainConfig, train_generator
 
     model_cfg = GeneratorConfig.for_codebook(args.codebook, width=args.width, layers=args.layers,
-                                             heads=args.heads)
-    summary = _run_training(train_generator, TrainConfig, model_cfg, args)
+                                             heads=args.heads, length_hidden=args.length_hidden)
+    summary = _run_training(train_generator, TrainConfig, model_cfg, args, init=args.init or "",
+                            compose_prob=args.compose, balance=args.balance,
+                            warmup_steps=args.warmup)
     if summary is None:
         return 2
     best = summary["best"]
@@ -115,13 +117,16 @@ def cmd_generate(args) -> int:
         keywords = parse_keywords(args.keyword)
     except ValueError as exc:
         raise MotionFormatError("--keyword", str(exc)) from None
+    if args.guidance < 0:
+        raise MotionFormatError("--guidance", f"{args.guidance}: the scale must be 0 or more "
+                                              "(1: no guidance)")
     out = Path(args.output)
     if out.suffix.lower() not in (".bvh", ".npz"):
         raise MotionFormatError(out, "write .bvh or .npz")
     models = load_models(args.models)
     motions = generate_motions(models, args.text, keywords=keywords, seconds=args.seconds,
                                num_samples=args.num_samples, temperature=args.temperature,
-                               top_k=args.top_k, seed=args.seed)
+                               top_k=args.top_k, seed=args.seed, guidance=args.guidance)
     for k, motion in enumerate(motions):
         path = out if len(motions) == 1 else out.with_name(f"{out.stem}_{k}{out.suffix}")
         save_motion(motion, path)
@@ -182,12 +187,20 @@ def _training_options(p, network: str, steps: int, val_every: int) -> None:
 
 def register(sub) -> None:
     """Add this module's commands to the `como` subcommand parser."""
+    from como_core.generation_options import DEFAULT_GUIDANCE, MAX_KEYWORD_CHARS
+
     p = sub.add_parser("generate", help="write a motion from text with the embedded default models")
     p.add_argument("text", help='what the person does, e.g. "a person waves with the left hand"')
     p.add_argument("-o", "--output", required=True, help="output .bvh or .npz (the NPZ also holds levels)")
     p.add_argument("--keyword", action="append", default=[], metavar="PART=PHRASE",
-                   help="per-part keyword, repeatable; PART: head, torso, left/right arm|hand|leg|foot, mood")
-    p.add_argument("--seconds", type=float, help="length (default: the generator decides, up to 10 s)")
+                   help="per-part keyword in your words, repeatable, e.g. 'left hand=raised above "
+                        "the head'; PART: head, torso, left/right arm|hand|leg|foot, mood; "
+                        f"at most {MAX_KEYWORD_CHARS} characters")
+    p.add_argument("--seconds", type=float, help="length (default: the generator's length for the "
+                                                  "text, up to 10 s)")
+    p.add_argument("--guidance", type=float, default=DEFAULT_GUIDANCE,
+                   help=f"classifier-free guidance scale on text and keywords (default "
+                        f"{DEFAULT_GUIDANCE:g}; 1: none, higher follows them harder)")
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0: repeatable results)")
     p.add_argument("--num-samples", type=int, default=1, help="write N samples as OUT_0, OUT_1, ...")
     p.add_argument("--temperature", type=float, default=1.0,
@@ -246,6 +259,15 @@ def register(sub) -> None:
     p.add_argument("--width", type=int, default=256, help="transformer width (default 256)")
     p.add_argument("--layers", type=int, default=4, help="transformer blocks (default 4)")
     p.add_argument("--heads", type=int, default=4, help="attention heads (default 4)")
+    p.add_argument("--length-hidden", type=int, default=128,
+                   help="hidden units of the length head (default 128; 0: no head, stop at End)")
+    p.add_argument("--init", metavar="CKPT", help="warm start from a generator checkpoint's weights "
+                                                  "(e.g. assets/models/generator; new heads start fresh)")
+    p.add_argument("--warmup", type=int, default=200, help="learning-rate warm-up steps (default 200)")
+    p.add_argument("--compose", type=float, default=0.3,
+                   help="share of compositional examples: one limb from another clip (default 0.3)")
+    p.add_argument("--balance", type=float, default=1.0,
+                   help="content balancing: clip weight = content count ** -B (default 1; 0 uniform)")
     p.set_defaults(func=cmd_train_generator)
     p = train_sub.add_parser("evaluator", help="train the text-motion evaluator (FID, R-precision, "
                                                "... of `como eval`) contrastively")

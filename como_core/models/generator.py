@@ -7,6 +7,13 @@ each output is K+1 independent Bernoulli logits (binary cross-entropy). At infer
 category takes its most likely code (or samples among its own codes), which keeps grids valid by
 construction; generation stops when End is likely, or at a requested length. A key/value cache
 makes each new step cost one token.
+
+Classifier-free guidance: training sometimes drops every condition (a zero text vector, every
+keyword masked), so the same network also models "any motion". Sampling with a guidance scale s
+runs the conditional and the unconditional sequence as one batch of 2B (one KV cache) and takes
+u + s (c - u) of their logits, which pushes the grid toward what the text and keywords ask for.
+A small length head reads the text embedding and predicts the clip's length (log steps), used when
+no length is requested.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ class GeneratorConfig:
     max_steps: int = 50          # longest grid (10 s at 5 steps/s)
     dropout: float = 0.1         # dropout in attention and MLP
     codebook: str = "paper"      # which codebook the grids belong to (a key of codebook.CODEBOOKS)
+    length_hidden: int = 0       # hidden units of the length head (text → log steps); 0: none
 
     @classmethod
     def for_codebook(cls, name: str, **fields) -> "GeneratorConfig":
@@ -101,8 +109,16 @@ class Generator(nn.Module):
         self.blocks = nn.ModuleList(Block(cfg) for _ in range(cfg.layers))
         self.ln_f = nn.LayerNorm(cfg.width)
         self.head = nn.Linear(cfg.width, cfg.num_codes + 1)
+        self.length_head = (nn.Sequential(nn.Linear(cfg.text_dim, cfg.length_hidden), nn.GELU(),
+                                          nn.Linear(cfg.length_hidden, 1))
+                            if cfg.length_hidden else None)
         for p in (self.keyword_part, self.keyword_mask, self.position):
             nn.init.normal_(p, std=0.02)
+        if self.length_head is not None:
+            # start near a typical clip (4 s = 20 steps), so that its early error does not swamp
+            # the clipped gradient of the code loss
+            nn.init.constant_(self.length_head[-1].bias, math.log(20.0))
+            nn.init.zeros_(self.length_head[-1].weight)
         # (70, S) code ids of each category's levels, -1 past its size: per-category choices
         grid = np.full((codebook.num_categories, int(codebook.sizes.max())), -1)
         for c, (start, size) in enumerate(zip(codebook.offsets, codebook.sizes)):
@@ -117,15 +133,29 @@ class Generator(nn.Module):
         kw = torch.where(keyword_present[..., None], kw, self.keyword_mask.expand_as(kw))
         return torch.cat([self.text_in(text)[:, None], kw], dim=1)
 
-    def forward(self, text, keywords, keyword_present, steps_in):
-        """steps_in (B, L, K+1) K-hot inputs → logits (B, L+1, K+1): position t predicts step t."""
+    def forward(self, text, keywords, keyword_present, steps_in, with_length: bool = False):
+        """steps_in (B, L, K+1) K-hot inputs → logits (B, L+1, K+1): position t predicts step t;
+        with_length also returns the length head's log steps (B,)."""
         cond = self.conditions(text, keywords, keyword_present)              # (B, 12, C)
         x = torch.cat([cond, self.step_in(steps_in)], dim=1)                 # (B, 12+L, C)
         x = self.drop(x + self.position[: x.shape[1]])
         for block in self.blocks:
             x = block(x)
         n = self.cfg.num_conditions
-        return self.head(self.ln_f(x[:, n - 1:]))                            # (B, L+1, K+1)
+        logits = self.head(self.ln_f(x[:, n - 1:]))                          # (B, L+1, K+1)
+        if not with_length:
+            return logits
+        log_steps = self.length_head(text)[:, 0] if self.length_head is not None else None
+        return logits, log_steps
+
+    @torch.inference_mode()
+    def predict_steps(self, text) -> torch.Tensor | None:
+        """text (B, E) → (B,) the length head's grid length in whole steps within [2, max_steps];
+        None for a generator without one (it stops at End)."""
+        if self.length_head is None:
+            return None
+        steps = torch.exp(self.length_head(text)[:, 0]).round()
+        return steps.clamp(2, self.cfg.max_steps).long()
 
     def num_parameters(self) -> int:
         return sum(p.numel() for p in self.parameters())
@@ -151,12 +181,14 @@ class Generator(nn.Module):
     @torch.inference_mode()
     def generate(self, text, keywords, keyword_present, num_steps: int | None = None,
                  temperature: float = 0.0, top_k: int = 0, seed: int | None = None,
-                 end_threshold: float = 0.5, min_steps: int = 2) -> list[np.ndarray]:
+                 end_threshold: float = 0.5, min_steps: int = 2,
+                 guidance: float = 1.0) -> list[np.ndarray]:
         """Write grids for a batch of conditions; returns a list of (L_i, 70) level arrays.
 
         num_steps: the grid length to write (End is then ignored); else stop at End or max_steps.
         temperature 0 takes each category's most likely code; above 0 it samples (top_k limits
-        the choice within a category); seed makes sampling repeatable.
+        the choice within a category); seed makes sampling repeatable. guidance 1 samples the
+        conditional model as it is; above 1, classifier-free guidance of that scale.
         """
         self.eval()
         gen = torch.Generator().manual_seed(seed) if seed is not None else None
@@ -164,6 +196,10 @@ class Generator(nn.Module):
         limit = min(num_steps or self.cfg.max_steps, self.cfg.max_steps)
         caches = [[None, None] for _ in self.blocks]
         x = self.conditions(text, keywords, keyword_present)                 # (B, 12, C)
+        guided = guidance != 1.0
+        if guided:   # the unconditional sequences ride in the same batch: (2B, 12, C)
+            x = torch.cat([x, self.conditions(torch.zeros_like(text), keywords,
+                                              torch.zeros_like(keyword_present))])
         pos, done = 0, torch.zeros(b, dtype=torch.bool)
         lengths = torch.full((b,), limit, dtype=torch.long)
         out = torch.empty(b, limit, self.codebook.num_categories, dtype=torch.long)
@@ -172,7 +208,9 @@ class Generator(nn.Module):
             pos += x.shape[1]
             for block, cache in zip(self.blocks, caches):
                 h = block(h, cache)
-            logits = self.head(self.ln_f(h[:, -1]))                          # (B, K+1)
+            logits = self.head(self.ln_f(h[:, -1]))                          # (B or 2B, K+1)
+            if guided:
+                logits = logits[b:] + guidance * (logits[:b] - logits[b:])    # (B, K+1)
             if num_steps is None and t >= min_steps:
                 ended = (torch.sigmoid(logits[:, -1]) > end_threshold) & ~done
                 lengths[ended] = t
@@ -182,6 +220,8 @@ class Generator(nn.Module):
             levels = self._category_choice(logits[:, :-1], temperature, top_k, gen)
             out[:, t] = levels
             x = self.step_in(self.khot_input(levels))[:, None]               # (B, 1, C)
+            if guided:
+                x = torch.cat([x, x])                                        # (2B, 1, C)
         return [out[i, : int(lengths[i])].numpy() for i in range(b)]
 
     def khot_input(self, levels: torch.Tensor, end: torch.Tensor | None = None) -> torch.Tensor:

@@ -2,10 +2,19 @@
 
     como train generator --steps 4000 --out artifacts/generator
 
-Each example is one clip (a random crop when it is longer than ``max_steps``), one of its texts,
-its keywords with some masked, and a left/right mirrored copy half the time (grid by the
-codebook's mirror map, text and keywords by swapping the words "left" and "right", keyword parts
-swapped). The inputs, not the targets, are corrupted: each code is replaced by a random code of
+Each example is one clip, drawn balanced over content labels (a clip's weight is its content's
+clip count to the power -``balance``: 1 gives every content the same share, so 10 bows are seen as
+often as 300 raises), a random crop when it is longer than ``max_steps``, one of its texts, its
+keywords with some masked, and a left/right mirrored copy half the time (grid by the codebook's
+mirror map, text and keywords by swapping the words "left" and "right", keyword parts swapped).
+
+Keywords are the body-part states the grid shows (keyword_states.py), one random phrasing each,
+plus the style's mood. ``compose_prob`` of the examples are composites (compose.py): one limb's
+codes from a donor clip that shows a state, with that state's phrase as the part's keyword, never
+dropped (else the text alone would be taught to produce the borrowed limb). Held-out content ×
+state pairs are neither composed nor given as keywords. ``cond_drop`` of the examples lose every
+condition (zero text, all keywords masked): the unconditional model of classifier-free guidance.
+The length head learns log(steps) of the whole clip (capped at ``max_steps``) from the text. The inputs, not the targets, are corrupted: each code is replaced by a random code of
 its own category with a probability drawn per example in [0, ``corrupt_max``] (the paper's
 sequence corruption, so the model learns to recover from its own mistakes). The End target sits
 after the last step of a clip, never after a crop that cuts the clip short.
@@ -30,14 +39,17 @@ import numpy as np
 import torch
 
 from ..codebook import codebook_named
+from ..keyword_states import STATE_BY_KEY, all_phrasings, phrases_of, shares, slot_states
 from ..models.generator import KEYWORD_PARTS, Generator, GeneratorConfig, generator_loss
 from ..models.text_encoder import make_text_encoder
 from .augment import mirror_text
-from .checkpoint import save_checkpoint
+from .checkpoint import read_checkpoint, save_checkpoint
+from .compose import Composer
 from .dataset import DatasetSplit, load_split
 from .distributed import Distributed, to_device
 from .loop import (learning_rate, open_run, log_world, progress_bar, resume_from, resume_state,
                    run_meta, validation_round)
+from .texts import bare_label
 
 MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
 
@@ -55,6 +67,11 @@ class TrainConfig:
     keyword_drop: float = 0.5     # chance that one keyword is masked
     all_keywords_drop: float = 0.2  # chance that every keyword is masked (text-only generation)
     corrupt_max: float = 0.2      # per-example code replacement rate is drawn in [0, this]
+    cond_drop: float = 0.1        # chance that text and keywords are all dropped (CFG's unconditional)
+    compose_prob: float = 0.3     # chance that an example is a composite (one limb from a donor)
+    balance: float = 1.0          # clip weight = content's clip count ** -balance (0: uniform clips)
+    length_weight: float = 0.1    # weight of the length head's squared log-steps error
+    init: str = ""                # warm start: weights of this checkpoint (new parameters stay fresh)
     val_every: int = 500          # steps between validations (and "last" checkpoints)
     log_every: int = 50           # steps between log lines
     seed: int = 0                 # model init; batch sampling uses seed + rank
@@ -65,7 +82,7 @@ class Conditions:
     """Every text and keyword string of the splits (and their mirrors), embedded once."""
 
     def __init__(self, splits: list[DatasetSplit], encoder=None, log=print):
-        strings = set()
+        strings = {p for phrase in all_phrasings() for p in (phrase, mirror_text(phrase))}
         for split in splits:
             for clip in split.clips:
                 for s in list(clip["texts"]) + [v for v in clip["keywords"].values() if v]:
@@ -82,29 +99,65 @@ class Conditions:
         return self.vectors[self.index[text]]
 
 
+def balanced_weights(split: DatasetSplit, balance: float) -> np.ndarray:
+    """(C,) sampling probabilities: each clip ∝ (clips of its content) ** -balance."""
+    contents = [bare_label(c["content"]) for c in split.clips]
+    counts = {c: contents.count(c) for c in set(contents)}
+    w = np.array([counts[c] ** -balance for c in contents], dtype=np.float64)
+    return w / w.sum()
+
+
+def clip_keywords_of(levels: np.ndarray, record: dict, rng: np.random.Generator | None,
+                     codebook, excluded=frozenset()) -> dict[str, str]:
+    """A grid's keyword phrases (its states, random phrasings with rng) and the clip's mood;
+    a state held out for the clip's content is not said."""
+    content = bare_label(record["content"])
+    chosen = {part: key for part, key in slot_states(shares(levels, codebook)).items()
+              if (content, key) not in excluded}
+    out = phrases_of(chosen, rng)
+    out["mood"] = record.get("keywords", {}).get("mood", "")
+    return out
+
+
 def clip_example(split: DatasetSplit, i: int, rng: np.random.Generator, cfg: TrainConfig,
-                 max_steps: int):
-    """One example: (levels (L, 70), text, {part: phrase}, reaches_end)."""
+                 max_steps: int, composer: Composer | None = None):
+    """One example: (levels (L, 70), text, {part: phrase}, reaches_end, kept parts, log steps);
+    kept parts are the keyword slots of a composed state (never dropped)."""
     levels = split.levels[split.step_start[i]: split.step_start[i] + split.steps[i]].astype(np.int64)
     start = int(rng.integers(0, len(levels) - max_steps + 1)) if len(levels) > max_steps else 0
     levels = levels[start:start + max_steps]
     reaches_end = start + len(levels) == int(split.steps[i])
     record = split.clips[i]
     text = record["texts"][int(rng.integers(len(record["texts"])))]
-    keywords = dict(record["keywords"])
+    kept: tuple[str, ...] = ()
+    composed = None
+    if composer is not None and rng.random() < cfg.compose_prob:
+        levels, composed = composer.compose(i, levels, rng)
+    excluded = composer.excluded if composer is not None else frozenset()
+    keywords = clip_keywords_of(levels, record, rng, split.codebook, excluded)
+    if composed is not None:
+        state = STATE_BY_KEY[composed]
+        phrase = state.phrasings[int(rng.integers(len(state.phrasings)))]
+        keywords.update({p: phrase for p in state.parts})
+        kept = state.parts
     if rng.random() < cfg.mirror_prob:
         levels = split.codebook.mirror_levels(levels)
         text = mirror_text(text)
         keywords = {MIRRORED_PART[p]: mirror_text(v) for p, v in keywords.items()}
-    return levels, text, keywords, reaches_end
+        kept = tuple(MIRRORED_PART[p] for p in kept)
+    log_steps = float(np.log(min(int(split.steps[i]), max_steps)))
+    return levels, text, keywords, reaches_end, kept, log_steps
 
 
 def make_batch(split: DatasetSplit, conds: Conditions, rng: np.random.Generator, cfg: TrainConfig,
-               model: Generator, train: bool = True, clips: np.ndarray | None = None):
-    """Tensors for Generator.forward and generator_loss, padded to the longest example."""
+               model: Generator, train: bool = True, clips: np.ndarray | None = None,
+               composer: Composer | None = None, weights: np.ndarray | None = None):
+    """Tensors for Generator.forward and generator_loss, padded to the longest example, and the
+    length head's targets (B,) log steps."""
     if clips is None:
-        clips = rng.integers(0, len(split), size=cfg.batch_size)
-    examples = [clip_example(split, int(i), rng, cfg if train else _NO_AUGMENT, model.cfg.max_steps)
+        clips = rng.choice(len(split), size=cfg.batch_size, p=weights)
+    examples = [clip_example(split, int(i), rng, cfg if train else _NO_AUGMENT, model.cfg.max_steps,
+                             composer if train else None)
                 for i in clips]
     b, length = len(examples), max(len(e[0]) for e in examples)
     book = model.codebook
@@ -115,13 +168,18 @@ def make_batch(split: DatasetSplit, conds: Conditions, rng: np.random.Generator,
     keywords = torch.zeros(b, len(KEYWORD_PARTS), conds.vectors.shape[1])    # (B, 11, E)
     present = torch.zeros(b, len(KEYWORD_PARTS), dtype=torch.bool)
     drop_all = rng.random(b) < (cfg.all_keywords_drop if train else 0.0)
-    for j, (lv, _, kw, reaches_end) in enumerate(examples):
+    drop_cond = rng.random(b) < (cfg.cond_drop if train else 0.0)
+    for j, (lv, _, kw, reaches_end, kept, _) in enumerate(examples):
         levels[j, :len(lv)] = lv
         step_mask[j, :len(lv)] = 1
         end_mask[j, len(lv)] = float(reaches_end)
+        if drop_cond[j]:
+            text[j] = 0.0
+            continue
         for k, part in enumerate(KEYWORD_PARTS):
             phrase = kw.get(part, "")
-            keep = phrase and not drop_all[j] and (not train or rng.random() >= cfg.keyword_drop)
+            keep = phrase and (part in kept or not drop_all[j]
+                               and (not train or rng.random() >= cfg.keyword_drop))
             if keep:
                 keywords[j, k] = conds.of(phrase)
                 present[j, k] = True
@@ -135,10 +193,12 @@ def make_batch(split: DatasetSplit, conds: Conditions, rng: np.random.Generator,
     targets = model.khot_input(torch.from_numpy(levels))                     # (B, L, K+1)
     targets = torch.cat([targets, torch.zeros(b, 1, targets.shape[-1])], dim=1)
     targets[..., -1] = end_mask                                              # End bit
-    return (text, keywords, present, model.khot_input(inputs_t)), targets, step_mask, end_mask
+    log_steps = torch.tensor([e[5] for e in examples])
+    return (text, keywords, present, model.khot_input(inputs_t)), targets, step_mask, end_mask, log_steps
 
 
-_NO_AUGMENT = TrainConfig(mirror_prob=0.0, keyword_drop=0.0, all_keywords_drop=0.0, corrupt_max=0.0)
+_NO_AUGMENT = TrainConfig(mirror_prob=0.0, keyword_drop=0.0, all_keywords_drop=0.0, corrupt_max=0.0,
+                          cond_drop=0.0, compose_prob=0.0)
 
 
 @torch.inference_mode()
@@ -147,13 +207,15 @@ def evaluate(model: Generator, split: DatasetSplit, conds: Conditions, batch: in
     model.eval()
     rng = np.random.default_rng(0)
     device = model.head.weight.device
-    loss, correct, cells, n = 0.0, 0.0, 0.0, 0
+    loss, correct, cells, n, length_err = 0.0, 0.0, 0.0, 0, 0.0
     for start in range(0, len(split), batch):
         clips = np.arange(start, min(start + batch, len(split)))
-        inputs, targets, step_mask, end_mask = to_device(
+        inputs, targets, step_mask, end_mask, log_steps = to_device(
             make_batch(split, conds, rng, _NO_AUGMENT, model, train=False, clips=clips), device)
-        logits = model(*inputs)
+        logits, log_pred = model(*inputs, with_length=True)
         loss += float(generator_loss(logits, targets, step_mask, end_mask)[0]) * len(clips)
+        if log_pred is not None:
+            length_err += float((log_pred - log_steps).abs().sum())
         b, l1, _ = logits.shape
         pred = model._category_choice(logits[..., :-1].reshape(b * l1, -1), 0, 0, None).view(b, l1, -1)
         true = model._category_choice(targets[..., :-1].reshape(b * l1, -1), 0, 0, None).view(b, l1, -1)
@@ -161,7 +223,23 @@ def evaluate(model: Generator, split: DatasetSplit, conds: Conditions, batch: in
         cells += float(step_mask.sum())
         n += len(clips)
     model.train()
-    return {"loss": loss / max(n, 1), "cell_accuracy": correct / max(cells, 1), "clips": n}
+    # length error as a factor: exp(mean |log predicted - log true|), 1.25 = 25 % off on average
+    return {"loss": loss / max(n, 1), "cell_accuracy": correct / max(cells, 1), "clips": n,
+            "length_factor": float(np.exp(length_err / max(n, 1)))}
+
+
+def warm_start(model: Generator, path: str, log) -> None:
+    """Load a checkpoint's weights where names and shapes match; the rest (new heads) stay as
+    initialized."""
+    _, tensors = read_checkpoint(path)
+    own = model.state_dict()
+    state = {k[len("model."):]: v.float() for k, v in tensors.items() if k.startswith("model.")}
+    fits = {k: v for k, v in state.items() if k in own and own[k].shape == v.shape}
+    if not fits:
+        raise ValueError(f"{path}: no weights fit this generator (another codebook or size?)")
+    model.load_state_dict({**own, **fits})
+    fresh = sorted(k for k in own if k not in fits)
+    log(f"warm start from {path}: {len(fits)} tensors loaded" + (f", fresh: {', '.join(fresh)}" if fresh else ""))
 
 
 def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | None = None,
@@ -188,6 +266,10 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
 
     torch.manual_seed(cfg.seed)                 # the same initial weights on every rank
     model = Generator(model_cfg).to(ctx.device)
+    if cfg.init and state is None:
+        warm_start(model, cfg.init, log)
+    composer = Composer(train) if cfg.compose_prob > 0 else None
+    weights = balanced_weights(train, cfg.balance)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=(0.9, 0.99), weight_decay=cfg.weight_decay)
     rng = np.random.default_rng(cfg.seed + ctx.rank)   # but each rank its own batches
     step, best = 0, None
@@ -212,9 +294,16 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
             lr = learning_rate(step, cfg)
             for group in opt.param_groups:
                 group["lr"] = lr
-            inputs, targets, step_mask, end_mask = to_device(make_batch(train, conds, rng, cfg, model),
-                                                             ctx.device)
-            loss, parts = generator_loss(train_model(*inputs), targets, step_mask, end_mask)
+            inputs, targets, step_mask, end_mask, log_steps = to_device(
+                make_batch(train, conds, rng, cfg, model, composer=composer, weights=weights),
+                ctx.device)
+            logits, log_pred = train_model(*inputs, with_length=True)
+            loss, parts = generator_loss(logits, targets, step_mask, end_mask)
+            parts["length"] = 0.0
+            if log_pred is not None:
+                length_loss = ((log_pred - log_steps) ** 2).mean()
+                parts["length"] = float(length_loss.detach())
+                loss = loss + cfg.length_weight * length_loss
             opt.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
@@ -225,14 +314,16 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
             bar.set_postfix(loss=f"{float(loss.detach()):.4f}", lr=f"{lr:.1e}", refresh=False)
             if step % cfg.log_every == 0 or step == cfg.steps:
                 rate = len(window) / max(time.perf_counter() - tic, 1e-9)
-                mean_of = ctx.mean({k: np.mean([p[k] for p in window]) for k in ("codes", "end")})
-                log(f"step {step} codes {mean_of['codes']:.4f} end {mean_of['end']:.4f} lr {lr:.2e} "
+                mean_of = ctx.mean({k: np.mean([p[k] for p in window]) for k in ("codes", "end", "length")})
+                log(f"step {step} codes {mean_of['codes']:.4f} end {mean_of['end']:.4f} "
+                    f"length {mean_of['length']:.4f} lr {lr:.2e} "
                     f"{rate:.2f} steps/s")
                 window, tic = [], time.perf_counter()
             if step % cfg.val_every == 0 or step == cfg.steps:
                 best, seconds = validation_round(
                     ctx, step=step, best=best, key="loss", evaluate=lambda: evaluate(model, val, conds),
-                    describe=lambda m: f"loss {m['loss']:.4f} cell accuracy {100 * m['cell_accuracy']:.1f}%",
+                    describe=lambda m: (f"loss {m['loss']:.4f} cell accuracy {100 * m['cell_accuracy']:.1f}% "
+                                        f"length ×{m['length_factor']:.2f}"),
                     kind="generator", model=model, cfg=cfg, data_dir=data_dir, out=out,
                     save_last=save_last, rng=rng, log=log)
                 tic += seconds
