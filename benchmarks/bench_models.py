@@ -2,7 +2,9 @@
 
     .venv/bin/python benchmarks/bench_models.py [--models assets/models] [--threads N]
 
-196 frames = 49 code steps. Generation writes exactly 49 steps (End ignored) so that runs compare.
+196 frames = 49 code steps. Generation writes exactly 49 steps (End ignored) so that runs compare;
+it is timed with classifier-free guidance on (the default scale: the conditional and the
+unconditional pass batched) and off (scale 1), in the same run.
 Also times decoding only an edited window (with context) against decoding the whole grid.
 """
 
@@ -18,7 +20,8 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.common import best_of  # noqa: E402
-from como_core.generation import DEFAULT_MODEL_DIR, generate_grids, load_models  # noqa: E402
+from como_core.generation import (DEFAULT_GUIDANCE, DEFAULT_MODEL_DIR, generate_grids,  # noqa: E402
+                                  load_models)
 from como_core.models.decoder import load_decoder  # noqa: E402
 from como_core.models.generator import load_generator  # noqa: E402
 
@@ -49,9 +52,14 @@ def main() -> None:
     print(f"decode 49 steps -> 196 frames (incl. features -> joints): {t * 1e3:.1f} ms (target <= 20 ms)")
     text = "a person waves with the left hand"
     generate_grids(models, text)  # embeds the text once (cached afterwards)
-    t = best_of(lambda: models.decoder.decode_levels(generate_grids(models, text, seconds=49 / 5)[0]),
-                repeats=5)
-    print(f"generate 49 steps + decode 196 frames: {t * 1e3:.1f} ms (target <= 150 ms)")
+    keywords = {"left hand": "left hand raised above the head"}
+    for guidance in (DEFAULT_GUIDANCE, 1.0):
+        t = best_of(lambda: models.decoder.decode_levels(
+            generate_grids(models, text, keywords, seconds=49 / 5, guidance=guidance)[0]), repeats=5)
+        g = best_of(lambda: generate_grids(models, text, keywords, seconds=49 / 5, guidance=guidance),
+                    repeats=5)
+        print(f"guidance {guidance:g}: generate 49 steps {g * 1e3:.1f} ms; + decode 196 frames "
+              f"{t * 1e3:.1f} ms (target <= 150 ms with guidance on)")
     window = grid[20:28]
     context = 4
     t_win = best_of(lambda: models.decoder.decode_levels(grid[20 - context:28 + context]), repeats=20)

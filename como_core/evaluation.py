@@ -8,8 +8,9 @@ Rows (each scored against the split's real motions and texts; metrics.py has the
   window of clips longer than ``max_frames``, one code step shorter a third of the time), so
   FID is near but not exactly 0: the floor every other row is read against.
 - ``reconstruction``: each clip's ground-truth code grid decoded (the decoder's upper bound).
-- ``generation``: the generator from one of the clip's texts and the clip's keywords (phrases
-  derived from its own codes, DESIGN §5), for the clip's length; categories sampled.
+- ``generation``: the generator from one of the clip's texts and the clip's keywords (the
+  body-part states its own codes show, keyword_states.py, in their first phrasing, and its mood),
+  for the clip's length; categories sampled, with classifier-free guidance ``guidance``.
 - ``generation_no_keywords``: the same with every keyword masked (text only).
 
 Per run (seed ``seed + run``) each clip gets one of its texts at random, the same for all rows.
@@ -35,6 +36,8 @@ import torch
 
 from . import metrics
 from .models.evaluator import FRAMES_PER_STEP, Evaluator, load_evaluator
+from .generation_options import DEFAULT_GUIDANCE
+from .keyword_states import clip_keywords
 from .models.generator import KEYWORD_PARTS
 from .training.dataset import DatasetSplit, load_split
 from .training.evaluate_decoder import evaluate_split, scoring_codebook
@@ -57,6 +60,7 @@ class EvalConfig:
     mm_generations: int = 10      # generations per MModality text
     diversity_pairs: int = 300    # random pairs of Diversity (fewer when there are fewer motions)
     temperature: float = 1.0      # generator sampling, as `como generate` does by default
+    guidance: float = DEFAULT_GUIDANCE  # classifier-free guidance scale, as `como generate`
     top_k: int = 0
     batch: int = 128              # clips per generator call
     seed: int = 0
@@ -90,7 +94,9 @@ def subset(split: DatasetSplit, indices) -> DatasetSplit:
 def make_eval_set(split: DatasetSplit, encoder, max_frames: int) -> EvalSet:
     """Embed every text and keyword of the clips (through the encoder's cache)."""
     texts = [list(c["texts"]) for c in split.clips]
-    phrases = [[c["keywords"].get(p, "") for p in KEYWORD_PARTS] for c in split.clips]
+    said = [{**clip_keywords(split.clip(i)[0], codebook=split.codebook),
+             "mood": c["keywords"].get("mood", "")} for i, c in enumerate(split.clips)]
+    phrases = [[kw.get(p, "") for p in KEYWORD_PARTS] for kw in said]
     strings = sorted({t for ts in texts for t in ts} | {p for ps in phrases for p in ps if p})
     vectors = encoder.encode(strings)
     encoder.save()
@@ -165,7 +171,7 @@ def generate_grids(generator, es: EvalSet, clips: np.ndarray, text_choice: np.nd
         n = es.steps[idx]
         grids = generator.generate(text, kw, present, num_steps=int(n.max()),
                                    temperature=cfg.temperature, top_k=cfg.top_k,
-                                   seed=seed * 100_003 + b)
+                                   seed=seed * 100_003 + b, guidance=cfg.guidance)
         for p, g, k in zip(pos, grids, n):
             out[p] = g[:int(k)]
     return out

@@ -19,6 +19,7 @@ from typing import Callable
 import numpy as np
 
 from como_core.codebook import codebook_named
+from como_core.generation_options import DEFAULT_GUIDANCE, check_keyword
 from como_core.motion import CANONICAL_FPS, Motion
 
 from . import commands
@@ -330,18 +331,20 @@ class Session:
                    self.state.with_(grid=np.where(mask, before, now), changed=mask))
 
     def generate(self, text: str, keywords: dict[str, str] | None = None, seconds: float | None = None,
-                 seed: int | None = 0) -> None:
-        """A new clip from text and per-part keywords (background; undoable when it lands)."""
+                 seed: int | None = 0, guidance: float = DEFAULT_GUIDANCE) -> None:
+        """A new clip from text and per-part keywords (background; undoable when it lands);
+        ValueError for an empty text or a bad keyword (over-long, unknown part)."""
         text = text.strip()
         if not text:
             raise ValueError("type what the motion should be, e.g. \"a person walks forward and waves\"")
-        keywords = {p: w.strip() for p, w in (keywords or {}).items() if w and w.strip()}
+        keywords = dict(check_keyword(p, w) for p, w in (keywords or {}).items() if w and w.strip())
 
         def work() -> DocState:
             from como_core.generation import generate_grids
 
             models = self.hub.generation()
-            grid = generate_grids(models, text, keywords, seconds=seconds, seed=seed)[0]
+            grid = generate_grids(models, text, keywords, seconds=seconds, seed=seed,
+                                  guidance=guidance)[0]
             joints = models.decoder.decode_levels(grid)
             return DocState(source=joints, base_grid=grid, grid=grid, codebook=self.hub.codebook_name,
                             text=text, keywords=tuple(keywords.items()), origin=f"generated: {text}")
@@ -350,10 +353,11 @@ class Session:
                      lambda exc: self.notices.append(Notice("error", f"generation failed: {exc}")))
 
     def suggest_keywords(self) -> dict[str, str]:
-        """Per-part phrases read from the current grid (the offline keywords)."""
-        from como_core.captions import keywords
+        """Per-part phrases read from the current grid: the body-part states it shows, in the
+        words the generator was trained on."""
+        from como_core.keyword_states import clip_keywords
 
-        return {p: w for p, w in keywords(self.state.grid, self.codebook).items() if w}
+        return {p: w for p, w in clip_keywords(self.state.grid, codebook=self.codebook).items() if w}
 
     def recover(self, path: str | Path) -> DocState:
         """Open an autosave a crashed session left; the file goes once this session has its own."""

@@ -78,4 +78,5 @@ def test_cli_generate_writes_bvh_and_npz(tmp_path):
     assert load_motion(tmp_path / "out.bvh").num_frames == 40
     bad = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "x.bvh"), "--keyword", "tail=long"],
                          capture_output=True, text=True, timeout=300)
-    assert bad.returncode == 2 and "PART=PHRASE" in bad.stderr and not (tmp_path / "x.bvh").exists()
+    assert bad.returncode == 2 and "unknown body part" in bad.stderr and "left hand" in bad.stderr
+    assert not (tmp_path / "x.bvh").exists()

@@ -112,3 +112,25 @@ def test_training_reduces_loss_and_checkpoints_round_trip(tiny_dataset, minilm, 
     save_checkpoint(tmp_path / "copy", model, {"config": model.config_dict()})
     again = load_generator(tmp_path / "copy")
     assert np.array_equal(model.generate(*cond, num_steps=5)[0], again.generate(*cond, num_steps=5)[0])
+    # package-default with only a generator writes only the generator, in float16
+    from como_core.training.checkpoint import read_checkpoint
+    from como_core.training.package import package_default
+
+    report = package_default(None, tmp_path / "gen" / "best", tmp_path / "pkg")
+    assert sorted(p.name for p in (tmp_path / "pkg").iterdir()) == ["generator.json", "generator.safetensors"]
+    assert report["half_precision_error_mm"] is None
+    meta, tensors = read_checkpoint(tmp_path / "pkg" / "generator")
+    assert meta["dtype"] == "float16" and tensors["model.head.weight"].dtype == torch.float16
+
+
+def test_length_head_fit_learns_clip_lengths_from_texts(tiny_dataset, minilm):
+    from como_core.training.train_generator import fit_length_head, length_pairs
+
+    split = load_split(tiny_dataset, "train")
+    conds = Conditions([split], CachedEncoder(minilm), log=lambda _: None)
+    model = Generator(GeneratorConfig(width=32, layers=1, heads=2, max_steps=50, length_hidden=16))
+    x, y = length_pairs(split, conds, 50)
+    before = float(((model.length_head(x)[:, 0] - y) ** 2).mean())
+    after = fit_length_head(model, split, conds, iters=200)
+    assert after < 0.5 * before
+    assert len(x) == 2 * sum(len(c["texts"]) for c in split.clips)

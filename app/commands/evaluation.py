@@ -1,4 +1,5 @@
-"""`como eval`: the paper's Table 1 with our text-motion evaluator (and `como eval decoder`)."""
+"""`como eval`: the paper's Table 1 with our text-motion evaluator (and `como eval decoder`,
+`como eval keywords`)."""
 
 from __future__ import annotations
 
@@ -10,25 +11,46 @@ from app.commands import models
 
 
 def cmd_eval_table(args) -> int:
-    from como_core.atomic import write_text_atomic
-    from como_core.errors import CheckpointError
     from como_core.evaluation import eval_config, evaluate_table, report_lines
     from como_core.training.dataset import default_data_dir
 
     cfg = eval_config(args.quick, split=args.split, runs=args.runs, clips=args.clips,
                       mm_texts=args.mm_texts, seed=args.seed)
     data = Path(args.data) if args.data else default_data_dir()
+    return _run_report(lambda: evaluate_table(data, cfg, args.models, args.evaluator,
+                                              threads=args.threads, progress=not args.no_progress),
+                       report_lines, args.json)
+
+
+def _run_report(run, lines, json_path) -> int:
+    """Run an evaluation, print its lines and write its JSON; one clear line on bad input."""
+    from como_core.atomic import write_text_atomic
+    from como_core.errors import CheckpointError
+
     try:
-        report = evaluate_table(data, cfg, args.models, args.evaluator, threads=args.threads,
-                                progress=not args.no_progress)
+        report = run()
     except (FileNotFoundError, ValueError, CheckpointError) as exc:
         print(f"como: error: {exc}", file=sys.stderr)
         return 2
-    print("\n".join(report_lines(report)))
-    if args.json:
-        write_text_atomic(Path(args.json), json.dumps(report, indent=1))
-        print(f"wrote {args.json}")
+    print("\n".join(lines(report)))
+    if json_path:
+        write_text_atomic(Path(json_path), json.dumps(report, indent=1))
+        print(f"wrote {json_path}")
     return 0
+
+
+def cmd_eval_keywords(args) -> int:
+    from como_core.keyword_eval import KeywordEvalConfig, evaluate_keywords, report_lines
+    from como_core.training.dataset import default_data_dir
+
+    if args.threads > 0:
+        import torch
+
+        torch.set_num_threads(args.threads)
+    cfg = KeywordEvalConfig(seeds=args.seeds, guidance=args.guidance, seconds=args.seconds)
+    data = Path(args.data) if args.data else default_data_dir()
+    return _run_report(lambda: evaluate_keywords(cfg, args.models, args.evaluator, data),
+                       report_lines, args.json)
 
 
 def register(sub) -> None:
@@ -53,3 +75,19 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_eval_table)
     eval_sub = p.add_subparsers(dest="eval_command", required=False, metavar="NETWORK")
     models.register_eval_decoder(eval_sub)
+    from como_core.generation_options import DEFAULT_GUIDANCE
+
+    p = eval_sub.add_parser("keywords", help="keyword adherence on held-out content × keyword "
+                                             "pairs and recognizability per content label")
+    p.add_argument("--seeds", type=int, default=3, help="generations per pair and content (default 3)")
+    p.add_argument("--guidance", type=float, default=DEFAULT_GUIDANCE,
+                   help=f"classifier-free guidance scale (default {DEFAULT_GUIDANCE:g})")
+    p.add_argument("--seconds", type=float, default=4.0,
+                   help="length of the adherence generations (default 4)")
+    p.add_argument("--json", metavar="OUT", help="also write the report to this JSON file")
+    p.add_argument("--models", metavar="DIR", help="decoder/generator folder (default: assets/models)")
+    p.add_argument("--evaluator", metavar="CKPT", help="evaluator checkpoint (default: assets/evaluator/evaluator)")
+    p.add_argument("--data", metavar="DIR", help="dataset folder, for the real clips' lengths "
+                                                 "(default: ~/.cache/como/dataset)")
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.set_defaults(func=cmd_eval_keywords)

@@ -156,18 +156,23 @@ def cmd_eval_decoder(args) -> int:
 
 
 def cmd_package_default(args) -> int:
-    from como_core.training.dataset import default_data_dir, load_split
     from como_core.training.package import package_default
 
-    from como_core.codebook import codebook_named
-    from como_core.training.checkpoint import read_checkpoint
+    if not (args.decoder or args.generator):
+        raise MotionFormatError("como package-default", "give --decoder, --generator or both")
+    grid = None
+    if args.decoder:
+        from como_core.codebook import codebook_named
+        from como_core.training.checkpoint import read_checkpoint
+        from como_core.training.dataset import default_data_dir, load_split
 
-    codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
-    grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]
+        codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
+        grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]
     report = package_default(args.decoder, args.generator, args.out, grid)
     sizes = ", ".join(f"{name} {size / 1e6:.1f} MB" for name, size in report["sizes"].items())
-    print(f"wrote {args.out}: {sizes}; float16 changes decoded joints by at most "
-          f"{report['half_precision_error_mm']:.2f} mm")
+    check = ("" if report["half_precision_error_mm"] is None else
+             f"; float16 changes decoded joints by at most {report['half_precision_error_mm']:.2f} mm")
+    print(f"wrote {args.out}: {sizes}{check}")
     return 0
 
 
@@ -210,8 +215,10 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")
-    p.add_argument("--decoder", required=True, help="decoder checkpoint, e.g. artifacts/decoder/best")
-    p.add_argument("--generator", required=True, help="generator checkpoint, e.g. artifacts/generator/best")
+    p.add_argument("--decoder", help="decoder checkpoint, e.g. artifacts/decoder/best (left out: "
+                                     "the packaged decoder stays)")
+    p.add_argument("--generator", help="generator checkpoint, e.g. artifacts/generator/best (left "
+                                       "out: the packaged generator stays)")
     p.add_argument("--out", default="assets/models", help="folder (default assets/models)")
     p.add_argument("--data", help="dataset cache (for the float16 check on a validation grid)")
     p.set_defaults(func=cmd_package_default)

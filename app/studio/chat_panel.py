@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from como_core.generation_options import MAX_GUIDANCE
 from como_core.skeleton import KEYWORD_PARTS
 from imgui_bundle import imgui
 
@@ -126,8 +127,17 @@ class ChatPanel:
         imgui.set_next_item_width(-1)
         _, ui.prompt = imgui.input_text_with_hint("##prompt", "a person walks forward and waves", ui.prompt)
         mark(ui, "prompt")
+        _, ui.auto_length = imgui.checkbox("length from the text", ui.auto_length)
+        imgui.same_line()
+        imgui.begin_disabled(ui.auto_length)
         imgui.set_next_item_width(120)
         _, ui.seconds = imgui.slider_float("seconds", ui.seconds, 2.0, 10.0, "%.1f s")
+        imgui.end_disabled()
+        imgui.set_next_item_width(120)
+        _, ui.guidance = imgui.slider_float("guidance", ui.guidance, 1.0, MAX_GUIDANCE, "%.1f")
+        mark(ui, "guidance")
+        if imgui.is_item_hovered():
+            imgui.set_tooltip("how hard the motion follows the text and keywords (1: not pushed)")
         imgui.same_line()
         imgui.set_next_item_width(90)
         _, ui.seed = imgui.input_int("seed", ui.seed)
@@ -145,7 +155,8 @@ class ChatPanel:
         imgui.begin_disabled(generating or not ui.prompt.strip())
         if imgui.button("Generating..." if generating else "Generate", imgui.ImVec2(-1, 0)):
             try:
-                s.generate(ui.prompt, ui.keywords, seconds=ui.seconds, seed=ui.seed)
+                s.generate(ui.prompt, ui.keywords, seconds=None if ui.auto_length else ui.seconds,
+                           seed=ui.seed, guidance=ui.guidance)
             except ValueError as exc:
                 ui.errors.append(str(exc))
         mark(ui, "generate")

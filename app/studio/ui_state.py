@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from como_core.atomic import write_text_atomic
+from como_core.generation_options import DEFAULT_GUIDANCE
 from como_core.skeleton import KEYWORD_PARTS
 
 MAX_RECENT = 10
@@ -56,6 +57,8 @@ class UIState:
     backend: int = 0               # 0: offline interpreter, 1: the configured LLM
     prompt: str = ""
     seconds: float = 6.0
+    auto_length: bool = True      # the generator's length for the text (else ``seconds``)
+    guidance: float = DEFAULT_GUIDANCE
     seed: int = 0
     keywords: dict[str, str] = field(default_factory=lambda: {p: "" for p in KEYWORD_PARTS})
     dialog: FileDialog | None = None

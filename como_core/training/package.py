@@ -1,6 +1,7 @@
 """Package trained checkpoints as the embedded default: model-only, float16 safetensors + JSON.
 
     como package-default --decoder artifacts/decoder/best --generator artifacts/generator/best
+    como package-default --generator artifacts/generator/best      # only the generator
 
 Float16 halves the files (the default must stay small in the repository); models load back
 into float32. ``check_half_precision`` measures what the rounding costs and refuses a package
@@ -26,7 +27,8 @@ def _save_half(model: torch.nn.Module, meta: dict, path: Path) -> None:
     half = copy.deepcopy(model)
     for p in half.parameters():  # buffers (normalization statistics, code offsets) stay as they are
         p.data = p.data.half()
-    keep = {k: meta[k] for k in ("kind", "config", "train", "step", "best", "metrics", "data") if k in meta}
+    keep = {k: meta[k] for k in ("kind", "config", "train", "step", "best", "metrics", "data",
+                                 "length_head") if k in meta}
     save_checkpoint(path, half, {**keep, "dtype": "float16"})
 
 
@@ -36,17 +38,25 @@ def check_half_precision(decoder_path: Path, packaged_path: Path, grid: np.ndarr
     return float(np.abs(full.decode_levels(grid) - half.decode_levels(grid)).max())
 
 
-def package_default(decoder: str | Path, generator: str | Path, out_dir: str | Path,
-                    sample_grid: np.ndarray) -> dict:
+def package_default(decoder: str | Path | None, generator: str | Path | None, out_dir: str | Path,
+                    sample_grid: np.ndarray | None = None) -> dict:
+    """Write the given checkpoints (either may be None: that file is left as it is) as float16
+    ``<out>/decoder`` and ``<out>/generator``; a decoder is checked on ``sample_grid``."""
+    if decoder is None and generator is None:
+        raise ValueError("nothing to package: give a decoder, a generator or both")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    dec_meta, _ = read_checkpoint(decoder)
-    gen_meta, _ = read_checkpoint(generator)
-    _save_half(load_decoder(decoder), dec_meta, out / "decoder")
-    _save_half(load_generator(generator), gen_meta, out / "generator")
-    error = check_half_precision(Path(decoder), out / "decoder", sample_grid)
-    if error > MAX_HALF_ERROR_M:
-        raise ValueError(f"float16 changes the decoded joints by {error * 1000:.2f} mm (limit "
-                         f"{MAX_HALF_ERROR_M * 1000:.0f} mm): package in float32 instead")
-    sizes = {p.name: p.stat().st_size for p in sorted(out.glob("*.safetensors"))}
-    return {"half_precision_error_mm": error * 1000, "sizes": sizes}
+    error = None
+    if decoder is not None:
+        dec_meta, _ = read_checkpoint(decoder)
+        _save_half(load_decoder(decoder), dec_meta, out / "decoder")
+        error = check_half_precision(Path(decoder), out / "decoder", sample_grid)
+        if error > MAX_HALF_ERROR_M:
+            raise ValueError(f"float16 changes the decoded joints by {error * 1000:.2f} mm (limit "
+                             f"{MAX_HALF_ERROR_M * 1000:.0f} mm): package in float32 instead")
+    if generator is not None:
+        gen_meta, _ = read_checkpoint(generator)
+        _save_half(load_generator(generator), gen_meta, out / "generator")
+    written = [n for n, p in (("decoder", decoder), ("generator", generator)) if p is not None]
+    sizes = {f"{n}.safetensors": (out / f"{n}.safetensors").stat().st_size for n in written}
+    return {"half_precision_error_mm": None if error is None else error * 1000, "sizes": sizes}

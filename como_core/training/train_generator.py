@@ -228,6 +228,55 @@ def evaluate(model: Generator, split: DatasetSplit, conds: Conditions, batch: in
             "length_factor": float(np.exp(length_err / max(n, 1)))}
 
 
+def length_pairs(split: DatasetSplit, conds: Conditions, max_steps: int):
+    """Every text of every clip (and its mirror) with the clip's log steps: (N, E), (N,)."""
+    rows, target = [], []
+    for clip, steps in zip(split.clips, split.steps):
+        for text in clip["texts"]:
+            for t in (text, mirror_text(text)):
+                rows.append(conds.index[t])
+                target.append(np.log(min(int(steps), max_steps)))
+    return conds.vectors[rows], torch.tensor(target, dtype=torch.float32)
+
+
+def fit_length_head(model: Generator, split: DatasetSplit, conds: Conditions, iters: int = 400,
+                    lr: float = 3e-3) -> float:
+    """Fit the length head alone, full batch, on every training text: it reads only the text
+    embedding, so it needs none of the sequence model's steps. Returns the final squared error."""
+    x, y = length_pairs(split, conds, model.cfg.max_steps)
+    head = model.length_head
+    opt = torch.optim.Adam(head.parameters(), lr=lr, weight_decay=1e-4)
+    for _ in range(iters):
+        loss = ((head(x)[:, 0] - y) ** 2).mean()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+    return float(loss.detach())
+
+
+def fit_into_checkpoints(model: Generator, train: DatasetSplit, val: DatasetSplit,
+                         conds: Conditions, stems, log) -> None:
+    """After training: fit the length head and write it into the given checkpoints (the trunk
+    of each stays as saved)."""
+    from .checkpoint import load_weights
+
+    fit = fit_length_head(model, train, conds)
+    x, y = length_pairs(val, conds, model.cfg.max_steps)
+    with torch.no_grad():
+        factor = float(torch.exp((model.length_head(x)[:, 0] - y).abs().mean()))
+    head = {k: v for k, v in model.state_dict().items() if k.startswith("length_head.")}
+    for stem in stems:
+        meta, tensors = read_checkpoint(stem)
+        copy = Generator(GeneratorConfig(**meta["config"]))
+        load_weights(copy, tensors, stem)
+        copy.load_state_dict({**copy.state_dict(), **head})
+        meta = {k: v for k, v in meta.items() if k not in ("format", "version", "token", "optimizer")}
+        meta["length_head"] = {"train_mse": fit, "val_length_factor": factor}
+        save_checkpoint(stem, copy, meta)
+    log(f"length head fitted: train squared log error {fit:.3f}, val length off by ×{factor:.2f} "
+        f"on average; written into {', '.join(str(s) for s in stems)}")
+
+
 def warm_start(model: Generator, path: str, log) -> None:
     """Load a checkpoint's weights where names and shapes match; the rest (new heads) stay as
     initialized."""
@@ -333,5 +382,7 @@ def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig 
     finally:
         bar.close()
         ctx.close()
+    if step >= cfg.steps and ctx.is_main and model.length_head is not None:
+        fit_into_checkpoints(model, train, val, conds, [out / "best"], log)
     return {"step": step, "best": best, "out": str(out), "parameters": model.num_parameters(),
             "rank": ctx.rank, "model": model}
