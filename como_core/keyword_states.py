@@ -205,8 +205,10 @@ def all_phrasings() -> list[str]:
 
 def swap_categories(state: PartState, codebook: Codebook = PAPER_CODEBOOK,
                     limit: int = PAPER_CODEBOOK.num_categories) -> np.ndarray:
-    """Category ids a composite takes from the donor: the primary categories of the state's
-    swap parts among the first ``limit`` (the paper's 70: trajectory categories stay the base
-    clip's, so a walk keeps walking)."""
-    ids = [c.id for c in codebook.categories[:limit] if c.body_parts[0] in state.swap_parts]
+    """Category ids a composite takes from the donor: every category that involves one of the
+    state's swap parts, among the first ``limit`` (the paper's 70: trajectory categories stay the
+    base clip's, so a walk keeps walking). Taking the shared ones too ("L-hand vs R-hand" for a
+    right-hand state) keeps the grid consistent, so the decoder realizes it."""
+    ids = [c.id for c in codebook.categories[:limit]
+           if any(p in state.swap_parts for p in c.body_parts)]
     return np.array(ids, dtype=np.int64)

@@ -224,6 +224,11 @@ def test_generate_lands_as_an_undoable_document(session):
     before = s.state
     with pytest.raises(ValueError, match="type what"):
         s.generate("   ")
+    with pytest.raises(ValueError, match="unknown body part 'tail'"):
+        s.generate("a person walks forward", {"tail": "wagging"})
+    with pytest.raises(ValueError, match="limit is 80"):
+        s.generate("a person walks forward", {"torso": "bent " * 20})
+    assert s.state is before
     s.generate("a person walks forward", {"left hand": "raised high"}, seconds=4.0, seed=1)
     s.wait(timeout=120)
     assert s.history.labels()[-1] == "generate: a person walks forward"

@@ -80,3 +80,55 @@ def test_cli_generate_writes_bvh_and_npz(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "unknown body part" in bad.stderr and "left hand" in bad.stderr
     assert not (tmp_path / "x.bvh").exists()
+
+
+# ------------------------------------------------------------------ issue 11: every content, keywords
+
+from como_core.content_checks import CONTENT_CHECKS, recognizable  # noqa: E402
+from como_core.keyword_states import STATE_BY_KEY, step_mask  # noqa: E402
+from como_core.training.texts import clip_texts  # noqa: E402
+
+# contents the embedded generator does not yet make recognizably on 2 of 3 seeds (docs/RESULTS.md);
+# strict: a content that starts passing must leave this list
+KNOWN_MISSES: frozenset[str] = frozenset()
+
+
+def _content_motions(models, content, seeds=SEEDS):
+    texts = clip_texts(content, None, key=f"test/{content}", test=True, count=len(seeds))
+    for seed in seeds:
+        grid = generate_grids(models, texts[seed % len(texts)], seed=seed)[0]
+        yield decode_grid(models, grid).joints
+
+
+@pytest.mark.parametrize("content", [
+    pytest.param(c, marks=pytest.mark.xfail(strict=True, reason="known miss, docs/RESULTS.md"))
+    if c in KNOWN_MISSES else c for c in sorted(CONTENT_CHECKS)])
+def test_every_content_generates_recognizably(models, content):
+    passed = [recognizable(content, joints) for joints in _content_motions(models, content)]
+    assert sum(passed) >= 2, passed
+
+
+@pytest.mark.parametrize("content, key", [("walk", "left-hand-raised"), ("walk", "right-hand-raised")])
+def test_a_keyword_puts_a_held_out_state_onto_the_action(models, content, key):
+    """walk × raised hand never occurs in the data nor in the composites (compose.HELD_OUT_PAIRS)."""
+    from como_core.training.compose import held_out
+
+    assert (content, key) in held_out()
+    state = STATE_BY_KEY[key]
+    book = models.generator.codebook
+    text = clip_texts(content, None, key="test/keyword", test=True, count=1)[0]
+    for seed in SEEDS:
+        shares = {}
+        for name, kw in (("with", {p: state.phrasings[0] for p in state.parts}), ("without", {})):
+            grid = generate_grids(models, text, kw, seconds=4.0, seed=seed)[0]
+            joints = decode_grid(models, grid).joints
+            shares[name] = step_mask(encode(joints, book), state, book).mean()
+            assert recognizable(content, joints)            # the walk still travels
+        assert shares["with"] >= 0.7 and shares["without"] <= 0.1, shares
+
+
+def test_length_follows_the_content(models):
+    """Without --seconds a raise is as short as real raises (about 2.6 s) and a walk longer."""
+    raise_ = generate_grids(models, "a person raises the left hand")[0]
+    walk = generate_grids(models, "a person walks forward")[0]
+    assert 8 <= len(raise_) <= 20 and len(walk) > len(raise_)
