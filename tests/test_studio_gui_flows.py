@@ -109,6 +109,8 @@ def test_generate_then_save_as_and_reopen(make_studio, tmp_path):
 
     # generate: type a prompt in the chat panel, click Generate
     prompt = "a person walks forward and waves"
+    assert ui.auto_length and "guidance" in ui.rects             # the length from the text, by default
+    ui.auto_length = False                                       # here: the seconds slider's 6 s
     drive(studio, type_into(d, ui.rects["prompt"], prompt))
     assert ui.prompt == prompt
     drive(studio, d.click(*center(ui.rects["generate"])))
