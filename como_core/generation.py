@@ -14,8 +14,8 @@ import torch
 
 from .models.decoder import Decoder, load_decoder
 from .models.generator import KEYWORD_PARTS, Generator, load_generator
-from .generation_options import (DEFAULT_GUIDANCE, MAX_GUIDANCE, MAX_KEYWORD_CHARS,  # noqa: F401
-                                 check_keyword, parse_keywords)
+from .generation_options import (DEFAULT_GUIDANCE, DEFAULT_PROFILE_STRENGTH,  # noqa: F401
+                                 MAX_GUIDANCE, MAX_KEYWORD_CHARS, check_keyword, parse_keywords)
 from .models.text_encoder import CachedEncoder, make_text_encoder
 from .motion import CANONICAL_FPS, Motion
 from .posecodes import STEP
@@ -24,24 +24,56 @@ DEFAULT_MODEL_DIR = Path(__file__).resolve().parents[1] / "assets" / "models"
 STEPS_PER_SECOND = CANONICAL_FPS / STEP
 
 
+STATE_MATCH = 0.8            # cosine similarity at which a keyword names a table state
+
+
 @dataclass
 class MotionModels:
     decoder: Decoder
     generator: Generator
     text_encoder: CachedEncoder
+    keyword_profiles: dict | None = None   # state key → {category: log p}, from generator.json
 
 
 def load_models(model_dir: str | Path | None = None, text_encoder: CachedEncoder | None = None) -> MotionModels:
     """The decoder and generator checkpoints ``<dir>/decoder`` and ``<dir>/generator``."""
+    from .training.checkpoint import read_checkpoint
+
     model_dir = Path(model_dir or DEFAULT_MODEL_DIR)
+    profiles = read_checkpoint(model_dir / "generator")[0].get("keyword_profiles")
     return MotionModels(load_decoder(model_dir / "decoder"), load_generator(model_dir / "generator"),
-                        text_encoder or make_text_encoder())
+                        text_encoder or make_text_encoder(), profiles)
+
+
+def named_states(models: MotionModels, keywords: dict[str, str]) -> list[str]:
+    """The table states the keywords name: per keyword, the state of that slot whose phrasing is
+    nearest in the text encoder (cosine ≥ STATE_MATCH), so "left hand held high" finds
+    "left hand raised above the head" while "left hand on fire" finds nothing."""
+    from .keyword_states import STATES
+
+    # a phrase that does not name its part ("raised high") is read with it ("left hand raised high")
+    said = [(p, w if p in w.lower() else f"{p} {w}") for p, w in keywords.items() if w and p != "mood"]
+    if not said:
+        return []
+    rows = [(s.key, phrase) for s in STATES for phrase in s.phrasings]
+    vec = models.text_encoder.encode([w for _, w in said] + [phrase for _, phrase in rows])
+    vec = vec / np.maximum(np.linalg.norm(vec, axis=1, keepdims=True), 1e-9)
+    sim = vec[:len(said)] @ vec[len(said):].T                              # (keywords, phrasings)
+    out = []
+    for i, (part, _) in enumerate(said):
+        fits = [(sim[i, j], key) for j, (key, _) in enumerate(rows)
+                if part in next(s for s in STATES if s.key == key).parts]
+        best = max(fits, default=(0.0, None))
+        if best[0] >= STATE_MATCH and best[1] not in out:
+            out.append(best[1])
+    return out
 
 
 def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | None = None,
                    seconds: float | None = None, num_samples: int = 1, temperature: float = 1.0,
                    top_k: int = 0, seed: int | None = 0,
-                   guidance: float = DEFAULT_GUIDANCE) -> list[np.ndarray]:
+                   guidance: float = DEFAULT_GUIDANCE,
+                   profile_strength: float = DEFAULT_PROFILE_STRENGTH) -> list[np.ndarray]:
     """(L, 70) level grids for one text; keywords not given are masked.
 
     Sampling each category's code (temperature 1, a fixed seed) is the default: taking every
@@ -49,6 +81,10 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
     ("walk forward" walked backwards in 1 of 3 phrasings; sampling got 39 of 39 checks right).
     Without ``seconds`` the length is the generator's length head's for the text (a generator
     without one stops at End). ``guidance``: the classifier-free guidance scale (1: none).
+    ``profile_strength``: a keyword that names a table state (named_states) also adds that state's
+    code profile (log p of each code of the limb while the state holds, measured on the training
+    data and carried in generator.json) times this to the logits; 0 leaves keywords to the
+    network alone.
     """
     keywords = keywords or {}
     strings = [text] + [keywords[p] for p in KEYWORD_PARTS if keywords.get(p)]
@@ -67,10 +103,18 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
     else:
         steps = max(2, int(round(seconds * STEPS_PER_SECOND)))
     n = num_samples
+    bias = None
+    if profile_strength > 0 and models.keyword_profiles:
+        from .keyword_states import profile_bias
+
+        keys = named_states(models, keywords)
+        if keys:
+            bias = torch.from_numpy(profile_bias(models.keyword_profiles, keys, models.generator.codebook,
+                                                 profile_strength))[None].expand(n, -1)
     return models.generator.generate(vectors[:1].expand(n, -1), kw[None].expand(n, -1, -1),
                                      present[None].expand(n, -1), num_steps=steps,
                                      temperature=temperature, top_k=top_k, seed=seed,
-                                     guidance=guidance)
+                                     guidance=guidance, code_bias=bias)
 
 
 def decode_grid(models: MotionModels, levels: np.ndarray, text: str = "") -> Motion:

@@ -10,6 +10,9 @@ from .skeleton import KEYWORD_PARTS
 DEFAULT_GUIDANCE = 2.0       # classifier-free guidance scale of `como generate` and the studio
 MAX_GUIDANCE = 6.0           # the studio slider's top; larger scales only add artifacts
 MAX_KEYWORD_CHARS = 80       # a keyword is a short phrase per body part
+# weight of a named keyword state's code profile on the logits (generation.generate_grids): 2
+# realized "walk" + "left hand raised above the head" on 80-100 % of steps where 1 gave 60-100 %
+DEFAULT_PROFILE_STRENGTH = 2.0
 
 
 def check_keyword(part: str, phrase: str) -> tuple[str, str]:

@@ -212,3 +212,35 @@ def swap_categories(state: PartState, codebook: Codebook = PAPER_CODEBOOK,
     ids = [c.id for c in codebook.categories[:limit]
            if any(p in state.swap_parts for p in c.body_parts)]
     return np.array(ids, dtype=np.int64)
+
+
+# ---------------------------------------------------------------------------------- profiles
+
+def state_profiles(levels: np.ndarray, codebook: Codebook, smoothing: float = 0.5) -> dict[str, dict]:
+    """State key → {category id: log p(level | the state holds)} over the state's swap
+    categories, measured on the steps of ``levels`` (a whole training split's grids) that show
+    the state. Generation adds these to the generator's logits for a keyword that names the
+    state (a product of the generator and the data's picture of that limb)."""
+    out = {}
+    for state in STATES:
+        shows = step_mask(levels, state, codebook)
+        if not shows.any():
+            continue
+        prof = {}
+        for cid in swap_categories(state, codebook).tolist():
+            counts = np.bincount(levels[shows, cid].astype(np.int64),
+                                 minlength=codebook.categories[cid].size) + smoothing
+            prof[cid] = np.log(counts / counts.sum()).round(3).tolist()
+        out[state.key] = prof
+    return out
+
+
+def profile_bias(profiles: dict[str, dict], keys: list[str], codebook: Codebook,
+                 strength: float = 1.0) -> np.ndarray:
+    """(num_codes,) logit bias: the sum of the named states' profiles (code ids by category)."""
+    bias = np.zeros(codebook.num_codes, dtype=np.float32)
+    for key in keys:
+        for cid, logp in profiles.get(key, {}).items():
+            cat = codebook.categories[int(cid)]
+            bias[cat.offset:cat.offset + cat.size] += strength * np.asarray(logp, dtype=np.float32)
+    return bias

@@ -127,6 +127,15 @@ def test_a_keyword_puts_a_held_out_state_onto_the_action(models, content, key):
         assert shares["with"] >= 0.7 and shares["without"] <= 0.1, shares
 
 
+def test_keywords_find_the_state_they_name(models):
+    from como_core.generation import named_states
+
+    assert named_states(models, {"left hand": "left hand held high above the head"}) == ["left-hand-raised"]
+    assert named_states(models, {"torso": "bending forward at the waist"}) == ["lean-forward"]
+    assert named_states(models, {"left hand": "holding a cup of tea"}) == []
+    assert named_states(models, {"mood": "happy"}) == []
+
+
 def test_length_follows_the_content(models):
     """Without --seconds a raise is as short as real raises (about 2.6 s) and a walk longer."""
     raise_ = generate_grids(models, "a person raises the left hand")[0]

@@ -148,3 +148,19 @@ def test_real_clips_pass_their_content_check(bandai_samples, deepmimic_clips):
     assert checked >= 12
     walk = load_motion(next(p for p in bandai_samples if "_walk_" in p.name)).joints[:196]
     assert not recognizable("bow", walk) and not recognizable("raise-up-left-hand", walk)
+
+
+def test_state_profiles_and_their_logit_bias():
+    levels = np.ones((20, CB.num_categories), dtype=np.int64)
+    levels[5:15, RAISED] = 2
+    levels[5:15, CAT[("angle", "L-elbow")]] = 12
+    profiles = ks.state_profiles(levels, CB)
+    prof = profiles["left-hand-raised"]
+    assert set(prof) == set(ks.swap_categories(ks.STATE_BY_KEY["left-hand-raised"], CB).tolist())
+    assert int(np.argmax(prof[RAISED])) == 2 and int(np.argmax(prof[CAT[("angle", "L-elbow")]])) == 12
+    assert "right-hand-raised" not in profiles                     # never shown: no profile
+    bias = ks.profile_bias(profiles, ["left-hand-raised"], CB, strength=2.0)
+    cat = CB.categories[RAISED]
+    assert np.allclose(bias[cat.offset:cat.offset + cat.size], 2.0 * np.asarray(prof[RAISED]), atol=1e-5)
+    knee = CB.categories[CAT[("angle", "L-knee")]]
+    assert not bias[knee.offset:knee.offset + knee.size].any()    # the legs are left alone

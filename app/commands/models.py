@@ -168,7 +168,15 @@ def cmd_package_default(args) -> int:
 
         codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
         grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]
-    report = package_default(args.decoder, args.generator, args.out, grid)
+    levels = None
+    if args.generator:   # the keyword states' code profiles, from the training split
+        from como_core.codebook import codebook_named
+        from como_core.training.checkpoint import read_checkpoint
+        from como_core.training.dataset import default_data_dir, load_split
+
+        book = codebook_named(read_checkpoint(args.generator)[0]["config"].get("codebook", "paper"))
+        levels = load_split(args.data or default_data_dir(), "train", book).levels
+    report = package_default(args.decoder, args.generator, args.out, grid, levels)
     sizes = ", ".join(f"{name} {size / 1e6:.1f} MB" for name, size in report["sizes"].items())
     check = ("" if report["half_precision_error_mm"] is None else
              f"; float16 changes decoded joints by at most {report['half_precision_error_mm']:.2f} mm")

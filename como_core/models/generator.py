@@ -182,13 +182,14 @@ class Generator(nn.Module):
     def generate(self, text, keywords, keyword_present, num_steps: int | None = None,
                  temperature: float = 0.0, top_k: int = 0, seed: int | None = None,
                  end_threshold: float = 0.5, min_steps: int = 2,
-                 guidance: float = 1.0) -> list[np.ndarray]:
+                 guidance: float = 1.0, code_bias: torch.Tensor | None = None) -> list[np.ndarray]:
         """Write grids for a batch of conditions; returns a list of (L_i, 70) level arrays.
 
         num_steps: the grid length to write (End is then ignored); else stop at End or max_steps.
         temperature 0 takes each category's most likely code; above 0 it samples (top_k limits
         the choice within a category); seed makes sampling repeatable. guidance 1 samples the
-        conditional model as it is; above 1, classifier-free guidance of that scale.
+        conditional model as it is; above 1, classifier-free guidance of that scale. code_bias
+        (B, K), when given, is added to every step's code logits (keyword state profiles).
         """
         self.eval()
         gen = torch.Generator().manual_seed(seed) if seed is not None else None
@@ -211,6 +212,8 @@ class Generator(nn.Module):
             logits = self.head(self.ln_f(h[:, -1]))                          # (B or 2B, K+1)
             if guided:
                 logits = logits[b:] + guidance * (logits[:b] - logits[b:])    # (B, K+1)
+            if code_bias is not None:
+                logits = torch.cat([logits[:, :-1] + code_bias, logits[:, -1:]], dim=1)
             if num_steps is None and t >= min_steps:
                 ended = (torch.sigmoid(logits[:, -1]) > end_threshold) & ~done
                 lengths[ended] = t

@@ -28,7 +28,7 @@ def _save_half(model: torch.nn.Module, meta: dict, path: Path) -> None:
     for p in half.parameters():  # buffers (normalization statistics, code offsets) stay as they are
         p.data = p.data.half()
     keep = {k: meta[k] for k in ("kind", "config", "train", "step", "best", "metrics", "data",
-                                 "length_head") if k in meta}
+                                 "length_head", "keyword_profiles") if k in meta}
     save_checkpoint(path, half, {**keep, "dtype": "float16"})
 
 
@@ -39,9 +39,11 @@ def check_half_precision(decoder_path: Path, packaged_path: Path, grid: np.ndarr
 
 
 def package_default(decoder: str | Path | None, generator: str | Path | None, out_dir: str | Path,
-                    sample_grid: np.ndarray | None = None) -> dict:
+                    sample_grid: np.ndarray | None = None, train_levels: np.ndarray | None = None) -> dict:
     """Write the given checkpoints (either may be None: that file is left as it is) as float16
-    ``<out>/decoder`` and ``<out>/generator``; a decoder is checked on ``sample_grid``."""
+    ``<out>/decoder`` and ``<out>/generator``; a decoder is checked on ``sample_grid``. With
+    ``train_levels`` (the training split's grids) the generator carries the keyword states' code
+    profiles (keyword_states.state_profiles) in its JSON."""
     if decoder is None and generator is None:
         raise ValueError("nothing to package: give a decoder, a generator or both")
     out = Path(out_dir)
@@ -56,6 +58,12 @@ def package_default(decoder: str | Path | None, generator: str | Path | None, ou
                              f"{MAX_HALF_ERROR_M * 1000:.0f} mm): package in float32 instead")
     if generator is not None:
         gen_meta, _ = read_checkpoint(generator)
+        if train_levels is not None:
+            from ..codebook import codebook_named
+            from ..keyword_states import state_profiles
+
+            book = codebook_named(gen_meta["config"].get("codebook", "paper"))
+            gen_meta["keyword_profiles"] = state_profiles(train_levels, book)
         _save_half(load_generator(generator), gen_meta, out / "generator")
     written = [n for n, p in (("decoder", decoder), ("generator", generator)) if p is not None]
     sizes = {f"{n}.safetensors": (out / f"{n}.safetensors").stat().st_size for n in written}
