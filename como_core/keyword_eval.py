@@ -49,6 +49,14 @@ def _generate(models, text, keywords, seconds, seed, cfg):
     return grid, models.decoder.decode_levels(grid)
 
 
+def content_motions(models, content: str, cfg: KeywordEvalConfig):
+    """(grid, joints) for each seed: a content's test-split sentences (the first is kept as the
+    label's sentence for retrieval), at the generator's own length."""
+    texts = _test_sentences(content, cfg.seeds + 1)[1:] or _test_sentences(content, 1)
+    for seed in range(cfg.seeds):
+        yield _generate(models, texts[seed % len(texts)], {}, None, seed, cfg)
+
+
 def adherence(models, cfg: KeywordEvalConfig, pairs=None) -> list[dict]:
     """One row per held-out (content, state) pair; shares are means over the seeds."""
     from .posecodes import encode
@@ -84,10 +92,8 @@ def recognizability(models, evaluator, cfg: KeywordEvalConfig, contents=None,
     models.text_encoder.save()
     out = {}
     for c_index, content in enumerate(contents):
-        texts = _test_sentences(content, cfg.seeds + 1)[1:] or labels[c_index:c_index + 1]
         passed, values, ranks, seconds = [], [], [], []
-        for seed in range(cfg.seeds):
-            grid, joints = _generate(models, texts[seed % len(texts)], {}, None, seed, cfg)
+        for grid, joints in content_motions(models, content, cfg):
             passed.append(bool(recognizable(content, joints)))
             values.append(measure(joints, CONTENT_CHECKS[content]))
             emb = evaluator.encode_motions(decode_grids(models.decoder, [grid]))[0]
