@@ -1,4 +1,4 @@
-"""The edit benchmark (`como bench edits`): does an edit change what was asked and keep the rest?
+"""The plan-adherence benchmark (`como bench plans`): does an edit change what was asked and keep the rest?
 
 Every case of ``CASES`` (an instruction, its edit type, the clips it makes sense on) runs on a few
 clips of a dataset split, picked by their content labels (deterministically: the candidates
@@ -211,7 +211,7 @@ def _timed_edit(instruction, grid, method, decoder, joints, codebook, margin, co
     t = time.perf_counter()
     plan: EditPlan = interpret(instruction, grid, codebook=codebook, complete=complete)
     edited = apply_plan(grid, plan, codebook)
-    out = splice(method, decoder, joints, grid, edited, margin=margin)
+    out = splice(method, decoder, joints, grid, edited, margin=margin, goals=plan.goals, parts=plan.parts)
     return plan, edited, out, 1000 * (time.perf_counter() - t)
 
 
