@@ -34,10 +34,13 @@ def motions(models, text):
 
 @pytest.mark.parametrize("side, other", [("left", "right"), ("right", "left")])
 def test_raise_a_hand_puts_that_wrist_above_the_neck(models, side, other):
+    raised = []
     for joints, levels in motions(models, f"raise the {side} hand"):
         this = levels[:, CATEGORY[f"{side[0].upper()}-wrist vs neck/relpos_y"]] == ABOVE
         that = levels[:, CATEGORY[f"{other[0].upper()}-wrist vs neck/relpos_y"]] == ABOVE
-        assert this.sum() >= 2 and that.mean() < 0.1     # raised for at least 0.4 s
+        raised.append(this.sum() >= 2)                   # raised for at least 0.4 s
+        assert that.mean() < 0.1                         # never the other hand
+    assert sum(raised) >= 2, raised                      # on 2 of 3 seeds (issue 11's bar)
 
 
 def test_walk_forward_moves_the_root_forward(models):
@@ -78,4 +81,75 @@ def test_cli_generate_writes_bvh_and_npz(tmp_path):
     assert load_motion(tmp_path / "out.bvh").num_frames == 40
     bad = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "x.bvh"), "--keyword", "tail=long"],
                          capture_output=True, text=True, timeout=300)
-    assert bad.returncode == 2 and "PART=PHRASE" in bad.stderr and not (tmp_path / "x.bvh").exists()
+    assert bad.returncode == 2 and "unknown body part" in bad.stderr and "left hand" in bad.stderr
+    assert not (tmp_path / "x.bvh").exists()
+
+
+# ------------------------------------------------------------------ issue 11: every content, keywords
+
+from como_core.content_checks import CONTENT_CHECKS, recognizable  # noqa: E402
+from como_core.keyword_states import STATE_BY_KEY, step_mask  # noqa: E402
+from como_core.training.texts import clip_texts  # noqa: E402
+
+# contents the embedded generator does not yet make recognizably on 2 of 3 seeds (`como eval
+# keywords`, docs/RESULTS.md): mostly the single-clip DeepMimic actions and the sideways/turning
+# walks; strict, so a content that starts passing must leave this list
+KNOWN_MISSES: frozenset[str] = frozenset({
+    "backflip", "bow", "cartwheel", "crawl", "dance-short", "dance_a", "getup_faceup", "jump",
+    "kick", "punch", "roll", "slash", "spin", "spinkick", "walk-left", "walk-right",
+    "walk-turn-left", "walk-turn-right"})
+
+
+def _content_motions(models, content):
+    from como_core.keyword_eval import KeywordEvalConfig, content_motions
+
+    for _, joints in content_motions(models, content, KeywordEvalConfig(seeds=len(SEEDS))):
+        yield joints
+
+
+@pytest.mark.parametrize("content", [
+    pytest.param(c, marks=pytest.mark.xfail(strict=True, reason="known miss, docs/RESULTS.md"))
+    if c in KNOWN_MISSES else c for c in sorted(CONTENT_CHECKS)])
+def test_every_content_generates_recognizably(models, content):
+    passed = [recognizable(content, joints) for joints in _content_motions(models, content)]
+    assert sum(passed) >= 2, passed
+
+
+@pytest.mark.parametrize("content, key", [
+    ("walk", "left-hand-raised"),
+    pytest.param("walk", "right-hand-raised", marks=pytest.mark.xfail(strict=True, reason=(
+        "the grid shows the raised right hand on every step, but the decoder does not realize it "
+        "while walking (even the mirror image of a working left-hand grid); docs/RESULTS.md")))])
+def test_a_keyword_puts_a_held_out_state_onto_the_action(models, content, key):
+    """walk × raised hand never occurs in the data nor in the composites (compose.HELD_OUT_PAIRS)."""
+    from como_core.training.compose import held_out
+
+    assert (content, key) in held_out()
+    state = STATE_BY_KEY[key]
+    book = models.generator.codebook
+    text = clip_texts(content, None, key="test/keyword", test=True, count=1)[0]
+    shares, walks = {"with": [], "without": []}, {"with": [], "without": []}
+    for seed in SEEDS:
+        for name, kw in (("with", {p: state.phrasings[0] for p in state.parts}), ("without", {})):
+            grid = generate_grids(models, text, kw, seconds=4.0, seed=seed)[0]
+            joints = decode_grid(models, grid).joints
+            shares[name].append(step_mask(encode(joints, book), state, book).mean())
+            walks[name].append(recognizable(content, joints))      # the walk still travels
+    assert np.mean(shares["with"]) >= 0.7 and np.mean(shares["without"]) <= 0.1, shares
+    assert sum(walks["with"]) >= 2 and sum(walks["without"]) >= 2, walks
+
+
+def test_keywords_find_the_state_they_name(models):
+    from como_core.generation import named_states
+
+    assert named_states(models, {"left hand": "left hand held high above the head"}) == ["left-hand-raised"]
+    assert named_states(models, {"torso": "bending forward at the waist"}) == ["lean-forward"]
+    assert named_states(models, {"left hand": "holding a cup of tea"}) == []
+    assert named_states(models, {"mood": "happy"}) == []
+
+
+def test_length_follows_the_content(models):
+    """Without --seconds a raise is as short as real raises (about 2.6 s) and a walk longer."""
+    raise_ = generate_grids(models, "a person raises the left hand")[0]
+    walk = generate_grids(models, "a person walks forward")[0]
+    assert 8 <= len(raise_) <= 20 and len(walk) > len(raise_)

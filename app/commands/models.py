@@ -84,8 +84,10 @@ def cmd_train_generator(args) -> int:
     from como_core.training.train_generator import TrainConfig, train_generator
 
     model_cfg = GeneratorConfig.for_codebook(args.codebook, width=args.width, layers=args.layers,
-                                             heads=args.heads)
-    summary = _run_training(train_generator, TrainConfig, model_cfg, args)
+                                             heads=args.heads, length_hidden=args.length_hidden)
+    summary = _run_training(train_generator, TrainConfig, model_cfg, args, init=args.init or "",
+                            compose_prob=args.compose, balance=args.balance,
+                            warmup_steps=args.warmup)
     if summary is None:
         return 2
     best = summary["best"]
@@ -123,6 +125,9 @@ def cmd_generate(args) -> int:
         keywords = parse_keywords(args.keyword)
     except ValueError as exc:
         raise MotionFormatError("--keyword", str(exc)) from None
+    if args.guidance < 0:
+        raise MotionFormatError("--guidance", f"{args.guidance}: the scale must be 0 or more "
+                                              "(1: no guidance)")
     out = Path(args.output)
     if out.suffix.lower() not in (".bvh", ".npz"):
         raise MotionFormatError(out, "write .bvh or .npz")
@@ -132,7 +137,7 @@ def cmd_generate(args) -> int:
     models = load_models(args.models)
     motions = generate_motions(models, args.text, keywords=keywords, seconds=args.seconds,
                                num_samples=args.num_samples, temperature=args.temperature,
-                               top_k=args.top_k, seed=args.seed)
+                               top_k=args.top_k, seed=args.seed, guidance=args.guidance)
     for k, motion in enumerate(motions):
         path = out if len(motions) == 1 else out.with_name(f"{out.stem}_{k}{out.suffix}")
         save_motion(motion, path, **options)
@@ -194,24 +199,31 @@ def cmd_eval_decoder(args) -> int:
 
 
 def cmd_package_default(args) -> int:
-    from como_core.training.dataset import default_data_dir, load_split
     from como_core.training.package import package_default
 
-    from como_core.codebook import codebook_named
-    from como_core.training.checkpoint import read_checkpoint
-
     if not (args.decoder or args.generator):
-        raise MotionFormatError("como package-default", "pass --decoder and/or --generator")
+        raise MotionFormatError("como package-default", "give --decoder, --generator or both")
     grid = None
     if args.decoder:
+        from como_core.codebook import codebook_named
+        from como_core.training.checkpoint import read_checkpoint
+        from como_core.training.dataset import default_data_dir, load_split
+
         codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
         grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]
-    report = package_default(args.decoder, args.generator, args.out, grid)
+    levels = None
+    if args.generator:   # the keyword states' code profiles, from the training split
+        from como_core.codebook import codebook_named
+        from como_core.training.checkpoint import read_checkpoint
+        from como_core.training.dataset import default_data_dir, load_split
+
+        book = codebook_named(read_checkpoint(args.generator)[0]["config"].get("codebook", "paper"))
+        levels = load_split(args.data or default_data_dir(), "train", book).levels
+    report = package_default(args.decoder, args.generator, args.out, grid, levels)
     sizes = ", ".join(f"{name} {size / 1e6:.1f} MB" for name, size in report["sizes"].items())
-    written = " and ".join(n for n, a in (("decoder", args.decoder), ("generator", args.generator)) if a)
-    print(f"wrote the {written} to {args.out}: {sizes}" + (
-        f"; float16 changes decoded joints by at most {report['half_precision_error_mm']:.2f} mm"
-        if args.decoder else ""))
+    check = ("" if report["half_precision_error_mm"] is None else
+             f"; float16 changes decoded joints by at most {report['half_precision_error_mm']:.2f} mm")
+    print(f"wrote {args.out}: {sizes}{check}")
     return 0
 
 
@@ -231,12 +243,20 @@ def _training_options(p, network: str, steps: int, val_every: int) -> None:
 
 def register(sub) -> None:
     """Add this module's commands to the `como` subcommand parser."""
+    from como_core.generation_options import DEFAULT_GUIDANCE, MAX_KEYWORD_CHARS
+
     p = sub.add_parser("generate", help="write a motion from text with the embedded default models")
     p.add_argument("text", help='what the person does, e.g. "a person waves with the left hand"')
     p.add_argument("-o", "--output", required=True, help="output .bvh or .npz (the NPZ also holds levels)")
     p.add_argument("--keyword", action="append", default=[], metavar="PART=PHRASE",
-                   help="per-part keyword, repeatable; PART: head, torso, left/right arm|hand|leg|foot, mood")
-    p.add_argument("--seconds", type=float, help="length (default: the generator decides, up to 10 s)")
+                   help="per-part keyword in your words, repeatable, e.g. 'left hand=raised above "
+                        "the head'; PART: head, torso, left/right arm|hand|leg|foot, mood; "
+                        f"at most {MAX_KEYWORD_CHARS} characters")
+    p.add_argument("--seconds", type=float, help="length (default: the generator's length for the "
+                                                  "text, up to 10 s)")
+    p.add_argument("--guidance", type=float, default=DEFAULT_GUIDANCE,
+                   help=f"classifier-free guidance scale on text and keywords (default "
+                        f"{DEFAULT_GUIDANCE:g}; 1: none, higher follows them harder)")
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0: repeatable results)")
     p.add_argument("--num-samples", type=int, default=1, help="write N samples as OUT_0, OUT_1, ...")
     p.add_argument("--temperature", type=float, default=1.0,
@@ -253,8 +273,10 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_decode)
 
     p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")
-    p.add_argument("--decoder", help="decoder checkpoint, e.g. artifacts/decoder/best (omit: keep the packaged one)")
-    p.add_argument("--generator", help="generator checkpoint, e.g. artifacts/generator/best (omit: keep the packaged one)")
+    p.add_argument("--decoder", help="decoder checkpoint, e.g. artifacts/decoder/best (left out: "
+                                     "the packaged decoder stays)")
+    p.add_argument("--generator", help="generator checkpoint, e.g. artifacts/generator/best (left "
+                                       "out: the packaged generator stays)")
     p.add_argument("--out", default="assets/models", help="folder (default assets/models)")
     p.add_argument("--data", help="dataset cache (for the float16 check on a validation grid)")
     p.set_defaults(func=cmd_package_default)
@@ -314,6 +336,15 @@ def register(sub) -> None:
     p.add_argument("--width", type=int, default=256, help="transformer width (default 256)")
     p.add_argument("--layers", type=int, default=4, help="transformer blocks (default 4)")
     p.add_argument("--heads", type=int, default=4, help="attention heads (default 4)")
+    p.add_argument("--length-hidden", type=int, default=128,
+                   help="hidden units of the length head (default 128; 0: no head, stop at End)")
+    p.add_argument("--init", metavar="CKPT", help="warm start from a generator checkpoint's weights "
+                                                  "(e.g. assets/models/generator; new heads start fresh)")
+    p.add_argument("--warmup", type=int, default=200, help="learning-rate warm-up steps (default 200)")
+    p.add_argument("--compose", type=float, default=0.3,
+                   help="share of compositional examples: one limb from another clip (default 0.3)")
+    p.add_argument("--balance", type=float, default=1.0,
+                   help="content balancing: clip weight = content count ** -B (default 1; 0 uniform)")
     p.set_defaults(func=cmd_train_generator)
     p = train_sub.add_parser("evaluator", help="train the text-motion evaluator (FID, R-precision, "
                                                "... of `como eval`) contrastively")

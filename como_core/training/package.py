@@ -2,6 +2,7 @@
 
     como package-default --decoder artifacts/decoder/best --generator artifacts/generator/best
     como package-default --decoder artifacts/decoder/best        # the decoder alone
+    como package-default --generator artifacts/generator/best      # only the generator
 
 Float16 halves the files (the default must stay small in the repository); models load back
 into float32. ``check_half_precision`` measures what the rounding costs and refuses a package
@@ -27,7 +28,8 @@ def _save_half(model: torch.nn.Module, meta: dict, path: Path) -> None:
     half = copy.deepcopy(model)
     for p in half.parameters():  # buffers (normalization statistics, code offsets) stay as they are
         p.data = p.data.half()
-    keep = {k: meta[k] for k in ("kind", "config", "train", "step", "best", "metrics", "data") if k in meta}
+    keep = {k: meta[k] for k in ("kind", "config", "train", "step", "best", "metrics", "data",
+                                 "length_head", "keyword_profiles") if k in meta}
     save_checkpoint(path, half, {**keep, "dtype": "float16"})
 
 
@@ -38,21 +40,32 @@ def check_half_precision(decoder_path: Path, packaged_path: Path, grid: np.ndarr
 
 
 def package_default(decoder: str | Path | None, generator: str | Path | None, out_dir: str | Path,
-                    sample_grid: np.ndarray | None) -> dict:
-    """Write the decoder and/or the generator (either may be None: that file is left as it is)."""
+                    sample_grid: np.ndarray | None = None, train_levels: np.ndarray | None = None) -> dict:
+    """Write the given checkpoints (either may be None: that file is left as it is) as float16
+    ``<out>/decoder`` and ``<out>/generator``; a decoder is checked on ``sample_grid``. With
+    ``train_levels`` (the training split's grids) the generator carries the keyword states' code
+    profiles (keyword_states.state_profiles) in its JSON."""
+    if decoder is None and generator is None:
+        raise ValueError("nothing to package: give a decoder, a generator or both")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    error = None
+    if decoder is not None:
+        dec_meta, _ = read_checkpoint(decoder)
+        _save_half(load_decoder(decoder), dec_meta, out / "decoder")
+        error = check_half_precision(Path(decoder), out / "decoder", sample_grid)
+        if error > MAX_HALF_ERROR_M:
+            raise ValueError(f"float16 changes the decoded joints by {error * 1000:.2f} mm (limit "
+                             f"{MAX_HALF_ERROR_M * 1000:.0f} mm): package in float32 instead")
     if generator is not None:
         gen_meta, _ = read_checkpoint(generator)
+        if train_levels is not None:
+            from ..codebook import codebook_named
+            from ..keyword_states import state_profiles
+
+            book = codebook_named(gen_meta["config"].get("codebook", "paper"))
+            gen_meta["keyword_profiles"] = state_profiles(train_levels, book)
         _save_half(load_generator(generator), gen_meta, out / "generator")
-    sizes = {p.name: p.stat().st_size for p in sorted(out.glob("*.safetensors"))}
-    if decoder is None:
-        return {"half_precision_error_mm": None, "sizes": sizes}
-    dec_meta, _ = read_checkpoint(decoder)
-    _save_half(load_decoder(decoder), dec_meta, out / "decoder")
-    error = check_half_precision(Path(decoder), out / "decoder", sample_grid)
-    if error > MAX_HALF_ERROR_M:
-        raise ValueError(f"float16 changes the decoded joints by {error * 1000:.2f} mm (limit "
-                         f"{MAX_HALF_ERROR_M * 1000:.0f} mm): package in float32 instead")
-    sizes = {p.name: p.stat().st_size for p in sorted(out.glob("*.safetensors"))}
-    return {"half_precision_error_mm": error * 1000, "sizes": sizes}
+    written = [n for n, p in (("decoder", decoder), ("generator", generator)) if p is not None]
+    sizes = {f"{n}.safetensors": (out / f"{n}.safetensors").stat().st_size for n in written}
+    return {"half_precision_error_mm": None if error is None else error * 1000, "sizes": sizes}
