@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .codebook import PAPER_CODEBOOK, Codebook
+from .units import STEPS_PER_SECOND
 
 
 def runs(levels: np.ndarray, category_id: int) -> list[tuple[int, int, int]]:
@@ -57,7 +58,7 @@ def _said_runs(levels: np.ndarray, cid: int, codebook: Codebook, min_steps: int)
     return merged
 
 
-def summarize(levels: np.ndarray, codebook: Codebook = PAPER_CODEBOOK, fps_steps: float = 5,
+def summarize(levels: np.ndarray, codebook: Codebook = PAPER_CODEBOOK, fps_steps: float = STEPS_PER_SECOND,
               max_per_part: int = 2, max_runs: int = 5, min_steps: int = 2) -> list[str]:
     """A few lines per body part, the most changing categories first, e.g.
     "left leg: L-knee bent to almost 90 degrees (0.0-1.2 s), straight (1.2-3.0 s)".

@@ -15,11 +15,10 @@ import torch
 from .models.decoder import Decoder, load_decoder
 from .models.generator import KEYWORD_PARTS, Generator, load_generator
 from .models.text_encoder import CachedEncoder, make_text_encoder
-from .motion import CANONICAL_FPS, Motion
-from .posecodes import STEP
+from .motion import Motion
+from .units import CANONICAL_FPS, STEPS_PER_SECOND
 
 DEFAULT_MODEL_DIR = Path(__file__).resolve().parents[1] / "assets" / "models"
-STEPS_PER_SECOND = CANONICAL_FPS / STEP
 
 
 @dataclass

@@ -8,8 +8,7 @@ import numpy as np
 
 from .errors import MotionFormatError
 from .skeleton import SMPL22, Skeleton
-
-CANONICAL_FPS = 20.0
+from .units import CANONICAL_FPS  # noqa: F401  (re-exported: importers take it from here)
 
 
 @dataclass(frozen=True)

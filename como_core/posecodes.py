@@ -36,9 +36,9 @@ import numpy as np
 
 from .canonical import facing_directions, resample_positions
 from .codebook import PAPER_CODEBOOK, Codebook
-from .motion import CANONICAL_FPS, Motion
+from .motion import Motion
+from .units import CANONICAL_FPS, STEP
 
-STEP = 4      # frames per code step (l in the paper)
 OFFSET = 2    # frame read within each step's window
 
 _EPS = 1e-9

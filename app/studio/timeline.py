@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from como_core.codebook import PAPER_CODEBOOK
-from como_core.posecodes import STEP
+from como_core.units import STEP, STEPS_PER_SECOND
 from imgui_bundle import imgui
 
 from . import theme
@@ -21,7 +21,6 @@ from .ui_state import Selection, UIState, mark
 ROW_H = 15.0
 LABEL_W = 270.0
 RULER_H = 22.0
-STEPS_PER_SECOND = 20 / STEP
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from como_core.skeleton import SMPL22
+from como_core.units import CANONICAL_FPS
 from imgui_bundle import imgui
 
 from app.viewport import OrbitCamera, SkeletonRenderer, ViewportTarget
@@ -100,7 +101,7 @@ class ViewportPanel:
         imgui.same_line()
         imgui.set_next_item_width(max(80.0, imgui.get_content_region_avail().x - 420))
         changed, f = imgui.slider_int("##frame", int(round(ui.frame)), 0, max(0, n - 1),
-                                      f"frame %d / {n - 1}  ({ui.frame / 20:.2f} s)")
+                                      f"frame %d / {n - 1}  ({ui.frame / CANONICAL_FPS:.2f} s)")
         if changed:
             ui.frame, ui.playing = float(f), False
         imgui.same_line()
@@ -117,7 +118,7 @@ class ViewportPanel:
         if not ui.playing or ui.scrubbing or n < 2:
             ui.frame = float(np.clip(ui.frame, 0, max(0, n - 1)))
             return
-        ui.frame += dt * 20.0 * ui.speed
+        ui.frame += dt * CANONICAL_FPS * ui.speed
         if ui.frame > n - 1:
             ui.frame = ui.frame % n if ui.loop else float(n - 1)
             ui.playing = ui.playing and ui.loop

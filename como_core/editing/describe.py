@@ -9,10 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..codebook import PAPER_CODEBOOK, Codebook
-from ..motion import CANONICAL_FPS
-from ..posecodes import STEP
-
-STEPS_PER_SECOND = CANONICAL_FPS / STEP   # 5 (generation.py says the same, but imports torch)
+from ..units import STEPS_PER_SECOND
 
 
 def span(start: int, end: int) -> str:

@@ -21,10 +21,7 @@ import numpy as np
 
 from ..captions import runs, summarize
 from ..codebook import Category, Codebook
-from ..motion import CANONICAL_FPS
-from ..posecodes import STEP
-
-STEPS_PER_SECOND = CANONICAL_FPS / STEP   # 5 code steps per second
+from ..units import STEPS_PER_SECOND
 
 FRAMES_FORMAT = '{"start": <first changed step>, "end": <one past the last changed step>}'
 CATEGORIES_FORMAT = '{"categories": [<category id>, ...]}'

@@ -20,6 +20,7 @@ from ..atomic import atomic_path
 from ..errors import MotionFormatError
 from ..motion import Motion, check_joints
 from ..skeleton import SKELETONS, skeleton_for_joint_count
+from ..units import CANONICAL_FPS
 
 
 def save_npz(motion: Motion, path: str | Path, extra: dict[str, np.ndarray] | None = None) -> None:
@@ -100,7 +101,7 @@ def load_npz(path: str | Path) -> Motion:
             raise MotionFormatError(source, f"field 'joints' is missing (fields: {', '.join(data.files) or 'none'})")
         try:
             joints = check_joints(data["joints"], f"{source} [joints]")
-            fps = float(data["fps"].item()) if "fps" in data.files else 20.0  # float(1-d) is deprecated
+            fps = float(data["fps"].item()) if "fps" in data.files else CANONICAL_FPS  # float(1-d) is deprecated
             name = _text(data, "skeleton")
             skeleton = SKELETONS.get(name) or skeleton_for_joint_count(joints.shape[1])
             if skeleton is None or skeleton.num_joints != joints.shape[1]:

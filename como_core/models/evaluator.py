@@ -27,8 +27,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from ..features import normalize
-
-FRAMES_PER_STEP = 4
+from ..units import STEP as FRAMES_PER_STEP
 
 
 @dataclass

@@ -52,6 +52,7 @@ from ..features import (feature_blocks, features_to_joints, joints_to_features, 
                         uniform_skeleton)
 from ..posecodes import STEP, encode
 from ..skeleton import KIT21, SMPL22
+from ..units import CANONICAL_FPS
 from .augment import mirror_features
 from .sources import (KIT_FPS, SPLITS, ClipSpec, archive_source_name, bandai_specs,
                       deepmimic_specs, extract_archive, humanml3d_specs, input_files, kit_to_smpl,
@@ -215,7 +216,7 @@ def _write_split(out: Path, split: str, clips: list[ClipData]) -> dict:
         s["frames"] += c.record["frames"]
     return {"clips": len(clips), "takes": len({c.record["take"] for c in clips}),
             "frames": int(frames.sum()), "steps": int(steps.sum()),
-            "seconds": round(float(frames.sum()) / 20.0, 1), "by_source": by_source}
+            "seconds": round(float(frames.sum()) / CANONICAL_FPS, 1), "by_source": by_source}
 
 
 @dataclass
