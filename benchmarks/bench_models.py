@@ -1,6 +1,6 @@
 """Model speed at batch 1 on the CPU: decode, generate (+ decode), load times, parameter counts.
 
-    .venv/bin/python benchmarks/bench_models.py [--models assets/models] [--threads N]
+    .venv/bin/python benchmarks/bench_models.py [--models como_core/assets/models] [--threads N]
 
 196 frames = 49 code steps. Generation writes exactly 49 steps (End ignored) so that runs compare.
 Also times decoding only an edited window (with context) against decoding the whole grid.

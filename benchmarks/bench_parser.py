@@ -21,11 +21,12 @@ from benchmarks.common import best_of, shared_data  # noqa: E402
 from como_core.features import joints_to_features  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
 from como_core.posecodes import encode  # noqa: E402
+from como_core.paths import SAMPLES  # noqa: E402
 
 
 def long_clip(frames: int) -> np.ndarray:
     data = shared_data()
-    paths = [ROOT / "assets" / "samples" / "humanml3d_012314.npy",
+    paths = [SAMPLES / "humanml3d_012314.npy",
              *sorted((data / "deepmimic").glob("*.txt")), *sorted((data / "samples").glob("*.bvh"))]
     clips = [load_motion(p).joints for p in paths]
     base = np.concatenate(clips)

@@ -22,6 +22,7 @@ sys.path.insert(0, str(ROOT))
 from app.viewport import OrbitCamera, SkeletonRenderer, ViewportTarget  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
 from como_core.skeleton import SMPL22  # noqa: E402
+from como_core.paths import SAMPLES  # noqa: E402
 
 
 def time_frames(ctx, draw, frames: int) -> np.ndarray:
@@ -46,7 +47,7 @@ def main() -> None:
     width, height = (int(v) for v in args.size.split("x"))
 
     ctx = moderngl.create_standalone_context(backend="egl")
-    joints = load_motion(ROOT / "assets" / "samples" / "deepmimic_walk.txt").joints  # (T, 22, 3)
+    joints = load_motion(SAMPLES / "deepmimic_walk.txt").joints  # (T, 22, 3)
     renderer = SkeletonRenderer(ctx, SMPL22.parents)
     renderer.set_trail(joints[:, 0, [0, 2]])
     camera = OrbitCamera()

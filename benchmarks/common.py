@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
+
+from como_core import paths
 
 
 def best_of(fn, repeats: int = 7) -> float:
@@ -19,11 +20,10 @@ def best_of(fn, repeats: int = 7) -> float:
 
 
 def shared_data() -> Path:
-    root = Path(__file__).resolve().parents[1]
-    for c in [os.environ.get("COMO_SHARED_DATA"), root.parent / "shared" / "data", "/work/shared/data"]:
-        if c and (Path(c) / "samples").is_dir():
-            return Path(c)
-    raise SystemExit("shared data not found: set COMO_SHARED_DATA to .../shared/data")
+    found = paths.shared_data()
+    if found is None or not (found / "samples").is_dir():
+        raise SystemExit("shared data not found: set COMO_SHARED_DATA to .../shared/data")
+    return found
 
 
 def default_walk_path() -> Path:

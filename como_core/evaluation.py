@@ -36,11 +36,11 @@ import torch
 from . import metrics
 from .models.evaluator import FRAMES_PER_STEP, Evaluator, load_evaluator
 from .models.generator import KEYWORD_PARTS
+from .paths import EVALUATOR
 from .training.dataset import DatasetSplit, load_split
 from .training.evaluate_decoder import evaluate_split, scoring_codebook
 
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_EVALUATOR = ROOT / "assets" / "evaluator" / "evaluator"
+DEFAULT_EVALUATOR = EVALUATOR
 ROWS = {"real": "Real motion",
         "reconstruction": "Reconstruction (GT codes → decoder)",
         "generation": "Generation (text + keywords)",

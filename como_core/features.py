@@ -24,12 +24,11 @@ from scipy.ndimage import gaussian_filter1d
 from .canonical import canonicalize
 from .errors import MotionFormatError
 from .motion import check_joints
+from .paths import REFERENCE_SAMPLE
 from .skeleton import SMPL22, Skeleton
 
 FORWARD_SMOOTHING = 20.0   # frames; sigma of the Gaussian over the facing direction used by IK
 STD_EPS = 1e-8             # std entries below this count as zero (the feature is constant)
-ASSETS = Path(__file__).resolve().parents[1] / "assets"
-REFERENCE_SAMPLE = ASSETS / "samples" / "humanml3d_012314.npy"  # HumanML3D clip, MIT
 
 
 @dataclass(frozen=True)

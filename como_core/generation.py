@@ -16,9 +16,10 @@ from .models.decoder import Decoder, load_decoder
 from .models.generator import KEYWORD_PARTS, Generator, load_generator
 from .models.text_encoder import CachedEncoder, make_text_encoder
 from .motion import Motion
+from .paths import MODELS
 from .units import CANONICAL_FPS, STEPS_PER_SECOND
 
-DEFAULT_MODEL_DIR = Path(__file__).resolve().parents[1] / "assets" / "models"
+DEFAULT_MODEL_DIR = MODELS
 
 
 @dataclass

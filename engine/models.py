@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from como_core.errors import CheckpointError
+from como_core.paths import MODELS
 
 
 def default_model_dir() -> Path:
-    # not generation.DEFAULT_MODEL_DIR: importing generation imports torch
-    return Path(__file__).resolve().parents[1] / "assets" / "models"
+    return MODELS
 
 
 def decoder_codebook_name(model_dir: str | Path) -> str:

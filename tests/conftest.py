@@ -2,33 +2,26 @@
 
 from __future__ import annotations
 
-import os
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from como_core import paths
+
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = ROOT / "tests" / "fixtures"
 
 
-def find_shared_data() -> Path | None:
-    """../shared/data beside the checkout (or above it), $COMO_SHARED_DATA, or /work/shared/data."""
-    candidates = [os.environ.get("COMO_SHARED_DATA")]
-    candidates += [str(p / "shared" / "data") for p in ROOT.parents]
-    candidates.append("/work/shared/data")
-    for c in candidates:
-        if c and (Path(c) / "samples").is_dir():
-            return Path(c)
-    return None
-
-
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
-    found = find_shared_data()
-    if found is None:
-        pytest.fail("the shared data folder was not found: set COMO_SHARED_DATA to .../shared/data")
+    """The shared data folder as the library finds it ($COMO_SHARED_DATA, else shared/data beside
+    or above the checkout); a missing one fails, never skips."""
+    found = paths.shared_data()
+    if found is None or not (found / "samples").is_dir():
+        where = found or "no shared/data beside or above the checkout"
+        pytest.fail(f"the shared data folder was not found ({where}): set COMO_SHARED_DATA to .../shared/data")
     return found
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +13,7 @@ from como_core.editing import complete as C
 from como_core.editing.interpreter import interpret
 from como_core.editing.ops import apply_plan
 from como_core.editing.plan import EditPlan, Operation
+from como_core.paths import SAMPLES
 
 K = CB.num_categories
 
@@ -188,7 +188,7 @@ def test_complete_pose_operation_checks_its_cells():
 def test_cli_dry_run_shows_the_completion_and_no_complete_leaves_it_out(capsys):
     from app.cli import main
 
-    walk = str(Path(__file__).resolve().parents[1] / "assets" / "samples" / "deepmimic_walk.txt")
+    walk = str(SAMPLES / "deepmimic_walk.txt")
     assert main(["edit", walk, "keep both knees deeply bent", "--dry-run"]) == 0
     assert "complete the pose" in capsys.readouterr().out
     assert main(["edit", walk, "keep both knees deeply bent", "--dry-run", "--no-complete"]) == 0

@@ -17,9 +17,10 @@ from como_core.editing.interpreter import interpret
 from como_core.editing.plan import EditNotUnderstood
 from como_core.formats import load_motion
 from como_core.posecodes import encode
+from como_core.paths import SAMPLES
 
 ROOT = Path(__file__).resolve().parents[1]
-WALK = ROOT / "assets" / "samples" / "deepmimic_walk.txt"
+WALK = SAMPLES / "deepmimic_walk.txt"
 L_WRIST = CB.skeleton.index("L_wrist")
 
 

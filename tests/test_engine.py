@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from como_core.errors import MotionFormatError
+from como_core.paths import SAMPLES
 from como_core.formats import load_motion
 from engine import Session
 from engine.autosave import Autosaver, recoverable
@@ -21,8 +22,8 @@ from engine.project import read_project, save_project
 from engine.resynth import synthesize
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
-WALK = ROOT / "assets" / "samples" / "deepmimic_walk.txt"
+SAMPLE = SAMPLES / "humanml3d_012314.npy"
+WALK = SAMPLES / "deepmimic_walk.txt"
 
 
 @pytest.fixture(scope="module")

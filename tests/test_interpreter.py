@@ -14,6 +14,7 @@ from como_core.editing import vocabulary as V
 from como_core.editing import interpreter
 from como_core.editing.ops import apply_plan
 from como_core.editing.plan import EditNotUnderstood
+from como_core.paths import SAMPLES
 
 # The plans as read, without the pose completion appended after them (tests/test_complete.py)
 interpret = functools.partial(interpreter.interpret, complete=False)
@@ -35,7 +36,7 @@ def walk() -> np.ndarray:
     from como_core.formats import load_motion
     from como_core.posecodes import encode
 
-    grid = encode(load_motion(ROOT / "assets" / "samples" / "deepmimic_walk.txt").joints)
+    grid = encode(load_motion(SAMPLES / "deepmimic_walk.txt").joints)
     return np.tile(grid, (7, 1))[:40]
 
 

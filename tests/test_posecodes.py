@@ -13,10 +13,7 @@ from como_core.posecodes import encode, measure, sample_indices
 from como_core.skeleton import BODY_PARTS, SMPL22, mirror_joints
 
 ROOT = Path(__file__).resolve().parent
-SAMPLE = next(p for p in (ROOT / "fixtures/humanml3d/new_joints/012314.npy",
-                          ROOT.parent.parent / "shared/data/humanml3d-sample/new_joints/012314.npy",
-                          Path("/work/shared/data/humanml3d-sample/new_joints/012314.npy"))
-              if p.exists())
+SAMPLE = ROOT / "fixtures" / "humanml3d" / "new_joints" / "012314.npy"
 
 J = {n: i for i, n in enumerate(SMPL22.joints)}
 

@@ -17,6 +17,7 @@ from como_core.kinematics import bone_lengths
 from como_core.models.decoder import load_decoder
 from como_core.posecodes import encode
 from como_core.skeleton import SMPL22
+from como_core.paths import SAMPLES, MODELS
 
 ROOT = Path(__file__).resolve().parents[1]
 CB = codebook_named("trajectory")
@@ -24,8 +25,8 @@ CB = codebook_named("trajectory")
 
 @pytest.fixture(scope="module")
 def clip():
-    joints = load_motion(ROOT / "assets" / "samples" / "humanml3d_012314.npy").joints
-    return joints, encode(joints, codebook=CB), load_decoder(ROOT / "assets" / "models" / "decoder")
+    joints = load_motion(SAMPLES / "humanml3d_012314.npy").joints
+    return joints, encode(joints, codebook=CB), load_decoder(MODELS / "decoder")
 
 
 @pytest.mark.parametrize("instruction", ["bend the right elbow more in the middle",

@@ -10,9 +10,10 @@ import pytest
 from app.studio.actions import ACTIONS, run_action
 from app.studio.ui_state import Selection, UIState
 from engine import Session
+from como_core.paths import SAMPLES
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
+SAMPLE = SAMPLES / "humanml3d_012314.npy"
 
 
 @pytest.fixture(scope="module")

@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 from como_core.formats.bvh import load_bvh
+from como_core.paths import SAMPLES
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
+SAMPLE = SAMPLES / "humanml3d_012314.npy"
 ARTIFACTS = ROOT / "tests" / "artifacts"
 pytestmark = pytest.mark.gui
 

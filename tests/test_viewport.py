@@ -15,6 +15,7 @@ from PIL import Image
 from app.viewport import OrbitCamera, SkeletonRenderer, ViewportTarget, save_png
 from como_core.formats import load_motion
 from como_core.skeleton import SMPL22
+from como_core.paths import SAMPLES
 
 moderngl = pytest.importorskip("moderngl")
 
@@ -36,7 +37,7 @@ def ctx():
 
 @pytest.fixture(scope="module")
 def walk() -> np.ndarray:
-    return load_motion(ROOT / "assets" / "samples" / "deepmimic_walk.txt").joints.astype(np.float32)
+    return load_motion(SAMPLES / "deepmimic_walk.txt").joints.astype(np.float32)
 
 
 @pytest.fixture(scope="module")

@@ -47,12 +47,12 @@ def cmd_bench_edits(args) -> int:
 
 def decoder_path(args, required: bool = True) -> Path | None:
     """--decoder, else the embedded default models' decoder."""
-    from como_core.generation import DEFAULT_MODEL_DIR
+    from como_core.paths import MODELS
     from como_core.training.checkpoint import checkpoint_stem
 
     if args.decoder:
         return checkpoint_stem(args.decoder)
-    stem = DEFAULT_MODEL_DIR / "decoder"
+    stem = MODELS / "decoder"
     if stem.with_suffix(".json").is_file():
         return stem
     if required:
@@ -187,8 +187,8 @@ def register(sub) -> None:
     p.add_argument("--margin", type=int, default=6, help="crossfade frames at each seam (default 6)")
     p.add_argument("--no-complete", action="store_true",
                    help="leave the edited steps' other codes as they were (default: complete the edited body "
-                        "parts from the nearest real pose of assets/posebank.npz)")
-    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: assets/models/decoder)")
+                        "parts from the nearest real pose of como_core/assets/posebank.npz)")
+    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: como_core/assets/models/decoder)")
     p.add_argument("--llm", metavar="URL", help="plan with an OpenAI-compatible endpoint instead of offline")
     p.add_argument("--model", metavar="M", help="the endpoint's model name (with --llm)")
     p.set_defaults(func=cmd_edit)
@@ -197,7 +197,7 @@ def register(sub) -> None:
     bench_sub = p.add_subparsers(dest="bench_command", required=True, metavar="WHAT")
     p = bench_sub.add_parser("edits", help="instruction cases of the four edit types on test clips: "
                                            "adherence, preservation, joint error, time per splice")
-    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: assets/models/decoder, "
+    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: como_core/assets/models/decoder, "
                                                      "else artifacts/decoder/best)")
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
     p.add_argument("--split", choices=["train", "val", "test"], default="test", help="which split (default: test)")

@@ -45,9 +45,9 @@ def register(sub) -> None:
     p.add_argument("--json", metavar="OUT", help="also write the report (rows, intervals, every "
                                                  "run's values, provenance) to this JSON file")
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
-    p.add_argument("--models", metavar="DIR", help="decoder/generator folder (default: assets/models)")
+    p.add_argument("--models", metavar="DIR", help="decoder/generator folder (default: como_core/assets/models)")
     p.add_argument("--evaluator", metavar="CKPT",
-                   help="evaluator checkpoint (default: assets/evaluator/evaluator)")
+                   help="evaluator checkpoint (default: como_core/assets/evaluator/evaluator)")
     p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_eval_table)

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from como_core.errors import MotionFormatError
+from como_core.paths import MODELS
 
 
 def cmd_data_build(args) -> int:
@@ -193,13 +194,13 @@ def register(sub) -> None:
     p.add_argument("--temperature", type=float, default=1.0,
                    help="sampling temperature per category (default 1; 0 takes the most likely code)")
     p.add_argument("--top-k", type=int, default=0, help="sample among the k likeliest codes of a category")
-    p.add_argument("--models", default=None, help="folder with decoder/generator checkpoints (default: assets/models)")
+    p.add_argument("--models", default=None, help="folder with decoder/generator checkpoints (default: como_core/assets/models)")
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")
     p.add_argument("--decoder", required=True, help="decoder checkpoint, e.g. artifacts/decoder/best")
     p.add_argument("--generator", required=True, help="generator checkpoint, e.g. artifacts/generator/best")
-    p.add_argument("--out", default="assets/models", help="folder (default assets/models)")
+    p.add_argument("--out", default=str(MODELS), help="folder (default: the bundled models, como_core/assets/models)")
     p.add_argument("--data", help="dataset cache (for the float16 check on a validation grid)")
     p.set_defaults(func=cmd_package_default)
 
@@ -251,7 +252,7 @@ def register(sub) -> None:
                                                "... of `como eval`) contrastively")
     _training_options(p, "evaluator", steps=2500, val_every=250)
     p.add_argument("--package", metavar="DIR",
-                   help="also write the best checkpoint as float16 DIR/evaluator (e.g. assets/evaluator)")
+                   help="also write the best checkpoint as float16 DIR/evaluator (e.g. como_core/assets/evaluator)")
     p.add_argument("--batch-size", type=int, default=128, help="clips per step (default 128)")
     p.add_argument("--lr", type=float, default=1e-3, help="peak learning rate (default 1e-3)")
     p.add_argument("--width", type=int, default=192, help="motion channels and GRU state (default 192)")

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-DEFAULT_SAMPLE = Path(__file__).resolve().parents[2] / "assets" / "samples" / "humanml3d_012314.npy"
+from como_core.paths import REFERENCE_SAMPLE as DEFAULT_SAMPLE
 
 
 def _size(text: str) -> tuple[int, int]:

@@ -278,7 +278,7 @@ def run_benchmark(decoder, split, cases=CASES, clips_per_case: int = 3,
 
 def _bank_line(codebook) -> str | None:
     bank = bank_for(codebook)
-    return None if bank is None else (f"`assets/posebank.npz`, {len(bank.rows)} rows: "
+    return None if bank is None else (f"`como_core/assets/posebank.npz`, {len(bank.rows)} rows: "
                                       f"{bank.source}")
 
 

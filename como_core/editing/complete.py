@@ -3,7 +3,7 @@
 An edit writes a few categories (the knee angles, the wrist vs the neck) while the other ~65
 codes of the step still describe the old pose, and the decoder follows the majority. So for each
 step with edited cells, ``complete_steps`` looks up the **pose bank** (the distinct code steps of
-the Bandai clips of the training split, assets/posebank.npz, about 36k rows) for the row that
+the Bandai clips of the training split, como_core/assets/posebank.npz, about 36k rows) for the row that
 
 1. agrees with all of the step's edited cells (if no row does: with as many of them as any row),
 2. of those, is closest in Hamming distance to the step's unedited cells (the rest of the pose as
@@ -31,9 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from ..codebook import PAPER_CODEBOOK, Codebook
+from ..paths import POSEBANK
 from .plan import Operation
 
-BANK_PATH = Path(__file__).resolve().parents[2] / "assets" / "posebank.npz"
+BANK_PATH = POSEBANK
 SMOOTH = 1.0              # weight of the previous step's companions against the step's own cells
 CELL_OPS = ("set_codes", "shift_levels", "scale_range")       # operations that decide cells
 RESIZING = ("time_stretch", "insert_steps", "delete_steps")   # the interpreter orders these last
@@ -117,7 +118,7 @@ def read_bank(path: str | Path) -> PoseBank:
 
 @functools.lru_cache(maxsize=1)
 def default_bank() -> PoseBank | None:
-    """assets/posebank.npz, read once; None when the file is missing."""
+    """como_core/assets/posebank.npz, read once; None when the file is missing."""
     return read_bank(BANK_PATH) if BANK_PATH.is_file() else None
 
 
@@ -264,7 +265,7 @@ def forget_completions() -> None:
 
 
 def write_default_bank(data_dir, path: str | Path = BANK_PATH) -> PoseBank:
-    """Build assets/posebank.npz from the Bandai clips of a dataset cache's training split."""
+    """Build como_core/assets/posebank.npz from the Bandai clips of a dataset cache's training split."""
     from ..training.dataset import load_split
 
     split = load_split(data_dir, "train")

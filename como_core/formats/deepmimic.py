@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 from ..errors import MotionFormatError
 from ..kinematics import forward_kinematics, resample_local
 from ..motion import CANONICAL_FPS, Motion
+from ..paths import DEEPMIMIC_URDF
 from ..skeleton import SMPL22
 from .common import MAX_ABS_VALUE, finish_import
 
@@ -87,7 +88,7 @@ def read_urdf(path: str | Path) -> list[UrdfJoint]:
 
 
 def default_urdf() -> Path:
-    return Path(__file__).resolve().parents[2] / "assets" / "deepmimic" / "humanoid.urdf"
+    return DEEPMIMIC_URDF
 
 
 def _read_frames(path: Path) -> np.ndarray:

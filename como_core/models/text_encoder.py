@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import paths
 from ..atomic import atomic_path
 
 
@@ -133,13 +134,9 @@ class CachedEncoder:
         self._dirty = False
 
 
-def default_cache_dir() -> Path:
-    return Path(os.environ.get("COMO_CACHE", Path.home() / ".cache" / "como"))
-
-
 def make_text_encoder(spec: str = "minilm", cache_dir: str | Path | None = "default") -> CachedEncoder:
     """'minilm' (default) or 'clip:/path/to/local/clip'; cached on disk unless cache_dir=None."""
     if spec != "minilm" and not spec.startswith("clip:"):
         raise ValueError(f"unknown text encoder '{spec}' (use 'minilm' or 'clip:/path')")
     encoder = ClipTextEncoder(spec[5:]) if spec.startswith("clip:") else MiniLMEncoder()
-    return CachedEncoder(encoder, default_cache_dir() if cache_dir == "default" else cache_dir)
+    return CachedEncoder(encoder, paths.cache_dir() if cache_dir == "default" else cache_dir)

@@ -35,13 +35,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .. import paths
 from ..atomic import atomic_path, write_text_atomic
 from ..canonical import canonicalize
 from ..captions import keywords
@@ -63,23 +63,10 @@ BUILD_VERSION = 1            # bump when the cache layout or its contents change
 MIN_STEPS = 2                # shorter clips (under 0.4 s) are left out
 SPLIT_CUTS = (80, 85)        # sha1(take) mod 100: below 80 train, below 85 val, else test
 HUMANML3D_FPS = 20.0
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def default_cache_dir() -> Path:
-    return Path(os.environ.get("COMO_CACHE", Path.home() / ".cache" / "como"))
 
 
 def default_data_dir() -> Path:
-    return default_cache_dir() / "dataset"
-
-
-def find_shared_data() -> Path | None:
-    """$COMO_SHARED_DATA, a shared/data folder beside or above the checkout, /work/shared/data."""
-    candidates = [os.environ.get("COMO_SHARED_DATA")]
-    candidates += [str(p / "shared" / "data") for p in ROOT.parents]
-    candidates.append("/work/shared/data")
-    return next((Path(c) for c in candidates if c and Path(c).is_dir()), None)
+    return paths.cache_dir() / "dataset"
 
 
 def split_of_take(take: str) -> str:
@@ -229,7 +216,7 @@ class BuildInputs:
     @classmethod
     def shared_defaults(cls, shared: Path | None = None) -> "BuildInputs":
         """The Bandai archives and DeepMimic clips of the shared data folder."""
-        shared = shared or find_shared_data()
+        shared = paths.shared_data(shared)
         if shared is None:
             return cls()
         dm = shared / "deepmimic"
@@ -279,7 +266,7 @@ def build_dataset(out_dir: str | Path, inputs: BuildInputs, force: bool = False,
     (out / "manifest.json").unlink(missing_ok=True)     # an interrupted build is never "current"
 
     specs: list[ClipSpec] = []
-    cache = Path(inputs.cache_dir or default_cache_dir() / "bandai")
+    cache = Path(inputs.cache_dir or paths.cache_dir() / "bandai")
     for archive in inputs.bandai:
         root = extract_archive(Path(archive), cache, progress)
         specs += bandai_specs(root, archive_source_name(Path(archive)))

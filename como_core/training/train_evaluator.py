@@ -1,6 +1,6 @@
 """Train the text-motion evaluator contrastively on the training split, a plain loop.
 
-    como train evaluator --steps 2500 --out artifacts/evaluator --package assets/evaluator
+    como train evaluator --steps 2500 --out artifacts/evaluator --package como_core/assets/evaluator
 
 Each example is one clip, cut to ``max_frames`` (a random window of a longer clip; with
 probability ``shorten_prob`` one code step shorter, at a random offset, as Guo et al.'s loader
@@ -12,7 +12,7 @@ used as each other's negatives.
 
 Validation: every val clip whole, with its first text, in a fixed order: the contrastive loss
 over batches of 32 (the best checkpoint by it is ``<out>/best``) and R-precision top-1/3.
-``package_evaluator`` writes a checkpoint as float16 model-only files (assets/evaluator).
+``package_evaluator`` writes a checkpoint as float16 model-only files (como_core/assets/evaluator).
 
 Sentence embeddings come from the frozen MiniLM encoder through its disk cache
 (train_generator.Conditions), so a second run embeds nothing.
