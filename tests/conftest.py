@@ -13,6 +13,25 @@ from como_core import paths
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = ROOT / "tests" / "fixtures"
 
+# The slow tier (`-m slow`; the default run leaves it out): tests or modules that took over ~10 s
+# each in a `--durations=0` run on the busy 2-core machine. A prefix of the node id.
+SLOW = (
+    "tests/test_evaluation.py",                     # the evaluator's features over a split; a CLI run
+    "tests/test_distributed.py",                    # torchrun with two processes, resumed
+    "tests/test_packaging.py",                      # builds the wheel
+    "tests/test_generate.py::test_cli_generate_writes_bvh_and_npz",     # three processes, MiniLM each
+    "tests/test_fuzz_bvh.py::test_extreme_values_import_or_fail_cleanly",
+    "tests/test_fuzz_bvh.py::test_mutated_bvh_imports_or_fails_cleanly",
+    "tests/test_engine.py::test_export_bvh_and_npz",                    # waits for refinement
+    "tests/test_edit_cli.py::test_the_command_line_process",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.nodeid.startswith(SLOW):
+            item.add_marker(pytest.mark.slow)
+
 
 @pytest.fixture(scope="session")
 def shared_data() -> Path:

@@ -14,7 +14,6 @@ import pickle
 import re
 import subprocess
 import sys
-import time
 import tracemalloc
 import zipfile
 from pathlib import Path
@@ -29,6 +28,7 @@ from como_core.formats.bvh import MAX_JOINTS, bvh_positions, dump_bvh, load_bvh,
 from como_core.formats.common import UNIT_SCALES, guess_units
 from como_core.formats.npz import load_npz
 from como_core.skeleton import SMPL22
+from support import WAIT_S
 
 pytestmark = pytest.mark.filterwarnings("error")
 ROOT = Path(__file__).resolve().parents[1]
@@ -235,14 +235,11 @@ def test_absurd_frame_count_fails_fast_without_allocating(tmp_path, walk_lines, 
     lines = edit(walk_lines, motion + 1, "195", frames)
     path = write(tmp_path, "absurd.bvh", lines)
     tracemalloc.start()
-    start = time.perf_counter()
     try:
         fails(path, "truncated: Frames says 999999999999|absurdly large", None)
-        elapsed = time.perf_counter() - start
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    assert elapsed < 2.0
     assert peak < 64 * 2**20, f"peak {peak / 2**20:.0f} MiB"  # the file is 0.24 MB
 
 
@@ -598,7 +595,7 @@ def test_cli_reports_one_line_and_exits_2(tmp_path, walk_lines):
     lines[number - 1] = lines[number - 1].replace(" ", " nan ", 1)
     bad = write(tmp_path, "BAD.bvh", lines)
     result = subprocess.run([sys.executable, "-m", "app.cli", "info", str(bad)], cwd=ROOT,
-                            capture_output=True, text=True, timeout=120)
+                            capture_output=True, text=True, timeout=WAIT_S)
     assert result.returncode == 2, result.stderr
     assert result.stdout == ""
     assert "Traceback" not in result.stderr

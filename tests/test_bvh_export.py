@@ -24,6 +24,7 @@ from como_core.formats.bvh import bvh_positions, load_bvh, local_transforms, par
 from como_core.formats.bvh_writer import ROTATION_ORDERS, bvh_text, save_bvh
 from como_core.motion import Motion
 from como_core.skeleton import SMPL22
+from support import WAIT_S
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_MEAN_M = 0.01          # DESIGN §7 / the issue: ≤ 1 cm mean joint error
@@ -185,7 +186,7 @@ def blender_positions(bvh_path: Path, json_path: Path) -> dict:
                     "the Blender import check")
     cmd = [blender, "-b", "--factory-startup", "--python-exit-code", "1",
            "--python", str(ROOT / "tests" / "blender_import.py"), "--", str(bvh_path), str(json_path)]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=WAIT_S)
     assert done.returncode == 0 and json_path.is_file(), \
         f"Blender failed (rc {done.returncode}):\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
     return json.loads(json_path.read_text())

@@ -11,11 +11,12 @@ import pytest
 
 from como_core.codebook import NUM_CATEGORIES, NUM_CODES
 from como_core.formats import load_motion
+from support import WAIT_S
 
 
 def como(*args, check=True):
     result = subprocess.run([sys.executable, "-m", "app.cli", *map(str, args)],
-                            capture_output=True, text=True, timeout=120)
+                            capture_output=True, text=True, timeout=WAIT_S)
     if check and result.returncode != 0:
         raise AssertionError(f"como {' '.join(map(str, args))} failed:\n{result.stderr}")
     return result

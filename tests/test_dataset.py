@@ -4,7 +4,6 @@ the vendored sample (the Bandai archives are not needed here)."""
 import json
 import os
 import shutil
-import time
 from pathlib import Path
 
 import numpy as np
@@ -164,9 +163,8 @@ def test_rerun_reuses_cache_until_an_input_changes(tmp_path, deepmimic_clips):
     first = build_dataset(out, inputs, progress=False)
     assert first["reused"] is False
     stamp = (out / "train.safetensors").stat().st_mtime_ns
-    t = time.perf_counter()
     again = build_dataset(out, inputs, progress=False)
-    assert again["reused"] is True and time.perf_counter() - t < 1.0
+    assert again["reused"] is True               # nothing re-imported (its time: bench_failures.py)
     assert (out / "train.safetensors").stat().st_mtime_ns == stamp
     assert again["splits"] == first["splits"]
     f = next(dm.iterdir())

@@ -19,10 +19,10 @@ from como_core.models.generator import load_generator
 from como_core.training.checkpoint import read_checkpoint
 from como_core.training.dataset import load_split, load_stats
 from ddp_worker import configs, digest, weights_digest
+from support import WAIT_S
 
 ROOT = Path(__file__).resolve().parents[1]
 WORKER = Path(__file__).with_name("ddp_worker.py")
-TIMEOUT_S = 120
 
 
 def torchrun(*args: str, env: dict | None = None) -> str:
@@ -34,11 +34,11 @@ def torchrun(*args: str, env: dict | None = None) -> str:
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
-        output, _ = proc.communicate(timeout=TIMEOUT_S)
+        output, _ = proc.communicate(timeout=WAIT_S)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)     # torchrun and its workers: their own session
         output, _ = proc.communicate()
-        pytest.fail(f"torchrun did not finish in {TIMEOUT_S} s:\n{output}")
+        pytest.fail(f"torchrun did not finish in {WAIT_S} s:\n{output}")
     if proc.returncode != 0:
         pytest.fail(f"torchrun exited with {proc.returncode}:\n{output}")
     return output

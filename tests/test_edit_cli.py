@@ -18,6 +18,7 @@ from como_core.editing.plan import EditNotUnderstood
 from como_core.formats import load_motion
 from como_core.posecodes import encode
 from como_core.paths import SAMPLES
+from support import WAIT_S
 
 ROOT = Path(__file__).resolve().parents[1]
 WALK = SAMPLES / "deepmimic_walk.txt"
@@ -269,7 +270,7 @@ def test_llm_unreachable_is_one_line(walk_clip, tmp_path, capsys, monkeypatch):
 def test_the_command_line_process(tmp_path):
     """A real process: the plan on stdout, a one-line error and exit status 2 on stderr."""
     run = lambda *a: subprocess.run([sys.executable, "-m", "app.cli", "edit", str(WALK), *a],
-                                    capture_output=True, text=True, timeout=120, cwd=ROOT)
+                                    capture_output=True, text=True, timeout=WAIT_S, cwd=ROOT)
     ok = run("stop waving halfway", "--dry-run")
     assert ok.returncode == 0 and "stop wave" in ok.stdout
     bad = run("juggle three balls", "-o", str(tmp_path / "x.npz"))

@@ -20,6 +20,7 @@ from engine import Session
 from engine.autosave import Autosaver, recoverable
 from engine.project import read_project, save_project
 from engine.resynth import synthesize
+from support import WAIT_S
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = SAMPLES / "humanml3d_012314.npy"
@@ -134,7 +135,7 @@ def test_bad_file_leaves_the_document_as_it_was(session, tmp_path):
         s.open(tmp_path / "clip.xyz")
     assert s.state is before and s.history.labels() == labels
     s.open_async(bad)
-    s.wait()
+    s.wait(WAIT_S)
     assert s.state is before and "broken.bvh" in s.notices[-1].text and s.notices[-1].level == "error"
 
 
@@ -142,10 +143,10 @@ def test_resynthesis_drops_stale_results_and_matches_the_splice():
     """Without refinement the motion shown is exactly the crossfade of the last grid."""
     s = Session(threads=1, refine_edits=False)
     s.open(SAMPLE)
-    s.wait()
+    s.wait(WAIT_S)
     for level in range(6):                               # a burst: only the last one may land
         s.run("paint", category=18, start=10, end=20, level=level)
-    s.wait()
+    s.wait(WAIT_S)
     assert s.display_version == s.version and s.display_final
     want = synthesize(s.hub.decoder(), s.state, refine_edits=False)
     np.testing.assert_allclose(s.display, want, atol=1e-5)
@@ -153,7 +154,7 @@ def test_resynthesis_drops_stale_results_and_matches_the_splice():
     np.testing.assert_allclose(s.display[:30], s.state.source[:30], atol=1e-4)
     for _ in range(6):
         s.undo()
-    s.wait()
+    s.wait(WAIT_S)
     assert s.display is s.state.source
     s.close()
 
@@ -162,11 +163,11 @@ def test_refined_motion_follows_the_draft(session):
     """With refinement (the default, in its own process) the draft lands first, then a motion
     that realizes more of the painted codes; frames away from the edit stay the source's."""
     s, cb = session, session.codebook
-    s.wait()
+    s.wait(WAIT_S)
     elbow = next(c.id for c in cb.categories if c.meaning == "R-elbow bend angle")
     s.run("paint", category=elbow, start=12, end=22, level=6)
     s.poll()
-    s.wait()
+    s.wait(WAIT_S)
     assert s.display_final and s.display_version == s.version
     draft = synthesize(s.hub.decoder(), s.state, refine_edits=False)
     from como_core.posecodes import encode
@@ -174,7 +175,7 @@ def test_refined_motion_follows_the_draft(session):
     assert hit(s.display) >= hit(draft) + 0.5, (hit(draft), hit(s.display))
     np.testing.assert_allclose(s.display[:30], s.state.source[:30], atol=1e-4)
     s.undo()
-    s.wait()
+    s.wait(WAIT_S)
 
 
 def test_offline_instruction_chat_undo_and_revert(session):
@@ -211,7 +212,7 @@ def test_llm_instruction_over_http(session):
         try:
             entry = s.instruct("bend the left elbow a lot", selection=window)
             assert entry.status == "pending"               # the answer comes on the worker thread
-            s.wait()
+            s.wait(WAIT_S)
         finally:
             s.llm = None
     assert entry.status == "applied", entry.error
@@ -226,7 +227,7 @@ def test_generate_lands_as_an_undoable_document(session):
     with pytest.raises(ValueError, match="type what"):
         s.generate("   ")
     s.generate("a person walks forward", {"left hand": "raised high"}, seconds=4.0, seed=1)
-    s.wait(timeout=120)
+    s.wait(WAIT_S)
     assert s.history.labels()[-1] == "generate: a person walks forward"
     assert s.state.text == "a person walks forward" and s.state.keyword_dict == {"left hand": "raised high"}
     assert 15 <= s.state.num_steps <= 25 and s.display.shape[0] == 4 * s.state.num_steps
@@ -290,7 +291,7 @@ def test_project_round_trip_dirty_flag_and_bad_projects(fresh, tmp_path):
 def test_export_bvh_and_npz(fresh, tmp_path):
     s = fresh
     s.instruct("raise the left hand at the end")
-    s.wait()
+    s.wait(WAIT_S)
     s.export(tmp_path / "out.bvh")
     s.export(tmp_path / "out.npz")
     from como_core.formats.bvh import load_bvh
@@ -313,7 +314,7 @@ from engine.autosave import Autosaver
 s = Session(start_models=False, autosave=Autosaver(__import__('pathlib').Path({folder!r}), interval_s=0))
 s.open({sample!r})
 s.run("paint", category=18, start=0, end=9, level=4)
-s.poll(); s.autosave.wait()
+s.poll(); s.autosave.wait(600)
 os._exit(0)            # a crash: no close(), the autosave stays
 """
 
@@ -321,7 +322,7 @@ os._exit(0)            # a crash: no close(), the autosave stays
 def test_autosave_and_crash_recovery(tmp_path):
     folder = tmp_path / "autosave"
     code = CRASH.format(root=str(ROOT), folder=str(folder), sample=str(SAMPLE))
-    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=WAIT_S)
     found = recoverable(folder)
     assert len(found) == 1 and found[0].edits == 2 and "humanml3d_012314" in found[0].origin
     s = Session(start_models=False, autosave=Autosaver(folder, interval_s=0))
@@ -329,7 +330,7 @@ def test_autosave_and_crash_recovery(tmp_path):
     s.recover(found[0].path)
     assert (s.state.grid[0:9, 18] == 4).all() and s.dirty
     s.poll()
-    s.autosave.wait()
+    s.autosave.wait(WAIT_S)
     s.poll()
     assert not found[0].path.exists() and s.autosave.path.exists()     # its own autosave took over
     s.close()

@@ -11,6 +11,7 @@ from como_core.generation import decode_grid, generate_grids, load_models
 from como_core.models.text_encoder import CachedEncoder
 from como_core.posecodes import encode
 from como_core.skeleton import SMPL22
+from support import WAIT_S
 
 CATEGORY = {c.name + "/" + c.type.name: i for i, c in enumerate(PAPER_CODEBOOK.categories)}
 ABOVE = 2  # relpos Y level "above"
@@ -67,15 +68,15 @@ def test_cli_generate_writes_bvh_and_npz(tmp_path):
 
     cmd = [sys.executable, "-m", "app.cli", "generate", "a person raises the left hand",
            "--seconds", "2", "-o", str(tmp_path / "out.npz"), "--num-samples", "2"]
-    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=WAIT_S)
     assert out.returncode == 0, out.stderr
     for k in (0, 1):
         motion = load_motion(tmp_path / f"out_{k}.npz")
         assert motion.num_frames == 40 and motion.levels.shape[0] == 10
     bvh = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "out.bvh"), "--keyword", "mood=happy"],
-                         capture_output=True, text=True, timeout=300)
+                         capture_output=True, text=True, timeout=WAIT_S)
     assert bvh.returncode == 0, bvh.stderr
     assert load_motion(tmp_path / "out.bvh").num_frames == 40
     bad = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "x.bvh"), "--keyword", "tail=long"],
-                         capture_output=True, text=True, timeout=300)
+                         capture_output=True, text=True, timeout=WAIT_S)
     assert bad.returncode == 2 and "PART=PHRASE" in bad.stderr and not (tmp_path / "x.bvh").exists()

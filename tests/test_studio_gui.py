@@ -14,6 +14,7 @@ import pytest
 
 from como_core.formats.bvh import load_bvh
 from como_core.paths import SAMPLES
+from support import WAIT_S, need_gui
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = SAMPLES / "humanml3d_012314.npy"
@@ -25,7 +26,7 @@ pytestmark = pytest.mark.gui
 def display():
     """A private Xvfb screen (CI installs xvfb; on a desktop the tests use their own anyway)."""
     if shutil.which("Xvfb") is None:
-        pytest.skip("Xvfb is not installed (apt-get install xvfb libgl1-mesa-dri libglx-mesa0)")
+        need_gui("Xvfb is not installed")
     from app.studio.automation import VirtualDisplay
 
     with VirtualDisplay("1600x1000x24") as name:
@@ -79,7 +80,7 @@ def test_open_paint_instruct_undo_export(studio, tmp_path):
     from app.studio.ui_state import center
 
     s, ui, d = studio.session, studio.ui, Driver(studio)
-    drive(studio, d.wait_ready())
+    drive(studio, d.wait_ready(WAIT_S))
     assert s.state.origin == str(SAMPLE) and s.state.num_steps == 42 and not s.dirty
     assert studio.first_frame_s is not None
     ui.playing = False                                    # a still pose: pixels comparable
@@ -99,7 +100,7 @@ def test_open_paint_instruct_undo_export(studio, tmp_path):
     drive(studio, d.click(*center(ui.rects["code-3"])))
     assert (s.state.grid[5:16, cat] == 3).all() and s.history.labels()[-1].startswith("paint")
     assert s.state.changed[5:16, cat].all() and s.dirty
-    drive(studio, d.wait_ready())
+    drive(studio, d.wait_ready(WAIT_S))
     assert not np.allclose(s.display, s.state.source[:len(s.display)])   # re-synthesized
     pixels = shot(studio, "2_paint")
     rows = pixels[int(y0):, int(x0):]
@@ -114,7 +115,7 @@ def test_open_paint_instruct_undo_export(studio, tmp_path):
     entry = s.chat[-1]
     assert entry.instruction == "raise the left hand at the end" and entry.status == "applied", entry.error
     assert s.applied(entry) and s.state is not painted
-    drive(studio, d.wait_ready())
+    drive(studio, d.wait_ready(WAIT_S))
     before = region(pixels, studio.viewport.image_rect)
     ui.frame = 160.0                                                # the end, where the hand goes up
     pixels = shot(studio, "3_instruction")
@@ -125,7 +126,7 @@ def test_open_paint_instruct_undo_export(studio, tmp_path):
                                    studio.viewport.image_rect[0] + 50, studio.viewport.image_rect[1] + 50))))
     drive(studio, d.key("z", ctrl=True))
     assert s.state is painted and not s.applied(entry)
-    drive(studio, d.wait_ready())
+    drive(studio, d.wait_ready(WAIT_S))
     shot(studio, "4_undo")
 
     # export BVH through the dialog: Ctrl+E, type a path into the name field, Enter
@@ -150,17 +151,21 @@ def test_bad_file_shows_an_error_and_keeps_the_document(studio, tmp_path):
     from app.studio.ui_state import center
 
     s, ui, d = studio.session, studio.ui, Driver(studio)
-    drive(studio, d.wait_ready())
+    drive(studio, d.wait_ready(WAIT_S))
     before, labels = s.state, s.history.labels()
     bad = tmp_path / "truncated.bvh"
     bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition\n")
     studio.window.dropped.append(str(bad))               # what glfw's drop callback records
     drive(studio, d.frames(30))
-    s.wait()
+    s.wait(WAIT_S)
     drive(studio, d.frames(3))
     assert ui.errors and "truncated.bvh" in ui.errors[0]
-    pixels = shot(studio, "6_error")
+    ok = ui.rects["error-ok"]
+    button = (ok[0], ok[1], ok[2] - ok[0], ok[3] - ok[1])              # region()'s (x, y, w, h)
+    shown = region(shot(studio, "6_error"), button)
     assert s.state is before and s.history.labels() == labels
-    drive(studio, d.click(*center(ui.rects["error-ok"])))
+    drive(studio, d.click(*center(ok)))
     assert not ui.errors
-    assert pixels is not None
+    gone = region(shot(studio, "6_error_closed"), button)
+    assert colorful(shown) > 0.5 * shown.shape[0] * shown.shape[1], "no OK button on screen"
+    assert np.abs(shown - gone).sum() > 0, "the error dialog stayed on screen"

@@ -17,6 +17,7 @@ import glfw
 import numpy as np
 import pytest
 
+from support import WAIT_S
 from test_studio_gui import SAMPLE, colorful, display, drive, region, shot  # noqa: F401 (display: fixture)
 
 pytestmark = pytest.mark.gui
@@ -53,7 +54,7 @@ def settle(studio, steps) -> None:
     drive(studio, steps, limit=10**9)
 
 
-def until(condition, timeout: float = 60.0, what: str = "the condition"):
+def until(condition, what: str = "the condition", timeout: float = WAIT_S):
     """Frames until ``condition()`` holds."""
     end = time.monotonic() + timeout
     while not condition():
@@ -103,7 +104,7 @@ def test_generate_then_save_as_and_reopen(make_studio, tmp_path):
 
     studio = make_studio()
     s, ui, d = studio.session, studio.ui, Driver(studio)
-    settle(studio, d.wait_ready(120))
+    settle(studio, d.wait_ready(WAIT_S))
     opened = s.state
     assert title(studio) == "humanml3d_012314.npy - CoMo Studio"
 
@@ -112,14 +113,14 @@ def test_generate_then_save_as_and_reopen(make_studio, tmp_path):
     drive(studio, type_into(d, ui.rects["prompt"], prompt))
     assert ui.prompt == prompt
     drive(studio, d.click(*center(ui.rects["generate"])))
-    settle(studio, until(lambda: s.history.labels()[-1].startswith("generate:"), 90, "generation"))
+    settle(studio, until(lambda: s.history.labels()[-1].startswith("generate:"), "generation"))
     assert s.history.labels()[-1] == f"generate: {prompt}"
     assert s.state.text == prompt and s.state.origin == f"generated: {prompt}"
     assert 25 <= s.state.num_steps <= 35 and s.dirty                  # 6 s at 5 steps a second
     generated = s.state
     drive(studio, d.key("space"))                                     # pause: a still pose
     assert not ui.playing
-    settle(studio, d.wait_ready(120))
+    settle(studio, d.wait_ready(WAIT_S))
     assert len(s.display) == 4 * s.state.num_steps
     pixels = shot(studio, "flow_1_generate")
     assert colorful(region(pixels, studio.viewport.image_rect)) > 300, "no skeleton in the viewport"
@@ -156,16 +157,16 @@ def test_generate_then_save_as_and_reopen(make_studio, tmp_path):
     assert ui.dialog is not None and ui.dialog.mode == "open"
     drive(studio, type_into(d, ui.rects["file-name"], str(project)))
     drive(studio, d.key("enter"))
-    settle(studio, until(lambda: s.history.labels()[-1] == f"open {project.name}", 30, "opening"))
+    settle(studio, until(lambda: s.history.labels()[-1] == f"open {project.name}", "opening"))
     assert ui.dialog is None and s.state.same_content(saved) and not s.dirty
-    settle(studio, d.wait_ready(120))
+    settle(studio, d.wait_ready(WAIT_S))
     pixels = shot(studio, "flow_2_reopened")
     assert title(studio) == "walk and wave.como - CoMo Studio"
     assert colorful(region(pixels, studio.viewport.image_rect)) > 300
 
     # a file dropped on the window opens the same way (what glfw's drop callback records)
     studio.window.dropped.append(str(SAMPLE))
-    settle(studio, until(lambda: s.history.labels()[-1] == f"open {SAMPLE.name}", 30, "opening the drop"))
+    settle(studio, until(lambda: s.history.labels()[-1] == f"open {SAMPLE.name}", "opening the drop"))
     drive(studio, d.frames(2))
     assert s.state.same_content(opened) and not s.dirty
     assert title(studio) == "humanml3d_012314.npy - CoMo Studio"
@@ -180,7 +181,7 @@ def test_timeline_selection_mirror_copy_paste_stretch_and_fold(make_studio):
     studio = make_studio()
     s, ui, d, tl = studio.session, studio.ui, Driver(studio), studio.timeline
     cb = s.codebook
-    settle(studio, d.wait_ready(120))
+    settle(studio, d.wait_ready(WAIT_S))
     drive(studio, pause(studio, d))
     before_pixels = shot(studio, "flow_3_before")
 
@@ -230,7 +231,7 @@ def test_timeline_selection_mirror_copy_paste_stretch_and_fold(make_studio):
     drive(studio, d.key("left_bracket"))
     assert s.state.num_steps == L and ui.selection.steps == (5, 15)
     assert s.history.labels()[-1] == "time-stretch steps 5-10 ×2"
-    settle(studio, d.wait_ready(120))
+    settle(studio, d.wait_ready(WAIT_S))
     shot(studio, "flow_3_stretched")
 
     # fold the elbow's body-part group by clicking its header's label ("- left arm")
@@ -264,7 +265,7 @@ def test_llm_backend_through_the_chat(make_studio):
         cb = s.codebook
         elbow = next(c.id for c in cb.categories if c.meaning == "L-elbow bend angle")
         llm.push(json.dumps({"categories": [elbow]}), json.dumps({"codes": [cb.code_id(elbow, 3)] * 5}))
-        settle(studio, d.wait_ready(120))
+        settle(studio, d.wait_ready(WAIT_S))
         drive(studio, pause(studio, d))
 
         # the selector: open the combo, click its second entry
@@ -284,7 +285,7 @@ def test_llm_backend_through_the_chat(make_studio):
         drive(studio, d.key("enter"))
         entry = s.chat[-1]
         assert entry.instruction == "bend the left elbow a lot" and entry.backend == "scripted-model"
-        settle(studio, until(lambda: entry.status != "pending", 30, "the LLM's answer"))
+        settle(studio, until(lambda: entry.status != "pending", "the LLM's answer"))
         assert entry.status == "applied", entry.error
         assert len(llm.requests) == 2 and len(entry.transcript) > 0
         assert llm.requests[0]["headers"]["authorization"] == f"Bearer {API_KEY}"
@@ -294,7 +295,7 @@ def test_llm_backend_through_the_chat(make_studio):
         assert s.history.labels()[-1] == "edit: bend the left elbow a lot"
         assert not any(API_KEY in b for b in studio.chat.backends())
         assert not any(API_KEY in line for line in [entry.plan, *entry.changes, json.dumps(entry.to_json())])
-        settle(studio, d.wait_ready(120))
+        settle(studio, d.wait_ready(WAIT_S))
         shot(studio, "flow_5_llm")
     # the changed cells are outlined (the selection's tint is off them once it is cleared)
     drive(studio, unfocus(studio, d))
@@ -341,7 +342,7 @@ def test_recovery_modal_after_a_crash(make_studio, tmp_path):
     assert np.array_equal(s.state.grid, lost.grid) and (s.state.grid[0:9, 18] == 4).all()
     assert s.state.origin == str(SAMPLE) and s.state.path == "" and s.dirty
     assert title(studio) == "humanml3d_012314.npy * - CoMo Studio"
-    settle(studio, d.wait_ready(120))
+    settle(studio, d.wait_ready(WAIT_S))
     drive(studio, pause(studio, d))
     pixels = shot(studio, "flow_6_recovered")
     gone = region(pixels, box(ui.rects["recover"]))

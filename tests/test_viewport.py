@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import moderngl
 import numpy as np
 import pytest
 from PIL import Image
@@ -16,8 +17,7 @@ from app.viewport import OrbitCamera, SkeletonRenderer, ViewportTarget, save_png
 from como_core.formats import load_motion
 from como_core.skeleton import SMPL22
 from como_core.paths import SAMPLES
-
-moderngl = pytest.importorskip("moderngl")
+from support import need_gui
 
 ROOT = Path(__file__).resolve().parents[1]
 ARTIFACTS = ROOT / "tests" / "artifacts"
@@ -30,7 +30,7 @@ def ctx():
     try:
         context = moderngl.create_standalone_context(backend="egl")
     except Exception as exc:  # no EGL / no Mesa on this machine
-        pytest.skip(f"no headless OpenGL: EGL context creation failed ({exc})")
+        need_gui(f"no headless OpenGL: EGL context creation failed ({exc})")
     yield context
     context.release()
 

@@ -1,0 +1,25 @@
+"""What the GUI, EGL and long-running tests need, said once.
+
+A missing display or OpenGL fails the test (CI installs Xvfb and Mesa) unless the run opts out
+with COMO_SKIP_GUI=1, the way COMO_SKIP_BLENDER=1 opts out of the Blender check: a silent skip
+would let CI pass without ever drawing a frame.
+
+Waits on background work are bounded by WAIT_S, sized for a busy 2-core machine: a wait ends as
+soon as the work does, so the cap only decides how long a hang takes to be reported.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+WAIT_S = float(os.environ.get("COMO_TEST_WAIT_S", "600"))
+
+
+def need_gui(what: str) -> None:
+    """Fail (or skip, with COMO_SKIP_GUI=1) a test whose display or OpenGL is missing."""
+    if os.environ.get("COMO_SKIP_GUI") == "1":
+        pytest.skip(f"{what} (COMO_SKIP_GUI=1)")
+    pytest.fail(f"{what}: install it (apt-get install xvfb libgl1-mesa-dri libglx-mesa0 libegl1), "
+                "or set COMO_SKIP_GUI=1 to skip the GUI and EGL tests", pytrace=False)
