@@ -454,7 +454,7 @@ class Codebook:
         grid = np.take(arr, np.maximum(self._code_grid, 0), axis=-1)  # (..., K, max size)
         if strict:
             valid = self._code_grid >= 0
-            binary = np.isin(arr, (0.0, 1.0)).all(axis=-1)
+            binary = np.asarray(np.isin(arr, (0.0, 1.0)).all(axis=-1))
             ones = np.where(valid, grid, 0).sum(axis=-1)
             bad = ~binary[..., None] | (ones != 1)
             if bad.any():

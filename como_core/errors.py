@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 
 class MotionFormatError(ValueError):
     """A file or array could not be read as motion.
@@ -10,7 +12,7 @@ class MotionFormatError(ValueError):
     so that a user can find and fix the problem without a traceback.
     """
 
-    def __init__(self, source: str, problem: str, line: int | None = None):
+    def __init__(self, source: str | os.PathLike, problem: str, line: int | None = None):
         self.source = str(source)
         self.problem = problem
         self.line = line

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
@@ -26,6 +27,9 @@ from .errors import MotionFormatError
 from .motion import check_joints
 from .paths import REFERENCE_SAMPLE
 from .skeleton import SMPL22, Skeleton
+
+if TYPE_CHECKING:
+    import torch
 
 FORWARD_SMOOTHING = 20.0   # frames; sigma of the Gaussian over the facing direction used by IK
 STD_EPS = 1e-8             # std entries below this count as zero (the feature is constant)
@@ -46,8 +50,8 @@ def feature_blocks(skeleton: Skeleton = SMPL22) -> FeatureBlocks:
     j = skeleton.num_joints
     sizes = (4, (j - 1) * 3, (j - 1) * 6, j * 3, 4)
     ends = np.cumsum(sizes)
-    slices = [slice(int(e - s), int(e)) for s, e in zip(sizes, ends)]
-    return FeatureBlocks(*slices, dim=int(ends[-1]))
+    root, positions, rotations, velocities, contacts = (slice(int(e - s), int(e)) for s, e in zip(sizes, ends))
+    return FeatureBlocks(root, positions, rotations, velocities, contacts, dim=int(ends[-1]))
 
 
 # ---------------------------------------------------------------- quaternions (numpy, broadcasting)

@@ -18,6 +18,7 @@ import io
 import json
 import time
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +41,7 @@ def _npy(array: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def save_project(path: str | Path, state: DocState, edits: list[str] = (), chat: list[dict] = (),
+def save_project(path: str | Path, state: DocState, edits: Sequence[str] = (), chat: Sequence[dict] = (),
                  extra: dict | None = None) -> None:
     """Write ``state`` to ``path`` atomically (a failed save leaves the old file as it was)."""
     meta = {"format": FORMAT, "version": VERSION, "codebook": state.codebook, "text": state.text,

@@ -81,6 +81,10 @@ class UpStage(nn.Module):
 # codebook names a config may give: the paper's 70 categories / 392 codes, and the same plus
 # the 4 trajectory categories (74 / 409, codebook.TRAJECTORY_CODEBOOK)
 class Decoder(nn.Module):
+    offsets: torch.Tensor      # (K,) buffers: each category's first code id,
+    mean: torch.Tensor         # (D,) and the training features' Mean/Std
+    std: torch.Tensor
+
     def __init__(self, config: DecoderConfig, codebook: Codebook | None = None):
         super().__init__()
         if codebook is None:

@@ -79,6 +79,9 @@ class TextEncoder(nn.Module):
 
 
 class Evaluator(nn.Module):
+    mean: torch.Tensor         # (D,) buffers: the training features' Mean/Std
+    std: torch.Tensor
+
     def __init__(self, config: EvaluatorConfig):
         super().__init__()
         self.config = config

@@ -85,6 +85,8 @@ class Block(nn.Module):
 
 
 class Generator(nn.Module):
+    code_grid: torch.Tensor    # (K, S) buffer: category k's code ids, -1 past its last code
+
     def __init__(self, cfg: GeneratorConfig, codebook: Codebook | None = None):
         super().__init__()
         codebook = codebook or codebook_named(cfg.codebook)

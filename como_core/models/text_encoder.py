@@ -12,6 +12,7 @@ import hashlib
 import os
 import threading
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -63,15 +64,17 @@ class ClipTextEncoder:
                                     "download openai/clip-vit-base-patch32 there first")
         self.name = f"clip:{self.path.name}"
         self.device = device
-        self._parts = None
+        self._parts: tuple | None = None    # (model, tokenizer), loaded on first use
 
     def encode(self, texts: list[str]) -> np.ndarray:
         import torch
         from transformers import CLIPModel, CLIPTokenizer
 
         if self._parts is None:
-            model = CLIPModel.from_pretrained(self.path, local_files_only=True).to(self.device).eval()
-            self._parts = (model, CLIPTokenizer.from_pretrained(self.path, local_files_only=True))
+            model = CLIPModel.from_pretrained(str(self.path), local_files_only=True)
+            # transformers wraps .to() in a decorator whose stub takes the model for the device
+            model = model.to(self.device).eval()  # type: ignore[arg-type]
+            self._parts = (model, CLIPTokenizer.from_pretrained(str(self.path), local_files_only=True))
             self.dim = model.config.projection_dim
         model, tokenizer = self._parts
         tokens = tokenizer(list(texts), padding=True, truncation=True, return_tensors="pt")
@@ -130,7 +133,8 @@ class CachedEncoder:
             return
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(self.path) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, **self._cache())
+            arrays: dict[str, Any] = self._cache()   # (the stub reads ** as savez's own flags)
+            np.savez(fh, **arrays)
         self._dirty = False
 
 

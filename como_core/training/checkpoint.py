@@ -11,12 +11,14 @@ from __future__ import annotations
 import json
 import secrets
 from pathlib import Path
-from typing import Callable
+from typing import Callable, TypeVar
 
 import torch
 
 from ..atomic import atomic_path, write_text_atomic
 from ..errors import CheckpointError  # noqa: F401  (raised here, re-exported)
+
+M = TypeVar("M", bound=torch.nn.Module)
 
 FORMAT = "como-checkpoint"
 VERSION = 1
@@ -85,8 +87,7 @@ def read_checkpoint(path: str | Path) -> tuple[dict, dict[str, torch.Tensor]]:
     return meta, tensors
 
 
-def load_model(path: str | Path, build: Callable[[dict], torch.nn.Module],
-               device: str | torch.device = "cpu") -> torch.nn.Module:
+def load_model(path: str | Path, build: Callable[[dict], M], device: str | torch.device = "cpu") -> M:
     """build(meta["config"]) and fill it with the checkpoint's weights (strictly)."""
     meta, tensors = read_checkpoint(path)
     try:
@@ -95,7 +96,8 @@ def load_model(path: str | Path, build: Callable[[dict], torch.nn.Module],
         raise CheckpointError(f"{checkpoint_stem(path)}.json: config does not build a model "
                               f"({exc})") from None
     load_weights(model, tensors, path)
-    return model.to(device).eval()
+    model.to(device).eval()             # in place: Module.to returns the same module
+    return model
 
 
 def load_weights(model: torch.nn.Module, tensors: dict[str, torch.Tensor], path="checkpoint") -> None:

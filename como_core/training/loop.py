@@ -79,8 +79,8 @@ def validation_round(ctx, *, step: int, best: dict | None, key: str, evaluate, d
             save_checkpoint(out / "best", model, run_meta(kind, model, cfg, step, best, data_dir,
                                                           metrics=metrics))
         save_last(rng_states)
-        log(f"val step {step} {describe(metrics)} ({time.perf_counter() - t0:.1f} s)"
-            + (" best" if better else f" (best {best[key]:.4g} at {best['step']})"))
+        kept = " best" if better or best is None else f" (best {best[key]:.4g} at {best['step']})"
+        log(f"val step {step} {describe(metrics)} ({time.perf_counter() - t0:.1f} s){kept}")
     best = ctx.from_main(best)              # the other ranks wait here for rank 0
     return best, time.perf_counter() - t0
 
