@@ -121,7 +121,8 @@ def main() -> int:
     print(f"studio at {args.size} ({r['display']}, Mesa llvmpipe): start to first frame "
           f"{r['start_to_first_frame_s']:.2f} s, all models (decoder, generator, text encoder) ready "
           f"{r['ready_after_first_frame_s']:.2f} s later")
-    print(f"{'phase':28s} {'fps':>6s} {'frame median':>13s} {'p95':>7s} {'max':>7s} {'>50 ms':>7s} {'decodes shown':>14s}")
+    print(f"{'phase':28s} {'fps':>6s} {'frame median':>13s} {'p95':>7s} {'max':>7s} {'>50 ms':>7s} "
+          f"{'decodes shown':>14s}")
     for name in ("playing_while_models_load", "playing", "playing_and_resynthesizing"):
         ph = r[name]
         print(f"{name:28s} {ph['fps']:6.1f} {ph['median_ms']:10.1f} ms {ph['p95_ms']:5.1f} ms {ph['max_ms']:5.1f} ms "

@@ -58,9 +58,14 @@ def main() -> None:
     for samples in args.samples:
         target = ViewportTarget(ctx, width, height, samples=samples)
         t = len(joints)
-        plain = time_frames(ctx, lambda k: renderer.render(target, camera, joints[k % t], trail_upto=k % t), args.frames)
-        full = time_frames(ctx, lambda k: renderer.render(target, camera, joints[k % t], ghost=ghost[k % t],
-                                                          highlight=highlight, trail_upto=k % t), args.frames)
+        def plain_frame(k, target=target, t=t):
+            renderer.render(target, camera, joints[k % t], trail_upto=k % t)
+
+        def full_frame(k, target=target, t=t):
+            renderer.render(target, camera, joints[k % t], ghost=ghost[k % t], highlight=highlight, trail_upto=k % t)
+
+        plain = time_frames(ctx, plain_frame, args.frames)
+        full = time_frames(ctx, full_frame, args.frames)
         for name, ms in (("skeleton + floor + trail", plain), ("  + ghost + highlight", full)):
             print(f"MSAA {target.samples}x  {name:26s} median {np.median(ms):5.2f} ms  "
                   f"p95 {np.percentile(ms, 95):5.2f} ms  min {ms.min():5.2f} ms")

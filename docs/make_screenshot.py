@@ -1,4 +1,6 @@
-"""The README's screenshot: `xvfb-run -s '-screen 0 1920x1080x24' .venv/bin/como-studio --script docs/make_screenshot.py --size 1600x900`.
+"""The README's screenshot:
+
+    xvfb-run -s '-screen 0 1920x1080x24' .venv/bin/como-studio --script docs/make_screenshot.py --size 1600x900
 
 Opens the default sample, selects the last two seconds of the left-arm rows, asks for an edit,
 shows the end of the clip with the source's ghost, and saves docs/studio.png.
@@ -9,7 +11,7 @@ from pathlib import Path
 
 def run(studio, driver):
     yield from driver.wait_ready()
-    ui, s = studio.ui, studio.session
+    ui = studio.ui
     ui.playing = False
     yield from driver.click(*_center(ui.rects["instruction"]))
     yield from driver.type("raise the left hand at the end")

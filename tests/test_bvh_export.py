@@ -127,7 +127,7 @@ def test_written_file_structure(shared_data, tmp_path):
     assert off["L_elbow"][0] > 0 > off["R_elbow"][0] and off["L_foot"][2] > 0
     assert off["L_hip"][0] > 0 > off["R_hip"][0] and off["L_collar"][0] > 0 > off["R_collar"][0]
     lengths = SMPL22.bone_lengths(walk.joints.astype(np.float64)).mean(axis=0)
-    for (parent, child), length in zip(SMPL22.bones(), lengths):
+    for (_, child), length in zip(SMPL22.bones(), lengths):
         assert np.linalg.norm(off[SMPL22.joints[child]]) == pytest.approx(length, abs=2e-6)
 
 

@@ -240,7 +240,9 @@ def test_mirror_map_values():
     assert m[8] == 10 and m[9] == 11                      # L-hand vs L/R-shoulder distance
     assert m[22] == 22 and m[23] == 23 and m[24] == 25
     assert m[61] == 62 and m[66] == 67 and m[69] == 68
-    lv = lambda cid, code: int(CB.mirror_codes[CB.offsets[cid] + code] - CB.offsets[m[cid]])
+    def lv(cid, code):
+        return int(CB.mirror_codes[CB.offsets[cid] + code] - CB.offsets[m[cid]])
+
     # relpos X across the midline: "L-hand left of L-shoulder" -> "R-hand right of R-shoulder"
     assert lv(24, 2) == 0 and lv(23, 0) == 2
     # L-hand vs R-hand along X maps onto itself with its level kept: hands uncrossed stay

@@ -108,7 +108,9 @@ def test_crossfade_after_a_time_stretch_shifts_the_rest(long_walk):
     assert np.allclose(out[:30], joints[:30], atol=1e-5)
     # after the stretched window the source continues, 20 frames later, moved to fit the seam
     after, source = out[4 * 25 + 6:], joints[4 * 20 + 6:]
-    rel = lambda j: j - j[:, :1] * [1, 0, 1]
+    def rel(j):
+        return j - j[:, :1] * [1, 0, 1]
+
     assert np.allclose(rel(after)[:, :, 1], rel(source)[:, :, 1], atol=1e-4)
     assert np.allclose(np.linalg.norm(rel(after), axis=-1), np.linalg.norm(rel(source), axis=-1),
                        atol=1e-4)
@@ -269,8 +271,10 @@ def test_llm_unreachable_is_one_line(walk_clip, tmp_path, capsys, monkeypatch):
 
 def test_the_command_line_process(tmp_path):
     """A real process: the plan on stdout, a one-line error and exit status 2 on stderr."""
-    run = lambda *a: subprocess.run([sys.executable, "-m", "app.cli", "edit", str(WALK), *a],
-                                    capture_output=True, text=True, timeout=WAIT_S, cwd=ROOT)
+    def run(*a):
+        return subprocess.run([sys.executable, "-m", "app.cli", "edit", str(WALK), *a],
+                              capture_output=True, text=True, timeout=WAIT_S, cwd=ROOT)
+
     ok = run("stop waving halfway", "--dry-run")
     assert ok.returncode == 0 and "stop wave" in ok.stdout
     bad = run("juggle three balls", "-o", str(tmp_path / "x.npz"))

@@ -171,7 +171,9 @@ def test_refined_motion_follows_the_draft(session):
     assert s.display_final and s.display_version == s.version
     draft = synthesize(s.hub.decoder(), s.state, refine_edits=False)
     from como_core.posecodes import encode
-    hit = lambda joints: (encode(joints, codebook=cb)[12:22, elbow] == 6).mean()
+    def hit(joints):
+        return (encode(joints, codebook=cb)[12:22, elbow] == 6).mean()
+
     assert hit(s.display) >= hit(draft) + 0.5, (hit(draft), hit(s.display))
     np.testing.assert_allclose(s.display[:30], s.state.source[:30], atol=1e-4)
     s.undo()

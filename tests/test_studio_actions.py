@@ -26,7 +26,7 @@ def session():
 
 def test_readme_lists_every_shortcut():
     readme = (ROOT / "README.md").read_text()
-    for name, (label, shortcut, _, _) in ACTIONS.items():
+    for label, shortcut, _, _ in ACTIONS.values():
         if shortcut:
             assert shortcut in readme, f"README misses {shortcut} ({label})"
 

@@ -26,7 +26,7 @@ API_KEY = "sk-flow-secret-never-shown"
 
 
 @pytest.fixture
-def make_studio(display, tmp_path, monkeypatch):
+def make_studio(display, tmp_path, monkeypatch):  # noqa: F811  (display: the imported fixture)
     """Studios with a private config, autosave folder and environment (set before they start)."""
     from app.studio.app import Studio
 

@@ -103,7 +103,8 @@ def _plan_edit(args, grid, selection, codebook):
         from como_core.editing.llm import ChatClient, LLMError, load_config
         from como_core.editing.protocol import plan_with_llm
     except ImportError as exc:
-        raise MotionFormatError("--llm", f"the LLM protocol (como_core.editing.protocol) is not available ({exc})") from None
+        raise MotionFormatError("--llm", f"the LLM protocol (como_core.editing.protocol) is not available "
+                                         f"({exc})") from None
     try:
         client = ChatClient(load_config(base_url=args.llm, model=args.model))
         return plan_with_llm(args.instruction, grid, client, window=selection, codebook=codebook)

@@ -194,7 +194,8 @@ def register(sub) -> None:
     p.add_argument("--temperature", type=float, default=1.0,
                    help="sampling temperature per category (default 1; 0 takes the most likely code)")
     p.add_argument("--top-k", type=int, default=0, help="sample among the k likeliest codes of a category")
-    p.add_argument("--models", default=None, help="folder with decoder/generator checkpoints (default: como_core/assets/models)")
+    p.add_argument("--models", default=None,
+                   help="folder with decoder/generator checkpoints (default: como_core/assets/models)")
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")

@@ -166,7 +166,7 @@ class VirtualDisplay:
                 os.environ["DISPLAY"] = f":{n}"
                 return f":{n}"
             self.proc.kill()
-        raise RuntimeError("could not start Xvfb on any display :%d-:%d" % (self.first, self.first + 99))
+        raise RuntimeError(f"could not start Xvfb on any display :{self.first}-:{self.first + 99}")
 
     def __exit__(self, *exc) -> None:
         import os

@@ -197,7 +197,8 @@ class Timeline:
             _, now = self._hit(ui, *imgui.get_mouse_pos())
             a, b = sorted((start, int(np.clip(now, 0, L - 1))))
             dl.add_rect_filled(imgui.ImVec2(x0 + (a - ui.first_step) * ui.cell_w, y0 + row * ROW_H),
-                               imgui.ImVec2(x0 + (b + 1 - ui.first_step) * ui.cell_w, y0 + (row + 1) * ROW_H), theme.PAINT)
+                               imgui.ImVec2(x0 + (b + 1 - ui.first_step) * ui.cell_w, y0 + (row + 1) * ROW_H),
+                               theme.PAINT)
         x = x0 + (ui.frame / STEP - ui.first_step) * ui.cell_w
         if x0 <= x <= x0 + cols * ui.cell_w:
             dl.add_line(imgui.ImVec2(x, y0), imgui.ImVec2(x, y0 + height), theme.PLAYHEAD, 2.0)

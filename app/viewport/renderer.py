@@ -200,7 +200,8 @@ class SkeletonRenderer:
             rows[:, k, 2] = frames
             rows[:, k, 3] = side
         self._trail_buffer = self.ctx.buffer(rows.astype(np.float32).tobytes())
-        self.trail_vao = self.ctx.vertex_array(self.trail_prog, [(self._trail_buffer, "2f 1f 1f", "in_xz", "in_frame", "in_side")])
+        self.trail_vao = self.ctx.vertex_array(
+            self.trail_prog, [(self._trail_buffer, "2f 1f 1f", "in_xz", "in_frame", "in_side")])
         self._trail_xz = p
         self.trail_frames = len(p)
 
