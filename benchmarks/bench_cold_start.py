@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -30,10 +31,22 @@ print(' '.join(m for m in ('transformers', 'sentence_transformers', 'gt_all_mini
                            'imgui_bundle', 'moderngl', 'glfw', 'openai', 'tqdm') if m in sys.modules))"""
 
 
-def wall(cmd: list[str], env: dict) -> float:
+def wall(cmd: list[str], env: dict) -> tuple[float, float]:
+    """(wall seconds, CPU seconds) of one run. On a shared machine the CPU time (user + system,
+    the command's own and its children's) is the better guess of the wall time on an idle one:
+    the command runs on one core at a time, except torch's two-thread matrix products."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - start
+    took = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return took, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def line(what: str, runs: list[tuple[float, float]]) -> str:
+    walls, cpus = [w for w, _ in runs], [c for _, c in runs]
+    return (f"{what:48s} wall median {statistics.median(walls):5.2f} s (min {min(walls):5.2f}), "
+            f"CPU median {statistics.median(cpus):5.2f} s")
 
 
 def main() -> None:
@@ -48,11 +61,10 @@ def main() -> None:
         torch = [wall([sys.executable, "-c", "import torch"], env) for _ in range(args.runs)]
         probe = subprocess.run([sys.executable, "-c", PROBE, *como[1:]], env=env, capture_output=True,
                                text=True, check=True).stdout.splitlines()[-1]
-    print(f"como generate, prompt not yet cached (loads MiniLM): {first:6.2f} s")
-    print(f"como generate, prompt cached, {args.runs} runs:  median {statistics.median(cached):5.2f} s, "
-          f"min {min(cached):5.2f} s   (target <= 2.5 s)")
-    print(f"python -c 'import torch', {args.runs} runs:     median {statistics.median(torch):5.2f} s, "
-          f"min {min(torch):5.2f} s")
+    print(line("como generate, prompt not yet cached (MiniLM)", [first]))
+    print(line(f"como generate, prompt cached, {args.runs} runs", cached) + "   (target <= 2.5 s idle)")
+    print(line(f"python -c 'import torch', {args.runs} runs", torch))
+    print(f"load average while measuring: {os.getloadavg()[0]:.1f} (2 cores)")
     print(f"modules a cached run did not need but imported: {probe or 'none'}")
 
 

@@ -20,6 +20,7 @@ SLOW = (
     "tests/test_distributed.py",                    # torchrun with two processes, resumed
     "tests/test_packaging.py",                      # builds the wheel
     "tests/test_generate.py::test_cli_generate_writes_bvh_and_npz",     # three processes, MiniLM each
+    "tests/test_generate.py::test_a_repeated_prompt_never_loads_the_text_encoder",
     "tests/test_fuzz_bvh.py::test_extreme_values_import_or_fail_cleanly",
     "tests/test_fuzz_bvh.py::test_mutated_bvh_imports_or_fails_cleanly",
     "tests/test_engine.py::test_export_bvh_and_npz",                    # waits for refinement

@@ -41,6 +41,22 @@ def test_cache_answers_repeats_from_memory_and_disk(minilm, tmp_path):
     assert fresh.encoder.seen == 0
 
 
+def test_cache_file_is_two_arrays_and_the_first_layout_is_carried_over(minilm, tmp_path):
+    texts = ["a person sits", "a person stands"]
+    vectors = minilm.encode(texts)
+    first = tmp_path / "text-embeddings-minilm-l6-v2.npz"                  # one array per text
+    np.savez(first, **{CachedEncoder.key(t): v for t, v in zip(texts, vectors)})
+    old = CachedEncoder(CountingEncoder(minilm), tmp_path)
+    assert np.array_equal(old.encode(texts), vectors) and old.encoder.seen == 0
+    old.save()
+    with np.load(old.path) as data:
+        assert old.path != first and sorted(data.files) == ["keys", "vectors"]
+        assert data["vectors"].shape == (2, 384)
+    first.unlink()
+    again = CachedEncoder(CountingEncoder(minilm), tmp_path)
+    assert np.array_equal(again.encode(texts[::-1]), vectors[::-1]) and again.encoder.seen == 0
+
+
 def test_damaged_cache_is_rebuilt(minilm, tmp_path):
     cached = CachedEncoder(minilm, tmp_path)
     cached.path.write_bytes(b"not a zip")

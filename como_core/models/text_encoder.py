@@ -11,8 +11,8 @@ from __future__ import annotations
 import hashlib
 import os
 import threading
+import zipfile
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -87,17 +87,22 @@ class ClipTextEncoder:
 class CachedEncoder:
     """Wraps an encoder with a memory + disk cache keyed by the exact text.
 
-    The disk cache is one .npz per encoder (keys are text hashes), written atomically by
-    ``save``; it is read once, on first use.
+    The disk cache is one .npz per encoder holding two arrays, ``keys`` (N,) text hashes and
+    ``vectors`` (N, dim), written atomically by ``save`` and read once, on first use: opening it
+    costs a few reads however many texts it holds (training fills it with thousands, and every
+    `como generate` opens it). The first layout (one array per text, ``text-embeddings-NAME.npz``)
+    is read when the current file does not exist yet, and left as it was; ``save`` writes the
+    current one (``text-embeddings-NAME.v2.npz``).
     """
 
     def __init__(self, encoder, cache_dir: str | Path | None = None):
         self.encoder = encoder
         self.dim = encoder.dim
-        self.path = None
+        self.path = self._first_layout = None
         if cache_dir is not None:
             safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in encoder.name)
-            self.path = Path(cache_dir) / f"text-embeddings-{safe}.npz"
+            self.path = Path(cache_dir) / f"text-embeddings-{safe}.v2.npz"
+            self._first_layout = Path(cache_dir) / f"text-embeddings-{safe}.npz"
         self._memory: dict[str, np.ndarray] | None = None
         self._dirty = False
 
@@ -108,13 +113,23 @@ class CachedEncoder:
     def _cache(self) -> dict[str, np.ndarray]:
         if self._memory is None:
             self._memory = {}
-            if self.path is not None and self.path.is_file():
+            found = next((p for p in (self.path, self._first_layout) if p is not None and p.is_file()), None)
+            if found is not None:
                 try:
-                    with np.load(self.path, allow_pickle=False) as data:
-                        self._memory = {k: data[k] for k in data.files}
-                except (OSError, ValueError):
+                    with np.load(found, allow_pickle=False) as data:
+                        self._memory = self._read(data)
+                except (OSError, ValueError, KeyError, zipfile.BadZipFile):
                     self._memory = {}  # a damaged cache is only a cache: rebuild it
+                self._dirty = found != self.path       # carried over: written in the current layout
         return self._memory
+
+    def _read(self, data) -> dict[str, np.ndarray]:
+        if "keys" not in data.files:                    # the first layout: one array per text
+            return {k: data[k] for k in data.files}
+        keys, vectors = data["keys"], data["vectors"]
+        if vectors.shape != (len(keys), self.dim):
+            raise ValueError(f"{self.path}: {vectors.shape} vectors for {len(keys)} keys")
+        return dict(zip(keys.tolist(), vectors))
 
     def encode(self, texts: list[str]) -> np.ndarray:
         cache = self._cache()
@@ -133,8 +148,10 @@ class CachedEncoder:
             return
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(self.path) as tmp, open(tmp, "wb") as fh:
-            arrays: dict[str, Any] = self._cache()   # (the stub reads ** as savez's own flags)
-            np.savez(fh, **arrays)
+            cache = self._cache()
+            keys = sorted(cache)
+            vectors = np.stack([cache[k] for k in keys]) if keys else np.zeros((0, self.dim))
+            np.savez(fh, keys=np.array(keys, dtype=str), vectors=vectors.astype(np.float32))
         self._dirty = False
 
 
