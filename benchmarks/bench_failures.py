@@ -25,6 +25,7 @@ from benchmarks.common import shared_data  # noqa: E402
 from como_core.editing.llm import ChatClient, LLMConfig, LLMTimeout, LLMUnreachable  # noqa: E402
 from como_core.errors import MotionFormatError  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
+
 from llm_server import ScriptedLLM, Slow  # noqa: E402
 
 MESSAGES = [{"role": "user", "content": "raise the left hand"}]
