@@ -54,6 +54,12 @@ def drive(studio, steps, limit: int = 3000) -> None:
         assert n < limit, "the script did not finish"
 
 
+def settle(studio, steps) -> None:
+    """Run a waiting generator (wait_ready, until) that bounds itself in seconds: on a loaded
+    machine frames get slower and a frame count says nothing."""
+    drive(studio, steps, limit=10**9)
+
+
 def shot(studio, name: str) -> np.ndarray:
     studio.frame()
     pixels = studio.frame(capture=True)
@@ -80,7 +86,7 @@ def test_open_paint_instruct_undo_export(studio, tmp_path):
     from app.studio.ui_state import center
 
     s, ui, d = studio.session, studio.ui, Driver(studio)
-    drive(studio, d.wait_ready(WAIT_S))
+    settle(studio, d.wait_ready(WAIT_S))
     assert s.state.origin == str(SAMPLE) and s.state.num_steps == 42 and not s.dirty
     assert studio.first_frame_s is not None
     ui.playing = False                                    # a still pose: pixels comparable
@@ -100,7 +106,7 @@ def test_open_paint_instruct_undo_export(studio, tmp_path):
     drive(studio, d.click(*center(ui.rects["code-3"])))
     assert (s.state.grid[5:16, cat] == 3).all() and s.history.labels()[-1].startswith("paint")
     assert s.state.changed[5:16, cat].all() and s.dirty
-    drive(studio, d.wait_ready(WAIT_S))
+    settle(studio, d.wait_ready(WAIT_S))
     assert not np.allclose(s.display, s.state.source[:len(s.display)])   # re-synthesized
     pixels = shot(studio, "2_paint")
     rows = pixels[int(y0):, int(x0):]
@@ -115,7 +121,7 @@ def test_open_paint_instruct_undo_export(studio, tmp_path):
     entry = s.chat[-1]
     assert entry.instruction == "raise the left hand at the end" and entry.status == "applied", entry.error
     assert s.applied(entry) and s.state is not painted
-    drive(studio, d.wait_ready(WAIT_S))
+    settle(studio, d.wait_ready(WAIT_S))
     before = region(pixels, studio.viewport.image_rect)
     ui.frame = 160.0                                                # the end, where the hand goes up
     pixels = shot(studio, "3_instruction")
@@ -126,7 +132,7 @@ def test_open_paint_instruct_undo_export(studio, tmp_path):
                                    studio.viewport.image_rect[0] + 50, studio.viewport.image_rect[1] + 50))))
     drive(studio, d.key("z", ctrl=True))
     assert s.state is painted and not s.applied(entry)
-    drive(studio, d.wait_ready(WAIT_S))
+    settle(studio, d.wait_ready(WAIT_S))
     shot(studio, "4_undo")
 
     # export BVH through the dialog: Ctrl+E, type a path into the name field, Enter
@@ -151,7 +157,7 @@ def test_bad_file_shows_an_error_and_keeps_the_document(studio, tmp_path):
     from app.studio.ui_state import center
 
     s, ui, d = studio.session, studio.ui, Driver(studio)
-    drive(studio, d.wait_ready(WAIT_S))
+    settle(studio, d.wait_ready(WAIT_S))
     before, labels = s.state, s.history.labels()
     bad = tmp_path / "truncated.bvh"
     bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition\n")

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from support import WAIT_S
-from test_studio_gui import SAMPLE, colorful, display, drive, region, shot  # noqa: F401 (display: fixture)
+from test_studio_gui import SAMPLE, colorful, display, drive, region, settle, shot  # noqa: F401 (display: fixture)
 
 pytestmark = pytest.mark.gui
 
@@ -46,12 +46,6 @@ def make_studio(display, tmp_path, monkeypatch):  # noqa: F811  (display: the im
     for s in made:
         if not s.window.should_close:
             s.close()
-
-
-def settle(studio, steps) -> None:
-    """Run a waiting generator (wait_ready, until) that bounds itself in seconds: on a loaded
-    machine frames get slower and a frame count says nothing."""
-    drive(studio, steps, limit=10**9)
 
 
 def until(condition, what: str = "the condition", timeout: float = WAIT_S):
