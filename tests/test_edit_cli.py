@@ -286,7 +286,7 @@ def test_the_default_decoder_when_there_is_one(walk_clip, tmp_path, capsys):
     from app.commands.editing import decoder_path
 
     if decoder_path(types.SimpleNamespace(decoder=None), required=False) is None:
-        pytest.skip("no trained decoder in assets/models or artifacts/decoder")
+        pytest.skip("no trained decoder in como_core/assets/models or artifacts/decoder")
     out = tmp_path / "default.npz"
     assert edit(walk_clip, "keep both knees deeply bent", "-o", out) == 0
     assert np.isfinite(load_motion(out).joints).all()
