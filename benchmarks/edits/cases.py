@@ -9,7 +9,8 @@ committed).
 
 A clip is a Bandai take name (``dataset-2_walk_active_001``, read from the shared data's archives,
 extracted once into the como cache), a path relative to the shared data folder
-(``deepmimic/humanoid3d_kick.txt``) or a path relative to the repository or to the ``como_core`` package (``assets/samples/...``).
+(``deepmimic/humanoid3d_kick.txt``), or a path relative to the repository or to the ``como_core``
+package (``assets/samples/...``).
 """
 
 from __future__ import annotations
