@@ -19,8 +19,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
-from llm_server import ScriptedLLM  # noqa: E402
 from test_llm_http import drip, gzip_bomb  # noqa: E402
+
+from llm_server import ScriptedLLM  # noqa: E402
 
 CHILD = textwrap.dedent("""
     import resource, sys

@@ -26,9 +26,10 @@ from como_core.codebook import TRAJECTORY_CODEBOOK  # noqa: E402
 from como_core.editing import prompts  # noqa: E402
 from como_core.editing.protocol import plan_with_llm  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
+from como_core.paths import SAMPLES  # noqa: E402
 from como_core.posecodes import encode  # noqa: E402
 
-CLIP = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
+CLIP = SAMPLES / "humanml3d_012314.npy"
 INSTRUCTIONS = (
     "raise the left hand at the end",
     "bend both knees more",

@@ -20,8 +20,8 @@ sys.path.insert(0, str(ROOT))
 from benchmarks.common import best_of, shared_data  # noqa: E402
 from como_core.features import joints_to_features  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
-from como_core.posecodes import encode  # noqa: E402
 from como_core.paths import SAMPLES  # noqa: E402
+from como_core.posecodes import encode  # noqa: E402
 
 
 def long_clip(frames: int) -> np.ndarray:

@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +29,7 @@ from como_core.editing.parts import Hold  # noqa: E402
 from como_core.editing.plan import EditPlan, JointGoal, Operation, RootGoal  # noqa: E402
 from como_core.editing.splice import crossfade, refine_spliced  # noqa: E402
 from como_core.models.decoder import load_decoder  # noqa: E402
+from como_core.paths import MODELS  # noqa: E402
 from como_core.training.dataset import load_split  # noqa: E402
 
 CB = codebook_named("trajectory")
@@ -120,7 +120,7 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     split = load_split(args.data, "val", CB)
-    decoder = load_decoder(ROOT / "assets" / "models" / "decoder")
+    decoder = load_decoder(MODELS / "decoder")
     print(f"torch {torch.__version__}, 1 thread, validation split of {args.data}")
 
     draft_ms, refined_ms, refine_only, cpu_draft, cpu_refined = [], [], [], [], []

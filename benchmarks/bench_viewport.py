@@ -21,8 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from app.viewport import OrbitCamera, SkeletonRenderer, ViewportTarget  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
-from como_core.skeleton import SMPL22  # noqa: E402
 from como_core.paths import SAMPLES  # noqa: E402
+from como_core.skeleton import SMPL22  # noqa: E402
 
 
 def time_frames(ctx, draw, frames: int) -> np.ndarray:

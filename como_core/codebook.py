@@ -17,13 +17,12 @@ Levels are small integers per category; a level ``k`` of a type with cuts ``c`` 
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
 from .skeleton import BODY_PARTS, SMPL22, Skeleton
-
 
 # ----------------------------------------------------------------------------------------------
 # Table 1: threshold types
@@ -363,7 +362,7 @@ class Codebook:
         return cat_map, code_map
 
     def extended(self, rows: Iterable[CategoryRow],
-                 types: Mapping[str, ThresholdType] | None = None) -> "Codebook":
+                 types: Mapping[str, ThresholdType] | None = None) -> Codebook:
         """A new codebook with extra category rows (and threshold types) after these ones."""
         return Codebook(self.rows + tuple(rows), {**self.types, **(types or {})}, self.skeleton,
                         self.virtual_joints, self.body_parts)

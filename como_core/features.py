@@ -220,7 +220,7 @@ def features_to_joints(features: np.ndarray, skeleton: Skeleton = SMPL22) -> np.
     return np.concatenate([root[:, None], body], axis=1).astype(np.float32)
 
 
-def features_to_joints_torch(features: "torch.Tensor", skeleton: Skeleton = SMPL22) -> "torch.Tensor":
+def features_to_joints_torch(features: torch.Tensor, skeleton: Skeleton = SMPL22) -> torch.Tensor:
     """Differentiable features_to_joints: (B, N, D) -> (B, N, J, 3), or (N, D) -> (N, J, 3)."""
     import torch  # lazily: the CLI and importers should not pay torch's start-up
 

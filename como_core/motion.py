@@ -31,7 +31,7 @@ class Motion:
     def duration(self) -> float:
         return self.num_frames / self.fps
 
-    def with_(self, **changes) -> "Motion":
+    def with_(self, **changes) -> Motion:
         return replace(self, **changes)
 
 

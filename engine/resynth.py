@@ -10,8 +10,8 @@ from __future__ import annotations
 import os
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -45,7 +45,7 @@ def _refine_job(joints: np.ndarray, source: np.ndarray, base_grid: np.ndarray, g
     return refine_spliced(joints, source, base_grid, grid, codebook, goals=goals, parts=parts)
 
 
-def refined(decoder, state: DocState, joints: np.ndarray, pool: "RefinePool | None" = None) -> np.ndarray:
+def refined(decoder, state: DocState, joints: np.ndarray, pool: RefinePool | None = None) -> np.ndarray:
     """A draft with its edited steps moved until the parser reads their codes and the goals
     hold (refine.py); in ``pool``'s process when given."""
     p, q = changed_steps(state.base_grid, state.grid)
@@ -98,7 +98,7 @@ def _warm_up() -> None:
     import como_core.editing.refine  # noqa: F401
 
 
-def synthesize(decoder, state: DocState, refine_edits: bool = True, pool: "RefinePool | None" = None) -> np.ndarray:
+def synthesize(decoder, state: DocState, refine_edits: bool = True, pool: RefinePool | None = None) -> np.ndarray:
     """The motion a state shows (refined in ``pool``'s process when given)."""
     joints = draft(decoder, state)
     return refined(decoder, state, joints, pool) if refine_edits else joints

@@ -60,10 +60,10 @@ class DocState:
     def keyword_dict(self) -> dict[str, str]:
         return dict(self.keywords)
 
-    def with_(self, **changes) -> "DocState":
+    def with_(self, **changes) -> DocState:
         return replace(self, **changes)
 
-    def same_content(self, other: "DocState") -> bool:
+    def same_content(self, other: DocState) -> bool:
         """Equal in every saved field (arrays compared by value)."""
         return (np.array_equal(self.source, other.source)
                 and np.array_equal(self.base_grid, other.base_grid)

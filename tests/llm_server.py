@@ -76,7 +76,7 @@ class ScriptedLLM:
     def bodies(self) -> list[dict]:
         return [r["body"] for r in self.requests]
 
-    def __enter__(self) -> "ScriptedLLM":
+    def __enter__(self) -> ScriptedLLM:
         self._thread.start()
         return self
 

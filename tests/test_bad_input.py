@@ -28,6 +28,7 @@ from como_core.formats.bvh import MAX_JOINTS, bvh_positions, dump_bvh, load_bvh,
 from como_core.formats.common import UNIT_SCALES, guess_units
 from como_core.formats.npz import load_npz
 from como_core.skeleton import SMPL22
+
 from support import WAIT_S
 
 pytestmark = pytest.mark.filterwarnings("error")

@@ -24,6 +24,7 @@ from como_core.formats.bvh import bvh_positions, load_bvh, local_transforms, par
 from como_core.formats.bvh_writer import ROTATION_ORDERS, bvh_text, save_bvh
 from como_core.motion import Motion
 from como_core.skeleton import SMPL22
+
 from support import WAIT_S
 
 ROOT = Path(__file__).resolve().parents[1]

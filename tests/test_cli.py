@@ -11,6 +11,7 @@ import pytest
 
 from como_core.codebook import NUM_CATEGORIES, NUM_CODES
 from como_core.formats import load_motion
+
 from support import WAIT_S
 
 

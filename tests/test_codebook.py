@@ -8,8 +8,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from como_core import codebook as cbm
-from como_core.codebook import (NUM_CATEGORIES, NUM_CODES, PAPER_CODEBOOK, THRESHOLD_TYPES,
-                                CategoryRow, Codebook, ThresholdType)
+from como_core.codebook import (
+    NUM_CATEGORIES,
+    NUM_CODES,
+    PAPER_CODEBOOK,
+    THRESHOLD_TYPES,
+    CategoryRow,
+    Codebook,
+    ThresholdType,
+)
 from como_core.skeleton import BODY_PARTS
 
 CB = PAPER_CODEBOOK

@@ -44,7 +44,8 @@ def test_validation_names_the_line_and_the_field(tmp_path):
     validate_case(good, "x:1")
     for bad, field in (({**good, "expect": "maybe"}, "expect"), ({**good, "parts": ["tail"]}, "tail"),
                        ({**good, "checks": [{"type": "teleport", "window": "all"}]}, "teleport"),
-                       ({**good, "frames": [5, 2]}, "frames"), ({k: v for k, v in good.items() if k != "clip"}, "clip")):
+                       ({**good, "frames": [5, 2]}, "frames"),
+                       ({k: v for k, v in good.items() if k != "clip"}, "clip")):
         with pytest.raises(ValueError, match=f"x:7.*{field}"):
             validate_case(bad, "x:7")
 

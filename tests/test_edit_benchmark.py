@@ -83,7 +83,7 @@ def test_scores_on_a_known_answer():
 
 def test_pose_error_ignores_where_the_body_stands_and_faces(clip):
     grid, joints = clip
-    yaw, c, s = 0.7, np.cos(0.7), np.sin(0.7)
+    c, s = np.cos(0.7), np.sin(0.7)                                   # turned 0.7 rad about Y
     x, z = joints[..., 0], joints[..., 2]
     moved = np.stack([c * x + s * z, joints[..., 1], -s * x + c * z], -1) + [1.0, 0.0, -2.0]
     counts = B.score_run(grid, grid, B.step_map(_plan(), len(grid)), grid, grid, joints, moved)

@@ -14,10 +14,10 @@ from app.cli import main
 from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.editing import ops, splice
 from como_core.editing.interpreter import interpret
-from como_core.editing.plan import EditNotUnderstood
 from como_core.formats import load_motion
-from como_core.posecodes import encode
 from como_core.paths import SAMPLES
+from como_core.posecodes import encode
+
 from support import WAIT_S
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
-import time
 import zipfile
 from pathlib import Path
 
@@ -14,12 +12,13 @@ import numpy as np
 import pytest
 
 from como_core.errors import MotionFormatError
-from como_core.paths import SAMPLES
 from como_core.formats import load_motion
+from como_core.paths import SAMPLES
 from engine import Session
 from engine.autosave import Autosaver, recoverable
 from engine.project import VERSION, read_project, save_project
 from engine.resynth import synthesize
+
 from support import WAIT_S
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -201,8 +200,9 @@ def test_offline_instruction_chat_undo_and_revert(session):
 
 def test_llm_instruction_over_http(session):
     sys.path.insert(0, str(Path(__file__).parent))
-    from llm_server import ScriptedLLM
     from como_core.editing.llm import LLMConfig
+
+    from llm_server import ScriptedLLM
 
     s, cb = session, session.codebook
     elbow = next(c.id for c in cb.categories if c.meaning == "L-elbow bend angle")

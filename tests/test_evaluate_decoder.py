@@ -12,8 +12,7 @@ from como_core.models.decoder import Decoder, DecoderConfig, load_decoder
 from como_core.posecodes import encode
 from como_core.training.checkpoint import save_checkpoint
 from como_core.training.dataset import load_split, load_stats
-from como_core.training.evaluate_decoder import (ALL, evaluate_decoder, report_lines,
-                                                 scoring_codebook)
+from como_core.training.evaluate_decoder import ALL, evaluate_decoder, report_lines, scoring_codebook
 from como_core.training.train_decoder import evaluate
 
 pytestmark = pytest.mark.usefixtures("one_thread")

@@ -17,8 +17,15 @@ import torch
 
 from app.cli import main
 from como_core import metrics
-from como_core.evaluation import (DEFAULT_EVALUATOR, ROWS, decode_grids, ground_truth_grids,
-                                  make_eval_set, random_grids, real_motions)
+from como_core.evaluation import (
+    DEFAULT_EVALUATOR,
+    ROWS,
+    decode_grids,
+    ground_truth_grids,
+    make_eval_set,
+    random_grids,
+    real_motions,
+)
 from como_core.generation import load_models
 from como_core.models.evaluator import load_evaluator
 from como_core.models.text_encoder import CachedEncoder

@@ -9,12 +9,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from como_core.errors import MotionFormatError
 from como_core.features import (
-    canonical_placement, denormalize, feature_blocks, features_to_joints, features_to_joints_torch,
-    joints_to_features, load_mean_std, normalize, reference_bone_lengths, uniform_skeleton,
+    canonical_placement,
+    denormalize,
+    feature_blocks,
+    features_to_joints,
+    features_to_joints_torch,
+    joints_to_features,
+    load_mean_std,
+    normalize,
+    reference_bone_lengths,
+    uniform_skeleton,
 )
 from como_core.skeleton import KIT21, SMPL22, mirror_joints
 

@@ -15,6 +15,7 @@ from como_core.generation import decode_grid, generate_grids, load_models
 from como_core.models.text_encoder import CachedEncoder
 from como_core.posecodes import encode
 from como_core.skeleton import SMPL22
+
 from support import WAIT_S
 
 CATEGORY = {c.name + "/" + c.type.name: i for i, c in enumerate(PAPER_CODEBOOK.categories)}

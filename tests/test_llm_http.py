@@ -15,8 +15,7 @@ from urllib.parse import quote
 import pytest
 
 from como_core.editing import llm_http
-from como_core.editing.llm import (ChatClient, LLMConfig, LLMHTTPError, LLMReplyError,
-                                   LLMTimeout)
+from como_core.editing.llm import ChatClient, LLMConfig, LLMHTTPError, LLMReplyError, LLMTimeout
 from como_core.editing.redact import redact
 
 from llm_server import Raw, ScriptedLLM, Status

@@ -4,9 +4,22 @@ of the LLM protocol, against a real loopback server."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
+from test_llm_protocol import (
+    ELBOW,
+    GOOD,
+    HAND_UP,
+    INSTRUCTION,
+    LENGTH,
+    NEW_ELBOW,
+    NEW_HAND,
+    WINDOW,
+    N,
+    codes,
+    make_client,
+    random_grid,
+)
 
 from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.editing import prompts, schemas
@@ -14,11 +27,10 @@ from como_core.editing.draft import draft_for
 from como_core.editing.llm import DIALECTS, LLMTimeout
 from como_core.editing.plan import JointGoal, MeasureGoal, RootGoal
 from como_core.editing.protocol import plan_with_llm
+from como_core.paths import SAMPLES
 
 from llm_server import ScriptedLLM, Slow, Status
 from support import WAIT_S
-from test_llm_protocol import (ELBOW, GOOD, HAND_UP, INSTRUCTION, LENGTH, N, NEW_ELBOW,
-                               NEW_HAND, WINDOW, codes, make_client, random_grid)
 
 
 @pytest.fixture
@@ -219,7 +231,7 @@ def test_como_edit_keeps_to_the_deadline(tmp_path, capsys, monkeypatch):
         monkeypatch.delenv(name, raising=False)
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "no-config"))
     monkeypatch.setenv("COMO_LLM_DEADLINE", "0.5")
-    walk = Path(__file__).resolve().parents[1] / "assets" / "samples" / "deepmimic_walk.txt"
+    walk = SAMPLES / "deepmimic_walk.txt"
     with ScriptedLLM([Slow(0.4, a) for a in BY_NAME]) as llm:
         assert main(["edit", str(walk), "raise the left hand", "--dry-run", "--llm",
                      llm.base_url, "--model", "m"]) == 2
@@ -234,7 +246,7 @@ def test_the_studio_session_keeps_to_the_deadline():
 
     s = Session(threads=1, start_models=False, refine_process=False)
     try:
-        s.open(Path(__file__).resolve().parents[1] / "assets" / "samples" / "deepmimic_walk.txt")
+        s.open(SAMPLES / "deepmimic_walk.txt")
         before = s.state
         with ScriptedLLM([Slow(0.4, a) for a in BY_NAME]) as llm:
             s.llm = LLMConfig(llm.base_url, "m", timeout=5.0, deadline=0.5)

@@ -12,11 +12,11 @@ import pytest
 from como_core.codebook import codebook_named
 from como_core.editing import ops, physics
 from como_core.editing.parts import Hold, merge_parts, moved_parts
-from como_core.editing.plan import (EditPlan, JointGoal, MeasureGoal, Operation, RootGoal,
-                                    goal_from_json, goal_to_json)
+from como_core.editing.plan import EditPlan, JointGoal, MeasureGoal, Operation, RootGoal, goal_from_json, goal_to_json
 from como_core.editing.splice import splice
 from como_core.formats import load_motion
 from como_core.models.decoder import load_decoder
+from como_core.paths import MODELS, SAMPLES
 from como_core.posecodes import encode
 from como_core.skeleton import SMPL22
 
@@ -28,12 +28,12 @@ LEGS = ("left leg", "right leg", "left foot", "right foot")
 
 @pytest.fixture(scope="module")
 def decoder():
-    return load_decoder(ROOT / "assets" / "models" / "decoder")
+    return load_decoder(MODELS / "decoder")
 
 
 @pytest.fixture(scope="module")
 def walk():
-    joints = load_motion(ROOT / "assets" / "samples" / "humanml3d_012314.npy").joints
+    joints = load_motion(SAMPLES / "humanml3d_012314.npy").joints
     grid = encode(joints, codebook=CB)
     return joints[:4 * len(grid)], grid                   # whole code steps, as the splices return
 

@@ -15,9 +15,9 @@ from como_core.editing.splice import changed_steps, splice
 from como_core.formats import load_motion
 from como_core.kinematics import bone_lengths
 from como_core.models.decoder import load_decoder
+from como_core.paths import MODELS, SAMPLES
 from como_core.posecodes import encode
 from como_core.skeleton import SMPL22
-from como_core.paths import SAMPLES, MODELS
 
 ROOT = Path(__file__).resolve().parents[1]
 CB = codebook_named("trajectory")

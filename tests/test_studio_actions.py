@@ -9,8 +9,8 @@ import pytest
 
 from app.studio.actions import ACTIONS, run_action
 from app.studio.ui_state import Selection, UIState
-from engine import Session
 from como_core.paths import SAMPLES
+from engine import Session
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = SAMPLES / "humanml3d_012314.npy"

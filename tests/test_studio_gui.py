@@ -14,6 +14,7 @@ import pytest
 
 from como_core.formats.bvh import load_bvh
 from como_core.paths import SAMPLES
+
 from support import WAIT_S, need_gui
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -82,7 +83,6 @@ def colorful(pixels: np.ndarray) -> int:
 
 def test_open_paint_instruct_undo_export(studio, tmp_path):
     from app.studio.automation import Driver
-    from app.studio.timeline import LABEL_W
     from app.studio.ui_state import center
 
     s, ui, d = studio.session, studio.ui, Driver(studio)

@@ -246,11 +246,11 @@ def test_timeline_selection_mirror_copy_paste_stretch_and_fold(make_studio):
 
 
 def test_llm_backend_through_the_chat(make_studio):
-    from llm_server import ScriptedLLM
-
     from app.studio.automation import Driver
     from app.studio.timeline import ROW_H
     from app.studio.ui_state import Selection, center
+
+    from llm_server import ScriptedLLM
 
     with ScriptedLLM() as llm:
         studio = make_studio(env={"COMO_LLM_BASE_URL": llm.base_url, "COMO_LLM_MODEL": "scripted-model",

@@ -8,10 +8,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from como_core.canonical import heading_angles
-from como_core.codebook import (PAPER_CODEBOOK, TRAJECTORY_CATEGORIES, TRAJECTORY_CODEBOOK,
-                                TRAJECTORY_TYPES, Codebook)
-from como_core.posecodes import (MEASURES, encode, has_temporal, measure, measure_frames,
-                                 window_frames)
+from como_core.codebook import PAPER_CODEBOOK, TRAJECTORY_CATEGORIES, TRAJECTORY_CODEBOOK, TRAJECTORY_TYPES, Codebook
+from como_core.posecodes import MEASURES, encode, has_temporal, measure, measure_frames, window_frames
 from como_core.skeleton import mirror_joints
 
 CB = TRAJECTORY_CODEBOOK

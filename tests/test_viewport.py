@@ -15,8 +15,9 @@ from PIL import Image
 
 from app.viewport import OrbitCamera, SkeletonRenderer, ViewportTarget, save_png
 from como_core.formats import load_motion
-from como_core.skeleton import SMPL22
 from como_core.paths import SAMPLES
+from como_core.skeleton import SMPL22
+
 from support import need_gui
 
 ROOT = Path(__file__).resolve().parents[1]

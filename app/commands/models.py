@@ -152,11 +152,10 @@ def cmd_eval_decoder(args) -> int:
 
 
 def cmd_package_default(args) -> int:
-    from como_core.training.dataset import default_data_dir, load_split
-    from como_core.training.package import package_default
-
     from como_core.codebook import codebook_named
     from como_core.training.checkpoint import read_checkpoint
+    from como_core.training.dataset import default_data_dir, load_split
+    from como_core.training.package import package_default
 
     codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
     grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]

@@ -11,9 +11,9 @@ import os
 from pathlib import Path
 
 import numpy as np
+from imgui_bundle import imgui
 
 from como_core.errors import MotionFormatError
-from imgui_bundle import imgui
 
 from .ui_state import FileDialog, Selection, UIState
 

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from como_core.skeleton import KEYWORD_PARTS
 from imgui_bundle import imgui
+
+from como_core.skeleton import KEYWORD_PARTS
 
 from .ui_state import UIState, mark
 

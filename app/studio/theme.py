@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-
 from imgui_bundle import imgui
 
 # viridis at 6 stops: dark for the category's first code, yellow for its last

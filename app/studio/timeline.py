@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from imgui_bundle import imgui
 
 from como_core.codebook import PAPER_CODEBOOK
 from como_core.units import STEP, STEPS_PER_SECOND
-from imgui_bundle import imgui
 
 from . import theme
 from .ui_state import Selection, UIState, mark

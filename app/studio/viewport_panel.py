@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-
-from como_core.skeleton import SMPL22
-from como_core.units import CANONICAL_FPS
 from imgui_bundle import imgui
 
 from app.viewport import OrbitCamera, SkeletonRenderer, ViewportTarget
+from como_core.skeleton import SMPL22
+from como_core.units import CANONICAL_FPS
 
 from .ui_state import UIState
 

@@ -7,12 +7,10 @@ import warnings
 from pathlib import Path
 
 import glfw
+import imgui_bundle  # noqa: E402
 import moderngl
 import numpy as np
-
 from imgui_bundle import imgui
-
-import imgui_bundle  # noqa: E402
 
 FONT = Path(imgui_bundle.__file__).resolve().parent / "assets" / "fonts" / "Roboto" / "Roboto-Regular.ttf"
 

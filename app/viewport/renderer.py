@@ -6,8 +6,8 @@ frame only the 43 instances' endpoints and colours are uploaded (1.7 kB).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import moderngl
 import numpy as np
@@ -57,7 +57,7 @@ MINOR_HALF_EXTENT = 2.5   # meters: radius of the 25 cm grid (they fade out at 2
                           # and the disc's centre is snapped up to 0.5 m away from it)
 
 
-def grid_lines(st: "ViewportStyle") -> np.ndarray:
+def grid_lines(st: ViewportStyle) -> np.ndarray:
     """(2N, 6) float32 line endpoints (x, z, rgb, reach) of the 1 m and 25 cm grid, clipped to discs."""
     rows = []
     for step, radius, color, reach in ((1.0, GRID_HALF_EXTENT, st.grid_major, 0.0),
@@ -71,7 +71,7 @@ def grid_lines(st: "ViewportStyle") -> np.ndarray:
     return np.array(rows, np.float32)
 
 
-def axis_lines(st: "ViewportStyle") -> np.ndarray:
+def axis_lines(st: ViewportStyle) -> np.ndarray:
     h = GRID_HALF_EXTENT
     return np.array([(-h, 0, *st.axis_x, 0.0), (h, 0, *st.axis_x, 0.0),
                      (0, -h, *st.axis_z, 0.0), (0, h, *st.axis_z, 0.0)], np.float32)

@@ -16,7 +16,7 @@ package (``assets/samples/...``).
 from __future__ import annotations
 
 import json
-from functools import lru_cache
+from functools import cache, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -48,7 +48,8 @@ def validate_case(case: dict, where: str) -> None:
             raise ValueError(f"{where}: unknown body part {p!r} in parts")
     for i, chk in enumerate(case["checks"]):
         if not isinstance(chk, dict) or chk.get("type") not in CHECKS:
-            raise ValueError(f"{where}: checks[{i}] has an unknown type {chk.get('type') if isinstance(chk, dict) else chk!r}")
+            kind = chk.get("type") if isinstance(chk, dict) else chk
+            raise ValueError(f"{where}: checks[{i}] has an unknown type {kind!r}")
         if "window" not in chk:
             raise ValueError(f"{where}: checks[{i}] has no window")
     if case["expect"] == "edit" and not case["checks"]:
@@ -84,7 +85,7 @@ def load_cases(split: str) -> list[dict]:
     return cases
 
 
-@lru_cache(maxsize=None)
+@cache
 def _bandai_root(dataset: str) -> Path | None:
     from como_core.paths import cache_dir, shared_data
     from como_core.training.sources import extract_archive

@@ -53,13 +53,14 @@ import numpy as np
 from ..canonical import facing_directions
 from ..codebook import PAPER_CODEBOOK
 from ..posecodes import STEP, encode
+from .benchmark_cases import CASES, KINDS, TARGETS, pick_clips, variant
+from .benchmark_report import completion_verdict, machine, verdict
 from .complete import bank_for, companion_mask, forget_completions
 from .interpreter import interpret
 from .ops import apply_plan, stretched_length
 from .plan import EditNotUnderstood, EditPlan
 from .splice import DEFAULT_MARGIN, SPLICES, splice
-from .benchmark_cases import CASES, KINDS, TARGETS, pick_clips, variant
-from .benchmark_report import completion_verdict, machine, verdict
+
 
 def _stretch(idx, retimed, start, end, factor, **_):
     n = end - start

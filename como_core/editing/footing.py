@@ -160,7 +160,8 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     toe follows its ankle): at each contact frame of ``reference`` (same length, NaN rows where
     none aligns) an ankle goes to the reference's height and, with ``follow`` (the root's path is
     the reference's), to its place on the floor; otherwise each contact starts where the foot
-    is at its first frame and slides no more than the reference's does. Where a leg cannot reach, the body is lowered first.
+    is at its first frame and slides no more than the reference's does. Where a leg cannot reach,
+    the body is lowered first.
     The correction eases in and out over ``ease`` frames around each contact. ``grounded`` (T,
     feet) bool: where the edit's codes still have each foot on the ground (default: everywhere);
     elsewhere the edit lifted it on purpose and it is left where it is. ``frames`` (T,) bool:

@@ -39,7 +39,7 @@ from .plan import EditNotUnderstood, EditPlan, Operation
 from .timing import TIME_PHRASES, TimeError, resolve
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _regex(pattern: str) -> re.Pattern:
     return re.compile(rf"\b(?:{pattern})\b")
 

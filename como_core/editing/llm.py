@@ -25,17 +25,33 @@ from __future__ import annotations
 import json
 import logging
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import httpx2
 import openai
 
 from . import llm_http
-from .llm_config import (DIALECTS, ENV_API_KEY, ENV_BASE_URL, ENV_CONFIG,  # noqa: F401 (API)
-                         ENV_MODEL, ENV_OPENAI_KEY, ENV_TIMEOUT, LLMConfig, LLMConfigError,
-                         LLMError, LLMHTTPError, LLMReplyError, LLMTimeout, LLMUnreachable,
-                         config_path, display_url, load_config, normalize_base_url,
-                         read_config_file)
+from .llm_config import (  # noqa: F401 (API)
+    DIALECTS,
+    ENV_API_KEY,
+    ENV_BASE_URL,
+    ENV_CONFIG,
+    ENV_MODEL,
+    ENV_OPENAI_KEY,
+    ENV_TIMEOUT,
+    LLMConfig,
+    LLMConfigError,
+    LLMError,
+    LLMHTTPError,
+    LLMReplyError,
+    LLMTimeout,
+    LLMUnreachable,
+    config_path,
+    display_url,
+    load_config,
+    normalize_base_url,
+    read_config_file,
+)
 from .redact import redact
 
 log = logging.getLogger("como.llm")
@@ -76,7 +92,7 @@ class ChatClient:
         self._format_accepted = False
 
     @classmethod
-    def from_config(cls, **overrides) -> "ChatClient":
+    def from_config(cls, **overrides) -> ChatClient:
         """A client from load_config(**overrides); LLMConfigError when nothing is configured."""
         cfg = load_config(**overrides)
         if cfg is None:
@@ -242,7 +258,7 @@ def _reason(e: Exception) -> str:
     return text[:200]
 
 
-def _server_message(e: "openai.APIStatusError") -> str:
+def _server_message(e: openai.APIStatusError) -> str:
     body = e.body
     if isinstance(body, dict):
         body = body.get("error", body)
@@ -252,7 +268,7 @@ def _server_message(e: "openai.APIStatusError") -> str:
     return (text or e.message or "no detail")[:2000]
 
 
-def _retry_after(e: "openai.APIStatusError", cap: float = 30.0) -> float | None:
+def _retry_after(e: openai.APIStatusError, cap: float = 30.0) -> float | None:
     try:
         value = e.response.headers.get("retry-after")
         return None if value is None else min(max(float(value), 0.0), cap)

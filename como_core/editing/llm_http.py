@@ -22,7 +22,7 @@ import contextlib
 import contextvars
 import time
 import zlib
-from typing import Iterator
+from collections.abc import Iterator
 
 import httpcore2
 import httpx2

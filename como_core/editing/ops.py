@@ -8,7 +8,7 @@ interpreter and the LLM protocol all edit through these functions, by name, via 
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -8,7 +8,7 @@ Empty parts mean "not stated" (hand painting, older plans): nothing is held.
 
 from __future__ import annotations
 
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 

@@ -22,16 +22,25 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
 from ..codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
 from . import prompts, schemas
-from .answers import (MAX_ANSWER_CHARS, AnswerError, Choice, check_window,  # noqa: F401
-                      parse_categories, parse_codes, parse_frames, parse_json_object,
-                      parse_parts)
+from .answers import (  # noqa: F401
+    MAX_ANSWER_CHARS,
+    AnswerError,
+    Choice,
+    check_window,
+    parse_categories,
+    parse_codes,
+    parse_frames,
+    parse_json_object,
+    parse_parts,
+)
 from .draft import Draft, draft_for, named_parts
 from .plan import EditNotUnderstood, EditPlan, Goal, Operation
 
@@ -42,7 +51,7 @@ class ChatBackend(Protocol):
     model: str
 
     def complete(self, messages: list[dict], *, schema: dict | None = None,
-                 max_tokens: int | None = None, deadline: "Deadline | None" = None) -> str: ...
+                 max_tokens: int | None = None, deadline: Deadline | None = None) -> str: ...
 
 
 @dataclass(frozen=True)
@@ -53,7 +62,7 @@ class Deadline:
     at: float                          # time.monotonic()
 
     @classmethod
-    def after(cls, seconds: float) -> "Deadline":
+    def after(cls, seconds: float) -> Deadline:
         return cls(float(seconds), time.monotonic() + seconds)
 
 

@@ -216,7 +216,8 @@ class _Terms:
             off = np.einsum("k,kdw->wd", np.asarray(goal.offset, np.float64), basis_all[:, :, frames])
             target = goal.target
             kind = target if target in ("torso", "floor") else "joint"
-            tj = skeleton.index(target) if kind == "joint" else [skeleton.index(n) for n in codebook.virtual_joints["torso"]] if kind == "torso" else None
+            tj = (skeleton.index(target) if kind == "joint"
+                  else [skeleton.index(n) for n in codebook.virtual_joints["torso"]] if kind == "torso" else None)
             return ("joint", torch.as_tensor(frames), skeleton.index(goal.joint), kind, tj,
                     _f(off), goal.within * (1 - MARGIN))
         if isinstance(goal, RootGoal):

@@ -33,8 +33,8 @@ from ..canonical import facing_directions
 from ..kinematics import bone_lengths, with_bone_lengths
 from ..posecodes import STEP
 from ..skeleton import SMPL22
-from .parts import Hold
 from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet
+from .parts import Hold
 from .physics import floor_heights
 from .plan import RootGoal
 

@@ -40,7 +40,7 @@ class DecoderConfig:
     codebook: str = "paper"       # which codebook the code ids belong to (a key of CODEBOOKS)
 
     @classmethod
-    def for_codebook(cls, name: str, **fields) -> "DecoderConfig":
+    def for_codebook(cls, name: str, **fields) -> DecoderConfig:
         """A config whose code and category counts are those of CODEBOOKS[name]."""
         cb = codebook_named(name)
         return cls(num_codes=cb.num_codes, num_categories=cb.num_categories, codebook=name,

@@ -35,7 +35,7 @@ class GeneratorConfig:
     codebook: str = "paper"      # which codebook the grids belong to (a key of codebook.CODEBOOKS)
 
     @classmethod
-    def for_codebook(cls, name: str, **fields) -> "GeneratorConfig":
+    def for_codebook(cls, name: str, **fields) -> GeneratorConfig:
         """A config whose code count is that of CODEBOOKS[name]."""
         return cls(num_codes=codebook_named(name).num_codes, codebook=name, **fields)
 

@@ -20,7 +20,7 @@ codebook's mirror map; texts swap the words "left" and "right".
 from __future__ import annotations
 
 import re
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -33,7 +33,7 @@ def feature_mirror_map(skeleton: Skeleton = SMPL22) -> tuple[np.ndarray, np.ndar
     return _feature_mirror_map(skeleton.name)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _feature_mirror_map(name: str) -> tuple[np.ndarray, np.ndarray]:
     skeleton = SKELETONS[name]
     b = feature_blocks(skeleton)

@@ -47,16 +47,31 @@ from ..canonical import canonicalize
 from ..captions import keywords
 from ..codebook import PAPER_CODEBOOK, Codebook
 from ..errors import MotionFormatError
-from ..features import (feature_blocks, features_to_joints, joints_to_features, load_mean_std,
-                        reference_bone_lengths,
-                        uniform_skeleton)
+from ..features import (
+    feature_blocks,
+    features_to_joints,
+    joints_to_features,
+    load_mean_std,
+    reference_bone_lengths,
+    uniform_skeleton,
+)
 from ..posecodes import STEP, encode
 from ..skeleton import KIT21, SMPL22
 from ..units import CANONICAL_FPS
 from .augment import mirror_features
-from .sources import (KIT_FPS, SPLITS, ClipSpec, archive_source_name, bandai_specs,
-                      deepmimic_specs, extract_archive, humanml3d_specs, input_files, kit_to_smpl,
-                      stat_signature)
+from .sources import (
+    KIT_FPS,
+    SPLITS,
+    ClipSpec,
+    archive_source_name,
+    bandai_specs,
+    deepmimic_specs,
+    extract_archive,
+    humanml3d_specs,
+    input_files,
+    kit_to_smpl,
+    stat_signature,
+)
 from .texts import clip_texts, mood
 
 BUILD_VERSION = 1            # bump when the cache layout or its contents change
@@ -214,7 +229,7 @@ class BuildInputs:
     cache_dir: Path | None = None                        # where archives are extracted
 
     @classmethod
-    def shared_defaults(cls, shared: Path | None = None) -> "BuildInputs":
+    def shared_defaults(cls, shared: Path | None = None) -> BuildInputs:
         """The Bandai archives and DeepMimic clips of the shared data folder."""
         shared = paths.shared_data(shared)
         if shared is None:

@@ -53,7 +53,7 @@ class Distributed:
         return self.rank == 0
 
     @classmethod
-    def start(cls) -> "Distributed":
+    def start(cls) -> Distributed:
         """Join the torchrun job this process belongs to, if any."""
         if "RANK" not in os.environ or "WORLD_SIZE" not in os.environ:
             return cls()

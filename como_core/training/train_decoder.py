@@ -31,8 +31,16 @@ from .augment import mirror_features
 from .checkpoint import save_checkpoint
 from .dataset import DatasetSplit, load_split, load_stats
 from .distributed import Distributed, to_device
-from .loop import (learning_rate, open_run, resume_state, log_world, progress_bar, resume_from, run_meta,
-                   validation_round)
+from .loop import (
+    learning_rate,
+    log_world,
+    open_run,
+    progress_bar,
+    resume_from,
+    resume_state,
+    run_meta,
+    validation_round,
+)
 
 
 @dataclass

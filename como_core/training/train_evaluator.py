@@ -33,8 +33,7 @@ from .augment import mirror_features, mirror_text
 from .checkpoint import read_checkpoint, save_checkpoint
 from .dataset import DatasetSplit, load_split, load_stats
 from .distributed import Distributed
-from .loop import (learning_rate, open_run, progress_bar, resume_from, resume_state, run_meta,
-                   validation_round)
+from .loop import learning_rate, open_run, progress_bar, resume_from, resume_state, run_meta, validation_round
 from .train_generator import Conditions
 
 VAL_BATCH = 32

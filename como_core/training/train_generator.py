@@ -36,8 +36,16 @@ from .augment import mirror_text
 from .checkpoint import save_checkpoint
 from .dataset import DatasetSplit, load_split
 from .distributed import Distributed, to_device
-from .loop import (learning_rate, open_run, log_world, progress_bar, resume_from, resume_state,
-                   run_meta, validation_round)
+from .loop import (
+    learning_rate,
+    log_world,
+    open_run,
+    progress_bar,
+    resume_from,
+    resume_state,
+    run_meta,
+    validation_round,
+)
 
 MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
 
