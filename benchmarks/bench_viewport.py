@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from app.viewport import OrbitCamera, SkeletonRenderer, ViewportTarget  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
+from como_core.paths import SAMPLES  # noqa: E402
 from como_core.skeleton import SMPL22  # noqa: E402
 
 
@@ -46,7 +47,7 @@ def main() -> None:
     width, height = (int(v) for v in args.size.split("x"))
 
     ctx = moderngl.create_standalone_context(backend="egl")
-    joints = load_motion(ROOT / "assets" / "samples" / "deepmimic_walk.txt").joints  # (T, 22, 3)
+    joints = load_motion(SAMPLES / "deepmimic_walk.txt").joints  # (T, 22, 3)
     renderer = SkeletonRenderer(ctx, SMPL22.parents)
     renderer.set_trail(joints[:, 0, [0, 2]])
     camera = OrbitCamera()
@@ -57,9 +58,14 @@ def main() -> None:
     for samples in args.samples:
         target = ViewportTarget(ctx, width, height, samples=samples)
         t = len(joints)
-        plain = time_frames(ctx, lambda k: renderer.render(target, camera, joints[k % t], trail_upto=k % t), args.frames)
-        full = time_frames(ctx, lambda k: renderer.render(target, camera, joints[k % t], ghost=ghost[k % t],
-                                                          highlight=highlight, trail_upto=k % t), args.frames)
+        def plain_frame(k, target=target, t=t):
+            renderer.render(target, camera, joints[k % t], trail_upto=k % t)
+
+        def full_frame(k, target=target, t=t):
+            renderer.render(target, camera, joints[k % t], ghost=ghost[k % t], highlight=highlight, trail_upto=k % t)
+
+        plain = time_frames(ctx, plain_frame, args.frames)
+        full = time_frames(ctx, full_frame, args.frames)
         for name, ms in (("skeleton + floor + trail", plain), ("  + ghost + highlight", full)):
             print(f"MSAA {target.samples}x  {name:26s} median {np.median(ms):5.2f} ms  "
                   f"p95 {np.percentile(ms, 95):5.2f} ms  min {ms.min():5.2f} ms")

@@ -38,9 +38,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.common import shared_data  # noqa: E402
 from como_core.errors import MotionFormatError  # noqa: E402
+from como_core.paths import REFERENCE_SAMPLE  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
+SAMPLE = REFERENCE_SAMPLE
 FORMATS = ("bvh", "npz", "npy", "deepmimic", "como")
 SUFFIX = {"bvh": ".bvh", "npz": ".npz", "npy": ".npy", "deepmimic": ".txt", "como": ".como"}
 

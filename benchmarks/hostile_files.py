@@ -19,9 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from como_core.limits import MAX_ARCHIVE_BYTES, MAX_BVH_BYTES, MAX_JSON_BYTES, MAX_MEMBER_BYTES, MiB
+from como_core.paths import REFERENCE_SAMPLE
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
+SAMPLE = REFERENCE_SAMPLE
 NUMPY_CAP = 500 * MiB        # readers that import numpy and scipy only (about 215 MB mapped at start)
 
 

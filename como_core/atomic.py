@@ -17,7 +17,6 @@ from contextlib import contextmanager
 from pathlib import Path
 
 
-
 def _temp_name(path: Path) -> Path:
     return path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
 

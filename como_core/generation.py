@@ -17,11 +17,11 @@ from .models.generator import KEYWORD_PARTS, Generator, load_generator
 from .generation_options import (DEFAULT_GUIDANCE, DEFAULT_PROFILE_STRENGTH,  # noqa: F401
                                  MAX_GUIDANCE, MAX_KEYWORD_CHARS, check_keyword, parse_keywords)
 from .models.text_encoder import CachedEncoder, make_text_encoder
-from .motion import CANONICAL_FPS, Motion
-from .posecodes import STEP
+from .motion import Motion
+from .paths import MODELS
+from .units import CANONICAL_FPS, STEPS_PER_SECOND
 
-DEFAULT_MODEL_DIR = Path(__file__).resolve().parents[1] / "assets" / "models"
-STEPS_PER_SECOND = CANONICAL_FPS / STEP
+DEFAULT_MODEL_DIR = MODELS
 
 
 STATE_MATCH = 0.8            # cosine similarity at which a keyword names a table state

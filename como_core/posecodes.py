@@ -29,16 +29,16 @@ window, so the paper's parser runs exactly as before.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
 from .canonical import facing_directions, resample_positions
 from .codebook import PAPER_CODEBOOK, Codebook
-from .motion import CANONICAL_FPS, Motion
+from .motion import Motion
+from .units import CANONICAL_FPS, STEP
 
-STEP = 4      # frames per code step (l in the paper)
 OFFSET = 2    # frame read within each step's window
 
 _EPS = 1e-9

@@ -11,9 +11,9 @@ from __future__ import annotations
 import queue
 import string
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 

@@ -2,33 +2,46 @@
 
 from __future__ import annotations
 
-import os
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from como_core import paths
+
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = ROOT / "tests" / "fixtures"
 
+# The slow tier (`-m slow`; the default run leaves it out): tests or modules that took over ~10 s
+# each in a `--durations=0` run on the busy 2-core machine. A prefix of the node id.
+SLOW = (
+    "tests/test_evaluation.py",                     # the evaluator's features over a split; a CLI run
+    "tests/test_distributed.py",                    # torchrun with two processes, resumed
+    "tests/test_packaging.py",                      # builds the wheel
+    "tests/test_generate.py::test_cli_generate_writes_bvh_and_npz",     # three processes, MiniLM each
+    "tests/test_generate.py::test_a_repeated_prompt_never_loads_the_text_encoder",
+    "tests/test_fuzz_bvh.py::test_extreme_values_import_or_fail_cleanly",
+    "tests/test_fuzz_bvh.py::test_mutated_bvh_imports_or_fails_cleanly",
+    "tests/test_engine.py::test_export_bvh_and_npz",                    # waits for refinement
+    "tests/test_edit_cli.py::test_the_command_line_process",
+)
 
-def find_shared_data() -> Path | None:
-    """../shared/data beside the checkout (or above it), $COMO_SHARED_DATA, or /work/shared/data."""
-    candidates = [os.environ.get("COMO_SHARED_DATA")]
-    candidates += [str(p / "shared" / "data") for p in ROOT.parents]
-    candidates.append("/work/shared/data")
-    for c in candidates:
-        if c and (Path(c) / "samples").is_dir():
-            return Path(c)
-    return None
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.nodeid.startswith(SLOW):
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
-    found = find_shared_data()
-    if found is None:
-        pytest.fail("the shared data folder was not found: set COMO_SHARED_DATA to .../shared/data")
+    """The shared data folder as the library finds it ($COMO_SHARED_DATA, else shared/data beside
+    or above the checkout); a missing one fails, never skips."""
+    found = paths.shared_data()
+    if found is None or not (found / "samples").is_dir():
+        where = found or "no shared/data beside or above the checkout"
+        pytest.fail(f"the shared data folder was not found ({where}): set COMO_SHARED_DATA to .../shared/data")
     return found
 
 

@@ -25,6 +25,8 @@ from como_core.formats.bvh_writer import ROTATION_ORDERS, bvh_text, save_bvh
 from como_core.motion import Motion
 from como_core.skeleton import SMPL22
 
+from support import WAIT_S
+
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_MEAN_M = 0.01          # DESIGN §7 / the issue: ≤ 1 cm mean joint error
 MEASURED_MEAN_M = 3e-6        # measured 0.5-2.3 µm per clip: %.6g formatting is all that is lost
@@ -126,7 +128,7 @@ def test_written_file_structure(shared_data, tmp_path):
     assert off["L_elbow"][0] > 0 > off["R_elbow"][0] and off["L_foot"][2] > 0
     assert off["L_hip"][0] > 0 > off["R_hip"][0] and off["L_collar"][0] > 0 > off["R_collar"][0]
     lengths = SMPL22.bone_lengths(walk.joints.astype(np.float64)).mean(axis=0)
-    for (parent, child), length in zip(SMPL22.bones(), lengths):
+    for (_, child), length in zip(SMPL22.bones(), lengths):
         assert np.linalg.norm(off[SMPL22.joints[child]]) == pytest.approx(length, abs=2e-6)
 
 
@@ -185,7 +187,7 @@ def blender_positions(bvh_path: Path, json_path: Path) -> dict:
                     "the Blender import check")
     cmd = [blender, "-b", "--factory-startup", "--python-exit-code", "1",
            "--python", str(ROOT / "tests" / "blender_import.py"), "--", str(bvh_path), str(json_path)]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=WAIT_S)
     assert done.returncode == 0 and json_path.is_file(), \
         f"Blender failed (rc {done.returncode}):\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
     return json.loads(json_path.read_text())

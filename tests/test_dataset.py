@@ -4,7 +4,6 @@ the vendored sample (the Bandai archives are not needed here)."""
 import json
 import os
 import shutil
-import time
 from pathlib import Path
 
 import numpy as np
@@ -16,11 +15,9 @@ from como_core.errors import MotionFormatError
 from como_core.features import features_to_joints, joints_to_features
 from como_core.skeleton import BODY_PARTS, KIT21, SMPL22, mirror_joints
 from como_core.training.augment import mirror_features, mirror_text
-from como_core.training.dataset import (BuildInputs, build_dataset, describe, load_split,
-                                        load_stats, split_of_take)
+from como_core.training.dataset import BuildInputs, build_dataset, describe, load_split, load_stats, split_of_take
 from como_core.training.sources import KIT_TO_SMPL
-from como_core.training.texts import (CONTENT_PHRASES, STYLE_PHRASES, TEST_TEMPLATES,
-                                      TRAIN_TEMPLATES, clip_texts)
+from como_core.training.texts import CONTENT_PHRASES, STYLE_PHRASES, TEST_TEMPLATES, TRAIN_TEMPLATES, clip_texts
 
 FIXTURE = Path(__file__).parent / "fixtures" / "humanml3d"
 SPLITS = ("train", "val", "test")
@@ -164,9 +161,8 @@ def test_rerun_reuses_cache_until_an_input_changes(tmp_path, deepmimic_clips):
     first = build_dataset(out, inputs, progress=False)
     assert first["reused"] is False
     stamp = (out / "train.safetensors").stat().st_mtime_ns
-    t = time.perf_counter()
     again = build_dataset(out, inputs, progress=False)
-    assert again["reused"] is True and time.perf_counter() - t < 1.0
+    assert again["reused"] is True               # nothing re-imported (its time: bench_failures.py)
     assert (out / "train.safetensors").stat().st_mtime_ns == stamp
     assert again["splits"] == first["splits"]
     f = next(dm.iterdir())

@@ -9,11 +9,11 @@ import pytest
 
 from app.cli import main
 from benchmarks.edits.cases import case_file, clip_path, load_cases, validate_case
-from como_core.training.dataset import find_shared_data
+from como_core.paths import shared_data
 
 TEST, DEV = load_cases("test"), load_cases("dev")
 ALL = TEST + DEV
-needs_shared = pytest.mark.skipif(find_shared_data() is None, reason="needs the shared data (Bandai archives)")
+needs_shared = pytest.mark.skipif(shared_data() is None, reason="needs the shared data (Bandai archives)")
 
 
 def test_case_files_size_kinds_and_phrasings():
@@ -44,7 +44,8 @@ def test_validation_names_the_line_and_the_field(tmp_path):
     validate_case(good, "x:1")
     for bad, field in (({**good, "expect": "maybe"}, "expect"), ({**good, "parts": ["tail"]}, "tail"),
                        ({**good, "checks": [{"type": "teleport", "window": "all"}]}, "teleport"),
-                       ({**good, "frames": [5, 2]}, "frames"), ({k: v for k, v in good.items() if k != "clip"}, "clip")):
+                       ({**good, "frames": [5, 2]}, "frames"),
+                       ({k: v for k, v in good.items() if k != "clip"}, "clip")):
         with pytest.raises(ValueError, match=f"x:7.*{field}"):
             validate_case(bad, "x:7")
 

@@ -14,12 +14,14 @@ from app.cli import main
 from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.editing import ops, splice
 from como_core.editing.interpreter import interpret
-from como_core.editing.plan import EditNotUnderstood
 from como_core.formats import load_motion
+from como_core.paths import SAMPLES
 from como_core.posecodes import encode
 
+from support import WAIT_S
+
 ROOT = Path(__file__).resolve().parents[1]
-WALK = ROOT / "assets" / "samples" / "deepmimic_walk.txt"
+WALK = SAMPLES / "deepmimic_walk.txt"
 L_WRIST = CB.skeleton.index("L_wrist")
 
 
@@ -108,7 +110,9 @@ def test_crossfade_after_a_time_stretch_shifts_the_rest(long_walk):
     assert np.allclose(out[:30], joints[:30], atol=1e-5)
     # after the stretched window the source continues, 20 frames later, moved to fit the seam
     after, source = out[4 * 25 + 6:], joints[4 * 20 + 6:]
-    rel = lambda j: j - j[:, :1] * [1, 0, 1]
+    def rel(j):
+        return j - j[:, :1] * [1, 0, 1]
+
     assert np.allclose(rel(after)[:, :, 1], rel(source)[:, :, 1], atol=1e-4)
     assert np.allclose(np.linalg.norm(rel(after), axis=-1), np.linalg.norm(rel(source), axis=-1),
                        atol=1e-4)
@@ -269,8 +273,10 @@ def test_llm_unreachable_is_one_line(walk_clip, tmp_path, capsys, monkeypatch):
 
 def test_the_command_line_process(tmp_path):
     """A real process: the plan on stdout, a one-line error and exit status 2 on stderr."""
-    run = lambda *a: subprocess.run([sys.executable, "-m", "app.cli", "edit", str(WALK), *a],
-                                    capture_output=True, text=True, timeout=120, cwd=ROOT)
+    def run(*a):
+        return subprocess.run([sys.executable, "-m", "app.cli", "edit", str(WALK), *a],
+                              capture_output=True, text=True, timeout=WAIT_S, cwd=ROOT)
+
     ok = run("stop waving halfway", "--dry-run")
     assert ok.returncode == 0 and "stop wave" in ok.stdout
     bad = run("juggle three balls", "-o", str(tmp_path / "x.npz"))
@@ -282,7 +288,7 @@ def test_the_default_decoder_when_there_is_one(walk_clip, tmp_path, capsys):
     from app.commands.editing import decoder_path
 
     if decoder_path(types.SimpleNamespace(decoder=None), required=False) is None:
-        pytest.skip("no trained decoder in assets/models or artifacts/decoder")
+        pytest.skip("no trained decoder in como_core/assets/models or artifacts/decoder")
     out = tmp_path / "default.npz"
     assert edit(walk_clip, "keep both knees deeply bent", "-o", out) == 0
     assert np.isfinite(load_motion(out).joints).all()

@@ -22,10 +22,21 @@ import numpy as np
 import pytest
 
 from app.cli import main as como
+from benchmarks.hostile_files import (  # noqa: F401
+    ROOT,
+    SAMPLE,
+    attack,
+    bomb_archive,
+    deflated_zeros,
+    npy_header,
+    patch_member,
+    project_with,
+    real_project,
+    rewrite_project,
+)
 from como_core.errors import MotionFormatError
-from benchmarks.hostile_files import (ROOT, SAMPLE, attack, bomb_archive, deflated_zeros, npy_header,  # noqa: F401
-                                      patch_member, project_with, real_project, rewrite_project)
 from como_core.limits import MAX_ARCHIVE_BYTES, MAX_BVH_BYTES, MAX_JSON_BYTES, MAX_MEMBER_BYTES, MiB
+
 
 def refused_all(*cases: tuple) -> list[dict]:
     """Each (path, field, problem[, reader]) gives MotionFormatError naming the file, the field

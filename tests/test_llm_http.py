@@ -15,11 +15,11 @@ from urllib.parse import quote
 import pytest
 
 from como_core.editing import llm_http
-from como_core.editing.llm import (ChatClient, LLMConfig, LLMHTTPError, LLMReplyError,
-                                   LLMTimeout)
+from como_core.editing.llm import ChatClient, LLMConfig, LLMHTTPError, LLMReplyError, LLMTimeout
 from como_core.editing.redact import redact
 
 from llm_server import Raw, ScriptedLLM, Status
+from support import WAIT_S
 
 ROOT = Path(__file__).resolve().parents[1]
 KEY = "sk-live-Q7b2Xr9KpL4mZt8WcV1nYe3D"
@@ -136,7 +136,7 @@ def test_a_gzip_bomb_is_refused_with_bounded_memory(encoding):
     with ScriptedLLM([gzip_bomb(encoding)]) as llm:
         child = subprocess.run([sys.executable, "-c", BOMB_CHILD, llm.base_url,
                                 str(4 << 20), "1536"],
-                               capture_output=True, text=True, timeout=120, cwd=ROOT,
+                               capture_output=True, text=True, timeout=WAIT_S, cwd=ROOT,
                                env={"PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1",
                                     "PATH": "/usr/bin:/bin"})
     assert child.returncode == 0, child.stderr[-2000:]

@@ -15,6 +15,7 @@ from como_core.editing.splice import changed_steps, splice
 from como_core.formats import load_motion
 from como_core.kinematics import bone_lengths
 from como_core.models.decoder import load_decoder
+from como_core.paths import MODELS, SAMPLES
 from como_core.posecodes import encode
 from como_core.skeleton import SMPL22
 
@@ -24,8 +25,8 @@ CB = codebook_named("trajectory")
 
 @pytest.fixture(scope="module")
 def clip():
-    joints = load_motion(ROOT / "assets" / "samples" / "humanml3d_012314.npy").joints
-    return joints, encode(joints, codebook=CB), load_decoder(ROOT / "assets" / "models" / "decoder")
+    joints = load_motion(SAMPLES / "humanml3d_012314.npy").joints
+    return joints, encode(joints, codebook=CB), load_decoder(MODELS / "decoder")
 
 
 @pytest.mark.parametrize("instruction", ["bend the right elbow more in the middle",

@@ -9,10 +9,11 @@ import pytest
 
 from app.studio.actions import ACTIONS, run_action
 from app.studio.ui_state import Selection, UIState
+from como_core.paths import SAMPLES
 from engine import Session
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
+SAMPLE = SAMPLES / "humanml3d_012314.npy"
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +26,7 @@ def session():
 
 def test_readme_lists_every_shortcut():
     readme = (ROOT / "README.md").read_text()
-    for name, (label, shortcut, _, _) in ACTIONS.items():
+    for label, shortcut, _, _ in ACTIONS.values():
         if shortcut:
             assert shortcut in readme, f"README misses {shortcut} ({label})"
 

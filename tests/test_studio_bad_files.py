@@ -11,16 +11,19 @@ from pathlib import Path
 import pytest
 
 from benchmarks.hostile_files import patch_member, real_project, rewrite_project
+from como_core.paths import REFERENCE_SAMPLE
+
+from support import need_gui
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "assets" / "samples" / "humanml3d_012314.npy"
+SAMPLE = REFERENCE_SAMPLE
 pytestmark = pytest.mark.gui
 
 
 @pytest.fixture(scope="module")
 def display():
     if shutil.which("Xvfb") is None:
-        pytest.skip("Xvfb is not installed (apt-get install xvfb libgl1-mesa-dri libglx-mesa0)")
+        need_gui("Xvfb is not installed")
     from app.studio.automation import VirtualDisplay
 
     with VirtualDisplay("1280x800x24") as name:

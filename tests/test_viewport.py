@@ -8,15 +8,17 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import moderngl
 import numpy as np
 import pytest
 from PIL import Image
 
 from app.viewport import OrbitCamera, SkeletonRenderer, ViewportTarget, save_png
 from como_core.formats import load_motion
+from como_core.paths import SAMPLES
 from como_core.skeleton import SMPL22
 
-moderngl = pytest.importorskip("moderngl")
+from support import need_gui
 
 ROOT = Path(__file__).resolve().parents[1]
 ARTIFACTS = ROOT / "tests" / "artifacts"
@@ -29,14 +31,14 @@ def ctx():
     try:
         context = moderngl.create_standalone_context(backend="egl")
     except Exception as exc:  # no EGL / no Mesa on this machine
-        pytest.skip(f"no headless OpenGL: EGL context creation failed ({exc})")
+        need_gui(f"no headless OpenGL: EGL context creation failed ({exc})")
     yield context
     context.release()
 
 
 @pytest.fixture(scope="module")
 def walk() -> np.ndarray:
-    return load_motion(ROOT / "assets" / "samples" / "deepmimic_walk.txt").joints.astype(np.float32)
+    return load_motion(SAMPLES / "deepmimic_walk.txt").joints.astype(np.float32)
 
 
 @pytest.fixture(scope="module")

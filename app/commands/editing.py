@@ -48,8 +48,10 @@ def cmd_bench_plans(args) -> int:
 
 def _edit_benchmark():
     """benchmarks/edits (the harness and its cases), which lives in the repository, not the package."""
-    root = Path(__file__).resolve().parents[2]
-    if not (root / "benchmarks" / "edits" / "harness.py").is_file():
+    from como_core.paths import source_checkout
+
+    root = source_checkout()
+    if root is None or not (root / "benchmarks" / "edits" / "harness.py").is_file():
         raise MotionFormatError("como bench edits", "needs the repository's benchmarks/edits folder: "
                                 "run it from a checkout of CoMo Studio")
     if str(root) not in sys.path:
@@ -89,12 +91,12 @@ def cmd_bench_edits(args) -> int:
 
 def decoder_path(args, required: bool = True) -> Path | None:
     """--decoder, else the embedded default models' decoder."""
-    from como_core.generation import DEFAULT_MODEL_DIR
+    from como_core.paths import MODELS
     from como_core.training.checkpoint import checkpoint_stem
 
     if args.decoder:
         return checkpoint_stem(args.decoder)
-    stem = DEFAULT_MODEL_DIR / "decoder"
+    stem = MODELS / "decoder"
     if stem.with_suffix(".json").is_file():
         return stem
     if required:
@@ -145,7 +147,8 @@ def _plan_edit(args, grid, selection, codebook):
         from como_core.editing.llm import ChatClient, LLMError, load_config
         from como_core.editing.protocol import plan_with_llm
     except ImportError as exc:
-        raise MotionFormatError("--llm", f"the LLM protocol (como_core.editing.protocol) is not available ({exc})") from None
+        raise MotionFormatError("--llm", f"the LLM protocol (como_core.editing.protocol) is not available "
+                                         f"({exc})") from None
     try:
         client = ChatClient(load_config(base_url=args.llm, model=args.model))
         return plan_with_llm(args.instruction, grid, client, window=selection, codebook=codebook)
@@ -233,8 +236,8 @@ def register(sub) -> None:
     p.add_argument("--margin", type=int, default=6, help="crossfade frames at each seam (default 6)")
     p.add_argument("--no-complete", action="store_true",
                    help="leave the edited steps' other codes as they were (default: complete the edited body "
-                        "parts from the nearest real pose of assets/posebank.npz)")
-    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: assets/models/decoder)")
+                        "parts from the nearest real pose of como_core/assets/posebank.npz)")
+    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: como_core/assets/models/decoder)")
     p.add_argument("--llm", metavar="URL", help="plan with an OpenAI-compatible endpoint instead of offline")
     p.add_argument("--model", metavar="M", help="the endpoint's model name (with --llm)")
     p.set_defaults(func=cmd_edit)
@@ -246,7 +249,7 @@ def register(sub) -> None:
     p.add_argument("--split", choices=["test", "dev", "all"], default="test",
                    help="test (default; never tune on it), dev (for tuning) or all")
     p.add_argument("--kind", action="append", metavar="K", help="only this kind of case (repeatable), e.g. stop")
-    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: assets/models/decoder)")
+    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: como_core/assets/models/decoder)")
     p.add_argument("--llm", metavar="URL", help="plan with an OpenAI-compatible endpoint, as como edit --llm")
     p.add_argument("--model", metavar="M", help="the endpoint's model name (with --llm)")
     p.add_argument("--margin", type=int, default=6, help="crossfade frames at each seam (default 6)")
@@ -261,7 +264,7 @@ def register(sub) -> None:
 
     p = bench_sub.add_parser("plans", help="the older benchmark: does the motion realize the plan's codes "
                                            "(adherence, preservation, joint error, time per splice)")
-    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: assets/models/decoder, "
+    p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: como_core/assets/models/decoder, "
                                                      "else artifacts/decoder/best)")
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
     p.add_argument("--split", choices=["train", "val", "test"], default="test", help="which split (default: test)")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from app.commands.motion_files import add_rig_argument
 from como_core.errors import MotionFormatError
+from como_core.paths import MODELS
 
 
 def cmd_data_build(args) -> int:
@@ -262,14 +263,15 @@ def register(sub) -> None:
     p.add_argument("--temperature", type=float, default=1.0,
                    help="sampling temperature per category (default 1; 0 takes the most likely code)")
     p.add_argument("--top-k", type=int, default=0, help="sample among the k likeliest codes of a category")
-    p.add_argument("--models", default=None, help="folder with decoder/generator checkpoints (default: assets/models)")
+    p.add_argument("--models", default=None,
+                   help="folder with decoder/generator checkpoints (default: como_core/assets/models)")
     add_rig_argument(p)
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("decode", help="decode a code grid (an NPZ with levels) to motion")
     p.add_argument("grid", help="an .npz holding levels (L, categories), e.g. from `como encode` or a script")
     p.add_argument("-o", "--output", required=True, help="output .bvh (SMPL-22) or .npz (joints and levels)")
-    p.add_argument("--models", default=None, help="folder with the decoder checkpoint (default: assets/models)")
+    p.add_argument("--models", default=None, help="folder with the decoder checkpoint (default: the bundled models)")
     p.set_defaults(func=cmd_decode)
 
     p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")
@@ -277,7 +279,7 @@ def register(sub) -> None:
                                      "the packaged decoder stays)")
     p.add_argument("--generator", help="generator checkpoint, e.g. artifacts/generator/best (left "
                                        "out: the packaged generator stays)")
-    p.add_argument("--out", default="assets/models", help="folder (default assets/models)")
+    p.add_argument("--out", default=str(MODELS), help="folder (default: the bundled models, como_core/assets/models)")
     p.add_argument("--data", help="dataset cache (for the float16 check on a validation grid)")
     p.set_defaults(func=cmd_package_default)
 
@@ -315,7 +317,7 @@ def register(sub) -> None:
     p.add_argument("--code-dim", type=int, help="codebook row width (default: the width)")
     p.add_argument("--depth", type=int, default=3, help="residual blocks per resolution (default 3)")
     p.add_argument("--init", metavar="CHECKPOINT",
-                   help="start from these weights (fine-tune), e.g. assets/models/decoder")
+                   help="start from these weights (fine-tune), e.g. como_core/assets/models/decoder")
     p.add_argument("--body-prob", type=float, default=0.0,
                    help="chance a window is moved onto a random body (default 0)")
     p.add_argument("--bone-jitter", type=float, default=0.15,
@@ -339,7 +341,7 @@ def register(sub) -> None:
     p.add_argument("--length-hidden", type=int, default=128,
                    help="hidden units of the length head (default 128; 0: no head, stop at End)")
     p.add_argument("--init", metavar="CKPT", help="warm start from a generator checkpoint's weights "
-                                                  "(e.g. assets/models/generator; new heads start fresh)")
+                                                  "(e.g. como_core/assets/models/generator; new heads start fresh)")
     p.add_argument("--warmup", type=int, default=200, help="learning-rate warm-up steps (default 200)")
     p.add_argument("--compose", type=float, default=0.3,
                    help="share of compositional examples: one limb from another clip (default 0.3)")
@@ -350,7 +352,7 @@ def register(sub) -> None:
                                                "... of `como eval`) contrastively")
     _training_options(p, "evaluator", steps=2500, val_every=250)
     p.add_argument("--package", metavar="DIR",
-                   help="also write the best checkpoint as float16 DIR/evaluator (e.g. assets/evaluator)")
+                   help="also write the best checkpoint as float16 DIR/evaluator (e.g. como_core/assets/evaluator)")
     p.add_argument("--batch-size", type=int, default=128, help="clips per step (default 128)")
     p.add_argument("--lr", type=float, default=1e-3, help="peak learning rate (default 1e-3)")
     p.add_argument("--width", type=int, default=192, help="motion channels and GRU state (default 192)")

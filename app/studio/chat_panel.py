@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from imgui_bundle import imgui
+
 from como_core.generation_options import MAX_GUIDANCE
 from como_core.skeleton import KEYWORD_PARTS
-from imgui_bundle import imgui
 
 from .ui_state import UIState, mark
 

@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from imgui_bundle import imgui
 
 from como_core.codebook import PAPER_CODEBOOK
-from como_core.posecodes import STEP
-from imgui_bundle import imgui
+from como_core.units import STEP, STEPS_PER_SECOND
 
 from . import theme
 from .ui_state import Selection, UIState, mark
@@ -21,7 +21,6 @@ from .ui_state import Selection, UIState, mark
 ROW_H = 15.0
 LABEL_W = 270.0
 RULER_H = 22.0
-STEPS_PER_SECOND = 20 / STEP
 
 
 @dataclass(frozen=True)
@@ -198,7 +197,8 @@ class Timeline:
             _, now = self._hit(ui, *imgui.get_mouse_pos())
             a, b = sorted((start, int(np.clip(now, 0, L - 1))))
             dl.add_rect_filled(imgui.ImVec2(x0 + (a - ui.first_step) * ui.cell_w, y0 + row * ROW_H),
-                               imgui.ImVec2(x0 + (b + 1 - ui.first_step) * ui.cell_w, y0 + (row + 1) * ROW_H), theme.PAINT)
+                               imgui.ImVec2(x0 + (b + 1 - ui.first_step) * ui.cell_w, y0 + (row + 1) * ROW_H),
+                               theme.PAINT)
         x = x0 + (ui.frame / STEP - ui.first_step) * ui.cell_w
         if x0 <= x <= x0 + cols * ui.cell_w:
             dl.add_line(imgui.ImVec2(x, y0), imgui.ImVec2(x, y0 + height), theme.PLAYHEAD, 2.0)

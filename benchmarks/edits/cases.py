@@ -9,13 +9,14 @@ committed).
 
 A clip is a Bandai take name (``dataset-2_walk_active_001``, read from the shared data's archives,
 extracted once into the como cache), a path relative to the shared data folder
-(``deepmimic/humanoid3d_kick.txt``) or a path relative to the repository (``assets/samples/...``).
+(``deepmimic/humanoid3d_kick.txt``), or a path relative to the repository or to the ``como_core``
+package (``assets/samples/...``).
 """
 
 from __future__ import annotations
 
 import json
-from functools import lru_cache
+from functools import cache, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +48,8 @@ def validate_case(case: dict, where: str) -> None:
             raise ValueError(f"{where}: unknown body part {p!r} in parts")
     for i, chk in enumerate(case["checks"]):
         if not isinstance(chk, dict) or chk.get("type") not in CHECKS:
-            raise ValueError(f"{where}: checks[{i}] has an unknown type {chk.get('type') if isinstance(chk, dict) else chk!r}")
+            kind = chk.get("type") if isinstance(chk, dict) else chk
+            raise ValueError(f"{where}: checks[{i}] has an unknown type {kind!r}")
         if "window" not in chk:
             raise ValueError(f"{where}: checks[{i}] has no window")
     if case["expect"] == "edit" and not case["checks"]:
@@ -83,21 +85,21 @@ def load_cases(split: str) -> list[dict]:
     return cases
 
 
-@lru_cache(maxsize=None)
+@cache
 def _bandai_root(dataset: str) -> Path | None:
-    from como_core.training.dataset import default_cache_dir, find_shared_data
+    from como_core.paths import cache_dir, shared_data
     from como_core.training.sources import extract_archive
 
-    shared = find_shared_data()
+    shared = shared_data()
     archive = shared / "bandai" / f"bandai-{dataset}.tar.xz" if shared else None
     if archive is None or not archive.is_file():
         return None
-    return extract_archive(archive, default_cache_dir() / "bandai", progress=False)
+    return extract_archive(archive, cache_dir() / "bandai", progress=False)
 
 
 def clip_path(clip: str) -> Path:
     """The file a case's clip names (see the module docstring)."""
-    from como_core.training.dataset import find_shared_data
+    from como_core.paths import ASSETS, shared_data
 
     if clip.startswith("dataset-") and "/" not in clip:
         root = _bandai_root(clip.split("_")[0].split("-")[1])
@@ -105,8 +107,8 @@ def clip_path(clip: str) -> Path:
         if found is None:
             raise FileNotFoundError(f"clip {clip}: no Bandai take of that name in the shared data")
         return found
-    shared = find_shared_data()
-    for base in ([shared] if shared else []) + [REPO]:
+    shared = shared_data()
+    for base in ([shared] if shared else []) + [REPO, ASSETS.parent]:   # assets/...: package data
         if (base / clip).is_file():
             return base / clip
     raise FileNotFoundError(f"clip {clip}: not in the shared data or the repository")

@@ -53,13 +53,14 @@ import numpy as np
 from ..canonical import facing_directions
 from ..codebook import PAPER_CODEBOOK
 from ..posecodes import STEP, encode
+from .benchmark_cases import CASES, KINDS, TARGETS, pick_clips, variant
+from .benchmark_report import completion_verdict, machine, verdict
 from .complete import bank_for, companion_mask, forget_completions
 from .interpreter import interpret
 from .ops import apply_plan, stretched_length
 from .plan import EditNotUnderstood, EditPlan
 from .splice import DEFAULT_MARGIN, SPLICES, splice
-from .benchmark_cases import CASES, KINDS, TARGETS, pick_clips, variant
-from .benchmark_report import completion_verdict, machine, verdict
+
 
 def _stretch(idx, retimed, start, end, factor, **_):
     n = end - start
@@ -278,7 +279,7 @@ def run_benchmark(decoder, split, cases=CASES, clips_per_case: int = 3,
 
 def _bank_line(codebook) -> str | None:
     bank = bank_for(codebook)
-    return None if bank is None else (f"`assets/posebank.npz`, {len(bank.rows)} rows: "
+    return None if bank is None else (f"`como_core/assets/posebank.npz`, {len(bank.rows)} rows: "
                                       f"{bank.source}")
 
 

@@ -28,12 +28,9 @@ import numpy as np
 
 from ..captions import runs, summarize
 from ..codebook import Category, Codebook
-from ..motion import CANONICAL_FPS
-from ..posecodes import STEP
+from ..units import STEPS_PER_SECOND
 from .draft import Draft
 from .schemas import PARTS, category_parts, compact_name, goal_json
-
-STEPS_PER_SECOND = CANONICAL_FPS / STEP   # 5 code steps per second
 
 # Tokens per prompt, system text included (estimate_tokens; benchmarks/bench_llm_prompts.py
 # counts them with a real model's tokenizer). A small model's context is 2k-8k tokens, and

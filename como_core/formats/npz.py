@@ -17,6 +17,7 @@ from ..errors import MotionFormatError
 from ..limits import MAX_GRID_STEPS, check_duration, check_rate
 from ..motion import Motion, check_joints
 from ..skeleton import SKELETONS, skeleton_for_joint_count
+from ..units import CANONICAL_FPS
 from .archive import ZIP_ERRORS, open_archive
 from .common import check_exportable
 from .npy import check_npy_header, read_npy  # noqa: F401  (check_npy_header: for older importers)
@@ -112,7 +113,7 @@ def load_npz(path: str | Path) -> Motion:
 
 def _fps(data: dict, source: str) -> float:
     if "fps" not in data:
-        return 20.0
+        return CANONICAL_FPS
     value = data["fps"]
     if value.size != 1 or not (np.issubdtype(value.dtype, np.floating) or np.issubdtype(value.dtype, np.integer)):
         raise MotionFormatError(f"{source} [fps]", f"expected one number, got {value.dtype} {value.shape}")

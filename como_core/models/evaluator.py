@@ -27,8 +27,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from ..features import normalize
-
-FRAMES_PER_STEP = 4
+from ..units import STEP as FRAMES_PER_STEP
 
 
 @dataclass
@@ -80,6 +79,9 @@ class TextEncoder(nn.Module):
 
 
 class Evaluator(nn.Module):
+    mean: torch.Tensor         # (D,) buffers: the training features' Mean/Std
+    std: torch.Tensor
+
     def __init__(self, config: EvaluatorConfig):
         super().__init__()
         self.config = config

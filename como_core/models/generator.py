@@ -43,7 +43,7 @@ class GeneratorConfig:
     length_hidden: int = 0       # hidden units of the length head (text → log steps); 0: none
 
     @classmethod
-    def for_codebook(cls, name: str, **fields) -> "GeneratorConfig":
+    def for_codebook(cls, name: str, **fields) -> GeneratorConfig:
         """A config whose code count is that of CODEBOOKS[name]."""
         return cls(num_codes=codebook_named(name).num_codes, codebook=name, **fields)
 
@@ -93,6 +93,8 @@ class Block(nn.Module):
 
 
 class Generator(nn.Module):
+    code_grid: torch.Tensor    # (K, S) buffer: category k's code ids, -1 past its last code
+
     def __init__(self, cfg: GeneratorConfig, codebook: Codebook | None = None):
         super().__init__()
         codebook = codebook or codebook_named(cfg.codebook)

@@ -11,10 +11,12 @@ from __future__ import annotations
 import hashlib
 import os
 import threading
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from .. import paths
 from ..atomic import atomic_path
 
 
@@ -62,15 +64,17 @@ class ClipTextEncoder:
                                     "download openai/clip-vit-base-patch32 there first")
         self.name = f"clip:{self.path.name}"
         self.device = device
-        self._parts = None
+        self._parts: tuple | None = None    # (model, tokenizer), loaded on first use
 
     def encode(self, texts: list[str]) -> np.ndarray:
         import torch
         from transformers import CLIPModel, CLIPTokenizer
 
         if self._parts is None:
-            model = CLIPModel.from_pretrained(self.path, local_files_only=True).to(self.device).eval()
-            self._parts = (model, CLIPTokenizer.from_pretrained(self.path, local_files_only=True))
+            model = CLIPModel.from_pretrained(str(self.path), local_files_only=True)
+            # transformers wraps .to() in a decorator whose stub takes the model for the device
+            model = model.to(self.device).eval()  # type: ignore[arg-type]
+            self._parts = (model, CLIPTokenizer.from_pretrained(str(self.path), local_files_only=True))
             self.dim = model.config.projection_dim
         model, tokenizer = self._parts
         tokens = tokenizer(list(texts), padding=True, truncation=True, return_tensors="pt")
@@ -83,17 +87,22 @@ class ClipTextEncoder:
 class CachedEncoder:
     """Wraps an encoder with a memory + disk cache keyed by the exact text.
 
-    The disk cache is one .npz per encoder (keys are text hashes), written atomically by
-    ``save``; it is read once, on first use.
+    The disk cache is one .npz per encoder holding two arrays, ``keys`` (N,) text hashes and
+    ``vectors`` (N, dim), written atomically by ``save`` and read once, on first use: opening it
+    costs a few reads however many texts it holds (training fills it with thousands, and every
+    `como generate` opens it). The first layout (one array per text, ``text-embeddings-NAME.npz``)
+    is read when the current file does not exist yet, and left as it was; ``save`` writes the
+    current one (``text-embeddings-NAME.v2.npz``).
     """
 
     def __init__(self, encoder, cache_dir: str | Path | None = None):
         self.encoder = encoder
         self.dim = encoder.dim
-        self.path = None
+        self.path = self._first_layout = None
         if cache_dir is not None:
             safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in encoder.name)
-            self.path = Path(cache_dir) / f"text-embeddings-{safe}.npz"
+            self.path = Path(cache_dir) / f"text-embeddings-{safe}.v2.npz"
+            self._first_layout = Path(cache_dir) / f"text-embeddings-{safe}.npz"
         self._memory: dict[str, np.ndarray] | None = None
         self._dirty = False
 
@@ -104,13 +113,23 @@ class CachedEncoder:
     def _cache(self) -> dict[str, np.ndarray]:
         if self._memory is None:
             self._memory = {}
-            if self.path is not None and self.path.is_file():
+            found = next((p for p in (self.path, self._first_layout) if p is not None and p.is_file()), None)
+            if found is not None:
                 try:
-                    with np.load(self.path, allow_pickle=False) as data:
-                        self._memory = {k: data[k] for k in data.files}
-                except (OSError, ValueError):
+                    with np.load(found, allow_pickle=False) as data:
+                        self._memory = self._read(data)
+                except (OSError, ValueError, KeyError, zipfile.BadZipFile):
                     self._memory = {}  # a damaged cache is only a cache: rebuild it
+                self._dirty = found != self.path       # carried over: written in the current layout
         return self._memory
+
+    def _read(self, data) -> dict[str, np.ndarray]:
+        if "keys" not in data.files:                    # the first layout: one array per text
+            return {k: data[k] for k in data.files}
+        keys, vectors = data["keys"], data["vectors"]
+        if vectors.shape != (len(keys), self.dim):
+            raise ValueError(f"{self.path}: {vectors.shape} vectors for {len(keys)} keys")
+        return dict(zip(keys.tolist(), vectors))
 
     def encode(self, texts: list[str]) -> np.ndarray:
         cache = self._cache()
@@ -129,12 +148,11 @@ class CachedEncoder:
             return
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(self.path) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, **self._cache())
+            cache = self._cache()
+            keys = sorted(cache)
+            vectors = np.stack([cache[k] for k in keys]) if keys else np.zeros((0, self.dim))
+            np.savez(fh, keys=np.array(keys, dtype=str), vectors=vectors.astype(np.float32))
         self._dirty = False
-
-
-def default_cache_dir() -> Path:
-    return Path(os.environ.get("COMO_CACHE", Path.home() / ".cache" / "como"))
 
 
 def make_text_encoder(spec: str = "minilm", cache_dir: str | Path | None = "default") -> CachedEncoder:
@@ -142,4 +160,4 @@ def make_text_encoder(spec: str = "minilm", cache_dir: str | Path | None = "defa
     if spec != "minilm" and not spec.startswith("clip:"):
         raise ValueError(f"unknown text encoder '{spec}' (use 'minilm' or 'clip:/path')")
     encoder = ClipTextEncoder(spec[5:]) if spec.startswith("clip:") else MiniLMEncoder()
-    return CachedEncoder(encoder, default_cache_dir() if cache_dir == "default" else cache_dir)
+    return CachedEncoder(encoder, paths.cache_dir() if cache_dir == "default" else cache_dir)
