@@ -13,7 +13,7 @@ from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.editing import vocabulary as V
 from como_core.editing import interpreter
 from como_core.editing.ops import apply_plan
-from como_core.editing.plan import EditNotUnderstood
+from como_core.editing.plan import EditNotUnderstood, JointGoal, MeasureGoal, RootGoal
 
 # The plans as read, without the pose completion appended after them (tests/test_complete.py)
 interpret = functools.partial(interpreter.interpret, complete=False)
@@ -213,11 +213,16 @@ def test_stop_waving_halfway_holds_the_arm_codes(walk):
     assert np.array_equal(out[:20], walk[:20])
 
 
-def test_stop_walking_at_the_end_holds_the_legs(walk):
+def test_stop_walking_at_the_end_stands_still(walk):
     plan, out = run("stop walking at the end", walk)
-    knee = cid("angle", "L-knee")
+    knee, foot = cid("angle", "L-knee"), cid("ground", "R-foot")
     assert plan.window == (27, 40) and knee in touched(plan)
-    assert (out[27:, knee] == walk[27, knee]).all()
+    assert (out[27:, knee] == level("angle", "straight")).all()
+    assert (out[27:, foot] == level("ground", "on the ground")).all()
+    (goal,) = plan.goals
+    assert isinstance(goal, RootGoal) and goal.steps == (27, 40) and goal.plant_feet
+    assert goal.max_speed <= 0.2
+    assert set(plan.parts) == {"left leg", "right leg", "left foot", "right foot", "trajectory"}
 
 
 def test_stop_moving_a_named_part(walk):
@@ -419,9 +424,9 @@ def test_a_selection_outside_the_clip_is_refused(walk):
         interpret("raise the left hand", walk, selection=(30, 50))
 
 
-def test_ignored_words_are_noted(walk):
-    plan = interpret("raise the left hand gracefully", walk)
-    assert any("ignored: 'gracefully'" in line for line in plan.summary)
+def test_a_word_it_cannot_use_makes_it_refuse(walk):
+    with pytest.raises(EditNotUnderstood, match="not understood: 'gracefully'"):
+        interpret("raise the left hand gracefully", walk)
 
 
 # -- the tables against the codebook -------------------------------------------------------------

@@ -127,14 +127,20 @@ def bank_for(codebook: Codebook) -> PoseBank | None:
     return bank if bank is not None and bank.fits(codebook) else None
 
 
-def companion_mask(edited_mask, codebook: Codebook = PAPER_CODEBOOK) -> np.ndarray:
+def companion_mask(edited_mask, codebook: Codebook = PAPER_CODEBOOK, parts=None) -> np.ndarray:
     """(L, K) bool: per step, the categories that share a body part with an edited category of
-    that step and are not edited themselves."""
+    that step and are not edited themselves. With ``parts`` (the body parts an instruction
+    names), only categories all of whose body parts are named: raising one hand then cannot
+    rewrite the other hand's codes through a category the two share."""
     edited = np.asarray(edited_mask, dtype=bool)                              # (L, K)
-    parts = np.array([[p in c.body_parts for p in codebook.body_parts]
-                      for c in codebook.categories], dtype=np.int64)         # (K, P)
-    touched = (edited.astype(np.int64) @ parts) > 0                          # (L, P)
-    return ((touched.astype(np.int64) @ parts.T) > 0) & ~edited
+    member = np.array([[p in c.body_parts for p in codebook.body_parts]
+                       for c in codebook.categories], dtype=np.int64)        # (K, P)
+    touched = (edited.astype(np.int64) @ member) > 0                         # (L, P)
+    out = ((touched.astype(np.int64) @ member.T) > 0) & ~edited
+    if parts is not None:
+        inside = np.array([set(c.body_parts) <= set(parts) for c in codebook.categories])
+        out &= inside                                                        # (K,) broadcast
+    return out
 
 
 def nearest_row(bank: PoseBank, step, fixed, previous=None, companions=None,
@@ -161,7 +167,8 @@ def nearest_row(bank: PoseBank, step, fixed, previous=None, companions=None,
 
 
 def complete_steps(grid, edited_mask, bank: PoseBank, codebook: Codebook = PAPER_CODEBOOK,
-                   smooth: float = SMOOTH, companion_weight: float = 1.0) -> np.ndarray:
+                   smooth: float = SMOOTH, companion_weight: float = 1.0, parts=None
+                   ) -> np.ndarray:
     """The grid with each edited step's companion categories taken from its nearest bank row.
 
     ``grid`` (L, K) levels, ``edited_mask`` (L, K) bool (True: edited, kept as it is). Only the
@@ -177,7 +184,7 @@ def complete_steps(grid, edited_mask, bank: PoseBank, codebook: Codebook = PAPER
                          f"codebook's first ones")
     k = bank.num_categories
     fixed = mask[:, :k]                                                      # (L, k)
-    companions = companion_mask(mask, codebook)[:, :k]
+    companions = companion_mask(mask, codebook, parts)[:, :k]
     done = -2                                                                # last completed
     for t in np.flatnonzero(fixed.any(1)):
         prev = g[t - 1, :k] if done == t - 1 else None
@@ -200,11 +207,11 @@ def decided_cells(op: Operation, shape: tuple[int, int]) -> np.ndarray:
     return out
 
 
-def completion(grid, operations, codebook: Codebook = PAPER_CODEBOOK
+def completion(grid, operations, codebook: Codebook = PAPER_CODEBOOK, parts=None
                ) -> tuple[int, Operation] | None:
     """Where to insert the complete_pose operation into ``operations`` (before the first that
     changes the grid's length) and the operation, or None when the cell edits change nothing or
-    there is no pose bank for the codebook."""
+    there is no pose bank for the codebook. ``parts``: complete only those body parts."""
     from .ops import apply_operation     # ops.py lists complete_pose in its table
 
     if bank_for(codebook) is None:
@@ -225,12 +232,15 @@ def completion(grid, operations, codebook: Codebook = PAPER_CODEBOOK
     cells = np.argwhere(decided & (decided & changed).any(1, keepdims=True))   # (n, 2)
     if not len(cells):
         return None
-    return at, Operation("complete_pose", {"cells": cells.tolist()})
+    args = {"cells": cells.tolist()}
+    if parts is not None:
+        args["parts"] = [p for p in codebook.body_parts if p in parts]
+    return at, Operation("complete_pose", args)
 
 
-def complete_pose(grid, cells, codebook: Codebook = PAPER_CODEBOOK) -> np.ndarray:
+def complete_pose(grid, cells, codebook: Codebook = PAPER_CODEBOOK, parts=None) -> np.ndarray:
     """The complete_pose operation: complete_steps with the default bank, ``cells`` the edited
-    (step, category) pairs."""
+    (step, category) pairs, ``parts`` the body parts it may fill in (default: any)."""
     g = codebook.validate_levels(grid)
     bank = bank_for(codebook)
     if bank is None:
@@ -244,18 +254,25 @@ def complete_pose(grid, cells, codebook: Codebook = PAPER_CODEBOOK) -> np.ndarra
     if (c < 0).any() or (c[:, 0] >= len(g)).any() or (c[:, 1] >= codebook.num_categories).any():
         raise ValueError(f"a cell is outside the grid's {g.shape[0]} steps x "
                          f"{codebook.num_categories} categories")
+    if parts is not None:
+        unknown = [p for p in parts if p not in codebook.body_parts]
+        if unknown:
+            raise ValueError(f"parts: unknown body parts {unknown} (known: "
+                             f"{', '.join(codebook.body_parts)})")
+        parts = tuple(parts)
     mask = np.zeros(g.shape, dtype=bool)
     mask[c[:, 0], c[:, 1]] = True
-    return _completed(g.tobytes(), g.shape, mask.tobytes(), codebook).copy()
+    return _completed(g.tobytes(), g.shape, mask.tobytes(), codebook, parts).copy()
 
 
 @functools.lru_cache(maxsize=4)
-def _completed(grid: bytes, shape: tuple, mask: bytes, codebook: Codebook) -> np.ndarray:
+def _completed(grid: bytes, shape: tuple, mask: bytes, codebook: Codebook,
+               parts: tuple | None = None) -> np.ndarray:
     """complete_steps by value, remembered: the interpreter applies a plan for its summary, and
     apply_plan then applies it again to the same grid."""
     g = np.frombuffer(grid, dtype=np.int64).reshape(shape)
     m = np.frombuffer(mask, dtype=bool).reshape(shape)
-    return complete_steps(g, m, bank_for(codebook), codebook)
+    return complete_steps(g, m, bank_for(codebook), codebook, parts=parts)
 
 
 def forget_completions() -> None:

@@ -27,6 +27,7 @@ class Mention:
     sides: tuple[str, ...]        # ("L",), ("R",), ("L", "R"); () for midline or unsaid sides
     text: str
     reference: bool               # "to the right shoulder": a point of reference, not moving
+    other: bool = False           # "the other hand": its side is read from the source
 
     @property
     def ambiguous(self) -> bool:

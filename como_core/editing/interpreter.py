@@ -1,42 +1,53 @@
 """The offline interpreter: an instruction (+ the grid, + an optional step selection) → EditPlan.
 
-No network, no model: the instruction is read against the tables of vocabulary.py and timing.py,
-and every decision about codes goes through the codebook (types, joints, words, mirror map).
+No network. Clauses are split at ".", ";", "then", and "and" before a verb; each is read in two
+layers:
 
-Reading one clause (clauses are split at ";", "then", and "and" before a verb):
-1. time phrases → a step window (the user's selection, when given, replaces it);
-2. body-part mentions → moving joints (sides: left/right/both; "to/above the X" marks a reference);
-3. what to do, in this order of precedence:
-   - whole steps: mirror a window left/right, pause (insert held steps), cut a window out;
-   - remove an action ("stop waving halfway"): hold its parts' codes from the window's first step;
-   - speed ("bend down slower"): time-stretch the window; the other words only locate it;
-   - style or mood ("more energetic"): widen or narrow code swings, shift, stretch (MOODS);
-   - more or less of a movement ("swing the arms more"): widen or narrow the parts' swings;
-   - add an action ("wave the right hand at the end"): write its code pattern over the window;
-   - body-part modification ("bend the left elbow more", "keep both knees deeply bent"):
-     comparatives shift levels; absolute states set every step at least as far as a target.
-Which categories each kind of edit touches, and how, is intents.py's part.
+1. **Anchors, from the word tables** (vocabulary.py, timing.py, targets.py, detectors.py): time
+   phrases and action-anchored times ("while waving": the steps where the source's codes show
+   it) → a step window; body parts and sides ("the other hand": the side that does not act in
+   the source); directions, actions, contacts ("on the hips"), speeds, moods; the modifiers
+   that change a meaning ("instead", "only"). Every word a table explains is marked.
+2. **The intent**: when the anchors explain every word and name an edit, their kind decides
+   (``ANCHOR_KINDS``, in order). Otherwise the clause is embedded and matched against the
+   intent table's exemplars (exemplars.py, semantic.py): the closest intent, from a cosine
+   similarity of ``semantic.CLAUSE_MIN``, says what to do and fills in what the anchors left
+   open; a word neither explains makes it refuse. Until the encoder is loaded (the studio loads
+   it in the background), the word tables alone decide, and the plan says so.
 
-Anything it cannot map raises EditNotUnderstood with what it understood and what it did not, and
-nothing changes. What it cannot do at all is listed in docs/EDITING.md.
+The kind's builder (``BUILDERS``) writes the operations, the joint-space goals (plan.py) and the
+body parts the plan is about (``EditPlan.parts``; pose completion fills in only those). Which
+categories each kind touches, and how, is intents.py's part.
+
+Anything it cannot do raises EditNotUnderstood naming what it understood and what it did not,
+and nothing changes. The limits are listed in docs/EDITING.md.
 """
 
 from __future__ import annotations
 
 import functools
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..codebook import PAPER_CODEBOOK, Codebook
+from ..skeleton import BODY_PARTS
+from . import detectors as D
+from . import targets as T
 from . import vocabulary as V
 from .complete import completion
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .ops import apply_operation
-from .plan import EditNotUnderstood, EditPlan, Operation
-from .timing import TIME_PHRASES, TimeError, resolve
+from .plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, RootGoal
+from .semantic import CLAUSE_MIN, OVERRIDE_MIN, IntentMatcher, Match, shared_matcher
+from .timing import TIME_PHRASES, TimeError, When, resolve
+
+ALL_PARTS = BODY_PARTS + ("trajectory",)
+# words the meaning matcher may never explain away: each changes what the edit means
+NEVER_GUESSED = frozenset("not never except but unless no nor without instead only other "
+                          "opposite neither".split())
 
 
 @functools.lru_cache(maxsize=None)
@@ -70,18 +81,85 @@ class Reading:
         return [w for w in rest.split() if w not in V.STOPWORDS and not re.fullmatch(r"[\d.]+", w)]
 
 
+@dataclass
+class Anchors:
+    """What the word tables read in one clause."""
+    whens: list
+    said: tuple[int, int] | None
+    mirror: bool
+    pause: bool
+    cut: bool
+    stop: bool
+    stop_verb: bool           # "stop" itself: stop the body, or take an action away
+    remove: bool
+    contacts: list            # (Contact, target sides)
+    mentions: list
+    speed: float | None
+    moods: list
+    actions: list
+    strength: str
+    markers: list
+    directions: list
+    modifiers: dict           # modifier name → the character offset where it was said
+    unsupported: list
+    timed: bool = False
+    selected: bool = False        # the user's selection gives the window
+
+    @property
+    def moving(self) -> list:
+        return [m for m in self.mentions if not m.reference]
+
+
+@dataclass
+class Clause:
+    """One clause being planned: its anchors, window and what the builders collected."""
+    r: Reading
+    a: Anchors
+    grid: np.ndarray
+    window: tuple[int, int]
+    notes: list = field(default_factory=list)
+    goals: list = field(default_factory=list)
+    parts: set = field(default_factory=set)
+    match: Match | None = None
+    steps: list = field(default_factory=list)
+
+
+# The anchors' kind when the word tables explain the clause, first true row wins.
+ANCHOR_KINDS = (
+    ("mirror", lambda a: a.mirror),
+    ("pause", lambda a: a.pause),
+    ("stop", lambda a: a.stop or (a.stop_verb and not a.moving and not a.contacts
+                                  and all(x.locomotion for x in a.actions))),
+    ("cut", lambda a: (a.cut or a.remove) and a.timed and not (a.actions or a.mentions)),
+    ("remove", lambda a: (a.remove or a.stop_verb) and (a.actions or a.mentions)),
+    ("contact", lambda a: a.contacts),
+    ("speed", lambda a: a.speed is not None),
+    ("mood", lambda a: a.moods),
+    ("amplify", lambda a: a.markers and (a.actions or a.mentions) and not a.directions),
+    ("action", lambda a: any(x.codes for x in a.actions)),
+    ("direction", lambda a: a.directions),
+)
+
+
 class Interpreter:
     """Reads instructions against one codebook."""
 
-    def __init__(self, codebook: Codebook = PAPER_CODEBOOK):
+    def __init__(self, codebook: Codebook = PAPER_CODEBOOK, matcher: IntentMatcher | None = None):
         self.codebook = codebook
         self.edits = Edits(codebook)
         self.verbs = V.CLAUSE_VERBS
+        self.matcher = matcher
+        self.builders = {"mirror": self.build_mirror, "pause": self.build_pause,
+                         "cut": self.build_cut, "stop": self.build_stop,
+                         "remove": self.build_remove, "contact": self.build_contact,
+                         "speed": self.build_speed, "mood": self.build_mood,
+                         "amplify": self.build_amplify, "action": self.build_action,
+                         "direction": self.build_direction}
 
     # -- the whole instruction ----------------------------------------------------------------
 
     def interpret(self, instruction: str, grid, selection: tuple[int, int] | None = None,
-                  complete: bool = True) -> EditPlan:
+                  complete: bool = True, wait: bool = True) -> EditPlan:
         grid = self.codebook.validate_levels(grid)
         L = len(grid)
         if selection is not None:
@@ -94,31 +172,43 @@ class Interpreter:
         if not clauses:
             raise EditNotUnderstood("the instruction is empty; try e.g. 'raise the left hand "
                                     "at the end'")
-        steps, understood, notes, windows = [], [], [], []
+        matcher = self.matcher or shared_matcher()
+        if wait:
+            matcher.load()
+        else:
+            matcher.start()          # in the background; the word tables read meanwhile
+        steps, understood, notes, windows, goals, parts = [], [], [], [], [], set()
         for text in clauses:
-            r = Reading(text)
-            clause_steps, window, clause_notes = self.clause(r, grid, selection)
-            steps += clause_steps
-            windows.append(window)
-            understood += r.understood
-            notes += clause_notes
-            if r.leftover():
-                notes.append("ignored: " + ", ".join(f"'{w}'" for w in r.leftover()))
+            c = self.clause(Reading(text), grid, selection, matcher)
+            steps += c.steps
+            windows.append(c.window)
+            understood += c.r.understood
+            notes += c.notes
+            goals += c.goals
+            parts |= c.parts
         steps = self.ordered(steps)
-        if complete and (found := completion(grid, [s.op for s in steps], self.codebook)):
+        named = [p for p in ALL_PARTS if p in parts]
+        if complete and (found := completion(grid, [s.op for s in steps], self.codebook,
+                                             parts=[p for p in named if p in BODY_PARTS])):
             steps.insert(found[0], Step(found[1], "complete the pose from the pose bank "
-                                                  "(companion codes of the edited body parts)"))
+                                                  "(companion codes of the named body parts)"))
         window = (min(w[0] for w in windows), max(w[1] for w in windows))
-        summary = ["understood: " + ", ".join(understood)]
+        summary = ["understood: " + ", ".join(understood), "not understood: nothing",
+                   "parts: " + (", ".join(named) or "none")]
         before = grid
         for step in steps:
             after = apply_operation(before, step.op.name, step.op.args, self.codebook)
             summary.append(f"{step.label}: {describe_change(before, after, self.codebook)}")
             before = after
-        if not steps:
+        summary += [f"goal: {describe_goal(g)}" for g in goals]
+        if not matcher.ready:
+            notes.append("read with the word tables only (the meaning matcher is "
+                         f"{matcher.state})")
+        if not steps and not goals:
             notes.append("nothing to change: the codes already say so")
         summary += [f"note: {n}" for n in notes]
-        return EditPlan(instruction, window, tuple(s.op for s in steps), tuple(summary))
+        return EditPlan(instruction, window, tuple(s.op for s in steps), tuple(summary),
+                        goals=tuple(goals), parts=tuple(named))
 
     def split(self, instruction: str) -> list[str]:
         text = instruction.lower().replace("’", "'").replace("'", " ")
@@ -148,101 +238,169 @@ class Interpreter:
 
     # -- one clause -----------------------------------------------------------------------------
 
-    def clause(self, r: Reading, grid: np.ndarray, selection) -> tuple[list[Step], tuple, list]:
+    def read(self, r: Reading, grid: np.ndarray, selection) -> Anchors:
+        """The anchors of one clause, in reading order (what one table takes, the next cannot)."""
         L = len(grid)
-        whens = [rule(m, L) for pattern, rule in TIME_PHRASES for m in r.find(pattern, "time")]
+        whens = self.action_times(r, grid)
+        whens += [rule(m, L) for pattern, rule in TIME_PHRASES for m in r.find(pattern, "time")]
         try:
             said = resolve(whens, L)
         except TimeError as exc:
             raise EditNotUnderstood(f"{r.text!r}: {exc}") from None
-        mirror = bool(r.find(V.MIRROR, "mirror"))
-        pause = bool(r.find(V.PAUSE, "pause"))
-        cut = bool(r.find(V.CUT, "cut"))
-        mentions = self.mentions(r)
-        speed = self.speed(r)
-        moods = [mood for mood in V.MOODS if r.find(mood.pattern, f"mood: {mood.name}")]
-        actions = [a for a in V.ACTIONS if r.find(a.pattern, f"action: {a.name}")]
-        remove = bool(r.find(V.REMOVE, "remove"))
-        r.find(V.KEEP, "keep")             # "keep" says nothing more than the edit itself: understood
-        strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
-                        "normal")
-        markers = [V.COMPARATIVE_MARKERS[m[0]]
-                   for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
-        directions = self.directions(r)
-        unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
+        modifiers = {name: ms[0].start() for name, pattern in V.MODIFIERS.items()
+                     if (ms := r.find(pattern, f"{name}"))}
+        a = Anchors(
+            whens=whens, said=said,
+            mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
+            stop=bool(r.find(V.STOP, "stop")), cut=bool(r.find(V.CUT, "cut")),
+            stop_verb=bool(r.find(V.STOP_VERB, "stop")), remove=bool(r.find(V.REMOVE, "remove")),
+            contacts=self.contacts(r), mentions=self.mentions(r), speed=self.speed(r),
+            moods=[mood for mood in V.MOODS if r.find(mood.pattern, f"mood: {mood.name}")],
+            actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
+            strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
+        r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
+        a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
+                          "normal")
+        a.markers = [V.COMPARATIVE_MARKERS[m[0]]
+                     for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
+        a.directions = self.directions(r)
+        a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         if selection is not None:
             r.understood.append(f"selection {span(*selection)}")
-        window = selection or said or (0, L)
-        less = -1 if -1 in markers else 1
-        notes = [f"not done: {reason}" for reason in unsupported]
+        a.timed = selection is not None or said is not None
+        a.selected = selection is not None
+        return a
 
-        timed = selection is not None or said is not None
-        if mirror:
-            steps = [Step(Operation("mirror_window", {"start": window[0], "end": window[1]}),
-                          f"mirror {span(*window)} left/right")]
-        elif pause:
-            n = (window[1] - window[0] if any(w.duration for w in whens) and selection is None
-                 else round(V.PAUSE_SECONDS * STEPS_PER_SECOND))
-            steps = [Step(Operation("insert_steps", {"start": window[0], "steps": n}),
-                          f"pause {n} steps at step {window[0]}")]
-        elif (cut or remove) and timed and not (actions or mentions):
-            if window == (0, L):
-                raise EditNotUnderstood(f"{r.text!r}: cutting every step would leave nothing")
-            steps = [Step(Operation("delete_steps", {"start": window[0], "end": window[1]}),
-                          f"cut {span(*window)}")]
-        elif remove and (actions or mentions):
-            steps = self.edits.remove(r, grid, window, actions, mentions)
-        elif speed is not None:
-            if selection is None and said is None:
-                window = self.edits.locate(grid, actions, directions, mentions)
-            steps = [Step(Operation("time_stretch", {"start": window[0], "end": window[1],
-                                                     "factor": speed}),
-                          f"play {span(*window)} {speed:.2g}x as long")]
-            steps += self.edits.moods(grid, window, moods, less)
-        elif moods:
-            steps = self.edits.moods(grid, window, moods, less)
-        elif markers and (actions or mentions) and not directions:
-            steps = self.edits.amplify(grid, window, actions, mentions, less)
-        elif any(a.codes for a in actions):
-            steps = self.edits.add(grid, window, [a for a in actions if a.codes], mentions, notes)
-        elif directions:
-            comparative = bool(markers) or any(kind == "comparative" for _, kind in directions)
-            steps = self.edits.modify(r, grid, window, directions, mentions, comparative,
-                                strength, less)
-        else:
-            raise self.not_understood(r, unsupported, mentions)
-        return steps, window, notes
+    def clause(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher) -> Clause:
+        a = self.read(r, grid, selection)
+        kind = next((name for name, holds in ANCHOR_KINDS if holds(a)), None)
+        left = r.leftover()
+        partless = kind == "direction" and not a.moving and not any(
+            d.default_part for d, _ in a.directions)
+        match = None
+        if (left or partless) and matcher.ready and not a.unsupported:
+            match = matcher.match(r.text, [w for w in left if w not in NEVER_GUESSED])
+            if match.score >= CLAUSE_MIN and self.fits(a, match, kind):
+                kind = self.merge(a, match, kind)
+                r.understood.append(f"read as '{match.intent.name}' ({match.score:.2f} like "
+                                    f"'{match.exemplar}')")
+            else:
+                match = None
+        unknown = [w for w in left if w in NEVER_GUESSED or match is None or not match.explains(w)]
+        if unknown or kind is None:
+            raise self.not_understood(r, a, unknown, matcher)
+        window = selection or a.said or (0, len(grid))
+        c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported],
+                   match=match)
+        self.resolve_other_side(c)
+        c.steps = self.builders[kind](c)
+        if "instead" in a.modifiers:
+            self.substitute(c)
+        return c
 
-    def not_understood(self, r: Reading, unsupported: list[str], mentions) -> EditNotUnderstood:
+    @staticmethod
+    def fits(a: Anchors, match: Match, kind: str | None) -> bool:
+        """The intent may fill in for the anchors: it agrees with the directions they read (an
+        intent never turns "bend" into "lean"), and overrides another kind only when close."""
+        direction = match.intent.args.get("direction")
+        if a.directions and direction and not any(d.name == direction for d, _ in a.directions):
+            return False
+        return kind in (None, match.intent.kind) or match.score >= OVERRIDE_MIN
+
+    def merge(self, a: Anchors, match: Match, kind: str | None) -> str:
+        """Fill what the anchors left open from the matched intent; the intent's kind."""
+        args = match.intent.args
+        if "direction" in args and not any(d.name == args["direction"] for d, _ in a.directions):
+            d = next(d for d in V.DIRECTIONS if d.name == args["direction"] and d.kind == "verb")
+            a.directions = a.directions + [(d, "comparative" if a.markers else "verb")]
+        if "parts" in args and not a.moving:
+            a.mentions = a.mentions + [Mention(p, ("L", "R") if p.plural else (), p.name, False)
+                                       for p in V.PARTS if p.name in args["parts"]]
+        if "action" in args and not any(x.name == args["action"] for x in a.actions):
+            a.actions = a.actions + [x for x in V.ACTIONS if x.name == args["action"]]
+        if "target" in args and not a.contacts:
+            a.contacts = [(T.CONTACT_BY_NAME[args["target"]], ())]
+        if "factor" in args and a.speed is None:
+            a.speed = float(args["factor"] ** V.SPEED_STRENGTH[a.strength])
+        if "mood" in args and not a.moods:
+            a.moods = [m for m in V.MOODS if m.name == args["mood"]]
+        return match.intent.kind
+
+    def not_understood(self, r: Reading, a: Anchors, unknown: list[str],
+                       matcher: IntentMatcher) -> EditNotUnderstood:
         said = ", ".join(r.understood) or "nothing"
-        rest = " ".join(r.leftover())
-        why = ("; " + "; ".join(unsupported)) if unsupported else ""
+        why = ("; " + "; ".join(a.unsupported)) if a.unsupported else ""
+        if unknown:
+            loading = ("" if matcher.ready or matcher.state.startswith("failed")
+                       else " (the meaning matcher is still loading)")
+            return EditNotUnderstood(f"{r.text!r}: understood {said}; not understood: "
+                                     + ", ".join(f"'{w}'" for w in unknown) + loading + why)
         missing = ("what to do with it (try raise, lower, bend, straighten, spread, wave, "
-                   "stop ..., slower, faster)" if mentions or r.understood
+                   "stop ..., slower, faster)" if a.mentions or r.understood
                    else "a body part, a movement or a speed I know")
-        return EditNotUnderstood(f"{r.text!r}: understood {said}; missing {missing}"
-                                 + (f"; not understood: '{rest}'" if rest else "") + why)
+        return EditNotUnderstood(f"{r.text!r}: understood {said}; missing {missing}{why}")
 
     # -- the readers --------------------------------------------------------------------------
+
+    def action_times(self, r: Reading, grid) -> list[When]:
+        """"while waving", "when he kicks", "during the turn", "after the jump": the steps where
+        the source's codes show the action (detectors.py)."""
+        lead = r"(?P<lead>while|when(?:ever)?|as|during|throughout|after|before|until|till)"
+        who = r"(?:(?:he|she|they|it|the person|the figure) )?(?:is |are |does |starts |begins )?"
+        out = []
+        for sign in D.SIGNS:
+            for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern})",
+                            f"time: {sign.name}"):
+                try:
+                    steps = D.action_steps(grid, sign, self.codebook)
+                except D.Undetectable as exc:
+                    raise EditNotUnderstood(f"{r.text!r}: '{m[0]}': {exc}") from None
+                found = D.runs(steps)
+                if not found:
+                    raise EditNotUnderstood(f"{r.text!r}: '{m[0]}': the source's codes never "
+                                            f"show {sign.name}ing, so there is no time to "
+                                            f"edit by")
+                s, e = max(found, key=lambda w: (w[1] - w[0], -w[0]))
+                lead_word = m["lead"]
+                if lead_word == "after":
+                    out.append(When(m[0], e, None) if e < len(grid) else When(m[0], s, e))
+                elif lead_word in ("before", "until", "till"):
+                    out.append(When(m[0], 0, s) if s > 0 else When(m[0], s, e))
+                else:
+                    out.append(When(m[0], s, e))
+        return out
+
+    def contacts(self, r: Reading) -> list:
+        """(Contact, target sides) for "on the hips", "touch the left knee", ..."""
+        found = []
+        for contact in T.CONTACTS:
+            pattern = (rf"(?<!closer )(?<!nearer )(?:{T.CONTACT_LEAD})(?:(?:the|his|her|their|each"
+                       rf"|both) )?(?:(?P<side>left|right|both|other|opposite) )?"
+                       rf"(?:(?:the|his|her) )?(?:{contact.pattern})")
+            for m in r.find(pattern, f"contact: {contact.name}"):
+                sides = V.SIDES.get(m["side"] or "", ())
+                found.append((contact, sides))
+        return found
 
     def mentions(self, r: Reading) -> list[Mention]:
         found = []
         for part in V.PARTS:
             forms = f"(?P<pl>{part.plural})|(?P<sg>{part.singular})" if part.plural else \
                 f"(?P<sg>{part.singular})"
-            pattern = rf"(?:(?P<s1>left|right|both)(?: and (?P<s2>left|right))? )?" \
+            pattern = rf"(?:(?P<s1>left|right|both|{V.OTHER_SIDE})(?: and (?P<s2>left|right))? )?" \
                       rf"(?:(?:the|his|her|their) )?(?:{forms})"
             for m in r.find(pattern, "body part"):
-                sides = tuple(dict.fromkeys(s for word in (m["s1"], m["s2"]) if word
-                                            for s in V.SIDES[word]))
-                if part.plural and not sides and m["pl"]:
+                other = m["s1"] in ("other", "opposite")
+                sides = () if other else tuple(dict.fromkeys(
+                    s for word in (m["s1"], m["s2"]) if word for s in V.SIDES[word]))
+                if part.plural and not sides and m["pl"] and not other:
                     sides = ("L", "R")
                 before = r.text[:m.start()]
                 ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their) )?$", before)
-                found.append(Mention(part, sides, m[0], ref is not None))
+                found.append(Mention(part, sides, m[0], ref is not None, other))
         sided = [m.sides for m in found if m.sides and m.part.plural]
         for m in found:                      # "the right arm at the elbow": the elbow is right
-            if m.ambiguous and sided:
+            if m.ambiguous and sided and not m.other:
                 m.sides = sided[0]
         return found
 
@@ -268,14 +426,359 @@ class Interpreter:
                 found[d.name] = (first, "comparative" if "comparative" in (kind, d.kind) else kind)
         return list(found.values())
 
+    # -- sides that depend on the source ------------------------------------------------------
+
+    def sign_of(self, c: Clause) -> D.Sign | None:
+        """The detector for what the clause is about: its action, else its direction."""
+        names = [x.name for x in c.a.actions] + [d.name.split()[0] for d, _ in c.a.directions]
+        names += ["bow" for d, _ in c.a.directions if d.name == "lean forward"]
+        return next((D.SIGN_BY_NAME[n] for n in names if n in D.SIGN_BY_NAME
+                     and D.SIGN_BY_NAME[n].sided), None)
+
+    def acting_side(self, c: Clause, part: V.Part) -> str | None:
+        """The side whose part does the clause's action in the source (or moves the most)."""
+        sign = self.sign_of(c)
+        counts = {}
+        if sign is not None:
+            try:
+                counts = D.acting_sides(c.grid, sign, self.codebook)
+            except D.Undetectable:
+                counts = {}
+        if not any(counts.values()):
+            counts = {}
+            for side in ("L", "R"):
+                cats = [cid for bp in Mention(part, (side,), "", False).body_parts()
+                        for cid in self.codebook.categories_for_part(bp, True)]
+                counts[side] = int((np.diff(c.grid[:, cats], axis=0) != 0).sum()) if cats else 0
+        if counts["L"] == counts["R"]:
+            return None
+        return max(counts, key=counts.get)
+
+    def resolve_other_side(self, c: Clause) -> None:
+        """"the other hand": the side that does not act in the source."""
+        for m in c.a.mentions:
+            if not m.other:
+                continue
+            acting = self.acting_side(c, m.part)
+            if acting is None:
+                raise EditNotUnderstood(f"{c.r.text!r}: '{m.text}': both sides act alike in the "
+                                        f"source, so there is no other one; say left or right")
+            m.sides = ("L",) if acting == "R" else ("R",)
+            m.other = False
+            c.r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (the "
+                                  f"{V.SIDE_NAMES[acting]} one acts in the source)")
+
+    # -- the builders, one per kind -------------------------------------------------------------
+
+    def whole(self, c: Clause) -> None:
+        c.parts |= set(ALL_PARTS)
+
+    def build_mirror(self, c: Clause) -> list[Step]:
+        self.whole(c)
+        return [Step(Operation("mirror_window", {"start": c.window[0], "end": c.window[1]}),
+                     f"mirror {span(*c.window)} left/right")]
+
+    def build_pause(self, c: Clause) -> list[Step]:
+        self.whole(c)
+        n = (c.window[1] - c.window[0] if any(w.duration for w in c.a.whens) and not c.a.selected
+             else round(V.PAUSE_SECONDS * STEPS_PER_SECOND))
+        return [Step(Operation("insert_steps", {"start": c.window[0], "steps": n}),
+                     f"pause {n} steps at step {c.window[0]}")]
+
+    def build_cut(self, c: Clause) -> list[Step]:
+        if c.window == (0, len(c.grid)):
+            raise EditNotUnderstood(f"{c.r.text!r}: cutting every step would leave nothing")
+        self.whole(c)
+        return [Step(Operation("delete_steps", {"start": c.window[0], "end": c.window[1]}),
+                     f"cut {span(*c.window)}")]
+
+    def build_stop(self, c: Clause) -> list[Step]:
+        """Stand still over the window: the trajectory codes of standing, the legs' codes of
+        standing, and a RootGoal that stops the root and plants the feet."""
+        L = len(c.grid)
+        if not c.a.timed:
+            c.window = (L - max(1, round(L / 3)), L)
+            c.notes.append(f"stop: no time said, the end ({span(*c.window)})")
+        s, e = c.window
+        steps = []
+        for cat in self.codebook.categories:
+            word = T.STILL.get(cat.type.name) or T.STANDING.get((cat.type.name, cat.name))
+            if word is None:
+                continue
+            new = [cat.type.words.index(word)] * (e - s)
+            if (c.grid[s:e, cat.id] != new).any():
+                steps.append(Step(Operation("set_codes", {"category": cat.id, "start": s,
+                                                          "levels": new}), "stand still"))
+        if not any(cat.type.name in T.STILL for cat in self.codebook.categories):
+            c.notes.append("this codebook has no trajectory codes: the root goal stops it")
+        c.goals.append(RootGoal((s, e), max_speed=T.STOP_SPEED, plant_feet=True))
+        c.parts |= {"left leg", "right leg", "left foot", "right foot", "trajectory"}
+        return steps
+
+    def build_remove(self, c: Clause) -> list[Step]:
+        """Take an action (or a named part's movement) away: its parts return to a step of the
+        source without it (else to the rest pose of targets.REST) over the window."""
+        r, a, grid = c.r, c.a, c.grid
+        s, e = c.window
+        named = [m for m in a.moving if not m.ambiguous]
+        sign = next((D.SIGN_BY_NAME[x.name] for x in a.actions if x.name in D.SIGN_BY_NAME),
+                    None)
+        if named or not a.actions:
+            if not named:
+                raise EditNotUnderstood(f"{r.text!r}: which {a.mentions[0].part.name}? say left, "
+                                        f"right or both")
+            body_parts = [bp for m in named for bp in m.body_parts()]
+            who = " and ".join(m.text for m in named)
+        else:
+            body_parts, names = [], []
+            for x in a.actions:
+                sides = self.edits.active_sides(grid, c.window, x) if x.sided else [""]
+                body_parts += [bp.format(side=side) for bp in x.body_parts for side in sides]
+                names.append(x.name + (f" ({' and '.join(sides)})" if x.sided else ""))
+            who = " and ".join(names)
+        c.parts |= set(body_parts)
+        rest = s
+        if sign is not None:
+            try:
+                showing = D.action_steps(grid, sign, self.codebook)
+            except D.Undetectable:
+                showing = np.zeros(len(grid), bool)
+            if showing[s]:
+                calm = np.flatnonzero(~showing)
+                before, after = calm[calm < s], calm[calm >= e]
+                rest = (int(before[-1]) if len(before) else int(after[0]) if len(after)
+                        else None)
+        steps = []
+        cats = self.edits.part_categories(body_parts)
+        held = grid[rest, cats] if rest is not None else self.rest_levels(cats)
+        for cid, level in zip(cats, held):
+            new = [int(level)] * (e - s)
+            if (grid[s:e, cid] != new).any():
+                where = f"from step {rest}" if rest is not None else "at rest"
+                steps.append(Step(Operation("set_codes", {"category": cid, "start": s,
+                                                          "levels": new}),
+                                  f"stop {who}: hold {where}"))
+        return steps
+
+    def rest_levels(self, cats: list[int]) -> list[int]:
+        """The arms' rest codes (targets.REST, mirrored for the left) where the table has one,
+        else the category's first non-extreme level."""
+        table = {}
+        for (type_name, name), word in T.REST.items():
+            cat = self.edits.by_name.get((type_name, name))
+            if cat is None:
+                continue
+            level = cat.type.words.index(word)
+            table[cat.id] = level
+            mirror, (ml,) = self.edits.mirrored(cat, [level])
+            table[mirror.id] = ml
+        return [table.get(cid, self.codebook.categories[cid].size // 2) for cid in cats]
+
+    def build_contact(self, c: Clause) -> list[Step]:
+        """A hand on a body point: a JointGoal per hand, and the codes that agree with it."""
+        s, e = c.window
+        movers = [m for m in c.a.moving if m.part.name in ("hand", "arm")]
+        steps = []
+        for contact, target_sides in c.a.contacts:
+            hands = tuple(side for m in movers for side in m.sides)
+            if not hands and movers and contact.sided and target_sides:
+                hands = target_sides
+            if not hands:
+                plural = any(m.part.plural and m.text.endswith("s") for m in movers)
+                if target_sides:
+                    hands = (target_sides if contact.pairing == "same" else
+                             tuple("L" if t == "R" else "R" for t in target_sides))
+                elif plural or (contact.sided and not movers):
+                    hands = ("L", "R")
+                else:
+                    hands = ("R",)
+                    c.notes.append(f"{contact.name}: no hand named, the right one is used")
+            for hand in dict.fromkeys(hands):
+                if contact.sided:
+                    tside = (target_sides[0] if len(target_sides) == 1 else
+                             hand if contact.pairing == "same" or len(hands) > 1
+                             else ("L" if hand == "R" else "R"))
+                else:
+                    tside = ""
+                target = contact.target.format(s=tside)
+                x, y, z = contact.offset
+                c.goals.append(JointGoal(f"{hand}_wrist", target, (s, e), contact.within,
+                                         (x if hand == "R" else -x, y, z)))
+                c.parts |= {f"{V.SIDE_NAMES[hand]} arm", f"{V.SIDE_NAMES[hand]} hand"}
+                for (type_name, name), word in contact.codes.items():
+                    cat = self.edits.by_name.get((type_name, name))
+                    if cat is None:
+                        continue
+                    level = cat.type.words.index(word)
+                    if hand == "L":
+                        cat, (level,) = self.edits.mirrored(cat, [level])
+                    if not set(cat.body_parts) & {f"{V.SIDE_NAMES[hand]} arm",
+                                                  f"{V.SIDE_NAMES[hand]} hand"}:
+                        c.parts |= set(cat.body_parts)        # a bow to reach the floor
+                    new = [int(level)] * (e - s)
+                    if (c.grid[s:e, cat.id] != new).any():
+                        steps.append(Step(Operation("set_codes", {
+                            "category": cat.id, "start": s, "levels": new}),
+                            f"{V.SIDE_NAMES[hand]} hand on the {contact.name}"))
+        return steps
+
+    def build_speed(self, c: Clause) -> list[Step]:
+        if not c.a.timed:
+            c.window = self.edits.locate(c.grid, c.a.actions, c.a.directions, c.a.mentions)
+        self.whole(c)
+        steps = [Step(Operation("time_stretch", {"start": c.window[0], "end": c.window[1],
+                                                 "factor": c.a.speed}),
+                      f"play {span(*c.window)} {c.a.speed:.2g}x as long")]
+        return steps + self.edits.moods(c.grid, c.window, c.a.moods, self.less(c))
+
+    def build_mood(self, c: Clause) -> list[Step]:
+        self.whole(c)
+        return self.edits.moods(c.grid, c.window, c.a.moods, self.less(c))
+
+    def build_amplify(self, c: Clause) -> list[Step]:
+        steps = self.edits.amplify(c.grid, c.window, c.a.actions, c.a.mentions, self.less(c))
+        self.parts_of_steps(c, steps)
+        return steps
+
+    def build_action(self, c: Clause) -> list[Step]:
+        actions = [x for x in c.a.actions if x.codes]
+        if not c.a.timed and "instead" in c.a.modifiers:
+            c.window = self.replaced_window(c) or c.window
+        steps = self.edits.add(c.grid, c.window, actions, c.a.mentions, c.notes)
+        self.parts_of_steps(c, steps, [x for x in actions], c.a.mentions)
+        return steps
+
+    def build_direction(self, c: Clause) -> list[Step]:
+        if not c.a.timed and "instead" in c.a.modifiers:
+            c.window = self.replaced_window(c) or c.window
+        comparative = bool(c.a.markers) or any(k == "comparative" for _, k in c.a.directions)
+        steps = self.edits.modify(c.r, c.grid, c.window, c.a.directions, c.a.mentions,
+                                  comparative, c.a.strength, self.less(c))
+        moving = c.a.moving or [Mention(p, (), p.name, False) for p in V.PARTS
+                                for d, _ in c.a.directions if p.name == d.default_part]
+        c.parts |= {bp for m in moving for bp in m.body_parts()}
+        if comparative:
+            self.degree_goals(c, steps)
+        self.together_goals(c, comparative)
+        return steps
+
+    @staticmethod
+    def less(c: Clause) -> int:
+        return -1 if -1 in c.a.markers else 1
+
+    def parts_of_steps(self, c: Clause, steps, actions=(), mentions=()) -> None:
+        """The named parts of an action or an amplification: its mentions' parts with sides,
+        else the body parts of the categories it writes."""
+        for m in mentions:
+            if not m.reference and m.sides:
+                c.parts |= set(m.body_parts())
+        for step in steps:
+            cats = [step.op.args["category"]] if "category" in step.op.args else \
+                step.op.args.get("categories", [])
+            for cid in cats:
+                c.parts |= set(self.codebook.categories[cid].body_parts[:1])
+
+    # -- degrees past the last level, together, instead -----------------------------------------
+
+    def degree_goals(self, c: Clause, steps: list[Step]) -> None:
+        """A comparative on cells already at their category's last level: a MeasureGoal that
+        moves the measure further by targets.MARGINS, or a refusal where it cannot go on."""
+        s, e = c.window
+        for step in [st for st in steps if st.op.name == "shift_levels"]:
+            delta = step.op.args["delta"]
+            for cid in step.op.args["categories"]:
+                cat = self.codebook.categories[cid]
+                end = cat.size - 1 if delta > 0 else 0
+                at_end = c.grid[s:e, cid] == end
+                if not at_end.any():
+                    continue
+                if (cat.type.name, end if end == 0 else -1) in T.BOUNDED:
+                    if at_end.all():
+                        raise EditNotUnderstood(
+                            f"{c.r.text!r}: {cat.meaning} is already "
+                            f"'{cat.type.words[end]}', as far as it can go")
+                    continue
+                margin = T.MARGINS.get(cat.type.name)
+                if margin is not None:
+                    c.goals.append(MeasureGoal(cid, (s, e), 1 if delta > 0 else -1, margin))
+
+    def together_goals(self, c: Clause, comparative: bool) -> None:
+        """"feet together", "hands together": the two sides' joints within a distance."""
+        if comparative or not any(d.name == "bring together" for d, _ in c.a.directions):
+            return
+        for m in c.a.moving:
+            joint = T.TOGETHER.get(m.part.name)
+            if joint and set(m.sides) == {"L", "R"}:
+                c.goals.append(JointGoal(f"L_{joint[0]}", f"R_{joint[0]}", c.window, joint[1]))
+
+    def replaced_window(self, c: Clause) -> tuple[int, int] | None:
+        """Where the part being replaced does the action (for "... instead" without a time)."""
+        sign = self.sign_of(c)
+        named = {s for m in c.a.moving for s in m.sides}
+        if sign is None:
+            return None
+        try:
+            return D.action_window(c.grid, sign, self.codebook,
+                                   tuple(s for s in ("L", "R") if s not in named) or ("L", "R"))
+        except D.Undetectable:
+            return None
+
+    def substitute(self, c: Clause) -> None:
+        """"wave with the left hand instead": the side that did it in the source stops."""
+        sign = self.sign_of(c)
+        named = {s for m in c.a.moving for s in m.sides}
+        if sign is None or not named:
+            c.notes.append("instead: nothing in the source to replace (no sided action named)")
+            return
+        counts = D.acting_sides(c.grid, sign, self.codebook, c.window)
+        replaced = [s for s, n in counts.items() if n and s not in named]
+        if not replaced:
+            c.notes.append(f"instead: the source shows no {sign.name}ing on another side")
+            return
+        action = next((x for x in V.ACTIONS if x.name == sign.name), None)
+        part = next(p for p in V.PARTS if p.name == sign.part)
+        stop = Anchors(**{**c.a.__dict__, "actions": [action] if action else [],
+                          "mentions": [Mention(part, tuple(replaced), part.name, False)]})
+        sub = replace(c, a=stop, notes=[], goals=[], parts=set(), steps=[])
+        c.steps += [Step(st.op, f"instead: {st.label}") for st in self.build_remove(sub)]
+        c.parts |= sub.parts
+        c.r.understood.append(f"'instead' (the {' and '.join(V.SIDE_NAMES[s] for s in replaced)}"
+                              f" side stops {sign.name}ing)")
+
+
+def describe_goal(goal) -> str:
+    if isinstance(goal, JointGoal):
+        off = "" if not any(goal.offset) else f" + ({', '.join(f'{v:g}' for v in goal.offset)}) m"
+        return (f"{goal.joint} within {goal.within:g} m of {goal.target}{off}, "
+                f"{span(*goal.steps)}")
+    if isinstance(goal, RootGoal):
+        limits = [f"speed <= {goal.max_speed:g} m/s" if goal.max_speed is not None else "",
+                  f"speed >= {goal.min_speed:g} m/s" if goal.min_speed is not None else "",
+                  "feet planted" if goal.plant_feet else ""]
+        return f"root {', '.join(x for x in limits if x)}, {span(*goal.steps)}"
+    return (f"category {goal.category} {'+' if goal.direction > 0 else '-'}{goal.margin:g} past "
+            f"the source, {span(*goal.steps)}")
+
+
 @functools.lru_cache(maxsize=8)
 def interpreter_for(codebook: Codebook) -> Interpreter:
     return Interpreter(codebook)
 
 
+def warm(codebook: Codebook = PAPER_CODEBOOK, wait: bool = True) -> Interpreter:
+    """Build the interpreter and load the meaning matcher (in the background unless ``wait``)."""
+    it = interpreter_for(codebook)
+    shared_matcher().load() if wait else shared_matcher().start()
+    return it
+
+
 def interpret(instruction: str, grid, selection: tuple[int, int] | None = None,
-              codebook: Codebook = PAPER_CODEBOOK, complete: bool = True) -> EditPlan:
+              codebook: Codebook = PAPER_CODEBOOK, complete: bool = True,
+              wait: bool = True) -> EditPlan:
     """Turn an instruction into an EditPlan for ``grid``; ``selection`` (code steps [start, end))
     overrides any time phrase; ``complete`` appends complete_pose (complete.py) after the cell
-    edits. Raises EditNotUnderstood, changing nothing, when it cannot."""
-    return interpreter_for(codebook).interpret(instruction, grid, selection, complete)
+    edits, for the named parts only. ``wait`` loads the meaning matcher first if it is not
+    loaded (seconds, once per process); without it the word tables read alone until the
+    matcher is ready (the studio's GUI thread). Raises EditNotUnderstood, changing nothing,
+    when it cannot."""
+    return interpreter_for(codebook).interpret(instruction, grid, selection, complete, wait)

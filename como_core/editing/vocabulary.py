@@ -69,6 +69,9 @@ _BACKWARD = (("relpos_z", "behind"),)
 
 # In match order: longer phrases first, so that "lean back" is not read as "lean" + "back".
 DIRECTIONS: tuple[Direction, ...] = (
+    Direction("lean forward", r"bow(?:s|ed|ing)? (?:deeper|lower|further|more)|(?:a )?deeper bow"
+              r"|lean(?:s|ed|ing)? (?:further|more|even more|deeper) (?:forwards?|over)",
+              "comparative", _FORWARD, "torso"),
     Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
     Direction("lean forward", r"lean(?:s|ed|ing)?(?: forwards?| over)?|bow(?:s|ed|ing)?"
               r"|bend(?:s|ing)? (?:down|over|forwards?)", "verb", _FORWARD, "torso"),
@@ -78,7 +81,8 @@ DIRECTIONS: tuple[Direction, ...] = (
     Direction("straighten", r"straighten(?:s|ed|ing)?|straight|extend(?:s|ed|ing)?|unbend",
               "verb", _STRAIGHTEN),
     Direction("raise", r"higher", "comparative", _RAISE),
-    Direction("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?|upwards?|up|high|above|overhead",
+    Direction("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?|upwards?|up|high|above|overhead"
+              r"|skywards?|aloft",
               "verb", _RAISE),
     # "lower the hand" is a verb; "keep the hand lower" a comparative
     Direction("lower", r"(?<=\w )lower", "comparative", _LOWER),
@@ -170,6 +174,7 @@ class Action:
     sided: bool                   # one side at a time (a wave) or both (a clap)
     codes: dict | None = None     # (type, category name) → code words: its pose, for adding it
     mode: str = "cycle"           # "cycle": repeat the words; "once": spread them over the window
+    locomotion: bool = False      # the whole body travels: stopping it is a stop (targets.STILL)
 
 
 # Sided actions are written for the right side; the left side is their mirror image through the
@@ -225,9 +230,9 @@ ACTIONS: tuple[Action, ...] = (
     }, mode="once"),
     # known actions without a pose of their own: they can be stopped, or located for a speed edit
     Action("walk", r"walk(?:s|ed|ing)?|step(?:s|ped|ping)?|strid(?:e|es|ing)|march(?:es|ing)?",
-           ("left leg", "right leg", "left foot", "right foot"), False),
+           ("left leg", "right leg", "left foot", "right foot"), False, locomotion=True),
     Action("run", r"run(?:s|ning)?|jog(?:s|ging)?|sprint(?:s|ing)?",
-           ("left leg", "right leg", "left foot", "right foot"), False),
+           ("left leg", "right leg", "left foot", "right foot"), False, locomotion=True),
     Action("punch", r"punch(?:es|ed|ing)?|box(?:es|ing)?", ("{side} arm", "{side} hand"), True),
     Action("swing arms", r"swing(?:s|ing)?", ("left arm", "right arm", "left hand", "right hand"),
            False),
@@ -243,14 +248,28 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
                 r"|crouch(?:es)?|jump(?:s)?|hop(?:s)?|kick(?:s)?|walk(?:s)?|run(?:s)?|lean(?:s)?"
                 r"|bow(?:s)?|make(?:s)?|slow|speed|turn(?:s)?|mirror|swap|pause|freeze|cut|skip")
 
-# "stop waving halfway", "don't wave at the start", "no more walking"
-REMOVE = (r"stop(?:s|ped|ping)?|no longer|quit|ceas(?:e|es|ing)|don t|dont|do not|does not"
-          r"|doesn t|without|no more|remove|cut")
+# "stop waving halfway", "don't wave at the start", "no more walking": with an arm action or a
+# named part, take it away; with a walk or run, or alone ("stop at the end"), stop (STOP).
+STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
+REMOVE = (r"no longer|quit|ceas(?:e|es|ing)|don t|dont"
+          r"|do not|does not|doesn t|without|no more|remove|leave out|give up")
+# Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
+STOP = (r"halt(?:s|ed|ing)?|come(?:s)? to (?:a )?(?:stop|halt|standstill|rest)|stand(?:s|ing)? still"
+        r"|stop(?:s|ped|ping)? (?:and )?stand(?:s|ing)?(?: still)?|stay(?:s)? (?:in place|put)"
+        r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place")
+
+# Words that change what an edit means (issue 10, class 1): each is read, never ignored.
+#   instead: the named part takes the action, the part that did it stops;
+#   only: the named parts alone change (the plan's parts; the others are held);
+#   other/opposite: the side that does not act in the source (read with the body part).
+MODIFIERS = {"instead": r"instead(?: of)?|rather than|in place of",
+             "only": r"only|solely|alone"}
+OTHER_SIDE = r"other|opposite"
 
 # Whole-step edits: mirror a window, pause (insert held steps), cut a window out.
 MIRROR = (r"mirror(?:s|ed|ing)?|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides"
           r"|(?:with|on|use) the (?:other|opposite) side")
-PAUSE = r"paus(?:e|es|ing)|freez(?:e|es|ing)|hold still|stand still|wait(?:s|ing)?"
+PAUSE = r"paus(?:e|es|ing)|freez(?:e|es|ing)|hold still|wait(?:s|ing)?"
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 CUT = r"cut(?: out)?|skip|delete|trim"
 
@@ -312,5 +331,6 @@ a an the his her their its my your this that these those it he she they them per
 character figure guy please should would could can will now just also and or then so while as
 is are be being do does make makes made let have has at on in of to with by for up hers own
 one some bit more less little move moves moving put puts bring brings get gets try motion
-movement clip animation pose position way
+movement clip animation pose position way him person s there here all time little
+body side sides lot something up from take takes taking give gives go goes going
 """.split())

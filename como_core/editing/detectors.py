@@ -1,0 +1,128 @@
+"""Where the source shows an action: detectors over a grid's codes, as a table.
+
+"while waving", "when he kicks", "during the turn": the window is the steps where the source's
+own codes show that action. Each row says which codes are true of a step while the action is
+going on (all of them: an AND), by the codebook's category names and words, written for the
+right side of a sided action (the left side is its mirror through the codebook's mirror map).
+A row whose categories the codebook lacks (the turn without trajectory codes) cannot be
+detected, and the interpreter says so.
+
+The window of an action is its longest run of such steps, gaps of up to ``GAP`` steps closed (a
+wave dips below the shoulder between swings).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..codebook import Codebook
+
+GAP = 2                                            # steps a run may pause and still be one
+
+
+def _bent(up_to: int) -> tuple[str, ...]:
+    return tuple(f"bent to almost {d} degrees" for d in range(10, up_to + 1, 10))
+
+
+@dataclass(frozen=True)
+class Sign:
+    name: str                      # the action, as the anchors name it (vocabulary.ACTIONS)
+    pattern: str                   # the words that name it as a time anchor
+    sided: bool
+    codes: dict                    # (type, category name) → the words that show it
+    part: str = "arm"              # the vocabulary.PARTS part a sided action is done with
+
+
+SIGNS: tuple[Sign, ...] = (
+    Sign("wave", r"wav(?:e|es|ed|ing)", True,
+         {("relpos_y", "R-hand vs R-shoulder"): ("above",)}),
+    Sign("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?", True,
+         {("relpos_y", "R-hand vs R-shoulder"): ("above",)}),
+    Sign("punch", r"punch(?:es|ed|ing)?", True,
+         {("relpos_z", "R-hand vs torso"): ("in front of",),
+          ("angle", "R-elbow"): ("bent to almost 160 degrees", "bent to almost 170 degrees",
+                                 "straight")}),
+    Sign("kick", r"kick(?:s|ed|ing)?", True,
+         {("ground", "R-foot"): ("ground-ignored",),
+          ("relpos_z", "R-foot vs torso"): ("in front of",)}, part="leg"),
+    Sign("jump", r"jump(?:s|ed|ing)?|hop(?:s|ped|ping)?|leap(?:s|ed|ing)?", False,
+         {("ground", "L-foot"): ("ground-ignored",), ("ground", "R-foot"): ("ground-ignored",)}),
+    Sign("squat", r"squat(?:s|ted|ting)?|crouch(?:es|ed|ing)?", False,
+         {("angle", "L-knee"): _bent(120), ("angle", "R-knee"): _bent(120)}),
+    Sign("clap", r"clap(?:s|ped|ping)?", False,
+         {("distance", "L-hand vs R-hand"): ("very close", "slightly close")}),
+    Sign("bow", r"bow(?:s|ed|ing)?|lean(?:s|ed|ing)? forwards?", False,
+         {("relpos_z", "neck vs pelvis"): ("in front of",)}),
+    Sign("turn", r"turn(?:s|ed|ing)?|spin(?:s|ning)?", False,
+         {("root_turn", "root"): ("turns right fast", "turns right", "turns left",
+                                  "turns left fast")}),
+    Sign("walk", r"walk(?:s|ed|ing)?|strid(?:e|es|ing)|march(?:es|ing)?", False,
+         {("root_forward", "root"): ("moves forward slowly", "moves forward at walking speed",
+                                     "moves forward fast")}),
+    Sign("run", r"run(?:s|ning)?|jog(?:s|ging)?|sprint(?:s|ing)?", False,
+         {("root_forward", "root"): ("moves forward fast", "moves forward at running speed")}),
+)
+SIGN_BY_NAME = {s.name: s for s in SIGNS}
+
+
+class Undetectable(ValueError):
+    """The codebook has no codes that show this action."""
+
+
+def _category(codebook: Codebook, type_name: str, name: str):
+    return next((c for c in codebook.categories if c.type.name == type_name and c.name == name),
+                None)
+
+
+def shows(grid: np.ndarray, sign: Sign, codebook: Codebook, side: str = "R") -> np.ndarray:
+    """(L,) bool: the steps whose codes show the action (on ``side`` for a sided one)."""
+    g = np.asarray(grid)
+    out = np.ones(len(g), dtype=bool)
+    for (type_name, name), words in sign.codes.items():
+        cat = _category(codebook, type_name, name)
+        if cat is None:
+            raise Undetectable(f"the codes cannot show {sign.name}ing (no {name} "
+                               f"{type_name.replace('_', ' ')} codes)")
+        levels = np.array([cat.type.words.index(w) for w in words])
+        if side == "L":
+            mirror = codebook.categories[int(codebook.mirror_categories[cat.id])]
+            levels = codebook.mirror_codes[cat.offset + levels] - mirror.offset
+            cat = mirror
+        out &= np.isin(g[:, cat.id], levels)
+    return out
+
+
+def runs(mask: np.ndarray, gap: int = GAP) -> list[tuple[int, int]]:
+    """[start, end) runs of True, gaps of up to ``gap`` False steps closed."""
+    idx = np.flatnonzero(mask)
+    if not len(idx):
+        return []
+    out, start, last = [], int(idx[0]), int(idx[0])
+    for i in idx[1:]:
+        if i - last > gap + 1:
+            out.append((start, last + 1))
+            start = int(i)
+        last = int(i)
+    return out + [(start, last + 1)]
+
+
+def action_steps(grid, sign: Sign, codebook: Codebook, sides=("L", "R")) -> np.ndarray:
+    """(L,) bool: the action on any of ``sides`` (sided actions) or at all."""
+    if not sign.sided:
+        return shows(grid, sign, codebook)
+    return np.any([shows(grid, sign, codebook, s) for s in sides], axis=0)
+
+
+def action_window(grid, sign: Sign, codebook: Codebook, sides=("L", "R")
+                  ) -> tuple[int, int] | None:
+    """The longest run of steps that show the action, or None when the source never does."""
+    found = runs(action_steps(grid, sign, codebook, sides))
+    return max(found, key=lambda r: (r[1] - r[0], -r[0])) if found else None
+
+
+def acting_sides(grid, sign: Sign, codebook: Codebook, window=None) -> dict[str, int]:
+    """Steps per side (L, R) that show a sided action, within ``window`` if given."""
+    s, e = window or (0, len(grid))
+    return {side: int(shows(grid, sign, codebook, side)[s:e].sum()) for side in ("L", "R")}

@@ -1,0 +1,98 @@
+"""Tables for what the codes alone cannot say: contact targets, stopping, rest poses, degrees.
+
+- ``CONTACTS``: "hands on the hips", "hand on the head", "touch the left knee": a ``JointGoal``
+  (plan.py) per moving hand, plus the codes that agree with it (written for the right hand; the
+  left one is their mirror). ``pairing`` says which hand goes to a sided target when the
+  instruction names none: the same side ("touch the left knee": the left hand) or the opposite
+  ("hand on the shoulder": the other side's shoulder).
+- ``STILL``/``STANDING``: stopping writes the trajectory codes of standing still and the legs'
+  codes of standing, beside a ``RootGoal`` (max speed, feet planted).
+- ``REST``: the arm's codes at rest (hanging by the side), used when an action is taken away and
+  the source has no step without it to return to.
+- ``MARGINS``/``BOUNDED``: a comparative past a category's last level ("bow deeper" when the
+  neck is already in front of the pelvis) becomes a ``MeasureGoal`` with this margin in the
+  type's unit, unless the measure cannot go further that way (an angle past straight).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Contact:
+    name: str                            # as the intent table names it
+    pattern: str                         # the target's words
+    target: str                          # joint or body point, "{s}" the target's side
+    within: float                        # meters
+    offset: tuple[float, float, float]   # heading frame, for the right hand (x mirrors)
+    codes: dict                          # (type, category name) → word, right hand
+    pairing: str = "same"                # sided targets: "same" or "opposite" hand by default
+    sided: bool = True                   # the target has a left and a right one
+
+
+_ELBOW = ("angle", "R-elbow")
+CONTACTS: tuple[Contact, ...] = (
+    Contact("hip", r"hips?|waist|hip bones?", "{s}_hip", 0.12, (-0.06, 0.0, 0.0),
+            {("relpos_y", "R-hand vs R-hip"): "ignored", ("relpos_y", "R-wrist vs neck"): "below",
+             _ELBOW: "bent to almost 90 degrees"}),
+    Contact("head", r"head|top of (?:the |his |her |their )?head", "head", 0.15,
+            (0.0, 0.08, 0.0),
+            {("relpos_y", "R-wrist vs neck"): "above", ("relpos_y", "R-hand vs R-shoulder"):
+             "above", _ELBOW: "bent to almost 50 degrees"}, sided=False),
+    Contact("knee", r"knees?", "{s}_knee", 0.10, (0.0, 0.0, 0.04),
+            {("distance", "R-hand vs R-knee"): "very close"}),
+    Contact("shoulder", r"shoulders?", "{s}_shoulder", 0.10, (0.0, 0.0, 0.0),
+            {_ELBOW: "bent to almost 40 degrees"}, pairing="opposite"),
+    Contact("chest", r"chest|heart|breast", "spine3", 0.12, (0.0, 0.05, 0.12),
+            {("relpos_y", "R-wrist vs neck"): "ignored", _ELBOW: "bent to almost 60 degrees"},
+            sided=False),
+    Contact("toes", r"toes?|feet|foot", "{s}_foot", 0.12, (0.0, 0.0, 0.05),
+            {("distance", "R-hand vs R-foot"): "very close",
+             ("relpos_z", "neck vs pelvis"): "in front of"}),
+    Contact("floor", r"floor|ground", "floor", 0.08, (0.0, 0.0, 0.0),
+            {("relpos_y", "R-wrist vs neck"): "below", ("relpos_z", "neck vs pelvis"):
+             "in front of"}, sided=False),
+)
+CONTACT_BY_NAME = {c.name: c for c in CONTACTS}
+
+# The verbs and prepositions that put a hand on a target ("on the hips", "touch the knee").
+CONTACT_LEAD = (r"(?:on|onto|upon|against|over|to|at) (?:the )?(?:top of )?"
+                r"|touch(?:es|ed|ing)? |tap(?:s|ped|ping)? |pat(?:s|ted|ting)? "
+                r"|scratch(?:es|ed|ing)? |reach(?:es|ed|ing)? (?:down )?(?:to|for) ")
+
+# "feet together", "hands together": the two sides' joints within this distance
+TOGETHER = {"hand": ("wrist", 0.10), "foot": ("foot", 0.15), "knee": ("knee", 0.15),
+            "elbow": ("elbow", 0.20)}
+
+# Stopping: trajectory types → their word for standing still; the legs while standing.
+STILL = {"root_forward": "stands still", "root_lateral": "no sideways motion",
+         "root_turn": "goes straight", "root_vertical": "stays level"}
+STANDING = {
+    ("angle", "L-knee"): "straight", ("angle", "R-knee"): "straight",
+    ("ground", "L-foot"): "on the ground", ("ground", "R-foot"): "on the ground",
+    ("ground", "L-knee"): "ground-ignored", ("ground", "R-knee"): "ground-ignored",
+    ("distance", "L-foot vs R-foot"): "close", ("distance", "L-knee vs R-knee"): "close",
+    ("orientation", "L-hip vs L-knee"): "vertical", ("orientation", "R-hip vs R-knee"): "vertical",
+    ("orientation", "L-knee vs L-ankle"): "vertical",
+    ("orientation", "R-knee vs R-ankle"): "vertical",
+    ("relpos_z", "L-foot vs torso"): "ignored", ("relpos_z", "R-foot vs torso"): "ignored",
+    ("relpos_z", "L-knee vs R-knee"): "ignored", ("relpos_y", "L-knee vs R-knee"): "ignored",
+    ("relpos_y", "L-foot vs L-hip"): "below", ("relpos_y", "R-foot vs R-hip"): "below",
+}
+STOP_SPEED = 0.1                         # m/s, the RootGoal's max speed while stopped
+
+# An arm hanging at rest, right side (the left is its mirror).
+REST = {("relpos_y", "R-wrist vs neck"): "below", ("relpos_y", "R-hand vs R-shoulder"): "below",
+        ("relpos_y", "R-hand vs R-hip"): "ignored", ("relpos_z", "R-hand vs torso"): "ignored",
+        ("angle", "R-elbow"): "bent to almost 170 degrees",
+        ("orientation", "R-shoulder vs R-elbow"): "vertical",
+        ("orientation", "R-elbow vs R-wrist"): "vertical"}
+
+# Degrees past the last level: the margin per threshold type (its unit), and the ends a measure
+# cannot pass (level index, -1 the last): bending past 0 degrees, straighter than straight,
+# closer than touching, tilting past vertical or horizontal, below the floor.
+MARGINS = {"angle": 15.0, "distance": 0.10, "relpos_x": 0.10, "relpos_y": 0.10,
+           "relpos_z": 0.10, "orientation": 10.0, "ground": 0.05}
+BOUNDED = {("angle", 0), ("angle", -1), ("distance", 0), ("orientation", 0),
+           ("orientation", -1), ("ground", 0)}
