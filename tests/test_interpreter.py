@@ -314,10 +314,15 @@ def test_mirror_a_window(walk):
 def test_pause_inserts_held_steps(walk):
     plan, out = run("pause for 2 seconds in the middle", walk)
     (op,) = plan.operations
-    assert op.name == "insert_steps" and op.args == {"start": 13, "steps": 10}
-    assert len(out) == 50 and (out[13:23] == walk[12]).all()
+    assert op.name == "insert_steps" and op.args["start"] == 13 and len(op.args["steps"]) == 10
+    assert len(out) == 50 and np.array_equal(out[:13], walk[:13]) and np.array_equal(out[23:], walk[13:])
+    # the held pose of the step before, standing: the arms as they were, the feet on the floor
+    arm = cid("angle", "L-elbow")
+    assert (out[13:23, arm] == walk[12, arm]).all()
+    assert (out[13:23, cid("ground", "L-foot")] == level("ground", "on the ground")).all()
+    assert plan.goals == (RootGoal((13, 23), max_speed=0.1, plant_feet=True),)
     (op,) = interpret("pause halfway", walk).operations
-    assert op.args == {"start": 20, "steps": 5}                          # one second by default
+    assert op.args["start"] == 20 and len(op.args["steps"]) == 5         # one second by default
 
 
 @pytest.mark.parametrize("instruction, window", [

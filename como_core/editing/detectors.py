@@ -34,12 +34,19 @@ class Sign:
     codes: dict                    # (type, category name) → the words that show it
     part: str = "arm"              # the vocabulary.PARTS part a sided action is done with
 
+    @property
+    def gerund(self) -> str:
+        return {"raise": "raising", "wave": "waving", "squat": "squatting", "bow": "bowing",
+                "run": "running"}.get(self.name, self.name + "ing")
+
 
 SIGNS: tuple[Sign, ...] = (
+    # a hand at or above its shoulder (at rest and in a walk's swing it is well below)
+    Sign("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?"
+         r"|(?:(?:the|his|her|their|a) )?(?:arms?|hands?) (?:go(?:es)?|comes?|moves?) up", True,
+         {("relpos_y", "R-hand vs R-shoulder"): ("ignored", "above")}),
     Sign("wave", r"wav(?:e|es|ed|ing)", True,
-         {("relpos_y", "R-hand vs R-shoulder"): ("above",)}),
-    Sign("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?", True,
-         {("relpos_y", "R-hand vs R-shoulder"): ("above",)}),
+         {("relpos_y", "R-hand vs R-shoulder"): ("ignored", "above")}),
     Sign("punch", r"punch(?:es|ed|ing)?", True,
          {("relpos_z", "R-hand vs torso"): ("in front of",),
           ("angle", "R-elbow"): ("bent to almost 160 degrees", "bent to almost 170 degrees",
@@ -65,6 +72,9 @@ SIGNS: tuple[Sign, ...] = (
          {("root_forward", "root"): ("moves forward fast", "moves forward at running speed")}),
 )
 SIGN_BY_NAME = {s.name: s for s in SIGNS}
+# the limb a body part belongs to, for finding which sided action a part does
+LIMB = {"hand": "arm", "arm": "arm", "elbow": "arm", "shoulder": "arm", "leg": "leg",
+        "foot": "leg", "knee": "leg", "hip": "leg"}
 
 
 class Undetectable(ValueError):
@@ -83,7 +93,7 @@ def shows(grid: np.ndarray, sign: Sign, codebook: Codebook, side: str = "R") -> 
     for (type_name, name), words in sign.codes.items():
         cat = _category(codebook, type_name, name)
         if cat is None:
-            raise Undetectable(f"the codes cannot show {sign.name}ing (no {name} "
+            raise Undetectable(f"the codes cannot show {sign.gerund} (no {name} "
                                f"{type_name.replace('_', ' ')} codes)")
         levels = np.array([cat.type.words.index(w) for w in words])
         if side == "L":

@@ -41,7 +41,7 @@ from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .ops import apply_operation
 from .plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, RootGoal
-from .semantic import CLAUSE_MIN, OVERRIDE_MIN, IntentMatcher, Match, shared_matcher
+from .semantic import CLAUSE_MIN, IntentMatcher, Match, shared_matcher
 from .timing import TIME_PHRASES, TimeError, When, resolve
 
 ALL_PARTS = BODY_PARTS + ("trajectory",)
@@ -102,6 +102,7 @@ class Anchors:
     directions: list
     modifiers: dict           # modifier name → the character offset where it was said
     unsupported: list
+    replaced: tuple | None = None     # "instead of waving": (Sign or None, side or None)
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
 
@@ -132,12 +133,17 @@ ANCHOR_KINDS = (
                                   and all(x.locomotion for x in a.actions))),
     ("cut", lambda a: (a.cut or a.remove) and a.timed and not (a.actions or a.mentions)),
     ("remove", lambda a: (a.remove or a.stop_verb) and (a.actions or a.mentions)),
-    ("contact", lambda a: a.contacts),
+    # a contact with no hand named beside a bow ("bow almost to the floor") is the bow's extent
+    ("contact", lambda a: a.contacts and (not a.directions or any(
+        m.part.name in ("hand", "arm") for m in a.moving))),
     ("speed", lambda a: a.speed is not None),
     ("mood", lambda a: a.moods),
     ("amplify", lambda a: a.markers and (a.actions or a.mentions) and not a.directions),
     ("action", lambda a: any(x.codes for x in a.actions)),
     ("direction", lambda a: a.directions),
+    ("substitute", lambda a: ("instead" in a.modifiers or any(m.other for m in a.moving))
+                             and a.moving),                        # "use the left hand instead"
+    ("restrict", lambda a: "only" in a.modifiers and a.moving),        # "only the right hand"
 )
 
 
@@ -154,7 +160,8 @@ class Interpreter:
                          "remove": self.build_remove, "contact": self.build_contact,
                          "speed": self.build_speed, "mood": self.build_mood,
                          "amplify": self.build_amplify, "action": self.build_action,
-                         "direction": self.build_direction}
+                         "direction": self.build_direction, "substitute": self.build_substitute,
+                         "restrict": self.build_substitute}
 
     # -- the whole instruction ----------------------------------------------------------------
 
@@ -178,8 +185,15 @@ class Interpreter:
         else:
             matcher.start()          # in the background; the word tables read meanwhile
         steps, understood, notes, windows, goals, parts = [], [], [], [], [], set()
-        for text in clauses:
-            c = self.clause(Reading(text), grid, selection, matcher)
+        prefix = None
+        for i, text in enumerate(clauses):
+            c = self.clause(Reading(text), grid, selection, matcher, prefix)
+            if c.steps is None:              # only a time or an "instead of": for the next clause
+                if i == len(clauses) - 1:
+                    raise self.not_understood(c.r, c.a, [], matcher)
+                prefix, understood = c.a, understood + c.r.understood
+                continue
+            prefix = None
             steps += c.steps
             windows.append(c.window)
             understood += c.r.understood
@@ -247,15 +261,19 @@ class Interpreter:
             said = resolve(whens, L)
         except TimeError as exc:
             raise EditNotUnderstood(f"{r.text!r}: {exc}") from None
+        replaced = self.replaced(r)
         modifiers = {name: ms[0].start() for name, pattern in V.MODIFIERS.items()
                      if (ms := r.find(pattern, f"{name}"))}
+        if replaced is not None:
+            modifiers.setdefault("instead", 0)
+        stop = bool(r.find(V.STOP, "stop"))
         a = Anchors(
-            whens=whens, said=said,
+            whens=whens, said=said, replaced=replaced,
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
-            stop=bool(r.find(V.STOP, "stop")), cut=bool(r.find(V.CUT, "cut")),
+            stop=stop, cut=bool(r.find(V.CUT, "cut")),
             stop_verb=bool(r.find(V.STOP_VERB, "stop")), remove=bool(r.find(V.REMOVE, "remove")),
-            contacts=self.contacts(r), mentions=self.mentions(r), speed=self.speed(r),
             moods=[mood for mood in V.MOODS if r.find(mood.pattern, f"mood: {mood.name}")],
+            contacts=self.contacts(r), mentions=self.mentions(r), speed=self.speed(r),
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
@@ -271,8 +289,15 @@ class Interpreter:
         a.selected = selection is not None
         return a
 
-    def clause(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher) -> Clause:
+    def clause(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
+               prefix: Anchors | None = None) -> Clause:
         a = self.read(r, grid, selection)
+        if prefix is not None:               # "as the arm goes up, spread the feet": its time
+            a.whens = prefix.whens + a.whens
+            a.said = a.said or prefix.said
+            a.timed = a.timed or prefix.timed
+            a.replaced = a.replaced or prefix.replaced
+            a.modifiers = {**prefix.modifiers, **a.modifiers}
         kind = next((name for name, holds in ANCHOR_KINDS if holds(a)), None)
         left = r.leftover()
         partless = kind == "direction" and not a.moving and not any(
@@ -287,15 +312,21 @@ class Interpreter:
             else:
                 match = None
         unknown = [w for w in left if w in NEVER_GUESSED or match is None or not match.explains(w)]
+        if not unknown and kind is None and (a.said or a.replaced or a.modifiers) \
+                and not (a.mentions or a.unsupported):
+            return Clause(r, a, grid, (0, len(grid)), steps=None)     # a prefix for the next
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))
         c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported],
                    match=match)
         self.resolve_other_side(c)
-        c.steps = self.builders[kind](c)
-        if "instead" in a.modifiers:
-            self.substitute(c)
+        if kind in ("action", "direction") and {"instead", "only"} & set(a.modifiers) \
+                and self.acting_elsewhere(c):
+            kind = "substitute"              # the source does it on another side: move it over
+        if kind != "substitute" and a.replaced is not None:
+            self.take_away_replaced(c)
+        c.steps += self.builders[kind](c)
         return c
 
     @staticmethod
@@ -305,7 +336,7 @@ class Interpreter:
         direction = match.intent.args.get("direction")
         if a.directions and direction and not any(d.name == direction for d, _ in a.directions):
             return False
-        return kind in (None, match.intent.kind) or match.score >= OVERRIDE_MIN
+        return kind in (None, match.intent.kind)
 
     def merge(self, a: Anchors, match: Match, kind: str | None) -> str:
         """Fill what the anchors left open from the matched intent; the intent's kind."""
@@ -347,9 +378,11 @@ class Interpreter:
         the source's codes show the action (detectors.py)."""
         lead = r"(?P<lead>while|when(?:ever)?|as|during|throughout|after|before|until|till)"
         who = r"(?:(?:he|she|they|it|the person|the figure) )?(?:is |are |does |starts |begins )?"
+        what = (r"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)"
+                r"(?: up)?)?")
         out = []
         for sign in D.SIGNS:
-            for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern})",
+            for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern}){what}",
                             f"time: {sign.name}"):
                 try:
                     steps = D.action_steps(grid, sign, self.codebook)
@@ -358,7 +391,7 @@ class Interpreter:
                 found = D.runs(steps)
                 if not found:
                     raise EditNotUnderstood(f"{r.text!r}: '{m[0]}': the source's codes never "
-                                            f"show {sign.name}ing, so there is no time to "
+                                            f"show {sign.gerund}, so there is no time to "
                                             f"edit by")
                 s, e = max(found, key=lambda w: (w[1] - w[0], -w[0]))
                 lead_word = m["lead"]
@@ -398,6 +431,10 @@ class Interpreter:
                 before = r.text[:m.start()]
                 ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their) )?$", before)
                 found.append(Mention(part, sides, m[0], ref is not None, other))
+        for m in r.find(rf"(?:the )?(?P<s>left|right|{V.OTHER_SIDE}) one", "body part"):
+            part = next((x.part for x in found if x.part.plural), V.PARTS[0])
+            other = m["s"] in ("other", "opposite")
+            found.append(Mention(part, () if other else V.SIDES[m["s"]], m[0], False, other))
         sided = [m.sides for m in found if m.sides and m.part.plural]
         for m in found:                      # "the right arm at the elbow": the elbow is right
             if m.ambiguous and sided and not m.other:
@@ -479,11 +516,24 @@ class Interpreter:
                      f"mirror {span(*c.window)} left/right")]
 
     def build_pause(self, c: Clause) -> list[Step]:
+        """Insert held steps that stand still: the pose of the step before, with the trajectory
+        and the legs of standing (as a stop), and a RootGoal over them."""
         self.whole(c)
         n = (c.window[1] - c.window[0] if any(w.duration for w in c.a.whens) and not c.a.selected
              else round(V.PAUSE_SECONDS * STEPS_PER_SECOND))
-        return [Step(Operation("insert_steps", {"start": c.window[0], "steps": n}),
-                     f"pause {n} steps at step {c.window[0]}")]
+        s = c.window[0]
+        block = np.repeat(c.grid[max(s - 1, 0)][None], n, axis=0)
+        for cat, word in self.standing():
+            block[:, cat.id] = cat.type.words.index(word)
+        c.goals.append(RootGoal((s, s + n), max_speed=T.STOP_SPEED, plant_feet=True))
+        return [Step(Operation("insert_steps", {"start": s, "steps": block.tolist()}),
+                     f"pause {n} steps at step {s}, standing still")]
+
+    def standing(self) -> list:
+        """(category, word) of standing still: the trajectory's and the legs' codes."""
+        return [(cat, word) for cat in self.codebook.categories
+                if (word := T.STILL.get(cat.type.name)
+                    or T.STANDING.get((cat.type.name, cat.name))) is not None]
 
     def build_cut(self, c: Clause) -> list[Step]:
         if c.window == (0, len(c.grid)):
@@ -501,10 +551,7 @@ class Interpreter:
             c.notes.append(f"stop: no time said, the end ({span(*c.window)})")
         s, e = c.window
         steps = []
-        for cat in self.codebook.categories:
-            word = T.STILL.get(cat.type.name) or T.STANDING.get((cat.type.name, cat.name))
-            if word is None:
-                continue
+        for cat, word in self.standing():
             new = [cat.type.words.index(word)] * (e - s)
             if (c.grid[s:e, cat.id] != new).any():
                 steps.append(Step(Operation("set_codes", {"category": cat.id, "start": s,
@@ -523,6 +570,10 @@ class Interpreter:
         named = [m for m in a.moving if not m.ambiguous]
         sign = next((D.SIGN_BY_NAME[x.name] for x in a.actions if x.name in D.SIGN_BY_NAME),
                     None)
+        vague = [m for m in a.mentions if m.ambiguous]     # "no raising of the hand"
+        if vague and not named and (acting := self.acting_side(c, vague[0].part)):
+            named = [Mention(vague[0].part, (acting,), vague[0].text, False)]   # the one that acts
+            sign = sign or self.sign_of(c)
         if named or not a.actions:
             if not named:
                 raise EditNotUnderstood(f"{r.text!r}: which {a.mentions[0].part.name}? say left, "
@@ -549,7 +600,10 @@ class Interpreter:
                 rest = (int(before[-1]) if len(before) else int(after[0]) if len(after)
                         else None)
         steps = []
-        cats = self.edits.part_categories(body_parts)
+        # categories of the removed parts only (with the torso as a reference): the distance
+        # between the hands stays with the hand that goes on
+        cats = [cid for cid in self.edits.part_categories(body_parts) if
+                set(self.codebook.categories[cid].body_parts) - {"torso", "head"} <= set(body_parts)]
         held = grid[rest, cats] if rest is not None else self.rest_levels(cats)
         for cid, level in zip(cats, held):
             new = [int(level)] * (e - s)
@@ -642,15 +696,11 @@ class Interpreter:
 
     def build_action(self, c: Clause) -> list[Step]:
         actions = [x for x in c.a.actions if x.codes]
-        if not c.a.timed and "instead" in c.a.modifiers:
-            c.window = self.replaced_window(c) or c.window
         steps = self.edits.add(c.grid, c.window, actions, c.a.mentions, c.notes)
         self.parts_of_steps(c, steps, [x for x in actions], c.a.mentions)
         return steps
 
     def build_direction(self, c: Clause) -> list[Step]:
-        if not c.a.timed and "instead" in c.a.modifiers:
-            c.window = self.replaced_window(c) or c.window
         comparative = bool(c.a.markers) or any(k == "comparative" for _, k in c.a.directions)
         steps = self.edits.modify(c.r, c.grid, c.window, c.a.directions, c.a.mentions,
                                   comparative, c.a.strength, self.less(c))
@@ -711,39 +761,131 @@ class Interpreter:
             if joint and set(m.sides) == {"L", "R"}:
                 c.goals.append(JointGoal(f"L_{joint[0]}", f"R_{joint[0]}", c.window, joint[1]))
 
-    def replaced_window(self, c: Clause) -> tuple[int, int] | None:
-        """Where the part being replaced does the action (for "... instead" without a time)."""
-        sign = self.sign_of(c)
-        named = {s for m in c.a.moving for s in m.sides}
-        if sign is None:
-            return None
-        try:
-            return D.action_window(c.grid, sign, self.codebook,
-                                   tuple(s for s in ("L", "R") if s not in named) or ("L", "R"))
-        except D.Undetectable:
-            return None
+    def replaced(self, r: Reading) -> tuple | None:
+        """"instead of waving", "in place of the wave", "instead of the right", "rather than
+        over the head": (the Sign replaced or None, its side or None), read before the rest."""
+        signs = "|".join(f"(?P<{x.name}>{x.pattern})" for x in D.SIGNS)
+        pattern = (rf"(?:instead of|rather than|in place of) (?:(?:the|a|an|his|her) )?"
+                   rf"(?:(?P<side>left|right)(?: one| side| hand| arm| leg| foot)?|{signs}"
+                   rf"|(?P<overhead>(?:over|above) (?:the |his |her )?head|up high))")
+        for m in r.find(pattern, "instead of"):
+            name = next((x.name for x in D.SIGNS if m[x.name]), "raise" if m["overhead"] else None)
+            return (D.SIGN_BY_NAME[name] if name else None,
+                    V.SIDES[m["side"]][0] if m["side"] else None)
+        return None
 
-    def substitute(self, c: Clause) -> None:
-        """"wave with the left hand instead": the side that did it in the source stops."""
+    def source_sign(self, c: Clause) -> D.Sign | None:
+        """The sided action the source shows with the clause's limb ("use the left hand
+        instead": whatever the right hand did)."""
+        limbs = {D.LIMB.get(m.part.name) for m in c.a.moving}
+        for sign in D.SIGNS:
+            if sign.sided and sign.part in limbs:
+                try:
+                    if any(D.acting_sides(c.grid, sign, self.codebook).values()):
+                        return sign
+                except D.Undetectable:
+                    continue
+        return None
+
+    @staticmethod
+    def named_sides(c: Clause) -> set[str]:
+        """The sides a substitution gives the action to: "only"/"just" names one part (the
+        first: "wave just the right hand and leave the left one down")."""
+        moving = c.a.moving[:1] if "only" in c.a.modifiers else c.a.moving
+        return {s for m in moving for s in m.sides}
+
+    def acting_elsewhere(self, c: Clause) -> bool:
+        """The clause's own action shows in the source on a side it does not name."""
         sign = self.sign_of(c)
-        named = {s for m in c.a.moving for s in m.sides}
+        named = self.named_sides(c)
         if sign is None or not named:
-            c.notes.append("instead: nothing in the source to replace (no sided action named)")
-            return
-        counts = D.acting_sides(c.grid, sign, self.codebook, c.window)
-        replaced = [s for s, n in counts.items() if n and s not in named]
-        if not replaced:
-            c.notes.append(f"instead: the source shows no {sign.name}ing on another side")
-            return
-        action = next((x for x in V.ACTIONS if x.name == sign.name), None)
+            return False
+        try:
+            counts = D.acting_sides(c.grid, sign, self.codebook)
+        except D.Undetectable:
+            return False
+        return any(n for side, n in counts.items() if side not in named)
+
+    def rest_steps(self, c: Clause, sign: D.Sign, sides, window) -> list[Step]:
+        """Take a sided action away from ``sides`` over ``window`` (build_remove's rule)."""
         part = next(p for p in V.PARTS if p.name == sign.part)
-        stop = Anchors(**{**c.a.__dict__, "actions": [action] if action else [],
-                          "mentions": [Mention(part, tuple(replaced), part.name, False)]})
-        sub = replace(c, a=stop, notes=[], goals=[], parts=set(), steps=[])
-        c.steps += [Step(st.op, f"instead: {st.label}") for st in self.build_remove(sub)]
+        action = [x for x in V.ACTIONS if x.name == sign.name]
+        a = Anchors(**{**c.a.__dict__, "actions": action,
+                       "mentions": [Mention(part, tuple(sides), part.name, False)]})
+        sub = replace(c, a=a, window=window, notes=[], goals=[], parts=set(), steps=[])
+        steps = self.build_remove(sub)
         c.parts |= sub.parts
-        c.r.understood.append(f"'instead' (the {' and '.join(V.SIDE_NAMES[s] for s in replaced)}"
-                              f" side stops {sign.name}ing)")
+        return steps
+
+    def take_away_replaced(self, c: Clause) -> None:
+        """"instead of waving, put the hands on the hips": the replaced action stops (first,
+        so the clause's own edit writes over it), and the window is where it was."""
+        sign, side = c.a.replaced
+        if sign is None:
+            return
+        sides = (side,) if side else ("L", "R") if sign.sided else ()
+        try:
+            window = D.action_window(c.grid, sign, self.codebook, sides or ("L", "R"))
+        except D.Undetectable as exc:
+            raise EditNotUnderstood(f"{c.r.text!r}: {exc}") from None
+        if window is None:
+            c.notes.append(f"instead: the source shows no {sign.gerund}")
+            return
+        if not c.a.timed:
+            c.window = window
+        if sign.sided:
+            acting = [s for s, n in D.acting_sides(c.grid, sign, self.codebook, c.window).items()
+                      if n]
+            c.steps += [Step(st.op, f"instead of {sign.gerund}: {st.label}")
+                        for st in self.rest_steps(c, sign, acting, c.window)]
+        c.r.understood.append(f"'{sign.gerund}' is replaced")
+
+    def build_substitute(self, c: Clause) -> list[Step]:
+        """"use the left hand instead", "kick with the other leg", "raise just the right arm":
+        the named side does what the source shows on the other side (its codes mirrored through
+        the codebook's mirror map, unless it already does it), and the other side stops."""
+        replaced_sign, replaced_side = c.a.replaced or (None, None)
+        sign = replaced_sign or self.sign_of(c) or self.source_sign(c)
+        named = sorted(self.named_sides(c))
+        if sign is None or not named:
+            raise EditNotUnderstood(f"{c.r.text!r}: understood {', '.join(c.r.understood)}; "
+                                    f"missing which action to move (the source shows no "
+                                    f"one-sided action with that part)")
+        counts = D.acting_sides(c.grid, sign, self.codebook)
+        acting = [replaced_side] if replaced_side else [s for s in ("L", "R")
+                                                        if counts[s] and s not in named]
+        if not acting:
+            if "only" in c.a.modifiers:
+                c.notes.append(f"only: no other side shows {sign.gerund}; nothing else changes")
+                return []
+            raise EditNotUnderstood(f"{c.r.text!r}: the source shows no {sign.gerund} on "
+                                    f"another side to replace")
+        if not c.a.timed:
+            c.window = D.action_window(c.grid, sign, self.codebook, tuple(acting)) or c.window
+        s, e = c.window
+        steps = []
+        part = next(p for p in V.PARTS if p.name == sign.part)
+        for side in named:
+            c.parts |= set(Mention(part, (side,), "", False).body_parts())
+            does = D.shows(c.grid, sign, self.codebook, side)[s:e]
+            if does.mean() >= 0.5:
+                continue                   # already does it: left as it is
+            source = "L" if side == "R" else "R"
+            for bp in Mention(part, (source,), "", False).body_parts():
+                for cid in self.codebook.categories_for_part(bp, True):
+                    cat = self.codebook.categories[cid]
+                    mirror, levels = self.edits.mirrored(cat, c.grid[s:e, cid].tolist())
+                    if (c.grid[s:e, mirror.id] != levels).any():
+                        steps.append(Step(Operation("set_codes", {
+                            "category": mirror.id, "start": s, "levels": levels}),
+                            f"{V.SIDE_NAMES[side]} {part.name} does the {V.SIDE_NAMES[source]} "
+                            f"one's {sign.name} (mirrored)"))
+        stopped = [x for x in acting if x not in named]
+        steps += [Step(st.op, f"the {'/'.join(V.SIDE_NAMES[x] for x in stopped)} side stops: "
+                              f"{st.label}") for st in self.rest_steps(c, sign, stopped, c.window)]
+        c.r.understood.append(f"{sign.gerund} moves to the {' and '.join(V.SIDE_NAMES[x] for x in named)}"
+                              f" side")
+        return steps
 
 
 def describe_goal(goal) -> str:

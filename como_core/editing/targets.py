@@ -44,6 +44,12 @@ CONTACTS: tuple[Contact, ...] = (
             {("distance", "R-hand vs R-knee"): "very close"}),
     Contact("shoulder", r"shoulders?", "{s}_shoulder", 0.10, (0.0, 0.0, 0.0),
             {_ELBOW: "bent to almost 40 degrees"}, pairing="opposite"),
+    Contact("face", r"face|eyes|mouth", "head", 0.12, (0.0, 0.0, 0.10),
+            {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees"},
+            sided=False),
+    Contact("belly", r"belly|stomach|tummy|abdomen", "spine1", 0.12, (0.0, 0.0, 0.12),
+            {("relpos_y", "R-wrist vs neck"): "below", _ELBOW: "bent to almost 90 degrees"},
+            sided=False),
     Contact("chest", r"chest|heart|breast", "spine3", 0.12, (0.0, 0.05, 0.12),
             {("relpos_y", "R-wrist vs neck"): "ignored", _ELBOW: "bent to almost 60 degrees"},
             sided=False),
@@ -57,7 +63,8 @@ CONTACTS: tuple[Contact, ...] = (
 CONTACT_BY_NAME = {c.name: c for c in CONTACTS}
 
 # The verbs and prepositions that put a hand on a target ("on the hips", "touch the knee").
-CONTACT_LEAD = (r"(?:on|onto|upon|against|over|to|at) (?:the )?(?:top of )?"
+CONTACT_LEAD = (r"(?:on|onto|upon|against|to|at|across) (?:the )?(?:top of )?"
+                r"|cover(?:s|ed|ing)? "
                 r"|touch(?:es|ed|ing)? |tap(?:s|ped|ping)? |pat(?:s|ted|ting)? "
                 r"|scratch(?:es|ed|ing)? |reach(?:es|ed|ing)? (?:down )?(?:to|for) ")
 

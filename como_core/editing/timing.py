@@ -73,15 +73,20 @@ TIME_PHRASES: tuple[tuple[str, Rule], ...] = (
      lambda m, L: When(m[0], 0, steps(m[1], m[2]))),
     (rf"for (?:about |around |roughly )?{NUMBER} ?{UNIT}",
      lambda m, L: When(m[0], duration=steps(m[1], m[2]))),
-    (r"(?:(?:at|in|near|towards?) )?the (?:very )?(?:start|beginning)|at first|initially"
-     r"|to begin with|to start with",
+    (r"(?:(?:at|in|near|towards?|during|for|through) )?the (?:very )?(?:start|beginning|opening)"
+     r"(?: (?:part|bit|section|moments?))?|the (?:first|early|opening) (?:part|bit|section|moments?)"
+     r"|at first|initially|to begin with|to start with|early on",
      lambda m, L: When(m[0], 0, _third(L))),
-    (r"(?:(?:at|in|near|towards?) )?the (?:very )?end|finally|at last",
+    (r"(?:(?:at|in|near|towards?|during|for|through) )?the (?:very )?(?:end|ending|finish)"
+     r"(?: (?:part|bit|section))?|the (?:last|final|closing) (?:part|bit|section|moments?|stretch)"
+     r"|finally|at last|in the end",
      lambda m, L: When(m[0], L - _third(L), L, anchor_end=True)),
-    (r"(?:in|at|around|during) the middle|mid ?way(?: through)?",
+    (r"(?:in|at|around|during|for|through) the middle(?: (?:part|bit|section))?"
+     r"|mid ?way(?: through)?|the middle (?:part|bit|section)",
      lambda m, L: When(m[0], L // 3, max(L // 3 + 1, L - L // 3))),
-    (r"throughout|the whole (?:time|clip|motion|way)|all (?:the )?time|the entire (?:time|clip|motion)"
-     r"|all along|always|constantly|at all times",
+    (r"throughout|the whole (?:time|clip|motion|way|thing)|all (?:the )?time"
+     r"|the entire (?:time|clip|motion)|all along|always|constantly|at all times"
+     r"|(?:in|for|during) this (?:bit|part|section|clip)",
      lambda m, L: When(m[0], 0, L)),
 )
 

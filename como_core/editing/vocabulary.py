@@ -26,7 +26,7 @@ class Part:
 
 
 PARTS: tuple[Part, ...] = (
-    Part("hand", r"hand|wrist", r"hands|wrists", ("{s}_wrist",), ("{side} hand",)),
+    Part("hand", r"hand|wrist|palm|fist", r"hands|wrists|palms|fists", ("{s}_wrist",), ("{side} hand",)),
     Part("arm", r"arm", r"arms", ("{s}_elbow", "{s}_wrist"), ("{side} arm", "{side} hand")),
     Part("elbow", r"elbow", r"elbows", ("{s}_elbow",), ("{side} arm",)),
     Part("shoulder", r"shoulder", r"shoulders", ("{s}_shoulder",), ("{side} arm",)),
@@ -34,7 +34,7 @@ PARTS: tuple[Part, ...] = (
     Part("leg", r"leg", r"legs", ("{s}_knee", "{s}_ankle", "{s}_foot"),
          ("{side} leg", "{side} foot")),
     Part("foot", r"foot|ankle", r"feet|ankles", ("{s}_foot", "{s}_ankle"), ("{side} foot",)),
-    Part("hip", r"hip", r"hips", ("{s}_hip",), ("{side} leg",)),
+    Part("hip", r"hip|waist", r"hips", ("{s}_hip",), ("{side} leg",)),
     Part("head", r"head|neck", None, ("neck",), ("head",)),
     Part("torso", r"torso|upper body|body|chest|trunk", None, ("neck",), ("torso",)),
 )
@@ -78,19 +78,21 @@ DIRECTIONS: tuple[Direction, ...] = (
     Direction("bend", r"deeper|more bent", "comparative", _BEND),
     Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?|fold(?:s|ed|ing)?", "verb", _BEND),
     Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
-    Direction("straighten", r"straighten(?:s|ed|ing)?|straight|extend(?:s|ed|ing)?|unbend",
+    Direction("straighten", r"straighten(?:s|ed|ing)?|straight|extend(?:s|ed|ing)?|unbend"
+              r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?",
               "verb", _STRAIGHTEN),
     Direction("raise", r"higher", "comparative", _RAISE),
     Direction("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?|upwards?|up|high|above|overhead"
-              r"|skywards?|aloft",
+              r"|skywards?|aloft|off the (?:ground|floor)|over(?= (?:the |his |her )?head)",
               "verb", _RAISE),
     # "lower the hand" is a verb; "keep the hand lower" a comparative
     Direction("lower", r"(?<=\w )lower", "comparative", _LOWER),
-    Direction("lower", r"lower(?:s|ed|ing)?|drop(?:s|ped|ping)?|downwards?|down|below", "verb",
+    Direction("lower", r"lower(?:s|ed|ing)?|drop(?:s|ped|ping)?|downwards?|down|below|low"
+              r"|hang(?:s|ing)?(?: down)?", "verb",
               _LOWER),
     Direction("spread", r"wider|further apart|farther apart", "comparative", _SPREAD),
-    Direction("spread", r"spread(?:s|ing)?|apart|wide|open", "verb", _SPREAD),
-    Direction("bring together", r"closer|narrower", "comparative", _GATHER),
+    Direction("spread", r"spread(?:s|ing)?|apart|wide|open|widen(?:s|ed|ing)?", "verb", _SPREAD),
+    Direction("bring together", r"closer|narrower|nearer", "comparative", _GATHER),
     Direction("bring together", r"together|close|narrow|join", "verb", _GATHER),
     Direction("move forward", r"forwards?|in front|ahead", "verb", _FORWARD),
     Direction("move back", r"backwards?|behind|back", "verb", _BACKWARD),
@@ -108,7 +110,8 @@ AMPLIFY = 1.5
 AMPLIFIED_TYPES = ("angle", "distance")
 
 # "keep the knees bent": the state holds over the window (absolute, default throughout).
-KEEP = r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain(?:s|ing)?"
+KEEP = (r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain(?:s|ing)?"
+        r"|leave(?:s)?|leaving")
 
 STRENGTHS = (
     ("weak", r"slightly|a (?:little )?bit|a little|somewhat|a touch|a tad|mildly"),
@@ -233,7 +236,14 @@ ACTIONS: tuple[Action, ...] = (
            ("left leg", "right leg", "left foot", "right foot"), False, locomotion=True),
     Action("run", r"run(?:s|ning)?|jog(?:s|ging)?|sprint(?:s|ing)?",
            ("left leg", "right leg", "left foot", "right foot"), False, locomotion=True),
-    Action("punch", r"punch(?:es|ed|ing)?|box(?:es|ing)?", ("{side} arm", "{side} hand"), True),
+    Action("punch", r"punch(?:es|ed|ing)?|box(?:es|ing)?|jab(?:s|bed|bing)?",
+           ("{side} arm", "{side} hand"), True, {
+        ("angle", "R-elbow"): ["bent to almost 60 degrees", "straight", "straight",
+                               "bent to almost 60 degrees"],
+        ("relpos_z", "R-hand vs torso"): ["ignored", "in front of", "in front of", "ignored"],
+        ("relpos_y", "R-wrist vs neck"): ["below", "ignored", "ignored", "below"],
+        ("relpos_y", "R-hand vs R-shoulder"): ["below", "ignored", "ignored", "below"],
+    }, mode="once"),
     Action("swing arms", r"swing(?:s|ing)?", ("left arm", "right arm", "left hand", "right hand"),
            False),
     Action("dance", r"danc(?:e|es|ed|ing)",
@@ -251,10 +261,10 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 # "stop waving halfway", "don't wave at the start", "no more walking": with an arm action or a
 # named part, take it away; with a walk or run, or alone ("stop at the end"), stop (STOP).
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
-REMOVE = (r"no longer|quit|ceas(?:e|es|ing)|don t|dont"
+REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|remove|leave out|give up")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
-STOP = (r"halt(?:s|ed|ing)?|come(?:s)? to (?:a )?(?:stop|halt|standstill|rest)|stand(?:s|ing)? still"
+STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still|come(?:s)? to (?:a )?(?:stop|halt|standstill|rest)|stand(?:s|ing)? still"
         r"|stop(?:s|ped|ping)? (?:and )?stand(?:s|ing)?(?: still)?|stay(?:s)? (?:in place|put)"
         r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place")
 
@@ -262,20 +272,21 @@ STOP = (r"halt(?:s|ed|ing)?|come(?:s)? to (?:a )?(?:stop|halt|standstill|rest)|s
 #   instead: the named part takes the action, the part that did it stops;
 #   only: the named parts alone change (the plan's parts; the others are held);
 #   other/opposite: the side that does not act in the source (read with the body part).
-MODIFIERS = {"instead": r"instead(?: of)?|rather than|in place of",
-             "only": r"only|solely|alone"}
+MODIFIERS = {"instead": r"instead(?: of)?|rather than|in place of|not the (?:left|right)(?: one)?",
+             "only": r"only|solely|alone|just|nothing but|not both|and not the other"}
 OTHER_SIDE = r"other|opposite"
 
 # Whole-step edits: mirror a window, pause (insert held steps), cut a window out.
-MIRROR = (r"mirror(?:s|ed|ing)?|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides"
-          r"|(?:with|on|use) the (?:other|opposite) side")
+MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite) side)?"
+          r"|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides|flip (?:the )?sides"
+          r"|(?:with|on|use|to) the (?:other|opposite) side")
 PAUSE = r"paus(?:e|es|ing)|freez(?:e|es|ing)|hold still|wait(?:s|ing)?"
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 CUT = r"cut(?: out)?|skip|delete|trim"
 
 # -- style and mood -----------------------------------------------------------------------------
 
-ARMS, LEGS, KNEES, HANDS = ("arm",), ("leg",), ("knee",), ("hand",)   # PARTS names, both sides
+ARMS, LEGS, KNEES, HANDS, TORSO = ("arm",), ("leg",), ("knee",), ("hand",), ("torso",)  # PARTS
 
 
 @dataclass(frozen=True)
@@ -295,19 +306,25 @@ MOODS: tuple[Mood, ...] = (
              ("scale", ARMS + LEGS, ("angle", "distance"), 1.5),
              ("stretch", 0.85))),
     Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
-         r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued", (
+         r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|slump(?:s|ed|ing)?"
+         r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable", (
              ("scale", ARMS + LEGS, ("angle", "distance"), 0.6),
              ("shift", ARMS + LEGS, ("angle",), "straight", 2),
              ("shift", HANDS, ("relpos_y",), "below", 1),
+             ("shift", TORSO, ("relpos_z",), "in front of", 1),
              ("stretch", 1.3))),
+    Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?", (
+        ("shift", TORSO, ("relpos_z",), "behind", 1),)),
     Mood("calm", r"calm(?:ly)?|relaxed(?:ly)?|gentle|gently|smooth(?:ly)?|peaceful(?:ly)?"
          r"|casual(?:ly)?", (
              ("scale", ARMS + LEGS, ("angle", "distance"), 0.7),
              ("stretch", 1.15))),
-    Mood("angry", r"angr(?:y|ily)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?", (
+    Mood("angry", r"angr(?:y|ily|ier)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?|mad"
+         r"|enraged|fierce(?:ly)?", (
         ("scale", ARMS + LEGS, ("angle", "distance"), 1.5),
         ("stretch", 0.8))),
-    Mood("cautious", r"sneak(?:y|ily|ing)|stealth(?:y|ily)|cautious(?:ly)?|careful(?:ly)?", (
+    Mood("cautious", r"sneak(?:y|ily|ing)|stealth(?:y|ily)|cautious(?:ly)?|careful(?:ly)?"
+         r"|tipto(?:e|es|eing|ing)|on tiptoes?|creep(?:s|ing)?|quiet(?:ly)?", (
         ("shift", KNEES, ("angle",), "bent to almost 10 degrees", 2),
         ("stretch", 1.4))),
 )
@@ -317,7 +334,7 @@ MOODS: tuple[Mood, ...] = (
 UNSUPPORTED = (
     (r"turn(?:s|ed|ing)?|rotat\w*|spin(?:s|ning)?|twist\w*|circle|zig ?zag",
      "the pose codes say nothing about which way the body faces or travels"),
-    (r"fingers?|thumbs?|fists?|grip\w*|grab\w*|point(?:s|ing)? (?:at|to)",
+    (r"fingers?|thumbs?|make a fist|grip\w*|grab\w*|point(?:s|ing)? (?:at|to)",
      "there are no codes for fingers or grip"),
     (r"look(?:s|ed|ing)?|nod\w*|smil\w*|gaze|eyes?|face|tilt\w*",
      "there are no codes for the head or face (the neck is only a reference point)"),
@@ -333,4 +350,8 @@ is are be being do does make makes made let have has at on in of to with by for 
 one some bit more less little move moves moving put puts bring brings get gets try motion
 movement clip animation pose position way him person s there here all time little
 body side sides lot something up from take takes taking give gives go goes going
+use uses using add adds adding throw throws play plays playing let lets get gets please through
+you your yourself like bit part stand stands standing with gap between across same along
+swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
+points pointing
 """.split())
