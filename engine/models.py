@@ -119,14 +119,15 @@ class ModelHub:
         return decoder
 
     def _warm_editing(self) -> None:
-        """Read the pose bank and build the interpreter now rather than on the first instruction."""
+        """Read the pose bank and build the interpreter now rather than on the first instruction;
+        the interpreter's meaning matcher (MiniLM) loads in a thread of its own."""
         from como_core.codebook import codebook_named
         from como_core.editing.complete import bank_for
-        from como_core.editing.interpreter import interpreter_for
+        from como_core.editing.interpreter import warm
 
         codebook = codebook_named(self.codebook_name)
         bank_for(codebook)
-        interpreter_for(codebook)
+        warm(codebook, wait=False)
 
     def _load_generation(self):
         t = time.perf_counter()

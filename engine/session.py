@@ -277,7 +277,7 @@ class Session:
 
             try:
                 plan = interpret(entry.instruction, self.state.grid, selection, codebook=self.codebook,
-                                 complete=complete)
+                                 complete=complete, wait=False)   # never load the encoder here
             except ValueError as exc:
                 entry.status, entry.error = "failed", str(exc)
                 return entry

@@ -13,6 +13,25 @@ EXAMPLES = ("raise the left hand at the end", "keep both knees deeply bent", "wa
             "mirror the motion")
 
 
+def understanding(entry) -> tuple[str, str]:
+    """(understood, not understood) of a chat entry, in words: from its plan's summary when it
+    was planned, from the refusal's message when not (both name the words they used)."""
+    if entry.plan:
+        lines = [line.strip()[2:] for line in entry.plan.splitlines() if line.strip().startswith("- ")]
+        said = next((ln[len("understood: "):] for ln in lines if ln.startswith("understood: ")), "")
+        missed = next((ln[len("not understood: "):] for ln in lines if ln.startswith("not understood: ")),
+                      "nothing")
+        return said, missed
+    if entry.error:
+        head, _, rest = entry.error.partition("understood ")
+        said, sep, missed = rest.partition("; not understood: ")
+        if not sep:
+            said, sep, missed = rest.partition("; missing ")
+            missed = f"missing {missed}" if sep else ""
+        return (said if rest else ""), (missed or entry.error)
+    return "", ""
+
+
 class ChatPanel:
     def __init__(self, session, llm_config=None, llm_error: str = ""):
         self.session = session
@@ -70,10 +89,15 @@ class ChatPanel:
         imgui.text_colored(imgui.ImVec4(*STATUS_COLOR.get(status, (1, 1, 1, 1))), f"[{status}]")
         imgui.same_line()
         imgui.text_wrapped(e.instruction)
-        if e.error:
-            imgui.text_colored(imgui.ImVec4(1, 0.6, 0.5, 1), "")
+        said, missed = understanding(e)
+        if said or missed:
+            imgui.text_colored(imgui.ImVec4(0.55, 0.8, 0.55, 1), "understood:")
             imgui.same_line()
-            imgui.text_wrapped(e.error)
+            imgui.text_wrapped(said or "nothing")
+            imgui.text_colored(imgui.ImVec4(1, 0.6, 0.5, 1) if missed != "nothing"
+                               else imgui.ImVec4(0.6, 0.6, 0.6, 1), "not understood:")
+            imgui.same_line()
+            imgui.text_wrapped(missed)
         if e.plan and imgui.tree_node_ex(f"plan ({e.backend}, {e.seconds * 1000:.0f} ms)##plan"):
             imgui.text_wrapped(e.plan)
             for line in e.changes[:12]:

@@ -12,6 +12,7 @@ from app.viewport import OrbitCamera, SkeletonRenderer, ViewportTarget
 from .ui_state import UIState
 
 TRANSPORT_H = 34.0
+FOLLOW_TRAVEL = 1.0       # meters the root travels before the camera follows it from the start
 
 
 class ViewportPanel:
@@ -43,7 +44,10 @@ class ViewportPanel:
             # by its source, not the display: a document that arrives with edits (a project, a
             # recovered autosave) shows the previous document's motion until its re-synthesis
             # lands, and the camera was fitted to that (for the empty start, a point: zoomed in)
-            self.camera.frame(s.state.source, self.target.aspect)
+            # the figure at its start, at the size of its poses (the whole path made it a speck);
+            # a clip that travels is followed (double-click still frames the whole clip)
+            travel = self.camera.frame_figure(s.state.source, self.target.aspect)
+            ui.follow = ui.follow or travel > FOLLOW_TRAVEL
             self._framed_origin = s.state.source
         if self._trail_of is not motion:
             self.renderer.set_trail(motion[:, 0, [0, 2]])

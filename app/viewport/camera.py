@@ -68,6 +68,18 @@ class OrbitCamera:
         need = rel @ back + margin * np.maximum(across, 0.1)
         self.distance = float(np.clip(need.max(), *DISTANCE_RANGE))
 
+    def frame_figure(self, joints_over_time: np.ndarray, aspect: float = 16 / 9,
+                     margin: float = 1.15) -> float:
+        """Fit the figure rather than its path: its first pose, as tall as it gets over the clip
+        (a jump, a crouch), framed where it starts. Returns how far the root travels over the
+        clip (horizontally, meters), so that the caller can follow it."""
+        j = np.asarray(joints_over_time, dtype=np.float64).reshape(-1, *np.shape(joints_over_time)[-2:])
+        first = j[0]
+        heights = [[first[0, 0], y, first[0, 2]] for y in (j[..., 1].min(), j[..., 1].max())]
+        self.frame(np.concatenate([first, heights]), aspect, margin)
+        path = j[:, 0, [0, 2]]
+        return float(np.linalg.norm(path.max(0) - path.min(0)))
+
     def follow(self, point: np.ndarray, smoothing: float = 0.15) -> None:
         """Follow-camera step, called once per UI frame: ease the target's x/z towards the point.
 

@@ -180,14 +180,10 @@ class Interpreter:
             raise EditNotUnderstood("the instruction is empty; try e.g. 'raise the left hand "
                                     "at the end'")
         matcher = self.matcher or shared_matcher()
-        if wait:
-            matcher.load()
-        else:
-            matcher.start()          # in the background; the word tables read meanwhile
         steps, understood, notes, windows, goals, parts = [], [], [], [], [], set()
         prefix = None
         for i, text in enumerate(clauses):
-            c = self.clause(Reading(text), grid, selection, matcher, prefix)
+            c = self.clause(Reading(text), grid, selection, matcher, prefix, wait)
             if c.steps is None:              # only a time or an "instead of": for the next clause
                 if i == len(clauses) - 1:
                     raise self.not_understood(c.r, c.a, [], matcher)
@@ -211,11 +207,14 @@ class Interpreter:
                    "parts: " + (", ".join(named) or "none")]
         before = grid
         for step in steps:
+            if step.op.name == "complete_pose":       # its bank search happens when applied
+                summary.append(f"{step.label}: {len(step.op.args['cells'])} edited cells")
+                continue
             after = apply_operation(before, step.op.name, step.op.args, self.codebook)
             summary.append(f"{step.label}: {describe_change(before, after, self.codebook)}")
             before = after
         summary += [f"goal: {describe_goal(g)}" for g in goals]
-        if not matcher.ready:
+        if not matcher.ready and matcher.state != "not loaded":
             notes.append("read with the word tables only (the meaning matcher is "
                          f"{matcher.state})")
         if not steps and not goals:
@@ -290,7 +289,7 @@ class Interpreter:
         return a
 
     def clause(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
-               prefix: Anchors | None = None) -> Clause:
+               prefix: Anchors | None = None, wait: bool = True) -> Clause:
         a = self.read(r, grid, selection)
         if prefix is not None:               # "as the arm goes up, spread the feet": its time
             a.whens = prefix.whens + a.whens
@@ -303,6 +302,9 @@ class Interpreter:
         partless = kind == "direction" and not a.moving and not any(
             d.default_part for d, _ in a.directions)
         match = None
+        if (left or partless) and not a.unsupported:
+            # the encoder is loaded only when a clause needs it: now, or in the background
+            matcher.load() if wait else matcher.start()
         if (left or partless) and matcher.ready and not a.unsupported:
             match = matcher.match(r.text, [w for w in left if w not in NEVER_GUESSED])
             if match.score >= CLAUSE_MIN and self.fits(a, match, kind):
@@ -919,8 +921,9 @@ def interpret(instruction: str, grid, selection: tuple[int, int] | None = None,
               wait: bool = True) -> EditPlan:
     """Turn an instruction into an EditPlan for ``grid``; ``selection`` (code steps [start, end))
     overrides any time phrase; ``complete`` appends complete_pose (complete.py) after the cell
-    edits, for the named parts only. ``wait`` loads the meaning matcher first if it is not
-    loaded (seconds, once per process); without it the word tables read alone until the
-    matcher is ready (the studio's GUI thread). Raises EditNotUnderstood, changing nothing,
+    edits, for the named parts only. When the word tables do not explain a clause, the meaning
+    matcher is needed: ``wait`` loads it then (seconds, once per process); without ``wait`` it
+    starts loading in the background and the word tables read alone until it is ready (the
+    studio's GUI thread). Raises EditNotUnderstood, changing nothing,
     when it cannot."""
     return interpreter_for(codebook).interpret(instruction, grid, selection, complete, wait)

@@ -24,7 +24,7 @@ from .exemplars import INTENTS, Intent
 
 CLAUSE_MIN = 0.50     # a clause is read as the best intent from this cosine similarity on
 WORD_MIN = 0.45       # a word the tables lack counts as explained by the intent from here on
-OVERRIDE_MIN = 0.6    # an intent of another kind than the anchors' replaces theirs from here on
+RECENT = 256          # query embeddings remembered (the benchmark repeats instructions)
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,7 @@ class IntentMatcher:
         self.owner = np.array([i for i, it in enumerate(intents) for _ in it.exemplars])
         self.texts = [e for it in intents for e in it.exemplars]
         self.vectors: np.ndarray | None = None      # (N, D) unit rows, one per exemplar
+        self._recent: dict[str, np.ndarray] = {}    # query text → embedding, oldest first
 
     @property
     def ready(self) -> bool:
@@ -72,7 +73,7 @@ class IntentMatcher:
                     self._encoder = make_text_encoder()
                 self.vectors = self._encoder.encode(self.texts)
                 self._encoder.save()             # the exemplars' embeddings, for the next process
-                self._embed.cache_clear()
+                self._encoder.encoder.encode(["stand still"])   # the model itself, not only the cache
                 self.state = "ready"
             except Exception as exc:             # no torch / transformers / model: tables only
                 self.state = f"failed: {type(exc).__name__}: {exc}"
@@ -86,33 +87,42 @@ class IntentMatcher:
             self._thread = threading.Thread(target=self.load, name="intent-matcher", daemon=True)
             self._thread.start()
 
-    @functools.lru_cache(maxsize=512)
-    def _embed(self, text: str) -> np.ndarray:
-        # queries go to the encoder itself, not its disk cache: instructions are not worth keeping
-        return self._encoder.encoder.encode([text])[0]
+    def embed(self, texts: list[str]) -> np.ndarray:
+        """(n, D) embeddings, the ones not seen lately encoded in one batch. Queries go to the
+        encoder itself, not its disk cache: instructions are not worth keeping."""
+        missing = [t for t in dict.fromkeys(texts) if t not in self._recent]
+        if missing:
+            for t, v in zip(missing, self._encoder.encoder.encode(missing)):
+                self._recent[t] = v
+            while len(self._recent) > RECENT:
+                self._recent.pop(next(iter(self._recent)))
+        return np.stack([self._recent[t] for t in texts])
 
-    def scores(self, text: str) -> np.ndarray:
-        """(intents,) the similarity of ``text`` to each intent's closest exemplar."""
-        sims = self.vectors @ self._embed(text)                      # (N,)
-        out = np.full(len(self.intents), -1.0)
-        np.maximum.at(out, self.owner, sims)
+    def forget(self) -> None:
+        """Drop the remembered query embeddings (for timing a fresh instruction)."""
+        self._recent.clear()
+
+    def per_intent(self, vectors: np.ndarray) -> np.ndarray:
+        """(n, intents): each text's similarity to each intent's closest exemplar."""
+        sims = vectors @ self.vectors.T                              # (n, N)
+        out = np.full((len(vectors), len(self.intents)), -1.0)
+        for i in range(len(self.intents)):
+            out[:, i] = sims[:, self.owner == i].max(axis=1)
         return out
 
-    def match(self, clause: str, words: list[str] = (), kinds: tuple[str, ...] | None = None
-              ) -> Match:
-        """The intent closest to ``clause`` (among ``kinds`` if given), with the similarity of
-        each of ``words`` to that same intent."""
-        s = self.scores(clause)
-        if kinds is not None:
-            s = np.where([it.kind in kinds for it in self.intents], s, -1.0)
-        best = int(np.argmax(s))
-        mine = self.owner == best
-        sims = self.vectors[mine] @ self._embed(clause)
-        exemplar = np.asarray(self.texts, dtype=object)[mine][int(np.argmax(sims))]
+    def match(self, clause: str, words: list[str] = ()) -> Match:
+        """The intent closest to ``clause``, with the similarity of each of ``words`` to that
+        same intent (one encoder call for all of them)."""
+        vectors = self.embed([clause, *words])
+        scores = self.per_intent(vectors)                            # (1 + words, intents)
+        best = int(np.argmax(scores[0]))
+        mine = np.flatnonzero(self.owner == best)
+        exemplar = self.texts[int(mine[np.argmax(self.vectors[mine] @ vectors[0])])]
         intent = self.intents[best]
-        word_scores = {w: float(self.scores(w)[best]) for w in words
-                       if w not in Match(intent, 0, "", {}).intent_words}
-        return Match(intent, float(s[best]), str(exemplar), word_scores)
+        known = Match(intent, 0, "", {}).intent_words
+        word_scores = {w: float(scores[1 + k, best]) for k, w in enumerate(words)
+                       if w not in known}
+        return Match(intent, float(scores[0, best]), exemplar, word_scores)
 
 
 @functools.lru_cache(maxsize=1)
