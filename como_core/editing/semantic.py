@@ -23,7 +23,7 @@ import numpy as np
 from .exemplars import INTENTS, Intent
 
 CLAUSE_MIN = 0.50     # a clause is read as the best intent from this cosine similarity on
-WORD_MIN = 0.45       # a word the tables lack counts as explained by the intent from here on
+WORD_MIN = 0.35       # a word the tables lack counts as explained by the intent from here on
 RECENT = 256          # query embeddings remembered (the benchmark repeats instructions)
 
 
