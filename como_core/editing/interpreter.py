@@ -129,10 +129,10 @@ class Clause:
 ANCHOR_KINDS = (
     ("mirror", lambda a: a.mirror),
     ("pause", lambda a: a.pause),
-    ("stop", lambda a: a.stop or (a.stop_verb and not a.moving and not a.contacts
+    ("stop", lambda a: a.stop or ((a.stop_verb or a.remove) and not (a.moving or a.contacts or a.cut)
                                   and all(x.locomotion for x in a.actions))),
-    ("cut", lambda a: (a.cut or a.remove) and a.timed and not (a.actions or a.mentions)),
-    ("remove", lambda a: (a.remove or a.stop_verb) and (a.actions or a.mentions)),
+    ("cut", lambda a: a.cut and a.timed and not (a.actions or a.mentions)),
+    ("remove", lambda a: (a.remove or a.stop_verb or a.cut) and (a.actions or a.mentions)),
     # a contact with no hand named beside a bow ("bow almost to the floor") is the bow's extent
     ("contact", lambda a: a.contacts and (not a.directions or any(
         m.part.name in ("hand", "arm") for m in a.moving))),
@@ -278,9 +278,9 @@ class Interpreter:
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
+        a.directions = self.directions(r)        # before the markers: "lean even more forward"
         a.markers = [V.COMPARATIVE_MARKERS[m[0]]
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
-        a.directions = self.directions(r)
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         if selection is not None:
             r.understood.append(f"selection {span(*selection)}")
@@ -467,22 +467,26 @@ class Interpreter:
 
     # -- sides that depend on the source ------------------------------------------------------
 
-    def sign_of(self, c: Clause) -> D.Sign | None:
-        """The detector for what the clause is about: its action, else its direction."""
+    def sign_of(self, c: Clause, part: V.Part | None = None) -> D.Sign | None:
+        """The detector for what the clause is about: its action, else its direction (a sided
+        one, done with ``part``'s limb when given)."""
         names = [x.name for x in c.a.actions] + [d.name.split()[0] for d, _ in c.a.directions]
-        names += ["bow" for d, _ in c.a.directions if d.name == "lean forward"]
+        limb = D.LIMB.get(part.name) if part is not None else None
         return next((D.SIGN_BY_NAME[n] for n in names if n in D.SIGN_BY_NAME
-                     and D.SIGN_BY_NAME[n].sided), None)
+                     and D.SIGN_BY_NAME[n].sided and limb in (None, D.SIGN_BY_NAME[n].part)),
+                    None)
 
     def acting_side(self, c: Clause, part: V.Part) -> str | None:
         """The side whose part does the clause's action in the source (or moves the most)."""
-        sign = self.sign_of(c)
+        sign = self.sign_of(c, part)
         counts = {}
         if sign is not None:
             try:
                 counts = D.acting_sides(c.grid, sign, self.codebook)
             except D.Undetectable:
                 counts = {}
+            if counts and not any(counts.values()):
+                return None                     # nobody does it in the source
         if not any(counts.values()):
             counts = {}
             for side in ("L", "R"):
@@ -564,14 +568,14 @@ class Interpreter:
         c.parts |= {"left leg", "right leg", "left foot", "right foot", "trajectory"}
         return steps
 
-    def build_remove(self, c: Clause) -> list[Step]:
+    def build_remove(self, c: Clause, sign: D.Sign | None = None) -> list[Step]:
         """Take an action (or a named part's movement) away: its parts return to a step of the
         source without it (else to the rest pose of targets.REST) over the window."""
         r, a, grid = c.r, c.a, c.grid
         s, e = c.window
         named = [m for m in a.moving if not m.ambiguous]
-        sign = next((D.SIGN_BY_NAME[x.name] for x in a.actions if x.name in D.SIGN_BY_NAME),
-                    None)
+        sign = sign or next((D.SIGN_BY_NAME[x.name] for x in a.actions
+                             if x.name in D.SIGN_BY_NAME), None) or self.sign_of(c)
         vague = [m for m in a.mentions if m.ambiguous]     # "no raising of the hand"
         if vague and not named and (acting := self.acting_side(c, vague[0].part)):
             named = [Mention(vague[0].part, (acting,), vague[0].text, False)]   # the one that acts
@@ -581,6 +585,10 @@ class Interpreter:
                 raise EditNotUnderstood(f"{r.text!r}: which {a.mentions[0].part.name}? say left, "
                                         f"right or both")
             body_parts = [bp for m in named for bp in m.body_parts()]
+            if sign is not None and sign.sided:     # the hand's raise is the whole arm's
+                limb = next(p for p in V.PARTS if p.name == sign.part)
+                body_parts += [bp for m in named
+                               for bp in Mention(limb, m.sides, "", False).body_parts()]
             who = " and ".join(m.text for m in named)
         else:
             body_parts, names = [], []
@@ -768,7 +776,8 @@ class Interpreter:
         over the head": (the Sign replaced or None, its side or None), read before the rest."""
         signs = "|".join(f"(?P<{x.name}>{x.pattern})" for x in D.SIGNS)
         pattern = (rf"(?:instead of|rather than|in place of) (?:(?:the|a|an|his|her) )?"
-                   rf"(?:(?P<side>left|right)(?: one| side| hand| arm| leg| foot)?|{signs}"
+                   rf"(?:(?P<side>left|right)(?: one| side| hand| arm| leg| foot)?|(?:{signs})"
+                   rf"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet))?"
                    rf"|(?P<overhead>(?:over|above) (?:the |his |her )?head|up high))")
         for m in r.find(pattern, "instead of"):
             name = next((x.name for x in D.SIGNS if m[x.name]), "raise" if m["overhead"] else None)
@@ -815,7 +824,7 @@ class Interpreter:
         a = Anchors(**{**c.a.__dict__, "actions": action,
                        "mentions": [Mention(part, tuple(sides), part.name, False)]})
         sub = replace(c, a=a, window=window, notes=[], goals=[], parts=set(), steps=[])
-        steps = self.build_remove(sub)
+        steps = self.build_remove(sub, sign)
         c.parts |= sub.parts
         return steps
 

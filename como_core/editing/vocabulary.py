@@ -262,7 +262,7 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 # named part, take it away; with a walk or run, or alone ("stop at the end"), stop (STOP).
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
-          r"|do not|does not|doesn t|without|no more|remove|leave out|give up")
+          r"|do not|does not|doesn t|without|no more|leave out|give up")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
 STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still|come(?:s)? to (?:a )?(?:stop|halt|standstill|rest)|stand(?:s|ing)? still"
         r"|stop(?:s|ped|ping)? (?:and )?stand(?:s|ing)?(?: still)?|stay(?:s)? (?:in place|put)"
@@ -282,7 +282,7 @@ MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite)
           r"|(?:with|on|use|to) the (?:other|opposite) side")
 PAUSE = r"paus(?:e|es|ing)|freez(?:e|es|ing)|hold still|wait(?:s|ing)?"
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
-CUT = r"cut(?: out)?|skip|delete|trim"
+CUT = r"cut(?: out)?|skip|delete|trim|remove"
 
 # -- style and mood -----------------------------------------------------------------------------
 
@@ -353,5 +353,5 @@ body side sides lot something up from take takes taking give gives go goes going
 use uses using add adds adding throw throws play plays playing let lets get gets please through
 you your yourself like bit part stand stands standing with gap between across same along
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
-points pointing
+points pointing place places placing set sets
 """.split())
