@@ -214,6 +214,17 @@ def test_errors_are_one_line_and_leave_no_file(walk_clip, tiny_decoder, tmp_path
     assert not out.exists()
 
 
+def test_a_word_it_cannot_use_is_refused_with_what_it_understood(walk_clip, tiny_decoder, tmp_path,
+                                                                  capsys):
+    before = Path(walk_clip).read_bytes()
+    out = tmp_path / "out.bvh"
+    assert edit(walk_clip, "wave the left hand like a windmill", "-o", out, "--decoder", tiny_decoder) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "understood" in err and "'wave' (action: wave)" in err
+    assert "not understood: 'windmill'" in err
+    assert not out.exists() and Path(walk_clip).read_bytes() == before
+
+
 def test_bad_output_name(walk_clip, tmp_path, capsys):
     assert edit(walk_clip, "raise the left hand", "-o", tmp_path / "x.txt") == 2
     assert "write .bvh or .npz" in capsys.readouterr().err

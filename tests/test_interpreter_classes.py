@@ -229,10 +229,11 @@ def test_until_the_matcher_is_loaded_the_tables_read_alone_and_say_so(walk):
 def test_completion_fills_in_only_the_named_parts(walk):
     plan = interpreter.interpret("raise the right hand at the end", walk)
     (done,) = [op for op in plan.operations if op.name == "complete_pose"]
-    assert done.args["parts"] == ["right hand"]
+    assert done.args["parts"] == ["right arm", "right hand"]         # the hand's whole limb
+    assert set(plan.parts) == {"right arm", "right hand"}
     out = apply_plan(walk, plan)
     others = [c.id for c in CB.categories
-              if set(c.body_parts) - {"right hand"}]                 # any part not named
+              if set(c.body_parts) - {"right hand", "right arm"}]   # any part not named
     edited = {op.args["category"] for op in plan.operations if "category" in op.args}
     untouched = [c for c in others if c not in edited]
     assert np.array_equal(out[:, untouched], walk[:, untouched])

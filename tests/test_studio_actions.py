@@ -77,3 +77,16 @@ def test_file_actions_open_dialogs(session):
     assert ui.playing is False
     run_action("ghost", s, ui)
     assert ui.ghost is False
+
+
+def test_chat_entries_say_what_was_understood_and_what_not(session):
+    from app.studio.chat_panel import understanding
+    from como_core.editing.semantic import shared_matcher
+
+    shared_matcher().load()      # as the studio's model thread does (not a load racing the exit)
+    done = session.instruct("raise the left hand at the end")
+    said, missed = understanding(done)
+    assert "'left hand' (body part)" in said and missed == "nothing"
+    refused = session.instruct("raise the left hand like a windmill")
+    said, missed = understanding(refused)
+    assert refused.status == "failed" and "'raise'" in said and missed == "'windmill'"

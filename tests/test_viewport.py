@@ -268,3 +268,14 @@ def test_save_png_keeps_the_top_row_on_top(tmp_path):
     save_png(img, tmp_path / "a.png")
     back = np.asarray(Image.open(tmp_path / "a.png"))
     assert np.array_equal(back, img)
+
+
+def test_frame_figure_fits_the_first_pose_closer_than_the_whole_path(walk):
+    """At open the studio frames the figure, not its path (a walk made it a speck)."""
+    whole, figure = framed(walk), OrbitCamera()
+    travel = figure.frame_figure(walk, aspect=W / H)
+    assert travel > 1.0 and figure.distance < whole.distance
+    ndc, w, _ = project(figure, walk[0])
+    assert (w > 0).all() and (np.abs(ndc) <= 1).all()                 # the first pose in view
+    ys = ndc[:, 1]
+    assert ys.max() - ys.min() > 0.8                                   # and not a speck: > 40 % tall

@@ -45,6 +45,10 @@ from .semantic import CLAUSE_MIN, IntentMatcher, Match, shared_matcher
 from .timing import TIME_PHRASES, TimeError, When, resolve
 
 ALL_PARTS = BODY_PARTS + ("trajectory",)
+# a hand does not move without its arm, nor a foot without its leg (and the other way round):
+# the plan names the whole limb, so refinement holds the other limbs, not half of this one
+LIMBS = {f"{side} {a}": (f"{side} {b}",) for side in ("left", "right")
+         for a, b in (("hand", "arm"), ("arm", "hand"), ("foot", "leg"), ("leg", "foot"))}
 # words the meaning matcher may never explain away: each changes what the edit means
 NEVER_GUESSED = frozenset("not never except but unless no nor without instead only other "
                           "opposite neither".split())
@@ -197,6 +201,7 @@ class Interpreter:
             goals += c.goals
             parts |= c.parts
         steps = self.ordered(steps)
+        parts |= {limb for p in parts for limb in LIMBS.get(p, ())}
         named = [p for p in ALL_PARTS if p in parts]
         if complete and (found := completion(grid, [s.op for s in steps], self.codebook,
                                              parts=[p for p in named if p in BODY_PARTS])):
@@ -877,10 +882,10 @@ class Interpreter:
         steps = []
         part = next(p for p in V.PARTS if p.name == sign.part)
         for side in named:
-            c.parts |= set(Mention(part, (side,), "", False).body_parts())
             does = D.shows(c.grid, sign, self.codebook, side)[s:e]
             if does.mean() >= 0.5:
-                continue                   # already does it: left as it is
+                continue                   # already does it: left as it is (and held)
+            c.parts |= set(Mention(part, (side,), "", False).body_parts())
             source = "L" if side == "R" else "R"
             for bp in Mention(part, (source,), "", False).body_parts():
                 for cid in self.codebook.categories_for_part(bp, True):

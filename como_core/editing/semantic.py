@@ -84,7 +84,9 @@ class IntentMatcher:
         with self._lock:
             if self._thread is not None or self.state != "not loaded":
                 return
-            self._thread = threading.Thread(target=self.load, name="intent-matcher", daemon=True)
+            # not a daemon: a process that ends while torch loads in a daemon thread aborts
+            # ("terminate called without an active exception"); this one is waited for
+            self._thread = threading.Thread(target=self.load, name="intent-matcher", daemon=False)
             self._thread.start()
 
     def embed(self, texts: list[str]) -> np.ndarray:
