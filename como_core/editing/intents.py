@@ -274,8 +274,11 @@ class Edits:
                     if c.type.antisymmetric and not reference and not _anchored(c, role, word):
                         continue
                     touched.append((c, role))
-                    target = c.type.words.index(V.TARGETS.get((type_name, word), {}).get(
-                        strength, word))
+                    limbs = {m.part.name for m in parts}
+                    table = next((t for (p, key), t in V.PART_TARGETS.items()
+                                  if key == (type_name, word) and limbs <= set(p)),
+                                 V.TARGETS.get((type_name, word), {}))
+                    target = c.type.words.index(table.get(strength, word))
                     if role < 0:
                         target = c.size - 1 - target
                     cur = grid[s:e, c.id]

@@ -725,7 +725,18 @@ class Interpreter:
         if comparative:
             self.degree_goals(c, steps)
         self.together_goals(c, comparative)
+        self.deep_goals(c)
         return steps
+
+    def deep_goals(self, c: Clause) -> None:
+        """A bow is deeper than its code: a MeasureGoal past the source (targets.DEEP)."""
+        for d, _ in c.a.directions:
+            if d.name in T.DEEP and not any(isinstance(g, MeasureGoal) for g in c.goals):
+                type_name, name, direction, margin = T.DEEP[d.name]
+                cat = self.edits.by_name.get((type_name, name))
+                if cat is not None:
+                    strong = 1.5 if c.a.strength == "strong" or c.a.markers else 1.0
+                    c.goals.append(MeasureGoal(cat.id, c.window, direction, margin * strong))
 
     @staticmethod
     def less(c: Clause) -> int:

@@ -99,7 +99,13 @@ REST = {("relpos_y", "R-wrist vs neck"): "below", ("relpos_y", "R-hand vs R-shou
 # Degrees past the last level: the margin per threshold type (its unit), and the ends a measure
 # cannot pass (level index, -1 the last): bending past 0 degrees, straighter than straight,
 # closer than touching, tilting past vertical or horizontal, below the floor.
-MARGINS = {"angle": 15.0, "distance": 0.10, "relpos_x": 0.10, "relpos_y": 0.10,
-           "relpos_z": 0.10, "orientation": 10.0, "ground": 0.05}
+MARGINS = {"angle": 15.0, "distance": 0.15, "relpos_x": 0.15, "relpos_y": 0.15,
+           "relpos_z": 0.15, "orientation": 10.0, "ground": 0.05}
+
+# A bow is deeper than its code says: "in front of" starts at a 15 cm lean of the neck over the
+# pelvis (about 17 degrees); a bow or bending over is 30 degrees and more. Direction name →
+# (type, category name, direction, margin past the source).
+DEEP = {"lean forward": ("relpos_z", "neck vs pelvis", 1, 0.25),
+        "lean back": ("relpos_z", "neck vs pelvis", -1, 0.10)}
 BOUNDED = {("angle", 0), ("angle", -1), ("distance", 0), ("orientation", 0),
            ("orientation", -1), ("ground", 0)}

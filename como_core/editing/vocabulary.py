@@ -139,6 +139,13 @@ TARGETS = {
                                  "strong": "very close"},
 }
 
+# Targets that depend on the part: arms spread out to the sides put the wrists well over a
+# meter apart, where spread feet are half a meter apart. (parts, (type, word)) → by strength.
+PART_TARGETS = {
+    (("arm", "hand", "elbow"), ("distance", "very wide")): {"weak": "wide", "normal": "very wide",
+                                                           "strong": "very wide"},
+}
+
 # Absolute positions say where a moving joint ends up relative to the body: "raise the hand" puts
 # the wrist above the neck, the shoulders and the hips, but "raise the knee" puts the knee above the
 # other knee only (not above the neck). Moving-joint kind → kinds of the joints it is compared to.
