@@ -36,7 +36,7 @@ PARTS: tuple[Part, ...] = (
     Part("foot", r"foot|ankle", r"feet|ankles", ("{s}_foot", "{s}_ankle"), ("{side} foot",)),
     Part("hip", r"hip|waist", r"hips", ("{s}_hip",), ("{side} leg",)),
     Part("head", r"head|neck", None, ("neck",), ("head",)),
-    Part("torso", r"torso|upper body|body|chest|trunk", None, ("neck",), ("torso",)),
+    Part("torso", r"torso|upper body|body|chest|trunk", None, ("neck",), ("torso", "head")),
 )
 
 SIDES = {"left": ("L",), "right": ("R",), "both": ("L", "R")}
