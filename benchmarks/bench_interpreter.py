@@ -75,6 +75,9 @@ def main() -> None:
     loaded = I.Interpreter(TRAJECTORY_CODEBOOK, matcher)
     tables = I.Interpreter(TRAJECTORY_CODEBOOK, IntentMatcher())      # never loaded
     tables.matcher.start = lambda: None                             # keep it unloaded
+    calls = []
+    embed = matcher.embed
+    matcher.embed = lambda texts: calls.append(len(texts)) or embed(texts)
     rows = []
     for name, it in (("meaning matcher loaded", loaded), ("word tables only", tables)):
         def call(text, grid, codebook, wait, it=it):
@@ -82,8 +85,18 @@ def main() -> None:
         measure(call, grid, TRAJECTORY_CODEBOOK, it.matcher, 1)          # warm-up
         ms = np.array(measure(call, grid, TRAJECTORY_CODEBOOK, it.matcher, args.repeats))
         rows.append((name, np.median(ms), np.percentile(ms, 95), ms.max()))
+    matcher.embed = embed
+    one = []
+    for _ in range(10):
+        matcher.forget()
+        t = time.perf_counter()
+        matcher.embed(["come to a stop at the end"])
+        one.append(1000 * (time.perf_counter() - t))
+    needed = len(calls) // (args.repeats + 1)
     print(f"clip: {default_walk_path().name}, {len(grid)} steps; {len(PHRASINGS)} phrasings x "
-          f"{args.repeats}; encoder + exemplars loaded in {load_s:.1f} s")
+          f"{args.repeats}; encoder + exemplars loaded in {load_s:.1f} s; {needed} of "
+          f"{len(PHRASINGS)} phrasings need the encoder; one short clause embeds in "
+          f"{np.median(one):.1f} ms (median of 10)")
     print("| path | median ms | p95 ms | max ms |\n|---|---|---|---|")
     for name, med, p95, mx in rows:
         print(f"| {name} | {med:.1f} | {p95:.1f} | {mx:.1f} |")
