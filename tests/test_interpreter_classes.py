@@ -90,8 +90,11 @@ def test_only_keeps_the_named_side_and_stops_the_other(walk):
     grid = raised(raised(walk, "R", 10, 25), "L", 10, 25)
     plan = interpret("lift solely the left arm", grid)
     out = apply_plan(grid, plan)
-    left = [c.id for c in CB.categories if c.body_parts[0] in ("left arm", "left hand")]
+    left = [c.id for c in CB.categories if set(c.body_parts) <= {"left arm", "left hand", "torso"}]
     assert np.array_equal(out[:, left], grid[:, left])      # the named side as it was
+    below = level("relpos_y", "below")                      # the hands' relation follows
+    assert (out[10:25, cid("relpos_y", "R-hand vs R-shoulder")] == below).all()
+    assert (out[10:25, cid("relpos_y", "L-hand vs R-hand")] == level("relpos_y", "above")).all()
     assert (raised_cells(out, "R", 10, 25) != level("relpos_y", "above")).all()
 
 

@@ -627,7 +627,39 @@ class Interpreter:
                 steps.append(Step(Operation("set_codes", {"category": cid, "start": s,
                                                           "levels": new}),
                                   f"stop {who}: hold {where}"))
-        return steps
+        held_now = {cid: [int(level)] * (e - s) for cid, level in zip(cats, held)}
+        return steps + [Step(op, f"stop {who}: {label}")
+                        for op, label in self.cross_relations(grid, (s, e), held_now)]
+
+    def cross_relations(self, grid, window, new: dict) -> list[tuple[Operation, str]]:
+        """Relative positions between a joint that changed and one that did not, derived through
+        a reference both are compared to: the left hand back at rest below the neck while the
+        right stays above it puts "L-hand vs R-hand" at "below" (a held "level" would keep the
+        hands together). ``new``: category → its new levels over the window."""
+        s, e = window
+        by_joints = {(c.type.name, c.joints): c for c in self.codebook.categories}
+        out = []
+        for c in self.codebook.categories:
+            if not c.type.antisymmetric or c.id in new or len(c.joints) != 2:
+                continue
+            a, b = c.joints
+            for (type_name, joints), via_a in by_joints.items():
+                if type_name != c.type.name or len(joints) != 2 or joints[0] != a:
+                    continue
+                ref = joints[1]
+                via_b = by_joints.get((type_name, (b, ref)))
+                if via_b is None \
+                        or (via_a.id in new) == (via_b.id in new):
+                    continue                         # exactly one of the two joints changed
+                la = np.asarray(new.get(via_a.id, grid[s:e, via_a.id]))
+                lb = np.asarray(new.get(via_b.id, grid[s:e, via_b.id]))
+                levels = np.clip(la - lb + c.size // 2, 0, c.size - 1)
+                if (levels != grid[s:e, c.id]).any():
+                    out.append((Operation("set_codes", {"category": c.id, "start": s,
+                                                        "levels": levels.tolist()}),
+                                f"{c.meaning} through {ref}"))
+                break
+        return out
 
     def rest_levels(self, cats: list[int]) -> list[int]:
         """The arms' rest codes (targets.REST, mirrored for the left) where the table has one,
