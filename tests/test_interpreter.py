@@ -271,21 +271,21 @@ def test_two_clauses(walk):
 def test_bend_down_slower(walk):
     plan, out = run("bend down slower", walk)
     (op,) = plan.operations
-    assert op.name == "time_stretch" and op.args["factor"] == pytest.approx(1.5)
-    assert len(out) == 60
+    assert op.name == "time_stretch" and op.args["factor"] == pytest.approx(1.75)
+    assert len(out) == 70
 
 
 def test_walk_faster_at_the_start(walk):
     plan, out = run("walk faster at the start", walk)
     (op,) = plan.operations
     assert op.name == "time_stretch" and (op.args["start"], op.args["end"]) == (0, 13)
-    assert op.args["factor"] == pytest.approx(2 / 3)
-    assert len(out) == 40 - 13 + 9 and np.array_equal(out[9:], walk[13:])
+    assert op.args["factor"] == pytest.approx(1 / 1.75)
+    assert len(out) == 40 - 13 + 7 and np.array_equal(out[7:], walk[13:])
 
 
 @pytest.mark.parametrize("instruction, factor", [
-    ("twice as fast", 0.5), ("walk 3 times slower", 3.0), ("much slower", 1.5 ** 2),
-    ("slightly faster", (1 / 1.5) ** 0.5), ("speed up in the middle", 1 / 1.5)])
+    ("twice as fast", 0.5), ("walk 3 times slower", 3.0), ("much slower", 1.75 ** 2),
+    ("slightly faster", (1 / 1.75) ** 0.5), ("speed up in the middle", 1 / 1.75)])
 def test_speed_words(walk, instruction, factor):
     (op,) = interpret(instruction, walk).operations
     assert op.name == "time_stretch" and op.args["factor"] == pytest.approx(factor)
@@ -392,7 +392,7 @@ def test_swing_the_arms_more(walk):
 def test_speed_and_mood_stretches_merge(walk):
     plan, out = run("walk slower and more energetically", walk)
     (stretch,) = ops_named(plan, "time_stretch")
-    assert stretch.args["factor"] == pytest.approx(1.5 * 0.85)
+    assert stretch.args["factor"] == pytest.approx(1.75 * 0.85)
 
 
 # -- not understood ------------------------------------------------------------------------------

@@ -101,8 +101,10 @@ def test_only_keeps_the_named_side_and_stops_the_other(walk):
 def test_the_other_hand_is_the_one_that_does_not_act(walk):
     grid = raised(walk, "R", 5, 35)
     plan = interpret("wave with the opposite hand at the end", grid)
-    assert {"left arm", "left hand"} <= set(plan.parts) and "right hand" not in plan.parts
     assert any("the left one" in line for line in plan.summary)
+    out = apply_plan(grid, plan)                            # the left takes over from the right
+    assert (raised_cells(out, "L", 27, 35) == level("relpos_y", "above")).all()
+    assert (raised_cells(out, "R", 27, 35) != level("relpos_y", "above")).all()
     with pytest.raises(EditNotUnderstood, match="both sides act alike"):
         interpret("wave with the other hand", walk)         # nobody raises a hand in the walk
 

@@ -101,9 +101,9 @@ INTENTS: tuple[Intent, ...] = (
     _i("remove an action", "remove", "stop waving; no longer wave; do not wave; quit clapping;"
        " without kicking; leave out the wave; stop doing that"),
     _i("slower", "speed", "slower; slow down; more slowly; take it slower; in slow motion;"
-       " decelerate; at a slower pace; reduce the speed", factor=1.5),
+       " decelerate; at a slower pace; reduce the speed", factor=1.75),
     _i("faster", "speed", "faster; speed up; more quickly; hurry; accelerate; rush;"
-       " at a quicker pace; increase the speed", factor=1 / 1.5),
+       " at a quicker pace; increase the speed", factor=1 / 1.75),
     _i("energetic", "mood", "energetic; with more energy; lively; excited; happy and bouncy;"
        " vigorous; enthusiastic", mood="energetic"),
     _i("tired", "mood", "tired; exhausted; sad; sluggish; weary; drained of energy; sleepy",

@@ -127,6 +127,7 @@ class Clause:
     parts: set = field(default_factory=set)
     match: Match | None = None
     steps: list = field(default_factory=list)
+    other_side: bool = False      # "the other hand": the side that acts in the source hands over
 
 
 # The anchors' kind when the word tables explain the clause, first true row wins.
@@ -328,8 +329,8 @@ class Interpreter:
         c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported],
                    match=match)
         self.resolve_other_side(c)
-        if kind in ("action", "direction") and {"instead", "only"} & set(a.modifiers) \
-                and self.acting_elsewhere(c):
+        if kind in ("action", "direction") and ({"instead", "only"} & set(a.modifiers)
+                                                or c.other_side) and self.acting_elsewhere(c):
             kind = "substitute"              # the source does it on another side: move it over
         if kind != "substitute" and a.replaced is not None:
             self.take_away_replaced(c)
@@ -512,7 +513,7 @@ class Interpreter:
                 raise EditNotUnderstood(f"{c.r.text!r}: '{m.text}': both sides act alike in the "
                                         f"source, so there is no other one; say left or right")
             m.sides = ("L",) if acting == "R" else ("R",)
-            m.other = False
+            m.other, c.other_side = False, True
             c.r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (the "
                                   f"{V.SIDE_NAMES[acting]} one acts in the source)")
 

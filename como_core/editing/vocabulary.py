@@ -166,9 +166,10 @@ ANCHORS = {
 SPEEDS = (
     (r"twice as fast|double (?:the )?speed|two times (?:as )?fast(?:er)?", 0.5),
     (r"twice as slow(?:ly)?|half (?:the )?speed|half as fast|two times slower", 2.0),
-    (r"slow(?:er|ly)?(?: down)?|more slowly|leisurely|unhurried", 1.5),
+    # a plain "slower"/"faster" is a change one sees at once (x1.5 read as barely different)
+    (r"slow(?:er|ly)?(?: down)?|more slowly|leisurely|unhurried", 1.75),
     (r"fast(?:er)?|quick(?:er|ly)?|more quickly|speed(?:s)? up|rapid(?:ly)?|hurr(?:y|ied|iedly)",
-     1 / 1.5),
+     1 / 1.75),
 )
 NUMBER_TIMES = r"(\d+(?:\.\d+)?) times (?:as )?(faster|quicker|slower|fast|quick|slow)"
 SPEED_STRENGTH = {"weak": 0.5, "normal": 1.0, "strong": 2.0}   # exponent on the factor
