@@ -33,6 +33,7 @@ class Sign:
     sided: bool
     codes: dict                    # (type, category name) → the words that show it
     part: str = "arm"              # the vocabulary.PARTS part a sided action is done with
+    min_run: int = 1               # steps it lasts at least (a walk's arm swing peaks for 1-2)
 
     @property
     def gerund(self) -> str:
@@ -44,9 +45,9 @@ SIGNS: tuple[Sign, ...] = (
     # a hand at or above its shoulder (at rest and in a walk's swing it is well below)
     Sign("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?"
          r"|(?:(?:the|his|her|their|a) )?(?:arms?|hands?) (?:go(?:es)?|comes?|moves?) up", True,
-         {("relpos_y", "R-hand vs R-shoulder"): ("ignored", "above")}),
+         {("relpos_y", "R-hand vs R-shoulder"): ("ignored", "above")}, min_run=3),
     Sign("wave", r"wav(?:e|es|ed|ing)", True,
-         {("relpos_y", "R-hand vs R-shoulder"): ("ignored", "above")}),
+         {("relpos_y", "R-hand vs R-shoulder"): ("ignored", "above")}, min_run=3),
     Sign("punch", r"punch(?:es|ed|ing)?", True,
          {("relpos_z", "R-hand vs torso"): ("in front of",),
           ("angle", "R-elbow"): ("bent to almost 160 degrees", "bent to almost 170 degrees",
@@ -101,6 +102,15 @@ def shows(grid: np.ndarray, sign: Sign, codebook: Codebook, side: str = "R") -> 
             levels = codebook.mirror_codes[cat.offset + levels] - mirror.offset
             cat = mirror
         out &= np.isin(g[:, cat.id], levels)
+    return sustained(out, sign.min_run)
+
+
+def sustained(mask: np.ndarray, steps: int) -> np.ndarray:
+    """``mask`` without its runs of True shorter than ``steps``."""
+    out = np.zeros_like(mask)
+    for s, e in runs(mask, gap=0):
+        if e - s >= steps:
+            out[s:e] = True
     return out
 
 
