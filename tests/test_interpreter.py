@@ -145,7 +145,9 @@ def test_closer_to_a_reference_part(walk):
 def test_above_the_head_uses_the_reference(walk):
     plan, out = run("put the right hand above the head", walk)
     c = cid("relpos_y", "R-wrist vs neck")
-    assert touched(plan) == {c} and (out[:, c] == level("relpos_y", "above")).all()
+    # and the hands' height against each other follows (both are compared to the neck)
+    assert touched(plan) - {cid("relpos_y", "L-hand vs R-hand")} == {c}
+    assert (out[:, c] == level("relpos_y", "above")).all()
 
 
 def test_lean_forward_from_two_to_four_seconds(walk):
@@ -159,7 +161,7 @@ def test_lean_back_and_hand_forward(walk):
     plan, out = run("lean back", walk)
     assert (out[:, cid("relpos_z", "neck vs pelvis")] == level("relpos_z", "behind")).all()
     plan, out = run("move the right hand forward", walk)
-    assert touched(plan) == {cid("relpos_z", "R-hand vs torso")}
+    assert touched(plan) - {cid("relpos_z", "L-hand vs R-hand")} == {cid("relpos_z", "R-hand vs torso")}
 
 
 def test_raise_the_left_knee_compares_it_with_the_other_knee(walk):

@@ -237,8 +237,7 @@ def test_completion_fills_in_only_the_named_parts(walk):
     assert done.args["parts"] == ["right arm", "right hand"]         # the hand's whole limb
     assert set(plan.parts) == {"right arm", "right hand"}
     out = apply_plan(walk, plan)
-    others = [c.id for c in CB.categories
-              if set(c.body_parts) - {"right hand", "right arm"}]   # any part not named
-    edited = {op.args["category"] for op in plan.operations if "category" in op.args}
-    untouched = [c for c in others if c not in edited]
-    assert np.array_equal(out[:, untouched], walk[:, untouched])
+    # no code about the left hand alone (its height against the neck, its elbow) changes; codes
+    # relating the two hands may (refinement moves the right one to realize them)
+    others = [c.id for c in CB.categories if not {"right hand", "right arm"} & set(c.body_parts)]
+    assert others and np.array_equal(out[:, others], walk[:, others])

@@ -130,15 +130,17 @@ def bank_for(codebook: Codebook) -> PoseBank | None:
 def companion_mask(edited_mask, codebook: Codebook = PAPER_CODEBOOK, parts=None) -> np.ndarray:
     """(L, K) bool: per step, the categories that share a body part with an edited category of
     that step and are not edited themselves. With ``parts`` (the body parts an instruction
-    names), only categories all of whose body parts are named: raising one hand then cannot
-    rewrite the other hand's codes through a category the two share."""
+    names), only categories about a named part: raising the right hand may change its distance
+    to the left shoulder (refinement moves the right hand, and holds the left arm), but never
+    the left hand's own codes (its height against the neck)."""
     edited = np.asarray(edited_mask, dtype=bool)                              # (L, K)
     member = np.array([[p in c.body_parts for p in codebook.body_parts]
                        for c in codebook.categories], dtype=np.int64)        # (K, P)
     touched = (edited.astype(np.int64) @ member) > 0                         # (L, P)
     out = ((touched.astype(np.int64) @ member.T) > 0) & ~edited
     if parts is not None:
-        inside = np.array([set(c.body_parts) <= set(parts) for c in codebook.categories])
+        named = set(parts)
+        inside = np.array([bool(set(c.body_parts) & named) for c in codebook.categories])
         out &= inside                                                        # (K,) broadcast
     return out
 

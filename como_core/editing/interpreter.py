@@ -36,7 +36,7 @@ from ..skeleton import BODY_PARTS
 from . import detectors as D
 from . import targets as T
 from . import vocabulary as V
-from .complete import completion
+from .complete import CELL_OPS, completion
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .ops import apply_operation
@@ -335,7 +335,20 @@ class Interpreter:
         if kind != "substitute" and a.replaced is not None:
             self.take_away_replaced(c)
         c.steps += self.builders[kind](c)
+        c.steps += self.relations_of(c)
         return c
+
+    def relations_of(self, c: Clause) -> list[Step]:
+        """The clause's cell edits, and the relative positions they imply between the joints
+        they moved and the ones they did not (cross_relations)."""
+        if not c.steps or any(st.op.name not in CELL_OPS for st in c.steps):
+            return []
+        after = c.grid
+        for st in c.steps:
+            after = apply_operation(after, st.op.name, st.op.args, self.codebook)
+        s, e = c.window
+        new = {int(cid): after[s:e, cid] for cid in np.flatnonzero((after[s:e] != c.grid[s:e]).any(0))}
+        return [Step(op, f"follows: {label}") for op, label in self.cross_relations(c.grid, c.window, new)]
 
     @staticmethod
     def fits(a: Anchors, match: Match, kind: str | None) -> bool:
@@ -628,9 +641,7 @@ class Interpreter:
                 steps.append(Step(Operation("set_codes", {"category": cid, "start": s,
                                                           "levels": new}),
                                   f"stop {who}: hold {where}"))
-        held_now = {cid: [int(level)] * (e - s) for cid, level in zip(cats, held)}
-        return steps + [Step(op, f"stop {who}: {label}")
-                        for op, label in self.cross_relations(grid, (s, e), held_now)]
+        return steps
 
     def cross_relations(self, grid, window, new: dict) -> list[tuple[Operation, str]]:
         """Relative positions between a joint that changed and one that did not, derived through
