@@ -346,10 +346,10 @@ def test_recovery_modal_after_a_crash(make_studio, tmp_path):
     pixels = shot(studio, "flow_6_recovered")
     gone = region(pixels, box(ui.rects["recover"]))
     assert colorful(gone) < 0.2 * gone.shape[0] * gone.shape[1], "the modal is still open"
-    # the camera is fitted to the recovered clip, not to the empty start (a point: the skeleton
-    # then filled the view); a fitted skeleton covers a small part of it
+    # the camera is fitted to the recovered clip's figure, not to the empty start (a point: the
+    # skeleton then filled the view); a fitted skeleton covers a small part of it
     fitted = OrbitCamera()
-    fitted.frame(s.state.source, studio.viewport.target.aspect)
+    fitted.frame_figure(s.state.source, studio.viewport.target.aspect)
     assert studio.viewport.camera.distance == pytest.approx(fitted.distance)
     view = region(pixels, studio.viewport.image_rect)
     assert 300 < colorful(view) < 0.1 * view.shape[0] * view.shape[1], "the skeleton is not framed"
