@@ -104,32 +104,6 @@ class Edits:
             cats += self.codebook.categories_for_part(bp)
         return sorted(set(cats))
 
-    def remove(self, r, grid, window, actions, mentions) -> list[Step]:
-        """Hold the codes of the action's parts (or the named parts) at the window's first step."""
-        s, e = window
-        named = [m for m in mentions if not m.ambiguous]
-        if named or not actions:
-            if not named:
-                raise EditNotUnderstood(f"{r.text!r}: which {mentions[0].part.name}? say left, "
-                                        f"right or both")
-            body_parts = [bp for m in named for bp in m.body_parts()]
-            who = " and ".join(m.text for m in named)
-        else:
-            body_parts, names = [], []
-            for a in actions:
-                sides = self.active_sides(grid, window, a) if a.sided else [""]
-                body_parts += [bp.format(side=side) for bp in a.body_parts for side in sides]
-                names.append(a.name + (f" ({' and '.join(sides)})" if a.sided else ""))
-            who = " and ".join(names)
-        steps = []
-        for cid in self.part_categories(body_parts):
-            held = [int(grid[s, cid])] * (e - s)
-            if (grid[s:e, cid] != held).any():
-                steps.append(Step(Operation("set_codes", {"category": cid, "start": s,
-                                                          "levels": held}),
-                                  f"stop {who}: hold from step {s}"))
-        return steps
-
     def active_sides(self, grid, window, action: V.Action) -> list[str]:
         """The sides whose parts move the most in the window (both if neither moves)."""
         s, e = window
