@@ -8,7 +8,7 @@ from pathlib import Path
 from imgui_bundle import imgui
 
 from engine import Session
-from engine.autosave import Autosaver, recoverable
+from engine.autosave import Autosaver, scan
 
 from . import dialogs
 from .actions import handle_shortcuts
@@ -43,7 +43,8 @@ class Studio:
         self.viewport = ViewportPanel(self.window.gl, self.session)
         self.timeline = Timeline(self.session)
         self.chat = ChatPanel(self.session, *llm_settings())
-        self.to_recover = recoverable() if recover and autosave else []
+        self.to_recover, skipped = scan() if recover and autosave else ([], [])
+        self.ui.errors += skipped           # a bad autosave is told about, never fatal
         if path is not None:           # read now, so the first frame shows it (tens of ms)
             try:
                 self.session.open(path)
@@ -80,7 +81,8 @@ class Studio:
         handle_shortcuts(self.session, self.ui)
         dialogs.file_dialog(self.session, self.ui)
         dialogs.error_modal(self.session, self.ui)
-        self.to_recover = dialogs.recovery_modal(self.session, self.ui, self.to_recover)
+        if not self.ui.errors:          # one modal at a time: opening a second would close the first
+            self.to_recover = dialogs.recovery_modal(self.session, self.ui, self.to_recover)
         if self.ui.quit_requested:
             w.close()
         w.set_title(f"{dialogs.document_title(self.session)} - CoMo Studio")   # the task bar's name
