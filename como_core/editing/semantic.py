@@ -84,9 +84,9 @@ class IntentMatcher:
         with self._lock:
             if self._thread is not None or self.state != "not loaded":
                 return
-            # not a daemon: a process that ends while torch loads in a daemon thread aborts
-            # ("terminate called without an active exception"); this one is waited for
-            self._thread = threading.Thread(target=self.load, name="intent-matcher", daemon=False)
+            # a daemon, like the studio's model loading: quitting never waits for it (a process
+            # that ends mid-load may abort in torch's teardown; tests load it synchronously)
+            self._thread = threading.Thread(target=self.load, name="intent-matcher", daemon=True)
             self._thread.start()
 
     def embed(self, texts: list[str]) -> np.ndarray:
