@@ -13,7 +13,7 @@ from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.editing import interpreter
 from como_core.editing import vocabulary as V
 from como_core.editing.ops import apply_plan
-from como_core.editing.plan import EditNotUnderstood
+from como_core.editing.plan import EditNotUnderstood, RootGoal
 from como_core.paths import SAMPLES
 
 # The plans as read, without the pose completion appended after them (tests/test_complete.py)
@@ -146,7 +146,9 @@ def test_closer_to_a_reference_part(walk):
 def test_above_the_head_uses_the_reference(walk):
     plan, out = run("put the right hand above the head", walk)
     c = cid("relpos_y", "R-wrist vs neck")
-    assert touched(plan) == {c} and (out[:, c] == level("relpos_y", "above")).all()
+    # and the hands' height against each other follows (both are compared to the neck)
+    assert touched(plan) - {cid("relpos_y", "L-hand vs R-hand")} == {c}
+    assert (out[:, c] == level("relpos_y", "above")).all()
 
 
 def test_lean_forward_from_two_to_four_seconds(walk):
@@ -160,7 +162,7 @@ def test_lean_back_and_hand_forward(walk):
     plan, out = run("lean back", walk)
     assert (out[:, cid("relpos_z", "neck vs pelvis")] == level("relpos_z", "behind")).all()
     plan, out = run("move the right hand forward", walk)
-    assert touched(plan) == {cid("relpos_z", "R-hand vs torso")}
+    assert touched(plan) - {cid("relpos_z", "L-hand vs R-hand")} == {cid("relpos_z", "R-hand vs torso")}
 
 
 def test_raise_the_left_knee_compares_it_with_the_other_knee(walk):
@@ -214,11 +216,16 @@ def test_stop_waving_halfway_holds_the_arm_codes(walk):
     assert np.array_equal(out[:20], walk[:20])
 
 
-def test_stop_walking_at_the_end_holds_the_legs(walk):
+def test_stop_walking_at_the_end_stands_still(walk):
     plan, out = run("stop walking at the end", walk)
-    knee = cid("angle", "L-knee")
+    knee, foot = cid("angle", "L-knee"), cid("ground", "R-foot")
     assert plan.window == (27, 40) and knee in touched(plan)
-    assert (out[27:, knee] == walk[27, knee]).all()
+    assert (out[27:, knee] == level("angle", "straight")).all()
+    assert (out[27:, foot] == level("ground", "on the ground")).all()
+    (goal,) = plan.goals
+    assert isinstance(goal, RootGoal) and goal.steps == (27, 40) and goal.plant_feet
+    assert goal.max_speed <= 0.2
+    assert set(plan.parts) == {"left leg", "right leg", "left foot", "right foot", "trajectory"}
 
 
 def test_stop_moving_a_named_part(walk):
@@ -267,21 +274,21 @@ def test_two_clauses(walk):
 def test_bend_down_slower(walk):
     plan, out = run("bend down slower", walk)
     (op,) = plan.operations
-    assert op.name == "time_stretch" and op.args["factor"] == pytest.approx(1.5)
-    assert len(out) == 60
+    assert op.name == "time_stretch" and op.args["factor"] == pytest.approx(1.75)
+    assert len(out) == 70
 
 
 def test_walk_faster_at_the_start(walk):
     plan, out = run("walk faster at the start", walk)
     (op,) = plan.operations
     assert op.name == "time_stretch" and (op.args["start"], op.args["end"]) == (0, 13)
-    assert op.args["factor"] == pytest.approx(2 / 3)
-    assert len(out) == 40 - 13 + 9 and np.array_equal(out[9:], walk[13:])
+    assert op.args["factor"] == pytest.approx(1 / 1.75)
+    assert len(out) == 40 - 13 + 7 and np.array_equal(out[7:], walk[13:])
 
 
 @pytest.mark.parametrize("instruction, factor", [
-    ("twice as fast", 0.5), ("walk 3 times slower", 3.0), ("much slower", 1.5 ** 2),
-    ("slightly faster", (1 / 1.5) ** 0.5), ("speed up in the middle", 1 / 1.5)])
+    ("twice as fast", 0.5), ("walk 3 times slower", 3.0), ("much slower", 1.75 ** 2),
+    ("slightly faster", (1 / 1.75) ** 0.5), ("speed up in the middle", 1 / 1.75)])
 def test_speed_words(walk, instruction, factor):
     (op,) = interpret(instruction, walk).operations
     assert op.name == "time_stretch" and op.args["factor"] == pytest.approx(factor)
@@ -310,10 +317,15 @@ def test_mirror_a_window(walk):
 def test_pause_inserts_held_steps(walk):
     plan, out = run("pause for 2 seconds in the middle", walk)
     (op,) = plan.operations
-    assert op.name == "insert_steps" and op.args == {"start": 13, "steps": 10}
-    assert len(out) == 50 and (out[13:23] == walk[12]).all()
+    assert op.name == "insert_steps" and op.args["start"] == 13 and len(op.args["steps"]) == 10
+    assert len(out) == 50 and np.array_equal(out[:13], walk[:13]) and np.array_equal(out[23:], walk[13:])
+    # the held pose of the step before, standing: the arms as they were, the feet on the floor
+    arm = cid("angle", "L-elbow")
+    assert (out[13:23, arm] == walk[12, arm]).all()
+    assert (out[13:23, cid("ground", "L-foot")] == level("ground", "on the ground")).all()
+    assert plan.goals == (RootGoal((13, 23), max_speed=0.1, plant_feet=True),)
     (op,) = interpret("pause halfway", walk).operations
-    assert op.args == {"start": 20, "steps": 5}                          # one second by default
+    assert op.args["start"] == 20 and len(op.args["steps"]) == 5         # one second by default
 
 
 @pytest.mark.parametrize("instruction, window", [
@@ -383,7 +395,7 @@ def test_swing_the_arms_more(walk):
 def test_speed_and_mood_stretches_merge(walk):
     plan, out = run("walk slower and more energetically", walk)
     (stretch,) = ops_named(plan, "time_stretch")
-    assert stretch.args["factor"] == pytest.approx(1.5 * 0.85)
+    assert stretch.args["factor"] == pytest.approx(1.75 * 0.85)
 
 
 # -- not understood ------------------------------------------------------------------------------
@@ -420,9 +432,9 @@ def test_a_selection_outside_the_clip_is_refused(walk):
         interpret("raise the left hand", walk, selection=(30, 50))
 
 
-def test_ignored_words_are_noted(walk):
-    plan = interpret("raise the left hand gracefully", walk)
-    assert any("ignored: 'gracefully'" in line for line in plan.summary)
+def test_a_word_it_cannot_use_makes_it_refuse(walk):
+    with pytest.raises(EditNotUnderstood, match="not understood: 'gracefully'"):
+        interpret("raise the left hand gracefully", walk)
 
 
 # -- the tables against the codebook -------------------------------------------------------------

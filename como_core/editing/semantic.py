@@ -1,0 +1,133 @@
+"""Meaning matching for the offline interpreter: clauses against the intent table's exemplars.
+
+The exemplars (exemplars.py) are embedded once with the MiniLM sentence encoder the project
+ships (models/text_encoder.py, offline) and kept on disk in the encoder's embedding cache, so a
+later process reads them instead of encoding them again. A clause is embedded at match time (a
+few milliseconds for a short phrase on one CPU thread) and scored against every intent: the
+cosine similarity to the intent's closest exemplar.
+
+Loading the encoder takes seconds (torch and transformers), so it never happens on a GUI thread:
+``shared_matcher().start()`` loads it in the background (the studio does so on its model thread);
+the interpreter asks ``ready`` and, until then, reads with the word tables alone and says so in
+the plan. The CLI and the benchmarks wait for it (``load()``).
+"""
+
+from __future__ import annotations
+
+import functools
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+from .exemplars import INTENTS, Intent
+
+CLAUSE_MIN = 0.50     # a clause is read as the best intent from this cosine similarity on
+WORD_MIN = 0.35       # a word the tables lack counts as explained by the intent from here on
+RECENT = 256          # query embeddings remembered (the benchmark repeats instructions)
+
+
+@dataclass(frozen=True)
+class Match:
+    intent: Intent
+    score: float                  # cosine similarity of the clause to its closest exemplar
+    exemplar: str                 # that exemplar
+    word_scores: dict             # word → similarity to the same intent (words the tables lack)
+
+    def explains(self, word: str) -> bool:
+        return word in self.intent_words or self.word_scores.get(word, 0.0) >= WORD_MIN
+
+    @property
+    def intent_words(self) -> frozenset[str]:
+        return frozenset(w for e in self.intent.exemplars for w in e.split())
+
+
+class IntentMatcher:
+    """The exemplar table embedded; ``match`` scores clauses against it."""
+
+    def __init__(self, intents: tuple[Intent, ...] = INTENTS, encoder=None):
+        self.intents = intents
+        self._encoder = encoder           # a CachedEncoder; None: the default MiniLM one
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        self.state = "not loaded"         # "loading", "ready", "failed: why"
+        self.owner = np.array([i for i, it in enumerate(intents) for _ in it.exemplars])
+        self.texts = [e for it in intents for e in it.exemplars]
+        self.vectors: np.ndarray | None = None      # (N, D) unit rows, one per exemplar
+        self._recent: dict[str, np.ndarray] = {}    # query text → embedding, oldest first
+
+    @property
+    def ready(self) -> bool:
+        return self.state == "ready"
+
+    def load(self) -> "IntentMatcher":
+        """Load the encoder and embed the exemplars (blocking; once)."""
+        with self._lock:
+            if self.state in ("ready",) or self.state.startswith("failed"):
+                return self
+            self.state = "loading"
+            try:
+                if self._encoder is None:
+                    from ..models.text_encoder import make_text_encoder
+
+                    self._encoder = make_text_encoder()
+                self.vectors = self._encoder.encode(self.texts)
+                self._encoder.save()             # the exemplars' embeddings, for the next process
+                self._encoder.encoder.encode(["stand still"])   # the model itself, not only the cache
+                self.state = "ready"
+            except Exception as exc:             # no torch / transformers / model: tables only
+                self.state = f"failed: {type(exc).__name__}: {exc}"
+        return self
+
+    def start(self) -> None:
+        """Load in a background thread (idempotent)."""
+        with self._lock:
+            if self._thread is not None or self.state != "not loaded":
+                return
+            # a daemon, like the studio's model loading: quitting never waits for it (a process
+            # that ends mid-load may abort in torch's teardown; tests load it synchronously)
+            self._thread = threading.Thread(target=self.load, name="intent-matcher", daemon=True)
+            self._thread.start()
+
+    def embed(self, texts: list[str]) -> np.ndarray:
+        """(n, D) embeddings, the ones not seen lately encoded in one batch. Queries go to the
+        encoder itself, not its disk cache: instructions are not worth keeping."""
+        missing = [t for t in dict.fromkeys(texts) if t not in self._recent]
+        if missing:
+            for t, v in zip(missing, self._encoder.encoder.encode(missing)):
+                self._recent[t] = v
+            while len(self._recent) > RECENT:
+                self._recent.pop(next(iter(self._recent)))
+        return np.stack([self._recent[t] for t in texts])
+
+    def forget(self) -> None:
+        """Drop the remembered query embeddings (for timing a fresh instruction)."""
+        self._recent.clear()
+
+    def per_intent(self, vectors: np.ndarray) -> np.ndarray:
+        """(n, intents): each text's similarity to each intent's closest exemplar."""
+        sims = vectors @ self.vectors.T                              # (n, N)
+        out = np.full((len(vectors), len(self.intents)), -1.0)
+        for i in range(len(self.intents)):
+            out[:, i] = sims[:, self.owner == i].max(axis=1)
+        return out
+
+    def match(self, clause: str, words: list[str] = ()) -> Match:
+        """The intent closest to ``clause``, with the similarity of each of ``words`` to that
+        same intent (one encoder call for all of them)."""
+        vectors = self.embed([clause, *words])
+        scores = self.per_intent(vectors)                            # (1 + words, intents)
+        best = int(np.argmax(scores[0]))
+        mine = np.flatnonzero(self.owner == best)
+        exemplar = self.texts[int(mine[np.argmax(self.vectors[mine] @ vectors[0])])]
+        intent = self.intents[best]
+        known = Match(intent, 0, "", {}).intent_words
+        word_scores = {w: float(scores[1 + k, best]) for k, w in enumerate(words)
+                       if w not in known}
+        return Match(intent, float(scores[0, best]), exemplar, word_scores)
+
+
+@functools.lru_cache(maxsize=1)
+def shared_matcher() -> IntentMatcher:
+    """The process's matcher (the studio, the CLI and the benchmarks share one)."""
+    return IntentMatcher()
