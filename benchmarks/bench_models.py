@@ -20,8 +20,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.common import best_of  # noqa: E402
-from como_core.generation import (DEFAULT_GUIDANCE, DEFAULT_MODEL_DIR, generate_grids,  # noqa: E402
-                                  load_models)
+from como_core.generation import DEFAULT_GUIDANCE, DEFAULT_MODEL_DIR, generate_grids, load_models  # noqa: E402
 from como_core.models.decoder import load_decoder  # noqa: E402
 from como_core.models.generator import load_generator  # noqa: E402
 
@@ -54,9 +53,10 @@ def main() -> None:
     generate_grids(models, text)  # embeds the text once (cached afterwards)
     keywords = {"left hand": "left hand raised above the head"}
     for guidance in (DEFAULT_GUIDANCE, 1.0):
-        t = best_of(lambda: models.decoder.decode_levels(
+        t = best_of(lambda guidance=guidance: models.decoder.decode_levels(
             generate_grids(models, text, keywords, seconds=49 / 5, guidance=guidance)[0]), repeats=5)
-        g = best_of(lambda: generate_grids(models, text, keywords, seconds=49 / 5, guidance=guidance),
+        g = best_of(lambda guidance=guidance: generate_grids(models, text, keywords, seconds=49 / 5,
+                                                             guidance=guidance),
                     repeats=5)
         print(f"guidance {guidance:g}: generate 49 steps {g * 1e3:.1f} ms; + decode 196 frames "
               f"{t * 1e3:.1f} ms (target <= 150 ms with guidance on)")

@@ -22,10 +22,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
-from benchmarks.common import best_of, default_walk_path  # noqa: E402
 from rigs import issue_rig, write_rig  # noqa: E402
 
 from app.cli import main  # noqa: E402
+from benchmarks.common import best_of, default_walk_path  # noqa: E402
 from como_core.formats import load_motion, save_motion  # noqa: E402
 from como_core.formats.bvh import bvh_positions, load_bvh, read_bvh  # noqa: E402
 from como_core.skeleton import SMPL22  # noqa: E402

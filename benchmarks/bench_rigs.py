@@ -51,7 +51,8 @@ def foreign_sets(data_dir: Path) -> dict[str, list[np.ndarray]]:
     """Set name -> clips (T, 22, 3), canonical placement, 20 fps."""
     shared = shared_data()
     sets = {"deepmimic": [load_motion(p).joints for p in sorted((shared / "deepmimic").glob("humanoid3d_*.txt"))],
-            "humanml3d": [load_motion(p).joints for p in sorted((shared / "humanml3d-sample" / "new_joints").glob("*.npy"))]}
+            "humanml3d": [load_motion(p).joints
+                          for p in sorted((shared / "humanml3d-sample" / "new_joints").glob("*.npy"))]}
     test = load_split(data_dir, "test")
     stored = [test.clip_joints(i) for i in range(len(test))]
     sets["bandai-test"] = stored

@@ -176,9 +176,11 @@ def mutate_npy_header(rng: random.Random, raw: bytes) -> bytes:
     header = raw[10:end].decode("latin-1")
     op = rng.randrange(6)
     if op == 0:
-        header = header.replace("'shape': (", f"'shape': ({rng.choice(['10**12, ', '-5, ', '0, ', '1e3, ', '9' * 5000 + ', ', '(((, '])}", 1)
+        shape = rng.choice(['10**12, ', '-5, ', '0, ', '1e3, ', '9' * 5000 + ', ', '(((, '])
+        header = header.replace("'shape': (", f"'shape': ({shape}", 1)
     elif op == 1:
-        header = header.replace("'descr': '", f"'descr': '{rng.choice(['|O', '<c16', '>f4', '|V0', '<U9', 'zz', '[(', '<f'])}'#", 1)
+        descr = rng.choice(['|O', '<c16', '>f4', '|V0', '<U9', 'zz', '[(', '<f'])
+        header = header.replace("'descr': '", f"'descr': '{descr}'#", 1)
     elif op == 2:
         header = header.replace("False", rng.choice(["True", "1", "None", "'x'"]), 1)
     elif op == 3:
@@ -187,7 +189,8 @@ def mutate_npy_header(rng: random.Random, raw: bytes) -> bytes:
         return raw[:8] + rng.choice([b"\xff\xff", b"\x00\x00", b"\x01\x00"]) + raw[10:]
     else:
         return raw[:6] + rng.choice([b"\x02\x00", b"\x03\x00", b"\x09\x09", b"\x00\x00"]) + raw[8:]
-    return raw[:8] + len(header.encode("latin-1") + b"\n").to_bytes(2, "little") + header.encode("latin-1") + b"\n" + raw[end + 1:]
+    return (raw[:8] + len(header.encode("latin-1") + b"\n").to_bytes(2, "little") + header.encode("latin-1") + b"\n"
+            + raw[end + 1:])
 
 
 def zip_of(members: dict[str, bytes], rng: random.Random) -> bytes:
@@ -284,12 +287,14 @@ def case_bvh(rng: random.Random, seeds: Seeds) -> bytes:
         elif op == 3 and i >= motion + 3:
             words = lines[i].split()
             for _ in range(rng.choice([1, 3, 20])):
-                words[rng.randrange(len(words))] = rng.choice(NUMBERS[:20]) if rng.random() < 0.5 else repr(rng.uniform(-1e4, 1e4))
+                words[rng.randrange(len(words))] = (rng.choice(NUMBERS[:20]) if rng.random() < 0.5
+                                                    else repr(rng.uniform(-1e4, 1e4)))
             lines[i] = " ".join(words)
         elif op == 4:
             lines[motion + 1] = f"Frames: {rng.choice(['0', '1', '9', '10', '11', '999999999999', '-1', 'x', '1.5'])}"
         elif op == 5:
-            lines[motion + 2] = f"Frame Time: {rng.choice(['0', '1e-6', '0.001', '0.0333333', '9.99', '10', '11', 'nan', '1e300', 'x'])}"
+            frame_time = rng.choice(['0', '1e-6', '0.001', '0.0333333', '9.99', '10', '11', 'nan', '1e300', 'x'])
+            lines[motion + 2] = f"Frame Time: {frame_time}"
         else:
             j, k = rng.randrange(len(lines)), rng.randrange(len(lines))
             lines[j], lines[k] = lines[k], lines[j]
@@ -544,7 +549,8 @@ def main() -> int:
     for fmt in formats:
         s = summary[fmt]
         lines.append(f"| {fmt} | {s['cases']} | {s['accepted']} | {s['refused']} | {s['failed']} | "
-                     f"{s['slowest_refusal_s'] * 1000:.0f} ms (case {s['slowest_refusal_case']}) | {s['mean_case_ms']:.1f} ms |")
+                     f"{s['slowest_refusal_s'] * 1000:.0f} ms (case {s['slowest_refusal_case']}) | "
+                     f"{s['mean_case_ms']:.1f} ms |")
     lines.append(f"peak RSS {summary['peak_rss_mib']} MiB")
     print("\n".join(lines))
     for fmt in formats:

@@ -43,7 +43,8 @@ for call in {calls!r}:
     out["seconds"] = time.perf_counter() - start
     # VmHWM, not ru_maxrss: Linux carries the parent's peak over fork and exec into ru_maxrss
     hwm = [l for l in open("/proc/self/status") if l.startswith("VmHWM:")]
-    out["peak_mib"] = int(hwm[0].split()[1]) / 1024 if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    out["peak_mib"] = (int(hwm[0].split()[1]) / 1024 if hwm
+                       else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
     print(json.dumps(out), flush=True)
 """
 
@@ -213,13 +214,15 @@ HOSTILE = {
     "npz-member-bomb": ("NPZ member inflating to 384 MiB", lambda f, p: bomb_archive(
         f / "bomb.npz", {"joints.npy": MAX_MEMBER_BYTES + 64 * MiB}), "load_motion"),
     "npz-total-bomb": ("NPZ, two members of 319 MiB", lambda f, p: bomb_archive(
-        f / "bombs.npz", {f"m{k}.npy": MAX_MEMBER_BYTES - MiB for k in range(MAX_ARCHIVE_BYTES // (MAX_MEMBER_BYTES - MiB) + 1)}),
+        f / "bombs.npz",
+        {f"m{k}.npy": MAX_MEMBER_BYTES - MiB for k in range(MAX_ARCHIVE_BYTES // (MAX_MEMBER_BYTES - MiB) + 1)}),
         "load_motion"),
     "npz-lying-size": ("NPZ member stating 4 KiB, inflating to 200 MiB", lambda f, p: patch_member(
         bomb_archive(f / "liar.npz", {"joints.npy": 200 * MiB}), "joints.npy", stated_size=4096), "load_motion"),
     "como-source-bomb": (".como source.npy inflating to 384 MiB", _source_bomb, "read_project"),
     "como-json-bomb": (".como project.json inflating to 65 MiB", lambda f, p: project_with(
-        p, f / "json.como", "project.json", b'{"format": "como-project", "pad": "', MAX_JSON_BYTES + MiB), "read_project"),
+        p, f / "json.como", "project.json", b'{"format": "como-project", "pad": "', MAX_JSON_BYTES + MiB),
+        "read_project"),
     "npz-fps-1e-300": ("NPZ with fps 1e-300", _fps(1e-300), "load_motion"),
     "npz-fps-0.001": ("NPZ with fps 0.001", _fps(0.001), "load_motion"),
     "como-100k-grid": (".como, 100,000-step grid on a 170-frame clip", _long_grid, "read_project"),

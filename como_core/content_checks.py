@@ -10,8 +10,8 @@ mostly do not. Measures are plain functions of the joints; the table says which 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

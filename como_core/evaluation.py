@@ -35,9 +35,9 @@ import numpy as np
 import torch
 
 from . import metrics
-from .models.evaluator import FRAMES_PER_STEP, Evaluator, load_evaluator
 from .generation_options import DEFAULT_GUIDANCE
 from .keyword_states import clip_keywords
+from .models.evaluator import FRAMES_PER_STEP, Evaluator, load_evaluator
 from .models.generator import KEYWORD_PARTS
 from .paths import EVALUATOR
 from .training.dataset import DatasetSplit, load_split

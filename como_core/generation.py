@@ -12,10 +12,16 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from .generation_options import (  # noqa: F401
+    DEFAULT_GUIDANCE,
+    DEFAULT_PROFILE_STRENGTH,
+    MAX_GUIDANCE,
+    MAX_KEYWORD_CHARS,
+    check_keyword,
+    parse_keywords,
+)
 from .models.decoder import Decoder, load_decoder
 from .models.generator import KEYWORD_PARTS, Generator, load_generator
-from .generation_options import (DEFAULT_GUIDANCE, DEFAULT_PROFILE_STRENGTH,  # noqa: F401
-                                 MAX_GUIDANCE, MAX_KEYWORD_CHARS, check_keyword, parse_keywords)
 from .models.text_encoder import CachedEncoder, make_text_encoder
 from .motion import Motion
 from .paths import MODELS
@@ -59,13 +65,13 @@ def named_states(models: MotionModels, keywords: dict[str, str]) -> list[str]:
     vec = models.text_encoder.encode([w for _, w in said] + [phrase for _, phrase in rows])
     vec = vec / np.maximum(np.linalg.norm(vec, axis=1, keepdims=True), 1e-9)
     sim = vec[:len(said)] @ vec[len(said):].T                              # (keywords, phrasings)
-    out = []
+    out: list[str] = []
     for i, (part, _) in enumerate(said):
         fits = [(sim[i, j], key) for j, (key, _) in enumerate(rows)
                 if part in next(s for s in STATES if s.key == key).parts]
-        best = max(fits, default=(0.0, None))
-        if best[0] >= STATE_MATCH and best[1] not in out:
-            out.append(best[1])
+        score, best = max(fits, default=(0.0, None))
+        if best is not None and score >= STATE_MATCH and best not in out:
+            out.append(best)
     return out
 
 

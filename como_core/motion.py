@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import MotionFormatError
 from .skeleton import SMPL22, Skeleton
 from .units import CANONICAL_FPS  # noqa: F401  (re-exported: importers take it from here)
+
+if TYPE_CHECKING:                    # formats.rig imports formats.bvh, which imports this module
+    from .formats.rig import SourceRig
 
 
 @dataclass(frozen=True)
@@ -22,7 +26,7 @@ class Motion:
     features: np.ndarray | None = None  # (T-1, D) HumanML3D features when known
     levels: np.ndarray | None = None    # (L, 70) code grid when known
     provenance: dict = field(default_factory=dict)
-    rig: object | None = None           # formats.rig.SourceRig of a BVH import (same-rig export)
+    rig: SourceRig | None = None        # the rig of a BVH import (same-rig export)
 
     @property
     def num_frames(self) -> int:

@@ -66,7 +66,8 @@ def save_project(path: str | Path, state: DocState, edits: Sequence[str] = (), c
 def _field(meta: dict, name: str, kind, where: str, default=None):
     value = meta.get(name, default)
     if not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
-        raise MotionFormatError(where, f"field '{name}' must be {KIND_NAMES.get(kind, 'valid')}, got {type(value).__name__}")
+        raise MotionFormatError(where,
+                                f"field '{name}' must be {KIND_NAMES.get(kind, 'valid')}, got {type(value).__name__}")
     return value
 
 

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from como_core.codebook import codebook_named
-from como_core.limits import max_edited_steps
 from como_core.generation_options import DEFAULT_GUIDANCE, check_keyword
+from como_core.limits import max_edited_steps
 from como_core.motion import CANONICAL_FPS, Motion
 
 from . import commands

@@ -489,7 +489,8 @@ def test_npz_not_an_archive(tmp_path, walk, walk_motion):
     broken = bytearray(raw)
     member = broken.find(b"joints.npy") + 200   # inside the compressed joints
     broken[member:member + 8] = b"\xff" * 8
-    fails(write(tmp_path, "crc.npz", bytes(broken)), "not a readable NPZ|malformed field|not an NPZ|cannot read the array")
+    fails(write(tmp_path, "crc.npz", bytes(broken)),
+          "not a readable NPZ|malformed field|not an NPZ|cannot read the array")
 
 
 def test_npz_missing_and_misshapen_fields(tmp_path, walk_motion):

@@ -1,17 +1,21 @@
 """Decoder training on other bodies: random bone lengths, extra turning, features recomputed."""
 
 import numpy as np
-import torch
 import pytest
+import torch
 
 from como_core.canonical import heading_angles
 from como_core.codebook import TRAJECTORY_CODEBOOK
-from como_core.features import (REFERENCE_SAMPLE, features_to_joints, joints_to_features,
-                                reference_bone_lengths)
+from como_core.features import REFERENCE_SAMPLE, features_to_joints, joints_to_features, reference_bone_lengths
 from como_core.posecodes import encode
 from como_core.skeleton import SMPL22
-from como_core.training.body_augment import (BodyAugment, add_turning, augmented_window,
-                                             random_bone_lengths, rest_stature)
+from como_core.training.body_augment import (
+    BodyAugment,
+    add_turning,
+    augmented_window,
+    random_bone_lengths,
+    rest_stature,
+)
 
 
 @pytest.fixture(scope="module")

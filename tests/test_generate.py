@@ -41,7 +41,7 @@ def motions(models, text):
 @pytest.mark.parametrize("side, other", [("left", "right"), ("right", "left")])
 def test_raise_a_hand_puts_that_wrist_above_the_neck(models, side, other):
     raised = []
-    for joints, levels in motions(models, f"raise the {side} hand"):
+    for _joints, levels in motions(models, f"raise the {side} hand"):
         this = levels[:, CATEGORY[f"{side[0].upper()}-wrist vs neck/relpos_y"]] == ABOVE
         that = levels[:, CATEGORY[f"{other[0].upper()}-wrist vs neck/relpos_y"]] == ABOVE
         raised.append(this.sum() >= 2)                   # raised for at least 0.4 s

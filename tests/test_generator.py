@@ -11,8 +11,7 @@ from como_core.models.generator import Generator, GeneratorConfig, generator_los
 from como_core.models.text_encoder import CachedEncoder
 from como_core.training.checkpoint import save_checkpoint
 from como_core.training.dataset import load_split
-from como_core.training.train_generator import (Conditions, TrainConfig, evaluate, make_batch,
-                                                 train_generator)
+from como_core.training.train_generator import Conditions, TrainConfig, evaluate, make_batch, train_generator
 
 TINY = GeneratorConfig(width=32, layers=2, heads=2, max_steps=20, dropout=0.0)
 

@@ -124,8 +124,10 @@ def test_deepmimic_clip_longer_than_4_hours(tmp_path, deepmimic_clips):
 def test_project_grid_longer_than_its_clip_allows(tmp_path, project):
     with zipfile.ZipFile(project) as z:
         grid = np.load(io.BytesIO(z.read("grid.npy")))
-    huge = rewrite_project(project, tmp_path / "huge.como", arrays={"grid": np.zeros((100_000, grid.shape[1]), np.int16)})
-    base = rewrite_project(project, tmp_path / "base.como", arrays={"base_grid": np.zeros((500, grid.shape[1]), np.int16)})
+    huge = rewrite_project(project, tmp_path / "huge.como",
+                           arrays={"grid": np.zeros((100_000, grid.shape[1]), np.int16)})
+    base = rewrite_project(project, tmp_path / "base.como",
+                           arrays={"base_grid": np.zeros((500, grid.shape[1]), np.int16)})
     refused_all((huge, "[grid]", "100000 steps; a clip of 42 steps is edited to at most 468", "read_project"),
                 (base, "[base_grid]", "170 frames give 42", "read_project"))
 
@@ -495,8 +497,9 @@ def test_autosaves_with_impossible_or_reused_owners_are_offered(tmp_path, projec
     rewrite_project(project, folder / "left.como", meta=lambda m: m.update(fields))
     assert [r.path.name for r in recoverable(folder)] == ["left.como"]
     # the same file written by a studio that still runs is not offered
-    rewrite_project(project, folder / "left.como", meta=lambda m: m.update(autosave_pid=parent,
-                                                                          **({"autosave_started": started} if started else {})))
+    rewrite_project(project, folder / "left.como",
+                    meta=lambda m: m.update(autosave_pid=parent,
+                                            **({"autosave_started": started} if started else {})))
     assert recoverable(folder) == []
 
 

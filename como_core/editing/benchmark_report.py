@@ -29,7 +29,7 @@ def completion_verdict(all_row: dict) -> list[dict]:
     """Per splice method run both ways: the "all" row's adherence and preservation (vs source)
     without and with pose completion."""
     out = []
-    for v, s in all_row.items():
+    for s in all_row.values():
         off = variant(s["splice"], False)
         if s["completion"] and off in all_row:
             out.append({"splice": s["splice"], **{

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..canonical import placement
 from ..errors import MotionFormatError
 from ..kinematics import blend_local, euler_to_quat, forward_kinematics, resample_pairs
 from ..limits import MAX_BVH_BYTES, MAX_DURATION_S, MAX_FPS, MIN_FPS, MiB
 from ..motion import CANONICAL_FPS, Motion
 from .common import MAX_ABS_VALUE, finish_import, unit_scale
-from ..canonical import placement
 from .retarget import map_rig, retarget
 
 MAX_JOINTS = 1024           # far beyond any real rig; stops pathological files early
@@ -179,7 +179,8 @@ def _parse_channels(tokens: _Tokens) -> tuple[str, ...]:
     names = tuple(tokens.next("a channel name")[0] for _ in range(int(token)))
     for name in names:
         if len(name) < 2 or name[0].lower() not in AXES or name[1:].lower() not in CHANNEL_KINDS:
-            raise MotionFormatError(tokens.source, f"unknown channel '{_shown(name)}' (expected e.g. Xposition, Zrotation)", line)
+            raise MotionFormatError(tokens.source,
+                                    f"unknown channel '{_shown(name)}' (expected e.g. Xposition, Zrotation)", line)
     if len({n.lower() for n in names}) != len(names):
         raise MotionFormatError(tokens.source, f"a channel is repeated in {' '.join(names)}", line)
     return names
@@ -205,7 +206,8 @@ def _parse_hierarchy(lines: list[str], source: str) -> tuple[list[BvhJoint], int
             if not name:  # 'JOINT {': the writer could not give it back
                 raise MotionFormatError(source, f"a {kind} without a name", line)
             if name in seen:
-                raise MotionFormatError(source, f"duplicate joint name '{_shown(name)}' (first on line {joints[seen[name]]['line']})", line)
+                raise MotionFormatError(
+                    source, f"duplicate joint name '{_shown(name)}' (first on line {joints[seen[name]]['line']})", line)
             if len(joints) >= MAX_JOINTS:
                 raise MotionFormatError(source, f"more than {MAX_JOINTS} joints", line)
             tokens.expect("{")
@@ -291,7 +293,8 @@ def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], so
     try:
         frame_time = float(time_text)
     except ValueError:
-        raise MotionFormatError(source, f"Frame Time must be a number, found '{_shown(time_text)}'", index + 2) from None
+        raise MotionFormatError(source, f"Frame Time must be a number, found '{_shown(time_text)}'",
+                                index + 2) from None
     if not (np.isfinite(frame_time) and 1 / MAX_FPS <= frame_time <= 1 / MIN_FPS):
         raise MotionFormatError(source, f"Frame Time {_shown(time_text)} is out of range "
                                         f"({1 / MAX_FPS:g} to {1 / MIN_FPS:g} s)", index + 2)
@@ -306,9 +309,11 @@ def _parse_motion(lines: list[str], motion_line: int, joints: list[BvhJoint], so
     # Checked before any allocation: a declared count is never trusted for sizing.
     if len(rows) < num_frames:
         last = rows[-1][0] if rows else first
-        raise MotionFormatError(source, f"truncated: Frames says {num_frames}, the file has {len(rows)} frame lines", last)
+        raise MotionFormatError(source, f"truncated: Frames says {num_frames}, the file has {len(rows)} frame lines",
+                                last)
     if len(rows) > num_frames:
-        raise MotionFormatError(source, f"Frames says {num_frames}, but there are more frame lines", rows[num_frames][0])
+        raise MotionFormatError(source, f"Frames says {num_frames}, but there are more frame lines",
+                                rows[num_frames][0])
     motion = _frame_values(rows, num_frames, num_channels, source)
     bad = ~np.isfinite(motion)
     if bad.any():
@@ -342,9 +347,11 @@ def _checked_values(block: list[tuple[int, str]], num_channels: int, source: str
     words = [(number, line.split()) for number, line in block]
     for number, values in words:
         if len(values) != num_channels:
-            raise MotionFormatError(source, f"expected {num_channels} values (the hierarchy's channels), found {len(values)}", number)
+            raise MotionFormatError(
+                source, f"expected {num_channels} values (the hierarchy's channels), found {len(values)}", number)
     try:
-        return np.array(list(chain.from_iterable(w for _, w in words)), dtype=np.float64).reshape(len(block), num_channels)
+        return np.array(list(chain.from_iterable(w for _, w in words)),
+                        dtype=np.float64).reshape(len(block), num_channels)
     except ValueError:
         _raise_first_non_number(words, source)
 
@@ -382,7 +389,8 @@ def dump_bvh(bvh: BvhFile) -> str:
         out.append(f"{pad}  OFFSET " + " ".join(f"{v:.6g}" for v in joint.offset))
         out.append(f"{pad}  CHANNELS {len(joint.channels)} " + " ".join(joint.channels))
         end = [] if joint.end_site is None else [
-            f"{pad}  End Site", pad + "  {", f"{pad}    OFFSET " + " ".join(f"{v:.6g}" for v in joint.end_site), pad + "  }"]
+            f"{pad}  End Site", pad + "  {", f"{pad}    OFFSET " + " ".join(f"{v:.6g}" for v in joint.end_site),
+            pad + "  }"]
         stack.append("\n".join(end + [pad + "}"]))
         stack.extend((child, depth + 1) for child in reversed(children.get(i, [])))
     out += ["MOTION", f"Frames: {len(bvh.motion)}", f"Frame Time: {bvh.frame_time:.8g}"]

@@ -47,7 +47,7 @@ UNTOUCHED_M = 5e-4
 def _aims(bvh: BvhFile, targets: set[int]) -> list[list[int]]:
     """Per joint, the target joints it points at: for each child, the child itself when it is a
     target, else the shallowest target in the child's subtree."""
-    children = [[] for _ in bvh.joints]
+    children: list[list[int]] = [[] for _ in bvh.joints]
     for j, p in enumerate(bvh.parents):
         if p >= 0:
             children[p].append(j)

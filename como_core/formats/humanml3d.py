@@ -64,7 +64,8 @@ def _within(arr: np.ndarray, bound: float) -> bool:
     """All values finite and of magnitude at most ``bound``, without overflowing on the way
     (float16 cannot hold 1e9; abs(INT_MIN) wraps to a negative)."""
     if np.issubdtype(arr.dtype, np.floating):
-        return bool(np.isfinite(arr).all()) and (float(np.finfo(arr.dtype).max) <= bound or bool((np.abs(arr) <= bound).all()))
+        return bool(np.isfinite(arr).all()) and (float(np.finfo(arr.dtype).max) <= bound
+                                                 or bool((np.abs(arr) <= bound).all()))
     return bool(((arr >= -bound) & (arr <= bound)).all())
 
 

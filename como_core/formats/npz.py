@@ -88,7 +88,8 @@ def load_npz(path: str | Path) -> Motion:
             raise MotionFormatError(f"{source} [joints]", f"unknown skeleton with {joints.shape[1]} joints")
         features = data.get("features")
         if features is not None and (features.ndim != 2 or features.shape[1] != skeleton.feature_dim):
-            raise MotionFormatError(f"{source} [features]", f"expected (T-1, {skeleton.feature_dim}), got {features.shape}")
+            raise MotionFormatError(f"{source} [features]",
+                                    f"expected (T-1, {skeleton.feature_dim}), got {features.shape}")
         if features is not None and not np.issubdtype(features.dtype, np.floating):
             raise MotionFormatError(f"{source} [features]", f"expected floats, got {features.dtype}")
         if features is not None and not np.isfinite(features).all():

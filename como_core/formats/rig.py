@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..canonical import uncanonicalize
-from .bvh import BvhFile
 from ..skeleton import SMPL22
+from .bvh import BvhFile
 from .rig_mapping import RigMapping
 
 

@@ -171,6 +171,7 @@ def map_by_topology(names: list[str], parents: list[int], first_frame: np.ndarra
         [f"{s}_{kind}" for kind, got in (("ankle", feet), ("wrist", hands)) for s in "LR" if s not in got]
     if missing:
         return {}, {}, missing
+    assert head is not None                                          # else "head" is missing
 
     out: dict[str, int] = {"head": head}
     ends: dict[str, int] = {}
@@ -227,8 +228,8 @@ def describe_hierarchy(names: list[str], limit: int = 60) -> str:
 
 
 def example_joint_map(names: list[str]) -> str:
-    return ('--joint-map \'{"pelvis": "%s", "L_hip": "...", "L_knee": "...", "L_ankle": "...", '
-            '"L_shoulder": "...", "L_elbow": "...", "L_wrist": "...", "head": "..."}\'' % _clipped(names[0]))
+    return (f'--joint-map \'{{"pelvis": "{_clipped(names[0])}", "L_hip": "...", "L_knee": "...", "L_ankle": "...", '
+            '"L_shoulder": "...", "L_elbow": "...", "L_wrist": "...", "head": "..."}\'')
 
 
 def rig_error(source: str, names: list[str], missing: list[str]) -> MotionFormatError:

@@ -119,8 +119,10 @@ class Generator(nn.Module):
         if self.length_head is not None:
             # start near a typical clip (4 s = 20 steps), so that its early error does not swamp
             # the clipped gradient of the code loss
-            nn.init.constant_(self.length_head[-1].bias, math.log(20.0))
-            nn.init.zeros_(self.length_head[-1].weight)
+            last = self.length_head[-1]
+            assert isinstance(last, nn.Linear)
+            nn.init.constant_(last.bias, math.log(20.0))
+            nn.init.zeros_(last.weight)
         # (70, S) code ids of each category's levels, -1 past its size: per-category choices
         grid = np.full((codebook.num_categories, int(codebook.sizes.max())), -1)
         for c, (start, size) in enumerate(zip(codebook.offsets, codebook.sizes)):

@@ -53,6 +53,7 @@ def package_default(decoder: str | Path | None, generator: str | Path | None, ou
     if decoder is not None:
         dec_meta, _ = read_checkpoint(decoder)
         _save_half(load_decoder(decoder), dec_meta, out / "decoder")
+        assert sample_grid is not None, "a decoder is checked on sample_grid: give one"
         error = check_half_precision(Path(decoder), out / "decoder", sample_grid)
         if error > MAX_HALF_ERROR_M:
             raise ValueError(f"float16 changes the decoded joints by {error * 1000:.2f} mm (limit "

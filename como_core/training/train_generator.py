@@ -14,9 +14,10 @@ codes from a donor clip that shows a state, with that state's phrase as the part
 dropped (else the text alone would be taught to produce the borrowed limb). Held-out content ×
 state pairs are neither composed nor given as keywords. ``cond_drop`` of the examples lose every
 condition (zero text, all keywords masked): the unconditional model of classifier-free guidance.
-The length head learns log(steps) of the whole clip (capped at ``max_steps``) from the text. The inputs, not the targets, are corrupted: each code is replaced by a random code of
-its own category with a probability drawn per example in [0, ``corrupt_max``] (the paper's
-sequence corruption, so the model learns to recover from its own mistakes). The End target sits
+The length head learns log(steps) of the whole clip (capped at ``max_steps``) from the text.
+The inputs, not the targets, are corrupted: each code is replaced by a random code of its own
+category with a probability drawn per example in [0, ``corrupt_max``] (the paper's sequence
+corruption, so the model learns to recover from its own mistakes). The End target sits
 after the last step of a clip, never after a crop that cuts the clip short.
 
 Text and keyword embeddings come from the frozen text encoder, computed once for every distinct
@@ -253,6 +254,7 @@ def fit_length_head(model: Generator, split: DatasetSplit, conds: Conditions, it
     embedding, so it needs none of the sequence model's steps. Returns the final squared error."""
     x, y = length_pairs(split, conds, model.cfg.max_steps)
     head = model.length_head
+    assert head is not None, "the model has no length head (length_hidden 0)"
     opt = torch.optim.Adam(head.parameters(), lr=lr, weight_decay=1e-4)
     for _ in range(iters):
         loss = ((head(x)[:, 0] - y) ** 2).mean()
@@ -269,6 +271,7 @@ def fit_into_checkpoints(model: Generator, train: DatasetSplit, val: DatasetSpli
     from .checkpoint import load_weights
 
     fit = fit_length_head(model, train, conds)
+    assert model.length_head is not None                  # fit_length_head checked it
     x, y = length_pairs(val, conds, model.cfg.max_steps)
     with torch.no_grad():
         factor = float(torch.exp((model.length_head(x)[:, 0] - y).abs().mean()))
