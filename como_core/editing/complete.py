@@ -215,7 +215,7 @@ def completion(grid, operations, codebook: Codebook = PAPER_CODEBOOK, parts=None
     """Where to insert the complete_pose operation into ``operations`` (before the first that
     changes the grid's length) and the operation, or None when the cell edits change nothing or
     there is no pose bank for the codebook. ``parts``: complete only those body parts."""
-    from .ops import apply_operation     # ops.py lists complete_pose in its table
+    from .ops import apply_operation  # ops.py lists complete_pose in its table
 
     if bank_for(codebook) is None:
         return None

@@ -154,9 +154,9 @@ class Edits:
                                                      f"{args[2] ** less:.2g}x as far"))
                 else:
                     word, amount = args[2], args[3]
-                    steps += self.shifts(found, window, lambda c, role: _toward(c, word) * role
-                                         * amount * less, f"{label}: {'/'.join(parts)} towards "
-                                                          f"'{word}'")
+                    steps += self.shifts(found, window, lambda c, role, w=word, a=amount:
+                                         _toward(c, w) * role * a * less,
+                                         f"{label}: {'/'.join(parts)} towards '{word}'")
         return steps
 
     def amplify(self, grid, window, actions, mentions, less: int) -> list[Step]:
@@ -240,8 +240,8 @@ class Edits:
                 found = list(_roles(self.codebook, type_name, moved, reference))
                 if comparative:
                     amount = V.SHIFT_AMOUNTS.get(type_name, V.SHIFT_AMOUNTS[None])[strength]
-                    steps += self.shifts(found, window, lambda c, role, w=word:
-                                         _toward(c, w) * role * amount * less, label)
+                    steps += self.shifts(found, window, lambda c, role, w=word, a=amount:
+                                         _toward(c, w) * role * a * less, label)
                     touched += found
                     continue
                 for c, role in found:

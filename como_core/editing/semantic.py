@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import threading
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,7 +61,7 @@ class IntentMatcher:
     def ready(self) -> bool:
         return self.state == "ready"
 
-    def load(self) -> "IntentMatcher":
+    def load(self) -> IntentMatcher:
         """Load the encoder and embed the exemplars (blocking; once)."""
         with self._lock:
             if self.state in ("ready",) or self.state.startswith("failed"):
@@ -106,19 +107,21 @@ class IntentMatcher:
 
     def per_intent(self, vectors: np.ndarray) -> np.ndarray:
         """(n, intents): each text's similarity to each intent's closest exemplar."""
+        assert self.vectors is not None, "IntentMatcher.load() first"
         sims = vectors @ self.vectors.T                              # (n, N)
         out = np.full((len(vectors), len(self.intents)), -1.0)
         for i in range(len(self.intents)):
             out[:, i] = sims[:, self.owner == i].max(axis=1)
         return out
 
-    def match(self, clause: str, words: list[str] = ()) -> Match:
+    def match(self, clause: str, words: Sequence[str] = ()) -> Match:
         """The intent closest to ``clause``, with the similarity of each of ``words`` to that
         same intent (one encoder call for all of them)."""
         vectors = self.embed([clause, *words])
         scores = self.per_intent(vectors)                            # (1 + words, intents)
         best = int(np.argmax(scores[0]))
         mine = np.flatnonzero(self.owner == best)
+        assert self.vectors is not None                              # per_intent checked it
         exemplar = self.texts[int(mine[np.argmax(self.vectors[mine] @ vectors[0])])]
         intent = self.intents[best]
         known = Match(intent, 0, "", {}).intent_words

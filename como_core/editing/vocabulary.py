@@ -272,7 +272,8 @@ STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|leave out|give up")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
-STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still|come(?:s)? to (?:a )?(?:stop|halt|standstill|rest)|stand(?:s|ing)? still"
+STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still"
+        r"|come(?:s)? to (?:a )?(?:stop|halt|standstill|rest)|stand(?:s|ing)? still"
         r"|stop(?:s|ped|ping)? (?:and )?stand(?:s|ing)?(?: still)?|stay(?:s)? (?:in place|put)"
         r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place")
 
