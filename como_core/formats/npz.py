@@ -68,14 +68,20 @@ def _text(data: dict, key: str, source: str, default: str = "") -> str:
     return str(data[key][()])
 
 
-def load_npz(path: str | Path) -> Motion:
-    source = str(path)
+def _read_npz(path: str | Path, source: str, required: str) -> dict[str, np.ndarray]:
+    """The arrays of a checked NPZ archive that has the field ``required``."""
     if not zipfile.is_zipfile(path):
         raise MotionFormatError(source, "not an NPZ archive (not a zip file)")
     with open_archive(path, source, "an NPZ archive") as archive:
         data = read_arrays(archive, source)
-    if "joints" not in data:
-        raise MotionFormatError(source, f"field 'joints' is missing (fields: {', '.join(data) or 'none'})")
+    if required not in data:
+        raise MotionFormatError(source, f"field '{required}' is missing (fields: {', '.join(data) or 'none'})")
+    return data
+
+
+def load_npz(path: str | Path) -> Motion:
+    source = str(path)
+    data = _read_npz(path, source, "joints")
     try:
         joints = check_joints(data["joints"], f"{source} [joints]")
         fps = _fps(data, source)
@@ -141,13 +147,7 @@ def load_levels(path: str | Path) -> np.ndarray:
     """(L, K) int64 code grid from an NPZ's ``levels`` (as `como encode` and `como edit` write
     it, or any script: the other fields are optional)."""
     source = str(path)
-    if not zipfile.is_zipfile(path):
-        raise MotionFormatError(source, "not an NPZ archive (not a zip file)")
-    with open_archive(path, source, "an NPZ archive") as archive:
-        data = read_arrays(archive, source)
-    if "levels" not in data:
-        raise MotionFormatError(source, f"field 'levels' is missing (fields: {', '.join(data) or 'none'})")
-    levels = data["levels"]
+    levels = _read_npz(path, source, "levels")["levels"]
     if levels.ndim != 2 or not np.issubdtype(levels.dtype, np.integer) or not 1 <= len(levels) <= MAX_GRID_STEPS:
         raise MotionFormatError(f"{source} [levels]",
                                 f"expected an integer (L, categories) grid of 1 to {MAX_GRID_STEPS} steps, "
