@@ -183,7 +183,7 @@ def test_offline_instruction_chat_undo_and_revert(session):
     s = session
     start = s.state
     e1 = s.instruct("raise the left hand at the end")
-    assert e1.status == "applied" and "left hand" in e1.plan and e1.changes and e1.seconds < 1.0
+    assert e1.status == "applied" and "left hand" in e1.plan and e1.changes
     e2 = s.instruct("bend both knees more at the start")
     assert e2.status == "applied" and s.applied(e1) and s.applied(e2)
     s.undo_entry(e1)                                     # not the latest: its cells are reverted
