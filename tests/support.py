@@ -10,7 +10,9 @@ soon as the work does, so the cap only decides how long a hang takes to be repor
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shutil
 
 import pytest
 
@@ -23,3 +25,14 @@ def need_gui(what: str) -> None:
         pytest.skip(f"{what} (COMO_SKIP_GUI=1)")
     pytest.fail(f"{what}: install it (apt-get install xvfb libgl1-mesa-dri libglx-mesa0 libegl1), "
                 "or set COMO_SKIP_GUI=1 to skip the GUI and EGL tests", pytrace=False)
+
+
+@contextlib.contextmanager
+def virtual_display(size: str):
+    """A private Xvfb screen of ``size`` ("WxHxD") for a module's GUI tests."""
+    if shutil.which("Xvfb") is None:
+        need_gui("Xvfb is not installed")
+    from app.studio.automation import VirtualDisplay
+
+    with VirtualDisplay(size) as name:
+        yield name

@@ -5,7 +5,6 @@ traceback), and keeps working."""
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import pytest
@@ -13,7 +12,7 @@ import pytest
 from benchmarks.hostile_files import patch_member, real_project, rewrite_project
 from como_core.paths import REFERENCE_SAMPLE
 
-from support import need_gui
+from support import virtual_display
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = REFERENCE_SAMPLE
@@ -22,11 +21,7 @@ pytestmark = pytest.mark.gui
 
 @pytest.fixture(scope="module")
 def display():
-    if shutil.which("Xvfb") is None:
-        need_gui("Xvfb is not installed")
-    from app.studio.automation import VirtualDisplay
-
-    with VirtualDisplay("1280x800x24") as name:
+    with virtual_display("1280x800x24") as name:
         yield name
 
 

@@ -6,7 +6,6 @@ Screenshots are kept in tests/artifacts/studio_*.png.
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +14,7 @@ import pytest
 from como_core.formats.bvh import load_bvh
 from como_core.paths import SAMPLES
 
-from support import WAIT_S, need_gui
+from support import WAIT_S, virtual_display
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = SAMPLES / "humanml3d_012314.npy"
@@ -26,11 +25,7 @@ pytestmark = pytest.mark.gui
 @pytest.fixture(scope="module")
 def display():
     """A private Xvfb screen (CI installs xvfb; on a desktop the tests use their own anyway)."""
-    if shutil.which("Xvfb") is None:
-        need_gui("Xvfb is not installed")
-    from app.studio.automation import VirtualDisplay
-
-    with VirtualDisplay("1600x1000x24") as name:
+    with virtual_display("1600x1000x24") as name:
         yield name
 
 
