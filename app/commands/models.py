@@ -200,26 +200,23 @@ def cmd_eval_decoder(args) -> int:
 
 
 def cmd_package_default(args) -> int:
+    from como_core.codebook import codebook_named
+    from como_core.training.checkpoint import read_checkpoint
+    from como_core.training.dataset import default_data_dir, load_split
     from como_core.training.package import package_default
 
     if not (args.decoder or args.generator):
         raise MotionFormatError("como package-default", "give --decoder, --generator or both")
-    grid = None
-    if args.decoder:
-        from como_core.codebook import codebook_named
-        from como_core.training.checkpoint import read_checkpoint
-        from como_core.training.dataset import default_data_dir, load_split
 
-        codebook = codebook_named(read_checkpoint(args.decoder)[0]["config"].get("codebook", "paper"))
-        grid = load_split(args.data or default_data_dir(), "val", codebook).clip(0)[0]
-    levels = None
-    if args.generator:   # the keyword states' code profiles, from the training split
-        from como_core.codebook import codebook_named
-        from como_core.training.checkpoint import read_checkpoint
-        from como_core.training.dataset import default_data_dir, load_split
+    def split_for(checkpoint: str, name: str):
+        """The dataset split, in the codebook the checkpoint was trained with."""
+        book = codebook_named(read_checkpoint(checkpoint)[0]["config"].get("codebook", "paper"))
+        return load_split(args.data or default_data_dir(), name, book)
 
-        book = codebook_named(read_checkpoint(args.generator)[0]["config"].get("codebook", "paper"))
-        levels = load_split(args.data or default_data_dir(), "train", book).levels
+    # a validation grid for the decoder's float16 check; the training grids for the generator's
+    # keyword-state code profiles
+    grid = split_for(args.decoder, "val").clip(0)[0] if args.decoder else None
+    levels = split_for(args.generator, "train").levels if args.generator else None
     report = package_default(args.decoder, args.generator, args.out, grid, levels)
     sizes = ", ".join(f"{name} {size / 1e6:.1f} MB" for name, size in report["sizes"].items())
     check = ("" if report["half_precision_error_mm"] is None else
