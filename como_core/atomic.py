@@ -42,7 +42,7 @@ def _alive(pid: int) -> bool:
 
 def clean_leftovers(path: Path) -> list[Path]:
     """Remove the temporary files of saves to ``path`` whose writer is no longer running."""
-    removed = []
+    removed: list[Path] = []
     try:
         entries = list(os.scandir(path.parent))
     except OSError:

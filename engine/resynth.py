@@ -11,7 +11,7 @@ import os
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures.process import BrokenProcessPool
+from concurrent.futures.process import BrokenProcessPool, ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,26 +77,26 @@ class RefinePool:
     re-takes the GIL), giving 100 ms frames. A process shares no GIL."""
 
     def __init__(self):
-        self._pool = None
+        self._pool: ProcessPoolExecutor | None = None
         self._lock = threading.Lock()
         self.restarts = 0               # how often a dead process was replaced (the busy bar, tests)
 
-    def start(self) -> None:
+    def start(self) -> ProcessPoolExecutor:
+        """The process (started now if it was not running)."""
         with self._lock:
             if self._pool is None:
                 import multiprocessing
-                from concurrent.futures import ProcessPoolExecutor
 
                 self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
                                                  initializer=_child_init)
                 self._pool.submit(_warm_up)               # import torch there now, not on first use
+            return self._pool
 
     def run(self, *args) -> np.ndarray:
         """Refine in the process; when it has died (killed, out of memory), start a new one and
         try the job once more there."""
         for attempt in (1, 2):
-            self.start()
-            pool = self._pool
+            pool = self.start()
             try:
                 return pool.submit(_refine_job, *args).result()
             except BrokenProcessPool:
@@ -105,7 +105,7 @@ class RefinePool:
                     raise
         raise AssertionError("unreachable")
 
-    def _replace(self, broken) -> None:
+    def _replace(self, broken: ProcessPoolExecutor) -> None:
         with self._lock:
             if self._pool is broken:        # another thread may have replaced it already
                 broken.shutdown(wait=False, cancel_futures=True)
@@ -207,8 +207,9 @@ class Resynthesizer:
                 self._busy = True
             time.sleep(self.debounce_s)                 # let a burst settle on its last request
             with self._cond:
-                version, state = self._pending
-                self._pending = None
+                pending, self._pending = self._pending, None
+            assert pending is not None          # only this thread clears it
+            version, state = pending
             try:
                 decoder = self._decoder()
                 joints = draft(decoder, state)

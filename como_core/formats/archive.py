@@ -42,6 +42,8 @@ def check_members(archive: zipfile.ZipFile, source: str, member_cap: int, total_
     infos = archive.infolist()
     if len(infos) > MAX_MEMBERS:
         raise MotionFormatError(source, f"{len(infos)} members; at most {MAX_MEMBERS} are read")
+    if archive.fp is None:      # a closed archive: nothing to check against
+        raise ValueError("check_members needs an open archive")
     total, size = 0, archive.fp.seek(0, 2)
     for info in infos:
         where = f"{source} [{info.filename[:80]}]"

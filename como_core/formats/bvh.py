@@ -13,6 +13,7 @@ import os
 from dataclasses import dataclass
 from itertools import chain
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -198,7 +199,7 @@ def _parse_hierarchy(lines: list[str], source: str) -> tuple[list[BvhJoint], int
     joints: list[dict] = []
     seen: dict[str, int] = {}
     stack: list[int] = []           # open joints; -2 marks an open End Site
-    pending = ("ROOT", line)
+    pending: tuple[str, int] | None = ("ROOT", line)
     while True:
         if pending is not None:     # a ROOT/JOINT keyword was read: its name and '{' follow
             kind, line = pending
@@ -222,14 +223,13 @@ def _parse_hierarchy(lines: list[str], source: str) -> tuple[list[BvhJoint], int
         word = token.upper()
         current = stack[-1]
         if word == "OFFSET":
-            target = joints[current] if current >= 0 else None
             value = tokens.offset()
             if current == -2:
                 joints[stack[-2]]["end_site"] = value
-            elif target["offset"] is not None:
-                raise MotionFormatError(source, f"joint '{target['name']}' has two OFFSET lines", line)
+            elif joints[current]["offset"] is not None:
+                raise MotionFormatError(source, f"joint '{joints[current]['name']}' has two OFFSET lines", line)
             else:
-                target["offset"] = value
+                joints[current]["offset"] = value
         elif word == "CHANNELS":
             if current == -2:
                 raise MotionFormatError(source, "an End Site cannot have CHANNELS", line)
@@ -356,7 +356,7 @@ def _checked_values(block: list[tuple[int, str]], num_channels: int, source: str
         _raise_first_non_number(words, source)
 
 
-def _raise_first_non_number(rows, source):
+def _raise_first_non_number(rows, source) -> NoReturn:
     for number, words in rows:
         for word in words:
             try:
@@ -441,7 +441,12 @@ def bvh_positions(bvh: BvhFile, fps: float | None = None,
         quats, trans = blend_local(quats, trans, where[:len(i0)], where[len(i0):], w)
     else:
         quats, trans = local_transforms(bvh)
-    tips = [(j, bvh.joints[j].end_site) for j in end_sites or []]
+    tips = []
+    for j in end_sites or []:
+        tip = bvh.joints[j].end_site
+        if tip is None:
+            raise ValueError(f"joint '{bvh.joints[j].name}' has no End Site")
+        tips.append((j, tip))
     return forward_kinematics(bvh.parents, quats, trans, tips)
 
 

@@ -58,6 +58,14 @@ class UrdfJoint:
     axis: np.ndarray            # (3,) revolute axis
 
 
+def _link(joint: ET.Element, tag: str) -> str:
+    """The link a URDF joint's <parent> or <child> names (KeyError when it is missing)."""
+    element = joint.find(tag)
+    if element is None:
+        raise KeyError(f"no <{tag}>")
+    return element.attrib["link"]
+
+
 def read_urdf(path: str | Path) -> list[UrdfJoint]:
     """Joints of a URDF, parents before children."""
     try:
@@ -72,14 +80,15 @@ def read_urdf(path: str | Path) -> list[UrdfJoint]:
             axis = el.find("axis")
             joints.append(UrdfJoint(
                 name=el.attrib["name"], kind=el.attrib.get("type", "fixed"),
-                parent=el.find("parent").attrib["link"], child=el.find("child").attrib["link"],
+                parent=_link(el, "parent"), child=_link(el, "child"),
                 origin=np.array([float(v) for v in origin.attrib.get("xyz", "0 0 0").split()])
                 if origin is not None else np.zeros(3),
                 axis=np.array([float(v) for v in axis.attrib["xyz"].split()])
                 if axis is not None else np.array([0.0, 0.0, 1.0])))
         except (AttributeError, KeyError, ValueError) as exc:
             raise MotionFormatError(path, f"joint '{el.attrib.get('name', '?')}' is malformed ({exc})") from None
-    order, placed = [], {j.parent for j in joints} - {j.child for j in joints}
+    order: list[UrdfJoint] = []
+    placed = {j.parent for j in joints} - {j.child for j in joints}
     while len(order) < len(joints):
         ready = [j for j in joints if j.parent in placed and j not in order]
         if not ready:

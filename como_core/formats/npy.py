@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import tokenize
-from typing import BinaryIO
+from typing import IO
 
 import numpy as np
 
@@ -20,7 +20,7 @@ HEADERS = {(1, 0): (2, np.lib.format.read_array_header_1_0), (2, 0): (4, np.lib.
            (3, 0): (4, np.lib.format.read_array_header_2_0)}
 
 
-def check_npy_header(fh: BinaryIO, size: int, source: str) -> tuple[tuple[int, ...], np.dtype]:
+def check_npy_header(fh: IO[bytes], size: int, source: str) -> tuple[tuple[int, ...], np.dtype]:
     """The shape and dtype of an .npy stream of ``size`` bytes; refuses one that holds objects or
     declares more data than follows.
 
@@ -54,7 +54,7 @@ def check_npy_header(fh: BinaryIO, size: int, source: str) -> tuple[tuple[int, .
     return shape, dtype
 
 
-def read_npy(fh: BinaryIO, size: int, source: str) -> np.ndarray:
+def read_npy(fh: IO[bytes], size: int, source: str) -> np.ndarray:
     """The array in an .npy stream of ``size`` bytes (a file or a checked archive member)."""
     check_npy_header(fh, size, source)
     fh.seek(0)

@@ -25,7 +25,7 @@ from .npy import check_npy_header, read_npy  # noqa: F401  (check_npy_header: fo
 
 def save_npz(motion: Motion, path: str | Path, extra: dict[str, np.ndarray] | None = None) -> None:
     """Write a motion; ``extra`` adds arrays such as the K-hot grid."""
-    arrays = {
+    arrays: dict[str, np.ndarray | np.generic] = {
         "joints": motion.joints.astype(np.float32),
         "fps": np.float32(motion.fps),
         "skeleton": np.str_(motion.skeleton.name),
@@ -40,7 +40,7 @@ def save_npz(motion: Motion, path: str | Path, extra: dict[str, np.ndarray] | No
     arrays.update(extra or {})
     check_exportable(motion, str(path))
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-        np.savez_compressed(fh, **arrays)
+        np.savez_compressed(fh, allow_pickle=False, **arrays)
 
 
 def read_arrays(archive, source: str) -> dict[str, np.ndarray]:

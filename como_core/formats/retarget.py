@@ -143,7 +143,9 @@ def map_rig(names: list[str], parents: list[int], first_frame: np.ndarray, sourc
     user = _user_joints(names, source, user_map) if user_map else {}
     scheme = _scheme_map(lookup)
     if scheme is not None:
-        method, found, ends, missing = scheme[0], scheme[1], {}, []
+        ends: dict[str, int] = {}
+        missing: list[str] = []
+        method, found = scheme[0], scheme[1]
     else:
         found, ends, missing = map_by_topology(names, parents, first_frame, end_site)
         method = "names+topology"
