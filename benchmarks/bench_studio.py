@@ -26,6 +26,7 @@ sys.path.insert(0, str(ROOT))
 SCRIPT = r'''
 import json, time
 import numpy as np
+from engine.commands import Paint
 
 def stats(ts):
     ts = np.asarray(ts) * 1000
@@ -41,7 +42,7 @@ def phase(studio, driver, n, every=None, until=None):
             break
         if every and k % every == 0:
             cat = 18 + (k // every) % 4
-            studio.session.run("paint", category=cat, start=10, end=30, level=(k // every) % 3)
+            studio.session.run(Paint(category=cat, start=10, end=30, level=(k // every) % 3))
         v = studio.session.display_version
         yield
         decoded += studio.session.display_version != v

@@ -113,6 +113,7 @@ class Autosaver:
         self._saved_version = 0           # version 0: the untouched start needs no autosave
         self._last = time.monotonic()
         self._thread: threading.Thread | None = None
+        self._superseded: list[Path] = []  # crashed sessions' autosaves, deleted once this one holds them
         self.error = ""
         self._owner = {"autosave_pid": os.getpid(), **({"autosave_started": started}
                                                        if (started := process_start(os.getpid())) is not None else {})}
@@ -123,22 +124,33 @@ class Autosaver:
         if version == self._saved_version or not due or (self._thread and self._thread.is_alive()):
             return False
         self._last = time.monotonic()
-        self._thread = threading.Thread(target=self._write, args=(version, state, edits, chat),
+        superseded, self._superseded = self._superseded, []
+        self._thread = threading.Thread(target=self._write, args=(version, state, edits, chat, superseded),
                                         name="como-autosave", daemon=True)
         self._thread.start()
         return True
+
+    def supersede(self, path: Path) -> None:
+        """A crashed session's autosave whose document this session took over (recovered): it is
+        deleted once this session's own autosave, written after this call, holds that document."""
+        self._superseded.append(path)
 
     def wait(self, timeout: float = 10.0) -> None:
         if self._thread:
             self._thread.join(timeout)
 
-    def _write(self, version, state, edits, chat) -> None:
+    def _write(self, version: int, state: DocState, edits: list[str], chat: list[dict],
+               superseded: list[Path]) -> None:
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
             save_project(self.path, state, edits, chat, extra=self._owner)
             self._saved_version, self.error = version, ""
         except OSError as exc:      # a full disk must not take the editor down; the UI shows it
             self.error = f"autosave failed: {exc}"
+            self._superseded[:0] = superseded        # kept until a write succeeds
+            return
+        for path in superseded:
+            path.unlink(missing_ok=True)
 
     def discard(self) -> None:
         """A clean exit: nothing to recover."""

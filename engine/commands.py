@@ -1,12 +1,19 @@
-"""Commands: pure functions from a document state to the next one.
+"""Commands: one frozen dataclass per change the studio can make, ``apply(state)`` giving the
+next document state and ``label(state)`` the words the history shows for it.
 
-The session runs them and records the result in the history, so every change the studio can
-make is undoable and testable without a screen. Grid changes go through como_core's edit
-operations; each command marks the cells it changed (``DocState.changed``) for the timeline's
-highlight. A command that cannot apply raises ValueError and the document stays as it was.
+The session runs them (``session.run(Paint(category=18, start=3, end=9, level=5))``) and
+records the result in the history, so every change is undoable and testable without a screen,
+and a misspelt command or argument is a type error rather than a lookup that fails at run time.
+Grid changes go through como_core's edit operations; each command marks the cells it changed
+(``DocState.changed``) for the timeline's highlight. A command that cannot apply raises
+ValueError and the document stays as it was.
 """
 
 from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -57,96 +64,192 @@ def _with_grid(state: DocState, grid: np.ndarray, window: tuple[int, int] | None
     return state.with_(grid=grid, changed=_changed(state.grid, grid, window), goals=goals, parts=parts)
 
 
-def paint(state: DocState, category: int, start: int, end: int, level: int) -> DocState:
+class Command(Protocol):
+    def apply(self, state: DocState) -> DocState:
+        """The next state (ValueError when the command cannot apply: nothing changes)."""
+        ...
+
+    def label(self, state: DocState) -> str:
+        """What the history calls the change made to ``state``."""
+        ...
+
+
+def _steps(start: int, end: int) -> tuple[int, int]:
+    """[start, end) either way round (a drag may go right to left)."""
+    a, b = int(start), int(end)
+    return (a, b) if a <= b else (b, a)
+
+
+@dataclass(frozen=True)
+class Paint:
     """One code over steps [start, end) of a category (a click or a drag in the timeline)."""
-    cb = codebook_named(state.codebook)
-    start, end = sorted((int(start), int(end)))
-    grid = ops.set_codes(state.grid, int(category), start, [int(level)] * (end - start), codebook=cb)
-    return _with_grid(state, grid)
+    category: int
+    start: int
+    end: int
+    level: int
+
+    def apply(self, state: DocState) -> DocState:
+        start, end = _steps(self.start, self.end)
+        grid = ops.set_codes(state.grid, int(self.category), start, [int(self.level)] * (end - start),
+                             codebook=codebook_named(state.codebook))
+        return _with_grid(state, grid)
+
+    def label(self, state: DocState) -> str:
+        name = codebook_named(state.codebook).categories[int(self.category)].name
+        return f"paint {name} steps {self.start}-{self.end}"
 
 
-def paint_cells(state: DocState, categories, start: int, end: int, level: int) -> DocState:
+@dataclass(frozen=True)
+class PaintCells:
     """The same level over a rectangle of categories × steps (levels past a category's range
     are clipped to its last code)."""
-    cb = codebook_named(state.codebook)
-    start, end = sorted((int(start), int(end)))
-    if not 0 <= start < end <= state.num_steps:
-        raise ValueError(f"steps {start}-{end} are outside the {state.num_steps}-step grid")
-    cats = np.asarray(sorted({int(c) for c in categories}), dtype=np.int64)
-    if len(cats) == 0 or cats[0] < 0 or cats[-1] >= cb.num_categories:
-        raise ValueError(f"categories must be 0-{cb.num_categories - 1}, got {list(categories)}")
-    grid = np.array(state.grid, dtype=np.int64)
-    grid[start:end, cats] = np.clip(int(level), 0, cb.sizes[cats] - 1)
-    return _with_grid(state, grid)
+    categories: Sequence[int]
+    start: int
+    end: int
+    level: int
+
+    def apply(self, state: DocState) -> DocState:
+        cb = codebook_named(state.codebook)
+        start, end = _steps(self.start, self.end)
+        if not 0 <= start < end <= state.num_steps:
+            raise ValueError(f"steps {start}-{end} are outside the {state.num_steps}-step grid")
+        cats = np.asarray(sorted({int(c) for c in self.categories}), dtype=np.int64)
+        if len(cats) == 0 or cats[0] < 0 or cats[-1] >= cb.num_categories:
+            raise ValueError(f"categories must be 0-{cb.num_categories - 1}, got {list(self.categories)}")
+        grid = np.array(state.grid, dtype=np.int64)
+        grid[start:end, cats] = np.clip(int(self.level), 0, cb.sizes[cats] - 1)
+        return _with_grid(state, grid)
+
+    def label(self, state: DocState) -> str:
+        return f"set {len(set(self.categories))} categories, steps {self.start}-{self.end}"
 
 
-def paste(state: DocState, start: int, block: np.ndarray, categories=None) -> DocState:
+@dataclass(frozen=True, eq=False)
+class Paste:
     """A copied block written over the grid from ``start`` (only ``categories`` if given); a
     block running past the end is cut there."""
-    cb = codebook_named(state.codebook)
-    block = np.asarray(block)[:max(0, state.num_steps - int(start))]
-    if len(block) == 0:
-        raise ValueError(f"cannot paste at step {start} of a {state.num_steps}-step grid")
-    grid = ops.paste_steps(state.grid, int(start), block, categories, codebook=cb)
-    return _with_grid(state, grid)
+    start: int
+    block: np.ndarray
+    categories: Sequence[int] | None = None
+
+    def apply(self, state: DocState) -> DocState:
+        block = np.asarray(self.block)[:max(0, state.num_steps - int(self.start))]
+        if len(block) == 0:
+            raise ValueError(f"cannot paste at step {self.start} of a {state.num_steps}-step grid")
+        grid = ops.paste_steps(state.grid, int(self.start), block, self.categories,
+                               codebook=codebook_named(state.codebook))
+        return _with_grid(state, grid)
+
+    def label(self, state: DocState) -> str:
+        return f"paste at step {self.start}"
 
 
-def mirror(state: DocState, start: int, end: int) -> DocState:
+@dataclass(frozen=True)
+class Mirror:
     """Swap left and right over steps [start, end)."""
-    grid = ops.mirror_window(state.grid, int(start), int(end), codebook=codebook_named(state.codebook))
-    return _with_grid(state, grid)
+    start: int
+    end: int
+
+    def apply(self, state: DocState) -> DocState:
+        grid = ops.mirror_window(state.grid, int(self.start), int(self.end),
+                                 codebook=codebook_named(state.codebook))
+        return _with_grid(state, grid)
+
+    def label(self, state: DocState) -> str:
+        return f"mirror steps {self.start}-{self.end}"
 
 
-def time_stretch(state: DocState, start: int, end: int, factor: float) -> DocState:
+@dataclass(frozen=True)
+class TimeStretch:
     """Steps [start, end) play ``factor`` times as long; the rest shifts."""
-    grid = ops.time_stretch(state.grid, int(start), int(end), float(factor),
-                            codebook=codebook_named(state.codebook))
-    new_end = int(start) + ops.stretched_length(int(end) - int(start), float(factor))
-    return _with_grid(state, grid, (int(start), new_end))
+    start: int
+    end: int
+    factor: float
+
+    def apply(self, state: DocState) -> DocState:
+        start, end, factor = int(self.start), int(self.end), float(self.factor)
+        grid = ops.time_stretch(state.grid, start, end, factor, codebook=codebook_named(state.codebook))
+        return _with_grid(state, grid, (start, start + ops.stretched_length(end - start, factor)))
+
+    def label(self, state: DocState) -> str:
+        return f"time-stretch steps {self.start}-{self.end} ×{self.factor:g}"
 
 
-def insert(state: DocState, start: int, steps: int | np.ndarray) -> DocState:
-    grid = ops.insert_steps(state.grid, int(start), steps, codebook=codebook_named(state.codebook))
-    return _with_grid(state, grid, (int(start), int(start) + len(grid) - state.num_steps))
+@dataclass(frozen=True, eq=False)
+class Insert:
+    """Steps inserted at ``start``: a count (holding the pose there) or the rows to insert."""
+    start: int
+    steps: int | np.ndarray
+
+    def apply(self, state: DocState) -> DocState:
+        start = int(self.start)
+        grid = ops.insert_steps(state.grid, start, self.steps, codebook=codebook_named(state.codebook))
+        return _with_grid(state, grid, (start, start + len(grid) - state.num_steps))
+
+    def label(self, state: DocState) -> str:
+        return f"insert steps at {self.start}"
 
 
-def delete(state: DocState, start: int, end: int) -> DocState:
-    grid = ops.delete_steps(state.grid, int(start), int(end), codebook=codebook_named(state.codebook))
-    return _with_grid(state, grid)
+@dataclass(frozen=True)
+class Delete:
+    start: int
+    end: int
+
+    def apply(self, state: DocState) -> DocState:
+        grid = ops.delete_steps(state.grid, int(self.start), int(self.end),
+                                codebook=codebook_named(state.codebook))
+        return _with_grid(state, grid)
+
+    def label(self, state: DocState) -> str:
+        return f"delete steps {self.start}-{self.end}"
 
 
-def apply_edit(state: DocState, plan: EditPlan) -> DocState:
+@dataclass(frozen=True, eq=False)
+class ApplyEdit:
     """An instruction's plan (offline interpreter or LLM) applied to the grid."""
-    grid = ops.apply_plan(state.grid, plan, codebook=codebook_named(state.codebook))
-    return _with_grid(state, grid, plan.window, plan)
+    plan: EditPlan
+
+    def apply(self, state: DocState) -> DocState:
+        grid = ops.apply_plan(state.grid, self.plan, codebook=codebook_named(state.codebook))
+        return _with_grid(state, grid, self.plan.window, self.plan)
+
+    def label(self, state: DocState) -> str:
+        return f"edit: {self.plan.instruction}"
 
 
-def set_text(state: DocState, text: str) -> DocState:
-    return state.with_(text=str(text), changed=None)
+@dataclass(frozen=True)
+class SetText:
+    text: str
+
+    def apply(self, state: DocState) -> DocState:
+        return state.with_(text=str(self.text), changed=None)
+
+    def label(self, state: DocState) -> str:
+        return "set the text"
 
 
-def set_keywords(state: DocState, keywords: dict[str, str]) -> DocState:
-    pairs = tuple((p, w.strip()) for p, w in keywords.items() if w and w.strip())
-    return state.with_(keywords=pairs, changed=None)
+@dataclass(frozen=True)
+class SetKeywords:
+    keywords: Mapping[str, str] = field(default_factory=dict)
+
+    def apply(self, state: DocState) -> DocState:
+        pairs = tuple((p, w.strip()) for p, w in self.keywords.items() if w and w.strip())
+        return state.with_(keywords=pairs, changed=None)
+
+    def label(self, state: DocState) -> str:
+        return "set the keywords"
 
 
-def replace(state: DocState, new: DocState, what: str = "replace the document") -> DocState:
+@dataclass(frozen=True, eq=False)
+class Replace:
     """A whole new document (open a file, generate a clip, recover an autosave); ``what`` names
     the change in the history."""
-    return new
+    new: DocState
+    what: str = "replace the document"
 
+    def apply(self, state: DocState) -> DocState:
+        return self.new
 
-# name → (function, label template); the session labels history entries from this table.
-COMMANDS = {
-    "paint": (paint, "paint {category_name} steps {start}-{end}"),
-    "paint_cells": (paint_cells, "set {n_categories} categories, steps {start}-{end}"),
-    "paste": (paste, "paste at step {start}"),
-    "mirror": (mirror, "mirror steps {start}-{end}"),
-    "time_stretch": (time_stretch, "time-stretch steps {start}-{end} ×{factor:g}"),
-    "insert": (insert, "insert steps at {start}"),
-    "delete": (delete, "delete steps {start}-{end}"),
-    "apply_edit": (apply_edit, "edit: {instruction}"),
-    "set_text": (set_text, "set the text"),
-    "set_keywords": (set_keywords, "set the keywords"),
-    "replace": (replace, "{what}"),
-}
+    def label(self, state: DocState) -> str:
+        return self.what
+

@@ -8,8 +8,12 @@ without copies and without anyone changing it under another's feet.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from como_core.formats.rig import SourceRig
 
 
 def frozen(array, dtype) -> np.ndarray:
@@ -41,7 +45,7 @@ class DocState:
     goals: tuple = ()
     parts: tuple[str, ...] = ()
     changed: np.ndarray | None = field(default=None, compare=False)  # (L, K) bool: last edit's cells
-    rig: object | None = field(default=None, compare=False)  # formats.rig.SourceRig of a BVH source
+    rig: SourceRig | None = field(default=None, compare=False)  # the BVH source's own rig
 
     def __post_init__(self):
         object.__setattr__(self, "source", frozen(self.source, np.float32))

@@ -14,7 +14,7 @@ import pytest
 from como_core.errors import MotionFormatError
 from como_core.formats import load_motion
 from como_core.paths import SAMPLES
-from engine import Session
+from engine import Session, commands
 from engine.autosave import Autosaver, recoverable
 from engine.project import VERSION, read_project, save_project
 from engine.resynth import synthesize
@@ -40,6 +40,13 @@ def fresh(tmp_path):
     s.open(SAMPLE)
     yield s
     s.close()
+
+
+# the random generator's command names → the command types the session runs
+COMMAND_TYPES = {"paint": commands.Paint, "paint_cells": commands.PaintCells, "paste": commands.Paste,
+                 "mirror": commands.Mirror, "time_stretch": commands.TimeStretch, "insert": commands.Insert,
+                 "delete": commands.Delete, "set_text": commands.SetText, "set_keywords": commands.SetKeywords,
+                 "apply_edit": commands.ApplyEdit, "replace": commands.Replace}
 
 
 def random_command(rng: np.random.Generator, s: Session) -> tuple[str, dict]:
@@ -79,7 +86,7 @@ def random_command(rng: np.random.Generator, s: Session) -> tuple[str, dict]:
             return kind, dict(plan=interpret(str(what), s.state.grid, codebook=cb, complete=False))
         except ValueError:
             return "mirror", dict(start=0, end=L)
-    other = s.read(WALK if rng.random() < 0.5 else SAMPLE)[0]
+    other = s.read(WALK if rng.random() < 0.5 else SAMPLE).state
     return "replace", dict(new=other, what="open")
 
 
@@ -91,7 +98,7 @@ def test_thousand_random_commands_undo_and_redo_exactly(fresh):
         name, args = random_command(rng, s)
         before, labels = s.state, s.history.labels()
         try:
-            s.run(name, **args)
+            s.run(COMMAND_TYPES[name](**args))
         except ValueError:
             refused += 1                                   # a refused command changes nothing
             assert s.state is before and s.history.labels() == labels
@@ -115,9 +122,9 @@ def test_thousand_random_commands_undo_and_redo_exactly(fresh):
 def test_commands_mark_what_they_changed(session):
     s = session
     n = s.state.num_steps
-    s.run("paint", category=18, start=3, end=9, level=5)
+    s.run(commands.Paint(category=18, start=3, end=9, level=5))
     assert s.state.changed[3:9, 18].all() and s.state.changed.sum() <= 6
-    s.run("time_stretch", start=0, end=10, factor=2.0)
+    s.run(commands.TimeStretch(start=0, end=10, factor=2.0))
     assert s.state.num_steps == n + 10 and s.state.changed[:20].all() and not s.state.changed[20:].any()
     s.undo(), s.undo()
     assert s.state.num_steps == n
@@ -144,7 +151,7 @@ def test_resynthesis_drops_stale_results_and_matches_the_splice():
     s.open(SAMPLE)
     s.wait(WAIT_S)
     for level in range(6):                               # a burst: only the last one may land
-        s.run("paint", category=18, start=10, end=20, level=level)
+        s.run(commands.Paint(category=18, start=10, end=20, level=level))
     s.wait(WAIT_S)
     assert s.display_version == s.version and s.display_final
     want = synthesize(s.hub.decoder(), s.state, refine_edits=False)
@@ -164,7 +171,7 @@ def test_refined_motion_follows_the_draft(session):
     s, cb = session, session.codebook
     s.wait(WAIT_S)
     elbow = next(c.id for c in cb.categories if c.meaning == "R-elbow bend angle")
-    s.run("paint", category=elbow, start=12, end=22, level=6)
+    s.run(commands.Paint(category=elbow, start=12, end=22, level=6))
     s.poll()
     s.wait(WAIT_S)
     assert s.display_final and s.display_version == s.version
@@ -247,7 +254,7 @@ def test_project_round_trip_dirty_flag_and_bad_projects(fresh, tmp_path):
     assert not s.dirty
     with pytest.raises(ValueError, match="no project file"):
         s.save()
-    s.run("paint", category=18, start=0, end=5, level=2)
+    s.run(commands.Paint(category=18, start=0, end=5, level=2))
     s.instruct("raise the left hand at the end")
     assert s.dirty
     path = s.save(tmp_path / "take")
@@ -318,9 +325,10 @@ import os, sys
 sys.path.insert(0, {root!r})
 from engine import Session
 from engine.autosave import Autosaver
+from engine.commands import Paint
 s = Session(start_models=False, autosave=Autosaver(__import__('pathlib').Path({folder!r}), interval_s=0))
 s.open({sample!r})
-s.run("paint", category=18, start=0, end=9, level=4)
+s.run(Paint(category=18, start=0, end=9, level=4))
 s.poll(); s.autosave.wait(600)
 os._exit(0)            # a crash: no close(), the autosave stays
 """

@@ -134,13 +134,14 @@ def test_project_grid_longer_than_its_clip_allows(tmp_path, project):
 
 def test_an_edit_cannot_grow_the_clip_past_what_a_project_may_hold(tmp_path):
     from engine import Session
+    from engine.commands import TimeStretch
 
     s = Session(start_models=False, refine_edits=False)
     s.open(SAMPLE)                                   # 42 steps: edited to at most 468
-    s.run("time_stretch", start=0, end=42, factor=10.0)
+    s.run(TimeStretch(start=0, end=42, factor=10.0))
     before = s.state
     with pytest.raises(ValueError, match="would make the clip 840 steps long; .* at most 468"):
-        s.run("time_stretch", start=0, end=420, factor=2.0)
+        s.run(TimeStretch(start=0, end=420, factor=2.0))
     assert s.state is before
     s.save(tmp_path / "long.como")
     s.close()
@@ -296,16 +297,17 @@ def test_dead_refinement_worker_is_restarted_and_the_job_retried(tmp_path):
     import signal
 
     from engine import Session
+    from engine.commands import Paint
 
     s = Session(threads=1)
     try:
         s.open(SAMPLE)
-        s.run("paint", category=18, start=3, end=9, level=4)
+        s.run(Paint(category=18, start=3, end=9, level=4))
         s.wait(300)
         pid = s.refine_pool.pid()
         assert pid is not None and s.display_final
         os.kill(pid, signal.SIGKILL)
-        s.run("paint", category=18, start=3, end=9, level=2)
+        s.run(Paint(category=18, start=3, end=9, level=2))
         s.wait(300)
         assert s.refine_pool.restarts == 1
         assert s.display_final and not [n for n in s.notices if n.level == "error"], s.notices

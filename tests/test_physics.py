@@ -177,10 +177,10 @@ def test_the_document_keeps_goals_and_parts(walk, tmp_path):
     state = DocState(source=joints, base_grid=grid, grid=grid)
     goal = JointGoal("L_wrist", "L_hip", (20, 30))
     plan = EditPlan("left hand on the hip", (20, 30), (), goals=(goal,), parts=("left hand",))
-    state = commands.apply_edit(state, plan)
+    state = commands.ApplyEdit(plan).apply(state)
     assert state.goals == (goal,) and state.parts == ("left hand",)
     # a later stretch before the goal moves it with its steps; an unstated edit frees every part
-    later = commands.time_stretch(state, 0, 10, 1.5)
+    later = commands.TimeStretch(0, 10, 1.5).apply(state)
     assert later.goals[0].steps == (25, 35) and set(later.parts) >= {"trajectory", "left leg"}
     save_project(tmp_path / "p.como", state)
     back, meta = read_project(tmp_path / "p.como")

@@ -308,6 +308,7 @@ def test_recovery_modal_after_a_crash(make_studio, tmp_path):
     from app.studio.ui_state import center
     from app.viewport import OrbitCamera
     from engine import Session
+    from engine.commands import Paint
     from engine.project import save_project
 
     # what a crashed studio leaves: an autosave whose process is gone
@@ -317,7 +318,7 @@ def test_recovery_modal_after_a_crash(make_studio, tmp_path):
     crashed.wait()
     work = Session(start_models=False, refine_process=False)
     work.open(SAMPLE)
-    work.run("paint", category=18, start=0, end=9, level=4)
+    work.run(Paint(category=18, start=0, end=9, level=4))
     autosave = folder / f"{crashed.pid}-1.como"
     save_project(autosave, work.state, work.history.labels(), [], extra={"autosave_pid": crashed.pid})
     lost = work.state

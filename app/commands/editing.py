@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from app.commands.motion_files import add_input_arguments, add_rig_argument, load_input, rig_option
+from app.commands.motion_files import add_input_arguments, add_rig_argument, reader_options, rig_option
 from como_core.errors import CheckpointError, MotionFormatError
 
 COMPLETION_MODES = {"on": (True,), "off": (False,), "both": (True, False)}   # como bench plans --completion
@@ -104,17 +104,17 @@ def decoder_path(args, required: bool = True) -> Path | None:
     return None
 
 
-def _decoder_codebook(stem: Path | None):
-    """The codebook the decoder reads (the paper's when there is no decoder, e.g. a dry run)."""
-    from como_core.codebook import PAPER_CODEBOOK
+def _decoder_codebook(stem: Path | None) -> str:
+    """The name of the codebook the decoder reads (the paper's when there is no decoder, e.g. a
+    dry run)."""
+    from como_core.codebook import codebook_named
 
     if stem is None:
-        return PAPER_CODEBOOK
-    from como_core.models.decoder import codebook_named
-
+        return "paper"
     try:
         name = json.loads(stem.with_suffix(".json").read_text())["config"].get("codebook", "paper")
-        return codebook_named(name)
+        codebook_named(name)
+        return name
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise CheckpointError(f"{stem}.json: cannot tell which codebook the decoder reads ({exc})") from None
 
@@ -157,13 +157,13 @@ def _plan_edit(args, grid, selection, codebook):
 
 
 def cmd_edit(args) -> int:
-    from como_core.canonical import resample_positions
+    from como_core.codebook import codebook_named
     from como_core.editing.describe import category_changes, describe_change
     from como_core.editing.ops import apply_plan
     from como_core.editing.plan import EditNotUnderstood
     from como_core.formats import save_motion
     from como_core.motion import CANONICAL_FPS
-    from como_core.posecodes import encode
+    from engine.document import is_project, open_document
 
     out = Path(args.output) if args.output else None
     if out is None and not args.dry_run:
@@ -171,22 +171,18 @@ def cmd_edit(args) -> int:
     if out is not None and out.suffix.lower() not in (".bvh", ".npz"):
         raise MotionFormatError(out, "write .bvh or .npz")
     checkpoint = decoder_path(args, required=not args.dry_run)
-    cb = _decoder_codebook(checkpoint)
-    motion = load_input(args)
+    book = _decoder_codebook(checkpoint)
+    cb = codebook_named(book)
+    if is_project(args.input):
+        raise MotionFormatError(args.input, "como edit reads motion files; open a .como project in "
+                                            "como-studio, or export it to .npz first")
+    opened = open_document(args.input, book, **reader_options(args))   # an earlier edit's levels: edits stack
+    motion = opened.motion
+    assert motion is not None                   # a motion file, not a project
+    for note in opened.notes:
+        print(f"note: {note}")
     options = {"rig": rig_option(args, motion)} if out is not None and out.suffix.lower() == ".bvh" else {}
-    joints = resample_positions(motion.joints, motion.fps, CANONICAL_FPS)
-    grid = None
-    if motion.levels is not None:  # an earlier edit's grid: edits stack
-        if motion.levels.shape[-1] == cb.num_categories:
-            try:
-                grid = cb.validate_levels(motion.levels)
-            except ValueError as exc:
-                raise MotionFormatError(f"{args.input} [levels]", str(exc)) from None
-        else:
-            print(f"note: {args.input} holds {motion.levels.shape[-1]}-category levels, the decoder reads "
-                  f"{cb.num_categories}: the motion is parsed again")
-    if grid is None:
-        grid = encode(joints, codebook=cb)
+    joints, grid = opened.state.source, opened.state.grid
     selection = _frames_to_steps(args.frames, len(grid)) if args.frames else None
     try:
         plan = _plan_edit(args, grid, selection, cb)

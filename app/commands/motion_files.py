@@ -23,11 +23,16 @@ def read_joint_map(value: str) -> dict[str, str]:
     return joint_map
 
 
+def reader_options(args) -> dict:
+    """The motion readers' options from --joint-map and --units (None where not given)."""
+    joint_map = read_joint_map(args.joint_map) if getattr(args, "joint_map", None) else None
+    return {"joint_map": joint_map, "units": getattr(args, "units", None)}
+
+
 def load_input(args):
     from como_core.formats import load_motion
 
-    joint_map = read_joint_map(args.joint_map) if getattr(args, "joint_map", None) else None
-    return load_motion(args.input, joint_map=joint_map, units=getattr(args, "units", None))
+    return load_motion(args.input, **reader_options(args))
 
 
 def rig_option(args, motion) -> str:

@@ -14,6 +14,7 @@ import numpy as np
 from imgui_bundle import imgui
 
 from como_core.errors import MotionFormatError
+from engine import commands
 
 from .ui_state import FileDialog, Selection, UIState
 
@@ -85,24 +86,24 @@ def paste(session, ui):
         raise ValueError("nothing to paste: copy a selection first (Ctrl+C)")
     block, cats = session.clipboard
     at = ui.selection.start if ui.selection else _playhead_step(session, ui)
-    session.run("paste", start=at, block=block, categories=cats)
+    session.run(commands.Paste(start=at, block=block, categories=cats))
 
 
 def mirror(session, ui):
     a, b = _steps(session, ui)
-    session.run("mirror", start=a, end=b)
+    session.run(commands.Mirror(start=a, end=b))
 
 
 def slower(session, ui):
     a, b = _steps(session, ui)
-    session.run("time_stretch", start=a, end=b, factor=2.0)
+    session.run(commands.TimeStretch(start=a, end=b, factor=2.0))
     if ui.selection:
         ui.selection = Selection(ui.selection.categories, a, a + 2 * (b - a))
 
 
 def faster(session, ui):
     a, b = _steps(session, ui)
-    session.run("time_stretch", start=a, end=b, factor=0.5)
+    session.run(commands.TimeStretch(start=a, end=b, factor=0.5))
     if ui.selection:
         ui.selection = Selection(ui.selection.categories, a, a + max(1, (b - a + 1) // 2))
 
@@ -110,7 +111,7 @@ def faster(session, ui):
 def delete_steps(session, ui):
     if not ui.selection:
         raise ValueError("select the steps to delete first (shift+drag in the timeline)")
-    session.run("delete", start=ui.selection.start, end=ui.selection.end)
+    session.run(commands.Delete(start=ui.selection.start, end=ui.selection.end))
     ui.selection = None
 
 

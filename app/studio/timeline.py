@@ -14,6 +14,7 @@ from imgui_bundle import imgui
 
 from como_core.codebook import PAPER_CODEBOOK
 from como_core.units import STEP, STEPS_PER_SECOND
+from engine.commands import Paint
 
 from . import theme
 from .ui_state import Selection, UIState, mark
@@ -272,7 +273,7 @@ class Timeline:
                 clicked = imgui.selectable(f"{level}: {c.code_meaning(level)}{now}##code{level}", False)[0]
                 mark(ui, f"code-{level}")
                 if clicked:
-                    self.session.run("paint", category=cat, start=a, end=b, level=level)
+                    self.session.run(Paint(category=cat, start=a, end=b, level=level))
                     ui.picker = None
             imgui.end_popup()
         else:
