@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))                     # the loopback LLM server of the tests
 from benchmarks.common import shared_data  # noqa: E402
-from como_core.editing.llm import ChatClient, LLMConfig, LLMTimeout, LLMUnreachable  # noqa: E402
+from como_core.editing.llm.client import ChatClient, LLMConfig, LLMTimeout, LLMUnreachable  # noqa: E402
 from como_core.errors import MotionFormatError  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
 

@@ -38,7 +38,7 @@ PHRASINGS = (
 
 
 def measure(interpret, grid, codebook, matcher, repeats: int) -> list[float]:
-    from como_core.editing.complete import forget_completions
+    from como_core.editing.grid.posebank import forget_completions
     from como_core.editing.plan import EditNotUnderstood
 
     times = []
@@ -63,8 +63,8 @@ def main() -> None:
 
     torch.set_num_threads(1)
     from como_core.codebook import TRAJECTORY_CODEBOOK
-    from como_core.editing import interpreter as I
-    from como_core.editing.semantic import IntentMatcher, shared_matcher
+    from como_core.editing.interpret import interpreter as I
+    from como_core.editing.interpret.semantic import IntentMatcher, shared_matcher
     from como_core.formats import load_motion
     from como_core.posecodes import encode
 

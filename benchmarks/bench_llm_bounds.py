@@ -27,7 +27,7 @@ CHILD = textwrap.dedent("""
     import resource, sys
     resource.setrlimit(resource.RLIMIT_AS, (1536 << 20, 1536 << 20))
     import openai
-    from como_core.editing.llm import ChatClient, LLMConfig
+    from como_core.editing.llm.client import ChatClient, LLMConfig
     hi = [{"role": "user", "content": "hi"}]
     try:
         if sys.argv[2] == "ours":
@@ -55,7 +55,7 @@ def main() -> None:
                 lines = " | ".join(out.stdout.split("\n")).strip(" |")
                 print(f"{encoding} bomb, {client:>6} client: {lines} "
                       f"({time.monotonic() - t0:.1f} s, child start included)", flush=True)
-    from como_core.editing.llm import ChatClient, LLMConfig, LLMTimeout
+    from como_core.editing.llm.client import ChatClient, LLMConfig, LLMTimeout
     with ScriptedLLM([drip(False, 2.0)]) as llm:
         t0 = time.monotonic()
         try:

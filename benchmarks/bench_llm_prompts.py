@@ -23,8 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from benchmarks.local_llm import MODELS, find_gguf, gguf_tokenizer  # noqa: E402
 from como_core.codebook import TRAJECTORY_CODEBOOK  # noqa: E402
-from como_core.editing import prompts  # noqa: E402
-from como_core.editing.protocol import plan_with_llm  # noqa: E402
+from como_core.editing.llm import prompts  # noqa: E402
+from como_core.editing.llm.protocol import plan_with_llm  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
 from como_core.paths import SAMPLES  # noqa: E402
 from como_core.posecodes import encode  # noqa: E402

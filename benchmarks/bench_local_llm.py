@@ -69,9 +69,9 @@ def _protocol_run(url: str, model: str) -> None:
     """The LLM protocol on the bundled clip: valid plans, distinct plans, seconds per plan."""
     from benchmarks.bench_llm_prompts import CLIP, INSTRUCTIONS
     from como_core.codebook import TRAJECTORY_CODEBOOK
-    from como_core.editing.llm import ChatClient, LLMError, load_config
+    from como_core.editing.llm.client import ChatClient, LLMError, load_config
+    from como_core.editing.llm.protocol import plan_with_llm
     from como_core.editing.plan import EditNotUnderstood
-    from como_core.editing.protocol import plan_with_llm
     from como_core.formats import load_motion
     from como_core.posecodes import encode
 

@@ -7,7 +7,7 @@ Latency: real instructions through the offline interpreter, in-process, one torc
 "draft" is interpret + apply + crossfade (what the studio shows first), "refined" adds the
 refinement (what follows). Physics: plans written by hand the way the interpreter states them
 (operations, goals, parts), each on the first ``--clips`` validation clips of a content label.
-Metrics as in como_core/editing/physics.py; skate is the edited motion's over the source's.
+Metrics as in como_core/editing/motion/physics.py; skate is the edited motion's over the source's.
 """
 
 from __future__ import annotations
@@ -22,12 +22,12 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from como_core.codebook import codebook_named  # noqa: E402
-from como_core.editing import physics  # noqa: E402
-from como_core.editing.interpreter import interpret  # noqa: E402
-from como_core.editing.ops import apply_plan  # noqa: E402
+from como_core.editing.grid.ops import apply_plan  # noqa: E402
+from como_core.editing.interpret.interpreter import interpret  # noqa: E402
+from como_core.editing.motion import physics
+from como_core.editing.motion.splice import crossfade, refine_spliced  # noqa: E402
 from como_core.editing.parts import Hold  # noqa: E402
 from como_core.editing.plan import EditPlan, JointGoal, Operation, RootGoal  # noqa: E402
-from como_core.editing.splice import crossfade, refine_spliced  # noqa: E402
 from como_core.models.decoder import load_decoder  # noqa: E402
 from como_core.paths import MODELS  # noqa: E402
 from como_core.training.dataset import load_split  # noqa: E402

@@ -568,3 +568,13 @@ def codebook_named(name: str) -> Codebook:
     if name not in CODEBOOKS:
         raise ValueError(f"unknown codebook {name!r} (known: {', '.join(CODEBOOKS)})")
     return CODEBOOKS[name]
+
+
+def codebook_for(grid: np.ndarray) -> Codebook:
+    """The built-in codebook whose width a level grid has (paper or trajectory)."""
+    width = np.asarray(grid).shape[-1] if np.ndim(grid) == 2 else -1
+    for cb in (PAPER_CODEBOOK, TRAJECTORY_CODEBOOK):
+        if width == cb.num_categories:
+            return cb
+    raise ValueError(f"a level grid must have shape (L, {PAPER_CODEBOOK.num_categories}) or "
+                     f"(L, {TRAJECTORY_CODEBOOK.num_categories}), got {np.shape(grid)}")

@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from como_core.codebook import codebook_named
-from como_core.editing import ops
+from como_core.editing.grid import ops
+from como_core.editing.motion.splice import changed_steps
 from como_core.editing.parts import merge_parts
 from como_core.editing.plan import EditPlan, shift_goal
-from como_core.editing.splice import changed_steps
 
 from .state import DocState
 

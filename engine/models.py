@@ -124,8 +124,8 @@ class ModelHub:
         """Read the pose bank and build the interpreter now rather than on the first instruction;
         the interpreter's meaning matcher (MiniLM) loads in a thread of its own."""
         from como_core.codebook import codebook_named
-        from como_core.editing.complete import bank_for
-        from como_core.editing.interpreter import warm
+        from como_core.editing.grid.posebank import bank_for
+        from como_core.editing.interpret.interpreter import warm
 
         codebook = codebook_named(self.codebook_name)
         bank_for(codebook)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from como_core.editing.splice import changed_steps, refine_spliced, splice
+from como_core.editing.motion.splice import changed_steps, refine_spliced, splice
 from como_core.kinematics import bone_lengths, with_bone_lengths
 from como_core.skeleton import SMPL22
 
@@ -130,7 +130,7 @@ class RefinePool:
 
 
 def _warm_up() -> None:
-    import como_core.editing.refine  # noqa: F401
+    import como_core.editing.motion.refine  # noqa: F401
 
 
 def synthesize(decoder, state: DocState, refine_edits: bool = True, pool: RefinePool | None = None) -> np.ndarray:

@@ -297,7 +297,7 @@ class Session:
         self.chat.append(entry)
         started = time.perf_counter()
         if self.llm is None:
-            from como_core.editing.interpreter import interpret
+            from como_core.editing.interpret.interpreter import interpret
 
             try:
                 plan = interpret(entry.instruction, self.state.grid, selection, codebook=self.codebook,
@@ -308,8 +308,8 @@ class Session:
             self._apply_plan(entry, plan, started)
             return entry
 
-        from como_core.editing.llm import ChatClient
-        from como_core.editing.protocol import plan_with_llm
+        from como_core.editing.llm.client import ChatClient
+        from como_core.editing.llm.protocol import plan_with_llm
 
         config, grid = self.llm, self.state.grid
         client = CancellableChat(ChatClient(config), self._queues["llm"].cancelled)
@@ -321,7 +321,7 @@ class Session:
         return entry
 
     def _apply_plan(self, entry: ChatEntry, plan, started: float) -> None:
-        from como_core.editing.describe import category_changes, describe_change
+        from como_core.editing.interpret.describe import category_changes, describe_change
 
         before = self.state.grid
         try:

@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from como_core.codebook import PAPER_CODEBOOK as CB
-from como_core.editing import complete as C
-from como_core.editing.interpreter import interpret
-from como_core.editing.ops import apply_plan
+from como_core.editing.grid import posebank as C
+from como_core.editing.grid.ops import apply_plan
+from como_core.editing.interpret.interpreter import interpret
 from como_core.editing.plan import EditPlan, Operation
 from como_core.paths import SAMPLES
 

@@ -7,13 +7,13 @@ import pytest
 import torch
 
 from app.cli import main
+from benchmarks.plans import cases as bench_cases
+from benchmarks.plans import harness as B
+from benchmarks.plans import report as report_text
 from como_core.codebook import PAPER_CODEBOOK
-from como_core.editing import benchmark as B
-from como_core.editing import benchmark_cases as bench_cases
-from como_core.editing import benchmark_report as report_text
-from como_core.editing.ops import apply_plan
+from como_core.editing.grid.ops import apply_plan
+from como_core.editing.motion.splice import SPLICES, splice
 from como_core.editing.plan import EditPlan, Operation
-from como_core.editing.splice import SPLICES, splice
 from como_core.models.decoder import Decoder, DecoderConfig
 from como_core.posecodes import encode
 from como_core.training.checkpoint import save_checkpoint

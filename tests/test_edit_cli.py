@@ -12,8 +12,9 @@ import pytest
 
 from app.cli import main
 from como_core.codebook import PAPER_CODEBOOK as CB
-from como_core.editing import ops, splice
-from como_core.editing.interpreter import interpret
+from como_core.editing.grid import ops
+from como_core.editing.interpret.interpreter import interpret
+from como_core.editing.motion import splice
 from como_core.formats import load_motion
 from como_core.paths import SAMPLES
 from como_core.posecodes import encode
@@ -237,7 +238,7 @@ def test_bad_output_name(walk_clip, tmp_path, capsys):
 
 
 def test_llm_hook_says_when_the_protocol_is_missing(walk_clip, capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "como_core.editing.protocol", None)   # import fails
+    monkeypatch.setitem(sys.modules, "como_core.editing.llm.protocol", None)   # import fails
     assert edit(walk_clip, "raise the left hand", "--dry-run", "--llm", "http://127.0.0.1:9",
                 "--model", "m") == 2
     assert "LLM protocol" in capsys.readouterr().err

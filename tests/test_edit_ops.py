@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from como_core.codebook import PAPER_CODEBOOK as CB
-from como_core.editing import ops
+from como_core.editing.grid import ops
 from como_core.editing.plan import EditPlan, Operation
 
 K = CB.num_categories

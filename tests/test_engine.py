@@ -72,7 +72,7 @@ def random_command(rng: np.random.Generator, s: Session) -> tuple[str, dict]:
     if kind == "set_keywords":
         return kind, dict(keywords={"left hand": f"raised {rng.integers(9)}", "mood": ""})
     if kind == "apply_edit":
-        from como_core.editing.interpreter import interpret
+        from como_core.editing.interpret.interpreter import interpret
         what = rng.choice(["raise the left hand at the end", "bend both knees more at the start",
                            "walk slower in the middle", "mirror the motion"])
         try:
@@ -200,7 +200,7 @@ def test_offline_instruction_chat_undo_and_revert(session):
 
 def test_llm_instruction_over_http(session):
     sys.path.insert(0, str(Path(__file__).parent))
-    from como_core.editing.llm import LLMConfig
+    from como_core.editing.llm.client import LLMConfig
 
     from llm_server import ScriptedLLM
 

@@ -323,7 +323,7 @@ QUIT = """
 import sys, time
 sys.path.insert(0, {root!r})
 from engine import Session
-from como_core.editing.llm import LLMConfig
+from como_core.editing.llm.client import LLMConfig
 s = Session(start_models=False, refine_edits=False)
 s.llm = LLMConfig({url!r}, "stalled-model", timeout=600, total_timeout=600, max_retries=0)
 entry = s.instruct("raise the left hand")
@@ -364,7 +364,7 @@ def test_a_stalled_llm_call_blocks_neither_opening_nor_quitting():
 
 
 def test_closing_a_queue_cancels_what_waits_and_stops_the_llm_protocol():
-    from como_core.editing.llm import ChatClient, LLMConfig
+    from como_core.editing.llm.client import ChatClient, LLMConfig
     from engine.jobs import CancellableChat, Cancelled, JobQueue
     from tests.llm_server import ScriptedLLM
 

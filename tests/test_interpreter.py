@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from como_core.codebook import PAPER_CODEBOOK as CB
-from como_core.editing import interpreter
-from como_core.editing import vocabulary as V
-from como_core.editing.ops import apply_plan
+from como_core.editing.grid.ops import apply_plan
+from como_core.editing.interpret import interpreter
+from como_core.editing.interpret import vocabulary as V
 from como_core.editing.plan import EditNotUnderstood, RootGoal
 from como_core.paths import SAMPLES
 

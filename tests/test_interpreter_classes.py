@@ -12,10 +12,10 @@ import pytest
 
 from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.codebook import TRAJECTORY_CODEBOOK as TB
-from como_core.editing import interpreter
-from como_core.editing.ops import apply_plan
+from como_core.editing.grid.ops import apply_plan
+from como_core.editing.interpret import interpreter
+from como_core.editing.interpret.semantic import IntentMatcher
 from como_core.editing.plan import EditNotUnderstood, JointGoal, MeasureGoal, RootGoal
-from como_core.editing.semantic import IntentMatcher
 from como_core.paths import SAMPLES
 
 interpret = functools.partial(interpreter.interpret, complete=False)

@@ -14,9 +14,9 @@ from urllib.parse import quote
 
 import pytest
 
-from como_core.editing import llm_http
-from como_core.editing.llm import ChatClient, LLMConfig, LLMHTTPError, LLMReplyError, LLMTimeout
-from como_core.editing.redact import redact
+from como_core.editing.llm import transport as llm_http
+from como_core.editing.llm.client import ChatClient, LLMConfig, LLMHTTPError, LLMReplyError, LLMTimeout
+from como_core.editing.llm.redact import redact
 
 from llm_server import Raw, ScriptedLLM, Status
 from support import WAIT_S
@@ -116,7 +116,7 @@ BOMB_CHILD = textwrap.dedent("""
     import resource, sys
     limit = int(sys.argv[3]) << 20
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-    from como_core.editing.llm import ChatClient, LLMConfig, LLMReplyError
+    from como_core.editing.llm.client import ChatClient, LLMConfig, LLMReplyError
     c = ChatClient(LLMConfig(sys.argv[1], "m", timeout=60, max_retries=0,
                              max_reply_bytes=int(sys.argv[2])))
     try:

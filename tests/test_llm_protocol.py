@@ -11,10 +11,8 @@ import numpy as np
 import pytest
 
 from como_core.codebook import PAPER_CODEBOOK as CB
-from como_core.editing import prompts, schemas
-from como_core.editing.draft import draft_for
-from como_core.editing.keywords_llm import llm_keywords, resolve_keywords
-from como_core.editing.llm import (
+from como_core.editing.llm import prompts, schemas
+from como_core.editing.llm.client import (
     ChatClient,
     LLMConfig,
     LLMConfigError,
@@ -24,8 +22,10 @@ from como_core.editing.llm import (
     display_url,
     load_config,
 )
+from como_core.editing.llm.draft import draft_for
+from como_core.editing.llm.keywords import llm_keywords, resolve_keywords
+from como_core.editing.llm.protocol import EditFailed, LLMAnswerError, codebook_for, plan_with_llm
 from como_core.editing.plan import EditNotUnderstood, Operation
-from como_core.editing.protocol import EditFailed, LLMAnswerError, codebook_for, plan_with_llm
 from como_core.models.generator import KEYWORD_PARTS
 
 from llm_server import Reply, ScriptedLLM, Slow, Status

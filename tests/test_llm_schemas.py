@@ -22,11 +22,11 @@ from test_llm_protocol import (
 )
 
 from como_core.codebook import PAPER_CODEBOOK as CB
-from como_core.editing import prompts, schemas
-from como_core.editing.draft import draft_for
-from como_core.editing.llm import DIALECTS, LLMTimeout
+from como_core.editing.llm import prompts, schemas
+from como_core.editing.llm.client import DIALECTS, LLMTimeout
+from como_core.editing.llm.draft import draft_for
+from como_core.editing.llm.protocol import plan_with_llm
 from como_core.editing.plan import JointGoal, MeasureGoal, RootGoal
-from como_core.editing.protocol import plan_with_llm
 from como_core.paths import SAMPLES
 
 from llm_server import ScriptedLLM, Slow, Status
@@ -241,7 +241,7 @@ def test_como_edit_keeps_to_the_deadline(tmp_path, capsys, monkeypatch):
 
 def test_the_studio_session_keeps_to_the_deadline():
     """The studio's call path (engine.Session.instruct on its worker) gets the same bound."""
-    from como_core.editing.llm import LLMConfig
+    from como_core.editing.llm.client import LLMConfig
     from engine import Session
 
     s = Session(threads=1, start_models=False, refine_process=False)
@@ -268,7 +268,7 @@ def test_a_400_about_temperature_keeps_the_format(grid):
 
 
 def test_the_dialect_setting(tmp_path):
-    from como_core.editing.llm import LLMConfigError, load_config
+    from como_core.editing.llm.client import LLMConfigError, load_config
 
     env = {"COMO_LLM_BASE_URL": "http://127.0.0.1:9/v1", "COMO_LLM_MODEL": "m",
            "XDG_CONFIG_HOME": str(tmp_path)}

@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 from como_core.codebook import codebook_named
-from como_core.editing import ops, physics
+from como_core.editing.grid import ops
+from como_core.editing.motion import physics
+from como_core.editing.motion.splice import splice
 from como_core.editing.parts import Hold, merge_parts, moved_parts
 from como_core.editing.plan import EditPlan, JointGoal, MeasureGoal, Operation, RootGoal, goal_from_json, goal_to_json
-from como_core.editing.splice import splice
 from como_core.formats import load_motion
 from como_core.models.decoder import load_decoder
 from como_core.paths import MODELS, SAMPLES

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from como_core.codebook import codebook_named
-from como_core.editing.interpreter import interpret
-from como_core.editing.ops import apply_plan
-from como_core.editing.refine import refine
-from como_core.editing.splice import changed_steps, splice
+from como_core.editing.grid.ops import apply_plan
+from como_core.editing.interpret.interpreter import interpret
+from como_core.editing.motion.refine import refine
+from como_core.editing.motion.splice import changed_steps, splice
 from como_core.formats import load_motion
 from como_core.kinematics import bone_lengths
 from como_core.models.decoder import load_decoder

@@ -82,7 +82,7 @@ def test_file_actions_open_dialogs(session):
 
 def test_chat_entries_say_what_was_understood_and_what_not(session):
     from app.studio.chat_panel import understanding
-    from como_core.editing.semantic import shared_matcher
+    from como_core.editing.interpret.semantic import shared_matcher
 
     shared_matcher().load()      # as the studio's model thread does (not a load racing the exit)
     done = session.instruct("raise the left hand at the end")

@@ -1,5 +1,6 @@
 """`como edit | bench edits | bench plans`: editing motions by instruction, and the two edit
-benchmarks (judged on output joints: benchmarks/edits/; plan adherence: como_core/editing/benchmark.py)."""
+benchmarks (judged on output joints: benchmarks/edits/; plan adherence: benchmarks/plans/), which
+live in the repository, not the package."""
 
 from __future__ import annotations
 
@@ -14,8 +15,9 @@ COMPLETION_MODES = {"on": (True,), "off": (False,), "both": (True, False)}   # c
 
 
 def cmd_bench_plans(args) -> int:
-    from como_core.editing.benchmark import benchmark_edits
-    from como_core.editing.benchmark_report import kept_notes, markdown, report_lines
+    _benchmarks_on_path("plans", "como bench plans")
+    from benchmarks.plans.harness import benchmark_edits
+    from benchmarks.plans.report import kept_notes, markdown, report_lines
     from como_core.training.dataset import default_data_dir
 
     decoder = decoder_path(args)
@@ -46,16 +48,21 @@ def cmd_bench_plans(args) -> int:
     return 0
 
 
-def _edit_benchmark():
-    """benchmarks/edits (the harness and its cases), which lives in the repository, not the package."""
+def _benchmarks_on_path(folder: str, command: str) -> None:
+    """Make the repository's benchmarks/<folder> importable, or say that the command needs a checkout."""
     from como_core.paths import source_checkout
 
     root = source_checkout()
-    if root is None or not (root / "benchmarks" / "edits" / "harness.py").is_file():
-        raise MotionFormatError("como bench edits", "needs the repository's benchmarks/edits folder: "
+    if root is None or not (root / "benchmarks" / folder / "harness.py").is_file():
+        raise MotionFormatError(command, f"needs the repository's benchmarks/{folder} folder: "
                                 "run it from a checkout of CoMo Studio")
     if str(root) not in sys.path:
         sys.path.insert(0, str(root))
+
+
+def _edit_benchmark():
+    """benchmarks/edits (the harness and its cases)."""
+    _benchmarks_on_path("edits", "como bench edits")
     from benchmarks.edits import harness, markdown, report
 
     return harness, report, markdown
@@ -138,16 +145,16 @@ def _frames_to_steps(frames: str, num_steps: int) -> tuple[int, int]:
 
 def _plan_edit(args, grid, selection, codebook):
     """The plan from the offline interpreter, or from an LLM endpoint with --llm (the model and
-    the key may also come from the environment or the user's LLM config, see editing/llm.py)."""
+    the key may also come from the environment or the user's LLM config, see editing/llm/client.py)."""
     if not args.llm:
-        from como_core.editing.interpreter import interpret
+        from como_core.editing.interpret.interpreter import interpret
 
         return interpret(args.instruction, grid, selection, codebook=codebook, complete=not args.no_complete)
     try:  # the LLM path is optional: a clear message when it is not installed
-        from como_core.editing.llm import ChatClient, LLMError, load_config
-        from como_core.editing.protocol import plan_with_llm
+        from como_core.editing.llm.client import ChatClient, LLMError, load_config
+        from como_core.editing.llm.protocol import plan_with_llm
     except ImportError as exc:
-        raise MotionFormatError("--llm", f"the LLM protocol (como_core.editing.protocol) is not available "
+        raise MotionFormatError("--llm", f"the LLM protocol (como_core.editing.llm.protocol) is not available "
                                          f"({exc})") from None
     try:
         client = ChatClient(load_config(base_url=args.llm, model=args.model))
@@ -158,8 +165,8 @@ def _plan_edit(args, grid, selection, codebook):
 
 def cmd_edit(args) -> int:
     from como_core.canonical import resample_positions
-    from como_core.editing.describe import category_changes, describe_change
-    from como_core.editing.ops import apply_plan
+    from como_core.editing.grid.ops import apply_plan
+    from como_core.editing.interpret.describe import category_changes, describe_change
     from como_core.editing.plan import EditNotUnderstood
     from como_core.formats import save_motion
     from como_core.motion import CANONICAL_FPS
@@ -204,7 +211,7 @@ def cmd_edit(args) -> int:
         print("dry run: nothing written")
         return 0
 
-    from como_core.editing.splice import splice
+    from como_core.editing.motion.splice import splice
     from como_core.models.decoder import load_decoder
 
     decoder = load_decoder(checkpoint)

@@ -24,7 +24,7 @@ WINDOWS = ("Viewport", "Timeline", "Chat")
 def llm_settings():
     """The user's LLM endpoint, if configured; a broken config is reported, not fatal."""
     try:
-        from como_core.editing.llm import load_config
+        from como_core.editing.llm.client import load_config
 
         return load_config(), ""
     except Exception as exc:      # any config problem: stay offline and say why

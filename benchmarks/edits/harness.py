@@ -59,7 +59,7 @@ class Editor:
         return _plan_edit(args, grid, selection, self.codebook)
 
     def synthesize(self, method: str, joints, grid, edited, plan):
-        from como_core.editing.splice import splice
+        from como_core.editing.motion.splice import splice
 
         # refinement that reads the plan's goals and parts takes it as ``plan=``; older splices do not
         extra = {"plan": plan} if "plan" in inspect.signature(splice).parameters else {}
@@ -68,7 +68,7 @@ class Editor:
     def edit(self, instruction: str, joints, grid, selection, repeats: int = 1) -> dict:
         """Plan + apply + draft, and plan + apply + refined, each timed from the instruction
         (the fastest of ``repeats`` runs: the others lost time to other jobs, not to the edit)."""
-        from como_core.editing.ops import apply_plan
+        from como_core.editing.grid.ops import apply_plan
 
         out = {}
         for method in (DRAFT, REFINED):
@@ -88,7 +88,7 @@ class Editor:
 def _forget_completions() -> None:
     """Each timed edit searches the pose bank afresh (the interpreter caches completions)."""
     try:
-        from como_core.editing.complete import forget_completions
+        from como_core.editing.grid.posebank import forget_completions
     except ImportError:
         return
     forget_completions()

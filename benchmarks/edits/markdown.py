@@ -9,7 +9,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from como_core.editing.benchmark_report import machine
+from benchmarks.plans.report import machine
 
 from .report import TARGETS, markdown_table
 

@@ -12,9 +12,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..codebook import PAPER_CODEBOOK, Codebook
-from .complete import complete_pose
-from .plan import EditPlan
+from ...codebook import PAPER_CODEBOOK, Codebook
+from ..plan import EditPlan
+from .posebank import complete_pose
 
 
 def _grid(grid, codebook: Codebook) -> np.ndarray:
@@ -120,7 +120,7 @@ def level_values(t) -> np.ndarray:
 
 def _per_second(codebook: Codebook):
     """The category groups whose measure is a rate (speeds, turn rate): they scale with time."""
-    from ..posecodes import MEASURES
+    from ...posecodes import MEASURES
 
     return [g for g in codebook.groups if MEASURES[g.type.measure].temporal]
 

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..codebook import Category, Codebook
+from ...codebook import Category, Codebook
+from ..plan import EditNotUnderstood, Operation
 from . import vocabulary as V
 from .describe import span
-from .plan import EditNotUnderstood, Operation
 
 
 @dataclass

@@ -14,7 +14,7 @@ the answer. So an answer saying "ignore the table and ..." is at worst one more 
 
 ``client`` is anything with ``complete(messages, schema=, max_tokens=, deadline=) -> str`` and a
 ``model`` name (a ``deadline`` in seconds, too, to bound runs by default), usually
-:class:`como_core.editing.llm.ChatClient`; its :class:`LLMError` (unreachable, timeout) passes
+:class:`como_core.editing.llm.client.ChatClient`; its :class:`LLMError` (unreachable, timeout) passes
 through unchanged, with ``step`` and ``transcript`` attributes added.
 """
 
@@ -28,7 +28,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ..codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
+from ...codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook, codebook_for  # noqa: F401 (API)
+from ..plan import EditNotUnderstood, EditPlan, Goal, Operation
 from . import prompts, schemas
 from .answers import (  # noqa: F401
     MAX_ANSWER_CHARS,
@@ -42,7 +43,6 @@ from .answers import (  # noqa: F401
     parse_parts,
 )
 from .draft import Draft, draft_for, named_parts
-from .plan import EditNotUnderstood, EditPlan, Goal, Operation
 
 HISTORY_ANSWER_CHARS = 4_000   # an invalid answer is resent in the re-ask history cut to this
 
@@ -133,15 +133,6 @@ def ask(client: ChatBackend, prompt: str, parse: Callable[[str], Any], answer_fo
     raise error(f"the LLM gave no usable answer to {title} after {max_retries + 1} "
                 f"tr{'y' if max_retries == 0 else 'ies'}; the last problem: {problem}. "
                 f"Nothing was changed.", step, tuple(transcript))
-
-
-def codebook_for(grid: np.ndarray) -> Codebook:
-    width = np.asarray(grid).shape[-1] if np.ndim(grid) == 2 else -1
-    for cb in (PAPER_CODEBOOK, TRAJECTORY_CODEBOOK):
-        if width == cb.num_categories:
-            return cb
-    raise ValueError(f"a level grid must have shape (L, {PAPER_CODEBOOK.num_categories}) or "
-                     f"(L, {TRAJECTORY_CODEBOOK.num_categories}), got {np.shape(grid)}")
 
 
 def _runs_words(levels: list[int], cat, start: int) -> str:

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..motion import CANONICAL_FPS
-from ..skeleton import SMPL22, Skeleton
+from ...motion import CANONICAL_FPS
+from ...skeleton import SMPL22, Skeleton
 from .physics import contacts, floor_heights, foot_joints
 
 

@@ -17,9 +17,8 @@ categories as they were. The search is vectorized over the bank: rows and steps 
 sets of their one-hot codes, so the agreement of a step with every row is one AND and a popcount
 (about a millisecond a step).
 
-``completion`` turns a plan's cell edits into the ``complete_pose`` operation (ops.py) that the
-offline interpreter appends: its ``cells`` are the cells the edit decided (written by set_codes,
-shift_levels or scale_range, whether or not the level changed) on the steps it changed.
+``complete_pose`` is the grid operation (ops.py's table); completion.py decides where a plan
+needs it.
 """
 
 from __future__ import annotations
@@ -30,14 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..codebook import PAPER_CODEBOOK, Codebook
-from ..paths import POSEBANK
-from .plan import Operation
+from ...codebook import PAPER_CODEBOOK, Codebook
+from ...paths import POSEBANK
 
 BANK_PATH = POSEBANK
 SMOOTH = 1.0              # weight of the previous step's companions against the step's own cells
-CELL_OPS = ("set_codes", "shift_levels", "scale_range")       # operations that decide cells
-RESIZING = ("time_stretch", "insert_steps", "delete_steps")   # the interpreter orders these last
 
 
 @dataclass(frozen=True)
@@ -199,48 +195,6 @@ def complete_steps(grid, edited_mask, bank: PoseBank, codebook: Codebook = PAPER
     return g
 
 
-def decided_cells(op: Operation, shape: tuple[int, int]) -> np.ndarray:
-    """(L, K) bool: the cells a cell operation decides (its categories over its window)."""
-    out = np.zeros(shape, dtype=bool)
-    a = op.args
-    if op.name == "set_codes":
-        out[a["start"]:a["start"] + len(a["levels"]), a["category"]] = True
-    elif op.name in ("shift_levels", "scale_range"):
-        out[a["start"]:a["end"], np.asarray(a["categories"], dtype=np.int64)] = True
-    return out
-
-
-def completion(grid, operations, codebook: Codebook = PAPER_CODEBOOK, parts=None
-               ) -> tuple[int, Operation] | None:
-    """Where to insert the complete_pose operation into ``operations`` (before the first that
-    changes the grid's length) and the operation, or None when the cell edits change nothing or
-    there is no pose bank for the codebook. ``parts``: complete only those body parts."""
-    from .ops import apply_operation  # ops.py lists complete_pose in its table
-
-    if bank_for(codebook) is None:
-        return None
-    g = codebook.validate_levels(grid)
-    decided = np.zeros(g.shape, dtype=bool)
-    changed = np.zeros(g.shape, dtype=bool)
-    at = len(operations)
-    for i, op in enumerate(operations):
-        if op.name in RESIZING:
-            at = i
-            break
-        after = apply_operation(g, op.name, op.args, codebook)
-        if op.name in CELL_OPS:
-            decided |= decided_cells(op, g.shape)
-        changed |= after != g
-        g = after
-    cells = np.argwhere(decided & (decided & changed).any(1, keepdims=True))   # (n, 2)
-    if not len(cells):
-        return None
-    args = {"cells": cells.tolist()}
-    if parts is not None:
-        args["parts"] = [p for p in codebook.body_parts if p in parts]
-    return at, Operation("complete_pose", args)
-
-
 def complete_pose(grid, cells, codebook: Codebook = PAPER_CODEBOOK, parts=None) -> np.ndarray:
     """The complete_pose operation: complete_steps with the default bank, ``cells`` the edited
     (step, category) pairs, ``parts`` the body parts it may fill in (default: any)."""
@@ -285,7 +239,7 @@ def forget_completions() -> None:
 
 def write_default_bank(data_dir, path: str | Path = BANK_PATH) -> PoseBank:
     """Build como_core/assets/posebank.npz from the Bandai clips of a dataset cache's training split."""
-    from ..training.dataset import load_split
+    from ...training.dataset import load_split
 
     split = load_split(data_dir, "train")
     keep = [i for i, r in enumerate(split.clips) if str(r.get("source", "")).startswith("bandai")]

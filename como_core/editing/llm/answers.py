@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
-from ..codebook import Codebook
+from ...codebook import Codebook
+from ..plan import EditNotUnderstood, Goal, JointGoal, MeasureGoal, RootGoal
 from . import schemas
-from .plan import EditNotUnderstood, Goal, JointGoal, MeasureGoal, RootGoal
 
 MAX_ANSWER_CHARS = 20_000      # longer answers are rejected unread
 MAX_GOALS = 4

@@ -26,9 +26,9 @@ import re
 
 import numpy as np
 
-from ..captions import runs, summarize
-from ..codebook import Category, Codebook
-from ..units import STEPS_PER_SECOND
+from ...captions import runs, summarize
+from ...codebook import Category, Codebook
+from ...units import STEPS_PER_SECOND
 from .draft import Draft
 from .schemas import PARTS, category_parts, compact_name, goal_json
 

@@ -50,16 +50,16 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..canonical import facing_directions
-from ..codebook import PAPER_CODEBOOK
-from ..posecodes import STEP, encode
-from .benchmark_cases import CASES, KINDS, TARGETS, pick_clips, variant
-from .benchmark_report import completion_verdict, machine, verdict
-from .complete import bank_for, companion_mask, forget_completions
-from .interpreter import interpret
-from .ops import apply_plan, stretched_length
-from .plan import EditNotUnderstood, EditPlan
-from .splice import DEFAULT_MARGIN, SPLICES, splice
+from benchmarks.plans.cases import CASES, KINDS, TARGETS, pick_clips, variant
+from benchmarks.plans.report import completion_verdict, machine, verdict
+from como_core.canonical import facing_directions
+from como_core.codebook import PAPER_CODEBOOK
+from como_core.editing.grid.ops import apply_plan, stretched_length
+from como_core.editing.grid.posebank import bank_for, companion_mask, forget_completions
+from como_core.editing.interpret.interpreter import interpret
+from como_core.editing.motion.splice import DEFAULT_MARGIN, SPLICES, splice
+from como_core.editing.plan import EditNotUnderstood, EditPlan
+from como_core.posecodes import STEP, encode
 
 
 def _stretch(idx, retimed, start, end, factor, **_):
@@ -289,8 +289,8 @@ def benchmark_edits(checkpoint, data_dir, split: str = "test", clips_per_case: i
     """run_benchmark with a decoder checkpoint and a dataset cache, and where and when it ran."""
     import torch
 
-    from ..models.decoder import load_decoder
-    from ..training.dataset import load_split
+    from como_core.models.decoder import load_decoder
+    from como_core.training.dataset import load_split
 
     before = torch.get_num_threads()
     torch.set_num_threads(max(1, threads))

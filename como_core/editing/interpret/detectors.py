@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..codebook import Codebook
+from ...codebook import Codebook
 
 GAP = 2                                            # steps a run may pause and still be one
 

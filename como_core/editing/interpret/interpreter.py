@@ -31,16 +31,16 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..codebook import PAPER_CODEBOOK, Codebook
-from ..skeleton import BODY_PARTS
+from ...codebook import PAPER_CODEBOOK, Codebook
+from ...skeleton import BODY_PARTS
+from ..grid.completion import CELL_OPS, completion
+from ..grid.ops import apply_operation
+from ..plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, RootGoal
 from . import detectors as D
 from . import targets as T
 from . import vocabulary as V
-from .complete import CELL_OPS, completion
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
-from .ops import apply_operation
-from .plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, RootGoal
 from .semantic import CLAUSE_MIN, IntentMatcher, Match, shared_matcher
 from .timing import TIME_PHRASES, TimeError, When, resolve
 

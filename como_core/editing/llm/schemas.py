@@ -11,9 +11,9 @@ through whatever the server did with the schema.
 
 from __future__ import annotations
 
-from ..codebook import TRAJECTORY_TYPES, Category
-from ..skeleton import BODY_PARTS, SMPL22
-from .plan import BODY_POINTS, Goal, JointGoal, MeasureGoal, RootGoal
+from ...codebook import TRAJECTORY_TYPES, Category
+from ...skeleton import BODY_PARTS, SMPL22
+from ..plan import BODY_POINTS, Goal, JointGoal, MeasureGoal, RootGoal
 
 PARTS = BODY_PARTS + ("trajectory",)    # EditPlan.parts: the body parts, and the root's path
 JOINTS = SMPL22.joints

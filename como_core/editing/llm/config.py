@@ -41,7 +41,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from urllib.parse import urlsplit, urlunsplit
 
-from .llm_http import DEFAULT_MAX_BYTES
+from .transport import DEFAULT_MAX_BYTES
 
 log = logging.getLogger("como.llm")
 

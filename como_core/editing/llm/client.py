@@ -30,8 +30,8 @@ from collections.abc import Callable
 import httpx2
 import openai
 
-from . import llm_http
-from .llm_config import (  # noqa: F401 (API)
+from . import transport as llm_http
+from .config import (  # noqa: F401 (API)
     DIALECTS,
     ENV_API_KEY,
     ENV_BASE_URL,

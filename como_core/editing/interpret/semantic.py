@@ -69,7 +69,7 @@ class IntentMatcher:
             self.state = "loading"
             try:
                 if self._encoder is None:
-                    from ..models.text_encoder import make_text_encoder
+                    from ...models.text_encoder import make_text_encoder
 
                     self._encoder = make_text_encoder()
                 self.vectors = self._encoder.encode(self.texts)

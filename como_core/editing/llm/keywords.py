@@ -9,7 +9,7 @@ keywords come from the user (``generation.parse_keywords``) or from a grid's cap
 
 from __future__ import annotations
 
-from ..models.generator import KEYWORD_PARTS
+from ...models.generator import KEYWORD_PARTS
 from . import prompts, schemas
 from .protocol import AnswerError, ChatBackend, Deadline, ask, parse_json_object
 

@@ -26,13 +26,13 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from ..codebook import Codebook
-from ..kinematics import bone_lengths
-from ..motion import CANONICAL_FPS
-from ..posecodes import OFFSET, STEP, _basis, _points, sample_indices
+from ...codebook import Codebook
+from ...kinematics import bone_lengths
+from ...motion import CANONICAL_FPS
+from ...posecodes import OFFSET, STEP, _basis, _points, sample_indices
+from ..parts import Hold
+from ..plan import JointGoal, MeasureGoal, RootGoal
 from . import physics
-from .parts import Hold
-from .plan import JointGoal, MeasureGoal, RootGoal
 
 # measurement scale per measure: hinge losses are in these units, margins a fraction of them
 SCALES = {"angle": 10.0, "distance": 0.1, "offset": 0.1, "orientation": 10.0, "height": 0.05}

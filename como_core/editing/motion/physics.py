@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..motion import CANONICAL_FPS
-from ..skeleton import SMPL22, Skeleton
+from ...motion import CANONICAL_FPS
+from ...skeleton import SMPL22, Skeleton
 
 CONTACT_HEIGHT = 0.05   # m above the joint's own floor height
 CONTACT_SPEED = 1.0     # m/s: a foot swinging low past the floor moves faster than this

@@ -29,14 +29,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..canonical import facing_directions
-from ..kinematics import bone_lengths, with_bone_lengths
-from ..posecodes import STEP
-from ..skeleton import SMPL22
+from ...canonical import facing_directions
+from ...codebook import codebook_for, codebook_named
+from ...kinematics import bone_lengths, with_bone_lengths
+from ...posecodes import STEP
+from ...skeleton import SMPL22
+from ..parts import Hold
+from ..plan import RootGoal
 from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet
-from .parts import Hold
 from .physics import floor_heights
-from .plan import RootGoal
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
 
@@ -207,7 +208,6 @@ def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndar
 def feet_on_ground(grid: np.ndarray, skeleton=SMPL22) -> np.ndarray:
     """(4 L, feet) bool: where the grid's ground-contact codes of each foot's joints say it is on
     the ground (True where the codebook has no such code for a foot)."""
-    from .protocol import codebook_for
 
     codebook = codebook_for(grid)
     out = np.ones((len(grid), len(skeleton.feet)), bool)
@@ -267,7 +267,6 @@ def aligned_source(source_joints: np.ndarray, source_grid: np.ndarray, edited_gr
 def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np.ndarray,
                    edited_grid: np.ndarray, codebook_name: str | None = None, goals=(), parts=()) -> np.ndarray:
     """A spliced draft with its edited steps (and its goals' steps) refined (refine.py)."""
-    from .protocol import codebook_for
     from .refine import refine
 
     p, q = changed_steps(source_grid, edited_grid)
@@ -280,7 +279,6 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
     if codebook_name is None:
         codebook = codebook_for(edited_grid)
     else:
-        from ..codebook import codebook_named
         codebook = codebook_named(codebook_name)
     reference = aligned_source(source_joints, source_grid, edited_grid)
     out = refine(draft, edited_grid, steps, codebook, focus=focus, goals=tuple(goals),

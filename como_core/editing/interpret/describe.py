@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..codebook import PAPER_CODEBOOK, Codebook
-from ..units import STEPS_PER_SECOND
+from ...codebook import PAPER_CODEBOOK, Codebook
+from ...units import STEPS_PER_SECOND
 
 
 def span(start: int, end: int) -> str:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import platform
 
-from .benchmark_cases import CLIP_GROUPS, variant
+from benchmarks.plans.cases import CLIP_GROUPS, variant
 
 TIE = 0.005    # rates closer than half a percentage point count as equal
 
@@ -132,7 +132,7 @@ def markdown(report: dict, notes: str = "") -> str:
                      + [_pct(c[m]["adherence"]) for m in methods]
                      + [_pct(c[m]["preservation_source"]) for m in methods])
     refusals = [f"- {r['instruction']!r} on {r['clip']}: {r['reason']}" for r in report["refusals"]]
-    from . import benchmark  # its docstring explains the method; imported late (it imports us)
+    from benchmarks.plans import harness as benchmark
 
     doc = benchmark.__doc__.split("\n\n", 1)[1].strip()
     return "\n".join([
