@@ -61,7 +61,7 @@ class ChatLog:
     def applied(entry: ChatEntry, plan, before: np.ndarray, after: np.ndarray, serial: int,
                 codebook: Codebook) -> None:
         """Record that ``plan`` changed the grid ``before`` into ``after`` (history entry ``serial``)."""
-        from como_core.editing.describe import category_changes, describe_change
+        from como_core.editing.interpret.describe import category_changes, describe_change
 
         entry.status, entry.plan, entry.serial = "applied", plan.describe(), serial
         entry.transcript = plan.transcript
@@ -77,7 +77,7 @@ class ChatLog:
 def offline_plan(instruction: str, grid: np.ndarray, selection: tuple[int, int] | None,
                  codebook: Codebook, complete: bool = True):
     """The built-in interpreter's plan, at once (ValueError when it does not understand)."""
-    from como_core.editing.interpreter import interpret
+    from como_core.editing.interpret.interpreter import interpret
 
     return interpret(instruction, grid, selection, codebook=codebook, complete=complete,
                      wait=False)   # never load the encoder here
@@ -87,8 +87,8 @@ def llm_plan_job(config, instruction: str, grid: np.ndarray, selection: tuple[in
                  codebook: Codebook, cancelled: threading.Event) -> Callable[[], object]:
     """The work of asking an LLM endpoint (``config``: an LLMConfig) for the plan, to run on a
     background queue; it stops at its next question once ``cancelled`` is set."""
-    from como_core.editing.llm import ChatClient
-    from como_core.editing.protocol import plan_with_llm
+    from como_core.editing.llm.client import ChatClient
+    from como_core.editing.llm.protocol import plan_with_llm
 
     client = CancellableChat(ChatClient(config), cancelled)
     return lambda: plan_with_llm(instruction, grid, client, window=selection, codebook=codebook,
