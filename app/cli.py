@@ -1,4 +1,8 @@
-"""`como`: the command-line front end. Every command is a thin call into como_core / engine."""
+"""`como`: the command-line front end. Every command is a thin call into como_core / engine.
+
+Each command group is one module of app/commands with its parsers and handlers; this module only
+assembles them and turns failures into one line and an exit code. The studio has its own entry
+point, `como-studio` (app/studio/main.py)."""
 
 from __future__ import annotations
 
@@ -6,17 +10,18 @@ import argparse
 import sys
 import traceback
 
-from app.commands import editing, evaluation, models, motion_files
+from app.commands import bench, data, editing, evaluation, generation, motion_files, train
 from como_core.errors import CheckpointError, MotionFormatError
 
-COMMAND_FAMILIES = (motion_files, models, evaluation, editing)   # help lists them in this order
+# help lists them in this order
+COMMAND_GROUPS = (motion_files, generation, data, train, evaluation, editing, bench)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="como", description="CoMo: pose-code motion tools.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for family in COMMAND_FAMILIES:
-        family.register(sub)
+    for group in COMMAND_GROUPS:
+        group.register(sub)
     return parser
 
 

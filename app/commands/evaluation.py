@@ -7,8 +7,6 @@ import json
 import sys
 from pathlib import Path
 
-from app.commands import models
-
 
 def cmd_eval_table(args) -> int:
     from como_core.evaluation import eval_config, evaluate_table, report_lines
@@ -20,6 +18,24 @@ def cmd_eval_table(args) -> int:
     return _run_report(lambda: evaluate_table(data, cfg, args.models, args.evaluator,
                                               threads=args.threads, progress=not args.no_progress),
                        report_lines, args.json)
+
+
+def cmd_eval_decoder(args) -> int:
+    from como_core.errors import CheckpointError
+    from como_core.training.dataset import default_data_dir
+    from como_core.training.evaluate_decoder import evaluate_decoder, report_lines, write_report
+
+    data = Path(args.data) if args.data else default_data_dir()
+    try:
+        report = evaluate_decoder(args.checkpoint, data, args.split, threads=args.threads)
+    except (FileNotFoundError, ValueError, CheckpointError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    print("\n".join(report_lines(report)))
+    if args.json:
+        write_report(report, args.json)
+        print(f"wrote {args.json}")
+    return 0
 
 
 def _run_report(run, lines, json_path) -> int:
@@ -74,7 +90,7 @@ def register(sub) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_eval_table)
     eval_sub = p.add_subparsers(dest="eval_command", required=False, metavar="NETWORK")
-    models.register_eval_decoder(eval_sub)
+    _register_eval_decoder(eval_sub)
     from como_core.generation_options import DEFAULT_GUIDANCE
 
     p = eval_sub.add_parser("keywords", help="keyword adherence on held-out content × keyword "
@@ -91,3 +107,17 @@ def register(sub) -> None:
                                                  "(default: ~/.cache/como/dataset)")
     p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
     p.set_defaults(func=cmd_eval_keywords)
+
+
+def _register_eval_decoder(eval_sub) -> None:
+    """`como eval decoder` (under the `eval` parser)."""
+    p = eval_sub.add_parser("decoder", help="reconstruction error and code fidelity of a decoder "
+                                            "on a dataset split, per source")
+    p.add_argument("checkpoint", help="decoder checkpoint (<path>.safetensors + <path>.json)")
+    p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
+    p.add_argument("--split", choices=["train", "val", "test"], default="test",
+                   help="which split (default: test)")
+    p.add_argument("--json", metavar="OUT", help="also write the full report (per source and "
+                                                 "per category) to this JSON file")
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.set_defaults(func=cmd_eval_decoder)
