@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .skeleton import SMPL22, Skeleton
 
@@ -33,6 +32,8 @@ def canonicalize(joints: np.ndarray, skeleton: Skeleton = SMPL22, floor: str = "
     floor="feet": the lowest foot point of the clip (DESIGN §3); floor="all": the lowest joint,
     as HumanML3D measured it before computing its features.
     """
+    from scipy.spatial.transform import Rotation  # here: scipy costs `como generate` 0.4 s CPU at start
+
     out = np.asarray(joints, dtype=np.float64)
     yaw, offset = placement(out, skeleton, floor)
     turn = Rotation.from_rotvec([0.0, -yaw, 0.0])
@@ -51,6 +52,8 @@ def placement(joints: np.ndarray, skeleton: Skeleton = SMPL22, floor: str = "fee
 
 def uncanonicalize(joints: np.ndarray, yaw: float, offset: np.ndarray) -> np.ndarray:
     """The inverse of canonicalize with this placement: R_y(yaw) joints + offset."""
+    from scipy.spatial.transform import Rotation  # as in canonicalize
+
     turn = Rotation.from_rotvec([0.0, yaw, 0.0])
     j = np.asarray(joints, dtype=np.float64)
     return turn.apply(j.reshape(-1, 3)).reshape(j.shape) + offset

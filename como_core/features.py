@@ -20,7 +20,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from .canonical import canonicalize
 from .errors import MotionFormatError
@@ -127,6 +126,8 @@ def _inverse_kinematics(pos: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     its rest direction (skeleton.raw_offsets) to the bone. As in HumanML3D, every chain starts
     from the root's rotation, also the arm chains that branch off the spine.
     """
+    from scipy.ndimage import gaussian_filter1d  # here: decoding (generate, the studio) never needs it
+
     fwd = _unit(gaussian_filter1d(_ik_forward(pos, skeleton), FORWARD_SMOOTHING, axis=0,
                                    mode="nearest"))
     root = _qbetween(fwd, np.broadcast_to([0.0, 0.0, 1.0], fwd.shape))   # (T, 4)

@@ -41,8 +41,6 @@ from .project import read_project
 from .resynth import RefinePool, Resynthesizer, synthesize
 from .state import DocState, empty_state
 
-__all__ = ["ChatEntry", "Notice", "Session"]
-
 
 @dataclass(frozen=True)
 class Notice:
