@@ -195,9 +195,10 @@ class Session:
     def export(self, path: str | Path, rig: str | None = None) -> Path:
         """The current motion as BVH, NPZ (with its levels) or HumanML3D .npy, atomically
         (document.export_motion: ``rig`` "source" or "smpl" for BVH)."""
-        path = export_motion(self.motion(), export_path(path), rig)   # a bad name: before decoding
-        self.notices.append(Notice("info", f"exported {path}"))
-        return path
+        target = export_path(path)                  # a bad name is refused before anything decodes
+        export_motion(self.motion(), target, rig)
+        self.notices.append(Notice("info", f"exported {target}"))
+        return target
 
     # -- instructions and generation -----------------------------------------------------------
 

@@ -130,6 +130,57 @@ def test_commands_mark_what_they_changed(session):
     assert s.state.num_steps == n
 
 
+def test_each_command_names_its_history_entry(session):
+    s = session
+    name = s.codebook.categories[18].name
+    steps = [(commands.Paint(category=18, start=9, end=3, level=2), f"paint {name} steps 9-3"),
+             (commands.PaintCells(categories=[1, 2, 2], start=0, end=4, level=1), "set 2 categories, steps 0-4"),
+             (commands.Paste(start=5, block=s.state.grid[:3]), "paste at step 5"),
+             (commands.Mirror(start=0, end=10), "mirror steps 0-10"),
+             (commands.TimeStretch(start=0, end=10, factor=2.0), "time-stretch steps 0-10 ×2"),
+             (commands.Insert(start=4, steps=2), "insert steps at 4"),
+             (commands.Delete(start=0, end=2), "delete steps 0-2"),
+             (commands.SetText(text="a walk"), "set the text"),
+             (commands.SetKeywords(keywords={"mood": "happy"}), "set the keywords"),
+             (commands.Replace(new=s.state, what="open again"), "open again")]
+    for command, label in steps:
+        s.run(command)
+        assert s.history.labels()[-1] == label
+    kept = s.history.entries[-2].state                                     # before the Replace
+    assert kept.text == "a walk" and kept.keyword_dict == {"mood": "happy"}
+    assert s.state is steps[-1][0].new
+    for _ in steps:
+        s.undo()
+    with pytest.raises(TypeError):
+        commands.Paint(category=18, start=0, stop=4, level=1)    # a misspelt field fails where it is made
+
+
+def test_studio_and_como_edit_read_files_the_same_way(session, tmp_path, capsys):
+    """open_document: an earlier edit's levels are the document's grid in both; levels for
+    another codebook are parsed again, with a note; a project opens in the studio only."""
+    from app.cli import main
+    from engine.document import open_document
+
+    s = session
+    edited = tmp_path / "edited.npz"
+    s.run(commands.Paint(category=18, start=0, end=5, level=2))
+    s.export(edited)
+    opened = open_document(edited, s.hub.codebook_name)
+    assert np.array_equal(opened.state.grid, s.state.grid) and opened.motion is not None and not opened.notes
+    assert np.array_equal(s.read(edited).state.grid, s.state.grid)
+    other = "paper" if s.hub.codebook_name != "paper" else "trajectory"
+    again = open_document(edited, other)
+    assert again.notes and "parsed again" in again.notes[0]
+    s.undo()
+    project = s.save(tmp_path / "p.como")
+    assert main(["edit", str(project), "raise the left hand", "--dry-run"]) == 2
+    assert "como edit reads motion files" in capsys.readouterr().err
+    with pytest.raises(MotionFormatError, match="cannot open .xyz") as studio:
+        s.open(tmp_path / "clip.xyz")
+    assert main(["edit", str(tmp_path / "clip.xyz"), "raise the left hand", "--dry-run"]) == 2
+    assert str(studio.value) in capsys.readouterr().err                 # the same words in both
+
+
 def test_bad_file_leaves_the_document_as_it_was(session, tmp_path):
     s = session
     before, labels = s.state, s.history.labels()
