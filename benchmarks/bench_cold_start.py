@@ -1,6 +1,6 @@
 """`como generate` from a cold process: wall time of the whole command, as a user sees it.
 
-    .venv/bin/python benchmarks/bench_cold_start.py [--runs 5]
+    .venv/bin/python benchmarks/bench_cold_start.py [--runs 5] [--before DIR]
 
 Each run is a new process (`como generate "a person walks" -o OUT`, the embedded models, 10 s of
 motion), writing NPZ (the issue's command) and BVH (which also loads scipy's rotations). The text
@@ -8,7 +8,10 @@ embedding cache lives in a fresh $COMO_CACHE: the first run encodes the prompt (
 the others find it on disk and never load the text encoder. Also times `python -c "import
 torch"`, the floor every torch command pays, and lists the packages whose imports cost a cached
 NPZ run most (`python -X importtime`, self time summed per top-level package): what to defer
-next. Target: a repeated prompt ≤ 2.5 s on an idle 2-core machine.
+next. With ``--before DIR`` (a copy of another version's como_core, engine and app, e.g. from
+`git archive REV como_core engine app`), cached .npz runs of that version and of this checkout
+alternate, so a busy machine slows both alike. Target: a repeated prompt ≤ 2.5 s on an idle
+2-core machine.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ import time
 from pathlib import Path
 
 BIN = Path(sys.executable).parent
+ROOT = Path(__file__).resolve().parents[1]     # the checkout measured (a script beside it, not the package)
 PROMPT = "a person walks"
 # runs the command in-process, then names the heavy modules it loaded that generation never needs
 PROBE = """import sys
@@ -66,15 +70,19 @@ def import_costs(stderr: str, top: int = 6) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--before", metavar="DIR", help="another version's tree to compare with")
     args = parser.parse_args()
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
-        env = {**os.environ, "COMO_CACHE": tmp, "OMP_NUM_THREADS": "1"}
+        env = {**os.environ, "COMO_CACHE": tmp, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
         como = {ext: [str(BIN / "como"), "generate", PROMPT, "-o", str(Path(tmp) / f"out.{ext}")]
                 for ext in ("npz", "bvh")}
         first = wall(como["npz"], env)
         cached = {ext: [wall(cmd, env) for _ in range(args.runs)] for ext, cmd in como.items()}
         torch = [wall([sys.executable, "-c", "import torch"], env) for _ in range(args.runs)]
+        if args.before:
+            old_env = {**env, "PYTHONPATH": str(Path(args.before).resolve())}
+            pairs = [(wall(como["npz"], old_env), wall(como["npz"], env)) for _ in range(args.runs)]
         probe = subprocess.run([sys.executable, "-X", "importtime", "-c", PROBE, *como["npz"][1:]], env=env,
                                capture_output=True, text=True, check=True)
     print(line("como generate -o .npz, prompt not yet cached", [first]))
@@ -82,6 +90,9 @@ def main() -> None:
         print(line(f"como generate -o .{ext}, prompt cached, {args.runs} runs", runs)
               + "   (target <= 2.5 s idle)")
     print(line(f"python -c 'import torch', {args.runs} runs", torch))
+    if args.before:
+        print(line(f"  before ({args.before}), .npz cached, alternated", [old for old, _ in pairs]))
+        print(line("  this checkout, .npz cached, alternated", [new for _, new in pairs]))
     print(f"load average (1 min) before / after: {load_before:.1f} / {os.getloadavg()[0]:.1f} (2 cores)")
     print(f"heavy modules a cached .npz run imported without needing them: "
           f"{probe.stdout.splitlines()[-1] or 'none'}")
