@@ -24,7 +24,7 @@ needs it.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +44,8 @@ class PoseBank:
     categories: tuple[str, ...]   # (K,) the meanings of the columns (codebook category order)
     sizes: np.ndarray         # (K,) levels per category
     source: str = ""          # where the rows come from
+    offsets: np.ndarray = field(init=False, repr=False)   # (K,) each category's first code id
+    bits: np.ndarray = field(init=False, repr=False)      # (W, N) uint64: the rows as bit sets
 
     def __post_init__(self):
         offsets = np.concatenate([[0], np.cumsum(self.sizes)[:-1]]).astype(np.int64)
@@ -185,7 +187,7 @@ def complete_steps(grid, edited_mask, bank: PoseBank, codebook: Codebook = PAPER
     fixed = mask[:, :k]                                                      # (L, k)
     companions = companion_mask(mask, codebook, parts)[:, :k]
     done = -2                                                                # last completed
-    for t in np.flatnonzero(fixed.any(1)):
+    for t in map(int, np.flatnonzero(fixed.any(1))):
         prev = g[t - 1, :k] if done == t - 1 else None
         row = nearest_row(bank, g[t, :k], fixed[t], prev, companions[t], smooth,
                           companion_weight)
@@ -229,7 +231,9 @@ def _completed(grid: bytes, shape: tuple, mask: bytes, codebook: Codebook,
     apply_plan then applies it again to the same grid."""
     g = np.frombuffer(grid, dtype=np.int64).reshape(shape)
     m = np.frombuffer(mask, dtype=bool).reshape(shape)
-    return complete_steps(g, m, bank_for(codebook), codebook, parts=parts)
+    bank = bank_for(codebook)
+    assert bank is not None                   # complete_pose checked it before asking
+    return complete_steps(g, m, bank, codebook, parts=parts)
 
 
 def forget_completions() -> None:

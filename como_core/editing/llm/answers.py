@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -158,14 +159,16 @@ def parse_parts(answer: str) -> tuple[str, ...]:
     return parts
 
 
-def _number(value: Any, what: str, lo: float, hi: float, nullable: bool = False) -> float | None:
-    if value is None and nullable:
-        return None
+def _number(value: Any, what: str, lo: float, hi: float, nullable: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise AnswerError(f"{what} must be a number" + (" or null" if nullable else ""))
     if not lo <= value <= hi:
         raise AnswerError(f"{what} = {value:g} is outside {lo:g} to {hi:g}")
     return float(value)
+
+
+def _optional_number(value: Any, what: str, lo: float, hi: float) -> float | None:
+    return None if value is None else _number(value, what, lo, hi, nullable=True)
 
 
 # the largest margin a measure goal may ask for, by its category's unit
@@ -184,13 +187,15 @@ def _joint_goal(value: dict, codebook: Codebook, window, what: str) -> JointGoal
         raise AnswerError(f"{what}: offset must be a list of 3 numbers [x, y, z]")
     return JointGoal(joint, target, window,
                      _number(value["within"], f"{what}: within", 0.01, 1.0),
-                     tuple(_number(v, f"{what}: offset", -1.5, 1.5) for v in offset))
+                     (_number(offset[0], f"{what}: offset", -1.5, 1.5),
+                      _number(offset[1], f"{what}: offset", -1.5, 1.5),
+                      _number(offset[2], f"{what}: offset", -1.5, 1.5)))
 
 
 def _root_goal(value: dict, codebook: Codebook, window, what: str) -> RootGoal:
     _expect_keys(value, ("kind", "max_speed", "min_speed", "plant_feet"))
-    low = _number(value["min_speed"], f"{what}: min_speed", 0.0, 12.0, nullable=True)
-    high = _number(value["max_speed"], f"{what}: max_speed", 0.0, 12.0, nullable=True)
+    low = _optional_number(value["min_speed"], f"{what}: min_speed", 0.0, 12.0)
+    high = _optional_number(value["max_speed"], f"{what}: max_speed", 0.0, 12.0)
     if low is not None and high is not None and low > high:
         raise AnswerError(f"{what}: min_speed is above max_speed")
     if type(value["plant_feet"]) is not bool:
@@ -209,7 +214,7 @@ def _measure_goal(value: dict, codebook: Codebook, window, what: str) -> Measure
 
 
 # "kind" of an answer's goal → its parser (the kinds of schemas.GOAL_KINDS)
-GOAL_PARSERS = {"joint": _joint_goal, "root": _root_goal, "measure": _measure_goal}
+GOAL_PARSERS: dict[str, Callable[..., Goal]] = {"joint": _joint_goal, "root": _root_goal, "measure": _measure_goal}
 
 
 def parse_goal(value: Any, codebook: Codebook, window: tuple[int, int], what: str) -> Goal:

@@ -26,6 +26,7 @@ import json
 import logging
 import time
 from collections.abc import Callable
+from typing import Any
 
 import httpx2
 import openai
@@ -61,13 +62,14 @@ NO_KEY = "no-key"            # sent when no key is configured (the openai client
 
 def response_format(dialect: str, name: str, schema: dict) -> dict | None:
     """The ``response_format`` that asks a server of this dialect for JSON in ``schema``."""
-    return {
+    formats: dict[str, Callable[[], dict | None]] = {
         "json_schema": lambda: {"type": "json_schema",
                                 "json_schema": {"name": name, "strict": True, "schema": schema}},
         "json_object+schema": lambda: {"type": "json_object", "schema": schema},
         "json_object": lambda: {"type": "json_object"},
         "plain": lambda: None,
-    }[dialect]()
+    }
+    return formats[dialect]()
 
 
 FORMAT_REJECTED = (400, 422, 500)   # what servers answer to a response_format they do not take
@@ -165,7 +167,7 @@ class ChatClient:
                           f"tr{'y' if tries == 1 else 'ies'})")
 
     def _body(self, messages: list[dict], schema: dict | None, max_tokens: int | None) -> dict:
-        body = {"model": self.model, "messages": list(messages)}
+        body: dict[str, Any] = {"model": self.model, "messages": list(messages)}
         if self.config.temperature is not None:
             body["temperature"] = self.config.temperature
         if max_tokens is not None:

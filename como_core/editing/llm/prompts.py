@@ -158,7 +158,9 @@ def code_list(cat: Category) -> str:
                 n = _NUMBERED.match(words[j])
                 if not n or (n.group(1), n.group(3)) != (m.group(1), m.group(3)):
                     break
-                gap = int(n.group(2)) - int(_NUMBERED.match(words[j - 1]).group(2))
+                before = _NUMBERED.match(words[j - 1])
+                assert before is not None                # words[j - 1] matched on the previous turn
+                gap = int(n.group(2)) - int(before.group(2))
                 if step is not None and gap != step:
                     break
                 step, j = gap, j + 1

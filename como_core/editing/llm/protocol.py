@@ -20,6 +20,7 @@ through unchanged, with ``step`` and ``transcript`` attributes added.
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from collections.abc import Callable
@@ -108,7 +109,8 @@ def ask(client: ChatBackend, prompt: str, parse: Callable[[str], Any], answer_fo
                                      deadline=deadline)
         except Exception as e:           # LLMError and the like: keep its message, add context
             try:
-                e.step, e.transcript = step, tuple(transcript)
+                setattr(e, "step", step)                 # noqa: B010 (any exception type)
+                setattr(e, "transcript", tuple(transcript))  # noqa: B010
             except AttributeError:
                 pass
             raise
@@ -172,9 +174,9 @@ def plan_with_llm(instruction: str, grid, client: ChatBackend,
     sketch: Draft | None = draft_for(instruction, levels, window, codebook) if draft else None
     # the deadline bounds the questions (the draft above is local work, done before it runs)
     seconds = deadline if deadline is not None else getattr(client, "deadline", None)
-    question = dict(transcript=[], max_retries=max_retries, error=EditFailed,
-                    deadline=Deadline.after(seconds) if seconds else None)
-    transcript = question["transcript"]
+    transcript: list[dict] = []
+    question: dict[str, Any] = dict(transcript=transcript, max_retries=max_retries, error=EditFailed,
+                                    deadline=Deadline.after(seconds) if seconds else None)
 
     parts = tuple(dict.fromkeys(named_parts(instruction) + (sketch.parts if sketch else ())))
     if not parts and not (sketch and sketch.categories):
@@ -204,7 +206,7 @@ def plan_with_llm(instruction: str, grid, client: ChatBackend,
     for cid in choice.categories:
         cat = codebook.categories[cid]
         new = ask(client, prompts.codes_prompt(instruction, levels, window, cat, sketch),
-                  lambda a, cid=cid: parse_codes(a, codebook, cid, end - start),
+                  functools.partial(parse_codes, codebook=codebook, category_id=cid, n=end - start),
                   prompts.CODES_FORMAT, "codes", label=f"category {cid} ({cat.meaning})",
                   schema=schemas.codes_schema(cat.offset, cat.size),
                   max_tokens=prompts.codes_answer_tokens(end - start), **question)

@@ -77,7 +77,7 @@ def goal_json(goal: Goal, codebook) -> dict:
     since a goal holds over the edit's window; a measure names its category."""
     kind = next(k for k, cls in GOAL_KINDS.items() if isinstance(goal, cls))
     fields = {k: v for k, v in vars(goal).items() if k != "steps"}
-    if "category" in fields:
+    if isinstance(goal, MeasureGoal):
         fields["category"] = compact_name(codebook.categories[goal.category])
     if "offset" in fields:
         fields["offset"] = [_short(v) for v in fields["offset"]]

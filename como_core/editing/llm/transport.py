@@ -125,6 +125,12 @@ class _Deflate:
         return out
 
 
+def _sync(stream: httpx2.SyncByteStream | httpx2.AsyncByteStream) -> httpx2.SyncByteStream:
+    if not isinstance(stream, httpx2.SyncByteStream):
+        raise TypeError("the bounded transport serves the synchronous client only")
+    return stream
+
+
 class CappedStream(httpx2.SyncByteStream):
     """The response body, decoded here in bounded pieces, refused past ``max_bytes``."""
 
@@ -188,7 +194,7 @@ class BoundedTransport(httpx2.HTTPTransport):
         headers = [(k, v) for k, v in response.headers.multi_items()
                    if k.lower() not in ("content-encoding", "content-length")]
         return httpx2.Response(status_code=response.status_code, headers=headers,
-                               stream=CappedStream(response.stream, encoding, self.max_bytes),
+                               stream=CappedStream(_sync(response.stream), encoding, self.max_bytes),
                                extensions=response.extensions)
 
 
