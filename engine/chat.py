@@ -35,6 +35,20 @@ class ChatEntry:
         return {"instruction": self.instruction, "backend": self.backend, "status": self.status,
                 "plan": self.plan, "changes": self.changes, "error": self.error}
 
+    def record_applied(self, plan, before: np.ndarray, after: np.ndarray, serial: int,
+                       codebook: Codebook) -> None:
+        """``plan`` changed the grid ``before`` into ``after`` (history entry ``serial``)."""
+        from como_core.editing.interpret.describe import category_changes, describe_change
+
+        self.status, self.plan, self.serial = "applied", plan.describe(), serial
+        self.transcript = plan.transcript
+        self.changes = (category_changes(before, after, codebook) if before.shape == after.shape
+                        else [describe_change(before, after, codebook)])
+        self.seconds = time.perf_counter() - self.started
+
+    def record_failure(self, exc: BaseException) -> None:
+        self.status, self.error = "failed", str(exc) or type(exc).__name__
+
 
 def saved_entries(saved: Iterable[dict]) -> list[ChatEntry]:
     """A project's saved chat (to_json objects) as entries shown with the status "saved"."""
@@ -56,22 +70,6 @@ class ChatLog:
 
     def to_json(self) -> list[dict]:
         return [e.to_json() for e in self.entries]
-
-    @staticmethod
-    def applied(entry: ChatEntry, plan, before: np.ndarray, after: np.ndarray, serial: int,
-                codebook: Codebook) -> None:
-        """Record that ``plan`` changed the grid ``before`` into ``after`` (history entry ``serial``)."""
-        from como_core.editing.interpret.describe import category_changes, describe_change
-
-        entry.status, entry.plan, entry.serial = "applied", plan.describe(), serial
-        entry.transcript = plan.transcript
-        entry.changes = (category_changes(before, after, codebook) if before.shape == after.shape
-                         else [describe_change(before, after, codebook)])
-        entry.seconds = time.perf_counter() - entry.started
-
-    @staticmethod
-    def failed(entry: ChatEntry, exc: BaseException) -> None:
-        entry.status, entry.error = "failed", str(exc) or type(exc).__name__
 
 
 def offline_plan(instruction: str, grid: np.ndarray, selection: tuple[int, int] | None,

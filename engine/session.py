@@ -210,14 +210,14 @@ class Session:
             try:
                 plan = offline_plan(entry.instruction, self.state.grid, selection, self.codebook, complete)
             except ValueError as exc:
-                ChatLog.failed(entry, exc)
+                entry.record_failure(exc)
                 return entry
             self._apply_plan(entry, plan)
             return entry
         work = llm_plan_job(self.llm, entry.instruction, self.state.grid, selection, self.codebook,
                             self.jobs.cancelled("llm"))
         self.jobs.submit("asking the LLM", work, lambda plan: self._apply_plan(entry, plan),
-                         lambda exc: ChatLog.failed(entry, exc), kind="llm")
+                         lambda exc: entry.record_failure(exc), kind="llm")
         return entry
 
     def _apply_plan(self, entry: ChatEntry, plan) -> None:
@@ -225,9 +225,9 @@ class Session:
         try:
             after = self.run(ApplyEdit(plan)).grid
         except ValueError as exc:
-            ChatLog.failed(entry, exc)
+            entry.record_failure(exc)
             return
-        ChatLog.applied(entry, plan, before, after, self.serial, self.codebook)
+        entry.record_applied(plan, before, after, self.serial, self.codebook)
 
     def undo_entry(self, entry: ChatEntry) -> None:
         """Take back one chat edit: an undo when it is the latest, else its cells restored where
