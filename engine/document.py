@@ -14,11 +14,15 @@ from pathlib import Path
 
 import numpy as np
 
+from como_core.canonical import resample_positions
 from como_core.codebook import codebook_named
 from como_core.errors import MotionFormatError
+from como_core.formats import load_motion, save_motion
 from como_core.motion import CANONICAL_FPS, Motion
+from como_core.posecodes import encode, sample_indices
 
 from .project import read_project, save_project
+from .resynth import rigid_source_bones
 from .state import DocState
 
 PROJECT = ".como"
@@ -57,10 +61,6 @@ def open_document(path: str | Path, codebook: str, *, joint_map: dict[str, str] 
             raise MotionFormatError(path, f"the project uses the '{state.codebook}' codebook; the loaded "
                                           f"decoder reads '{codebook}'")
         return OpenedDocument(state, chat=tuple(c for c in meta.get("chat", []) if isinstance(c, dict)))
-    from como_core.canonical import resample_positions
-    from como_core.formats import load_motion
-    from como_core.posecodes import encode, sample_indices
-
     motion = load_motion(path, joint_map=joint_map, units=units)
     if motion.skeleton.name != "smpl22":
         raise MotionFormatError(path, f"CoMo edits SMPL-22 motions, this is {motion.skeleton.name}")
@@ -76,7 +76,7 @@ def open_document(path: str | Path, codebook: str, *, joint_map: dict[str, str] 
         expected = len(sample_indices(len(joints)))
         if len(grid) != expected:
             raise MotionFormatError(f"{path} [levels]", f"{len(grid)} steps, but the motion's {len(joints)} "
-                                                        f"frames at 20 fps give {expected}")
+                                                        f"frames at {CANONICAL_FPS:g} fps give {expected}")
     elif motion.levels is not None:
         notes = (f"{path} holds {motion.levels.shape[-1]}-category levels, the decoder reads "
                  f"{book.num_categories}: the motion is parsed again",)
@@ -106,8 +106,6 @@ def save_document(path: Path, state: DocState, edits: Sequence[str], chat: Seque
 
 def document_motion(state: DocState, joints: np.ndarray, edits: Sequence[str]) -> Motion:
     """The document with the joints it shows as a Motion (levels, text, provenance, source rig)."""
-    from .resynth import rigid_source_bones
-
     rig = None
     if state.rig is not None:    # the shown source: what same-rig export leaves untouched
         rig = replace(state.rig, joints=rigid_source_bones(state.source, state.source))
@@ -128,8 +126,6 @@ def export_path(path: str | Path) -> Path:
 def export_motion(motion: Motion, path: str | Path, rig: str | None = None) -> Path:
     """A motion as BVH, NPZ (with its levels) or HumanML3D .npy, atomically. BVH: ``rig="source"``
     onto the opened BVH's own hierarchy (the default when there is one), ``"smpl"`` SMPL-22."""
-    from como_core.formats import save_motion
-
     path = export_path(path)
     if rig == "source" and motion.rig is None:
         raise MotionFormatError(path, "no source rig to export onto (the document was not "
