@@ -43,7 +43,7 @@ class MotionModels:
 
 def load_models(model_dir: str | Path | None = None, text_encoder: CachedEncoder | None = None) -> MotionModels:
     """The decoder and generator checkpoints ``<dir>/decoder`` and ``<dir>/generator``."""
-    from .training.checkpoint import read_checkpoint
+    from .models.checkpoint import read_checkpoint
 
     model_dir = Path(model_dir or DEFAULT_MODEL_DIR)
     profiles = read_checkpoint(model_dir / "generator")[0].get("keyword_profiles")

@@ -111,7 +111,7 @@ _ROWS: tuple[PartState, ...] = (
 
 
 def _mirror(state: PartState) -> PartState:
-    from .training.augment import mirror_text
+    from .mirroring import mirror_text
 
     return replace(state, key=mirror_text(state.key),
                    parts=tuple(mirror_text(p) for p in state.parts),
@@ -136,7 +136,7 @@ STATE_BY_KEY: dict[str, PartState] = {s.key: s for s in STATES}
 
 def mirror_state(key: str) -> str:
     """The key of a state's mirror image ("left-hand-raised" → "right-hand-raised")."""
-    from .training.augment import mirror_text
+    from .mirroring import mirror_text
 
     return mirror_text(key)
 

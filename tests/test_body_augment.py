@@ -88,8 +88,8 @@ def test_turning_adds_the_asked_yaw_rate_and_keeps_the_path_length(clip):
 
 def test_training_batches_move_windows_onto_other_bodies_and_fine_tune_from_weights(tiny_dataset,
                                                                                     tmp_path):
+    from como_core.models.checkpoint import save_checkpoint
     from como_core.models.decoder import Decoder, DecoderConfig, load_decoder
-    from como_core.training.checkpoint import save_checkpoint
     from como_core.training.dataset import load_split
     from como_core.training.train_decoder import TrainConfig, make_batch, train_decoder
 

@@ -13,8 +13,8 @@ from app.cli import main
 from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.errors import MotionFormatError
 from como_core.features import features_to_joints, joints_to_features
+from como_core.mirroring import mirror_features, mirror_text
 from como_core.skeleton import BODY_PARTS, KIT21, SMPL22, mirror_joints
-from como_core.training.augment import mirror_features, mirror_text
 from como_core.training.dataset import BuildInputs, build_dataset, describe, load_split, load_stats, split_of_take
 from como_core.training.sources import KIT_TO_SMPL
 from como_core.training.texts import CONTENT_PHRASES, STYLE_PHRASES, TEST_TEMPLATES, TRAIN_TEMPLATES, clip_texts

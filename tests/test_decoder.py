@@ -10,8 +10,8 @@ import torch
 
 from app.cli import main
 from como_core.codebook import PAPER_CODEBOOK as CB
+from como_core.models.checkpoint import CheckpointError, read_checkpoint, save_checkpoint
 from como_core.models.decoder import Decoder, DecoderConfig, load_decoder, reconstruction_loss
-from como_core.training.checkpoint import CheckpointError, read_checkpoint, save_checkpoint
 from como_core.training.dataset import load_split
 from como_core.training.train_decoder import TrainConfig, evaluate, make_batch, train_decoder
 

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from como_core.models.checkpoint import read_checkpoint
 from como_core.models.decoder import load_decoder
 from como_core.models.generator import load_generator
-from como_core.training.checkpoint import read_checkpoint
 from como_core.training.dataset import load_split, load_stats
 
 from ddp_worker import configs, digest, weights_digest

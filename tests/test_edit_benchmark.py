@@ -14,9 +14,9 @@ from como_core.editing import benchmark_report as report_text
 from como_core.editing.ops import apply_plan
 from como_core.editing.plan import EditPlan, Operation
 from como_core.editing.splice import SPLICES, splice
+from como_core.models.checkpoint import save_checkpoint
 from como_core.models.decoder import Decoder, DecoderConfig
 from como_core.posecodes import encode
-from como_core.training.checkpoint import save_checkpoint
 from como_core.training.dataset import load_split, load_stats
 
 pytestmark = pytest.mark.usefixtures("one_thread")

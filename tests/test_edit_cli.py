@@ -137,8 +137,8 @@ def tiny_decoder(tmp_path_factory) -> Path:
     """A small untrained decoder checkpoint: the CLI's mechanics do not need a good one."""
     import torch
 
+    from como_core.models.checkpoint import save_checkpoint
     from como_core.models.decoder import Decoder, DecoderConfig
-    from como_core.training.checkpoint import save_checkpoint
 
     torch.manual_seed(0)
     model = Decoder(DecoderConfig(width=32, code_dim=32, depth=1))

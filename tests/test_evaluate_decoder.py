@@ -8,12 +8,12 @@ import torch
 
 from app.cli import main
 from como_core.codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
+from como_core.models.checkpoint import save_checkpoint
 from como_core.models.decoder import Decoder, DecoderConfig, load_decoder
 from como_core.posecodes import encode
-from como_core.training.checkpoint import save_checkpoint
 from como_core.training.dataset import load_split, load_stats
-from como_core.training.evaluate_decoder import ALL, evaluate_decoder, report_lines, scoring_codebook
-from como_core.training.train_decoder import evaluate
+from como_core.eval.decoder import ALL, evaluate_decoder, report_lines, scoring_codebook
+from como_core.eval.decoder import evaluate
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 
@@ -88,7 +88,7 @@ def test_fidelity_is_the_share_of_cells_that_reparse_to_the_grid(paper_ckpt, tin
 
 def test_perfect_reconstruction_scores_zero_error_and_full_fidelity(tiny_dataset, monkeypatch):
     """A decoder that returns the true motion: errors 0, every cell re-parses to its input."""
-    from como_core.training import evaluate_decoder as ev
+    from como_core.eval import decoder as ev
 
     split = load_split(tiny_dataset, "train", TRAJECTORY_CODEBOOK)
     truth = iter([split.clip(i)[2] for i in range(len(split))])

@@ -16,8 +16,8 @@ import pytest
 import torch
 
 from app.cli import main
-from como_core import metrics
-from como_core.evaluation import (
+from como_core.eval import metrics
+from como_core.eval.table import (
     DEFAULT_EVALUATOR,
     ROWS,
     decode_grids,
@@ -30,7 +30,7 @@ from como_core.generation import load_models
 from como_core.models.evaluator import load_evaluator
 from como_core.models.text_encoder import CachedEncoder
 from como_core.training.dataset import BuildInputs, DatasetSplit, build_dataset, load_split
-from como_core.training.evaluate_decoder import scoring_codebook
+from como_core.eval.decoder import scoring_codebook
 
 CHANCE = np.array([1, 2, 3]) / metrics.R_PRECISION_BATCH
 

@@ -120,7 +120,7 @@ KNOWN_MISSES: frozenset[str] = frozenset({
 
 
 def _content_motions(models, content):
-    from como_core.keyword_eval import KeywordEvalConfig, content_motions
+    from como_core.eval.keywords import KeywordEvalConfig, content_motions
 
     for _, joints in content_motions(models, content, KeywordEvalConfig(seeds=len(SEEDS))):
         yield joints

@@ -7,11 +7,12 @@ import pytest
 import torch
 
 from como_core.codebook import PAPER_CODEBOOK as CB
+from como_core.models.checkpoint import save_checkpoint
 from como_core.models.generator import Generator, GeneratorConfig, generator_loss, load_generator
 from como_core.models.text_encoder import CachedEncoder
-from como_core.training.checkpoint import save_checkpoint
+from como_core.training.conditions import Conditions
 from como_core.training.dataset import load_split
-from como_core.training.train_generator import Conditions, TrainConfig, evaluate, make_batch, train_generator
+from como_core.training.train_generator import TrainConfig, evaluate, make_batch, train_generator
 
 TINY = GeneratorConfig(width=32, layers=2, heads=2, max_steps=20, dropout=0.0)
 
@@ -112,7 +113,7 @@ def test_training_reduces_loss_and_checkpoints_round_trip(tiny_dataset, minilm, 
     again = load_generator(tmp_path / "copy")
     assert np.array_equal(model.generate(*cond, num_steps=5)[0], again.generate(*cond, num_steps=5)[0])
     # package-default with only a generator writes only the generator, in float16
-    from como_core.training.checkpoint import read_checkpoint
+    from como_core.models.checkpoint import read_checkpoint
     from como_core.training.package import package_default
 
     report = package_default(None, tmp_path / "gen" / "best", tmp_path / "pkg")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from como_core import metrics
+from como_core.eval import metrics
 
 
 def test_frechet_distance_of_gaussians_in_closed_form():

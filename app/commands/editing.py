@@ -14,9 +14,9 @@ COMPLETION_MODES = {"on": (True,), "off": (False,), "both": (True, False)}   # c
 
 
 def cmd_bench_plans(args) -> int:
+    from como_core.dataset_cache import default_data_dir
     from como_core.editing.benchmark import benchmark_edits
     from como_core.editing.benchmark_report import kept_notes, markdown, report_lines
-    from como_core.training.dataset import default_data_dir
 
     decoder = decoder_path(args)
     if decoder.is_absolute() and decoder.is_relative_to(Path.cwd()):
@@ -91,8 +91,8 @@ def cmd_bench_edits(args) -> int:
 
 def decoder_path(args, required: bool = True) -> Path | None:
     """--decoder, else the embedded default models' decoder."""
+    from como_core.models.checkpoint import checkpoint_stem
     from como_core.paths import MODELS
-    from como_core.training.checkpoint import checkpoint_stem
 
     if args.decoder:
         return checkpoint_stem(args.decoder)

@@ -11,8 +11,8 @@ from app.commands import models
 
 
 def cmd_eval_table(args) -> int:
-    from como_core.evaluation import eval_config, evaluate_table, report_lines
-    from como_core.training.dataset import default_data_dir
+    from como_core.dataset_cache import default_data_dir
+    from como_core.eval.table import eval_config, evaluate_table, report_lines
 
     cfg = eval_config(args.quick, split=args.split, runs=args.runs, clips=args.clips,
                       mm_texts=args.mm_texts, seed=args.seed)
@@ -40,8 +40,8 @@ def _run_report(run, lines, json_path) -> int:
 
 
 def cmd_eval_keywords(args) -> int:
-    from como_core.keyword_eval import KeywordEvalConfig, evaluate_keywords, report_lines
-    from como_core.training.dataset import default_data_dir
+    from como_core.dataset_cache import default_data_dir
+    from como_core.eval.keywords import KeywordEvalConfig, evaluate_keywords, report_lines
 
     if args.threads > 0:
         import torch

@@ -44,7 +44,7 @@ def cmd_data_build(args) -> int:
 def _run_training(train, config_type, model_cfg, args, **fields):
     """What `como train NETWORK` shares: the training config from the common flags (plus
     ``fields``), the data folder, one clear line on bad data; the summary, or None on an error."""
-    from como_core.training.dataset import default_data_dir
+    from como_core.dataset_cache import default_data_dir
 
     cfg = config_type(steps=args.steps, batch_size=args.batch_size, lr=args.lr, val_every=args.val_every,
                       log_every=args.log_every, seed=args.seed, threads=args.threads, **fields)
@@ -109,6 +109,8 @@ def cmd_train_evaluator(args) -> int:
     if summary is None:
         return 2
     best = summary["best"]
+    if summary["rank"] != 0:                    # once, not per torchrun process
+        return 0
     print(f"trained to step {summary['step']}; best val loss "
           + (f"{best['loss']:.4f} (R-precision top-1 {100 * best['r_precision'][0]:.1f}%) "
              f"at step {best['step']}" if best else "n/a")
@@ -180,9 +182,9 @@ def cmd_decode(args) -> int:
 
 
 def cmd_eval_decoder(args) -> int:
+    from como_core.dataset_cache import default_data_dir
     from como_core.errors import CheckpointError
-    from como_core.training.dataset import default_data_dir
-    from como_core.training.evaluate_decoder import evaluate_decoder, report_lines, write_report
+    from como_core.eval.decoder import evaluate_decoder, report_lines, write_report
 
     data = Path(args.data) if args.data else default_data_dir()
     try:
@@ -201,8 +203,8 @@ def cmd_eval_decoder(args) -> int:
 
 def cmd_package_default(args) -> int:
     from como_core.codebook import codebook_named
-    from como_core.training.checkpoint import read_checkpoint
-    from como_core.training.dataset import default_data_dir, load_split
+    from como_core.dataset_cache import default_data_dir, load_split
+    from como_core.models.checkpoint import read_checkpoint
     from como_core.training.package import package_default
 
     if not (args.decoder or args.generator):

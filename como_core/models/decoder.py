@@ -25,6 +25,7 @@ import torch.nn.functional as F
 
 from ..codebook import Codebook, codebook_named
 from ..features import denormalize, features_to_joints, features_to_joints_torch
+from .checkpoint import load_model
 
 
 @dataclass
@@ -177,6 +178,4 @@ def reconstruction_loss(pred: torch.Tensor, target: torch.Tensor, mask: torch.Te
 
 def load_decoder(path, device: str | torch.device = "cpu") -> Decoder:
     """A decoder from ``<path>.safetensors`` + ``<path>.json`` (either name may be given)."""
-    from ..training.checkpoint import load_model
-
     return load_model(path, lambda cfg: Decoder(DecoderConfig(**cfg)), device=device)

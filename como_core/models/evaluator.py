@@ -28,6 +28,7 @@ import torch.nn.functional as F
 
 from ..features import normalize
 from ..units import STEP as FRAMES_PER_STEP
+from .checkpoint import load_model
 
 
 @dataclass
@@ -100,6 +101,12 @@ class Evaluator(nn.Module):
         x = x * (torch.arange(x.shape[1], device=x.device)[None, :, None] < lengths[:, None, None])
         return F.normalize(self.motion(x, lengths), dim=-1)
 
+    def forward(self, features: torch.Tensor, lengths: torch.Tensor,
+                sentence: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Both embeddings of a batch of (motion, text) pairs: a training step calls this, so
+        that under torchrun the DDP wrapper sees it."""
+        return self.embed_motion(features, lengths), self.embed_text(sentence)
+
     def embed_text(self, sentence: torch.Tensor) -> torch.Tensor:
         """(B, text_dim) frozen sentence embeddings → (B, E) unit length."""
         return F.normalize(self.text(sentence), dim=-1)
@@ -156,6 +163,4 @@ def contrastive_loss(motion: torch.Tensor, text: torch.Tensor, same: torch.Tenso
 
 def load_evaluator(path, device: str | torch.device = "cpu") -> Evaluator:
     """An evaluator from ``<path>.safetensors`` + ``<path>.json`` (either name may be given)."""
-    from ..training.checkpoint import load_model
-
     return load_model(path, lambda cfg: Evaluator(EvaluatorConfig(**cfg)), device=device)

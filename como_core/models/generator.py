@@ -28,6 +28,7 @@ import torch.nn.functional as F
 
 from ..codebook import PAPER_CODEBOOK, Codebook, codebook_named
 from ..skeleton import KEYWORD_PARTS  # re-exported: the generator's condition slots
+from .checkpoint import load_model
 
 
 @dataclass
@@ -254,6 +255,4 @@ def generator_loss(logits, targets, step_mask, end_mask):
 
 def load_generator(path, device: str | torch.device = "cpu") -> Generator:
     """A generator from ``<path>.safetensors`` + ``<path>.json`` (either name may be given)."""
-    from ..training.checkpoint import load_model
-
     return load_model(path, lambda cfg: Generator(GeneratorConfig(**cfg)), device=device)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..keyword_states import STATE_BY_KEY, STATES, mirror_state, shares, step_mask, swap_categories
-from .augment import mirror_text
+from ..mirroring import mirror_text
 from .dataset import DatasetSplit
 from .texts import bare_label
 

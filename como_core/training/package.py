@@ -11,26 +11,15 @@ that changes the decoded motion by more than a millimetre.
 
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 
 import numpy as np
-import torch
 
+from ..models.checkpoint import read_checkpoint, save_half
 from ..models.decoder import load_decoder
 from ..models.generator import load_generator
-from .checkpoint import read_checkpoint, save_checkpoint
 
 MAX_HALF_ERROR_M = 1e-3
-
-
-def _save_half(model: torch.nn.Module, meta: dict, path: Path) -> None:
-    half = copy.deepcopy(model)
-    for p in half.parameters():  # buffers (normalization statistics, code offsets) stay as they are
-        p.data = p.data.half()
-    keep = {k: meta[k] for k in ("kind", "config", "train", "step", "best", "metrics", "data",
-                                 "length_head", "keyword_profiles") if k in meta}
-    save_checkpoint(path, half, {**keep, "dtype": "float16"})
 
 
 def check_half_precision(decoder_path: Path, packaged_path: Path, grid: np.ndarray) -> float:
@@ -52,7 +41,7 @@ def package_default(decoder: str | Path | None, generator: str | Path | None, ou
     error = None
     if decoder is not None:
         dec_meta, _ = read_checkpoint(decoder)
-        _save_half(load_decoder(decoder), dec_meta, out / "decoder")
+        save_half(load_decoder(decoder), dec_meta, out / "decoder")
         assert sample_grid is not None, "a decoder is checked on sample_grid: give one"
         error = check_half_precision(Path(decoder), out / "decoder", sample_grid)
         if error > MAX_HALF_ERROR_M:
@@ -66,7 +55,7 @@ def package_default(decoder: str | Path | None, generator: str | Path | None, ou
 
             book = codebook_named(gen_meta["config"].get("codebook", "paper"))
             gen_meta["keyword_profiles"] = state_profiles(train_levels, book)
-        _save_half(load_generator(generator), gen_meta, out / "generator")
+        save_half(load_generator(generator), gen_meta, out / "generator")
     written = [n for n, p in (("decoder", decoder), ("generator", generator)) if p is not None]
     sizes = {f"{n}.safetensors": (out / f"{n}.safetensors").stat().st_size for n in written}
     return {"half_precision_error_mm": None if error is None else error * 1000, "sizes": sizes}

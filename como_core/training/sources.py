@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from ..canonical import resample_positions
+from ..dataset_cache import SPLITS
 from ..errors import MotionFormatError
 from ..motion import CANONICAL_FPS
 from ..skeleton import KIT21, SMPL22
 from .texts import bare_label
 
-SPLITS = ("train", "val", "test")
 ARCHIVE_MARKER = ".como-extracted.json"
 
 

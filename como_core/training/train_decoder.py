@@ -22,30 +22,20 @@ is first moved onto a random body (segments ±``bone_jitter``, statures ``statur
 
 from __future__ import annotations
 
-import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from ..dataset_cache import DatasetSplit, load_stats
+from ..eval.decoder import evaluate
 from ..features import normalize
+from ..mirroring import mirror_features
+from ..models.checkpoint import load_weights, read_checkpoint
 from ..models.decoder import Decoder, DecoderConfig, codebook_named, reconstruction_loss
-from .augment import mirror_features
 from .body_augment import BodyAugment, augmented_window
-from .checkpoint import load_weights, read_checkpoint, save_checkpoint
-from .dataset import DatasetSplit, load_split, load_stats
-from .distributed import Distributed, to_device
-from .loop import (
-    learning_rate,
-    log_world,
-    open_run,
-    progress_bar,
-    resume_from,
-    resume_state,
-    run_meta,
-    validation_round,
-)
+from .fit import fit, start_run, train_and_val
 
 
 @dataclass
@@ -94,125 +84,62 @@ def make_batch(split: DatasetSplit, rng: np.random.Generator, cfg: TrainConfig, 
             torch.from_numpy(mask))
 
 
-@torch.inference_mode()
-def evaluate(model: Decoder, split: DatasetSplit) -> dict[str, float]:
-    """Decode every clip from its own grid, frame-weighted over the split: MPJPE and root error
-    in mm (global positions, the root integrated from the decoded velocities), root-relative
-    MPJPE (each frame's pelvis put on the true one: the pose alone), feature loss."""
-    model.eval()
-    sq_joint, sq_root, sq_local, loss, frames = 0.0, 0.0, 0.0, 0.0, 0
-    device = model.mean.device
-    mean, std = model.mean.cpu().numpy(), model.std.cpu().numpy()
-    for i in range(len(split)):
-        levels, feats, joints = split.clip(i)
-        pred = model.forward_levels(torch.from_numpy(levels)[None].to(device))   # (1, 4L, D)
-        target = torch.from_numpy(normalize(feats, mean, std).astype(np.float32))[None].to(device)
-        loss += reconstruction_loss(pred, target)[1]["loss"] * len(feats)
-        diff = model.joints(pred)[0].cpu() - torch.from_numpy(joints)        # (4L, J, 3)
-        err = diff.norm(dim=-1)                                               # (4L, J)
-        sq_joint += float(err.mean(-1).sum())
-        sq_root += float(err[:, 0].sum())
-        sq_local += float((diff - diff[:, :1]).norm(dim=-1).mean(-1).sum())
-        frames += len(feats)
-    model.train()
-    n = max(frames, 1)
-    return {"mpjpe_mm": 1000 * sq_joint / n, "root_mm": 1000 * sq_root / n,
-            "mpjpe_local_mm": 1000 * sq_local / n, "loss": loss / n,
-            "clips": len(split), "frames": frames}
+@dataclass
+class DecoderTask:
+    """The decoder's training (fit.py's Task): windows of the training split, the reconstruction
+    loss, validation by global MPJPE (eval/decoder.py)."""
+
+    cfg: TrainConfig
+    train: DatasetSplit
+    val: DatasetSplit
+    mean: np.ndarray              # the statistics the targets are normalized with
+    std: np.ndarray
+    data_dir: Path
+    init: str = ""
+    kind: str = "decoder"
+    metric: str = "mpjpe_mm"
+    lower_is_better: bool = True
+    logged: tuple[str, ...] = ("loss", "feature", "velocity")
+
+    def batch(self, model: Decoder, rng: np.random.Generator):
+        return make_batch(self.train, rng, self.cfg, self.mean, self.std)
+
+    def loss(self, net, model: Decoder, batch):
+        levels, target, mask = batch
+        pred = net(model.khot(levels))          # (B, 4W, D), = forward_levels through DDP
+        return reconstruction_loss(pred, target, mask, self.cfg.velocity_weight)
+
+    def evaluate(self, model: Decoder) -> dict:
+        return evaluate(model, self.val)
+
+    def describe(self, m: dict) -> str:
+        return (f"mpjpe {m['mpjpe_mm']:.1f} mm root {m['root_mm']:.1f} mm "
+                f"pose {m['mpjpe_local_mm']:.1f} mm loss {m['loss']:.4f}")
+
+    def intro(self, model: Decoder) -> list[str]:
+        return [f"decoder {model.num_parameters():,} parameters, config {model.config_dict()}",
+                f"training {asdict(self.cfg)}" + (f", weights from {self.init}" if self.init else ""),
+                f"data {self.data_dir}: train {len(self.train)} clips / {len(self.train.features)} "
+                f"frames, val {len(self.val)} clips / {len(self.val.features)} frames"]
 
 
 def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | None = None,
                   model_cfg: DecoderConfig | None = None, resume: bool = False,
                   progress: bool = True, echo=print) -> dict:
-    """Train (or, with resume, continue) a decoder; returns the final summary."""
-    data_dir = Path(data_dir)
-    ctx = Distributed.start()                   # rank 0 of 1 unless started by torchrun
-    cfg = cfg or TrainConfig()
-    out, log = open_run(out_dir, cfg, ctx, progress, echo)
-    last = out / "last"
-    cfg, saved_config, state = resume_state(last, resume, cfg, log)
-    if saved_config is not None:
-        model_cfg = DecoderConfig(**saved_config)
-    model_cfg = model_cfg or DecoderConfig()
-    # the grids of the config's codebook (the paper's, or extended by trajectory categories)
-    codebook = codebook_named(model_cfg.codebook)
-    train = load_split(data_dir, "train", codebook)
-    val = load_split(data_dir, "val", codebook)
-    if len(val) == 0:
-        log("the validation split is empty: validating on the training split")
-        val = train
-    mean, std = load_stats(data_dir)
-
-    torch.manual_seed(cfg.seed)                 # the same initial weights on every rank
-    model = Decoder(model_cfg)
-    model.set_normalization(mean, std)
-    if cfg.init and state is None:
-        load_weights(model, read_checkpoint(cfg.init)[1], cfg.init)
-        # its weights were fitted to its own statistics: targets are normalized with them
-        mean, std = model.mean.numpy().copy(), model.std.numpy().copy()
-    model.to(ctx.device)
-    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=(0.9, 0.99),
-                            weight_decay=cfg.weight_decay)
-    rng = np.random.default_rng(cfg.seed + ctx.rank)   # but each rank its own windows
-    step, best = 0, None
-    if state is not None:
-        step, best = resume_from(state, model, opt, rng, ctx.rank, last, log)
-    else:
-        log(f"decoder {model.num_parameters():,} parameters, config {model.config_dict()}")
-        log(f"training {asdict(cfg)}" + (f", weights from {cfg.init}" if cfg.init else ""))
-        log(f"data {data_dir}: train {len(train)} clips / {len(train.features)} frames, "
-            f"val {len(val)} clips / {len(val.features)} frames")
-    log_world(ctx, cfg, log)
-    train_model = ctx.wrap(model)               # under torchrun, DDP: backward averages the gradients
-
-    def save_last(rng_states):
-        if ctx.is_main:
-            save_checkpoint(last, model, run_meta("decoder-train", model, cfg, step, best, data_dir,
-                                                  rng_states), opt)
-
-    model.train()
-    bar = progress_bar("train decoder", cfg.steps, step, progress and ctx.is_main)
-    window = {"loss": 0.0, "feature": 0.0, "velocity": 0.0, "n": 0}
-    tic = time.perf_counter()
-    try:
-        while step < cfg.steps:
-            lr = learning_rate(step, cfg)
-            for group in opt.param_groups:
-                group["lr"] = lr
-            levels, target, mask = to_device(make_batch(train, rng, cfg, mean, std), ctx.device)
-            pred = train_model(model.khot(levels))     # (B, 4W, D), = forward_levels through DDP
-            loss, parts = reconstruction_loss(pred, target, mask, cfg.velocity_weight)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
-            opt.step()
-            step += 1
-            for k in ("loss", "feature", "velocity"):
-                window[k] += parts[k]
-            window["n"] += 1
-            bar.update()
-            bar.set_postfix(loss=f"{parts['loss']:.4f}", lr=f"{lr:.1e}", refresh=False)
-
-            if step % cfg.log_every == 0 or step == cfg.steps:
-                rate = window["n"] / max(time.perf_counter() - tic, 1e-9)
-                mean_of = ctx.mean({k: window[k] / window["n"] for k in ("loss", "feature", "velocity")})
-                log(f"step {step} loss {mean_of['loss']:.4f} feature {mean_of['feature']:.4f} "
-                    f"velocity {mean_of['velocity']:.4f} lr {lr:.2e} {rate:.2f} steps/s")
-                window = {"loss": 0.0, "feature": 0.0, "velocity": 0.0, "n": 0}
-                tic = time.perf_counter()
-            if step % cfg.val_every == 0 or step == cfg.steps:
-                best, seconds = validation_round(
-                    ctx, step=step, best=best, key="mpjpe_mm", evaluate=lambda: evaluate(model, val),
-                    describe=lambda m: (f"mpjpe {m['mpjpe_mm']:.1f} mm root {m['root_mm']:.1f} mm "
-                                        f"pose {m['mpjpe_local_mm']:.1f} mm loss {m['loss']:.4f}"),
-                    kind="decoder", model=model, cfg=cfg, data_dir=data_dir, out=out,
-                    save_last=save_last, rng=rng, log=log)
-                tic += seconds
-    except KeyboardInterrupt:
-        save_last([rng.bit_generator.state])    # no collective: the other ranks may be gone
-        log(f"interrupted at step {step}: saved {last} (continue with --resume)")
-    finally:
-        bar.close()
-        ctx.close()
-    return {"step": step, "best": best, "out": str(out), "parameters": model.num_parameters(),
-            "rank": ctx.rank, "model": model}
+    """Train (or, with resume, continue) a decoder; returns fit's summary."""
+    with start_run(data_dir, out_dir, cfg or TrainConfig(), resume, progress, echo) as (run, cfg):
+        if run.saved_config is not None:
+            model_cfg = DecoderConfig(**run.saved_config)
+        model_cfg = model_cfg or DecoderConfig()
+        # the grids of the config's codebook (the paper's, or extended by trajectory categories)
+        train, val = train_and_val(run, codebook_named(model_cfg.codebook))
+        mean, std = load_stats(run.data_dir)
+        torch.manual_seed(cfg.seed)             # the same initial weights on every rank
+        model = Decoder(model_cfg)
+        model.set_normalization(mean, std)
+        init = cfg.init if run.resumed is None else ""
+        if init:
+            load_weights(model, read_checkpoint(init)[1], init)
+            # its weights were fitted to its own statistics: targets are normalized with them
+            mean, std = model.mean.numpy().copy(), model.std.numpy().copy()
+        return fit(DecoderTask(cfg, train, val, mean, std, run.data_dir, init), model, cfg, run)

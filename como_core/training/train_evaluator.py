@@ -1,4 +1,4 @@
-"""Train the text-motion evaluator contrastively on the training split, a plain loop.
+"""Train the text-motion evaluator contrastively on the training split (a task of fit.py).
 
     como train evaluator --steps 2500 --out artifacts/evaluator --package como_core/assets/evaluator
 
@@ -15,26 +15,35 @@ over batches of 32 (the best checkpoint by it is ``<out>/best``) and R-precision
 ``package_evaluator`` writes a checkpoint as float16 model-only files (como_core/assets/evaluator).
 
 Sentence embeddings come from the frozen MiniLM encoder through its disk cache
-(train_generator.Conditions), so a second run embeds nothing.
+(conditions.py), so a second run embeds nothing.
+
+Under ``torchrun --nproc_per_node N`` the same command trains data-parallel (distributed.py):
+each process draws its own ``batch_size`` pairs (its batch is its own contrastive negatives), the
+logged loss is averaged over the processes, and process 0 validates, saves and logs.
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from ..metrics import r_precision
-from ..models.evaluator import FRAMES_PER_STEP, Evaluator, EvaluatorConfig, contrastive_loss
-from .augment import mirror_features, mirror_text
-from .checkpoint import read_checkpoint, save_checkpoint
-from .dataset import DatasetSplit, load_split, load_stats
-from .distributed import Distributed
-from .loop import learning_rate, open_run, progress_bar, resume_from, resume_state, run_meta, validation_round
-from .train_generator import Conditions
+from ..dataset_cache import DatasetSplit, load_stats
+from ..eval.metrics import r_precision
+from ..mirroring import mirror_features, mirror_text
+from ..models.checkpoint import read_checkpoint, save_half
+from ..models.evaluator import (
+    FRAMES_PER_STEP,
+    Evaluator,
+    EvaluatorConfig,
+    contrastive_loss,
+    load_evaluator,
+)
+from .conditions import Conditions
+from .distributed import to_device
+from .fit import fit, start_run, train_and_val
 
 VAL_BATCH = 32
 
@@ -42,7 +51,7 @@ VAL_BATCH = 32
 @dataclass
 class TrainConfig:
     steps: int = 2500             # total optimizer steps (a resumed run continues to this)
-    batch_size: int = 128         # clips per step (the contrastive negatives)
+    batch_size: int = 128         # clips per step and process (the contrastive negatives)
     lr: float = 1e-3              # peak learning rate
     weight_decay: float = 0.01    # AdamW weight decay
     warmup_steps: int = 100       # linear warm-up, then cosine decay
@@ -52,7 +61,7 @@ class TrainConfig:
     shorten_prob: float = 0.3     # chance that an example is cut one code step shorter
     val_every: int = 250          # steps between validations (and "last" checkpoints)
     log_every: int = 50           # steps between log lines
-    seed: int = 0                 # model init and batch sampling
+    seed: int = 0                 # model init; batch sampling uses seed + rank
     threads: int = 0              # torch CPU threads (0: torch's default)
 
 
@@ -114,106 +123,77 @@ def evaluate(model: Evaluator, split: DatasetSplit, conds: Conditions) -> dict:
     losses, motions, texts = [], [], []
     for s in range(0, len(split), VAL_BATCH):
         clips = np.arange(s, min(s + VAL_BATCH, len(split)))
-        feats, lengths, sentences, same = make_batch(split, conds, rng, cfg, model.config.max_frames,
-                                                     clips, train=False)
+        feats, lengths, sentences, same = to_device(
+            make_batch(split, conds, rng, cfg, model.config.max_frames, clips, train=False),
+            model.mean.device)
         m, t = model.embed_motion(feats, lengths), model.embed_text(sentences)
         losses.append(float(contrastive_loss(m, t, same, model.config.temperature)) * len(clips))
-        motions.append(m.double().numpy())
-        texts.append(t.double().numpy())
-    model.train()
+        motions.append(m.double().cpu().numpy())
+        texts.append(t.double().cpu().numpy())
     motion, text = np.concatenate(motions), np.concatenate(texts)
     rp = r_precision(motion, text) if len(motion) >= VAL_BATCH else np.full(3, np.nan)
     return {"loss": sum(losses) / max(len(split), 1), "r_precision": [float(v) for v in rp],
             "clips": len(split)}
 
 
+@dataclass
+class EvaluatorTask:
+    """The evaluator's training (fit.py's Task): random (motion, text) pairs, the contrastive
+    loss, validation by the val loss (and R-precision)."""
+
+    cfg: TrainConfig
+    train: DatasetSplit
+    val: DatasetSplit
+    conds: Conditions
+    data_dir: Path
+    kind: str = "evaluator"
+    metric: str = "loss"
+    lower_is_better: bool = True
+    logged: tuple[str, ...] = ("loss",)
+
+    def batch(self, model: Evaluator, rng: np.random.Generator):
+        return make_batch(self.train, self.conds, rng, self.cfg, model.config.max_frames)
+
+    def loss(self, net, model: Evaluator, batch):
+        feats, lengths, sentences, same = batch
+        motion, text = net(feats, lengths, sentences)
+        loss = contrastive_loss(motion, text, same, model.config.temperature)
+        return loss, {"loss": float(loss.detach())}
+
+    def evaluate(self, model: Evaluator) -> dict:
+        return evaluate(model, self.val, self.conds)
+
+    def describe(self, m: dict) -> str:
+        return (f"loss {m['loss']:.4f} R-precision top-1 {100 * m['r_precision'][0]:.1f}% "
+                f"top-3 {100 * m['r_precision'][2]:.1f}%")
+
+    def intro(self, model: Evaluator) -> list[str]:
+        return [f"evaluator {model.num_parameters():,} parameters, config {model.config_dict()}",
+                f"training {asdict(self.cfg)}; data {self.data_dir}: train {len(self.train)} clips, "
+                f"val {len(self.val)} clips"]
+
+
 def train_evaluator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | None = None,
                     model_cfg: EvaluatorConfig | None = None, resume: bool = False,
                     progress: bool = True, echo=print, encoder=None) -> dict:
-    """Train (or, with resume, continue) an evaluator; returns the final summary."""
-    data_dir = Path(data_dir)
-    ctx = Distributed.start()
-    if ctx.world_size > 1:
-        raise ValueError("the evaluator trains in one process (it is small): run it without torchrun")
-    cfg = cfg or TrainConfig()
-    out, log = open_run(out_dir, cfg, ctx, progress, echo)
-    last = out / "last"
-    cfg, saved_config, state = resume_state(last, resume, cfg, log)
-    if saved_config is not None:
-        model_cfg = EvaluatorConfig(**saved_config)
-    model_cfg = model_cfg or EvaluatorConfig()
-    train, val = load_split(data_dir, "train"), load_split(data_dir, "val")
-    if len(val) == 0:
-        log("the validation split is empty: validating on the training split")
-        val = train
-    conds = Conditions([train, val], encoder, log)
-    if conds.vectors.shape[1] != model_cfg.text_dim:
-        raise ValueError(f"the text encoder gives {conds.vectors.shape[1]}-dim sentences, the "
-                         f"config expects {model_cfg.text_dim}")
-
-    torch.manual_seed(cfg.seed)
-    model = Evaluator(model_cfg)
-    model.set_normalization(*load_stats(data_dir))
-    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=(0.9, 0.99), weight_decay=cfg.weight_decay)
-    rng = np.random.default_rng(cfg.seed)
-    step, best = 0, None
-    if state is not None:
-        step, best = resume_from(state, model, opt, rng, 0, last, log)
-    else:
-        log(f"evaluator {model.num_parameters():,} parameters, config {model.config_dict()}")
-        log(f"training {asdict(cfg)}; data {data_dir}: train {len(train)} clips, val {len(val)} clips")
-
-    def save_last(rng_states):
-        save_checkpoint(last, model, run_meta("evaluator-train", model, cfg, step, best, data_dir,
-                                              rng_states), opt)
-
-    model.train()
-    bar = progress_bar("train evaluator", cfg.steps, step, progress)
-    window, tic = [], time.perf_counter()
-    try:
-        while step < cfg.steps:
-            lr = learning_rate(step, cfg)
-            for group in opt.param_groups:
-                group["lr"] = lr
-            feats, lengths, sentences, same = make_batch(train, conds, rng, cfg, model_cfg.max_frames)
-            loss = contrastive_loss(model.embed_motion(feats, lengths), model.embed_text(sentences),
-                                    same, model_cfg.temperature)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
-            opt.step()
-            step += 1
-            window.append(float(loss.detach()))
-            bar.update()
-            bar.set_postfix(loss=f"{window[-1]:.4f}", lr=f"{lr:.1e}", refresh=False)
-            if step % cfg.log_every == 0 or step == cfg.steps:
-                rate = len(window) / max(time.perf_counter() - tic, 1e-9)
-                log(f"step {step} loss {np.mean(window):.4f} lr {lr:.2e} {rate:.2f} steps/s")
-                window, tic = [], time.perf_counter()
-            if step % cfg.val_every == 0 or step == cfg.steps:
-                best, seconds = validation_round(
-                    ctx, step=step, best=best, key="loss", evaluate=lambda: evaluate(model, val, conds),
-                    describe=lambda m: f"loss {m['loss']:.4f} R-precision top-1 "
-                                       f"{100 * m['r_precision'][0]:.1f}% top-3 {100 * m['r_precision'][2]:.1f}%",
-                    kind="evaluator", model=model, cfg=cfg, data_dir=data_dir, out=out,
-                    save_last=save_last, rng=rng, log=log)
-                tic += seconds
-    except KeyboardInterrupt:
-        save_last([rng.bit_generator.state])
-        log(f"interrupted at step {step}: saved {last} (continue with --resume)")
-    finally:
-        bar.close()
-        ctx.close()
-    return {"step": step, "best": best, "out": str(out), "parameters": model.num_parameters(),
-            "model": model}
+    """Train (or, with resume, continue) an evaluator; returns fit's summary."""
+    with start_run(data_dir, out_dir, cfg or TrainConfig(), resume, progress, echo) as (run, cfg):
+        if run.saved_config is not None:
+            model_cfg = EvaluatorConfig(**run.saved_config)
+        model_cfg = model_cfg or EvaluatorConfig()
+        train, val = train_and_val(run)
+        with run.ctx.main_first():              # rank 0 fills the embedding cache, the rest read it
+            conds = Conditions([train, val], encoder, run.log)
+        if conds.vectors.shape[1] != model_cfg.text_dim:
+            raise ValueError(f"the text encoder gives {conds.vectors.shape[1]}-dim sentences, the "
+                             f"config expects {model_cfg.text_dim}")
+        torch.manual_seed(cfg.seed)             # the same initial weights on every rank
+        model = Evaluator(model_cfg)
+        model.set_normalization(*load_stats(run.data_dir))
+        return fit(EvaluatorTask(cfg, train, val, conds, run.data_dir), model, cfg, run)
 
 
 def package_evaluator(checkpoint: str | Path, out_dir: str | Path) -> Path:
     """Write a trained evaluator as float16 model-only files ``<out_dir>/evaluator``."""
-    from ..models.evaluator import load_evaluator
-    from .package import _save_half
-
     meta, _ = read_checkpoint(checkpoint)
-    out = Path(out_dir) / "evaluator"
-    _save_half(load_evaluator(checkpoint), meta, out)
-    return out
+    return save_half(load_evaluator(checkpoint), meta, Path(out_dir) / "evaluator")

@@ -32,7 +32,6 @@ saves and logs.
 
 from __future__ import annotations
 
-import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -40,24 +39,15 @@ import numpy as np
 import torch
 
 from ..codebook import codebook_named
-from ..keyword_states import STATE_BY_KEY, all_phrasings, phrases_of, shares, slot_states
+from ..dataset_cache import DatasetSplit
+from ..keyword_states import STATE_BY_KEY, phrases_of, shares, slot_states
+from ..mirroring import mirror_text
+from ..models.checkpoint import load_weights, read_checkpoint, save_checkpoint
 from ..models.generator import KEYWORD_PARTS, Generator, GeneratorConfig, generator_loss
-from ..models.text_encoder import make_text_encoder
-from .augment import mirror_text
-from .checkpoint import read_checkpoint, save_checkpoint
 from .compose import Composer
-from .dataset import DatasetSplit, load_split
-from .distributed import Distributed, to_device
-from .loop import (
-    learning_rate,
-    log_world,
-    open_run,
-    progress_bar,
-    resume_from,
-    resume_state,
-    run_meta,
-    validation_round,
-)
+from .conditions import Conditions
+from .distributed import to_device
+from .fit import fit, start_run, train_and_val
 from .texts import bare_label
 
 MIRRORED_PART = {p: mirror_text(p) for p in KEYWORD_PARTS}
@@ -85,27 +75,6 @@ class TrainConfig:
     log_every: int = 50           # steps between log lines
     seed: int = 0                 # model init; batch sampling uses seed + rank
     threads: int = 0              # torch CPU threads (0: torch's default)
-
-
-class Conditions:
-    """Every text and keyword string of the splits (and their mirrors), embedded once."""
-
-    def __init__(self, splits: list[DatasetSplit], encoder=None, log=print):
-        strings = {p for phrase in all_phrasings() for p in (phrase, mirror_text(phrase))}
-        for split in splits:
-            for clip in split.clips:
-                for s in list(clip["texts"]) + [v for v in clip["keywords"].values() if v]:
-                    strings |= {s, mirror_text(s)}
-        self.strings = sorted(strings)
-        self.index = {s: i for i, s in enumerate(self.strings)}
-        encoder = encoder or make_text_encoder()
-        tic = time.perf_counter()
-        self.vectors = torch.from_numpy(encoder.encode(self.strings))        # (S, E)
-        encoder.save()
-        log(f"embedded {len(self.strings)} distinct texts and keywords in {time.perf_counter() - tic:.1f} s")
-
-    def of(self, text: str) -> torch.Tensor:
-        return self.vectors[self.index[text]]
 
 
 def balanced_weights(split: DatasetSplit, balance: float) -> np.ndarray:
@@ -231,7 +200,6 @@ def evaluate(model: Generator, split: DatasetSplit, conds: Conditions, batch: in
         correct += float(((pred == true).float().mean(-1) * step_mask).sum())
         cells += float(step_mask.sum())
         n += len(clips)
-    model.train()
     # length error as a factor: exp(mean |log predicted - log true|), 1.25 = 25 % off on average
     return {"loss": loss / max(n, 1), "cell_accuracy": correct / max(cells, 1), "clips": n,
             "length_factor": float(np.exp(length_err / max(n, 1)))}
@@ -268,8 +236,6 @@ def fit_into_checkpoints(model: Generator, train: DatasetSplit, val: DatasetSpli
                          conds: Conditions, stems, log) -> None:
     """After training: fit the length head and write it into the given checkpoints (the trunk
     of each stays as saved)."""
-    from .checkpoint import load_weights
-
     fit = fit_length_head(model, train, conds)
     assert model.length_head is not None                  # fit_length_head checked it
     x, y = length_pairs(val, conds, model.cfg.max_steps)
@@ -302,98 +268,72 @@ def warm_start(model: Generator, path: str, log) -> None:
     log(f"warm start from {path}: {len(fits)} tensors loaded" + (f", fresh: {', '.join(fresh)}" if fresh else ""))
 
 
+@dataclass
+class GeneratorTask:
+    """The generator's training (fit.py's Task): balanced clips, teacher-forced code and End
+    losses plus the length head's, validation by the val loss."""
+
+    cfg: TrainConfig
+    train: DatasetSplit
+    val: DatasetSplit
+    conds: Conditions
+    data_dir: Path
+    composer: Composer | None = None
+    weights: np.ndarray | None = None      # the clips' sampling probabilities
+    kind: str = "generator"
+    metric: str = "loss"
+    lower_is_better: bool = True
+    logged: tuple[str, ...] = ("codes", "end", "length")
+
+    def batch(self, model: Generator, rng: np.random.Generator):
+        return make_batch(self.train, self.conds, rng, self.cfg, model, composer=self.composer,
+                          weights=self.weights)
+
+    def loss(self, net, model: Generator, batch):
+        inputs, targets, step_mask, end_mask, log_steps = batch
+        logits, log_pred = net(*inputs, with_length=True)
+        loss, parts = generator_loss(logits, targets, step_mask, end_mask)
+        parts["length"] = 0.0
+        if log_pred is not None:
+            length_loss = ((log_pred - log_steps) ** 2).mean()
+            parts["length"] = float(length_loss.detach())
+            loss = loss + self.cfg.length_weight * length_loss
+        return loss, parts
+
+    def evaluate(self, model: Generator) -> dict:
+        return evaluate(model, self.val, self.conds)
+
+    def describe(self, m: dict) -> str:
+        return (f"loss {m['loss']:.4f} cell accuracy {100 * m['cell_accuracy']:.1f}% "
+                f"length ×{m['length_factor']:.2f}")
+
+    def intro(self, model: Generator) -> list[str]:
+        return [f"generator {model.num_parameters():,} parameters, config {model.config_dict()}",
+                f"training {asdict(self.cfg)}; data {self.data_dir}: train {len(self.train)} clips, "
+                f"val {len(self.val)} clips"]
+
+
 def train_generator(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | None = None,
                     model_cfg: GeneratorConfig | None = None, resume: bool = False,
                     progress: bool = True, echo=print, encoder=None) -> dict:
-    """Train (or, with resume, continue) a generator; returns the final summary."""
-    data_dir = Path(data_dir)
-    ctx = Distributed.start()                   # rank 0 of 1 unless started by torchrun
-    cfg = cfg or TrainConfig()
-    out, log = open_run(out_dir, cfg, ctx, progress, echo)
-    last = out / "last"
-    cfg, saved_config, state = resume_state(last, resume, cfg, log)
-    if saved_config is not None:
-        model_cfg = GeneratorConfig(**saved_config)
-    # the grids of the config's codebook (the paper's, or extended by trajectory categories)
-    codebook = codebook_named(model_cfg.codebook if model_cfg else "paper")
-    train, val = load_split(data_dir, "train", codebook), load_split(data_dir, "val", codebook)
-    if len(val) == 0:
-        log("the validation split is empty: validating on the training split")
-        val = train
-    with ctx.main_first():                      # rank 0 fills the embedding cache, the rest read it
-        conds = Conditions([train, val], encoder, log)
-    model_cfg = model_cfg or GeneratorConfig(text_dim=conds.vectors.shape[1])
-
-    torch.manual_seed(cfg.seed)                 # the same initial weights on every rank
-    model = Generator(model_cfg).to(ctx.device)
-    if cfg.init and state is None:
-        warm_start(model, cfg.init, log)
-    composer = Composer(train) if cfg.compose_prob > 0 else None
-    weights = balanced_weights(train, cfg.balance)
-    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=(0.9, 0.99), weight_decay=cfg.weight_decay)
-    rng = np.random.default_rng(cfg.seed + ctx.rank)   # but each rank its own batches
-    step, best = 0, None
-    if state is not None:
-        step, best = resume_from(state, model, opt, rng, ctx.rank, last, log)
-    else:
-        log(f"generator {model.num_parameters():,} parameters, config {model.config_dict()}")
-        log(f"training {asdict(cfg)}; data {data_dir}: train {len(train)} clips, val {len(val)} clips")
-    log_world(ctx, cfg, log)
-    train_model = ctx.wrap(model)               # under torchrun, DDP: backward averages the gradients
-
-    def save_last(rng_states):
-        if ctx.is_main:
-            save_checkpoint(last, model, run_meta("generator-train", model, cfg, step, best, data_dir,
-                                                  rng_states), opt)
-
-    model.train()
-    bar = progress_bar("train generator", cfg.steps, step, progress and ctx.is_main)
-    window, tic = [], time.perf_counter()
-    try:
-        while step < cfg.steps:
-            lr = learning_rate(step, cfg)
-            for group in opt.param_groups:
-                group["lr"] = lr
-            inputs, targets, step_mask, end_mask, log_steps = to_device(
-                make_batch(train, conds, rng, cfg, model, composer=composer, weights=weights),
-                ctx.device)
-            logits, log_pred = train_model(*inputs, with_length=True)
-            loss, parts = generator_loss(logits, targets, step_mask, end_mask)
-            parts["length"] = 0.0
-            if log_pred is not None:
-                length_loss = ((log_pred - log_steps) ** 2).mean()
-                parts["length"] = float(length_loss.detach())
-                loss = loss + cfg.length_weight * length_loss
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
-            opt.step()
-            step += 1
-            window.append(parts)
-            bar.update()
-            bar.set_postfix(loss=f"{float(loss.detach()):.4f}", lr=f"{lr:.1e}", refresh=False)
-            if step % cfg.log_every == 0 or step == cfg.steps:
-                rate = len(window) / max(time.perf_counter() - tic, 1e-9)
-                mean_of = ctx.mean({k: np.mean([p[k] for p in window]) for k in ("codes", "end", "length")})
-                log(f"step {step} codes {mean_of['codes']:.4f} end {mean_of['end']:.4f} "
-                    f"length {mean_of['length']:.4f} lr {lr:.2e} "
-                    f"{rate:.2f} steps/s")
-                window, tic = [], time.perf_counter()
-            if step % cfg.val_every == 0 or step == cfg.steps:
-                best, seconds = validation_round(
-                    ctx, step=step, best=best, key="loss", evaluate=lambda: evaluate(model, val, conds),
-                    describe=lambda m: (f"loss {m['loss']:.4f} cell accuracy {100 * m['cell_accuracy']:.1f}% "
-                                        f"length ×{m['length_factor']:.2f}"),
-                    kind="generator", model=model, cfg=cfg, data_dir=data_dir, out=out,
-                    save_last=save_last, rng=rng, log=log)
-                tic += seconds
-    except KeyboardInterrupt:
-        save_last([rng.bit_generator.state])    # no collective: the other ranks may be gone
-        log(f"interrupted at step {step}: saved {last} (continue with --resume)")
-    finally:
-        bar.close()
-        ctx.close()
-    if step >= cfg.steps and ctx.is_main and model.length_head is not None:
-        fit_into_checkpoints(model, train, val, conds, [out / "best"], log)
-    return {"step": step, "best": best, "out": str(out), "parameters": model.num_parameters(),
-            "rank": ctx.rank, "model": model}
+    """Train (or, with resume, continue) a generator; returns fit's summary. A run that reaches
+    its last step then fits the length head into ``<out>/best``."""
+    with start_run(data_dir, out_dir, cfg or TrainConfig(), resume, progress, echo) as (run, cfg):
+        if run.saved_config is not None:
+            model_cfg = GeneratorConfig(**run.saved_config)
+        # the grids of the config's codebook (the paper's, or extended by trajectory categories)
+        train, val = train_and_val(run, codebook_named(model_cfg.codebook if model_cfg else "paper"))
+        with run.ctx.main_first():              # rank 0 fills the embedding cache, the rest read it
+            conds = Conditions([train, val], encoder, run.log)
+        model_cfg = model_cfg or GeneratorConfig(text_dim=conds.vectors.shape[1])
+        torch.manual_seed(cfg.seed)             # the same initial weights on every rank
+        model = Generator(model_cfg)
+        if cfg.init and run.resumed is None:
+            warm_start(model, cfg.init, run.log)
+        task = GeneratorTask(cfg, train, val, conds, run.data_dir,
+                             Composer(train) if cfg.compose_prob > 0 else None,
+                             balanced_weights(train, cfg.balance))
+        summary = fit(task, model, cfg, run)
+        if summary["step"] >= cfg.steps and run.ctx.is_main and model.length_head is not None:
+            fit_into_checkpoints(model, train, val, conds, [run.out / "best"], run.log)
+        return summary

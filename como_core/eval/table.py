@@ -34,14 +34,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ..dataset_cache import DatasetSplit, load_split
+from ..generation_options import DEFAULT_GUIDANCE
+from ..keyword_states import clip_keywords
+from ..models.evaluator import FRAMES_PER_STEP, Evaluator, load_evaluator
+from ..models.generator import KEYWORD_PARTS
+from ..paths import EVALUATOR
 from . import metrics
-from .generation_options import DEFAULT_GUIDANCE
-from .keyword_states import clip_keywords
-from .models.evaluator import FRAMES_PER_STEP, Evaluator, load_evaluator
-from .models.generator import KEYWORD_PARTS
-from .paths import EVALUATOR
-from .training.dataset import DatasetSplit, load_split
-from .training.evaluate_decoder import evaluate_split, scoring_codebook
+from .decoder import evaluate_split, scoring_codebook
 
 DEFAULT_EVALUATOR = EVALUATOR
 ROWS = {"real": "Real motion",
@@ -248,7 +248,7 @@ def run_table(models, evaluator: Evaluator, es: EvalSet, cfg: EvalConfig,
 
 
 def _provenance(path, model) -> dict:
-    from .training.checkpoint import read_checkpoint
+    from ..models.checkpoint import read_checkpoint
 
     meta, _ = read_checkpoint(path)
     return {"path": str(path), "step": meta.get("step"), "config": meta.get("config"),
@@ -259,7 +259,7 @@ def evaluate_table(data_dir: str | Path, cfg: EvalConfig, model_dir: str | Path 
                    evaluator_path: str | Path | None = None, encoder=None, progress: bool = True,
                    threads: int = 0) -> dict:
     """Load the models, the evaluator and the split; run the table and the decoder metrics."""
-    from .generation import DEFAULT_MODEL_DIR, load_models
+    from ..generation import DEFAULT_MODEL_DIR, load_models
 
     if threads > 0:
         torch.set_num_threads(threads)

@@ -1,7 +1,16 @@
-"""Text-to-motion metrics, as defined by Guo et al. (CVPR 2022) and used in the paper's Table 1.
+"""The metrics, pure functions: over joints and code grids (reconstruction), and over
+embeddings from a text-motion evaluator (the text-to-motion metrics of Guo et al., CVPR 2022,
+used in the paper's Table 1).
 
-Pure functions over embeddings from a text-motion evaluator (rows are samples, Euclidean
-distances throughout):
+Over joints (T, J, 3) and grids (L, K):
+
+- ``frame_errors`` / ``mpjpe``: mean per-joint position error, each frame's mean joint distance
+  averaged over the frames; the one definition every evaluation uses (global positions as given;
+  ``root_relative`` first for the pose alone).
+- ``cell_agreement`` / ``fidelity``: which (step, category) cells re-parsing the joints gives
+  back, and their share.
+
+Over embeddings (rows are samples, Euclidean distances throughout):
 
 - ``fid``: Fréchet distance between Gaussians fitted (mean, covariance) to two sets of motion
   embeddings; 0 for identical statistics.
@@ -20,9 +29,39 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..codebook import Codebook
+from ..posecodes import encode
+
 R_PRECISION_BATCH = 32
 TOP_K = 3
 DIVERSITY_PAIRS = 300
+
+
+def frame_errors(pred: np.ndarray, true: np.ndarray) -> np.ndarray:
+    """(T,) each frame's mean joint distance between joints pred and true (T, J, 3)."""
+    return np.linalg.norm(np.asarray(pred, np.float64) - np.asarray(true, np.float64),
+                          axis=-1).mean(-1)
+
+
+def mpjpe(pred: np.ndarray, true: np.ndarray) -> float:
+    """Mean per-joint position error of pred against true (T, J, 3), in their unit."""
+    return float(frame_errors(pred, true).mean())
+
+
+def root_relative(joints: np.ndarray) -> np.ndarray:
+    """Joints (T, J, 3) with each frame's root (joint 0) moved to the origin: the pose alone."""
+    joints = np.asarray(joints)
+    return joints - joints[:, :1]
+
+
+def cell_agreement(joints: np.ndarray, levels: np.ndarray, codebook: Codebook) -> np.ndarray:
+    """(L, K) bool: the cells of grid ``levels`` that parsing ``joints`` (4L, J, 3) gives back."""
+    return encode(joints, codebook) == levels
+
+
+def fidelity(joints: np.ndarray, levels: np.ndarray, codebook: Codebook) -> float:
+    """The share of a grid's cells that parsing the joints decoded from it gives back."""
+    return float(cell_agreement(joints, levels, codebook).mean())
 
 
 def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:

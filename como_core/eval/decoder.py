@@ -1,6 +1,10 @@
-"""Score a decoder on a dataset split: reconstruction from the clips' own code grids, per source.
+"""Score a decoder on a dataset split: reconstruction from the clips' own code grids.
 
     como eval decoder artifacts/decoder/best --split test --json report.json
+
+``evaluate`` is the trainer's validation (positions and the feature loss over the whole split);
+``evaluate_split`` the full report, per source and with code fidelity. Both decode each clip from
+its ground-truth grid the same way and measure positions with metrics.frame_errors.
 
 Every clip of the split is decoded from its ground-truth grid (the columns of the decoder's
 codebook) and the decoded joints are compared with the clip's joints:
@@ -33,9 +37,10 @@ import numpy as np
 import torch
 
 from ..codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
-from ..models.decoder import Decoder, load_decoder
-from ..posecodes import encode
-from .dataset import DatasetSplit, load_split
+from ..dataset_cache import DatasetSplit, load_split
+from ..features import normalize
+from ..models.decoder import Decoder, load_decoder, reconstruction_loss
+from .metrics import cell_agreement, frame_errors, root_relative
 
 ALL = "all"
 
@@ -65,27 +70,34 @@ class Tally:
         for name in ("agree", "said", "agree_said"):
             setattr(self, name, np.zeros(self.num_categories, dtype=np.int64))
 
-    def add(self, diff: np.ndarray, agree: np.ndarray, said: np.ndarray) -> None:
-        """diff (T, J, 3) decoded − true joints; agree, said (L, K) bool."""
-        err = np.linalg.norm(diff, axis=-1)                                  # (T, J)
+    def add_positions(self, decoded: np.ndarray, true: np.ndarray) -> None:
+        """One clip's decoded and true joints (T, J, 3)."""
         self.clips += 1
-        self.frames += len(diff)
-        self.joint_m += float(err.mean(-1).sum())
-        self.root_m += float(err[:, 0].sum())
-        self.local_m += float(np.linalg.norm(diff - diff[:, :1], axis=-1).mean(-1).sum())
+        self.frames += len(decoded)
+        self.joint_m += float(frame_errors(decoded, true).sum())
+        self.root_m += float(frame_errors(decoded[:, :1], true[:, :1]).sum())
+        self.local_m += float(frame_errors(root_relative(decoded), root_relative(true)).sum())
+
+    def add_cells(self, agree: np.ndarray, said: np.ndarray) -> None:
+        """agree, said (L, K) bool: cells that re-parse to the grid, cells said (not ignored)."""
         self.steps += len(agree)
         self.agree += agree.sum(0)
         self.said += said.sum(0)
         self.agree_said += (agree & said).sum(0)
 
+    def positions(self) -> dict:
+        n = max(self.frames, 1)
+        return {"clips": self.clips, "frames": self.frames,
+                "mpjpe_mm": 1000 * self.joint_m / n, "root_mm": 1000 * self.root_m / n,
+                "mpjpe_local_mm": 1000 * self.local_m / n}
+
     def metrics(self, inputs: int, paper: int) -> dict:
         """inputs: the decoder's categories (the first ones); paper: how many are the paper's."""
-        n, cells = max(self.frames, 1), max(self.steps, 1)
-        out = {"clips": self.clips, "frames": self.frames,
-               "mpjpe_mm": 1000 * self.joint_m / n, "root_mm": 1000 * self.root_m / n,
-               "mpjpe_local_mm": 1000 * self.local_m / n,
-               "fidelity": float(self.agree[:inputs].sum() / (cells * inputs)),
-               "fidelity_paper": float(self.agree[:paper].sum() / (cells * paper))}
+        cells = max(self.steps, 1)
+        out: dict[str, float | int | None] = {
+            **self.positions(),
+            "fidelity": float(self.agree[:inputs].sum() / (cells * inputs)),
+            "fidelity_paper": float(self.agree[:paper].sum() / (cells * paper))}
         if self.num_categories > paper:
             extra = self.num_categories - paper
             out["fidelity_trajectory"] = float(self.agree[paper:].sum() / (cells * extra))
@@ -94,6 +106,29 @@ class Tally:
                                                  if moving else None)
             out["trajectory_moving_cells"] = moving
         return out
+
+
+def _decoded(model: Decoder, levels: np.ndarray) -> torch.Tensor:
+    """The decoder's (normalized) features (1, 4L, D) of one grid (L, >= K), its K columns."""
+    k = model.config.num_categories
+    return model.forward_levels(torch.from_numpy(levels[:, :k])[None].to(model.mean.device))
+
+
+@torch.inference_mode()
+def evaluate(model: Decoder, split: DatasetSplit) -> dict[str, float]:
+    """Decode every clip from its own grid, frame-weighted over the split: MPJPE and root error
+    in mm (global positions, the root integrated from the decoded velocities), root-relative
+    MPJPE (each frame's pelvis put on the true one: the pose alone), feature loss."""
+    model.eval()
+    tally, loss = Tally(0), 0.0
+    mean, std = model.mean.cpu().numpy(), model.std.cpu().numpy()
+    for i in range(len(split)):
+        levels, feats, joints = split.clip(i)
+        pred = _decoded(model, levels)                                       # (1, 4L, D)
+        target = torch.from_numpy(normalize(feats, mean, std).astype(np.float32))[None]
+        loss += reconstruction_loss(pred, target.to(pred.device))[1]["loss"] * len(feats)
+        tally.add_positions(model.joints(pred)[0].cpu().numpy(), joints)
+    return {**tally.positions(), "loss": loss / max(tally.frames, 1)}
 
 
 @torch.inference_mode()
@@ -115,14 +150,14 @@ def evaluate_split(model: Decoder, split: DatasetSplit, progress: bool = True) -
     for i in tqdm(range(len(split)), desc=f"evaluate {split.name}", unit=" clips",
                   disable=not progress, mininterval=0.5):
         levels, _, joints = split.clip(i)                                   # (L, K'), (4L, J, 3)
-        pred = model.forward_levels(torch.from_numpy(levels[:, :inputs])[None])    # (1, 4L, D)
-        decoded = model.joints(pred)[0].numpy()                             # (4L, J, 3)
-        agree = encode(decoded, scoring) == levels                          # (L, K')
+        decoded = model.joints(_decoded(model, levels))[0].cpu().numpy()    # (4L, J, 3)
+        agree = cell_agreement(decoded, levels, scoring)                    # (L, K')
         said = ~ignored[columns, levels]                                    # (L, K')
         source = split.clips[i]["source"]
         tally = tallies.get(source) or tallies.setdefault(source, Tally(scoring.num_categories))
         for t in (tally, tallies[ALL]):
-            t.add(decoded - joints, agree, said)
+            t.add_positions(decoded, joints)
+            t.add_cells(agree, said)
     sources = {s: t.metrics(inputs, paper) for s, t in sorted(tallies.items()) if s != ALL}
     every = tallies[ALL]
     per_category = every.agree / max(every.steps, 1)

@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .content_checks import CONTENT_CHECKS, measure, recognizable
-from .generation_options import DEFAULT_GUIDANCE
-from .keyword_states import STATE_BY_KEY, step_mask
+from ..content_checks import CONTENT_CHECKS, measure, recognizable
+from ..generation_options import DEFAULT_GUIDANCE
+from ..keyword_states import STATE_BY_KEY, step_mask
 
 
 @dataclass
@@ -36,13 +36,13 @@ class KeywordEvalConfig:
 
 
 def _test_sentences(content: str, count: int) -> list[str]:
-    from .training.texts import clip_texts
+    from ..training.texts import clip_texts
 
     return clip_texts(content, None, key=f"eval/{content}", test=True, count=count)
 
 
 def _generate(models, text, keywords, seconds, seed, cfg):
-    from .generation import generate_grids
+    from ..generation import generate_grids
 
     grid = generate_grids(models, text, keywords, seconds=seconds, seed=seed,
                           temperature=cfg.temperature, guidance=cfg.guidance)[0]
@@ -59,8 +59,8 @@ def content_motions(models, content: str, cfg: KeywordEvalConfig):
 
 def adherence(models, cfg: KeywordEvalConfig, pairs=None) -> list[dict]:
     """One row per held-out (content, state) pair; shares are means over the seeds."""
-    from .posecodes import encode
-    from .training.compose import held_out
+    from ..posecodes import encode
+    from ..training.compose import held_out
 
     book = models.generator.codebook
     rows = []
@@ -84,7 +84,7 @@ def adherence(models, cfg: KeywordEvalConfig, pairs=None) -> list[dict]:
 def recognizability(models, evaluator, cfg: KeywordEvalConfig, contents=None,
                     real_seconds: dict[str, float] | None = None) -> dict[str, dict]:
     """Content → checks passed over the seeds, the check's values, retrieval ranks, seconds."""
-    from .evaluation import decode_grids
+    from .table import decode_grids
 
     contents = sorted(contents or CONTENT_CHECKS)
     labels = [_test_sentences(c, 1)[0] for c in contents]
@@ -111,7 +111,7 @@ def recognizability(models, evaluator, cfg: KeywordEvalConfig, contents=None,
 
 def real_lengths(split) -> dict[str, float]:
     """Content → median clip length in seconds over a dataset split."""
-    from .training.texts import bare_label
+    from ..training.texts import bare_label
 
     by: dict[str, list[float]] = {}
     for record in split.clips:
@@ -121,16 +121,16 @@ def real_lengths(split) -> dict[str, float]:
 
 def evaluate_keywords(cfg: KeywordEvalConfig, model_dir=None, evaluator_path=None, data_dir=None,
                       encoder=None) -> dict:
-    from .evaluation import DEFAULT_EVALUATOR, _provenance
-    from .generation import DEFAULT_MODEL_DIR, load_models
-    from .models.evaluator import load_evaluator
+    from ..generation import DEFAULT_MODEL_DIR, load_models
+    from ..models.evaluator import load_evaluator
+    from .table import DEFAULT_EVALUATOR, _provenance
 
     model_dir = Path(model_dir or DEFAULT_MODEL_DIR)
     models = load_models(model_dir, encoder)
     evaluator = load_evaluator(evaluator_path or DEFAULT_EVALUATOR)
     lengths = None
     if data_dir is not None and Path(data_dir, "manifest.json").is_file():
-        from .training.dataset import load_split
+        from ..dataset_cache import load_split
 
         lengths = real_lengths(load_split(data_dir, "train"))
     return {"config": asdict(cfg), "adherence": adherence(models, cfg),
