@@ -8,12 +8,11 @@ import torch
 
 from app.cli import main
 from como_core.codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
+from como_core.eval.decoder import ALL, evaluate, evaluate_decoder, report_lines, scoring_codebook
 from como_core.models.checkpoint import save_checkpoint
 from como_core.models.decoder import Decoder, DecoderConfig, load_decoder
 from como_core.posecodes import encode
 from como_core.training.dataset import load_split, load_stats
-from como_core.eval.decoder import ALL, evaluate_decoder, report_lines, scoring_codebook
-from como_core.eval.decoder import evaluate
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

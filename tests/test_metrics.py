@@ -1,4 +1,4 @@
-"""The metric definitions (como_core/metrics.py) against hand-computed and closed-form values."""
+"""The metric definitions (como_core/eval/metrics.py) against hand-computed and closed-form values."""
 
 from __future__ import annotations
 
