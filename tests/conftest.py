@@ -94,6 +94,15 @@ def minilm():
     return MiniLMEncoder()
 
 
+@pytest.fixture(scope="session")
+def cached_minilm(minilm):
+    """The real sentence encoder behind one memory cache for the session: the trainers' tests
+    embed the same phrasings, each once."""
+    from como_core.models.text_encoder import CachedEncoder
+
+    return CachedEncoder(minilm)
+
+
 @pytest.fixture
 def one_thread():
     """Tiny models run fastest on one thread (and leave the other core to other work)."""

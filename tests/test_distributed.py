@@ -1,6 +1,6 @@
-"""Both trainers under torchrun: 2 CPU processes (gloo) end with identical weights, having sampled
-different batches; rank 0 alone logs and saves; a resumed run goes on from rank 0's checkpoint
-with each rank's own batch stream."""
+"""The three trainers under torchrun: 2 CPU processes (gloo) end with identical weights, having
+sampled different batches; the logged losses are the mean of the ranks' own; rank 0 alone logs
+and saves; a resumed run goes on from rank 0's checkpoint with each rank's own batch stream."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ import pytest
 
 from como_core.models.checkpoint import read_checkpoint
 from como_core.models.decoder import load_decoder
+from como_core.models.evaluator import load_evaluator
 from como_core.models.generator import load_generator
 from como_core.training.dataset import load_split, load_stats
 
@@ -55,6 +56,10 @@ def ranks_agree(out: Path, steps: int) -> dict:
     assert r0["weights"] == r1["weights"]                      # DDP kept the replicas identical
     assert r0["first_batch"] != r1["first_batch"]              # each rank sampled its own batches
     assert r0["threads"] == 1
+    assert r0["logged"] == r1["logged"] and set(r0["logged"]) == set(r0["own"])
+    for k, logged in r0["logged"].items():              # fit's log: the mean over the ranks
+        assert r0["own"][k] != r1["own"][k] or k == "length"   # (0 on both: no length head)
+        assert logged == pytest.approx((r0["own"][k] + r1["own"][k]) / 2, rel=1e-6, abs=1e-9)
     return r0
 
 
@@ -101,3 +106,11 @@ def test_generator_data_parallel(tiny_dataset, tmp_path):
     saved_once(out, 2)
     assert weights_digest(load_generator(out / "last")) == record["weights"]
     assert len(list(cache.glob("text-embeddings-*.npz"))) == 1    # rank 0 embedded, rank 1 read it
+
+
+def test_evaluator_data_parallel(tiny_dataset, tmp_path):
+    out, cache = tmp_path / "ev", tmp_path / "cache"
+    torchrun("evaluator", str(tiny_dataset), str(out), "--steps", "2", env={"COMO_CACHE": str(cache)})
+    record = ranks_agree(out, 2)
+    saved_once(out, 2)
+    assert weights_digest(load_evaluator(out / "last")) == record["weights"]

@@ -9,7 +9,6 @@ import torch
 from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.models.checkpoint import save_checkpoint
 from como_core.models.generator import Generator, GeneratorConfig, generator_loss, load_generator
-from como_core.models.text_encoder import CachedEncoder
 from como_core.training.conditions import Conditions
 from como_core.training.dataset import load_split
 from como_core.training.train_generator import TrainConfig, evaluate, make_batch, train_generator
@@ -74,9 +73,9 @@ def test_loss_scores_codes_before_end_and_only_end_after():
     assert generator_loss(logits, targets, step_mask, end_mask)[1]["codes"] == pytest.approx(np.log(2), abs=1e-6)
 
 
-def test_batches_mirror_corrupt_and_mask(tiny_dataset, minilm):
+def test_batches_mirror_corrupt_and_mask(tiny_dataset, cached_minilm):
     split = load_split(tiny_dataset, "train")
-    conds = Conditions([split], CachedEncoder(minilm), log=lambda _: None)
+    conds = Conditions([split], cached_minilm, log=lambda _: None)
     model = Generator(TINY)
     rng = np.random.default_rng(0)
     cfg = TrainConfig(batch_size=8, corrupt_max=0.5)
@@ -91,11 +90,11 @@ def test_batches_mirror_corrupt_and_mask(tiny_dataset, minilm):
     assert 0 < present.float().mean() < 1
 
 
-def test_training_reduces_loss_and_checkpoints_round_trip(tiny_dataset, minilm, tmp_path):
+def test_training_reduces_loss_and_checkpoints_round_trip(tiny_dataset, cached_minilm, tmp_path):
     # uniform clips, no composites or dropped conditions: a 40-step run on a tiny set shows learning plainly
     cfg = TrainConfig(steps=40, batch_size=8, val_every=20, log_every=20, warmup_steps=5, lr=2e-3,
                       threads=1, compose_prob=0.0, cond_drop=0.0, balance=0.0)
-    encoder = CachedEncoder(minilm)
+    encoder = cached_minilm
     torch.manual_seed(cfg.seed)                      # the initial weights the trainer starts from
     untrained = Generator(TINY)
     val = load_split(tiny_dataset, "val")
@@ -123,11 +122,11 @@ def test_training_reduces_loss_and_checkpoints_round_trip(tiny_dataset, minilm, 
     assert meta["dtype"] == "float16" and tensors["model.head.weight"].dtype == torch.float16
 
 
-def test_length_head_fit_learns_clip_lengths_from_texts(tiny_dataset, minilm):
+def test_length_head_fit_learns_clip_lengths_from_texts(tiny_dataset, cached_minilm):
     from como_core.training.train_generator import fit_length_head, length_pairs
 
     split = load_split(tiny_dataset, "train")
-    conds = Conditions([split], CachedEncoder(minilm), log=lambda _: None)
+    conds = Conditions([split], cached_minilm, log=lambda _: None)
     model = Generator(GeneratorConfig(width=32, layers=1, heads=2, max_steps=50, length_hidden=16))
     x, y = length_pairs(split, conds, 50)
     before = float(((model.length_head(x)[:, 0] - y) ** 2).mean())

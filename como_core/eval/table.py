@@ -132,7 +132,7 @@ def real_motions(es: EvalSet, rng: np.random.Generator | None = None) -> list[np
 @torch.inference_mode()
 def decode_grids(decoder, grids: list[np.ndarray]) -> list[np.ndarray]:
     """Level grids (L_i, K) → raw features (4 L_i, 263), grids of one length decoded together."""
-    out: list[np.ndarray | None] = [None] * len(grids)
+    out: dict[int, np.ndarray] = {}
     by_length: dict[int, list[int]] = {}
     for i, g in enumerate(grids):
         by_length.setdefault(len(g), []).append(i)
@@ -142,7 +142,7 @@ def decode_grids(decoder, grids: list[np.ndarray]) -> list[np.ndarray]:
         feats = decoder.features(decoder.forward_levels(levels)).float().numpy()     # (b, 4L, D)
         for j, i in enumerate(idx):
             out[i] = feats[j]
-    return out
+    return [out[i] for i in range(len(grids))]
 
 
 def ground_truth_grids(es: EvalSet) -> list[np.ndarray]:
@@ -161,7 +161,7 @@ def generate_grids(generator, es: EvalSet, clips: np.ndarray, text_choice: np.nd
     ``clips[j]``, ``es.steps`` long. Entries are batched by length; a batch is generated to its
     longest and cut (the generator is causal and ignores End when given a length)."""
     order = np.argsort(es.steps[clips], kind="stable")
-    out: list[np.ndarray | None] = [None] * len(clips)
+    out: dict[int, np.ndarray] = {}
     for b, s in enumerate(range(0, len(order), cfg.batch)):
         pos = order[s:s + cfg.batch]
         idx = clips[pos]
@@ -173,8 +173,8 @@ def generate_grids(generator, es: EvalSet, clips: np.ndarray, text_choice: np.nd
                                    temperature=cfg.temperature, top_k=cfg.top_k,
                                    seed=seed * 100_003 + b, guidance=cfg.guidance)
         for p, g, k in zip(pos, grids, n):
-            out[p] = g[:int(k)]
-    return out
+            out[int(p)] = g[:int(k)]
+    return [out[j] for j in range(len(clips))]
 
 
 # ---------------------------------------------------------------------------------- scoring
@@ -241,8 +241,8 @@ def run_table(models, evaluator: Evaluator, es: EvalSet, cfg: EvalConfig,
             per_row[name].append(result)
             bar.update()
     bar.close()
-    rows = {name: {"mmodality": None, **summarize(r)} for name, r in per_row.items()}
-    return {"rows": rows,
+    summaries = {name: {"mmodality": None, **summarize(r)} for name, r in per_row.items()}
+    return {"rows": summaries,
             "seconds": time.perf_counter() - tic, "mm_texts": mm_texts,
             "diversity_pairs": min(cfg.diversity_pairs, len(es))}
 

@@ -317,12 +317,12 @@ def build_dataset(out_dir: str | Path, inputs: BuildInputs, force: bool = False,
     stats = {k: _write_split(out, k, clips) for k, clips in by_split.items()}
     # a set without training clips (an evaluation-only folder) still gets statistics: of all clips
     stats_from = "train" if by_split["train"] else "all"
-    pool = by_split["train"] or [c for clips in by_split.values() for c in clips]
-    if not pool:
+    stats_clips = by_split["train"] or [c for clips in by_split.values() for c in clips]
+    if not stats_clips:
         raise ValueError("no clips: the inputs are empty or every clip was left out "
                          f"({skipped[0]['name']}: {skipped[0]['reason']})" if skipped else
                          "no clips: the inputs are empty")
-    mean, std = mean_std(np.concatenate([c.features for c in pool]))
+    mean, std = mean_std(np.concatenate([c.features for c in stats_clips]))
     for name, arr in (("Mean.npy", mean), ("Std.npy", std)):
         with atomic_path(out / name) as tmp, open(tmp, "wb") as fh:
             np.save(fh, arr)

@@ -175,7 +175,7 @@ def train_and_val(run: Run, codebook: Codebook | None = None) -> tuple[DatasetSp
 
 
 def run_meta(kind: str, model: Any, cfg: LoopConfig, step: int, best: dict | None, data_dir: Path,
-             rng_states: list[dict] | None = None, metrics: dict | None = None) -> dict:
+             rng_states: list[Any] | None = None, metrics: dict | None = None) -> dict:
     """The JSON half of a checkpoint: model config, training config, step, data provenance, and
     for resuming, the batch sampler's state (one per rank in a distributed run)."""
     manifest = read_manifest(data_dir)
@@ -243,7 +243,7 @@ def fit(task: Task, model: Any, cfg: LoopConfig, run: Run) -> dict:
             f"global batch {ctx.world_size * cfg.batch_size}")
     net = ctx.wrap(model)
 
-    def save_last(rng_states: list[dict]) -> None:
+    def save_last(rng_states: list[Any]) -> None:
         if ctx.is_main:
             save_checkpoint(run.last, model, run_meta(f"{task.kind}-train", model, cfg, step, best,
                                                       run.data_dir, rng_states), opt)

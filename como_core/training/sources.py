@@ -14,6 +14,7 @@ import re
 import tarfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -191,8 +192,9 @@ def humanml3d_specs(directory: Path) -> list[ClipSpec]:
             continue                      # HumanML3D's lists name a few clips it never shipped
         vecs = directory / "new_joint_vecs" / f"{clip_id}.npy"
         take = f"{source}/{humanml3d_take(clip_id)}"
-        common = dict(source=source, take=take, path=str(path), listed_split=listed.get(clip_id),
-                      features_path=str(vecs) if vecs.is_file() and not kit else None)
+        common: dict[str, Any] = dict(source=source, take=take, path=str(path),
+                                      listed_split=listed.get(clip_id),
+                                      features_path=str(vecs) if vecs.is_file() and not kit else None)
         groups = _captions(directory / "texts" / f"{clip_id}.txt") or {(0.0, 0.0): []}
         for (start, end), captions in sorted(groups.items()):
             whole = start == 0.0 and end == 0.0
