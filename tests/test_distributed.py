@@ -99,18 +99,11 @@ def test_decoder_data_parallel_with_resume(tiny_dataset, tmp_path):
         assert digest(*module.make_batch(train, rng, cfg, mean, std)) == resumed["first_batch"]
 
 
-def test_generator_data_parallel(tiny_dataset, tmp_path):
-    out, cache = tmp_path / "gen", tmp_path / "cache"
-    torchrun("generator", str(tiny_dataset), str(out), "--steps", "2", env={"COMO_CACHE": str(cache)})
+@pytest.mark.parametrize("trainer, load", [("generator", load_generator), ("evaluator", load_evaluator)])
+def test_text_conditioned_trainers_data_parallel(trainer, load, tiny_dataset, tmp_path):
+    out, cache = tmp_path / trainer, tmp_path / "cache"
+    torchrun(trainer, str(tiny_dataset), str(out), "--steps", "2", env={"COMO_CACHE": str(cache)})
     record = ranks_agree(out, 2)
     saved_once(out, 2)
-    assert weights_digest(load_generator(out / "last")) == record["weights"]
+    assert weights_digest(load(out / "last")) == record["weights"]
     assert len(list(cache.glob("text-embeddings-*.npz"))) == 1    # rank 0 embedded, rank 1 read it
-
-
-def test_evaluator_data_parallel(tiny_dataset, tmp_path):
-    out, cache = tmp_path / "ev", tmp_path / "cache"
-    torchrun("evaluator", str(tiny_dataset), str(out), "--steps", "2", env={"COMO_CACHE": str(cache)})
-    record = ranks_agree(out, 2)
-    saved_once(out, 2)
-    assert weights_digest(load_evaluator(out / "last")) == record["weights"]

@@ -59,6 +59,7 @@ from como_core.editing.grid.posebank import bank_for, companion_mask, forget_com
 from como_core.editing.interpret.interpreter import interpret
 from como_core.editing.motion.splice import DEFAULT_MARGIN, SPLICES, splice
 from como_core.editing.plan import EditNotUnderstood, EditPlan
+from como_core.eval.metrics import frame_errors
 from como_core.posecodes import STEP, encode
 
 
@@ -138,8 +139,8 @@ def score_run(source_grid, edited_grid, steps, reparsed, unedited, source_joints
     src_frames = (STEP * idx[rows][:, None] + np.arange(STEP)).ravel()
     a = np.asarray(joints, np.float64)[frames]                          # (F, J, 3)
     b = np.asarray(source_joints, np.float64)[src_frames]
-    err = np.linalg.norm(a - b, axis=-1).mean(-1)                       # (F,) meters
-    pose = np.linalg.norm(_pose(a) - _pose(b), axis=-1).mean(-1)
+    err = frame_errors(a, b)                                            # (F,) meters
+    pose = frame_errors(_pose(a), _pose(b))
     return {"edited": int(edited.sum()), "realized": int((edited & realized).sum()),
             "retimed": int(timing.sum()), "retimed_realized": int((timing & played).sum()),
             "untouched": int(keep.sum()), "companions": int(companions.sum()),

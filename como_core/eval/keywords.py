@@ -25,6 +25,7 @@ import numpy as np
 from ..content_checks import CONTENT_CHECKS, measure, recognizable
 from ..generation_options import DEFAULT_GUIDANCE
 from ..keyword_states import STATE_BY_KEY, step_mask
+from ..units import CANONICAL_FPS, STEPS_PER_SECOND
 
 
 @dataclass
@@ -99,7 +100,7 @@ def recognizability(models, evaluator, cfg: KeywordEvalConfig, contents=None,
             emb = evaluator.encode_motions(decode_grids(models.decoder, [grid]))[0]
             dist = np.linalg.norm(label_emb - emb, axis=1)
             ranks.append(int((dist < dist[c_index]).sum()) + 1)
-            seconds.append(len(joints) / 20.0)
+            seconds.append(len(joints) / CANONICAL_FPS)
         out[content] = {"passed": int(sum(passed)), "of": cfg.seeds, "values": values,
                         "checks": [c.describe() for c in CONTENT_CHECKS[content]],
                         "ranks": ranks, "top1": float(np.mean([r == 1 for r in ranks])),
@@ -115,7 +116,7 @@ def real_lengths(split) -> dict[str, float]:
 
     by: dict[str, list[float]] = {}
     for record in split.clips:
-        by.setdefault(bare_label(record["content"]), []).append(record["steps"] * 4 / 20.0)
+        by.setdefault(bare_label(record["content"]), []).append(record["steps"] / STEPS_PER_SECOND)
     return {c: float(np.median(v)) for c, v in by.items()}
 
 

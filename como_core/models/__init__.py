@@ -1,1 +1,2 @@
-"""Networks: the decoder (codes → motion); the generator and text encoders follow."""
+"""Networks: the decoder (codes → motion), the generator (text + keywords → codes), the text
+encoders, the text-motion evaluator, and their checkpoints (checkpoint.py)."""

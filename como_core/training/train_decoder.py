@@ -1,4 +1,4 @@
-"""Train the decoder: random step-aligned windows of the training split, AdamW, a plain loop.
+"""Train the decoder: random step-aligned windows of the training split, a task of fit.py.
 
     como train decoder --steps 6000 --out artifacts/decoder
 

@@ -1,4 +1,4 @@
-"""Train the generator: text + keywords → code grids, teacher-forced, a plain loop.
+"""Train the generator: text + keywords → code grids, teacher-forced, a task of fit.py.
 
     como train generator --steps 4000 --out artifacts/generator
 
