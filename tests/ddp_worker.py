@@ -39,8 +39,8 @@ TASKS = {"decoder": "DecoderTask", "generator": "GeneratorTask", "evaluator": "E
 
 
 def configs(trainer: str, steps: int, val_every: int = 2, log_every: int = 2):
-    """(trainer module, TrainConfig, model config) of the tiny runs (no dropout, a constant
-    learning rate: a run resumed at any step can match an uninterrupted one)."""
+    """(trainer module, TrainConfig, model config) of the tiny runs (a constant learning rate:
+    a run resumed at any step can match an uninterrupted one)."""
     constant_lr = dict(warmup_steps=0, min_lr_ratio=1.0)   # the same schedule for any total
     common = dict(steps=steps, batch_size=4, val_every=val_every, log_every=log_every, threads=1,
                   **constant_lr)
@@ -53,8 +53,7 @@ def configs(trainer: str, steps: int, val_every: int = 2, log_every: int = 2):
         from como_core.models.generator import GeneratorConfig
         from como_core.training import train_generator as module
 
-        return module, module.TrainConfig(**common), GeneratorConfig(width=16, layers=1, heads=2,
-                                                                     max_steps=12, dropout=0.0)
+        return module, module.TrainConfig(**common), GeneratorConfig(width=16, layers=1, heads=2, max_steps=12)
     from como_core.models.evaluator import EvaluatorConfig
     from como_core.training import train_evaluator as module
 

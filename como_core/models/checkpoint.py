@@ -48,8 +48,11 @@ def _flatten_optimizer(optimizer: torch.optim.Optimizer) -> tuple[dict, dict]:
 
 
 def save_checkpoint(path: str | Path, model: torch.nn.Module, meta: dict,
-                    optimizer: torch.optim.Optimizer | None = None) -> Path:
-    """Write model (and optimizer) tensors and ``meta`` (JSON-able; holds "config")."""
+                    optimizer: torch.optim.Optimizer | None = None,
+                    state: dict[str, torch.Tensor] | None = None) -> Path:
+    """Write model (and optimizer) tensors and ``meta`` (JSON-able; holds "config"); ``state``
+    adds tensors named ``state.<key>`` (a trainer's random-generator state), which loading a
+    model ignores."""
     from safetensors.torch import save_file
 
     stem = checkpoint_stem(path)
@@ -60,6 +63,7 @@ def save_checkpoint(path: str | Path, model: torch.nn.Module, meta: dict,
     if optimizer is not None:
         opt_tensors, info["optimizer"] = _flatten_optimizer(optimizer)
         tensors.update(opt_tensors)
+    tensors.update({f"state.{k}": v.detach().cpu().contiguous() for k, v in (state or {}).items()})
     with atomic_path(stem.with_suffix(".safetensors")) as tmp:
         save_file(tensors, tmp, metadata={"format": FORMAT, "token": token})
     write_text_atomic(stem.with_suffix(".json"), json.dumps(info, indent=1))

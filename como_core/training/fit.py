@@ -6,9 +6,10 @@ checkpoint (and which way is better), the lines that introduce a fresh run. Ever
 here, once, top to bottom: the learning-rate schedule (linear warm-up, cosine decay), AdamW,
 gradient clipping, a log line every ``log_every`` steps with the loss parts averaged over the
 window and over the processes, a validation every ``val_every`` steps (and at the end) that keeps
-``<out>/best`` by the task's metric and writes ``<out>/last`` (weights, optimizer and every
-process's batch-sampler state), ``--resume`` from ``last``, and Ctrl-C: ``last`` is saved and the
-trainer returns normally, to be resumed.
+``<out>/best`` by the task's metric and writes ``<out>/last`` (weights, optimizer, every
+process's batch-sampler state and torch's CPU generator, which draws dropout), ``--resume`` from
+``last`` (on the CPU, to the weights an uninterrupted run reaches), and Ctrl-C: ``last`` is saved
+and the trainer returns normally, to be resumed.
 
 A run (``start_run``) is the output folder, its ``train.log``, this process's place in a torchrun
 job (distributed.py: rank 0 alone validates, saves and logs) and what ``--resume`` found. Entry
@@ -233,6 +234,8 @@ def fit(task: Task, model: Any, cfg: LoopConfig, run: Run) -> dict:
         load_weights(model, tensors, run.last)
         load_optimizer(opt, meta, tensors)
         restore_sampler(rng, meta, ctx.rank)
+        if "state.torch_rng" in tensors:        # dropout goes on with the masks it would have drawn
+            torch.set_rng_state(tensors["state.torch_rng"])
         step, best = int(meta["step"]), meta.get("best")
         log(f"resumed from {run.last} at step {step}")
     else:
@@ -246,7 +249,8 @@ def fit(task: Task, model: Any, cfg: LoopConfig, run: Run) -> dict:
     def save_last(rng_states: list[Any]) -> None:
         if ctx.is_main:
             save_checkpoint(run.last, model, run_meta(f"{task.kind}-train", model, cfg, step, best,
-                                                      run.data_dir, rng_states), opt)
+                                                      run.data_dir, rng_states), opt,
+                            {"torch_rng": torch.get_rng_state()})
 
     model.train()
     bar = _progress_bar(f"train {task.kind}", cfg.steps, step, run.progress and ctx.is_main)
