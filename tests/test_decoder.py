@@ -129,30 +129,14 @@ def test_checkpoint_errors_are_clear(tmp_path):
         load_decoder(tmp_path / "b")
 
 
-def _cfg(steps, **kw):
-    # constant learning rate: the schedule does not depend on the total, so 3 + 3 steps = 6
-    return TrainConfig(steps=steps, batch_size=4, window_steps=8, warmup_steps=0, min_lr_ratio=1.0,
-                       val_every=3, log_every=3, threads=1, **kw)
-
-
-def test_train_resume_continues_and_matches_an_uninterrupted_run(data_dir, tmp_path):
-    a, b = tmp_path / "a", tmp_path / "b"
-    first = train_decoder(data_dir, a, _cfg(3), TINY, progress=False, echo=lambda s: None)
+def test_the_best_checkpoint_decodes_to_the_mpjpe_it_recorded(data_dir, tmp_path):
+    """(Resume, interrupt and keeping the best: test_fit.py, for every trainer.)"""
+    cfg = TrainConfig(steps=3, batch_size=4, window_steps=8, val_every=3, log_every=3, threads=1)
+    first = train_decoder(data_dir, tmp_path, cfg, TINY, progress=False, echo=lambda s: None)
     assert first["step"] == 3 and first["best"]["step"] == 3
     assert 0 < first["best"]["mpjpe_local_mm"] and 0 < first["best"]["mpjpe_mm"]
-    resumed = train_decoder(data_dir, a, _cfg(6), resume=True, progress=False, echo=lambda s: None)
-    assert resumed["step"] == 6
-    log = (a / "train.log").read_text()
-    assert "resumed from" in log and "at step 3" in log and "val step 6" in log
-    assert read_checkpoint(a / "last")[0]["step"] == 6
-    straight = train_decoder(data_dir, b, _cfg(6), TINY, progress=False, echo=lambda s: None)
-    assert straight["step"] == 6
-    wa, wb = read_checkpoint(a / "last")[1], read_checkpoint(b / "last")[1]
-    for k in wa:
-        assert torch.equal(wa[k], wb[k]), k
-    # the best checkpoint decodes the validation split to the MPJPE it recorded
-    best = load_decoder(a / "best")
-    recorded = read_checkpoint(a / "best")[0]["metrics"]["mpjpe_mm"]
+    best = load_decoder(tmp_path / "best")
+    recorded = read_checkpoint(tmp_path / "best")[0]["metrics"]["mpjpe_mm"]
     assert evaluate(best, load_split(data_dir, "val"))["mpjpe_mm"] == pytest.approx(recorded, rel=1e-5)
 
 

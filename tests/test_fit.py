@@ -68,8 +68,17 @@ def test_resume_continues_to_the_uninterrupted_result(task, train, straight, tmp
     assert weights_digest(LOADERS[task](tmp_path / "last")) == straight(task)
 
 
+@pytest.fixture
+def ctrl_c_raises():
+    """SIGINT raises KeyboardInterrupt, as in a terminal (a shell starts background jobs with
+    SIGINT ignored, and Python then keeps it ignored)."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
 @pytest.mark.parametrize("task", TASKS)
-def test_an_interrupt_saves_a_checkpoint_that_resumes(task, train, straight, tmp_path):
+def test_an_interrupt_saves_a_checkpoint_that_resumes(task, train, straight, tmp_path, ctrl_c_raises):
     def ctrl_c_after_step_3(line: str) -> None:     # the user presses Ctrl-C as step 3 is logged
         if line.startswith("step 3 "):
             signal.raise_signal(signal.SIGINT)
