@@ -25,6 +25,7 @@ SLOW = (
     "tests/test_fuzz_bvh.py::test_mutated_bvh_imports_or_fails_cleanly",
     "tests/test_engine.py::test_export_bvh_and_npz",                    # waits for refinement
     "tests/test_edit_cli.py::test_the_command_line_process",
+    "tests/test_seams.py",                          # a fresh interpreter imports every inference module
 )
 
 
