@@ -12,7 +12,7 @@ import pytest
 import torch
 
 from como_core.dataset_cache import load_stats
-from como_core.models.checkpoint import read_checkpoint
+from como_core.models.checkpoint import read_checkpoint, save_checkpoint
 from como_core.models.decoder import Decoder, load_decoder
 from como_core.models.evaluator import load_evaluator
 from como_core.models.generator import load_generator
@@ -117,11 +117,10 @@ def test_the_direction_of_the_metric_decides_the_best(tiny_dataset, tmp_path):
         out = tmp_path / str(lower)
         with start_run(tiny_dataset, out, cfg, False, False, quiet) as (run, cfg):
             windows, val = train_and_val(run)
-            mean, std = load_stats(tiny_dataset)
             torch.manual_seed(cfg.seed)
             model = Decoder(model_cfg)
-            model.set_normalization(mean, std)
-            task = DecoderTask(cfg, windows, val, mean, std, run.data_dir, lower_is_better=lower)
+            model.set_normalization(*load_stats(tiny_dataset))
+            task = DecoderTask(cfg, windows, val, run.data_dir, lower_is_better=lower)
             summary = fit(task, model, cfg, run)
         values = [m["mpjpe_mm"] for _, m in summary["history"]]
         assert len(set(values)) == len(values)          # four distinct validations
@@ -130,3 +129,25 @@ def test_the_direction_of_the_metric_decides_the_best(tiny_dataset, tmp_path):
         assert picks[lower] == summary["history"][expected][0]
         assert read_checkpoint(out / "best")[0]["step"] == picks[lower]
     assert picks[True] != picks[False]
+
+
+def test_a_fine_tune_resumes_in_the_statistics_it_started_with(tiny_dataset, tmp_path):
+    """--init brings its own Mean/Std (other data's); a resumed fine-tune keeps normalizing its
+    targets with them, so it still ends where the uninterrupted fine-tune does."""
+    module, _, model_cfg = configs("decoder", 4)
+    mean, std = load_stats(tiny_dataset)
+    other = Decoder(model_cfg)
+    other.set_normalization(mean + 0.1 * std, 1.5 * std)
+    save_checkpoint(tmp_path / "init", other, {"config": other.config_dict()})
+
+    def fine_tune(out, steps, resume=False):
+        _, cfg, _ = configs("decoder", steps)
+        cfg.init = str(tmp_path / "init")
+        return module.train_decoder(tiny_dataset, out, cfg, model_cfg, resume=resume,
+                                    progress=False, echo=quiet)
+
+    fine_tune(tmp_path / "a", 2)
+    resumed = fine_tune(tmp_path / "a", 4, resume=True)
+    straight = fine_tune(tmp_path / "b", 4)
+    assert np.allclose(resumed["model"].std.numpy(), 1.5 * std)
+    assert weights_digest(resumed["model"]) == weights_digest(straight["model"])

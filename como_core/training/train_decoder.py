@@ -92,8 +92,6 @@ class DecoderTask:
     cfg: TrainConfig
     train: DatasetSplit
     val: DatasetSplit
-    mean: np.ndarray              # the statistics the targets are normalized with
-    std: np.ndarray
     data_dir: Path
     init: str = ""
     kind: str = "decoder"
@@ -102,7 +100,9 @@ class DecoderTask:
     logged: tuple[str, ...] = ("loss", "feature", "velocity")
 
     def batch(self, model: Decoder, rng: np.random.Generator):
-        return make_batch(self.train, rng, self.cfg, self.mean, self.std)
+        # targets in the model's own statistics: the data's, an --init checkpoint's, or (resumed)
+        # those the run started with
+        return make_batch(self.train, rng, self.cfg, model.mean.cpu().numpy(), model.std.cpu().numpy())
 
     def loss(self, net, model: Decoder, batch):
         levels, target, mask = batch
@@ -133,13 +133,10 @@ def train_decoder(data_dir: str | Path, out_dir: str | Path, cfg: TrainConfig | 
         model_cfg = model_cfg or DecoderConfig()
         # the grids of the config's codebook (the paper's, or extended by trajectory categories)
         train, val = train_and_val(run, codebook_named(model_cfg.codebook))
-        mean, std = load_stats(run.data_dir)
         torch.manual_seed(cfg.seed)             # the same initial weights on every rank
         model = Decoder(model_cfg)
-        model.set_normalization(mean, std)
+        model.set_normalization(*load_stats(run.data_dir))
         init = cfg.init if run.resumed is None else ""
-        if init:
+        if init:                                # its weights and the statistics they were fitted to
             load_weights(model, read_checkpoint(init)[1], init)
-            # its weights were fitted to its own statistics: targets are normalized with them
-            mean, std = model.mean.numpy().copy(), model.std.numpy().copy()
-        return fit(DecoderTask(cfg, train, val, mean, std, run.data_dir, init), model, cfg, run)
+        return fit(DecoderTask(cfg, train, val, run.data_dir, init), model, cfg, run)
