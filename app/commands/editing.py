@@ -13,8 +13,8 @@ from como_core.errors import CheckpointError, MotionFormatError
 
 def decoder_path(args, required: bool = True) -> Path | None:
     """--decoder, else the embedded default models' decoder."""
+    from como_core.models.checkpoint import checkpoint_stem
     from como_core.paths import MODELS
-    from como_core.training.checkpoint import checkpoint_stem
 
     if args.decoder:
         return checkpoint_stem(args.decoder)

@@ -73,8 +73,8 @@ def cmd_decode(args) -> int:
 
 def cmd_package_default(args) -> int:
     from como_core.codebook import codebook_named
-    from como_core.training.checkpoint import read_checkpoint
-    from como_core.training.dataset import default_data_dir, load_split
+    from como_core.dataset_cache import default_data_dir, load_split
+    from como_core.models.checkpoint import read_checkpoint
     from como_core.training.package import package_default
 
     if not (args.decoder or args.generator):

@@ -11,7 +11,7 @@ from como_core.errors import MotionFormatError
 def _run_training(train, config_type, model_cfg, args, **fields):
     """What `como train NETWORK` shares: the training config from the common flags (plus
     ``fields``), the data folder, one clear line on bad data; the summary, or None on an error."""
-    from como_core.training.dataset import default_data_dir
+    from como_core.dataset_cache import default_data_dir
 
     cfg = config_type(steps=args.steps, batch_size=args.batch_size, lr=args.lr, val_every=args.val_every,
                       log_every=args.log_every, seed=args.seed, threads=args.threads, **fields)
@@ -76,6 +76,8 @@ def cmd_train_evaluator(args) -> int:
     if summary is None:
         return 2
     best = summary["best"]
+    if summary["rank"] != 0:                    # once, not per torchrun process
+        return 0
     print(f"trained to step {summary['step']}; best val loss "
           + (f"{best['loss']:.4f} (R-precision top-1 {100 * best['r_precision'][0]:.1f}%) "
              f"at step {best['step']}" if best else "n/a")
