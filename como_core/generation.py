@@ -55,20 +55,24 @@ def named_states(models: MotionModels, keywords: dict[str, str]) -> list[str]:
     """The table states the keywords name: per keyword, the state of that slot whose phrasing is
     nearest in the text encoder (cosine ≥ STATE_MATCH), so "left hand held high" finds
     "left hand raised above the head" while "left hand on fire" finds nothing."""
-    from .keyword_states import STATES
+    from .keyword_states import STATE_BY_KEY, STATES
 
-    # a phrase that does not name its part ("raised high") is read with it ("left hand raised high")
-    said = [(p, w if p in w.lower() else f"{p} {w}") for p, w in keywords.items() if w and p != "mood"]
+    said = [(p, w) for p, w in keywords.items() if w and p != "mood"]
     if not said:
         return []
+    # a phrase is read as written and with its part ("raised high" → "left hand raised high"),
+    # the nearer reading counting: "knees bent" for the left leg is the two-legged state, not
+    # "left knee bent", which only the prefixed reading would suggest
+    readings = [w for _, w in said] + [w if p in w.lower() else f"{p} {w}" for p, w in said]
     rows = [(s.key, phrase) for s in STATES for phrase in s.phrasings]
-    vec = models.text_encoder.encode([w for _, w in said] + [phrase for _, phrase in rows])
+    vec = models.text_encoder.encode(readings + [phrase for _, phrase in rows])
     vec = vec / np.maximum(np.linalg.norm(vec, axis=1, keepdims=True), 1e-9)
-    sim = vec[:len(said)] @ vec[len(said):].T                              # (keywords, phrasings)
+    n = len(said)
+    sim = vec[:2 * n] @ vec[2 * n:].T                                      # (2 keywords, phrasings)
+    sim = np.maximum(sim[:n], sim[n:])                                     # (keywords, phrasings)
     out: list[str] = []
     for i, (part, _) in enumerate(said):
-        fits = [(sim[i, j], key) for j, (key, _) in enumerate(rows)
-                if part in next(s for s in STATES if s.key == key).parts]
+        fits = [(sim[i, j], key) for j, (key, _) in enumerate(rows) if part in STATE_BY_KEY[key].parts]
         score, best = max(fits, default=(0.0, None))
         if best is not None and score >= STATE_MATCH and best not in out:
             out.append(best)
@@ -87,10 +91,14 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
     ("walk forward" walked backwards in 1 of 3 phrasings; sampling got 39 of 39 checks right).
     Without ``seconds`` the length is the generator's length head's for the text (a generator
     without one stops at End). ``guidance``: the classifier-free guidance scale (1: none).
-    ``profile_strength``: a keyword that names a table state (named_states) also adds that state's
-    code profile (log p of each code of the limb while the state holds, measured on the training
-    data and carried in generator.json) times this to the logits; 0 leaves keywords to the
-    network alone.
+    ``profile_strength``: a keyword that names a table state (named_states) steers through that
+    state's code profile (log p of each code of the limb while the state holds, measured on the
+    training data and carried in generator.json): a second pass, batched with the first, adds
+    the profile times this to its logits, and the returned grid is the plain pass's with the
+    state's categories (keyword_states.keyword_categories) taken from the steered one. So the
+    text's action (a walk's legs and path) comes from a pass the keyword did not pull towards the
+    clips that show the state (raised hands stand still); the same composition as in training
+    (training/compose.py). 0 leaves keywords to the network alone.
     """
     keywords = keywords or {}
     strings = [text] + [keywords[p] for p in KEYWORD_PARTS if keywords.get(p)]
@@ -108,19 +116,39 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
         steps = None if predicted is None else int(predicted[0])
     else:
         steps = max(2, int(round(seconds * STEPS_PER_SECOND)))
-    n = num_samples
+    book = models.generator.codebook
+    keys = named_states(models, keywords) if profile_strength > 0 and models.keyword_profiles else []
+    n = num_samples * (2 if keys else 1)           # the steered pass rides in the same batch
     bias = None
-    if profile_strength > 0 and models.keyword_profiles:
+    if keys:
         from .keyword_states import profile_bias
 
-        keys = named_states(models, keywords)
-        if keys:
-            bias = torch.from_numpy(profile_bias(models.keyword_profiles, keys, models.generator.codebook,
-                                                 profile_strength))[None].expand(n, -1)
-    return models.generator.generate(vectors[:1].expand(n, -1), kw[None].expand(n, -1, -1),
-                                     present[None].expand(n, -1), num_steps=steps,
-                                     temperature=temperature, top_k=top_k, seed=seed,
-                                     guidance=guidance, code_bias=bias)
+        bias = torch.zeros(n, book.num_codes)
+        bias[num_samples:] = torch.from_numpy(profile_bias(models.keyword_profiles, keys, book,
+                                                           profile_strength))
+    grids = models.generator.generate(vectors[:1].expand(n, -1), kw[None].expand(n, -1, -1),
+                                      present[None].expand(n, -1), num_steps=steps,
+                                      temperature=temperature, top_k=top_k, seed=seed,
+                                      guidance=guidance, code_bias=bias)
+    if not keys:
+        return grids
+    return [_with_state_codes(plain, steered, keys, models)
+            for plain, steered in zip(grids[:num_samples], grids[num_samples:])]
+
+
+def _with_state_codes(plain: np.ndarray, steered: np.ndarray, keys: list[str],
+                      models: MotionModels) -> np.ndarray:
+    """The plain grid with the named states' categories from the steered one (played back and
+    forth to the plain one's length where End cut the two differently)."""
+    from .keyword_states import keyword_categories
+    from .training.compose import ping_pong
+
+    assert models.keyword_profiles is not None
+    cats = keyword_categories(models.keyword_profiles, keys, models.generator.codebook)
+    rows = ping_pong(np.arange(len(steered)), len(plain))
+    out = plain.copy()
+    out[:, cats] = steered[rows][:, cats]
+    return out
 
 
 def decode_grid(models: MotionModels, levels: np.ndarray, text: str = "") -> Motion:

@@ -216,19 +216,35 @@ def swap_categories(state: PartState, codebook: Codebook = PAPER_CODEBOOK,
 
 # ---------------------------------------------------------------------------------- profiles
 
+def profile_steps(levels: np.ndarray, state: PartState, codebook: Codebook) -> np.ndarray:
+    """(S,) bool: the steps a state's profile is measured on. A one-sided state counts only the
+    steps where its mirror state does not hold: a raised right hand is mostly seen with both hands
+    up (raise-both, wave-both), whose hand-vs-hand codes ("level with the left hand") would put the
+    right hand back down in a walk whose left hand hangs."""
+    shows = step_mask(levels, state, codebook)
+    mirror = mirror_state(state.key)
+    if mirror != state.key and mirror in STATE_BY_KEY:
+        shows &= ~step_mask(levels, STATE_BY_KEY[mirror], codebook)
+    return shows
+
+
 def state_profiles(levels: np.ndarray, codebook: Codebook, smoothing: float = 0.5) -> dict[str, dict]:
     """State key → {category id: log p(level | the state holds)} over the state's swap
-    categories, measured on the steps of ``levels`` (a whole training split's grids) that show
-    the state. Generation adds these to the generator's logits for a keyword that names the
-    state (a product of the generator and the data's picture of that limb)."""
+    categories, measured on the steps of ``levels`` (a whole training split's grids) and their
+    mirror images that show the state (profile_steps). Generation adds these to the generator's
+    logits for a keyword that names the state (a product of the generator and the data's
+    picture of that limb). The mirror images make a state and its mirror state each other's
+    mirror profile: the data has unequal left and right clips (the right hand's profile once
+    carried the both-hands codes the left hand's did not)."""
+    levels = np.concatenate([levels, codebook.mirror_levels(levels)]).astype(np.int64)
     out = {}
     for state in STATES:
-        shows = step_mask(levels, state, codebook)
+        shows = profile_steps(levels, state, codebook)
         if not shows.any():
             continue
         prof = {}
         for cid in swap_categories(state, codebook).tolist():
-            counts = np.bincount(levels[shows, cid].astype(np.int64),
+            counts = np.bincount(levels[shows, cid],
                                  minlength=codebook.categories[cid].size) + smoothing
             prof[cid] = np.log(counts / counts.sum()).round(3).tolist()
         out[state.key] = prof
@@ -244,3 +260,25 @@ def profile_bias(profiles: dict[str, dict], keys: list[str], codebook: Codebook,
             cat = codebook.categories[int(cid)]
             bias[cat.offset:cat.offset + cat.size] += strength * np.asarray(logp, dtype=np.float32)
     return bias
+
+
+SETTLED = 0.5   # a shared category goes with the state when its profile's likeliest level is this sure
+
+
+def keyword_categories(profiles: dict[str, dict], keys: list[str], codebook: Codebook) -> np.ndarray:
+    """Category ids a named state sets in a generated grid: its swap categories that lie within
+    its swap parts, and those it shares with another part (hand vs knee, hand vs other hand) only
+    where its profile settles them (likeliest level ≥ SETTLED). A raised right hand settles
+    "R-hand above L-hand", which the decoder needs to lift it; bent knees, seen mostly in runs,
+    leave the hand-vs-knee distances open, and taking them would drop a raised hand."""
+    out: set[int] = set()
+    for key in keys:
+        state, profile = STATE_BY_KEY[key], profiles.get(key, {})
+        own = set(state.swap_parts)
+        for cid in swap_categories(state, codebook).tolist():
+            logp = profile.get(cid, profile.get(str(cid)))
+            if set(codebook.categories[cid].body_parts) <= own or (
+                    logp is not None and float(np.exp(max(logp))) >= SETTLED):
+                out.add(cid)
+    return np.array(sorted(out), dtype=np.int64)
+

@@ -134,11 +134,7 @@ def test_every_content_generates_recognizably(models, content):
     assert sum(passed) >= 2, passed
 
 
-@pytest.mark.parametrize("content, key", [
-    ("walk", "left-hand-raised"),
-    pytest.param("walk", "right-hand-raised", marks=pytest.mark.xfail(strict=True, reason=(
-        "the grid shows the raised right hand on every step, but the decoder does not realize it "
-        "while walking (even the mirror image of a working left-hand grid); docs/RESULTS.md")))])
+@pytest.mark.parametrize("content, key", [("walk", "left-hand-raised"), ("walk", "right-hand-raised")])
 def test_a_keyword_puts_a_held_out_state_onto_the_action(models, content, key):
     """walk × raised hand never occurs in the data nor in the composites (compose.HELD_OUT_PAIRS)."""
     from como_core.training.compose import held_out
@@ -163,6 +159,8 @@ def test_keywords_find_the_state_they_name(models):
 
     assert named_states(models, {"left hand": "left hand held high above the head"}) == ["left-hand-raised"]
     assert named_states(models, {"torso": "bending forward at the waist"}) == ["lean-forward"]
+    # one phrase for both legs names the two-legged state, not "left knee bent" and its mirror
+    assert named_states(models, {"left leg": "knees bent", "right leg": "knees bent"}) == ["knees-bent"]
     assert named_states(models, {"left hand": "holding a cup of tea"}) == []
     assert named_states(models, {"mood": "happy"}) == []
 

@@ -158,9 +158,34 @@ def test_state_profiles_and_their_logit_bias():
     prof = profiles["left-hand-raised"]
     assert set(prof) == set(ks.swap_categories(ks.STATE_BY_KEY["left-hand-raised"], CB).tolist())
     assert int(np.argmax(prof[RAISED])) == 2 and int(np.argmax(prof[CAT[("angle", "L-elbow")]])) == 12
-    assert "right-hand-raised" not in profiles                     # never shown: no profile
+    # measured on the mirror images too: the right hand's profile is the left one's mirror
+    right = profiles["right-hand-raised"]
+    assert int(np.argmax(right[CAT[("relpos_y", "R-wrist vs neck")]])) == 2
+    assert int(np.argmax(right[CAT[("angle", "R-elbow")]])) == 12
+    assert "left-knee-bent" not in profiles                        # never shown: no profile
     bias = ks.profile_bias(profiles, ["left-hand-raised"], CB, strength=2.0)
     cat = CB.categories[RAISED]
     assert np.allclose(bias[cat.offset:cat.offset + cat.size], 2.0 * np.asarray(prof[RAISED]), atol=1e-5)
     knee = CB.categories[CAT[("angle", "L-knee")]]
     assert not bias[knee.offset:knee.offset + knee.size].any()    # the legs are left alone
+
+
+def test_a_one_sided_profile_leaves_out_the_steps_where_both_sides_show_it():
+    """A raised left hand measured on a raise-both clip would say "level with the right hand"."""
+    level = CAT[("relpos_y", "L-hand vs R-hand")]
+    levels = np.ones((20, CB.num_categories), dtype=np.int64)
+    levels[:, level] = 1
+    levels[:12, RAISED] = 2                                        # left hand up on 12 steps ...
+    levels[:8, CAT[("relpos_y", "R-wrist vs neck")]] = 2           # ... the right one too on 8
+    levels[8:12, level] = 2                                        # left above right on the 4 others
+    state = ks.STATE_BY_KEY["left-hand-raised"]
+    assert ks.profile_steps(levels, state, CB).tolist() == [False] * 8 + [True] * 4 + [False] * 8
+    prof = ks.state_profiles(levels, CB)["left-hand-raised"]
+    assert int(np.argmax(prof[level])) == 2
+    # a keyword sets the limb's own categories and the shared ones its profile settles
+    cats = ks.keyword_categories({"left-hand-raised": prof}, ["left-hand-raised"], CB).tolist()
+    assert RAISED in cats and level in cats
+    assert set(cats) <= set(ks.swap_categories(state, CB).tolist())
+    open_ = {**prof, level: np.log(np.full(3, 1 / 3)).tolist()}   # not settled: left to the text
+    assert level not in ks.keyword_categories({"left-hand-raised": open_}, ["left-hand-raised"], CB)
+
