@@ -10,7 +10,9 @@ Rows (each scored against the split's real motions and texts; metrics.py has the
 - ``reconstruction``: each clip's ground-truth code grid decoded (the decoder's upper bound).
 - ``generation``: the generator from one of the clip's texts and the clip's keywords (the
   body-part states its own codes show, keyword_states.py, in their first phrasing, and its mood),
-  for the clip's length; categories sampled, with classifier-free guidance ``guidance``.
+  for the clip's length; categories sampled, with classifier-free guidance ``guidance``; the
+  states steer as in `como generate` (their code profiles, ``profile_strength``; 0: the network
+  alone).
 - ``generation_no_keywords``: the same with every keyword masked (text only).
 
 Per run (seed ``seed + run``) each clip gets one of its texts at random, the same for all rows.
@@ -35,8 +37,8 @@ import numpy as np
 import torch
 
 from . import metrics
-from .generation_options import DEFAULT_GUIDANCE
-from .keyword_states import clip_keywords
+from .generation_options import DEFAULT_GUIDANCE, DEFAULT_PROFILE_STRENGTH
+from .keyword_states import phrases_of, shares, slot_states
 from .models.evaluator import FRAMES_PER_STEP, Evaluator, load_evaluator
 from .models.generator import KEYWORD_PARTS
 from .paths import EVALUATOR
@@ -61,6 +63,7 @@ class EvalConfig:
     diversity_pairs: int = 300    # random pairs of Diversity (fewer when there are fewer motions)
     temperature: float = 1.0      # generator sampling, as `como generate` does by default
     guidance: float = DEFAULT_GUIDANCE  # classifier-free guidance scale, as `como generate`
+    profile_strength: float = DEFAULT_PROFILE_STRENGTH  # keyword states' profiles (0: network only)
     top_k: int = 0
     batch: int = 128              # clips per generator call
     seed: int = 0
@@ -77,6 +80,7 @@ class EvalSet:
     text_vectors: list[np.ndarray]      # per clip (n_i, text_dim) sentence embeddings
     keyword_vectors: np.ndarray         # (C, 11, text_dim), zero where masked
     keyword_present: np.ndarray         # (C, 11) bool
+    keyword_states: list[list[str]]     # per clip, the keyword states its phrases name
     steps: np.ndarray                   # (C,) code steps generated and scored (≤ max_frames / 4)
 
     def __len__(self) -> int:
@@ -94,8 +98,9 @@ def subset(split: DatasetSplit, indices) -> DatasetSplit:
 def make_eval_set(split: DatasetSplit, encoder, max_frames: int) -> EvalSet:
     """Embed every text and keyword of the clips (through the encoder's cache)."""
     texts = [list(c["texts"]) for c in split.clips]
-    said = [{**clip_keywords(split.clip(i)[0], codebook=split.codebook),
-             "mood": c["keywords"].get("mood", "")} for i, c in enumerate(split.clips)]
+    states = [slot_states(shares(split.clip(i)[0], split.codebook)) for i in range(len(split))]
+    said = [{**phrases_of(chosen), "mood": c["keywords"].get("mood", "")}
+            for chosen, c in zip(states, split.clips)]
     phrases = [[kw.get(p, "") for p in KEYWORD_PARTS] for kw in said]
     strings = sorted({t for ts in texts for t in ts} | {p for ps in phrases for p in ps if p})
     vectors = encoder.encode(strings)
@@ -108,7 +113,9 @@ def make_eval_set(split: DatasetSplit, encoder, max_frames: int) -> EvalSet:
             if p:
                 kw[c, k] = vectors[row[p]]
     steps = np.minimum(split.steps, max_frames // FRAMES_PER_STEP).astype(np.int64)
-    return EvalSet(split, texts, [vectors[[row[t] for t in ts]] for ts in texts], kw, present, steps)
+    keys = [list(dict.fromkeys(chosen.values())) for chosen in states]
+    return EvalSet(split, texts, [vectors[[row[t] for t in ts]] for ts in texts], kw, present,
+                   keys, steps)
 
 
 # ---------------------------------------------------------------------------------- motions
@@ -155,11 +162,13 @@ def random_grids(codebook, steps, rng: np.random.Generator) -> list[np.ndarray]:
     return [(rng.random((int(n), len(sizes))) * sizes).astype(np.int64) for n in steps]
 
 
-def generate_grids(generator, es: EvalSet, clips: np.ndarray, text_choice: np.ndarray,
+def generate_grids(models, es: EvalSet, clips: np.ndarray, text_choice: np.ndarray,
                    keywords: bool, seed: int, cfg: EvalConfig) -> list[np.ndarray]:
     """One grid per entry of ``clips`` (repeats allowed), from text ``text_choice[j]`` of clip
     ``clips[j]``, ``es.steps`` long. Entries are batched by length; a batch is generated to its
     longest and cut (the generator is causal and ignores End when given a length)."""
+    from .generation import generate_steered
+
     order = np.argsort(es.steps[clips], kind="stable")
     out: list[np.ndarray | None] = [None] * len(clips)
     for b, s in enumerate(range(0, len(order), cfg.batch)):
@@ -169,9 +178,11 @@ def generate_grids(generator, es: EvalSet, clips: np.ndarray, text_choice: np.nd
         kw = torch.from_numpy(es.keyword_vectors[idx])
         present = torch.from_numpy(es.keyword_present[idx] & keywords)
         n = es.steps[idx]
-        grids = generator.generate(text, kw, present, num_steps=int(n.max()),
-                                   temperature=cfg.temperature, top_k=cfg.top_k,
-                                   seed=seed * 100_003 + b, guidance=cfg.guidance)
+        keys = [es.keyword_states[c] if keywords else [] for c in idx]
+        grids = generate_steered(models.generator, models.keyword_profiles, keys, text, kw, present,
+                                 cfg.profile_strength, num_steps=int(n.max()),
+                                 temperature=cfg.temperature, top_k=cfg.top_k,
+                                 seed=seed * 100_003 + b, guidance=cfg.guidance)
         for p, g, k in zip(pos, grids, n):
             out[p] = g[:int(k)]
     return out
@@ -228,10 +239,10 @@ def run_table(models, evaluator: Evaluator, es: EvalSet, cfg: EvalConfig,
                 keywords = name == "generation"
                 seed = (cfg.seed + run) * 2 + int(keywords)
                 clips = np.arange(len(es))
-                grids = generate_grids(models.generator, es, clips, choice, keywords, seed, cfg)
+                grids = generate_grids(models, es, clips, choice, keywords, seed, cfg)
                 motion = evaluator.encode_motions(decode_grids(models.decoder, grids))
                 repeated = np.repeat(mm_clips, cfg.mm_generations)
-                mm_grids = generate_grids(models.generator, es, repeated, choice[repeated], keywords,
+                mm_grids = generate_grids(models, es, repeated, choice[repeated], keywords,
                                           seed + 1_000_003, cfg)
                 groups = evaluator.encode_motions(decode_grids(models.decoder, mm_grids))
                 result = score(motion, text, reference, rng, cfg.diversity_pairs)

@@ -116,35 +116,46 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
         steps = None if predicted is None else int(predicted[0])
     else:
         steps = max(2, int(round(seconds * STEPS_PER_SECOND)))
-    book = models.generator.codebook
     keys = named_states(models, keywords) if profile_strength > 0 and models.keyword_profiles else []
-    n = num_samples * (2 if keys else 1)           # the steered pass rides in the same batch
-    bias = None
-    if keys:
-        from .keyword_states import profile_bias
-
-        bias = torch.zeros(n, book.num_codes)
-        bias[num_samples:] = torch.from_numpy(profile_bias(models.keyword_profiles, keys, book,
-                                                           profile_strength))
-    grids = models.generator.generate(vectors[:1].expand(n, -1), kw[None].expand(n, -1, -1),
-                                      present[None].expand(n, -1), num_steps=steps,
-                                      temperature=temperature, top_k=top_k, seed=seed,
-                                      guidance=guidance, code_bias=bias)
-    if not keys:
-        return grids
-    return [_with_state_codes(plain, steered, keys, models)
-            for plain, steered in zip(grids[:num_samples], grids[num_samples:])]
+    n = num_samples
+    return generate_steered(models.generator, models.keyword_profiles, [keys] * n,
+                            vectors[:1].expand(n, -1), kw[None].expand(n, -1, -1),
+                            present[None].expand(n, -1), profile_strength, num_steps=steps,
+                            temperature=temperature, top_k=top_k, seed=seed, guidance=guidance)
 
 
-def _with_state_codes(plain: np.ndarray, steered: np.ndarray, keys: list[str],
-                      models: MotionModels) -> np.ndarray:
+def generate_steered(generator: Generator, profiles: dict | None, keys: list[list[str]],
+                     text: torch.Tensor, keywords: torch.Tensor, present: torch.Tensor,
+                     strength: float = DEFAULT_PROFILE_STRENGTH, **options) -> list[np.ndarray]:
+    """``generator.generate`` for a batch (B rows) whose row i names the keyword states
+    ``keys[i]``: each row that names some gets a steered copy in the same batch (its states'
+    profiles × ``strength`` on the logits), and its grid is its own with those states'
+    categories from the copy (see generate_grids)."""
+    steered = [i for i, k in enumerate(keys) if k] if profiles and strength > 0 else []
+    if not steered or profiles is None:
+        return generator.generate(text, keywords, present, **options)
+    from .keyword_states import profile_bias
+
+    b, book = len(keys), generator.codebook
+    rows = torch.as_tensor(list(range(b)) + steered)
+    bias = torch.zeros(len(rows), book.num_codes)
+    for j, i in enumerate(steered):
+        bias[b + j] = torch.from_numpy(profile_bias(profiles, keys[i], book, strength))
+    grids = generator.generate(text[rows], keywords[rows], present[rows], code_bias=bias, **options)
+    out = grids[:b]
+    for j, i in enumerate(steered):
+        out[i] = _with_state_codes(out[i], grids[b + j], keys[i], profiles, book)
+    return out
+
+
+def _with_state_codes(plain: np.ndarray, steered: np.ndarray, keys: list[str], profiles: dict,
+                      book) -> np.ndarray:
     """The plain grid with the named states' categories from the steered one (played back and
     forth to the plain one's length where End cut the two differently)."""
     from .keyword_states import keyword_categories
     from .training.compose import ping_pong
 
-    assert models.keyword_profiles is not None
-    cats = keyword_categories(models.keyword_profiles, keys, models.generator.codebook)
+    cats = keyword_categories(profiles, keys, book)
     rows = ping_pong(np.arange(len(steered)), len(plain))
     out = plain.copy()
     out[:, cats] = steered[rows][:, cats]

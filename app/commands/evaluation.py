@@ -15,7 +15,7 @@ def cmd_eval_table(args) -> int:
     from como_core.training.dataset import default_data_dir
 
     cfg = eval_config(args.quick, split=args.split, runs=args.runs, clips=args.clips,
-                      mm_texts=args.mm_texts, seed=args.seed)
+                      mm_texts=args.mm_texts, seed=args.seed, profile_strength=args.profile_strength)
     data = Path(args.data) if args.data else default_data_dir()
     return _run_report(lambda: evaluate_table(data, cfg, args.models, args.evaluator,
                                               threads=args.threads, progress=not args.no_progress),
@@ -64,6 +64,9 @@ def register(sub) -> None:
     p.add_argument("--clips", type=int, help="score a seeded subset of this many clips (default all)")
     p.add_argument("--mm-texts", type=int, help="texts MModality generates 10 motions for (default 100)")
     p.add_argument("--seed", type=int, help="seed of run 1 (run k uses seed + k - 1; default 0)")
+    p.add_argument("--profile-strength", type=float, metavar="S",
+                   help="weight of the keyword states' code profiles in the keyword row, as in "
+                        "`como generate` (default 2; 0: the network alone)")
     p.add_argument("--json", metavar="OUT", help="also write the report (rows, intervals, every "
                                                  "run's values, provenance) to this JSON file")
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")

@@ -56,6 +56,23 @@ class GeneratorConfig:
         return 1 + self.num_keywords
 
 
+class KVCache:
+    """One block's keys and values at inference, preallocated for the whole sequence so that each
+    new token writes its slot instead of concatenating a growing tensor."""
+
+    def __init__(self, rows: int, heads: int, length: int, head_size: int):
+        self.k = torch.empty(rows, heads, length, head_size)      # (B, nh, T_max, hs)
+        self.v = torch.empty(rows, heads, length, head_size)
+        self.n = 0
+
+    def add(self, k, v):
+        """k, v (B, nh, t, hs) appended → everything so far (B, nh, n, hs) each."""
+        t = k.shape[2]
+        self.k[:, :, self.n:self.n + t], self.v[:, :, self.n:self.n + t] = k, v
+        self.n += t
+        return self.k[:, :, :self.n], self.v[:, :, :self.n]
+
+
 class CausalSelfAttention(nn.Module):
     def __init__(self, cfg: GeneratorConfig):
         super().__init__()
@@ -64,19 +81,17 @@ class CausalSelfAttention(nn.Module):
         self.proj = nn.Linear(cfg.width, cfg.width)
         self.dropout = cfg.dropout
 
-    def forward(self, x, cache=None):                       # x: (B, T, C)
+    def forward(self, x, cache: KVCache | None = None):     # x: (B, T, C)
         b, t, c = x.shape
-        q, k, v = self.qkv(x).split(c, dim=2)
+        q, k, v = F.linear(x, self.qkv.weight, self.qkv.bias).split(c, dim=2)
         q, k, v = (z.view(b, t, self.heads, c // self.heads).transpose(1, 2) for z in (q, k, v))
-        if cache is not None:                                # (B, nh, T_past, hs) each
-            if cache[0] is not None:
-                k, v = torch.cat([cache[0], k], dim=2), torch.cat([cache[1], v], dim=2)
-            cache[0], cache[1] = k, v
+        if cache is not None:
+            k, v = cache.add(k, v)                           # (B, nh, T_past + t, hs) each
         # With a cache and one new token, the new token sees everything: no mask needed.
         causal = cache is None or t > 1
         y = F.scaled_dot_product_attention(q, k, v, is_causal=causal,
                                            dropout_p=self.dropout if self.training else 0.0)
-        return self.proj(y.transpose(1, 2).reshape(b, t, c))   # (B, T, C)
+        return F.linear(y.transpose(1, 2).reshape(b, t, c), self.proj.weight, self.proj.bias)
 
 
 class Block(nn.Module):
@@ -87,9 +102,16 @@ class Block(nn.Module):
         self.mlp = nn.Sequential(nn.Linear(cfg.width, 4 * cfg.width), nn.GELU(),
                                  nn.Linear(4 * cfg.width, cfg.width), nn.Dropout(cfg.dropout))
 
-    def forward(self, x, cache=None):
-        x = x + self.attn(self.ln1(x), cache)
-        return x + self.mlp(self.ln2(x))
+    def forward(self, x, cache: KVCache | None = None):
+        # the layers' functions called directly: at inference, one token at a time, the modules'
+        # call machinery cost as much as their arithmetic
+        c = (x.shape[-1],)
+        x = x + self.attn.forward(F.layer_norm(x, c, self.ln1.weight, self.ln1.bias, self.ln1.eps), cache)
+        fc, out, drop = self.mlp[0], self.mlp[2], self.mlp[3]
+        assert isinstance(fc, nn.Linear) and isinstance(out, nn.Linear) and isinstance(drop, nn.Dropout)
+        h = F.layer_norm(x, c, self.ln2.weight, self.ln2.bias, self.ln2.eps)
+        h = F.linear(F.gelu(F.linear(h, fc.weight, fc.bias)), out.weight, out.bias)
+        return x + F.dropout(h, drop.p, self.training)
 
 
 class Generator(nn.Module):
@@ -199,12 +221,14 @@ class Generator(nn.Module):
         gen = torch.Generator().manual_seed(seed) if seed is not None else None
         b = text.shape[0]
         limit = min(num_steps or self.cfg.max_steps, self.cfg.max_steps)
-        caches = [[None, None] for _ in self.blocks]
         x = self.conditions(text, keywords, keyword_present)                 # (B, 12, C)
         guided = guidance != 1.0
         if guided:   # the unconditional sequences ride in the same batch: (2B, 12, C)
             x = torch.cat([x, self.conditions(torch.zeros_like(text), keywords,
                                               torch.zeros_like(keyword_present))])
+        cfg = self.cfg
+        caches = [KVCache(len(x), cfg.heads, x.shape[1] + limit, cfg.width // cfg.heads)
+                  for _ in self.blocks]
         pos, done = 0, torch.zeros(b, dtype=torch.bool)
         lengths = torch.full((b,), limit, dtype=torch.long)
         out = torch.empty(b, limit, self.codebook.num_categories, dtype=torch.long)
@@ -212,7 +236,7 @@ class Generator(nn.Module):
             h = x + self.position[pos:pos + x.shape[1]]
             pos += x.shape[1]
             for block, cache in zip(self.blocks, caches):
-                h = block(h, cache)
+                h = block.forward(h, cache)
             logits = self.head(self.ln_f(h[:, -1]))                          # (B or 2B, K+1)
             if guided:
                 logits = logits[b:] + guidance * (logits[:b] - logits[b:])    # (B, K+1)
