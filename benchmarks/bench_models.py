@@ -4,7 +4,8 @@
 
 196 frames = 49 code steps. Generation writes exactly 49 steps (End ignored) so that runs compare;
 it is timed with classifier-free guidance on (the default scale: the conditional and the
-unconditional pass batched) and off (scale 1), in the same run.
+unconditional pass batched) and off (scale 1), without keywords and with one that names a keyword
+state (which adds the steered pass to the batch: generation.generate_grids), in the same run.
 Also times decoding only an edited window (with context) against decoding the whole grid.
 """
 
@@ -51,15 +52,17 @@ def main() -> None:
     print(f"decode 49 steps -> 196 frames (incl. features -> joints): {t * 1e3:.1f} ms (target <= 20 ms)")
     text = "a person waves with the left hand"
     generate_grids(models, text)  # embeds the text once (cached afterwards)
-    keywords = {"left hand": "left hand raised above the head"}
-    for guidance in (DEFAULT_GUIDANCE, 1.0):
-        t = best_of(lambda guidance=guidance: models.decoder.decode_levels(
-            generate_grids(models, text, keywords, seconds=49 / 5, guidance=guidance)[0]), repeats=5)
-        g = best_of(lambda guidance=guidance: generate_grids(models, text, keywords, seconds=49 / 5,
-                                                             guidance=guidance),
-                    repeats=5)
-        print(f"guidance {guidance:g}: generate 49 steps {g * 1e3:.1f} ms; + decode 196 frames "
-              f"{t * 1e3:.1f} ms (target <= 150 ms with guidance on)")
+    named = {"left hand": "left hand raised above the head"}   # names a state: a steered pass too
+    for label, keywords, guidance in (("no keywords", {}, DEFAULT_GUIDANCE),
+                                      ("a keyword naming a state", named, DEFAULT_GUIDANCE),
+                                      ("a keyword naming a state", named, 1.0)):
+        def generate(keywords=keywords, guidance=guidance):
+            return generate_grids(models, text, keywords, seconds=49 / 5, guidance=guidance)
+
+        g = best_of(generate, repeats=5)
+        t = best_of(lambda generate=generate: models.decoder.decode_levels(generate()[0]), repeats=5)
+        print(f"guidance {guidance:g}, {label}: generate 49 steps {g * 1e3:.1f} ms; + decode 196 "
+              f"frames {t * 1e3:.1f} ms (target <= 150 ms with guidance on)")
     window = grid[20:28]
     context = 4
     t_win = best_of(lambda: models.decoder.decode_levels(grid[20 - context:28 + context]), repeats=20)

@@ -10,9 +10,9 @@ Rows (each scored against the split's real motions and texts; metrics.py has the
 - ``reconstruction``: each clip's ground-truth code grid decoded (the decoder's upper bound).
 - ``generation``: the generator from one of the clip's texts and the clip's keywords (the
   body-part states its own codes show, keyword_states.py, in their first phrasing, and its mood),
-  for the clip's length; categories sampled, with classifier-free guidance ``guidance``; the
-  states steer as in `como generate` (their code profiles, ``profile_strength``; 0: the network
-  alone).
+  for the clip's length; categories sampled, with classifier-free guidance ``guidance``; with
+  ``profile_strength`` above 0 the states also steer through their code profiles, as in
+  `como generate` (by default the network alone reads the keywords).
 - ``generation_no_keywords``: the same with every keyword masked (text only).
 
 Per run (seed ``seed + run``) each clip gets one of its texts at random, the same for all rows.
@@ -37,7 +37,7 @@ import numpy as np
 import torch
 
 from . import metrics
-from .generation_options import DEFAULT_GUIDANCE, DEFAULT_PROFILE_STRENGTH
+from .generation_options import DEFAULT_GUIDANCE
 from .keyword_states import phrases_of, shares, slot_states
 from .models.evaluator import FRAMES_PER_STEP, Evaluator, load_evaluator
 from .models.generator import KEYWORD_PARTS
@@ -63,7 +63,10 @@ class EvalConfig:
     diversity_pairs: int = 300    # random pairs of Diversity (fewer when there are fewer motions)
     temperature: float = 1.0      # generator sampling, as `como generate` does by default
     guidance: float = DEFAULT_GUIDANCE  # classifier-free guidance scale, as `como generate`
-    profile_strength: float = DEFAULT_PROFILE_STRENGTH  # keyword states' profiles (0: network only)
+    # keyword states' code profiles in the keyword row (as `como generate` uses them; 0: the
+    # network alone, the default: the row's keywords are the states the clip's own codes show,
+    # and imposing their time-free profiles lowered R-precision, docs/RESULTS.md)
+    profile_strength: float = 0.0
     top_k: int = 0
     batch: int = 128              # clips per generator call
     seed: int = 0
@@ -350,8 +353,11 @@ def report_lines(report: dict) -> list[str]:
     lines.append(f"reconstruction: MPJPE {d['mpjpe_mm']:.1f} mm (pose {d['mpjpe_local_mm']:.1f} mm, "
                  f"root {d['root_mm']:.1f} mm), code fidelity {100 * d['fidelity']:.1f} % "
                  f"(paper categories {100 * d['fidelity_paper']:.1f} %)")
+    strength = report["config"].get("profile_strength", 0.0)
+    steer = f"the states' code profiles × {strength:g}" if strength else "the network alone"
     lines.append(f"Diversity of real motion is the target (→); MModality over {report['mm_texts']} "
-                 f"texts × {report['config']['mm_generations']}; {report['seconds']['total']:.0f} s")
+                 f"texts × {report['config']['mm_generations']}; keywords read by {steer}; "
+                 f"{report['seconds']['total']:.0f} s")
     return lines
 
 

@@ -189,3 +189,23 @@ def test_a_one_sided_profile_leaves_out_the_steps_where_both_sides_show_it():
     open_ = {**prof, level: np.log(np.full(3, 1 / 3)).tolist()}   # not settled: left to the text
     assert level not in ks.keyword_categories({"left-hand-raised": open_}, ["left-hand-raised"], CB)
 
+
+
+def test_a_steered_copy_sets_the_state_and_leaves_the_rest_of_the_grid_to_the_text():
+    from como_core.generation import generate_steered
+
+    torch.manual_seed(0)
+    model = Generator(TINY).eval()
+    text = torch.randn(2, TINY.text_dim)
+    kw = torch.randn(2, TINY.num_keywords, TINY.text_dim)
+    present = torch.rand(2, TINY.num_keywords) > 0.5
+    profiles = {"left-hand-raised": {RAISED: [0.0, -30.0, -30.0]}}   # a profile that says "below"
+    # row 0 names the state, row 1 names none; argmax (temperature 0) does not depend on the batch
+    out = generate_steered(model, profiles, [["left-hand-raised"], []], text, kw, present, 1.0,
+                           num_steps=6)
+    plain = model.generate(text, kw, present, num_steps=6)
+    assert np.array_equal(out[1], plain[1])
+    assert (out[0][:, RAISED] == 0).all() and not (plain[0][:, RAISED] == 0).all()
+    cats = ks.keyword_categories(profiles, ["left-hand-raised"], CB)
+    rest = np.setdiff1d(np.arange(CB.num_categories), cats)
+    assert np.array_equal(out[0][:, rest], plain[0][:, rest])

@@ -65,8 +65,9 @@ def register(sub) -> None:
     p.add_argument("--mm-texts", type=int, help="texts MModality generates 10 motions for (default 100)")
     p.add_argument("--seed", type=int, help="seed of run 1 (run k uses seed + k - 1; default 0)")
     p.add_argument("--profile-strength", type=float, metavar="S",
-                   help="weight of the keyword states' code profiles in the keyword row, as in "
-                        "`como generate` (default 2; 0: the network alone)")
+                   help="weight of the keyword states' code profiles in the keyword row, as "
+                        "`como generate` applies them (default 0: the network alone; "
+                        "`como generate` uses 2)")
     p.add_argument("--json", metavar="OUT", help="also write the report (rows, intervals, every "
                                                  "run's values, provenance) to this JSON file")
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
