@@ -61,8 +61,10 @@ def main() -> None:
 
         g = best_of(generate, repeats=5)
         t = best_of(lambda generate=generate: models.decoder.decode_levels(generate()[0]), repeats=5)
+        cpu = best_of(lambda generate=generate: models.decoder.decode_levels(generate()[0]),
+                      repeats=5, clock=time.process_time)
         print(f"guidance {guidance:g}, {label}: generate 49 steps {g * 1e3:.1f} ms; + decode 196 "
-              f"frames {t * 1e3:.1f} ms (target <= 150 ms with guidance on)")
+              f"frames {t * 1e3:.1f} ms, CPU {cpu * 1e3:.1f} ms (target <= 150 ms with guidance on)")
     window = grid[20:28]
     context = 4
     t_win = best_of(lambda: models.decoder.decode_levels(grid[20 - context:28 + context]), repeats=20)

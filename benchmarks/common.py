@@ -8,14 +8,15 @@ from pathlib import Path
 from como_core import paths
 
 
-def best_of(fn, repeats: int = 7) -> float:
-    """Best wall time of ``repeats`` calls, in seconds (best-of filters scheduler noise)."""
+def best_of(fn, repeats: int = 7, clock=time.perf_counter) -> float:
+    """Best wall time of ``repeats`` calls, in seconds (best-of filters scheduler noise); with
+    ``clock=time.process_time`` the best CPU time, which a busy machine disturbs less."""
     fn()  # warm caches and lazy imports
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = clock()
         fn()
-        times.append(time.perf_counter() - start)
+        times.append(clock() - start)
     return min(times)
 
 
