@@ -154,6 +154,18 @@ def test_a_keyword_puts_a_held_out_state_onto_the_action(models, content, key):
     assert sum(walks["with"]) >= 2 and sum(walks["without"]) >= 2, walks
 
 
+def test_a_keyword_the_decoder_cannot_realize_leaves_the_action_alone(models):
+    """Bent knees under a raised hand: the data shows bent knees only mid-stride in runs, so the
+    knees stay straight (a known miss, docs/RESULTS.md), but the raise must still happen: the
+    arms come from the plain pass (the steered pass alone raised the hand on 0 of 3 seeds)."""
+    text = clip_texts("raise-up-left-hand", None, key="test/keyword", test=True, count=1)[0]
+    kw = {"left leg": "knees bent", "right leg": "knees bent"}
+    raised = [recognizable("raise-up-left-hand",
+                           decode_grid(models, generate_grids(models, text, kw, seed=seed)[0]).joints)
+              for seed in SEEDS]
+    assert sum(raised) >= 2, raised
+
+
 def test_keywords_find_the_state_they_name(models):
     from como_core.generation import named_states
 
