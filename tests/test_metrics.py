@@ -1,11 +1,11 @@
-"""The metric definitions (como_core/metrics.py) against hand-computed and closed-form values."""
+"""The metric definitions (como_core/eval/metrics.py) against hand-computed and closed-form values."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from como_core import metrics
+from como_core.eval import metrics
 
 
 def test_frechet_distance_of_gaussians_in_closed_form():

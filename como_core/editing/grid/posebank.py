@@ -243,7 +243,7 @@ def forget_completions() -> None:
 
 def write_default_bank(data_dir, path: str | Path = BANK_PATH) -> PoseBank:
     """Build como_core/assets/posebank.npz from the Bandai clips of a dataset cache's training split."""
-    from ...training.dataset import load_split
+    from ...dataset_cache import load_split
 
     split = load_split(data_dir, "train")
     keep = [i for i, r in enumerate(split.clips) if str(r.get("source", "")).startswith("bandai")]
