@@ -153,9 +153,18 @@ def _reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) ->
     return np.convolve(np.pad(peak, ease, mode="edge"), np.ones(k) / k, mode="valid")
 
 
+def paced(path: np.ndarray, pace: np.ndarray | None) -> np.ndarray:
+    """A contact's (n, 2) floor path with each frame's slide divided by its ``pace`` (n,) where
+    that is above 1: a foot played faster than the source slides no faster than it did."""
+    if pace is None or len(path) < 2:
+        return path
+    step = np.diff(path, axis=0) / np.maximum(np.asarray(pace, np.float64)[1:], 1.0)[:, None]
+    return path[0] + np.concatenate([np.zeros((1, path.shape[1])), np.cumsum(step, axis=0)])
+
+
 def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SMPL22,
               follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None,
-              frames: np.ndarray | None = None) -> np.ndarray:
+              frames: np.ndarray | None = None, pace: np.ndarray | None = None) -> np.ndarray:
     """The feet put back on the reference's contacts with two-bone IK (hip, knee, ankle; the
     toe follows its ankle): at each contact frame of ``reference`` (same length, NaN rows where
     none aligns) an ankle goes to the reference's height and, with ``follow`` (the root's path is
@@ -165,7 +174,8 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     The correction eases in and out over ``ease`` frames around each contact. ``grounded`` (T,
     feet) bool: where the edit's codes still have each foot on the ground (default: everywhere);
     elsewhere the edit lifted it on purpose and it is left where it is. ``frames`` (T,) bool:
-    the frames that may change (default: all)."""
+    the frames that may change (default: all). ``pace`` (T,): source frames per frame (a retimed
+    reference, retime.py); where above 1 a contact slides that much less than the reference."""
     j = np.asarray(joints, dtype=np.float64).copy()
     ref = np.asarray(reference, dtype=np.float64)
     T = len(j)
@@ -174,7 +184,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         return j.astype(np.float32)
     floor = floor_heights(ref[known], skeleton)
     on = np.zeros((T, len(foot_joints(skeleton))), bool)
-    on[known] = contacts(np.where(known[:, None, None], ref, 0.0), skeleton, floor)[known]
+    on[known] = contacts(np.where(known[:, None, None], ref, 0.0), skeleton, floor, pace)[known]
     f = list(foot_joints(skeleton))
     if grounded is not None:
         on &= np.repeat(np.asarray(grounded, bool)[:T], [len(foot) for foot in skeleton.feet], axis=1)
@@ -186,7 +196,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         target = j[:, ankle].copy()
         target[c, 1] = ref[c, ankle, 1]
         for s, e in _segments(c):
-            slide = ref[s:e, ankle][:, [0, 2]]                # the reference's own, kept
+            slide = paced(ref[s:e, ankle][:, [0, 2]], None if pace is None else pace[s:e])
             target[s:e, [0, 2]] = slide if follow else j[s, ankle, [0, 2]] + slide - slide[0]
         w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
         w = np.clip(np.maximum(w * 2, c), 0, 1)                            # full weight on contact
@@ -219,7 +229,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
             height = np.where(~c & under, floor[f.index(toe)], height)
             aim = np.full((T, 2), np.nan)                     # a toe on the floor slides no more
             for s, e in _segments(c):                         # than the reference's does
-                slide = ref[s:e, toe][:, [0, 2]]
+                slide = paced(ref[s:e, toe][:, [0, 2]], None if pace is None else pace[s:e])
                 aim[s:e] = slide if follow else j[s, toe, [0, 2]] + slide - slide[0]
             j = _toe_to(j, ankle, toe, height, aim)
     return j.astype(np.float32)

@@ -48,13 +48,19 @@ def horizontal_speed(points: np.ndarray, fps: float = CANONICAL_FPS) -> np.ndarr
     return np.linalg.norm(np.gradient(p, axis=0), axis=-1) * fps
 
 
-def contacts(joints: np.ndarray, skeleton: Skeleton = SMPL22, floor: np.ndarray | None = None) -> np.ndarray:
+def contacts(joints: np.ndarray, skeleton: Skeleton = SMPL22, floor: np.ndarray | None = None,
+             pace: np.ndarray | None = None) -> np.ndarray:
     """(T, F) bool: each foot joint on the floor and (nearly) still; ``floor``: floor_heights of
-    the reference clip (default: of this one)."""
+    the reference clip (default: of this one); ``pace`` (T,): source frames per frame of a
+    retimed motion (retime.py), whose speeds are then judged in the source's time."""
     j = np.asarray(joints, dtype=np.float64)
     ref = floor_heights(j, skeleton) if floor is None else np.asarray(floor)
     feet = j[:, foot_joints(skeleton)]
-    return (feet[..., 1] <= ref + CONTACT_HEIGHT) & (horizontal_speed(feet) <= CONTACT_SPEED)
+    speed = horizontal_speed(feet)
+    if pace is not None:
+        pace = np.asarray(pace, np.float64)[:, None]
+        speed = np.where(pace > 0, speed / np.where(pace > 0, pace, 1.0), speed)
+    return (feet[..., 1] <= ref + CONTACT_HEIGHT) & (speed <= CONTACT_SPEED)
 
 
 def near_floor(joints: np.ndarray, floor: np.ndarray, skeleton: Skeleton = SMPL22) -> np.ndarray:

@@ -150,7 +150,7 @@ class _Terms:
 
     def __init__(self, base: np.ndarray, f0: int, f1: int, index: np.ndarray, a: int, b: int,
                  grid: np.ndarray, codebook: Codebook, focus, goals, reference, moving: np.ndarray,
-                 lifts: bool, feet_move: bool, cfg: RefineConfig):
+                 lifts: bool, feet_move: bool, cfg: RefineConfig, pace=None):
         self.cfg = cfg
         skeleton = codebook.skeleton
         W = len(base)
@@ -180,16 +180,18 @@ class _Terms:
         self.floor_h = _f(floor)
         self.contact = None
         if feet_move:
-            self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton)
+            self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton,
+                                          None if pace is None else np.asarray(pace)[f0:f1])
         self.goals = [self._goal(g, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton)
                       for g in goals]
         self.goals = [g for g in self.goals if g is not None]
         del W
 
-    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton):
+    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton, pace=None):
         """Where each foot joint keeps a height and how far it may slide per frame: at the
-        reference's contacts its height and its slide there; in retimed frames (no reference)
-        a foot near the floor slides no more than the source's feet do on average."""
+        reference's contacts its height and its slide there (divided by the ``pace`` where the
+        reference plays the source faster); where there is no reference a foot near the floor
+        slides no more than the source's feet do on average."""
         on = physics.near_floor(base, floor, skeleton)                                   # (W, F)
         keep = np.zeros(on.shape, bool)
         y = np.broadcast_to(floor, on.shape).copy()
@@ -201,6 +203,8 @@ class _Terms:
             y[aligned] = ref[f0:f1][aligned][:, self.feet, 1]
             step = np.linalg.norm(np.diff(ref[f0:f1][:, self.feet][..., [0, 2]], axis=0), axis=-1)  # (W-1, F)
             step = np.concatenate([step, step[-1:]]) if len(step) else np.zeros_like(y)
+            if pace is not None:
+                step = step / np.maximum(pace, 1.0)[:, None]
             limit[aligned] = np.nan_to_num(step[aligned], nan=0.0)
         if not on.any():
             return None
@@ -325,7 +329,7 @@ class _Adam:
 
 def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: Codebook,
            focus: np.ndarray | None = None, goals=(), parts=(), reference: np.ndarray | None = None,
-           config: RefineConfig = DEFAULT) -> np.ndarray:
+           config: RefineConfig = DEFAULT, pace: np.ndarray | None = None) -> np.ndarray:
     """(T, J, 3) joints whose code steps [start, end) (and the goals' steps) are moved towards
     ``grid``'s codes and the ``goals``.
 
@@ -334,7 +338,8 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     contradict it; without a focus every cell weighs 1). ``parts``: the body parts the edit
     names (parts.py); the others do not move. ``reference`` (T, J, 3): the source frame that
     each frame plays (splice.aligned_source; NaN rows: none), for the feet's contacts and the
-    measure goals. Frames outside the steps (beyond a ``fade``-frame ramp) are returned unchanged.
+    measure goals; ``pace`` (T,): source frames per frame of the reference (retime.py), which
+    scales the slide a contact may keep. Frames outside the steps (beyond a ``fade``-frame ramp) are returned unchanged.
     """
     cfg = config
     j0 = np.asarray(joints, dtype=np.float64)
@@ -373,7 +378,7 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
 
     base = _f(j0[f0:f1])                                               # (W, J, 3)
     terms = _Terms(j0[f0:f1], f0, f1, index, a, b, grid, codebook, focus, goals, reference,
-                   moving, bool(root_axes[1]), feet_move, cfg)
+                   moving, bool(root_axes[1]), feet_move, cfg, pace)
     dirs0 = torch.zeros_like(base)
     dirs0[:, 1:] = base[:, 1:] - base[:, parents[1:]]
     root0 = base[:, 0]

@@ -37,19 +37,12 @@ from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet
 from .parts import Hold
 from .physics import floor_heights
 from .plan import RootGoal
+from .retime import common_ends, fit_steps, retime
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
 
 
-def changed_steps(source_grid: np.ndarray, edited_grid: np.ndarray) -> tuple[int, int]:
-    """(p, q): the first p and the last q steps of both grids are equal (p + q <= either length)."""
-    a, b = np.asarray(source_grid), np.asarray(edited_grid)
-    n = min(len(a), len(b))
-    same_head = (a[:n] == b[:n]).all(axis=1)
-    p = n if same_head.all() else int(np.argmin(same_head))
-    same_tail = (a[::-1][:n - p] == b[::-1][:n - p]).all(axis=1)
-    q = len(same_tail) if same_tail.all() else int(np.argmin(same_tail))
-    return p, q
+changed_steps = common_ends      # (p, q): the grids' common first and last steps
 
 
 def decode_whole(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
@@ -143,21 +136,27 @@ def hold_parts(source: np.ndarray, edited: np.ndarray, hold: Hold, skeleton=SMPL
     return pos
 
 
-def _fit(source_joints: np.ndarray, steps: int) -> np.ndarray:
-    src = np.asarray(source_joints, dtype=np.float64)[:STEP * steps]
-    if len(src) < STEP * steps:                    # a clip shorter than one step: hold its end
-        src = np.concatenate([src, np.repeat(src[-1:], STEP * steps - len(src), axis=0)])
-    return src
+def _played(source_joints, source_grid, edited_grid):
+    """The retiming of the source (retime.py), and the motion and grid the edit's cell changes
+    are spliced onto: the retimed source where the edit changed the length by playing a window
+    at another rate or holding it, else the source itself (a cut has nothing to play)."""
+    rt = retime(source_joints, source_grid, edited_grid)
+    if len(source_grid) != len(edited_grid) and rt.window[1] > rt.window[0]:
+        return rt, rt.joints, rt.grid
+    return rt, fit_steps(source_joints, len(source_grid)), np.asarray(source_grid)
 
 
 def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
               edited_grid: np.ndarray, margin: int = DEFAULT_MARGIN, goals=(), parts=()) -> np.ndarray:
-    """The source outside the edited steps, the decoded motion inside, blended at the seams."""
-    Ls, Le = len(source_grid), len(edited_grid)
-    src = _fit(source_joints, Ls)
-    p, q = changed_steps(source_grid, edited_grid)
-    if Ls == Le and p + q >= Ls:                   # no code changed
-        return lift_above_floor(with_root_goals(src, goals, floor_heights(src)))
+    """The source outside the edited steps, the decoded motion inside, blended at the seams; a
+    retimed window is the source's own frames played at the new rate (retime.py)."""
+    rt, src, base = _played(source_joints, source_grid, edited_grid)
+    Ls, Le = len(base), len(edited_grid)
+    p, q = changed_steps(base, edited_grid)
+    if Ls == Le and p + q >= Ls:                   # no code changed (beyond a retiming)
+        if not rt.retimed.any():
+            return lift_above_floor(with_root_goals(src, goals, floor_heights(src)))
+        return grounded(src, source_joints, source_grid, edited_grid, goals, parts)
     n = STEP * Le
     shift = STEP * (Le - Ls)                       # source frame of output frame t after the edit
     entry, exit_out = STEP * p, STEP * (Le - q)    # edited frames [entry, exit_out) of the output
@@ -188,25 +187,32 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
 def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndarray,
              edited_grid: np.ndarray, goals=(), parts=()) -> np.ndarray:
     """A spliced motion with its feet back on the source's contacts (footing.lock_feet, unless
-    the legs are held and cannot have left them), the root's goals met and nothing under the
-    floor."""
-    src = _fit(source_joints, len(source_grid))
+    the legs are held and cannot have left them; in a retimed window sliding no faster than the
+    source's feet did), the root's goals met and nothing under the floor."""
+    src = fit_steps(source_joints, len(source_grid))
     hold = Hold(parts)
+    rt = retime(source_joints, source_grid, edited_grid)
     out = joints
-    if not (hold.path and hold.height and not hold.joints[list(SMPL22.feet[0] + SMPL22.feet[1])].any()):
-        ref = aligned_source(source_joints, source_grid, edited_grid)
-        # only where the motion is not the source's own
-        moved = ~np.isfinite(ref).all(axis=(1, 2)) | (np.abs(out - np.nan_to_num(ref)).max(axis=(1, 2)) > 1e-6)
+    legs_held = hold.path and hold.height and not hold.joints[list(SMPL22.feet[0] + SMPL22.feet[1])].any()
+    if rt.retimed.any() or not legs_held:
+        ref = rt.joints
+        # only where the motion is not the source's own (a retimed frame is not)
+        moved = rt.retimed | ~np.isfinite(ref).all(axis=(1, 2)) \
+            | (np.abs(out - np.nan_to_num(ref)).max(axis=(1, 2)) > 1e-6)
         for g in goals:                            # planted feet are held by their goal instead
             if isinstance(g, RootGoal) and g.plant_feet:
                 moved[STEP * g.steps[0]:STEP * g.steps[1]] = False
-        out = lock_feet(out, ref, follow=hold.path, grounded=feet_on_ground(edited_grid), frames=moved)
+        out = lock_feet(out, ref, follow=hold.path, grounded=feet_on_ground(edited_grid, base=rt.grid), frames=moved,
+                        pace=rt.pace)
     return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
 
 
-def feet_on_ground(grid: np.ndarray, skeleton=SMPL22) -> np.ndarray:
+def feet_on_ground(grid: np.ndarray, skeleton=SMPL22, base: np.ndarray | None = None) -> np.ndarray:
     """(4 L, feet) bool: where the grid's ground-contact codes of each foot's joints say it is on
-    the ground (True where the codebook has no such code for a foot)."""
+    the ground (True where the codebook has no such code for a foot). With ``base`` (the codes
+    of the motion the edit starts from, same length), only where the edit itself lifted a foot
+    is it False: a step's code samples one frame of four, and a foot the source plants between
+    two lifted samples (a quick walk's stance) is still on the floor."""
     from .protocol import codebook_for
 
     codebook = codebook_for(grid)
@@ -218,7 +224,10 @@ def feet_on_ground(grid: np.ndarray, skeleton=SMPL22) -> np.ndarray:
         for col, joints in zip(g.columns, g.joint_index):
             for k, foot in enumerate(skeleton.feet):
                 if joints[0] in foot:
-                    out[:, k] &= np.asarray(grid)[:, col] == touching
+                    on = np.asarray(grid)[:, col] == touching
+                    if base is not None:
+                        on |= np.asarray(base)[:, col] != touching
+                    out[:, k] &= on
     return np.repeat(out, STEP, axis=0)
 
 
@@ -238,53 +247,35 @@ def with_root_goals(joints: np.ndarray, goals, floor: np.ndarray) -> np.ndarray:
 
 
 def aligned_source(source_joints: np.ndarray, source_grid: np.ndarray, edited_grid: np.ndarray) -> np.ndarray:
-    """(4 L', J, 3): the source frame each frame of the edited motion plays. Over a window whose
-    length the edit changed, the source's window played at the new length (linear in time: a
-    stretch slows it, a squeeze speeds it up; an inserted pause holds the frame before it), so
-    a retimed window still has contacts to keep (as warped joints, not a real motion)."""
-    Ls, Le = len(source_grid), len(edited_grid)
-    src = _fit(source_joints, Ls)
-    if Ls == Le:
-        return src
-    p, q = changed_steps(source_grid, edited_grid)
-    out = np.empty((STEP * Le,) + src.shape[1:])
-    out[:STEP * p] = src[:STEP * p]
-    if q:
-        out[STEP * (Le - q):] = src[STEP * (Ls - q):]
-    a, n, m = STEP * p, STEP * (Ls - q - p), STEP * (Le - q - p)       # window start, old and new length
-    if m > 0:
-        if n > 0:
-            t = np.clip(a + (np.arange(m) + 0.5) * n / m - 0.5, a, a + n - 1)
-            lo = np.floor(t).astype(int)
-            hi = np.minimum(lo + 1, a + n - 1)
-            w = (t - lo)[:, None, None]
-            out[a:a + m] = (1 - w) * src[lo] + w * src[hi]
-        else:
-            out[a:a + m] = src[max(a - 1, 0)]
-    return out
+    """(4 L', J, 3): the source frame each frame of the edited motion plays (retime.py): over a
+    window whose length the edit changed, the source's window played at the new length (an
+    inserted pause holds the frame before it)."""
+    return retime(source_joints, source_grid, edited_grid).joints
 
 
 def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np.ndarray,
                    edited_grid: np.ndarray, codebook_name: str | None = None, goals=(), parts=()) -> np.ndarray:
-    """A spliced draft with its edited steps (and its goals' steps) refined (refine.py)."""
+    """A spliced draft with its edited steps (and its goals' steps) refined (refine.py); a
+    retimed window counts as edited only where its codes differ from what the retimed source
+    shows."""
     from .protocol import codebook_for
     from .refine import refine
 
-    p, q = changed_steps(source_grid, edited_grid)
+    rt, _, base = _played(source_joints, source_grid, edited_grid)
+    p, q = changed_steps(base, edited_grid)
     L = len(edited_grid)
-    if len(source_grid) == L and p + q >= L and not goals:
-        return np.asarray(draft, np.float32)       # nothing changed
-    same = np.shape(source_grid) == np.shape(edited_grid)
-    focus = np.asarray(edited_grid) != np.asarray(source_grid) if same else None   # the cells it asked for lead
+    if len(base) == L and p + q >= L and not goals:
+        return np.asarray(draft, np.float32)       # nothing changed (but the clock)
+    same = np.shape(base) == np.shape(edited_grid)
+    focus = np.asarray(edited_grid) != np.asarray(base) if same else None   # the cells it asked for lead
     steps = (p, L - q) if p + q < L else (0, 0)    # (0, 0): goals only, no code step changed
     if codebook_name is None:
         codebook = codebook_for(edited_grid)
     else:
         from ..codebook import codebook_named
         codebook = codebook_named(codebook_name)
-    reference = aligned_source(source_joints, source_grid, edited_grid)
     out = refine(draft, edited_grid, steps, codebook, focus=focus, goals=tuple(goals),
-                 parts=tuple(parts), reference=reference)
+                 parts=tuple(parts), reference=rt.joints, pace=rt.pace)
     # the contacts and the root's goals once more: the codes may have pulled a foot up
     return grounded(out, source_joints, source_grid, edited_grid, goals, parts)
 
