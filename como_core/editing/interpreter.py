@@ -544,9 +544,12 @@ class Interpreter:
         """Insert held steps that stand still: the pose of the step before, with the trajectory
         and the legs of standing (as a stop), and a RootGoal over them."""
         self.whole(c)
-        n = (c.window[1] - c.window[0] if any(w.duration for w in c.a.whens) and not c.a.selected
-             else round(V.PAUSE_SECONDS * STEPS_PER_SECOND))
-        s = c.window[0]
+        timed = any(w.duration for w in c.a.whens) and not c.a.selected
+        n = c.window[1] - c.window[0] if timed else round(V.PAUSE_SECONDS * STEPS_PER_SECOND)
+        # "pause in the middle": halfway through the part named, not at its edge; "after 2 s",
+        # "halfway" (a point, open to the clip's end) and a pause that fills the window start there
+        point = any(w.start is not None and w.end is None for w in c.a.whens)
+        s = c.window[0] if timed or point else (c.window[0] + c.window[1]) // 2
         block = np.repeat(c.grid[max(s - 1, 0)][None], n, axis=0)
         for cat, word in self.standing():
             block[:, cat.id] = cat.type.words.index(word)
