@@ -18,7 +18,8 @@ import numpy as np
 from ..codebook import Category, Codebook
 from . import vocabulary as V
 from .describe import span
-from .plan import EditNotUnderstood, Operation
+from .ops import stretched_length
+from .plan import EditNotUnderstood, MeasureGoal, Operation
 
 
 @dataclass
@@ -130,7 +131,9 @@ class Edits:
             return 0, len(grid)
         return max(0, int(differs[0]) - 1), int(differs[-1]) + 1
 
-    def moods(self, grid, window, moods, less: int) -> list[Step]:
+    def moods(self, grid, window, moods, less: int, goals: list | None = None) -> list[Step]:
+        """A mood's effects (vocabulary.Mood) over the window; its "past" effects append
+        MeasureGoals to ``goals`` (their steps: the window after the mood's own stretch)."""
         s, e = window
         steps = []
         for mood in moods:
@@ -141,6 +144,13 @@ class Edits:
                     steps.append(Step(Operation("time_stretch", {"start": s, "end": e,
                                                                  "factor": args[0] ** less}),
                                       f"{label}: play {span(s, e)} {args[0] ** less:.2g}x as long"))
+                    continue
+                if kind == "past":
+                    stretch = np.prod([x[1] ** less for x in mood.effects if x[0] == "stretch"])
+                    after = (s, s + stretched_length(e - s, float(stretch)))
+                    if goals is not None:
+                        goals += [MeasureGoal(c.id, after, _toward(c, args[1]) * less, args[2])
+                                  for key in args[0] if (c := self.by_name.get(key)) is not None]
                     continue
                 parts, types = args[0], args[1]
                 moved = {j for p in V.PARTS if p.name in parts for j in

@@ -739,17 +739,25 @@ class Interpreter:
         return steps
 
     def build_speed(self, c: Clause) -> list[Step]:
+        """A time stretch: the source's own poses play at the new rate (retime.py), so the plan
+        names the trajectory (the root's speed) and only the parts a mood word beside it moves."""
         if not c.a.timed:
             c.window = self.edits.locate(c.grid, c.a.actions, c.a.directions, c.a.mentions)
-        self.whole(c)
+        c.parts.add("trajectory")
         steps = [Step(Operation("time_stretch", {"start": c.window[0], "end": c.window[1],
                                                  "factor": c.a.speed}),
                       f"play {span(*c.window)} {c.a.speed:.2g}x as long")]
-        return steps + self.edits.moods(c.grid, c.window, c.a.moods, self.less(c))
+        return steps + self.build_mood(c)
 
     def build_mood(self, c: Clause) -> list[Step]:
-        self.whole(c)
-        return self.edits.moods(c.grid, c.window, c.a.moods, self.less(c))
+        """A mood's shifts, swings and pace; it names the parts whose codes it writes (the root's
+        path stays the source's, retimed where the mood changes the pace)."""
+        goals: list = []
+        steps = self.edits.moods(c.grid, c.window, c.a.moods, self.less(c), goals)
+        self.parts_of_steps(c, steps)
+        c.goals += goals
+        c.parts |= {bp for g in goals for bp in self.codebook.categories[g.category].body_parts[:1]}
+        return steps
 
     def build_amplify(self, c: Clause) -> list[Step]:
         steps = self.edits.amplify(c.grid, c.window, c.a.actions, c.a.mentions, self.less(c))

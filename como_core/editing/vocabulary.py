@@ -306,31 +306,36 @@ class Mood:
     # ("scale", parts, types, factor): swing the parts' codes more (> 1) or less about their median
     # ("shift", parts, types, word, levels): move the parts towards a code word (sign: its type)
     # ("stretch", factor): play the window slower (> 1) or faster
+    # ("past", categories, word, margin): past the source's measure towards the word, by a
+    # margin in the measure's units (a MeasureGoal: "upright" where the codes already are)
+    # The legs' stride is the pace's business (a stretch plays the source's own steps slower):
+    # swinging them less over the same path would make the feet slide.
 
 
 MOODS: tuple[Mood, ...] = (
     Mood("energetic", r"energetic(?:ally)?|vigorous(?:ly)?|lively|excited(?:ly)?"
          r"|enthusiastic(?:ally)?|dynamic(?:ally)?|bouncy|powerful(?:ly)?|happ(?:y|ily)"
          r"|cheerful(?:ly)?|joyful(?:ly)?", (
-             ("scale", ARMS + LEGS, ("angle", "distance"), 1.5),
+             ("scale", ARMS, ("angle", "distance"), 1.5),
              ("stretch", 0.85))),
     Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
          r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|slump(?:s|ed|ing)?"
          r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable", (
-             ("scale", ARMS + LEGS, ("angle", "distance"), 0.6),
-             ("shift", ARMS + LEGS, ("angle",), "straight", 2),
+             ("scale", ARMS, ("angle", "distance"), 0.6),
+             ("shift", ARMS, ("angle",), "straight", 2),
              ("shift", HANDS, ("relpos_y",), "below", 1),
              ("shift", TORSO, ("relpos_z",), "in front of", 1),
              ("stretch", 1.3))),
+    # upright, not leaning back: the trunk's tilt from the vertical, less than the source's
     Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?", (
-        ("shift", TORSO, ("relpos_z",), "behind", 1),)),
+        ("past", (("orientation", "pelvis vs neck"),), "vertical", 6.0),)),
     Mood("calm", r"calm(?:ly)?|relaxed(?:ly)?|gentle|gently|smooth(?:ly)?|peaceful(?:ly)?"
          r"|casual(?:ly)?", (
-             ("scale", ARMS + LEGS, ("angle", "distance"), 0.7),
+             ("scale", ARMS, ("angle", "distance"), 0.7),
              ("stretch", 1.15))),
     Mood("angry", r"angr(?:y|ily|ier)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?|mad"
          r"|enraged|fierce(?:ly)?", (
-        ("scale", ARMS + LEGS, ("angle", "distance"), 1.5),
+        ("scale", ARMS, ("angle", "distance"), 1.5),
         ("stretch", 0.8))),
     Mood("cautious", r"sneak(?:y|ily|ing)|stealth(?:y|ily)|cautious(?:ly)?|careful(?:ly)?"
          r"|tipto(?:e|es|eing|ing)|on tiptoes?|creep(?:s|ing)?|quiet(?:ly)?", (
