@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..codebook import Codebook
-from ..posecodes import MEASURES, STEP
+from ...codebook import Codebook, codebook_for
+from ...posecodes import MEASURES, STEP
 
 NEAR = 1                 # steps either side where an edited step may find the source step it copies
 
@@ -92,8 +92,6 @@ def retime(source_joints: np.ndarray, source_grid: np.ndarray, edited_grid: np.n
     if Ls == Le:
         return Retiming(src, sg.copy(), np.ones(len(src)), (0, 0))
     if codebook is None:
-        from .protocol import codebook_for
-
         codebook = codebook_for(eg)
     p, q = common_ends(sg, eg)
     n, m = Ls - q - p, Le - q - p                     # the window's steps in the source, in the edit

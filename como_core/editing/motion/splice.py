@@ -29,14 +29,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..canonical import facing_directions
-from ..kinematics import bone_lengths, with_bone_lengths
-from ..posecodes import STEP
-from ..skeleton import SMPL22
+from ...canonical import facing_directions
+from ...codebook import codebook_for, codebook_named
+from ...kinematics import bone_lengths, with_bone_lengths
+from ...posecodes import STEP
+from ...skeleton import SMPL22
+from ..parts import Hold
+from ..plan import RootGoal
 from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet
-from .parts import Hold
 from .physics import floor_heights
-from .plan import RootGoal
 from .retime import common_ends, fit_steps, retime
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
@@ -213,7 +214,6 @@ def feet_on_ground(grid: np.ndarray, skeleton=SMPL22, base: np.ndarray | None = 
     of the motion the edit starts from, same length), only where the edit itself lifted a foot
     is it False: a step's code samples one frame of four, and a foot the source plants between
     two lifted samples (a quick walk's stance) is still on the floor."""
-    from .protocol import codebook_for
 
     codebook = codebook_for(grid)
     out = np.ones((len(grid), len(skeleton.feet)), bool)
@@ -258,7 +258,6 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
     """A spliced draft with its edited steps (and its goals' steps) refined (refine.py); a
     retimed window counts as edited only where its codes differ from what the retimed source
     shows."""
-    from .protocol import codebook_for
     from .refine import refine
 
     rt, _, base = _played(source_joints, source_grid, edited_grid)
@@ -272,7 +271,6 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
     if codebook_name is None:
         codebook = codebook_for(edited_grid)
     else:
-        from ..codebook import codebook_named
         codebook = codebook_named(codebook_name)
     out = refine(draft, edited_grid, steps, codebook, focus=focus, goals=tuple(goals),
                  parts=tuple(parts), reference=rt.joints, pace=rt.pace)

@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..codebook import Category, Codebook
+from ...codebook import Category, Codebook
+from ..grid.ops import stretched_length
+from ..plan import EditNotUnderstood, MeasureGoal, Operation
 from . import vocabulary as V
 from .describe import span
-from .ops import stretched_length
-from .plan import EditNotUnderstood, MeasureGoal, Operation
 
 
 @dataclass
