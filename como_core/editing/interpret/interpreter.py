@@ -26,6 +26,7 @@ and nothing changes. The limits are listed in docs/EDITING.md.
 from __future__ import annotations
 
 import functools
+import math
 import re
 from dataclasses import dataclass, field, replace
 
@@ -42,7 +43,7 @@ from . import vocabulary as V
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .semantic import CLAUSE_MIN, IntentMatcher, Match, shared_matcher
-from .timing import TIME_PHRASES, TimeError, When, resolve
+from .timing import TIME_PHRASES, TimeError, When, number, resolve
 
 ALL_PARTS = BODY_PARTS + ("trajectory",)
 # a hand does not move without its arm, nor a foot without its leg (and the other way round):
@@ -465,7 +466,7 @@ class Interpreter:
     def speed(self, r: Reading) -> float | None:
         m = r.find(V.NUMBER_TIMES, "speed")
         if m:
-            n = float(m[0][1])
+            n = number(m[0][1])
             return n if m[0][2].startswith("slow") else 1.0 / n
         for pattern, factor in V.SPEEDS:
             if r.find(pattern, "speed"):
@@ -546,10 +547,12 @@ class Interpreter:
         self.whole(c)
         timed = any(w.duration for w in c.a.whens) and not c.a.selected
         n = c.window[1] - c.window[0] if timed else round(V.PAUSE_SECONDS * STEPS_PER_SECOND)
-        # "pause in the middle": halfway through the part named, not at its edge; "after 2 s",
-        # "halfway" (a point, open to the clip's end) and a pause that fills the window start there
-        point = any(w.start is not None and w.end is None for w in c.a.whens)
-        s = c.window[0] if timed or point else (c.window[0] + c.window[1]) // 2
+        # "pause (for 2 s) in the middle": halfway through the part named, not at its edge;
+        # "after 2 s", "halfway" (a point, open to the clip's end) or no time: where it starts
+        part = next((w for w in c.a.whens if w.duration is None and w.start is not None
+                     and w.end is not None), None)
+        s = c.window[0] if part is None or c.a.selected else \
+            min(len(c.grid), (max(0, math.floor(part.start)) + min(len(c.grid), math.ceil(part.end))) // 2)
         block = np.repeat(c.grid[max(s - 1, 0)][None], n, axis=0)
         for cat, word in self.standing():
             block[:, cat.id] = cat.type.words.index(word)

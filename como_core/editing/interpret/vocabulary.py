@@ -171,7 +171,9 @@ SPEEDS = (
     (r"fast(?:er)?|quick(?:er|ly)?|more quickly|speed(?:s)? up|rapid(?:ly)?|hurr(?:y|ied|iedly)",
      1 / 1.75),
 )
-NUMBER_TIMES = r"(\d+(?:\.\d+)?) times (?:as )?(faster|quicker|slower|fast|quick|slow)"
+# the count: digits or a number word (timing.NUMBER, read by timing.number)
+NUMBER_TIMES = (r"(\d+(?:\.\d+)?|two|three|four|five|six|seven|eight|nine|ten) times (?:as )?"
+                r"(faster|quicker|slower|fast|quick|slow)")
 SPEED_STRENGTH = {"weak": 0.5, "normal": 1.0, "strong": 2.0}   # exponent on the factor
 
 # -- actions ------------------------------------------------------------------------------------

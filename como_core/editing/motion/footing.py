@@ -85,8 +85,9 @@ def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
             j[a:b, toe] += new_ankle - j[a:b, ankle]
         j[a:b, knee], j[a:b, ankle] = new_knee, new_ankle
     for foot in skeleton.feet:
-        if len(foot) > 1:
-            j[a:b] = _toe_to(j[a:b], foot[0], foot[-1], np.full(b - a, floor[f.index(foot[-1])]))
+        if len(foot) > 1:                 # the toe held where it points once planted, too
+            aim = np.repeat(j[min(a + ease, b - 1), foot[-1], [0, 2]][None], b - a, axis=0)
+            j[a:b] = _toe_to(j[a:b], foot[0], foot[-1], np.full(b - a, floor[f.index(foot[-1])]), aim)
     return j.astype(np.float32)
 
 

@@ -165,9 +165,11 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
     dec = _place(dec, min(entry, n - 1), src, min(entry, len(src) - 1))
     hold = Hold(parts)
     if Ls == Le and hold.anything:
-        dec, tail = hold_parts(src, dec, hold), src
-    else:
-        tail = _place(src, min(exit_out - shift, len(src) - 1), dec, min(exit_out, n - 1))
+        dec = hold_parts(src, dec, hold)
+    # after the edit the source goes on from where the edit left the body (a stop in the middle
+    # must not catch up with the source's path), unless the path is the source's own
+    tail = src if Ls == Le and hold.anything and hold.path else \
+        _place(src, min(exit_out - shift, len(src) - 1), dec, min(exit_out, n - 1))
 
     t = np.arange(n, dtype=np.float64)
     m = max(float(margin), 1e-6)
