@@ -124,9 +124,12 @@ def progress(joints: np.ndarray) -> np.ndarray:
 def align(source: np.ndarray, edit: np.ndarray) -> np.ndarray:
     """(T_source,) the edit frame that plays each source frame: the identity when the lengths agree
     (an edit that does not retime keeps its frames), else dynamic time warping of the poses
-    (pelvis on pelvis, heading frame), so a stretched or cut window lines up step for step."""
-    if len(source) == len(edit):
-        return np.arange(len(source))
+    (pelvis on pelvis, heading frame), so a stretched or cut window lines up step for step.
+    An edit up to 3 frames shorter is the same clock too: the editor returns whole code steps
+    (4 frames each), so a clip's last partial step is dropped, not retimed (warping such a pair
+    by pose slid its frames against each other wherever the edit changed the pose)."""
+    if 0 <= len(source) - len(edit) < 4:
+        return np.minimum(np.arange(len(source)), len(edit) - 1)
     a, b = body_pose(source).reshape(len(source), -1), body_pose(edit).reshape(len(edit), -1)
     cost = np.sqrt(((a[:, None] - b[None]) ** 2).sum(-1))                 # (T, T')
     acc = np.empty_like(cost)

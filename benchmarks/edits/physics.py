@@ -42,6 +42,8 @@ def physics(pair: Pair, parts: list[str]) -> dict:
     per-contact values, for pooling over cases."""
     src, edit, fmap = pair.source, pair.edit, pair.frame_map
     contact = contacts(src)                                           # (T, 4)
+    if 0 < len(src) - len(edit) < 4:           # the clip's last partial step, which the edit drops
+        contact[len(edit):] = False
     t, k = np.nonzero(contact)
     h_src = src[:, FOOT_JOINTS, 1][t, k]
     h_edit = edit[:, FOOT_JOINTS, 1][fmap[t], k]

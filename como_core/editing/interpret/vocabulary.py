@@ -327,7 +327,7 @@ MOODS: tuple[Mood, ...] = (
              ("shift", ARMS, ("angle",), "straight", 2),
              ("shift", HANDS, ("relpos_y",), "below", 1),
              ("shift", TORSO, ("relpos_z",), "in front of", 1),
-             ("stretch", 1.3))),
+             ("stretch", 1.45))),           # tired and elderly gaits are about a third slower
     # upright, not leaning back: the trunk's tilt from the vertical, less than the source's
     Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?", (
         ("past", (("orientation", "pelvis vs neck"),), "vertical", 6.0),)),
