@@ -317,13 +317,14 @@ def test_mirror_a_window(walk):
 def test_pause_inserts_held_steps(walk):
     plan, out = run("pause for 2 seconds in the middle", walk)
     (op,) = plan.operations
-    assert op.name == "insert_steps" and op.args["start"] == 13 and len(op.args["steps"]) == 10
-    assert len(out) == 50 and np.array_equal(out[:13], walk[:13]) and np.array_equal(out[23:], walk[13:])
+    # halfway into the middle third (steps 13-27), not at its edge
+    assert op.name == "insert_steps" and op.args["start"] == 20 and len(op.args["steps"]) == 10
+    assert len(out) == 50 and np.array_equal(out[:20], walk[:20]) and np.array_equal(out[30:], walk[20:])
     # the held pose of the step before, standing: the arms as they were, the feet on the floor
     arm = cid("angle", "L-elbow")
-    assert (out[13:23, arm] == walk[12, arm]).all()
-    assert (out[13:23, cid("ground", "L-foot")] == level("ground", "on the ground")).all()
-    assert plan.goals == (RootGoal((13, 23), max_speed=0.1, plant_feet=True),)
+    assert (out[20:30, arm] == walk[19, arm]).all()
+    assert (out[20:30, cid("ground", "L-foot")] == level("ground", "on the ground")).all()
+    assert plan.goals == (RootGoal((20, 30), max_speed=0.1, plant_feet=True),)
     (op,) = interpret("pause halfway", walk).operations
     assert op.args["start"] == 20 and len(op.args["steps"]) == 5         # one second by default
 
@@ -363,17 +364,22 @@ def test_more_energetic_widens_the_swings_and_speeds_up(walk):
     plan, out = run("more energetic", walk)
     scale = ops_named(plan, "scale_range")[0]
     assert scale.args["factor"] == 1.5
-    assert cid("angle", "L-knee") in scale.args["categories"]
+    # the arms swing wider; the legs' stride is the pace's (a faster clock), so the feet keep
+    # their steps on the source's path
+    assert cid("angle", "L-elbow") in scale.args["categories"]
+    assert cid("angle", "L-knee") not in scale.args["categories"]
     assert ops_named(plan, "time_stretch")[0].args["factor"] == pytest.approx(0.85)
-    knee = cid("angle", "L-knee")
-    assert np.ptp(out[:, knee]) >= np.ptp(walk[:, knee])
+    elbow = cid("angle", "L-elbow")
+    assert np.ptp(out[:, elbow]) >= np.ptp(walk[:, elbow])
+    assert "trajectory" not in plan.parts and "left leg" not in plan.parts
 
 
 def test_tired_is_less_bent_lower_and_slower(walk):
     plan, out = run("make the walk look tired", walk)
     shifts = {c: op.args["delta"] for op in ops_named(plan, "shift_levels")
               for c in op.args["categories"]}
-    assert shifts[cid("angle", "L-knee")] > 0                            # straighter
+    assert shifts[cid("angle", "L-elbow")] > 0                           # straighter arms
+    assert cid("angle", "L-knee") not in shifts                          # the steps are the source's
     assert shifts[cid("relpos_y", "L-hand vs L-shoulder")] < 0           # lower
     assert ops_named(plan, "time_stretch")[0].args["factor"] > 1
     assert len(out) > len(walk)
