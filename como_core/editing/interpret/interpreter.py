@@ -283,6 +283,7 @@ class Interpreter:
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
+        r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
         a.directions = self.directions(r)        # before the markers: "lean even more forward"

@@ -110,6 +110,8 @@ AMPLIFY = 1.5
 AMPLIFIED_TYPES = ("angle", "distance")
 
 # "keep the knees bent": the state holds over the window (absolute, default throughout).
+# a simile's lead, as "like" is: what follows it says the edit ("as if very tired")
+AS_IF = r"as (?:if|though)"
 KEEP = (r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain(?:s|ing)?"
         r"|leave(?:s)?|leaving")
 
