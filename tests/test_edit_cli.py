@@ -193,7 +193,25 @@ def test_bvh_output_and_frames_selection(walk_clip, tiny_decoder, tmp_path, caps
     assert edit(walk_clip, "raise the left hand", "--frames", "8:16", "-o", out,
                 "--decoder", tiny_decoder, "--splice", "crossfade") == 0
     assert "steps 2-4" in capsys.readouterr().out
-    assert load_motion(out).num_frames == 24
+    assert load_motion(out).num_frames == 26            # the source's 26 frames, its last 2 kept
+
+
+def test_an_edit_that_leaves_the_end_keeps_the_frames_past_the_last_whole_step(walk_clip, tiny_decoder,
+                                                                             tmp_path, capsys):
+    """The walk has 26 frames, 6 whole code steps (24 frames): frames 24-25 are no step's, and an
+    edit that does not touch the end keeps them, the source's pose continuing from the edit."""
+    source = load_motion(walk_clip).joints
+    kept, cut = tmp_path / "start.npz", tmp_path / "end.npz"
+    assert edit(walk_clip, "raise the left hand at the start", "-o", kept, "--decoder", tiny_decoder) == 0
+    assert edit(walk_clip, "raise the left hand at the end", "-o", cut, "--decoder", tiny_decoder) == 0
+    edited = load_motion(kept).joints
+    assert len(edited) == len(source) == 26 and load_motion(cut).num_frames == 24
+
+    def shape(j):                       # pairwise joint distances: the pose, wherever it stands
+        return np.linalg.norm(j[:, :, None] - j[:, None], axis=-1)
+    assert np.allclose(shape(edited[24:]), shape(source[24:]), atol=1e-4)
+    step = np.linalg.norm(edited[24, 0] - edited[23, 0])      # continues from the edit's last frame
+    assert step == pytest.approx(np.linalg.norm(source[24, 0] - source[23, 0]), abs=0.02)
 
 
 def test_speed_edits_change_the_length(walk_clip, tiny_decoder, tmp_path, capsys):

@@ -211,12 +211,13 @@ def cmd_edit(args) -> int:
         print("dry run: nothing written")
         return 0
 
-    from como_core.editing.motion.splice import splice
+    from como_core.editing.motion.splice import splice, with_source_tail
     from como_core.models.decoder import load_decoder
 
     decoder = load_decoder(checkpoint)
     new_joints = splice(args.splice, decoder, joints, grid, edited, margin=args.margin, goals=plan.goals,
                         parts=plan.parts)
+    new_joints = with_source_tail(new_joints, joints, grid, edited, plan.window[1])
     edits = list(motion.provenance.get("edits", [])) + [args.instruction]
     result = motion.with_(joints=new_joints, fps=CANONICAL_FPS, features=None, levels=edited,
                           source_format="edited", provenance={**motion.provenance, "edits": edits})

@@ -290,6 +290,21 @@ def crossfade_refined(decoder, source_joints: np.ndarray, source_grid: np.ndarra
 SPLICES = {"decode": decode_whole, "crossfade": crossfade, "refine": crossfade_refined}
 
 
+def with_source_tail(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndarray,
+                     edited_grid: np.ndarray, edited_to: int) -> np.ndarray:
+    """``joints`` (the motion of the edited grid's whole steps) with the source's last frames that
+    no whole code step holds (up to STEP - 1) appended, continuing from its last frame: so an
+    edit that ends before the clip's end (``edited_to``: the end of its window in the source's
+    steps) keeps every frame of it. An edit that reaches the last step gets no tail: the source's
+    frames would undo what it asked for there (a stop, a slower pace)."""
+    whole = len(source_grid) * STEP
+    if (len(source_joints) <= whole or not len(joints) or edited_to >= len(source_grid)
+            or changed_steps(source_grid, edited_grid)[1] == 0):
+        return joints
+    placed = _place(np.asarray(source_joints[whole - 1:], np.float64), 0, joints, len(joints) - 1)
+    return np.concatenate([joints, placed[1:]]).astype(np.float32)
+
+
 def splice(method: str, decoder, source_joints, source_grid, edited_grid,
            margin: int = DEFAULT_MARGIN, goals=(), parts=(), plan=None) -> np.ndarray:
     """The motion of ``edited_grid`` by one of SPLICES; ``goals`` and ``parts`` are an EditPlan's
