@@ -14,7 +14,7 @@ from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.codebook import TRAJECTORY_CODEBOOK as TB
 from como_core.editing import interpreter
 from como_core.editing.ops import apply_plan
-from como_core.editing.plan import EditNotUnderstood, JointGoal, MeasureGoal, RootGoal
+from como_core.editing.plan import EditNotUnderstood, JointGoal, MeasureGoal, PoseGoal, RootGoal
 from como_core.editing.semantic import IntentMatcher
 from como_core.paths import SAMPLES
 
@@ -70,10 +70,15 @@ def test_instead_moves_the_action_to_the_named_hand(walk):
     grid = raised(walk, "R", 10, 25)
     plan = interpret("do it with the left hand instead", grid)
     out = apply_plan(grid, plan)
-    assert plan.window == (10, 25)                          # where the source raises the right
+    # the arms swap what they do over the clip (the lift and the drop lie outside the raised
+    # steps): the left raises where the right did, the right does what the left did
+    assert plan.window == (0, len(grid))
     assert (raised_cells(out, "L", 10, 25) == level("relpos_y", "above")).all()
     assert (raised_cells(out, "R", 10, 25) != level("relpos_y", "above")).all()
+    assert np.array_equal(raised_cells(out, "R", 0, 40), raised_cells(grid, "L", 0, 40))
     assert {"left arm", "left hand", "right arm", "right hand"} <= set(plan.parts)
+    poses = {g.parts: g for g in plan.goals if isinstance(g, PoseGoal)}
+    assert poses[("left arm", "left hand")].mirror and poses[("right arm", "right hand")].mirror
 
 
 def test_instead_of_an_action_takes_it_away_first(walk):

@@ -40,7 +40,7 @@ from .complete import CELL_OPS, completion
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .ops import apply_operation
-from .plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, RootGoal
+from .plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, PoseGoal, RootGoal
 from .semantic import CLAUSE_MIN, IntentMatcher, Match, shared_matcher
 from .timing import TIME_PHRASES, TimeError, When, resolve
 
@@ -912,9 +912,14 @@ class Interpreter:
         c.r.understood.append(f"'{sign.gerund}' is replaced")
 
     def build_substitute(self, c: Clause) -> list[Step]:
-        """"use the left hand instead", "kick with the other leg", "raise just the right arm":
-        the named side does what the source shows on the other side (its codes mirrored through
-        the codebook's mirror map, unless it already does it), and the other side stops."""
+        """"use the left hand instead", "kick with the other leg", "raise just the right arm".
+
+        A side that does not do the action takes it over: the two limbs swap what they do (their
+        codes through the codebook's mirror map, and a PoseGoal each playing the other's motion
+        mirrored), so the side that did it now does what the named one did. Named sides that
+        already do it keep it; another side that does it stops (its rest codes, held at a step
+        of the source where it rests). With no time said, the whole clip: the limb's lift and
+        drop lie outside the steps whose codes show the action."""
         replaced_sign, replaced_side = c.a.replaced or (None, None)
         sign = replaced_sign or self.sign_of(c) or self.source_sign(c)
         named = sorted(self.named_sides(c))
@@ -932,31 +937,79 @@ class Interpreter:
             raise EditNotUnderstood(f"{c.r.text!r}: the source shows no {sign.gerund} on "
                                     f"another side to replace")
         if not c.a.timed:
-            c.window = D.action_window(c.grid, sign, self.codebook, tuple(acting)) or c.window
+            c.window = (0, len(c.grid))
         s, e = c.window
-        steps = []
         part = next(p for p in V.PARTS if p.name == sign.part)
-        for side in named:
-            does = D.shows(c.grid, sign, self.codebook, side)[s:e]
-            if does.mean() >= 0.5:
-                continue                   # already does it: left as it is (and held)
-            c.parts |= set(Mention(part, (side,), "", False).body_parts())
-            source = "L" if side == "R" else "R"
-            for bp in Mention(part, (source,), "", False).body_parts():
-                for cid in self.codebook.categories_for_part(bp, True):
-                    cat = self.codebook.categories[cid]
-                    mirror, levels = self.edits.mirrored(cat, c.grid[s:e, cid].tolist())
-                    if (c.grid[s:e, mirror.id] != levels).any():
-                        steps.append(Step(Operation("set_codes", {
-                            "category": mirror.id, "start": s, "levels": levels}),
-                            f"{V.SIDE_NAMES[side]} {part.name} does the {V.SIDE_NAMES[source]} "
-                            f"one's {sign.name} (mirrored)"))
-        stopped = [x for x in acting if x not in named]
-        steps += [Step(st.op, f"the {'/'.join(V.SIDE_NAMES[x] for x in stopped)} side stops: "
-                              f"{st.label}") for st in self.rest_steps(c, sign, stopped, c.window)]
+        limb = {side: Mention(part, (side,), "", False).body_parts() for side in ("L", "R")}
+        # "only" keeps a named side that shows the action at all; a substitution hands it over
+        # to a side that does not do it most of the time
+        least = 1e-9 if "only" in c.a.modifiers else 0.5
+        takers = [side for side in named
+                  if D.shows(c.grid, sign, self.codebook, side)[s:e].mean() < least]
+        steps: list[Step] = []
+        if takers and len(named) == 1:
+            steps += self.swap_limbs(c, limb["L"] + limb["R"], sign.name)
+            c.goals += [PoseGoal(tuple(limb[side]), c.window, mirror=True) for side in ("L", "R")]
+            stopped: list[str] = []
+        else:
+            for side in takers:          # both sides named: the other one copies the action
+                steps += self.copy_limb(c, limb["R" if side == "L" else "L"], sign.name)
+                c.goals.append(PoseGoal(tuple(limb[side]), c.window, mirror=True))
+            stopped = [x for x in acting if x not in named]
+        c.parts |= {bp for side in set(takers) | set(stopped) | (set(acting) if takers else set())
+                    for bp in limb[side]}
+        for side in stopped:
+            steps += [Step(st.op, f"the {V.SIDE_NAMES[side]} side stops: {st.label}")
+                      for st in self.rest_steps(c, sign, [side], c.window)]
+            rest = self.rest_step(c, sign, side)
+            if rest is not None:
+                c.goals.append(PoseGoal(tuple(limb[side]), c.window, hold_step=rest))
         c.r.understood.append(f"{sign.gerund} moves to the {' and '.join(V.SIDE_NAMES[x] for x in named)}"
                               f" side")
         return steps
+
+    def swap_limbs(self, c: Clause, body_parts: list[str], what: str) -> list[Step]:
+        """Both sides' limbs exchange their codes over the window (mirrored)."""
+        s, e = c.window
+        cats = sorted({cid for bp in body_parts for cid in self.codebook.categories_for_part(bp)})
+        steps = []
+        for cid in cats:
+            cat = self.codebook.categories[cid]
+            mirror, levels = self.edits.mirrored(cat, c.grid[s:e, cid].tolist())
+            if (c.grid[s:e, mirror.id] != levels).any():
+                steps.append(Step(Operation("set_codes", {"category": mirror.id, "start": s,
+                                                          "levels": levels}),
+                                  f"the sides swap the {what} (mirrored)"))
+        return steps
+
+    def copy_limb(self, c: Clause, body_parts: list[str], what: str) -> list[Step]:
+        """The other side's limb takes these parts' codes over the window (mirrored)."""
+        s, e = c.window
+        steps = []
+        for bp in body_parts:
+            for cid in self.codebook.categories_for_part(bp, True):
+                cat = self.codebook.categories[cid]
+                mirror, levels = self.edits.mirrored(cat, c.grid[s:e, cid].tolist())
+                if (c.grid[s:e, mirror.id] != levels).any():
+                    steps.append(Step(Operation("set_codes", {
+                        "category": mirror.id, "start": s, "levels": levels}),
+                        f"the other side does the {bp}'s {what} (mirrored)"))
+        return steps
+
+    def rest_step(self, c: Clause, sign: D.Sign, side: str) -> int | None:
+        """A step of the source where ``side`` does not do the action: the first of the calm
+        run before the action's steps in the window, else of the run after them."""
+        s, e = c.window
+        showing = D.shows(c.grid, sign, self.codebook, side)
+        inside = np.flatnonzero(showing[s:e]) + s
+        if not len(inside):
+            return None
+        calm = np.flatnonzero(~showing)
+        before, after = calm[calm < inside[0]], calm[calm > inside[-1]]
+        if len(before):
+            gaps = np.flatnonzero(np.diff(before) > 1)
+            return int(before[gaps[-1] + 1] if len(gaps) else before[0])
+        return int(after[-1]) if len(after) else None
 
 
 def describe_goal(goal) -> str:
@@ -969,6 +1022,10 @@ def describe_goal(goal) -> str:
                   f"speed >= {goal.min_speed:g} m/s" if goal.min_speed is not None else "",
                   "feet planted" if goal.plant_feet else ""]
         return f"root {', '.join(x for x in limits if x)}, {span(*goal.steps)}"
+    if isinstance(goal, PoseGoal):
+        how = ("mirrored" if goal.mirror else "") + (f" as at step {goal.hold_step}"
+                                                      if goal.hold_step is not None else "")
+        return f"{', '.join(goal.parts)} play the source's pose ({how.strip()}), {span(*goal.steps)}"
     return (f"category {goal.category} {'+' if goal.direction > 0 else '-'}{goal.margin:g} past "
             f"the source, {span(*goal.steps)}")
 

@@ -64,14 +64,34 @@ class MeasureGoal:
     margin: float
 
 
+@dataclass(frozen=True)
+class PoseGoal:
+    """Body parts play the source: their joints (relative to the pelvis, in the heading frame)
+    follow the source's frame by frame, or its pose at one step (``hold_step``), through the
+    left/right mirror map when ``mirror`` (the left arm playing what the source's right arm did).
+
+    Substitution and side swaps say this ("use the left hand instead": the left arm plays the
+    right arm's motion mirrored, the right arm the left's); "only the right hand" holds the
+    other arm at a step of the source where it rests. Codes say it only to their bins' width.
+    """
+
+    parts: tuple[str, ...]                          # skeleton.BODY_PARTS
+    steps: tuple[int, int]
+    mirror: bool = False
+    hold_step: int | None = None                    # the source's pose at this code step
+    within: float = 0.03                            # meters, per joint
+
+
 # body points a JointGoal may aim at besides the joints: the torso centre (as in the codebook)
 # and the floor below the joint itself
 BODY_POINTS = ("torso", "floor")
-Goal = JointGoal | RootGoal | MeasureGoal
+Goal = JointGoal | RootGoal | MeasureGoal | PoseGoal
 
 
 # goals as JSON objects (project files, the LLM's answers): {"type": "joint", "joint": ...}
-GOAL_TYPES = {"joint": JointGoal, "root": RootGoal, "measure": MeasureGoal}
+GOAL_TYPES = {"joint": JointGoal, "root": RootGoal, "measure": MeasureGoal, "pose": PoseGoal}
+# list fields that hold names, not numbers
+NAMED_LISTS = frozenset({"parts"})
 
 
 def goal_to_json(goal: Goal) -> dict:
@@ -93,7 +113,11 @@ def goal_from_json(data, where: str = "goal") -> Goal:
     for name, value in data.items():
         if name == "type":
             continue
-        if isinstance(value, list):
+        if isinstance(value, list) and name in NAMED_LISTS:
+            if not all(isinstance(v, str) for v in value):
+                raise ValueError(f"{where}: field {name!r} must hold names, got {value!r}")
+            value = tuple(value)
+        elif isinstance(value, list):
             if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
                 raise ValueError(f"{where}: field {name!r} must hold numbers, got {value!r}")
             value = tuple(value)
@@ -113,6 +137,14 @@ def goal_from_json(data, where: str = "goal") -> Goal:
                 raise ValueError(f"{where}: field {name!r}: unknown joint {value!r}")
         if len(goal.offset) != 3:
             raise ValueError(f"{where}: field 'offset' must be [x, y, z] meters")
+    if isinstance(goal, PoseGoal):
+        from ..skeleton import BODY_PARTS
+
+        bad = [p for p in goal.parts if p not in BODY_PARTS]
+        if bad or not goal.parts:
+            raise ValueError(f"{where}: field 'parts': unknown body part {bad[0] if bad else None!r}")
+        if goal.hold_step is not None and (not isinstance(goal.hold_step, int) or goal.hold_step < 0):
+            raise ValueError(f"{where}: field 'hold_step' must be a code step, got {goal.hold_step!r}")
     if isinstance(goal, MeasureGoal) and goal.direction not in (-1, 1):
         raise ValueError(f"{where}: field 'direction' must be 1 or -1, got {goal.direction!r}")
     return goal

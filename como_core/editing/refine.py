@@ -10,7 +10,8 @@ with a smooth, small correction that fades out at the window's edges, until
   posecodes.py, here in torch so it has gradients) falls inside its code's interval;
 - the plan's goals hold (plan.py): a joint near a joint or body point (JointGoal), the root's
   horizontal speed within bounds with the feet planted (RootGoal), a category's measure past
-  the source's by a margin (MeasureGoal);
+  the source's by a margin (MeasureGoal), body parts playing the source's pose, mirrored or
+  held at one step (PoseGoal);
 - the feet keep the source's contacts (physics.py): at the heights the source had and sliding
   no faster than it did; in a retimed window, where the reference has no frame, a foot near the
   floor slides no faster than the source's feet do on average; and no joint goes below the floor.
@@ -32,7 +33,7 @@ from ..motion import CANONICAL_FPS
 from ..posecodes import OFFSET, STEP, _basis, _points, sample_indices
 from . import physics
 from .parts import Hold
-from .plan import JointGoal, MeasureGoal, RootGoal
+from .plan import JointGoal, MeasureGoal, PoseGoal, RootGoal
 
 # measurement scale per measure: hinge losses are in these units, margins a fraction of them
 SCALES = {"angle": 10.0, "distance": 0.1, "offset": 0.1, "orientation": 10.0, "height": 0.05}
@@ -224,6 +225,8 @@ class _Terms:
             if len(frames) < 2:
                 return None
             return ("root", torch.as_tensor(frames), goal.min_speed, goal.max_speed, goal.plant_feet)
+        if isinstance(goal, PoseGoal):
+            return self._pose_goal(goal, frames, f0, index, basis_all, ref, aligned, codebook, skeleton)
         if isinstance(goal, MeasureGoal):
             g, col = next((g, list(g.columns).index(goal.category)) for g in codebook.groups
                           if goal.category in g.columns)
@@ -242,6 +245,37 @@ class _Terms:
             return ("measure", torch.as_tensor(rel), g, joints, basis, start.detach(),
                     goal.direction, goal.margin, SCALES[g.type.measure])
         raise ValueError(f"unknown goal {goal!r}")
+
+    @staticmethod
+    def _pose_goal(goal, frames, f0, index, basis_all, ref, aligned, codebook, skeleton):
+        """Each of the parts' joints relative to the joint its limb hangs from (the collar, the
+        pelvis), as the source's (mirrored, or at one step) read in the source's heading frame
+        and put into the moving motion's: the limb's pose, not where the torso carries it."""
+        named = [j for j, p in enumerate(skeleton.body_part) if p in goal.parts and j]
+        if ref is None or not len(frames) or not named:
+            return None
+        joints = np.asarray(named)
+        anchors = joints.copy()
+        for k in range(len(named)):
+            while anchors[k] in named:
+                anchors[k] = skeleton.parents[anchors[k]]
+        if goal.hold_step is None:
+            frames = frames[aligned[frames]]
+            at = frames + f0
+        else:
+            at = np.full(len(frames), int(index[min(goal.hold_step, len(index) - 1)]))
+        if not len(frames) or not np.isfinite(ref[at]).all():
+            return None
+        mirror = np.asarray(skeleton.mirror)
+        src, src_anchor = (mirror[joints], mirror[anchors]) if goal.mirror else (joints, anchors)
+        pose = ref[at]                                                              # (n, J, 3)
+        local = np.einsum("kdn,njd->njk", _basis(_points(pose, codebook), codebook, "heading"),
+                          pose[:, src] - pose[:, src_anchor])                       # (n, j, 3)
+        if goal.mirror:
+            local[..., 0] *= -1                                     # x is the body's left
+        target = np.einsum("njk,kdn->njd", local, basis_all[:, :, frames])
+        return ("pose", torch.as_tensor(frames), torch.as_tensor(joints), torch.as_tensor(anchors),
+                _f(target), goal.within)
 
     def _points(self, frames):
         """(S, J, 3) → (J + V, 3, S), the codebook's virtual joints appended."""
@@ -279,6 +313,12 @@ class _Terms:
         else:                                                   # the floor below the joint
             t = p * torch.as_tensor([1.0, 0.0, 1.0], dtype=p.dtype)
         dist = torch.sqrt(((p - t - offset) ** 2).sum(-1) + 1e-12)
+        return (torch.relu(dist - within) / REACH_SCALE).pow(2).sum()
+
+    def _pose_loss(self, out, frames, joints, anchors, target, within):
+        o = out[frames]
+        d = o[:, joints] - o[:, anchors] - target
+        dist = torch.sqrt((d * d).sum(-1) + 1e-12)
         return (torch.relu(dist - within) / REACH_SCALE).pow(2).sum()
 
     def _root_loss(self, out, frames, low, high, plant):
