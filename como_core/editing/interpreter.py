@@ -496,25 +496,20 @@ class Interpreter:
                     None)
 
     def acting_side(self, c: Clause, part: V.Part) -> str | None:
-        """The side whose part does the clause's action in the source (or moves the most)."""
+        """The side whose part does the clause's action in the source (the one that does it
+        more when both do), else the side whose part moves the most; None when alike."""
         sign = self.sign_of(c, part)
-        counts = {}
-        if sign is not None:
+        if sign is None:
+            moves = self.movement(c.grid, part)
+            return None if moves["L"] == moves["R"] else max(moves, key=moves.get)
+        acting = self.acting(c, sign)
+        if len(acting) != 1:
             try:
                 counts = D.acting_sides(c.grid, sign, self.codebook)
             except D.Undetectable:
-                counts = {}
-            if counts and not any(counts.values()):
-                return None                     # nobody does it in the source
-        if not any(counts.values()):
-            counts = {}
-            for side in ("L", "R"):
-                cats = [cid for bp in Mention(part, (side,), "", False).body_parts()
-                        for cid in self.codebook.categories_for_part(bp, True)]
-                counts[side] = int((np.diff(c.grid[:, cats], axis=0) != 0).sum()) if cats else 0
-        if counts["L"] == counts["R"]:
-            return None
-        return max(counts, key=counts.get)
+                return None
+            return None if counts["L"] == counts["R"] else max(counts, key=counts.get)
+        return acting[0]
 
     def resolve_other_side(self, c: Clause) -> None:
         """"the other hand": the side that does not act in the source."""
@@ -866,16 +861,37 @@ class Interpreter:
         return {s for m in moving for s in m.sides}
 
     def acting_elsewhere(self, c: Clause) -> bool:
-        """The clause's own action shows in the source on a side it does not name."""
+        """The clause's own action shows in the source on a side it does not name (or the
+        clause names the side it replaces: "kick with the left leg instead of the right")."""
         sign = self.sign_of(c)
         named = self.named_sides(c)
         if sign is None or not named:
             return False
+        if c.a.replaced is not None and c.a.replaced[1] not in (None, *named):
+            return True
+        return bool(set(self.acting(c, sign)) - named)
+
+    def acting(self, c: Clause, sign: D.Sign) -> list[str]:
+        """The sides that do a sided action in the source: by its codes (detectors.SIGNS), else,
+        when they show it on neither side or on both alike, the one side whose limb moves the
+        most (a kick whose foot the codes see behind the body is still the leg that moves)."""
         try:
             counts = D.acting_sides(c.grid, sign, self.codebook)
         except D.Undetectable:
-            return False
-        return any(n for side, n in counts.items() if side not in named)
+            counts = {"L": 0, "R": 0}
+        if any(counts.values()):
+            return [s for s in ("L", "R") if counts[s]]
+        moves = self.movement(c.grid, next(p for p in V.PARTS if p.name == sign.part))
+        return [] if moves["L"] == moves["R"] else [max(moves, key=moves.get)]
+
+    def movement(self, grid, part: V.Part) -> dict[str, int]:
+        """Code changes per side over the clip in a paired part's own categories."""
+        out = {}
+        for side in ("L", "R"):
+            cats = [cid for bp in Mention(part, (side,), "", False).body_parts()
+                    for cid in self.codebook.categories_for_part(bp, True)]
+            out[side] = int((np.diff(grid[:, cats], axis=0) != 0).sum()) if cats else 0
+        return out
 
     def rest_steps(self, c: Clause, sign: D.Sign, sides, window) -> list[Step]:
         """Take a sided action away from ``sides`` over ``window`` (build_remove's rule)."""
@@ -927,9 +943,8 @@ class Interpreter:
             raise EditNotUnderstood(f"{c.r.text!r}: understood {', '.join(c.r.understood)}; "
                                     f"missing which action to move (the source shows no "
                                     f"one-sided action with that part)")
-        counts = D.acting_sides(c.grid, sign, self.codebook)
-        acting = [replaced_side] if replaced_side else [s for s in ("L", "R")
-                                                        if counts[s] and s not in named]
+        acting = [replaced_side] if replaced_side else [s for s in self.acting(c, sign)
+                                                        if s not in named]
         if not acting:
             if "only" in c.a.modifiers:
                 c.notes.append(f"only: no other side shows {sign.gerund}; nothing else changes")

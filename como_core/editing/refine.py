@@ -400,7 +400,10 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     # Bones that leave a branching joint (pelvis → hips and spine, upper spine → neck and
     # collars) keep their directions: they are rigid triangles in a real skeleton (and in BVH).
     counts = np.bincount([q for q in parents if q >= 0], minlength=len(parents))
-    rigid = np.asarray([q >= 0 and counts[q] > 1 for q in parents])
+    # The spine's first bone is the exception: a bow bends at the hips, and the lumbar bone
+    # stands in for that hinge (the hips stay where they are).
+    spine = [j for j, q in enumerate(parents) if q == 0 and codebook.skeleton.body_part[j] == "torso"]
+    rigid = np.asarray([q >= 0 and counts[q] > 1 and j not in spine for j, q in enumerate(parents)])
     free = _f(~rigid & hold.joints)[:, None]         # (J, 1)
     ancestry = _ancestry(parents)
     bent = ancestry @ free.numpy()[:, 0] > 0                 # (J,) joints a free bone moves

@@ -105,7 +105,7 @@ MARGINS = {"angle": 15.0, "distance": 0.15, "relpos_x": 0.15, "relpos_y": 0.15,
 # A bow is deeper than its code says: "in front of" starts at a 15 cm lean of the neck over the
 # pelvis (about 17 degrees); a bow or bending over is 30 degrees and more. Direction name →
 # (type, category name, direction, margin past the source).
-DEEP = {"lean forward": ("relpos_z", "neck vs pelvis", 1, 0.25),
+DEEP = {"lean forward": ("relpos_z", "neck vs pelvis", 1, 0.30),
         "lean back": ("relpos_z", "neck vs pelvis", -1, 0.10)}
 BOUNDED = {("angle", 0), ("angle", -1), ("distance", 0), ("orientation", 0),
            ("orientation", -1), ("ground", 0)}
