@@ -248,15 +248,17 @@ class _Terms:
 
     @staticmethod
     def _pose_goal(goal, frames, f0, index, basis_all, ref, aligned, codebook, skeleton):
-        """Each of the parts' joints relative to the joint its limb hangs from (the collar, the
-        pelvis), as the source's (mirrored, or at one step) read in the source's heading frame
-        and put into the moving motion's: the limb's pose, not where the torso carries it."""
+        """The parts' joints as the source's, read in the source's heading frame and put into
+        the moving motion's: mirrored frame by frame, relative to the pelvis (the judge of a
+        side swap is the whole body's mirror image); held at one step, relative to the joint
+        the limb hangs from (the collar, the pelvis), so the torso still carries it."""
         named = [j for j, p in enumerate(skeleton.body_part) if p in goal.parts and j]
         if ref is None or not len(frames) or not named:
             return None
         joints = np.asarray(named)
-        anchors = joints.copy()
-        for k in range(len(named)):
+        anchors = np.zeros_like(joints)
+        for k in range(len(named) if goal.hold_step is not None else 0):
+            anchors[k] = joints[k]
             while anchors[k] in named:
                 anchors[k] = skeleton.parents[anchors[k]]
         if goal.hold_step is None:
