@@ -220,7 +220,8 @@ class Edits:
         reference = {j for m in mentions if m.reference for j in m.joints}
         self.check_conflicts(r, directions)
         s, e = window
-        steps = []
+        steps: list[Step] = []
+        untouched: list[EditNotUnderstood] = []
         for d, _ in directions:
             parts = moving or [Mention(p, (), p.name, False) for p in V.PARTS
                                if p.name == d.default_part]
@@ -262,11 +263,13 @@ class Edits:
                         steps.append(Step(Operation("set_codes", {"category": c.id, "start": s,
                                                                   "levels": new.tolist()}), label))
             if not touched:
-                raise EditNotUnderstood(f"{r.text!r}: the codebook has no codes to {d.name} "
-                                        f"{who}" + (" without a second part or a reference (e.g. "
-                                                    "'both feet', 'closer to the right "
-                                                    "shoulder')" if d.moves[0][0] == "distance"
-                                                    else ""))
+                untouched.append(EditNotUnderstood(
+                    f"{r.text!r}: the codebook has no codes to {d.name} {who}"
+                    + (" without a second part or a reference (e.g. 'both feet', 'closer to the "
+                       "right shoulder')" if d.moves[0][0] == "distance" else "")))
+        # "stretch the hand higher": a direction the part has no codes for is the other's manner
+        if untouched and len(untouched) == len(directions):
+            raise untouched[0]
         return steps
 
     @staticmethod

@@ -49,6 +49,8 @@ ALL_PARTS = BODY_PARTS + ("trajectory",)
 # the plan names the whole limb, so refinement holds the other limbs, not half of this one
 LIMBS = {f"{side} {a}": (f"{side} {b}",) for side in ("left", "right")
          for a, b in (("hand", "arm"), ("arm", "hand"), ("foot", "leg"), ("leg", "foot"))}
+# a limb "moves the most" when its own codes change this many times as often as the other's
+MOVES_MORE = 1.5
 # words the meaning matcher may never explain away: each changes what the edit means
 NEVER_GUESSED = frozenset("not never except but unless no nor without instead only other "
                           "opposite neither".split())
@@ -234,7 +236,9 @@ class Interpreter:
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
-                         rf"|,(?=\s*(?:{self.verbs})\b))\s*", text)
+                         rf"|,(?=\s*(?:{self.verbs})\b)"
+                         rf"|,(?=\s*(?:the )?(?:left|right|other|opposite) \w+ (?:{self.verbs}|{V.STATE_VERBS})\b))"
+                         rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
 
     @staticmethod
@@ -267,6 +271,11 @@ class Interpreter:
         except TimeError as exc:
             raise EditNotUnderstood(f"{r.text!r}: {exc}") from None
         replaced = self.replaced(r)
+        # "don't bend the knees as much": a degree turned down, not an action taken away
+        fewer = _regex(rf"(?:{V.NOT_AS_MUCH[0]}) .*\b(?:{V.NOT_AS_MUCH[1]})").search(r.text) is not None
+        if fewer:
+            r.find(V.NOT_AS_MUCH[0], "less")
+            r.find(V.NOT_AS_MUCH[1], "less")
         modifiers = {name: ms[0].start() for name, pattern in V.MODIFIERS.items()
                      if (ms := r.find(pattern, f"{name}"))}
         if replaced is not None:
@@ -287,6 +296,7 @@ class Interpreter:
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
         a.markers = [V.COMPARATIVE_MARKERS[m[0]]
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
+        a.markers += [-1] if fewer else []
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         if selection is not None:
             r.understood.append(f"selection {span(*selection)}")
@@ -444,15 +454,20 @@ class Interpreter:
             pattern = rf"(?:(?P<s1>left|right|both|{V.OTHER_SIDE})(?: and (?P<s2>left|right))? )?" \
                       rf"(?:(?:the|his|her|their) )?(?:{forms})"
             for m in r.find(pattern, "body part"):
-                other = m["s1"] in ("other", "opposite")
+                before = r.text[:m.start()]
+                # "the other hand"; "switch hands": the other one takes over
+                other = m["s1"] in ("other", "opposite") or (
+                    not m["s1"] and re.search(rf"\b(?:{V.SWITCH}) (?:the )?$", before) is not None)
                 sides = () if other else tuple(dict.fromkeys(
                     s for word in (m["s1"], m["s2"]) if word for s in V.SIDES[word]))
                 if part.plural and not sides and m["pl"] and not other:
                     sides = ("L", "R")
-                before = r.text[:m.start()]
                 ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their) )?$", before)
+                if ref and re.search(rf"\b(?:{V.NOMINAL}) of (?:(?:the|his|her|their) )?$", before):
+                    ref = None                  # "the raising of the hand": the hand moves
                 found.append(Mention(part, sides, m[0], ref is not None, other))
-        for m in r.find(rf"(?:the )?(?P<s>left|right|{V.OTHER_SIDE}) one", "body part"):
+        for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
+                        rf"(?: one| side(?! of)|(?= instead$)|$)", "body part"):
             part = next((x.part for x in found if x.part.plural), V.PARTS[0])
             other = m["s"] in ("other", "opposite")
             found.append(Mention(part, () if other else V.SIDES[m["s"]], m[0], False, other))
@@ -500,8 +515,7 @@ class Interpreter:
         more when both do), else the side whose part moves the most; None when alike."""
         sign = self.sign_of(c, part)
         if sign is None:
-            moves = self.movement(c.grid, part)
-            return None if moves["L"] == moves["R"] else max(moves, key=moves.get)
+            return self.mover(c.grid, part)
         acting = self.acting(c, sign)
         if len(acting) != 1:
             try:
@@ -881,17 +895,20 @@ class Interpreter:
             counts = {"L": 0, "R": 0}
         if any(counts.values()):
             return [s for s in ("L", "R") if counts[s]]
-        moves = self.movement(c.grid, next(p for p in V.PARTS if p.name == sign.part))
-        return [] if moves["L"] == moves["R"] else [max(moves, key=moves.get)]
+        mover = self.mover(c.grid, next(p for p in V.PARTS if p.name == sign.part))
+        return [mover] if mover else []
 
-    def movement(self, grid, part: V.Part) -> dict[str, int]:
-        """Code changes per side over the clip in a paired part's own categories."""
-        out = {}
+    def mover(self, grid, part: V.Part) -> str | None:
+        """The side whose paired part clearly moves more (MOVES_MORE times the code changes of
+        the other in the categories of that side alone, so both sides count alike), or None."""
+        moves = {}
         for side in ("L", "R"):
-            cats = [cid for bp in Mention(part, (side,), "", False).body_parts()
-                    for cid in self.codebook.categories_for_part(bp, True)]
-            out[side] = int((np.diff(grid[:, cats], axis=0) != 0).sum()) if cats else 0
-        return out
+            own = set(Mention(part, (side,), "", False).body_parts())
+            cats = [c.id for c in self.codebook.categories if set(c.body_parts) <= own]
+            moves[side] = int((np.diff(grid[:, cats], axis=0) != 0).sum()) if cats else 0
+        top = max(moves, key=moves.get)
+        low = moves["R" if top == "L" else "L"]
+        return top if moves[top] > MOVES_MORE * low else None
 
     def rest_steps(self, c: Clause, sign: D.Sign, sides, window) -> list[Step]:
         """Take a sided action away from ``sides`` over ``window`` (build_remove's rule)."""

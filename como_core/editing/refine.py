@@ -253,6 +253,8 @@ class _Terms:
         side swap is the whole body's mirror image); held at one step, relative to the joint
         the limb hangs from (the collar, the pelvis), so the torso still carries it."""
         named = [j for j, p in enumerate(skeleton.body_part) if p in goal.parts and j]
+        if goal.hold_step is not None:      # the limb's root (the shoulder) stays as it is: it
+            named = [j for j in named if skeleton.parents[j] in named]   # turns the heading
         if ref is None or not len(frames) or not named:
             return None
         joints = np.asarray(named)

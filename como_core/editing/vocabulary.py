@@ -69,7 +69,8 @@ _BACKWARD = (("relpos_z", "behind"),)
 
 # In match order: longer phrases first, so that "lean back" is not read as "lean" + "back".
 DIRECTIONS: tuple[Direction, ...] = (
-    Direction("lean forward", r"bow(?:s|ed|ing)? (?:deeper|lower|further|more)|(?:a )?deeper bow"
+    Direction("lean forward", r"bow(?:s|ed|ing)?(?: even)? (?:deeper|lower|further|farther|more)"
+              r"(?: forwards?| down)?|(?:a )?deeper bow"
               r"|lean(?:s|ed|ing)? (?:further|more|even more|deeper) (?:forwards?|over)",
               "comparative", _FORWARD, "torso"),
     Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
@@ -100,6 +101,12 @@ DIRECTIONS: tuple[Direction, ...] = (
     Direction("move right", r"to the right|rightwards?", "verb",
               (("relpos_x", "at the right of"),)),
 )
+
+# "don't bend the knees as much", "not so high": (the negation, the degree) read as "less".
+NOT_AS_MUCH = (r"don t|dont|do not|does not|doesn t|not",
+               r"(?:as|so|that|too) (?:much|far|deep(?:ly)?|high|wide|hard|low|bent)")
+# verbs of a state after a side ("..., the right one stays down"): a clause of its own
+STATE_VERBS = r"stays?|remains?|keeps?|goes|go|comes?|hangs?|rests?|is|does|should"
 
 # Words that make any direction comparative; -1 turns it around ("less bent" = straighter).
 COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "less": -1}
@@ -281,9 +288,14 @@ STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still"
 #   instead: the named part takes the action, the part that did it stops;
 #   only: the named parts alone change (the plan's parts; the others are held);
 #   other/opposite: the side that does not act in the source (read with the body part).
-MODIFIERS = {"instead": r"instead(?: of)?|rather than|in place of|not the (?:left|right)(?: one)?",
-             "only": r"only|solely|alone|just|nothing but|not both|and not the other"}
+MODIFIERS = {"only": r"only|solely|alone|just|nothing but|not both|and not the other"
+                     r"|but not (?:the )?(?:left|right|other|opposite)(?: one| side| hand| arm| leg| foot)?",
+             "instead": r"instead(?: of)?|rather than|in place of|not the (?:left|right)(?: one)?"}
 OTHER_SIDE = r"other|opposite"
+# "switch hands", "swap legs": the paired part that does not act takes the action over
+SWITCH = r"switch(?:es|ed|ing)?|swap(?:s|ped|ping)?|trad(?:e|es|ing)|exchang(?:e|es|ing)|chang(?:e|es|ing)"
+# nouns of an action: "the raising of the hand" names the hand as the moving part
+NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 
 # Whole-step edits: mirror a window, pause (insert held steps), cut a window out.
 MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite) side)?"
@@ -363,4 +375,5 @@ use uses using add adds adding throw throws play plays playing let lets get gets
 you your yourself like bit part stand stands standing with gap between across same along
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
 points pointing place places placing set sets
+insert inserts inserting include includes including perform performs performing
 """.split())
