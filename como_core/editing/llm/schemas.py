@@ -11,9 +11,9 @@ through whatever the server did with the schema.
 
 from __future__ import annotations
 
-from ..codebook import TRAJECTORY_TYPES, Category
-from ..skeleton import BODY_PARTS, SMPL22
-from .plan import BODY_POINTS, Goal, JointGoal, MeasureGoal, RootGoal
+from ...codebook import TRAJECTORY_TYPES, Category
+from ...skeleton import BODY_PARTS, SMPL22
+from ..plan import BODY_POINTS, Goal, JointGoal, MeasureGoal, RootGoal
 
 PARTS = BODY_PARTS + ("trajectory",)    # EditPlan.parts: the body parts, and the root's path
 JOINTS = SMPL22.joints
@@ -77,7 +77,7 @@ def goal_json(goal: Goal, codebook) -> dict:
     since a goal holds over the edit's window; a measure names its category."""
     kind = next(k for k, cls in GOAL_KINDS.items() if isinstance(goal, cls))
     fields = {k: v for k, v in vars(goal).items() if k != "steps"}
-    if "category" in fields:
+    if isinstance(goal, MeasureGoal):
         fields["category"] = compact_name(codebook.categories[goal.category])
     if "offset" in fields:
         fields["offset"] = [_short(v) for v in fields["offset"]]

@@ -14,12 +14,13 @@ the answer. So an answer saying "ignore the table and ..." is at worst one more 
 
 ``client`` is anything with ``complete(messages, schema=, max_tokens=, deadline=) -> str`` and a
 ``model`` name (a ``deadline`` in seconds, too, to bound runs by default), usually
-:class:`como_core.editing.llm.ChatClient`; its :class:`LLMError` (unreachable, timeout) passes
+:class:`como_core.editing.llm.client.ChatClient`; its :class:`LLMError` (unreachable, timeout) passes
 through unchanged, with ``step`` and ``transcript`` attributes added.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from collections.abc import Callable
@@ -28,7 +29,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ..codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
+from ...codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook, codebook_for  # noqa: F401 (API)
+from ..plan import EditNotUnderstood, EditPlan, Goal, Operation
 from . import prompts, schemas
 from .answers import (  # noqa: F401
     MAX_ANSWER_CHARS,
@@ -42,7 +44,6 @@ from .answers import (  # noqa: F401
     parse_parts,
 )
 from .draft import Draft, draft_for, named_parts
-from .plan import EditNotUnderstood, EditPlan, Goal, Operation
 
 HISTORY_ANSWER_CHARS = 4_000   # an invalid answer is resent in the re-ask history cut to this
 
@@ -108,7 +109,8 @@ def ask(client: ChatBackend, prompt: str, parse: Callable[[str], Any], answer_fo
                                      deadline=deadline)
         except Exception as e:           # LLMError and the like: keep its message, add context
             try:
-                e.step, e.transcript = step, tuple(transcript)
+                setattr(e, "step", step)                 # noqa: B010 (any exception type)
+                setattr(e, "transcript", tuple(transcript))  # noqa: B010
             except AttributeError:
                 pass
             raise
@@ -133,15 +135,6 @@ def ask(client: ChatBackend, prompt: str, parse: Callable[[str], Any], answer_fo
     raise error(f"the LLM gave no usable answer to {title} after {max_retries + 1} "
                 f"tr{'y' if max_retries == 0 else 'ies'}; the last problem: {problem}. "
                 f"Nothing was changed.", step, tuple(transcript))
-
-
-def codebook_for(grid: np.ndarray) -> Codebook:
-    width = np.asarray(grid).shape[-1] if np.ndim(grid) == 2 else -1
-    for cb in (PAPER_CODEBOOK, TRAJECTORY_CODEBOOK):
-        if width == cb.num_categories:
-            return cb
-    raise ValueError(f"a level grid must have shape (L, {PAPER_CODEBOOK.num_categories}) or "
-                     f"(L, {TRAJECTORY_CODEBOOK.num_categories}), got {np.shape(grid)}")
 
 
 def _runs_words(levels: list[int], cat, start: int) -> str:
@@ -181,9 +174,9 @@ def plan_with_llm(instruction: str, grid, client: ChatBackend,
     sketch: Draft | None = draft_for(instruction, levels, window, codebook) if draft else None
     # the deadline bounds the questions (the draft above is local work, done before it runs)
     seconds = deadline if deadline is not None else getattr(client, "deadline", None)
-    question = dict(transcript=[], max_retries=max_retries, error=EditFailed,
-                    deadline=Deadline.after(seconds) if seconds else None)
-    transcript = question["transcript"]
+    transcript: list[dict] = []
+    question: dict[str, Any] = dict(transcript=transcript, max_retries=max_retries, error=EditFailed,
+                                    deadline=Deadline.after(seconds) if seconds else None)
 
     parts = tuple(dict.fromkeys(named_parts(instruction) + (sketch.parts if sketch else ())))
     if not parts and not (sketch and sketch.categories):
@@ -213,7 +206,7 @@ def plan_with_llm(instruction: str, grid, client: ChatBackend,
     for cid in choice.categories:
         cat = codebook.categories[cid]
         new = ask(client, prompts.codes_prompt(instruction, levels, window, cat, sketch),
-                  lambda a, cid=cid: parse_codes(a, codebook, cid, end - start),
+                  functools.partial(parse_codes, codebook=codebook, category_id=cid, n=end - start),
                   prompts.CODES_FORMAT, "codes", label=f"category {cid} ({cat.meaning})",
                   schema=schemas.codes_schema(cat.offset, cat.size),
                   max_tokens=prompts.codes_answer_tokens(end - start), **question)
