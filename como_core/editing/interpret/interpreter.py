@@ -810,8 +810,9 @@ class Interpreter:
     # -- degrees past the last level, together, instead -----------------------------------------
 
     def degree_goals(self, c: Clause, steps: list[Step]) -> None:
-        """A comparative on cells already at their category's last level: a MeasureGoal that
-        moves the measure further by targets.MARGINS, or a refusal where it cannot go on."""
+        """A comparative as a MeasureGoal: on the types of targets.MEASURED always (a joint's
+        bend, read in degrees past the source's), elsewhere on cells already at their
+        category's last level (by targets.MARGINS); a refusal where it cannot go on."""
         s, e = c.window
         for step in [st for st in steps if st.op.name == "shift_levels"]:
             delta = step.op.args["delta"]
@@ -819,6 +820,11 @@ class Interpreter:
                 cat = self.codebook.categories[cid]
                 end = cat.size - 1 if delta > 0 else 0
                 at_end = c.grid[s:e, cid] == end
+                per_level = T.MEASURED.get(cat.type.name)
+                if per_level is not None and not at_end.all():
+                    c.goals.append(MeasureGoal(cid, (s, e), 1 if delta > 0 else -1,
+                                               per_level * abs(delta)))
+                    continue
                 if not at_end.any():
                     continue
                 if (cat.type.name, end if end == 0 else -1) in T.BOUNDED:

@@ -107,5 +107,9 @@ MARGINS = {"angle": 15.0, "distance": 0.15, "relpos_x": 0.15, "relpos_y": 0.15,
 # (type, category name, direction, margin past the source).
 DEEP = {"lean forward": ("relpos_z", "neck vs pelvis", 1, 0.30),
         "lean back": ("relpos_z", "neck vs pelvis", -1, 0.10)}
+# "bend the knees further", "less bend in the elbows": the angle itself moves this many degrees
+# past the source's per level shifted, on every frame (the codes' bins alone fall short: the
+# refinement reads them on sampled frames, and the decoder's bends are softer)
+MEASURED = {"angle": 7.0}
 BOUNDED = {("angle", 0), ("angle", -1), ("distance", 0), ("orientation", 0),
            ("orientation", -1), ("ground", 0)}

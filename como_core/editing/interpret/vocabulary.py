@@ -375,5 +375,5 @@ use uses using add adds adding throw throws play plays playing let lets get gets
 you your yourself like bit part stand stands standing with gap between across same along
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
 points pointing place places placing set sets
-insert inserts inserting include includes including perform performs performing
+insert inserts inserting include includes including perform performs performing too
 """.split())
