@@ -137,7 +137,7 @@ SHIFT_AMOUNTS = {
 # deeply bent" means at least as bent as "bent to almost 90 degrees". Other types: the word itself.
 TARGETS = {
     ("angle", "bent to almost 10 degrees"): {"weak": "bent to almost 150 degrees",
-                                             "normal": "bent to almost 120 degrees",
+                                             "normal": "bent to almost 110 degrees",
                                              "strong": "bent to almost 90 degrees"},
     ("angle", "straight"): {"weak": "bent to almost 170 degrees", "normal": "straight",
                             "strong": "straight"},
