@@ -147,3 +147,14 @@ def test_a_pose_goal_round_trips_and_bad_fields_are_named():
         goal_from_json({**goal_to_json(goal), "parts": ["tail"]})
     with pytest.raises(ValueError, match="field 'parts' must hold names"):
         goal_from_json({**goal_to_json(goal), "parts": [1]})
+
+
+@pytest.mark.parametrize("instruction, thing", [("kick the ball", "ball"), ("sit on a chair", "chair"),
+                                                ("carry a bag in the left hand", "bag")])
+def test_a_thing_outside_the_motion_is_not_explained_away(instruction, thing):
+    from como_core.editing.plan import EditNotUnderstood
+
+    grid = encode(load_motion(SAMPLES / "humanml3d_012314.npy").joints, codebook=CB)
+    with pytest.raises(EditNotUnderstood, match=rf"not understood: .*'{thing}'"):
+        interpret(instruction, grid, codebook=CB)
+    assert interpret("kick forward", grid, codebook=CB).parts        # the action alone is fine

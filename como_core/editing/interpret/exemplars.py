@@ -120,3 +120,14 @@ INTENTS: tuple[Intent, ...] = (
 
 INTENT_KINDS = ("direction", "action", "contact", "stop", "remove", "speed", "mood", "mirror",
                 "pause", "cut")
+
+# What lies outside the motion: objects, animals, other people, places, weather. A word the tables
+# lack that is closer to one of these than to the matched intent names something the edit
+# cannot give ("kick the ball", "sit on a chair", "carry a bag"), so it is not explained away.
+OUTSIDE: tuple[str, ...] = tuple(e.strip() for e in (
+    "a ball; a cup; a hat; a chair; a bag; a box; a door; a car; a sword; an umbrella; a phone;"
+    " a table; a bottle; a book; a stick; a weapon; a tool; a toy; a flag; a guitar; clothes;"
+    " stairs; a house; a room; the kitchen; a river; the moon; a wall; a street;"
+    " a dog; a cat; a horse; an animal; a friend; another person; a partner; the audience;"
+    " a crowd; a child; music; rain; fire; the weather; a colour").split(";"))
+

@@ -17,11 +17,11 @@ from __future__ import annotations
 import functools
 import threading
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .exemplars import INTENTS, Intent
+from .exemplars import INTENTS, OUTSIDE, Intent
 
 CLAUSE_MIN = 0.50     # a clause is read as the best intent from this cosine similarity on
 WORD_MIN = 0.35       # a word the tables lack counts as explained by the intent from here on
@@ -34,9 +34,13 @@ class Match:
     score: float                  # cosine similarity of the clause to its closest exemplar
     exemplar: str                 # that exemplar
     word_scores: dict             # word → similarity to the same intent (words the tables lack)
+    outside: dict = field(default_factory=dict)   # word → similarity to the closest OUTSIDE thing
 
     def explains(self, word: str) -> bool:
-        return word in self.intent_words or self.word_scores.get(word, 0.0) >= WORD_MIN
+        """The intent's own word, or close to it and closer to it than to anything outside
+        the motion (an object, a person, a place)."""
+        score = self.word_scores.get(word, 0.0)
+        return word in self.intent_words or (score >= WORD_MIN and score > self.outside.get(word, -1.0))
 
     @property
     def intent_words(self) -> frozenset[str]:
@@ -46,8 +50,10 @@ class Match:
 class IntentMatcher:
     """The exemplar table embedded; ``match`` scores clauses against it."""
 
-    def __init__(self, intents: tuple[Intent, ...] = INTENTS, encoder=None):
+    def __init__(self, intents: tuple[Intent, ...] = INTENTS, encoder=None,
+                 outside: tuple[str, ...] = OUTSIDE):
         self.intents = intents
+        self.outside_texts = list(outside)
         self._encoder = encoder           # a CachedEncoder; None: the default MiniLM one
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
@@ -55,6 +61,7 @@ class IntentMatcher:
         self.owner = np.array([i for i, it in enumerate(intents) for _ in it.exemplars])
         self.texts = [e for it in intents for e in it.exemplars]
         self.vectors: np.ndarray | None = None      # (N, D) unit rows, one per exemplar
+        self.outside: np.ndarray | None = None      # (M, D) the things outside the motion
         self._recent: dict[str, np.ndarray] = {}    # query text → embedding, oldest first
 
     @property
@@ -73,6 +80,8 @@ class IntentMatcher:
 
                     self._encoder = make_text_encoder()
                 self.vectors = self._encoder.encode(self.texts)
+                if self.outside_texts:
+                    self.outside = self._encoder.encode(self.outside_texts)
                 self._encoder.save()             # the exemplars' embeddings, for the next process
                 self._encoder.encoder.encode(["stand still"])   # the model itself, not only the cache
                 self.state = "ready"
@@ -127,7 +136,10 @@ class IntentMatcher:
         known = Match(intent, 0, "", {}).intent_words
         word_scores = {w: float(scores[1 + k, best]) for k, w in enumerate(words)
                        if w not in known}
-        return Match(intent, float(scores[0, best]), exemplar, word_scores)
+        outside = {} if self.outside is None else {
+            w: float((vectors[1 + k] @ self.outside.T).max()) for k, w in enumerate(words)
+            if w not in known}
+        return Match(intent, float(scores[0, best]), exemplar, word_scores, outside)
 
 
 @functools.lru_cache(maxsize=1)
