@@ -182,16 +182,6 @@ class _Terms:
         self.contact = None
         if feet_move:
             self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton)
-        if self.contact is not None:
-            # a foot the edited ground codes lift (a jump, a kick) leaves the source's contact,
-            # as the footing pass lets it (splice.feet_on_ground)
-            from .splice import feet_on_ground
-
-            on = feet_on_ground(np.asarray(grid))
-            on = np.concatenate([on, np.repeat(on[-1:], max(0, f1 - len(on)), axis=0)])[f0:f1]
-            lifted = ~np.repeat(on, [len(foot) for foot in skeleton.feet], axis=1)
-            keep, height, both, limit = self.contact
-            self.contact = (keep * _f(~lifted), height, both * _f(~(lifted[1:] | lifted[:-1])), limit)
         self.goals = [self._goal(g, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton)
                       for g in goals]
         self.goals = [g for g in self.goals if g is not None]
