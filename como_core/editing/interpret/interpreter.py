@@ -766,6 +766,7 @@ class Interpreter:
         actions = [x for x in c.a.actions if x.codes]
         steps = self.edits.add(c.grid, c.window, actions, c.a.mentions, c.notes)
         self.parts_of_steps(c, steps, [x for x in actions], c.a.mentions)
+        self.bend_goals(c, steps)
         return steps
 
     def build_direction(self, c: Clause) -> list[Step]:
@@ -777,6 +778,8 @@ class Interpreter:
         c.parts |= {bp for m in moving for bp in m.body_parts()}
         if comparative:
             self.degree_goals(c, steps)
+        else:
+            self.bend_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
         return steps
@@ -836,6 +839,23 @@ class Interpreter:
                 margin = T.MARGINS.get(cat.type.name)
                 if margin is not None:
                     c.goals.append(MeasureGoal(cid, (s, e), 1 if delta > 0 else -1, margin))
+
+    def bend_goals(self, c: Clause, steps: list[Step]) -> None:
+        """A joint bent or straightened to a code (a squat, "bend the left elbow", "straight
+        legs"): its angle also moves past the source's on every frame, by the mean of the
+        levels it is set away (targets.MEASURED per level), when they all move one way."""
+        for step in [st for st in steps if st.op.name == "set_codes"]:
+            cid = step.op.args["category"]
+            per_level = T.MEASURED.get(self.codebook.categories[cid].type.name)
+            if per_level is None:
+                continue
+            s = step.op.args["start"]
+            new = np.asarray(step.op.args["levels"])
+            delta = new - c.grid[s:s + len(new), cid]
+            if (delta > 0).any() and (delta < 0).any() or not delta.any():
+                continue
+            c.goals.append(MeasureGoal(cid, (s, s + len(new)), int(np.sign(delta.sum())),
+                                       per_level * float(np.abs(delta).mean())))
 
     def together_goals(self, c: Clause, comparative: bool) -> None:
         """"feet together", "hands together": the two sides' joints within a distance."""
