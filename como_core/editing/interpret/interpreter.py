@@ -36,7 +36,7 @@ from ...codebook import PAPER_CODEBOOK, Codebook
 from ...skeleton import BODY_PARTS
 from ..grid.completion import CELL_OPS, completion
 from ..grid.ops import apply_operation
-from ..plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, RootGoal
+from ..plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, PoseGoal, RootGoal
 from . import detectors as D
 from . import targets as T
 from . import vocabulary as V
@@ -50,6 +50,8 @@ ALL_PARTS = BODY_PARTS + ("trajectory",)
 # the plan names the whole limb, so refinement holds the other limbs, not half of this one
 LIMBS = {f"{side} {a}": (f"{side} {b}",) for side in ("left", "right")
          for a, b in (("hand", "arm"), ("arm", "hand"), ("foot", "leg"), ("leg", "foot"))}
+# a limb "moves the most" when its own codes change this many times as often as the other's
+MOVES_MORE = 1.5
 # words the meaning matcher may never explain away: each changes what the edit means
 NEVER_GUESSED = frozenset("not never except but unless no nor without instead only other "
                           "opposite neither".split())
@@ -235,7 +237,9 @@ class Interpreter:
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
-                         rf"|,(?=\s*(?:{self.verbs})\b))\s*", text)
+                         rf"|,(?=\s*(?:{self.verbs})\b)"
+                         rf"|,(?=\s*(?:the )?(?:left|right|other|opposite) \w+ (?:{self.verbs}|{V.STATE_VERBS})\b))"
+                         rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
 
     @staticmethod
@@ -268,6 +272,11 @@ class Interpreter:
         except TimeError as exc:
             raise EditNotUnderstood(f"{r.text!r}: {exc}") from None
         replaced = self.replaced(r)
+        # "don't bend the knees as much": a degree turned down, not an action taken away
+        fewer = _regex(rf"(?:{V.NOT_AS_MUCH[0]}) .*\b(?:{V.NOT_AS_MUCH[1]})").search(r.text) is not None
+        if fewer:
+            r.find(V.NOT_AS_MUCH[0], "less")
+            r.find(V.NOT_AS_MUCH[1], "less")
         modifiers = {name: ms[0].start() for name, pattern in V.MODIFIERS.items()
                      if (ms := r.find(pattern, f"{name}"))}
         if replaced is not None:
@@ -289,6 +298,7 @@ class Interpreter:
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
         a.markers = [V.COMPARATIVE_MARKERS[m[0]]
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
+        a.markers += [-1] if fewer else []
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         if selection is not None:
             r.understood.append(f"selection {span(*selection)}")
@@ -446,15 +456,20 @@ class Interpreter:
             pattern = rf"(?:(?P<s1>left|right|both|{V.OTHER_SIDE})(?: and (?P<s2>left|right))? )?" \
                       rf"(?:(?:the|his|her|their) )?(?:{forms})"
             for m in r.find(pattern, "body part"):
-                other = m["s1"] in ("other", "opposite")
+                before = r.text[:m.start()]
+                # "the other hand"; "switch hands": the other one takes over
+                other = m["s1"] in ("other", "opposite") or (
+                    not m["s1"] and re.search(rf"\b(?:{V.SWITCH}) (?:the )?$", before) is not None)
                 sides = () if other else tuple(dict.fromkeys(
                     s for word in (m["s1"], m["s2"]) if word for s in V.SIDES[word]))
                 if part.plural and not sides and m["pl"] and not other:
                     sides = ("L", "R")
-                before = r.text[:m.start()]
                 ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their) )?$", before)
+                if ref and re.search(rf"\b(?:{V.NOMINAL}) of (?:(?:the|his|her|their) )?$", before):
+                    ref = None                  # "the raising of the hand": the hand moves
                 found.append(Mention(part, sides, m[0], ref is not None, other))
-        for m in r.find(rf"(?:the )?(?P<s>left|right|{V.OTHER_SIDE}) one", "body part"):
+        for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
+                        rf"(?: one| side(?! of)|(?= instead$)|$)", "body part"):
             part = next((x.part for x in found if x.part.plural), V.PARTS[0])
             other = m["s"] in ("other", "opposite")
             found.append(Mention(part, () if other else V.SIDES[m["s"]], m[0], False, other))
@@ -498,25 +513,19 @@ class Interpreter:
                     None)
 
     def acting_side(self, c: Clause, part: V.Part) -> str | None:
-        """The side whose part does the clause's action in the source (or moves the most)."""
+        """The side whose part does the clause's action in the source (the one that does it
+        more when both do), else the side whose part moves the most; None when alike."""
         sign = self.sign_of(c, part)
-        counts = {}
-        if sign is not None:
+        if sign is None:
+            return self.mover(c.grid, part)
+        acting = self.acting(c, sign)
+        if len(acting) != 1:
             try:
                 counts = D.acting_sides(c.grid, sign, self.codebook)
             except D.Undetectable:
-                counts = {}
-            if counts and not any(counts.values()):
-                return None                     # nobody does it in the source
-        if not any(counts.values()):
-            counts = {}
-            for side in ("L", "R"):
-                cats = [cid for bp in Mention(part, (side,), "", False).body_parts()
-                        for cid in self.codebook.categories_for_part(bp, True)]
-                counts[side] = int((np.diff(c.grid[:, cats], axis=0) != 0).sum()) if cats else 0
-        if counts["L"] == counts["R"]:
-            return None
-        return max(counts, key=counts.get)
+                return None
+            return None if counts["L"] == counts["R"] else max(counts, key=counts.get)
+        return acting[0]
 
     def resolve_other_side(self, c: Clause) -> None:
         """"the other hand": the side that does not act in the source."""
@@ -772,6 +781,7 @@ class Interpreter:
         actions = [x for x in c.a.actions if x.codes]
         steps = self.edits.add(c.grid, c.window, actions, c.a.mentions, c.notes)
         self.parts_of_steps(c, steps, [x for x in actions], c.a.mentions)
+        self.bend_goals(c, steps)
         return steps
 
     def build_direction(self, c: Clause) -> list[Step]:
@@ -783,6 +793,8 @@ class Interpreter:
         c.parts |= {bp for m in moving for bp in m.body_parts()}
         if comparative:
             self.degree_goals(c, steps)
+        else:
+            self.bend_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
         return steps
@@ -816,8 +828,9 @@ class Interpreter:
     # -- degrees past the last level, together, instead -----------------------------------------
 
     def degree_goals(self, c: Clause, steps: list[Step]) -> None:
-        """A comparative on cells already at their category's last level: a MeasureGoal that
-        moves the measure further by targets.MARGINS, or a refusal where it cannot go on."""
+        """A comparative as a MeasureGoal: on the types of targets.MEASURED always (a joint's
+        bend, read in degrees past the source's), elsewhere on cells already at their
+        category's last level (by targets.MARGINS); a refusal where it cannot go on."""
         s, e = c.window
         for step in [st for st in steps if st.op.name == "shift_levels"]:
             delta = step.op.args["delta"]
@@ -825,6 +838,11 @@ class Interpreter:
                 cat = self.codebook.categories[cid]
                 end = cat.size - 1 if delta > 0 else 0
                 at_end = c.grid[s:e, cid] == end
+                per_level = T.MEASURED.get(cat.type.name)
+                if per_level is not None and not at_end.all():
+                    c.goals.append(MeasureGoal(cid, (s, e), 1 if delta > 0 else -1,
+                                               per_level * abs(delta)))
+                    continue
                 if not at_end.any():
                     continue
                 if (cat.type.name, end if end == 0 else -1) in T.BOUNDED:
@@ -836,6 +854,23 @@ class Interpreter:
                 margin = T.MARGINS.get(cat.type.name)
                 if margin is not None:
                     c.goals.append(MeasureGoal(cid, (s, e), 1 if delta > 0 else -1, margin))
+
+    def bend_goals(self, c: Clause, steps: list[Step]) -> None:
+        """A joint bent or straightened to a code (a squat, "bend the left elbow", "straight
+        legs"): its angle also moves past the source's on every frame, by the mean of the
+        levels it is set away (targets.MEASURED per level), when they all move one way."""
+        for step in [st for st in steps if st.op.name == "set_codes"]:
+            cid = step.op.args["category"]
+            per_level = T.MEASURED.get(self.codebook.categories[cid].type.name)
+            if per_level is None:
+                continue
+            s = step.op.args["start"]
+            new = np.asarray(step.op.args["levels"])
+            delta = new - c.grid[s:s + len(new), cid]
+            if (delta > 0).any() and (delta < 0).any() or not delta.any():
+                continue
+            c.goals.append(MeasureGoal(cid, (s, s + len(new)), int(np.sign(delta.sum())),
+                                       per_level * float(np.abs(delta).mean())))
 
     def together_goals(self, c: Clause, comparative: bool) -> None:
         """"feet together", "hands together": the two sides' joints within a distance."""
@@ -881,16 +916,40 @@ class Interpreter:
         return {s for m in moving for s in m.sides}
 
     def acting_elsewhere(self, c: Clause) -> bool:
-        """The clause's own action shows in the source on a side it does not name."""
+        """The clause's own action shows in the source on a side it does not name (or the
+        clause names the side it replaces: "kick with the left leg instead of the right")."""
         sign = self.sign_of(c)
         named = self.named_sides(c)
         if sign is None or not named:
             return False
+        if c.a.replaced is not None and c.a.replaced[1] not in (None, *named):
+            return True
+        return bool(set(self.acting(c, sign)) - named)
+
+    def acting(self, c: Clause, sign: D.Sign) -> list[str]:
+        """The sides that do a sided action in the source: by its codes (detectors.SIGNS), else,
+        when they show it on neither side or on both alike, the one side whose limb moves the
+        most (a kick whose foot the codes see behind the body is still the leg that moves)."""
         try:
             counts = D.acting_sides(c.grid, sign, self.codebook)
         except D.Undetectable:
-            return False
-        return any(n for side, n in counts.items() if side not in named)
+            counts = {"L": 0, "R": 0}
+        if any(counts.values()):
+            return [s for s in ("L", "R") if counts[s]]
+        mover = self.mover(c.grid, next(p for p in V.PARTS if p.name == sign.part))
+        return [mover] if mover else []
+
+    def mover(self, grid, part: V.Part) -> str | None:
+        """The side whose paired part clearly moves more (MOVES_MORE times the code changes of
+        the other in the categories of that side alone, so both sides count alike), or None."""
+        moves = {}
+        for side in ("L", "R"):
+            own = set(Mention(part, (side,), "", False).body_parts())
+            cats = [c.id for c in self.codebook.categories if set(c.body_parts) <= own]
+            moves[side] = int((np.diff(grid[:, cats], axis=0) != 0).sum()) if cats else 0
+        top = max(moves, key=moves.get)
+        low = moves["R" if top == "L" else "L"]
+        return top if moves[top] > MOVES_MORE * low else None
 
     def rest_steps(self, c: Clause, sign: D.Sign, sides, window) -> list[Step]:
         """Take a sided action away from ``sides`` over ``window`` (build_remove's rule)."""
@@ -927,9 +986,14 @@ class Interpreter:
         c.r.understood.append(f"'{sign.gerund}' is replaced")
 
     def build_substitute(self, c: Clause) -> list[Step]:
-        """"use the left hand instead", "kick with the other leg", "raise just the right arm":
-        the named side does what the source shows on the other side (its codes mirrored through
-        the codebook's mirror map, unless it already does it), and the other side stops."""
+        """"use the left hand instead", "kick with the other leg", "raise just the right arm".
+
+        A side that does not do the action takes it over: the two limbs swap what they do (their
+        codes through the codebook's mirror map, and a PoseGoal each playing the other's motion
+        mirrored), so the side that did it now does what the named one did. Named sides that
+        already do it keep it; another side that does it stops (its rest codes, held at a step
+        of the source where it rests). With no time said, the whole clip: the limb's lift and
+        drop lie outside the steps whose codes show the action."""
         replaced_sign, replaced_side = c.a.replaced or (None, None)
         sign = replaced_sign or self.sign_of(c) or self.source_sign(c)
         named = sorted(self.named_sides(c))
@@ -937,9 +1001,8 @@ class Interpreter:
             raise EditNotUnderstood(f"{c.r.text!r}: understood {', '.join(c.r.understood)}; "
                                     f"missing which action to move (the source shows no "
                                     f"one-sided action with that part)")
-        counts = D.acting_sides(c.grid, sign, self.codebook)
-        acting = [replaced_side] if replaced_side else [s for s in ("L", "R")
-                                                        if counts[s] and s not in named]
+        acting = [replaced_side] if replaced_side else [s for s in self.acting(c, sign)
+                                                        if s not in named]
         if not acting:
             if "only" in c.a.modifiers:
                 c.notes.append(f"only: no other side shows {sign.gerund}; nothing else changes")
@@ -947,31 +1010,79 @@ class Interpreter:
             raise EditNotUnderstood(f"{c.r.text!r}: the source shows no {sign.gerund} on "
                                     f"another side to replace")
         if not c.a.timed:
-            c.window = D.action_window(c.grid, sign, self.codebook, tuple(acting)) or c.window
+            c.window = (0, len(c.grid))
         s, e = c.window
-        steps = []
         part = next(p for p in V.PARTS if p.name == sign.part)
-        for side in named:
-            does = D.shows(c.grid, sign, self.codebook, side)[s:e]
-            if does.mean() >= 0.5:
-                continue                   # already does it: left as it is (and held)
-            c.parts |= set(Mention(part, (side,), "", False).body_parts())
-            source = "L" if side == "R" else "R"
-            for bp in Mention(part, (source,), "", False).body_parts():
-                for cid in self.codebook.categories_for_part(bp, True):
-                    cat = self.codebook.categories[cid]
-                    mirror, levels = self.edits.mirrored(cat, c.grid[s:e, cid].tolist())
-                    if (c.grid[s:e, mirror.id] != levels).any():
-                        steps.append(Step(Operation("set_codes", {
-                            "category": mirror.id, "start": s, "levels": levels}),
-                            f"{V.SIDE_NAMES[side]} {part.name} does the {V.SIDE_NAMES[source]} "
-                            f"one's {sign.name} (mirrored)"))
-        stopped = [x for x in acting if x not in named]
-        steps += [Step(st.op, f"the {'/'.join(V.SIDE_NAMES[x] for x in stopped)} side stops: "
-                              f"{st.label}") for st in self.rest_steps(c, sign, stopped, c.window)]
+        limb = {side: Mention(part, (side,), "", False).body_parts() for side in ("L", "R")}
+        # "only" keeps a named side that shows the action at all; a substitution hands it over
+        # to a side that does not do it most of the time
+        least = 1e-9 if "only" in c.a.modifiers else 0.5
+        takers = [side for side in named
+                  if D.shows(c.grid, sign, self.codebook, side)[s:e].mean() < least]
+        steps: list[Step] = []
+        if takers and len(named) == 1:
+            steps += self.swap_limbs(c, limb["L"] + limb["R"], sign.name)
+            c.goals += [PoseGoal(tuple(limb[side]), c.window, mirror=True) for side in ("L", "R")]
+            stopped: list[str] = []
+        else:
+            for side in takers:          # both sides named: the other one copies the action
+                steps += self.copy_limb(c, limb["R" if side == "L" else "L"], sign.name)
+                c.goals.append(PoseGoal(tuple(limb[side]), c.window, mirror=True))
+            stopped = [x for x in acting if x not in named]
+        c.parts |= {bp for side in set(takers) | set(stopped) | (set(acting) if takers else set())
+                    for bp in limb[side]}
+        for side in stopped:
+            steps += [Step(st.op, f"the {V.SIDE_NAMES[side]} side stops: {st.label}")
+                      for st in self.rest_steps(c, sign, [side], c.window)]
+            rest = self.rest_step(c, sign, side)
+            if rest is not None:
+                c.goals.append(PoseGoal(tuple(limb[side]), c.window, hold_step=rest))
         c.r.understood.append(f"{sign.gerund} moves to the {' and '.join(V.SIDE_NAMES[x] for x in named)}"
                               f" side")
         return steps
+
+    def swap_limbs(self, c: Clause, body_parts: list[str], what: str) -> list[Step]:
+        """Both sides' limbs exchange their codes over the window (mirrored)."""
+        s, e = c.window
+        cats = sorted({cid for bp in body_parts for cid in self.codebook.categories_for_part(bp)})
+        steps = []
+        for cid in cats:
+            cat = self.codebook.categories[cid]
+            mirror, levels = self.edits.mirrored(cat, c.grid[s:e, cid].tolist())
+            if (c.grid[s:e, mirror.id] != levels).any():
+                steps.append(Step(Operation("set_codes", {"category": mirror.id, "start": s,
+                                                          "levels": levels}),
+                                  f"the sides swap the {what} (mirrored)"))
+        return steps
+
+    def copy_limb(self, c: Clause, body_parts: list[str], what: str) -> list[Step]:
+        """The other side's limb takes these parts' codes over the window (mirrored)."""
+        s, e = c.window
+        steps = []
+        for bp in body_parts:
+            for cid in self.codebook.categories_for_part(bp, True):
+                cat = self.codebook.categories[cid]
+                mirror, levels = self.edits.mirrored(cat, c.grid[s:e, cid].tolist())
+                if (c.grid[s:e, mirror.id] != levels).any():
+                    steps.append(Step(Operation("set_codes", {
+                        "category": mirror.id, "start": s, "levels": levels}),
+                        f"the other side does the {bp}'s {what} (mirrored)"))
+        return steps
+
+    def rest_step(self, c: Clause, sign: D.Sign, side: str) -> int | None:
+        """A step of the source where ``side`` does not do the action: the first of the calm
+        run before the action's steps in the window, else of the run after them."""
+        s, e = c.window
+        showing = D.shows(c.grid, sign, self.codebook, side)
+        inside = np.flatnonzero(showing[s:e]) + s
+        if not len(inside):
+            return None
+        calm = np.flatnonzero(~showing)
+        before, after = calm[calm < inside[0]], calm[calm > inside[-1]]
+        if len(before):
+            gaps = np.flatnonzero(np.diff(before) > 1)
+            return int(before[gaps[-1] + 1] if len(gaps) else before[0])
+        return int(after[-1]) if len(after) else None
 
 
 def describe_goal(goal) -> str:
@@ -984,6 +1095,10 @@ def describe_goal(goal) -> str:
                   f"speed >= {goal.min_speed:g} m/s" if goal.min_speed is not None else "",
                   "feet planted" if goal.plant_feet else ""]
         return f"root {', '.join(x for x in limits if x)}, {span(*goal.steps)}"
+    if isinstance(goal, PoseGoal):
+        how = ("mirrored" if goal.mirror else "") + (f" as at step {goal.hold_step}"
+                                                      if goal.hold_step is not None else "")
+        return f"{', '.join(goal.parts)} play the source's pose ({how.strip()}), {span(*goal.steps)}"
     return (f"category {goal.category} {'+' if goal.direction > 0 else '-'}{goal.margin:g} past "
             f"the source, {span(*goal.steps)}")
 

@@ -10,7 +10,8 @@ with a smooth, small correction that fades out at the window's edges, until
   posecodes.py, here in torch so it has gradients) falls inside its code's interval;
 - the plan's goals hold (plan.py): a joint near a joint or body point (JointGoal), the root's
   horizontal speed within bounds with the feet planted (RootGoal), a category's measure past
-  the source's by a margin (MeasureGoal);
+  the source's by a margin (MeasureGoal), body parts playing the source's pose, mirrored or
+  held at one step (PoseGoal);
 - the feet keep the source's contacts (physics.py): at the heights the source had and sliding
   no faster than it did; in a retimed window, where the reference has no frame, a foot near the
   floor slides no faster than the source's feet do on average; and no joint goes below the floor.
@@ -31,7 +32,7 @@ from ...kinematics import bone_lengths
 from ...motion import CANONICAL_FPS
 from ...posecodes import OFFSET, STEP, _basis, _points, sample_indices
 from ..parts import Hold
-from ..plan import JointGoal, MeasureGoal, RootGoal
+from ..plan import JointGoal, MeasureGoal, PoseGoal, RootGoal
 from . import physics
 
 # measurement scale per measure: hinge losses are in these units, margins a fraction of them
@@ -228,6 +229,8 @@ class _Terms:
             if len(frames) < 2:
                 return None
             return ("root", torch.as_tensor(frames), goal.min_speed, goal.max_speed, goal.plant_feet)
+        if isinstance(goal, PoseGoal):
+            return self._pose_goal(goal, frames, f0, index, basis_all, ref, aligned, codebook, skeleton)
         if isinstance(goal, MeasureGoal):
             g, col = next((g, list(g.columns).index(goal.category)) for g in codebook.groups
                           if goal.category in g.columns)
@@ -246,6 +249,41 @@ class _Terms:
             return ("measure", torch.as_tensor(rel), g, joints, basis, start.detach(),
                     goal.direction, goal.margin, SCALES[g.type.measure])
         raise ValueError(f"unknown goal {goal!r}")
+
+    @staticmethod
+    def _pose_goal(goal, frames, f0, index, basis_all, ref, aligned, codebook, skeleton):
+        """The parts' joints as the source's, read in the source's heading frame and put into
+        the moving motion's: mirrored frame by frame, relative to the pelvis (the judge of a
+        side swap is the whole body's mirror image); held at one step, relative to the joint
+        the limb hangs from (the collar, the pelvis), so the torso still carries it."""
+        named = [j for j, p in enumerate(skeleton.body_part) if p in goal.parts and j]
+        if goal.hold_step is not None:      # the limb's root (the shoulder) stays as it is: it
+            named = [j for j in named if skeleton.parents[j] in named]   # turns the heading
+        if ref is None or not len(frames) or not named:
+            return None
+        joints = np.asarray(named)
+        anchors = np.zeros_like(joints)
+        for k in range(len(named) if goal.hold_step is not None else 0):
+            anchors[k] = joints[k]
+            while anchors[k] in named:
+                anchors[k] = skeleton.parents[anchors[k]]
+        if goal.hold_step is None:
+            frames = frames[aligned[frames]]
+            at = frames + f0
+        else:
+            at = np.full(len(frames), int(index[min(goal.hold_step, len(index) - 1)]))
+        if not len(frames) or not np.isfinite(ref[at]).all():
+            return None
+        mirror = np.asarray(skeleton.mirror)
+        src, src_anchor = (mirror[joints], mirror[anchors]) if goal.mirror else (joints, anchors)
+        pose = ref[at]                                                              # (n, J, 3)
+        local = np.einsum("kdn,njd->njk", _basis(_points(pose, codebook), codebook, "heading"),
+                          pose[:, src] - pose[:, src_anchor])                       # (n, j, 3)
+        if goal.mirror:
+            local[..., 0] *= -1                                     # x is the body's left
+        target = np.einsum("njk,kdn->njd", local, basis_all[:, :, frames])
+        return ("pose", torch.as_tensor(frames), torch.as_tensor(joints), torch.as_tensor(anchors),
+                _f(target), goal.within)
 
     def _points(self, frames):
         """(S, J, 3) → (J + V, 3, S), the codebook's virtual joints appended."""
@@ -283,6 +321,12 @@ class _Terms:
         else:                                                   # the floor below the joint
             t = p * torch.as_tensor([1.0, 0.0, 1.0], dtype=p.dtype)
         dist = torch.sqrt(((p - t - offset) ** 2).sum(-1) + 1e-12)
+        return (torch.relu(dist - within) / REACH_SCALE).pow(2).sum()
+
+    def _pose_loss(self, out, frames, joints, anchors, target, within):
+        o = out[frames]
+        d = o[:, joints] - o[:, anchors] - target
+        dist = torch.sqrt((d * d).sum(-1) + 1e-12)
         return (torch.relu(dist - within) / REACH_SCALE).pow(2).sum()
 
     def _root_loss(self, out, frames, low, high, plant):
@@ -365,7 +409,10 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     # Bones that leave a branching joint (pelvis → hips and spine, upper spine → neck and
     # collars) keep their directions: they are rigid triangles in a real skeleton (and in BVH).
     counts = np.bincount([q for q in parents if q >= 0], minlength=len(parents))
-    rigid = np.asarray([q >= 0 and counts[q] > 1 for q in parents])
+    # The spine's first bone is the exception: a bow bends at the hips, and the lumbar bone
+    # stands in for that hinge (the hips stay where they are).
+    spine = [j for j, q in enumerate(parents) if q == 0 and codebook.skeleton.body_part[j] == "torso"]
+    rigid = np.asarray([q >= 0 and counts[q] > 1 and j not in spine for j, q in enumerate(parents)])
     free = _f(~rigid & hold.joints)[:, None]         # (J, 1)
     ancestry = _ancestry(parents)
     bent = ancestry @ free.numpy()[:, 0] > 0                 # (J,) joints a free bone moves
