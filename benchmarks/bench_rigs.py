@@ -1,16 +1,22 @@
 """Decoders on bodies that are not the training body: reconstruction fidelity, pose and heading.
 
-    .venv/bin/python benchmarks/bench_rigs.py [--decoder DIR/STEM ...] [--json OUT]
+    .venv/bin/python benchmarks/bench_rigs.py [--decoder DIR/STEM ...] [--json OUT] [--typical]
 
 For every clip of each set: grid = encode(clip), motion = decode(grid), and
 
 - fidelity: the share of grid cells that re-parsing the decoded motion gives back (all the
-  decoder's categories, and the paper's 70 alone);
+  decoder's categories, the paper's 70 body categories alone, and the 4 trajectory ones);
 - pose error: mean joint error in mm with each frame's pelvis on the source's and both bodies
   turned to face +Z (the pose alone, whatever the path and heading);
 - heading error: mean over frames of the angle between the facing directions (degrees, 0-180;
   both motions start facing +Z), and the net-turn error at the clip's end (unwrapped: a spin
   decoded as standing still counts 360).
+- heading ceiling: the heading error of a decoder that turned every step at its turn level's
+  typical rate (codebook.TRAJECTORY_TYPES) and otherwise matched the source: what the turn code
+  alone lets any decoder reach. ``--typical`` measures those rates on the training split.
+
+Each decoder is scored twice: the network alone (``raw``) and with its turning held to the turn
+codes (``conform``, what decode_levels returns; turning.py).
 
 Sets (fixed before any tuning; the scaled bodies use their own seed and ranges, not training's):
 
@@ -35,10 +41,12 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.common import shared_data  # noqa: E402
 from como_core.canonical import canonicalize, heading_angles  # noqa: E402
+from como_core.codebook import TRAJECTORY_CODEBOOK  # noqa: E402
 from como_core.features import reference_bone_lengths, uniform_skeleton  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
 from como_core.models.decoder import load_decoder  # noqa: E402
-from como_core.posecodes import STEP, encode  # noqa: E402
+from como_core.paths import MODELS  # noqa: E402
+from como_core.posecodes import STEP, encode, measure  # noqa: E402
 from como_core.training.body_augment import BodyAugment, random_bone_lengths  # noqa: E402
 from como_core.training.dataset import default_data_dir, load_split  # noqa: E402
 
@@ -71,8 +79,43 @@ def _facing_frame(joints: np.ndarray) -> np.ndarray:
     return np.stack([c * rel[..., 0] + s * rel[..., 2], rel[..., 1], -s * rel[..., 0] + c * rel[..., 2]], -1)
 
 
+def _turn_error(src: np.ndarray, out_heading: np.ndarray) -> tuple[np.ndarray, float]:
+    """(T,) degrees between the facing turns since frame 0 (wrapped), and the net-turn error."""
+    h_src = np.unwrap(heading_angles(src))
+    turn = (out_heading - out_heading[0]) - (h_src - h_src[0])           # (T,) radians
+    return np.degrees(np.abs((turn + np.pi) % (2 * np.pi) - np.pi)), float(np.degrees(abs(turn[-1])))
+
+
+def turn_category(codebook):
+    return next(c for c in codebook.categories if c.type.measure == "yaw_rate")
+
+
+def typical_rates(data_dir: Path) -> dict[int, float]:
+    """Turn level -> mean yaw rate (degrees/s) over the training split's steps."""
+    cat = turn_category(TRAJECTORY_CODEBOOK)
+    train = load_split(data_dir, "train")
+    rates = np.concatenate([measure(train.clip_joints(i), TRAJECTORY_CODEBOOK)[:, cat.id]
+                            for i in range(len(train))])
+    levels = cat.type.quantize(rates)
+    return {k: float(rates[levels == k].mean()) for k in range(cat.type.num_levels) if (levels == k).any()}
+
+
+def heading_ceiling(clips: list[np.ndarray]) -> float:
+    """Mean heading error (degrees) of turning every step at its level's typical rate."""
+    cat = turn_category(TRAJECTORY_CODEBOOK)
+    err, frames = 0.0, 0
+    for joints in clips:
+        levels = encode(joints, TRAJECTORY_CODEBOOK)[:, cat.id]
+        src = joints[:STEP * len(levels)]
+        per_frame = np.radians(np.repeat(np.asarray(cat.type.typical)[levels], STEP)) / 20.0
+        heading = np.concatenate([[0.0], np.cumsum(per_frame[:len(src) - 1])])
+        err += float(_turn_error(src, heading)[0].sum())
+        frames += len(src)
+    return err / frames
+
+
 @torch.inference_mode()
-def score(decoder, clips: list[np.ndarray]) -> dict:
+def score(decoder, clips: list[np.ndarray], conform: bool = True) -> dict:
     cells = agree = agree_paper = frames = 0
     pose_m = heading_deg = 0.0
     net = []
@@ -81,46 +124,56 @@ def score(decoder, clips: list[np.ndarray]) -> dict:
         levels = encode(joints, codebook)
         n = STEP * len(levels)
         src = joints[:n]
-        out = decoder.decode_levels(levels)[:len(src)]
+        out = decoder.decode_levels(levels, conform=conform)[:len(src)]
         src = src[:len(out)]
         same = encode(out, codebook)[:len(levels)] == levels[:len(out) // STEP]
         cells += same.size
         agree += int(same.sum())
         agree_paper += int(same[:, :PAPER].sum())
         pose_m += float(np.linalg.norm(_facing_frame(out) - _facing_frame(src), axis=-1).mean(-1).sum())
-        h_src, h_out = np.unwrap(heading_angles(src)), np.unwrap(heading_angles(out))
-        turn = (h_out - h_out[0]) - (h_src - h_src[0])                  # (T,) radians
-        wrapped = np.degrees(np.abs((turn + np.pi) % (2 * np.pi) - np.pi))
+        wrapped, net_turn = _turn_error(src, np.unwrap(heading_angles(out)))
         heading_deg += float(wrapped.sum())
-        net.append(float(np.degrees(abs(turn[-1]))))
+        net.append(net_turn)
         frames += len(src)
     k = codebook.num_categories
     return {"clips": len(clips), "frames": frames, "fidelity": agree / cells,
-            "fidelity_paper": agree_paper / (cells / k * PAPER), "pose_mm": 1000 * pose_m / frames,
+            "fidelity_paper": agree_paper / (cells / k * PAPER),
+            "fidelity_trajectory": (agree - agree_paper) / max(cells / k * (k - PAPER), 1),
+            "pose_mm": 1000 * pose_m / frames,
             "heading_deg": heading_deg / frames, "net_turn_deg": float(np.mean(net))}
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--decoder", action="append", help="checkpoint (default: assets/models/decoder)")
+    p.add_argument("--decoder", action="append", help="checkpoint (default: the embedded default)")
     p.add_argument("--data", help="dataset cache (default ~/.cache/como/dataset)")
     p.add_argument("--json", help="write the results here")
+    p.add_argument("--typical", action="store_true",
+                   help="also measure each turn level's mean rate on the training split")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
-    sets = foreign_sets(Path(args.data) if args.data else default_data_dir())
-    results = {}
-    print(f"{'decoder':<36} {'set':<19} {'clips':>5} {'fidelity':>8} {'paper':>6} {'pose':>6} "
-          f"{'heading':>7} {'net turn':>8}")
-    print(f"{'':<36} {'':<19} {'':>5} {'%':>8} {'%':>6} {'mm':>6} {'deg':>7} {'deg':>8}")
-    for path in args.decoder or ["assets/models/decoder"]:
+    data_dir = Path(args.data) if args.data else default_data_dir()
+    sets = foreign_sets(data_dir)
+    results: dict = {"ceiling": {name: heading_ceiling(clips) for name, clips in sets.items()}}
+    if args.typical:
+        results["typical"] = typical_rates(data_dir)
+        print("turn level -> mean training rate, degrees/s:",
+              {k: round(v, 1) for k, v in results["typical"].items()})
+    print("heading ceiling (each step at its level's typical rate), degrees:",
+          {k: round(v, 1) for k, v in results["ceiling"].items()})
+    print(f"{'decoder':<36} {'mode':<7} {'set':<19} {'clips':>5} {'fidelity':>8} {'body':>6} {'traj':>6} "
+          f"{'pose':>6} {'heading':>7} {'net turn':>8}")
+    print(f"{'':<36} {'':<7} {'':<19} {'':>5} {'%':>8} {'%':>6} {'%':>6} {'mm':>6} {'deg':>7} {'deg':>8}")
+    for path in args.decoder or [str(MODELS / "decoder")]:
         decoder = load_decoder(path)
-        results[path] = {}
-        for name, clips in sets.items():
-            m = score(decoder, clips)
-            results[path][name] = m
-            print(f"{path:<36} {name:<19} {m['clips']:>5} {100 * m['fidelity']:8.1f} "
-                  f"{100 * m['fidelity_paper']:6.1f} {m['pose_mm']:6.1f} {m['heading_deg']:7.1f} "
-                  f"{m['net_turn_deg']:8.1f}", flush=True)
+        for mode in ("raw", "conform"):
+            results.setdefault(path, {})[mode] = {}
+            for name, clips in sets.items():
+                m = score(decoder, clips, conform=mode == "conform")
+                results[path][mode][name] = m
+                print(f"{path[-36:]:<36} {mode:<7} {name:<19} {m['clips']:>5} {100 * m['fidelity']:8.1f} "
+                      f"{100 * m['fidelity_paper']:6.1f} {100 * m['fidelity_trajectory']:6.1f} "
+                      f"{m['pose_mm']:6.1f} {m['heading_deg']:7.1f} {m['net_turn_deg']:8.1f}", flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
     return 0

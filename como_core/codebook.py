@@ -42,6 +42,7 @@ class ThresholdType:
     axis: int | None = None        # heading-frame axis for "offset" (0 left, 1 up, 2 forward)
     mirror_sign: int = 1           # sign the measurement takes when the body is mirrored
     antisymmetric: bool = False    # swapping the joints negates the measurement
+    typical: tuple[float, ...] = ()  # per level, the training data's mean measurement (turning.py)
 
     def __post_init__(self):
         if len(self.words) != len(self.cuts) + 1:
@@ -49,6 +50,9 @@ class ThresholdType:
                              f"{len(self.cuts)} cuts (need cuts + 1)")
         if any(b <= a for a, b in zip(self.cuts[:-1], self.cuts[1:])):
             raise ValueError(f"threshold type {self.name!r}: cuts must increase, got {self.cuts}")
+        if self.typical and len(self.typical) != len(self.words):
+            raise ValueError(f"threshold type {self.name!r}: {len(self.typical)} typical values "
+                             f"for {len(self.words)} levels")
         if any(not 0 <= k < len(self.words) for k in self.ignored):
             raise ValueError(f"threshold type {self.name!r}: ignored levels {self.ignored} "
                              f"out of range")
@@ -505,7 +509,9 @@ NUM_CODES = PAPER_CODEBOOK.num_codes             # 392
 # - turn: walking straight oscillates the facing by about 11 degrees/s (median, p90 32); ±35
 #   keeps 92 % of straight walking steps "straight" while turning walks turn at 35-150 for about
 #   a quarter of their steps (their turning part); spins turn at a median 203, hence 150 for
-#   "fast".
+#   "fast". Typical rates per level (the mean over those steps, left and right averaged since
+#   the decoder trains mirrored: -261/-59/0/58/247 measured): ±254, ±58, 0; turning.py sets a
+#   decoded step that strays from its level to these (benchmarks/bench_rigs.py --typical).
 # - vertical: walking bobs the pelvis at up to ±0.45 m/s (p99); jumps and flips reach 1.5-1.8,
 #   getting up 0.8: ±0.5 keeps walking "level" on 99.5 % of its steps.
 
@@ -524,7 +530,7 @@ TRAJECTORY_TYPES: dict[str, ThresholdType] = {t.name: t for t in (
     ThresholdType(_T_TURN, "yaw_rate", 1, (-150.0, -35.0, 35.0, 150.0),
                   ("turns right fast", "turns right", "goes straight", "turns left",
                    "turns left fast"), "degrees/s", "{name} turn rate", template="{word}",
-                  ignored=(2,), mirror_sign=-1),
+                  ignored=(2,), mirror_sign=-1, typical=(-254.0, -58.0, 0.0, 58.0, 254.0)),
     ThresholdType(_T_VERT, "velocity", 1, (-0.5, 0.5), ("goes down", "stays level", "goes up"),
                   "m/s", "{name} vertical speed", template="{word}", ignored=(1,), axis=1),
 )}

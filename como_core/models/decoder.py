@@ -25,6 +25,7 @@ import torch.nn.functional as F
 
 from ..codebook import Codebook, codebook_named
 from ..features import denormalize, features_to_joints, features_to_joints_torch
+from ..turning import conform_turns
 
 
 @dataclass
@@ -141,14 +142,18 @@ class Decoder(nn.Module):
         return features_to_joints_torch(self.features(normalized))
 
     @torch.inference_mode()
-    def decode_levels(self, levels) -> np.ndarray:
-        """(L, K) level grid → (4L, 22, 3) float32 joints (meters, canonical placement)."""
+    def decode_levels(self, levels, conform: bool = True) -> np.ndarray:
+        """(L, K) level grid → (4L, 22, 3) float32 joints (meters, canonical placement).
+
+        conform: each step's turning held to its turn code (turning.conform_turns; a codebook
+        without one is unaffected); False gives the network's motion alone."""
         lv = torch.as_tensor(np.array(levels, dtype=np.int64), dtype=torch.long, device=self.codes.device)
         if lv.dim() != 2 or lv.shape[-1] != self.config.num_categories:
             raise ValueError(f"levels must have shape (L, {self.config.num_categories}), "
                              f"got {tuple(lv.shape)}")
         out = self.features(self.forward_levels(lv[None]))[0]    # (4L, D)
-        return features_to_joints(out.float().cpu().numpy())
+        joints = features_to_joints(out.float().cpu().numpy())
+        return conform_turns(joints, lv.cpu().numpy(), self.codebook) if conform else joints
 
     def num_parameters(self) -> int:
         return sum(p.numel() for p in self.parameters())

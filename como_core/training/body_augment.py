@@ -32,6 +32,7 @@ from ..features import feature_blocks, joints_to_features, reference_bone_length
 from ..motion import CANONICAL_FPS
 from ..posecodes import STEP, encode
 from ..skeleton import SMPL22, Skeleton
+from ..turning import turn_frames
 
 HEAD_TO_STATURE = 0.92   # the SMPL head joint sits at about 92 % of the standing height
 CONTEXT = 40             # frames of context each side (twice the IK's heading smoothing sigma)
@@ -72,21 +73,7 @@ def add_turning(joints: np.ndarray, degrees_per_second: float, fps: float = CANO
                 root: int = 0) -> np.ndarray:
     """(T, J, 3) -> (T, J, 3): the motion turning an extra constant rate about the vertical,
     the body about its root and each root step along with it (heights unchanged)."""
-    t = len(joints)
-    yaw = np.radians(degrees_per_second) / fps * np.arange(t)                # (T,)
-    c, s = np.cos(yaw), np.sin(yaw)
-
-    def turn(v):  # (T, ..., 3) rotated by each frame's yaw, from +Z towards +X
-        cc, ss = c.reshape((t,) + (1,) * (v.ndim - 2)), s.reshape((t,) + (1,) * (v.ndim - 2))
-        return np.stack([cc * v[..., 0] + ss * v[..., 2], v[..., 1],
-                         -ss * v[..., 0] + cc * v[..., 2]], axis=-1)
-
-    path = joints[:, root].astype(np.float64)
-    steps = turn(np.diff(path, axis=0, prepend=path[:1]))                    # (T, 3)
-    new_root = path[0] + np.cumsum(steps, axis=0)
-    new_root[:, 1] = path[:, 1]
-    body = turn(joints - path[:, None])                                      # (T, J, 3)
-    return (body + new_root[:, None]).astype(joints.dtype)
+    return turn_frames(joints, np.radians(degrees_per_second) / fps * np.arange(len(joints)), root)
 
 
 def augmented_window(clip_joints: np.ndarray, start_step: int, window: int, rng: np.random.Generator,

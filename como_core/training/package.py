@@ -34,9 +34,10 @@ def _save_half(model: torch.nn.Module, meta: dict, path: Path) -> None:
 
 
 def check_half_precision(decoder_path: Path, packaged_path: Path, grid: np.ndarray) -> float:
-    """Max joint difference (m) between the full and the float16 decoder on one grid."""
+    """Max joint difference (m) between the full and the float16 network on one grid (before
+    conform_turns, whose level tests would turn a rounding difference into a step)."""
     full, half = load_decoder(decoder_path), load_decoder(packaged_path)
-    return float(np.abs(full.decode_levels(grid) - half.decode_levels(grid)).max())
+    return float(np.abs(full.decode_levels(grid, conform=False) - half.decode_levels(grid, conform=False)).max())
 
 
 def package_default(decoder: str | Path | None, generator: str | Path | None, out_dir: str | Path,
