@@ -6,9 +6,13 @@ A project is a ZIP archive (stored, not compressed: the arrays are small) holdin
   [[part, phrase], ...], "origin", "edits": [labels of the applied commands], "chat": [...],
   "saved_at"}``; since version 2 also ``"goals"`` (the instructions' joint-space goals,
   plan.goal_to_json objects) and ``"parts"`` (the body parts they named); version 1 files read
-  with none;
+  with none; since version 3, for a document opened from a BVH file, ``"rig"``: the source rig
+  (formats.rig.SourceRig.to_json: hierarchy as one-frame BVH text, frame time, joint mapping,
+  units scale and placement), so that a reopened project still exports onto it; older files
+  and other sources have none;
 - ``source.npy`` (T, 22, 3) float32, the reference motion at 20 fps;
-- ``base_grid.npy`` (L0, K) int16, the source's own codes; ``grid.npy`` (L, K) int16, the edited codes.
+- ``base_grid.npy`` (L0, K) int16, the source's own codes; ``grid.npy`` (L, K) int16, the edited codes;
+- ``rig_motion.npy`` (T, C) float64, the source rig's channel values (only with ``"rig"``).
 
 Arrays are read with ``allow_pickle=False``; every field is checked, and a bad file raises
 MotionFormatError naming the file and the field. Readers refuse newer versions they do not know.
@@ -32,6 +36,7 @@ from como_core.editing.plan import goal_from_json, goal_to_json
 from como_core.errors import MotionFormatError
 from como_core.formats.archive import ZIP_ERRORS, open_archive, read_member
 from como_core.formats.npy import read_npy
+from como_core.formats.rig import source_rig_from_json
 from como_core.limits import MAX_JSON_BYTES, MiB, check_duration, max_edited_steps
 from como_core.motion import CANONICAL_FPS, check_joints
 from como_core.posecodes import sample_indices
@@ -39,8 +44,9 @@ from como_core.posecodes import sample_indices
 from .state import DocState
 
 FORMAT = "como-project"
-VERSION = 2
+VERSION = 3
 ARRAYS = {"source": np.float32, "base_grid": np.int16, "grid": np.int16}
+RIG_MOTION = "rig_motion"   # the source rig's channels, beside the arrays when there is a rig
 
 
 def _npy(array: np.ndarray) -> bytes:
@@ -52,15 +58,18 @@ def _npy(array: np.ndarray) -> bytes:
 def save_project(path: str | Path, state: DocState, edits: Sequence[str] = (), chat: Sequence[dict] = (),
                  extra: dict | None = None) -> None:
     """Write ``state`` to ``path`` atomically (a failed save leaves the old file as it was)."""
+    rig, rig_motion = state.rig.to_json() if state.rig is not None else (None, None)
     meta = {"format": FORMAT, "version": VERSION, "codebook": state.codebook, "text": state.text,
             "keywords": [list(k) for k in state.keywords], "origin": state.origin,
             "edits": list(edits), "chat": list(chat),
             "goals": [goal_to_json(g) for g in state.goals], "parts": list(state.parts),
-            "saved_at": time.strftime("%Y-%m-%d %H:%M:%S"), **(extra or {})}
+            "saved_at": time.strftime("%Y-%m-%d %H:%M:%S"), **({"rig": rig} if rig else {}), **(extra or {})}
     with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED) as z:
         z.writestr("project.json", json.dumps(meta, indent=1))
         for name in ARRAYS:
             z.writestr(f"{name}.npy", _npy(getattr(state, name)))
+        if rig_motion is not None:
+            z.writestr(f"{RIG_MOTION}.npy", _npy(rig_motion))
 
 
 def _field(meta: dict, name: str, kind, where: str, default=None):
@@ -137,8 +146,10 @@ def read_project(path: str | Path) -> tuple[DocState, dict]:
         if missing:
             raise MotionFormatError(where, f"not a CoMo project: missing {', '.join(missing)}")
         meta = _meta(z, where)
+        if "rig" in meta and f"{RIG_MOTION}.npy" not in names:
+            raise MotionFormatError(where, f"the project has a source rig but no {RIG_MOTION}.npy")
         arrays = {}
-        for name in ARRAYS:
+        for name in [*ARRAYS, *([RIG_MOTION] if "rig" in meta else [])]:
             info = z.getinfo(f"{name}.npy")
             try:
                 with z.open(info) as fh:
@@ -172,9 +183,11 @@ def read_project(path: str | Path) -> tuple[DocState, dict]:
         except ValueError as exc:
             raise MotionFormatError(f"{where} [{g}]", str(exc)) from None
     goals, parts = _goals_and_parts(meta, f"{where} [project.json]", len(grids["grid"]))
+    rig = (source_rig_from_json(meta["rig"], arrays[RIG_MOTION], source, f"{where} [project.json]")
+           if "rig" in meta else None)
     state = DocState(source=source, base_grid=grids["base_grid"], grid=grids["grid"], codebook=meta["codebook"],
                      text=meta["text"], keywords=tuple(map(tuple, meta["keywords"])),
-                     origin=meta.get("origin", ""), path=str(path), goals=goals, parts=parts)
+                     origin=meta.get("origin", ""), path=str(path), goals=goals, parts=parts, rig=rig)
     return state, meta
 
 
