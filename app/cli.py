@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import functools
+import shutil
 import sys
 import traceback
 
@@ -12,8 +14,22 @@ from como_core.errors import CheckpointError, MotionFormatError
 COMMAND_FAMILIES = (motion_files, models, evaluation, editing)   # help lists them in this order
 
 
+@functools.cache
+def _help_formatter():
+    """HelpFormatter at the terminal's width, asked once: argparse makes a formatter for every
+    add_argument (to check its metavar) and each would ask again (a third of building the parser)."""
+    return functools.partial(argparse.HelpFormatter, width=max(shutil.get_terminal_size().columns - 2, 11))
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser with _help_formatter; subcommand parsers are made of the same class."""
+
+    def __init__(self, *args, formatter_class=None, **kwargs):
+        super().__init__(*args, formatter_class=formatter_class or _help_formatter(), **kwargs)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="como", description="CoMo: pose-code motion tools.")
+    parser = _Parser(prog="como", description="CoMo: pose-code motion tools.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for family in COMMAND_FAMILIES:
         family.register(sub)

@@ -5,14 +5,16 @@
 The rig is the one of issue 12 (Mixamo-like names, one spine joint, no neck, fingers; XYZ
 rotation order), written by the tests' rig maker from the Bandai walk sample looped to 10 s.
 Times the whole command in-process (parse, map by topology, forward kinematics, 20 fps
-resampling, canonical placement, printing), best of 7, a same-rig export of the clip, and a
-`como edit` round trip onto the same rig.
+resampling, canonical placement, printing) as wall time and as this process's CPU time (best of
+15 each: on a loaded shared machine the wall time is mostly waiting for a core), a same-rig
+export of the clip, and a `como edit` round trip onto the same rig.
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
+import os
 import sys
 import tempfile
 from pathlib import Path
@@ -25,7 +27,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from rigs import issue_rig, write_rig  # noqa: E402
 
 from app.cli import main  # noqa: E402
-from benchmarks.common import best_of, default_walk_path  # noqa: E402
+from benchmarks.common import best_cpu_of, best_of, default_walk_path  # noqa: E402
 from como_core.formats import load_motion, save_motion  # noqa: E402
 from como_core.formats.bvh import bvh_positions, load_bvh, read_bvh  # noqa: E402
 from como_core.skeleton import SMPL22  # noqa: E402
@@ -48,7 +50,8 @@ def main_bench() -> int:
                 assert main(["info", str(path)]) == 0
 
         motion = load_bvh(path)
-        print(f"como info (in-process): {best_of(info) * 1e3:.1f} ms")
+        print(f"como info (in-process): wall {best_of(info, 15) * 1e3:.1f} ms, "
+              f"CPU {best_cpu_of(info, 15) * 1e3:.1f} ms (load average {os.getloadavg()[0]:.1f})")
         export = lambda: save_motion(motion, Path(tmp) / "out.bvh", rig="source")   # noqa: E731
         print(f"same-rig export, unedited (rows copied): {best_of(export) * 1e3:.1f} ms")
         edited = motion.with_(joints=motion.joints + np.float32(0.01))

@@ -19,6 +19,18 @@ def best_of(fn, repeats: int = 7) -> float:
     return min(times)
 
 
+def best_cpu_of(fn, repeats: int = 7) -> float:
+    """Best CPU time of this process over ``repeats`` calls, in seconds: what a call costs
+    whatever else the machine runs (wall time on a loaded shared machine is mostly waiting)."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        start = time.process_time()
+        fn()
+        times.append(time.process_time() - start)
+    return min(times)
+
+
 def shared_data() -> Path:
     found = paths.shared_data()
     if found is None or not (found / "samples").is_dir():

@@ -21,29 +21,48 @@ def forward_kinematics(parents, local_quat: np.ndarray, local_trans: np.ndarray,
     world: a list that receives each joint's (T, 4) world rotation quaternion.
     """
     num_frames, num_joints = local_quat.shape[:2]
-    world_rot: list[np.ndarray] = []
+    world_rot = np.empty((num_frames, num_joints, 4))
     world_pos = np.empty((num_frames, num_joints, 3))
-    for j, p in enumerate(parents):
-        if p < 0:
-            world_rot.append(np.asarray(local_quat[:, j], dtype=np.float64))
-            world_pos[:, j] = local_trans[:, j]
-        else:
-            world_rot.append(_qmul_xyzw(world_rot[p], local_quat[:, j]))
-            world_pos[:, j] = world_pos[:, p] + quat_apply(world_rot[p], local_trans[:, j])
+    # one pass per depth in the tree, all its joints at once: a rig with fingers has ~80 joints
+    # but ~10 levels, and numpy's per-call cost dominates arrays this small
+    for level in _levels(parents):
+        p = np.asarray([parents[j] for j in level])
+        if p[0] < 0:                                  # the roots (depth 0)
+            world_rot[:, level] = local_quat[:, level]
+            world_pos[:, level] = local_trans[:, level]
+            continue
+        parent_rot = world_rot[:, p]
+        world_rot[:, level] = _qmul_xyzw(parent_rot, local_quat[:, level])
+        world_pos[:, level] = world_pos[:, p] + quat_apply(parent_rot, local_trans[:, level])
     if world is not None:
-        world.extend(world_rot)
+        world.extend(world_rot[:, j] for j in range(num_joints))
     if tips:
-        ends = [world_pos[:, j] + quat_apply(world_rot[j], np.broadcast_to(off, (num_frames, 3)))
-                for j, off in tips]
-        world_pos = np.concatenate([world_pos, np.stack(ends, axis=1)], axis=1)
+        joints = [j for j, _ in tips]
+        offsets = np.broadcast_to(np.array([off for _, off in tips], dtype=np.float64), (num_frames, len(tips), 3))
+        ends = world_pos[:, joints] + quat_apply(world_rot[:, joints], offsets)
+        world_pos = np.concatenate([world_pos, ends], axis=1)
     return world_pos
+
+
+def _levels(parents) -> list[list[int]]:
+    """Joint indices grouped by depth (roots first); parents come before their children."""
+    depth: list[int] = []
+    for p in parents:
+        depth.append(depth[p] + 1 if p >= 0 else 0)
+    levels: list[list[int]] = [[] for _ in range(max(depth, default=-1) + 1)]
+    for j, d in enumerate(depth):
+        levels[d].append(j)
+    return levels
 
 
 def quat_apply(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rotate vectors v (..., 3) by unit scalar-last quaternions q (..., 4)."""
-    u, w = q[..., :3], q[..., 3:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    vx, vy, vz = v[..., 0], v[..., 1], v[..., 2]
+    tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)   # 2 u × v
+    return np.stack([vx + w * tx + y * tz - z * ty,
+                     vy + w * ty + z * tx - x * tz,
+                     vz + w * tz + x * ty - y * tx], axis=-1)
 
 
 def euler_to_quat(order: str, degrees: np.ndarray) -> np.ndarray:
