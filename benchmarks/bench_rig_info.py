@@ -17,6 +17,7 @@ import io
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from rigs import issue_rig, write_rig  # noqa: E402
 
 from app.cli import main  # noqa: E402
-from benchmarks.common import best_cpu_of, best_of, default_walk_path  # noqa: E402
+from benchmarks.common import best_of, default_walk_path  # noqa: E402
 from como_core.formats import load_motion, save_motion  # noqa: E402
 from como_core.formats.bvh import bvh_positions, load_bvh, read_bvh  # noqa: E402
 from como_core.skeleton import SMPL22  # noqa: E402
@@ -51,7 +52,7 @@ def main_bench() -> int:
 
         motion = load_bvh(path)
         print(f"como info (in-process): wall {best_of(info, 15) * 1e3:.1f} ms, "
-              f"CPU {best_cpu_of(info, 15) * 1e3:.1f} ms (load average {os.getloadavg()[0]:.1f})")
+              f"CPU {best_of(info, 15, time.process_time) * 1e3:.1f} ms (load average {os.getloadavg()[0]:.1f})")
         export = lambda: save_motion(motion, Path(tmp) / "out.bvh", rig="source")   # noqa: E731
         print(f"same-rig export, unedited (rows copied): {best_of(export) * 1e3:.1f} ms")
         edited = motion.with_(joints=motion.joints + np.float32(0.01))

@@ -8,26 +8,16 @@ from pathlib import Path
 from como_core import paths
 
 
-def best_of(fn, repeats: int = 7) -> float:
-    """Best wall time of ``repeats`` calls, in seconds (best-of filters scheduler noise)."""
+def best_of(fn, repeats: int = 7, clock=time.perf_counter) -> float:
+    """Best time of ``repeats`` calls, in seconds (best-of filters scheduler noise): wall time,
+    or with ``clock=time.process_time`` this process's CPU time, what a call costs whatever else
+    the machine runs (wall time on a loaded shared machine is mostly waiting for a core)."""
     fn()  # warm caches and lazy imports
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = clock()
         fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
-def best_cpu_of(fn, repeats: int = 7) -> float:
-    """Best CPU time of this process over ``repeats`` calls, in seconds: what a call costs
-    whatever else the machine runs (wall time on a loaded shared machine is mostly waiting)."""
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.process_time()
-        fn()
-        times.append(time.process_time() - start)
+        times.append(clock() - start)
     return min(times)
 
 

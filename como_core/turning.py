@@ -20,6 +20,7 @@ from .codebook import Codebook
 from .posecodes import OFFSET, sample_indices, window_frames
 from .units import CANONICAL_FPS, STEP
 
+
 def turn_frames(joints: np.ndarray, yaw: np.ndarray, root: int = 0) -> np.ndarray:
     """(T, J, 3) -> (T, J, 3): frame t turned by yaw[t] radians about the vertical (from +Z
     towards +X), the body about its root and each root step along with it (heights kept)."""
