@@ -1,6 +1,7 @@
 """Decoders on bodies that are not the training body: reconstruction fidelity, pose and heading.
 
     .venv/bin/python benchmarks/bench_rigs.py [--decoder DIR/STEM ...] [--json OUT] [--typical]
+                                              [--import-check]
 
 For every clip of each set: grid = encode(clip), motion = decode(grid), and
 
@@ -14,6 +15,11 @@ For every clip of each set: grid = encode(clip), motion = decode(grid), and
 - heading ceiling: the heading error of a decoder that turned every step at its turn level's
   typical rate (codebook.TRAJECTORY_TYPES) and otherwise matched the source: what the turn code
   alone lets any decoder reach. ``--typical`` measures those rates on the training split.
+
+``--import-check``: 30 Bandai test clips written as BVH files of three rigs made by tests/rigs.py
+(the issue's Mixamo-like rig at 120 fps in inches, a 3ds Max Biped at 30 fps, a Character
+Creator rig at 60 fps) and imported back with no joint map: the codes the import keeps and the
+facing it keeps, against the clips themselves.
 
 Each decoder is scored twice: the network alone (``raw``) and with its turning held to the turn
 codes (``conform``, what decode_levels returns; turning.py).
@@ -33,6 +39,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +51,7 @@ from como_core.canonical import canonicalize, heading_angles  # noqa: E402
 from como_core.codebook import TRAJECTORY_CODEBOOK  # noqa: E402
 from como_core.features import reference_bone_lengths, uniform_skeleton  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
+from como_core.formats.bvh import load_bvh  # noqa: E402
 from como_core.models.decoder import load_decoder  # noqa: E402
 from como_core.paths import MODELS  # noqa: E402
 from como_core.posecodes import STEP, encode, measure  # noqa: E402
@@ -114,6 +122,33 @@ def heading_ceiling(clips: list[np.ndarray]) -> float:
     return err / frames
 
 
+def import_check(data_dir: Path, clips: int = 30, seed: int = 0) -> dict[str, dict]:
+    """Rig name -> codes kept (share of cells), mean joint and facing difference after a BVH
+    round trip through that rig (module doc)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from rigs import biped_rig, cc_rig, issue_rig, write_rig
+
+    test = load_split(data_dir, "test")
+    pick = np.random.default_rng(seed).choice(len(test), min(clips, len(test)), replace=False)
+    out = {}
+    for rig, fps, order, units in ((issue_rig, 120, "XYZ", 1 / 0.0254), (biped_rig, 30, "ZYX", 100.0),
+                                   (cc_rig, 60, "YXZ", 100.0)):
+        kept, joint_m, facing = [], [], []
+        with tempfile.TemporaryDirectory() as tmp:
+            for i in pick:
+                src = test.clip_joints(int(i))
+                back = load_bvh(write_rig(Path(tmp) / "clip.bvh", src, rig(), fps=fps, order=order,
+                                          units=units)).joints
+                n = min(len(src), len(back))
+                kept.append((encode(src[:n], TRAJECTORY_CODEBOOK) == encode(back[:n], TRAJECTORY_CODEBOOK)).mean())
+                joint_m.append(np.linalg.norm(src[:n] - back[:n], axis=-1).mean())
+                turn = heading_angles(src[:n]) - heading_angles(back[:n])
+                facing.append(np.degrees(np.abs((turn + np.pi) % (2 * np.pi) - np.pi)).mean())
+        out[rig.__name__] = {"codes_kept": float(np.mean(kept)), "joint_mm": 1000 * float(np.mean(joint_m)),
+                             "facing_deg": float(np.mean(facing))}
+    return out
+
+
 @torch.inference_mode()
 def score(decoder, clips: list[np.ndarray], conform: bool = True) -> dict:
     cells = agree = agree_paper = frames = 0
@@ -148,6 +183,8 @@ def main(argv=None) -> int:
     p.add_argument("--decoder", action="append", help="checkpoint (default: the embedded default)")
     p.add_argument("--data", help="dataset cache (default ~/.cache/como/dataset)")
     p.add_argument("--json", help="write the results here")
+    p.add_argument("--import-check", action="store_true",
+                   help="also round-trip test clips through three foreign BVH rigs")
     p.add_argument("--typical", action="store_true",
                    help="also measure each turn level's mean rate on the training split")
     args = p.parse_args(argv)
@@ -155,6 +192,11 @@ def main(argv=None) -> int:
     data_dir = Path(args.data) if args.data else default_data_dir()
     sets = foreign_sets(data_dir)
     results: dict = {"ceiling": {name: heading_ceiling(clips) for name, clips in sets.items()}}
+    if args.import_check:
+        results["import"] = import_check(data_dir)
+        for rig, m in results["import"].items():
+            print(f"import through {rig}: codes kept {100 * m['codes_kept']:.1f} %, joints "
+                  f"{m['joint_mm']:.1f} mm, facing {m['facing_deg']:.2f} deg from the clip")
     if args.typical:
         results["typical"] = typical_rates(data_dir)
         print("turn level -> mean training rate, degrees/s:",
