@@ -19,7 +19,8 @@ For every clip of each set: grid = encode(clip), motion = decode(grid), and
 ``--import-check``: 30 Bandai test clips written as BVH files of three rigs made by tests/rigs.py
 (the issue's Mixamo-like rig at 120 fps in inches, a 3ds Max Biped at 30 fps, a Character
 Creator rig at 60 fps) and imported back with no joint map: the codes the import keeps and the
-facing it keeps, against the clips themselves.
+facing it keeps, against the clips themselves; those clips and their imports are then scored as
+more sets ("test-30", "test-30 via issue_rig", ...).
 
 Each decoder is scored twice: the network alone (``raw``) and with its turning held to the turn
 codes (``conform``, what decode_levels returns; turning.py).
@@ -122,31 +123,34 @@ def heading_ceiling(clips: list[np.ndarray]) -> float:
     return err / frames
 
 
-def import_check(data_dir: Path, clips: int = 30, seed: int = 0) -> dict[str, dict]:
+def import_check(data_dir: Path, clips: int = 30, seed: int = 0) -> tuple[dict[str, dict], dict[str, list]]:
     """Rig name -> codes kept (share of cells), mean joint and facing difference after a BVH
-    round trip through that rig (module doc)."""
+    round trip through that rig (module doc); and the sets to score: the clips and each rig's
+    imports."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from rigs import biped_rig, cc_rig, issue_rig, write_rig
 
     test = load_split(data_dir, "test")
     pick = np.random.default_rng(seed).choice(len(test), min(clips, len(test)), replace=False)
-    out = {}
+    out, sets = {}, {f"test-{len(pick)}": [test.clip_joints(int(i)) for i in pick]}
     for rig, fps, order, units in ((issue_rig, 120, "XYZ", 1 / 0.0254), (biped_rig, 30, "ZYX", 100.0),
                                    (cc_rig, 60, "YXZ", 100.0)):
-        kept, joint_m, facing = [], [], []
+        kept, joint_m, facing, imported = [], [], [], []
         with tempfile.TemporaryDirectory() as tmp:
             for i in pick:
                 src = test.clip_joints(int(i))
                 back = load_bvh(write_rig(Path(tmp) / "clip.bvh", src, rig(), fps=fps, order=order,
                                           units=units)).joints
                 n = min(len(src), len(back))
+                imported.append(back)
                 kept.append((encode(src[:n], TRAJECTORY_CODEBOOK) == encode(back[:n], TRAJECTORY_CODEBOOK)).mean())
                 joint_m.append(np.linalg.norm(src[:n] - back[:n], axis=-1).mean())
                 turn = heading_angles(src[:n]) - heading_angles(back[:n])
                 facing.append(np.degrees(np.abs((turn + np.pi) % (2 * np.pi) - np.pi)).mean())
         out[rig.__name__] = {"codes_kept": float(np.mean(kept)), "joint_mm": 1000 * float(np.mean(joint_m)),
                              "facing_deg": float(np.mean(facing))}
-    return out
+        sets[f"test-{len(pick)} via {rig.__name__}"] = imported
+    return out, sets
 
 
 @torch.inference_mode()
@@ -193,7 +197,8 @@ def main(argv=None) -> int:
     sets = foreign_sets(data_dir)
     results: dict = {"ceiling": {name: heading_ceiling(clips) for name, clips in sets.items()}}
     if args.import_check:
-        results["import"] = import_check(data_dir)
+        results["import"], more = import_check(data_dir)
+        sets.update(more)
         for rig, m in results["import"].items():
             print(f"import through {rig}: codes kept {100 * m['codes_kept']:.1f} %, joints "
                   f"{m['joint_mm']:.1f} mm, facing {m['facing_deg']:.2f} deg from the clip")
@@ -203,9 +208,9 @@ def main(argv=None) -> int:
               {k: round(v, 1) for k, v in results["typical"].items()})
     print("heading ceiling (each step at its level's typical rate), degrees:",
           {k: round(v, 1) for k, v in results["ceiling"].items()})
-    print(f"{'decoder':<36} {'mode':<7} {'set':<19} {'clips':>5} {'fidelity':>8} {'body':>6} {'traj':>6} "
+    print(f"{'decoder':<36} {'mode':<7} {'set':<24} {'clips':>5} {'fidelity':>8} {'body':>6} {'traj':>6} "
           f"{'pose':>6} {'heading':>7} {'net turn':>8}")
-    print(f"{'':<36} {'':<7} {'':<19} {'':>5} {'%':>8} {'%':>6} {'%':>6} {'mm':>6} {'deg':>7} {'deg':>8}")
+    print(f"{'':<36} {'':<7} {'':<24} {'':>5} {'%':>8} {'%':>6} {'%':>6} {'mm':>6} {'deg':>7} {'deg':>8}")
     for path in args.decoder or [str(MODELS / "decoder")]:
         decoder = load_decoder(path)
         for mode in ("raw", "conform"):
@@ -213,7 +218,7 @@ def main(argv=None) -> int:
             for name, clips in sets.items():
                 m = score(decoder, clips, conform=mode == "conform")
                 results[path][mode][name] = m
-                print(f"{path[-36:]:<36} {mode:<7} {name:<19} {m['clips']:>5} {100 * m['fidelity']:8.1f} "
+                print(f"{path[-36:]:<36} {mode:<7} {name:<24} {m['clips']:>5} {100 * m['fidelity']:8.1f} "
                       f"{100 * m['fidelity_paper']:6.1f} {100 * m['fidelity_trajectory']:6.1f} "
                       f"{m['pose_mm']:6.1f} {m['heading_deg']:7.1f} {m['net_turn_deg']:8.1f}", flush=True)
     if args.json:

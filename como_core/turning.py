@@ -1,6 +1,6 @@
 """Turning a motion about the vertical, and holding decoded turning to the grid's turn codes.
 
-The decoder under-realizes turns it has rarely seen: a jump-turn of 155 degrees in 0.3 s
+The decoder under-realizes turns it has rarely seen: a jump-turn of 155 degrees in half a second
 decodes as a 90-degree turn that unwinds over the next second, and a spin's "turns left fast"
 steps come out at half their rate. Each such step's heading error then stays for the rest of
 the clip. The turn code does not say the true rate, but the training data say what it usually

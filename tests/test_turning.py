@@ -1,5 +1,5 @@
 """Decoded turning held to the turn codes (turning.py), on the bundled HumanML3D clip (a jump
-with a 155-degree turn in 0.3 s, then a crouch) and the embedded decoder."""
+with a 155-degree turn in half a second, then a crouch) and the embedded decoder."""
 
 import numpy as np
 import pytest
