@@ -171,7 +171,7 @@ def test_the_draft_keeps_the_floor_too(decoder, walk):
 
 def test_the_document_keeps_goals_and_parts(walk, tmp_path):
     from engine import commands
-    from engine.project import read_project, save_project
+    from engine.project import VERSION, read_project, save_project
     from engine.state import DocState
 
     joints, grid = walk
@@ -185,7 +185,7 @@ def test_the_document_keeps_goals_and_parts(walk, tmp_path):
     assert later.goals[0].steps == (25, 35) and set(later.parts) >= {"trajectory", "left leg"}
     save_project(tmp_path / "p.como", state)
     back, meta = read_project(tmp_path / "p.como")
-    assert back.goals == state.goals and back.parts == state.parts and meta["version"] == 2
+    assert back.goals == state.goals and back.parts == state.parts and meta["version"] == VERSION
 
 
 def test_a_project_with_a_bad_goal_names_it(walk, tmp_path):
