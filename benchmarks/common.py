@@ -9,8 +9,9 @@ from como_core import paths
 
 
 def best_of(fn, repeats: int = 7, clock=time.perf_counter) -> float:
-    """Best wall time of ``repeats`` calls, in seconds (best-of filters scheduler noise); with
-    ``clock=time.process_time`` the best CPU time, which a busy machine disturbs less."""
+    """Best time of ``repeats`` calls, in seconds (best-of filters scheduler noise): wall time,
+    or with ``clock=time.process_time`` this process's CPU time, what a call costs whatever else
+    the machine runs (wall time on a loaded shared machine is mostly waiting for a core)."""
     fn()  # warm caches and lazy imports
     times = []
     for _ in range(repeats):

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...codebook import Category, Codebook
-from ..plan import EditNotUnderstood, Operation
+from ..grid.ops import stretched_length
+from ..plan import EditNotUnderstood, MeasureGoal, Operation
 from . import vocabulary as V
 from .describe import span
 
@@ -130,7 +131,9 @@ class Edits:
             return 0, len(grid)
         return max(0, int(differs[0]) - 1), int(differs[-1]) + 1
 
-    def moods(self, grid, window, moods, less: int) -> list[Step]:
+    def moods(self, grid, window, moods, less: int, goals: list | None = None) -> list[Step]:
+        """A mood's effects (vocabulary.Mood) over the window; its "past" effects append
+        MeasureGoals to ``goals`` (their steps: the window after the mood's own stretch)."""
         s, e = window
         steps = []
         for mood in moods:
@@ -141,6 +144,13 @@ class Edits:
                     steps.append(Step(Operation("time_stretch", {"start": s, "end": e,
                                                                  "factor": args[0] ** less}),
                                       f"{label}: play {span(s, e)} {args[0] ** less:.2g}x as long"))
+                    continue
+                if kind == "past":
+                    stretch = np.prod([x[1] ** less for x in mood.effects if x[0] == "stretch"])
+                    after = (s, s + stretched_length(e - s, float(stretch)))
+                    if goals is not None:
+                        goals += [MeasureGoal(c.id, after, _toward(c, args[1]) * less, args[2])
+                                  for key in args[0] if (c := self.by_name.get(key)) is not None]
                     continue
                 parts, types = args[0], args[1]
                 moved = {j for p in V.PARTS if p.name in parts for j in
@@ -220,7 +230,8 @@ class Edits:
         reference = {j for m in mentions if m.reference for j in m.joints}
         self.check_conflicts(r, directions)
         s, e = window
-        steps = []
+        steps: list[Step] = []
+        untouched: list[EditNotUnderstood] = []
         for d, _ in directions:
             parts = moving or [Mention(p, (), p.name, False) for p in V.PARTS
                                if p.name == d.default_part]
@@ -262,11 +273,13 @@ class Edits:
                         steps.append(Step(Operation("set_codes", {"category": c.id, "start": s,
                                                                   "levels": new.tolist()}), label))
             if not touched:
-                raise EditNotUnderstood(f"{r.text!r}: the codebook has no codes to {d.name} "
-                                        f"{who}" + (" without a second part or a reference (e.g. "
-                                                    "'both feet', 'closer to the right "
-                                                    "shoulder')" if d.moves[0][0] == "distance"
-                                                    else ""))
+                untouched.append(EditNotUnderstood(
+                    f"{r.text!r}: the codebook has no codes to {d.name} {who}"
+                    + (" without a second part or a reference (e.g. 'both feet', 'closer to the "
+                       "right shoulder')" if d.moves[0][0] == "distance" else "")))
+        # "stretch the hand higher": a direction the part has no codes for is the other's manner
+        if untouched and len(untouched) == len(directions):
+            raise untouched[0]
         return steps
 
     @staticmethod

@@ -69,7 +69,8 @@ _BACKWARD = (("relpos_z", "behind"),)
 
 # In match order: longer phrases first, so that "lean back" is not read as "lean" + "back".
 DIRECTIONS: tuple[Direction, ...] = (
-    Direction("lean forward", r"bow(?:s|ed|ing)? (?:deeper|lower|further|more)|(?:a )?deeper bow"
+    Direction("lean forward", r"bow(?:s|ed|ing)?(?: even)? (?:deeper|lower|further|farther|more)"
+              r"(?: forwards?| down)?|(?:a )?deeper bow"
               r"|lean(?:s|ed|ing)? (?:further|more|even more|deeper) (?:forwards?|over)",
               "comparative", _FORWARD, "torso"),
     Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
@@ -101,6 +102,12 @@ DIRECTIONS: tuple[Direction, ...] = (
               (("relpos_x", "at the right of"),)),
 )
 
+# "don't bend the knees as much", "not so high": (the negation, the degree) read as "less".
+NOT_AS_MUCH = (r"don t|dont|do not|does not|doesn t|not",
+               r"(?:as|so|that|too) (?:much|far|deep(?:ly)?|high|wide|hard|low|bent)")
+# verbs of a state after a side ("..., the right one stays down"): a clause of its own
+STATE_VERBS = r"stays?|remains?|keeps?|goes|go|comes?|hangs?|rests?|is|does|should"
+
 # Words that make any direction comparative; -1 turns it around ("less bent" = straighter).
 COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "less": -1}
 
@@ -110,6 +117,8 @@ AMPLIFY = 1.5
 AMPLIFIED_TYPES = ("angle", "distance")
 
 # "keep the knees bent": the state holds over the window (absolute, default throughout).
+# a simile's lead, as "like" is: what follows it says the edit ("as if very tired")
+AS_IF = r"as (?:if|though)"
 KEEP = (r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain(?:s|ing)?"
         r"|leave(?:s)?|leaving")
 
@@ -130,7 +139,7 @@ SHIFT_AMOUNTS = {
 # deeply bent" means at least as bent as "bent to almost 90 degrees". Other types: the word itself.
 TARGETS = {
     ("angle", "bent to almost 10 degrees"): {"weak": "bent to almost 150 degrees",
-                                             "normal": "bent to almost 120 degrees",
+                                             "normal": "bent to almost 110 degrees",
                                              "strong": "bent to almost 90 degrees"},
     ("angle", "straight"): {"weak": "bent to almost 170 degrees", "normal": "straight",
                             "strong": "straight"},
@@ -171,7 +180,9 @@ SPEEDS = (
     (r"fast(?:er)?|quick(?:er|ly)?|more quickly|speed(?:s)? up|rapid(?:ly)?|hurr(?:y|ied|iedly)",
      1 / 1.75),
 )
-NUMBER_TIMES = r"(\d+(?:\.\d+)?) times (?:as )?(faster|quicker|slower|fast|quick|slow)"
+# the count: digits or a number word (timing.NUMBER, read by timing.number)
+NUMBER_TIMES = (r"(\d+(?:\.\d+)?|two|three|four|five|six|seven|eight|nine|ten) times (?:as )?"
+                r"(faster|quicker|slower|fast|quick|slow)")
 SPEED_STRENGTH = {"weak": 0.5, "normal": 1.0, "strong": 2.0}   # exponent on the factor
 
 # -- actions ------------------------------------------------------------------------------------
@@ -281,9 +292,14 @@ STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still"
 #   instead: the named part takes the action, the part that did it stops;
 #   only: the named parts alone change (the plan's parts; the others are held);
 #   other/opposite: the side that does not act in the source (read with the body part).
-MODIFIERS = {"instead": r"instead(?: of)?|rather than|in place of|not the (?:left|right)(?: one)?",
-             "only": r"only|solely|alone|just|nothing but|not both|and not the other"}
+MODIFIERS = {"only": r"only|solely|alone|just|nothing but|not both|and not the other"
+                     r"|but not (?:the )?(?:left|right|other|opposite)(?: one| side| hand| arm| leg| foot)?",
+             "instead": r"instead(?: of)?|rather than|in place of|not the (?:left|right)(?: one)?"}
 OTHER_SIDE = r"other|opposite"
+# "switch hands", "swap legs": the paired part that does not act takes the action over
+SWITCH = r"switch(?:es|ed|ing)?|swap(?:s|ped|ping)?|trad(?:e|es|ing)|exchang(?:e|es|ing)|chang(?:e|es|ing)"
+# nouns of an action: "the raising of the hand" names the hand as the moving part
+NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 
 # Whole-step edits: mirror a window, pause (insert held steps), cut a window out.
 MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite) side)?"
@@ -306,31 +322,36 @@ class Mood:
     # ("scale", parts, types, factor): swing the parts' codes more (> 1) or less about their median
     # ("shift", parts, types, word, levels): move the parts towards a code word (sign: its type)
     # ("stretch", factor): play the window slower (> 1) or faster
+    # ("past", categories, word, margin): past the source's measure towards the word, by a
+    # margin in the measure's units (a MeasureGoal: "upright" where the codes already are)
+    # The legs' stride is the pace's business (a stretch plays the source's own steps slower):
+    # swinging them less over the same path would make the feet slide.
 
 
 MOODS: tuple[Mood, ...] = (
     Mood("energetic", r"energetic(?:ally)?|vigorous(?:ly)?|lively|excited(?:ly)?"
          r"|enthusiastic(?:ally)?|dynamic(?:ally)?|bouncy|powerful(?:ly)?|happ(?:y|ily)"
          r"|cheerful(?:ly)?|joyful(?:ly)?", (
-             ("scale", ARMS + LEGS, ("angle", "distance"), 1.5),
+             ("scale", ARMS, ("angle", "distance"), 1.5),
              ("stretch", 0.85))),
     Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
          r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|slump(?:s|ed|ing)?"
          r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable", (
-             ("scale", ARMS + LEGS, ("angle", "distance"), 0.6),
-             ("shift", ARMS + LEGS, ("angle",), "straight", 2),
+             ("scale", ARMS, ("angle", "distance"), 0.6),
+             ("shift", ARMS, ("angle",), "straight", 2),
              ("shift", HANDS, ("relpos_y",), "below", 1),
              ("shift", TORSO, ("relpos_z",), "in front of", 1),
-             ("stretch", 1.3))),
+             ("stretch", 1.45))),           # tired and elderly gaits are about a third slower
+    # upright, not leaning back: the trunk's tilt from the vertical, less than the source's
     Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?", (
-        ("shift", TORSO, ("relpos_z",), "behind", 1),)),
+        ("past", (("orientation", "pelvis vs neck"),), "vertical", 6.0),)),
     Mood("calm", r"calm(?:ly)?|relaxed(?:ly)?|gentle|gently|smooth(?:ly)?|peaceful(?:ly)?"
          r"|casual(?:ly)?", (
-             ("scale", ARMS + LEGS, ("angle", "distance"), 0.7),
+             ("scale", ARMS, ("angle", "distance"), 0.7),
              ("stretch", 1.15))),
     Mood("angry", r"angr(?:y|ily|ier)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?|mad"
          r"|enraged|fierce(?:ly)?", (
-        ("scale", ARMS + LEGS, ("angle", "distance"), 1.5),
+        ("scale", ARMS, ("angle", "distance"), 1.5),
         ("stretch", 0.8))),
     Mood("cautious", r"sneak(?:y|ily|ing)|stealth(?:y|ily)|cautious(?:ly)?|careful(?:ly)?"
          r"|tipto(?:e|es|eing|ing)|on tiptoes?|creep(?:s|ing)?|quiet(?:ly)?", (
@@ -363,4 +384,5 @@ use uses using add adds adding throw throws play plays playing let lets get gets
 you your yourself like bit part stand stands standing with gap between across same along
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
 points pointing place places placing set sets
+insert inserts inserting include includes including perform performs performing too
 """.split())
