@@ -14,6 +14,7 @@ import pytest
 from como_core.errors import MotionFormatError
 from como_core.formats.bvh import load_bvh, read_bvh
 from engine import Session
+from engine.commands import Paint
 from engine.project import read_project, save_project
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -31,7 +32,7 @@ def test_a_reopened_project_exports_onto_the_source_rig(tmp_path, lab_bvh):
     s = Session(threads=1, refine_edits=False)
     try:
         s.open(lab_bvh)
-        s.run("paint", category=8, start=20, end=29, level=2)        # the last 2 s: the left hand
+        s.run(Paint(category=8, start=20, end=29, level=2))          # the last 2 s: the left hand
         s.wait()
         s.export(tmp_path / "before.bvh")
         project = s.save(tmp_path / "take.como")
@@ -53,7 +54,7 @@ def test_a_reopened_project_exports_onto_the_source_rig(tmp_path, lab_bvh):
 def _project_with_rig(tmp_path, lab_bvh) -> tuple[Path, dict]:
     s = Session(start_models=False)
     try:
-        state, _ = s.read(lab_bvh)
+        state = s.read(lab_bvh).state
     finally:
         s.close()
     path = tmp_path / "rig.como"
