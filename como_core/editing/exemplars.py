@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .poses import POSES
+
 
 @dataclass(frozen=True)
 class Intent:
@@ -81,7 +83,7 @@ INTENTS: tuple[Intent, ...] = (
        " rest the hands on the waist; hands at the waist; stand akimbo; hands on the hip bones",
        target="hip"),
     _i("hand on the head", "contact", "hand on the head; put a hand on top of the head;"
-       " touch the head; pat the head; scratch the head; hands behind the head",
+       " touch the head; pat the head; scratch the head",
        target="head"),
     _i("touch the knee", "contact", "touch the knee; hand on the knee; reach down to the knee;"
        " put the hands on the knees; tap the knee", target="knee"),
@@ -116,7 +118,9 @@ INTENTS: tuple[Intent, ...] = (
     _i("pause", "pause", "pause; wait a moment; hold still for a moment; freeze for a second;"
        " take a break"),
     _i("cut", "cut", "cut; skip; delete that part; remove the ending; trim the clip"),
+    # -- poses described freely: their own descriptions (poses.py)
+    *(Intent(p.name, "pose", p.descriptions, {"pose": p.name}) for p in POSES),
 )
 
 INTENT_KINDS = ("direction", "action", "contact", "stop", "remove", "speed", "mood", "mirror",
-                "pause", "cut")
+                "pause", "cut", "pose")

@@ -155,7 +155,7 @@ def _reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) ->
 
 def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SMPL22,
               follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None,
-              frames: np.ndarray | None = None) -> np.ndarray:
+              frames: np.ndarray | None = None, placed: np.ndarray | None = None) -> np.ndarray:
     """The feet put back on the reference's contacts with two-bone IK (hip, knee, ankle; the
     toe follows its ankle): at each contact frame of ``reference`` (same length, NaN rows where
     none aligns) an ankle goes to the reference's height and, with ``follow`` (the root's path is
@@ -165,7 +165,8 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     The correction eases in and out over ``ease`` frames around each contact. ``grounded`` (T,
     feet) bool: where the edit's codes still have each foot on the ground (default: everywhere);
     elsewhere the edit lifted it on purpose and it is left where it is. ``frames`` (T,) bool:
-    the frames that may change (default: all)."""
+    the frames that may change (default: all). ``placed`` (T, F) bool (released_feet's ``free``): where a foot
+    joint's place on the floor is the edit's own (feet set apart), only its height is kept."""
     j = np.asarray(joints, dtype=np.float64).copy()
     ref = np.asarray(reference, dtype=np.float64)
     T = len(j)
@@ -188,6 +189,9 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         for s, e in _segments(c):
             slide = ref[s:e, ankle][:, [0, 2]]                # the reference's own, kept
             target[s:e, [0, 2]] = slide if follow else j[s, ankle, [0, 2]] + slide - slide[0]
+        if placed is not None:                                # where the edit places the foot
+            loose = np.asarray(placed, bool)[:T, f.index(ankle)]
+            target[loose, 0], target[loose, 2] = j[loose, ankle, 0], j[loose, ankle, 2]
         w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
         w = np.clip(np.maximum(w * 2, c), 0, 1)                            # full weight on contact
         if frames is not None:
@@ -221,5 +225,39 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
             for s, e in _segments(c):                         # than the reference's does
                 slide = ref[s:e, toe][:, [0, 2]]
                 aim[s:e] = slide if follow else j[s, toe, [0, 2]] + slide - slide[0]
+            if placed is not None:
+                aim[np.asarray(placed, bool)[:T, f.index(toe)]] = np.nan
             j = _toe_to(j, ankle, toe, height, aim)
     return j.astype(np.float32)
+
+
+LIFT = 0.05      # m: a leg goal this far above the floor lifts its foot off it
+
+
+def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int = 4
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Where the plan's goals move the feet themselves: (T, F) ``free`` (the foot joint may leave
+    its contact's place on the floor: the slide limit and the contact's x/z are released, its
+    height is kept) and (T, feet) ``lifted`` per foot (its height too: a goal holds the leg above
+    the floor).
+
+    A JointGoal whose joint or target is a foot's ankle or toe frees that foot over the goal's
+    frames ("feet apart", "feet together", "stand on one leg"); one aimed at the floor with a
+    height above LIFT lifts it. Goals on the knees alone (a crouch) leave the feet where they
+    stand. ``step``: frames per code step."""
+    from .plan import JointGoal
+
+    feet = [j for foot in skeleton.feet for j in foot]
+    free = np.zeros((num_frames, len(feet)), bool)
+    lifted = np.zeros((num_frames, len(skeleton.feet)), bool)
+    for k, foot in enumerate(skeleton.feet):
+        leg = {skeleton.joints[j] for j in foot}
+        cols = [feet.index(j) for j in foot]
+        for g in goals:
+            if not isinstance(g, JointGoal) or not {g.joint, g.target} & leg:
+                continue
+            a, b = max(0, step * g.steps[0]), min(num_frames, step * g.steps[1])
+            free[a:b, cols] = True
+            if g.target == "floor" and g.joint in leg and g.offset[1] > LIFT:
+                lifted[a:b, k] = True
+    return free, lifted

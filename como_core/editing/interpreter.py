@@ -34,6 +34,7 @@ import numpy as np
 from ..codebook import PAPER_CODEBOOK, Codebook
 from ..skeleton import BODY_PARTS
 from . import detectors as D
+from . import poses as P
 from . import targets as T
 from . import vocabulary as V
 from .complete import CELL_OPS, completion
@@ -49,6 +50,11 @@ ALL_PARTS = BODY_PARTS + ("trajectory",)
 # the plan names the whole limb, so refinement holds the other limbs, not half of this one
 LIMBS = {f"{side} {a}": (f"{side} {b}",) for side in ("left", "right")
          for a, b in (("hand", "arm"), ("arm", "hand"), ("foot", "leg"), ("leg", "foot"))}
+# a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
+SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
+# the anchors' kinds a described pose may take the place of ("stretch the arms out in front
+# like a sleepwalker" reads a straighten and a forward; the pose says where the hands go)
+POSE_OVER = (None, "direction", "contact", "pose")
 # words the meaning matcher may never explain away: each changes what the edit means
 NEVER_GUESSED = frozenset("not never except but unless no nor without instead only other "
                           "opposite neither".split())
@@ -107,6 +113,7 @@ class Anchors:
     modifiers: dict           # modifier name → the character offset where it was said
     unsupported: list
     replaced: tuple | None = None     # "instead of waving": (Sign or None, side or None)
+    pose: P.Pose | None = None        # a pose described freely (poses.py), from the meaning matcher
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
 
@@ -166,7 +173,7 @@ class Interpreter:
                          "speed": self.build_speed, "mood": self.build_mood,
                          "amplify": self.build_amplify, "action": self.build_action,
                          "direction": self.build_direction, "substitute": self.build_substitute,
-                         "restrict": self.build_substitute}
+                         "restrict": self.build_substitute, "pose": self.build_pose}
 
     # -- the whole instruction ----------------------------------------------------------------
 
@@ -296,6 +303,27 @@ class Interpreter:
 
     def clause(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
                prefix: Anchors | None = None, wait: bool = True) -> Clause:
+        """One clause read and built; failing that, without its comparison ("like a
+        sleepwalker", "as if ..."), which only says how the rest looks: the rest is read alone
+        and matched by meaning with the comparison included."""
+        try:
+            return self.clause_once(r, grid, selection, matcher, prefix, wait)
+        except EditNotUnderstood as exc:
+            m = SIMILE.search(r.text)
+            rest = " ".join(r.text[:m.start()].split()) if m else ""
+            if not rest:
+                raise
+            try:
+                c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait,
+                                     meaning=r.text)
+            except EditNotUnderstood:
+                raise exc from None           # the whole clause's reason, not the shorter one's
+            c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
+            return c
+
+    def clause_once(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
+                    prefix: Anchors | None = None, wait: bool = True,
+                    meaning: str | None = None) -> Clause:
         a = self.read(r, grid, selection)
         if prefix is not None:               # "as the arm goes up, spread the feet": its time
             a.whens = prefix.whens + a.whens
@@ -312,7 +340,7 @@ class Interpreter:
             # the encoder is loaded only when a clause needs it: now, or in the background
             matcher.load() if wait else matcher.start()
         if (left or partless) and matcher.ready and not a.unsupported:
-            match = matcher.match(r.text, [w for w in left if w not in NEVER_GUESSED])
+            match = matcher.match(meaning or r.text, [w for w in left if w not in NEVER_GUESSED])
             if match.score >= CLAUSE_MIN and self.fits(a, match, kind):
                 kind = self.merge(a, match, kind)
                 r.understood.append(f"read as '{match.intent.name}' ({match.score:.2f} like "
@@ -334,9 +362,33 @@ class Interpreter:
             kind = "substitute"              # the source does it on another side: move it over
         if kind != "substitute" and a.replaced is not None:
             self.take_away_replaced(c)
-        c.steps += self.builders[kind](c)
+        try:
+            c.steps += self.builders[kind](c)
+        except EditNotUnderstood:
+            # the words' own reading cannot be built ("hands behind the head": no codes move a
+            # hand back): a pose its meaning matches may still place the limbs
+            if match is not None or not (pose := self.pose_match(r, a, kind, matcher, meaning, wait)):
+                raise
+            c = Clause(r, a, grid, window, notes=c.notes, match=pose)
+            c.steps += self.build_pose(c)
         c.steps += self.relations_of(c)
         return c
+
+    def pose_match(self, r: Reading, a: Anchors, kind, matcher: IntentMatcher, meaning, wait
+                   ) -> Match | None:
+        """The pose intent the clause means, when it is the closest intent and close enough."""
+        if a.unsupported:
+            return None
+        matcher.load() if wait else matcher.start()
+        if not matcher.ready:
+            return None
+        match = matcher.match(meaning or r.text)
+        if match.intent.kind != "pose" or match.score < CLAUSE_MIN or not self.fits(a, match, kind):
+            return None
+        self.merge(a, match, kind)
+        r.understood.append(f"read as '{match.intent.name}' ({match.score:.2f} like "
+                            f"'{match.exemplar}')")
+        return match
 
     def relations_of(self, c: Clause) -> list[Step]:
         """The clause's cell edits, and the relative positions they imply between the joints
@@ -357,6 +409,10 @@ class Interpreter:
         direction = match.intent.args.get("direction")
         if a.directions and direction and not any(d.name == direction for d, _ in a.directions):
             return False
+        if match.intent.kind == "pose":
+            # a described pose says more than the directions it reads as; its limb must be named
+            limb = P.POSE_BY_NAME[match.intent.args["pose"]].limb
+            return kind in POSE_OVER and all(P.LIMB_OF.get(m.part.name) == limb for m in a.moving)
         return kind in (None, match.intent.kind)
 
     def merge(self, a: Anchors, match: Match, kind: str | None) -> str:
@@ -376,6 +432,8 @@ class Interpreter:
             a.speed = float(args["factor"] ** V.SPEED_STRENGTH[a.strength])
         if "mood" in args and not a.moods:
             a.moods = [m for m in V.MOODS if m.name == args["mood"]]
+        if "pose" in args:
+            a.pose = P.POSE_BY_NAME[args["pose"]]
         return match.intent.kind
 
     def not_understood(self, r: Reading, a: Anchors, unknown: list[str],
@@ -770,7 +828,95 @@ class Interpreter:
             self.degree_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
+        if not comparative and not c.a.contacts and not any(m.reference for m in c.a.mentions):
+            steps += self.direction_pose(c)
+        self.apart_goals(c, comparative)
         return steps
+
+    # -- poses: where the limbs go, relative to the body (poses.py) -----------------------------
+
+    def build_pose(self, c: Clause) -> list[Step]:
+        """A pose described freely: a JointGoal per aim of each posed limb, and its codes."""
+        assert c.a.pose is not None                      # merge() set it from the match
+        return self.pose_steps(c, c.a.pose, self.pose_sides(c, c.a.pose))
+
+    def direction_pose(self, c: Clause) -> list[Step]:
+        """The directions read on one kind of limb name a pose ("point ahead with the right
+        arm": the arm out in front): its aims and codes besides the directions' own."""
+        said = frozenset(d.name for d, _ in c.a.directions)
+        parts = {m.part.name for m in c.a.moving}
+        for names, directions, pose_name in P.DIRECTION_POSES:
+            if parts and parts <= set(names) and said == directions:
+                pose = P.POSE_BY_NAME[pose_name]
+                return self.pose_steps(c, pose, self.pose_sides(c, pose))
+        return []
+
+    def pose_sides(self, c: Clause, pose: P.Pose) -> tuple[str, ...]:
+        """The sides whose limb takes the pose: the named ones (for a pose on one leg, the other
+        leg), else both or, for a one-sided pose, the right one."""
+        named = tuple(dict.fromkeys(side for m in c.a.moving if P.LIMB_OF.get(m.part.name) == pose.limb
+                                    for side in m.sides))
+        if pose.support and named:
+            if len(named) > 1:
+                raise EditNotUnderstood(f"{c.r.text!r}: '{pose.name}' stands on one {pose.limb}; "
+                                        f"say which (left or right)")
+            return ("L",) if named[0] == "R" else ("R",)
+        if named:
+            return named
+        if pose.both and not pose.support:
+            return ("L", "R")
+        c.notes.append(f"{pose.name}: no side named, the right {pose.limb} is "
+                       f"{'lifted' if pose.support else 'used'}")
+        return ("R",)
+
+    def pose_steps(self, c: Clause, pose: P.Pose, sides) -> list[Step]:
+        s, e = c.window
+        steps = []
+        have = {(g.joint, g.target) for g in c.goals if isinstance(g, JointGoal)}
+        for side in sides:
+            other = "L" if side == "R" else "R"
+            mirror = 1.0 if side == "R" else -1.0
+            for aim in pose.aims:
+                joint, target = aim.joint.format(s=side, o=other), aim.target.format(s=side, o=other)
+                if (joint, target) in have:
+                    continue
+                have.add((joint, target))
+                x, y, z = aim.offset
+                c.goals.append(JointGoal(joint, target, (s, e), aim.within, (x * mirror, y, z)))
+            c.parts |= {bp.format(side=V.SIDE_NAMES[side]) for bp in P.LIMB_PARTS[pose.limb]}
+            for (type_name, name), word in pose.codes.items():
+                cat = self.edits.by_name.get((type_name, name))
+                if cat is None:
+                    continue
+                level = cat.type.words.index(word)
+                if side == "L":
+                    cat, (level,) = self.edits.mirrored(cat, [level])
+                new = [int(level)] * (e - s)
+                if (c.grid[s:e, cat.id] != new).any():
+                    steps.append(Step(Operation("set_codes", {"category": cat.id, "start": s,
+                                                              "levels": new}),
+                                      f"{pose.name} ({V.SIDE_NAMES[side]})"))
+        c.parts |= set(pose.extra_parts)
+        c.r.understood.append(f"pose: {pose.name} ({', '.join(V.SIDE_NAMES[x] for x in sides)})")
+        return steps
+
+    def apart_goals(self, c: Clause, comparative: bool) -> None:
+        """"spread the knees", "hands closer together": the distance between the two sides'
+        joints past the source's (targets.APART), where no pose or contact already places them."""
+        for d, _ in c.a.directions:
+            sign = {"spread": 1, "bring together": -1}.get(d.name)
+            if sign is None or (not comparative and sign < 0):
+                continue                                # an absolute "together" has its goal
+            for m in c.a.moving:
+                row = T.APART.get(m.part.name)
+                if row is None or set(m.sides) != {"L", "R"}:
+                    continue
+                cat = self.edits.by_name.get(("distance", row[0]))
+                placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}
+                if cat is None or any(j in placed for j in cat.joints) or any(
+                        isinstance(g, MeasureGoal) and g.category == cat.id for g in c.goals):
+                    continue
+                c.goals.append(MeasureGoal(cat.id, c.window, sign, row[1]))
 
     def deep_goals(self, c: Clause) -> None:
         """A bow is deeper than its code: a MeasureGoal past the source (targets.DEEP)."""

@@ -31,6 +31,7 @@ from ..kinematics import bone_lengths
 from ..motion import CANONICAL_FPS
 from ..posecodes import OFFSET, STEP, _basis, _points, sample_indices
 from . import physics
+from .footing import released_feet
 from .parts import Hold
 from .plan import JointGoal, MeasureGoal, RootGoal
 
@@ -180,16 +181,19 @@ class _Terms:
         self.floor_h = _f(floor)
         self.contact = None
         if feet_move:
-            self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton)
+            free, lifted = released_feet(goals, f1, skeleton, STEP)
+            self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton,
+                                          free[f0:f1], lifted[f0:f1])
         self.goals = [self._goal(g, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton)
                       for g in goals]
         self.goals = [g for g in self.goals if g is not None]
         del W
 
-    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton):
+    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton, free, lifted):
         """Where each foot joint keeps a height and how far it may slide per frame: at the
         reference's contacts its height and its slide there; in retimed frames (no reference)
-        a foot near the floor slides no more than the source's feet do on average."""
+        a foot near the floor slides no more than the source's feet do on average. Where a goal
+        places a foot (footing.released_feet) it may slide there; where one lifts it, it is free."""
         on = physics.near_floor(base, floor, skeleton)                                   # (W, F)
         keep = np.zeros(on.shape, bool)
         y = np.broadcast_to(floor, on.shape).copy()
@@ -202,6 +206,10 @@ class _Terms:
             step = np.linalg.norm(np.diff(ref[f0:f1][:, self.feet][..., [0, 2]], axis=0), axis=-1)  # (W-1, F)
             step = np.concatenate([step, step[-1:]]) if len(step) else np.zeros_like(y)
             limit[aligned] = np.nan_to_num(step[aligned], nan=0.0)
+        per_joint = np.repeat(lifted, [len(foot) for foot in skeleton.feet], axis=1)
+        on &= ~per_joint
+        keep &= ~per_joint
+        limit[free] = np.inf
         if not on.any():
             return None
         both = on[1:] & on[:-1]                                                          # (W-1, F)

@@ -33,7 +33,7 @@ from ..canonical import facing_directions
 from ..kinematics import bone_lengths, with_bone_lengths
 from ..posecodes import STEP
 from ..skeleton import SMPL22
-from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet
+from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet, released_feet
 from .parts import Hold
 from .physics import floor_heights
 from .plan import RootGoal
@@ -200,7 +200,10 @@ def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndar
         for g in goals:                            # planted feet are held by their goal instead
             if isinstance(g, RootGoal) and g.plant_feet:
                 moved[STEP * g.steps[0]:STEP * g.steps[1]] = False
-        out = lock_feet(out, ref, follow=hold.path, grounded=feet_on_ground(edited_grid), frames=moved)
+        # feet the goals place (apart, together, lifted) keep only their height, or nothing
+        free, lifted = released_feet(goals, len(out))
+        on_ground = feet_on_ground(edited_grid) & ~lifted
+        out = lock_feet(out, ref, follow=hold.path, grounded=on_ground, frames=moved, placed=free)
     return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
 
 

@@ -69,8 +69,14 @@ CONTACT_LEAD = (r"(?:on|onto|upon|against|to|at|across) (?:the )?(?:top of )?"
                 r"|scratch(?:es|ed|ing)? |reach(?:es|ed|ing)? (?:down )?(?:to|for) ")
 
 # "feet together", "hands together": the two sides' joints within this distance
-TOGETHER = {"hand": ("wrist", 0.10), "foot": ("foot", 0.15), "knee": ("knee", 0.15),
-            "elbow": ("elbow", 0.20)}
+TOGETHER = {"hand": ("wrist", 0.10), "foot": ("ankle", 0.12), "leg": ("ankle", 0.12),
+            "knee": ("knee", 0.15), "elbow": ("elbow", 0.20)}
+
+# "spread the knees", "hands closer together", "feet further apart": the distance between the
+# two sides' joints moves past the source's by this much (m), part → distance category name
+APART = {"hand": ("L-hand vs R-hand", 0.25), "arm": ("L-hand vs R-hand", 0.25),
+         "elbow": ("L-elbow vs R-elbow", 0.15), "knee": ("L-knee vs R-knee", 0.18),
+         "foot": ("L-foot vs R-foot", 0.18), "leg": ("L-foot vs R-foot", 0.18)}
 
 # Stopping: trajectory types → their word for standing still; the legs while standing.
 STILL = {"root_forward": "stands still", "root_lateral": "no sideways motion",

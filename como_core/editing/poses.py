@@ -1,0 +1,153 @@
+"""Body-relative pose targets: where a freely described pose puts the wrists, elbows, knees and
+feet, as data.
+
+"Stretch both arms out in front", "arms out to the sides", "cross the arms", "hands behind the
+back", "stand on one leg": the codebook can say parts of these (an elbow straight, a hand in
+front of the torso), but not where the hand ends up. Each row of ``POSES`` says it relative to
+the body, as ``Aim``s (a joint within a distance of a body point plus an offset in the heading
+frame: x the body's left, y up, z forward), and lists the codes that agree with it. The
+interpreter reads a row when the instruction's clause matches its descriptions by meaning
+(semantic.py embeds them as the intent table's exemplars, exemplars.py) or when the directions
+the word tables read on a limb name one (``DIRECTION_POSES``: "point ahead with the right arm"
+is the arm out in front). Each aim becomes a JointGoal (plan.py) that refinement realizes.
+
+Rows are written for the right side; the left one is their mirror (x negated, L and R swapped).
+In joint names ``{s}`` is the posed side and ``{o}`` the other one. Offsets to an arm's target
+are a little longer than an arm (about 0.47 m here), so that the arm straightens towards it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Aim:
+    joint: str                              # "{s}_wrist": the joint that goes there
+    target: str                             # a joint ("{s}_shoulder", "spine3") or "floor"
+    offset: tuple[float, float, float]      # heading frame, right side (x mirrors)
+    within: float                           # meters
+
+
+@dataclass(frozen=True)
+class Pose:
+    name: str
+    limb: str                               # "arm" or "leg": the limb the pose places
+    descriptions: tuple[str, ...]           # what it looks like, in words (matched by meaning)
+    aims: tuple[Aim, ...]
+    codes: dict                             # (type, category name) → code word, right side
+    both: bool = True                       # no side named: both limbs (else the right one)
+    support: bool = False                   # the named side stands: the other one is posed
+    extra_parts: tuple[str, ...] = ()       # parts it moves besides the posed limbs
+
+
+def _d(text: str) -> tuple[str, ...]:
+    return tuple(t.strip() for t in text.split(";"))
+
+
+_ELBOW, _UPPER, _FORE = ("angle", "R-elbow"), ("orientation", "R-shoulder vs R-elbow"), \
+    ("orientation", "R-elbow vs R-wrist")
+_STRAIGHT = "straight"
+
+POSES: tuple[Pose, ...] = (
+    Pose("arms out in front", "arm", _d(
+        "arms stretched out in front; hold the arms straight out forward at shoulder height;"
+        " reach forward with straight arms; arm extended ahead of the body; push the palm out"
+        " in front; zombie arms; point ahead with the arm; hold the hand out in front"),
+        (Aim("{s}_wrist", "{s}_shoulder", (0.0, 0.0, 0.6), 0.12),
+         Aim("{s}_elbow", "{s}_shoulder", (0.0, 0.0, 0.3), 0.10)),
+        {_ELBOW: _STRAIGHT, ("relpos_z", "R-hand vs torso"): "in front of",
+         _UPPER: "horizontal", _FORE: "horizontal"}),
+    Pose("arms out to the sides", "arm", _d(
+        "arms out to the sides; spread the arms like wings; arms stretched sideways at shoulder"
+        " height; a T pose; like an airplane; open the arms wide to the sides;"
+        " hold the arm out to the side"),
+        (Aim("{s}_wrist", "{s}_shoulder", (-0.6, 0.0, 0.0), 0.12),
+         Aim("{s}_elbow", "{s}_shoulder", (-0.3, 0.0, 0.0), 0.10)),
+        {_ELBOW: _STRAIGHT, ("relpos_x", "R-hand vs R-shoulder"): "at the right of",
+         _UPPER: "horizontal", _FORE: "horizontal"}),
+    Pose("arms straight up", "arm", _d(
+        "arms straight up overhead; reach straight up to the sky with straight arms;"
+        " both hands high above the head, arms extended; arms raised vertically; hands up in"
+        " the air, arms fully stretched"),
+        (Aim("{s}_wrist", "{s}_shoulder", (0.0, 0.6, 0.0), 0.12),
+         Aim("{s}_elbow", "{s}_shoulder", (0.0, 0.3, 0.0), 0.10)),
+        {_ELBOW: _STRAIGHT, ("relpos_y", "R-wrist vs neck"): "above",
+         ("relpos_y", "R-hand vs R-shoulder"): "above", _UPPER: "vertical", _FORE: "vertical"}),
+    Pose("arm hanging at the side", "arm", _d(
+        "let the arm hang at the side; arms relaxed down by the sides; arms hanging loosely;"
+        " the arm limp beside the body; rest the arms at the sides; arms down at rest"),
+        (Aim("{s}_wrist", "{s}_shoulder", (-0.05, -0.6, 0.0), 0.12),
+         Aim("{s}_elbow", "{s}_shoulder", (-0.03, -0.3, 0.0), 0.10)),
+        {_ELBOW: "bent to almost 170 degrees", ("relpos_y", "R-wrist vs neck"): "below",
+         ("relpos_y", "R-hand vs R-shoulder"): "below", _UPPER: "vertical", _FORE: "vertical"}),
+    Pose("hands behind the back", "arm", _d(
+        "hands behind the back; clasp the hands behind the back; arms folded behind the body;"
+        " hold the wrists together at the lower back; hide the hands behind the back"),
+        (Aim("{s}_wrist", "pelvis", (-0.05, 0.03, -0.17), 0.10),),
+        {("relpos_z", "R-hand vs torso"): "behind", ("relpos_y", "R-wrist vs neck"): "below",
+         _ELBOW: "bent to almost 120 degrees"}),
+    Pose("arms crossed", "arm", _d(
+        "cross the arms; arms folded across the chest; fold the arms; arms crossed in front of"
+        " the chest; hug yourself"),
+        (Aim("{s}_wrist", "spine3", (0.13, -0.06, 0.16), 0.10),),
+        {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 50 degrees"}),
+    Pose("hands behind the head", "arm", _d(
+        "hands behind the head; fingers laced behind the head; lean back with the hands behind"
+        " the neck; hands clasped behind the head, elbows out"),
+        (Aim("{s}_wrist", "head", (-0.07, 0.0, -0.10), 0.10),),
+        {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees",
+         _UPPER: "horizontal"}),
+    Pose("hands together in front", "arm", _d(
+        "palms pressed together in front of the chest; hands together as in prayer;"
+        " hold the hands together in front of the body"),
+        (Aim("{s}_wrist", "spine3", (0.0, -0.02, 0.25), 0.07),),
+        {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 60 degrees"}),
+    Pose("salute", "arm", _d("salute; a military salute; hand to the forehead; touch the brow"
+                            " with the hand"),
+         (Aim("{s}_wrist", "head", (-0.07, 0.04, 0.09), 0.08),),
+         {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees"},
+         both=False),
+    Pose("hand to the ear", "arm", _d("hand cupped behind the ear; listen with a hand to the"
+                                      " ear; hand at the ear"),
+         (Aim("{s}_wrist", "head", (-0.12, 0.0, 0.0), 0.07),),
+         {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees"},
+         both=False),
+    Pose("feet apart", "leg", _d(
+        "feet wide apart; a wide stance; legs spread apart; stand with the legs far apart;"
+        " straddle; plant the feet wide"),
+        (Aim("{s}_ankle", "{o}_ankle", (-0.65, 0.0, 0.0), 0.08),),
+        {("ground", "R-foot"): "on the ground"}),
+    Pose("stand on one leg", "leg", _d(
+        "stand on one leg; balance on one foot; lift one foot off the floor and balance;"
+        " a flamingo pose; hold one leg up"),
+        (Aim("{s}_ankle", "floor", (0.0, 0.3, 0.0), 0.08),
+         Aim("{s}_knee", "{s}_hip", (0.0, -0.25, 0.3), 0.10)),
+        {("ground", "R-foot"): "ground-ignored", ("angle", "R-knee"): "bent to almost 90 degrees"},
+        both=False, support=True),
+    Pose("crouch", "leg", _d(
+        "crouch down; squat down low; get low with bent knees; sit on the heels; a deep squat;"
+        " hunker down"),
+        (Aim("pelvis", "floor", (0.0, 0.5, 0.0), 0.08),
+         Aim("{s}_knee", "{s}_ankle", (0.0, 0.32, 0.22), 0.10)),
+        {("angle", "R-knee"): "bent to almost 90 degrees", ("ground", "R-foot"): "on the ground"}),
+)
+POSE_BY_NAME = {p.name: p for p in POSES}
+
+# Directions the word tables read on named parts that amount to one of the poses: (parts, the
+# directions said, all of them) → pose. Absolute directions only (a comparative stays a shift).
+_ARM, _FEET = ("hand", "arm"), ("foot", "leg")
+DIRECTION_POSES = (
+    (_ARM, frozenset({"raise", "straighten"}), "arms straight up"),
+    (_ARM, frozenset({"move forward", "straighten"}), "arms out in front"),
+    (_ARM, frozenset({"move forward"}), "arms out in front"),
+    (_ARM, frozenset({"spread"}), "arms out to the sides"),
+    (_ARM, frozenset({"spread", "straighten"}), "arms out to the sides"),
+    (_ARM, frozenset({"lower"}), "arm hanging at the side"),
+    (_FEET, frozenset({"spread"}), "feet apart"),
+)
+
+# The limb of a body part the word tables name (vocabulary.PARTS names).
+LIMB_OF = {"hand": "arm", "arm": "arm", "elbow": "arm", "shoulder": "arm",
+           "knee": "leg", "leg": "leg", "foot": "leg", "hip": "leg"}
+LIMB_PARTS = {"arm": ("{side} arm", "{side} hand"), "leg": ("{side} leg", "{side} foot")}
