@@ -234,8 +234,8 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
 LIFT = 0.05      # m: a leg goal this far above the floor lifts its foot off it
 
 
-def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int = 4
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int = 4,
+                  codebook=None) -> tuple[np.ndarray, np.ndarray]:
     """Where the plan's goals move the feet themselves: (T, F) ``free`` (the foot joint may leave
     its contact's place on the floor: the slide limit and the contact's x/z are released, its
     height is kept) and (T, feet) ``lifted`` per foot (its height too: a goal holds the leg above
@@ -243,9 +243,10 @@ def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int
 
     A JointGoal whose joint or target is a foot's ankle or toe frees that foot over the goal's
     frames ("feet apart", "feet together", "stand on one leg"); one aimed at the floor with a
-    height above LIFT lifts it. Goals on the knees alone (a crouch) leave the feet where they
-    stand. ``step``: frames per code step."""
-    from .plan import JointGoal
+    height above LIFT lifts it; so does a MeasureGoal on a distance to a foot joint ("a wider
+    stance"; with the ``codebook`` that names its joints). Goals on the knees alone (a crouch)
+    leave the feet where they stand. ``step``: frames per code step."""
+    from .plan import JointGoal, MeasureGoal
 
     feet = [j for foot in skeleton.feet for j in foot]
     free = np.zeros((num_frames, len(feet)), bool)
@@ -254,10 +255,14 @@ def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int
         leg = {skeleton.joints[j] for j in foot}
         cols = [feet.index(j) for j in foot]
         for g in goals:
-            if not isinstance(g, JointGoal) or not {g.joint, g.target} & leg:
+            named = ({g.joint, g.target} if isinstance(g, JointGoal) else
+                     set(codebook.categories[g.category].joints)
+                     if isinstance(g, MeasureGoal) and codebook is not None else set())
+            if not named & leg:
                 continue
             a, b = max(0, step * g.steps[0]), min(num_frames, step * g.steps[1])
             free[a:b, cols] = True
-            if g.target == "floor" and g.joint in leg and g.offset[1] > LIFT:
+            if isinstance(g, JointGoal) and g.target == "floor" and g.joint in leg \
+                    and g.offset[1] > LIFT:
                 lifted[a:b, k] = True
     return free, lifted

@@ -288,6 +288,7 @@ class Interpreter:
             contacts=self.contacts(r), mentions=self.mentions(r), speed=self.speed(r),
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
+        r.find(T.RECIPROCAL, "each other")
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
@@ -335,6 +336,8 @@ class Interpreter:
         left = r.leftover()
         partless = kind == "direction" and not a.moving and not any(
             d.default_part for d, _ in a.directions)
+        # a limb named with nothing to do ("stand on the left leg"): perhaps a pose
+        partless = partless or (kind is None and bool(a.moving) and not (a.said or a.modifiers))
         match = None
         if (left or partless) and not a.unsupported:
             # the encoder is loaded only when a clause needs it: now, or in the background
@@ -492,6 +495,8 @@ class Interpreter:
             for m in r.find(pattern, f"contact: {contact.name}"):
                 sides = V.SIDES.get(m["side"] or "", ())
                 found.append((contact, sides))
+        if found:                         # "rest the hand on the knee": the verb of a contact
+            r.find(T.CONTACT_VERBS, "contact")
         return found
 
     def mentions(self, r: Reading) -> list[Mention]:
@@ -908,15 +913,15 @@ class Interpreter:
             if sign is None or (not comparative and sign < 0):
                 continue                                # an absolute "together" has its goal
             for m in c.a.moving:
-                row = T.APART.get(m.part.name)
-                if row is None or set(m.sides) != {"L", "R"}:
+                if set(m.sides) != {"L", "R"}:
                     continue
-                cat = self.edits.by_name.get(("distance", row[0]))
-                placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}
-                if cat is None or any(j in placed for j in cat.joints) or any(
-                        isinstance(g, MeasureGoal) and g.category == cat.id for g in c.goals):
-                    continue
-                c.goals.append(MeasureGoal(cat.id, c.window, sign, row[1]))
+                for name, margin in T.APART.get(m.part.name, ()):
+                    cat = self.edits.by_name.get(("distance", name))
+                    placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}
+                    if cat is None or any(j in placed for j in cat.joints) or any(
+                            isinstance(g, MeasureGoal) and g.category == cat.id for g in c.goals):
+                        continue
+                    c.goals.append(MeasureGoal(cat.id, c.window, sign, margin))
 
     def deep_goals(self, c: Clause) -> None:
         """A bow is deeper than its code: a MeasureGoal past the source (targets.DEEP)."""

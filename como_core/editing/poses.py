@@ -93,8 +93,8 @@ POSES: tuple[Pose, ...] = (
         (Aim("{s}_wrist", "spine3", (0.13, -0.06, 0.16), 0.10),),
         {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 50 degrees"}),
     Pose("hands behind the head", "arm", _d(
-        "hands behind the head; fingers laced behind the head; lean back with the hands behind"
-        " the neck; hands clasped behind the head, elbows out"),
+        "hands behind the head; put the hands behind the head; fingers laced behind the head;"
+        " lean back with the hands behind the neck; hands clasped behind the head, elbows out"),
         (Aim("{s}_wrist", "head", (-0.07, 0.0, -0.10), 0.10),),
         {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees",
          _UPPER: "horizontal"}),
@@ -103,6 +103,11 @@ POSES: tuple[Pose, ...] = (
         " hold the hands together in front of the body"),
         (Aim("{s}_wrist", "spine3", (0.0, -0.02, 0.25), 0.07),),
         {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 60 degrees"}),
+    Pose("elbows tucked in", "arm", _d(
+        "elbows tucked in at the sides; keep the elbows close to the body; arms pressed against"
+        " the ribs; pin the elbows to the waist"),
+        (Aim("{s}_elbow", "{s}_shoulder", (0.02, -0.27, -0.02), 0.06),),
+        {_UPPER: "vertical"}),
     Pose("salute", "arm", _d("salute; a military salute; hand to the forehead; touch the brow"
                             " with the hand"),
          (Aim("{s}_wrist", "head", (-0.07, 0.04, 0.09), 0.08),),

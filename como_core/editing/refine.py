@@ -181,7 +181,7 @@ class _Terms:
         self.floor_h = _f(floor)
         self.contact = None
         if feet_move:
-            free, lifted = released_feet(goals, f1, skeleton, STEP)
+            free, lifted = released_feet(goals, f1, skeleton, STEP, codebook)
             self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton,
                                           free[f0:f1], lifted[f0:f1])
         self.goals = [self._goal(g, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton)

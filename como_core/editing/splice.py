@@ -37,6 +37,7 @@ from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet, 
 from .parts import Hold
 from .physics import floor_heights
 from .plan import RootGoal
+from .reach import reach_goals
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
 
@@ -201,7 +202,9 @@ def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndar
             if isinstance(g, RootGoal) and g.plant_feet:
                 moved[STEP * g.steps[0]:STEP * g.steps[1]] = False
         # feet the goals place (apart, together, lifted) keep only their height, or nothing
-        free, lifted = released_feet(goals, len(out))
+        from .protocol import codebook_for
+
+        free, lifted = released_feet(goals, len(out), codebook=codebook_for(edited_grid))
         on_ground = feet_on_ground(edited_grid) & ~lifted
         out = lock_feet(out, ref, follow=hold.path, grounded=on_ground, frames=moved, placed=free)
     return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
@@ -286,6 +289,8 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
         from ..codebook import codebook_named
         codebook = codebook_named(codebook_name)
     reference = aligned_source(source_joints, source_grid, edited_grid)
+    # limbs that goals place far from the draft are put near their targets first (reach.py)
+    draft = reach_goals(draft, goals, Hold(parts, codebook.skeleton).joints, codebook, STEP)
     out = refine(draft, edited_grid, steps, codebook, focus=focus, goals=tuple(goals),
                  parts=tuple(parts), reference=reference)
     # the contacts and the root's goals once more: the codes may have pulled a foot up

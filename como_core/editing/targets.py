@@ -66,17 +66,29 @@ CONTACT_BY_NAME = {c.name: c for c in CONTACTS}
 CONTACT_LEAD = (r"(?:on|onto|upon|against|to|at|across) (?:the )?(?:top of )?"
                 r"|cover(?:s|ed|ing)? "
                 r"|touch(?:es|ed|ing)? |tap(?:s|ped|ping)? |pat(?:s|ted|ting)? "
-                r"|scratch(?:es|ed|ing)? |reach(?:es|ed|ing)? (?:down )?(?:to|for) ")
+                r"|scratch(?:es|ed|ing)? |reach(?:es|ed|ing)? (?:down )?(?:to|for) "
+                r"|hold(?:s|ing)? |clutch(?:es|ed|ing)? |grab(?:s|bed|bing)? |rub(?:s|bed|bing)? "
+                r"|clasp(?:s|ed|ing)? |cup(?:s|ped|ping)? ")
+
+# Verbs that put a hand on a target when one is named ("rest the hand on the knee", "hold the
+# belly"); alone they say nothing.
+CONTACT_VERBS = (r"rest(?:s|ed|ing)?|lay(?:s|ing)?|laid|plac(?:e|es|ed|ing)|press(?:es|ed|ing)?"
+                 r"|clutch(?:es|ed|ing)?|grab(?:s|bed|bing)?|clasp(?:s|ed|ing)?|cup(?:s|ped|ping)?"
+                 r"|rub(?:s|bed|bing)?")
+# "closer to each other": the two named parts are each other's reference
+RECIPROCAL = r"(?:to |from |with |towards )?(?:each other|one another)"
 
 # "feet together", "hands together": the two sides' joints within this distance
 TOGETHER = {"hand": ("wrist", 0.10), "foot": ("ankle", 0.12), "leg": ("ankle", 0.12),
             "knee": ("knee", 0.15), "elbow": ("elbow", 0.20)}
 
 # "spread the knees", "hands closer together", "feet further apart": the distance between the
-# two sides' joints moves past the source's by this much (m), part → distance category name
-APART = {"hand": ("L-hand vs R-hand", 0.25), "arm": ("L-hand vs R-hand", 0.25),
-         "elbow": ("L-elbow vs R-elbow", 0.15), "knee": ("L-knee vs R-knee", 0.18),
-         "foot": ("L-foot vs R-foot", 0.18), "leg": ("L-foot vs R-foot", 0.18)}
+# two sides' joints moves past the source's by this much (m); part → (distance category name,
+# margin), each. Knees part with the feet under them (a straight leg cannot swing its knee out).
+APART = {"hand": (("L-hand vs R-hand", 0.25),), "arm": (("L-hand vs R-hand", 0.25),),
+         "elbow": (("L-elbow vs R-elbow", 0.15),),
+         "knee": (("L-knee vs R-knee", 0.18), ("L-foot vs R-foot", 0.15)),
+         "foot": (("L-foot vs R-foot", 0.18),), "leg": (("L-foot vs R-foot", 0.18),)}
 
 # Stopping: trajectory types → their word for standing still; the legs while standing.
 STILL = {"root_forward": "stands still", "root_lateral": "no sideways motion",
