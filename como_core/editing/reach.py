@@ -15,7 +15,9 @@ import numpy as np
 
 from ..canonical import facing_directions
 from ..codebook import VIRTUAL_JOINTS
+from ..posecodes import sample_indices
 from ..skeleton import SMPL22, Skeleton
+from .footing import _reach_drop
 from .plan import JointGoal, MeasureGoal
 
 LIMB_ENDS = ("_wrist", "_ankle")       # the ends of the two-bone limbs (shoulder/hip, elbow/knee)
@@ -68,6 +70,7 @@ def reach_goals(joints: np.ndarray, goals, movable: np.ndarray, codebook=None,
     aimed = {g.joint for g in joint_goals}
     placements = [(g.joint, g.steps, lambda j, g=g: goal_points(j, g, skeleton)) for g in joint_goals]
     placements += _apart(goals, codebook, skeleton)
+    placements = _lower_for_feet(j, placements, movable, skeleton, step, ease)
     for name, steps, where in placements:
         if name not in skeleton.joints:
             continue
@@ -89,6 +92,30 @@ def reach_goals(joints: np.ndarray, goals, movable: np.ndarray, codebook=None,
             _move(j, end, w * (_swing(j[:, mid], j[:, end], j[:, tip], where(j)) - j[:, end]),
                   parents, keep=tip)
     return j
+
+
+def _lower_for_feet(j: np.ndarray, placements, movable, skeleton, step: int, ease: int) -> list:
+    """Ankle placements fixed where they are asked for now, and the body lowered (in place)
+    where a leg cannot reach its place from the hip (feet set wide apart): the pelvis drops
+    as a person's does."""
+    T = len(j)
+    ankles = [foot[0] for foot in skeleton.feet]
+    targets = [j[:, k].copy() for k in ankles]
+    masks = [np.zeros(T, bool) for _ in ankles]
+    out = []
+    for name, steps, where in placements:
+        k = skeleton.index(name) if name in skeleton.joints else -1
+        if k in ankles and movable[k]:
+            point = where(j)
+            a, b = max(0, step * steps[0]), min(T, step * steps[1])
+            i = ankles.index(k)
+            targets[i][a:b], masks[i][a:b] = point[a:b], True
+            out.append((name, steps, lambda _j, point=point: point))
+        else:
+            out.append((name, steps, where))
+    if any(m.any() for m in masks) and all(movable[skeleton.parents[k]] for k in ankles):
+        j[..., 1] -= _reach_drop(j, targets, masks, skeleton, ease)[:, None]
+    return out
 
 
 def _children(k: int, parents) -> list[int]:
@@ -173,3 +200,24 @@ def _descends(c: int, k: int, parents) -> bool:
         if c == k:
             return True
     return False
+
+
+def reached_codes(reached: np.ndarray, draft: np.ndarray, grid: np.ndarray, codebook) -> np.ndarray:
+    """``grid`` with the cells of the categories whose joints the reach moved, over the steps it
+    moved them, read off the reached motion instead (posecodes.encode)."""
+    from ..posecodes import encode
+
+    moved = np.abs(np.asarray(reached) - np.asarray(draft)).max(axis=2) > 1e-6        # (T, J)
+    if not moved.any():
+        return grid
+    new = encode(np.asarray(reached, np.float32), codebook=codebook)
+    if new.shape != np.shape(grid):
+        return grid
+    index = sample_indices(len(reached))
+    out = np.array(grid, copy=True)
+    for cat in codebook.categories:
+        joints = [n for name in cat.joints for n in codebook.virtual_joints.get(name, (name,))]
+        cols = [codebook.skeleton.index(n) for n in joints if n in codebook.skeleton.joints]
+        steps = moved[index][:, cols].any(axis=1)
+        out[steps, cat.id] = new[steps, cat.id]
+    return out

@@ -74,7 +74,7 @@ def _dot(a, b):
 
 def _angle(p, t, basis):
     a, b = p[:, 0] - p[:, 1], p[:, 2] - p[:, 1]
-    cos = _dot(a, b) / torch.sqrt(_dot(a, a) * _dot(b, b)).clamp_min(1e-9)
+    cos = _dot(a, b) / torch.sqrt((_dot(a, a) * _dot(b, b)).clamp_min(1e-18))   # no inf gradient at 0
     return torch.rad2deg(torch.arccos(cos.clamp(-1 + 1e-6, 1 - 1e-6)))
 
 
@@ -89,7 +89,7 @@ def _offset(p, t, basis):
 
 def _orientation(p, t, basis):
     d = p[:, 1] - p[:, 0]
-    cos = d[:, 1].abs() / torch.sqrt(_dot(d, d)).clamp_min(1e-9)
+    cos = d[:, 1].abs() / torch.sqrt(_dot(d, d).clamp_min(1e-18))
     return torch.rad2deg(torch.arccos(cos.clamp(max=1 - 1e-6)))
 
 

@@ -37,7 +37,7 @@ from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet, 
 from .parts import Hold
 from .physics import floor_heights
 from .plan import RootGoal
-from .reach import reach_goals
+from .reach import reach_goals, reached_codes
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
 
@@ -289,11 +289,17 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
         from ..codebook import codebook_named
         codebook = codebook_named(codebook_name)
     reference = aligned_source(source_joints, source_grid, edited_grid)
-    # limbs that goals place far from the draft are put near their targets first (reach.py)
-    draft = reach_goals(draft, goals, Hold(parts, codebook.skeleton).joints, codebook, STEP)
-    out = refine(draft, edited_grid, steps, codebook, focus=focus, goals=tuple(goals),
+    # limbs that goals place far from the draft are put near their targets first (reach.py);
+    # where they moved, refinement holds the codes the reached pose reads as (the goal decides
+    # where the hand goes, the codes only said roughly)
+    reached = reach_goals(draft, goals, Hold(parts, codebook.skeleton).joints, codebook, STEP)
+    target_grid = reached_codes(reached, draft, edited_grid, codebook)
+    out = refine(reached, target_grid, steps, codebook, focus=focus, goals=tuple(goals),
                  parts=tuple(parts), reference=reference)
-    # the contacts and the root's goals once more: the codes may have pulled a foot up
+    # the goals' limbs back on their targets (refinement's first steps jostle a pose that
+    # already holds), then the contacts and the root's goals once more: the codes may have
+    # pulled a foot up
+    out = reach_goals(out, goals, Hold(parts, codebook.skeleton).joints, codebook, STEP)
     return grounded(out, source_joints, source_grid, edited_grid, goals, parts)
 
 

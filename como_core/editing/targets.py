@@ -44,7 +44,7 @@ CONTACTS: tuple[Contact, ...] = (
             {("distance", "R-hand vs R-knee"): "very close"}),
     Contact("shoulder", r"shoulders?", "{s}_shoulder", 0.10, (0.0, 0.0, 0.0),
             {_ELBOW: "bent to almost 40 degrees"}, pairing="opposite"),
-    Contact("face", r"face|eyes|mouth", "head", 0.12, (0.0, 0.0, 0.10),
+    Contact("face", r"face|eyes|mouth", "head", 0.12, (-0.04, 0.0, 0.10),
             {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees"},
             sided=False),
     Contact("belly", r"belly|stomach|tummy|abdomen", "spine1", 0.12, (0.0, 0.0, 0.12),
