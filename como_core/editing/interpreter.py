@@ -50,6 +50,7 @@ ALL_PARTS = BODY_PARTS + ("trajectory",)
 # the plan names the whole limb, so refinement holds the other limbs, not half of this one
 LIMBS = {f"{side} {a}": (f"{side} {b}",) for side in ("left", "right")
          for a, b in (("hand", "arm"), ("arm", "hand"), ("foot", "leg"), ("leg", "foot"))}
+CANDIDATES = 4        # intents the matcher tries, closest first, for one that explains the clause
 # a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
 SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
@@ -343,8 +344,9 @@ class Interpreter:
             # the encoder is loaded only when a clause needs it: now, or in the background
             matcher.load() if wait else matcher.start()
         if (left or partless) and matcher.ready and not a.unsupported:
-            match = matcher.match(meaning or r.text, [w for w in left if w not in NEVER_GUESSED])
-            if match.score >= CLAUSE_MIN and self.fits(a, match, kind):
+            match = self.best_match(matcher, meaning or r.text,
+                                    [w for w in left if w not in NEVER_GUESSED], a, kind)
+            if match is not None:
                 kind = self.merge(a, match, kind)
                 r.understood.append(f"read as '{match.intent.name}' ({match.score:.2f} like "
                                     f"'{match.exemplar}')")
@@ -405,6 +407,21 @@ class Interpreter:
         new = {int(cid): after[s:e, cid] for cid in np.flatnonzero((after[s:e] != c.grid[s:e]).any(0))}
         return [Step(op, f"follows: {label}") for op, label in self.cross_relations(c.grid, c.window, new)]
 
+    def best_match(self, matcher: IntentMatcher, text: str, words: list[str], a: Anchors,
+                   kind: str | None) -> Match | None:
+        """Of the closest intents (from CLAUSE_MIN) that fit what the anchors read, the first
+        that explains every word the tables left, else the closest of them."""
+        scores = matcher.per_intent(matcher.embed([text]))[0]
+        order = [i for i in np.argsort(-scores) if scores[i] >= CLAUSE_MIN
+                 and self.fits(a, Match(matcher.intents[i], 0, "", {}), kind)][:CANDIDATES]
+        closest = None
+        for i in order:
+            m = matcher.match(text, words, among=lambda it, i=i: it is matcher.intents[i])
+            if all(m.explains(w) for w in words):
+                return m
+            closest = closest or m
+        return closest
+
     @staticmethod
     def fits(a: Anchors, match: Match, kind: str | None) -> bool:
         """The intent may fill in for the anchors: it agrees with the directions they read (an
@@ -414,8 +431,9 @@ class Interpreter:
             return False
         if match.intent.kind == "pose":
             # a described pose says more than the directions it reads as; its limb must be named
-            limb = P.POSE_BY_NAME[match.intent.args["pose"]].limb
-            return kind in POSE_OVER and all(P.LIMB_OF.get(m.part.name) == limb for m in a.moving)
+            pose = P.POSE_BY_NAME[match.intent.args["pose"]]
+            return (kind in POSE_OVER and all(d.name in pose.agrees for d, _ in a.directions)
+                    and all(P.LIMB_OF.get(m.part.name) == pose.limb for m in a.moving))
         return kind in (None, match.intent.kind)
 
     def merge(self, a: Anchors, match: Match, kind: str | None) -> str:
@@ -820,6 +838,10 @@ class Interpreter:
         actions = [x for x in c.a.actions if x.codes]
         steps = self.edits.add(c.grid, c.window, actions, c.a.mentions, c.notes)
         self.parts_of_steps(c, steps, [x for x in actions], c.a.mentions)
+        for x in actions:                 # a crouch is held where the body goes, not only coded
+            if x.name in P.ACTION_POSES:
+                pose = P.POSE_BY_NAME[P.ACTION_POSES[x.name]]
+                steps += self.pose_steps(c, pose, self.pose_sides(c, pose))
         return steps
 
     def build_direction(self, c: Clause) -> list[Step]:
@@ -833,7 +855,7 @@ class Interpreter:
             self.degree_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
-        if not comparative and not c.a.contacts and not any(m.reference for m in c.a.mentions):
+        if not comparative and not c.a.contacts:
             steps += self.direction_pose(c)
         self.apart_goals(c, comparative)
         return steps
@@ -850,8 +872,9 @@ class Interpreter:
         arm": the arm out in front): its aims and codes besides the directions' own."""
         said = frozenset(d.name for d, _ in c.a.directions)
         parts = {m.part.name for m in c.a.moving}
-        for names, directions, pose_name in P.DIRECTION_POSES:
-            if parts and parts <= set(names) and said == directions:
+        refs = {m.part.name for m in c.a.mentions if m.reference}
+        for names, directions, pose_name, allowed in P.DIRECTION_POSES:
+            if parts and parts <= set(names) and said == directions and refs <= set(allowed):
                 pose = P.POSE_BY_NAME[pose_name]
                 return self.pose_steps(c, pose, self.pose_sides(c, pose))
         return []

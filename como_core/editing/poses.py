@@ -36,6 +36,7 @@ class Pose:
     descriptions: tuple[str, ...]           # what it looks like, in words (matched by meaning)
     aims: tuple[Aim, ...]
     codes: dict                             # (type, category name) → code word, right side
+    agrees: frozenset = frozenset()         # the directions (vocabulary) the pose agrees with
     both: bool = True                       # no side named: both limbs (else the right one)
     support: bool = False                   # the named side stands: the other one is posed
     extra_parts: tuple[str, ...] = ()       # parts it moves besides the posed limbs
@@ -57,7 +58,8 @@ POSES: tuple[Pose, ...] = (
         (Aim("{s}_wrist", "{s}_shoulder", (0.0, 0.0, 0.6), 0.12),
          Aim("{s}_elbow", "{s}_shoulder", (0.0, 0.0, 0.3), 0.10)),
         {_ELBOW: _STRAIGHT, ("relpos_z", "R-hand vs torso"): "in front of",
-         _UPPER: "horizontal", _FORE: "horizontal"}),
+         _UPPER: "horizontal", _FORE: "horizontal"},
+         agrees=frozenset({"move forward", "straighten"})),
     Pose("arms out to the sides", "arm", _d(
         "arms out to the sides; spread the arms like wings; arms stretched sideways at shoulder"
         " height; a T pose; like an airplane; open the arms wide to the sides;"
@@ -65,7 +67,8 @@ POSES: tuple[Pose, ...] = (
         (Aim("{s}_wrist", "{s}_shoulder", (-0.6, 0.0, 0.0), 0.12),
          Aim("{s}_elbow", "{s}_shoulder", (-0.3, 0.0, 0.0), 0.10)),
         {_ELBOW: _STRAIGHT, ("relpos_x", "R-hand vs R-shoulder"): "at the right of",
-         _UPPER: "horizontal", _FORE: "horizontal"}),
+         _UPPER: "horizontal", _FORE: "horizontal"},
+         agrees=frozenset({"spread", "straighten"})),
     Pose("arms straight up", "arm", _d(
         "arms straight up overhead; reach straight up to the sky with straight arms;"
         " both hands high above the head, arms extended; arms raised vertically; hands up in"
@@ -73,84 +76,99 @@ POSES: tuple[Pose, ...] = (
         (Aim("{s}_wrist", "{s}_shoulder", (0.0, 0.6, 0.0), 0.12),
          Aim("{s}_elbow", "{s}_shoulder", (0.0, 0.3, 0.0), 0.10)),
         {_ELBOW: _STRAIGHT, ("relpos_y", "R-wrist vs neck"): "above",
-         ("relpos_y", "R-hand vs R-shoulder"): "above", _UPPER: "vertical", _FORE: "vertical"}),
+         ("relpos_y", "R-hand vs R-shoulder"): "above", _UPPER: "vertical", _FORE: "vertical"},
+         agrees=frozenset({"raise", "straighten"})),
     Pose("arm hanging at the side", "arm", _d(
         "let the arm hang at the side; arms relaxed down by the sides; arms hanging loosely;"
         " the arm limp beside the body; rest the arms at the sides; arms down at rest"),
         (Aim("{s}_wrist", "{s}_shoulder", (-0.05, -0.6, 0.0), 0.12),
          Aim("{s}_elbow", "{s}_shoulder", (-0.03, -0.3, 0.0), 0.10)),
         {_ELBOW: "bent to almost 170 degrees", ("relpos_y", "R-wrist vs neck"): "below",
-         ("relpos_y", "R-hand vs R-shoulder"): "below", _UPPER: "vertical", _FORE: "vertical"}),
+         ("relpos_y", "R-hand vs R-shoulder"): "below", _UPPER: "vertical", _FORE: "vertical"},
+         agrees=frozenset({"lower", "straighten"})),
     Pose("hands behind the back", "arm", _d(
         "hands behind the back; clasp the hands behind the back; arms folded behind the body;"
         " hold the wrists together at the lower back; hide the hands behind the back"),
         (Aim("{s}_wrist", "pelvis", (-0.05, 0.03, -0.17), 0.10),),
         {("relpos_z", "R-hand vs torso"): "behind", ("relpos_y", "R-wrist vs neck"): "below",
-         _ELBOW: "bent to almost 120 degrees"}),
+         _ELBOW: "bent to almost 120 degrees"},
+         agrees=frozenset({"move back", "lower", "bend", "bring together"})),
     Pose("arms crossed", "arm", _d(
         "cross the arms; arms folded across the chest; fold the arms; arms crossed in front of"
         " the chest; hug yourself"),
         (Aim("{s}_wrist", "spine3", (0.13, -0.06, 0.16), 0.10),),
-        {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 50 degrees"}),
+        {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 50 degrees"},
+         agrees=frozenset({"bend", "bring together", "move forward"})),
     Pose("hands behind the head", "arm", _d(
         "hands behind the head; put the hands behind the head; fingers laced behind the head;"
         " lean back with the hands behind the neck; hands clasped behind the head, elbows out"),
         (Aim("{s}_wrist", "head", (-0.07, 0.0, -0.10), 0.10),),
         {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees",
-         _UPPER: "horizontal"}),
+         _UPPER: "horizontal"},
+         agrees=frozenset({"move back", "raise", "bend", "bring together"})),
     Pose("hands together in front", "arm", _d(
         "palms pressed together in front of the chest; hands together as in prayer;"
         " hold the hands together in front of the body"),
         (Aim("{s}_wrist", "spine3", (0.0, -0.02, 0.25), 0.07),),
-        {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 60 degrees"}),
+        {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 60 degrees"},
+         agrees=frozenset({"bring together", "move forward", "bend"})),
     Pose("elbows tucked in", "arm", _d(
         "elbows tucked in at the sides; keep the elbows close to the body; arms pressed against"
         " the ribs; pin the elbows to the waist"),
         (Aim("{s}_elbow", "{s}_shoulder", (0.02, -0.27, -0.02), 0.06),),
-        {_UPPER: "vertical"}),
+        {_UPPER: "vertical"},
+         agrees=frozenset({"bring together", "lower", "bend"})),
     Pose("salute", "arm", _d("salute; a military salute; hand to the forehead; touch the brow"
                             " with the hand"),
          (Aim("{s}_wrist", "head", (-0.07, 0.04, 0.09), 0.08),),
          {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees"},
-         both=False),
+         both=False,
+         agrees=frozenset({"raise", "bend"})),
     Pose("hand to the ear", "arm", _d("hand cupped behind the ear; listen with a hand to the"
                                       " ear; hand at the ear"),
          (Aim("{s}_wrist", "head", (-0.12, 0.0, 0.0), 0.07),),
          {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees"},
-         both=False),
+         both=False,
+         agrees=frozenset({"raise", "bend"})),
     Pose("feet apart", "leg", _d(
         "feet wide apart; a wide stance; legs spread apart; stand with the legs far apart;"
         " straddle; plant the feet wide"),
         (Aim("{s}_ankle", "{o}_ankle", (-0.65, 0.0, 0.0), 0.08),),
-        {("ground", "R-foot"): "on the ground"}),
+        {("ground", "R-foot"): "on the ground"},
+         agrees=frozenset({"spread"})),
     Pose("stand on one leg", "leg", _d(
         "stand on one leg; balance on one foot; lift one foot off the floor and balance;"
         " a flamingo pose; hold one leg up"),
         (Aim("{s}_ankle", "floor", (0.0, 0.3, 0.0), 0.08),
          Aim("{s}_knee", "{s}_hip", (0.0, -0.25, 0.3), 0.10)),
         {("ground", "R-foot"): "ground-ignored", ("angle", "R-knee"): "bent to almost 90 degrees"},
-        both=False, support=True),
+        both=False, support=True,
+         agrees=frozenset({"raise", "bend"})),
     Pose("crouch", "leg", _d(
         "crouch down; squat down low; get low with bent knees; sit on the heels; a deep squat;"
         " hunker down"),
         (Aim("pelvis", "floor", (0.0, 0.5, 0.0), 0.08),
          Aim("{s}_knee", "{s}_ankle", (0.0, 0.32, 0.22), 0.10)),
-        {("angle", "R-knee"): "bent to almost 90 degrees", ("ground", "R-foot"): "on the ground"}),
+        {("angle", "R-knee"): "bent to almost 90 degrees", ("ground", "R-foot"): "on the ground"},
+         agrees=frozenset({"bend", "lower"})),
 )
 POSE_BY_NAME = {p.name: p for p in POSES}
 
 # Directions the word tables read on named parts that amount to one of the poses: (parts, the
-# directions said, all of them) → pose. Absolute directions only (a comparative stays a shift).
+# directions said, all of them, the reference parts it may name) → pose. Absolute directions
+# only (a comparative stays a shift); no contact.
 _ARM, _FEET = ("hand", "arm"), ("foot", "leg")
 DIRECTION_POSES = (
-    (_ARM, frozenset({"raise", "straighten"}), "arms straight up"),
-    (_ARM, frozenset({"move forward", "straighten"}), "arms out in front"),
-    (_ARM, frozenset({"move forward"}), "arms out in front"),
-    (_ARM, frozenset({"spread"}), "arms out to the sides"),
-    (_ARM, frozenset({"spread", "straighten"}), "arms out to the sides"),
-    (_ARM, frozenset({"lower"}), "arm hanging at the side"),
-    (_FEET, frozenset({"spread"}), "feet apart"),
+    (_ARM, frozenset({"raise", "straighten"}), "arms straight up", ("head",)),
+    (_ARM, frozenset({"move forward", "straighten"}), "arms out in front", ()),
+    (_ARM, frozenset({"move forward"}), "arms out in front", ()),
+    (_ARM, frozenset({"spread"}), "arms out to the sides", ()),
+    (_ARM, frozenset({"spread", "straighten"}), "arms out to the sides", ()),
+    (_ARM, frozenset({"lower"}), "arm hanging at the side", ()),
+    (_FEET, frozenset({"spread"}), "feet apart", ()),
 )
+# actions of the vocabulary whose pose is held where the body goes (a crouch)
+ACTION_POSES = {"squat": "crouch"}
 
 # The limb of a body part the word tables name (vocabulary.PARTS names).
 LIMB_OF = {"hand": "arm", "arm": "arm", "elbow": "arm", "shoulder": "arm",

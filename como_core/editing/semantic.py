@@ -114,11 +114,13 @@ class IntentMatcher:
             out[:, i] = sims[:, self.owner == i].max(axis=1)
         return out
 
-    def match(self, clause: str, words: Sequence[str] = ()) -> Match:
-        """The intent closest to ``clause``, with the similarity of each of ``words`` to that
-        same intent (one encoder call for all of them)."""
+    def match(self, clause: str, words: Sequence[str] = (), among=None) -> Match:
+        """The intent closest to ``clause`` (of those ``among(intent)`` accepts, if given), with
+        the similarity of each of ``words`` to that same intent (one encoder call for all)."""
         vectors = self.embed([clause, *words])
         scores = self.per_intent(vectors)                            # (1 + words, intents)
+        if among is not None:
+            scores[0, [not among(it) for it in self.intents]] = -np.inf
         best = int(np.argmax(scores[0]))
         mine = np.flatnonzero(self.owner == best)
         assert self.vectors is not None                              # per_intent checked it

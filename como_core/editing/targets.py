@@ -41,7 +41,9 @@ CONTACTS: tuple[Contact, ...] = (
             {("relpos_y", "R-wrist vs neck"): "above", ("relpos_y", "R-hand vs R-shoulder"):
              "above", _ELBOW: "bent to almost 50 degrees"}, sided=False),
     Contact("knee", r"knees?", "{s}_knee", 0.10, (0.0, 0.0, 0.04),
-            {("distance", "R-hand vs R-knee"): "very close"}),
+            {("distance", "R-hand vs R-knee"): "very close",      # a hand reaches a knee by
+             ("relpos_z", "neck vs pelvis"): "in front of"}),     # leaning over
+
     Contact("shoulder", r"shoulders?", "{s}_shoulder", 0.10, (0.0, 0.0, 0.0),
             {_ELBOW: "bent to almost 40 degrees"}, pairing="opposite"),
     Contact("face", r"face|eyes|mouth", "head", 0.12, (-0.04, 0.0, 0.10),
@@ -87,7 +89,7 @@ TOGETHER = {"hand": ("wrist", 0.10), "foot": ("ankle", 0.12), "leg": ("ankle", 0
 # margin), each. Knees part with the feet under them (a straight leg cannot swing its knee out).
 APART = {"hand": (("L-hand vs R-hand", 0.25),), "arm": (("L-hand vs R-hand", 0.25),),
          "elbow": (("L-elbow vs R-elbow", 0.15),),
-         "knee": (("L-knee vs R-knee", 0.18), ("L-foot vs R-foot", 0.15)),
+         "knee": (("L-knee vs R-knee", 0.25), ("L-foot vs R-foot", 0.22)),
          "foot": (("L-foot vs R-foot", 0.18),), "leg": (("L-foot vs R-foot", 0.18),)}
 
 # Stopping: trajectory types → their word for standing still; the legs while standing.
