@@ -172,8 +172,13 @@ def test_raise_the_left_knee_compares_it_with_the_other_knee(walk):
 
 def test_spread_the_arms_sets_distances_between_both_sides(walk):
     plan, out = run("spread the arms", walk)
-    assert names(touched(plan)) <= {("distance", n) for n in (
+    spread = {("distance", n) for n in (
         "L-elbow vs R-elbow", "L-hand vs R-hand", "L-hand vs R-elbow", "R-hand vs L-elbow")}
+    assert spread <= names(touched(plan))
+    # the rest is the pose of arms out to the sides (poses.py): the arms' own codes, and goals
+    assert {t for t, _ in names(touched(plan)) - spread} <= {"angle", "relpos_x", "orientation"}
+    assert {(g.joint, g.offset[0] > 0) for g in plan.goals if g.joint.endswith("wrist")} == \
+        {("L_wrist", True), ("R_wrist", False)}
     assert (out[:, cid("distance", "L-elbow vs R-elbow")] >= level("distance", "spread")).all()
 
 

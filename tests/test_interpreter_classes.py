@@ -199,7 +199,7 @@ def test_a_hand_on_the_head_and_a_tap_on_the_knee(walk):
 
 def test_feet_together_is_a_goal_beside_the_codes(walk):
     plan = interpret("bring the feet together", walk)
-    assert JointGoal("L_foot", "R_foot", (0, 40), 0.15) in plan.goals
+    assert JointGoal("L_ankle", "R_ankle", (0, 40), 0.12) in plan.goals
     c = cid("distance", "L-foot vs R-foot")
     assert (apply_plan(walk, plan)[:, c] <= level("distance", "slightly close")).all()
 

@@ -50,7 +50,8 @@ ALL_PARTS = BODY_PARTS + ("trajectory",)
 # the plan names the whole limb, so refinement holds the other limbs, not half of this one
 LIMBS = {f"{side} {a}": (f"{side} {b}",) for side in ("left", "right")
          for a, b in (("hand", "arm"), ("arm", "hand"), ("foot", "leg"), ("leg", "foot"))}
-CANDIDATES = 4        # intents the matcher tries, closest first, for one that explains the clause
+CANDIDATES = 4        # intents the matcher tries, closest first, for a pose that explains the clause
+POSE_MIN = 0.60       # a described pose is read from this similarity on (a pose takes the limbs far)
 # a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
 SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
@@ -136,6 +137,7 @@ class Clause:
     match: Match | None = None
     steps: list = field(default_factory=list)
     other_side: bool = False      # "the other hand": the side that acts in the source hands over
+    pose: str | None = None       # the described pose it placed the limbs in (poses.py)
 
 
 # The anchors' kind when the word tables explain the clause, first true row wins.
@@ -320,6 +322,13 @@ class Interpreter:
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
+            # the comparison must say the pose the rest reads as ("like a flamingo" does not
+            # illustrate a raised hand)
+            intent = next((it for it in matcher.intents
+                           if c.pose is not None and it.args.get("pose") == c.pose), None)
+            if intent is None or not matcher.ready or \
+                    matcher.match(r.text, among=lambda it: it is intent).score < CLAUSE_MIN:
+                raise exc from None
             c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
             return c
 
@@ -388,7 +397,7 @@ class Interpreter:
         if not matcher.ready:
             return None
         match = matcher.match(meaning or r.text)
-        if match.intent.kind != "pose" or match.score < CLAUSE_MIN or not self.fits(a, match, kind):
+        if match.intent.kind != "pose" or match.score < POSE_MIN or not self.fits(a, match, kind):
             return None
         self.merge(a, match, kind)
         r.understood.append(f"read as '{match.intent.name}' ({match.score:.2f} like "
@@ -409,18 +418,24 @@ class Interpreter:
 
     def best_match(self, matcher: IntentMatcher, text: str, words: list[str], a: Anchors,
                    kind: str | None) -> Match | None:
-        """Of the closest intents (from CLAUSE_MIN) that fit what the anchors read, the first
-        that explains every word the tables left, else the closest of them."""
+        """The closest intent, if it fits what the anchors read and explains the words the
+        tables left; else the closest described pose (from POSE_MIN) that does both, else the
+        closest intent if it fits at all."""
+        top = matcher.match(text, words)
+        fit = top.score >= (POSE_MIN if top.intent.kind == "pose" else CLAUSE_MIN) \
+            and self.fits(a, top, kind)
+        if fit and all(top.explains(w) for w in words):
+            return top
         scores = matcher.per_intent(matcher.embed([text]))[0]
-        order = [i for i in np.argsort(-scores) if scores[i] >= CLAUSE_MIN
-                 and self.fits(a, Match(matcher.intents[i], 0, "", {}), kind)][:CANDIDATES]
-        closest = None
-        for i in order:
-            m = matcher.match(text, words, among=lambda it, i=i: it is matcher.intents[i])
+        for i in np.argsort(-scores)[:CANDIDATES]:
+            intent = matcher.intents[i]
+            if intent.kind != "pose" or scores[i] < POSE_MIN or intent is top.intent \
+                    or not self.fits(a, Match(intent, 0, "", {}), kind):
+                continue
+            m = matcher.match(text, words, among=lambda it, intent=intent: it is intent)
             if all(m.explains(w) for w in words):
                 return m
-            closest = closest or m
-        return closest
+        return top if fit else None
 
     @staticmethod
     def fits(a: Anchors, match: Match, kind: str | None) -> bool:
@@ -925,6 +940,7 @@ class Interpreter:
                                                               "levels": new}),
                                       f"{pose.name} ({V.SIDE_NAMES[side]})"))
         c.parts |= set(pose.extra_parts)
+        c.pose = pose.name
         c.r.understood.append(f"pose: {pose.name} ({', '.join(V.SIDE_NAMES[x] for x in sides)})")
         return steps
 

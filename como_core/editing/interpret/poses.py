@@ -161,7 +161,7 @@ _ARM, _FEET = ("hand", "arm"), ("foot", "leg")
 DIRECTION_POSES = (
     (_ARM, frozenset({"raise", "straighten"}), "arms straight up", ("head",)),
     (_ARM, frozenset({"move forward", "straighten"}), "arms out in front", ()),
-    (_ARM, frozenset({"move forward"}), "arms out in front", ()),
+    (("arm",), frozenset({"move forward"}), "arms out in front", ()),     # a hand: a shift
     (_ARM, frozenset({"spread"}), "arms out to the sides", ()),
     (_ARM, frozenset({"spread", "straighten"}), "arms out to the sides", ()),
     (_ARM, frozenset({"lower"}), "arm hanging at the side", ()),
