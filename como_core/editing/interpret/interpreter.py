@@ -427,9 +427,12 @@ class Interpreter:
         if fit and all(top.explains(w) for w in words):
             return top
         scores = matcher.per_intent(matcher.embed([text]))[0]
-        for i in np.argsort(-scores)[:CANDIDATES]:
+        said = self.pose_of_directions(a)       # the directions name it: close is enough
+        first = [i for i, it in enumerate(matcher.intents) if said and it.args.get("pose") == said.name]
+        for i in first + list(np.argsort(-scores)[:CANDIDATES]):
             intent = matcher.intents[i]
-            if intent.kind != "pose" or scores[i] < POSE_MIN or intent is top.intent \
+            least = CLAUSE_MIN if said and intent.args.get("pose") == said.name else POSE_MIN
+            if intent.kind != "pose" or scores[i] < least or intent is top.intent \
                     or not self.fits(a, Match(intent, 0, "", {}), kind):
                 continue
             m = matcher.match(text, words, among=lambda it, intent=intent: it is intent)
@@ -885,14 +888,19 @@ class Interpreter:
     def direction_pose(self, c: Clause) -> list[Step]:
         """The directions read on one kind of limb name a pose ("point ahead with the right
         arm": the arm out in front): its aims and codes besides the directions' own."""
-        said = frozenset(d.name for d, _ in c.a.directions)
-        parts = {m.part.name for m in c.a.moving}
-        refs = {m.part.name for m in c.a.mentions if m.reference}
+        pose = self.pose_of_directions(c.a)
+        return self.pose_steps(c, pose, self.pose_sides(c, pose)) if pose else []
+
+    @staticmethod
+    def pose_of_directions(a: Anchors) -> P.Pose | None:
+        """The pose (poses.DIRECTION_POSES) that the directions read on the named parts say."""
+        said = frozenset(d.name for d, _ in a.directions)
+        parts = {m.part.name for m in a.moving}
+        refs = {m.part.name for m in a.mentions if m.reference}
         for names, directions, pose_name, allowed in P.DIRECTION_POSES:
             if parts and parts <= set(names) and said == directions and refs <= set(allowed):
-                pose = P.POSE_BY_NAME[pose_name]
-                return self.pose_steps(c, pose, self.pose_sides(c, pose))
-        return []
+                return P.POSE_BY_NAME[pose_name]
+        return None
 
     def pose_sides(self, c: Clause, pose: P.Pose) -> tuple[str, ...]:
         """The sides whose limb takes the pose: the named ones (for a pose on one leg, the other
