@@ -155,7 +155,8 @@ def _reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) ->
 
 def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SMPL22,
               follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None,
-              frames: np.ndarray | None = None, placed: np.ndarray | None = None) -> np.ndarray:
+              frames: np.ndarray | None = None, placed: np.ndarray | None = None,
+              moving: np.ndarray | None = None) -> np.ndarray:
     """The feet put back on the reference's contacts with two-bone IK (hip, knee, ankle; the
     toe follows its ankle): at each contact frame of ``reference`` (same length, NaN rows where
     none aligns) an ankle goes to the reference's height and, with ``follow`` (the root's path is
@@ -165,8 +166,9 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     The correction eases in and out over ``ease`` frames around each contact. ``grounded`` (T,
     feet) bool: where the edit's codes still have each foot on the ground (default: everywhere);
     elsewhere the edit lifted it on purpose and it is left where it is. ``frames`` (T,) bool:
-    the frames that may change (default: all). ``placed`` (T, F) bool (released_feet's ``free``): where a foot
-    joint's place on the floor is the edit's own (feet set apart), only its height is kept."""
+    the frames that may change (default: all). ``placed`` and ``moving`` (T, F) bool
+    (released_feet): where a goal placed a foot joint, each contact starts where the foot is
+    (as without ``follow``); where it travels there, only its height is kept."""
     j = np.asarray(joints, dtype=np.float64).copy()
     ref = np.asarray(reference, dtype=np.float64)
     T = len(j)
@@ -186,12 +188,15 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         c = on[:, f.index(ankle)]
         target = j[:, ankle].copy()
         target[c, 1] = ref[c, ankle, 1]
-        for s, e in _segments(c):
+        here = np.zeros(T, bool) if placed is None else np.asarray(placed, bool)[:T, f.index(ankle)]
+        travel = np.zeros(T, bool) if moving is None else np.asarray(moving, bool)[:T, f.index(ankle)]
+        for s, e in _segments(c & ~here):
             slide = ref[s:e, ankle][:, [0, 2]]                # the reference's own, kept
             target[s:e, [0, 2]] = slide if follow else j[s, ankle, [0, 2]] + slide - slide[0]
-        if placed is not None:                                # where the edit places the foot
-            loose = np.asarray(placed, bool)[:T, f.index(ankle)]
-            target[loose, 0], target[loose, 2] = j[loose, ankle, 0], j[loose, ankle, 2]
+        for s, e in _segments(c & here):                      # where the edit placed the foot
+            slide = ref[s:e, ankle][:, [0, 2]]
+            target[s:e, [0, 2]] = j[s, ankle, [0, 2]] + slide - slide[0]
+        target[travel, 0], target[travel, 2] = j[travel, ankle, 0], j[travel, ankle, 2]
         w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
         w = np.clip(np.maximum(w * 2, c), 0, 1)                            # full weight on contact
         if frames is not None:
@@ -222,34 +227,39 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
             under = (j[:, toe, 1] < floor[f.index(toe)]) & free
             height = np.where(~c & under, floor[f.index(toe)], height)
             aim = np.full((T, 2), np.nan)                     # a toe on the floor slides no more
+            here = np.zeros(T, bool) if placed is None else np.asarray(placed, bool)[:T, f.index(toe)]
             for s, e in _segments(c):                         # than the reference's does
                 slide = ref[s:e, toe][:, [0, 2]]
-                aim[s:e] = slide if follow else j[s, toe, [0, 2]] + slide - slide[0]
-            if placed is not None:
-                aim[np.asarray(placed, bool)[:T, f.index(toe)]] = np.nan
+                aim[s:e] = slide if follow and not here[s:e].any() else \
+                    j[s, toe, [0, 2]] + slide - slide[0]
+            if moving is not None:
+                aim[np.asarray(moving, bool)[:T, f.index(toe)]] = np.nan
             j = _toe_to(j, ankle, toe, height, aim)
     return j.astype(np.float32)
 
 
 LIFT = 0.05      # m: a leg goal this far above the floor lifts its foot off it
+EASE = 4         # frames over which a goal's limb travels to its place and back (reach.py)
 
 
 def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int = 4,
-                  codebook=None) -> tuple[np.ndarray, np.ndarray]:
-    """Where the plan's goals move the feet themselves: (T, F) ``free`` (the foot joint may leave
-    its contact's place on the floor: the slide limit and the contact's x/z are released, its
-    height is kept) and (T, feet) ``lifted`` per foot (its height too: a goal holds the leg above
-    the floor).
+                  codebook=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the plan's goals move the feet themselves: (T, F) ``moving`` (the EASE frames
+    either side of a goal's window, where the foot travels to its new place: no slide limit, no
+    place on the floor), (T, F) ``placed`` (the window: the foot stands where the goal put it,
+    at the source's height, sliding no more than the source's does) and (T, feet) ``lifted``
+    per foot (the window and its ease: a goal holds the leg above the floor).
 
-    A JointGoal whose joint or target is a foot's ankle or toe frees that foot over the goal's
-    frames ("feet apart", "feet together", "stand on one leg"); one aimed at the floor with a
-    height above LIFT lifts it; so does a MeasureGoal on a distance to a foot joint ("a wider
-    stance"; with the ``codebook`` that names its joints). Goals on the knees alone (a crouch)
-    leave the feet where they stand. ``step``: frames per code step."""
+    A JointGoal whose joint or target is a foot's ankle or toe places that foot ("feet apart",
+    "feet together", "stand on one leg"); one aimed at the floor with a height above LIFT
+    lifts it; so does a MeasureGoal on a distance to a foot joint ("a wider stance"; with the
+    ``codebook`` that names its joints). Goals on the knees alone (a crouch) leave the feet
+    where they stand. ``step``: frames per code step."""
     from ..plan import JointGoal, MeasureGoal
 
     feet = [j for foot in skeleton.feet for j in foot]
-    free = np.zeros((num_frames, len(feet)), bool)
+    moving = np.zeros((num_frames, len(feet)), bool)
+    placed = np.zeros_like(moving)
     lifted = np.zeros((num_frames, len(skeleton.feet)), bool)
     for k, foot in enumerate(skeleton.feet):
         leg = {skeleton.joints[j] for j in foot}
@@ -261,8 +271,10 @@ def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int
             if not named & leg:
                 continue
             a, b = max(0, step * g.steps[0]), min(num_frames, step * g.steps[1])
-            free[a:b, cols] = True
+            placed[a:b, cols] = True
+            for lo, hi in ((a - EASE, a), (b, b + EASE)):
+                moving[max(0, lo):max(0, min(num_frames, hi)), cols] = True
             if isinstance(g, JointGoal) and g.target == "floor" and g.joint in leg \
                     and g.offset[1] > LIFT:
-                lifted[a:b, k] = True
-    return free, lifted
+                lifted[max(0, a - EASE):min(num_frames, b + EASE), k] = True
+    return moving & ~placed, placed, lifted

@@ -18,7 +18,7 @@ from ...codebook import VIRTUAL_JOINTS
 from ...posecodes import sample_indices
 from ...skeleton import SMPL22, Skeleton
 from ..plan import JointGoal, MeasureGoal
-from .footing import _reach_drop
+from .footing import EASE, _reach_drop
 
 LIMB_ENDS = ("_wrist", "_ankle")       # the ends of the two-bone limbs (shoulder/hip, elbow/knee)
 LIMB_MIDDLES = ("_elbow", "_knee")
@@ -55,7 +55,7 @@ def _weights(frames: tuple[int, int], T: int, ease: int) -> np.ndarray:
 
 
 def reach_goals(joints: np.ndarray, goals, movable: np.ndarray, codebook=None,
-                step: int = 4, ease: int = 4) -> np.ndarray:
+                step: int = 4, ease: int = EASE) -> np.ndarray:
     """(T, J, 3) with each limb that a goal names put on the goal's point over its frames
     (``step`` frames per code step): a JointGoal on a wrist or an ankle by two-bone IK, one on an
     elbow or a knee alone by swinging it about its limb's root-to-end axis (the hand or foot

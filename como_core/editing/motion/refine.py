@@ -181,7 +181,7 @@ class _Terms:
         self.floor_h = _f(floor)
         self.contact = None
         if feet_move:
-            free, lifted = released_feet(goals, f1, skeleton, STEP, codebook)
+            free, _, lifted = released_feet(goals, f1, skeleton, STEP, codebook)   # placed: as the source
             self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton,
                                           free[f0:f1], lifted[f0:f1])
         self.goals = [self._goal(g, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton)
@@ -193,7 +193,8 @@ class _Terms:
         """Where each foot joint keeps a height and how far it may slide per frame: at the
         reference's contacts its height and its slide there; in retimed frames (no reference)
         a foot near the floor slides no more than the source's feet do on average. Where a goal
-        places a foot (footing.released_feet) it may slide there; where one lifts it, it is free."""
+        moves a foot to a new place (footing.released_feet) it may slide; where one lifts it, it
+        is free."""
         on = physics.near_floor(base, floor, skeleton)                                   # (W, F)
         keep = np.zeros(on.shape, bool)
         y = np.broadcast_to(floor, on.shape).copy()

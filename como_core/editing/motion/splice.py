@@ -203,9 +203,10 @@ def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndar
             if isinstance(g, RootGoal) and g.plant_feet:
                 moved[STEP * g.steps[0]:STEP * g.steps[1]] = False
         # feet the goals place (apart, together, lifted) keep only their height, or nothing
-        free, lifted = released_feet(goals, len(out), codebook=codebook_for(edited_grid))
+        moving, placed, lifted = released_feet(goals, len(out), codebook=codebook_for(edited_grid))
         on_ground = feet_on_ground(edited_grid) & ~lifted
-        out = lock_feet(out, ref, follow=hold.path, grounded=on_ground, frames=moved, placed=free)
+        out = lock_feet(out, ref, follow=hold.path, grounded=on_ground, frames=moved,
+                        placed=placed, moving=moving)
     return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
 
 
