@@ -120,7 +120,7 @@ KNOWN_MISSES: frozenset[str] = frozenset({
 
 
 def _content_motions(models, content):
-    from como_core.keyword_eval import KeywordEvalConfig, content_motions
+    from como_core.eval.keywords import KeywordEvalConfig, content_motions
 
     for _, joints in content_motions(models, content, KeywordEvalConfig(seeds=len(SEEDS))):
         yield joints
@@ -134,11 +134,7 @@ def test_every_content_generates_recognizably(models, content):
     assert sum(passed) >= 2, passed
 
 
-@pytest.mark.parametrize("content, key", [
-    ("walk", "left-hand-raised"),
-    pytest.param("walk", "right-hand-raised", marks=pytest.mark.xfail(strict=True, reason=(
-        "the grid shows the raised right hand on every step, but the decoder does not realize it "
-        "while walking (even the mirror image of a working left-hand grid); docs/RESULTS.md")))])
+@pytest.mark.parametrize("content, key", [("walk", "left-hand-raised"), ("walk", "right-hand-raised")])
 def test_a_keyword_puts_a_held_out_state_onto_the_action(models, content, key):
     """walk × raised hand never occurs in the data nor in the composites (compose.HELD_OUT_PAIRS)."""
     from como_core.training.compose import held_out
@@ -158,11 +154,25 @@ def test_a_keyword_puts_a_held_out_state_onto_the_action(models, content, key):
     assert sum(walks["with"]) >= 2 and sum(walks["without"]) >= 2, walks
 
 
+def test_a_keyword_the_decoder_cannot_realize_leaves_the_action_alone(models):
+    """Bent knees under a raised hand: the data shows bent knees only mid-stride in runs, so the
+    knees stay straight (a known miss, docs/RESULTS.md), but the raise must still happen: the
+    arms come from the plain pass (the steered pass alone raised the hand on 0 of 3 seeds)."""
+    text = clip_texts("raise-up-left-hand", None, key="test/keyword", test=True, count=1)[0]
+    kw = {"left leg": "knees bent", "right leg": "knees bent"}
+    raised = [recognizable("raise-up-left-hand",
+                           decode_grid(models, generate_grids(models, text, kw, seed=seed)[0]).joints)
+              for seed in SEEDS]
+    assert sum(raised) >= 2, raised
+
+
 def test_keywords_find_the_state_they_name(models):
     from como_core.generation import named_states
 
     assert named_states(models, {"left hand": "left hand held high above the head"}) == ["left-hand-raised"]
     assert named_states(models, {"torso": "bending forward at the waist"}) == ["lean-forward"]
+    # one phrase for both legs names the two-legged state, not "left knee bent" and its mirror
+    assert named_states(models, {"left leg": "knees bent", "right leg": "knees bent"}) == ["knees-bent"]
     assert named_states(models, {"left hand": "holding a cup of tea"}) == []
     assert named_states(models, {"mood": "happy"}) == []
 

@@ -11,11 +11,11 @@ from app.commands import models
 
 
 def cmd_eval_table(args) -> int:
-    from como_core.evaluation import eval_config, evaluate_table, report_lines
-    from como_core.training.dataset import default_data_dir
+    from como_core.dataset_cache import default_data_dir
+    from como_core.eval.table import eval_config, evaluate_table, report_lines
 
     cfg = eval_config(args.quick, split=args.split, runs=args.runs, clips=args.clips,
-                      mm_texts=args.mm_texts, seed=args.seed)
+                      mm_texts=args.mm_texts, seed=args.seed, profile_strength=args.profile_strength)
     data = Path(args.data) if args.data else default_data_dir()
     return _run_report(lambda: evaluate_table(data, cfg, args.models, args.evaluator,
                                               threads=args.threads, progress=not args.no_progress),
@@ -40,8 +40,8 @@ def _run_report(run, lines, json_path) -> int:
 
 
 def cmd_eval_keywords(args) -> int:
-    from como_core.keyword_eval import KeywordEvalConfig, evaluate_keywords, report_lines
-    from como_core.training.dataset import default_data_dir
+    from como_core.dataset_cache import default_data_dir
+    from como_core.eval.keywords import KeywordEvalConfig, evaluate_keywords, report_lines
 
     if args.threads > 0:
         import torch
@@ -64,6 +64,10 @@ def register(sub) -> None:
     p.add_argument("--clips", type=int, help="score a seeded subset of this many clips (default all)")
     p.add_argument("--mm-texts", type=int, help="texts MModality generates 10 motions for (default 100)")
     p.add_argument("--seed", type=int, help="seed of run 1 (run k uses seed + k - 1; default 0)")
+    p.add_argument("--profile-strength", type=float, metavar="S",
+                   help="weight of the keyword states' code profiles in the keyword row, as "
+                        "`como generate` applies them (default 0: the network alone; "
+                        "`como generate` uses 2)")
     p.add_argument("--json", metavar="OUT", help="also write the report (rows, intervals, every "
                                                  "run's values, provenance) to this JSON file")
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")

@@ -26,6 +26,7 @@ and nothing changes. The limits are listed in docs/EDITING.md.
 from __future__ import annotations
 
 import functools
+import math
 import re
 from dataclasses import dataclass, field, replace
 
@@ -43,7 +44,7 @@ from . import vocabulary as V
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .semantic import CLAUSE_MIN, IntentMatcher, Match, shared_matcher
-from .timing import TIME_PHRASES, TimeError, When, resolve
+from .timing import TIME_PHRASES, TimeError, When, number, resolve
 
 ALL_PARTS = BODY_PARTS + ("trajectory",)
 # a hand does not move without its arm, nor a foot without its leg (and the other way round):
@@ -293,6 +294,7 @@ class Interpreter:
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
         r.find(T.RECIPROCAL, "each other")
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
+        r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
@@ -564,7 +566,7 @@ class Interpreter:
     def speed(self, r: Reading) -> float | None:
         m = r.find(V.NUMBER_TIMES, "speed")
         if m:
-            n = float(m[0][1])
+            n = number(m[0][1])
             return n if m[0][2].startswith("slow") else 1.0 / n
         for pattern, factor in V.SPEEDS:
             if r.find(pattern, "speed"):
@@ -643,9 +645,14 @@ class Interpreter:
         """Insert held steps that stand still: the pose of the step before, with the trajectory
         and the legs of standing (as a stop), and a RootGoal over them."""
         self.whole(c)
-        n = (c.window[1] - c.window[0] if any(w.duration for w in c.a.whens) and not c.a.selected
-             else round(V.PAUSE_SECONDS * STEPS_PER_SECOND))
-        s = c.window[0]
+        timed = any(w.duration for w in c.a.whens) and not c.a.selected
+        n = c.window[1] - c.window[0] if timed else round(V.PAUSE_SECONDS * STEPS_PER_SECOND)
+        # "pause (for 2 s) in the middle": halfway through the part named, not at its edge;
+        # "after 2 s", "halfway" (a point, open to the clip's end) or no time: where it starts
+        part = next((w for w in c.a.whens if w.duration is None and w.start is not None
+                     and w.end is not None), None)
+        s = c.window[0] if part is None or c.a.selected else \
+            min(len(c.grid), (max(0, math.floor(part.start)) + min(len(c.grid), math.ceil(part.end))) // 2)
         block = np.repeat(c.grid[max(s - 1, 0)][None], n, axis=0)
         for cat, word in self.standing():
             block[:, cat.id] = cat.type.words.index(word)
@@ -835,17 +842,25 @@ class Interpreter:
         return steps
 
     def build_speed(self, c: Clause) -> list[Step]:
+        """A time stretch: the source's own poses play at the new rate (retime.py), so the plan
+        names the trajectory (the root's speed) and only the parts a mood word beside it moves."""
         if not c.a.timed:
             c.window = self.edits.locate(c.grid, c.a.actions, c.a.directions, c.a.mentions)
-        self.whole(c)
+        c.parts.add("trajectory")
         steps = [Step(Operation("time_stretch", {"start": c.window[0], "end": c.window[1],
                                                  "factor": c.a.speed}),
                       f"play {span(*c.window)} {c.a.speed:.2g}x as long")]
-        return steps + self.edits.moods(c.grid, c.window, c.a.moods, self.less(c))
+        return steps + self.build_mood(c)
 
     def build_mood(self, c: Clause) -> list[Step]:
-        self.whole(c)
-        return self.edits.moods(c.grid, c.window, c.a.moods, self.less(c))
+        """A mood's shifts, swings and pace; it names the parts whose codes it writes (the root's
+        path stays the source's, retimed where the mood changes the pace)."""
+        goals: list = []
+        steps = self.edits.moods(c.grid, c.window, c.a.moods, self.less(c), goals)
+        self.parts_of_steps(c, steps)
+        c.goals += goals
+        c.parts |= {bp for g in goals for bp in self.codebook.categories[g.category].body_parts[:1]}
+        return steps
 
     def build_amplify(self, c: Clause) -> list[Step]:
         steps = self.edits.amplify(c.grid, c.window, c.a.actions, c.a.mentions, self.less(c))

@@ -85,8 +85,9 @@ def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
             j[a:b, toe] += new_ankle - j[a:b, ankle]
         j[a:b, knee], j[a:b, ankle] = new_knee, new_ankle
     for foot in skeleton.feet:
-        if len(foot) > 1:
-            j[a:b] = _toe_to(j[a:b], foot[0], foot[-1], np.full(b - a, floor[f.index(foot[-1])]))
+        if len(foot) > 1:                 # the toe held where it points once planted, too
+            aim = np.repeat(j[min(a + ease, b - 1), foot[-1], [0, 2]][None], b - a, axis=0)
+            j[a:b] = _toe_to(j[a:b], foot[0], foot[-1], np.full(b - a, floor[f.index(foot[-1])]), aim)
     return j.astype(np.float32)
 
 
@@ -153,10 +154,19 @@ def _reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) ->
     return np.convolve(np.pad(peak, ease, mode="edge"), np.ones(k) / k, mode="valid")
 
 
+def paced(path: np.ndarray, pace: np.ndarray | None) -> np.ndarray:
+    """A contact's (n, 2) floor path with each frame's slide divided by its ``pace`` (n,) where
+    that is above 1: a foot played faster than the source slides no faster than it did."""
+    if pace is None or len(path) < 2:
+        return path
+    step = np.diff(path, axis=0) / np.maximum(np.asarray(pace, np.float64)[1:], 1.0)[:, None]
+    return path[0] + np.concatenate([np.zeros((1, path.shape[1])), np.cumsum(step, axis=0)])
+
+
 def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SMPL22,
               follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None,
-              frames: np.ndarray | None = None, placed: np.ndarray | None = None,
-              moving: np.ndarray | None = None) -> np.ndarray:
+              frames: np.ndarray | None = None, pace: np.ndarray | None = None,
+              placed: np.ndarray | None = None, moving: np.ndarray | None = None) -> np.ndarray:
     """The feet put back on the reference's contacts with two-bone IK (hip, knee, ankle; the
     toe follows its ankle): at each contact frame of ``reference`` (same length, NaN rows where
     none aligns) an ankle goes to the reference's height and, with ``follow`` (the root's path is
@@ -166,9 +176,11 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     The correction eases in and out over ``ease`` frames around each contact. ``grounded`` (T,
     feet) bool: where the edit's codes still have each foot on the ground (default: everywhere);
     elsewhere the edit lifted it on purpose and it is left where it is. ``frames`` (T,) bool:
-    the frames that may change (default: all). ``placed`` and ``moving`` (T, F) bool
-    (released_feet): where a goal placed a foot joint, each contact starts where the foot is
-    (as without ``follow``); where it travels there, only its height is kept."""
+    the frames that may change (default: all). ``pace`` (T,): source frames per frame (a retimed
+    reference, retime.py); where above 1 a contact slides that much less than the reference.
+    ``placed`` and ``moving`` (T, F) bool (released_feet): where a goal placed a foot joint, each
+    contact starts where the foot is (as without ``follow``); where it travels there, only its
+    height is kept."""
     j = np.asarray(joints, dtype=np.float64).copy()
     ref = np.asarray(reference, dtype=np.float64)
     T = len(j)
@@ -177,7 +189,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         return j.astype(np.float32)
     floor = floor_heights(ref[known], skeleton)
     on = np.zeros((T, len(foot_joints(skeleton))), bool)
-    on[known] = contacts(np.where(known[:, None, None], ref, 0.0), skeleton, floor)[known]
+    on[known] = contacts(np.where(known[:, None, None], ref, 0.0), skeleton, floor, pace)[known]
     f = list(foot_joints(skeleton))
     if grounded is not None:
         on &= np.repeat(np.asarray(grounded, bool)[:T], [len(foot) for foot in skeleton.feet], axis=1)
@@ -191,7 +203,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         here = np.zeros(T, bool) if placed is None else np.asarray(placed, bool)[:T, f.index(ankle)]
         travel = np.zeros(T, bool) if moving is None else np.asarray(moving, bool)[:T, f.index(ankle)]
         for s, e in _segments(c & ~here):
-            slide = ref[s:e, ankle][:, [0, 2]]                # the reference's own, kept
+            slide = paced(ref[s:e, ankle][:, [0, 2]], None if pace is None else pace[s:e])
             target[s:e, [0, 2]] = slide if follow else j[s, ankle, [0, 2]] + slide - slide[0]
         for s, e in _segments(c & here):                      # where the edit placed the foot
             slide = ref[s:e, ankle][:, [0, 2]]
@@ -229,7 +241,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
             aim = np.full((T, 2), np.nan)                     # a toe on the floor slides no more
             here = np.zeros(T, bool) if placed is None else np.asarray(placed, bool)[:T, f.index(toe)]
             for s, e in _segments(c):                         # than the reference's does
-                slide = ref[s:e, toe][:, [0, 2]]
+                slide = paced(ref[s:e, toe][:, [0, 2]], None if pace is None else pace[s:e])
                 aim[s:e] = slide if follow and not here[s:e].any() else \
                     j[s, toe, [0, 2]] + slide - slide[0]
             if moving is not None:
