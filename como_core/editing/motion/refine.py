@@ -34,6 +34,7 @@ from ...posecodes import OFFSET, STEP, _basis, _points, sample_indices
 from ..parts import Hold
 from ..plan import JointGoal, MeasureGoal, PoseGoal, RootGoal
 from . import physics
+from .footing import released_feet
 
 # measurement scale per measure: hinge losses are in these units, margins a fraction of them
 SCALES = {"angle": 10.0, "distance": 0.1, "offset": 0.1, "orientation": 10.0, "height": 0.05}
@@ -74,7 +75,7 @@ def _dot(a, b):
 
 def _angle(p, t, basis):
     a, b = p[:, 0] - p[:, 1], p[:, 2] - p[:, 1]
-    cos = _dot(a, b) / torch.sqrt(_dot(a, a) * _dot(b, b)).clamp_min(1e-9)
+    cos = _dot(a, b) / torch.sqrt((_dot(a, a) * _dot(b, b)).clamp_min(1e-18))   # no inf gradient at 0
     return torch.rad2deg(torch.arccos(cos.clamp(-1 + 1e-6, 1 - 1e-6)))
 
 
@@ -89,7 +90,7 @@ def _offset(p, t, basis):
 
 def _orientation(p, t, basis):
     d = p[:, 1] - p[:, 0]
-    cos = d[:, 1].abs() / torch.sqrt(_dot(d, d)).clamp_min(1e-9)
+    cos = d[:, 1].abs() / torch.sqrt(_dot(d, d).clamp_min(1e-18))
     return torch.rad2deg(torch.arccos(cos.clamp(max=1 - 1e-6)))
 
 
@@ -181,18 +182,22 @@ class _Terms:
         self.floor_h = _f(floor)
         self.contact = None
         if feet_move:
+            free, _, lifted = released_feet(goals, f1, skeleton, STEP, codebook)   # placed: as the source
             self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton,
-                                          None if pace is None else np.asarray(pace)[f0:f1])
+                                          None if pace is None else np.asarray(pace)[f0:f1],
+                                          free[f0:f1], lifted[f0:f1])
         self.goals = [self._goal(g, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton)
                       for g in goals]
         self.goals = [g for g in self.goals if g is not None]
         del W
 
-    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton, pace=None):
+    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton, pace=None,
+                  free=None, lifted=None):
         """Where each foot joint keeps a height and how far it may slide per frame: at the
         reference's contacts its height and its slide there (divided by the ``pace`` where the
         reference plays the source faster); where there is no reference a foot near the floor
-        slides no more than the source's feet do on average."""
+        slides no more than the source's feet do on average. Where a goal moves a foot to a new
+        place (footing.released_feet: ``free``) it may slide; where one lifts it, it is free."""
         on = physics.near_floor(base, floor, skeleton)                                   # (W, F)
         keep = np.zeros(on.shape, bool)
         y = np.broadcast_to(floor, on.shape).copy()
@@ -207,6 +212,12 @@ class _Terms:
             if pace is not None:
                 step = step / np.maximum(pace, 1.0)[:, None]
             limit[aligned] = np.nan_to_num(step[aligned], nan=0.0)
+        if lifted is not None:
+            per_joint = np.repeat(lifted, [len(foot) for foot in skeleton.feet], axis=1)
+            on &= ~per_joint
+            keep &= ~per_joint
+        if free is not None:
+            limit[free] = np.inf
         if not on.any():
             return None
         both = on[1:] & on[:-1]                                                          # (W-1, F)
