@@ -32,7 +32,7 @@ def category_changes(before: np.ndarray, after: np.ndarray,
     almost 90 degrees'."""
     changed = before != after                                      # (L, K)
     lines = []
-    for cid in np.flatnonzero(changed.any(axis=0)):
+    for cid in map(int, np.flatnonzero(changed.any(axis=0))):
         steps = np.flatnonzero(changed[:, cid])
         s, e = int(steps[0]), int(steps[-1]) + 1
         lines.append(f"{codebook.categories[cid].meaning}, {span(s, e)}: "

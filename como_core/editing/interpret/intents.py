@@ -100,7 +100,7 @@ class Edits:
         self.by_name = {(c.type.name, c.name): c for c in codebook.categories}
 
     def part_categories(self, body_parts) -> list[int]:
-        cats = []
+        cats: list[int] = []
         for bp in body_parts:
             cats += self.codebook.categories_for_part(bp)
         return sorted(set(cats))

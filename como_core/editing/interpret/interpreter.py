@@ -141,6 +141,7 @@ class Clause:
     steps: list = field(default_factory=list)
     other_side: bool = False      # "the other hand": the side that acts in the source hands over
     pose: str | None = None       # the described pose it placed the limbs in (poses.py)
+    prefix: bool = False          # only a time or an "instead of": it anchors the next clause
 
 
 # The anchors' kind when the word tables explain the clause, first true row wins.
@@ -198,11 +199,16 @@ class Interpreter:
             raise EditNotUnderstood("the instruction is empty; try e.g. 'raise the left hand "
                                     "at the end'")
         matcher = self.matcher or shared_matcher()
-        steps, understood, notes, windows, goals, parts = [], [], [], [], [], set()
+        steps: list = []
+        understood: list[str] = []
+        notes: list[str] = []
+        windows: list = []
+        goals: list = []
+        parts: set[str] = set()
         prefix = None
         for i, text in enumerate(clauses):
             c = self.clause(Reading(text), grid, selection, matcher, prefix, wait)
-            if c.steps is None:              # only a time or an "instead of": for the next clause
+            if c.prefix:                     # only a time or an "instead of": for the next clause
                 if i == len(clauses) - 1:
                     raise self.not_understood(c.r, c.a, [], matcher)
                 prefix, understood = c.a, understood + c.r.understood
@@ -327,7 +333,7 @@ class Interpreter:
         except EditNotUnderstood as exc:
             m = SIMILE.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
-            if not rest:
+            if m is None or not rest:
                 raise
             try:
                 c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait,
@@ -376,7 +382,7 @@ class Interpreter:
         unknown = [w for w in left if w in NEVER_GUESSED or match is None or not match.explains(w)]
         if not unknown and kind is None and (a.said or a.replaced or a.modifiers) \
                 and not (a.mentions or a.unsupported):
-            return Clause(r, a, grid, (0, len(grid)), steps=None)     # a prefix for the next
+            return Clause(r, a, grid, (0, len(grid)), prefix=True)
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))
@@ -573,9 +579,9 @@ class Interpreter:
             other = m["s"] in ("other", "opposite")
             found.append(Mention(part, () if other else V.SIDES[m["s"]], m[0], False, other))
         sided = [m.sides for m in found if m.sides and m.part.plural]
-        for m in found:                      # "the right arm at the elbow": the elbow is right
-            if m.ambiguous and sided and not m.other:
-                m.sides = sided[0]
+        for men in found:                    # "the right arm at the elbow": the elbow is right
+            if men.ambiguous and sided and not men.other:
+                men.sides = sided[0]
         return found
 
     def speed(self, r: Reading) -> float | None:
@@ -623,7 +629,7 @@ class Interpreter:
                 counts = D.acting_sides(c.grid, sign, self.codebook)
             except D.Undetectable:
                 return None
-            return None if counts["L"] == counts["R"] else max(counts, key=counts.get)
+            return None if counts["L"] == counts["R"] else max(counts, key=lambda k: counts[k])
         return acting[0]
 
     def resolve_other_side(self, c: Clause) -> None:
@@ -732,7 +738,7 @@ class Interpreter:
                 names.append(x.name + (f" ({' and '.join(sides)})" if x.sided else ""))
             who = " and ".join(names)
         c.parts |= set(body_parts)
-        rest = s
+        rest: int | None = s
         if sign is not None:
             try:
                 showing = D.action_steps(grid, sign, self.codebook)
@@ -1145,7 +1151,7 @@ class Interpreter:
             own = set(Mention(part, (side,), "", False).body_parts())
             cats = [c.id for c in self.codebook.categories if set(c.body_parts) <= own]
             moves[side] = int((np.diff(grid[:, cats], axis=0) != 0).sum()) if cats else 0
-        top = max(moves, key=moves.get)
+        top = max(moves, key=lambda k: moves[k])
         low = moves["R" if top == "L" else "L"]
         return top if moves[top] > MOVES_MORE * low else None
 
@@ -1163,6 +1169,8 @@ class Interpreter:
     def take_away_replaced(self, c: Clause) -> None:
         """"instead of waving, put the hands on the hips": the replaced action stops (first,
         so the clause's own edit writes over it), and the window is where it was."""
+        if c.a.replaced is None:
+            return
         sign, side = c.a.replaced
         if sign is None:
             return

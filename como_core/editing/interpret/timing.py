@@ -113,6 +113,7 @@ def resolve(whens: list[When], L: int) -> tuple[int, int] | None:
     end = float(L) if base.end is None else base.end
     if durations:
         d = durations[0].duration
+        assert d is not None                                  # durations keeps only those with one
         start, end = (end - d, end) if base.anchor_end else (start, start + d)
     s, e = max(0, math.floor(start + 1e-9)), min(L, math.ceil(end - 1e-9))
     said = " ".join(repr(w.phrase) for w in whens)

@@ -160,7 +160,7 @@ PART_TARGETS = {
 # Absolute positions say where a moving joint ends up relative to the body: "raise the hand" puts
 # the wrist above the neck, the shoulders and the hips, but "raise the knee" puts the knee above the
 # other knee only (not above the neck). Moving-joint kind → kinds of the joints it is compared to.
-ANCHORS = {
+ANCHORS: dict[str, dict[str, tuple[str, ...]]] = {
     "above": {"wrist": ("neck", "shoulder", "hip", "wrist"), "elbow": ("elbow",),
               "knee": ("knee",)},
     "below": {"wrist": ("neck", "shoulder")},

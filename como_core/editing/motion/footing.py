@@ -184,12 +184,13 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     j = np.asarray(joints, dtype=np.float64).copy()
     ref = np.asarray(reference, dtype=np.float64)
     T = len(j)
-    known = np.isfinite(ref).all(axis=(1, 2))
+    known = np.asarray(np.isfinite(ref).all(axis=(1, 2)), dtype=bool)
     if not known.any():
         return j.astype(np.float32)
     floor = floor_heights(ref[known], skeleton)
     on = np.zeros((T, len(foot_joints(skeleton))), bool)
-    on[known] = contacts(np.where(known[:, None, None], ref, 0.0), skeleton, floor, pace)[known]
+    seen = np.where(known[:, None, None], ref, 0.0)
+    on[known] = contacts(seen, skeleton, floor, pace)[known]
     f = list(foot_joints(skeleton))
     if grounded is not None:
         on &= np.repeat(np.asarray(grounded, bool)[:T], [len(foot) for foot in skeleton.feet], axis=1)

@@ -303,7 +303,7 @@ class _Terms:
 
     def loss(self, out):
         cfg = self.cfg
-        loss = 0.0
+        loss: torch.Tensor | float = 0.0
         if self.codes:
             pts = self._points(out[self.local])                                           # (J+V, 3, S)
             for g, joints, lo, hi, scale, w in self.codes:
@@ -344,7 +344,7 @@ class _Terms:
         o = out[frames]
         d = o[1:, 0, [0, 2]] - o[:-1, 0, [0, 2]]
         speed = torch.sqrt((d * d).sum(-1) + 1e-12) * CANONICAL_FPS
-        loss = 0.0
+        loss: torch.Tensor | float = 0.0
         if high is not None:
             loss = loss + (torch.relu(speed - high) / SPEED_SCALE).pow(2).sum()
         if low is not None:
@@ -412,8 +412,8 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     # fade in and out where the window meets unchanged frames; a clip's own ends need none
     rise = (t - f0) / max(fade, 1) if f0 > 0 else np.ones(len(t))
     fall = (f1 - 1 - t) / max(fade, 1) if f1 < T else np.ones(len(t))
-    ramp = np.clip(np.minimum(rise, fall), 0, 1)
-    ramp = _f(ramp * ramp * (3 - 2 * ramp))[:, None, None]            # (W, 1, 1)
+    ease = np.clip(np.minimum(rise, fall), 0, 1)
+    ramp = _f(ease * ease * (3 - 2 * ease))[:, None, None]            # (W, 1, 1)
     hold = Hold(parts, codebook.skeleton)
     path_free = not hold.path or any(isinstance(g, RootGoal) for g in goals)
     root_axes = _f([path_free, not hold.height, path_free])
@@ -425,14 +425,14 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     spine = [j for j, q in enumerate(parents) if q == 0 and codebook.skeleton.body_part[j] == "torso"]
     rigid = np.asarray([q >= 0 and counts[q] > 1 and j not in spine for j, q in enumerate(parents)])
     free = _f(~rigid & hold.joints)[:, None]         # (J, 1)
-    ancestry = _ancestry(parents)
-    bent = ancestry @ free.numpy()[:, 0] > 0                 # (J,) joints a free bone moves
+    tree = _ancestry(parents)
+    bent = tree @ free.numpy()[:, 0] > 0                 # (J,) joints a free bone moves
     # the codes' measures are all translation-free but the heights: a category whose joints
     # nothing moves need not be evaluated
     moving = np.concatenate([bent, [bent[list(v)].any() for v in codebook.virtual_index]])
     feet = physics.foot_joints(codebook.skeleton)
     feet_move = bool(root_axes.any()) or bool(bent[feet].any())
-    ancestry = _f(ancestry)
+    ancestry = _f(tree)
 
     base = _f(j0[f0:f1])                                               # (W, J, 3)
     terms = _Terms(j0[f0:f1], f0, f1, index, a, b, grid, codebook, focus, goals, reference,
