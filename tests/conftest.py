@@ -104,6 +104,27 @@ def cached_minilm(minilm):
     return CachedEncoder(minilm)
 
 
+@pytest.fixture(scope="session")
+def bundled_decoder():
+    """The embedded default decoder (read-only in the tests that share it)."""
+    from como_core.models.decoder import load_decoder
+
+    return load_decoder(paths.MODELS / "decoder")
+
+
+@pytest.fixture(scope="session")
+def trajectory_walk():
+    """The HumanML3D sample's walk and its trajectory-codebook grid, cut to whole code steps as
+    the splices return them."""
+    from como_core.codebook import codebook_named
+    from como_core.formats import load_motion
+    from como_core.posecodes import encode
+
+    joints = load_motion(paths.SAMPLES / "humanml3d_012314.npy").joints
+    grid = encode(joints, codebook=codebook_named("trajectory"))
+    return joints[:4 * len(grid)], grid
+
+
 @pytest.fixture
 def one_thread():
     """Tiny models run fastest on one thread (and leave the other core to other work)."""

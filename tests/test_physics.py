@@ -16,8 +16,6 @@ from como_core.editing.motion.splice import splice
 from como_core.editing.parts import Hold, merge_parts, moved_parts
 from como_core.editing.plan import EditPlan, JointGoal, MeasureGoal, Operation, RootGoal, goal_from_json, goal_to_json
 from como_core.formats import load_motion
-from como_core.models.decoder import load_decoder
-from como_core.paths import MODELS, SAMPLES
 from como_core.posecodes import encode
 from como_core.skeleton import SMPL22
 
@@ -28,15 +26,13 @@ LEGS = ("left leg", "right leg", "left foot", "right foot")
 
 
 @pytest.fixture(scope="module")
-def decoder():
-    return load_decoder(MODELS / "decoder")
+def decoder(bundled_decoder):
+    return bundled_decoder
 
 
 @pytest.fixture(scope="module")
-def walk():
-    joints = load_motion(SAMPLES / "humanml3d_012314.npy").joints
-    grid = encode(joints, codebook=CB)
-    return joints[:4 * len(grid)], grid                   # whole code steps, as the splices return
+def walk(trajectory_walk):
+    return trajectory_walk
 
 
 def _category(name: str) -> int:

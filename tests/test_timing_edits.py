@@ -13,25 +13,19 @@ from como_core.editing.interpret.interpreter import interpret
 from como_core.editing.motion import physics
 from como_core.editing.motion.retime import retime
 from como_core.editing.motion.splice import splice
-from como_core.formats import load_motion
-from como_core.models.decoder import load_decoder
-from como_core.paths import MODELS, SAMPLES
-from como_core.posecodes import encode
 
 CB = codebook_named("trajectory")
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 @pytest.fixture(scope="module")
-def decoder():
-    return load_decoder(MODELS / "decoder")
+def decoder(bundled_decoder):
+    return bundled_decoder
 
 
 @pytest.fixture(scope="module")
-def walk():
-    joints = load_motion(SAMPLES / "humanml3d_012314.npy").joints
-    grid = encode(joints, codebook=CB)
-    return joints[:4 * len(grid)], grid
+def walk(trajectory_walk):
+    return trajectory_walk
 
 
 def _edit(decoder, joints, grid, instruction):

@@ -80,7 +80,7 @@ def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
     for foot, goal in zip(skeleton.feet, goals):
         ankle = foot[0]
         knee, hip = parents[ankle], parents[parents[ankle]]
-        new_knee, new_ankle = _two_bone(j[a:b, hip], j[a:b, knee], j[a:b, ankle], goal)
+        new_knee, new_ankle = two_bone(j[a:b, hip], j[a:b, knee], j[a:b, ankle], goal, j[a:b, knee])
         for toe in foot[1:]:
             j[a:b, toe] += new_ankle - j[a:b, ankle]
         j[a:b, knee], j[a:b, ankle] = new_knee, new_ankle
@@ -116,21 +116,20 @@ def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(edges[::2], edges[1::2]))
 
 
-def _two_bone(hip, knee, ankle, target):
-    """Knee and ankle (N, 3) moved so the ankle reaches ``target`` (or as near as the leg's
-    length allows), bone lengths kept, the knee staying in its current bending plane."""
-    a = np.linalg.norm(knee - hip, axis=-1, keepdims=True)
-    b = np.linalg.norm(ankle - knee, axis=-1, keepdims=True)
-    reach = target - hip
+def two_bone(root, mid, end, target, pole):
+    """Middle and end joints (T, 3) moved so the end reaches ``target`` (as near as the limb
+    allows), bone lengths kept, the middle joint bending towards ``pole``."""
+    a = np.linalg.norm(mid - root, axis=-1, keepdims=True)
+    b = np.linalg.norm(end - mid, axis=-1, keepdims=True)
+    reach = target - root
     d = np.linalg.norm(reach, axis=-1, keepdims=True).clip(1e-9)
     u = reach / d
     d = np.clip(d, np.abs(a - b) + 1e-6, a + b - 1e-6)
-    pole = (knee - hip) - ((knee - hip) * u).sum(-1, keepdims=True) * u
-    v = pole / np.linalg.norm(pole, axis=-1, keepdims=True).clip(1e-9)
+    side = (pole - root) - ((pole - root) * u).sum(-1, keepdims=True) * u
+    v = side / np.linalg.norm(side, axis=-1, keepdims=True).clip(1e-9)
     x = (a * a - b * b + d * d) / (2 * d)
     r = np.sqrt(np.clip(a * a - x * x, 0, None))
-    new_knee = hip + x * u + r * v
-    return new_knee, hip + d * u
+    return root + x * u + r * v, root + d * u
 
 
 def _reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) -> np.ndarray:
@@ -225,7 +224,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     for foot, goal in zip(skeleton.feet, goals):
         ankle = foot[0]
         knee, hip = parents[ankle], parents[parents[ankle]]
-        new_knee, new_ankle = _two_bone(j[:, hip], j[:, knee], j[:, ankle], goal)
+        new_knee, new_ankle = two_bone(j[:, hip], j[:, knee], j[:, ankle], goal, j[:, knee])
         moved = new_ankle - j[:, ankle]
         j[:, knee] = new_knee
         for toe in foot[1:]:

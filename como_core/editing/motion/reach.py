@@ -18,7 +18,7 @@ from ...codebook import VIRTUAL_JOINTS
 from ...posecodes import sample_indices
 from ...skeleton import SMPL22, Skeleton
 from ..plan import JointGoal, MeasureGoal
-from .footing import EASE, _reach_drop
+from .footing import EASE, _reach_drop, two_bone
 
 LIMB_ENDS = ("_wrist", "_ankle")       # the ends of the two-bone limbs (shoulder/hip, elbow/knee)
 LIMB_MIDDLES = ("_elbow", "_knee")
@@ -84,7 +84,7 @@ def reach_goals(joints: np.ndarray, goals, movable: np.ndarray, codebook=None,
             # bend towards the plan's aim for the middle joint, if it has one, else as it bent
             bend = next((h for h in joint_goals if h.joint == skeleton.joints[mid]), None)
             pole = goal_points(j, bend, skeleton) if bend is not None else j[:, mid]
-            new_mid, new_end = _two_bone(j[:, parents[mid]], j[:, mid], j[:, end], where(j), pole)
+            new_mid, new_end = two_bone(j[:, parents[mid]], j[:, mid], j[:, end], where(j), pole)
             _move(j, mid, w * (new_mid - j[:, mid]), parents, keep=end)
             _move(j, end, w * (new_end - j[:, end]), parents)
         elif name.endswith(LIMB_MIDDLES) and not any(c in aimed for c in _children(end, parents)):
@@ -175,22 +175,6 @@ def _apart(goals, codebook, skeleton) -> list:
                 return j[:, me] + unit * (g.direction * g.margin / 2)
             out.append((skeleton.joints[me], g.steps, where))
     return out
-
-
-def _two_bone(root, mid, end, target, pole):
-    """Middle and end joints (T, 3) moved so the end reaches ``target`` (as near as the limb
-    allows), bone lengths kept, the middle joint bending towards ``pole``."""
-    a = np.linalg.norm(mid - root, axis=-1, keepdims=True)
-    b = np.linalg.norm(end - mid, axis=-1, keepdims=True)
-    reach = target - root
-    d = np.linalg.norm(reach, axis=-1, keepdims=True).clip(1e-9)
-    u = reach / d
-    d = np.clip(d, np.abs(a - b) + 1e-6, a + b - 1e-6)
-    side = (pole - root) - ((pole - root) * u).sum(-1, keepdims=True) * u
-    v = side / np.linalg.norm(side, axis=-1, keepdims=True).clip(1e-9)
-    x = (a * a - b * b + d * d) / (2 * d)
-    r = np.sqrt(np.clip(a * a - x * x, 0, None))
-    return root + x * u + r * v, root + d * u
 
 
 def _descends(c: int, k: int, parents) -> bool:
