@@ -20,6 +20,8 @@ from .generation_options import (  # noqa: F401
     check_keyword,
     parse_keywords,
 )
+from .keyword_states import STATE_BY_KEY, STATES, keyword_categories, ping_pong, profile_bias
+from .models.checkpoint import read_checkpoint
 from .models.decoder import Decoder, load_decoder
 from .models.generator import KEYWORD_PARTS, Generator, load_generator
 from .models.text_encoder import CachedEncoder, make_text_encoder
@@ -43,8 +45,6 @@ class MotionModels:
 
 def load_models(model_dir: str | Path | None = None, text_encoder: CachedEncoder | None = None) -> MotionModels:
     """The decoder and generator checkpoints ``<dir>/decoder`` and ``<dir>/generator``."""
-    from .models.checkpoint import read_checkpoint
-
     model_dir = Path(model_dir or DEFAULT_MODEL_DIR)
     profiles = read_checkpoint(model_dir / "generator")[0].get("keyword_profiles")
     return MotionModels(load_decoder(model_dir / "decoder"), load_generator(model_dir / "generator"),
@@ -55,8 +55,6 @@ def named_states(models: MotionModels, keywords: dict[str, str]) -> list[str]:
     """The table states the keywords name: per keyword, the state of that slot whose phrasing is
     nearest in the text encoder (cosine ≥ STATE_MATCH), so "left hand held high" finds
     "left hand raised above the head" while "left hand on fire" finds nothing."""
-    from .keyword_states import STATE_BY_KEY, STATES
-
     said = [(p, w) for p, w in keywords.items() if w and p != "mood"]
     if not said:
         return []
@@ -134,7 +132,6 @@ def generate_steered(generator: Generator, profiles: dict | None, keys: list[lis
     steered = [i for i, k in enumerate(keys) if k] if profiles and strength > 0 else []
     if not steered or profiles is None:
         return generator.generate(text, keywords, present, **options)
-    from .keyword_states import profile_bias
 
     b, book = len(keys), generator.codebook
     rows = torch.as_tensor(list(range(b)) + steered)
@@ -152,9 +149,6 @@ def _with_state_codes(plain: np.ndarray, steered: np.ndarray, keys: list[str], p
                       book) -> np.ndarray:
     """The plain grid with the named states' categories from the steered one (played back and
     forth to the plain one's length where End cut the two differently)."""
-    from .keyword_states import keyword_categories
-    from .training.compose import ping_pong
-
     cats = keyword_categories(profiles, keys, book)
     rows = ping_pong(np.arange(len(steered)), len(plain))
     out = plain.copy()

@@ -23,6 +23,7 @@ from functools import lru_cache
 import numpy as np
 
 from .codebook import PAPER_CODEBOOK, Codebook
+from .mirroring import mirror_text
 from .skeleton import KEYWORD_PARTS
 
 
@@ -111,8 +112,6 @@ _ROWS: tuple[PartState, ...] = (
 
 
 def _mirror(state: PartState) -> PartState:
-    from .mirroring import mirror_text
-
     return replace(state, key=mirror_text(state.key),
                    parts=tuple(mirror_text(p) for p in state.parts),
                    conditions=tuple(replace(c, name=mirror_text(c.name)) for c in state.conditions),
@@ -136,8 +135,6 @@ STATE_BY_KEY: dict[str, PartState] = {s.key: s for s in STATES}
 
 def mirror_state(key: str) -> str:
     """The key of a state's mirror image ("left-hand-raised" → "right-hand-raised")."""
-    from .mirroring import mirror_text
-
     return mirror_text(key)
 
 
@@ -282,3 +279,10 @@ def keyword_categories(profiles: dict[str, dict], keys: list[str], codebook: Cod
                 out.add(cid)
     return np.array(sorted(out), dtype=np.int64)
 
+
+def ping_pong(indices: np.ndarray, length: int) -> np.ndarray:
+    """``length`` entries of indices played forward, backward, forward, ... (no repeated ends)."""
+    if len(indices) == 1:
+        return np.repeat(indices, length)
+    cycle = np.concatenate([indices, indices[-2:0:-1]])
+    return np.resize(cycle, length)

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from como_core.codebook import Codebook
+from como_core.editing.interpret.describe import category_changes, describe_change
+from como_core.editing.interpret.interpreter import interpret
 
 from .jobs import CancellableChat
 
@@ -38,8 +40,6 @@ class ChatEntry:
     def record_applied(self, plan, before: np.ndarray, after: np.ndarray, serial: int,
                        codebook: Codebook) -> None:
         """``plan`` changed the grid ``before`` into ``after`` (history entry ``serial``)."""
-        from como_core.editing.interpret.describe import category_changes, describe_change
-
         self.status, self.plan, self.serial = "applied", plan.describe(), serial
         self.transcript = plan.transcript
         self.changes = (category_changes(before, after, codebook) if before.shape == after.shape
@@ -75,8 +75,6 @@ class ChatLog:
 def offline_plan(instruction: str, grid: np.ndarray, selection: tuple[int, int] | None,
                  codebook: Codebook, complete: bool = True):
     """The built-in interpreter's plan, at once (ValueError when it does not understand)."""
-    from como_core.editing.interpret.interpreter import interpret
-
     return interpret(instruction, grid, selection, codebook=codebook, complete=complete,
                      wait=False)   # never load the encoder here
 

@@ -16,8 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
+from como_core.codebook import codebook_named
 from como_core.errors import CheckpointError
 from como_core.paths import MODELS
+
+from .jobs import JobQueue
 
 
 def default_model_dir() -> Path:
@@ -48,7 +51,6 @@ class ModelHub:
         self.model_dir = Path(model_dir or default_model_dir())
         self.codebook_name = decoder_codebook_name(self.model_dir)
         self.threads = threads
-        from .jobs import JobQueue
 
         self._pool = JobQueue("models")      # a daemon worker: quitting never waits for a load
         self._lock = threading.RLock()      # generation_future takes it, then decoder_future
@@ -123,7 +125,6 @@ class ModelHub:
     def _warm_editing(self) -> None:
         """Read the pose bank and build the interpreter now rather than on the first instruction;
         the interpreter's meaning matcher (MiniLM) loads in a thread of its own."""
-        from como_core.codebook import codebook_named
         from como_core.editing.grid.posebank import bank_for
         from como_core.editing.interpret.interpreter import warm
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from como_core.codebook import codebook_named
 from como_core.generation_options import DEFAULT_GUIDANCE, check_keyword
+from como_core.keyword_states import clip_keywords
 from como_core.limits import max_edited_steps
 from como_core.motion import Motion
 
@@ -272,8 +273,6 @@ class Session:
     def suggest_keywords(self) -> dict[str, str]:
         """Per-part phrases read from the current grid: the body-part states it shows, in the
         words the generator was trained on."""
-        from como_core.keyword_states import clip_keywords
-
         return {p: w for p, w in clip_keywords(self.state.grid, codebook=self.codebook).items() if w}
 
     def recover(self, path: str | Path) -> DocState:

@@ -12,9 +12,10 @@ from como_core.codebook import TRAJECTORY_CODEBOOK
 from como_core.content_checks import CONTENT_CHECKS, recognizable
 from como_core.formats import load_motion
 from como_core.generation_options import MAX_KEYWORD_CHARS, parse_keywords
+from como_core.keyword_states import ping_pong
 from como_core.models.generator import Generator, GeneratorConfig
 from como_core.posecodes import encode
-from como_core.training.compose import Composer, held_out, ping_pong
+from como_core.training.compose import Composer, held_out
 from como_core.training.dataset import DatasetSplit
 from como_core.training.texts import bare_label
 

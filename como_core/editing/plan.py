@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields, replace
 
+from ..skeleton import BODY_PARTS, SMPL22
+
 
 @dataclass(frozen=True)
 class Operation:
@@ -130,16 +132,12 @@ def goal_from_json(data, where: str = "goal") -> Goal:
     if (len(steps) != 2 or not all(isinstance(v, int) for v in steps) or not 0 <= steps[0] < steps[1]):
         raise ValueError(f"{where}: field 'steps' must be [start, end) code steps, got {list(steps)!r}")
     if isinstance(goal, JointGoal):
-        from ..skeleton import SMPL22
-
         for name, value in (("joint", goal.joint), ("target", goal.target)):
             if value not in SMPL22.joints and (name == "joint" or value not in BODY_POINTS):
                 raise ValueError(f"{where}: field {name!r}: unknown joint {value!r}")
         if len(goal.offset) != 3:
             raise ValueError(f"{where}: field 'offset' must be [x, y, z] meters")
     if isinstance(goal, PoseGoal):
-        from ..skeleton import BODY_PARTS
-
         bad = [p for p in goal.parts if p not in BODY_PARTS]
         if bad or not goal.parts:
             raise ValueError(f"{where}: field 'parts': unknown body part {bad[0] if bad else None!r}")

@@ -35,7 +35,9 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
+from ..atomic import write_text_atomic
 from ..codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK, Codebook
 from ..dataset_cache import DatasetSplit, load_split
 from ..features import normalize
@@ -134,8 +136,6 @@ def evaluate(model: Decoder, split: DatasetSplit) -> dict[str, float]:
 @torch.inference_mode()
 def evaluate_split(model: Decoder, split: DatasetSplit, progress: bool = True) -> dict:
     """The report of one decoder on one split (loaded with ``scoring_codebook``'s levels)."""
-    from tqdm import tqdm
-
     scoring = split.codebook
     inputs = model.config.num_categories
     if scoring.rows[:inputs] != model.codebook.rows:
@@ -210,6 +210,4 @@ def report_lines(report: dict) -> list[str]:
 
 
 def write_report(report: dict, path: str | Path) -> None:
-    from ..atomic import write_text_atomic
-
     write_text_atomic(Path(path), json.dumps(report, indent=1))

@@ -23,9 +23,16 @@ from pathlib import Path
 import numpy as np
 
 from ..content_checks import CONTENT_CHECKS, measure, recognizable
+from ..dataset_cache import load_split
+from ..generation import DEFAULT_MODEL_DIR, generate_grids, load_models
 from ..generation_options import DEFAULT_GUIDANCE
 from ..keyword_states import STATE_BY_KEY, step_mask
+from ..models.evaluator import load_evaluator
+from ..posecodes import encode
+from ..training.compose import held_out
+from ..training.texts import bare_label, clip_texts
 from ..units import CANONICAL_FPS, STEPS_PER_SECOND
+from .table import DEFAULT_EVALUATOR, _provenance, decode_grids
 
 
 @dataclass
@@ -37,14 +44,10 @@ class KeywordEvalConfig:
 
 
 def _test_sentences(content: str, count: int) -> list[str]:
-    from ..training.texts import clip_texts
-
     return clip_texts(content, None, key=f"eval/{content}", test=True, count=count)
 
 
 def _generate(models, text, keywords, seconds, seed, cfg):
-    from ..generation import generate_grids
-
     grid = generate_grids(models, text, keywords, seconds=seconds, seed=seed,
                           temperature=cfg.temperature, guidance=cfg.guidance)[0]
     return grid, models.decoder.decode_levels(grid)
@@ -60,9 +63,6 @@ def content_motions(models, content: str, cfg: KeywordEvalConfig):
 
 def adherence(models, cfg: KeywordEvalConfig, pairs=None) -> list[dict]:
     """One row per held-out (content, state) pair; shares are means over the seeds."""
-    from ..posecodes import encode
-    from ..training.compose import held_out
-
     book = models.generator.codebook
     rows = []
     for content, key in sorted(pairs or held_out()):
@@ -85,8 +85,6 @@ def adherence(models, cfg: KeywordEvalConfig, pairs=None) -> list[dict]:
 def recognizability(models, evaluator, cfg: KeywordEvalConfig, contents=None,
                     real_seconds: dict[str, float] | None = None) -> dict[str, dict]:
     """Content → checks passed over the seeds, the check's values, retrieval ranks, seconds."""
-    from .table import decode_grids
-
     contents = sorted(contents or CONTENT_CHECKS)
     labels = [_test_sentences(c, 1)[0] for c in contents]
     label_emb = evaluator.encode_texts(models.text_encoder.encode(labels))           # (N, E)
@@ -112,8 +110,6 @@ def recognizability(models, evaluator, cfg: KeywordEvalConfig, contents=None,
 
 def real_lengths(split) -> dict[str, float]:
     """Content → median clip length in seconds over a dataset split."""
-    from ..training.texts import bare_label
-
     by: dict[str, list[float]] = {}
     for record in split.clips:
         by.setdefault(bare_label(record["content"]), []).append(record["steps"] / STEPS_PER_SECOND)
@@ -122,17 +118,11 @@ def real_lengths(split) -> dict[str, float]:
 
 def evaluate_keywords(cfg: KeywordEvalConfig, model_dir=None, evaluator_path=None, data_dir=None,
                       encoder=None) -> dict:
-    from ..generation import DEFAULT_MODEL_DIR, load_models
-    from ..models.evaluator import load_evaluator
-    from .table import DEFAULT_EVALUATOR, _provenance
-
     model_dir = Path(model_dir or DEFAULT_MODEL_DIR)
     models = load_models(model_dir, encoder)
     evaluator = load_evaluator(evaluator_path or DEFAULT_EVALUATOR)
     lengths = None
     if data_dir is not None and Path(data_dir, "manifest.json").is_file():
-        from ..dataset_cache import load_split
-
         lengths = real_lengths(load_split(data_dir, "train"))
     return {"config": asdict(cfg), "adherence": adherence(models, cfg),
             "recognizability": recognizability(models, evaluator, cfg, real_seconds=lengths),

@@ -35,10 +35,13 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 from ..dataset_cache import DatasetSplit, load_split
+from ..generation import DEFAULT_MODEL_DIR, generate_steered, load_models
 from ..generation_options import DEFAULT_GUIDANCE
 from ..keyword_states import phrases_of, shares, slot_states
+from ..models.checkpoint import read_checkpoint
 from ..models.evaluator import FRAMES_PER_STEP, Evaluator, load_evaluator
 from ..models.generator import KEYWORD_PARTS
 from ..paths import EVALUATOR
@@ -170,8 +173,6 @@ def generate_grids(models, es: EvalSet, clips: np.ndarray, text_choice: np.ndarr
     """One grid per entry of ``clips`` (repeats allowed), from text ``text_choice[j]`` of clip
     ``clips[j]``, ``es.steps`` long. Entries are batched by length; a batch is generated to its
     longest and cut (the generator is causal and ignores End when given a length)."""
-    from ..generation import generate_steered
-
     order = np.argsort(es.steps[clips], kind="stable")
     out: dict[int, np.ndarray] = {}
     for b, s in enumerate(range(0, len(order), cfg.batch)):
@@ -218,8 +219,6 @@ def summarize(runs: list[dict]) -> dict:
 def run_table(models, evaluator: Evaluator, es: EvalSet, cfg: EvalConfig,
               progress: bool = True) -> dict:
     """Every row of the table over ``cfg.runs`` runs; returns the rows and timings."""
-    from tqdm import tqdm
-
     if len(es) < metrics.R_PRECISION_BATCH:
         raise ValueError(f"{len(es)} clips: R-precision needs at least {metrics.R_PRECISION_BATCH}")
     tic = time.perf_counter()
@@ -262,8 +261,6 @@ def run_table(models, evaluator: Evaluator, es: EvalSet, cfg: EvalConfig,
 
 
 def _provenance(path, model) -> dict:
-    from ..models.checkpoint import read_checkpoint
-
     meta, _ = read_checkpoint(path)
     return {"path": str(path), "step": meta.get("step"), "config": meta.get("config"),
             "data": (meta.get("data") or {}).get("splits")}
@@ -273,8 +270,6 @@ def evaluate_table(data_dir: str | Path, cfg: EvalConfig, model_dir: str | Path 
                    evaluator_path: str | Path | None = None, encoder=None, progress: bool = True,
                    threads: int = 0) -> dict:
     """Load the models, the evaluator and the split; run the table and the decoder metrics."""
-    from ..generation import DEFAULT_MODEL_DIR, load_models
-
     if threads > 0:
         torch.set_num_threads(threads)
     tic = time.perf_counter()

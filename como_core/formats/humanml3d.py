@@ -13,6 +13,7 @@ import numpy as np
 
 from ..atomic import atomic_path
 from ..errors import MotionFormatError
+from ..features import features_to_joints, joints_to_features
 from ..limits import MAX_MEMBER_BYTES, MiB, check_duration
 from ..motion import Motion, check_joints
 from ..skeleton import KIT21, SKELETONS, SMPL22
@@ -42,8 +43,6 @@ def load_npy(path: str | Path) -> Motion:
         skeleton = by_joints[arr.shape[1]]
         joints, features, kind = check_joints(arr, source), None, "joints"
     elif arr.ndim == 2 and arr.shape[1] in by_dim:
-        from ..features import features_to_joints
-
         skeleton = by_dim[arr.shape[1]]
         if len(arr) == 0 or not _within(arr, MAX_ABS_VALUE):  # the bound keeps FK finite
             raise MotionFormatError(source, "features are empty or hold NaN, infinite or absurdly large values")
@@ -72,8 +71,6 @@ def _within(arr: np.ndarray, bound: float) -> bool:
 def save_npy(motion: Motion, path: str | Path, features: bool = False) -> None:
     """Write joints (default) or the 263-dim features, HumanML3D's two per-clip arrays."""
     if features:
-        from ..features import joints_to_features
-
         arr = motion.features if motion.features is not None else joints_to_features(motion.joints, motion.skeleton)
     else:
         arr = motion.joints

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..keyword_states import STATE_BY_KEY, STATES, mirror_state, shares, step_mask, swap_categories
+from ..keyword_states import STATE_BY_KEY, STATES, mirror_state, ping_pong, shares, step_mask, swap_categories
 from ..mirroring import mirror_text
 from .dataset import DatasetSplit
 from .texts import bare_label
@@ -36,14 +36,6 @@ def held_out() -> frozenset[tuple[str, str]]:
     pairs = set(HELD_OUT_PAIRS)
     pairs |= {(mirror_text(c), mirror_state(k)) for c, k in HELD_OUT_PAIRS}
     return frozenset(pairs)
-
-
-def ping_pong(indices: np.ndarray, length: int) -> np.ndarray:
-    """``length`` entries of indices played forward, backward, forward, ... (no repeated ends)."""
-    if len(indices) == 1:
-        return np.repeat(indices, length)
-    cycle = np.concatenate([indices, indices[-2:0:-1]])
-    return np.resize(cycle, length)
 
 
 class Composer:

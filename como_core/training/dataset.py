@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from .. import paths
 from ..atomic import atomic_path, write_text_atomic
@@ -63,6 +64,7 @@ from ..features import (
     reference_bone_lengths,
     uniform_skeleton,
 )
+from ..formats import load_motion
 from ..mirroring import mirror_features
 from ..posecodes import STEP, encode
 from ..skeleton import KIT21, SMPL22
@@ -139,7 +141,6 @@ def _load_joints(spec: ClipSpec, bones: np.ndarray) -> tuple[np.ndarray, np.ndar
         if features is None or len(features) < 1:
             features = _features(joints)
         return joints, features
-    from ..formats import load_motion
 
     motion = load_motion(spec.path)                                 # canonical, 20 fps
     joints = canonicalize(uniform_skeleton(motion.joints, bones))   # one body for all clips
@@ -265,8 +266,6 @@ def _cache_is_current(out: Path, signature: dict) -> dict | None:
 def build_dataset(out_dir: str | Path, inputs: BuildInputs, force: bool = False,
                   workers: int = 1, progress: bool = True, log=print) -> dict:
     """Build (or reuse) the dataset cache in out_dir; returns the manifest, with "reused"."""
-    from tqdm import tqdm
-
     out = Path(out_dir)
     signature = _signature(inputs)
     current = None if force else _cache_is_current(out, signature)

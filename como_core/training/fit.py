@@ -33,6 +33,7 @@ from typing import Any, Protocol, TypeVar
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 from ..codebook import Codebook
 from ..dataset_cache import DatasetSplit, load_split, read_manifest
@@ -142,8 +143,6 @@ def start_run(data_dir: str | Path, out_dir: str | Path, cfg: C, resume: bool, p
     above the progress bar when there is one), set the thread count, and with ``resume`` read
     ``<out>/last``. Yields (run, cfg): cfg is the saved training config, with this call's steps,
     val_every, log_every and threads, when resuming. Leaves the process group on exit."""
-    from tqdm import tqdm
-
     ctx = Distributed.start()                   # rank 0 of 1 unless started by torchrun
     try:
         out = Path(out_dir)
@@ -204,8 +203,6 @@ def restore_sampler(rng: np.random.Generator, meta: dict, rank: int = 0) -> bool
 
 def _progress_bar(desc: str, total: int, initial: int, enabled: bool):
     """Live in a terminal, a line a minute in a log file."""
-    from tqdm import tqdm
-
     return tqdm(total=total, initial=initial, desc=desc, unit=" steps", disable=not enabled,
                 dynamic_ncols=True, mininterval=1.0 if sys.stderr.isatty() else 60.0)
 

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..codebook import codebook_named
+from ..keyword_states import state_profiles
 from ..models.checkpoint import read_checkpoint, save_half
 from ..models.decoder import load_decoder
 from ..models.generator import load_generator
@@ -51,9 +53,6 @@ def package_default(decoder: str | Path | None, generator: str | Path | None, ou
     if generator is not None:
         gen_meta, _ = read_checkpoint(generator)
         if train_levels is not None:
-            from ..codebook import codebook_named
-            from ..keyword_states import state_profiles
-
             book = codebook_named(gen_meta["config"].get("codebook", "paper"))
             gen_meta["keyword_profiles"] = state_profiles(train_levels, book)
         save_half(load_generator(generator), gen_meta, out / "generator")

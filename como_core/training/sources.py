@@ -17,10 +17,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from ..canonical import resample_positions
 from ..dataset_cache import SPLITS
 from ..errors import MotionFormatError
+from ..formats.common import unit_scale
+from ..formats.retarget import resolve_joint_map, retarget
 from ..motion import CANONICAL_FPS
 from ..skeleton import KIT21, SMPL22
 from .texts import bare_label
@@ -68,8 +71,6 @@ def extract_archive(archive: Path, cache_dir: Path, progress: bool = True) -> Pa
 
     Skipped when the folder's marker records this archive with the same size and mtime.
     """
-    from tqdm import tqdm
-
     archive = Path(archive)
     target = Path(cache_dir) / archive_source_name(archive)
     marker = target / ARCHIVE_MARKER
@@ -218,9 +219,6 @@ def kit_to_smpl(joints: np.ndarray, source: str = "KIT-ML clip") -> np.ndarray:
     So that the paper's codebook, defined on SMPL-22, can parse KIT-ML motion; the 251-dim KIT
     features are not used (a native KIT dataset would need a KIT codebook).
     """
-    from ..formats.common import unit_scale
-    from ..formats.retarget import resolve_joint_map, retarget
-
     _, mapping = resolve_joint_map(list(KIT21.joints), source, KIT_TO_SMPL)
     smpl, _ = retarget(np.asarray(joints, dtype=np.float64), mapping)
     _, scale = unit_scale(None, smpl, source)

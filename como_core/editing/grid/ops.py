@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ...codebook import PAPER_CODEBOOK, Codebook
+from ...posecodes import MEASURES
 from ..plan import EditPlan
 from .posebank import complete_pose
 
@@ -120,8 +121,6 @@ def level_values(t) -> np.ndarray:
 
 def _per_second(codebook: Codebook):
     """The category groups whose measure is a rate (speeds, turn rate): they scale with time."""
-    from ...posecodes import MEASURES
-
     return [g for g in codebook.groups if MEASURES[g.type.measure].temporal]
 
 

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ...codebook import PAPER_CODEBOOK, Codebook
+from ...dataset_cache import load_split
 from ...paths import POSEBANK
 
 BANK_PATH = POSEBANK
@@ -243,8 +244,6 @@ def forget_completions() -> None:
 
 def write_default_bank(data_dir, path: str | Path = BANK_PATH) -> PoseBank:
     """Build como_core/assets/posebank.npz from the Bandai clips of a dataset cache's training split."""
-    from ...dataset_cache import load_split
-
     split = load_split(data_dir, "train")
     keep = [i for i, r in enumerate(split.clips) if str(r.get("source", "")).startswith("bandai")]
     levels = np.concatenate([split.clip(i)[0] for i in keep])

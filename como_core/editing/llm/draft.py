@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...codebook import Codebook
+from ..grid.ops import apply_plan
+from ..interpret.interpreter import interpret
 from ..plan import EditNotUnderstood, EditPlan, Goal
 from .schemas import PARTS
 
@@ -37,9 +39,6 @@ class Draft:
 def draft_for(instruction: str, levels: np.ndarray, selection: tuple[int, int] | None,
               codebook: Codebook) -> Draft | None:
     """The interpreter's plan as a draft, or None when it cannot read the instruction."""
-    from ..grid.ops import apply_plan
-    from ..interpret.interpreter import interpret
-
     try:
         plan: EditPlan = interpret(instruction, levels, selection, codebook=codebook,
                                    complete=False)

@@ -12,6 +12,7 @@ import numpy as np
 
 from ...motion import CANONICAL_FPS
 from ...skeleton import SMPL22, Skeleton
+from ..plan import JointGoal, MeasureGoal
 from .physics import contacts, floor_heights, foot_joints
 
 
@@ -267,8 +268,6 @@ def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int
     lifts it; so does a MeasureGoal on a distance to a foot joint ("a wider stance"; with the
     ``codebook`` that names its joints). Goals on the knees alone (a crouch) leave the feet
     where they stand. ``step``: frames per code step."""
-    from ..plan import JointGoal, MeasureGoal
-
     feet = [j for foot in skeleton.feet for j in foot]
     moving = np.zeros((num_frames, len(feet)), bool)
     placed = np.zeros_like(moving)

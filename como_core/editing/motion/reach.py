@@ -15,7 +15,7 @@ import numpy as np
 
 from ...canonical import facing_directions
 from ...codebook import VIRTUAL_JOINTS
-from ...posecodes import sample_indices
+from ...posecodes import encode, sample_indices
 from ...skeleton import SMPL22, Skeleton
 from ..plan import JointGoal, MeasureGoal
 from .footing import EASE, _reach_drop, two_bone
@@ -189,8 +189,6 @@ def _descends(c: int, k: int, parents) -> bool:
 def reached_codes(reached: np.ndarray, draft: np.ndarray, grid: np.ndarray, codebook) -> np.ndarray:
     """``grid`` with the cells of the categories whose joints the reach moved, over the steps it
     moved them, read off the reached motion instead (posecodes.encode)."""
-    from ...posecodes import encode
-
     moved = np.abs(np.asarray(reached) - np.asarray(draft)).max(axis=2) > 1e-6        # (T, J)
     if not moved.any():
         return grid
