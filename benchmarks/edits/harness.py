@@ -67,21 +67,31 @@ class Editor:
 
     def edit(self, instruction: str, joints, grid, selection, repeats: int = 1) -> dict:
         """Plan + apply + draft, and plan + apply + refined, each timed from the instruction
-        (the fastest of ``repeats`` runs: the others lost time to other jobs, not to the edit)."""
+        (the fastest of ``repeats`` runs: the others lost time to other jobs, not to the edit).
+
+        An LLM is asked once per case and its plan reused for both (its answers vary from one
+        asking to the next, and each takes seconds to minutes); its time is counted in both."""
         from como_core.editing.ops import apply_plan
 
-        out = {}
+        out, asked = {}, None
         for method in (DRAFT, REFINED):
             best = float("inf")
             for _ in range(max(1, repeats)):
                 _forget_completions()
                 t = time.perf_counter()
-                plan = self.plan(instruction, grid, selection)
+                if asked is None:
+                    plan = self.plan(instruction, grid, selection)
+                    plan_ms = 1000 * (time.perf_counter() - t)
+                    if self.cfg.llm:
+                        asked = plan, plan_ms
+                else:
+                    plan, plan_ms = asked
+                    t -= plan_ms / 1000          # the reused plan's asking time still counts
                 edited = apply_plan(grid, plan, self.codebook)
                 motion = self.synthesize(method, joints, grid, edited, plan)
                 best = min(best, 1000 * (time.perf_counter() - t))
             out[method] = (motion, best)
-        out["plan"] = plan
+        out["plan"], out["ms_plan"] = plan, plan_ms
         return out
 
 
@@ -111,16 +121,20 @@ def run_case(editor: Editor, case: dict) -> dict:
     rec = {k: case[k] for k in ("id", "kind", "split", "clip", "instruction", "expect")}
     joints = load_clip(case["clip"])
     grid = encode(joints, codebook=editor.codebook)
+    t = time.perf_counter()
     try:
         result = editor.edit(case["instruction"], joints, grid, _selection(case, len(grid)),
                              editor.cfg.timing_repeats)
-    except EditNotUnderstood as exc:
-        return {**rec, "outcome": "refused", "passed": case["expect"] == "refuse", "reason": str(exc)}
-    except (ValueError, OSError) as exc:      # the CLI's "the edit failed": a fail, said why
-        return {**rec, "outcome": "error", "passed": False, "reason": f"{type(exc).__name__}: {exc}"}
+    except (ValueError, OSError) as exc:      # EditNotUnderstood is a ValueError
+        spent = {"ms_plan": 1000 * (time.perf_counter() - t)}    # the time it took to give up
+        if isinstance(exc, EditNotUnderstood):
+            return {**rec, **spent, "outcome": "refused", "passed": case["expect"] == "refuse",
+                    "reason": str(exc)}
+        # the CLI's "the edit failed": a fail, said why
+        return {**rec, **spent, "outcome": "error", "passed": False, "reason": f"{type(exc).__name__}: {exc}"}
     plan = result["plan"]
     rec.update(plan=plan.describe().splitlines(), parts_planned=list(getattr(plan, "parts", ())),
-               ms_draft=result[DRAFT][1], ms_refined=result[REFINED][1])
+               ms_plan=result["ms_plan"], ms_draft=result[DRAFT][1], ms_refined=result[REFINED][1])
     if case["expect"] == "refuse":
         motion = result[REFINED][0]
         rec["physics"] = physics(Pair(joints, motion), case["parts"])
@@ -170,7 +184,7 @@ def run_benchmark(cfg: BenchConfig, progress: bool = True) -> dict:
     try:
         editor = Editor(cfg)
         warm = load_clip(cases[0]["clip"]) if cases else None
-        if warm is not None:                   # first calls are slower (lazy imports, allocations)
+        if warm is not None and not cfg.llm:   # first calls are slower (lazy imports, allocations)
             from como_core.posecodes import encode
             try:
                 editor.edit("raise the left hand", warm, encode(warm, codebook=editor.codebook), None)

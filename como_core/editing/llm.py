@@ -90,6 +90,7 @@ class ChatClient:
         self._dropped: dict[str, str | None] = {}   # request field → replacement name or None
         self._format = config.dialect != "plain"    # False once the server refused it
         self._format_accepted = False
+        self._usage = None                          # the last answer's token counts, if sent
 
     @classmethod
     def from_config(cls, **overrides) -> ChatClient:
@@ -135,6 +136,7 @@ class ChatClient:
             failure, wait = self._try_once(lambda: self._body(messages, schema, max_tokens),
                                            until, until - now)
             if isinstance(failure, str):
+                self._log_usage((schema or {}).get("title", "answer"), time.monotonic() - now)
                 return failure
             if isinstance(failure, LLMTimeout) and until == end:
                 raise self._out_of_time(deadline, end, tries)
@@ -153,6 +155,17 @@ class ChatClient:
             log.warning("%s; trying again in %.1f s (try %d of %d)", failure, wait, tries + 1,
                         cfg.max_retries + 1)
             self._sleep(wait)
+
+    def _log_usage(self, question: str, seconds: float) -> None:
+        """One answered request, with the token counts the server reports (``usage``), as a
+        debug record whose fields benchmarks read (benchmarks/bench_local_llm.py)."""
+        usage = self._usage
+        fields = {"question": question, "seconds": seconds,
+                  "prompt_tokens": getattr(usage, "prompt_tokens", None),
+                  "answer_tokens": getattr(usage, "completion_tokens", None)}
+        log.debug("LLM answer to the %s question in %.1f s (%s prompt tokens, %s answer tokens)",
+                  question, seconds, fields["prompt_tokens"], fields["answer_tokens"],
+                  extra={"llm_usage": fields})
 
     def _bound_words(self, deadline, end: float) -> str:
         if deadline is not None and end == deadline.at:
@@ -247,6 +260,7 @@ class ChatClient:
             return LLMError(f"the LLM at {url} failed ({type(e).__name__})"), None
         if "response_format" in body:
             self._format_accepted = True
+        self._usage = getattr(response, "usage", None)
         try:
             content = response.choices[0].message.content
         except (AttributeError, IndexError, TypeError):
