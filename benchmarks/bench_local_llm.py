@@ -195,6 +195,8 @@ def summary_lines(plans: dict, questions: dict) -> list[str]:
         lines.append(f"{kind:<14}{r['runs']:>5}{r['valid']:>6}{r['distinct']:>9}{r['passed']:>7}"
                      f"{r['refused']:>8}{r['errors']:>7}{_num(r['s_median'], '.1f'):>8}"
                      f"{_num(r['s_max'], '.0f'):>7}")
+    if not questions:
+        return lines
     lines += ["", "per question (tokens as the server counts them, chat template included; "
               "budget: prompts.TOKEN_BUDGET, the codes question +6 per edited step):",
               f"{'question':<12}{'answers':>8}{'prompt med':>11}{'max':>6}{'budget':>7}"
@@ -216,14 +218,15 @@ def _server_python_ok(python: str) -> str | None:
     return out.stdout.strip() if out.returncode == 0 else None
 
 
-def run_cases(url: str, args, cases: list[dict]) -> tuple[list[dict], list[dict]]:
-    """Every case through the benchmark's harness with the LLM: (records, answers' usage)."""
+def run_cases(url: str | None, args, cases: list[dict]) -> tuple[list[dict], list[dict]]:
+    """Every case through the benchmark's harness with the LLM at ``url`` (None: the offline
+    interpreter): (records, the LLM answers' usage)."""
     import torch
 
     from benchmarks.edits import harness
 
     torch.set_num_threads(1)
-    cfg = harness.BenchConfig(split=args.split, llm=url, model=args.model)
+    cfg = harness.BenchConfig(split=args.split, llm=url, model=url and args.model)
     editor = harness.Editor(cfg)
     records, usage = [], UsageLog()
     with usage.attached():
@@ -234,7 +237,8 @@ def run_cases(url: str, args, cases: list[dict]) -> tuple[list[dict], list[dict]
             print(f"[{i}/{len(cases)}] {rec.get('ms_plan', 0) / 1000:6.1f} s  {case['kind']:<12} "
                   f"{rec['outcome']:<8} {case['instruction'][:60]!r}{why[:160]}", flush=True)
             if rec.get("plan"):
-                print("          " + " | ".join(rec["plan"][1:])[:200], flush=True)
+                print("          " + " | ".join(line.strip(" -") for line in rec["plan"][1:])[:200],
+                      flush=True)
     return records, usage.answers
 
 
@@ -254,7 +258,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--deadline", type=float, default=300, help="seconds per edit")
     parser.add_argument("--start-timeout", type=float, default=300)
     parser.add_argument("--json", metavar="OUT", help="write the records and summaries as JSON")
+    parser.add_argument("--offline", action="store_true",
+                        help="the same cases through the offline interpreter (no server), to compare")
     args = parser.parse_args(argv)
+    from benchmarks.edits.harness import BenchConfig, select_cases
+
+    try:
+        cases = subset(select_cases(BenchConfig(split=args.split, kinds=tuple(args.kind or ()))),
+                       args.per_kind)
+    except ValueError as e:
+        print(f"bench_local_llm: {e}", file=sys.stderr)
+        return 2
+    if args.offline:
+        t0 = time.monotonic()
+        records, _ = run_cases(None, args, cases)
+        return _report(args, records, [], time.monotonic() - t0, {"model": "offline"})
 
     version = _server_python_ok(args.server_python)
     if version is None:
@@ -265,14 +283,6 @@ def main(argv: list[str] | None = None) -> int:
     try:
         gguf = find_gguf(args.model, args.server_python)
     except SystemExit as e:
-        print(f"bench_local_llm: {e}", file=sys.stderr)
-        return 2
-    from benchmarks.edits.harness import BenchConfig, select_cases
-
-    try:
-        cases = subset(select_cases(BenchConfig(split=args.split, kinds=tuple(args.kind or ()))),
-                       args.per_kind)
-    except ValueError as e:
         print(f"bench_local_llm: {e}", file=sys.stderr)
         return 2
     os.environ.update(COMO_LLM_DIALECT=DIALECT, COMO_LLM_TIMEOUT=str(args.timeout),
@@ -286,20 +296,24 @@ def main(argv: list[str] | None = None) -> int:
               flush=True)
         t0 = time.monotonic()
         records, answers = run_cases(url, args, cases)
+    return _report(args, records, answers, time.monotonic() - t0,
+                   {"model": args.model, "gguf": gguf.name, "llama_cpp_python": version})
+
+
+def _report(args, records: list[dict], answers: list[dict], seconds: float, about: dict) -> int:
     from benchmarks.edits import report
 
     summary = report.summarize(records)
     plans, questions = plan_summary(records), question_summary(answers)
-    print(f"\n{len(records)} cases in {time.monotonic() - t0:.0f} s, model {args.model}, "
-          f"deadline {args.deadline:g} s per edit")
+    print(f"\n{len(records)} cases of the {args.split} split in {seconds:.0f} s, "
+          f"{about['model']}" + ("" if args.offline else f", deadline {args.deadline:g} s per edit"))
     print("\n".join(report.table_lines(summary)))
     print()
     print("\n".join(summary_lines(plans, questions)))
     if args.json:
         Path(args.json).write_text(json.dumps(
-            {"model": args.model, "gguf": gguf.name, "llama_cpp_python": version,
-             "split": args.split, "per_kind": args.per_kind, "deadline": args.deadline,
-             "summary": summary, "plans": plans, "questions": questions,
+            {**about, "split": args.split, "per_kind": args.per_kind, "deadline": args.deadline,
+             "seconds": seconds, "summary": summary, "plans": plans, "questions": questions,
              "answers": answers, "cases": records}, indent=1) + "\n")
         print(f"wrote {args.json}")
     return 0
