@@ -187,7 +187,7 @@ def question_summary(answers: list[dict]) -> dict:
 
 
 def summary_lines(plans: dict, questions: dict) -> list[str]:
-    from como_core.editing import prompts
+    from como_core.editing.llm import prompts
 
     lines = [f"{'kind':<14}{'runs':>5}{'valid':>6}{'distinct':>9}{'passed':>7}{'refused':>8}"
              f"{'errors':>7}{'s/plan':>8}{'max s':>7}"]

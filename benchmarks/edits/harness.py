@@ -59,7 +59,7 @@ class Editor:
         return _plan_edit(args, grid, selection, self.codebook)
 
     def synthesize(self, method: str, joints, grid, edited, plan):
-        from como_core.editing.splice import splice
+        from como_core.editing.motion.splice import splice
 
         # refinement that reads the plan's goals and parts takes it as ``plan=``; older splices do not
         extra = {"plan": plan} if "plan" in inspect.signature(splice).parameters else {}
@@ -71,7 +71,7 @@ class Editor:
 
         An LLM is asked once per case and its plan reused for both (its answers vary from one
         asking to the next, and each takes seconds to minutes); its time is counted in both."""
-        from como_core.editing.ops import apply_plan
+        from como_core.editing.grid.ops import apply_plan
 
         out, asked = {}, None
         for method in (DRAFT, REFINED):
@@ -98,7 +98,7 @@ class Editor:
 def _forget_completions() -> None:
     """Each timed edit searches the pose bank afresh (the interpreter caches completions)."""
     try:
-        from como_core.editing.complete import forget_completions
+        from como_core.editing.grid.posebank import forget_completions
     except ImportError:
         return
     forget_completions()
