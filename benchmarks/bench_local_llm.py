@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import logging
 import os
@@ -51,9 +52,21 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def llama_command(python: str, gguf: Path, port: int, n_ctx: int, threads: int) -> list[str]:
-    return [python, "-m", "llama_cpp.server", "--model", str(gguf), "--host", "127.0.0.1",
-            "--port", str(port), "--n_ctx", str(n_ctx), "--n_threads", str(threads)]
+# llama.cpp's weight repacking (its "extra buffer types": AMX and AVX-512 kernels) crashed the
+# server with SIGSEGV at the first request on this project's machines (AMX CPUs in a sandbox);
+# without it both models answer. llama-cpp-python's server has no flag for it, so the server is
+# started through this launcher, which turns it off in the model's default parameters.
+_NO_REPACK = ("import runpy, sys, llama_cpp.llama_cpp as c; d = c.llama_model_default_params\n"
+              "def p():\n    q = d(); q.use_extra_bufts = False; return q\n"
+              "c.llama_model_default_params = p; sys.argv[0] = 'llama_cpp.server'\n"
+              "runpy.run_module('llama_cpp.server', run_name='__main__', alter_sys=True)")
+
+
+def llama_command(python: str, gguf: Path, port: int, n_ctx: int, threads: int,
+                  repack: bool = False) -> list[str]:
+    start = ["-m", "llama_cpp.server"] if repack else ["-c", _NO_REPACK]
+    return [python, *start, "--model", str(gguf), "--host", "127.0.0.1", "--port", str(port),
+            "--n_ctx", str(n_ctx), "--n_threads", str(threads)]
 
 
 def _wait_ready(url: str, server: subprocess.Popen, log: Path, limit: float) -> None:
@@ -73,9 +86,23 @@ def _wait_ready(url: str, server: subprocess.Popen, log: Path, limit: float) -> 
     raise SystemExit(f"the server did not answer within {limit:g} s")
 
 
+@dataclasses.dataclass
+class Served:
+    url: str                           # the base URL, .../v1
+    process: subprocess.Popen
+    log: Path                          # the server's output
+
+    def died(self) -> str | None:
+        """None while the server runs; else its exit status and the end of its log."""
+        if self.process.poll() is None:
+            return None
+        return (f"the server exited ({self.process.returncode}); its log ends:\n"
+                f"{self.log.read_text(errors='replace')[-1500:]}")
+
+
 @contextlib.contextmanager
 def serving(command: list[str], port: int, start_timeout: float = 300):
-    """Runs ``command`` (a server on 127.0.0.1:port), yields its base URL once GET /v1/models
+    """Runs ``command`` (a server on 127.0.0.1:port), yields a :class:`Served` once GET /v1/models
     answers, and stops it on the way out, whatever happened; its output goes to a temporary
     log, shown when it fails to start."""
     url = f"http://127.0.0.1:{port}/v1"
@@ -86,7 +113,7 @@ def serving(command: list[str], port: int, start_timeout: float = 300):
                                   stdin=subprocess.DEVNULL)
     try:
         _wait_ready(url, server, log, start_timeout)
-        yield url
+        yield Served(url, server, log)
     finally:
         server.terminate()
         try:
@@ -218,9 +245,11 @@ def _server_python_ok(python: str) -> str | None:
     return out.stdout.strip() if out.returncode == 0 else None
 
 
-def run_cases(url: str | None, args, cases: list[dict]) -> tuple[list[dict], list[dict]]:
+def run_cases(url: str | None, args, cases: list[dict],
+              died=lambda: None) -> tuple[list[dict], list[dict]]:
     """Every case through the benchmark's harness with the LLM at ``url`` (None: the offline
-    interpreter): (records, the LLM answers' usage)."""
+    interpreter): (records, the LLM answers' usage). ``died()`` says why the server is gone
+    (None while it runs): the run stops there, with the cases done so far."""
     import torch
 
     from benchmarks.edits import harness
@@ -239,6 +268,10 @@ def run_cases(url: str | None, args, cases: list[dict]) -> tuple[list[dict], lis
             if rec.get("plan"):
                 print("          " + " | ".join(line.strip(" -") for line in rec["plan"][1:])[:200],
                       flush=True)
+            why = died()
+            if why:
+                print(f"stopped after {i} of {len(cases)} cases: {why}", flush=True)
+                break
     return records, usage.answers
 
 
@@ -258,6 +291,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--deadline", type=float, default=300, help="seconds per edit")
     parser.add_argument("--start-timeout", type=float, default=300)
     parser.add_argument("--json", metavar="OUT", help="write the records and summaries as JSON")
+    parser.add_argument("--repack", action="store_true",
+                        help="let llama.cpp repack the weights for its AMX/AVX-512 kernels (off by "
+                             "default: it crashed the server on this project's machines)")
     parser.add_argument("--offline", action="store_true",
                         help="the same cases through the offline interpreter (no server), to compare")
     args = parser.parse_args(argv)
@@ -289,13 +325,13 @@ def main(argv: list[str] | None = None) -> int:
                       COMO_LLM_DEADLINE=str(args.deadline))
     port = free_port()
     t0 = time.monotonic()
-    with serving(llama_command(args.server_python, gguf, port, args.n_ctx, args.threads), port,
-                 args.start_timeout) as url:
-        print(f"{args.model} ({gguf.name}, llama-cpp-python {version}) serving at {url} after "
-              f"{time.monotonic() - t0:.1f} s; {len(cases)} cases of the {args.split} split",
+    command = llama_command(args.server_python, gguf, port, args.n_ctx, args.threads, args.repack)
+    with serving(command, port, args.start_timeout) as server:
+        print(f"{args.model} ({gguf.name}, llama-cpp-python {version}) serving at {server.url} "
+              f"after {time.monotonic() - t0:.1f} s; {len(cases)} cases of the {args.split} split",
               flush=True)
         t0 = time.monotonic()
-        records, answers = run_cases(url, args, cases)
+        records, answers = run_cases(server.url, args, cases, server.died)
     return _report(args, records, answers, time.monotonic() - t0,
                    {"model": args.model, "gguf": gguf.name, "llama_cpp_python": version})
 

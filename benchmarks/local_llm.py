@@ -34,8 +34,9 @@ INSTALL = 'pip install ".[local-llm]"'
 
 
 def _elsewhere(python: str | None) -> bool:
-    """Whether ``python`` is another interpreter than this one."""
-    return python is not None and os.path.realpath(python) != os.path.realpath(sys.executable)
+    """Whether ``python`` is another interpreter than this one (by path, not resolving links:
+    venvs link the same binary and differ by where they sit)."""
+    return python is not None and os.path.abspath(python) != os.path.abspath(sys.executable)
 
 
 def _ask(python: str, args: Sequence[str], stdin: str | None = None) -> str:

@@ -37,10 +37,13 @@ def test_serving_waits_for_the_server_and_stops_it(tmp_path):
     port = free_port()
     command = [sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1",
                "--directory", str(tmp_path)]
-    with serving(command, port, start_timeout=60) as url:
-        assert url == f"http://127.0.0.1:{port}/v1"
-        with urllib.request.urlopen(f"{url}/models", timeout=10) as reply:
+    with serving(command, port, start_timeout=60) as server:
+        assert server.url == f"http://127.0.0.1:{port}/v1" and server.died() is None
+        with urllib.request.urlopen(f"{server.url}/models", timeout=10) as reply:
             assert json.load(reply) == {"data": []}
+        server.process.terminate()                   # a crash mid-run is told, with the log
+        server.process.wait(timeout=30)
+        assert "the server exited" in server.died()
     with pytest.raises(ConnectionRefusedError), socket.create_connection(("127.0.0.1", port), 5):
         pass                                         # stopped: nothing listens there any more
 
