@@ -28,6 +28,7 @@ import dataclasses
 import json
 import logging
 import os
+import signal
 import socket
 import statistics
 import subprocess
@@ -86,18 +87,44 @@ def _wait_ready(url: str, server: subprocess.Popen, log: Path, limit: float) -> 
     raise SystemExit(f"the server did not answer within {limit:g} s")
 
 
+def _stop(process: subprocess.Popen) -> None:
+    process.terminate()
+    try:
+        process.wait(timeout=10)       # uvicorn first finishes the request in flight
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+
+
 @dataclasses.dataclass
 class Served:
-    url: str                           # the base URL, .../v1
-    process: subprocess.Popen
-    log: Path                          # the server's output
+    """A running server: its base URL (.../v1), its process, and its output's log file."""
+
+    url: str
+    command: list[str]
+    log: Path
+    start_timeout: float
+    process: subprocess.Popen | None = None
 
     def died(self) -> str | None:
         """None while the server runs; else its exit status and the end of its log."""
-        if self.process.poll() is None:
+        if self.process is None or self.process.poll() is None:
             return None
         return (f"the server exited ({self.process.returncode}); its log ends:\n"
                 f"{self.log.read_text(errors='replace')[-1500:]}")
+
+    def start(self) -> None:
+        with self.log.open("a") as out:
+            self.process = subprocess.Popen(self.command, stdout=out, stderr=subprocess.STDOUT,
+                                            stdin=subprocess.DEVNULL)
+        _wait_ready(self.url, self.process, self.log, self.start_timeout)
+
+    def restart(self) -> None:
+        """A fresh server: llama-cpp-python finishes a request its client gave up on before it
+        takes the next, so after a timeout the next case would wait for that one first."""
+        if self.process is not None:
+            _stop(self.process)
+        self.start()
 
 
 @contextlib.contextmanager
@@ -105,22 +132,16 @@ def serving(command: list[str], port: int, start_timeout: float = 300):
     """Runs ``command`` (a server on 127.0.0.1:port), yields a :class:`Served` once GET /v1/models
     answers, and stops it on the way out, whatever happened; its output goes to a temporary
     log, shown when it fails to start."""
-    url = f"http://127.0.0.1:{port}/v1"
     with tempfile.NamedTemporaryFile("w", prefix="como_llm_server_", suffix=".log",
                                      delete=False) as out:
         log = Path(out.name)
-        server = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
-                                  stdin=subprocess.DEVNULL)
+    served = Served(f"http://127.0.0.1:{port}/v1", command, log, start_timeout)
     try:
-        _wait_ready(url, server, log, start_timeout)
-        yield Served(url, server, log)
+        served.start()
+        yield served
     finally:
-        server.terminate()
-        try:
-            server.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
+        if served.process is not None:
+            _stop(served.process)
         log.unlink(missing_ok=True)
 
 
@@ -246,10 +267,11 @@ def _server_python_ok(python: str) -> str | None:
 
 
 def run_cases(url: str | None, args, cases: list[dict],
-              died=lambda: None) -> tuple[list[dict], list[dict]]:
+              server: Served | None = None) -> tuple[list[dict], list[dict]]:
     """Every case through the benchmark's harness with the LLM at ``url`` (None: the offline
-    interpreter): (records, the LLM answers' usage). ``died()`` says why the server is gone
-    (None while it runs): the run stops there, with the cases done so far."""
+    interpreter): (records, the LLM answers' usage). With ``server``, the run stops when the
+    server dies (with the cases done so far), and the server restarts after a case that timed
+    out."""
     import torch
 
     from benchmarks.edits import harness
@@ -268,10 +290,12 @@ def run_cases(url: str | None, args, cases: list[dict],
             if rec.get("plan"):
                 print("          " + " | ".join(line.strip(" -") for line in rec["plan"][1:])[:200],
                       flush=True)
-            why = died()
+            why = server.died() if server else None
             if why:
                 print(f"stopped after {i} of {len(cases)} cases: {why}", flush=True)
                 break
+            if server and "gave no answer within" in rec.get("reason", ""):
+                server.restart()
     return records, usage.answers
 
 
@@ -323,6 +347,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     os.environ.update(COMO_LLM_DIALECT=DIALECT, COMO_LLM_TIMEOUT=str(args.timeout),
                       COMO_LLM_DEADLINE=str(args.deadline))
+    # a SIGTERM (a timeout(1), a kill) unwinds like Ctrl-C, so the server is stopped too
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     port = free_port()
     t0 = time.monotonic()
     command = llama_command(args.server_python, gguf, port, args.n_ctx, args.threads, args.repack)
@@ -331,7 +357,7 @@ def main(argv: list[str] | None = None) -> int:
               f"after {time.monotonic() - t0:.1f} s; {len(cases)} cases of the {args.split} split",
               flush=True)
         t0 = time.monotonic()
-        records, answers = run_cases(server.url, args, cases, server.died)
+        records, answers = run_cases(server.url, args, cases, server)
     return _report(args, records, answers, time.monotonic() - t0,
                    {"model": args.model, "gguf": gguf.name, "llama_cpp_python": version})
 

@@ -41,6 +41,11 @@ def test_serving_waits_for_the_server_and_stops_it(tmp_path):
         assert server.url == f"http://127.0.0.1:{port}/v1" and server.died() is None
         with urllib.request.urlopen(f"{server.url}/models", timeout=10) as reply:
             assert json.load(reply) == {"data": []}
+        first = server.process
+        server.restart()                             # a fresh process on the same port
+        assert first.poll() is not None and server.died() is None
+        with urllib.request.urlopen(f"{server.url}/models", timeout=10) as reply:
+            assert reply.status == 200
         server.process.terminate()                   # a crash mid-run is told, with the log
         server.process.wait(timeout=30)
         assert "the server exited" in server.died()
