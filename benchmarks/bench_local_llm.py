@@ -45,6 +45,9 @@ from benchmarks.local_llm import INSTALL, MODELS, find_gguf  # noqa: E402
 
 DIALECT = "json_object+schema"      # llama-cpp-python answers HTTP 500 to json_schema
 QUESTIONS = ("parts", "frames", "categories", "codes")
+# how the client's LLMTimeout says it (a request's timeout; the edit's deadline), as the harness
+# records it in a case's reason
+TIMED_OUT = ("did not answer within", "gave no answer within")
 
 
 def free_port() -> int:
@@ -294,7 +297,7 @@ def run_cases(url: str | None, args, cases: list[dict],
             if why:
                 print(f"stopped after {i} of {len(cases)} cases: {why}", flush=True)
                 break
-            if server and "gave no answer within" in rec.get("reason", ""):
+            if server and any(t in rec.get("reason", "") for t in TIMED_OUT):
                 server.restart()
     return records, usage.answers
 

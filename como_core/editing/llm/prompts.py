@@ -33,8 +33,9 @@ from .draft import Draft
 from .schemas import PARTS, category_parts, compact_name, goal_json
 
 # Tokens per prompt, system text included (estimate_tokens; benchmarks/bench_llm_prompts.py
-# counts them with a real model's tokenizer). A small model's context is 2k-8k tokens, and
-# prompt processing on a CPU runs at roughly 20-50 tokens/s for a 135M model.
+# counts them with a real model's tokenizer, bench_local_llm.py as the server counts them). A
+# small model's context is 2k-8k tokens, and llama-cpp-python processed prompts at 7-36 tokens/s
+# for 135M-270M models on the project's busy 2-core CPU (docs/EDIT_BENCHMARK.md).
 TOKEN_BUDGET = {"parts": 200, "frames": 300, "categories": 300, "codes": 200, "keywords": 250}
 CODES_BUDGET_PER_STEP = 6   # the codes question lists the current code of each step
 GOAL_BUDGET = 45            # the categories question shows the draft's goals (at most 2) in full
