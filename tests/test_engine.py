@@ -14,7 +14,7 @@ import pytest
 from como_core.errors import MotionFormatError
 from como_core.formats import load_motion
 from como_core.paths import SAMPLES
-from engine import Session
+from engine import Session, commands
 from engine.autosave import Autosaver, recoverable
 from engine.project import VERSION, read_project, save_project
 from engine.resynth import synthesize
@@ -40,6 +40,13 @@ def fresh(tmp_path):
     s.open(SAMPLE)
     yield s
     s.close()
+
+
+# the random generator's command names → the command types the session runs
+COMMAND_TYPES = {"paint": commands.Paint, "paint_cells": commands.PaintCells, "paste": commands.Paste,
+                 "mirror": commands.Mirror, "time_stretch": commands.TimeStretch, "insert": commands.Insert,
+                 "delete": commands.Delete, "set_text": commands.SetText, "set_keywords": commands.SetKeywords,
+                 "apply_edit": commands.ApplyEdit, "replace": commands.Replace}
 
 
 def random_command(rng: np.random.Generator, s: Session) -> tuple[str, dict]:
@@ -79,7 +86,7 @@ def random_command(rng: np.random.Generator, s: Session) -> tuple[str, dict]:
             return kind, dict(plan=interpret(str(what), s.state.grid, codebook=cb, complete=False))
         except ValueError:
             return "mirror", dict(start=0, end=L)
-    other = s.read(WALK if rng.random() < 0.5 else SAMPLE)[0]
+    other = s.read(WALK if rng.random() < 0.5 else SAMPLE).state
     return "replace", dict(new=other, what="open")
 
 
@@ -91,7 +98,7 @@ def test_thousand_random_commands_undo_and_redo_exactly(fresh):
         name, args = random_command(rng, s)
         before, labels = s.state, s.history.labels()
         try:
-            s.run(name, **args)
+            s.run(COMMAND_TYPES[name](**args))
         except ValueError:
             refused += 1                                   # a refused command changes nothing
             assert s.state is before and s.history.labels() == labels
@@ -115,12 +122,63 @@ def test_thousand_random_commands_undo_and_redo_exactly(fresh):
 def test_commands_mark_what_they_changed(session):
     s = session
     n = s.state.num_steps
-    s.run("paint", category=18, start=3, end=9, level=5)
+    s.run(commands.Paint(category=18, start=3, end=9, level=5))
     assert s.state.changed[3:9, 18].all() and s.state.changed.sum() <= 6
-    s.run("time_stretch", start=0, end=10, factor=2.0)
+    s.run(commands.TimeStretch(start=0, end=10, factor=2.0))
     assert s.state.num_steps == n + 10 and s.state.changed[:20].all() and not s.state.changed[20:].any()
     s.undo(), s.undo()
     assert s.state.num_steps == n
+
+
+def test_each_command_names_its_history_entry(session):
+    s = session
+    name = s.codebook.categories[18].name
+    steps = [(commands.Paint(category=18, start=9, end=3, level=2), f"paint {name} steps 9-3"),
+             (commands.PaintCells(categories=[1, 2, 2], start=0, end=4, level=1), "set 2 categories, steps 0-4"),
+             (commands.Paste(start=5, block=s.state.grid[:3]), "paste at step 5"),
+             (commands.Mirror(start=0, end=10), "mirror steps 0-10"),
+             (commands.TimeStretch(start=0, end=10, factor=2.0), "time-stretch steps 0-10 ×2"),
+             (commands.Insert(start=4, steps=2), "insert steps at 4"),
+             (commands.Delete(start=0, end=2), "delete steps 0-2"),
+             (commands.SetText(text="a walk"), "set the text"),
+             (commands.SetKeywords(keywords={"mood": "happy"}), "set the keywords"),
+             (commands.Replace(new=s.state, what="open again"), "open again")]
+    for command, label in steps:
+        s.run(command)
+        assert s.history.labels()[-1] == label
+    kept = s.history.entries[-2].state                                     # before the Replace
+    assert kept.text == "a walk" and kept.keyword_dict == {"mood": "happy"}
+    assert s.state is steps[-1][0].new
+    for _ in steps:
+        s.undo()
+    with pytest.raises(TypeError):
+        commands.Paint(category=18, start=0, stop=4, level=1)    # a misspelt field fails where it is made
+
+
+def test_studio_and_como_edit_read_files_the_same_way(session, tmp_path, capsys):
+    """open_document: an earlier edit's levels are the document's grid in both; levels for
+    another codebook are parsed again, with a note; a project opens in the studio only."""
+    from app.cli import main
+    from engine.document import open_document
+
+    s = session
+    edited = tmp_path / "edited.npz"
+    s.run(commands.Paint(category=18, start=0, end=5, level=2))
+    s.export(edited)
+    opened = open_document(edited, s.hub.codebook_name)
+    assert np.array_equal(opened.state.grid, s.state.grid) and opened.motion is not None and not opened.notes
+    assert np.array_equal(s.read(edited).state.grid, s.state.grid)
+    other = "paper" if s.hub.codebook_name != "paper" else "trajectory"
+    again = open_document(edited, other)
+    assert again.notes and "parsed again" in again.notes[0]
+    s.undo()
+    project = s.save(tmp_path / "p.como")
+    assert main(["edit", str(project), "raise the left hand", "--dry-run"]) == 2
+    assert "como edit reads motion files" in capsys.readouterr().err
+    with pytest.raises(MotionFormatError, match="cannot open .xyz") as studio:
+        s.open(tmp_path / "clip.xyz")
+    assert main(["edit", str(tmp_path / "clip.xyz"), "raise the left hand", "--dry-run"]) == 2
+    assert str(studio.value) in capsys.readouterr().err                 # the same words in both
 
 
 def test_bad_file_leaves_the_document_as_it_was(session, tmp_path):
@@ -144,7 +202,7 @@ def test_resynthesis_drops_stale_results_and_matches_the_splice():
     s.open(SAMPLE)
     s.wait(WAIT_S)
     for level in range(6):                               # a burst: only the last one may land
-        s.run("paint", category=18, start=10, end=20, level=level)
+        s.run(commands.Paint(category=18, start=10, end=20, level=level))
     s.wait(WAIT_S)
     assert s.display_version == s.version and s.display_final
     want = synthesize(s.hub.decoder(), s.state, refine_edits=False)
@@ -164,7 +222,7 @@ def test_refined_motion_follows_the_draft(session):
     s, cb = session, session.codebook
     s.wait(WAIT_S)
     elbow = next(c.id for c in cb.categories if c.meaning == "R-elbow bend angle")
-    s.run("paint", category=elbow, start=12, end=22, level=6)
+    s.run(commands.Paint(category=elbow, start=12, end=22, level=6))
     s.poll()
     s.wait(WAIT_S)
     assert s.display_final and s.display_version == s.version
@@ -247,7 +305,7 @@ def test_project_round_trip_dirty_flag_and_bad_projects(fresh, tmp_path):
     assert not s.dirty
     with pytest.raises(ValueError, match="no project file"):
         s.save()
-    s.run("paint", category=18, start=0, end=5, level=2)
+    s.run(commands.Paint(category=18, start=0, end=5, level=2))
     s.instruct("raise the left hand at the end")
     assert s.dirty
     path = s.save(tmp_path / "take")
@@ -318,9 +376,10 @@ import os, sys
 sys.path.insert(0, {root!r})
 from engine import Session
 from engine.autosave import Autosaver
+from engine.commands import Paint
 s = Session(start_models=False, autosave=Autosaver(__import__('pathlib').Path({folder!r}), interval_s=0))
 s.open({sample!r})
-s.run("paint", category=18, start=0, end=9, level=4)
+s.run(Paint(category=18, start=0, end=9, level=4))
 s.poll(); s.autosave.wait(600)
 os._exit(0)            # a crash: no close(), the autosave stays
 """

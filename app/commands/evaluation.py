@@ -7,19 +7,35 @@ import json
 import sys
 from pathlib import Path
 
-from app.commands import models
-
 
 def cmd_eval_table(args) -> int:
-    from como_core.evaluation import eval_config, evaluate_table, report_lines
-    from como_core.training.dataset import default_data_dir
+    from como_core.dataset_cache import default_data_dir
+    from como_core.eval.table import eval_config, evaluate_table, report_lines
 
     cfg = eval_config(args.quick, split=args.split, runs=args.runs, clips=args.clips,
-                      mm_texts=args.mm_texts, seed=args.seed)
+                      mm_texts=args.mm_texts, seed=args.seed, profile_strength=args.profile_strength)
     data = Path(args.data) if args.data else default_data_dir()
     return _run_report(lambda: evaluate_table(data, cfg, args.models, args.evaluator,
                                               threads=args.threads, progress=not args.no_progress),
                        report_lines, args.json)
+
+
+def cmd_eval_decoder(args) -> int:
+    from como_core.dataset_cache import default_data_dir
+    from como_core.errors import CheckpointError
+    from como_core.eval.decoder import evaluate_decoder, report_lines, write_report
+
+    data = Path(args.data) if args.data else default_data_dir()
+    try:
+        report = evaluate_decoder(args.checkpoint, data, args.split, threads=args.threads)
+    except (FileNotFoundError, ValueError, CheckpointError) as exc:
+        print(f"como: error: {exc}", file=sys.stderr)
+        return 2
+    print("\n".join(report_lines(report)))
+    if args.json:
+        write_report(report, args.json)
+        print(f"wrote {args.json}")
+    return 0
 
 
 def _run_report(run, lines, json_path) -> int:
@@ -40,8 +56,8 @@ def _run_report(run, lines, json_path) -> int:
 
 
 def cmd_eval_keywords(args) -> int:
-    from como_core.keyword_eval import KeywordEvalConfig, evaluate_keywords, report_lines
-    from como_core.training.dataset import default_data_dir
+    from como_core.dataset_cache import default_data_dir
+    from como_core.eval.keywords import KeywordEvalConfig, evaluate_keywords, report_lines
 
     if args.threads > 0:
         import torch
@@ -64,6 +80,10 @@ def register(sub) -> None:
     p.add_argument("--clips", type=int, help="score a seeded subset of this many clips (default all)")
     p.add_argument("--mm-texts", type=int, help="texts MModality generates 10 motions for (default 100)")
     p.add_argument("--seed", type=int, help="seed of run 1 (run k uses seed + k - 1; default 0)")
+    p.add_argument("--profile-strength", type=float, metavar="S",
+                   help="weight of the keyword states' code profiles in the keyword row, as "
+                        "`como generate` applies them (default 0: the network alone; "
+                        "`como generate` uses 2)")
     p.add_argument("--json", metavar="OUT", help="also write the report (rows, intervals, every "
                                                  "run's values, provenance) to this JSON file")
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
@@ -74,7 +94,7 @@ def register(sub) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_eval_table)
     eval_sub = p.add_subparsers(dest="eval_command", required=False, metavar="NETWORK")
-    models.register_eval_decoder(eval_sub)
+    _register_eval_decoder(eval_sub)
     from como_core.generation_options import DEFAULT_GUIDANCE
 
     p = eval_sub.add_parser("keywords", help="keyword adherence on held-out content × keyword "
@@ -91,3 +111,17 @@ def register(sub) -> None:
                                                  "(default: ~/.cache/como/dataset)")
     p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
     p.set_defaults(func=cmd_eval_keywords)
+
+
+def _register_eval_decoder(eval_sub) -> None:
+    """`como eval decoder` (under the `eval` parser)."""
+    p = eval_sub.add_parser("decoder", help="reconstruction error and code fidelity of a decoder "
+                                            "on a dataset split, per source")
+    p.add_argument("checkpoint", help="decoder checkpoint (<path>.safetensors + <path>.json)")
+    p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
+    p.add_argument("--split", choices=["train", "val", "test"], default="test",
+                   help="which split (default: test)")
+    p.add_argument("--json", metavar="OUT", help="also write the full report (per source and "
+                                                 "per category) to this JSON file")
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (default: torch's)")
+    p.set_defaults(func=cmd_eval_decoder)

@@ -10,7 +10,8 @@ with a smooth, small correction that fades out at the window's edges, until
   posecodes.py, here in torch so it has gradients) falls inside its code's interval;
 - the plan's goals hold (plan.py): a joint near a joint or body point (JointGoal), the root's
   horizontal speed within bounds with the feet planted (RootGoal), a category's measure past
-  the source's by a margin (MeasureGoal);
+  the source's by a margin (MeasureGoal), body parts playing the source's pose, mirrored or
+  held at one step (PoseGoal);
 - the feet keep the source's contacts (physics.py): at the heights the source had and sliding
   no faster than it did; in a retimed window, where the reference has no frame, a foot near the
   floor slides no faster than the source's feet do on average; and no joint goes below the floor.
@@ -31,7 +32,7 @@ from ...kinematics import bone_lengths
 from ...motion import CANONICAL_FPS
 from ...posecodes import OFFSET, STEP, _basis, _points, sample_indices
 from ..parts import Hold
-from ..plan import JointGoal, MeasureGoal, RootGoal
+from ..plan import JointGoal, MeasureGoal, PoseGoal, RootGoal
 from . import physics
 
 # measurement scale per measure: hinge losses are in these units, margins a fraction of them
@@ -150,7 +151,7 @@ class _Terms:
 
     def __init__(self, base: np.ndarray, f0: int, f1: int, index: np.ndarray, a: int, b: int,
                  grid: np.ndarray, codebook: Codebook, focus, goals, reference, moving: np.ndarray,
-                 lifts: bool, feet_move: bool, cfg: RefineConfig):
+                 lifts: bool, feet_move: bool, cfg: RefineConfig, pace=None):
         self.cfg = cfg
         skeleton = codebook.skeleton
         W = len(base)
@@ -180,16 +181,18 @@ class _Terms:
         self.floor_h = _f(floor)
         self.contact = None
         if feet_move:
-            self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton)
+            self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton,
+                                          None if pace is None else np.asarray(pace)[f0:f1])
         self.goals = [self._goal(g, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton)
                       for g in goals]
         self.goals = [g for g in self.goals if g is not None]
         del W
 
-    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton):
+    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton, pace=None):
         """Where each foot joint keeps a height and how far it may slide per frame: at the
-        reference's contacts its height and its slide there; in retimed frames (no reference)
-        a foot near the floor slides no more than the source's feet do on average."""
+        reference's contacts its height and its slide there (divided by the ``pace`` where the
+        reference plays the source faster); where there is no reference a foot near the floor
+        slides no more than the source's feet do on average."""
         on = physics.near_floor(base, floor, skeleton)                                   # (W, F)
         keep = np.zeros(on.shape, bool)
         y = np.broadcast_to(floor, on.shape).copy()
@@ -201,6 +204,8 @@ class _Terms:
             y[aligned] = ref[f0:f1][aligned][:, self.feet, 1]
             step = np.linalg.norm(np.diff(ref[f0:f1][:, self.feet][..., [0, 2]], axis=0), axis=-1)  # (W-1, F)
             step = np.concatenate([step, step[-1:]]) if len(step) else np.zeros_like(y)
+            if pace is not None:
+                step = step / np.maximum(pace, 1.0)[:, None]
             limit[aligned] = np.nan_to_num(step[aligned], nan=0.0)
         if not on.any():
             return None
@@ -224,6 +229,8 @@ class _Terms:
             if len(frames) < 2:
                 return None
             return ("root", torch.as_tensor(frames), goal.min_speed, goal.max_speed, goal.plant_feet)
+        if isinstance(goal, PoseGoal):
+            return self._pose_goal(goal, frames, f0, index, basis_all, ref, aligned, codebook, skeleton)
         if isinstance(goal, MeasureGoal):
             g, col = next((g, list(g.columns).index(goal.category)) for g in codebook.groups
                           if goal.category in g.columns)
@@ -242,6 +249,41 @@ class _Terms:
             return ("measure", torch.as_tensor(rel), g, joints, basis, start.detach(),
                     goal.direction, goal.margin, SCALES[g.type.measure])
         raise ValueError(f"unknown goal {goal!r}")
+
+    @staticmethod
+    def _pose_goal(goal, frames, f0, index, basis_all, ref, aligned, codebook, skeleton):
+        """The parts' joints as the source's, read in the source's heading frame and put into
+        the moving motion's: mirrored frame by frame, relative to the pelvis (the judge of a
+        side swap is the whole body's mirror image); held at one step, relative to the joint
+        the limb hangs from (the collar, the pelvis), so the torso still carries it."""
+        named = [j for j, p in enumerate(skeleton.body_part) if p in goal.parts and j]
+        if goal.hold_step is not None:      # the limb's root (the shoulder) stays as it is: it
+            named = [j for j in named if skeleton.parents[j] in named]   # turns the heading
+        if ref is None or not len(frames) or not named:
+            return None
+        joints = np.asarray(named)
+        anchors = np.zeros_like(joints)
+        for k in range(len(named) if goal.hold_step is not None else 0):
+            anchors[k] = joints[k]
+            while anchors[k] in named:
+                anchors[k] = skeleton.parents[anchors[k]]
+        if goal.hold_step is None:
+            frames = frames[aligned[frames]]
+            at = frames + f0
+        else:
+            at = np.full(len(frames), int(index[min(goal.hold_step, len(index) - 1)]))
+        if not len(frames) or not np.isfinite(ref[at]).all():
+            return None
+        mirror = np.asarray(skeleton.mirror)
+        src, src_anchor = (mirror[joints], mirror[anchors]) if goal.mirror else (joints, anchors)
+        pose = ref[at]                                                              # (n, J, 3)
+        local = np.einsum("kdn,njd->njk", _basis(_points(pose, codebook), codebook, "heading"),
+                          pose[:, src] - pose[:, src_anchor])                       # (n, j, 3)
+        if goal.mirror:
+            local[..., 0] *= -1                                     # x is the body's left
+        target = np.einsum("njk,kdn->njd", local, basis_all[:, :, frames])
+        return ("pose", torch.as_tensor(frames), torch.as_tensor(joints), torch.as_tensor(anchors),
+                _f(target), goal.within)
 
     def _points(self, frames):
         """(S, J, 3) → (J + V, 3, S), the codebook's virtual joints appended."""
@@ -279,6 +321,12 @@ class _Terms:
         else:                                                   # the floor below the joint
             t = p * torch.as_tensor([1.0, 0.0, 1.0], dtype=p.dtype)
         dist = torch.sqrt(((p - t - offset) ** 2).sum(-1) + 1e-12)
+        return (torch.relu(dist - within) / REACH_SCALE).pow(2).sum()
+
+    def _pose_loss(self, out, frames, joints, anchors, target, within):
+        o = out[frames]
+        d = o[:, joints] - o[:, anchors] - target
+        dist = torch.sqrt((d * d).sum(-1) + 1e-12)
         return (torch.relu(dist - within) / REACH_SCALE).pow(2).sum()
 
     def _root_loss(self, out, frames, low, high, plant):
@@ -325,7 +373,7 @@ class _Adam:
 
 def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codebook: Codebook,
            focus: np.ndarray | None = None, goals=(), parts=(), reference: np.ndarray | None = None,
-           config: RefineConfig = DEFAULT) -> np.ndarray:
+           config: RefineConfig = DEFAULT, pace: np.ndarray | None = None) -> np.ndarray:
     """(T, J, 3) joints whose code steps [start, end) (and the goals' steps) are moved towards
     ``grid``'s codes and the ``goals``.
 
@@ -334,7 +382,8 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     contradict it; without a focus every cell weighs 1). ``parts``: the body parts the edit
     names (parts.py); the others do not move. ``reference`` (T, J, 3): the source frame that
     each frame plays (splice.aligned_source; NaN rows: none), for the feet's contacts and the
-    measure goals. Frames outside the steps (beyond a ``fade``-frame ramp) are returned unchanged.
+    measure goals; ``pace`` (T,): source frames per frame of the reference (retime.py), which
+    scales the slide a contact may keep. Frames outside the steps (beyond a ``fade``-frame ramp) are returned unchanged.
     """
     cfg = config
     j0 = np.asarray(joints, dtype=np.float64)
@@ -360,7 +409,10 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     # Bones that leave a branching joint (pelvis → hips and spine, upper spine → neck and
     # collars) keep their directions: they are rigid triangles in a real skeleton (and in BVH).
     counts = np.bincount([q for q in parents if q >= 0], minlength=len(parents))
-    rigid = np.asarray([q >= 0 and counts[q] > 1 for q in parents])
+    # The spine's first bone is the exception: a bow bends at the hips, and the lumbar bone
+    # stands in for that hinge (the hips stay where they are).
+    spine = [j for j, q in enumerate(parents) if q == 0 and codebook.skeleton.body_part[j] == "torso"]
+    rigid = np.asarray([q >= 0 and counts[q] > 1 and j not in spine for j, q in enumerate(parents)])
     free = _f(~rigid & hold.joints)[:, None]         # (J, 1)
     ancestry = _ancestry(parents)
     bent = ancestry @ free.numpy()[:, 0] > 0                 # (J,) joints a free bone moves
@@ -373,7 +425,7 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
 
     base = _f(j0[f0:f1])                                               # (W, J, 3)
     terms = _Terms(j0[f0:f1], f0, f1, index, a, b, grid, codebook, focus, goals, reference,
-                   moving, bool(root_axes[1]), feet_move, cfg)
+                   moving, bool(root_axes[1]), feet_move, cfg, pace)
     dirs0 = torch.zeros_like(base)
     dirs0[:, 1:] = base[:, 1:] - base[:, parents[1:]]
     root0 = base[:, 0]
