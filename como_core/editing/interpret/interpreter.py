@@ -38,6 +38,7 @@ from ..grid.completion import CELL_OPS, completion
 from ..grid.ops import apply_operation
 from ..plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, PoseGoal, RootGoal
 from . import detectors as D
+from . import poses as P
 from . import targets as T
 from . import vocabulary as V
 from .describe import STEPS_PER_SECOND, describe_change, span
@@ -50,6 +51,13 @@ ALL_PARTS = BODY_PARTS + ("trajectory",)
 # the plan names the whole limb, so refinement holds the other limbs, not half of this one
 LIMBS = {f"{side} {a}": (f"{side} {b}",) for side in ("left", "right")
          for a, b in (("hand", "arm"), ("arm", "hand"), ("foot", "leg"), ("leg", "foot"))}
+CANDIDATES = 4        # intents the matcher tries, closest first, for a pose that explains the clause
+POSE_MIN = 0.60       # a described pose is read from this similarity on (a pose takes the limbs far)
+# a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
+SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
+# the anchors' kinds a described pose may take the place of ("stretch the arms out in front
+# like a sleepwalker" reads a straighten and a forward; the pose says where the hands go)
+POSE_OVER = (None, "direction", "contact", "pose")
 # a limb "moves the most" when its own codes change this many times as often as the other's
 MOVES_MORE = 1.5
 # words the meaning matcher may never explain away: each changes what the edit means
@@ -110,6 +118,7 @@ class Anchors:
     modifiers: dict           # modifier name → the character offset where it was said
     unsupported: list
     replaced: tuple | None = None     # "instead of waving": (Sign or None, side or None)
+    pose: P.Pose | None = None        # a pose described freely (poses.py), from the meaning matcher
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
 
@@ -131,6 +140,8 @@ class Clause:
     match: Match | None = None
     steps: list = field(default_factory=list)
     other_side: bool = False      # "the other hand": the side that acts in the source hands over
+    pose: str | None = None       # the described pose it placed the limbs in (poses.py)
+    prefix: bool = False          # only a time or an "instead of": it anchors the next clause
 
 
 # The anchors' kind when the word tables explain the clause, first true row wins.
@@ -169,7 +180,7 @@ class Interpreter:
                          "speed": self.build_speed, "mood": self.build_mood,
                          "amplify": self.build_amplify, "action": self.build_action,
                          "direction": self.build_direction, "substitute": self.build_substitute,
-                         "restrict": self.build_substitute}
+                         "restrict": self.build_substitute, "pose": self.build_pose}
 
     # -- the whole instruction ----------------------------------------------------------------
 
@@ -188,11 +199,16 @@ class Interpreter:
             raise EditNotUnderstood("the instruction is empty; try e.g. 'raise the left hand "
                                     "at the end'")
         matcher = self.matcher or shared_matcher()
-        steps, understood, notes, windows, goals, parts = [], [], [], [], [], set()
+        steps: list = []
+        understood: list[str] = []
+        notes: list[str] = []
+        windows: list = []
+        goals: list = []
+        parts: set[str] = set()
         prefix = None
         for i, text in enumerate(clauses):
             c = self.clause(Reading(text), grid, selection, matcher, prefix, wait)
-            if c.steps is None:              # only a time or an "instead of": for the next clause
+            if c.prefix:                     # only a time or an "instead of": for the next clause
                 if i == len(clauses) - 1:
                     raise self.not_understood(c.r, c.a, [], matcher)
                 prefix, understood = c.a, understood + c.r.understood
@@ -291,6 +307,7 @@ class Interpreter:
             contacts=self.contacts(r), mentions=self.mentions(r), speed=self.speed(r),
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
+        r.find(T.RECIPROCAL, "each other")
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
@@ -308,6 +325,34 @@ class Interpreter:
 
     def clause(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
                prefix: Anchors | None = None, wait: bool = True) -> Clause:
+        """One clause read and built; failing that, without its comparison ("like a
+        sleepwalker", "as if ..."), which only says how the rest looks: the rest is read alone
+        and matched by meaning with the comparison included."""
+        try:
+            return self.clause_once(r, grid, selection, matcher, prefix, wait)
+        except EditNotUnderstood as exc:
+            m = SIMILE.search(r.text)
+            rest = " ".join(r.text[:m.start()].split()) if m else ""
+            if m is None or not rest:
+                raise
+            try:
+                c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait,
+                                     meaning=r.text)
+            except EditNotUnderstood:
+                raise exc from None           # the whole clause's reason, not the shorter one's
+            # the comparison must say the pose the rest reads as ("like a flamingo" does not
+            # illustrate a raised hand)
+            intent = next((it for it in matcher.intents
+                           if c.pose is not None and it.args.get("pose") == c.pose), None)
+            if intent is None or not matcher.ready or \
+                    matcher.match(r.text, among=lambda it: it is intent).score < CLAUSE_MIN:
+                raise exc from None
+            c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
+            return c
+
+    def clause_once(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
+                    prefix: Anchors | None = None, wait: bool = True,
+                    meaning: str | None = None) -> Clause:
         a = self.read(r, grid, selection)
         if prefix is not None:               # "as the arm goes up, spread the feet": its time
             a.whens = prefix.whens + a.whens
@@ -319,13 +364,16 @@ class Interpreter:
         left = r.leftover()
         partless = kind == "direction" and not a.moving and not any(
             d.default_part for d, _ in a.directions)
+        # a limb named with nothing to do ("stand on the left leg"): perhaps a pose
+        partless = partless or (kind is None and bool(a.moving) and not (a.said or a.modifiers))
         match = None
         if (left or partless) and not a.unsupported:
             # the encoder is loaded only when a clause needs it: now, or in the background
             matcher.load() if wait else matcher.start()
         if (left or partless) and matcher.ready and not a.unsupported:
-            match = matcher.match(r.text, [w for w in left if w not in NEVER_GUESSED])
-            if match.score >= CLAUSE_MIN and self.fits(a, match, kind):
+            match = self.best_match(matcher, meaning or r.text,
+                                    [w for w in left if w not in NEVER_GUESSED], a, kind)
+            if match is not None:
                 kind = self.merge(a, match, kind)
                 r.understood.append(f"read as '{match.intent.name}' ({match.score:.2f} like "
                                     f"'{match.exemplar}')")
@@ -334,7 +382,7 @@ class Interpreter:
         unknown = [w for w in left if w in NEVER_GUESSED or match is None or not match.explains(w)]
         if not unknown and kind is None and (a.said or a.replaced or a.modifiers) \
                 and not (a.mentions or a.unsupported):
-            return Clause(r, a, grid, (0, len(grid)), steps=None)     # a prefix for the next
+            return Clause(r, a, grid, (0, len(grid)), prefix=True)
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))
@@ -346,9 +394,33 @@ class Interpreter:
             kind = "substitute"              # the source does it on another side: move it over
         if kind != "substitute" and a.replaced is not None:
             self.take_away_replaced(c)
-        c.steps += self.builders[kind](c)
+        try:
+            c.steps += self.builders[kind](c)
+        except EditNotUnderstood:
+            # the words' own reading cannot be built ("hands behind the head": no codes move a
+            # hand back): a pose its meaning matches may still place the limbs
+            if match is not None or not (pose := self.pose_match(r, a, kind, matcher, meaning, wait)):
+                raise
+            c = Clause(r, a, grid, window, notes=c.notes, match=pose)
+            c.steps += self.build_pose(c)
         c.steps += self.relations_of(c)
         return c
+
+    def pose_match(self, r: Reading, a: Anchors, kind, matcher: IntentMatcher, meaning, wait
+                   ) -> Match | None:
+        """The pose intent the clause means, when it is the closest intent and close enough."""
+        if a.unsupported:
+            return None
+        matcher.load() if wait else matcher.start()
+        if not matcher.ready:
+            return None
+        match = matcher.match(meaning or r.text)
+        if match.intent.kind != "pose" or match.score < POSE_MIN or not self.fits(a, match, kind):
+            return None
+        self.merge(a, match, kind)
+        r.understood.append(f"read as '{match.intent.name}' ({match.score:.2f} like "
+                            f"'{match.exemplar}')")
+        return match
 
     def relations_of(self, c: Clause) -> list[Step]:
         """The clause's cell edits, and the relative positions they imply between the joints
@@ -362,6 +434,30 @@ class Interpreter:
         new = {int(cid): after[s:e, cid] for cid in np.flatnonzero((after[s:e] != c.grid[s:e]).any(0))}
         return [Step(op, f"follows: {label}") for op, label in self.cross_relations(c.grid, c.window, new)]
 
+    def best_match(self, matcher: IntentMatcher, text: str, words: list[str], a: Anchors,
+                   kind: str | None) -> Match | None:
+        """The closest intent, if it fits what the anchors read and explains the words the
+        tables left; else the closest described pose (from POSE_MIN) that does both, else the
+        closest intent if it fits at all."""
+        top = matcher.match(text, words)
+        fit = top.score >= (POSE_MIN if top.intent.kind == "pose" else CLAUSE_MIN) \
+            and self.fits(a, top, kind)
+        if fit and all(top.explains(w) for w in words):
+            return top
+        scores = matcher.per_intent(matcher.embed([text]))[0]
+        said = self.pose_of_directions(a)       # the directions name it: close is enough
+        first = [i for i, it in enumerate(matcher.intents) if said and it.args.get("pose") == said.name]
+        for i in first + list(np.argsort(-scores)[:CANDIDATES]):
+            intent = matcher.intents[i]
+            least = CLAUSE_MIN if said and intent.args.get("pose") == said.name else POSE_MIN
+            if intent.kind != "pose" or scores[i] < least or intent is top.intent \
+                    or not self.fits(a, Match(intent, 0, "", {}), kind):
+                continue
+            m = matcher.match(text, words, among=lambda it, intent=intent: it is intent)
+            if all(m.explains(w) for w in words):
+                return m
+        return top if fit else None
+
     @staticmethod
     def fits(a: Anchors, match: Match, kind: str | None) -> bool:
         """The intent may fill in for the anchors: it agrees with the directions they read (an
@@ -369,6 +465,11 @@ class Interpreter:
         direction = match.intent.args.get("direction")
         if a.directions and direction and not any(d.name == direction for d, _ in a.directions):
             return False
+        if match.intent.kind == "pose":
+            # a described pose says more than the directions it reads as; its limb must be named
+            pose = P.POSE_BY_NAME[match.intent.args["pose"]]
+            return (kind in POSE_OVER and all(d.name in pose.agrees for d, _ in a.directions)
+                    and all(P.LIMB_OF.get(m.part.name) == pose.limb for m in a.moving))
         return kind in (None, match.intent.kind)
 
     def merge(self, a: Anchors, match: Match, kind: str | None) -> str:
@@ -388,6 +489,8 @@ class Interpreter:
             a.speed = float(args["factor"] ** V.SPEED_STRENGTH[a.strength])
         if "mood" in args and not a.moods:
             a.moods = [m for m in V.MOODS if m.name == args["mood"]]
+        if "pose" in args:
+            a.pose = P.POSE_BY_NAME[args["pose"]]
         return match.intent.kind
 
     def not_understood(self, r: Reading, a: Anchors, unknown: list[str],
@@ -446,6 +549,8 @@ class Interpreter:
             for m in r.find(pattern, f"contact: {contact.name}"):
                 sides = V.SIDES.get(m["side"] or "", ())
                 found.append((contact, sides))
+        if found:                         # "rest the hand on the knee": the verb of a contact
+            r.find(T.CONTACT_VERBS, "contact")
         return found
 
     def mentions(self, r: Reading) -> list[Mention]:
@@ -474,9 +579,9 @@ class Interpreter:
             other = m["s"] in ("other", "opposite")
             found.append(Mention(part, () if other else V.SIDES[m["s"]], m[0], False, other))
         sided = [m.sides for m in found if m.sides and m.part.plural]
-        for m in found:                      # "the right arm at the elbow": the elbow is right
-            if m.ambiguous and sided and not m.other:
-                m.sides = sided[0]
+        for men in found:                    # "the right arm at the elbow": the elbow is right
+            if men.ambiguous and sided and not men.other:
+                men.sides = sided[0]
         return found
 
     def speed(self, r: Reading) -> float | None:
@@ -524,7 +629,7 @@ class Interpreter:
                 counts = D.acting_sides(c.grid, sign, self.codebook)
             except D.Undetectable:
                 return None
-            return None if counts["L"] == counts["R"] else max(counts, key=counts.get)
+            return None if counts["L"] == counts["R"] else max(counts, key=lambda k: counts[k])
         return acting[0]
 
     def resolve_other_side(self, c: Clause) -> None:
@@ -633,7 +738,7 @@ class Interpreter:
                 names.append(x.name + (f" ({' and '.join(sides)})" if x.sided else ""))
             who = " and ".join(names)
         c.parts |= set(body_parts)
-        rest = s
+        rest: int | None = s
         if sign is not None:
             try:
                 showing = D.action_steps(grid, sign, self.codebook)
@@ -782,6 +887,10 @@ class Interpreter:
         steps = self.edits.add(c.grid, c.window, actions, c.a.mentions, c.notes)
         self.parts_of_steps(c, steps, [x for x in actions], c.a.mentions)
         self.bend_goals(c, steps)
+        for x in actions:                 # a crouch is held where the body goes, not only coded
+            if x.name in P.ACTION_POSES:
+                pose = P.POSE_BY_NAME[P.ACTION_POSES[x.name]]
+                steps += self.pose_steps(c, pose, self.pose_sides(c, pose))
         return steps
 
     def build_direction(self, c: Clause) -> list[Step]:
@@ -797,7 +906,102 @@ class Interpreter:
             self.bend_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
+        if not comparative and not c.a.contacts:
+            steps += self.direction_pose(c)
+        self.apart_goals(c, comparative)
         return steps
+
+    # -- poses: where the limbs go, relative to the body (poses.py) -----------------------------
+
+    def build_pose(self, c: Clause) -> list[Step]:
+        """A pose described freely: a JointGoal per aim of each posed limb, and its codes."""
+        assert c.a.pose is not None                      # merge() set it from the match
+        return self.pose_steps(c, c.a.pose, self.pose_sides(c, c.a.pose))
+
+    def direction_pose(self, c: Clause) -> list[Step]:
+        """The directions read on one kind of limb name a pose ("point ahead with the right
+        arm": the arm out in front): its aims and codes besides the directions' own."""
+        pose = self.pose_of_directions(c.a)
+        return self.pose_steps(c, pose, self.pose_sides(c, pose)) if pose else []
+
+    @staticmethod
+    def pose_of_directions(a: Anchors) -> P.Pose | None:
+        """The pose (poses.DIRECTION_POSES) that the directions read on the named parts say."""
+        said = frozenset(d.name for d, _ in a.directions)
+        parts = {m.part.name for m in a.moving}
+        refs = {m.part.name for m in a.mentions if m.reference}
+        for names, directions, pose_name, allowed in P.DIRECTION_POSES:
+            if parts and parts <= set(names) and said == directions and refs <= set(allowed):
+                return P.POSE_BY_NAME[pose_name]
+        return None
+
+    def pose_sides(self, c: Clause, pose: P.Pose) -> tuple[str, ...]:
+        """The sides whose limb takes the pose: the named ones (for a pose on one leg, the other
+        leg), else both or, for a one-sided pose, the right one."""
+        named = tuple(dict.fromkeys(side for m in c.a.moving if P.LIMB_OF.get(m.part.name) == pose.limb
+                                    for side in m.sides))
+        if pose.support and named:
+            if len(named) > 1:
+                raise EditNotUnderstood(f"{c.r.text!r}: '{pose.name}' stands on one {pose.limb}; "
+                                        f"say which (left or right)")
+            return ("L",) if named[0] == "R" else ("R",)
+        if named:
+            return named
+        if pose.both and not pose.support:
+            return ("L", "R")
+        c.notes.append(f"{pose.name}: no side named, the right {pose.limb} is "
+                       f"{'lifted' if pose.support else 'used'}")
+        return ("R",)
+
+    def pose_steps(self, c: Clause, pose: P.Pose, sides) -> list[Step]:
+        s, e = c.window
+        steps = []
+        have = {(g.joint, g.target) for g in c.goals if isinstance(g, JointGoal)}
+        for side in sides:
+            other = "L" if side == "R" else "R"
+            mirror = 1.0 if side == "R" else -1.0
+            for aim in pose.aims:
+                joint, target = aim.joint.format(s=side, o=other), aim.target.format(s=side, o=other)
+                if (joint, target) in have:
+                    continue
+                have.add((joint, target))
+                x, y, z = aim.offset
+                c.goals.append(JointGoal(joint, target, (s, e), aim.within, (x * mirror, y, z)))
+            c.parts |= {bp.format(side=V.SIDE_NAMES[side]) for bp in P.LIMB_PARTS[pose.limb]}
+            for (type_name, name), word in pose.codes.items():
+                cat = self.edits.by_name.get((type_name, name))
+                if cat is None:
+                    continue
+                level = cat.type.words.index(word)
+                if side == "L":
+                    cat, (level,) = self.edits.mirrored(cat, [level])
+                new = [int(level)] * (e - s)
+                if (c.grid[s:e, cat.id] != new).any():
+                    steps.append(Step(Operation("set_codes", {"category": cat.id, "start": s,
+                                                              "levels": new}),
+                                      f"{pose.name} ({V.SIDE_NAMES[side]})"))
+        c.parts |= set(pose.extra_parts)
+        c.pose = pose.name
+        c.r.understood.append(f"pose: {pose.name} ({', '.join(V.SIDE_NAMES[x] for x in sides)})")
+        return steps
+
+    def apart_goals(self, c: Clause, comparative: bool) -> None:
+        """"spread the knees", "hands closer together": the distance between the two sides'
+        joints past the source's (targets.APART), where no pose or contact already places them."""
+        for d, _ in c.a.directions:
+            sign = {"spread": 1, "bring together": -1}.get(d.name)
+            if sign is None or (not comparative and sign < 0):
+                continue                                # an absolute "together" has its goal
+            for m in c.a.moving:
+                if set(m.sides) != {"L", "R"}:
+                    continue
+                for name, margin in T.APART.get(m.part.name, ()):
+                    cat = self.edits.by_name.get(("distance", name))
+                    placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}
+                    if cat is None or any(j in placed for j in cat.joints) or any(
+                            isinstance(g, MeasureGoal) and g.category == cat.id for g in c.goals):
+                        continue
+                    c.goals.append(MeasureGoal(cat.id, c.window, sign, margin))
 
     def deep_goals(self, c: Clause) -> None:
         """A bow is deeper than its code: a MeasureGoal past the source (targets.DEEP)."""
@@ -947,7 +1151,7 @@ class Interpreter:
             own = set(Mention(part, (side,), "", False).body_parts())
             cats = [c.id for c in self.codebook.categories if set(c.body_parts) <= own]
             moves[side] = int((np.diff(grid[:, cats], axis=0) != 0).sum()) if cats else 0
-        top = max(moves, key=moves.get)
+        top = max(moves, key=lambda k: moves[k])
         low = moves["R" if top == "L" else "L"]
         return top if moves[top] > MOVES_MORE * low else None
 
@@ -965,6 +1169,8 @@ class Interpreter:
     def take_away_replaced(self, c: Clause) -> None:
         """"instead of waving, put the hands on the hips": the replaced action stops (first,
         so the clause's own edit writes over it), and the window is where it was."""
+        if c.a.replaced is None:
+            return
         sign, side = c.a.replaced
         if sign is None:
             return

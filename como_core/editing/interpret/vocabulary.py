@@ -92,10 +92,12 @@ DIRECTIONS: tuple[Direction, ...] = (
               r"|hang(?:s|ing)?(?: down)?", "verb",
               _LOWER),
     Direction("spread", r"wider|further apart|farther apart", "comparative", _SPREAD),
-    Direction("spread", r"spread(?:s|ing)?|apart|wide|open|widen(?:s|ed|ing)?", "verb", _SPREAD),
+    Direction("spread", r"spread(?:s|ing)?|apart|wide|open|widen(?:s|ed|ing)?"
+              r"|out (?:to (?:the|both|either) sides?|sideways)", "verb", _SPREAD),
     Direction("bring together", r"closer|narrower|nearer", "comparative", _GATHER),
     Direction("bring together", r"together|close|narrow|join", "verb", _GATHER),
-    Direction("move forward", r"forwards?|in front|ahead", "verb", _FORWARD),
+    Direction("move forward", r"out (?:in front|ahead|forwards?)|forwards?|in front|ahead", "verb",
+              _FORWARD),
     Direction("move back", r"backwards?|behind|back", "verb", _BACKWARD),
     Direction("move left", r"to the left|leftwards?", "verb", (("relpos_x", "at the left of"),)),
     Direction("move right", r"to the right|rightwards?", "verb",
@@ -158,7 +160,7 @@ PART_TARGETS = {
 # Absolute positions say where a moving joint ends up relative to the body: "raise the hand" puts
 # the wrist above the neck, the shoulders and the hips, but "raise the knee" puts the knee above the
 # other knee only (not above the neck). Moving-joint kind → kinds of the joints it is compared to.
-ANCHORS = {
+ANCHORS: dict[str, dict[str, tuple[str, ...]]] = {
     "above": {"wrist": ("neck", "shoulder", "hip", "wrist"), "elbow": ("elbow",),
               "knee": ("knee",)},
     "below": {"wrist": ("neck", "shoulder")},

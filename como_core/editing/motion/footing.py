@@ -80,7 +80,7 @@ def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
     for foot, goal in zip(skeleton.feet, goals):
         ankle = foot[0]
         knee, hip = parents[ankle], parents[parents[ankle]]
-        new_knee, new_ankle = _two_bone(j[a:b, hip], j[a:b, knee], j[a:b, ankle], goal)
+        new_knee, new_ankle = two_bone(j[a:b, hip], j[a:b, knee], j[a:b, ankle], goal, j[a:b, knee])
         for toe in foot[1:]:
             j[a:b, toe] += new_ankle - j[a:b, ankle]
         j[a:b, knee], j[a:b, ankle] = new_knee, new_ankle
@@ -116,21 +116,20 @@ def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(edges[::2], edges[1::2]))
 
 
-def _two_bone(hip, knee, ankle, target):
-    """Knee and ankle (N, 3) moved so the ankle reaches ``target`` (or as near as the leg's
-    length allows), bone lengths kept, the knee staying in its current bending plane."""
-    a = np.linalg.norm(knee - hip, axis=-1, keepdims=True)
-    b = np.linalg.norm(ankle - knee, axis=-1, keepdims=True)
-    reach = target - hip
+def two_bone(root, mid, end, target, pole):
+    """Middle and end joints (T, 3) moved so the end reaches ``target`` (as near as the limb
+    allows), bone lengths kept, the middle joint bending towards ``pole``."""
+    a = np.linalg.norm(mid - root, axis=-1, keepdims=True)
+    b = np.linalg.norm(end - mid, axis=-1, keepdims=True)
+    reach = target - root
     d = np.linalg.norm(reach, axis=-1, keepdims=True).clip(1e-9)
     u = reach / d
     d = np.clip(d, np.abs(a - b) + 1e-6, a + b - 1e-6)
-    pole = (knee - hip) - ((knee - hip) * u).sum(-1, keepdims=True) * u
-    v = pole / np.linalg.norm(pole, axis=-1, keepdims=True).clip(1e-9)
+    side = (pole - root) - ((pole - root) * u).sum(-1, keepdims=True) * u
+    v = side / np.linalg.norm(side, axis=-1, keepdims=True).clip(1e-9)
     x = (a * a - b * b + d * d) / (2 * d)
     r = np.sqrt(np.clip(a * a - x * x, 0, None))
-    new_knee = hip + x * u + r * v
-    return new_knee, hip + d * u
+    return root + x * u + r * v, root + d * u
 
 
 def _reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) -> np.ndarray:
@@ -165,7 +164,8 @@ def paced(path: np.ndarray, pace: np.ndarray | None) -> np.ndarray:
 
 def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SMPL22,
               follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None,
-              frames: np.ndarray | None = None, pace: np.ndarray | None = None) -> np.ndarray:
+              frames: np.ndarray | None = None, pace: np.ndarray | None = None,
+              placed: np.ndarray | None = None, moving: np.ndarray | None = None) -> np.ndarray:
     """The feet put back on the reference's contacts with two-bone IK (hip, knee, ankle; the
     toe follows its ankle): at each contact frame of ``reference`` (same length, NaN rows where
     none aligns) an ankle goes to the reference's height and, with ``follow`` (the root's path is
@@ -176,16 +176,20 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     feet) bool: where the edit's codes still have each foot on the ground (default: everywhere);
     elsewhere the edit lifted it on purpose and it is left where it is. ``frames`` (T,) bool:
     the frames that may change (default: all). ``pace`` (T,): source frames per frame (a retimed
-    reference, retime.py); where above 1 a contact slides that much less than the reference."""
+    reference, retime.py); where above 1 a contact slides that much less than the reference.
+    ``placed`` and ``moving`` (T, F) bool (released_feet): where a goal placed a foot joint, each
+    contact starts where the foot is (as without ``follow``); where it travels there, only its
+    height is kept."""
     j = np.asarray(joints, dtype=np.float64).copy()
     ref = np.asarray(reference, dtype=np.float64)
     T = len(j)
-    known = np.isfinite(ref).all(axis=(1, 2))
+    known = np.asarray(np.isfinite(ref).all(axis=(1, 2)), dtype=bool)
     if not known.any():
         return j.astype(np.float32)
     floor = floor_heights(ref[known], skeleton)
     on = np.zeros((T, len(foot_joints(skeleton))), bool)
-    on[known] = contacts(np.where(known[:, None, None], ref, 0.0), skeleton, floor, pace)[known]
+    seen = np.where(known[:, None, None], ref, 0.0)
+    on[known] = contacts(seen, skeleton, floor, pace)[known]
     f = list(foot_joints(skeleton))
     if grounded is not None:
         on &= np.repeat(np.asarray(grounded, bool)[:T], [len(foot) for foot in skeleton.feet], axis=1)
@@ -196,9 +200,15 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         c = on[:, f.index(ankle)]
         target = j[:, ankle].copy()
         target[c, 1] = ref[c, ankle, 1]
-        for s, e in _segments(c):
+        here = np.zeros(T, bool) if placed is None else np.asarray(placed, bool)[:T, f.index(ankle)]
+        travel = np.zeros(T, bool) if moving is None else np.asarray(moving, bool)[:T, f.index(ankle)]
+        for s, e in _segments(c & ~here):
             slide = paced(ref[s:e, ankle][:, [0, 2]], None if pace is None else pace[s:e])
             target[s:e, [0, 2]] = slide if follow else j[s, ankle, [0, 2]] + slide - slide[0]
+        for s, e in _segments(c & here):                      # where the edit placed the foot
+            slide = ref[s:e, ankle][:, [0, 2]]
+            target[s:e, [0, 2]] = j[s, ankle, [0, 2]] + slide - slide[0]
+        target[travel, 0], target[travel, 2] = j[travel, ankle, 0], j[travel, ankle, 2]
         w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
         w = np.clip(np.maximum(w * 2, c), 0, 1)                            # full weight on contact
         if frames is not None:
@@ -214,7 +224,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     for foot, goal in zip(skeleton.feet, goals):
         ankle = foot[0]
         knee, hip = parents[ankle], parents[parents[ankle]]
-        new_knee, new_ankle = _two_bone(j[:, hip], j[:, knee], j[:, ankle], goal)
+        new_knee, new_ankle = two_bone(j[:, hip], j[:, knee], j[:, ankle], goal, j[:, knee])
         moved = new_ankle - j[:, ankle]
         j[:, knee] = new_knee
         for toe in foot[1:]:
@@ -229,8 +239,54 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
             under = (j[:, toe, 1] < floor[f.index(toe)]) & free
             height = np.where(~c & under, floor[f.index(toe)], height)
             aim = np.full((T, 2), np.nan)                     # a toe on the floor slides no more
+            here = np.zeros(T, bool) if placed is None else np.asarray(placed, bool)[:T, f.index(toe)]
             for s, e in _segments(c):                         # than the reference's does
                 slide = paced(ref[s:e, toe][:, [0, 2]], None if pace is None else pace[s:e])
-                aim[s:e] = slide if follow else j[s, toe, [0, 2]] + slide - slide[0]
+                aim[s:e] = slide if follow and not here[s:e].any() else \
+                    j[s, toe, [0, 2]] + slide - slide[0]
+            if moving is not None:
+                aim[np.asarray(moving, bool)[:T, f.index(toe)]] = np.nan
             j = _toe_to(j, ankle, toe, height, aim)
     return j.astype(np.float32)
+
+
+LIFT = 0.05      # m: a leg goal this far above the floor lifts its foot off it
+EASE = 4         # frames over which a goal's limb travels to its place and back (reach.py)
+
+
+def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int = 4,
+                  codebook=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the plan's goals move the feet themselves: (T, F) ``moving`` (the EASE frames
+    either side of a goal's window, where the foot travels to its new place: no slide limit, no
+    place on the floor), (T, F) ``placed`` (the window: the foot stands where the goal put it,
+    at the source's height, sliding no more than the source's does) and (T, feet) ``lifted``
+    per foot (the window and its ease: a goal holds the leg above the floor).
+
+    A JointGoal whose joint or target is a foot's ankle or toe places that foot ("feet apart",
+    "feet together", "stand on one leg"); one aimed at the floor with a height above LIFT
+    lifts it; so does a MeasureGoal on a distance to a foot joint ("a wider stance"; with the
+    ``codebook`` that names its joints). Goals on the knees alone (a crouch) leave the feet
+    where they stand. ``step``: frames per code step."""
+    from ..plan import JointGoal, MeasureGoal
+
+    feet = [j for foot in skeleton.feet for j in foot]
+    moving = np.zeros((num_frames, len(feet)), bool)
+    placed = np.zeros_like(moving)
+    lifted = np.zeros((num_frames, len(skeleton.feet)), bool)
+    for k, foot in enumerate(skeleton.feet):
+        leg = {skeleton.joints[j] for j in foot}
+        cols = [feet.index(j) for j in foot]
+        for g in goals:
+            named = ({g.joint, g.target} if isinstance(g, JointGoal) else
+                     set(codebook.categories[g.category].joints)
+                     if isinstance(g, MeasureGoal) and codebook is not None else set())
+            if not named & leg:
+                continue
+            a, b = max(0, step * g.steps[0]), min(num_frames, step * g.steps[1])
+            placed[a:b, cols] = True
+            for lo, hi in ((a - EASE, a), (b, b + EASE)):
+                moving[max(0, lo):max(0, min(num_frames, hi)), cols] = True
+            if isinstance(g, JointGoal) and g.target == "floor" and g.joint in leg \
+                    and g.offset[1] > LIFT:
+                lifted[max(0, a - EASE):min(num_frames, b + EASE), k] = True
+    return moving & ~placed, placed, lifted

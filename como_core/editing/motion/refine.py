@@ -34,6 +34,7 @@ from ...posecodes import OFFSET, STEP, _basis, _points, sample_indices
 from ..parts import Hold
 from ..plan import JointGoal, MeasureGoal, PoseGoal, RootGoal
 from . import physics
+from .footing import released_feet
 
 # measurement scale per measure: hinge losses are in these units, margins a fraction of them
 SCALES = {"angle": 10.0, "distance": 0.1, "offset": 0.1, "orientation": 10.0, "height": 0.05}
@@ -74,7 +75,7 @@ def _dot(a, b):
 
 def _angle(p, t, basis):
     a, b = p[:, 0] - p[:, 1], p[:, 2] - p[:, 1]
-    cos = _dot(a, b) / torch.sqrt(_dot(a, a) * _dot(b, b)).clamp_min(1e-9)
+    cos = _dot(a, b) / torch.sqrt((_dot(a, a) * _dot(b, b)).clamp_min(1e-18))   # no inf gradient at 0
     return torch.rad2deg(torch.arccos(cos.clamp(-1 + 1e-6, 1 - 1e-6)))
 
 
@@ -89,7 +90,7 @@ def _offset(p, t, basis):
 
 def _orientation(p, t, basis):
     d = p[:, 1] - p[:, 0]
-    cos = d[:, 1].abs() / torch.sqrt(_dot(d, d)).clamp_min(1e-9)
+    cos = d[:, 1].abs() / torch.sqrt(_dot(d, d).clamp_min(1e-18))
     return torch.rad2deg(torch.arccos(cos.clamp(max=1 - 1e-6)))
 
 
@@ -181,18 +182,22 @@ class _Terms:
         self.floor_h = _f(floor)
         self.contact = None
         if feet_move:
+            free, _, lifted = released_feet(goals, f1, skeleton, STEP, codebook)   # placed: as the source
             self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton,
-                                          None if pace is None else np.asarray(pace)[f0:f1])
+                                          None if pace is None else np.asarray(pace)[f0:f1],
+                                          free[f0:f1], lifted[f0:f1])
         self.goals = [self._goal(g, base, f0, f1, index, basis_all, ref, aligned, codebook, skeleton)
                       for g in goals]
         self.goals = [g for g in self.goals if g is not None]
         del W
 
-    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton, pace=None):
+    def _contacts(self, base, ref, f0, f1, aligned, known, floor, skeleton, pace=None,
+                  free=None, lifted=None):
         """Where each foot joint keeps a height and how far it may slide per frame: at the
         reference's contacts its height and its slide there (divided by the ``pace`` where the
         reference plays the source faster); where there is no reference a foot near the floor
-        slides no more than the source's feet do on average."""
+        slides no more than the source's feet do on average. Where a goal moves a foot to a new
+        place (footing.released_feet: ``free``) it may slide; where one lifts it, it is free."""
         on = physics.near_floor(base, floor, skeleton)                                   # (W, F)
         keep = np.zeros(on.shape, bool)
         y = np.broadcast_to(floor, on.shape).copy()
@@ -207,6 +212,12 @@ class _Terms:
             if pace is not None:
                 step = step / np.maximum(pace, 1.0)[:, None]
             limit[aligned] = np.nan_to_num(step[aligned], nan=0.0)
+        if lifted is not None:
+            per_joint = np.repeat(lifted, [len(foot) for foot in skeleton.feet], axis=1)
+            on &= ~per_joint
+            keep &= ~per_joint
+        if free is not None:
+            limit[free] = np.inf
         if not on.any():
             return None
         both = on[1:] & on[:-1]                                                          # (W-1, F)
@@ -292,7 +303,7 @@ class _Terms:
 
     def loss(self, out):
         cfg = self.cfg
-        loss = 0.0
+        loss: torch.Tensor | float = 0.0
         if self.codes:
             pts = self._points(out[self.local])                                           # (J+V, 3, S)
             for g, joints, lo, hi, scale, w in self.codes:
@@ -333,7 +344,7 @@ class _Terms:
         o = out[frames]
         d = o[1:, 0, [0, 2]] - o[:-1, 0, [0, 2]]
         speed = torch.sqrt((d * d).sum(-1) + 1e-12) * CANONICAL_FPS
-        loss = 0.0
+        loss: torch.Tensor | float = 0.0
         if high is not None:
             loss = loss + (torch.relu(speed - high) / SPEED_SCALE).pow(2).sum()
         if low is not None:
@@ -401,8 +412,8 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     # fade in and out where the window meets unchanged frames; a clip's own ends need none
     rise = (t - f0) / max(fade, 1) if f0 > 0 else np.ones(len(t))
     fall = (f1 - 1 - t) / max(fade, 1) if f1 < T else np.ones(len(t))
-    ramp = np.clip(np.minimum(rise, fall), 0, 1)
-    ramp = _f(ramp * ramp * (3 - 2 * ramp))[:, None, None]            # (W, 1, 1)
+    ease = np.clip(np.minimum(rise, fall), 0, 1)
+    ramp = _f(ease * ease * (3 - 2 * ease))[:, None, None]            # (W, 1, 1)
     hold = Hold(parts, codebook.skeleton)
     path_free = not hold.path or any(isinstance(g, RootGoal) for g in goals)
     root_axes = _f([path_free, not hold.height, path_free])
@@ -414,14 +425,14 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     spine = [j for j, q in enumerate(parents) if q == 0 and codebook.skeleton.body_part[j] == "torso"]
     rigid = np.asarray([q >= 0 and counts[q] > 1 and j not in spine for j, q in enumerate(parents)])
     free = _f(~rigid & hold.joints)[:, None]         # (J, 1)
-    ancestry = _ancestry(parents)
-    bent = ancestry @ free.numpy()[:, 0] > 0                 # (J,) joints a free bone moves
+    tree = _ancestry(parents)
+    bent = tree @ free.numpy()[:, 0] > 0                 # (J,) joints a free bone moves
     # the codes' measures are all translation-free but the heights: a category whose joints
     # nothing moves need not be evaluated
     moving = np.concatenate([bent, [bent[list(v)].any() for v in codebook.virtual_index]])
     feet = physics.foot_joints(codebook.skeleton)
     feet_move = bool(root_axes.any()) or bool(bent[feet].any())
-    ancestry = _f(ancestry)
+    ancestry = _f(tree)
 
     base = _f(j0[f0:f1])                                               # (W, J, 3)
     terms = _Terms(j0[f0:f1], f0, f1, index, a, b, grid, codebook, focus, goals, reference,

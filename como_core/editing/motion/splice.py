@@ -36,8 +36,9 @@ from ...posecodes import STEP
 from ...skeleton import SMPL22
 from ..parts import Hold
 from ..plan import RootGoal
-from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet
+from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet, released_feet
 from .physics import floor_heights
+from .reach import reach_goals, reached_codes
 from .retime import common_ends, fit_steps, retime
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
@@ -205,8 +206,11 @@ def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndar
         for g in goals:                            # planted feet are held by their goal instead
             if isinstance(g, RootGoal) and g.plant_feet:
                 moved[STEP * g.steps[0]:STEP * g.steps[1]] = False
-        out = lock_feet(out, ref, follow=hold.path, grounded=feet_on_ground(edited_grid, base=rt.grid), frames=moved,
-                        pace=rt.pace)
+        # feet the goals place (apart, together, lifted) stand where they put them, or are free
+        moving, placed, lifted = released_feet(goals, len(out), codebook=codebook_for(edited_grid))
+        on_ground = feet_on_ground(edited_grid, base=rt.grid) & ~lifted
+        out = lock_feet(out, ref, follow=hold.path, grounded=on_ground, frames=moved,
+                        pace=rt.pace, placed=placed, moving=moving)
     return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
 
 
@@ -274,9 +278,17 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
         codebook = codebook_for(edited_grid)
     else:
         codebook = codebook_named(codebook_name)
-    out = refine(draft, edited_grid, steps, codebook, focus=focus, goals=tuple(goals),
+    # limbs that goals place far from the draft are put near their targets first (reach.py);
+    # where they moved, refinement holds the codes the reached pose reads as (the goal decides
+    # where the hand goes, the codes only said roughly)
+    reached = reach_goals(draft, goals, Hold(parts, codebook.skeleton).joints, codebook, STEP)
+    target_grid = reached_codes(reached, draft, edited_grid, codebook)
+    out = refine(reached, target_grid, steps, codebook, focus=focus, goals=tuple(goals),
                  parts=tuple(parts), reference=rt.joints, pace=rt.pace)
-    # the contacts and the root's goals once more: the codes may have pulled a foot up
+    # the goals' limbs back on their targets (refinement's first steps jostle a pose that
+    # already holds), then the contacts and the root's goals once more: the codes may have
+    # pulled a foot up
+    out = reach_goals(out, goals, Hold(parts, codebook.skeleton).joints, codebook, STEP)
     return grounded(out, source_joints, source_grid, edited_grid, goals, parts)
 
 
