@@ -18,16 +18,6 @@ CB = codebook_named("trajectory")
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 
-@pytest.fixture(scope="module")
-def decoder(bundled_decoder):
-    return bundled_decoder
-
-
-@pytest.fixture(scope="module")
-def walk(trajectory_walk):
-    return trajectory_walk
-
-
 def _edit(decoder, joints, grid, instruction):
     plan = interpret(instruction, grid, codebook=CB, wait=False)
     assert not any("meaning matcher" in line for line in plan.summary), plan.summary
@@ -46,9 +36,9 @@ def _contact_slide(source, grid, edited, out):
     return src.mean(), physics.horizontal_speed(out[:, feet])[on].mean()
 
 
-def test_twice_as_fast_walks_the_same_path_at_twice_the_speed_without_skating(decoder, walk):
-    joints, grid = walk
-    plan, edited, out = _edit(decoder, joints, grid, "walk twice as fast")
+def test_twice_as_fast_walks_the_same_path_at_twice_the_speed_without_skating(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    plan, edited, out = _edit(bundled_decoder, joints, grid, "walk twice as fast")
     assert len(edited) == round(len(grid) / 2) and len(out) == 4 * len(edited)
     assert "trajectory" in plan.parts
     before, after = physics.root_speed(joints).mean(), physics.root_speed(out).mean()
@@ -62,9 +52,9 @@ def test_twice_as_fast_walks_the_same_path_at_twice_the_speed_without_skating(de
     assert physics.penetration(out) >= -0.01
 
 
-def test_slower_at_the_end_keeps_the_start_and_slows_the_root_there(decoder, walk):
-    joints, grid = walk
-    plan, edited, out = _edit(decoder, joints, grid, "walk more slowly at the end")
+def test_slower_at_the_end_keeps_the_start_and_slows_the_root_there(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    plan, edited, out = _edit(bundled_decoder, joints, grid, "walk more slowly at the end")
     L, a = len(grid), len(grid) - round(len(grid) / 3)
     assert len(edited) > L
     np.testing.assert_allclose(out[:4 * a - 8], joints[:4 * a - 8], atol=1e-4)   # untouched
@@ -75,9 +65,9 @@ def test_slower_at_the_end_keeps_the_start_and_slows_the_root_there(decoder, wal
     assert edit <= 1.2 * src, (src, edit)
 
 
-def test_halt_in_the_middle_stops_the_root_and_plants_the_feet(decoder, walk):
-    joints, grid = walk
-    _, _, out = _edit(decoder, joints, grid, "halt in the middle")
+def test_halt_in_the_middle_stops_the_root_and_plants_the_feet(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    _, _, out = _edit(bundled_decoder, joints, grid, "halt in the middle")
     L = len(grid)
     stop = slice(4 * (L // 3) + 8, 4 * (L - L // 3) - 1)      # (the last frame sees the walk go on)
     assert physics.root_speed(joints)[stop].mean() > 0.4                  # it was walking there
@@ -86,9 +76,9 @@ def test_halt_in_the_middle_stops_the_root_and_plants_the_feet(decoder, walk):
     assert np.percentile(feet, 90) < 0.15
 
 
-def test_a_pause_in_the_middle_stands_still_inside_the_middle(decoder, walk):
-    joints, grid = walk
-    plan, edited, out = _edit(decoder, joints, grid, "pause for one second in the middle")
+def test_a_pause_in_the_middle_stands_still_inside_the_middle(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    plan, edited, out = _edit(bundled_decoder, joints, grid, "pause for one second in the middle")
     assert len(edited) == len(grid) + 5
     start = next(op.args["start"] for op in plan.operations if op.name == "insert_steps")
     L = len(grid)
@@ -97,9 +87,9 @@ def test_a_pause_in_the_middle_stands_still_inside_the_middle(decoder, walk):
     assert still.max() < 0.2, still.max()
 
 
-def test_a_mood_keeps_the_path_and_names_no_trajectory(decoder, walk):
-    joints, grid = walk
-    plan, edited, out = _edit(decoder, joints, grid, "tired")
+def test_a_mood_keeps_the_path_and_names_no_trajectory(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    plan, edited, out = _edit(bundled_decoder, joints, grid, "tired")
     assert "trajectory" not in plan.parts and len(edited) > len(grid)       # slower, same path
     np.testing.assert_allclose(out[-1, 0, [0, 2]] - out[0, 0, [0, 2]],
                                joints[-1, 0, [0, 2]] - joints[0, 0, [0, 2]], atol=0.05)
