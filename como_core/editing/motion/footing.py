@@ -77,7 +77,7 @@ def plant_feet(joints: np.ndarray, frames: tuple[int, int], floor: np.ndarray,
         target[1] = floor[f.index(foot[0])]
         goals.append(j[a:b, foot[0]] + w * (target - j[a:b, foot[0]]))
     window = j[a:b]                                       # a view: lowered in place where legs fall short
-    window[..., 1] -= _reach_drop(window, goals, [np.ones(b - a, bool)] * len(goals), skeleton, ease)[:, None]
+    window[..., 1] -= reach_drop(window, goals, [np.ones(b - a, bool)] * len(goals), skeleton, ease)[:, None]
     for foot, goal in zip(skeleton.feet, goals):
         ankle = foot[0]
         knee, hip = parents[ankle], parents[parents[ankle]]
@@ -133,7 +133,7 @@ def two_bone(root, mid, end, target, pole):
     return root + x * u + r * v, root + d * u
 
 
-def _reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) -> np.ndarray:
+def reach_drop(j: np.ndarray, targets, masks, skeleton: Skeleton, ease: int) -> np.ndarray:
     """(T,) how far to lower the body so that each leg reaches its ankle target (T, 3) on the
     frames of its mask, eased over ``ease`` frames (running max, then moving mean)."""
     parents = skeleton.parents
@@ -221,7 +221,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     # the ankles' goals from where they were: lowering the body must not push a foot under
     goals = [j[:, foot[0]] + w[:, None] * (target - j[:, foot[0]]) for foot, target, w in
              zip(skeleton.feet, targets, weights)]
-    j[..., 1] -= _reach_drop(j, targets, masks, skeleton, ease)[:, None]
+    j[..., 1] -= reach_drop(j, targets, masks, skeleton, ease)[:, None]
     for foot, goal in zip(skeleton.feet, goals):
         ankle = foot[0]
         knee, hip = parents[ankle], parents[parents[ankle]]

@@ -18,7 +18,7 @@ from ...codebook import VIRTUAL_JOINTS
 from ...posecodes import encode, sample_indices
 from ...skeleton import SMPL22, Skeleton
 from ..plan import JointGoal, MeasureGoal
-from .footing import EASE, _reach_drop, two_bone
+from .footing import EASE, reach_drop, two_bone
 
 LIMB_ENDS = ("_wrist", "_ankle")       # the ends of the two-bone limbs (shoulder/hip, elbow/knee)
 LIMB_MIDDLES = ("_elbow", "_knee")
@@ -114,7 +114,7 @@ def _lower_for_feet(j: np.ndarray, placements, movable, skeleton, step: int, eas
         else:
             out.append((name, steps, where))
     if any(m.any() for m in masks) and all(movable[skeleton.parents[k]] for k in ankles):
-        j[..., 1] -= _reach_drop(j, targets, masks, skeleton, ease)[:, None]
+        j[..., 1] -= reach_drop(j, targets, masks, skeleton, ease)[:, None]
     return out
 
 
