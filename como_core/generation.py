@@ -20,6 +20,7 @@ from .generation_options import (  # noqa: F401
     check_keyword,
     parse_keywords,
 )
+from .keyword_poses import realize_states
 from .keyword_states import STATE_BY_KEY, STATES, keyword_categories, ping_pong, profile_bias
 from .models.checkpoint import read_checkpoint
 from .models.decoder import Decoder, load_decoder
@@ -156,13 +157,23 @@ def _with_state_codes(plain: np.ndarray, steered: np.ndarray, keys: list[str], p
     return out
 
 
-def decode_grid(models: MotionModels, levels: np.ndarray, text: str = "") -> Motion:
-    """A grid decoded to a canonical 20 fps motion (4 frames per step)."""
+def decode_grid(models: MotionModels, levels: np.ndarray, text: str = "",
+                states: list[str] | tuple[str, ...] = ()) -> Motion:
+    """A grid decoded to a canonical 20 fps motion (4 frames per step); the keyword ``states``
+    (table keys, named_states) put into the joints where the grid shows them and the decoder
+    did not (keyword_poses.realize_states: bent knees under a standing raise)."""
     joints = models.decoder.decode_levels(levels)
+    if states:
+        joints = realize_states(joints, levels, list(states), models.decoder.codebook)
     return Motion(joints=joints.astype(np.float32), fps=CANONICAL_FPS, text=text,
                   source="generated", source_format="generated", levels=np.asarray(levels),
                   provenance={"format": "generated", "text": text})
 
 
-def generate_motions(models: MotionModels, text: str, **options) -> list[Motion]:
-    return [decode_grid(models, grid, text) for grid in generate_grids(models, text, **options)]
+def generate_motions(models: MotionModels, text: str, keywords: dict[str, str] | None = None,
+                     realize: bool = True, **options) -> list[Motion]:
+    """generate_grids, decoded; with ``realize`` the states the keywords name are put into the
+    joints on the steps whose codes show them (decode_grid)."""
+    grids = generate_grids(models, text, keywords, **options)
+    states = named_states(models, keywords or {}) if realize else []
+    return [decode_grid(models, grid, text, states) for grid in grids]

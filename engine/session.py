@@ -257,12 +257,12 @@ class Session:
         keywords = dict(check_keyword(p, w) for p, w in (keywords or {}).items() if w and w.strip())
 
         def work() -> DocState:
-            from como_core.generation import generate_grids
+            from como_core.generation import generate_motions
 
             models = self.hub.generation()
-            grid = generate_grids(models, text, keywords, seconds=seconds, seed=seed,
-                                  guidance=guidance)[0]
-            joints = models.decoder.decode_levels(grid)
+            motion = generate_motions(models, text, keywords, seconds=seconds, seed=seed,
+                                      guidance=guidance)[0]
+            grid, joints = np.asarray(motion.levels), motion.joints      # levels: always set
             return DocState(source=joints, base_grid=grid, grid=grid, codebook=self.hub.codebook_name,
                             text=text, keywords=tuple(keywords.items()), origin=f"generated: {text}")
 

@@ -136,36 +136,29 @@ def test_every_content_generates_recognizably(models, content):
     assert sum(passed) >= 2, passed
 
 
-@pytest.mark.parametrize("content, key", [("walk", "left-hand-raised"), ("walk", "right-hand-raised")])
+@pytest.mark.parametrize("content, key", [
+    ("walk", "left-hand-raised"), ("walk", "right-hand-raised"),
+    ("raise-up-left-hand", "knees-bent"), ("raise-up-right-hand", "knees-bent")])
 def test_a_keyword_puts_a_held_out_state_onto_the_action(models, content, key):
-    """walk × raised hand never occurs in the data nor in the composites (compose.HELD_OUT_PAIRS)."""
+    """walk × raised hand and raise × bent knees never occur in the data nor in the composites
+    (compose.HELD_OUT_PAIRS); the text's action still happens (a walk travels, a hand goes up).
+    Bent knees under a standing raise are a pose the decoder never saw (the data bends both knees
+    only mid-stride in runs): they reach the joints through keyword_poses.py."""
+    from como_core.generation import generate_motions
     from como_core.training.compose import held_out
 
     assert (content, key) in held_out()
     state = STATE_BY_KEY[key]
     book = models.generator.codebook
     text = clip_texts(content, None, key="test/keyword", test=True, count=1)[0]
-    shares, walks = {"with": [], "without": []}, {"with": [], "without": []}
+    shares, acts = {"with": [], "without": []}, {"with": [], "without": []}
     for seed in SEEDS:
         for name, kw in (("with", {p: state.phrasings[0] for p in state.parts}), ("without", {})):
-            grid = generate_grids(models, text, kw, seconds=4.0, seed=seed)[0]
-            joints = decode_grid(models, grid).joints
+            joints = generate_motions(models, text, kw, seconds=4.0, seed=seed)[0].joints
             shares[name].append(step_mask(encode(joints, book), state, book).mean())
-            walks[name].append(recognizable(content, joints))      # the walk still travels
+            acts[name].append(recognizable(content, joints))
     assert np.mean(shares["with"]) >= 0.7 and np.mean(shares["without"]) <= 0.1, shares
-    assert sum(walks["with"]) >= 2 and sum(walks["without"]) >= 2, walks
-
-
-def test_a_keyword_the_decoder_cannot_realize_leaves_the_action_alone(models):
-    """Bent knees under a raised hand: the data shows bent knees only mid-stride in runs, so the
-    knees stay straight (a known miss, docs/RESULTS.md), but the raise must still happen: the
-    arms come from the plain pass (the steered pass alone raised the hand on 0 of 3 seeds)."""
-    text = clip_texts("raise-up-left-hand", None, key="test/keyword", test=True, count=1)[0]
-    kw = {"left leg": "knees bent", "right leg": "knees bent"}
-    raised = [recognizable("raise-up-left-hand",
-                           decode_grid(models, generate_grids(models, text, kw, seed=seed)[0]).joints)
-              for seed in SEEDS]
-    assert sum(raised) >= 2, raised
+    assert sum(acts["with"]) >= 2 and sum(acts["without"]) >= 2, acts
 
 
 def test_keywords_find_the_state_they_name(models):

@@ -63,7 +63,8 @@ def cmd_eval_keywords(args) -> int:
         import torch
 
         torch.set_num_threads(args.threads)
-    cfg = KeywordEvalConfig(seeds=args.seeds, guidance=args.guidance, seconds=args.seconds)
+    cfg = KeywordEvalConfig(seeds=args.seeds, guidance=args.guidance, seconds=args.seconds,
+                            realize=not args.decoder_only)
     data = Path(args.data) if args.data else default_data_dir()
     return _run_report(lambda: evaluate_keywords(cfg, args.models, args.evaluator, data),
                        report_lines, args.json)
@@ -104,6 +105,8 @@ def register(sub) -> None:
                    help=f"classifier-free guidance scale (default {DEFAULT_GUIDANCE:g})")
     p.add_argument("--seconds", type=float, default=4.0,
                    help="length of the adherence generations (default 4)")
+    p.add_argument("--decoder-only", action="store_true",
+                   help="leave keyword states to the decoder (no joint pass: como_core/keyword_poses.py)")
     p.add_argument("--json", metavar="OUT", help="also write the report to this JSON file")
     p.add_argument("--models", metavar="DIR", help="decoder/generator folder (default: the bundled models)")
     p.add_argument("--evaluator", metavar="CKPT", help="evaluator checkpoint (default: assets/evaluator/evaluator)")

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..content_checks import CONTENT_CHECKS, measure, recognizable
 from ..dataset_cache import load_split
-from ..generation import DEFAULT_MODEL_DIR, generate_grids, load_models
+from ..generation import DEFAULT_MODEL_DIR, generate_motions, load_models
 from ..generation_options import DEFAULT_GUIDANCE
 from ..keyword_states import STATE_BY_KEY, step_mask
 from ..models.evaluator import load_evaluator
@@ -41,6 +41,7 @@ class KeywordEvalConfig:
     guidance: float = DEFAULT_GUIDANCE
     temperature: float = 1.0
     seconds: float = 4.0              # length of the adherence generations (shares compare)
+    realize: bool = True              # keyword states put into the joints (keyword_poses.py)
 
 
 def _test_sentences(content: str, count: int) -> list[str]:
@@ -48,9 +49,9 @@ def _test_sentences(content: str, count: int) -> list[str]:
 
 
 def _generate(models, text, keywords, seconds, seed, cfg):
-    grid = generate_grids(models, text, keywords, seconds=seconds, seed=seed,
-                          temperature=cfg.temperature, guidance=cfg.guidance)[0]
-    return grid, models.decoder.decode_levels(grid)
+    motion = generate_motions(models, text, keywords, realize=cfg.realize, seconds=seconds,
+                              seed=seed, temperature=cfg.temperature, guidance=cfg.guidance)[0]
+    return motion.levels, motion.joints
 
 
 def content_motions(models, content: str, cfg: KeywordEvalConfig):
@@ -131,8 +132,9 @@ def evaluate_keywords(cfg: KeywordEvalConfig, model_dir=None, evaluator_path=Non
 
 def report_lines(report: dict) -> list[str]:
     cfg = report["config"]
+    joint = "" if cfg.get("realize", True) else "; decoder alone, no joint pass"
     lines = [f"keyword adherence on held-out pairs (share of re-parsed steps showing the state; "
-             f"{cfg['seeds']} seeds, guidance {cfg['guidance']:g}, {cfg['seconds']:g} s):"]
+             f"{cfg['seeds']} seeds, guidance {cfg['guidance']:g}, {cfg['seconds']:g} s{joint}):"]
     for r in report["adherence"]:
         act = lambda a: f"{sum(bool(x) for x in a)}/{len(a)}" if a[0] is not None else "-"  # noqa: E731
         lines.append(f"  {r['content']:<20} {', '.join(r['parts']):<20} \"{r['phrase']}\": "
