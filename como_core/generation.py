@@ -44,12 +44,15 @@ class MotionModels:
     keyword_profiles: dict | None = None   # state key → {category: log p}, from generator.json
 
 
-def load_models(model_dir: str | Path | None = None, text_encoder: CachedEncoder | None = None) -> MotionModels:
-    """The decoder and generator checkpoints ``<dir>/decoder`` and ``<dir>/generator``."""
+def load_models(model_dir: str | Path | None = None, text_encoder: CachedEncoder | None = None,
+                decoder: Decoder | None = None) -> MotionModels:
+    """The decoder and generator checkpoints ``<dir>/decoder`` and ``<dir>/generator`` (the
+    decoder given, where one is already loaded), with the generator's keyword profiles."""
     model_dir = Path(model_dir or DEFAULT_MODEL_DIR)
     profiles = read_checkpoint(model_dir / "generator")[0].get("keyword_profiles")
-    return MotionModels(load_decoder(model_dir / "decoder"), load_generator(model_dir / "generator"),
-                        text_encoder or make_text_encoder(), profiles)
+    return MotionModels(decoder or load_decoder(model_dir / "decoder"),
+                        load_generator(model_dir / "generator"), text_encoder or make_text_encoder(),
+                        profiles)
 
 
 def named_states(models: MotionModels, keywords: dict[str, str]) -> list[str]:

@@ -134,13 +134,13 @@ class ModelHub:
 
     def _load_generation(self):
         t = time.perf_counter()
-        from como_core.generation import MotionModels
-        from como_core.models.generator import load_generator
+        from como_core.generation import load_models
         from como_core.models.text_encoder import make_text_encoder
 
         encoder = make_text_encoder()
         encoder.encode(["a person stands still"])     # loads the sentence model now, not on first use
-        models = MotionModels(self.decoder(), load_generator(self.model_dir / "generator"), encoder)
+        # with the generator's keyword profiles (without them a keyword named no state)
+        models = load_models(self.model_dir, encoder, decoder=self.decoder())
         self.timings["generator_s"] = time.perf_counter() - t
         _freeze_heap()
         return models

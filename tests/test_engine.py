@@ -298,6 +298,15 @@ def test_generate_lands_as_an_undoable_document(session):
     assert 15 <= s.state.num_steps <= 25 and s.display.shape[0] == 4 * s.state.num_steps
     s.undo()
     assert s.state is before
+    # a state the decoder cannot produce (bent knees under a standing raise) reaches the screen
+    from como_core.keyword_states import STATE_BY_KEY, step_mask
+    from como_core.posecodes import encode
+
+    s.generate("a person raises the left hand", {"left leg": "knees bent", "right leg": "knees bent"},
+               seconds=4.0, seed=0)
+    s.wait(WAIT_S)
+    assert step_mask(encode(s.display), STATE_BY_KEY["knees-bent"]).mean() >= 0.7
+    s.undo()
 
 
 def test_project_round_trip_dirty_flag_and_bad_projects(fresh, tmp_path):
