@@ -15,6 +15,7 @@ import torch
 from .generation_options import (  # noqa: F401
     DEFAULT_GUIDANCE,
     DEFAULT_PROFILE_STRENGTH,
+    DEFAULT_SIDE_CONTRAST,
     MAX_GUIDANCE,
     MAX_KEYWORD_CHARS,
     check_keyword,
@@ -22,6 +23,7 @@ from .generation_options import (  # noqa: F401
 )
 from .keyword_poses import realize_states
 from .keyword_states import STATE_BY_KEY, STATES, keyword_categories, ping_pong, profile_bias
+from .mirroring import mirror_text
 from .models.checkpoint import read_checkpoint
 from .models.decoder import Decoder, load_decoder
 from .models.generator import KEYWORD_PARTS, Generator, load_generator
@@ -85,7 +87,8 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
                    seconds: float | None = None, num_samples: int = 1, temperature: float = 1.0,
                    top_k: int = 0, seed: int | None = 0,
                    guidance: float = DEFAULT_GUIDANCE,
-                   profile_strength: float = DEFAULT_PROFILE_STRENGTH) -> list[np.ndarray]:
+                   profile_strength: float = DEFAULT_PROFILE_STRENGTH,
+                   side_contrast: float = DEFAULT_SIDE_CONTRAST) -> list[np.ndarray]:
     """(L, 70) level grids for one text; keywords not given are masked.
 
     Sampling each category's code (temperature 1, a fixed seed) is the default: taking every
@@ -104,7 +107,9 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
     """
     keywords = keywords or {}
     strings = [text] + [keywords[p] for p in KEYWORD_PARTS if keywords.get(p)]
-    vectors = torch.from_numpy(models.text_encoder.encode(strings))
+    mirrored = mirror_text(text)
+    sided = side_contrast > 0 and mirrored != text
+    vectors = torch.from_numpy(models.text_encoder.encode(strings + [mirrored] * sided))
     models.text_encoder.save()
     dim = vectors.shape[1]
     kw = torch.zeros(len(KEYWORD_PARTS), dim)
@@ -120,10 +125,12 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
         steps = max(2, int(round(seconds * STEPS_PER_SECOND)))
     keys = named_states(models, keywords) if profile_strength > 0 and models.keyword_profiles else []
     n = num_samples
+    contrast = {"contrast_text": vectors[-1:].expand(n, -1), "contrast": side_contrast} if sided else {}
     return generate_steered(models.generator, models.keyword_profiles, [keys] * n,
                             vectors[:1].expand(n, -1), kw[None].expand(n, -1, -1),
                             present[None].expand(n, -1), profile_strength, num_steps=steps,
-                            temperature=temperature, top_k=top_k, seed=seed, guidance=guidance)
+                            temperature=temperature, top_k=top_k, seed=seed, guidance=guidance,
+                            **contrast)
 
 
 def generate_steered(generator: Generator, profiles: dict | None, keys: list[list[str]],
@@ -139,6 +146,8 @@ def generate_steered(generator: Generator, profiles: dict | None, keys: list[lis
 
     b, book = len(keys), generator.codebook
     rows = torch.as_tensor(list(range(b)) + steered)
+    if options.get("contrast_text") is not None:
+        options = {**options, "contrast_text": options["contrast_text"][rows]}
     bias = torch.zeros(len(rows), book.num_codes)
     for j, i in enumerate(steered):
         bias[b + j] = torch.from_numpy(profile_bias(profiles, keys[i], book, strength))

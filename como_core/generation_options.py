@@ -13,6 +13,9 @@ MAX_KEYWORD_CHARS = 80       # a keyword is a short phrase per body part
 # weight of a named keyword state's code profile on the logits (generation.generate_grids): 2
 # realized "walk" + "left hand raised above the head" on 80-100 % of steps where 1 gave 60-100 %
 DEFAULT_PROFILE_STRENGTH = 2.0
+# guidance away from the text with left and right swapped (generation.generate_grids), for texts
+# that name a side; 0: off
+DEFAULT_SIDE_CONTRAST = 0.0
 
 
 def check_keyword(part: str, phrase: str) -> tuple[str, str]:

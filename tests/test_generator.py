@@ -50,6 +50,26 @@ def test_grids_are_valid_and_sampling_is_seeded():
         CB.validate_levels(grid)
 
 
+def test_side_contrast_moves_logits_away_from_the_contrast_text_only():
+    """With the contrast text equal to the text the term is exactly zero (a side-free text); with
+    another text it changes the grids; the guided and unguided paths both carry it."""
+    torch.manual_seed(3)
+    model = Generator(TINY).eval()
+    text, kw, present = conditions(2)
+    other = conditions(2, seed=9)[0]
+    for guidance in (1.0, 3.0):
+        plain = model.generate(text, kw, present, num_steps=8, temperature=1.0, seed=4, guidance=guidance)
+        same = model.generate(text, kw, present, num_steps=8, temperature=1.0, seed=4, guidance=guidance,
+                              contrast_text=text, contrast=2.0)
+        away = model.generate(text, kw, present, num_steps=8, temperature=0.0, guidance=guidance,
+                              contrast_text=other, contrast=4.0)
+        assert all(np.array_equal(a, b) for a, b in zip(plain, same))
+        base = model.generate(text, kw, present, num_steps=8, temperature=0.0, guidance=guidance)
+        assert not all(np.array_equal(a, b) for a, b in zip(base, away))
+        for grid in away:
+            CB.validate_levels(grid)
+
+
 def test_end_bit_stops_generation():
     torch.manual_seed(2)
     model = Generator(TINY).eval()

@@ -13,7 +13,8 @@ def cmd_eval_table(args) -> int:
     from como_core.eval.table import eval_config, evaluate_table, report_lines
 
     cfg = eval_config(args.quick, split=args.split, runs=args.runs, clips=args.clips,
-                      mm_texts=args.mm_texts, seed=args.seed, profile_strength=args.profile_strength)
+                      mm_texts=args.mm_texts, seed=args.seed, profile_strength=args.profile_strength,
+                      guidance=args.guidance, side_contrast=args.side_contrast)
     data = Path(args.data) if args.data else default_data_dir()
     return _run_report(lambda: evaluate_table(data, cfg, args.models, args.evaluator,
                                               threads=args.threads, progress=not args.no_progress),
@@ -64,7 +65,7 @@ def cmd_eval_keywords(args) -> int:
 
         torch.set_num_threads(args.threads)
     cfg = KeywordEvalConfig(seeds=args.seeds, guidance=args.guidance, seconds=args.seconds,
-                            realize=not args.decoder_only)
+                            realize=not args.decoder_only, side_contrast=args.side_contrast)
     data = Path(args.data) if args.data else default_data_dir()
     return _run_report(lambda: evaluate_keywords(cfg, args.models, args.evaluator, data),
                        report_lines, args.json)
@@ -85,6 +86,12 @@ def register(sub) -> None:
                    help="weight of the keyword states' code profiles in the keyword row, as "
                         "`como generate` applies them (default 0: the network alone; "
                         "`como generate` uses 2)")
+    p.add_argument("--guidance", type=float, metavar="S",
+                   help="classifier-free guidance scale of the generation rows (default: "
+                        "`como generate`'s)")
+    p.add_argument("--side-contrast", type=float, metavar="S",
+                   help="guidance away from the text with left and right swapped (default: "
+                        "`como generate`'s)")
     p.add_argument("--json", metavar="OUT", help="also write the report (rows, intervals, every "
                                                  "run's values, provenance) to this JSON file")
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
@@ -96,7 +103,7 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_eval_table)
     eval_sub = p.add_subparsers(dest="eval_command", required=False, metavar="NETWORK")
     _register_eval_decoder(eval_sub)
-    from como_core.generation_options import DEFAULT_GUIDANCE
+    from como_core.generation_options import DEFAULT_GUIDANCE, DEFAULT_SIDE_CONTRAST
 
     p = eval_sub.add_parser("keywords", help="keyword adherence on held-out content × keyword "
                                              "pairs and recognizability per content label")
@@ -105,6 +112,8 @@ def register(sub) -> None:
                    help=f"classifier-free guidance scale (default {DEFAULT_GUIDANCE:g})")
     p.add_argument("--seconds", type=float, default=4.0,
                    help="length of the adherence generations (default 4)")
+    p.add_argument("--side-contrast", type=float, default=DEFAULT_SIDE_CONTRAST, metavar="S",
+                   help=f"guidance away from the side-swapped text (default {DEFAULT_SIDE_CONTRAST:g})")
     p.add_argument("--decoder-only", action="store_true",
                    help="leave keyword states to the decoder (no joint pass: como_core/keyword_poses.py)")
     p.add_argument("--json", metavar="OUT", help="also write the report to this JSON file")

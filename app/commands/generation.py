@@ -18,6 +18,8 @@ def cmd_generate(args) -> int:
         keywords = parse_keywords(args.keyword)
     except ValueError as exc:
         raise MotionFormatError("--keyword", str(exc)) from None
+    if args.side_contrast < 0:
+        raise MotionFormatError("--side-contrast", f"{args.side_contrast}: the scale must be 0 or more (0: off)")
     if args.guidance < 0:
         raise MotionFormatError("--guidance", f"{args.guidance}: the scale must be 0 or more "
                                               "(1: no guidance)")
@@ -30,7 +32,8 @@ def cmd_generate(args) -> int:
     models = load_models(args.models)
     motions = generate_motions(models, args.text, keywords=keywords, seconds=args.seconds,
                                num_samples=args.num_samples, temperature=args.temperature,
-                               top_k=args.top_k, seed=args.seed, guidance=args.guidance)
+                               top_k=args.top_k, seed=args.seed, guidance=args.guidance,
+                               side_contrast=args.side_contrast)
     for k, motion in enumerate(motions):
         path = out if len(motions) == 1 else out.with_name(f"{out.stem}_{k}{out.suffix}")
         save_motion(motion, path, **options)
@@ -99,7 +102,7 @@ def cmd_package_default(args) -> int:
 
 def register(sub) -> None:
     """Add this module's commands to the `como` subcommand parser."""
-    from como_core.generation_options import DEFAULT_GUIDANCE, MAX_KEYWORD_CHARS
+    from como_core.generation_options import DEFAULT_GUIDANCE, DEFAULT_SIDE_CONTRAST, MAX_KEYWORD_CHARS
 
     p = sub.add_parser("generate", help="write a motion from text with the embedded default models")
     p.add_argument("text", help='what the person does, e.g. "a person waves with the left hand"')
@@ -113,6 +116,9 @@ def register(sub) -> None:
     p.add_argument("--guidance", type=float, default=DEFAULT_GUIDANCE,
                    help=f"classifier-free guidance scale on text and keywords (default "
                         f"{DEFAULT_GUIDANCE:g}; 1: none, higher follows them harder)")
+    p.add_argument("--side-contrast", type=float, default=DEFAULT_SIDE_CONTRAST, metavar="S",
+                   help="for a text that names a side, guidance away from the same text with left "
+                        f"and right swapped (default {DEFAULT_SIDE_CONTRAST:g}; 0: off)")
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0: repeatable results)")
     p.add_argument("--num-samples", type=int, default=1, help="write N samples as OUT_0, OUT_1, ...")
     p.add_argument("--temperature", type=float, default=1.0,

@@ -25,7 +25,7 @@ import numpy as np
 from ..content_checks import CONTENT_CHECKS, measure, recognizable
 from ..dataset_cache import load_split
 from ..generation import DEFAULT_MODEL_DIR, generate_motions, load_models
-from ..generation_options import DEFAULT_GUIDANCE
+from ..generation_options import DEFAULT_GUIDANCE, DEFAULT_SIDE_CONTRAST
 from ..keyword_states import STATE_BY_KEY, step_mask
 from ..models.evaluator import load_evaluator
 from ..posecodes import encode
@@ -42,6 +42,7 @@ class KeywordEvalConfig:
     temperature: float = 1.0
     seconds: float = 4.0              # length of the adherence generations (shares compare)
     realize: bool = True              # keyword states put into the joints (keyword_poses.py)
+    side_contrast: float = DEFAULT_SIDE_CONTRAST
 
 
 def _test_sentences(content: str, count: int) -> list[str]:
@@ -50,7 +51,8 @@ def _test_sentences(content: str, count: int) -> list[str]:
 
 def _generate(models, text, keywords, seconds, seed, cfg):
     motion = generate_motions(models, text, keywords, realize=cfg.realize, seconds=seconds,
-                              seed=seed, temperature=cfg.temperature, guidance=cfg.guidance)[0]
+                              seed=seed, temperature=cfg.temperature, guidance=cfg.guidance,
+                              side_contrast=cfg.side_contrast)[0]
     return motion.levels, motion.joints
 
 
@@ -134,7 +136,8 @@ def report_lines(report: dict) -> list[str]:
     cfg = report["config"]
     joint = "" if cfg.get("realize", True) else "; decoder alone, no joint pass"
     lines = [f"keyword adherence on held-out pairs (share of re-parsed steps showing the state; "
-             f"{cfg['seeds']} seeds, guidance {cfg['guidance']:g}, {cfg['seconds']:g} s{joint}):"]
+             f"{cfg['seeds']} seeds, guidance {cfg['guidance']:g}, side contrast "
+             f"{cfg.get('side_contrast', 0):g}, {cfg['seconds']:g} s{joint}):"]
     for r in report["adherence"]:
         act = lambda a: f"{sum(bool(x) for x in a)}/{len(a)}" if a[0] is not None else "-"  # noqa: E731
         lines.append(f"  {r['content']:<20} {', '.join(r['parts']):<20} \"{r['phrase']}\": "

@@ -39,8 +39,9 @@ from tqdm import tqdm
 
 from ..dataset_cache import DatasetSplit, load_split
 from ..generation import DEFAULT_MODEL_DIR, generate_steered, load_models
-from ..generation_options import DEFAULT_GUIDANCE
+from ..generation_options import DEFAULT_GUIDANCE, DEFAULT_SIDE_CONTRAST
 from ..keyword_states import phrases_of, shares, slot_states
+from ..mirroring import mirror_text
 from ..models.checkpoint import read_checkpoint
 from ..models.evaluator import FRAMES_PER_STEP, Evaluator, load_evaluator
 from ..models.generator import KEYWORD_PARTS
@@ -66,6 +67,7 @@ class EvalConfig:
     diversity_pairs: int = 300    # random pairs of Diversity (fewer when there are fewer motions)
     temperature: float = 1.0      # generator sampling, as `como generate` does by default
     guidance: float = DEFAULT_GUIDANCE  # classifier-free guidance scale, as `como generate`
+    side_contrast: float = DEFAULT_SIDE_CONTRAST  # away from the side-swapped text, as `como generate`
     # keyword states' code profiles in the keyword row (as `como generate` uses them; 0: the
     # network alone, the default: the row's keywords are the states the clip's own codes show,
     # and imposing their time-free profiles lowered R-precision, docs/RESULTS.md)
@@ -88,6 +90,7 @@ class EvalSet:
     keyword_present: np.ndarray         # (C, 11) bool
     keyword_states: list[list[str]]     # per clip, the keyword states its phrases name
     steps: np.ndarray                   # (C,) code steps generated and scored (≤ max_frames / 4)
+    mirror_vectors: list[np.ndarray]    # per clip (n_i, text_dim): its texts, left and right swapped
 
     def __len__(self) -> int:
         return len(self.split)
@@ -108,7 +111,8 @@ def make_eval_set(split: DatasetSplit, encoder, max_frames: int) -> EvalSet:
     said = [{**phrases_of(chosen), "mood": c["keywords"].get("mood", "")}
             for chosen, c in zip(states, split.clips)]
     phrases = [[kw.get(p, "") for p in KEYWORD_PARTS] for kw in said]
-    strings = sorted({t for ts in texts for t in ts} | {p for ps in phrases for p in ps if p})
+    strings = sorted({t for ts in texts for t in ts} | {mirror_text(t) for ts in texts for t in ts}
+                     | {p for ps in phrases for p in ps if p})
     vectors = encoder.encode(strings)
     encoder.save()
     row = {s: i for i, s in enumerate(strings)}
@@ -121,7 +125,7 @@ def make_eval_set(split: DatasetSplit, encoder, max_frames: int) -> EvalSet:
     steps = np.minimum(split.steps, max_frames // FRAMES_PER_STEP).astype(np.int64)
     keys = [list(dict.fromkeys(chosen.values())) for chosen in states]
     return EvalSet(split, texts, [vectors[[row[t] for t in ts]] for ts in texts], kw, present,
-                   keys, steps)
+                   keys, steps, [vectors[[row[mirror_text(t)] for t in ts]] for ts in texts])
 
 
 # ---------------------------------------------------------------------------------- motions
@@ -179,6 +183,9 @@ def generate_grids(models, es: EvalSet, clips: np.ndarray, text_choice: np.ndarr
         pos = order[s:s + cfg.batch]
         idx = clips[pos]
         text = torch.from_numpy(np.stack([es.text_vectors[c][t] for c, t in zip(idx, text_choice[pos])]))
+        # a side-free text is its own mirror: its contrast term is exactly zero
+        mirrored = torch.from_numpy(np.stack([es.mirror_vectors[c][t]
+                                              for c, t in zip(idx, text_choice[pos])]))
         kw = torch.from_numpy(es.keyword_vectors[idx])
         present = torch.from_numpy(es.keyword_present[idx] & keywords)
         n = es.steps[idx]
@@ -186,7 +193,8 @@ def generate_grids(models, es: EvalSet, clips: np.ndarray, text_choice: np.ndarr
         grids = generate_steered(models.generator, models.keyword_profiles, keys, text, kw, present,
                                  cfg.profile_strength, num_steps=int(n.max()),
                                  temperature=cfg.temperature, top_k=cfg.top_k,
-                                 seed=seed * 100_003 + b, guidance=cfg.guidance)
+                                 seed=seed * 100_003 + b, guidance=cfg.guidance,
+                                 contrast_text=mirrored, contrast=cfg.side_contrast)
         for p, g, k in zip(pos, grids, n):
             out[int(p)] = g[:int(k)]
     return [out[j] for j in range(len(clips))]
