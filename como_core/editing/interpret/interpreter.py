@@ -53,6 +53,7 @@ LIMBS = {f"{side} {a}": (f"{side} {b}",) for side in ("left", "right")
          for a, b in (("hand", "arm"), ("arm", "hand"), ("foot", "leg"), ("leg", "foot"))}
 CANDIDATES = 4        # intents the matcher tries, closest first, for a pose that explains the clause
 POSE_MIN = 0.60       # a described pose is read from this similarity on (a pose takes the limbs far)
+POSE_WORD_MIN = 0.42  # a word a pose explains when the pose is not the closest intent
 # a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
 SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
@@ -153,8 +154,10 @@ ANCHOR_KINDS = (
     ("cut", lambda a: a.cut and a.timed and not (a.actions or a.mentions)),
     ("remove", lambda a: (a.remove or a.stop_verb or a.cut) and (a.actions or a.mentions)),
     # a contact with no hand named beside a bow ("bow almost to the floor") is the bow's extent
+    # ("reach down and touch the floor": a direction with no part named goes with the contact)
     ("contact", lambda a: a.contacts and (not a.directions or any(
-        m.part.name in ("hand", "arm") for m in a.moving))),
+        m.part.name in ("hand", "arm") for m in a.moving) or not (
+        a.moving or any(d.default_part for d, _ in a.directions)))),
     ("speed", lambda a: a.speed is not None),
     ("mood", lambda a: a.moods),
     ("amplify", lambda a: a.markers and (a.actions or a.mentions) and not a.directions),
@@ -252,6 +255,8 @@ class Interpreter:
         text = instruction.lower().replace("’", "'").replace("'", " ")
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
+        for pattern, words in V.SYNONYMS:
+            text = _regex(pattern).sub(words, text)
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:the )?(?:left|right|other|opposite) \w+ (?:{self.verbs}|{V.STATE_VERBS})\b))"
@@ -447,16 +452,30 @@ class Interpreter:
         scores = matcher.per_intent(matcher.embed([text]))[0]
         said = self.pose_of_directions(a)       # the directions name it: close is enough
         first = [i for i, it in enumerate(matcher.intents) if said and it.args.get("pose") == said.name]
-        for i in first + list(np.argsort(-scores)[:CANDIDATES]):
+        # the closest intents, and every pose the words' directions agree with (a short clause
+        # scores by its body part: "arms out front" is closer to "arms out to the sides")
+        agreed = [i for i in np.argsort(-scores) if self.agreed_pose(a, matcher.intents[i])]
+        for i in dict.fromkeys(first + list(np.argsort(-scores)[:CANDIDATES]) + agreed):
             intent = matcher.intents[i]
-            least = CLAUSE_MIN if said and intent.args.get("pose") == said.name else POSE_MIN
+            least = CLAUSE_MIN if (said and intent.args.get("pose") == said.name) \
+                or self.agreed_pose(a, intent) else POSE_MIN
             if intent.kind != "pose" or scores[i] < least or intent is top.intent \
                     or not self.fits(a, Match(intent, 0, "", {}), kind):
                 continue
             m = matcher.match(text, words, among=lambda it, intent=intent: it is intent)
-            if all(m.explains(w) for w in words):
+            # a pose the clause is not closest to explains a word only when clearly close to it
+            if all(m.explains(w) and (w in m.intent_words or m.word_scores[w] >= POSE_WORD_MIN)
+                   for w in words):
                 return m
         return top if fit else None
+
+    @staticmethod
+    def agreed_pose(a: Anchors, intent) -> bool:
+        """A pose the words' own directions all agree with, and that names one of them."""
+        if intent.kind != "pose" or not a.directions:
+            return False
+        pose = P.POSE_BY_NAME[intent.args["pose"]]
+        return all(d.name in pose.agrees for d, _ in a.directions)
 
     @staticmethod
     def fits(a: Anchors, match: Match, kind: str | None) -> bool:
@@ -468,8 +487,9 @@ class Interpreter:
         if match.intent.kind == "pose":
             # a described pose says more than the directions it reads as; its limb must be named
             pose = P.POSE_BY_NAME[match.intent.args["pose"]]
+            # (a part that is no limb, "over the chest", is where the pose puts it)
             return (kind in POSE_OVER and all(d.name in pose.agrees for d, _ in a.directions)
-                    and all(P.LIMB_OF.get(m.part.name) == pose.limb for m in a.moving))
+                    and all(P.LIMB_OF.get(m.part.name, pose.limb) == pose.limb for m in a.moving))
         return kind in (None, match.intent.kind)
 
     def merge(self, a: Anchors, match: Match, kind: str | None) -> str:
@@ -573,7 +593,8 @@ class Interpreter:
                 if ref and re.search(rf"\b(?:{V.NOMINAL}) of (?:(?:the|his|her|their) )?$", before):
                     ref = None                  # "the raising of the hand": the hand moves
                 found.append(Mention(part, sides, m[0], ref is not None, other))
-        for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
+        for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?<!each )(?<!one )"
+                        rf"(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
                         rf"(?: one| side(?! of)|(?= instead$)|$)", "body part"):
             part = next((x.part for x in found if x.part.plural), V.PARTS[0])
             other = m["s"] in ("other", "opposite")
@@ -940,6 +961,9 @@ class Interpreter:
         leg), else both or, for a one-sided pose, the right one."""
         named = tuple(dict.fromkeys(side for m in c.a.moving if P.LIMB_OF.get(m.part.name) == pose.limb
                                     for side in m.sides))
+        if pose.support and not named:        # "balance on the right foot": the contact words
+            named = tuple(dict.fromkeys(side for contact, sides in c.a.contacts
+                                        if P.LIMB_OF.get(contact.name) == pose.limb for side in sides))
         if pose.support and named:
             if len(named) > 1:
                 raise EditNotUnderstood(f"{c.r.text!r}: '{pose.name}' stands on one {pose.limb}; "

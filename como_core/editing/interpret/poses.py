@@ -59,7 +59,7 @@ POSES: tuple[Pose, ...] = (
          Aim("{s}_elbow", "{s}_shoulder", (0.0, 0.0, 0.3), 0.10)),
         {_ELBOW: _STRAIGHT, ("relpos_z", "R-hand vs torso"): "in front of",
          _UPPER: "horizontal", _FORE: "horizontal"},
-         agrees=frozenset({"move forward", "straighten"})),
+         agrees=frozenset({"move forward", "straighten", "raise"})),
     Pose("arms out to the sides", "arm", _d(
         "arms out to the sides; spread the arms like wings; arms stretched sideways at shoulder"
         " height; a T pose; like an airplane; open the arms wide to the sides;"
@@ -68,7 +68,31 @@ POSES: tuple[Pose, ...] = (
          Aim("{s}_elbow", "{s}_shoulder", (-0.3, 0.0, 0.0), 0.10)),
         {_ELBOW: _STRAIGHT, ("relpos_x", "R-hand vs R-shoulder"): "at the right of",
          _UPPER: "horizontal", _FORE: "horizontal"},
-         agrees=frozenset({"spread", "straighten"})),
+         agrees=frozenset({"spread", "straighten", "raise"})),
+    Pose("arms up in a V", "arm", _d(
+        "arms up in a V; raise the arms diagonally overhead; the arms up and out in a Y shape;"
+        " both arms raised wide apart above the head"),
+        (Aim("{s}_wrist", "{s}_shoulder", (-0.42, 0.42, 0.0), 0.12),
+         Aim("{s}_elbow", "{s}_shoulder", (-0.21, 0.21, 0.0), 0.10)),
+        {_ELBOW: _STRAIGHT, ("relpos_y", "R-wrist vs neck"): "above",
+         ("relpos_x", "R-hand vs R-shoulder"): "at the right of"},
+         agrees=frozenset({"raise", "spread", "straighten"})),
+    Pose("arms up, elbows bent", "arm", _d(
+        "hands up in surrender; hands up as if under arrest; hold the hands up beside the head with"
+        " the elbows bent; make a muscle; flex the biceps; show off the muscles like a"
+        " bodybuilder; elbows out at shoulder height, forearms pointing up"),
+        (Aim("{s}_wrist", "{s}_shoulder", (-0.30, 0.28, 0.02), 0.10),
+         Aim("{s}_elbow", "{s}_shoulder", (-0.28, 0.0, 0.0), 0.10)),
+        {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 90 degrees",
+         _UPPER: "horizontal", _FORE: "vertical"},
+         agrees=frozenset({"raise", "bend", "spread"})),
+    Pose("hands in the pockets", "arm", _d(
+        "hands in the pockets; put the hands in the trouser pockets; stuff the hands into the"
+        " pockets; hands tucked into the front pockets; thumbs hooked in the pockets"),
+        (Aim("{s}_wrist", "{s}_hip", (-0.03, -0.04, 0.07), 0.08),),
+        {("relpos_y", "R-wrist vs neck"): "below", _ELBOW: "bent to almost 150 degrees",
+         _UPPER: "vertical"},
+         agrees=frozenset({"lower", "bend"})),
     Pose("arms straight up", "arm", _d(
         "arms straight up overhead; reach straight up to the sky with straight arms;"
         " both hands high above the head, arms extended; arms raised vertically; hands up in"
@@ -87,14 +111,14 @@ POSES: tuple[Pose, ...] = (
          ("relpos_y", "R-hand vs R-shoulder"): "below", _UPPER: "vertical", _FORE: "vertical"},
          agrees=frozenset({"lower", "straighten"})),
     Pose("hands behind the back", "arm", _d(
-        "hands behind the back; clasp the hands behind the back; arms folded behind the body;"
+        "hands behind the back; clasp the hands behind the back; arms held behind the body;"
         " hold the wrists together at the lower back; hide the hands behind the back"),
         (Aim("{s}_wrist", "pelvis", (-0.05, 0.03, -0.17), 0.10),),
         {("relpos_z", "R-hand vs torso"): "behind", ("relpos_y", "R-wrist vs neck"): "below",
          _ELBOW: "bent to almost 120 degrees"},
          agrees=frozenset({"move back", "lower", "bend", "bring together"})),
     Pose("arms crossed", "arm", _d(
-        "cross the arms; arms folded across the chest; fold the arms; arms crossed in front of"
+        "cross the arms; arms folded across the chest; fold the arms; arms folded; arms crossed in front of"
         " the chest; hug yourself"),
         (Aim("{s}_wrist", "spine3", (0.13, -0.06, 0.16), 0.10),),
         {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 50 degrees"},
@@ -160,11 +184,16 @@ POSE_BY_NAME = {p.name: p for p in POSES}
 _ARM, _FEET = ("hand", "arm"), ("foot", "leg")
 DIRECTION_POSES = (
     (_ARM, frozenset({"raise", "straighten"}), "arms straight up", ("head",)),
-    (_ARM, frozenset({"move forward", "straighten"}), "arms out in front", ()),
+    (_ARM, frozenset({"move forward", "straighten"}), "arms out in front", ("torso",)),
     (("arm",), frozenset({"move forward"}), "arms out in front", ()),     # a hand: a shift
     (_ARM, frozenset({"spread"}), "arms out to the sides", ()),
     (_ARM, frozenset({"spread", "straighten"}), "arms out to the sides", ()),
     (_ARM, frozenset({"lower"}), "arm hanging at the side", ()),
+    (_ARM, frozenset({"lower", "straighten"}), "arm hanging at the side", ()),
+    (_ARM, frozenset({"raise", "spread"}), "arms out to the sides", ()),      # raised sideways
+    (_ARM, frozenset({"raise", "spread", "straighten"}), "arms out to the sides", ()),
+    (_ARM, frozenset({"move back"}), "hands behind the back", ()),            # "hands behind you"
+    (("knee", "leg"), frozenset({"bend", "lower"}), "crouch", ()),            # "down on bent knees"
     (_FEET, frozenset({"spread"}), "feet apart", ()),
 )
 # actions of the vocabulary whose pose is held where the body goes (a crouch)
@@ -172,5 +201,6 @@ ACTION_POSES = {"squat": "crouch"}
 
 # The limb of a body part the word tables name (vocabulary.PARTS names).
 LIMB_OF = {"hand": "arm", "arm": "arm", "elbow": "arm", "shoulder": "arm",
-           "knee": "leg", "leg": "leg", "foot": "leg", "hip": "leg"}
+           "knee": "leg", "leg": "leg", "foot": "leg", "hip": "leg",
+           "toes": "leg"}                   # a contact target: "balance on the right foot"
 LIMB_PARTS = {"arm": ("{side} arm", "{side} hand"), "leg": ("{side} leg", "{side} foot")}

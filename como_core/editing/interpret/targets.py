@@ -46,7 +46,19 @@ CONTACTS: tuple[Contact, ...] = (
 
     Contact("shoulder", r"shoulders?", "{s}_shoulder", 0.10, (0.0, 0.0, 0.0),
             {_ELBOW: "bent to almost 40 degrees"}, pairing="opposite"),
-    Contact("face", r"face|eyes|mouth", "head", 0.12, (-0.04, 0.0, 0.10),
+    Contact("face", r"face|eyes|mouth|nose|chin|cheeks?|lips|forehead|brow", "head", 0.12, (-0.04, 0.0, 0.10),
+            {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees"},
+            sided=False),
+    # (not "at the elbow": "bend the arm at the elbow" is a bend)
+    Contact("elbow", r"(?<!at )(?<!at the )elbows?", "{s}_elbow", 0.10, (0.0, 0.0, 0.03),
+            {_ELBOW: "bent to almost 60 degrees", ("relpos_z", "R-hand vs torso"): "in front of"},
+            pairing="opposite"),
+    Contact("thigh", r"thighs?|lap|upper legs?", "{s}_hip", 0.12, (0.0, -0.20, 0.10),
+            {("relpos_y", "R-wrist vs neck"): "below", ("relpos_y", "R-hand vs R-shoulder"): "below"}),
+    Contact("ears", r"ears?", "head", 0.10, (-0.10, 0.02, 0.0),
+            {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees"}),
+    Contact("neck", r"(?:back of (?:the |his |her |their )?)?neck|nape", "neck", 0.12,
+            (0.0, 0.06, -0.08),
             {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees"},
             sided=False),
     Contact("belly", r"belly|stomach|tummy|abdomen", "spine1", 0.12, (0.0, 0.0, 0.12),
@@ -70,7 +82,8 @@ CONTACT_LEAD = (r"(?:on|onto|upon|against|to|at|across) (?:the )?(?:top of )?"
                 r"|touch(?:es|ed|ing)? |tap(?:s|ped|ping)? |pat(?:s|ted|ting)? "
                 r"|scratch(?:es|ed|ing)? |reach(?:es|ed|ing)? (?:down )?(?:to|for) "
                 r"|hold(?:s|ing)? |clutch(?:es|ed|ing)? |grab(?:s|bed|bing)? |rub(?:s|bed|bing)? "
-                r"|clasp(?:s|ed|ing)? |cup(?:s|ped|ping)? ")
+                r"|clasp(?:s|ed|ing)? |cup(?:s|ped|ping)? |shield(?:s|ed|ing)? "
+                r"|over (?!(?:the |his |her |their )?head)(?:the )?")     # over the head: above it
 
 # Verbs that put a hand on a target when one is named ("rest the hand on the knee", "hold the
 # belly"); alone they say nothing.

@@ -27,7 +27,8 @@ class Part:
 
 PARTS: tuple[Part, ...] = (
     Part("hand", r"hand|wrist|palm|fist", r"hands|wrists|palms|fists", ("{s}_wrist",), ("{side} hand",)),
-    Part("arm", r"arm", r"arms", ("{s}_elbow", "{s}_wrist"), ("{side} arm", "{side} hand")),
+    Part("arm", r"arm|forearm|biceps?", r"arms|forearms|biceps", ("{s}_elbow", "{s}_wrist"),
+         ("{side} arm", "{side} hand")),
     Part("elbow", r"elbow", r"elbows", ("{s}_elbow",), ("{side} arm",)),
     Part("shoulder", r"shoulder", r"shoulders", ("{s}_shoulder",), ("{side} arm",)),
     Part("knee", r"knee", r"knees", ("{s}_knee",), ("{side} leg",)),
@@ -36,7 +37,8 @@ PARTS: tuple[Part, ...] = (
     Part("foot", r"foot|ankle", r"feet|ankles", ("{s}_foot", "{s}_ankle"), ("{side} foot",)),
     Part("hip", r"hip|waist", r"hips", ("{s}_hip",), ("{side} leg",)),
     Part("head", r"head|neck", None, ("neck",), ("head",)),
-    Part("torso", r"torso|upper body|body|chest|trunk", None, ("neck",), ("torso", "head")),
+    Part("torso", r"torso|upper body|body|chest|trunk|belly|stomach|tummy", None, ("neck",),
+         ("torso", "head")),
 )
 
 SIDES = {"left": ("L",), "right": ("R",), "both": ("L", "R")}
@@ -75,9 +77,10 @@ DIRECTIONS: tuple[Direction, ...] = (
               "comparative", _FORWARD, "torso"),
     Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
     Direction("lean forward", r"lean(?:s|ed|ing)?(?: forwards?| over)?|bow(?:s|ed|ing)?"
-              r"|bend(?:s|ing)? (?:down|over|forwards?)", "verb", _FORWARD, "torso"),
+              r"|(?:bend|fold)(?:s|ing)? (?:down|over|forwards?)", "verb", _FORWARD, "torso"),
     Direction("bend", r"deeper|more bent", "comparative", _BEND),
-    Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?|fold(?:s|ed|ing)?", "verb", _BEND),
+    # ("fold the arms" crosses them: a pose, poses.py)
+    Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?", "verb", _BEND),
     Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
     Direction("straighten", r"straighten(?:s|ed|ing)?|straight|extend(?:s|ed|ing)?|unbend"
               r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?",
@@ -93,10 +96,11 @@ DIRECTIONS: tuple[Direction, ...] = (
               _LOWER),
     Direction("spread", r"wider|further apart|farther apart", "comparative", _SPREAD),
     Direction("spread", r"spread(?:s|ing)?|apart|wide|open|widen(?:s|ed|ing)?"
-              r"|out (?:to (?:the|both|either) sides?|sideways)", "verb", _SPREAD),
+              r"|out (?:to (?:the|both|either) sides?|sideways)|sideways", "verb", _SPREAD),
     Direction("bring together", r"closer|narrower|nearer", "comparative", _GATHER),
     Direction("bring together", r"together|close|narrow|join", "verb", _GATHER),
-    Direction("move forward", r"out (?:in front|ahead|forwards?)|forwards?|in front|ahead", "verb",
+    Direction("move forward", r"out (?:in front|ahead|forwards?)|forwards?|in front|(?:out )?front|ahead",
+              "verb",
               _FORWARD),
     Direction("move back", r"backwards?|behind|back", "verb", _BACKWARD),
     Direction("move left", r"to the left|leftwards?", "verb", (("relpos_x", "at the left of"),)),
@@ -374,6 +378,28 @@ UNSUPPORTED = (
      "travelled distance and stride length are not codes (the decoder infers them)"),
 )
 
+# A thesaurus for the words the tables read: (pattern, the words it means), applied in order to
+# the normalized clause text before it is read (so "let the arms dangle" reads as "hang"). Kept
+# to wordings with one meaning here; the meaning matcher covers the rest.
+SYNONYMS = (
+    (r"your|my|our|his|her|their", "the"),         # one determiner for the tables to read
+    (r"dangl(?:e|es|ed|ing)", "hang"),
+    (r"held", "hold"),
+    (r"stick(?:s|ing)?(?= (?:the|his|her|their|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",
+     "hold"),
+    (r"squeez(?:e|es|ed|ing)|pinch(?:es|ed|ing)?|squish(?:es|ed|ing)?", "bring"),
+    (r"(?:shoulder|hip)s? (?:width|wide)(?: apart)?", "apart"),
+    (r"stances?", "feet"),
+    (r"(?:up )?(?:to|at) (?:the )?shoulder (?:height|level)|shoulder high", "straight out"),
+    (r"(?:space|room|distance|spacing) (?=between)", "gap "),
+    (r"(?:bigger|larger|greater|more|some|a) (?=gap)", "wider "),
+    (r"(?<=gap )(between (?:the |his |her |their )?\w+) (?:bigger|larger|greater|wider)", r"\1 wider"),
+    (r"(?:reduc(?:e|es|ed|ing)|shrink(?:s|ing)?|decreas(?:e|es|ed|ing)|narrow(?:s|ed|ing)?"
+     r"|clos(?:e|es|ed|ing)) the gap", "closer"),
+    (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
+    (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+)
+
 # Words that carry no edit of their own.
 STOPWORDS = frozenset("""
 a an the his her their its my your this that these those it he she they them person man woman
@@ -387,4 +413,6 @@ you your yourself like bit part stand stands standing with gap between across sa
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
 points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
+over around um umm uh uhh uhm erm er hmm hm ok okay okey basically actually kinda sorta maybe perhaps
+possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 """.split())
