@@ -1022,6 +1022,7 @@ class Interpreter:
                 for name, margin in T.APART.get(m.part.name, ()):
                     cat = self.edits.by_name.get(("distance", name))
                     placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}
+                    placed |= {j.replace("_ankle", "_foot") for j in placed}   # a placed ankle places its foot
                     if cat is None or any(j in placed for j in cat.joints) or any(
                             isinstance(g, MeasureGoal) and g.category == cat.id for g in c.goals):
                         continue

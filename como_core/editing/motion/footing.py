@@ -117,6 +117,17 @@ def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(edges[::2], edges[1::2]))
 
 
+def _bridged(mask: np.ndarray, gap: int) -> np.ndarray:
+    """``mask`` with its gaps of at most ``gap`` frames between two runs filled in (a foot whose
+    contact flickers off for a frame or two stays where it stood)."""
+    out = mask.copy()
+    runs = _segments(mask)
+    for (_, e), (s, _) in zip(runs, runs[1:]):
+        if s - e <= gap:
+            out[e:s] = True
+    return out
+
+
 def two_bone(root, mid, end, target, pole):
     """Middle and end joints (T, 3) moved so the end reaches ``target`` (as near as the limb
     allows), bone lengths kept, the middle joint bending towards ``pole``."""
@@ -195,7 +206,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     if grounded is not None:
         on &= np.repeat(np.asarray(grounded, bool)[:T], [len(foot) for foot in skeleton.feet], axis=1)
     parents = skeleton.parents
-    targets, weights = [], []
+    targets, weights, shifts = [], [], []
     for foot in skeleton.feet:
         ankle = foot[0]
         c = on[:, f.index(ankle)]
@@ -206,10 +217,19 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         for s, e in _segments(c & ~here):
             slide = paced(ref[s:e, ankle][:, [0, 2]], None if pace is None else pace[s:e])
             target[s:e, [0, 2]] = slide if follow else j[s, ankle, [0, 2]] + slide - slide[0]
-        for s, e in _segments(c & here):                      # where the edit placed the foot
-            slide = ref[s:e, ankle][:, [0, 2]]
-            target[s:e, [0, 2]] = j[s, ankle, [0, 2]] + slide - slide[0]
+        # where the edit placed the foot: over the whole stance (heel or toe down) the foot does
+        # what the source's did, moved to where the edit put it at the stance's start, so the
+        # toe stays where it pivots while the heel rises (an ankle held alone left the toe to
+        # swing with the placed ankle's path)
+        shift = np.full((T, 2), np.nan)
+        stance = _bridged((c | on[:, f.index(foot[-1])]) & here, 2 * ease) & here
+        for s, e in _segments(stance):
+            shift[s:e] = j[s, ankle, [0, 2]] - ref[s, ankle, [0, 2]]
+            target[s:e, [0, 2]] = ref[s:e, ankle][:, [0, 2]] + shift[s:e]
+            target[s:e, 1] = ref[s:e, ankle, 1]
+        c = c | stance
         target[travel, 0], target[travel, 2] = j[travel, ankle, 0], j[travel, ankle, 2]
+        shifts.append(shift)
         w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
         w = np.clip(np.maximum(w * 2, c), 0, 1)                            # full weight on contact
         if frames is not None:
@@ -222,7 +242,7 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     goals = [j[:, foot[0]] + w[:, None] * (target - j[:, foot[0]]) for foot, target, w in
              zip(skeleton.feet, targets, weights)]
     j[..., 1] -= reach_drop(j, targets, masks, skeleton, ease)[:, None]
-    for foot, goal in zip(skeleton.feet, goals):
+    for foot, goal, shift in zip(skeleton.feet, goals, shifts):
         ankle = foot[0]
         knee, hip = parents[ankle], parents[parents[ankle]]
         new_knee, new_ankle = two_bone(j[:, hip], j[:, knee], j[:, ankle], goal, j[:, knee])
@@ -245,10 +265,22 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
                 slide = paced(ref[s:e, toe][:, [0, 2]], None if pace is None else pace[s:e])
                 aim[s:e] = slide if follow and not here[s:e].any() else \
                     j[s, toe, [0, 2]] + slide - slide[0]
+            stood = c & np.isfinite(shift).all(axis=1)        # a placed stance: the source's, moved
+            aim[stood] = ref[stood, toe][:, [0, 2]] + shift[stood]
             if moving is not None:
                 aim[np.asarray(moving, bool)[:T, f.index(toe)]] = np.nan
             j = _toe_to(j, ankle, toe, height, aim)
     return j.astype(np.float32)
+
+
+def spacing(goal) -> bool:
+    """A JointGoal that puts one ankle beside the other ("feet apart") spaces the feet
+    sideways: it holds along the heading frame's x axis only (reach.py, refine.py), so a walk
+    keeps its stride and its lift; as a goal in all three axes it pulled a walking figure's feet
+    side by side during each swing, and the landing foot jumped forward onto its contact."""
+    return (isinstance(goal, JointGoal) and goal.joint.endswith("_ankle")
+            and goal.target.endswith("_ankle") and goal.joint != goal.target
+            and abs(goal.offset[0]) > 0)      # feet together (no offset) close in full
 
 
 LIFT = 0.05      # m: a leg goal this far above the floor lifts its foot off it

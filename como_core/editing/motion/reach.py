@@ -18,7 +18,7 @@ from ...codebook import VIRTUAL_JOINTS
 from ...posecodes import encode, sample_indices
 from ...skeleton import SMPL22, Skeleton
 from ..plan import JointGoal, MeasureGoal
-from .footing import EASE, reach_drop, two_bone
+from .footing import EASE, reach_drop, spacing, two_bone
 
 LIMB_ENDS = ("_wrist", "_ankle")       # the ends of the two-bone limbs (shoulder/hip, elbow/knee)
 LIMB_MIDDLES = ("_elbow", "_knee")
@@ -32,8 +32,11 @@ def _heading_basis(joints: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     return np.stack([left, up, fwd], axis=1)
 
 
-def goal_points(joints: np.ndarray, goal: JointGoal, skeleton: Skeleton = SMPL22) -> np.ndarray:
-    """(T, 3) where the goal wants its joint at each frame: its target point plus the offset."""
+def goal_points(joints: np.ndarray, goal: JointGoal, skeleton: Skeleton = SMPL22,
+                share: float = 1.0) -> np.ndarray:
+    """(T, 3) where the goal wants its joint at each frame: its target point plus the offset.
+    A goal that spaces the feet (footing.spacing) moves its ankle sideways only, by ``share``
+    of the way (a half when the other ankle has the mirror goal: each foot goes half the way)."""
     j = np.asarray(joints, np.float64)
     if goal.target == "floor":
         base = j[:, skeleton.index(goal.joint)] * [1.0, 0.0, 1.0]
@@ -41,8 +44,12 @@ def goal_points(joints: np.ndarray, goal: JointGoal, skeleton: Skeleton = SMPL22
         base = j[:, [skeleton.index(n) for n in VIRTUAL_JOINTS[goal.target]]].mean(axis=1)
     else:
         base = j[:, skeleton.index(goal.target)]
-    return base + np.einsum("k,tkd->td", np.asarray(goal.offset, np.float64),
-                            _heading_basis(j, skeleton))
+    basis = _heading_basis(j, skeleton)
+    point = base + np.einsum("k,tkd->td", np.asarray(goal.offset, np.float64), basis)
+    if spacing(goal):
+        own, side = j[:, skeleton.index(goal.joint)], basis[:, 0]
+        point = own + share * ((point - own) * side).sum(-1, keepdims=True) * side
+    return point
 
 
 def _weights(frames: tuple[int, int], T: int, ease: int) -> np.ndarray:
@@ -68,7 +75,9 @@ def reach_goals(joints: np.ndarray, goals, movable: np.ndarray, codebook=None,
     parents = skeleton.parents
     joint_goals = [g for g in goals if isinstance(g, JointGoal)]
     aimed = {g.joint for g in joint_goals}
-    placements = [(g.joint, g.steps, lambda j, g=g: goal_points(j, g, skeleton)) for g in joint_goals]
+    pairs = {(g.joint, g.target) for g in joint_goals}
+    placements = [(g.joint, g.steps, lambda j, g=g: goal_points(
+        j, g, skeleton, 0.5 if (g.target, g.joint) in pairs else 1.0)) for g in joint_goals]
     placements += _apart(goals, codebook, skeleton)
     placements = _lower_for_feet(j, placements, movable, skeleton, step, ease)
     for name, steps, where in placements:

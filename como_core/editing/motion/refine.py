@@ -34,7 +34,7 @@ from ...posecodes import OFFSET, STEP, _basis, _points, sample_indices
 from ..parts import Hold
 from ..plan import JointGoal, MeasureGoal, PoseGoal, RootGoal
 from . import physics
-from .footing import released_feet
+from .footing import released_feet, spacing
 
 # measurement scale per measure: hinge losses are in these units, margins a fraction of them
 SCALES = {"angle": 10.0, "distance": 0.1, "offset": 0.1, "orientation": 10.0, "height": 0.05}
@@ -234,8 +234,10 @@ class _Terms:
             kind = target if target in ("torso", "floor") else "joint"
             tj = (skeleton.index(target) if kind == "joint"
                   else [skeleton.index(n) for n in codebook.virtual_joints["torso"]] if kind == "torso" else None)
+            # a goal spacing the feet holds sideways only (footing.spacing): the heading's x axis
+            side = _f(basis_all[0][:, frames].T) if spacing(goal) else None
             return ("joint", torch.as_tensor(frames), skeleton.index(goal.joint), kind, tj,
-                    _f(off), goal.within * (1 - MARGIN))
+                    _f(off), goal.within * (1 - MARGIN), side)
         if isinstance(goal, RootGoal):
             if len(frames) < 2:
                 return None
@@ -322,7 +324,7 @@ class _Terms:
             loss = loss + cfg.goal * getattr(self, f"_{goal[0]}_loss")(out, *goal[1:])
         return loss
 
-    def _joint_loss(self, out, frames, joint, kind, target, offset, within):
+    def _joint_loss(self, out, frames, joint, kind, target, offset, within, side=None):
         o = out[frames]
         p = o[:, joint]
         if kind == "joint":
@@ -331,7 +333,10 @@ class _Terms:
             t = o[:, target].mean(dim=1)
         else:                                                   # the floor below the joint
             t = p * torch.as_tensor([1.0, 0.0, 1.0], dtype=p.dtype)
-        dist = torch.sqrt(((p - t - offset) ** 2).sum(-1) + 1e-12)
+        d = p - t - offset
+        if side is not None:                                    # along that axis only
+            d = (d * side).sum(-1, keepdim=True)
+        dist = torch.sqrt((d ** 2).sum(-1) + 1e-12)
         return (torch.relu(dist - within) / REACH_SCALE).pow(2).sum()
 
     def _pose_loss(self, out, frames, joints, anchors, target, within):
