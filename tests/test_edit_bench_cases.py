@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from collections import Counter, defaultdict
 
 import pytest
@@ -11,7 +12,7 @@ from app.cli import main
 from benchmarks.edits.cases import case_file, clip_path, load_cases, validate_case
 from como_core.paths import shared_data
 
-TEST, DEV = load_cases("test"), load_cases("dev")
+TEST, DEV, DEV2 = load_cases("test"), load_cases("dev"), load_cases("dev2")
 ALL = TEST + DEV
 needs_shared = pytest.mark.skipif(shared_data() is None, reason="needs the shared data (Bandai archives)")
 
@@ -34,6 +35,24 @@ def test_no_phrasing_in_both_splits():
     assert 0.4 <= len(TEST) / len(ALL) <= 0.6
 
 
+def _words(text: str) -> str:
+    return " ".join(re.findall(r"[a-z0-9]+", text.lower()))
+
+
+def test_dev2_is_its_own_split():
+    """dev2 was written later, blind to the interpreter: none of its phrasings (up to case and
+    punctuation) is in test or dev, its ids and phrasing groups are its own, each on 2 clips."""
+    assert DEV2 and all(c["id"].startswith("dev2-") and c["phrasing"].startswith("dev2-") for c in DEV2)
+    assert not {_words(c["instruction"]) for c in DEV2} & {_words(c["instruction"]) for c in ALL}
+    assert not {c["phrasing"] for c in DEV2} & {c["phrasing"] for c in ALL}
+    assert len({c["id"] for c in DEV2 + ALL}) == len(DEV2 + ALL)
+    clips = defaultdict(set)
+    for c in DEV2:
+        clips[c["phrasing"]].add((c["clip"], tuple(c.get("frames", ()))))
+    assert all(len(v) == 2 for v in clips.values()), {k: v for k, v in clips.items() if len(v) != 2}
+    assert all((c["expect"] == "refuse") == (c["kind"] == "impossible") for c in DEV2)
+
+
 def test_impossible_cases_expect_a_refusal_and_others_an_edit():
     assert all((c["expect"] == "refuse") == (c["kind"] == "impossible") for c in ALL)
     assert sum(c["expect"] == "refuse" for c in TEST) >= 5
@@ -52,7 +71,7 @@ def test_validation_names_the_line_and_the_field(tmp_path):
 
 @needs_shared
 def test_every_clip_resolves():
-    for clip in sorted({c["clip"] for c in ALL}):
+    for clip in sorted({c["clip"] for c in ALL + DEV2}):
         assert clip_path(clip).is_file(), clip
 
 
