@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from como_core.editing.motion.splice import changed_steps, refine_spliced, splice
+from como_core.editing.motion.splice import changed_steps, refine_spliced, splice, with_source_tail
 from como_core.kinematics import bone_lengths, with_bone_lengths
 from como_core.skeleton import SMPL22
 
@@ -26,7 +26,7 @@ from .state import DocState
 @dataclass(frozen=True)
 class Result:
     version: int
-    joints: np.ndarray | None       # (4L, 22, 3) float32; None when it failed
+    joints: np.ndarray | None       # (4L + tail, 22, 3) float32; None when it failed
     error: str = ""
     final: bool = True              # False: the crossfade draft, a refined motion follows
 
@@ -38,6 +38,14 @@ def draft(decoder, state: DocState) -> np.ndarray:
     joints = splice("crossfade", decoder, state.source, state.base_grid, state.grid,
                     goals=state.goals, parts=state.parts)
     return rigid_source_bones(state.source, joints)
+
+
+def with_tail(state: DocState, joints: np.ndarray) -> np.ndarray:
+    """``joints`` (whole code steps) with the source's last 1-3 frames that no whole step holds,
+    when the edit ends before the clip does: as ``como edit`` keeps them, so the studio shows and
+    exports every frame of the source that the edit did not touch."""
+    q = changed_steps(state.base_grid, state.grid)[1]
+    return with_source_tail(joints, state.source, state.base_grid, state.grid, len(state.base_grid) - q)
 
 
 def rigid_source_bones(source: np.ndarray, joints: np.ndarray) -> np.ndarray:
@@ -136,7 +144,7 @@ def _warm_up() -> None:
 def synthesize(decoder, state: DocState, refine_edits: bool = True, pool: RefinePool | None = None) -> np.ndarray:
     """The motion a state shows (refined in ``pool``'s process when given)."""
     joints = draft(decoder, state)
-    return refined(decoder, state, joints, pool) if refine_edits else joints
+    return with_tail(state, refined(decoder, state, joints, pool) if refine_edits else joints)
 
 
 def lower_priority(niceness: int = 5) -> None:
@@ -213,12 +221,13 @@ class Resynthesizer:
             try:
                 decoder = self._decoder()
                 joints = draft(decoder, state)
-                self._post(Result(version, joints, final=not self.refine_edits), done=not self.refine_edits)
+                self._post(Result(version, with_tail(state, joints), final=not self.refine_edits),
+                           done=not self.refine_edits)
                 if self.refine_edits:
                     with self._cond:
                         newer = self._pending is not None
                     if not newer:                 # a newer grid is waiting: its draft comes first
-                        self._post(Result(version, refined(decoder, state, joints, self.pool)))
+                        self._post(Result(version, with_tail(state, refined(decoder, state, joints, self.pool))))
                     else:
                         self._post(None)
             except Exception as exc:   # a failed decode must not kill the worker; the UI shows it

@@ -207,8 +207,16 @@ def test_resynthesis_drops_stale_results_and_matches_the_splice():
     assert s.display_version == s.version and s.display_final
     want = synthesize(s.hub.decoder(), s.state, refine_edits=False)
     np.testing.assert_allclose(s.display, want, atol=1e-5)
-    # outside the edited window (and the crossfade margin) the source stays
+    # outside the edited window (and the crossfade margin) the source stays, up to its last
+    # frames past the last whole code step (the sample has 170 frames, 42 steps)
+    assert len(s.state.source) % 4 and len(s.display) == len(s.state.source)
     np.testing.assert_allclose(s.display[:30], s.state.source[:30], atol=1e-4)
+    # the tail is the source's own last frames, carried on from where the edited path ends: same
+    # heights, same steps over the floor
+    tail, src = s.display[-3:], s.state.source[-3:]
+    np.testing.assert_allclose(tail[1:, :, 1], src[1:, :, 1], atol=1e-5)
+    np.testing.assert_allclose(np.linalg.norm((tail[1:] - tail[0, :1])[..., [0, 2]], axis=-1),
+                               np.linalg.norm((src[1:] - src[0, :1])[..., [0, 2]], axis=-1), atol=1e-5)
     for _ in range(6):
         s.undo()
     s.wait(WAIT_S)
@@ -233,6 +241,7 @@ def test_refined_motion_follows_the_draft(session):
 
     assert hit(s.display) >= hit(draft) + 0.5, (hit(draft), hit(s.display))
     np.testing.assert_allclose(s.display[:30], s.state.source[:30], atol=1e-4)
+    assert len(s.display) == len(s.state.source)          # the refined motion keeps the tail too
     s.undo()
     s.wait(WAIT_S)
 
