@@ -39,6 +39,7 @@ class OpenedDocument:
     motion: Motion | None = None
     chat: tuple[dict, ...] = ()
     notes: tuple[str, ...] = ()
+    edits: tuple[str, ...] = ()          # a project's history labels (its provenance)
 
 
 def is_project(path: str | Path) -> bool:
@@ -60,7 +61,8 @@ def open_document(path: str | Path, codebook: str, *, joint_map: dict[str, str] 
         if state.codebook != codebook:
             raise MotionFormatError(path, f"the project uses the '{state.codebook}' codebook; the loaded "
                                           f"decoder reads '{codebook}'")
-        return OpenedDocument(state, chat=tuple(c for c in meta.get("chat", []) if isinstance(c, dict)))
+        return OpenedDocument(state, chat=tuple(c for c in meta.get("chat", []) if isinstance(c, dict)),
+                              edits=tuple(meta.get("edits", ())))
     motion = load_motion(path, joint_map=joint_map, units=units)
     if motion.skeleton.name != "smpl22":
         raise MotionFormatError(path, f"CoMo edits SMPL-22 motions, this is {motion.skeleton.name}")

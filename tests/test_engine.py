@@ -172,13 +172,38 @@ def test_studio_and_como_edit_read_files_the_same_way(session, tmp_path, capsys)
     again = open_document(edited, other)
     assert again.notes and "parsed again" in again.notes[0]
     s.undo()
-    project = s.save(tmp_path / "p.como")
-    assert main(["edit", str(project), "raise the left hand", "--dry-run"]) == 2
-    assert "como edit reads motion files" in capsys.readouterr().err
     with pytest.raises(MotionFormatError, match="cannot open .xyz") as studio:
         s.open(tmp_path / "clip.xyz")
     assert main(["edit", str(tmp_path / "clip.xyz"), "raise the left hand", "--dry-run"]) == 2
     assert str(studio.value) in capsys.readouterr().err                 # the same words in both
+
+
+def test_como_edit_edits_a_project_as_the_studio_does(fresh, tmp_path, capsys):
+    """como edit on a .como: the edit joins the project's history (earlier edits kept) and the
+    motion written is the studio's for that state; --splice decode is refused for projects."""
+    from app.cli import main
+    from como_core.formats import load_motion
+    from como_core.skeleton import SMPL22
+    from engine.project import read_project
+
+    s = fresh
+    knee = next(c.id for c in s.codebook.categories if c.meaning == "R-knee bend angle")
+    s.run(commands.Paint(category=knee, start=0, end=5, level=2))
+    project = s.save(tmp_path / "p.como")
+    assert main(["edit", str(project), "raise the left hand above the head", "-o", str(tmp_path / "q.como")]) == 0
+    state, meta = read_project(tmp_path / "q.como")
+    assert meta["edits"][-1] == "edit: raise the left hand above the head" and len(meta["edits"]) >= 2
+    assert np.array_equal(state.grid[:5, knee], s.state.grid[:5, knee])       # the earlier edit is kept
+    assert not np.array_equal(state.grid, s.state.grid)
+    capsys.readouterr()
+    assert main(["edit", str(project), "raise the left hand above the head", "-o", str(tmp_path / "q.npz")]) == 0
+    joints = load_motion(tmp_path / "q.npz").joints
+    wrist, head = SMPL22.index("L_wrist"), SMPL22.index("head")
+    assert (joints[:, wrist, 1] > joints[:, head, 1]).mean() > 0.5
+    assert (s.state.source[:, wrist, 1] > s.state.source[:, head, 1]).mean() < 0.5
+    assert main(["edit", str(project), "raise the left hand", "-o", str(tmp_path / "q.bvh"),
+                 "--splice", "decode"]) == 2
+    assert "--splice decode" in capsys.readouterr().err
 
 
 def test_bad_file_leaves_the_document_as_it_was(session, tmp_path):

@@ -97,20 +97,18 @@ def cmd_edit(args) -> int:
     out = Path(args.output) if args.output else None
     if out is None and not args.dry_run:
         raise MotionFormatError("como edit", "-o OUT is required (or --dry-run)")
-    if out is not None and out.suffix.lower() not in (".bvh", ".npz"):
-        raise MotionFormatError(out, "write .bvh or .npz")
+    project = is_project(args.input)
+    if out is not None and out.suffix.lower() not in (".bvh", ".npz") + ((".como",) if project else ()):
+        raise MotionFormatError(out, "write .bvh or .npz" + (" (or .como: the project with the edit)" if project else ""))
+    if project and args.splice == "decode":
+        raise MotionFormatError("--splice decode", "a project is edited as the studio does it (crossfade, "
+                                                   "then refine): use --splice refine or crossfade")
     checkpoint = decoder_path(args, required=not args.dry_run)
     book = _decoder_codebook_name(checkpoint)
     cb = codebook_named(book)
-    if is_project(args.input):
-        raise MotionFormatError(args.input, "como edit reads motion files; open a .como project in "
-                                            "como-studio, or export it to .npz first")
     opened = open_document(args.input, book, **reader_options(args))   # an earlier edit's levels: edits stack
-    motion = opened.motion
-    assert motion is not None                   # a motion file, not a project
     for note in opened.notes:
         print(f"note: {note}")
-    options = {"rig": rig_option(args, motion)} if out is not None and out.suffix.lower() == ".bvh" else {}
     joints, grid = opened.state.source, opened.state.grid
     selection = _frames_to_steps(args.frames, len(grid)) if args.frames else None
     try:
@@ -132,6 +130,12 @@ def cmd_edit(args) -> int:
     from como_core.editing.motion.splice import splice, with_source_tail
     from como_core.models.decoder import load_decoder
 
+    assert out is not None
+    if project:
+        return _edit_project(args, opened, plan, out, checkpoint)
+    motion = opened.motion
+    assert motion is not None                   # a motion file, not a project
+    options = {"rig": rig_option(args, motion)} if out.suffix.lower() == ".bvh" else {}
     decoder = load_decoder(checkpoint)
     new_joints = splice(args.splice, decoder, joints, grid, edited, margin=args.margin, goals=plan.goals,
                         parts=plan.parts)
@@ -145,12 +149,38 @@ def cmd_edit(args) -> int:
     return 0
 
 
+def _edit_project(args, opened, plan, out: Path, checkpoint) -> int:
+    """A .como project edited as the studio edits it: the plan is one more history entry over the
+    project's current grid (its earlier edits' goals kept); written as the project (.como) or as
+    the motion the studio would show and export (.bvh onto the source rig when it has one, .npz)."""
+    from como_core.models.decoder import load_decoder
+    from engine.commands import ApplyEdit
+    from engine.document import document_motion, export_motion, save_document
+    from engine.resynth import synthesize
+
+    command = ApplyEdit(plan)
+    state = command.apply(opened.state)
+    edits = list(opened.edits) + [command.label(opened.state)]
+    if out.suffix.lower() == ".como":
+        save_document(out, state, edits, opened.chat)
+        print(f"wrote {out} ({len(state.grid)} code steps, {len(edits)} history entries)")
+        return 0
+    joints = synthesize(load_decoder(checkpoint), state, refine_edits=args.splice == "refine")
+    rig = (args.rig or ("source" if state.rig is not None else "smpl")) if out.suffix.lower() == ".bvh" else None
+    motion = document_motion(state, joints, edits)
+    export_motion(motion, out, rig)
+    print(f"wrote {out} ({motion.num_frames} frames, {len(state.grid)} code steps, splice: {args.splice}"
+          + (f", rig: {rig})" if rig else ")"))
+    return 0
+
+
 def register(sub) -> None:
     """Add this module's commands to the `como` subcommand parser."""
     p = sub.add_parser("edit", help="edit a motion by an instruction, e.g. \"raise the left hand at the end\"")
     add_input_arguments(p)
     p.add_argument("instruction", help='what to change, e.g. "keep both knees more bent", "walk slower at the start"')
-    p.add_argument("-o", "--output", help="output .bvh or .npz (the NPZ holds the edited levels, so edits stack)")
+    p.add_argument("-o", "--output", help="output .bvh or .npz (the NPZ holds the edited levels, so edits stack); "
+                                         "a .como project input may also write .como (the edit joins its history)")
     p.add_argument("--frames", metavar="A:B", help="edit frames [A, B) at 20 fps (overrides time words)")
     p.add_argument("--dry-run", action="store_true", help="print the plan and the code changes; write nothing")
     add_rig_argument(p)
