@@ -99,7 +99,8 @@ def cmd_edit(args) -> int:
         raise MotionFormatError("como edit", "-o OUT is required (or --dry-run)")
     project = is_project(args.input)
     if out is not None and out.suffix.lower() not in (".bvh", ".npz") + ((".como",) if project else ()):
-        raise MotionFormatError(out, "write .bvh or .npz" + (" (or .como: the project with the edit)" if project else ""))
+        also = " (or .como: the project with the edit)" if project else ""
+        raise MotionFormatError(out, f"write .bvh or .npz{also}")
     if project and args.splice == "decode":
         raise MotionFormatError("--splice decode", "a project is edited as the studio does it (crossfade, "
                                                    "then refine): use --splice refine or crossfade")
