@@ -34,6 +34,14 @@ def test_no_phrasing_in_both_splits():
     assert 0.4 <= len(TEST) / len(ALL) <= 0.6
 
 
+def test_dev2_shares_no_phrasing_with_the_other_splits():
+    dev2 = load_cases("dev2")
+    assert len(dev2) >= 90 and len({c["id"] for c in dev2 + ALL}) == len(dev2) + len(ALL)
+    for other in (TEST, DEV):
+        assert not {c["instruction"] for c in dev2} & {c["instruction"] for c in other}
+        assert not {c["phrasing"] for c in dev2} & {c["phrasing"] for c in other}
+
+
 def test_impossible_cases_expect_a_refusal_and_others_an_edit():
     assert all((c["expect"] == "refuse") == (c["kind"] == "impossible") for c in ALL)
     assert sum(c["expect"] == "refuse" for c in TEST) >= 5
