@@ -103,9 +103,11 @@ INTENTS: tuple[Intent, ...] = (
     _i("remove an action", "remove", "stop waving; no longer wave; do not wave; quit clapping;"
        " without kicking; leave out the wave; stop doing that"),
     _i("slower", "speed", "slower; slow down; more slowly; take it slower; in slow motion;"
-       " decelerate; at a slower pace; reduce the speed", factor=1.75),
+       " decelerate; at a slower pace; reduce the speed; take your time; ease off; go easy;"
+       " drag it out; lower the tempo; at a crawl; stretch it out in time", factor=1.75),
     _i("faster", "speed", "faster; speed up; more quickly; hurry; accelerate; rush;"
-       " at a quicker pace; increase the speed", factor=1 / 1.75),
+       " at a quicker pace; increase the speed; pick up the pace; step on it; get a move on;"
+       " up the tempo; briskly; in a hurry; double time; zip through it", factor=1 / 1.75),
     _i("energetic", "mood", "energetic; with more energy; lively; excited; happy and bouncy;"
        " vigorous; enthusiastic", mood="energetic"),
     _i("tired", "mood", "tired; exhausted; sad; sluggish; weary; drained of energy; sleepy",

@@ -38,13 +38,14 @@ from ..grid.completion import CELL_OPS, completion
 from ..grid.ops import apply_operation
 from ..plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, PoseGoal, RootGoal
 from . import detectors as D
+from . import pace as PACE
 from . import poses as P
 from . import targets as T
 from . import vocabulary as V
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .semantic import CLAUSE_MIN, IntentMatcher, Match, shared_matcher
-from .timing import TIME_PHRASES, TimeError, When, number, resolve
+from .timing import TIME_PHRASES, TimeError, When, resolve
 
 ALL_PARTS = BODY_PARTS + ("trajectory",)
 # a hand does not move without its arm, nor a foot without its leg (and the other way round):
@@ -486,7 +487,7 @@ class Interpreter:
         if "target" in args and not a.contacts:
             a.contacts = [(T.CONTACT_BY_NAME[args["target"]], ())]
         if "factor" in args and a.speed is None:
-            a.speed = float(args["factor"] ** V.SPEED_STRENGTH[a.strength])
+            a.speed = float(args["factor"] ** PACE.STRENGTH[a.strength])
         if "mood" in args and not a.moods:
             a.moods = [m for m in V.MOODS if m.name == args["mood"]]
         if "pose" in args:
@@ -585,17 +586,36 @@ class Interpreter:
         return found
 
     def speed(self, r: Reading) -> float | None:
-        m = r.find(V.NUMBER_TIMES, "speed")
-        if m:
-            n = number(m[0][1])
-            return n if m[0][2].startswith("slow") else 1.0 / n
-        for pattern, factor in V.SPEEDS:
-            if r.find(pattern, "speed"):
-                # a strength word read later scales it; peek without consuming
-                strength = next((name for name, pat in V.STRENGTHS
-                                 if _regex(pat).search(r.text)), "normal")
-                return float(factor ** V.SPEED_STRENGTH[strength])
-        return None
+        """The time-stretch factor the clause's speed words say (pace.py), or None."""
+        factor = None
+        for pattern, rule in PACE.MULTIPLES:
+            if (m := r.find(pattern, "speed")):
+                factor = float(rule(m[0]))
+                break
+        if factor is None:
+            factor = self.pace_words(r)
+        if factor is not None:
+            r.find(PACE.PACE, "speed")       # "at a relaxed pace": the pace noun says nothing more
+        return factor
+
+    def pace_words(self, r: Reading) -> float | None:
+        """A pace said in words ("pick up the pace", "slow it right down"), scaled by a strength
+        word beside it."""
+        found = None
+        for verb, particle, factor in PACE.SPLIT_VERBS:
+            gap = rf"(?=(?: \w+){{0,{PACE.SPLIT_GAP}}}? {particle}\b)"
+            if r.find(rf"(?:{verb}){gap}", "speed"):
+                r.find(particle, "speed")         # its particle, after it
+                found = factor
+                break
+        if found is None:
+            found = next((f for pattern, f in PACE.SPEEDS if r.find(pattern, "speed")), None)
+        if found is None:
+            return None
+        # a strength word read later scales it; peek without consuming
+        strength = next((name for name, pat in V.STRENGTHS if _regex(pat).search(r.text)),
+                        "normal")
+        return float(found ** PACE.STRENGTH[strength])
 
     def directions(self, r: Reading) -> list[tuple[V.Direction, str]]:
         """(direction, kind) per direction named; comparative if any of its words is one."""

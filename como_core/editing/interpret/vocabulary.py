@@ -170,23 +170,6 @@ ANCHORS: dict[str, dict[str, tuple[str, ...]]] = {
     "at the right of": {"wrist": ("shoulder",), "foot": ("hip",), "neck": ("pelvis",)},
 }
 
-# -- speed --------------------------------------------------------------------------------------
-
-# (pattern, time-stretch factor): 2 plays the window at half speed. Generic "N times faster" is
-# read by the interpreter from NUMBER_TIMES.
-SPEEDS = (
-    (r"twice as fast|double (?:the )?speed|two times (?:as )?fast(?:er)?", 0.5),
-    (r"twice as slow(?:ly)?|half (?:the )?speed|half as fast|two times slower", 2.0),
-    # a plain "slower"/"faster" is a change one sees at once (x1.5 read as barely different)
-    (r"slow(?:er|ly)?(?: down)?|more slowly|leisurely|unhurried", 1.75),
-    (r"fast(?:er)?|quick(?:er|ly)?|more quickly|speed(?:s)? up|rapid(?:ly)?|hurr(?:y|ied|iedly)",
-     1 / 1.75),
-)
-# the count: digits or a number word (timing.NUMBER, read by timing.number)
-NUMBER_TIMES = (r"(\d+(?:\.\d+)?|two|three|four|five|six|seven|eight|nine|ten) times (?:as )?"
-                r"(faster|quicker|slower|fast|quick|slow)")
-SPEED_STRENGTH = {"weak": 0.5, "normal": 1.0, "strong": 2.0}   # exponent on the factor
-
 # -- actions ------------------------------------------------------------------------------------
 
 
@@ -376,6 +359,7 @@ UNSUPPORTED = (
 
 # Words that carry no edit of their own.
 STOPWORDS = frozenset("""
+pls plz kindly ok okay hey um uh hmm actually basically kinda sorta maybe overall everything whole thing things
 a an the his her their its my your this that these those it he she they them person man woman
 character figure guy please should would could can will now just also and or then so while as
 is are be being do does make makes made let have has at on in of to with by for up hers own

@@ -255,6 +255,10 @@ LIFT = 0.05      # m: a leg goal this far above the floor lifts its foot off it
 EASE = 4         # frames over which a goal's limb travels to its place and back (reach.py)
 
 
+# measures that bend a leg without moving its foot ("bend the knees more": the knee's angle)
+STILL_FEET = ("angle",)
+
+
 def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int = 4,
                   codebook=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where the plan's goals move the feet themselves: (T, F) ``moving`` (the EASE frames
@@ -266,9 +270,10 @@ def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int
     A JointGoal whose joint or target is a foot's ankle or toe places that foot ("feet apart",
     "feet together", "stand on one leg"); one aimed at the floor with a height above LIFT
     lifts it; so does a MeasureGoal on a distance to a foot joint ("a wider stance"; with the
-    ``codebook`` that names its joints). Goals on the knees alone (a crouch) leave the feet
-    where they stand. ``step``: frames per code step."""
+    ``codebook`` that names its joints). Goals on the knees alone (a crouch: a knee aimed at a
+    point above its ankle, a knee's angle) leave the feet where they stand. ``step``: frames per code step."""
     feet = [j for foot in skeleton.feet for j in foot]
+    foot_names = {skeleton.joints[j] for j in feet}
     moving = np.zeros((num_frames, len(feet)), bool)
     placed = np.zeros_like(moving)
     lifted = np.zeros((num_frames, len(skeleton.feet)), bool)
@@ -276,9 +281,12 @@ def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int
         leg = {skeleton.joints[j] for j in foot}
         cols = [feet.index(j) for j in foot]
         for g in goals:
-            named = ({g.joint, g.target} if isinstance(g, JointGoal) else
+            # a knee aimed at a point above its own ankle (a crouch) moves the knee, not the foot
+            named = (({g.joint, g.target} if g.joint in foot_names else {g.joint})
+                     if isinstance(g, JointGoal) else
                      set(codebook.categories[g.category].joints)
-                     if isinstance(g, MeasureGoal) and codebook is not None else set())
+                     if isinstance(g, MeasureGoal) and codebook is not None
+                     and codebook.categories[g.category].type.measure not in STILL_FEET else set())
             if not named & leg:
                 continue
             a, b = max(0, step * g.steps[0]), min(num_frames, step * g.steps[1])

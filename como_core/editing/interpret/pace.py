@@ -1,0 +1,88 @@
+"""Speed words → a time-stretch factor (2: the window plays at half speed, 0.5: twice as fast).
+
+Three tables, read in this order (the first that matches decides):
+
+1. ``MULTIPLES``: a stated amount — "3 times faster", "2x speed", "twice as long", "in half the
+   time", "50 percent slower" (the clause's "%" was dropped with the other punctuation).
+2. ``SPEEDS``: the words of a pace, as families rather than single words — the pace itself
+   turned up or down ("pick up the pace", "lower the tempo", "at a brisker pace"), the plain
+   comparatives and their synonyms ("quicker", "briskly", "slow-mo", "at a crawl"), and those
+   turned around ("less hurried", "not so fast").
+3. ``SPLIT_VERBS``: a verb whose particle comes later ("speed the whole thing up", "slow it
+   right down"): the verb and its particle are read together, the words between left to the
+   other tables.
+
+A pace noun left after any of them ("at a relaxed pace": the mood says how) carries no edit of
+its own (``PACE``).
+"""
+
+from __future__ import annotations
+
+import re
+
+FASTER, SLOWER = 1 / 1.75, 1.75   # a plain "faster" / "slower": a change one sees at once
+STRENGTH = {"weak": 0.5, "normal": 1.0, "strong": 2.0}   # exponent on the factor
+
+PACE = r"pace|tempo|speed|rhythm|rate|cadence"
+_COUNT = r"\d+(?:\.\d+)?|two|three|four|five|six|seven|eight|nine|ten"
+_WORDS = {"two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8,
+          "nine": 9, "ten": 10, "twice": 2, "double": 2, "triple": 3, "half": 0.5}
+_QUICK = r"fast(?:er)?|quick(?:er|ly)?|rapid(?:ly)?|speedier|swift(?:er|ly)?"
+_SLOW = r"slow(?:er|ly)?"
+
+
+def _count(text: str) -> float:
+    return float(_WORDS.get(text, text))
+
+
+# (pattern, rule(match) → factor), longest phrases first
+MULTIPLES = (
+    (rf"(?P<n>{_COUNT}|twice) ?(?:x|times) (?:as )?(?P<w>{_QUICK}|{_SLOW}|long(?:er)?)"
+     rf"|(?P<n2>{_COUNT}|twice) ?(?:x|times) (?:the )?(?:{PACE})",
+     lambda m: (1 / _count(m["n2"])) if m["n2"] else
+     (1 / _count(m["n"]) if re.fullmatch(_QUICK, m["w"]) else _count(m["n"]))),
+    (rf"x ?(?P<n>{_COUNT}) (?:{PACE}|faster|quicker)|(?P<w>double|triple) (?:the )?(?:{PACE})",
+     lambda m: 1 / _count(m["n"] or m["w"])),
+    (r"(?:in )?half the time|twice as (?:fast|quick(?:ly)?|rapid(?:ly)?)",
+     lambda m: 0.5),
+    (rf"twice as (?:slow(?:ly)?|long)|(?:at )?half (?:the )?(?:{PACE})|half as (?:fast|quick(?:ly)?)",
+     lambda m: 2.0),
+    (rf"(?P<n>\d+) ?(?:percent |per cent )?(?P<w>{_QUICK}|{_SLOW})",
+     lambda m: (1 / (1 + _count(m["n"]) / 100)) if re.fullmatch(_QUICK, m["w"])
+     else 1 + _count(m["n"]) / 100),
+)
+
+_UP = r"pick(?:s|ed|ing)? up|up|increas(?:e|es|ed|ing)|rais(?:e|es|ed|ing)|boost(?:s|ed|ing)?" \
+      r"|quicken(?:s|ed|ing)?|ramp(?:s|ed|ing)? up|crank(?:s|ed|ing)? up"
+_DOWN = r"slow(?:s|ed|ing)?(?: down)?|reduc(?:e|es|ed|ing)|lower(?:s|ed|ing)?" \
+        r"|decreas(?:e|es|ed|ing)|drop(?:s|ped|ping)?|eas(?:e|es|ed|ing) off|cut(?:s|ting)?"
+_THE = r"(?:(?:the|his|her|its|their|a|an) )?"
+
+# (pattern, factor), first match wins
+SPEEDS = (
+    # turned around: "less hurried", "not so fast"
+    (rf"(?:less|not (?:so|as|too)) (?:{_QUICK}|hurried(?:ly)?|rushed|brisk(?:ly)?)", SLOWER),
+    (rf"(?:less|not (?:so|as|too)) {_SLOW}", FASTER),
+    # the pace itself, turned up or down, or said to be another
+    (rf"(?:{_UP}) {_THE}(?:{PACE})|{_THE}(?:faster|quicker|brisk(?:er)?|higher|rapid|swift"
+     rf"|speedier|hurried) (?:{PACE})", FASTER),
+    (rf"(?:{_DOWN}) {_THE}(?:{PACE})|{_THE}(?:slower|lower|gentler|leisurely|unhurried)"
+     rf" (?:{PACE})", SLOWER),
+    (rf"slow ?mo(?:tion)?|slo ?mo|{_SLOW}(?: down)?|more slowly|leisurel(?:y|ily)|unhurried(?:ly)?"
+     r"|decelerat(?:e|es|ed|ing)|(?:at|to) a crawl|(?:at )?a snail s pace|crawl(?:s|ing)?"
+     r"|(?:take|takes|taking) (?:it|things) (?:slow(?:ly)?|easy)"
+     r"|(?:take|takes|taking) (?:your|his|her|their|its) time"
+     r"|in no hurry|drag(?:s|ged|ging)? (?:it|this|that) out", SLOWER),
+    (rf"{_QUICK}|more quickly|quicken(?:s|ed|ing)?|speed(?:s|ed|ing)? up|hurr(?:y|ies|ied|iedly)"
+     r"|rush(?:es|ed|ing)?|brisk(?:ly|er)?|accelerat(?:e|es|ed|ing)|in a hurry"
+     r"|get(?:s)? a move on|step on it|zip(?:s|ped|ping)? through|race(?:s|d)? through"
+     r"|double[- ]?time", FASTER),
+)
+
+# (verb, particle, factor): "speed the whole thing up", "slow it right down" (tried before
+# SPEEDS: "slow" alone would leave "right down" unread)
+SPLIT_VERBS = (
+    (r"speed(?:s|ed|ing)?|hurr(?:y|ies|ied)", r"(?:right |way )?up", FASTER),
+    (r"slow(?:s|ed|ing)?", r"(?:right |way |all the way )?down", SLOWER),
+)
+SPLIT_GAP = 3             # words a split verb's particle may come after it
