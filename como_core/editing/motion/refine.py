@@ -56,6 +56,10 @@ class RefineConfig:
     goal: float = 4.0             # weight of the plan's goals
     contact: float = 1.0          # weight of the feet's contact heights and slide
     floor: float = 10.0           # weight of joints below the floor
+    # frames the correction is averaged over (triangular, centred): the codes weigh on one
+    # sampled frame per step, and Adam moves every frame's own parameters by about its step
+    # size, so unsmoothed corrections made a sawtooth at the code rate (jerky, busier motion)
+    window: int = 9
 
 
 DEFAULT = RefineConfig()
@@ -126,6 +130,22 @@ def _fk(root, dirs, lengths, ancestry):
     """root (W, 3), dirs (W, J, 3) (the root's row unused) → joints (W, J, 3)."""
     bones = dirs / dirs.norm(dim=-1, keepdim=True).clamp_min(1e-9) * lengths[:, None]
     return root[:, None] + torch.einsum("jk,wkd->wjd", ancestry, bones)
+
+
+def _lowpass(width: int, frames: int) -> torch.Tensor | None:
+    """(W, W) rows averaging each frame with its neighbours (a triangle ``width`` frames wide,
+    rows renormalized at the window's ends); None when there is nothing to average."""
+    half = max(width, 1) // 2
+    if half == 0 or frames < 2:
+        return None
+    t = np.arange(frames)
+    w = np.clip(half + 1 - np.abs(t[:, None] - t[None, :]), 0, None).astype(np.float64)
+    return _f(w / w.sum(axis=1, keepdims=True))
+
+
+def _smoothed(x: torch.Tensor, m: torch.Tensor | None) -> torch.Tensor:
+    """(W, ...) averaged along time by the rows of ``m`` (_lowpass)."""
+    return x if m is None else (m @ x.reshape(len(x), -1)).reshape(x.shape)
 
 
 def _step_frames(steps: tuple[int, int], index: np.ndarray, f0: int, f1: int) -> np.ndarray:
@@ -443,8 +463,11 @@ def refine(joints: np.ndarray, grid: np.ndarray, steps: tuple[int, int], codeboo
     root = root0.clone().requires_grad_(True)
     dirs = dirs0.clone().requires_grad_(True)
 
+    lowpass = _lowpass(cfg.window, len(base))
+
     def moved():
-        return _fk(root0 + (root - root0) * root_axes, dirs0 + (dirs - dirs0) * free, lengths, ancestry)
+        return _fk(root0 + _smoothed(root - root0, lowpass) * root_axes,
+                   dirs0 + _smoothed(dirs - dirs0, lowpass) * free, lengths, ancestry)
 
     adam = _Adam((root, dirs), cfg.lr)
     for _ in range(cfg.iterations):
