@@ -166,7 +166,7 @@ def test_interpreter_appends_completion_and_opt_out_leaves_it_out():
 
 def test_completion_comes_before_length_changes():
     grid = C.bank_for(CB).rows[:20].astype(np.int64)
-    plan = interpret("walk tiredly", grid)
+    plan = interpret("walk energetically", grid)
     names = [op.name for op in plan.operations]
     assert "complete_pose" in names and names[-1] == "time_stretch"
     assert names.index("complete_pose") < names.index("time_stretch")

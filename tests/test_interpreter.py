@@ -13,7 +13,8 @@ from como_core.codebook import PAPER_CODEBOOK as CB
 from como_core.editing.grid.ops import apply_plan
 from como_core.editing.interpret import interpreter
 from como_core.editing.interpret import vocabulary as V
-from como_core.editing.plan import EditNotUnderstood, RootGoal
+from como_core.editing.interpret.moods import MOODS
+from como_core.editing.plan import EditNotUnderstood, MeasureGoal, RootGoal
 from como_core.paths import SAMPLES
 
 # The plans as read, without the pose completion appended after them (tests/test_complete.py)
@@ -373,21 +374,30 @@ def test_more_energetic_widens_the_swings_and_speeds_up(walk):
     # their steps on the source's path
     assert cid("angle", "L-elbow") in scale.args["categories"]
     assert cid("angle", "L-knee") not in scale.args["categories"]
-    assert ops_named(plan, "time_stretch")[0].args["factor"] == pytest.approx(0.85)
+    assert ops_named(plan, "time_stretch")[0].args["factor"] == pytest.approx(0.8)
     elbow = cid("angle", "L-elbow")
     assert np.ptp(out[:, elbow]) >= np.ptp(walk[:, elbow])
     assert "trajectory" not in plan.parts and "left leg" not in plan.parts
 
 
-def test_tired_is_less_bent_lower_and_slower(walk):
+def test_tired_stoops_and_slows_down(walk):
     plan, out = run("make the walk look tired", walk)
-    shifts = {c: op.args["delta"] for op in ops_named(plan, "shift_levels")
-              for c in op.args["categories"]}
-    assert shifts[cid("angle", "L-elbow")] > 0                           # straighter arms
-    assert cid("angle", "L-knee") not in shifts                          # the steps are the source's
-    assert shifts[cid("relpos_y", "L-hand vs L-shoulder")] < 0           # lower
-    assert ops_named(plan, "time_stretch")[0].args["factor"] > 1
+    # a stoop past the source's trunk, in joint space (a code shift leaned the walk 20-38 deg)
+    (stoop,) = [g for g in plan.goals if isinstance(g, MeasureGoal)]
+    assert stoop.category == cid("orientation", "pelvis vs neck") and stoop.margin >= 8
+    assert stoop.direction == (1 if CB.types["orientation"].words[-1] == "horizontal" else -1)
+    assert not ops_named(plan, "shift_levels")                          # the steps are the source's
+    assert ops_named(plan, "time_stretch")[0].args["factor"] > 1.4
     assert len(out) > len(walk)
+    # the stoop covers the slowed clip, not only its first steps
+    assert stoop.steps == (0, len(out))
+
+
+def test_sneaking_crouches_on_every_frame(walk):
+    plan, _ = run("sneak along quietly", walk)
+    knees = {g.category for g in plan.goals if isinstance(g, MeasureGoal)}
+    assert knees == {cid("angle", "L-knee"), cid("angle", "R-knee")}
+    assert all(g.direction == -1 and g.margin >= 10 for g in plan.goals)   # smaller angle: bent
 
 
 def test_less_energetic_inverts_the_mood(walk):
@@ -406,7 +416,7 @@ def test_swing_the_arms_more(walk):
 def test_speed_and_mood_stretches_merge(walk):
     plan, out = run("walk slower and more energetically", walk)
     (stretch,) = ops_named(plan, "time_stretch")
-    assert stretch.args["factor"] == pytest.approx(1.75 * 0.85)
+    assert stretch.args["factor"] == pytest.approx(1.75 * 0.8)
 
 
 # -- not understood ------------------------------------------------------------------------------
@@ -460,10 +470,14 @@ def test_every_code_word_in_the_vocabulary_exists_in_the_codebook():
         for (type_name, name), words in (a.codes or {}).items():
             cid(type_name, name)
             assert set(words) <= set(CB.types[type_name].words), (a.name, name)
-    for mood in V.MOODS:
+    for mood in MOODS:
         for effect in mood.effects:
             if effect[0] == "shift":
                 assert any(effect[3] in CB.types[t].words for t in effect[2])
+            if effect[0] == "past":
+                for type_name, name in effect[1]:
+                    assert effect[2] in CB.types[type_name].words
+                    cid(type_name, name)
     for part in V.PARTS:
         for j in part.joints:
             for s in ("L", "R"):

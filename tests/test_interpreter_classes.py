@@ -228,9 +228,9 @@ def test_until_the_matcher_is_loaded_the_tables_read_alone_and_say_so(walk):
     unloaded = interpreter.Interpreter(CB, matcher=loading)
     plan = unloaded.interpret("raise the left hand at the end", walk, complete=False, wait=False)
     assert plan.operations and any("word tables only" in line for line in plan.summary)
-    with pytest.raises(EditNotUnderstood, match=r"not understood: 'grind' \(the meaning matcher "
+    with pytest.raises(EditNotUnderstood, match=r"not understood: 'skid' \(the meaning matcher "
                                                 r"is still loading\)"):
-        unloaded.interpret("grind to a halt", walk, complete=False, wait=False)
+        unloaded.interpret("skid to a halt", walk, complete=False, wait=False)
 
 
 # -- class 8: plans name their parts; completion fills in only those ---------------------------

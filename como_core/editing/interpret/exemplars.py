@@ -9,7 +9,7 @@ default body parts). So "halt", "come to a stop" and "bring the walk to an end" 
 without each being a word in a list.
 
 Each row: ``kind`` names the builder (the interpreter's BUILDERS table), ``args`` what the
-intent brings (vocabulary rows by name: a Direction, an Action, a Mood, a contact target of
+intent brings (vocabulary rows by name: a Direction, an Action, a moods.Mood, a contact target of
 targets.py; default parts as vocabulary.PARTS names, both sides). Exemplars are our own
 phrasings of the edit, short, without time words or sides (those stay anchors).
 """

@@ -132,7 +132,7 @@ class Edits:
         return max(0, int(differs[0]) - 1), int(differs[-1]) + 1
 
     def moods(self, grid, window, moods, less: int, goals: list | None = None) -> list[Step]:
-        """A mood's effects (vocabulary.Mood) over the window; its "past" effects append
+        """A mood's effects (moods.Mood) over the window; its "past" effects append
         MeasureGoals to ``goals`` (their steps: the window after the mood's own stretch)."""
         s, e = window
         steps = []

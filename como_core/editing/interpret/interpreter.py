@@ -35,9 +35,10 @@ import numpy as np
 from ...codebook import PAPER_CODEBOOK, Codebook
 from ...skeleton import BODY_PARTS
 from ..grid.completion import CELL_OPS, completion
-from ..grid.ops import apply_operation
-from ..plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, PoseGoal, RootGoal
+from ..grid.ops import apply_operation, stretched_length
+from ..plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, PoseGoal, RootGoal, shift_goal
 from . import detectors as D
+from . import moods as MOODS
 from . import pace as PACE
 from . import poses as P
 from . import targets as T
@@ -205,6 +206,7 @@ class Interpreter:
         notes: list[str] = []
         windows: list = []
         goals: list = []
+        clause_goals: list[tuple[list, list]] = []    # (goals, the clause's own length changes)
         parts: set[str] = set()
         prefix = None
         for i, text in enumerate(clauses):
@@ -219,8 +221,14 @@ class Interpreter:
             windows.append(c.window)
             understood += c.r.understood
             notes += c.notes
-            goals += c.goals
+            clause_goals.append((c.goals, [st.op for st in c.steps if st.op.name in RESIZES]))
             parts |= c.parts
+        # a clause's goals are in the source's steps; another clause's stretch, pause or cut
+        # moves them ("walk twice as fast, then halt at the end": the stop ends the shorter clip)
+        resizes = [op for _, own in clause_goals for op in own]
+        for own_goals, own in clause_goals:
+            others = [op for op in resizes if not any(op is x for x in own)]
+            goals += [moved_goal(g, others) for g in own_goals]
         steps = self.ordered(steps)
         parts |= {limb for p in parts for limb in LIMBS.get(p, ())}
         named = [p for p in ALL_PARTS if p in parts]
@@ -304,7 +312,7 @@ class Interpreter:
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
             stop=stop, cut=bool(r.find(V.CUT, "cut")),
             stop_verb=bool(r.find(V.STOP_VERB, "stop")), remove=bool(r.find(V.REMOVE, "remove")),
-            moods=[mood for mood in V.MOODS if r.find(mood.pattern, f"mood: {mood.name}")],
+            moods=[mood for mood in MOODS.MOODS if r.find(mood.pattern, f"mood: {mood.name}")],
             contacts=self.contacts(r), mentions=self.mentions(r), speed=self.speed(r),
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
@@ -489,7 +497,7 @@ class Interpreter:
         if "factor" in args and a.speed is None:
             a.speed = float(args["factor"] ** PACE.STRENGTH[a.strength])
         if "mood" in args and not a.moods:
-            a.moods = [m for m in V.MOODS if m.name == args["mood"]]
+            a.moods = [m for m in MOODS.MOODS if m.name == args["mood"]]
         if "pose" in args:
             a.pose = P.POSE_BY_NAME[args["pose"]]
         return match.intent.kind
@@ -513,10 +521,16 @@ class Interpreter:
     def action_times(self, r: Reading, grid) -> list[When]:
         """"while waving", "when he kicks", "during the turn", "after the jump": the steps where
         the source's codes show the action (detectors.py)."""
-        lead = r"(?P<lead>while|when(?:ever)?|as|during|throughout|after|before|until|till)"
-        who = r"(?:(?:he|she|they|it|the person|the figure) )?(?:is |are |does |starts |begins )?"
+        lead = (r"(?:right |just |soon |shortly |immediately )?(?P<lead>while|whilst|when(?:ever)?|as"
+                r"|during|throughout|after|before|until|till|once|each time|every time"
+                r"|the moment|as soon as|in the middle of|at|on)")
+        # who does it: a pronoun, or the limb itself ("while the hand is waving")
+        who = (r"(?:(?:he|she|they|it|the person|the figure|the man|the woman|the character"
+               r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
+               r"(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps )?"
+               r"(?:to |on )?")
         what = (r"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)"
-                r"(?: up)?)?")
+                r"(?: up)?)?(?: hello| goodbye| bye| hi| around)?")
         out = []
         for sign in D.SIGNS:
             for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern}){what}",
@@ -532,6 +546,8 @@ class Interpreter:
                                             f"edit by")
                 s, e = max(found, key=lambda w: (w[1] - w[0], -w[0]))
                 lead_word = m["lead"]
+                if lead_word in ("at", "on") and not re.search(rf"\b(?:the|his|her|their|a) (?:{sign.pattern})", m[0]):
+                    continue                   # "at the kick", "on the jump"; not "at waving"
                 if lead_word == "after":
                     out.append(When(m[0], e, None) if e < len(grid) else When(m[0], s, e))
                 elif lead_word in ("before", "until", "till"):
@@ -642,7 +658,20 @@ class Interpreter:
         more when both do), else the side whose part moves the most; None when alike."""
         sign = self.sign_of(c, part)
         if sign is None:
-            return self.mover(c.grid, part)
+            # "do it with the opposite arm": what the source's limb does, a held raise included
+            # (a held limb changes few codes, so moving more would not find it)
+            limb = D.LIMB.get(part.name)
+            steps = {"L": 0, "R": 0}
+            for s in D.SIGNS:
+                if s.sided and s.part == limb:
+                    try:
+                        for k, n in D.acting_sides(c.grid, s, self.codebook).items():
+                            steps[k] += n
+                    except D.Undetectable:
+                        continue
+            top = max(steps, key=lambda k: steps[k])
+            low = steps["R" if top == "L" else "L"]
+            return top if steps[top] > MOVES_MORE * low else self.mover(c.grid, part)
         acting = self.acting(c, sign)
         if len(acting) != 1:
             try:
@@ -679,13 +708,18 @@ class Interpreter:
     def build_pause(self, c: Clause) -> list[Step]:
         """Insert held steps that stand still: the pose of the step before, with the trajectory
         and the legs of standing (as a stop), and a RootGoal over them."""
-        self.whole(c)
         timed = any(w.duration for w in c.a.whens) and not c.a.selected
+        part = next((w for w in c.a.whens if w.duration is None and w.start is not None
+                     and w.end is not None), None)
+        # "freeze at the end", "pause for the last part": nothing follows to resume, so the
+        # motion stops there and stays stopped (a stop, not inserted steps)
+        if not timed and part is not None and part.anchor_end and not c.a.selected:
+            c.notes.append("a pause that lasts to the end: a stop")
+            return self.build_stop(c)
+        self.whole(c)
         n = c.window[1] - c.window[0] if timed else round(V.PAUSE_SECONDS * STEPS_PER_SECOND)
         # "pause (for 2 s) in the middle": halfway through the part named, not at its edge;
         # "after 2 s", "halfway" (a point, open to the clip's end) or no time: where it starts
-        part = next((w for w in c.a.whens if w.duration is None and w.start is not None
-                     and w.end is not None), None)
         s = c.window[0] if part is None or c.a.selected else \
             min(len(c.grid), (max(0, math.floor(part.start)) + min(len(c.grid), math.ceil(part.end))) // 2)
         block = np.repeat(c.grid[max(s - 1, 0)][None], n, axis=0)
@@ -1309,6 +1343,40 @@ class Interpreter:
             gaps = np.flatnonzero(np.diff(before) > 1)
             return int(before[gaps[-1] + 1] if len(gaps) else before[0])
         return int(after[-1]) if len(after) else None
+
+
+RESIZES = ("time_stretch", "insert_steps", "delete_steps")
+
+
+def moved_step(p: int, ops, end: bool = False) -> int:
+    """Where step boundary ``p`` of the source grid lands after the length changes ``ops`` (their
+    windows in the source's steps and apart, as Interpreter.ordered applies them); ``end``: the
+    boundary ends a window (steps inserted at it come after it)."""
+    shift = 0
+    for op in ops:
+        a = op.args
+        if op.name == "time_stretch":
+            n = a["end"] - a["start"]
+            m = stretched_length(n, a["factor"])
+            if p >= a["end"]:
+                shift += m - n
+            elif p > a["start"]:
+                shift += round((p - a["start"]) * m / n) - (p - a["start"])
+        elif op.name == "insert_steps":
+            count = a["steps"] if isinstance(a["steps"], int) else len(a["steps"])
+            if p > a["start"] or (p == a["start"] and not end):
+                shift += count
+        elif op.name == "delete_steps":
+            shift -= min(max(p - a["start"], 0), a["end"] - a["start"])
+    return p + shift
+
+
+def moved_goal(goal, ops):
+    """The goal over its steps as they land after ``ops`` (moved_step); itself without any."""
+    if not ops:
+        return goal
+    s, e = moved_step(goal.steps[0], ops), moved_step(goal.steps[1], ops, end=True)
+    return shift_goal(goal, s, max(e, s + 1))
 
 
 def describe_goal(goal) -> str:

@@ -268,8 +268,11 @@ STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|leave out|give up")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
-STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still"
-        r"|come(?:s)? to (?:a )?(?:stop|halt|standstill|rest)|stand(?:s|ing)? still"
+STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|ing)?"
+        r"|freez(?:e|es|ing) in place|stay(?:s)? still"
+        r"|stop(?:s|ped|ping)? (?:dead|short|in (?:his|her|their|its) tracks)|(?:a )?dead stop"
+        r"|come(?:s)? to (?:a )?(?:complete |full |dead |total )?(?:stop|halt|standstill|rest)"
+        r"|stand(?:s|ing)? still"
         r"|stop(?:s|ped|ping)? (?:and )?stand(?:s|ing)?(?: still)?|stay(?:s)? (?:in place|put)"
         r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place")
 
@@ -290,59 +293,11 @@ NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite) side)?"
           r"|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides|flip (?:the )?sides"
           r"|(?:with|on|use|to) the (?:other|opposite) side")
-PAUSE = r"paus(?:e|es|ing)|freez(?:e|es|ing)|hold still|wait(?:s|ing)?"
+PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|breather|rest)"
+         r"(?= for| of| in| at| after| halfway| midway|$))|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
+         r"|hold still|wait(?:s|ing)?")
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
-
-# -- style and mood -----------------------------------------------------------------------------
-
-ARMS, LEGS, KNEES, HANDS, TORSO = ("arm",), ("leg",), ("knee",), ("hand",), ("torso",)  # PARTS
-
-
-@dataclass(frozen=True)
-class Mood:
-    name: str
-    pattern: str
-    effects: tuple[tuple, ...]
-    # ("scale", parts, types, factor): swing the parts' codes more (> 1) or less about their median
-    # ("shift", parts, types, word, levels): move the parts towards a code word (sign: its type)
-    # ("stretch", factor): play the window slower (> 1) or faster
-    # ("past", categories, word, margin): past the source's measure towards the word, by a
-    # margin in the measure's units (a MeasureGoal: "upright" where the codes already are)
-    # The legs' stride is the pace's business (a stretch plays the source's own steps slower):
-    # swinging them less over the same path would make the feet slide.
-
-
-MOODS: tuple[Mood, ...] = (
-    Mood("energetic", r"energetic(?:ally)?|vigorous(?:ly)?|lively|excited(?:ly)?"
-         r"|enthusiastic(?:ally)?|dynamic(?:ally)?|bouncy|powerful(?:ly)?|happ(?:y|ily)"
-         r"|cheerful(?:ly)?|joyful(?:ly)?", (
-             ("scale", ARMS, ("angle", "distance"), 1.5),
-             ("stretch", 0.85))),
-    Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
-         r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|slump(?:s|ed|ing)?"
-         r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable", (
-             ("scale", ARMS, ("angle", "distance"), 0.6),
-             ("shift", ARMS, ("angle",), "straight", 2),
-             ("shift", HANDS, ("relpos_y",), "below", 1),
-             ("shift", TORSO, ("relpos_z",), "in front of", 1),
-             ("stretch", 1.45))),           # tired and elderly gaits are about a third slower
-    # upright, not leaning back: the trunk's tilt from the vertical, less than the source's
-    Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?", (
-        ("past", (("orientation", "pelvis vs neck"),), "vertical", 6.0),)),
-    Mood("calm", r"calm(?:ly)?|relaxed(?:ly)?|gentle|gently|smooth(?:ly)?|peaceful(?:ly)?"
-         r"|casual(?:ly)?", (
-             ("scale", ARMS, ("angle", "distance"), 0.7),
-             ("stretch", 1.15))),
-    Mood("angry", r"angr(?:y|ily|ier)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?|mad"
-         r"|enraged|fierce(?:ly)?", (
-        ("scale", ARMS, ("angle", "distance"), 1.5),
-        ("stretch", 0.8))),
-    Mood("cautious", r"sneak(?:y|ily|ing)|stealth(?:y|ily)|cautious(?:ly)?|careful(?:ly)?"
-         r"|tipto(?:e|es|eing|ing)|on tiptoes?|creep(?:s|ing)?|quiet(?:ly)?", (
-        ("shift", KNEES, ("angle",), "bent to almost 10 degrees", 2),
-        ("stretch", 1.4))),
-)
 
 # -- what the codes cannot carry ----------------------------------------------------------------
 
@@ -360,6 +315,7 @@ UNSUPPORTED = (
 # Words that carry no edit of their own.
 STOPWORDS = frozenset("""
 pls plz kindly ok okay hey um uh hmm actually basically kinda sorta maybe overall everything whole thing things
+re ll ve m d posture manner style mood attitude demeanor demeanour vibe gait
 a an the his her their its my your this that these those it he she they them person man woman
 character figure guy please should would could can will now just also and or then so while as
 is are be being do does make makes made let have has at on in of to with by for up hers own

@@ -1,0 +1,82 @@
+"""Style and mood words → what they do to a motion, as a table (one row per mood).
+
+A mood is read from the whole clause ("walk like a tired old man", "sneakily", "more energetic")
+and acts over the clause's window. What each does was chosen by what one sees (and what a
+check on the joints finds) in such a motion, not by the codes alone:
+
+- the **pace** (``stretch``): the source's own frames played slower or faster (retime.py), so
+  the feet step where they stepped and every pose is a real one. It is what makes a motion look
+  tired, calm, energetic or angry most of all: a tired or elderly gait is about a third slower.
+- **joint-space margins** (``past``): a measure pushed past the source's own by a margin, on
+  every frame (a MeasureGoal): the trunk's stoop (tired), its uprightness (proud), the knees of a
+  crouched, sneaking walk. A code shift would say the same in 10° bins and 3-level offsets, and
+  a one-level "neck in front of the pelvis" leaned a tired walk by 20-38°.
+- **swings** (``scale``): the arms' angle and distance codes spread about their median (an
+  energetic or angry walk swings its arms wider).
+
+Effects, by their first word:
+  ("scale", parts, types, factor): swing the parts' codes more (> 1) or less about their median
+  ("shift", parts, types, word, levels): move the parts towards a code word (sign: its type)
+  ("stretch", factor): play the window slower (> 1) or faster
+  ("past", categories, word, margin): past the source's measure towards the word, by a margin
+  in the measure's units (degrees, meters)
+The legs' stride is the pace's business: swinging them less over the same path would make the
+feet slide.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+ARMS, LEGS, KNEES, HANDS, TORSO = ("arm",), ("leg",), ("knee",), ("hand",), ("torso",)  # PARTS
+TRUNK = (("orientation", "pelvis vs neck"),)        # the trunk's tilt from the vertical
+BOTH_KNEES = (("angle", "L-knee"), ("angle", "R-knee"))
+BENT = "bent to almost 10 degrees"                   # the knee angle's most bent word
+
+
+@dataclass(frozen=True)
+class Mood:
+    name: str
+    pattern: str
+    effects: tuple[tuple, ...]
+
+
+MOODS: tuple[Mood, ...] = (
+    Mood("energetic", r"energetic(?:ally)?|vigorous(?:ly)?|lively|excited(?:ly)?"
+         r"|enthusiastic(?:ally)?|dynamic(?:ally)?|bouncy|powerful(?:ly)?|happ(?:y|ily)"
+         r"|cheerful(?:ly)?|joyful(?:ly)?|peppy|perky|spirited|full of (?:energy|beans|life)"
+         r"|with (?:more |lots of |a lot of )?(?:energy|pep|vigou?r|gusto|zest)", (
+             ("scale", ARMS, ("angle", "distance"), 1.5),
+             ("stretch", 0.8))),
+    # a stoop of 10° past the source's trunk; a pace well over a third slower (a tired or elderly
+    # gait is 30-40 % slower, and the stoop itself busies the upper body)
+    Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
+         r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|slump(?:s|ed|ing)?"
+         r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable|bored"
+         r"|worn out|drained|heavy|heavily|listless(?:ly)?|glum(?:ly)?|unhappy|down ?cast"
+         r"|drag(?:s|ging)? (?:(?:your|his|her|their|the) )?(?:feet|self|yourself|himself|herself)"
+         r"(?: along)?|stoop(?:s|ed|ing)?", (
+             ("past", TRUNK, "horizontal", 10.0),
+             ("stretch", 1.6))),
+    # upright, not leaning back: the trunk's tilt from the vertical, less than the source's
+    Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?"
+         r"|regal(?:ly)?|majestic(?:ally)?|haughty|haughtily|self assured|straight backed"
+         r"|with a straight back|head (?:held )?high|shoulders back", (
+        ("past", TRUNK, "vertical", 6.0),)),
+    # the arms' swing left as the source's: narrowing its codes made the refined arms busier
+    Mood("calm", r"calm(?:ly)?|relaxed(?:ly)?|gentle|gently|smooth(?:ly)?|peaceful(?:ly)?"
+         r"|casual(?:ly)?|serene(?:ly)?|tranquil(?:ly)?|easy going|laid back|mellow|chill(?:ed)?", (
+             ("stretch", 1.3),)),
+    Mood("angry", r"angr(?:y|ily|ier)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?|mad"
+         r"|enraged|fierce(?:ly)?|irritated|annoyed|grump(?:y|ily)|stomp(?:s|ing)?|livid"
+         r"|frustrated|in a rage|rage", (
+        ("scale", ARMS, ("angle", "distance"), 1.5),
+        ("stretch", 0.8))),
+    # a crouched walk: the knees 15° past the source's bend on every frame (the pelvis drops
+    # about 5 cm), slower
+    Mood("cautious", r"sneak(?:y|ily|ing|s)?|stealth(?:y|ily)|cautious(?:ly)?|careful(?:ly)?"
+         r"|tipto(?:e|es|eing|ing)|on tiptoes?|creep(?:s|ing|y)?|quiet(?:ly)?|nervous(?:ly)?"
+         r"|timid(?:ly)?|wary|warily|furtive(?:ly)?|on guard|prowl(?:s|ing)?|like a (?:thief|spy|cat)", (
+        ("past", BOTH_KNEES, BENT, 15.0),
+        ("stretch", 1.4))),
+)
