@@ -32,6 +32,8 @@ ARMS, LEGS, KNEES, HANDS, TORSO = ("arm",), ("leg",), ("knee",), ("hand",), ("to
 TRUNK = (("orientation", "pelvis vs neck"),)        # the trunk's tilt from the vertical
 BOTH_KNEES = (("angle", "L-knee"), ("angle", "R-knee"))
 BENT = "bent to almost 10 degrees"                   # the knee angle's most bent word
+# arms swinging half as wide again, at a brisker pace (an energetic and an angry walk alike)
+BRISK = (("scale", ARMS, ("angle", "distance"), 1.5), ("stretch", 0.8))
 
 
 @dataclass(frozen=True)
@@ -45,9 +47,7 @@ MOODS: tuple[Mood, ...] = (
     Mood("energetic", r"energetic(?:ally)?|vigorous(?:ly)?|lively|excited(?:ly)?"
          r"|enthusiastic(?:ally)?|dynamic(?:ally)?|bouncy|powerful(?:ly)?|happ(?:y|ily)"
          r"|cheerful(?:ly)?|joyful(?:ly)?|peppy|perky|spirited|full of (?:energy|beans|life)"
-         r"|with (?:more |lots of |a lot of )?(?:energy|pep|vigou?r|gusto|zest)", (
-             ("scale", ARMS, ("angle", "distance"), 1.5),
-             ("stretch", 0.8))),
+         r"|with (?:more |lots of |a lot of )?(?:energy|pep|vigou?r|gusto|zest)", BRISK),
     # a stoop of 10° past the source's trunk; a pace well over a third slower (a tired or elderly
     # gait is 30-40 % slower, and the stoop itself busies the upper body)
     Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
@@ -69,9 +69,7 @@ MOODS: tuple[Mood, ...] = (
              ("stretch", 1.3),)),
     Mood("angry", r"angr(?:y|ily|ier)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?|mad"
          r"|enraged|fierce(?:ly)?|irritated|annoyed|grump(?:y|ily)|stomp(?:s|ing)?|livid"
-         r"|frustrated|in a rage|rage", (
-        ("scale", ARMS, ("angle", "distance"), 1.5),
-        ("stretch", 0.8))),
+         r"|frustrated|in a rage|rage", BRISK),
     # a crouched walk: the knees 15° past the source's bend on every frame (the pelvis drops
     # about 5 cm), slower
     Mood("cautious", r"sneak(?:y|ily|ing|s)?|stealth(?:y|ily)|cautious(?:ly)?|careful(?:ly)?"
