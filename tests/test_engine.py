@@ -172,13 +172,38 @@ def test_studio_and_como_edit_read_files_the_same_way(session, tmp_path, capsys)
     again = open_document(edited, other)
     assert again.notes and "parsed again" in again.notes[0]
     s.undo()
-    project = s.save(tmp_path / "p.como")
-    assert main(["edit", str(project), "raise the left hand", "--dry-run"]) == 2
-    assert "como edit reads motion files" in capsys.readouterr().err
     with pytest.raises(MotionFormatError, match="cannot open .xyz") as studio:
         s.open(tmp_path / "clip.xyz")
     assert main(["edit", str(tmp_path / "clip.xyz"), "raise the left hand", "--dry-run"]) == 2
     assert str(studio.value) in capsys.readouterr().err                 # the same words in both
+
+
+def test_como_edit_edits_a_project_as_the_studio_does(fresh, tmp_path, capsys):
+    """como edit on a .como: the edit joins the project's history (earlier edits kept) and the
+    motion written is the studio's for that state; --splice decode is refused for projects."""
+    from app.cli import main
+    from como_core.formats import load_motion
+    from como_core.skeleton import SMPL22
+    from engine.project import read_project
+
+    s = fresh
+    knee = next(c.id for c in s.codebook.categories if c.meaning == "R-knee bend angle")
+    s.run(commands.Paint(category=knee, start=0, end=5, level=2))
+    project = s.save(tmp_path / "p.como")
+    assert main(["edit", str(project), "raise the left hand above the head", "-o", str(tmp_path / "q.como")]) == 0
+    state, meta = read_project(tmp_path / "q.como")
+    assert meta["edits"][-1] == "edit: raise the left hand above the head" and len(meta["edits"]) >= 2
+    assert np.array_equal(state.grid[:5, knee], s.state.grid[:5, knee])       # the earlier edit is kept
+    assert not np.array_equal(state.grid, s.state.grid)
+    capsys.readouterr()
+    assert main(["edit", str(project), "raise the left hand above the head", "-o", str(tmp_path / "q.npz")]) == 0
+    joints = load_motion(tmp_path / "q.npz").joints
+    wrist, head = SMPL22.index("L_wrist"), SMPL22.index("head")
+    assert (joints[:, wrist, 1] > joints[:, head, 1]).mean() > 0.5
+    assert (s.state.source[:, wrist, 1] > s.state.source[:, head, 1]).mean() < 0.5
+    assert main(["edit", str(project), "raise the left hand", "-o", str(tmp_path / "q.bvh"),
+                 "--splice", "decode"]) == 2
+    assert "--splice decode" in capsys.readouterr().err
 
 
 def test_bad_file_leaves_the_document_as_it_was(session, tmp_path):
@@ -207,8 +232,16 @@ def test_resynthesis_drops_stale_results_and_matches_the_splice():
     assert s.display_version == s.version and s.display_final
     want = synthesize(s.hub.decoder(), s.state, refine_edits=False)
     np.testing.assert_allclose(s.display, want, atol=1e-5)
-    # outside the edited window (and the crossfade margin) the source stays
+    # outside the edited window (and the crossfade margin) the source stays, up to its last
+    # frames past the last whole code step (the sample has 170 frames, 42 steps)
+    assert len(s.state.source) % 4 and len(s.display) == len(s.state.source)
     np.testing.assert_allclose(s.display[:30], s.state.source[:30], atol=1e-4)
+    # the tail is the source's own last frames, carried on from where the edited path ends: same
+    # heights, same steps over the floor
+    tail, src = s.display[-3:], s.state.source[-3:]
+    np.testing.assert_allclose(tail[1:, :, 1], src[1:, :, 1], atol=1e-5)
+    np.testing.assert_allclose(np.linalg.norm((tail[1:] - tail[0, :1])[..., [0, 2]], axis=-1),
+                               np.linalg.norm((src[1:] - src[0, :1])[..., [0, 2]], axis=-1), atol=1e-5)
     for _ in range(6):
         s.undo()
     s.wait(WAIT_S)
@@ -233,6 +266,7 @@ def test_refined_motion_follows_the_draft(session):
 
     assert hit(s.display) >= hit(draft) + 0.5, (hit(draft), hit(s.display))
     np.testing.assert_allclose(s.display[:30], s.state.source[:30], atol=1e-4)
+    assert len(s.display) == len(s.state.source)          # the refined motion keeps the tail too
     s.undo()
     s.wait(WAIT_S)
 

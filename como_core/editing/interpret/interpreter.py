@@ -35,16 +35,18 @@ import numpy as np
 from ...codebook import PAPER_CODEBOOK, Codebook
 from ...skeleton import BODY_PARTS
 from ..grid.completion import CELL_OPS, completion
-from ..grid.ops import apply_operation
-from ..plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, PoseGoal, RootGoal
+from ..grid.ops import apply_operation, stretched_length
+from ..plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, PoseGoal, RootGoal, shift_goal
 from . import detectors as D
+from . import moods as MOODS
+from . import pace as PACE
 from . import poses as P
 from . import targets as T
 from . import vocabulary as V
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .semantic import CLAUSE_MIN, IntentMatcher, Match, shared_matcher
-from .timing import TIME_PHRASES, TimeError, When, number, resolve
+from .timing import TIME_PHRASES, TimeError, When, resolve
 
 ALL_PARTS = BODY_PARTS + ("trajectory",)
 # a hand does not move without its arm, nor a foot without its leg (and the other way round):
@@ -53,6 +55,7 @@ LIMBS = {f"{side} {a}": (f"{side} {b}",) for side in ("left", "right")
          for a, b in (("hand", "arm"), ("arm", "hand"), ("foot", "leg"), ("leg", "foot"))}
 CANDIDATES = 4        # intents the matcher tries, closest first, for a pose that explains the clause
 POSE_MIN = 0.60       # a described pose is read from this similarity on (a pose takes the limbs far)
+POSE_WORD_MIN = 0.42  # a word a pose explains when the pose is not the closest intent
 # a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
 SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
@@ -153,8 +156,10 @@ ANCHOR_KINDS = (
     ("cut", lambda a: a.cut and a.timed and not (a.actions or a.mentions)),
     ("remove", lambda a: (a.remove or a.stop_verb or a.cut) and (a.actions or a.mentions)),
     # a contact with no hand named beside a bow ("bow almost to the floor") is the bow's extent
+    # ("reach down and touch the floor": a direction with no part named goes with the contact)
     ("contact", lambda a: a.contacts and (not a.directions or any(
-        m.part.name in ("hand", "arm") for m in a.moving))),
+        m.part.name in ("hand", "arm") for m in a.moving) or not (
+        a.moving or any(d.default_part for d, _ in a.directions)))),
     ("speed", lambda a: a.speed is not None),
     ("mood", lambda a: a.moods),
     ("amplify", lambda a: a.markers and (a.actions or a.mentions) and not a.directions),
@@ -204,6 +209,7 @@ class Interpreter:
         notes: list[str] = []
         windows: list = []
         goals: list = []
+        clause_goals: list[tuple[list, list]] = []    # (goals, the clause's own length changes)
         parts: set[str] = set()
         prefix = None
         for i, text in enumerate(clauses):
@@ -218,8 +224,14 @@ class Interpreter:
             windows.append(c.window)
             understood += c.r.understood
             notes += c.notes
-            goals += c.goals
+            clause_goals.append((c.goals, [st.op for st in c.steps if st.op.name in RESIZES]))
             parts |= c.parts
+        # a clause's goals are in the source's steps; another clause's stretch, pause or cut
+        # moves them ("walk twice as fast, then halt at the end": the stop ends the shorter clip)
+        resizes = [op for _, own in clause_goals for op in own]
+        for own_goals, own in clause_goals:
+            others = [op for op in resizes if not any(op is x for x in own)]
+            goals += [moved_goal(g, others) for g in own_goals]
         steps = self.ordered(steps)
         parts |= {limb for p in parts for limb in LIMBS.get(p, ())}
         named = [p for p in ALL_PARTS if p in parts]
@@ -252,6 +264,8 @@ class Interpreter:
         text = instruction.lower().replace("’", "'").replace("'", " ")
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
+        for pattern, words in V.SYNONYMS:
+            text = _regex(pattern).sub(words, text)
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:the )?(?:left|right|other|opposite) \w+ (?:{self.verbs}|{V.STATE_VERBS})\b))"
@@ -303,7 +317,7 @@ class Interpreter:
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
             stop=stop, cut=bool(r.find(V.CUT, "cut")),
             stop_verb=bool(r.find(V.STOP_VERB, "stop")), remove=bool(r.find(V.REMOVE, "remove")),
-            moods=[mood for mood in V.MOODS if r.find(mood.pattern, f"mood: {mood.name}")],
+            moods=[mood for mood in MOODS.MOODS if r.find(mood.pattern, f"mood: {mood.name}")],
             contacts=self.contacts(r), mentions=self.mentions(r), speed=self.speed(r),
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
@@ -447,16 +461,30 @@ class Interpreter:
         scores = matcher.per_intent(matcher.embed([text]))[0]
         said = self.pose_of_directions(a)       # the directions name it: close is enough
         first = [i for i, it in enumerate(matcher.intents) if said and it.args.get("pose") == said.name]
-        for i in first + list(np.argsort(-scores)[:CANDIDATES]):
+        # the closest intents, and every pose the words' directions agree with (a short clause
+        # scores by its body part: "arms out front" is closer to "arms out to the sides")
+        agreed = [i for i in np.argsort(-scores) if self.agreed_pose(a, matcher.intents[i])]
+        for i in dict.fromkeys(first + list(np.argsort(-scores)[:CANDIDATES]) + agreed):
             intent = matcher.intents[i]
-            least = CLAUSE_MIN if said and intent.args.get("pose") == said.name else POSE_MIN
+            least = CLAUSE_MIN if (said and intent.args.get("pose") == said.name) \
+                or self.agreed_pose(a, intent) else POSE_MIN
             if intent.kind != "pose" or scores[i] < least or intent is top.intent \
                     or not self.fits(a, Match(intent, 0, "", {}), kind):
                 continue
             m = matcher.match(text, words, among=lambda it, intent=intent: it is intent)
-            if all(m.explains(w) for w in words):
+            # a pose the clause is not closest to explains a word only when clearly close to it
+            if all(m.explains(w) and (w in m.intent_words or m.word_scores[w] >= POSE_WORD_MIN)
+                   for w in words):
                 return m
         return top if fit else None
+
+    @staticmethod
+    def agreed_pose(a: Anchors, intent) -> bool:
+        """A pose the words' own directions all agree with, and that names one of them."""
+        if intent.kind != "pose" or not a.directions:
+            return False
+        pose = P.POSE_BY_NAME[intent.args["pose"]]
+        return all(d.name in pose.agrees for d, _ in a.directions)
 
     @staticmethod
     def fits(a: Anchors, match: Match, kind: str | None) -> bool:
@@ -468,8 +496,9 @@ class Interpreter:
         if match.intent.kind == "pose":
             # a described pose says more than the directions it reads as; its limb must be named
             pose = P.POSE_BY_NAME[match.intent.args["pose"]]
+            # (a part that is no limb, "over the chest", is where the pose puts it)
             return (kind in POSE_OVER and all(d.name in pose.agrees for d, _ in a.directions)
-                    and all(P.LIMB_OF.get(m.part.name) == pose.limb for m in a.moving))
+                    and all(P.LIMB_OF.get(m.part.name, pose.limb) == pose.limb for m in a.moving))
         return kind in (None, match.intent.kind)
 
     def merge(self, a: Anchors, match: Match, kind: str | None) -> str:
@@ -486,9 +515,9 @@ class Interpreter:
         if "target" in args and not a.contacts:
             a.contacts = [(T.CONTACT_BY_NAME[args["target"]], ())]
         if "factor" in args and a.speed is None:
-            a.speed = float(args["factor"] ** V.SPEED_STRENGTH[a.strength])
+            a.speed = float(args["factor"] ** PACE.STRENGTH[a.strength])
         if "mood" in args and not a.moods:
-            a.moods = [m for m in V.MOODS if m.name == args["mood"]]
+            a.moods = [m for m in MOODS.MOODS if m.name == args["mood"]]
         if "pose" in args:
             a.pose = P.POSE_BY_NAME[args["pose"]]
         return match.intent.kind
@@ -512,10 +541,16 @@ class Interpreter:
     def action_times(self, r: Reading, grid) -> list[When]:
         """"while waving", "when he kicks", "during the turn", "after the jump": the steps where
         the source's codes show the action (detectors.py)."""
-        lead = r"(?P<lead>while|when(?:ever)?|as|during|throughout|after|before|until|till)"
-        who = r"(?:(?:he|she|they|it|the person|the figure) )?(?:is |are |does |starts |begins )?"
+        lead = (r"(?:right |just |soon |shortly |immediately )?(?P<lead>while|whilst|when(?:ever)?|as"
+                r"|during|throughout|after|before|until|till|once|each time|every time"
+                r"|the moment|as soon as|in the middle of|at|on)")
+        # who does it: a pronoun, or the limb itself ("while the hand is waving")
+        who = (r"(?:(?:he|she|they|it|the person|the figure|the man|the woman|the character"
+               r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
+               r"(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps )?"
+               r"(?:to |on )?")
         what = (r"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)"
-                r"(?: up)?)?")
+                r"(?: up)?)?(?: hello| goodbye| bye| hi| around)?")
         out = []
         for sign in D.SIGNS:
             for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern}){what}",
@@ -531,6 +566,8 @@ class Interpreter:
                                             f"edit by")
                 s, e = max(found, key=lambda w: (w[1] - w[0], -w[0]))
                 lead_word = m["lead"]
+                if lead_word in ("at", "on") and not re.search(rf"\b(?:the|his|her|their|a) (?:{sign.pattern})", m[0]):
+                    continue                   # "at the kick", "on the jump"; not "at waving"
                 if lead_word == "after":
                     out.append(When(m[0], e, None) if e < len(grid) else When(m[0], s, e))
                 elif lead_word in ("before", "until", "till"):
@@ -573,7 +610,8 @@ class Interpreter:
                 if ref and re.search(rf"\b(?:{V.NOMINAL}) of (?:(?:the|his|her|their) )?$", before):
                     ref = None                  # "the raising of the hand": the hand moves
                 found.append(Mention(part, sides, m[0], ref is not None, other))
-        for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
+        for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?<!each )(?<!one )"
+                        rf"(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
                         rf"(?: one| side(?! of)|(?= instead$)|$)", "body part"):
             part = next((x.part for x in found if x.part.plural), V.PARTS[0])
             other = m["s"] in ("other", "opposite")
@@ -585,17 +623,36 @@ class Interpreter:
         return found
 
     def speed(self, r: Reading) -> float | None:
-        m = r.find(V.NUMBER_TIMES, "speed")
-        if m:
-            n = number(m[0][1])
-            return n if m[0][2].startswith("slow") else 1.0 / n
-        for pattern, factor in V.SPEEDS:
-            if r.find(pattern, "speed"):
-                # a strength word read later scales it; peek without consuming
-                strength = next((name for name, pat in V.STRENGTHS
-                                 if _regex(pat).search(r.text)), "normal")
-                return float(factor ** V.SPEED_STRENGTH[strength])
-        return None
+        """The time-stretch factor the clause's speed words say (pace.py), or None."""
+        factor = None
+        for pattern, rule in PACE.MULTIPLES:
+            if (m := r.find(pattern, "speed")):
+                factor = float(rule(m[0]))
+                break
+        if factor is None:
+            factor = self.pace_words(r)
+        if factor is not None:
+            r.find(PACE.PACE, "speed")       # "at a relaxed pace": the pace noun says nothing more
+        return factor
+
+    def pace_words(self, r: Reading) -> float | None:
+        """A pace said in words ("pick up the pace", "slow it right down"), scaled by a strength
+        word beside it."""
+        found = None
+        for verb, particle, factor in PACE.SPLIT_VERBS:
+            gap = rf"(?=(?: \w+){{0,{PACE.SPLIT_GAP}}}? {particle}\b)"
+            if r.find(rf"(?:{verb}){gap}", "speed"):
+                r.find(particle, "speed")         # its particle, after it
+                found = factor
+                break
+        if found is None:
+            found = next((f for pattern, f in PACE.SPEEDS if r.find(pattern, "speed")), None)
+        if found is None:
+            return None
+        # a strength word read later scales it; peek without consuming
+        strength = next((name for name, pat in V.STRENGTHS if _regex(pat).search(r.text)),
+                        "normal")
+        return float(found ** PACE.STRENGTH[strength])
 
     def directions(self, r: Reading) -> list[tuple[V.Direction, str]]:
         """(direction, kind) per direction named; comparative if any of its words is one."""
@@ -622,7 +679,20 @@ class Interpreter:
         more when both do), else the side whose part moves the most; None when alike."""
         sign = self.sign_of(c, part)
         if sign is None:
-            return self.mover(c.grid, part)
+            # "do it with the opposite arm": what the source's limb does, a held raise included
+            # (a held limb changes few codes, so moving more would not find it)
+            limb = D.LIMB.get(part.name)
+            steps = {"L": 0, "R": 0}
+            for s in D.SIGNS:
+                if s.sided and s.part == limb:
+                    try:
+                        for k, n in D.acting_sides(c.grid, s, self.codebook).items():
+                            steps[k] += n
+                    except D.Undetectable:
+                        continue
+            top = max(steps, key=lambda k: steps[k])
+            low = steps["R" if top == "L" else "L"]
+            return top if steps[top] > MOVES_MORE * low else self.mover(c.grid, part)
         acting = self.acting(c, sign)
         if len(acting) != 1:
             try:
@@ -659,13 +729,18 @@ class Interpreter:
     def build_pause(self, c: Clause) -> list[Step]:
         """Insert held steps that stand still: the pose of the step before, with the trajectory
         and the legs of standing (as a stop), and a RootGoal over them."""
-        self.whole(c)
         timed = any(w.duration for w in c.a.whens) and not c.a.selected
+        part = next((w for w in c.a.whens if w.duration is None and w.start is not None
+                     and w.end is not None), None)
+        # "freeze at the end", "pause for the last part": nothing follows to resume, so the
+        # motion stops there and stays stopped (a stop, not inserted steps)
+        if not timed and part is not None and part.anchor_end and not c.a.selected:
+            c.notes.append("a pause that lasts to the end: a stop")
+            return self.build_stop(c)
+        self.whole(c)
         n = c.window[1] - c.window[0] if timed else round(V.PAUSE_SECONDS * STEPS_PER_SECOND)
         # "pause (for 2 s) in the middle": halfway through the part named, not at its edge;
         # "after 2 s", "halfway" (a point, open to the clip's end) or no time: where it starts
-        part = next((w for w in c.a.whens if w.duration is None and w.start is not None
-                     and w.end is not None), None)
         s = c.window[0] if part is None or c.a.selected else \
             min(len(c.grid), (max(0, math.floor(part.start)) + min(len(c.grid), math.ceil(part.end))) // 2)
         block = np.repeat(c.grid[max(s - 1, 0)][None], n, axis=0)
@@ -940,6 +1015,9 @@ class Interpreter:
         leg), else both or, for a one-sided pose, the right one."""
         named = tuple(dict.fromkeys(side for m in c.a.moving if P.LIMB_OF.get(m.part.name) == pose.limb
                                     for side in m.sides))
+        if pose.support and not named:        # "balance on the right foot": the contact words
+            named = tuple(dict.fromkeys(side for contact, sides in c.a.contacts
+                                        if P.LIMB_OF.get(contact.name) == pose.limb for side in sides))
         if pose.support and named:
             if len(named) > 1:
                 raise EditNotUnderstood(f"{c.r.text!r}: '{pose.name}' stands on one {pose.limb}; "
@@ -998,6 +1076,7 @@ class Interpreter:
                 for name, margin in T.APART.get(m.part.name, ()):
                     cat = self.edits.by_name.get(("distance", name))
                     placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}
+                    placed |= {j.replace("_ankle", "_foot") for j in placed}   # a placed ankle places its foot
                     if cat is None or any(j in placed for j in cat.joints) or any(
                             isinstance(g, MeasureGoal) and g.category == cat.id for g in c.goals):
                         continue
@@ -1289,6 +1368,40 @@ class Interpreter:
             gaps = np.flatnonzero(np.diff(before) > 1)
             return int(before[gaps[-1] + 1] if len(gaps) else before[0])
         return int(after[-1]) if len(after) else None
+
+
+RESIZES = ("time_stretch", "insert_steps", "delete_steps")
+
+
+def moved_step(p: int, ops, end: bool = False) -> int:
+    """Where step boundary ``p`` of the source grid lands after the length changes ``ops`` (their
+    windows in the source's steps and apart, as Interpreter.ordered applies them); ``end``: the
+    boundary ends a window (steps inserted at it come after it)."""
+    shift = 0
+    for op in ops:
+        a = op.args
+        if op.name == "time_stretch":
+            n = a["end"] - a["start"]
+            m = stretched_length(n, a["factor"])
+            if p >= a["end"]:
+                shift += m - n
+            elif p > a["start"]:
+                shift += round((p - a["start"]) * m / n) - (p - a["start"])
+        elif op.name == "insert_steps":
+            count = a["steps"] if isinstance(a["steps"], int) else len(a["steps"])
+            if p > a["start"] or (p == a["start"] and not end):
+                shift += count
+        elif op.name == "delete_steps":
+            shift -= min(max(p - a["start"], 0), a["end"] - a["start"])
+    return p + shift
+
+
+def moved_goal(goal, ops):
+    """The goal over its steps as they land after ``ops`` (moved_step); itself without any."""
+    if not ops:
+        return goal
+    s, e = moved_step(goal.steps[0], ops), moved_step(goal.steps[1], ops, end=True)
+    return shift_goal(goal, s, max(e, s + 1))
 
 
 def describe_goal(goal) -> str:
