@@ -5,7 +5,8 @@
 196 frames = 49 code steps. Generation writes exactly 49 steps (End ignored) so that runs compare;
 it is timed with classifier-free guidance on (the default scale: the conditional and the
 unconditional pass batched) and off (scale 1), without keywords and with one that names a keyword
-state (which adds the steered pass to the batch: generation.generate_grids), in the same run.
+state (which adds the steered pass to the batch: generation.generate_grids), and with side
+contrast (the mirrored text's pass in the batch, for this text that names a side), in the same run.
 Also times decoding only an edited window (with context) against decoding the whole grid.
 """
 
@@ -21,7 +22,13 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.common import best_of  # noqa: E402
-from como_core.generation import DEFAULT_GUIDANCE, DEFAULT_MODEL_DIR, generate_grids, load_models  # noqa: E402
+from como_core.generation import (  # noqa: E402
+    DEFAULT_GUIDANCE,
+    DEFAULT_MODEL_DIR,
+    DEFAULT_SIDE_CONTRAST,
+    generate_grids,
+    load_models,
+)
 from como_core.models.decoder import load_decoder  # noqa: E402
 from como_core.models.generator import load_generator  # noqa: E402
 
@@ -53,11 +60,15 @@ def main() -> None:
     text = "a person waves with the left hand"
     generate_grids(models, text)  # embeds the text once (cached afterwards)
     named = {"left hand": "left hand raised above the head"}   # names a state: a steered pass too
-    for label, keywords, guidance in (("no keywords", {}, DEFAULT_GUIDANCE),
-                                      ("a keyword naming a state", named, DEFAULT_GUIDANCE),
-                                      ("a keyword naming a state", named, 1.0)):
-        def generate(keywords=keywords, guidance=guidance):
-            return generate_grids(models, text, keywords, seconds=49 / 5, guidance=guidance)
+    # the text names a side: with side contrast on, the mirrored text's sequence joins the batch
+    for label, keywords, guidance, contrast in (
+            ("no keywords, no side contrast", {}, DEFAULT_GUIDANCE, 0.0),
+            ("no keywords, side contrast 1", {}, DEFAULT_GUIDANCE, 1.0),
+            ("a keyword naming a state", named, DEFAULT_GUIDANCE, DEFAULT_SIDE_CONTRAST),
+            ("a keyword naming a state", named, 1.0, DEFAULT_SIDE_CONTRAST)):
+        def generate(keywords=keywords, guidance=guidance, contrast=contrast):
+            return generate_grids(models, text, keywords, seconds=49 / 5, guidance=guidance,
+                                  side_contrast=contrast)
 
         g = best_of(generate, repeats=5)
         t = best_of(lambda generate=generate: models.decoder.decode_levels(generate()[0]), repeats=5)

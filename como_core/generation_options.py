@@ -14,8 +14,9 @@ MAX_KEYWORD_CHARS = 80       # a keyword is a short phrase per body part
 # realized "walk" + "left hand raised above the head" on 80-100 % of steps where 1 gave 60-100 %
 DEFAULT_PROFILE_STRENGTH = 2.0
 # guidance away from the text with left and right swapped (generation.generate_grids), for texts
-# that name a side; 0: off
-DEFAULT_SIDE_CONTRAST = 0.0
+# that name a side; 0: off. 1, chosen on the training sentences (benchmarks/sweep_contents.py) and
+# the val split's Table 1 (top-1 0.607 -> 0.648, FID 0.047 -> 0.045; docs/RESULTS.md)
+DEFAULT_SIDE_CONTRAST = 1.0
 
 
 def check_keyword(part: str, phrase: str) -> tuple[str, str]:
