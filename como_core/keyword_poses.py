@@ -5,7 +5,7 @@ bent under a standing raise (the data shows bent knees only mid-stride in runs),
 "knees bent" on every step and the decoded knees stay at 120-140°. This pass reads, for each
 named state (keyword_states.PartState), the steps of the *grid* that show it and makes the joints
 show the grid's code there, analytically, per condition type (``REALIZERS``, a table: a type
-without an entry is left to the decoder, which realizes hands, arms and the trunk):
+without an entry, distances and orientations, is left to the decoder):
 
 - **angle** at a limb's middle joint (knee, elbow): the grid's level is a target angle (its bin's
   middle, a median over nearby steps so that one odd step does not bob the body). A leg keeps its
@@ -13,6 +13,9 @@ without an entry is left to the decoder, which realizes hands, arms and the trun
   knees by sinking, not by lifting the feet); then each leg is solved by two-bone IK to its
   unmoved ankle. An arm keeps its shoulder and folds the forearm to the angle. A limb already as
   bent as the grid says is left alone: the pass only ever moves towards the state.
+- **relpos_x/y/z, ground** (one joint left of / above / in front of another, a foot off the
+  ground): the joint further from the root moves by the shortfall into the grid's level, a
+  wrist or an ankle by two-bone IK, the neck by turning the upper body about the pelvis.
 
 Weights ease in and out over ``EASE`` frames (a body sinks in about 0.4 s) round the state's
 steps; the drop is smoothed so that it stays at least what each state frame needs; the feet are
@@ -213,8 +216,119 @@ def _subtree(k: int, parents) -> list[int]:
     return out
 
 
+# ---------------------------------------------------------------------------------- offsets
+
+OFFSET_MARGIN = 0.05        # meters inside the grid's level bin an offset is taken to
+
+
+def _basis(j: np.ndarray, sk) -> np.ndarray:
+    """(T, 3, 3) rows: the body's left, up and forward directions (the parser's heading frame)."""
+    fwd = facing_directions(j, sk)
+    left = np.stack([fwd[:, 2], np.zeros(len(fwd)), -fwd[:, 0]], axis=-1)
+    return np.stack([left, np.broadcast_to([0.0, 1.0, 0.0], fwd.shape), fwd], axis=1)
+
+
+def _point(j: np.ndarray, name: str, codebook: Codebook) -> np.ndarray:
+    names = codebook.virtual_joints.get(name, (name,))
+    return j[:, [codebook.skeleton.index(n) for n in names]].mean(axis=1)
+
+
+def _offset_goal(value: np.ndarray, cat: Category, levels: np.ndarray) -> np.ndarray:
+    """(T,) the offset each frame should have: its value moved (least) into its level's bin,
+    ``OFFSET_MARGIN`` inside the bin's bounded ends."""
+    cuts = np.asarray(cat.type.cuts, np.float64)
+    lo = np.where(levels > 0, cuts[np.maximum(levels - 1, 0)] + OFFSET_MARGIN, -np.inf)
+    hi = np.where(levels < len(cuts), cuts[np.minimum(levels, len(cuts) - 1)] - OFFSET_MARGIN, np.inf)
+    return np.clip(value, lo, np.maximum(lo, hi))
+
+
+def realize_offsets(j: np.ndarray, grid: np.ndarray, steps: np.ndarray, conditions: list[Condition],
+                    weight: np.ndarray, codebook: Codebook, ease: int) -> np.ndarray:
+    """Offset conditions (one joint left of / above / in front of another by at least 15 cm) and
+    heights (a foot off the ground): of the joints, the one furthest from the root moves by the
+    shortfall along the axis (the world's up for a height), a wrist or an ankle (a foot: its
+    ankle) by two-bone IK of its limb, the neck by turning the whole upper body about the pelvis
+    (a lean); any other joint is left to the decoder."""
+    sk = codebook.skeleton
+    for c in conditions:
+        cat = _category(codebook, c)
+        if cat.type.axis is None:                                              # a height
+            axis = np.broadcast_to([0.0, 1.0, 0.0], (len(j), 3))
+            value = _point(j, cat.joints[0], codebook)[:, 1]
+        else:
+            axis = _basis(j, sk)[:, cat.type.axis]                             # (T, 3)
+            value = ((_point(j, cat.joints[0], codebook) - _point(j, cat.joints[1], codebook))
+                     * axis).sum(-1)
+        frames = np.minimum(np.arange(len(j)) // STEP, len(grid) - 1)
+        on = np.flatnonzero(steps)
+        nearest = on[np.abs(frames[:, None] - on[None]).argmin(axis=1)]       # state step per frame
+        need = weight * (_offset_goal(value, cat, np.asarray(grid)[nearest, cat.id]) - value)
+        if not np.abs(need).max() > 1e-6:
+            continue
+        depth = [_depth(n, sk) for n in cat.joints]
+        mover = int(np.argmax(depth))
+        sign = 1.0 if mover == 0 else -1.0
+        j = _move_joint(j, cat.joints[mover], sign * need[:, None] * axis, sk)
+    return j
+
+
+def _depth(name: str, sk) -> int:
+    if name not in sk.joints:
+        return -1                                         # a virtual joint (the torso) stays
+    k, d = sk.index(name), 0
+    while k >= 0:
+        k, d = sk.parents[k], d + 1
+    return d
+
+
+def _move_joint(j: np.ndarray, name: str, delta: np.ndarray, sk) -> np.ndarray:
+    """``name`` moved by ``delta`` (T, 3): a limb's end by two-bone IK (what hangs below it
+    following), the neck by a turn of the upper body about the pelvis; others unmoved."""
+    k = sk.index(name)
+    ends = {foot[0] for foot in sk.feet}
+    if any(k in foot[1:] for foot in sk.feet):            # a toe: its ankle carries it
+        k = sk.parents[k]
+    if sk.joints[k].endswith(("_wrist", "_ankle")) or k in ends:
+        mid = sk.parents[k]
+        root = sk.parents[mid]
+        new_mid, new_end = two_bone(j[:, root], j[:, mid], j[:, k], j[:, k] + delta,
+                                    _pole(j, mid, sk.joints[mid], sk))
+        moved = np.abs(delta).max(axis=1) > 1e-9
+        out = j.copy()
+        below = _subtree(k, sk.parents)[1:]
+        out[np.ix_(moved, below)] += (new_end - j[:, k])[moved, None]
+        out[moved, mid], out[moved, k] = new_mid[moved], new_end[moved]
+        return out
+    if sk.joints[k] == "neck":
+        return _lean(j, delta, sk)
+    return j
+
+
+def _lean(j: np.ndarray, delta: np.ndarray, sk) -> np.ndarray:
+    """The upper body (spine and all above it) turned about the pelvis, about the body's left
+    axis, so that the neck moves by ``delta``'s forward part (its distance to the pelvis kept)."""
+    pelvis, neck = 0, sk.index("neck")
+    basis = _basis(j, sk)
+    left, up, fwd = basis[:, 0], basis[:, 1], basis[:, 2]
+    v = j[:, neck] - j[:, pelvis]
+    z, y = (v * fwd).sum(-1), (v * up).sum(-1)
+    r = np.hypot(z, y)
+    z2 = np.clip(z + (delta * fwd).sum(-1), -0.95 * r, 0.95 * r)
+    angle = np.arctan2(z2, np.sqrt(r * r - z2 * z2)) - np.arctan2(z, y)     # (T,) about left
+    top = _subtree(sk.index("spine1"), sk.parents)
+    rel = j[:, top] - j[:, pelvis, None]                                     # (T, n, 3)
+    cos, sin = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
+    k = left[:, None]
+    turned = rel * cos + np.cross(k, rel) * sin + k * (rel * k).sum(-1, keepdims=True) * (1 - cos)
+    out = j.copy()
+    out[:, top] = j[:, pelvis, None] + turned
+    return out
+
+
 # (joints, grid, the state's steps, its conditions of the type, frame weights, codebook, ease)
 Realizer = Callable[[np.ndarray, np.ndarray, np.ndarray, list[Condition], np.ndarray, Codebook, int],
                     np.ndarray]
 # threshold type → how its conditions are put into the joints (types not here: the decoder's)
-REALIZERS: dict[str, Realizer] = {"angle": realize_angles}
+REALIZERS: dict[str, Realizer] = {"angle": realize_angles, "relpos_x": realize_offsets,
+                                  "relpos_y": realize_offsets, "relpos_z": realize_offsets,
+                                  "ground": realize_offsets}

@@ -91,7 +91,34 @@ def test_a_bent_elbow_folds_the_forearm_with_the_shoulder_kept():
     np.testing.assert_allclose(forearm, 0.25, atol=1e-4)
 
 
-@pytest.mark.parametrize("key", ["left-hand-raised", "lean-forward"])
+def test_a_lean_turns_the_upper_body_about_the_pelvis():
+    joints = standing()
+    grid = grid_with(joints, {("relpos_z", "neck vs pelvis"): 2})          # neck in front
+    out = realize_states(joints, grid, ["lean-forward"])
+    assert step_mask(encode(out), STATE_BY_KEY["lean-forward"])[ON].all()
+    legs = [J[n] for n in ("pelvis", "L_hip", "R_hip", "L_knee", "R_knee")] + FEET
+    np.testing.assert_allclose(out[:, legs], joints[:, legs], atol=1e-6)   # below the spine stays
+    def reach(j):
+        return np.linalg.norm(j[:, J["neck"]] - j[:, J["pelvis"]], axis=-1)
+    np.testing.assert_allclose(reach(out), reach(joints), atol=1e-5)       # a turn, not a stretch
+    assert (out[4 * 5:4 * 8, J["head"], 2] > joints[4 * 5:4 * 8, J["head"], 2] + 0.1).all()
+
+
+def test_a_kick_puts_the_foot_forward_and_off_the_ground_by_leg_ik():
+    joints = standing()
+    grid = grid_with(joints, {("relpos_z", "L-foot vs torso"): 2, ("ground", "L-foot"): 1})
+    out = realize_states(joints, grid, ["left-leg-kick"])
+    assert step_mask(encode(out), STATE_BY_KEY["left-leg-kick"])[ON].all()
+    still = [J[n] for n in ("pelvis", "L_hip", "R_knee", "R_ankle", "R_foot")]
+    np.testing.assert_allclose(out[:, still], joints[:, still], atol=1e-6)
+    for child in (J["L_knee"], J["L_ankle"], J["L_foot"]):
+        parent = SMPL22.parents[child]
+        np.testing.assert_allclose(np.linalg.norm(out[:, child] - out[:, parent], axis=-1),
+                                   np.linalg.norm(joints[:, child] - joints[:, parent], axis=-1),
+                                   atol=1e-5)
+
+
+@pytest.mark.parametrize("key", ["arms-spread", "left-arm-out"])
 def test_states_the_decoder_realizes_are_left_to_it(key):
     """Only the condition types in REALIZERS are put into the joints."""
     assert all(c.type not in REALIZERS for c in STATE_BY_KEY[key].conditions)
