@@ -198,13 +198,7 @@ def _fold(j: np.ndarray, root: int, mid: int, end: int, want: np.ndarray, weight
     reach = j[:, end] - j[:, root]
     unit = reach / np.linalg.norm(reach, axis=-1, keepdims=True).clip(1e-9)
     target = j[:, root] + unit * _chord(j, root, mid, end, angle)[:, None]
-    new_mid, new_end = two_bone(j[:, root], j[:, mid], j[:, end], target,
-                                _pole(j, mid, sk.joints[mid], sk))
-    out = j.copy()
-    below = _subtree(end, sk.parents)[1:]
-    out[np.ix_(moved, below)] += (new_end - j[:, end])[moved, None]
-    out[moved, mid], out[moved, end] = new_mid[moved], new_end[moved]
-    return out
+    return _move_joint(j, sk.joints[end], np.where(moved[:, None], target - j[:, end], 0.0), sk)
 
 
 def _subtree(k: int, parents) -> list[int]:
