@@ -319,10 +319,72 @@ def _lean(j: np.ndarray, delta: np.ndarray, sk) -> np.ndarray:
     return out
 
 
+# ---------------------------------------------------------------------------------- orientations
+
+ORIENT_MARGIN = 5.0         # degrees inside the grid's level bin a segment is turned to
+FLAT = 0.2                  # a segment whose horizontal part is shorter (of its length) swings outward
+
+
+def realize_orientations(j: np.ndarray, grid: np.ndarray, steps: np.ndarray,
+                         conditions: list[Condition], weight: np.ndarray, codebook: Codebook,
+                         ease: int) -> np.ndarray:
+    """Orientation conditions on a bone (upper arm, forearm, thigh, shin: a segment from a joint
+    to its child): the bone and everything below it turned about its upper joint, in the
+    vertical plane it lies in, to the grid's level (vertical / horizontal); a bone that hangs
+    straight swings out to its side (forward on the midline). Other segments: the decoder's."""
+    sk = codebook.skeleton
+    for c in conditions:
+        cat = _category(codebook, c)
+        if not all(n in sk.joints for n in cat.joints):
+            continue
+        a, b = (sk.index(n) for n in cat.joints)
+        if sk.parents[b] != a:
+            continue
+        seg = j[:, b] - j[:, a]
+        length = np.linalg.norm(seg, axis=-1).clip(1e-9)
+        now = np.degrees(np.arccos(np.clip(np.abs(seg[:, 1]) / length, 0, 1)))      # to vertical
+        cuts = np.asarray(cat.type.cuts, np.float64)
+        frames = np.minimum(np.arange(len(j)) // STEP, len(grid) - 1)
+        on = np.flatnonzero(steps)
+        level = np.asarray(grid)[on[np.abs(frames[:, None] - on[None]).argmin(axis=1)], cat.id]
+        lo = np.where(level > 0, cuts[np.maximum(level - 1, 0)] + ORIENT_MARGIN, 0.0)
+        hi = np.where(level < len(cuts), cuts[np.minimum(level, len(cuts) - 1)] - ORIENT_MARGIN, 90.0)
+        angle = now + weight * (np.clip(now, lo, np.maximum(lo, hi)) - now)
+        if not np.abs(angle - now).max() > 1e-6:
+            continue
+        basis = _basis(j, sk)
+        flat = seg * [1.0, 0.0, 1.0]
+        side = np.sign(((j[:, b] - j[:, sk.mirror[b]]) * basis[:, 0]).sum(-1))[:, None]
+        outward = np.where(side != 0, side * basis[:, 0], basis[:, 2])
+        across = np.where((np.linalg.norm(flat, axis=-1) > FLAT * length)[:, None],
+                          flat / np.linalg.norm(flat, axis=-1, keepdims=True).clip(1e-9), outward)
+        vertical = np.where(seg[:, 1] < 0, -1.0, 1.0)[:, None] * [0.0, 1.0, 0.0]
+        rad = np.radians(angle)[:, None]
+        want = across * np.sin(rad) + vertical * np.cos(rad)                    # (T, 3) unit
+        j = _turn_below(j, a, b, seg / length[:, None], want, sk)
+    return j
+
+
+def _turn_below(j: np.ndarray, a: int, b: int, old: np.ndarray, new: np.ndarray, sk) -> np.ndarray:
+    """Joint b and its subtree turned about joint a by the rotation taking ``old`` to ``new``
+    (unit (T, 3) directions; Rodrigues about their cross product)."""
+    axis = np.cross(old, new)
+    sin = np.linalg.norm(axis, axis=-1, keepdims=True)
+    cos = (old * new).sum(-1, keepdims=True)
+    k = axis / sin.clip(1e-12)
+    below = _subtree(b, sk.parents)
+    rel = j[:, below] - j[:, a, None]                                         # (T, n, 3)
+    k, sin, cos = k[:, None], sin[:, None], cos[:, None]
+    turned = rel * cos + np.cross(k, rel) * sin + k * (rel * k).sum(-1, keepdims=True) * (1 - cos)
+    out = j.copy()
+    out[:, below] = j[:, a, None] + turned
+    return out
+
+
 # (joints, grid, the state's steps, its conditions of the type, frame weights, codebook, ease)
 Realizer = Callable[[np.ndarray, np.ndarray, np.ndarray, list[Condition], np.ndarray, Codebook, int],
                     np.ndarray]
 # threshold type → how its conditions are put into the joints (types not here: the decoder's)
 REALIZERS: dict[str, Realizer] = {"angle": realize_angles, "relpos_x": realize_offsets,
                                   "relpos_y": realize_offsets, "relpos_z": realize_offsets,
-                                  "ground": realize_offsets}
+                                  "ground": realize_offsets, "orientation": realize_orientations}

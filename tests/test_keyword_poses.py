@@ -118,15 +118,32 @@ def test_a_kick_puts_the_foot_forward_and_off_the_ground_by_leg_ik():
                                    atol=1e-5)
 
 
-@pytest.mark.parametrize("key", ["arms-spread", "left-arm-out"])
-def test_states_the_decoder_realizes_are_left_to_it(key):
-    """Only the condition types in REALIZERS are put into the joints."""
-    assert all(c.type not in REALIZERS for c in STATE_BY_KEY[key].conditions)
+def test_an_arm_out_swings_the_hanging_arm_up_to_its_side():
+    joints = standing()
+    grid = grid_with(joints, {("orientation", "L-shoulder vs L-elbow"): 2})   # horizontal
+    out = realize_states(joints, grid, ["left-arm-out"])
+    assert step_mask(encode(out), STATE_BY_KEY["left-arm-out"])[ON].all()
+    mid = slice(4 * 5, 4 * 8)
+    shoulder, elbow = out[mid, J["L_shoulder"]], out[mid, J["L_elbow"]]
+    assert (np.abs(elbow[:, 1] - shoulder[:, 1]) < 0.03).all()              # at shoulder height
+    assert (elbow[:, 0] - shoulder[:, 0] > 0.25).all()                      # out to the left (+X)
+    rest = [k for k in range(len(SMPL22.joints)) if k not in (J["L_elbow"], J["L_wrist"])]
+    np.testing.assert_allclose(out[:, rest], joints[:, rest], atol=1e-6)
+    forearm = np.linalg.norm(out[:, J["L_wrist"]] - out[:, J["L_elbow"]], axis=-1)
+    np.testing.assert_allclose(forearm, 0.25, atol=1e-4)                    # turned, not bent
+
+
+def test_a_condition_of_a_type_without_a_realizer_is_left_to_the_decoder():
+    """Distances ("hands far apart") have no entry: a state's other conditions still act."""
+    assert "distance" not in REALIZERS
     joints = standing()
     grid = encode(joints)
-    for c in STATE_BY_KEY[key].conditions:
+    for c in STATE_BY_KEY["arms-spread"].conditions:
         grid[ON, CAT[(c.type, c.name)]] = c.levels[0]
-    np.testing.assert_array_equal(realize_states(joints, grid, [key]), joints.astype(np.float32))
+    out = realize_states(joints, grid, ["arms-spread"])
+    again = encode(out)
+    for side in "LR":
+        assert (again[ON, CAT[("orientation", f"{side}-shoulder vs {side}-elbow")]] == 2).all()
 
 
 def test_no_state_steps_no_change():
