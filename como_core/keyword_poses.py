@@ -5,7 +5,7 @@ bent under a standing raise (the data shows bent knees only mid-stride in runs),
 "knees bent" on every step and the decoded knees stay at 120-140°. This pass reads, for each
 named state (keyword_states.PartState), the steps of the *grid* that show it and makes the joints
 show the grid's code there, analytically, per condition type (``REALIZERS``, a table: a type
-without an entry, distances and orientations, is left to the decoder):
+without an entry, distances, is left to the decoder):
 
 - **angle** at a limb's middle joint (knee, elbow): the grid's level is a target angle (its bin's
   middle, a median over nearby steps so that one odd step does not bob the body). A leg keeps its
@@ -16,6 +16,8 @@ without an entry, distances and orientations, is left to the decoder):
 - **relpos_x/y/z, ground** (one joint left of / above / in front of another, a foot off the
   ground): the joint further from the root moves by the shortfall into the grid's level, a
   wrist or an ankle by two-bone IK, the neck by turning the upper body about the pelvis.
+- **orientation** of a bone (upper arm, forearm, thigh, shin): the bone and what hangs below it
+  turned about its upper joint, in its vertical plane, to vertical or horizontal.
 
 Weights ease in and out over ``EASE`` frames (a body sinks in about 0.4 s) round the state's
 steps; the drop is smoothed so that it stays at least what each state frame needs; the feet are

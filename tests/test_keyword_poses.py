@@ -4,7 +4,6 @@ skeleton's rest directions: legs straight, arms hanging, feet on the floor."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from como_core.codebook import PAPER_CODEBOOK
 from como_core.keyword_poses import REALIZERS, angle_at, realize_states
