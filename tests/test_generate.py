@@ -86,6 +86,9 @@ def test_cli_generate_writes_bvh_and_npz(tmp_path):
                          capture_output=True, text=True, timeout=WAIT_S)
     assert bad.returncode == 2 and "unknown body part" in bad.stderr and "left hand" in bad.stderr
     assert not (tmp_path / "x.bvh").exists()
+    bad = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "x.bvh"), "--side-contrast", "-1"],
+                         capture_output=True, text=True, timeout=WAIT_S)
+    assert bad.returncode == 2 and "--side-contrast" in bad.stderr and not (tmp_path / "x.bvh").exists()
 
 
 def test_a_repeated_prompt_never_loads_the_text_encoder(tmp_path):
