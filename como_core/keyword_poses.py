@@ -15,7 +15,8 @@ without an entry, distances, is left to the decoder):
   bent as the grid says is left alone: the pass only ever moves towards the state.
 - **relpos_x/y/z, ground** (one joint left of / above / in front of another, a foot off the
   ground): the joint further from the root moves by the shortfall into the grid's level, a
-  wrist or an ankle by two-bone IK, the neck by turning the upper body about the pelvis.
+  wrist or an ankle by two-bone IK, a knee or an elbow by turning its upper bone, the neck by
+  turning the upper body about the pelvis.
 - **orientation** of a bone (upper arm, forearm, thigh, shin): the bone and what hangs below it
   turned about its upper joint, in its vertical plane, to vertical or horizontal.
 
@@ -243,8 +244,9 @@ def realize_offsets(j: np.ndarray, grid: np.ndarray, steps: np.ndarray, conditio
     """Offset conditions (one joint left of / above / in front of another by at least 15 cm) and
     heights (a foot off the ground): of the joints, the one furthest from the root moves by the
     shortfall along the axis (the world's up for a height), a wrist or an ankle (a foot: its
-    ankle) by two-bone IK of its limb, the neck by turning the whole upper body about the pelvis
-    (a lean); any other joint is left to the decoder."""
+    ankle) by two-bone IK of its limb, a knee or an elbow by turning its upper bone about its
+    root, the neck by turning the whole upper body about the pelvis (a lean); any other joint is
+    left to the decoder."""
     sk = codebook.skeleton
     for c in conditions:
         cat = _category(codebook, c)
@@ -279,7 +281,9 @@ def _depth(name: str, sk) -> int:
 
 def _move_joint(j: np.ndarray, name: str, delta: np.ndarray, sk) -> np.ndarray:
     """``name`` moved by ``delta`` (T, 3): a limb's end by two-bone IK (what hangs below it
-    following), the neck by a turn of the upper body about the pelvis; others unmoved."""
+    following), a knee or an elbow by turning its upper bone (and all below) about its root
+    (towards the aim, the bone's length kept), the neck by a turn of the upper body about the
+    pelvis; others unmoved."""
     k = sk.index(name)
     ends = {foot[0] for foot in sk.feet}
     if any(k in foot[1:] for foot in sk.feet):            # a toe: its ankle carries it
@@ -295,30 +299,33 @@ def _move_joint(j: np.ndarray, name: str, delta: np.ndarray, sk) -> np.ndarray:
         out[np.ix_(moved, below)] += (new_end - j[:, k])[moved, None]
         out[moved, mid], out[moved, k] = new_mid[moved], new_end[moved]
         return out
-    if sk.joints[k] == "neck":
-        return _lean(j, delta, sk)
+    if sk.joints[k].endswith(("_knee", "_elbow")):       # the upper bone turns about its root
+        return _turn_by(j, sk.parents[k], k, delta, sk)
+    if sk.joints[k] == "neck":                            # a lean: the spine and all above it
+        return _turn_by(j, sk.parents[sk.index("spine1")], k, delta, sk, top=sk.index("spine1"))
     return j
 
 
-def _lean(j: np.ndarray, delta: np.ndarray, sk) -> np.ndarray:
-    """The upper body (spine and all above it) turned about the pelvis, about the body's left
-    axis, so that the neck moves by ``delta``'s forward part (its distance to the pelvis kept)."""
-    pelvis, neck = 0, sk.index("neck")
-    basis = _basis(j, sk)
-    left, up, fwd = basis[:, 0], basis[:, 1], basis[:, 2]
-    v = j[:, neck] - j[:, pelvis]
-    z, y = (v * fwd).sum(-1), (v * up).sum(-1)
-    r = np.hypot(z, y)
-    z2 = np.clip(z + (delta * fwd).sum(-1), -0.95 * r, 0.95 * r)
-    angle = np.arctan2(z2, np.sqrt(r * r - z2 * z2)) - np.arctan2(z, y)     # (T,) about left
-    top = _subtree(sk.index("spine1"), sk.parents)
-    rel = j[:, top] - j[:, pelvis, None]                                     # (T, n, 3)
-    cos, sin = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
-    k = left[:, None]
-    turned = rel * cos + np.cross(k, rel) * sin + k * (rel * k).sum(-1, keepdims=True) * (1 - cos)
-    out = j.copy()
-    out[:, top] = j[:, pelvis, None] + turned
-    return out
+def _turn_by(j: np.ndarray, root: int, k: int, delta: np.ndarray, sk, top: int | None = None) -> np.ndarray:
+    """Joint k and all below ``top`` (default k) turned about ``root`` so that k moves by
+    ``delta``'s length along ``delta``'s direction, its distance to root kept: the part of
+    root→k across that direction keeps its heading (forward where there is none: a knee lifts
+    to the front)."""
+    bone = j[:, k] - j[:, root]
+    length = np.linalg.norm(bone, axis=-1, keepdims=True).clip(1e-9)
+    size = np.linalg.norm(delta, axis=-1, keepdims=True)
+    axis = delta / size.clip(1e-12)
+    along = (bone * axis).sum(-1, keepdims=True)
+    across = bone - along * axis
+    fwd = facing_directions(j, sk)
+    fwd = fwd - (fwd * axis).sum(-1, keepdims=True) * axis
+    across = np.where(np.linalg.norm(across, axis=-1, keepdims=True) > FLAT * length, across, fwd)
+    across = across / np.linalg.norm(across, axis=-1, keepdims=True).clip(1e-9)
+    new_along = np.clip(along + size, -0.98 * length, 0.98 * length)
+    new = new_along * axis + np.sqrt(length ** 2 - new_along ** 2) * across
+    moved = size[:, 0] > 1e-9
+    out = _turn_below(j, root, k if top is None else top, bone / length, new / length, sk)
+    return np.where(moved[:, None, None], out, j)
 
 
 # ---------------------------------------------------------------------------------- orientations

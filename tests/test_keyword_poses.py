@@ -117,6 +117,19 @@ def test_a_kick_puts_the_foot_forward_and_off_the_ground_by_leg_ik():
                                    atol=1e-5)
 
 
+def test_a_lifted_knee_turns_the_thigh_forward_about_the_hip():
+    joints = standing()
+    grid = grid_with(joints, {("relpos_y", "L-hip vs L-knee"): 1})          # knee not below the hip
+    out = realize_states(joints, grid, ["left-knee-lifted"])
+    assert step_mask(encode(out), STATE_BY_KEY["left-knee-lifted"])[ON].all()
+    mid = slice(4 * 5, 4 * 8)
+    assert (out[mid, J["L_knee"], 2] > joints[mid, J["L_knee"], 2] + 0.2).all()     # to the front
+    thigh = np.linalg.norm(out[:, J["L_knee"]] - out[:, J["L_hip"]], axis=-1)
+    np.testing.assert_allclose(thigh, 0.40, atol=1e-4)
+    other = [J[n] for n in ("pelvis", "R_knee", "R_ankle", "R_foot", "head")]
+    np.testing.assert_allclose(out[:, other], joints[:, other], atol=1e-6)
+
+
 def test_an_arm_out_swings_the_hanging_arm_up_to_its_side():
     joints = standing()
     grid = grid_with(joints, {("orientation", "L-shoulder vs L-elbow"): 2})   # horizontal
