@@ -31,16 +31,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .canonical import facing_directions
 from .codebook import PAPER_CODEBOOK, Category, Codebook
 from .editing.motion.footing import two_bone
 from .keyword_states import STATE_BY_KEY, Condition, step_mask
+from .limb_moves import FLAT, angle_at, body_basis, chord, move_joint, pole, turn_below
 from .units import STEP
 
-# which way a middle joint bends when its limb is (nearly) straight, along the body's forward
-# direction: knees go forward, elbows back (the pole of the two-bone IK)
-BEND_FORWARD = {"_knee": 1.0, "_elbow": -1.0}
-POLE_NUDGE = 0.1            # meters the pole sits off the middle joint, along BEND_FORWARD
 MEDIAN_STEPS = 5            # target angle: median of the grid's levels over ±this many steps (±1 s)
 MAX_DROP = 0.45             # share of the leg's length the body may sink (a deep squat)
 EASE = 8                    # frames (0.4 s) over which a limb goes into the state and out again
@@ -103,25 +99,6 @@ def target_angles(grid: np.ndarray, cat: Category, steps: np.ndarray, num_frames
     return np.pad(frames, (0, max(0, num_frames - len(frames))), mode="edge")[:num_frames]
 
 
-def angle_at(j: np.ndarray, a: int, b: int, c: int) -> np.ndarray:
-    """(T,) degrees at joint b between the bones to a and c (180: straight)."""
-    u, v = j[:, a] - j[:, b], j[:, c] - j[:, b]
-    cos = (u * v).sum(-1) / np.maximum(np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1), 1e-9)
-    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
-
-
-def _chord(j: np.ndarray, a: int, b: int, c: int, degrees: np.ndarray) -> np.ndarray:
-    """(T,) root-to-end distance at which the limb a-b-c bends to ``degrees`` (law of cosines)."""
-    la = np.linalg.norm(j[:, b] - j[:, a], axis=-1)
-    lb = np.linalg.norm(j[:, c] - j[:, b], axis=-1)
-    return np.sqrt(np.clip(la * la + lb * lb - 2 * la * lb * np.cos(np.radians(degrees)), 0, None))
-
-
-def _pole(j: np.ndarray, mid: int, name: str, skeleton) -> np.ndarray:
-    sign = next((s for suffix, s in BEND_FORWARD.items() if name.endswith(suffix)), 0.0)
-    return j[:, mid] + sign * POLE_NUDGE * facing_directions(j, skeleton)
-
-
 def _smooth_drop(need: np.ndarray, radius: int) -> np.ndarray:
     """A running max then a moving mean over ±radius frames: smooth, and at least ``need``
     (each frame's window of maxima holds its own need), so no state frame falls short."""
@@ -154,11 +131,11 @@ def _sink(j: np.ndarray, legs, weight: np.ndarray, sk, ease: int) -> np.ndarray:
     then every leg solved to its unmoved ankle."""
     need = np.zeros(len(j))
     for hip, knee, ankle, want in legs:
-        chord = _chord(j, hip, knee, ankle, want)
+        reach = chord(j, hip, knee, ankle, want)
         gap = j[:, hip] - j[:, ankle]
         flat2 = (gap[:, [0, 2]] ** 2).sum(-1)
-        reachable = chord * chord > flat2                 # a wide stride cannot bend by sinking
-        drop = gap[:, 1] - np.sqrt(np.clip(chord * chord - flat2, 0, None))
+        reachable = reach * reach > flat2                 # a wide stride cannot bend by sinking
+        drop = gap[:, 1] - np.sqrt(np.clip(reach * reach - flat2, 0, None))
         need = np.maximum(need, np.where(reachable, np.clip(drop, 0, None), 0.0))
     leg_joints = {k for foot in sk.feet for k in foot}
     leg_joints |= {sk.parents[foot[0]] for foot in sk.feet}                # the knees
@@ -181,7 +158,7 @@ def _sink(j: np.ndarray, legs, weight: np.ndarray, sk, ease: int) -> np.ndarray:
         # the drop, then lowered: the same as reaching the unmoved ankle from the lowered hip
         down = drop[:, None] * [0.0, 1.0, 0.0]
         new_knee, new_ankle = two_bone(j[:, hip], j[:, knee], j[:, ankle], j[:, ankle] + down,
-                                       _pole(j, knee, sk.joints[knee], sk))
+                                       pole(j, knee, sk.joints[knee], sk))
         new_knee, new_ankle = new_knee - down, new_ankle - down
         out[moved, knee] = new_knee[moved]
         for k in foot:                                    # unmoved unless the leg fell short
@@ -200,17 +177,8 @@ def _fold(j: np.ndarray, root: int, mid: int, end: int, want: np.ndarray, weight
         return j
     reach = j[:, end] - j[:, root]
     unit = reach / np.linalg.norm(reach, axis=-1, keepdims=True).clip(1e-9)
-    target = j[:, root] + unit * _chord(j, root, mid, end, angle)[:, None]
-    return _move_joint(j, sk.joints[end], np.where(moved[:, None], target - j[:, end], 0.0), sk)
-
-
-def _subtree(k: int, parents) -> list[int]:
-    """Joint k and every joint below it (parents come before their children)."""
-    out = [k]
-    for c in range(k + 1, len(parents)):
-        if parents[c] in out:
-            out.append(c)
-    return out
+    target = j[:, root] + unit * chord(j, root, mid, end, angle)[:, None]
+    return move_joint(j, sk.joints[end], np.where(moved[:, None], target - j[:, end], 0.0), sk)
 
 
 # ---------------------------------------------------------------------------------- offsets
@@ -218,24 +186,25 @@ def _subtree(k: int, parents) -> list[int]:
 OFFSET_MARGIN = 0.05        # meters inside the grid's level bin an offset is taken to
 
 
-def _basis(j: np.ndarray, sk) -> np.ndarray:
-    """(T, 3, 3) rows: the body's left, up and forward directions (the parser's heading frame)."""
-    fwd = facing_directions(j, sk)
-    left = np.stack([fwd[:, 2], np.zeros(len(fwd)), -fwd[:, 0]], axis=-1)
-    return np.stack([left, np.broadcast_to([0.0, 1.0, 0.0], fwd.shape), fwd], axis=1)
-
-
 def _point(j: np.ndarray, name: str, codebook: Codebook) -> np.ndarray:
     names = codebook.virtual_joints.get(name, (name,))
     return j[:, [codebook.skeleton.index(n) for n in names]].mean(axis=1)
 
 
-def _offset_goal(value: np.ndarray, cat: Category, levels: np.ndarray) -> np.ndarray:
-    """(T,) the offset each frame should have: its value moved (least) into its level's bin,
-    ``OFFSET_MARGIN`` inside the bin's bounded ends."""
+def state_levels(grid: np.ndarray, cat: Category, steps: np.ndarray, num_frames: int) -> np.ndarray:
+    """(T,) the grid's level of ``cat`` at each frame's nearest step among the state's ``steps``."""
+    frames = np.minimum(np.arange(num_frames) // STEP, len(grid) - 1)
+    on = np.flatnonzero(steps)
+    return np.asarray(grid)[on[np.abs(frames[:, None] - on[None]).argmin(axis=1)], cat.id]
+
+
+def into_bin(value: np.ndarray, cat: Category, levels: np.ndarray, margin: float,
+             lowest: float = -np.inf, highest: float = np.inf) -> np.ndarray:
+    """(T,) each frame's value moved (least) into its level's bin, ``margin`` inside the bin's
+    bounded ends (``lowest`` / ``highest``: the measure's own range)."""
     cuts = np.asarray(cat.type.cuts, np.float64)
-    lo = np.where(levels > 0, cuts[np.maximum(levels - 1, 0)] + OFFSET_MARGIN, -np.inf)
-    hi = np.where(levels < len(cuts), cuts[np.minimum(levels, len(cuts) - 1)] - OFFSET_MARGIN, np.inf)
+    lo = np.where(levels > 0, cuts[np.maximum(levels - 1, 0)] + margin, lowest)
+    hi = np.where(levels < len(cuts), cuts[np.minimum(levels, len(cuts) - 1)] - margin, highest)
     return np.clip(value, lo, np.maximum(lo, hi))
 
 
@@ -254,19 +223,17 @@ def realize_offsets(j: np.ndarray, grid: np.ndarray, steps: np.ndarray, conditio
             axis = np.broadcast_to([0.0, 1.0, 0.0], (len(j), 3))
             value = _point(j, cat.joints[0], codebook)[:, 1]
         else:
-            axis = _basis(j, sk)[:, cat.type.axis]                             # (T, 3)
+            axis = body_basis(j, sk)[:, cat.type.axis]                             # (T, 3)
             value = ((_point(j, cat.joints[0], codebook) - _point(j, cat.joints[1], codebook))
                      * axis).sum(-1)
-        frames = np.minimum(np.arange(len(j)) // STEP, len(grid) - 1)
-        on = np.flatnonzero(steps)
-        nearest = on[np.abs(frames[:, None] - on[None]).argmin(axis=1)]       # state step per frame
-        need = weight * (_offset_goal(value, cat, np.asarray(grid)[nearest, cat.id]) - value)
+        goal = into_bin(value, cat, state_levels(grid, cat, steps, len(j)), OFFSET_MARGIN)
+        need = weight * (goal - value)
         if not np.abs(need).max() > 1e-6:
             continue
         depth = [_depth(n, sk) for n in cat.joints]
         mover = int(np.argmax(depth))
         sign = 1.0 if mover == 0 else -1.0
-        j = _move_joint(j, cat.joints[mover], sign * need[:, None] * axis, sk)
+        j = move_joint(j, cat.joints[mover], sign * need[:, None] * axis, sk)
     return j
 
 
@@ -279,59 +246,9 @@ def _depth(name: str, sk) -> int:
     return d
 
 
-def _move_joint(j: np.ndarray, name: str, delta: np.ndarray, sk) -> np.ndarray:
-    """``name`` moved by ``delta`` (T, 3): a limb's end by two-bone IK (what hangs below it
-    following), a knee or an elbow by turning its upper bone (and all below) about its root
-    (towards the aim, the bone's length kept), the neck by a turn of the upper body about the
-    pelvis; others unmoved."""
-    k = sk.index(name)
-    ends = {foot[0] for foot in sk.feet}
-    if any(k in foot[1:] for foot in sk.feet):            # a toe: its ankle carries it
-        k = sk.parents[k]
-    if sk.joints[k].endswith(("_wrist", "_ankle")) or k in ends:
-        mid = sk.parents[k]
-        root = sk.parents[mid]
-        new_mid, new_end = two_bone(j[:, root], j[:, mid], j[:, k], j[:, k] + delta,
-                                    _pole(j, mid, sk.joints[mid], sk))
-        moved = np.abs(delta).max(axis=1) > 1e-9
-        out = j.copy()
-        below = _subtree(k, sk.parents)[1:]
-        out[np.ix_(moved, below)] += (new_end - j[:, k])[moved, None]
-        out[moved, mid], out[moved, k] = new_mid[moved], new_end[moved]
-        return out
-    if sk.joints[k].endswith(("_knee", "_elbow")):       # the upper bone turns about its root
-        return _turn_by(j, sk.parents[k], k, delta, sk)
-    if sk.joints[k] == "neck":                            # a lean: the spine and all above it
-        return _turn_by(j, sk.parents[sk.index("spine1")], k, delta, sk, top=sk.index("spine1"))
-    return j
-
-
-def _turn_by(j: np.ndarray, root: int, k: int, delta: np.ndarray, sk, top: int | None = None) -> np.ndarray:
-    """Joint k and all below ``top`` (default k) turned about ``root`` so that k moves by
-    ``delta``'s length along ``delta``'s direction, its distance to root kept: the part of
-    root→k across that direction keeps its heading (forward where there is none: a knee lifts
-    to the front)."""
-    bone = j[:, k] - j[:, root]
-    length = np.linalg.norm(bone, axis=-1, keepdims=True).clip(1e-9)
-    size = np.linalg.norm(delta, axis=-1, keepdims=True)
-    axis = delta / size.clip(1e-12)
-    along = (bone * axis).sum(-1, keepdims=True)
-    across = bone - along * axis
-    fwd = facing_directions(j, sk)
-    fwd = fwd - (fwd * axis).sum(-1, keepdims=True) * axis
-    across = np.where(np.linalg.norm(across, axis=-1, keepdims=True) > FLAT * length, across, fwd)
-    across = across / np.linalg.norm(across, axis=-1, keepdims=True).clip(1e-9)
-    new_along = np.clip(along + size, -0.98 * length, 0.98 * length)
-    new = new_along * axis + np.sqrt(length ** 2 - new_along ** 2) * across
-    moved = size[:, 0] > 1e-9
-    out = _turn_below(j, root, k if top is None else top, bone / length, new / length, sk)
-    return np.where(moved[:, None, None], out, j)
-
-
 # ---------------------------------------------------------------------------------- orientations
 
 ORIENT_MARGIN = 5.0         # degrees inside the grid's level bin a segment is turned to
-FLAT = 0.2                  # a segment whose horizontal part is shorter (of its length) swings outward
 
 
 def realize_orientations(j: np.ndarray, grid: np.ndarray, steps: np.ndarray,
@@ -352,16 +269,11 @@ def realize_orientations(j: np.ndarray, grid: np.ndarray, steps: np.ndarray,
         seg = j[:, b] - j[:, a]
         length = np.linalg.norm(seg, axis=-1).clip(1e-9)
         now = np.degrees(np.arccos(np.clip(np.abs(seg[:, 1]) / length, 0, 1)))      # to vertical
-        cuts = np.asarray(cat.type.cuts, np.float64)
-        frames = np.minimum(np.arange(len(j)) // STEP, len(grid) - 1)
-        on = np.flatnonzero(steps)
-        level = np.asarray(grid)[on[np.abs(frames[:, None] - on[None]).argmin(axis=1)], cat.id]
-        lo = np.where(level > 0, cuts[np.maximum(level - 1, 0)] + ORIENT_MARGIN, 0.0)
-        hi = np.where(level < len(cuts), cuts[np.minimum(level, len(cuts) - 1)] - ORIENT_MARGIN, 90.0)
-        angle = now + weight * (np.clip(now, lo, np.maximum(lo, hi)) - now)
+        goal = into_bin(now, cat, state_levels(grid, cat, steps, len(j)), ORIENT_MARGIN, 0.0, 90.0)
+        angle = now + weight * (goal - now)
         if not np.abs(angle - now).max() > 1e-6:
             continue
-        basis = _basis(j, sk)
+        basis = body_basis(j, sk)
         flat = seg * [1.0, 0.0, 1.0]
         side = np.sign(((j[:, b] - j[:, sk.mirror[b]]) * basis[:, 0]).sum(-1))[:, None]
         outward = np.where(side != 0, side * basis[:, 0], basis[:, 2])
@@ -370,27 +282,10 @@ def realize_orientations(j: np.ndarray, grid: np.ndarray, steps: np.ndarray,
         vertical = np.where(seg[:, 1] < 0, -1.0, 1.0)[:, None] * [0.0, 1.0, 0.0]
         rad = np.radians(angle)[:, None]
         want = across * np.sin(rad) + vertical * np.cos(rad)                    # (T, 3) unit
-        j = _turn_below(j, a, b, seg / length[:, None], want, sk)
+        j = turn_below(j, a, b, seg / length[:, None], want, sk)
     return j
 
 
-def _turn_below(j: np.ndarray, a: int, b: int, old: np.ndarray, new: np.ndarray, sk) -> np.ndarray:
-    """Joint b and its subtree turned about joint a by the rotation taking ``old`` to ``new``
-    (unit (T, 3) directions; Rodrigues about their cross product)."""
-    axis = np.cross(old, new)
-    sin = np.linalg.norm(axis, axis=-1, keepdims=True)
-    cos = (old * new).sum(-1, keepdims=True)
-    k = axis / sin.clip(1e-12)
-    below = _subtree(b, sk.parents)
-    rel = j[:, below] - j[:, a, None]                                         # (T, n, 3)
-    k, sin, cos = k[:, None], sin[:, None], cos[:, None]
-    turned = rel * cos + np.cross(k, rel) * sin + k * (rel * k).sum(-1, keepdims=True) * (1 - cos)
-    out = j.copy()
-    out[:, below] = j[:, a, None] + turned
-    return out
-
-
-# (joints, grid, the state's steps, its conditions of the type, frame weights, codebook, ease)
 Realizer = Callable[[np.ndarray, np.ndarray, np.ndarray, list[Condition], np.ndarray, Codebook, int],
                     np.ndarray]
 # threshold type → how its conditions are put into the joints (types not here: the decoder's)
