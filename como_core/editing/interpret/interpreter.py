@@ -55,7 +55,13 @@ CANDIDATES = 4        # intents the matcher tries, closest first, for a pose tha
 POSE_MIN = 0.60       # a described pose is read from this similarity on (a pose takes the limbs far)
 POSE_WORD_MIN = 0.42  # a word a pose explains when the pose is not the closest intent
 # a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
-SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
+SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
+                    r"(?=(?: the (?:left|right) one)?$)")       # "(the right one)" after it stays
+# a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
+# "as if he ate too much", "like standing at attention"): it does not change what moves
+REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
+                    r"|\w+ing\b)")
+OUTSIDE_MIN = 0.6     # a word of such a reason this close to a thing outside the motion refuses
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
 # like a sleepwalker" reads a straighten and a forward; the pose says where the hands go)
 POSE_OVER = (None, "direction", "contact", "pose")
@@ -337,7 +343,7 @@ class Interpreter:
             return self.clause_once(r, grid, selection, matcher, prefix, wait)
         except EditNotUnderstood as exc:
             m = SIMILE.search(r.text)
-            rest = " ".join(r.text[:m.start()].split()) if m else ""
+            rest = " ".join((r.text[:m.start()] + r.text[m.end():]).split()) if m else ""
             if m is None or not rest:
                 raise
             try:
@@ -345,6 +351,13 @@ class Interpreter:
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
+            if REASON.match(m[0]) and matcher.ready:
+                # why it is done: kept aside, unless it brings in a thing ("like he holds a sword")
+                words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS]
+                near = matcher.match(r.text, words).outside if words else {}
+                if all(near.get(w, 0.0) < OUTSIDE_MIN for w in words):
+                    c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")
+                    return c
             # the comparison must say the pose the rest reads as ("like a flamingo" does not
             # illustrate a raised hand)
             intent = next((it for it in matcher.intents

@@ -78,8 +78,8 @@ POSES: tuple[Pose, ...] = (
          ("relpos_x", "R-hand vs R-shoulder"): "at the right of"},
          agrees=frozenset({"raise", "spread", "straighten"})),
     Pose("arms up, elbows bent", "arm", _d(
-        "hands up in surrender; hands up as if under arrest; hold the hands up beside the head with"
-        " the elbows bent; make a muscle; flex the biceps; show off the muscles like a"
+        "hands up in surrender; hands up as if under arrest, a holdup or a stickup; hold the"
+        " hands up beside the head with the elbows bent; make a muscle; flex the biceps; show off the muscles like a"
         " bodybuilder; elbows out at shoulder height, forearms pointing up"),
         (Aim("{s}_wrist", "{s}_shoulder", (-0.30, 0.28, 0.02), 0.10),
          Aim("{s}_elbow", "{s}_shoulder", (-0.28, 0.0, 0.0), 0.10)),

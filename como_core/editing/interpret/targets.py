@@ -36,7 +36,7 @@ CONTACTS: tuple[Contact, ...] = (
     Contact("hip", r"hips?|waist|hip bones?", "{s}_hip", 0.12, (-0.06, 0.0, 0.0),
             {("relpos_y", "R-hand vs R-hip"): "ignored", ("relpos_y", "R-wrist vs neck"): "below",
              _ELBOW: "bent to almost 90 degrees"}),
-    Contact("head", r"head|top of (?:the |his |her |their )?head", "head", 0.15,
+    Contact("head", r"head|(?:top|back) of (?:the |his |her |their )?head", "head", 0.15,
             (0.0, 0.08, 0.0),
             {("relpos_y", "R-wrist vs neck"): "above", ("relpos_y", "R-hand vs R-shoulder"):
              "above", _ELBOW: "bent to almost 50 degrees"}, sided=False),
@@ -83,7 +83,8 @@ CONTACT_LEAD = (r"(?:on|onto|upon|against|to|at|across) (?:the )?(?:top of )?"
                 r"|scratch(?:es|ed|ing)? |reach(?:es|ed|ing)? (?:down )?(?:to|for) "
                 r"|hold(?:s|ing)? |clutch(?:es|ed|ing)? |grab(?:s|bed|bing)? |rub(?:s|bed|bing)? "
                 r"|clasp(?:s|ed|ing)? |cup(?:s|ped|ping)? |shield(?:s|ed|ing)? "
-                r"|over (?!(?:the |his |her |their )?head)(?:the )?")     # over the head: above it
+                r"|over (?!(?:the |his |her |their )?head)(?:the )?"     # over the head: above it
+                r"|next to (?:the )?|beside (?:the )?")
 
 # Verbs that put a hand on a target when one is named ("rest the hand on the knee", "hold the
 # belly"); alone they say nothing.

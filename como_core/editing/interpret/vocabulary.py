@@ -382,7 +382,11 @@ UNSUPPORTED = (
 # the normalized clause text before it is read (so "let the arms dangle" reads as "hang"). Kept
 # to wordings with one meaning here; the meaning matcher covers the rest.
 SYNONYMS = (
-    (r"your|my|our|his|her|their", "the"),         # one determiner for the tables to read
+    (r"your|my|our|his|her|their|ur", "the"),      # one determiner for the tables to read
+    (r"u", "you"), (r"w", "with"), (r"n", "and"), (r"abt", "about"),   # chat shorthand
+    (r"noggin|skull|noodle|bonce|nut(?= with)", "head"),
+    (r"knock ?kneed", "knees together"),
+    (r"i (?:want|need|d like|would like)|i d love|i would love", "please"),
     (r"dangl(?:e|es|ed|ing)", "hang"),
     (r"held", "hold"),
     (r"stick(?:s|ing)?(?= (?:the|his|her|their|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",

@@ -177,7 +177,8 @@ def paced(path: np.ndarray, pace: np.ndarray | None) -> np.ndarray:
 def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SMPL22,
               follow: bool = True, ease: int = 3, grounded: np.ndarray | None = None,
               frames: np.ndarray | None = None, pace: np.ndarray | None = None,
-              placed: np.ndarray | None = None, moving: np.ndarray | None = None) -> np.ndarray:
+              placed: np.ndarray | None = None, moving: np.ndarray | None = None,
+              stand: np.ndarray | None = None) -> np.ndarray:
     """The feet put back on the reference's contacts with two-bone IK (hip, knee, ankle; the
     toe follows its ankle): at each contact frame of ``reference`` (same length, NaN rows where
     none aligns) an ankle goes to the reference's height and, with ``follow`` (the root's path is
@@ -191,7 +192,9 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
     reference, retime.py); where above 1 a contact slides that much less than the reference.
     ``placed`` and ``moving`` (T, F) bool (released_feet): where a goal placed a foot joint, each
     contact starts where the foot is (as without ``follow``); where it travels there, only its
-    height is kept."""
+    height is kept. ``stand`` (T, F) bool (placed_feet): where a goal set where the foot stands,
+    over each stance (heel or toe down) the foot does what the reference's did, moved to where
+    the edit put it."""
     j = np.asarray(joints, dtype=np.float64).copy()
     ref = np.asarray(reference, dtype=np.float64)
     T = len(j)
@@ -217,12 +220,13 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
         for s, e in _segments(c & ~here):
             slide = paced(ref[s:e, ankle][:, [0, 2]], None if pace is None else pace[s:e])
             target[s:e, [0, 2]] = slide if follow else j[s, ankle, [0, 2]] + slide - slide[0]
-        # where the edit placed the foot: over the whole stance (heel or toe down) the foot does
-        # what the source's did, moved to where the edit put it at the stance's start, so the
-        # toe stays where it pivots while the heel rises (an ankle held alone left the toe to
-        # swing with the placed ankle's path)
+        # where a goal set the foot's place: over the whole stance (heel or toe down) the foot
+        # does what the source's did, moved to where the edit put it at the stance's start, so
+        # the toe stays where it pivots while the heel rises (an ankle held alone left the toe
+        # to swing with the placed ankle's path)
         shift = np.full((T, 2), np.nan)
-        stance = _bridged((c | on[:, f.index(foot[-1])]) & here, 2 * ease) & here
+        stood = np.zeros(T, bool) if stand is None else np.asarray(stand, bool)[:T, f.index(ankle)]
+        stance = _bridged((c | on[:, f.index(foot[-1])]) & stood, 2 * ease) & stood
         for s, e in _segments(stance):
             shift[s:e] = j[s, ankle, [0, 2]] - ref[s, ankle, [0, 2]]
             target[s:e, [0, 2]] = ref[s:e, ankle][:, [0, 2]] + shift[s:e]
@@ -285,6 +289,18 @@ def spacing(goal) -> bool:
 
 LIFT = 0.05      # m: a leg goal this far above the floor lifts its foot off it
 EASE = 4         # frames over which a goal's limb travels to its place and back (reach.py)
+
+
+def placed_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int = 4,
+                codebook=None) -> np.ndarray:
+    """(T, F) where goals set where a foot stands: a JointGoal on a foot joint, or a MeasureGoal
+    on a distance to one ("a wider stance"); not a bend's angle, which moves the knee and
+    leaves the feet to the contact lock."""
+    def sets_place(g) -> bool:
+        if isinstance(g, MeasureGoal):
+            return codebook is not None and codebook.categories[g.category].type.name == "distance"
+        return isinstance(g, JointGoal)
+    return released_feet([g for g in goals if sets_place(g)], num_frames, skeleton, step, codebook)[1]
 
 
 def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int = 4,

@@ -36,7 +36,7 @@ from ...posecodes import STEP
 from ...skeleton import SMPL22
 from ..parts import Hold
 from ..plan import RootGoal
-from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet, released_feet
+from .footing import bound_root_speed, lift_above_floor, lock_feet, placed_feet, plant_feet, released_feet
 from .physics import floor_heights
 from .reach import reach_goals, reached_codes
 from .retime import common_ends, fit_steps, retime
@@ -207,10 +207,12 @@ def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndar
             if isinstance(g, RootGoal) and g.plant_feet:
                 moved[STEP * g.steps[0]:STEP * g.steps[1]] = False
         # feet the goals place (apart, together, lifted) stand where they put them, or are free
-        moving, placed, lifted = released_feet(goals, len(out), codebook=codebook_for(edited_grid))
+        codebook = codebook_for(edited_grid)
+        moving, placed, lifted = released_feet(goals, len(out), codebook=codebook)
         on_ground = feet_on_ground(edited_grid, base=rt.grid) & ~lifted
         out = lock_feet(out, ref, follow=hold.path, grounded=on_ground, frames=moved,
-                        pace=rt.pace, placed=placed, moving=moving)
+                        pace=rt.pace, placed=placed, moving=moving,
+                        stand=placed_feet(goals, len(out), codebook=codebook))
     return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
 
 
