@@ -9,7 +9,7 @@ default body parts). So "halt", "come to a stop" and "bring the walk to an end" 
 without each being a word in a list.
 
 Each row: ``kind`` names the builder (the interpreter's BUILDERS table), ``args`` what the
-intent brings (vocabulary rows by name: a Direction, an Action, a Mood, a contact target of
+intent brings (vocabulary rows by name: a Direction, an Action, a moods.Mood, a contact target of
 targets.py; default parts as vocabulary.PARTS names, both sides). Exemplars are our own
 phrasings of the edit, short, without time words or sides (those stay anchors).
 """
@@ -103,9 +103,11 @@ INTENTS: tuple[Intent, ...] = (
     _i("remove an action", "remove", "stop waving; no longer wave; do not wave; quit clapping;"
        " without kicking; leave out the wave; stop doing that"),
     _i("slower", "speed", "slower; slow down; more slowly; take it slower; in slow motion;"
-       " decelerate; at a slower pace; reduce the speed", factor=1.75),
+       " decelerate; at a slower pace; reduce the speed; take your time; ease off; go easy;"
+       " drag it out; lower the tempo; at a crawl; stretch it out in time", factor=1.75),
     _i("faster", "speed", "faster; speed up; more quickly; hurry; accelerate; rush;"
-       " at a quicker pace; increase the speed", factor=1 / 1.75),
+       " at a quicker pace; increase the speed; pick up the pace; step on it; get a move on;"
+       " up the tempo; briskly; in a hurry; double time; zip through it", factor=1 / 1.75),
     _i("energetic", "mood", "energetic; with more energy; lively; excited; happy and bouncy;"
        " vigorous; enthusiastic", mood="energetic"),
     _i("tired", "mood", "tired; exhausted; sad; sluggish; weary; drained of energy; sleepy",
