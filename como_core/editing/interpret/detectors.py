@@ -44,7 +44,8 @@ class Sign:
 SIGNS: tuple[Sign, ...] = (
     # a hand at or above its shoulder (at rest and in a walk's swing it is well below)
     Sign("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?"
-         r"|(?:(?:the|his|her|their|a) )?(?:arms?|hands?) (?:go(?:es)?|comes?|moves?) up", True,
+         r"|(?:(?:the|his|her|their|a) )?(?:arms?|hands?) (?:go(?:es)?|comes?|moves?) up"
+         r"|(?<=they )(?:go|come|move) up|(?<=it )(?:goes|comes|moves) up", True,   # "when they go up"
          {("relpos_y", "R-hand vs R-shoulder"): ("ignored", "above")}, min_run=3),
     Sign("wave", r"wav(?:e|es|ed|ing)", True,
          {("relpos_y", "R-hand vs R-shoulder"): ("ignored", "above")}, min_run=3),

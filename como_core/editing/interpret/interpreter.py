@@ -994,10 +994,20 @@ class Interpreter:
             self.bend_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
-        if not comparative and not c.a.contacts:
+        if not c.a.contacts and (not comparative or self.narrow_for_pose(c)):
             steps += self.direction_pose(c)
         self.apart_goals(c, comparative)
         return steps
+
+    def narrow_for_pose(self, c: Clause) -> bool:
+        """A comparative whose pose (poses.WIDEN_TO_POSE) the source is still narrower than."""
+        pose = self.pose_of_directions(c.a)
+        if pose is None or pose.name not in P.WIDEN_TO_POSE or c.a.markers or c.a.strength == "weak":
+            return False
+        key, word = P.WIDEN_TO_POSE[pose.name]
+        cat = self.edits.by_name.get(key)
+        s, e = c.window
+        return cat is not None and np.median(c.grid[s:e, cat.id]) <= cat.type.words.index(word)
 
     # -- poses: where the limbs go, relative to the body (poses.py) -----------------------------
 

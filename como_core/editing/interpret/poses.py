@@ -196,6 +196,10 @@ DIRECTION_POSES = (
     (("knee", "leg"), frozenset({"bend", "lower"}), "crouch", ()),            # "down on bent knees"
     (_FEET, frozenset({"spread"}), "feet apart", ()),
 )
+# A comparative that names one of these poses takes the pose itself where the source is no
+# wider than the level given ("feet wider apart" from feet side by side: a wide stance, not
+# 18 cm more of a narrow one): pose → ((type, category name), the widest level that counts).
+WIDEN_TO_POSE = {"feet apart": (("distance", "L-foot vs R-foot"), "almost shoulder width apart")}
 # actions of the vocabulary whose pose is held where the body goes (a crouch)
 ACTION_POSES = {"squat": "crouch"}
 
