@@ -15,7 +15,7 @@ from como_core.codebook import codebook_named
 from como_core.editing.grid.ops import apply_plan
 from como_core.editing.interpret.interpreter import interpret
 from como_core.editing.motion.footing import released_feet
-from como_core.editing.motion.physics import contacts, floor_heights, foot_float, foot_joints
+from como_core.editing.motion.physics import contacts, floor_heights, foot_float, foot_joints, horizontal_speed
 from como_core.editing.motion.reach import goal_points, reach_goals
 from como_core.editing.motion.splice import splice
 from como_core.editing.plan import EditNotUnderstood, JointGoal
@@ -151,3 +151,65 @@ def test_feet_a_goal_places_are_released_from_the_lock():
     right = list(foot_joints()).index(J("R_ankle"))
     assert placed[4:12, right].all()                            # the target foot moves too
     assert lifted[12:, 1].all() and not lifted[:12].any() and not lifted[:, 0].any()
+
+
+# -- said the way users say them (round 3): chat shorthand, filler, slang, a reason after the
+# edit ("like he's shocked"), wordings of the thesaurus table (vocabulary.SYNONYMS), and the
+# feet of a walk set apart. Our own phrasings, not the edit benchmark's.
+
+def gap(j, a, b):
+    return np.linalg.norm(j[:, J(a)] - j[:, J(b)], axis=-1)
+
+
+def test_arms_out_front_with_filler(walk, decoder, one_thread):
+    plan, out, _ = edit(walk, "um, ok so could u stick both arms out front", decoder)
+    assert "pose: arms out in front" in plan.describe()
+    for side in "LR":
+        assert (offset(out, f"{side}_wrist", f"{side}_shoulder", 2) >= 0.4).mean() >= 0.8
+
+
+def test_hands_in_the_pockets(walk, decoder, one_thread):
+    plan, out, _ = edit(walk, "shove his hands in his pockets", decoder)
+    for side in "LR":
+        assert (gap(out, f"{side}_wrist", f"{side}_hip") <= 0.18).mean() >= 0.7
+
+
+def test_a_reason_after_a_contact_is_set_aside(walk, decoder, one_thread):
+    plan, out, _ = edit(walk, "left hand over his mouth, as if he can't believe it", decoder)
+    assert "a reason or a mood" in plan.describe()
+    assert (gap(out, "L_wrist", "head") <= 0.2).mean() >= 0.7
+
+
+def test_slang_for_the_head_and_the_ears(walk, decoder, one_thread):
+    plan, out, _ = edit(walk, "cover ur ears w both hands", decoder)
+    for side in "LR":
+        assert (gap(out, f"{side}_wrist", "head") <= 0.18).mean() >= 0.7
+        # beside the head, on the hand's own side (x: the body's left)
+        sign = 1 if side == "L" else -1
+        assert (sign * offset(out, f"{side}_wrist", "head", 0) >= 0.03).mean() >= 0.7
+
+
+def test_a_wider_stance_from_a_narrow_one_is_a_wide_stance(standing, decoder, one_thread):
+    plan, out, src = edit(standing, "give him a wider stance", decoder)
+    assert (gap(out, "L_ankle", "R_ankle") >= 0.45).mean() >= 0.8
+
+
+def test_feet_apart_keep_the_walks_stride_and_its_contacts(walk, decoder, one_thread):
+    plan, out, src = edit(walk, "walk with the feet set wide apart", decoder)
+    # sideways apart, the stride along the walk the source's
+    side = np.abs(offset(out, "L_ankle", "R_ankle", 0))
+    assert np.median(side) >= 0.45
+    stride = np.abs(offset(out, "L_ankle", "R_ankle", 2)) - np.abs(offset(src, "L_ankle", "R_ankle", 2))
+    assert np.abs(np.median(stride)) <= 0.08
+    # the feet do not slide where the source's stand (speed at the source's contacts)
+    c = contacts(src)
+    f = foot_joints()
+    assert c.any()
+    assert horizontal_speed(out[:, f])[c].mean() <= 1.3 * horizontal_speed(src[:, f])[c].mean()
+
+
+@pytest.mark.parametrize("instruction", ["raise the right arm gracefully",
+                                         "hands on the hips like he's holding a sword"])
+def test_what_it_cannot_use_still_refuses(walk, instruction):
+    with pytest.raises(EditNotUnderstood):
+        interpret(instruction, encode(walk, codebook=CB), codebook=CB)
