@@ -369,8 +369,12 @@ class Interpreter:
                     return c
             # the comparison must say the pose the rest reads as ("like a flamingo" does not
             # illustrate a raised hand)
+            # (or the contact it reads as: "hands on hips like superman")
+            targets = {contact.name for contact, _ in c.a.contacts}
             intent = next((it for it in matcher.intents
-                           if c.pose is not None and it.args.get("pose") == c.pose), None)
+                           if (c.pose is not None and it.args.get("pose") == c.pose)
+                           or (c.pose is None and it.kind == "contact"
+                               and it.args.get("target") in targets)), None)
             if intent is None or not matcher.ready or \
                     matcher.match(r.text, among=lambda it: it is intent).score < CLAUSE_MIN:
                 raise exc from None
@@ -1096,7 +1100,9 @@ class Interpreter:
             for m in c.a.moving:
                 if set(m.sides) != {"L", "R"}:
                     continue
-                for name, margin in T.APART.get(m.part.name, ()):
+                # knees brought together turn in over feet that stay (knock-kneed); only
+                # spread knees take their feet with them
+                for name, margin in T.APART.get(m.part.name, ())[:None if sign > 0 else 1]:
                     cat = self.edits.by_name.get(("distance", name))
                     placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}
                     placed |= {j.replace("_ankle", "_foot") for j in placed}   # a placed ankle places its foot

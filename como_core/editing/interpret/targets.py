@@ -79,7 +79,7 @@ CONTACT_BY_NAME = {c.name: c for c in CONTACTS}
 # The verbs and prepositions that put a hand on a target ("on the hips", "touch the knee").
 CONTACT_LEAD = (r"(?:on|onto|upon|against|to|at|across) (?:the )?(?:top of )?"
                 r"|cover(?:s|ed|ing)? "
-                r"|touch(?:es|ed|ing)? |tap(?:s|ped|ping)? |pat(?:s|ted|ting)? "
+                r"|touch(?:es|ed|ing)? |tap(?:s|ped|ping)? |pat(?:s|ted|ting)? |slap(?:s|ped|ping)? "
                 r"|scratch(?:es|ed|ing)? |reach(?:es|ed|ing)? (?:down )?(?:to|for) "
                 r"|hold(?:s|ing)? |clutch(?:es|ed|ing)? |grab(?:s|bed|bing)? |rub(?:s|bed|bing)? "
                 r"|clasp(?:s|ed|ing)? |cup(?:s|ped|ping)? |shield(?:s|ed|ing)? "

@@ -325,6 +325,10 @@ SYNONYMS = (
     (r"noggin|skull|noodle|bonce|nut(?= with)", "head"),
     (r"knock ?kneed", "knees together"),
     (r"i (?:want|need|d like|would like)|i d love|i would love", "please"),
+    (r"walk(?:s|ing)? (?=with (?:the|both|his|her|a|an) )", ""),      # "walk with the arms folded"
+    (r"(?:to|towards|at) the (?:ceiling|sky|heavens)", "up"),
+    (r"(?:the )?(?:lower back|small of the back)", "the back"),
+    (r"clasp(?:s|ed|ing)?(?= (?:the |both )?hands (?:together |in front))", "join"),
     (r"dangl(?:e|es|ed|ing)", "hang"),
     (r"held", "hold"),
     (r"(?:stick|shove|stuff|jam)(?:s|ed|ing)?(?= (?:the|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",
@@ -337,7 +341,7 @@ SYNONYMS = (
     (r"(?:bigger|larger|greater|more|some|a) (?=gap)", "wider "),
     (r"(?<=gap )(between (?:the |his |her |their )?\w+) (?:bigger|larger|greater|wider)", r"\1 wider"),
     (r"(?:reduc(?:e|es|ed|ing)|shrink(?:s|ing)?|decreas(?:e|es|ed|ing)|narrow(?:s|ed|ing)?"
-     r"|clos(?:e|es|ed|ing)) the gap", "closer"),
+     r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
 )
@@ -357,6 +361,6 @@ you your yourself like bit part stand stands standing with gap between across sa
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
 points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
-over around um umm uh uhh uhm erm er hmm hm ok okay okey basically actually kinda sorta maybe perhaps
+over around me tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey basically actually kinda sorta maybe perhaps
 possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 """.split())
