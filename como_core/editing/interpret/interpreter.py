@@ -360,13 +360,16 @@ class Interpreter:
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
-            if REASON.match(m[0]) and matcher.ready:
-                # why it is done: kept aside, unless it brings in a thing ("like he holds a sword")
-                words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS]
-                near = matcher.match(r.text, words).outside if words else {}
-                if all(near.get(w, 0.0) < OUTSIDE_MIN for w in words):
-                    c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")
-                    return c
+            if not matcher.ready:
+                raise exc from None
+            # a comparison that brings in a thing ("like he holds a sword") is no look or reason
+            words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS]
+            near = matcher.match(r.text, words).outside if words else {}
+            if any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
+                raise exc from None
+            if REASON.match(m[0]):            # why it is done: kept aside
+                c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")
+                return c
             # the comparison must say the pose the rest reads as ("like a flamingo" does not
             # illustrate a raised hand)
             # (or the contact it reads as: "hands on hips like superman")
@@ -375,8 +378,7 @@ class Interpreter:
                            if (c.pose is not None and it.args.get("pose") == c.pose)
                            or (c.pose is None and it.kind == "contact"
                                and it.args.get("target") in targets)), None)
-            if intent is None or not matcher.ready or \
-                    matcher.match(r.text, among=lambda it: it is intent).score < CLAUSE_MIN:
+            if intent is None or matcher.match(r.text, among=lambda it: it is intent).score < CLAUSE_MIN:
                 raise exc from None
             c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
             return c
