@@ -112,6 +112,7 @@ POSES: tuple[Pose, ...] = (
          agrees=frozenset({"lower", "straighten"})),
     Pose("hands behind the back", "arm", _d(
         "hands behind the back; clasp the hands behind the back; arms held behind the body;"
+        " cross the arms behind the back;"
         " hold the wrists together at the lower back; hide the hands behind the back"),
         (Aim("{s}_wrist", "pelvis", (-0.05, 0.03, -0.17), 0.10),),
         {("relpos_z", "R-hand vs torso"): "behind", ("relpos_y", "R-wrist vs neck"): "below",

@@ -325,7 +325,10 @@ SYNONYMS = (
     (r"noggin|skull|noodle|bonce|nut(?= with)", "head"),
     (r"knock ?kneed", "knees together"),
     (r"i (?:want|need|d like|would like)|i d love|i would love", "please"),
-    (r"walk(?:s|ing)? (?=with (?:the|both|his|her|a|an) )", ""),      # "walk with the arms folded"
+    (r"(?:walk|march|strut|stroll)(?:s|es|ing)? (?=with (?:the|both|a|an) )", ""),   # "walk with the arms folded"
+    (r"stand(?:s|ing)? on (?=(?:the |one )?(?:left |right )?(?:leg|foot)\b)", "balance on "),
+    (r"(?<=hands )(?:folded|clasped)|(?<=palms )(?:folded|clasped)", "together"),
+    (r"fold(?:s|ed|ing)?(?= (?:the |both )?hands)", "join"),
     (r"(?:to|towards|at) the (?:ceiling|sky|heavens)", "up"),
     (r"(?:the )?(?:lower back|small of the back)", "the back"),
     (r"clasp(?:s|ed|ing)?(?= (?:the |both )?hands (?:together |in front))", "join"),
@@ -361,6 +364,6 @@ you your yourself like bit part stand stands standing with gap between across sa
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
 points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
-over around me tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey basically actually kinda sorta maybe perhaps
+over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey basically actually kinda sorta maybe perhaps
 possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 """.split())
