@@ -364,6 +364,6 @@ you your yourself like bit part stand stands standing with gap between across sa
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
 points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
-over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey basically actually kinda sorta maybe perhaps
-possibly pls plz thanks thank thx hey hi mate yeah yep kindly
+over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey
+basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 """.split())
