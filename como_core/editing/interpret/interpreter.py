@@ -63,7 +63,10 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
 # "as if he ate too much", "like standing at attention"): it does not change what moves
 REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
                     r"|\w+ing\b)")
-OUTSIDE_MIN = 0.6     # a word of such a reason this close to a thing outside the motion refuses
+OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
+# (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
+INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
+                       "everything nothing nobody".split())
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
 # like a sleepwalker" reads a straighten and a forward; the pose says where the hands go)
 POSE_OVER = (None, "direction", "contact", "pose")
@@ -363,7 +366,7 @@ class Interpreter:
             if not matcher.ready:
                 raise exc from None
             # a comparison that brings in a thing ("like he holds a sword") is no look or reason
-            words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS]
+            words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS and w not in INDEFINITE]
             near = matcher.match(r.text, words).outside if words else {}
             if any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
                 raise exc from None
