@@ -63,7 +63,8 @@ SIGNS: tuple[Sign, ...] = (
          {("distance", "L-hand vs R-hand"): ("very close", "slightly close")}),
     Sign("bow", r"bow(?:s|ed|ing)?|lean(?:s|ed|ing)? forwards?", False,
          {("relpos_z", "neck vs pelvis"): ("in front of",)}),
-    Sign("turn", r"turn(?:s|ed|ing)?|spin(?:s|ning)?", False,
+    Sign("turn", r"(?:go(?:es|ing)? )?(?:a)?round (?:the|a) (?:corner|bend)|turn(?:s|ed|ing)?"
+         r"(?: (?:the|a) corner| around| round)?|spin(?:s|ning)?", False,
          {("root_turn", "root"): ("turns right fast", "turns right", "turns left",
                                   "turns left fast")}),
     Sign("walk", r"walk(?:s|ed|ing)?|strid(?:e|es|ing)|march(?:es|ing)?", False,

@@ -57,6 +57,14 @@ CANDIDATES = 4        # intents the matcher tries, closest first, for a pose tha
 POSE_MIN = 0.60       # a described pose is read from this similarity on (a pose takes the limbs far)
 # a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
 SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
+# a reason given after the edit ("... for balance", "... so nobody hears him", "..., it feels
+# sluggish"): it says why, not what, and is set aside when the rest is an edit of its own
+REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she|it|they|you)"
+                    r"|for (?:balance|effect|fun|emphasis|stability)|(?:it|this|that) (?:feels|looks|seems))"
+                    r"\b(?: \w+)*$")
+# the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
+# got good news"): the manner of the whole body, not a place a limb goes
+MANNER = ("mood", "speed", "stop", "pause")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
 # like a sleepwalker" reads a straighten and a forward; the pose says where the hands go)
 POSE_OVER = (None, "direction", "contact", "pose")
@@ -144,6 +152,7 @@ class Clause:
     other_side: bool = False      # "the other hand": the side that acts in the source hands over
     pose: str | None = None       # the described pose it placed the limbs in (poses.py)
     prefix: bool = False          # only a time or an "instead of": it anchors the next clause
+    kind: str | None = None       # the builder that wrote it (ANCHOR_KINDS, intents)
 
 
 # The anchors' kind when the word tables explain the clause, first true row wins.
@@ -327,6 +336,7 @@ class Interpreter:
         a.markers += [-1] if fewer else []
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         if selection is not None:
+            r.find(V.SELECTED, "selection")       # "slower in these frames"
             r.understood.append(f"selection {span(*selection)}")
         a.timed = selection is not None or said is not None
         a.selected = selection is not None
@@ -340,10 +350,13 @@ class Interpreter:
         try:
             return self.clause_once(r, grid, selection, matcher, prefix, wait)
         except EditNotUnderstood as exc:
+            aside = self.aside(r, grid, selection, matcher, prefix, wait)
+            if aside is not None:
+                return aside
             m = SIMILE.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
             if m is None or not rest:
-                raise
+                raise exc from None
             try:
                 c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait,
                                      meaning=r.text)
@@ -358,6 +371,23 @@ class Interpreter:
                 raise exc from None
             c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
             return c
+
+    def aside(self, r: Reading, grid, selection, matcher, prefix, wait) -> Clause | None:
+        """The clause without a trailing reason (REASON, any edit) or comparison (SIMILE, an edit
+        of MANNER only), when the rest reads alone; else None."""
+        for pattern, kinds in ((REASON, None), (SIMILE, MANNER)):
+            m = pattern.search(r.text)
+            rest = " ".join(r.text[:m.start()].split()) if m else ""
+            if not rest:
+                continue
+            try:
+                c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait)
+            except EditNotUnderstood:
+                c = self.aside(Reading(rest), grid, selection, matcher, prefix, wait)
+            if c is not None and not c.prefix and (kinds is None or c.kind in kinds):
+                c.r.understood.append(f"'{m[0]}' (set aside: it says why or how it feels)")
+                return c
+        return None
 
     def clause_once(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
                     prefix: Anchors | None = None, wait: bool = True,
@@ -403,6 +433,7 @@ class Interpreter:
             kind = "substitute"              # the source does it on another side: move it over
         if kind != "substitute" and a.replaced is not None:
             self.take_away_replaced(c)
+        c.kind = kind
         try:
             c.steps += self.builders[kind](c)
         except EditNotUnderstood:
@@ -523,7 +554,8 @@ class Interpreter:
         the source's codes show the action (detectors.py)."""
         lead = (r"(?:right |just |soon |shortly |immediately )?(?P<lead>while|whilst|when(?:ever)?|as"
                 r"|during|throughout|after|before|until|till|once|each time|every time"
-                r"|the moment|as soon as|in the middle of|at|on)")
+                r"|the moment|as soon as|in the middle of|at|on"
+                r"|(?:the |that )?(?:bit|part|moment|section|time) (?:where|when))")
         # who does it: a pronoun, or the limb itself ("while the hand is waving")
         who = (r"(?:(?:he|she|they|it|the person|the figure|the man|the woman|the character"
                r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
@@ -617,6 +649,7 @@ class Interpreter:
     def pace_words(self, r: Reading) -> float | None:
         """A pace said in words ("pick up the pace", "slow it right down"), scaled by a strength
         word beside it."""
+        r.find(PACE.COMMENT, "a remark on the source")
         found = None
         for verb, particle, factor in PACE.SPLIT_VERBS:
             gap = rf"(?=(?: \w+){{0,{PACE.SPLIT_GAP}}}? {particle}\b)"
@@ -628,6 +661,9 @@ class Interpreter:
             found = next((f for pattern, f in PACE.SPEEDS if r.find(pattern, "speed")), None)
         if found is None:
             return None
+        for pattern, f in PACE.SPEEDS:        # the same pace said again ("like slow-mo")
+            if (f > 1) == (found > 1):
+                r.find(pattern, "speed")
         # a strength word read later scales it; peek without consuming
         strength = next((name for name, pat in V.STRENGTHS if _regex(pat).search(r.text)),
                         "normal")
@@ -914,19 +950,37 @@ class Interpreter:
         """A time stretch: the source's own poses play at the new rate (retime.py), so the plan
         names the trajectory (the root's speed) and only the parts a mood word beside it moves."""
         if not c.a.timed:
-            c.window = self.edits.locate(c.grid, c.a.actions, c.a.directions, c.a.mentions)
+            c.window = self.action_window(c) or self.edits.locate(c.grid, c.a.actions,
+                                                                  c.a.directions, c.a.mentions)
         c.parts.add("trajectory")
         steps = [Step(Operation("time_stretch", {"start": c.window[0], "end": c.window[1],
                                                  "factor": c.a.speed}),
                       f"play {span(*c.window)} {c.a.speed:.2g}x as long")]
-        return steps + self.build_mood(c)
+        return steps + self.build_mood(c, own=False)
 
-    def build_mood(self, c: Clause) -> list[Step]:
+    def action_window(self, c: Clause) -> tuple[int, int] | None:
+        """"hurry up the raising of the hands", "take the bow slower": the steps where the
+        source's codes show the action the clause names (detectors.py), or None."""
+        for sign in D.SIGNS:
+            if sign.name in ("walk", "run") or not _regex(sign.pattern).search(c.r.text):
+                continue                                          # "walk faster": the whole walk
+            try:
+                found = D.action_window(c.grid, sign, self.codebook)
+            except D.Undetectable:
+                continue
+            if found is not None:
+                c.notes.append(f"the speed is about {sign.gerund}: {span(*found)}")
+                return found
+        return None
+
+    def build_mood(self, c: Clause, own: bool = True) -> list[Step]:
         """A mood's shifts, swings and pace; it names the parts whose codes it writes (the root's
         path stays the source's, retimed where the mood changes the pace)."""
         goals: list = []
         steps = self.edits.moods(c.grid, c.window, c.a.moods, self.less(c), goals)
         self.parts_of_steps(c, steps)
+        if own and c.a.directions and c.a.moving:    # "bend the knees a little, kinda bouncy"
+            steps = self.build_direction(c) + steps
         c.goals += goals
         c.parts |= {bp for g in goals for bp in self.codebook.categories[g.category].body_parts[:1]}
         return steps

@@ -55,13 +55,14 @@ MOODS: tuple[Mood, ...] = (
          r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable|bored"
          r"|worn out|drained|heavy|heavily|listless(?:ly)?|glum(?:ly)?|unhappy|down ?cast"
          r"|drag(?:s|ging)? (?:(?:your|his|her|their|the) )?(?:feet|self|yourself|himself|herself)"
-         r"(?: along)?|stoop(?:s|ed|ing)?", (
+         r"(?: along)?|stoop(?:s|ed|ing)?|(?:with )?a bad back|bent over with age|hunchback(?:ed)?"
+         r"|out of (?:steam|breath|energy|gas)|running on empty|wiped out|knackered", (
              ("past", TRUNK, "horizontal", 10.0),
              ("stretch", 1.6))),
     # upright, not leaning back: the trunk's tilt from the vertical, less than the source's
     Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?"
          r"|regal(?:ly)?|majestic(?:ally)?|haughty|haughtily|self assured|straight backed"
-         r"|with a straight back|head (?:held )?high|shoulders back", (
+         r"|with a straight back|head (?:held )?high|shoulders back|chin up|chest up|puffed up", (
         ("past", TRUNK, "vertical", 6.0),)),
     # the arms' swing left as the source's: narrowing its codes made the refined arms busier
     Mood("calm", r"calm(?:ly)?|relaxed(?:ly)?|gentle|gently|smooth(?:ly)?|peaceful(?:ly)?"
@@ -72,9 +73,11 @@ MOODS: tuple[Mood, ...] = (
          r"|frustrated|in a rage|rage", BRISK),
     # a crouched walk: the knees 15° past the source's bend on every frame (the pelvis drops
     # about 5 cm), slower
-    Mood("cautious", r"sneak(?:y|ily|ing|s)?|stealth(?:y|ily)|cautious(?:ly)?|careful(?:ly)?"
+    Mood("cautious", r"sneak(?:y|ily|ing|s)?(?: (?:around|about|along|up))?|stealth(?:y|ily)"
+         r"|cautious(?:ly)?|careful(?:ly)?"
          r"|tipto(?:e|es|eing|ing)|on tiptoes?|creep(?:s|ing|y)?|quiet(?:ly)?|nervous(?:ly)?"
-         r"|timid(?:ly)?|wary|warily|furtive(?:ly)?|on guard|prowl(?:s|ing)?|like a (?:thief|spy|cat)", (
+         r"|timid(?:ly)?|wary|warily|furtive(?:ly)?|on guard|prowl(?:s|ing)?"
+         r"|like a (?:thief|spy|burglar|ninja)", (
         ("past", BOTH_KNEES, BENT, 15.0),
         ("stretch", 1.4))),
 )

@@ -13,7 +13,8 @@ Three tables, read in this order (the first that matches decides):
    other tables.
 
 A pace noun left after any of them ("at a relaxed pace": the mood says how) carries no edit of
-its own (``PACE``).
+its own (``PACE``), nor does the same pace said again ("slow it down, like slow-mo"). A remark on
+the source ("he's rushing the bow", ``COMMENT``) says what to change, not a second edit.
 """
 
 from __future__ import annotations
@@ -86,3 +87,8 @@ SPLIT_VERBS = (
     (r"slow(?:s|ed|ing)?", r"(?:right |way |all the way )?down", SLOWER),
 )
 SPLIT_GAP = 3             # words a split verb's particle may come after it
+
+# "he's rushing", "it feels sluggish", "she is too slow": what is wrong with the source
+COMMENT = (r"(?:he|she|it|they|this|that) (?:s|is|are|feels|looks|seems|was|goes)"
+           r"(?: (?:a bit|kind of|kinda|too|so|very|way|really|a little))? "
+           rf"(?:{_QUICK}|{_SLOW}|rush(?:ing|ed)|hurr(?:ying|ied)|sluggish|dragg?ing|laggy|lagging)")

@@ -63,10 +63,15 @@ TIME_PHRASES: tuple[tuple[str, Rule], ...] = (
     # "from the start", "to the end": the clip's own ends, no window of their own
     (r"(?:from|since) the (?:very )?(?:start|beginning)|(?:to|until|till) the (?:very )?end",
      lambda m, L: When(m[0])),
-    (r"(?:in|for|during) the first half",
+    (r"(?:(?:in|for|during) )?the first half",
      lambda m, L: When(m[0], 0, L // 2)),
-    (r"half ?way(?: through)?|in the second half|from the middle(?: on)?|after the middle",
+    (r"(?:(?:after|past|from|beyond) )?(?:the )?half ?way(?: point| mark)?(?: through)?"
+     r"|(?:in |for |during )?the (?:second|latter|back) half|from the middle(?: on)?|after the middle",
      lambda m, L: When(m[0], L // 2)),
+    # "for a moment", "a beat": a short while, a second
+    (r"for (?:a|one) (?:moment|beat|bit|little while|sec|second or so|while)|(?:for )?a split second"
+     r"|momentarily|briefly",
+     lambda m, L: When(m[0], duration=STEPS_PER_SECOND)),
     (rf"(?:after|from|starting at|beginning at|at|by) {NUMBER} ?{UNIT}(?: on)?",
      lambda m, L: When(m[0], steps(m[1], m[2]))),
     (rf"(?:until|till|before|up to) {NUMBER} ?{UNIT}",

@@ -297,6 +297,9 @@ PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|
          r"(?= for| of| in| at| after| halfway| midway|$))|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
+# the user's selection named in words ("slower in these frames"): the selection says where
+SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
+            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
 
 # -- what the codes cannot carry ----------------------------------------------------------------
@@ -315,7 +318,8 @@ UNSUPPORTED = (
 # Words that carry no edit of their own.
 STOPWORDS = frozenset("""
 pls plz kindly ok okay hey um uh hmm actually basically kinda sorta maybe overall everything whole thing things
-re ll ve m d posture manner style mood attitude demeanor demeanour vibe gait
+re ll ve m d posture manner style mood attitude demeanor demeanour vibe gait u ur n i im id ive
+hes shes theyre youre into around about or
 a an the his her their its my your this that these those it he she they them person man woman
 character figure guy please should would could can will now just also and or then so while as
 is are be being do does make makes made let have has at on in of to with by for up hers own
