@@ -327,6 +327,7 @@ class Interpreter:
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
         r.find(T.RECIPROCAL, "each other")
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
+        r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
@@ -661,9 +662,9 @@ class Interpreter:
             found = next((f for pattern, f in PACE.SPEEDS if r.find(pattern, "speed")), None)
         if found is None:
             return None
-        for pattern, f in PACE.SPEEDS:        # the same pace said again ("like slow-mo")
-            if (f > 1) == (found > 1):
-                r.find(pattern, "speed")
+        for pattern, f in PACE.SPEEDS:        # the same pace said again ("like slow-mo"): the
+            if (f > 1) == (found > 1) and r.find(pattern, "speed"):        # strongest counts
+                found = max(found, f) if found > 1 else min(found, f)
         # a strength word read later scales it; peek without consuming
         strength = next((name for name, pat in V.STRENGTHS if _regex(pat).search(r.text)),
                         "normal")
@@ -980,7 +981,10 @@ class Interpreter:
         steps = self.edits.moods(c.grid, c.window, c.a.moods, self.less(c), goals)
         self.parts_of_steps(c, steps)
         if own and c.a.directions and c.a.moving:    # "bend the knees a little, kinda bouncy"
-            steps = self.build_direction(c) + steps
+            try:
+                steps = self.build_direction(c) + steps
+            except EditNotUnderstood:        # "sad, shoulders slumped": how the mood looks
+                c.notes.append("the body parts named say how the mood looks")
         c.goals += goals
         c.parts |= {bp for g in goals for bp in self.codebook.categories[g.category].body_parts[:1]}
         return steps

@@ -48,8 +48,8 @@ MOODS: tuple[Mood, ...] = (
          r"|enthusiastic(?:ally)?|dynamic(?:ally)?|bouncy|powerful(?:ly)?|happ(?:y|ily)"
          r"|cheerful(?:ly)?|joyful(?:ly)?|peppy|perky|spirited|full of (?:energy|beans|life)"
          r"|with (?:more |lots of |a lot of )?(?:energy|pep|vigou?r|gusto|zest)", BRISK),
-    # a stoop of 10° past the source's trunk; a pace well over a third slower (a tired or elderly
-    # gait is 30-40 % slower, and the stoop itself busies the upper body)
+    # a stoop of 10° past the source's trunk; a pace 40 % slower (tired and elderly gaits are
+    # 30-40 % slower, and the stoop itself busies the upper body)
     Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
          r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|slump(?:s|ed|ing)?"
          r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable|bored"
@@ -58,7 +58,7 @@ MOODS: tuple[Mood, ...] = (
          r"(?: along)?|stoop(?:s|ed|ing)?|(?:with )?a bad back|bent over with age|hunchback(?:ed)?"
          r"|out of (?:steam|breath|energy|gas)|running on empty|wiped out|knackered", (
              ("past", TRUNK, "horizontal", 10.0),
-             ("stretch", 1.6))),
+             ("stretch", 1.7))),
     # upright, not leaning back: the trunk's tilt from the vertical, less than the source's
     Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?"
          r"|regal(?:ly)?|majestic(?:ally)?|haughty|haughtily|self assured|straight backed"

@@ -69,7 +69,8 @@ SPEEDS = (
      rf"|speedier|hurried) (?:{PACE})", FASTER),
     (rf"(?:{_DOWN}) {_THE}(?:{PACE})|{_THE}(?:slower|lower|gentler|leisurely|unhurried)"
      rf" (?:{PACE})", SLOWER),
-    (rf"slow ?mo(?:tion)?|slo ?mo|{_SLOW}(?: down)?|more slowly|leisurel(?:y|ily)|unhurried(?:ly)?"
+    (r"(?:in |like |as if in )?(?:slow ?mo(?:tion)?|slo ?mo)", 2.0),     # slow motion: at least half speed
+    (rf"{_SLOW}(?: down)?|more slowly|leisurel(?:y|ily)|unhurried(?:ly)?"
      r"|decelerat(?:e|es|ed|ing)|(?:at|to) a crawl|(?:at )?a snail s pace|crawl(?:s|ing)?"
      r"|(?:take|takes|taking) (?:it|things) (?:slow(?:ly)?|easy)"
      r"|(?:take|takes|taking) (?:your|his|her|their|its) time"

@@ -111,7 +111,7 @@ NOT_AS_MUCH = (r"don t|dont|do not|does not|doesn t|not",
 STATE_VERBS = r"stays?|remains?|keeps?|goes|go|comes?|hangs?|rests?|is|does|should"
 
 # Words that make any direction comparative; -1 turns it around ("less bent" = straighter).
-COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "less": -1}
+COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "harder": 1, "less": -1}
 
 # "swing the arms more" (a part or an action with more/less and no direction): how much wider
 # its angles and distances swing about their median.
@@ -248,7 +248,7 @@ ACTIONS: tuple[Action, ...] = (
         ("relpos_y", "R-wrist vs neck"): ["below", "ignored", "ignored", "below"],
         ("relpos_y", "R-hand vs R-shoulder"): ["below", "ignored", "ignored", "below"],
     }, mode="once"),
-    Action("swing arms", r"swing(?:s|ing)?", ("left arm", "right arm", "left hand", "right hand"),
+    Action("swing arms", r"swing(?:s|ing)?|pump(?:s|ed|ing)?", ("left arm", "right arm", "left hand", "right hand"),
            False),
     Action("dance", r"danc(?:e|es|ed|ing)",
            ("left arm", "right arm", "left leg", "right leg", "left foot", "right foot"), False),
@@ -297,6 +297,8 @@ PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|
          r"(?= for| of| in| at| after| halfway| midway|$))|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
+# where it already is: "wait a bit on the spot" (no edit of its own; "stay in place" is a STOP)
+IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
             r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")

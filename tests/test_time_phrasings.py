@@ -1,0 +1,99 @@
+"""Speed, stop, anchored and style instructions in wordings of our own that the interpreter's
+exemplars do not hold (chatty, with filler, a reason tacked on), judged on the output joints:
+the pace, the root's speed, the trunk's lean, the pelvis's height, the feet at their contacts.
+Real decoder and clips (the HumanML3D sample's walk, a Bandai wave of the shared samples)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from como_core.codebook import codebook_named
+from como_core.editing.grid import ops
+from como_core.editing.interpret.interpreter import interpret
+from como_core.editing.motion import physics
+from como_core.editing.motion.splice import splice
+from como_core.editing.plan import RootGoal
+from como_core.formats import load_motion
+from como_core.posecodes import encode
+from como_core.skeleton import SMPL22
+
+CB = codebook_named("trajectory")
+pytestmark = pytest.mark.usefixtures("one_thread")
+J = {name: i for i, name in enumerate(SMPL22.joints)}
+
+
+def _edit(decoder, joints, grid, instruction):
+    plan = interpret(instruction, grid, codebook=CB)
+    edited = ops.apply_plan(grid, plan, CB)
+    return plan, edited, splice("refine", decoder, joints, grid, edited, plan=plan)
+
+
+def _posed(joints):
+    """(T, 21, 3) the joints about the pelvis."""
+    return joints[:, 1:] - joints[:, :1]
+
+
+def _activity(joints) -> float:
+    """Mean speed of the joints about the pelvis, m/s."""
+    return float(np.linalg.norm(np.diff(_posed(joints), axis=0), axis=-1).mean() * 20)
+
+
+def _lean(joints) -> np.ndarray:
+    """(T,) degrees between the trunk (pelvis -> neck) and the vertical."""
+    t = joints[:, J["neck"]] - joints[:, J["pelvis"]]
+    return np.degrees(np.arccos(t[:, 1] / np.linalg.norm(t, axis=-1)))
+
+
+def _path(joints) -> float:
+    return float(np.linalg.norm((joints[-1, 0] - joints[0, 0])[[0, 2]]))
+
+
+def test_pick_up_the_pace_walks_the_same_path_faster(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    plan, _, out = _edit(bundled_decoder, joints, grid, "could you pick up the pace a bit")
+    assert "trajectory" in plan.parts and len(out) < 0.85 * len(joints)
+    assert physics.root_speed(out).mean() >= 1.15 * physics.root_speed(joints).mean()
+    assert abs(_path(out) - _path(joints)) <= 0.1 * _path(joints)
+
+
+def test_a_stop_after_a_speed_up_stops_the_shorter_clip_at_its_end(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    plan, edited, out = _edit(bundled_decoder, joints, grid,
+                              "walk twice as fast then come to a complete stop at the end")
+    (stop,) = [g for g in plan.goals if isinstance(g, RootGoal)]
+    assert len(edited) == round(len(grid) / 2) and stop.steps[1] == len(edited)  # not past it
+    frames = slice(4 * stop.steps[0] + 6, 4 * stop.steps[1] - 1)
+    assert physics.root_speed(out)[frames].max() < 0.2
+
+
+def test_a_tired_old_man_stoops_and_moves_less(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    _, _, out = _edit(bundled_decoder, joints, grid, "make him walk like a tired old man pls")
+    assert _activity(out) <= 0.85 * _activity(joints)
+    assert _lean(out).mean() >= _lean(joints).mean() + 6
+
+
+def test_sneaking_lowers_the_pelvis_without_lifting_the_feet(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    _, _, out = _edit(bundled_decoder, joints, grid, "sneak along quietly so nobody hears him")
+    assert out[:, 0, 1].mean() <= joints[:, 0, 1].mean() - 0.03
+    assert _activity(out) <= 0.9 * _activity(joints)
+    assert physics.penetration(out) >= -0.01
+
+
+def test_a_crouch_while_waving_keeps_the_feet_still(bundled_decoder, bandai_samples):
+    path = next(p for p in bandai_samples if "wave" in p.name)
+    joints = load_motion(path).joints
+    grid = encode(joints, codebook=CB)
+    joints = joints[:4 * len(grid)]
+    plan, _, out = _edit(bundled_decoder, joints, grid, "crouch a little as he's waving")
+    s, e = 4 * plan.window[0], 4 * plan.window[1]
+    assert e - s >= 40 and (s, e) != (0, len(joints))           # the wave's steps, not the clip
+    assert out[s + 8:e - 8, 0, 1].mean() <= joints[s + 8:e - 8, 0, 1].mean() - 0.05
+    # the feet stand where they stood: no slide where the source's feet are on the floor
+    feet = physics.foot_joints()
+    on = physics.contacts(joints, floor=physics.floor_heights(joints))
+    src = physics.horizontal_speed(joints[:, feet])[on].mean()
+    edit = physics.horizontal_speed(out[:len(joints)][:, feet])[on].mean()
+    assert edit <= 1.5 * src + 0.005, (src, edit)
