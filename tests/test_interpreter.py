@@ -382,10 +382,11 @@ def test_more_energetic_widens_the_swings_and_speeds_up(walk):
 
 def test_tired_stoops_and_slows_down(walk):
     plan, out = run("make the walk look tired", walk)
-    # a stoop past the source's trunk, in joint space (a code shift leaned the walk 20-38 deg)
+    # a stoop past the source's trunk, in joint space (a code shift leaned the walk 20-38 deg):
+    # the neck further ahead of the pelvis, along the body's forward axis
     (stoop,) = [g for g in plan.goals if isinstance(g, MeasureGoal)]
-    assert stoop.category == cid("orientation", "pelvis vs neck") and stoop.margin >= 8
-    assert stoop.direction == (1 if CB.types["orientation"].words[-1] == "horizontal" else -1)
+    assert stoop.category == cid("relpos_z", "neck vs pelvis") and stoop.margin >= 0.1
+    assert stoop.direction == 1
     assert not ops_named(plan, "shift_levels")                          # the steps are the source's
     assert ops_named(plan, "time_stretch")[0].args["factor"] > 1.4
     assert len(out) > len(walk)

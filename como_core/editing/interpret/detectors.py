@@ -74,6 +74,8 @@ SIGNS: tuple[Sign, ...] = (
          {("root_forward", "root"): ("moves forward fast", "moves forward at running speed")}),
 )
 SIGN_BY_NAME = {s.name: s for s in SIGNS}
+# what a slow run's codes show instead: an elderly or tired jog moves forward at walking speed
+NEAREST = {"run": "walk"}
 # the limb a body part belongs to, for finding which sided action a part does
 LIMB = {"hand": "arm", "arm": "arm", "elbow": "arm", "shoulder": "arm", "leg": "leg",
         "foot": "leg", "knee": "leg", "hip": "leg"}

@@ -573,6 +573,9 @@ class Interpreter:
                 except D.Undetectable as exc:
                     raise EditNotUnderstood(f"{r.text!r}: '{m[0]}': {exc}") from None
                 found = D.runs(steps)
+                if not found and sign.name in D.NEAREST:       # "while he runs": a slow jog
+                    found = D.runs(D.action_steps(grid, D.SIGN_BY_NAME[D.NEAREST[sign.name]],
+                                                  self.codebook))
                 if not found:
                     raise EditNotUnderstood(f"{r.text!r}: '{m[0]}': the source's codes never "
                                             f"show {sign.gerund}, so there is no time to "
@@ -584,7 +587,9 @@ class Interpreter:
                 if lead_word == "after":
                     out.append(When(m[0], e, None) if e < len(grid) else When(m[0], s, e))
                 elif lead_word in ("before", "until", "till"):
-                    out.append(When(m[0], 0, s) if s > 0 else When(m[0], s, e))
+                    # an action under way from the first step: "before" it is the clip's start,
+                    # a point (a pause goes there)
+                    out.append(When(m[0], 0, s) if s > 0 else When(m[0], 0))
                 else:
                     out.append(When(m[0], s, e))
         return out

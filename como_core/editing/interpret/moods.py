@@ -8,9 +8,10 @@ check on the joints finds) in such a motion, not by the codes alone:
   the feet step where they stepped and every pose is a real one. It is what makes a motion look
   tired, calm, energetic or angry most of all: a tired or elderly gait is about a third slower.
 - **joint-space margins** (``past``): a measure pushed past the source's own by a margin, on
-  every frame (a MeasureGoal): the trunk's stoop (tired), its uprightness (proud), the knees of a
-  crouched, sneaking walk. A code shift would say the same in 10° bins and 3-level offsets, and
-  a one-level "neck in front of the pelvis" leaned a tired walk by 20-38°.
+  every frame (a MeasureGoal): the trunk's stoop (tired: the neck ahead of the pelvis), its
+  uprightness (proud), the knees of a crouched, sneaking walk. A code shift would say the same
+  in 10° bins and 3-level offsets, and a one-level "neck in front of the pelvis" leaned a tired
+  walk by 20-38°.
 - **swings** (``scale``): the arms' angle and distance codes spread about their median (an
   energetic or angry walk swings its arms wider).
 
@@ -30,6 +31,7 @@ from dataclasses import dataclass
 
 ARMS, LEGS, KNEES, HANDS, TORSO = ("arm",), ("leg",), ("knee",), ("hand",), ("torso",)  # PARTS
 TRUNK = (("orientation", "pelvis vs neck"),)        # the trunk's tilt from the vertical
+STOOP = (("relpos_z", "neck vs pelvis"),)           # the neck ahead of the pelvis
 BOTH_KNEES = (("angle", "L-knee"), ("angle", "R-knee"))
 BENT = "bent to almost 10 degrees"                   # the knee angle's most bent word
 # arms swinging half as wide again, at a brisker pace (an energetic and an angry walk alike)
@@ -48,8 +50,10 @@ MOODS: tuple[Mood, ...] = (
          r"|enthusiastic(?:ally)?|dynamic(?:ally)?|bouncy|powerful(?:ly)?|happ(?:y|ily)"
          r"|cheerful(?:ly)?|joyful(?:ly)?|peppy|perky|spirited|full of (?:energy|beans|life)"
          r"|with (?:more |lots of |a lot of )?(?:energy|pep|vigou?r|gusto|zest)", BRISK),
-    # a stoop of 10° past the source's trunk; a pace 40 % slower (tired and elderly gaits are
-    # 30-40 % slower, and the stoop itself busies the upper body)
+    # a stoop: the neck 12 cm further in front of the pelvis than the source's (about 12° of
+    # trunk), along the body's forward axis (a tilt from the vertical in any direction let the
+    # trunk wander sideways, busier, not wearier); a pace a third and more slower (tired and
+    # elderly gaits are 30-40 % slower)
     Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
          r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|slump(?:s|ed|ing)?"
          r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable|bored"
@@ -57,8 +61,8 @@ MOODS: tuple[Mood, ...] = (
          r"|drag(?:s|ging)? (?:(?:your|his|her|their|the) )?(?:feet|self|yourself|himself|herself)"
          r"(?: along)?|stoop(?:s|ed|ing)?|(?:with )?a bad back|bent over with age|hunchback(?:ed)?"
          r"|out of (?:steam|breath|energy|gas)|running on empty|wiped out|knackered", (
-             ("past", TRUNK, "horizontal", 10.0),
-             ("stretch", 1.7))),
+             ("past", STOOP, "in front of", 0.12),
+             ("stretch", 1.6))),
     # upright, not leaning back: the trunk's tilt from the vertical, less than the source's
     Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?"
          r"|regal(?:ly)?|majestic(?:ally)?|haughty|haughtily|self assured|straight backed"
@@ -71,13 +75,13 @@ MOODS: tuple[Mood, ...] = (
     Mood("angry", r"angr(?:y|ily|ier)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?|mad"
          r"|enraged|fierce(?:ly)?|irritated|annoyed|grump(?:y|ily)|stomp(?:s|ing)?|livid"
          r"|frustrated|in a rage|rage", BRISK),
-    # a crouched walk: the knees 15° past the source's bend on every frame (the pelvis drops
-    # about 5 cm), slower
+    # a crouched walk: the knees 18° past the source's bend on every frame (the pelvis drops
+    # 5-6 cm), slower
     Mood("cautious", r"sneak(?:y|ily|ing|s)?(?: (?:around|about|along|up))?|stealth(?:y|ily)"
          r"|cautious(?:ly)?|careful(?:ly)?"
          r"|tipto(?:e|es|eing|ing)|on tiptoes?|creep(?:s|ing|y)?|quiet(?:ly)?|nervous(?:ly)?"
          r"|timid(?:ly)?|wary|warily|furtive(?:ly)?|on guard|prowl(?:s|ing)?"
          r"|like a (?:thief|spy|burglar|ninja)", (
-        ("past", BOTH_KNEES, BENT, 15.0),
+        ("past", BOTH_KNEES, BENT, 18.0),
         ("stretch", 1.4))),
 )

@@ -267,18 +267,18 @@ class _Terms:
                           if goal.category in g.columns)
             if g.type.measure not in MEASURES:
                 return None                               # temporal measures: RootGoal's job
-            s0, s1 = max(goal.steps[0], 0), min(goal.steps[1], len(index))
-            rel = index[s0:s1] - f0
-            keep = (rel >= 0) & (rel < len(base))
-            if not keep.any():
+            # every frame of its steps, not only the sampled ones the codes weigh on: pushed at
+            # one frame in four, a stoop rocked the trunk at the code rate
+            rel = frames
+            if not len(rel):
                 return None
-            rel = rel[keep]
+            sampled = max(1, min(goal.steps[1], len(index)) - max(goal.steps[0], 0))
             source = ref[f0:f1] if ref is not None and aligned[rel].all() else base
             joints = torch.as_tensor(g.joint_index[col:col + 1])
             basis = _f(basis_all[:, :, rel])
             start = MEASURES[g.type.measure](self._points(_f(source[rel]))[joints], g.type, basis)
             return ("measure", torch.as_tensor(rel), g, joints, basis, start.detach(),
-                    goal.direction, goal.margin, SCALES[g.type.measure])
+                    goal.direction, goal.margin, SCALES[g.type.measure], sampled / len(rel))
         raise ValueError(f"unknown goal {goal!r}")
 
     @staticmethod
@@ -376,9 +376,10 @@ class _Terms:
             loss = loss + ((feet[..., 1] - self.floor_h) / HEIGHT_SCALE).pow(2).sum()
         return loss
 
-    def _measure_loss(self, out, frames, g, joints, basis, start, direction, margin, scale):
+    def _measure_loss(self, out, frames, g, joints, basis, start, direction, margin, scale, weight):
         m = MEASURES[g.type.measure](self._points(out[frames])[joints], g.type, basis)
-        return (torch.relu(margin - direction * (m - start)) / scale).pow(2).sum()
+        # weighed as if on the sampled frames, so the goal counts as much as before beside the codes
+        return weight * (torch.relu(margin - direction * (m - start)) / scale).pow(2).sum()
 
 
 class _Adam:
