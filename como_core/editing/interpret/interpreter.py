@@ -131,6 +131,7 @@ class Anchors:
     pose: P.Pose | None = None        # a pose described freely (poses.py), from the meaning matcher
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
+    rest: bool = False            # "keep the rest": what the plan's parts hold anyway
 
     @property
     def moving(self) -> list:
@@ -153,6 +154,7 @@ class Clause:
     pose: str | None = None       # the described pose it placed the limbs in (poses.py)
     prefix: bool = False          # only a time or an "instead of": it anchors the next clause
     kind: str | None = None       # the builder that wrote it (ANCHOR_KINDS, intents)
+    idle: bool = False            # says only that the rest stays: no edit of its own
 
 
 # The anchors' kind when the word tables explain the clause, first true row wins.
@@ -226,6 +228,9 @@ class Interpreter:
                 prefix, understood = c.a, understood + c.r.understood
                 continue
             prefix = None
+            if c.idle:
+                understood += c.r.understood
+                continue
             steps += c.steps
             windows.append(c.window)
             understood += c.r.understood
@@ -238,6 +243,9 @@ class Interpreter:
         for own_goals, own in clause_goals:
             others = [op for op in resizes if not any(op is x for x in own)]
             goals += [moved_goal(g, others) for g in own_goals]
+        if not windows:                      # "keep the rest" alone: nothing to do
+            raise EditNotUnderstood(f"{instruction!r}: understood {', '.join(understood)}; "
+                                    "missing what to change")
         steps = self.ordered(steps)
         parts |= {limb for p in parts for limb in LIMBS.get(p, ())}
         named = [p for p in ALL_PARTS if p in parts]
@@ -326,6 +334,7 @@ class Interpreter:
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
         r.find(T.RECIPROCAL, "each other")
+        a.rest = bool(r.find(V.THE_REST, "the rest as it is"))
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
@@ -423,6 +432,8 @@ class Interpreter:
         if not unknown and kind is None and (a.said or a.replaced or a.modifiers) \
                 and not (a.mentions or a.unsupported):
             return Clause(r, a, grid, (0, len(grid)), prefix=True)
+        if not unknown and kind is None and a.rest and not (a.mentions or a.actions or a.said):
+            return Clause(r, a, grid, (0, len(grid)), idle=True)   # "..., keep the rest"
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))

@@ -266,7 +266,8 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 # named part, take it away; with a walk or run, or alone ("stop at the end"), stop (STOP).
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
-          r"|do not|does not|doesn t|without|no more|leave out|give up")
+          r"|do not|does not|doesn t|without|no more|leave out|give up"
+          r"|tak(?:e|es|ing) (?:out|away)|get(?:s|ting)? rid of")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
 STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|ing)?"
         r"|freez(?:e|es|ing) in place|stay(?:s)? still"
@@ -293,12 +294,16 @@ NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite) side)?"
           r"|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides|flip (?:the )?sides"
           r"|(?:with|on|use|to) the (?:other|opposite) side")
-PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|breather|rest)"
-         r"(?= for| of| in| at| after| halfway| midway|$))|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
+PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|breather)"
+         r"|(?:a |an )(?:short |brief |little |quick |small )?rest)"
+         r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 # where it already is: "wait a bit on the spot" (no edit of its own; "stay in place" is a STOP)
 IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
+# "keep the rest", "everything else the same": what the plan's parts hold anyway
+THE_REST = (r"(?:(?:keep|leave) )?(?:the rest|everything else|all else|the others?)"
+            r"(?: (?:the same|as (?:it )?is|as it was|unchanged|alone))?")
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
             r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
