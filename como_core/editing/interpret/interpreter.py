@@ -393,8 +393,9 @@ class Interpreter:
         for pattern, kinds in ((REASON, None), (SIMILE, MANNER)):
             m = pattern.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
-            if not rest:
+            if m is None or not rest:
                 continue
+            c: Clause | None
             try:
                 c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait)
             except EditNotUnderstood:
