@@ -97,3 +97,10 @@ def test_a_crouch_while_waving_keeps_the_feet_still(bundled_decoder, bandai_samp
     src = physics.horizontal_speed(joints[:, feet])[on].mean()
     edit = physics.horizontal_speed(out[:len(joints)][:, feet])[on].mean()
     assert edit <= 1.5 * src + 0.005, (src, edit)
+
+
+def test_a_clause_that_names_the_walk_itself_adds_nothing(trajectory_walk):
+    _, grid = trajectory_walk
+    plan = interpret("he walks normally and then comes to a stop, keep the rest", grid, codebook=CB)
+    assert [g for g in plan.goals if isinstance(g, RootGoal)]            # the stop, and only it
+    assert "trajectory" in plan.parts and not {"left arm", "right arm"} & set(plan.parts)

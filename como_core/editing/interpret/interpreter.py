@@ -387,6 +387,18 @@ class Interpreter:
             c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
             return c
 
+    def as_in_the_source(self, a: Anchors, grid) -> bool:
+        """The clause only names the walk or run the source already does ("walk normally, then
+        halt"): it says what stays, not an edit."""
+        if not a.actions or a.mentions or a.directions or a.said or a.modifiers or a.moods \
+                or not all(x.locomotion for x in a.actions):
+            return False
+        try:
+            return all(any(D.action_window(grid, D.SIGN_BY_NAME[n], self.codebook) is not None
+                           for n in (x.name, D.NEAREST.get(x.name, x.name))) for x in a.actions)
+        except (KeyError, D.Undetectable):
+            return False
+
     def aside(self, r: Reading, grid, selection, matcher, prefix, wait) -> Clause | None:
         """The clause without a trailing reason (REASON, any edit) or comparison (SIMILE, an edit
         of MANNER only), when the rest reads alone; else None."""
@@ -440,6 +452,8 @@ class Interpreter:
             return Clause(r, a, grid, (0, len(grid)), prefix=True)
         if not unknown and kind is None and a.rest and not (a.mentions or a.actions or a.said):
             return Clause(r, a, grid, (0, len(grid)), idle=True)   # "..., keep the rest"
+        if not unknown and kind is None and self.as_in_the_source(a, grid):
+            return Clause(r, a, grid, (0, len(grid)), idle=True)   # "walk, then stop at the end"
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))
