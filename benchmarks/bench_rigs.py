@@ -22,8 +22,11 @@ Creator rig at 60 fps) and imported back with no joint map: the codes the import
 facing it keeps, against the clips themselves; those clips and their imports are then scored as
 more sets ("test-30", "test-30 via issue_rig", ...).
 
-Each decoder is scored twice: the network alone (``raw``) and with its turning held to the turn
-codes (``conform``, what decode_levels returns; turning.py).
+Each decoder is scored three times: the network alone (``raw``), with its turning held to the
+turn codes (``turns``, turning.py), and with its limbs held to the pose codes as well
+(``conform``, what decode_levels returns; pose_conform.py). ``skate`` is the decoded feet's
+mean horizontal speed near the floor over the source's (editing.motion.physics.skate, the
+source's floor); ``cpu`` the CPU milliseconds of the conformance passes per 10 s of motion.
 
 Sets (fixed before any tuning; the scaled bodies use their own seed and ranges, not training's):
 
@@ -41,6 +44,7 @@ import argparse
 import json
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -50,10 +54,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.common import shared_data  # noqa: E402
 from como_core.canonical import canonicalize, heading_angles  # noqa: E402
 from como_core.codebook import TRAJECTORY_CODEBOOK  # noqa: E402
+from como_core.editing.motion import physics  # noqa: E402
 from como_core.features import reference_bone_lengths, uniform_skeleton  # noqa: E402
 from como_core.formats import load_motion  # noqa: E402
 from como_core.formats.bvh import load_bvh  # noqa: E402
-from como_core.models.decoder import load_decoder  # noqa: E402
+from como_core.models.decoder import conform_passes, load_decoder  # noqa: E402
 from como_core.paths import MODELS  # noqa: E402
 from como_core.posecodes import STEP, encode, measure  # noqa: E402
 from como_core.training.body_augment import BodyAugment, random_bone_lengths  # noqa: E402
@@ -153,18 +158,30 @@ def import_check(data_dir: Path, clips: int = 30, seed: int = 0) -> tuple[dict[s
     return out, sets
 
 
+MODES = {"raw": False, "turns": ("turns",), "conform": True}   # decode_levels' conform argument
+
+
 @torch.inference_mode()
-def score(decoder, clips: list[np.ndarray], conform: bool = True) -> dict:
+def score(decoder, clips: list[np.ndarray], conform=True) -> dict:
     cells = agree = agree_paper = frames = 0
-    pose_m = heading_deg = 0.0
-    net = []
+    pose_m = heading_deg = cpu = 0.0
+    net, skate, skate_src = [], 0.0, 0.0
     codebook = decoder.codebook
     for joints in clips:
         levels = encode(joints, codebook)
         n = STEP * len(levels)
         src = joints[:n]
-        out = decoder.decode_levels(levels, conform=conform)[:len(src)]
+        raw = decoder.decode_levels(levels, conform=False)
+        start = time.process_time()
+        out = raw
+        for conform_pass in conform_passes(conform):
+            out = conform_pass(out, levels, codebook)
+        cpu += time.process_time() - start
+        out = out[:len(src)]
         src = src[:len(out)]
+        floor = physics.floor_heights(src)
+        skate += physics.skate(out, floor) * len(src)
+        skate_src += physics.skate(src, floor) * len(src)
         same = encode(out, codebook)[:len(levels)] == levels[:len(out) // STEP]
         cells += same.size
         agree += int(same.sum())
@@ -179,7 +196,8 @@ def score(decoder, clips: list[np.ndarray], conform: bool = True) -> dict:
             "fidelity_paper": agree_paper / (cells / k * PAPER),
             "fidelity_trajectory": (agree - agree_paper) / max(cells / k * (k - PAPER), 1),
             "pose_mm": 1000 * pose_m / frames,
-            "heading_deg": heading_deg / frames, "net_turn_deg": float(np.mean(net))}
+            "heading_deg": heading_deg / frames, "net_turn_deg": float(np.mean(net)),
+            "skate": skate / max(skate_src, 1e-9), "cpu_ms_per_10s": 1000 * cpu / (frames / 200)}
 
 
 def main(argv=None) -> int:
@@ -209,18 +227,20 @@ def main(argv=None) -> int:
     print("heading ceiling (each step at its level's typical rate), degrees:",
           {k: round(v, 1) for k, v in results["ceiling"].items()})
     print(f"{'decoder':<36} {'mode':<7} {'set':<24} {'clips':>5} {'fidelity':>8} {'body':>6} {'traj':>6} "
-          f"{'pose':>6} {'heading':>7} {'net turn':>8}")
-    print(f"{'':<36} {'':<7} {'':<24} {'':>5} {'%':>8} {'%':>6} {'%':>6} {'mm':>6} {'deg':>7} {'deg':>8}")
+          f"{'pose':>6} {'heading':>7} {'net turn':>8} {'skate':>6} {'cpu':>6}")
+    print(f"{'':<36} {'':<7} {'':<24} {'':>5} {'%':>8} {'%':>6} {'%':>6} {'mm':>6} {'deg':>7} {'deg':>8} "
+          f"{'x':>6} {'ms/10s':>6}")
     for path in args.decoder or [str(MODELS / "decoder")]:
         decoder = load_decoder(path)
-        for mode in ("raw", "conform"):
+        for mode, conform in MODES.items():
             results.setdefault(path, {})[mode] = {}
             for name, clips in sets.items():
-                m = score(decoder, clips, conform=mode == "conform")
+                m = score(decoder, clips, conform=conform)
                 results[path][mode][name] = m
                 print(f"{path[-36:]:<36} {mode:<7} {name:<24} {m['clips']:>5} {100 * m['fidelity']:8.1f} "
                       f"{100 * m['fidelity_paper']:6.1f} {100 * m['fidelity_trajectory']:6.1f} "
-                      f"{m['pose_mm']:6.1f} {m['heading_deg']:7.1f} {m['net_turn_deg']:8.1f}", flush=True)
+                      f"{m['pose_mm']:6.1f} {m['heading_deg']:7.1f} {m['net_turn_deg']:8.1f} {m['skate']:6.2f} "
+                      f"{m['cpu_ms_per_10s']:6.1f}", flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
     return 0

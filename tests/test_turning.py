@@ -50,7 +50,9 @@ def test_a_motion_that_realizes_its_codes_keeps_them(clip):
 def test_the_decoder_obeys_its_turn_codes_and_the_paper_codebook_is_untouched(clip):
     decoder = load_decoder(MODELS / "decoder")
     levels = encode(clip, decoder.codebook)
-    raw, held = decoder.decode_levels(levels, conform=False), decoder.decode_levels(levels)
+    raw, held = decoder.decode_levels(levels, conform=False), decoder.decode_levels(levels, conform="turns")
     np.testing.assert_array_equal(encode(held, decoder.codebook)[:, TURN], levels[:len(held) // 4, TURN])
+    both = decoder.decode_levels(levels)                     # the poses pass too: turns still held
+    np.testing.assert_array_equal(encode(both, decoder.codebook)[:, TURN], levels[:len(both) // 4, TURN])
     np.testing.assert_array_equal(encode(held, decoder.codebook)[:, :PAPER], encode(raw, decoder.codebook)[:, :PAPER])
     assert conform_turns(raw, levels[:, :PAPER], PAPER_CODEBOOK) is raw

@@ -16,6 +16,7 @@ that a checkpoint alone decodes a grid into joints (``decode_levels``).
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -25,8 +26,13 @@ import torch.nn.functional as F
 
 from ..codebook import Codebook, codebook_named
 from ..features import denormalize, features_to_joints, features_to_joints_torch
+from ..pose_conform import conform_poses
 from ..turning import conform_turns
 from .checkpoint import load_model
+
+# what decode_levels holds the network's motion to, in this order (each f(joints, levels, codebook)):
+# every limb to the grid's pose codes (pose_conform.py), then each step's turn to its turn code
+CONFORM_PASSES = {"poses": conform_poses, "turns": conform_turns}
 
 
 @dataclass
@@ -143,24 +149,41 @@ class Decoder(nn.Module):
         return features_to_joints_torch(self.features(normalized))
 
     @torch.inference_mode()
-    def decode_levels(self, levels, conform: bool = True) -> np.ndarray:
+    def decode_levels(self, levels, conform: bool | Collection[str] = True) -> np.ndarray:
         """(L, K) level grid → (4L, 22, 3) float32 joints (meters, canonical placement).
 
-        conform: each step's turning held to its turn code (turning.conform_turns; a codebook
-        without one is unaffected); False gives the network's motion alone."""
+        conform: the passes of CONFORM_PASSES that hold the network's motion to the grid, by
+        name ("poses": the limbs to the pose codes, pose_conform.py; "turns": each step's turn
+        to its turn code, turning.py); True is all of them, False the network's motion alone."""
+        passes = conform_passes(conform)
         lv = torch.as_tensor(np.array(levels, dtype=np.int64), dtype=torch.long, device=self.codes.device)
         if lv.dim() != 2 or lv.shape[-1] != self.config.num_categories:
             raise ValueError(f"levels must have shape (L, {self.config.num_categories}), "
                              f"got {tuple(lv.shape)}")
         out = self.features(self.forward_levels(lv[None]))[0]    # (4L, D)
         joints = features_to_joints(out.float().cpu().numpy())
-        return conform_turns(joints, lv.cpu().numpy(), self.codebook) if conform else joints
+        grid = lv.cpu().numpy()
+        for conform_pass in passes:
+            joints = conform_pass(joints, grid, self.codebook)
+        return joints
 
     def num_parameters(self) -> int:
         return sum(p.numel() for p in self.parameters())
 
     def config_dict(self) -> dict:
         return asdict(self.config)
+
+
+def conform_passes(conform: bool | Collection[str]) -> list:
+    """The CONFORM_PASSES functions that decode_levels' ``conform`` names, in their order."""
+    if conform is True or conform is False:
+        return list(CONFORM_PASSES.values()) if conform else []
+    if isinstance(conform, str):
+        conform = (conform,)
+    unknown = sorted(set(conform) - set(CONFORM_PASSES))
+    if unknown:
+        raise ValueError(f"unknown conform pass {unknown[0]!r}; expected some of {sorted(CONFORM_PASSES)}")
+    return [f for name, f in CONFORM_PASSES.items() if name in conform]
 
 
 def reconstruction_loss(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor | None = None,

@@ -1,0 +1,408 @@
+"""Holding decoded poses to the grid's pose codes: a code-conformance pass after the network.
+
+On content it has rarely seen (kicks, spins, another lab's captures) the decoder gets the
+coarse pose right and the fine codes wrong: a knee at 130 degrees where the grid says 110, a
+hand 0.42 m from the shoulder where it says 0.3-0.4. ``conform_poses`` moves each limb's end
+(a wrist; an ankle with its foot) on every code step whose codes it breaks to a point that
+keeps them, and puts the limb there by two-bone IK: bone lengths are kept and the elbow or
+knee stays in its bending plane.
+
+Everything comes from the codebook's rows. The limbs are the angle categories' joint triples
+(root, middle, end); an end's followers are the joints below it. Every category that names an
+end or a follower becomes a constraint on that end's position, by the shape its measure takes
+(``SHAPES``): a distance is a shell about the other joint, a relative position a slab across the
+body's heading axis, a height a slab across the vertical, and the limb's own bend a shell about
+its root (the law of cosines). Each step's end is found by cyclic projection onto its
+constraints from where the network put it, so a step whose codes hold is not moved. A
+constraint between two moving ends (hand vs hand) moves each by half. Codes of the middle joints
+and of the torso (elbow vs elbow, orientations, lean) are left to the network.
+
+Corrections are found on the frames the parser reads (one per code step) and spread to the
+frames between them linearly, in the body's heading frame, so the motion stays smooth. A limb
+whose foot the network planted (physics.contacts) is not moved on that step, so feet do not
+skate or float; no moving joint is put below the floor. Hips and shoulders never move, so the
+heading and every heading-frame measurement stay where the network put them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .canonical import facing_directions
+from .codebook import Codebook
+from .editing.motion.footing import two_bone
+from .editing.motion.physics import contacts, foot_joints
+from .posecodes import OFFSET, measure_frames, sample_indices
+from .units import STEP
+
+Projection = Callable[[np.ndarray, np.ndarray], np.ndarray]   # (x (S, 3), points (P, S, 3)) -> x
+
+
+@dataclass(frozen=True)
+class Limb:
+    """A two-bone limb read off an angle category (joint indices into the parser's points)."""
+    category: int
+    root: int
+    mid: int
+    end: int
+    followers: tuple[int, ...]     # joints below the end, carried along with it
+
+    @property
+    def carried(self) -> tuple[int, ...]:
+        return (self.end,) + self.followers
+
+
+def limbs(codebook: Codebook) -> tuple[Limb, ...]:
+    """One Limb per angle category whose three joints are a chain of the skeleton."""
+    parents = codebook.skeleton.parents
+    out = []
+    for c in codebook.categories:
+        if c.type.measure != "angle":
+            continue
+        r, m, e = (codebook.joint_names.index(j) for j in c.joints)
+        if max(r, m, e) >= len(parents) or parents[e] != m or parents[m] != r:
+            continue
+        below = tuple(k for k in range(len(parents)) if _descends(k, e, parents))
+        out.append(Limb(c.id, r, m, e, below))
+    return tuple(out)
+
+
+def _descends(k: int, top: int, parents) -> bool:
+    while k >= 0:
+        k = parents[k]
+        if k == top:
+            return True
+    return False
+
+
+# ----------------------------------------------------------------------------------------------
+# Projections of an end's position x (S, 3), one value per code step
+
+
+@dataclass(frozen=True)
+class Bounds:
+    lo: np.ndarray                 # (S,) lowest allowed measurement (-inf: none)
+    hi: np.ndarray                 # (S,) highest
+
+
+def level_bounds(cuts, levels: np.ndarray, margin) -> Bounds:
+    """Each step's level range (cuts[k-1], cuts[k]], shrunk by ``margin`` (scalar or (S,)) at
+    each finite cut (by at most a quarter of the level's width), so the re-parse lands inside."""
+    c = np.asarray(cuts, np.float64)
+    lo = np.concatenate([[-np.inf], c])[levels]
+    hi = np.concatenate([c, [np.inf]])[levels]
+    m = np.minimum(margin, np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf))
+    return Bounds(lo + m, hi - m)
+
+
+def _shell(pm, po, lo, hi, normal):
+    """pm moved radially so that |pm - po| lies in [lo, hi]."""
+    d = pm - po
+    r = np.linalg.norm(d, axis=-1)
+    want = np.clip(r, np.maximum(lo, 0.0), hi)
+    return po + d * (want / np.maximum(r, 1e-9))[..., None]
+
+
+def _slab(pm, po, lo, hi, normal):
+    """pm moved along the unit normal so that (pm - po) . normal lies in [lo, hi]."""
+    v = ((pm - po) * normal).sum(-1)
+    return pm + (np.clip(v, lo, hi) - v)[..., None] * normal
+
+
+def _tilt(pm, po, lo, hi, normal):
+    """pm turned about po in their vertical plane (distance kept) so that the segment's angle
+    to the vertical (undirected, degrees) lies in [lo, hi]."""
+    d = pm - po
+    r = np.linalg.norm(d, axis=-1, keepdims=True)
+    flat = np.linalg.norm(d[..., [0, 2]], axis=-1)
+    tilt = np.degrees(np.arctan2(flat, np.abs(d[..., 1])))
+    want = np.radians(np.clip(tilt, lo, hi))
+    h = np.where(flat[..., None] > 1e-6, d * [1.0, 0.0, 1.0] / np.maximum(flat, 1e-9)[..., None],
+                 normal)                       # a vertical segment leans forward
+    up = np.where(d[..., 1] < 0, -1.0, 1.0)[..., None] * [0.0, 1.0, 0.0]
+    new = po + (np.sin(want)[..., None] * h + np.cos(want)[..., None] * up) * r
+    return np.where((np.abs(np.degrees(want) - tilt) < 1e-9)[..., None], pm, new)
+
+
+@dataclass(frozen=True)
+class Shape:
+    """How a category of one measure binds a moving joint."""
+    margin: float                  # pulled this far inside the level, in the measure's unit
+    project: Callable[..., np.ndarray]   # (pm, po, lo, hi, normal) (R, S, 3) -> target of pm
+    normal: str                    # what ``normal`` is: the type's heading axis, up, or forward
+    signed: bool                   # swapping the joints negates the measurement
+
+
+# measure -> shape; measures not here (the trajectory) are left to the network, and "angle"
+# binds the limb's own end through the law of cosines (``_bend_bounds``)
+SHAPES: dict[str, Shape] = {
+    "distance": Shape(0.015, _shell, "forward", False),
+    "offset": Shape(0.015, _slab, "axis", True),
+    "height": Shape(0.01, _slab, "up", False),
+    "orientation": Shape(2.0, _tilt, "forward", False),
+}
+BEND_MARGIN = 2.0           # degrees inside a bend level
+
+
+@dataclass
+class Rules:
+    """The rules of one shape: rule r moves joint me[r] towards keeping its category's level
+    with the joint other[r] (-1: the floor) where it stands; all (R,) or (R, S)."""
+    shape: Shape
+    category: np.ndarray
+    me: np.ndarray
+    other: np.ndarray
+    sign: np.ndarray
+    axis: np.ndarray
+    weight: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+    def targets(self, p: np.ndarray, basis: np.ndarray) -> np.ndarray:
+        """(R, S, 3) where each rule wants its joint on each step."""
+        pm = p[self.me]
+        po = np.where((self.other >= 0)[:, None, None], p[self.other], 0.0)
+        kind = self.shape.normal
+        if kind == "axis":
+            n = basis[:, self.axis].transpose(1, 0, 2) * self.sign[:, None, None]
+        elif kind == "up":
+            n = np.broadcast_to([0.0, 1.0, 0.0], pm.shape)
+        else:
+            n = np.broadcast_to(basis[None, :, 2], pm.shape)
+        return self.shape.project(pm, po, self.lo, self.hi, n)
+
+
+def _margin(margin: float, now: np.ndarray, levels: np.ndarray, broken: np.ndarray):
+    """(S,) the margin kept inside the level: all of it where the category's code is broken, a
+    share of it where the code holds on a step that moves anyway (``broken`` (S,): some code
+    of the step is), a hair where nothing on the step is broken, so such a step stays as it is."""
+    return np.where(now != levels, margin, np.where(broken, HELD * margin, HAIR))
+
+
+HELD = 0.25                 # share of the margin kept inside a level that holds on a moving step
+HAIR = 1e-6                 # inside a level on a step whose codes all hold (the measure's unit)
+
+
+def build_rules(codebook: Codebook, levels: np.ndarray, now: np.ndarray, broken: np.ndarray,
+                parts: tuple[Limb, ...], group: dict[int, int]) -> list[Rules]:
+    """Every category that names a moving joint, as rules (module doc), grouped by shape;
+    ``now`` (S, K) the levels the frames show before any move, ``broken`` (S,) the steps where
+    one of them is not the grid's."""
+    out = []
+    for measure, shape in SHAPES.items():
+        rows = []
+        for c in codebook.categories:
+            if c.type.measure != measure:
+                continue
+            idx = [codebook.joint_names.index(j) for j in c.joints] + [-1]
+            b = level_bounds(c.type.cuts, levels[:, c.id], _margin(shape.margin, now[:, c.id], levels[:, c.id], broken))
+            for me, other, sign in ((idx[0], idx[1], 1.0), (idx[1], idx[0], -1.0)):
+                if me not in group or (other in group and group[other] == group[me]):
+                    continue
+                if other < 0 and sign < 0:
+                    continue
+                both = other in group
+                rows.append((c.id, me, other, sign if shape.signed else 1.0, c.type.axis or 0,
+                             0.5 if both else 1.0, b.lo, b.hi))
+        if rows:
+            cols = list(zip(*rows))
+            out.append(Rules(shape, *(np.array(col) for col in cols[:6]),
+                             np.stack(cols[6]), np.stack(cols[7])))
+    return out
+
+
+def _bend_bounds(limb: Limb, levels: np.ndarray, now: np.ndarray, broken: np.ndarray, cuts,
+                 p: np.ndarray) -> Bounds:
+    """The limb's bend level as a range of root-to-end distances (law of cosines)."""
+    b = level_bounds(cuts, levels, _margin(BEND_MARGIN, now, levels, broken))
+    u = np.linalg.norm(p[limb.mid] - p[limb.root], axis=-1)
+    v = np.linalg.norm(p[limb.end] - p[limb.mid], axis=-1)
+
+    def reach(deg):
+        cos = np.cos(np.radians(np.clip(deg, 0.0, 180.0)))
+        return np.sqrt(np.maximum(u * u + v * v - 2 * u * v * cos, 0.0))
+    return Bounds(reach(b.lo), reach(b.hi))
+
+
+def _keep_limbs(p: np.ndarray, parts, bends, lengths) -> None:
+    """Each limb's end within its bend's reach of the root, then both bones at their lengths
+    (the middle joint about the root, the end with its followers about the middle), in place."""
+    for limb, bend, (u, v) in zip(parts, bends, lengths):
+        shift = _shell(p[limb.end], p[limb.root], bend.lo, bend.hi, None) - p[limb.end]
+        p[list(limb.carried)] += shift[None]
+        p[limb.mid] = _shell(p[limb.mid], p[limb.root], u, u, None)
+        shift = _shell(p[limb.end], p[limb.mid], v, v, None) - p[limb.end]
+        p[list(limb.carried)] += shift[None]
+
+
+# ----------------------------------------------------------------------------------------------
+# The pass
+
+
+@dataclass(frozen=True)
+class ConformConfig:
+    iterations: int = 12           # sweeps of averaged projections per round
+    rounds: int = 4                # solves, each giving up the worst contradicting rules
+    tolerance: float = 1e-3        # m (or degrees) a rule may still be off when solved
+
+
+def _heading_basis(joints: np.ndarray, codebook: Codebook) -> np.ndarray:
+    """(T, 3, 3) rows: left, up, forward of each frame (as the parser's heading frame)."""
+    fwd = facing_directions(joints, codebook.skeleton)
+    left = np.stack([fwd[:, 2], np.zeros(len(fwd)), -fwd[:, 0]], axis=-1)
+    return np.stack([left, np.broadcast_to([0.0, 1.0, 0.0], fwd.shape), fwd], axis=1)
+
+
+def _points(frames: np.ndarray, codebook: Codebook) -> np.ndarray:
+    """(S, J, 3) -> (J + V, S, 3) with the codebook's virtual joints appended."""
+    p = frames.transpose(1, 0, 2)
+    virtual = [p[list(ix)].mean(axis=0) for ix in codebook.virtual_index]
+    return np.concatenate([p] + [v[None] for v in virtual]) if virtual else p.copy()
+
+
+@lru_cache(maxsize=8)
+def _static_part(codebook: Codebook) -> tuple[list, Codebook]:
+    """The categories this pass reads (one frame each) and a codebook of them alone."""
+    static = [c for c in codebook.categories if c.type.measure in SHAPES or c.type.measure == "angle"]
+    return static, Codebook([c.row for c in static], codebook.types, codebook.skeleton,
+                            codebook.virtual_joints, codebook.body_parts)
+
+
+def _levels_of(frames: np.ndarray, codebook: Codebook) -> np.ndarray:
+    """(S, K) the static categories' levels of sampled frames (S, J, 3); -1 for temporal ones."""
+    static, sub = _static_part(codebook)
+    m = measure_frames(np.asarray(frames, np.float32), sub)                  # (S, K')
+    out = np.full((len(frames), codebook.num_categories), -1, np.int64)
+    for k, c in enumerate(static):
+        out[:, c.id] = c.type.quantize(m[:, k])
+    return out
+
+
+def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.ndarray,
+          parts: tuple[Limb, ...], frozen: np.ndarray, config: ConformConfig) -> np.ndarray:
+    """(P, S, 3) displacements of the parser's points on the sampled frames (S, J, 3) that keep
+    the codes (module doc); ``frozen`` (len(parts), S) bool: limbs that stay on a step.
+
+    Averaged projections: every sweep moves each joint group by the mean of what its violated
+    rules ask, then puts the limbs back together. Where the rules contradict each other (the
+    fixed joints are not where the source had them), a round gives up each group's worst rule
+    on each step and solves again, so as many codes as possible hold rather than none quite."""
+    p0 = _points(np.asarray(frames, np.float64), codebook)
+    s = p0.shape[1]
+    groups = [(limb.mid,) for limb in parts] + [limb.carried for limb in parts]
+    group = {k: g for g, members in enumerate(groups) for k in members}
+    still = np.concatenate([frozen, frozen])                                  # (G, S)
+    now = _levels_of(frames, codebook)
+    broken = ((now != levels) & (now >= 0)).any(axis=1)                       # (S,)
+    rules = build_rules(codebook, levels, now, broken, parts, group)
+    lengths = [(np.linalg.norm(p0[limb.mid] - p0[limb.root], axis=-1),
+                np.linalg.norm(p0[limb.end] - p0[limb.mid], axis=-1)) for limb in parts]
+    bends = [_bend_bounds(limb, levels[:, limb.category], now[:, limb.category], broken,
+                          codebook.categories[limb.category].type.cuts, p0)
+             for limb in parts]
+    bends = [Bounds(np.where(f, 0.0, b.lo), np.where(f, np.inf, b.hi)) for b, f in zip(bends, frozen)]
+    members = [np.array(m) for m in groups]
+    gid = [np.array([group[k] for k in r.me]) for r in rules]
+    scatter = [np.eye(len(groups))[g].T for g in gid]                          # (G, R) one-hot each
+    active = [~still[g] for g in gid]                                         # (R, S) each
+    owner = np.concatenate(gid)
+    splits = np.cumsum([len(g) for g in gid])[:-1]
+    p = p0
+    for _ in range(config.rounds):
+        p = p0.copy()
+        for _ in range(config.iterations):
+            move = np.zeros((len(groups), s, 3))
+            count = np.zeros((len(groups), s))
+            for r, to, on in zip(rules, scatter, active):
+                d = (r.targets(p, basis) - p[r.me]) * (r.weight[:, None] * on)[..., None]
+                move += np.einsum("gr,rsc->gsc", to, d)
+                count += to @ (on & (np.abs(d).max(-1) > 1e-6))
+            step = move / np.maximum(count, 1)[..., None]
+            for g, m in enumerate(members):
+                p[m] += step[g][None]
+            _keep_limbs(p, parts, bends, lengths)
+            if np.abs(step).max() < 1e-4:   # settled (0.1 mm)
+                break
+        res = np.concatenate([np.where(on, np.linalg.norm(r.targets(p, basis) - p[r.me], axis=-1), 0.0)
+                              for r, on in zip(rules, active)])                   # (R, S)
+        if not (res > config.tolerance).any():
+            break
+        drop = np.zeros(res.shape, bool)
+        for g in range(len(groups)):       # each group's worst rule on each step gives way
+            rows = np.flatnonzero(owner == g)
+            if len(rows):
+                k = res[rows].argmax(axis=0)
+                worst = res[rows[k], np.arange(s)]
+                drop[rows[k], np.arange(s)] = worst > config.tolerance
+        active = [a & ~d for a, d in zip(active, np.split(drop, splits))]
+    return p - p0
+
+
+def _spread(delta: np.ndarray, index: np.ndarray, basis_s: np.ndarray,
+            basis_t: np.ndarray) -> np.ndarray:
+    """(S, 3) world displacements on the sampled frames -> (T, 3) on every frame, linear between
+    them in the heading frame and held before the first and after the last."""
+    local = np.einsum("sij,sj->si", basis_s, delta)                          # (S, 3)
+    t = np.arange(len(basis_t))
+    spread = np.stack([np.interp(t, index, local[:, a]) for a in range(3)], axis=-1)
+    return np.einsum("tji,tj->ti", basis_t, spread)                         # back to world
+
+
+def _apply(joints: np.ndarray, limb: Limb, mid: np.ndarray, end: np.ndarray,
+           bend: np.ndarray) -> None:
+    """The limb moved, in place, by two-bone IK so that its end moves by ``end`` (T, 3) and
+    its middle joint towards its own move ``mid`` (bone lengths kept); ``bend`` (T, 3) is the
+    way the middle joint goes where the limb is straight (no bending plane of its own)."""
+    moved = (np.abs(end).max(axis=-1) > 1e-7) | (np.abs(mid).max(axis=-1) > 1e-7)
+    if not moved.any():
+        return
+    j = joints[moved]
+    root, m, e = j[:, limb.root], j[:, limb.mid], j[:, limb.end]
+    pole = m + mid[moved]
+    axis = e + end[moved] - root
+    axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True).clip(1e-9)
+    side = (pole - root) - ((pole - root) * axis).sum(-1, keepdims=True) * axis
+    pole = np.where(np.linalg.norm(side, axis=-1, keepdims=True) < 0.01, pole + 0.1 * bend[moved], pole)
+    new_mid, new_end = two_bone(root, m, e, e + end[moved], pole)
+    j[:, list(limb.followers)] += (new_end - e)[:, None]
+    j[:, limb.mid], j[:, limb.end] = new_mid, new_end
+    joints[moved] = j
+
+
+def _bend_direction(joints: np.ndarray, limb: Limb, basis_t: np.ndarray) -> np.ndarray:
+    """(T, 3) the clip's mean bending direction of the limb (in the heading frame), per frame."""
+    root, mid, end = joints[:, limb.root], joints[:, limb.mid], joints[:, limb.end]
+    axis = end - root
+    axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True).clip(1e-9)
+    side = (mid - root) - ((mid - root) * axis).sum(-1, keepdims=True) * axis
+    mean = np.einsum("tij,tj->i", basis_t, side)
+    mean = mean / max(float(np.linalg.norm(mean)), 1e-9)
+    return np.einsum("tji,j->ti", basis_t, mean)
+
+
+def conform_poses(joints: np.ndarray, levels: np.ndarray, codebook: Codebook,
+                  config: ConformConfig = ConformConfig()) -> np.ndarray:
+    """Decoded joints (T, J, 3) with every limb held to the codes of the grid (L, K) it was
+    decoded from (module doc). A codebook without limbs returns the joints as they are."""
+    parts = limbs(codebook)
+    if not parts or len(joints) < 1:
+        return joints
+    out = np.asarray(joints, np.float64).copy()
+    grid = np.asarray(levels)
+    index = sample_indices(len(out), STEP, OFFSET)[:len(grid)]
+    grid = grid[:len(index)]
+    feet = list(foot_joints(codebook.skeleton))
+    basis_t = _heading_basis(out, codebook)
+    planted = contacts(out, codebook.skeleton)[index]                        # (S, F)
+    frozen = np.array([planted[:, [feet.index(k) for k in limb.carried if k in feet]].any(axis=1)
+                       for limb in parts])                                   # (limbs, S)
+    delta = solve(codebook, grid, out[index], basis_t[index], parts, frozen, config)
+    for limb in parts:
+        bend = _bend_direction(out, limb, basis_t)
+        _apply(out, limb, *(_spread(delta[k], index, basis_t[index], basis_t) for k in (limb.mid, limb.end)),
+               bend)
+    return out.astype(np.asarray(joints).dtype)
