@@ -188,10 +188,10 @@ HAIR = 1e-6                 # inside a level on a step whose codes all hold (the
 
 
 def build_rules(codebook: Codebook, levels: np.ndarray, now: np.ndarray, broken: np.ndarray,
-                parts: tuple[Limb, ...], group: dict[int, int]) -> list[Rules]:
+                parts: tuple[Limb, ...], group: dict[int, int], floor: np.ndarray) -> list[Rules]:
     """Every category that names a moving joint, as rules (module doc), grouped by shape;
     ``now`` (S, K) the levels the frames show before any move, ``broken`` (S,) the steps where
-    one of them is not the grid's."""
+    one of them is not the grid's; ``floor`` (P, S) the points' heights before any move."""
     out = []
     for measure, shape in SHAPES.items():
         rows = []
@@ -208,6 +208,9 @@ def build_rules(codebook: Codebook, levels: np.ndarray, now: np.ndarray, broken:
                 both = other in group
                 rows.append((c.id, me, other, sign if shape.signed else 1.0, c.type.axis or 0,
                              0.5 if both else 1.0, b.lo, b.hi))
+        if measure == "height":            # and no moving joint under the floor (or lower than it is)
+            rows += [(-1, k, -1, 1.0, 0, 1.0, np.minimum(floor[k], 0.0), np.full(len(floor[k]), np.inf))
+                     for k in sorted(group)]
         if rows:
             cols = list(zip(*rows))
             out.append(Rules(shape, *(np.array(col) for col in cols[:6]),
@@ -298,7 +301,7 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
     still = np.concatenate([frozen, frozen])                                  # (G, S)
     now = _levels_of(frames, codebook)
     broken = ((now != levels) & (now >= 0)).any(axis=1)                       # (S,)
-    rules = build_rules(codebook, levels, now, broken, parts, group)
+    rules = build_rules(codebook, levels, now, broken, parts, group, p0[..., 1])
     lengths = [(np.linalg.norm(p0[limb.mid] - p0[limb.root], axis=-1),
                 np.linalg.norm(p0[limb.end] - p0[limb.mid], axis=-1)) for limb in parts]
     bends = [_bend_bounds(limb, levels[:, limb.category], now[:, limb.category], broken,
@@ -356,21 +359,38 @@ def _apply(joints: np.ndarray, limb: Limb, mid: np.ndarray, end: np.ndarray,
            bend: np.ndarray) -> None:
     """The limb moved, in place, by two-bone IK so that its end moves by ``end`` (T, 3) and
     its middle joint towards its own move ``mid`` (bone lengths kept); ``bend`` (T, 3) is the
-    way the middle joint goes where the limb is straight (no bending plane of its own)."""
-    moved = (np.abs(end).max(axis=-1) > 1e-7) | (np.abs(mid).max(axis=-1) > 1e-7)
-    if not moved.any():
-        return
-    j = joints[moved]
+    way the middle joint goes where the limb is straight (no bending plane of its own). A frame
+    (between the solved ones) where that would put a joint under the floor takes a smaller
+    share of the move, or none."""
+    rows = np.flatnonzero((np.abs(end).max(axis=-1) > 1e-7) | (np.abs(mid).max(axis=-1) > 1e-7))
+    moving = (limb.mid,) + limb.carried
+    for share in SHARES:
+        if not len(rows):
+            return
+        before = joints[rows]
+        j = _ik(before, limb, share * mid[rows], share * end[rows], bend[rows])
+        ok = ~(j[:, moving, 1] < np.minimum(before[:, moving, 1], 0.0) - 1e-6).any(axis=1)
+        joints[rows[ok]] = j[ok]
+        rows = rows[~ok]
+
+
+SHARES = (1.0, 0.5, 0.25)   # of a frame's move tried in turn where the whole would go under the floor
+
+
+def _ik(j: np.ndarray, limb: Limb, mid: np.ndarray, end: np.ndarray, bend: np.ndarray) -> np.ndarray:
+    """Frames (n, J, 3) with the limb's end moved by ``end`` (n, 3) by two-bone IK, the middle
+    joint bending towards its own move ``mid``."""
+    j = j.copy()
     root, m, e = j[:, limb.root], j[:, limb.mid], j[:, limb.end]
-    pole = m + mid[moved]
-    axis = e + end[moved] - root
+    pole = m + mid
+    axis = e + end - root
     axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True).clip(1e-9)
     side = (pole - root) - ((pole - root) * axis).sum(-1, keepdims=True) * axis
-    pole = np.where(np.linalg.norm(side, axis=-1, keepdims=True) < 0.01, pole + 0.1 * bend[moved], pole)
-    new_mid, new_end = two_bone(root, m, e, e + end[moved], pole)
+    pole = np.where(np.linalg.norm(side, axis=-1, keepdims=True) < 0.01, pole + 0.1 * bend, pole)
+    new_mid, new_end = two_bone(root, m, e, e + end, pole)
     j[:, list(limb.followers)] += (new_end - e)[:, None]
     j[:, limb.mid], j[:, limb.end] = new_mid, new_end
-    joints[moved] = j
+    return j
 
 
 def _bend_direction(joints: np.ndarray, limb: Limb, basis_t: np.ndarray) -> np.ndarray:

@@ -1,0 +1,84 @@
+"""Decoded limbs held to the pose codes (pose_conform.py), on real clips the decoder has not
+learned well (the bundled HumanML3D clip, DeepMimic's kick and spin) and the embedded decoder."""
+
+import numpy as np
+import pytest
+
+from como_core.codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK
+from como_core.editing.motion import physics
+from como_core.formats import load_motion
+from como_core.paths import REFERENCE_SAMPLE
+from como_core.pose_conform import conform_poses, limbs
+from como_core.posecodes import encode, sample_indices
+
+PAPER = PAPER_CODEBOOK.num_categories
+MOVING = sorted({k for limb in limbs(TRAJECTORY_CODEBOOK) for k in (limb.mid,) + limb.carried})
+
+
+@pytest.fixture(scope="module")
+def clips(deepmimic_clips):
+    named = {p.stem.split("_", 1)[1]: p for p in deepmimic_clips}
+    return {"humanml3d": np.load(REFERENCE_SAMPLE).astype(np.float32),
+            **{k: load_motion(named[k]).joints for k in ("kick", "spin")}}
+
+
+def _paper_fidelity(joints, levels):
+    back = encode(joints, TRAJECTORY_CODEBOOK)[:len(levels)]
+    return float((back[:, :PAPER] == levels[:len(back), :PAPER]).mean())
+
+
+def test_the_limbs_are_the_angle_categories_chains():
+    names = [tuple(TRAJECTORY_CODEBOOK.joint_names[k] for k in (x.root, x.mid, x.end))
+             for x in limbs(TRAJECTORY_CODEBOOK)]
+    assert names == [("L_hip", "L_knee", "L_ankle"), ("R_hip", "R_knee", "R_ankle"),
+                     ("L_shoulder", "L_elbow", "L_wrist"), ("R_shoulder", "R_elbow", "R_wrist")]
+    assert [TRAJECTORY_CODEBOOK.joint_names[k] for k in limbs(TRAJECTORY_CODEBOOK)[0].followers] == ["L_foot"]
+
+
+@pytest.mark.parametrize("name", ["humanml3d", "kick", "spin"])
+def test_decoded_foreign_clips_keep_more_of_their_codes_on_the_same_body(bundled_decoder, clips, name):
+    levels = encode(clips[name], bundled_decoder.codebook)
+    raw = bundled_decoder.decode_levels(levels, conform=False)
+    held = conform_poses(raw, levels, bundled_decoder.codebook)
+    before, after = _paper_fidelity(raw, levels), _paper_fidelity(held, levels)
+    assert after >= before + 0.03, (before, after)           # measured: +5 to +8 points
+    # only the limbs move (hips, spine, shoulders, head: the heading and the torso stay)
+    still = [k for k in range(22) if k not in MOVING]
+    np.testing.assert_array_equal(held[:, still], raw[:, still])
+    parents = np.array(bundled_decoder.codebook.skeleton.parents[1:])
+    bones = lambda j: np.linalg.norm(j[:, 1:] - j[:, parents], axis=-1)     # noqa: E731
+    np.testing.assert_allclose(bones(held), bones(raw), atol=1e-5)
+    assert (held[..., 1] >= np.minimum(raw[..., 1], 0.0) - 1e-5).all()     # nothing pushed under the floor
+
+
+def test_planted_feet_stay_where_the_network_put_them(bundled_decoder, clips):
+    levels = encode(clips["humanml3d"], bundled_decoder.codebook)
+    raw = bundled_decoder.decode_levels(levels, conform=False)
+    held = conform_poses(raw, levels, bundled_decoder.codebook)
+    index = sample_indices(len(raw))[:len(levels)]
+    feet = physics.foot_joints()
+    planted = physics.contacts(raw)[index]                                  # (S, 4)
+    assert planted.sum() > 20
+    for f, joint in enumerate(feet):
+        steps = index[planted[:, f]]
+        np.testing.assert_array_equal(held[steps, joint], raw[steps, joint])
+    floor = physics.floor_heights(raw)
+    assert physics.skate(held, floor) <= 1.1 * physics.skate(raw, floor)
+
+
+@pytest.mark.parametrize("name", ["humanml3d", "kick"])
+def test_a_motion_that_keeps_its_codes_is_left_as_it_is(clips, name):
+    clip = clips[name]
+    levels = encode(clip, TRAJECTORY_CODEBOOK)
+    np.testing.assert_array_equal(conform_poses(clip, levels, TRAJECTORY_CODEBOOK), clip)
+
+
+def test_decode_levels_names_its_passes(bundled_decoder, clips):
+    levels = encode(clips["kick"], bundled_decoder.codebook)
+    raw = bundled_decoder.decode_levels(levels, conform=False)
+    turns = bundled_decoder.decode_levels(levels, conform="turns")
+    both = bundled_decoder.decode_levels(levels)
+    assert _paper_fidelity(both, levels) > _paper_fidelity(turns, levels) == _paper_fidelity(raw, levels)
+    np.testing.assert_array_equal(bundled_decoder.decode_levels(levels, conform=("poses", "turns")), both)
+    with pytest.raises(ValueError, match="unknown conform pass 'pose'"):
+        bundled_decoder.decode_levels(levels, conform=("pose",))
