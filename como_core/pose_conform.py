@@ -231,15 +231,38 @@ def _bend_bounds(limb: Limb, levels: np.ndarray, now: np.ndarray, broken: np.nda
     return Bounds(reach(b.lo), reach(b.hi))
 
 
-def _keep_limbs(p: np.ndarray, parts, bends, lengths) -> None:
+@dataclass(frozen=True)
+class LimbSet:
+    """The limbs' joints as index arrays, to put them all back together at once."""
+    root: np.ndarray               # (n,)
+    mid: np.ndarray
+    end: np.ndarray
+    follower: np.ndarray           # (F,) joints carried by an end ...
+    carrier: np.ndarray            # (F,) ... and the limb (0..n-1) whose end carries each
+
+    @classmethod
+    def of(cls, parts: tuple[Limb, ...]) -> LimbSet:
+        fol = [(k, i) for i, limb in enumerate(parts) for k in limb.followers]
+        return cls(*(np.array([getattr(x, f) for x in parts]) for f in ("root", "mid", "end")),
+                   np.array([k for k, _ in fol], dtype=np.intp), np.array([i for _, i in fol], dtype=np.intp))
+
+
+def _keep_limbs(p: np.ndarray, ls: LimbSet, bend: Bounds, lengths: tuple[np.ndarray, np.ndarray],
+                held: np.ndarray) -> None:
     """Each limb's end within its bend's reach of the root, then both bones at their lengths
-    (the middle joint about the root, the end with its followers about the middle), in place."""
-    for limb, bend, (u, v) in zip(parts, bends, lengths):
-        shift = _shell(p[limb.end], p[limb.root], bend.lo, bend.hi, None) - p[limb.end]
-        p[list(limb.carried)] += shift[None]
-        p[limb.mid] = _shell(p[limb.mid], p[limb.root], u, u, None)
-        shift = _shell(p[limb.end], p[limb.mid], v, v, None) - p[limb.end]
-        p[list(limb.carried)] += shift[None]
+    (the middle joint about the root, the end with its followers about the middle), in place;
+    bend, lengths and ``held`` (ends that stay: the middle joint only swings about the
+    root-to-end axis there) are (n, S)."""
+    end0 = p[ls.end]
+    end = _shell(end0, p[ls.root], bend.lo, bend.hi, None)
+    mid = _shell(p[ls.mid], p[ls.root], lengths[0], lengths[0], None)
+    for _ in range(2):                  # onto the circle where both bones keep their lengths
+        mid = np.where(held[..., None], _shell(_shell(mid, end0, lengths[1], lengths[1], None),
+                                               p[ls.root], lengths[0], lengths[0], None), mid)
+    p[ls.mid] = mid
+    end = np.where(held[..., None], end0, _shell(end, mid, lengths[1], lengths[1], None))
+    p[ls.end] = end
+    p[ls.follower] += (end - end0)[ls.carrier]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -248,8 +271,9 @@ def _keep_limbs(p: np.ndarray, parts, bends, lengths) -> None:
 
 @dataclass(frozen=True)
 class ConformConfig:
-    iterations: int = 12           # sweeps of averaged projections per round
-    rounds: int = 4                # solves, each giving up the worst contradicting rules
+    iterations: int = 8            # sweeps of averaged projections per round
+    rounds: int = 3                # solves, each giving up the worst contradicting rules
+    relax: float = 2.0             # over-relaxation of each sweep's mean move (averaged projections creep)
     tolerance: float = 1e-3        # m (or degrees) a rule may still be off when solved
 
 
@@ -298,16 +322,16 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
     s = p0.shape[1]
     groups = [(limb.mid,) for limb in parts] + [limb.carried for limb in parts]
     group = {k: g for g, members in enumerate(groups) for k in members}
-    still = np.concatenate([frozen, frozen])                                  # (G, S)
+    still = np.concatenate([np.zeros_like(frozen), frozen])                   # (G, S): planted knees swing
     now = _levels_of(frames, codebook)
     broken = ((now != levels) & (now >= 0)).any(axis=1)                       # (S,)
     rules = build_rules(codebook, levels, now, broken, parts, group, p0[..., 1])
-    lengths = [(np.linalg.norm(p0[limb.mid] - p0[limb.root], axis=-1),
-                np.linalg.norm(p0[limb.end] - p0[limb.mid], axis=-1)) for limb in parts]
+    ls = LimbSet.of(parts)
+    lengths = (np.linalg.norm(p0[ls.mid] - p0[ls.root], axis=-1), np.linalg.norm(p0[ls.end] - p0[ls.mid], axis=-1))
     bends = [_bend_bounds(limb, levels[:, limb.category], now[:, limb.category], broken,
                           codebook.categories[limb.category].type.cuts, p0)
              for limb in parts]
-    bends = [Bounds(np.where(f, 0.0, b.lo), np.where(f, np.inf, b.hi)) for b, f in zip(bends, frozen)]
+    bend = Bounds(np.where(frozen, 0.0, [b.lo for b in bends]), np.where(frozen, np.inf, [b.hi for b in bends]))
     members = [np.array(m) for m in groups]
     gid = [np.array([group[k] for k in r.me]) for r in rules]
     scatter = [np.eye(len(groups))[g].T for g in gid]                          # (G, R) one-hot each
@@ -324,10 +348,10 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
                 d = (r.targets(p, basis) - p[r.me]) * (r.weight[:, None] * on)[..., None]
                 move += np.einsum("gr,rsc->gsc", to, d)
                 count += to @ (on & (np.abs(d).max(-1) > 1e-6))
-            step = move / np.maximum(count, 1)[..., None]
+            step = config.relax * move / np.maximum(count, 1)[..., None]
             for g, m in enumerate(members):
                 p[m] += step[g][None]
-            _keep_limbs(p, parts, bends, lengths)
+            _keep_limbs(p, ls, bend, lengths, frozen)
             if np.abs(step).max() < 1e-4:   # settled (0.1 mm)
                 break
         res = np.concatenate([np.where(on, np.linalg.norm(r.targets(p, basis) - p[r.me], axis=-1), 0.0)

@@ -57,7 +57,7 @@ class KnownDecoder:
         n, m = Ls - p - q, Le - p - q
         return p + min(n - 1, int((i - p + 0.5) * n / m)) if n > 0 else min(p, Ls - 1)
 
-    def decode_levels(self, levels):
+    def decode_levels(self, levels, conform=True):
         levels = np.asarray(levels)
         p, q = splice.changed_steps(self.grid, levels)
         frames = []

@@ -22,7 +22,10 @@ bone, the root's path and heading (unless "trajectory" is named) and the pelvis 
 a leg is) from the source. So an edited arm no longer slows the walk the decoder re-synthesized
 around it. ``goals`` (plan.py) are realized by ``refine``.
 
-``decoder`` is anything with ``decode_levels(levels) -> (4L, J, 3) joints`` (models.decoder).
+``decoder`` is anything with ``decode_levels(levels, conform=...) -> (4L, J, 3) joints``
+(models.decoder). The splices decode with the turns held to the turn codes but not the limbs to
+the pose codes (``EDIT_CONFORM``): the refinement already moves the edited limbs to their codes,
+and the pose pass would cost more than the draft's latency budget (docs/RESULTS.md).
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ from .reach import reach_goals, reached_codes
 from .retime import common_ends, fit_steps, retime
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
+EDIT_CONFORM = ("turns",)   # decode_levels' conformance passes for edits (module doc)
 
 
 changed_steps = common_ends      # (p, q): the grids' common first and last steps
@@ -50,7 +54,7 @@ changed_steps = common_ends      # (p, q): the grids' common first and last step
 def decode_whole(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
                  edited_grid: np.ndarray, margin: int = DEFAULT_MARGIN, goals=(), parts=()) -> np.ndarray:
     """The decoder's motion for the whole edited grid (the paper's way: nothing held)."""
-    return np.asarray(decoder.decode_levels(edited_grid), dtype=np.float32)
+    return np.asarray(decoder.decode_levels(edited_grid, conform=EDIT_CONFORM), dtype=np.float32)
 
 
 def _yaw(joints: np.ndarray) -> np.ndarray:
@@ -162,7 +166,7 @@ def crossfade(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
     n = STEP * Le
     shift = STEP * (Le - Ls)                       # source frame of output frame t after the edit
     entry, exit_out = STEP * p, STEP * (Le - q)    # edited frames [entry, exit_out) of the output
-    dec = np.asarray(decoder.decode_levels(edited_grid), dtype=np.float64)[:n]
+    dec = np.asarray(decoder.decode_levels(edited_grid, conform=EDIT_CONFORM), dtype=np.float64)[:n]
     dec = _place(dec, min(entry, n - 1), src, min(entry, len(src) - 1))
     hold = Hold(parts)
     if Ls == Le and hold.anything:
