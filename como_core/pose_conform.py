@@ -428,6 +428,62 @@ def _bend_direction(joints: np.ndarray, limb: Limb, basis_t: np.ndarray) -> np.n
     return np.einsum("tji,j->ti", basis_t, mean)
 
 
+def stance_drop(frames: np.ndarray, grid: np.ndarray, parts: tuple[Limb, ...], planted: np.ndarray,
+                codebook: Codebook) -> np.ndarray:
+    """(S,) how far to lower the body (m, negative: raise it) on each sampled frame (S, J, 3) so
+    that every planted leg (``planted`` (limbs, S)) bends as its code says, its foot staying:
+    with the foot fixed a knee bends only as the hip comes down. Each planted leg allows an
+    interval of drops (its bend level as a hip-to-ankle distance); a step takes the drop nearest
+    0 in all of them, and none where they do not meet or nothing is broken."""
+    p = _points(np.asarray(frames, np.float64), codebook)
+    s = p.shape[1]
+    now = _levels_of(frames, codebook)
+    lo, hi, need = np.full(s, -MAX_DROP), np.full(s, MAX_DROP), np.zeros(s, bool)
+    for limb, on in zip(parts, planted):
+        if not on.any():
+            continue
+        cat = codebook.categories[limb.category]
+        b = _bend_bounds(limb, grid[:, cat.id], now[:, cat.id], np.ones(s, bool), cat.type.cuts, p)
+        gap = p[limb.root] - p[limb.end]
+        flat2 = (gap[:, [0, 2]] ** 2).sum(-1)
+        reach = b.hi ** 2 >= flat2
+        top = np.sqrt(np.maximum(b.hi ** 2 - flat2, 0.0))
+        bottom = np.sqrt(np.maximum(b.lo ** 2 - flat2, 0.0))
+        lo = np.where(on, np.where(reach, np.maximum(lo, gap[:, 1] - top), np.inf), lo)
+        hi = np.where(on, np.minimum(hi, gap[:, 1] - bottom), hi)
+        need |= on & (now[:, cat.id] != grid[:, cat.id])
+    return np.where(need & (lo <= hi), np.clip(0.0, lo, hi), 0.0)
+
+
+MAX_DROP = 0.3              # m the stance may lower or raise the body
+
+
+def _lower(joints: np.ndarray, drop: np.ndarray, parts: tuple[Limb, ...], planted: np.ndarray) -> np.ndarray:
+    """(T, J, 3) lowered by drop (T,), each leg's end put back (two-bone IK) where its foot is
+    planted (``planted`` (limbs, T)) or would go under the floor. No frame is lowered further
+    than its lowest other joint stands above the floor (a knee or a hand on the ground), and a
+    frame whose legs would still put a joint under it keeps its place."""
+    ends = [k for limb in parts for k in limb.carried]
+    others = [k for k in range(joints.shape[1]) if k not in ends]
+    drop = np.minimum(drop, np.maximum(joints[:, others, 1], 0.0).min(axis=1))
+    out = joints.copy()
+    out[..., 1] -= drop[:, None]
+    for limb, on in zip(parts, planted):
+        keep = on | (out[:, limb.end, 1] < np.minimum(joints[:, limb.end, 1], 0.0))
+        if not (keep & (drop != 0)).any():
+            continue
+        rows = np.flatnonzero(keep & (drop != 0))
+        j = out[rows]
+        new_mid, new_end = two_bone(j[:, limb.root], j[:, limb.mid], j[:, limb.end],
+                                    joints[rows, limb.end], j[:, limb.mid])
+        j[:, list(limb.followers)] += (new_end - j[:, limb.end])[:, None]
+        j[:, limb.mid], j[:, limb.end] = new_mid, new_end
+        out[rows] = j
+    under = (out[..., 1] < np.minimum(joints[..., 1], 0.0) - 1e-6).any(axis=1)
+    out[under] = joints[under]
+    return out
+
+
 def conform_poses(joints: np.ndarray, levels: np.ndarray, codebook: Codebook,
                   config: ConformConfig = ConformConfig()) -> np.ndarray:
     """Decoded joints (T, J, 3) with every limb held to the codes of the grid (L, K) it was
@@ -441,9 +497,13 @@ def conform_poses(joints: np.ndarray, levels: np.ndarray, codebook: Codebook,
     grid = grid[:len(index)]
     feet = list(foot_joints(codebook.skeleton))
     basis_t = _heading_basis(out, codebook)
-    planted = contacts(out, codebook.skeleton)[index]                        # (S, F)
-    frozen = np.array([planted[:, [feet.index(k) for k in limb.carried if k in feet]].any(axis=1)
-                       for limb in parts])                                   # (limbs, S)
+    planted_t = contacts(out, codebook.skeleton)                              # (T, F)
+    on_floor = np.array([planted_t[:, [feet.index(k) for k in limb.carried if k in feet]].any(axis=1)
+                         for limb in parts])                                  # (limbs, T)
+    frozen = on_floor[:, index]
+    drop = stance_drop(out[index], grid, parts, frozen, codebook)
+    if drop.any():
+        out = _lower(out, np.interp(np.arange(len(out)), index, drop), parts, on_floor)
     delta = solve(codebook, grid, out[index], basis_t[index], parts, frozen, config)
     for limb in parts:
         bend = _bend_direction(out, limb, basis_t)

@@ -42,9 +42,13 @@ def test_decoded_foreign_clips_keep_more_of_their_codes_on_the_same_body(bundled
     held = conform_poses(raw, levels, bundled_decoder.codebook)
     before, after = _paper_fidelity(raw, levels), _paper_fidelity(held, levels)
     assert after >= before + 0.03, (before, after)           # measured: +5 to +8 points
-    # only the limbs move (hips, spine, shoulders, head: the heading and the torso stay)
+    # the torso (hips, spine, shoulders, head) only moves up or down, all of it alike: the
+    # heading, the path and the torso's pose stay; the limbs do the rest
     still = [k for k in range(22) if k not in MOVING]
-    np.testing.assert_array_equal(held[:, still], raw[:, still])
+    shift = held[:, still] - raw[:, still]
+    np.testing.assert_allclose(shift[..., [0, 2]], 0.0, atol=1e-6)
+    np.testing.assert_allclose(shift[..., 1], shift[:, :1, 1].repeat(len(still), 1), atol=1e-6)
+    assert np.abs(shift[..., 1]).max() <= 0.3 + 1e-6
     parents = np.array(bundled_decoder.codebook.skeleton.parents[1:])
     bones = lambda j: np.linalg.norm(j[:, 1:] - j[:, parents], axis=-1)     # noqa: E731
     np.testing.assert_allclose(bones(held), bones(raw), atol=1e-5)
