@@ -187,11 +187,24 @@ HELD = 0.25                 # share of the margin kept inside a level that holds
 HAIR = 1e-6                 # inside a level on a step whose codes all hold (the measure's unit)
 
 
-def build_rules(codebook: Codebook, levels: np.ndarray, now: np.ndarray, broken: np.ndarray,
-                parts: tuple[Limb, ...], group: dict[int, int], floor: np.ndarray) -> list[Rules]:
-    """Every category that names a moving joint, as rules (module doc), grouped by shape;
-    ``now`` (S, K) the levels the frames show before any move, ``broken`` (S,) the steps where
-    one of them is not the grid's; ``floor`` (P, S) the points' heights before any move."""
+@dataclass(frozen=True)
+class Layout:
+    """The rules of one shape that a codebook's rows give (the same for every grid)."""
+    shape: Shape
+    category: np.ndarray           # (R,) category of each rule
+    me: np.ndarray                 # (R,) the joint it moves
+    other: np.ndarray              # (R,) the joint it is measured against
+    sign: np.ndarray               # (R,) -1 where ``me`` is the category's second joint
+    axis: np.ndarray               # (R,) heading axis of a relative position
+    weight: np.ndarray             # (R,) 1/2 where ``other`` moves too
+    lower: np.ndarray              # (R, levels) each level's lower edge (-inf for the first)
+    upper: np.ndarray              # (R, levels) and upper edge (inf for the last)
+
+
+@lru_cache(maxsize=8)
+def _layouts(codebook: Codebook, parts: tuple[Limb, ...]) -> tuple[Layout, ...]:
+    group = _groups(parts)[1]
+    width = int(codebook.sizes.max())
     out = []
     for measure, shape in SHAPES.items():
         rows = []
@@ -199,22 +212,49 @@ def build_rules(codebook: Codebook, levels: np.ndarray, now: np.ndarray, broken:
             if c.type.measure != measure:
                 continue
             idx = [codebook.joint_names.index(j) for j in c.joints] + [-1]
-            b = level_bounds(c.type.cuts, levels[:, c.id], _margin(shape.margin, now[:, c.id], levels[:, c.id], broken))
+            cuts = np.asarray(c.type.cuts, np.float64)
+            lower = np.full(width, np.inf)
+            upper = np.full(width, np.inf)
+            lower[:len(cuts) + 1] = np.concatenate([[-np.inf], cuts])
+            upper[:len(cuts) + 1] = np.concatenate([cuts, [np.inf]])
             for me, other, sign in ((idx[0], idx[1], 1.0), (idx[1], idx[0], -1.0)):
-                if me not in group or (other in group and group[other] == group[me]):
+                if me not in group or (other in group and group[other] == group[me]) or (other < 0 and sign < 0):
                     continue
-                if other < 0 and sign < 0:
-                    continue
-                both = other in group
                 rows.append((c.id, me, other, sign if shape.signed else 1.0, c.type.axis or 0,
-                             0.5 if both else 1.0, b.lo, b.hi))
-        if measure == "height":            # and no moving joint under the floor (or lower than it is)
-            rows += [(-1, k, -1, 1.0, 0, 1.0, np.minimum(floor[k], 0.0), np.full(len(floor[k]), np.inf))
-                     for k in sorted(group)]
+                             0.5 if other in group else 1.0, lower, upper))
         if rows:
             cols = list(zip(*rows))
-            out.append(Rules(shape, *(np.array(col) for col in cols[:6]),
-                             np.stack(cols[6]), np.stack(cols[7])))
+            out.append(Layout(shape, *(np.array(col) for col in cols)))
+    return tuple(out)
+
+
+def _groups(parts: tuple[Limb, ...]) -> tuple[list[tuple[int, ...]], dict[int, int]]:
+    """The joint groups that move as one (each middle joint; each end with its followers) and
+    the group of every moving joint."""
+    groups = [(limb.mid,) for limb in parts] + [limb.carried for limb in parts]
+    return groups, {k: g for g, members in enumerate(groups) for k in members}
+
+
+def build_rules(codebook: Codebook, levels: np.ndarray, now: np.ndarray, broken: np.ndarray,
+                parts: tuple[Limb, ...], floor: np.ndarray) -> list[Rules]:
+    """Every category that names a moving joint, as rules (module doc), grouped by shape;
+    ``now`` (S, K) the levels the frames show before any move, ``broken`` (S,) the steps where
+    one of them is not the grid's; ``floor`` (P, S) the points' heights before any move."""
+    out = []
+    for lay in _layouts(codebook, parts):
+        want = levels[:, lay.category].T                                      # (R, S)
+        rows = np.arange(len(want))[:, None]
+        lo, hi = lay.lower[rows, want], lay.upper[rows, want]
+        span = np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf)
+        m = np.minimum(_margin(lay.shape.margin, now[:, lay.category].T, want, broken[None]), span)
+        out.append(Rules(lay.shape, lay.category, lay.me, lay.other, lay.sign, lay.axis, lay.weight,
+                         lo + m, hi - m))
+    # and no moving joint under the floor (or lower than it already is)
+    moving = np.array(sorted(_groups(parts)[1]))
+    ones = np.ones(len(moving))
+    out.append(Rules(SHAPES["height"], np.full(len(moving), -1), moving, np.full(len(moving), -1), ones,
+                     np.zeros(len(moving), np.intp), ones, np.minimum(floor[moving], 0.0),
+                     np.full(floor[moving].shape, np.inf)))
     return out
 
 
@@ -320,12 +360,11 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
     on each step and solves again, so as many codes as possible hold rather than none quite."""
     p0 = _points(np.asarray(frames, np.float64), codebook)
     s = p0.shape[1]
-    groups = [(limb.mid,) for limb in parts] + [limb.carried for limb in parts]
-    group = {k: g for g, members in enumerate(groups) for k in members}
+    groups, group = _groups(parts)
     still = np.concatenate([np.zeros_like(frozen), frozen])                   # (G, S): planted knees swing
     now = _levels_of(frames, codebook)
     broken = ((now != levels) & (now >= 0)).any(axis=1)                       # (S,)
-    rules = build_rules(codebook, levels, now, broken, parts, group, p0[..., 1])
+    rules = build_rules(codebook, levels, now, broken, parts, p0[..., 1])
     ls = LimbSet.of(parts)
     lengths = (np.linalg.norm(p0[ls.mid] - p0[ls.root], axis=-1), np.linalg.norm(p0[ls.end] - p0[ls.mid], axis=-1))
     bends = [_bend_bounds(limb, levels[:, limb.category], now[:, limb.category], broken,

@@ -74,7 +74,8 @@ def test_fidelity_is_the_share_of_cells_that_reparse_to_the_grid(paper_ckpt, tin
     agree, cells = np.zeros(74), 0
     for i in range(len(split)):
         levels, _, _ = split.clip(i)
-        agree += (encode(model.decode_levels(levels[:, :70]), TRAJECTORY_CODEBOOK) == levels).sum(0)
+        # the report scores the network alone (no conformance pass after it)
+        agree += (encode(model.decode_levels(levels[:, :70], conform=False), TRAJECTORY_CODEBOOK) == levels).sum(0)
         cells += len(levels)
     every = report["sources"][ALL]
     assert every["fidelity_paper"] == pytest.approx(agree[:70].sum() / (70 * cells), abs=1e-9)

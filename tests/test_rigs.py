@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from como_core.codebook import TRAJECTORY_CODEBOOK
 from como_core.errors import MotionFormatError
 from como_core.formats import load_motion, save_motion
 from como_core.formats.bvh import bvh_positions, load_bvh, read_bvh
+from como_core.posecodes import encode
 from como_core.skeleton import SMPL22
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -196,6 +198,11 @@ def test_como_decode_writes_motion_and_refuses_bad_grids(tmp_path, shared_sample
     decoded = load_motion(tmp_path / "m.npz")
     assert decoded.num_frames == 4 * len(levels) and (decoded.levels == levels).all()
     assert read_bvh(tmp_path / "m.bvh").names[0] == "pelvis"
+    r = como("decode", tmp_path / "grid.npz", "-o", tmp_path / "raw.npz", "--conform", "none")
+    assert r.returncode == 0, r.stderr
+    kept = {name: (encode(load_motion(tmp_path / name).joints, TRAJECTORY_CODEBOOK) == levels).mean()
+            for name in ("m.npz", "raw.npz")}
+    assert kept["m.npz"] > kept["raw.npz"], kept            # the pose and turn passes hold more codes
     np.savez(tmp_path / "paper.npz", levels=levels[:, :70])
     np.savez(tmp_path / "high.npz", levels=np.where(np.arange(74) == 3, 99, levels))
     np.savez(tmp_path / "none.npz", joints=np.zeros((4, 22, 3)))

@@ -39,6 +39,10 @@ def cmd_generate(args) -> int:
     return 0
 
 
+# --conform: decode_levels' conformance passes (models.decoder.CONFORM_PASSES)
+DECODE_CONFORM = {"all": True, "poses": ("poses",), "turns": ("turns",), "none": False}
+
+
 def cmd_decode(args) -> int:
     from como_core.formats import save_motion
     from como_core.formats.npz import load_levels
@@ -63,7 +67,7 @@ def cmd_decode(args) -> int:
     import torch
 
     with torch.inference_mode():
-        joints = decoder.decode_levels(levels)
+        joints = decoder.decode_levels(levels, conform=DECODE_CONFORM[args.conform])
     motion = Motion(joints=joints, fps=CANONICAL_FPS, source=str(args.grid), source_format="decoded",
                     levels=levels, provenance={"decoded_from": str(args.grid)})
     save_motion(motion, out)
@@ -127,6 +131,9 @@ def register(sub) -> None:
     p.add_argument("grid", help="an .npz holding levels (L, categories), e.g. from `como encode` or a script")
     p.add_argument("-o", "--output", required=True, help="output .bvh (SMPL-22) or .npz (joints and levels)")
     p.add_argument("--models", default=None, help="folder with the decoder checkpoint (default: the bundled models)")
+    p.add_argument("--conform", choices=tuple(DECODE_CONFORM), default="all",
+                   help="what the network's motion is held to: the limbs to the pose codes and the turns "
+                        "to the turn codes (all, the default), one of them, or none (the network alone)")
     p.set_defaults(func=cmd_decode)
 
     p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")

@@ -7,7 +7,9 @@
 its ground-truth grid the same way and measure positions with metrics.frame_errors.
 
 Every clip of the split is decoded from its ground-truth grid (the columns of the decoder's
-codebook) and the decoded joints are compared with the clip's joints:
+codebook) by the network alone (``decode_levels(conform=False)``: no pose or turn pass after it,
+so the report scores what training changes; benchmarks/bench_rigs.py scores the passes too) and
+the decoded joints are compared with the clip's joints:
 
 - ``mpjpe_mm``: mean per-joint position error of the global positions (the root integrated from
   the decoded velocities, as the decoder's user sees them);
