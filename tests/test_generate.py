@@ -117,7 +117,7 @@ from como_core.training.texts import clip_texts  # noqa: E402
 # walks; strict, so a content that starts passing must leave this list
 KNOWN_MISSES: frozenset[str] = frozenset({
     "backflip", "bow", "cartwheel", "crawl", "dance-short", "dance_a", "getup_faceup", "jump",
-    "kick", "punch", "roll", "slash", "spin", "spinkick", "walk-left", "walk-right",
+    "kick", "punch", "roll", "spin", "spinkick", "walk-left", "walk-right",
     "walk-turn-left", "walk-turn-right"})
 
 
