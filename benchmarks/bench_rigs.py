@@ -16,6 +16,8 @@ For every clip of each set: grid = encode(clip), motion = decode(grid), and
   typical rate (codebook.TRAJECTORY_TYPES) and otherwise matched the source: what the turn code
   alone lets any decoder reach. ``--typical`` measures those rates on the training split.
 
+``--by-type``: each set's fidelity per threshold type (angle, distance, ...) as well.
+
 ``--import-check``: 30 Bandai test clips written as BVH files of three rigs made by tests/rigs.py
 (the issue's Mixamo-like rig at 120 fps in inches, a 3ds Max Biped at 30 fps, a Character
 Creator rig at 60 fps) and imported back with no joint map: the codes the import keeps and the
@@ -165,6 +167,7 @@ MODES = {"raw": False, "turns": ("turns",), "conform": True}   # decode_levels' 
 def score(decoder, clips: list[np.ndarray], conform=True) -> dict:
     cells = agree = agree_paper = frames = 0
     pose_m = heading_deg = cpu = 0.0
+    by_type: dict[str, list[int]] = {}
     net, skate, skate_src = [], 0.0, 0.0
     codebook = decoder.codebook
     for joints in clips:
@@ -186,6 +189,10 @@ def score(decoder, clips: list[np.ndarray], conform=True) -> dict:
         cells += same.size
         agree += int(same.sum())
         agree_paper += int(same[:, :PAPER].sum())
+        for c in codebook.categories[:PAPER]:
+            tally = by_type.setdefault(c.type.name, [0, 0])
+            tally[0] += int(same[:, c.id].sum())
+            tally[1] += len(same)
         pose_m += float(np.linalg.norm(_facing_frame(out) - _facing_frame(src), axis=-1).mean(-1).sum())
         wrapped, net_turn = _turn_error(src, np.unwrap(heading_angles(out)))
         heading_deg += float(wrapped.sum())
@@ -197,7 +204,8 @@ def score(decoder, clips: list[np.ndarray], conform=True) -> dict:
             "fidelity_trajectory": (agree - agree_paper) / max(cells / k * (k - PAPER), 1),
             "pose_mm": 1000 * pose_m / frames,
             "heading_deg": heading_deg / frames, "net_turn_deg": float(np.mean(net)),
-            "skate": skate / max(skate_src, 1e-9), "cpu_ms_per_10s": 1000 * cpu / (frames / 200)}
+            "skate": skate / max(skate_src, 1e-9), "cpu_ms_per_10s": 1000 * cpu / (frames / 200),
+            "by_type": {t: a / n for t, (a, n) in by_type.items()}}
 
 
 def main(argv=None) -> int:
@@ -207,6 +215,8 @@ def main(argv=None) -> int:
     p.add_argument("--json", help="write the results here")
     p.add_argument("--import-check", action="store_true",
                    help="also round-trip test clips through three foreign BVH rigs")
+    p.add_argument("--by-type", action="store_true",
+                   help="also print each set's fidelity per threshold type (the paper's categories)")
     p.add_argument("--typical", action="store_true",
                    help="also measure each turn level's mean rate on the training split")
     args = p.parse_args(argv)
@@ -241,6 +251,8 @@ def main(argv=None) -> int:
                       f"{100 * m['fidelity_paper']:6.1f} {100 * m['fidelity_trajectory']:6.1f} "
                       f"{m['pose_mm']:6.1f} {m['heading_deg']:7.1f} {m['net_turn_deg']:8.1f} {m['skate']:6.2f} "
                       f"{m['cpu_ms_per_10s']:6.1f}", flush=True)
+                if args.by_type:
+                    print("    by type, %: " + ", ".join(f"{t} {100 * v:.1f}" for t, v in m["by_type"].items()))
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
     return 0
