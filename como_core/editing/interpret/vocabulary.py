@@ -27,7 +27,8 @@ class Part:
 
 PARTS: tuple[Part, ...] = (
     Part("hand", r"hand|wrist|palm|fist", r"hands|wrists|palms|fists", ("{s}_wrist",), ("{side} hand",)),
-    Part("arm", r"arm", r"arms", ("{s}_elbow", "{s}_wrist"), ("{side} arm", "{side} hand")),
+    Part("arm", r"arm|forearm|biceps?", r"arms|forearms|biceps", ("{s}_elbow", "{s}_wrist"),
+         ("{side} arm", "{side} hand")),
     Part("elbow", r"elbow", r"elbows", ("{s}_elbow",), ("{side} arm",)),
     Part("shoulder", r"shoulder", r"shoulders", ("{s}_shoulder",), ("{side} arm",)),
     Part("knee", r"knee", r"knees", ("{s}_knee",), ("{side} leg",)),
@@ -36,7 +37,8 @@ PARTS: tuple[Part, ...] = (
     Part("foot", r"foot|ankle", r"feet|ankles", ("{s}_foot", "{s}_ankle"), ("{side} foot",)),
     Part("hip", r"hip|waist", r"hips", ("{s}_hip",), ("{side} leg",)),
     Part("head", r"head|neck", None, ("neck",), ("head",)),
-    Part("torso", r"torso|upper body|body|chest|trunk", None, ("neck",), ("torso", "head")),
+    Part("torso", r"torso|upper body|body|chest|trunk|belly|stomach|tummy", None, ("neck",),
+         ("torso", "head")),
 )
 
 SIDES = {"left": ("L",), "right": ("R",), "both": ("L", "R")}
@@ -75,9 +77,10 @@ DIRECTIONS: tuple[Direction, ...] = (
               "comparative", _FORWARD, "torso"),
     Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
     Direction("lean forward", r"lean(?:s|ed|ing)?(?: forwards?| over)?|bow(?:s|ed|ing)?"
-              r"|bend(?:s|ing)? (?:down|over|forwards?)", "verb", _FORWARD, "torso"),
+              r"|(?:bend|fold)(?:s|ing)? (?:down|over|forwards?)", "verb", _FORWARD, "torso"),
     Direction("bend", r"deeper|more bent", "comparative", _BEND),
-    Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?|fold(?:s|ed|ing)?", "verb", _BEND),
+    # ("fold the arms" crosses them: a pose, poses.py)
+    Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?", "verb", _BEND),
     Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
     Direction("straighten", r"straighten(?:s|ed|ing)?|straight|extend(?:s|ed|ing)?|unbend"
               r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?",
@@ -93,10 +96,11 @@ DIRECTIONS: tuple[Direction, ...] = (
               _LOWER),
     Direction("spread", r"wider|further apart|farther apart", "comparative", _SPREAD),
     Direction("spread", r"spread(?:s|ing)?|apart|wide|open|widen(?:s|ed|ing)?"
-              r"|out (?:to (?:the|both|either) sides?|sideways)", "verb", _SPREAD),
+              r"|out (?:to (?:the|both|either) sides?|sideways)|sideways", "verb", _SPREAD),
     Direction("bring together", r"closer|narrower|nearer", "comparative", _GATHER),
     Direction("bring together", r"together|close|narrow|join", "verb", _GATHER),
-    Direction("move forward", r"out (?:in front|ahead|forwards?)|forwards?|in front|ahead", "verb",
+    Direction("move forward", r"out (?:in front|ahead|forwards?)|forwards?|in front|(?:out )?front|ahead",
+              "verb",
               _FORWARD),
     Direction("move back", r"backwards?|behind|back", "verb", _BACKWARD),
     Direction("move left", r"to the left|leftwards?", "verb", (("relpos_x", "at the left of"),)),
@@ -169,23 +173,6 @@ ANCHORS: dict[str, dict[str, tuple[str, ...]]] = {
     "at the left of": {"wrist": ("shoulder",), "foot": ("hip",), "neck": ("pelvis",)},
     "at the right of": {"wrist": ("shoulder",), "foot": ("hip",), "neck": ("pelvis",)},
 }
-
-# -- speed --------------------------------------------------------------------------------------
-
-# (pattern, time-stretch factor): 2 plays the window at half speed. Generic "N times faster" is
-# read by the interpreter from NUMBER_TIMES.
-SPEEDS = (
-    (r"twice as fast|double (?:the )?speed|two times (?:as )?fast(?:er)?", 0.5),
-    (r"twice as slow(?:ly)?|half (?:the )?speed|half as fast|two times slower", 2.0),
-    # a plain "slower"/"faster" is a change one sees at once (x1.5 read as barely different)
-    (r"slow(?:er|ly)?(?: down)?|more slowly|leisurely|unhurried", 1.75),
-    (r"fast(?:er)?|quick(?:er|ly)?|more quickly|speed(?:s)? up|rapid(?:ly)?|hurr(?:y|ied|iedly)",
-     1 / 1.75),
-)
-# the count: digits or a number word (timing.NUMBER, read by timing.number)
-NUMBER_TIMES = (r"(\d+(?:\.\d+)?|two|three|four|five|six|seven|eight|nine|ten) times (?:as )?"
-                r"(faster|quicker|slower|fast|quick|slow)")
-SPEED_STRENGTH = {"weak": 0.5, "normal": 1.0, "strong": 2.0}   # exponent on the factor
 
 # -- actions ------------------------------------------------------------------------------------
 
@@ -285,8 +272,11 @@ STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|leave out|give up")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
-STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still"
-        r"|come(?:s)? to (?:a )?(?:stop|halt|standstill|rest)|stand(?:s|ing)? still"
+STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|ing)?"
+        r"|freez(?:e|es|ing) in place|stay(?:s)? still"
+        r"|stop(?:s|ped|ping)? (?:dead|short|in (?:his|her|their|its) tracks)|(?:a )?dead stop"
+        r"|come(?:s)? to (?:a )?(?:complete |full |dead |total )?(?:stop|halt|standstill|rest)"
+        r"|stand(?:s|ing)? still"
         r"|stop(?:s|ped|ping)? (?:and )?stand(?:s|ing)?(?: still)?|stay(?:s)? (?:in place|put)"
         r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place")
 
@@ -307,59 +297,11 @@ NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite) side)?"
           r"|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides|flip (?:the )?sides"
           r"|(?:with|on|use|to) the (?:other|opposite) side")
-PAUSE = r"paus(?:e|es|ing)|freez(?:e|es|ing)|hold still|wait(?:s|ing)?"
+PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|breather|rest)"
+         r"(?= for| of| in| at| after| halfway| midway|$))|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
+         r"|hold still|wait(?:s|ing)?")
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
-
-# -- style and mood -----------------------------------------------------------------------------
-
-ARMS, LEGS, KNEES, HANDS, TORSO = ("arm",), ("leg",), ("knee",), ("hand",), ("torso",)  # PARTS
-
-
-@dataclass(frozen=True)
-class Mood:
-    name: str
-    pattern: str
-    effects: tuple[tuple, ...]
-    # ("scale", parts, types, factor): swing the parts' codes more (> 1) or less about their median
-    # ("shift", parts, types, word, levels): move the parts towards a code word (sign: its type)
-    # ("stretch", factor): play the window slower (> 1) or faster
-    # ("past", categories, word, margin): past the source's measure towards the word, by a
-    # margin in the measure's units (a MeasureGoal: "upright" where the codes already are)
-    # The legs' stride is the pace's business (a stretch plays the source's own steps slower):
-    # swinging them less over the same path would make the feet slide.
-
-
-MOODS: tuple[Mood, ...] = (
-    Mood("energetic", r"energetic(?:ally)?|vigorous(?:ly)?|lively|excited(?:ly)?"
-         r"|enthusiastic(?:ally)?|dynamic(?:ally)?|bouncy|powerful(?:ly)?|happ(?:y|ily)"
-         r"|cheerful(?:ly)?|joyful(?:ly)?", (
-             ("scale", ARMS, ("angle", "distance"), 1.5),
-             ("stretch", 0.85))),
-    Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
-         r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|slump(?:s|ed|ing)?"
-         r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable", (
-             ("scale", ARMS, ("angle", "distance"), 0.6),
-             ("shift", ARMS, ("angle",), "straight", 2),
-             ("shift", HANDS, ("relpos_y",), "below", 1),
-             ("shift", TORSO, ("relpos_z",), "in front of", 1),
-             ("stretch", 1.45))),           # tired and elderly gaits are about a third slower
-    # upright, not leaning back: the trunk's tilt from the vertical, less than the source's
-    Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?", (
-        ("past", (("orientation", "pelvis vs neck"),), "vertical", 6.0),)),
-    Mood("calm", r"calm(?:ly)?|relaxed(?:ly)?|gentle|gently|smooth(?:ly)?|peaceful(?:ly)?"
-         r"|casual(?:ly)?", (
-             ("scale", ARMS, ("angle", "distance"), 0.7),
-             ("stretch", 1.15))),
-    Mood("angry", r"angr(?:y|ily|ier)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?|mad"
-         r"|enraged|fierce(?:ly)?", (
-        ("scale", ARMS, ("angle", "distance"), 1.5),
-        ("stretch", 0.8))),
-    Mood("cautious", r"sneak(?:y|ily|ing)|stealth(?:y|ily)|cautious(?:ly)?|careful(?:ly)?"
-         r"|tipto(?:e|es|eing|ing)|on tiptoes?|creep(?:s|ing)?|quiet(?:ly)?", (
-        ("shift", KNEES, ("angle",), "bent to almost 10 degrees", 2),
-        ("stretch", 1.4))),
-)
 
 # -- what the codes cannot carry ----------------------------------------------------------------
 
@@ -374,8 +316,32 @@ UNSUPPORTED = (
      "travelled distance and stride length are not codes (the decoder infers them)"),
 )
 
+# A thesaurus for the words the tables read: (pattern, the words it means), applied in order to
+# the normalized clause text before it is read (so "let the arms dangle" reads as "hang"). Kept
+# to wordings with one meaning here; the meaning matcher covers the rest.
+SYNONYMS = (
+    (r"your|my|our|his|her|their", "the"),         # one determiner for the tables to read
+    (r"dangl(?:e|es|ed|ing)", "hang"),
+    (r"held", "hold"),
+    (r"stick(?:s|ing)?(?= (?:the|his|her|their|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",
+     "hold"),
+    (r"squeez(?:e|es|ed|ing)|pinch(?:es|ed|ing)?|squish(?:es|ed|ing)?", "bring"),
+    (r"(?:shoulder|hip)s? (?:width|wide)(?: apart)?", "apart"),
+    (r"stances?", "feet"),
+    (r"(?:up )?(?:to|at) (?:the )?shoulder (?:height|level)|shoulder high", "straight out"),
+    (r"(?:space|room|distance|spacing) (?=between)", "gap "),
+    (r"(?:bigger|larger|greater|more|some|a) (?=gap)", "wider "),
+    (r"(?<=gap )(between (?:the |his |her |their )?\w+) (?:bigger|larger|greater|wider)", r"\1 wider"),
+    (r"(?:reduc(?:e|es|ed|ing)|shrink(?:s|ing)?|decreas(?:e|es|ed|ing)|narrow(?:s|ed|ing)?"
+     r"|clos(?:e|es|ed|ing)) the gap", "closer"),
+    (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
+    (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+)
+
 # Words that carry no edit of their own.
 STOPWORDS = frozenset("""
+pls plz kindly ok okay hey um uh hmm actually basically kinda sorta maybe overall everything whole thing things
+re ll ve m d posture manner style mood attitude demeanor demeanour vibe gait
 a an the his her their its my your this that these those it he she they them person man woman
 character figure guy please should would could can will now just also and or then so while as
 is are be being do does make makes made let have has at on in of to with by for up hers own
@@ -387,4 +353,6 @@ you your yourself like bit part stand stands standing with gap between across sa
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
 points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
+over around um umm uh uhh uhm erm er hmm hm ok okay okey basically actually kinda sorta maybe perhaps
+possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 """.split())
