@@ -283,8 +283,9 @@ class LimbSet:
     @classmethod
     def of(cls, parts: tuple[Limb, ...]) -> LimbSet:
         fol = [(k, i) for i, limb in enumerate(parts) for k in limb.followers]
-        return cls(*(np.array([getattr(x, f) for x in parts]) for f in ("root", "mid", "end")),
-                   np.array([k for k, _ in fol], dtype=np.intp), np.array([i for _, i in fol], dtype=np.intp))
+        return cls(np.array([x.root for x in parts]), np.array([x.mid for x in parts]),
+                   np.array([x.end for x in parts]), np.array([k for k, _ in fol], dtype=np.intp),
+                   np.array([i for _, i in fol], dtype=np.intp))
 
 
 def _keep_limbs(p: np.ndarray, ls: LimbSet, bend: Bounds, lengths: tuple[np.ndarray, np.ndarray],
@@ -545,7 +546,6 @@ def conform_poses(joints: np.ndarray, levels: np.ndarray, codebook: Codebook,
         out = _lower(out, np.interp(np.arange(len(out)), index, drop), parts, on_floor)
     delta = solve(codebook, grid, out[index], basis_t[index], parts, frozen, config)
     for limb in parts:
-        bend = _bend_direction(out, limb, basis_t)
-        _apply(out, limb, *(_spread(delta[k], index, basis_t[index], basis_t) for k in (limb.mid, limb.end)),
-               bend)
+        mid, end = (_spread(delta[k], index, basis_t[index], basis_t) for k in (limb.mid, limb.end))
+        _apply(out, limb, mid, end, _bend_direction(out, limb, basis_t))
     return out.astype(np.asarray(joints).dtype)
