@@ -124,14 +124,15 @@ def _bend_direction(joints: np.ndarray, limb: Limb, basis_t: np.ndarray) -> np.n
 def stance_drop(frames: np.ndarray, grid: np.ndarray, parts: tuple[Limb, ...], planted: np.ndarray,
                 codebook: Codebook) -> np.ndarray:
     """(S,) how far to lower the body (m, negative: raise it) on each sampled frame (S, J, 3) so
-    that every planted leg (``planted`` (limbs, S)) bends as its code says, its foot staying:
+    that the planted legs (``planted`` (limbs, S)) bend as their codes say, their feet staying:
     with the foot fixed a knee bends only as the hip comes down. Each planted leg allows an
     interval of drops (its bend level as a hip-to-ankle distance); a step takes the drop nearest
-    0 in all of them, and none where they do not meet or nothing is broken."""
+    0 in all of them, or where they do not meet the smallest that satisfies one leg, and none
+    where nothing is broken."""
     p = points_of(np.asarray(frames, np.float64), codebook)
     s = p.shape[1]
     now = levels_of(frames, codebook)
-    lo, hi, need = np.full(s, -MAX_DROP), np.full(s, MAX_DROP), np.zeros(s, bool)
+    los, his, need = [], [], np.zeros(s, bool)
     for limb, on in zip(parts, planted):
         if not on.any():
             continue
@@ -139,13 +140,20 @@ def stance_drop(frames: np.ndarray, grid: np.ndarray, parts: tuple[Limb, ...], p
         b = bend_bounds(limb, grid[:, cat.id], now[:, cat.id], np.ones(s, bool), cat.type.cuts, p)
         gap = p[limb.root] - p[limb.end]
         flat2 = (gap[:, [0, 2]] ** 2).sum(-1)
-        reach = b.hi ** 2 >= flat2
         top = np.sqrt(np.maximum(b.hi ** 2 - flat2, 0.0))
         bottom = np.sqrt(np.maximum(b.lo ** 2 - flat2, 0.0))
-        lo = np.where(on, np.where(reach, np.maximum(lo, gap[:, 1] - top), np.inf), lo)
-        hi = np.where(on, np.minimum(hi, gap[:, 1] - bottom), hi)
+        reach = on & (b.hi ** 2 >= flat2)
+        los.append(np.where(reach, np.maximum(gap[:, 1] - top, -MAX_DROP), np.where(on, np.inf, -np.inf)))
+        his.append(np.where(reach, np.minimum(gap[:, 1] - bottom, MAX_DROP), np.where(on, -np.inf, np.inf)))
         need |= on & (now[:, cat.id] != grid[:, cat.id])
-    return np.where(need & (lo <= hi), np.clip(0.0, lo, hi), 0.0)
+    if not los:
+        return np.zeros(s)
+    lo, hi = np.array(los), np.array(his)                                   # (legs, S)
+    both = np.where(lo.max(0) <= hi.min(0), np.clip(0.0, lo.max(0), hi.min(0)), np.nan)
+    one = np.where(lo <= hi, np.clip(0.0, lo, hi), np.inf)                  # each leg alone
+    alone = np.take_along_axis(one, np.abs(one).argmin(0)[None], 0)[0]
+    drop = np.where(np.isnan(both), np.where(np.isfinite(alone), alone, 0.0), both)
+    return np.where(need, drop, 0.0)
 
 
 MAX_DROP = 0.3              # m the stance may lower or raise the body

@@ -86,3 +86,26 @@ def test_decode_levels_names_its_passes(bundled_decoder, clips):
     np.testing.assert_array_equal(bundled_decoder.decode_levels(levels, conform=("poses", "turns")), both)
     with pytest.raises(ValueError, match="unknown conform pass 'pose'"):
         bundled_decoder.decode_levels(levels, conform=("pose",))
+
+
+def test_standing_knees_bend_as_the_grid_says_by_lowering_the_body(bundled_decoder, clips):
+    """Knees asked to bend to about 110 degrees where both feet stand: a planted foot cannot
+    move, so the body comes down (the stance) and the knees bend over the feet."""
+    book = bundled_decoder.codebook
+    levels = encode(clips["humanml3d"], book)
+    raw = bundled_decoder.decode_levels(levels, conform=False)
+    index = sample_indices(len(raw))[:len(levels)]
+    standing = np.flatnonzero(physics.contacts(raw)[index].all(axis=1))    # both feet planted
+    assert len(standing) >= 10
+    knees = [c.id for c in book.categories[:2]]                            # the L/R knee bends
+    asked = levels.copy()
+    asked[np.ix_(standing, knees)] = 10                                    # "bent to almost 110"
+    held = conform_poses(raw, asked, book)
+    got = encode(held, book)[standing][:, knees]
+    # measured: 43 of 52 knee cells (the rest one level off: where the two legs need different
+    # drops, the one needing less gets it); the network's motion has none
+    assert (got == 10).mean() >= 0.75, got
+    assert (encode(raw, book)[standing][:, knees] == 10).mean() < 0.1
+    frames = index[standing]
+    np.testing.assert_array_equal(held[frames][:, physics.foot_joints()], raw[frames][:, physics.foot_joints()])
+    assert (held[frames, 0, 1] < raw[frames, 0, 1] - 0.05).all()          # the pelvis came down
