@@ -64,12 +64,12 @@ def _smooth_between(t: np.ndarray, index: np.ndarray, values: np.ndarray) -> np.
 
 def _spread(delta: np.ndarray, index: np.ndarray, basis_s: np.ndarray,
             basis_t: np.ndarray) -> np.ndarray:
-    """(S, 3) world displacements on the sampled frames -> (T, 3) on every frame, smooth between
-    them in the heading frame and held before the first and after the last."""
-    local = np.einsum("sij,sj->si", basis_s, delta)                          # (S, 3)
+    """(P, S, 3) world displacements on the sampled frames -> (P, T, 3) on every frame, smooth
+    between them in the heading frame and held before the first and after the last."""
+    local = np.einsum("sij,psj->spi", basis_s, delta)                        # (S, P, 3)
     t = np.arange(len(basis_t))
-    spread = _smooth_between(t, index, local)
-    return np.einsum("tji,tj->ti", basis_t, spread)                         # back to world
+    spread = _smooth_between(t, index, local.reshape(len(index), -1)).reshape(len(t), *local.shape[1:])
+    return np.einsum("tji,tpj->pti", basis_t, spread)                       # back to world
 
 
 def _apply(joints: np.ndarray, limb: Limb, mid: np.ndarray, end: np.ndarray,
@@ -206,7 +206,8 @@ def conform_poses(joints: np.ndarray, levels: np.ndarray, codebook: Codebook,
     if drop.any():
         out = _lower(out, _smooth_between(np.arange(len(out)), index, drop[:, None])[:, 0], parts, on_floor)
     delta = solve(codebook, grid, out[index], basis_t[index], parts, frozen, config)
+    moving = [k for limb in parts for k in (limb.mid, limb.end)]
+    spread = dict(zip(moving, _spread(delta[moving], index, basis_t[index], basis_t)))
     for limb in parts:
-        mid, end = (_spread(delta[k], index, basis_t[index], basis_t) for k in (limb.mid, limb.end))
-        _apply(out, limb, mid, end, _bend_direction(out, limb, basis_t))
+        _apply(out, limb, spread[limb.mid], spread[limb.end], _bend_direction(out, limb, basis_t))
     return out.astype(np.asarray(joints).dtype)
