@@ -351,6 +351,7 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
     scatter = [np.eye(len(groups))[g].T for g in gid]                          # (G, R) one-hot each
     active = [~still[g] for g in gid]                                         # (R, S) each
     owner = np.concatenate(gid)
+    owned = [np.flatnonzero(owner == g) for g in range(len(groups))]       # each group's rules
     splits = np.cumsum([len(g) for g in gid])[:-1]
     p = p0
     for _ in range(config.rounds):
@@ -373,8 +374,7 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
         if not (res > config.tolerance).any():
             break
         drop = np.zeros(res.shape, bool)
-        for g in range(len(groups)):       # each group's worst rule on each step gives way
-            rows = np.flatnonzero(owner == g)
+        for rows in owned:                 # each group's worst rule on each step gives way
             if len(rows):
                 k = res[rows].argmax(axis=0)
                 worst = res[rows[k], np.arange(s)]
