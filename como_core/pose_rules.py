@@ -132,29 +132,28 @@ BEND_MARGIN = 2.0           # degrees inside a bend level
 @dataclass
 class Rules:
     """The rules of one shape: rule r moves joint me[r] towards keeping its category's level
-    with the joint other[r] (-1: the floor) where it stands; all (R,) or (R, S)."""
+    with the joint other[r] (-1: the floor, the points' last row) where it stands; all (R,),
+    (R, S) or (R, S, 3)."""
     shape: Shape
     category: np.ndarray
     me: np.ndarray
     other: np.ndarray
-    sign: np.ndarray
-    axis: np.ndarray
     weight: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
+    normal: np.ndarray             # (R, S, 3) the slab's normal, or a vertical segment's lean
 
-    def targets(self, p: np.ndarray, basis: np.ndarray) -> np.ndarray:
+    def targets(self, p: np.ndarray) -> np.ndarray:
         """(R, S, 3) where each rule wants its joint on each step."""
-        pm = p[self.me]
-        po = np.where((self.other >= 0)[:, None, None], p[self.other], 0.0)
-        kind = self.shape.normal
-        if kind == "axis":
-            n = basis[:, self.axis].transpose(1, 0, 2) * self.sign[:, None, None]
-        elif kind == "up":
-            n = np.broadcast_to([0.0, 1.0, 0.0], pm.shape)
-        else:
-            n = np.broadcast_to(basis[None, :, 2], pm.shape)
-        return self.shape.project(pm, po, self.lo, self.hi, n)
+        return self.shape.project(p[self.me], p[self.other], self.lo, self.hi, self.normal)
+
+
+# Shape.normal -> (basis (S, 3, 3), axis (R,), sign (R,)) -> (R, S, 3)
+NORMALS: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] = {
+    "axis": lambda basis, axis, sign: basis[:, axis].transpose(1, 0, 2) * sign[:, None, None],
+    "up": lambda basis, axis, sign: np.broadcast_to([0.0, 1.0, 0.0], (len(axis), len(basis), 3)),
+    "forward": lambda basis, axis, sign: np.broadcast_to(basis[None, :, 2], (len(axis), len(basis), 3)),
+}
 
 
 def _margin(margin: float, now: np.ndarray, levels: np.ndarray, broken: np.ndarray):
@@ -217,10 +216,11 @@ def _groups(parts: tuple[Limb, ...]) -> tuple[list[tuple[int, ...]], dict[int, i
 
 
 def build_rules(codebook: Codebook, levels: np.ndarray, now: np.ndarray, broken: np.ndarray,
-                parts: tuple[Limb, ...], floor: np.ndarray) -> list[Rules]:
+                parts: tuple[Limb, ...], floor: np.ndarray, basis: np.ndarray) -> list[Rules]:
     """Every category that names a moving joint, as rules (module doc), grouped by shape;
     ``now`` (S, K) the levels the frames show before any move, ``broken`` (S,) the steps where
-    one of them is not the grid's; ``floor`` (P, S) the points' heights before any move."""
+    one of them is not the grid's; ``floor`` (P, S) the points' heights before any move;
+    ``basis`` (S, 3, 3) each step's heading frame."""
     out = []
     for lay in _layouts(codebook, parts):
         want = levels[:, lay.category].T                                      # (R, S)
@@ -228,14 +228,14 @@ def build_rules(codebook: Codebook, levels: np.ndarray, now: np.ndarray, broken:
         lo, hi = lay.lower[rows, want], lay.upper[rows, want]
         span = np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf)
         m = np.minimum(_margin(lay.shape.margin, now[:, lay.category].T, want, broken[None]), span)
-        out.append(Rules(lay.shape, lay.category, lay.me, lay.other, lay.sign, lay.axis, lay.weight,
-                         lo + m, hi - m))
+        out.append(Rules(lay.shape, lay.category, lay.me, lay.other, lay.weight, lo + m, hi - m,
+                         NORMALS[lay.shape.normal](basis, lay.axis, lay.sign)))
     # and no moving joint under the floor (or lower than it already is)
     moving = np.array(sorted(_groups(parts)[1]))
     ones = np.ones(len(moving))
     out.append(Rules(SHAPES["height"], np.full(len(moving), -1), moving, np.full(len(moving), -1), ones,
-                     np.zeros(len(moving), np.intp), ones, np.minimum(floor[moving], 0.0),
-                     np.full(floor[moving].shape, np.inf)))
+                     np.minimum(floor[moving], 0.0), np.full(floor[moving].shape, np.inf),
+                     NORMALS["up"](basis, moving, ones)))
     return out
 
 
@@ -333,13 +333,14 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
     rules ask, then puts the limbs back together. Where the rules contradict each other (the
     fixed joints are not where the source had them), a round gives up each group's worst rule
     on each step and solves again, so as many codes as possible hold rather than none quite."""
-    p0 = points_of(np.asarray(frames, np.float64), codebook)
+    points = points_of(np.asarray(frames, np.float64), codebook)
+    p0 = np.concatenate([points, np.zeros((1,) + points.shape[1:])])         # the floor's origin last
     s = p0.shape[1]
     groups, group = _groups(parts)
     still = np.concatenate([np.zeros_like(frozen), frozen])                   # (G, S): planted knees swing
     now = levels_of(frames, codebook)
     broken = ((now != levels) & (now >= 0)).any(axis=1)                       # (S,)
-    rules = build_rules(codebook, levels, now, broken, parts, p0[..., 1])
+    rules = build_rules(codebook, levels, now, broken, parts, p0[..., 1], basis)
     ls = LimbSet.of(parts)
     lengths = (np.linalg.norm(p0[ls.mid] - p0[ls.root], axis=-1), np.linalg.norm(p0[ls.end] - p0[ls.mid], axis=-1))
     bends = [bend_bounds(limb, levels[:, limb.category], now[:, limb.category], broken,
@@ -360,7 +361,7 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
             move = np.zeros((len(groups), s, 3))
             count = np.zeros((len(groups), s))
             for r, to, on in zip(rules, scatter, active):
-                d = (r.targets(p, basis) - p[r.me]) * (r.weight[:, None] * on)[..., None]
+                d = (r.targets(p) - p[r.me]) * (r.weight[:, None] * on)[..., None]
                 move += np.einsum("gr,rsc->gsc", to, d)
                 count += to @ (on & (np.abs(d).max(-1) > 1e-6))
             step = config.relax * move / np.maximum(count, 1)[..., None]
@@ -369,7 +370,7 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
             _keep_limbs(p, ls, bend, lengths, frozen)
             if np.abs(step).max() < 1e-4:   # settled (0.1 mm)
                 break
-        res = np.concatenate([np.where(on, np.linalg.norm(r.targets(p, basis) - p[r.me], axis=-1), 0.0)
+        res = np.concatenate([np.where(on, np.linalg.norm(r.targets(p) - p[r.me], axis=-1), 0.0)
                               for r, on in zip(rules, active)])                   # (R, S)
         if not (res > config.tolerance).any():
             break
@@ -380,4 +381,4 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
                 worst = res[rows[k], np.arange(s)]
                 drop[rows[k], np.arange(s)] = worst > config.tolerance
         active = [a & ~d for a, d in zip(active, np.split(drop, splits))]
-    return p - p0
+    return (p - p0)[:-1]
