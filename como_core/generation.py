@@ -15,12 +15,15 @@ import torch
 from .generation_options import (  # noqa: F401
     DEFAULT_GUIDANCE,
     DEFAULT_PROFILE_STRENGTH,
+    DEFAULT_SIDE_CONTRAST,
     MAX_GUIDANCE,
     MAX_KEYWORD_CHARS,
     check_keyword,
     parse_keywords,
 )
+from .keyword_poses import realize_states
 from .keyword_states import STATE_BY_KEY, STATES, keyword_categories, ping_pong, profile_bias
+from .mirroring import mirror_text
 from .models.checkpoint import read_checkpoint
 from .models.decoder import Decoder, load_decoder
 from .models.generator import KEYWORD_PARTS, Generator, load_generator
@@ -43,12 +46,15 @@ class MotionModels:
     keyword_profiles: dict | None = None   # state key → {category: log p}, from generator.json
 
 
-def load_models(model_dir: str | Path | None = None, text_encoder: CachedEncoder | None = None) -> MotionModels:
-    """The decoder and generator checkpoints ``<dir>/decoder`` and ``<dir>/generator``."""
+def load_models(model_dir: str | Path | None = None, text_encoder: CachedEncoder | None = None,
+                decoder: Decoder | None = None) -> MotionModels:
+    """The decoder and generator checkpoints ``<dir>/decoder`` and ``<dir>/generator`` (the
+    decoder given, where one is already loaded), with the generator's keyword profiles."""
     model_dir = Path(model_dir or DEFAULT_MODEL_DIR)
     profiles = read_checkpoint(model_dir / "generator")[0].get("keyword_profiles")
-    return MotionModels(load_decoder(model_dir / "decoder"), load_generator(model_dir / "generator"),
-                        text_encoder or make_text_encoder(), profiles)
+    return MotionModels(decoder or load_decoder(model_dir / "decoder"),
+                        load_generator(model_dir / "generator"), text_encoder or make_text_encoder(),
+                        profiles)
 
 
 def named_states(models: MotionModels, keywords: dict[str, str]) -> list[str]:
@@ -81,7 +87,8 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
                    seconds: float | None = None, num_samples: int = 1, temperature: float = 1.0,
                    top_k: int = 0, seed: int | None = 0,
                    guidance: float = DEFAULT_GUIDANCE,
-                   profile_strength: float = DEFAULT_PROFILE_STRENGTH) -> list[np.ndarray]:
+                   profile_strength: float = DEFAULT_PROFILE_STRENGTH,
+                   side_contrast: float = DEFAULT_SIDE_CONTRAST) -> list[np.ndarray]:
     """(L, 70) level grids for one text; keywords not given are masked.
 
     Sampling each category's code (temperature 1, a fixed seed) is the default: taking every
@@ -100,7 +107,9 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
     """
     keywords = keywords or {}
     strings = [text] + [keywords[p] for p in KEYWORD_PARTS if keywords.get(p)]
-    vectors = torch.from_numpy(models.text_encoder.encode(strings))
+    mirrored = mirror_text(text)
+    sided = side_contrast > 0 and mirrored != text
+    vectors = torch.from_numpy(models.text_encoder.encode(strings + [mirrored] * sided))
     models.text_encoder.save()
     dim = vectors.shape[1]
     kw = torch.zeros(len(KEYWORD_PARTS), dim)
@@ -116,10 +125,12 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
         steps = max(2, int(round(seconds * STEPS_PER_SECOND)))
     keys = named_states(models, keywords) if profile_strength > 0 and models.keyword_profiles else []
     n = num_samples
+    contrast = {"contrast_text": vectors[-1:].expand(n, -1), "contrast": side_contrast} if sided else {}
     return generate_steered(models.generator, models.keyword_profiles, [keys] * n,
                             vectors[:1].expand(n, -1), kw[None].expand(n, -1, -1),
                             present[None].expand(n, -1), profile_strength, num_steps=steps,
-                            temperature=temperature, top_k=top_k, seed=seed, guidance=guidance)
+                            temperature=temperature, top_k=top_k, seed=seed, guidance=guidance,
+                            **contrast)
 
 
 def generate_steered(generator: Generator, profiles: dict | None, keys: list[list[str]],
@@ -135,6 +146,8 @@ def generate_steered(generator: Generator, profiles: dict | None, keys: list[lis
 
     b, book = len(keys), generator.codebook
     rows = torch.as_tensor(list(range(b)) + steered)
+    if options.get("contrast_text") is not None:
+        options = {**options, "contrast_text": options["contrast_text"][rows]}
     bias = torch.zeros(len(rows), book.num_codes)
     for j, i in enumerate(steered):
         bias[b + j] = torch.from_numpy(profile_bias(profiles, keys[i], book, strength))
@@ -156,13 +169,23 @@ def _with_state_codes(plain: np.ndarray, steered: np.ndarray, keys: list[str], p
     return out
 
 
-def decode_grid(models: MotionModels, levels: np.ndarray, text: str = "") -> Motion:
-    """A grid decoded to a canonical 20 fps motion (4 frames per step)."""
+def decode_grid(models: MotionModels, levels: np.ndarray, text: str = "",
+                states: list[str] | tuple[str, ...] = ()) -> Motion:
+    """A grid decoded to a canonical 20 fps motion (4 frames per step); the keyword ``states``
+    (table keys, named_states) put into the joints where the grid shows them and the decoder
+    did not (keyword_poses.realize_states: bent knees under a standing raise)."""
     joints = models.decoder.decode_levels(levels)
+    if states:
+        joints = realize_states(joints, levels, list(states), models.decoder.codebook)
     return Motion(joints=joints.astype(np.float32), fps=CANONICAL_FPS, text=text,
                   source="generated", source_format="generated", levels=np.asarray(levels),
                   provenance={"format": "generated", "text": text})
 
 
-def generate_motions(models: MotionModels, text: str, **options) -> list[Motion]:
-    return [decode_grid(models, grid, text) for grid in generate_grids(models, text, **options)]
+def generate_motions(models: MotionModels, text: str, keywords: dict[str, str] | None = None,
+                     realize: bool = True, **options) -> list[Motion]:
+    """generate_grids, decoded; with ``realize`` the states the keywords name are put into the
+    joints on the steps whose codes show them (decode_grid)."""
+    grids = generate_grids(models, text, keywords, **options)
+    states = named_states(models, keywords or {}) if realize else []
+    return [decode_grid(models, grid, text, states) for grid in grids]

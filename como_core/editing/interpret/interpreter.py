@@ -57,7 +57,16 @@ CANDIDATES = 4        # intents the matcher tries, closest first, for a pose tha
 POSE_MIN = 0.60       # a described pose is read from this similarity on (a pose takes the limbs far)
 POSE_WORD_MIN = 0.42  # a word a pose explains when the pose is not the closest intent
 # a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
-SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
+SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
+                    r"(?=(?: the (?:left|right) one)?$)")       # "(the right one)" after it stays
+# a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
+# "as if he ate too much", "like standing at attention"): it does not change what moves
+REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
+                    r"|\w+ing\b)")
+OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
+# (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
+INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
+                       "everything nothing nobody".split())
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
 # like a sleepwalker" reads a straighten and a forward; the pose says where the hands go)
 POSE_OVER = (None, "direction", "contact", "pose")
@@ -346,7 +355,7 @@ class Interpreter:
             return self.clause_once(r, grid, selection, matcher, prefix, wait)
         except EditNotUnderstood as exc:
             m = SIMILE.search(r.text)
-            rest = " ".join(r.text[:m.start()].split()) if m else ""
+            rest = " ".join((r.text[:m.start()] + r.text[m.end():]).split()) if m else ""
             if m is None or not rest:
                 raise
             try:
@@ -354,12 +363,25 @@ class Interpreter:
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
+            if not matcher.ready:
+                raise exc from None
+            # a comparison that brings in a thing ("like he holds a sword") is no look or reason
+            words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS and w not in INDEFINITE]
+            near = matcher.match(r.text, words).outside if words else {}
+            if any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
+                raise exc from None
+            if REASON.match(m[0]):            # why it is done: kept aside
+                c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")
+                return c
             # the comparison must say the pose the rest reads as ("like a flamingo" does not
             # illustrate a raised hand)
+            # (or the contact it reads as: "hands on hips like superman")
+            targets = {contact.name for contact, _ in c.a.contacts}
             intent = next((it for it in matcher.intents
-                           if c.pose is not None and it.args.get("pose") == c.pose), None)
-            if intent is None or not matcher.ready or \
-                    matcher.match(r.text, among=lambda it: it is intent).score < CLAUSE_MIN:
+                           if (c.pose is not None and it.args.get("pose") == c.pose)
+                           or (c.pose is None and it.kind == "contact"
+                               and it.args.get("target") in targets)), None)
+            if intent is None or matcher.match(r.text, among=lambda it: it is intent).score < CLAUSE_MIN:
                 raise exc from None
             c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
             return c
@@ -981,10 +1003,20 @@ class Interpreter:
             self.bend_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
-        if not comparative and not c.a.contacts:
+        if not c.a.contacts and (not comparative or self.narrow_for_pose(c)):
             steps += self.direction_pose(c)
         self.apart_goals(c, comparative)
         return steps
+
+    def narrow_for_pose(self, c: Clause) -> bool:
+        """A comparative whose pose (poses.WIDEN_TO_POSE) the source is still narrower than."""
+        pose = self.pose_of_directions(c.a)
+        if pose is None or pose.name not in P.WIDEN_TO_POSE or c.a.markers or c.a.strength == "weak":
+            return False
+        key, word = P.WIDEN_TO_POSE[pose.name]
+        cat = self.edits.by_name.get(key)
+        s, e = c.window
+        return cat is not None and np.median(c.grid[s:e, cat.id]) <= cat.type.words.index(word)
 
     # -- poses: where the limbs go, relative to the body (poses.py) -----------------------------
 
@@ -1073,7 +1105,9 @@ class Interpreter:
             for m in c.a.moving:
                 if set(m.sides) != {"L", "R"}:
                     continue
-                for name, margin in T.APART.get(m.part.name, ()):
+                # knees brought together turn in over feet that stay (knock-kneed); only
+                # spread knees take their feet with them
+                for name, margin in T.APART.get(m.part.name, ())[:None if sign > 0 else 1]:
                     cat = self.edits.by_name.get(("distance", name))
                     placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}
                     placed |= {j.replace("_ankle", "_foot") for j in placed}   # a placed ankle places its foot

@@ -78,8 +78,8 @@ POSES: tuple[Pose, ...] = (
          ("relpos_x", "R-hand vs R-shoulder"): "at the right of"},
          agrees=frozenset({"raise", "spread", "straighten"})),
     Pose("arms up, elbows bent", "arm", _d(
-        "hands up in surrender; hands up as if under arrest; hold the hands up beside the head with"
-        " the elbows bent; make a muscle; flex the biceps; show off the muscles like a"
+        "hands up in surrender; hands up as if under arrest, a holdup or a stickup; hold the"
+        " hands up beside the head with the elbows bent; make a muscle; flex the biceps; show off the muscles like a"
         " bodybuilder; elbows out at shoulder height, forearms pointing up"),
         (Aim("{s}_wrist", "{s}_shoulder", (-0.30, 0.28, 0.02), 0.10),
          Aim("{s}_elbow", "{s}_shoulder", (-0.28, 0.0, 0.0), 0.10)),
@@ -112,6 +112,7 @@ POSES: tuple[Pose, ...] = (
          agrees=frozenset({"lower", "straighten"})),
     Pose("hands behind the back", "arm", _d(
         "hands behind the back; clasp the hands behind the back; arms held behind the body;"
+        " cross the arms behind the back;"
         " hold the wrists together at the lower back; hide the hands behind the back"),
         (Aim("{s}_wrist", "pelvis", (-0.05, 0.03, -0.17), 0.10),),
         {("relpos_z", "R-hand vs torso"): "behind", ("relpos_y", "R-wrist vs neck"): "below",
@@ -193,9 +194,14 @@ DIRECTION_POSES = (
     (_ARM, frozenset({"raise", "spread"}), "arms out to the sides", ()),      # raised sideways
     (_ARM, frozenset({"raise", "spread", "straighten"}), "arms out to the sides", ()),
     (_ARM, frozenset({"move back"}), "hands behind the back", ()),            # "hands behind you"
+    (_ARM, frozenset({"bring together", "move forward"}), "hands together in front", ("torso",)),
     (("knee", "leg"), frozenset({"bend", "lower"}), "crouch", ()),            # "down on bent knees"
     (_FEET, frozenset({"spread"}), "feet apart", ()),
 )
+# A comparative that names one of these poses takes the pose itself where the source is no
+# wider than the level given ("feet wider apart" from feet side by side: a wide stance, not
+# 18 cm more of a narrow one): pose → ((type, category name), the widest level that counts).
+WIDEN_TO_POSE = {"feet apart": (("distance", "L-foot vs R-foot"), "almost shoulder width apart")}
 # actions of the vocabulary whose pose is held where the body goes (a crouch)
 ACTION_POSES = {"squat": "crouch"}
 
