@@ -139,15 +139,15 @@ def generate_steered(generator: Generator, profiles: dict | None, keys: list[lis
     """``generator.generate`` for a batch (B rows) whose row i names the keyword states
     ``keys[i]``: each row that names some gets a steered copy in the same batch (its states'
     profiles × ``strength`` on the logits), and its grid is its own with those states'
-    categories from the copy (see generate_grids)."""
+    categories from the copy (see generate_grids). Side contrast (``contrast_text`` for the B
+    rows) acts on the rows themselves, not on the copies: a copy gives only its state's limb,
+    which the profile sets, and a contrast sequence per copy cost a fifth more time."""
     steered = [i for i, k in enumerate(keys) if k] if profiles and strength > 0 else []
     if not steered or profiles is None:
         return generator.generate(text, keywords, present, **options)
 
     b, book = len(keys), generator.codebook
     rows = torch.as_tensor(list(range(b)) + steered)
-    if options.get("contrast_text") is not None:
-        options = {**options, "contrast_text": options["contrast_text"][rows]}
     bias = torch.zeros(len(rows), book.num_codes)
     for j, i in enumerate(steered):
         bias[b + j] = torch.from_numpy(profile_bias(profiles, keys[i], book, strength))

@@ -64,6 +64,11 @@ def test_side_contrast_moves_logits_away_from_the_contrast_text_only():
         away = model.generate(text, kw, present, num_steps=8, temperature=0.0, guidance=guidance,
                               contrast_text=other, contrast=4.0)
         assert all(np.array_equal(a, b) for a, b in zip(plain, same))
+        # a contrast text for the first row only: the second row is its plain self
+        first = model.generate(text, kw, present, num_steps=8, temperature=0.0, guidance=guidance,
+                               contrast_text=other[:1], contrast=4.0)
+        base2 = model.generate(text, kw, present, num_steps=8, temperature=0.0, guidance=guidance)
+        assert np.array_equal(first[1], base2[1]) and not np.array_equal(first[0], base2[0])
         base = model.generate(text, kw, present, num_steps=8, temperature=0.0, guidance=guidance)
         assert not all(np.array_equal(a, b) for a, b in zip(base, away))
         for grid in away:

@@ -218,9 +218,10 @@ class Generator(nn.Module):
         the choice within a category); seed makes sampling repeatable. guidance 1 samples the
         conditional model as it is; above 1, classifier-free guidance of that scale. code_bias
         (B, K), when given, is added to every step's code logits (keyword state profiles).
-        contrast_text (B, E) with ``contrast`` > 0: a third sequence conditioned on it (the same
-        keywords) rides in the batch, and the logits move ``contrast`` × (conditional − it) further:
-        away from what the contrast text (the text with left and right swapped) would write.
+        contrast_text (M, E) with ``contrast`` > 0, for the first M ≤ B rows: a further sequence
+        per such row, conditioned on it (the same keywords), rides in the batch, and the row's
+        logits move ``contrast`` × (conditional − it) further: away from what the contrast text
+        (the text with left and right swapped) would write.
         """
         self.eval()
         gen = torch.Generator().manual_seed(seed) if seed is not None else None
@@ -229,12 +230,13 @@ class Generator(nn.Module):
         x = self.conditions(text, keywords, keyword_present)                 # (B, 12, C)
         guided = guidance != 1.0
         contrasted = contrast_text is not None and contrast > 0
+        m = len(contrast_text) if contrast_text is not None and contrasted else 0
         if guided:   # the unconditional sequences ride in the same batch: (2B, 12, C)
             x = torch.cat([x, self.conditions(torch.zeros_like(text), keywords,
                                               torch.zeros_like(keyword_present))])
-        if contrasted:   # and the contrast sequences after them: (2B or 3B, 12, C)
-            x = torch.cat([x, self.conditions(contrast_text, keywords, keyword_present)])
-        copies = len(x) // b
+        if contrasted:   # and the contrast sequences after them: (B or 2B, + M, 12, C)
+            x = torch.cat([x, self.conditions(contrast_text, keywords[:m], keyword_present[:m])])
+        copies = 2 if guided else 1
         cfg = self.cfg
         caches = [KVCache(len(x), cfg.heads, x.shape[1] + limit, cfg.width // cfg.heads)
                   for _ in self.blocks]
@@ -246,14 +248,14 @@ class Generator(nn.Module):
             pos += x.shape[1]
             for block, cache in zip(self.blocks, caches):
                 h = block.forward(h, cache)
-            logits = self.head(self.ln_f(h[:, -1]))                          # (copies × B, K+1)
+            logits = self.head(self.ln_f(h[:, -1]))                          # (copies × B + M, K+1)
             cond = logits[:b]
             if contrasted:
-                logits, far = logits[:-b], cond - logits[-b:]
+                logits, far = logits[:-m], cond[:m] - logits[-m:]
             if guided:
                 logits = logits[b:2 * b] + guidance * (cond - logits[b:2 * b])  # (B, K+1)
             if contrasted:
-                logits = logits[:b] + contrast * far
+                logits = torch.cat([logits[:m] + contrast * far, logits[m:]])
             if code_bias is not None:
                 logits = torch.cat([logits[:, :-1] + code_bias, logits[:, -1:]], dim=1)
             if num_steps is None and t >= min_steps:
@@ -265,8 +267,8 @@ class Generator(nn.Module):
             levels = self._category_choice(logits[:, :-1], temperature, top_k, gen)
             out[:, t] = levels
             x = self.step_in(self.khot_input(levels))[:, None]               # (B, 1, C)
-            if copies > 1:
-                x = x.repeat(copies, 1, 1)                                   # (copies × B, 1, C)
+            if copies > 1 or m:
+                x = torch.cat([x] * copies + [x[:m]])                        # (copies × B + M, 1, C)
         return [out[i, : int(lengths[i])].numpy() for i in range(b)]
 
     def khot_input(self, levels: torch.Tensor, end: torch.Tensor | None = None) -> torch.Tensor:
