@@ -194,6 +194,7 @@ DIRECTION_POSES = (
     (_ARM, frozenset({"raise", "spread"}), "arms out to the sides", ()),      # raised sideways
     (_ARM, frozenset({"raise", "spread", "straighten"}), "arms out to the sides", ()),
     (_ARM, frozenset({"move back"}), "hands behind the back", ()),            # "hands behind you"
+    (_ARM, frozenset({"bring together", "move back"}), "hands behind the back", ()),  # clasped there
     (_ARM, frozenset({"bring together", "move forward"}), "hands together in front", ("torso",)),
     (("knee", "leg"), frozenset({"bend", "lower"}), "crouch", ()),            # "down on bent knees"
     (_FEET, frozenset({"spread"}), "feet apart", ()),
