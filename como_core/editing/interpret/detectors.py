@@ -64,7 +64,8 @@ SIGNS: tuple[Sign, ...] = (
          {("distance", "L-hand vs R-hand"): ("very close", "slightly close")}),
     Sign("bow", r"bow(?:s|ed|ing)?|lean(?:s|ed|ing)? forwards?", False,
          {("relpos_z", "neck vs pelvis"): ("in front of",)}),
-    Sign("turn", r"turn(?:s|ed|ing)?|spin(?:s|ning)?", False,
+    Sign("turn", r"(?:go(?:es|ing)? )?(?:a)?round (?:the|a) (?:corner|bend)|turn(?:s|ed|ing)?"
+         r"(?: (?:the|a) corner| around| round)?|spin(?:s|ning)?", False,
          {("root_turn", "root"): ("turns right fast", "turns right", "turns left",
                                   "turns left fast")}),
     Sign("walk", r"walk(?:s|ed|ing)?|strid(?:e|es|ing)|march(?:es|ing)?", False,
@@ -74,6 +75,8 @@ SIGNS: tuple[Sign, ...] = (
          {("root_forward", "root"): ("moves forward fast", "moves forward at running speed")}),
 )
 SIGN_BY_NAME = {s.name: s for s in SIGNS}
+# what a slow run's codes show instead: an elderly or tired jog moves forward at walking speed
+NEAREST = {"run": "walk"}
 # the limb a body part belongs to, for finding which sided action a part does
 LIMB = {"hand": "arm", "arm": "arm", "elbow": "arm", "shoulder": "arm", "leg": "leg",
         "foot": "leg", "knee": "leg", "hip": "leg"}

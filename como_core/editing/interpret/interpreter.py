@@ -61,12 +61,20 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
                     r"(?=(?: the (?:left|right) one)?$)")       # "(the right one)" after it stays
 # a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
 # "as if he ate too much", "like standing at attention"): it does not change what moves
-REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
-                    r"|\w+ing\b)")
+SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
+                           r"|\w+ing\b)")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
 # (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
 INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
                        "everything nothing nobody".split())
+# a reason given after the edit ("... for balance", "... so nobody hears him", "..., it feels
+# sluggish"): it says why, not what, and is set aside when the rest is an edit of its own
+REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she|it|they|you)"
+                    r"|for (?:balance|effect|fun|emphasis|stability)|(?:it|this|that) (?:feels|looks|seems))"
+                    r"\b(?: \w+)*$")
+# the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
+# got good news"): the manner of the whole body, not a place a limb goes
+MANNER = ("mood", "speed", "stop", "pause")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
 # like a sleepwalker" reads a straighten and a forward; the pose says where the hands go)
 POSE_OVER = (None, "direction", "contact", "pose")
@@ -133,6 +141,7 @@ class Anchors:
     pose: P.Pose | None = None        # a pose described freely (poses.py), from the meaning matcher
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
+    rest: bool = False            # "keep the rest": what the plan's parts hold anyway
 
     @property
     def moving(self) -> list:
@@ -154,6 +163,8 @@ class Clause:
     other_side: bool = False      # "the other hand": the side that acts in the source hands over
     pose: str | None = None       # the described pose it placed the limbs in (poses.py)
     prefix: bool = False          # only a time or an "instead of": it anchors the next clause
+    kind: str | None = None       # the builder that wrote it (ANCHOR_KINDS, intents)
+    idle: bool = False            # says only that the rest stays: no edit of its own
 
 
 # The anchors' kind when the word tables explain the clause, first true row wins.
@@ -229,6 +240,9 @@ class Interpreter:
                 prefix, understood = c.a, understood + c.r.understood
                 continue
             prefix = None
+            if c.idle:
+                understood += c.r.understood
+                continue
             steps += c.steps
             windows.append(c.window)
             understood += c.r.understood
@@ -241,6 +255,9 @@ class Interpreter:
         for own_goals, own in clause_goals:
             others = [op for op in resizes if not any(op is x for x in own)]
             goals += [moved_goal(g, others) for g in own_goals]
+        if not windows:                      # "keep the rest" alone: nothing to do
+            raise EditNotUnderstood(f"{instruction!r}: understood {', '.join(understood)}; "
+                                    "missing what to change")
         steps = self.ordered(steps)
         parts |= {limb for p in parts for limb in LIMBS.get(p, ())}
         named = [p for p in ALL_PARTS if p in parts]
@@ -331,7 +348,9 @@ class Interpreter:
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
         r.find(T.RECIPROCAL, "each other")
+        a.rest = bool(r.find(V.THE_REST, "the rest as it is"))
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
+        r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
@@ -341,6 +360,7 @@ class Interpreter:
         a.markers += [-1] if fewer else []
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         if selection is not None:
+            r.find(V.SELECTED, "selection")       # "slower in these frames"
             r.understood.append(f"selection {span(*selection)}")
         a.timed = selection is not None or said is not None
         a.selected = selection is not None
@@ -354,10 +374,13 @@ class Interpreter:
         try:
             return self.clause_once(r, grid, selection, matcher, prefix, wait)
         except EditNotUnderstood as exc:
+            aside = self.aside(r, grid, selection, matcher, prefix, wait)
+            if aside is not None:
+                return aside
             m = SIMILE.search(r.text)
             rest = " ".join((r.text[:m.start()] + r.text[m.end():]).split()) if m else ""
             if m is None or not rest:
-                raise
+                raise exc from None
             try:
                 c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait,
                                      meaning=r.text)
@@ -370,7 +393,7 @@ class Interpreter:
             near = matcher.match(r.text, words).outside if words else {}
             if any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
                 raise exc from None
-            if REASON.match(m[0]):            # why it is done: kept aside
+            if SIMILE_REASON.match(m[0]):     # why it is done: kept aside
                 c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")
                 return c
             # the comparison must say the pose the rest reads as ("like a flamingo" does not
@@ -385,6 +408,36 @@ class Interpreter:
                 raise exc from None
             c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
             return c
+
+    def as_in_the_source(self, a: Anchors, grid) -> bool:
+        """The clause only names the walk or run the source already does ("walk normally, then
+        halt"): it says what stays, not an edit."""
+        if not a.actions or a.mentions or a.directions or a.said or a.modifiers or a.moods \
+                or not all(x.locomotion for x in a.actions):
+            return False
+        try:
+            return all(any(D.action_window(grid, D.SIGN_BY_NAME[n], self.codebook) is not None
+                           for n in (x.name, D.NEAREST.get(x.name, x.name))) for x in a.actions)
+        except (KeyError, D.Undetectable):
+            return False
+
+    def aside(self, r: Reading, grid, selection, matcher, prefix, wait) -> Clause | None:
+        """The clause without a trailing reason (REASON, any edit) or comparison (SIMILE, an edit
+        of MANNER only), when the rest reads alone; else None."""
+        for pattern, kinds in ((REASON, None), (SIMILE, MANNER)):
+            m = pattern.search(r.text)
+            rest = " ".join(r.text[:m.start()].split()) if m else ""
+            if m is None or not rest:
+                continue
+            c: Clause | None
+            try:
+                c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait)
+            except EditNotUnderstood:
+                c = self.aside(Reading(rest), grid, selection, matcher, prefix, wait)
+            if c is not None and not c.prefix and (kinds is None or c.kind in kinds):
+                c.r.understood.append(f"'{m[0]}' (set aside: it says why or how it feels)")
+                return c
+        return None
 
     def clause_once(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
                     prefix: Anchors | None = None, wait: bool = True,
@@ -419,6 +472,10 @@ class Interpreter:
         if not unknown and kind is None and (a.said or a.replaced or a.modifiers) \
                 and not (a.mentions or a.unsupported):
             return Clause(r, a, grid, (0, len(grid)), prefix=True)
+        if not unknown and kind is None and a.rest and not (a.mentions or a.actions or a.said):
+            return Clause(r, a, grid, (0, len(grid)), idle=True)   # "..., keep the rest"
+        if not unknown and kind is None and self.as_in_the_source(a, grid):
+            return Clause(r, a, grid, (0, len(grid)), idle=True)   # "walk, then stop at the end"
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))
@@ -430,6 +487,7 @@ class Interpreter:
             kind = "substitute"              # the source does it on another side: move it over
         if kind != "substitute" and a.replaced is not None:
             self.take_away_replaced(c)
+        c.kind = kind
         try:
             c.steps += self.builders[kind](c)
         except EditNotUnderstood:
@@ -565,7 +623,8 @@ class Interpreter:
         the source's codes show the action (detectors.py)."""
         lead = (r"(?:right |just |soon |shortly |immediately )?(?P<lead>while|whilst|when(?:ever)?|as"
                 r"|during|throughout|after|before|until|till|once|each time|every time"
-                r"|the moment|as soon as|in the middle of|at|on)")
+                r"|the moment|as soon as|in the middle of|at|on"
+                r"|(?:the |that )?(?:bit|part|moment|section|time) (?:where|when))")
         # who does it: a pronoun, or the limb itself ("while the hand is waving")
         who = (r"(?:(?:he|she|they|it|the person|the figure|the man|the woman|the character"
                r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
@@ -582,6 +641,9 @@ class Interpreter:
                 except D.Undetectable as exc:
                     raise EditNotUnderstood(f"{r.text!r}: '{m[0]}': {exc}") from None
                 found = D.runs(steps)
+                if not found and sign.name in D.NEAREST:       # "while he runs": a slow jog
+                    found = D.runs(D.action_steps(grid, D.SIGN_BY_NAME[D.NEAREST[sign.name]],
+                                                  self.codebook))
                 if not found:
                     raise EditNotUnderstood(f"{r.text!r}: '{m[0]}': the source's codes never "
                                             f"show {sign.gerund}, so there is no time to "
@@ -593,7 +655,9 @@ class Interpreter:
                 if lead_word == "after":
                     out.append(When(m[0], e, None) if e < len(grid) else When(m[0], s, e))
                 elif lead_word in ("before", "until", "till"):
-                    out.append(When(m[0], 0, s) if s > 0 else When(m[0], s, e))
+                    # an action under way from the first step: "before" it is the clip's start,
+                    # a point (a pause goes there)
+                    out.append(When(m[0], 0, s) if s > 0 else When(m[0], 0))
                 else:
                     out.append(When(m[0], s, e))
         return out
@@ -660,6 +724,7 @@ class Interpreter:
     def pace_words(self, r: Reading) -> float | None:
         """A pace said in words ("pick up the pace", "slow it right down"), scaled by a strength
         word beside it."""
+        r.find(PACE.COMMENT, "a remark on the source")
         found = None
         for verb, particle, factor in PACE.SPLIT_VERBS:
             gap = rf"(?=(?: \w+){{0,{PACE.SPLIT_GAP}}}? {particle}\b)"
@@ -671,6 +736,9 @@ class Interpreter:
             found = next((f for pattern, f in PACE.SPEEDS if r.find(pattern, "speed")), None)
         if found is None:
             return None
+        for pattern, f in PACE.SPEEDS:        # the same pace said again ("like slow-mo"): the
+            if (f > 1) == (found > 1) and r.find(pattern, "speed"):        # strongest counts
+                found = max(found, f) if found > 1 else min(found, f)
         # a strength word read later scales it; peek without consuming
         strength = next((name for name, pat in V.STRENGTHS if _regex(pat).search(r.text)),
                         "normal")
@@ -957,19 +1025,40 @@ class Interpreter:
         """A time stretch: the source's own poses play at the new rate (retime.py), so the plan
         names the trajectory (the root's speed) and only the parts a mood word beside it moves."""
         if not c.a.timed:
-            c.window = self.edits.locate(c.grid, c.a.actions, c.a.directions, c.a.mentions)
+            c.window = self.action_window(c) or self.edits.locate(c.grid, c.a.actions,
+                                                                  c.a.directions, c.a.mentions)
         c.parts.add("trajectory")
         steps = [Step(Operation("time_stretch", {"start": c.window[0], "end": c.window[1],
                                                  "factor": c.a.speed}),
                       f"play {span(*c.window)} {c.a.speed:.2g}x as long")]
-        return steps + self.build_mood(c)
+        return steps + self.build_mood(c, own=False)
 
-    def build_mood(self, c: Clause) -> list[Step]:
+    def action_window(self, c: Clause) -> tuple[int, int] | None:
+        """"hurry up the raising of the hands", "take the bow slower": the steps where the
+        source's codes show the action the clause names (detectors.py), or None."""
+        for sign in D.SIGNS:
+            if sign.name in ("walk", "run") or not _regex(sign.pattern).search(c.r.text):
+                continue                                          # "walk faster": the whole walk
+            try:
+                found = D.action_window(c.grid, sign, self.codebook)
+            except D.Undetectable:
+                continue
+            if found is not None:
+                c.notes.append(f"the speed is about {sign.gerund}: {span(*found)}")
+                return found
+        return None
+
+    def build_mood(self, c: Clause, own: bool = True) -> list[Step]:
         """A mood's shifts, swings and pace; it names the parts whose codes it writes (the root's
         path stays the source's, retimed where the mood changes the pace)."""
         goals: list = []
         steps = self.edits.moods(c.grid, c.window, c.a.moods, self.less(c), goals)
         self.parts_of_steps(c, steps)
+        if own and c.a.directions and c.a.moving:    # "bend the knees a little, kinda bouncy"
+            try:
+                steps = self.build_direction(c) + steps
+            except EditNotUnderstood:        # "sad, shoulders slumped": how the mood looks
+                c.notes.append("the body parts named say how the mood looks")
         c.goals += goals
         c.parts |= {bp for g in goals for bp in self.codebook.categories[g.category].body_parts[:1]}
         return steps

@@ -115,7 +115,7 @@ NOT_AS_MUCH = (r"don t|dont|do not|does not|doesn t|not",
 STATE_VERBS = r"stays?|remains?|keeps?|goes|go|comes?|hangs?|rests?|is|does|should"
 
 # Words that make any direction comparative; -1 turns it around ("less bent" = straighter).
-COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "less": -1}
+COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "harder": 1, "less": -1}
 
 # "swing the arms more" (a part or an action with more/less and no direction): how much wider
 # its angles and distances swing about their median.
@@ -252,7 +252,7 @@ ACTIONS: tuple[Action, ...] = (
         ("relpos_y", "R-wrist vs neck"): ["below", "ignored", "ignored", "below"],
         ("relpos_y", "R-hand vs R-shoulder"): ["below", "ignored", "ignored", "below"],
     }, mode="once"),
-    Action("swing arms", r"swing(?:s|ing)?", ("left arm", "right arm", "left hand", "right hand"),
+    Action("swing arms", r"swing(?:s|ing)?|pump(?:s|ed|ing)?", ("left arm", "right arm", "left hand", "right hand"),
            False),
     Action("dance", r"danc(?:e|es|ed|ing)",
            ("left arm", "right arm", "left leg", "right leg", "left foot", "right foot"), False),
@@ -270,7 +270,8 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 # named part, take it away; with a walk or run, or alone ("stop at the end"), stop (STOP).
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
-          r"|do not|does not|doesn t|without|no more|leave out|give up")
+          r"|do not|does not|doesn t|without|no more|leave out|give up"
+          r"|tak(?:e|es|ing) (?:out|away)|get(?:s|ting)? rid of")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
 STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|ing)?"
         r"|freez(?:e|es|ing) in place|stay(?:s)? still"
@@ -297,10 +298,19 @@ NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite) side)?"
           r"|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides|flip (?:the )?sides"
           r"|(?:with|on|use|to) the (?:other|opposite) side")
-PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|breather|rest)"
-         r"(?= for| of| in| at| after| halfway| midway|$))|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
+PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|breather)"
+         r"|(?:a |an )(?:short |brief |little |quick |small )?rest)"
+         r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
+# where it already is: "wait a bit on the spot" (no edit of its own; "stay in place" is a STOP)
+IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
+# "keep the rest", "everything else the same": what the plan's parts hold anyway
+THE_REST = (r"(?:(?:keep|leave) )?(?:the rest|everything else|all else|the others?)"
+            r"(?: (?:the same|as (?:it )?is|as it was|unchanged|alone))?")
+# the user's selection named in words ("slower in these frames"): the selection says where
+SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
+            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
 
 # -- what the codes cannot carry ----------------------------------------------------------------
@@ -352,7 +362,8 @@ SYNONYMS = (
 # Words that carry no edit of their own.
 STOPWORDS = frozenset("""
 pls plz kindly ok okay hey um uh hmm actually basically kinda sorta maybe overall everything whole thing things
-re ll ve m d posture manner style mood attitude demeanor demeanour vibe gait
+re ll ve m d posture manner style mood attitude demeanor demeanour vibe gait u ur n i im id ive
+hes shes theyre youre into around about or
 a an the his her their its my your this that these those it he she they them person man woman
 character figure guy please should would could can will now just also and or then so while as
 is are be being do does make makes made let have has at on in of to with by for up hers own
