@@ -57,9 +57,39 @@ def _smooth_between(t: np.ndarray, index: np.ndarray, values: np.ndarray) -> np.
     before the first and after the last."""
     if len(index) < 2:
         return np.repeat(values[:1], len(t), axis=0)
-    from scipy.interpolate import PchipInterpolator  # here: scipy costs the light imports a start-up
+    return pchip(index, values, np.clip(t, index[0], index[-1]))
 
-    return PchipInterpolator(index, values, axis=0, extrapolate=False)(np.clip(t, index[0], index[-1]))
+
+def _pchip_slopes(h: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """(S, D) knot slopes of the Fritsch-Carlson monotone cubic (SciPy's PchipInterpolator):
+    weighted harmonic means inside, zero at a local extremum, a shape-preserving end formula."""
+    if len(delta) == 1:
+        return np.repeat(delta, 2, axis=0)
+    d = np.zeros((len(delta) + 1, delta.shape[1]))
+    w1 = (2 * h[1:] + h[:-1])[:, None]
+    w2 = (h[1:] + 2 * h[:-1])[:, None]
+    same = np.sign(delta[:-1]) * np.sign(delta[1:]) > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d[1:-1] = np.where(same, (w1 + w2) / (w1 / delta[:-1] + w2 / delta[1:]), 0.0)
+    for end, h0, h1, m0, m1 in ((0, h[0], h[1], delta[0], delta[1]), (-1, h[-1], h[-2], delta[-1], delta[-2])):
+        e = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+        e = np.where(np.sign(e) != np.sign(m0), 0.0, e)
+        d[end] = np.where((np.sign(m0) != np.sign(m1)) & (np.abs(e) > 3 * np.abs(m0)), 3 * m0, e)
+    return d
+
+
+def pchip(x: np.ndarray, y: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(S,) increasing knots, (S, D) values -> (T, D) at t within [x[0], x[-1]]: SciPy's
+    PchipInterpolator, written out because importing scipy.interpolate costs `como generate`
+    about 0.35 s of start-up (tests/test_pose_conform.py checks it against SciPy's)."""
+    x, y, t = np.asarray(x, np.float64), np.asarray(y, np.float64), np.asarray(t, np.float64)
+    h = np.diff(x)
+    d = _pchip_slopes(h, np.diff(y, axis=0) / h[:, None])
+    i = np.clip(np.searchsorted(x, t, side="right") - 1, 0, len(x) - 2)
+    s = ((t - x[i]) / h[i])[:, None]
+    hi = h[i][:, None]
+    return ((2 * s**3 - 3 * s**2 + 1) * y[i] + (s**3 - 2 * s**2 + s) * hi * d[i]
+            + (-2 * s**3 + 3 * s**2) * y[i + 1] + (s**3 - s**2) * hi * d[i + 1])
 
 
 def _spread(delta: np.ndarray, index: np.ndarray, basis_s: np.ndarray,

@@ -109,3 +109,17 @@ def test_standing_knees_bend_as_the_grid_says_by_lowering_the_body(bundled_decod
     frames = index[standing]
     np.testing.assert_array_equal(held[frames][:, physics.foot_joints()], raw[frames][:, physics.foot_joints()])
     assert (held[frames, 0, 1] < raw[frames, 0, 1] - 0.05).all()          # the pelvis came down
+
+
+def test_pchip_is_scipys_monotone_cubic():
+    from scipy.interpolate import PchipInterpolator
+
+    from como_core.pose_conform import pchip
+
+    rng = np.random.default_rng(3)
+    for knots in (2, 3, 7, 40):
+        x = np.cumsum(rng.uniform(0.5, 4.0, knots))
+        y = rng.normal(size=(knots, 5))
+        y[knots // 2] = y[knots // 2 - 1]                 # a flat stretch: a zero slope there
+        t = np.linspace(x[0], x[-1], 301)
+        np.testing.assert_allclose(pchip(x, y, t), PchipInterpolator(x, y, axis=0)(t), atol=1e-10)
