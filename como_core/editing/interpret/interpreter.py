@@ -126,6 +126,12 @@ class Anchors:
     def moving(self) -> list:
         return [m for m in self.mentions if not m.reference]
 
+    @property
+    def signs(self) -> list:
+        """The actions its directions name ("bowing", "the raise"), for taking them away."""
+        return [D.SIGN_BY_NAME[D.DIRECTION_SIGNS[d.name]] for d, _ in self.directions
+                if d.name in D.DIRECTION_SIGNS]
+
 
 @dataclass
 class Clause:
@@ -149,9 +155,9 @@ ANCHOR_KINDS = (
     ("mirror", lambda a: a.mirror),
     ("pause", lambda a: a.pause),
     ("stop", lambda a: a.stop or ((a.stop_verb or a.remove) and not (a.moving or a.contacts or a.cut)
-                                  and all(x.locomotion for x in a.actions))),
-    ("cut", lambda a: a.cut and a.timed and not (a.actions or a.mentions)),
-    ("remove", lambda a: (a.remove or a.stop_verb or a.cut) and (a.actions or a.mentions)),
+                                  and all(x.locomotion for x in a.actions) and not a.signs)),
+    ("cut", lambda a: a.cut and a.timed and not (a.actions or a.mentions or a.signs)),
+    ("remove", lambda a: (a.remove or a.stop_verb or a.cut) and (a.actions or a.mentions or a.signs)),
     # a contact with no hand named beside a bow ("bow almost to the floor") is the bow's extent
     ("contact", lambda a: a.contacts and (not a.directions or any(
         m.part.name in ("hand", "arm") for m in a.moving))),
@@ -254,7 +260,8 @@ class Interpreter:
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:{self.verbs})\b)"
-                         rf"|,(?=\s*(?:the )?(?:left|right|other|opposite) \w+ (?:{self.verbs}|{V.STATE_VERBS})\b))"
+                         rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
+                         rf"(?:{self.verbs}|{V.STATE_VERBS})\b))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
 
@@ -572,9 +579,13 @@ class Interpreter:
                 ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their) )?$", before)
                 if ref and re.search(rf"\b(?:{V.NOMINAL}) of (?:(?:the|his|her|their) )?$", before):
                     ref = None                  # "the raising of the hand": the hand moves
+                if ref and re.search(rf"\b(?:{V.SWITCH})(?: over)? to (?:(?:the|his|her|their) )?$",
+                                     before):
+                    ref = None                  # "switch to the left hand": it takes over
                 found.append(Mention(part, sides, m[0], ref is not None, other))
         for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
-                        rf"(?: one| side(?! of)|(?= instead$)|$)", "body part"):
+                        rf"(?: one| side(?! of)|(?= instead$)|(?= (?:{V.STATE_VERBS}|{V.CLAUSE_VERBS})\b)|$)",
+                        "body part"):
             part = next((x.part for x in found if x.part.plural), V.PARTS[0])
             other = m["s"] in ("other", "opposite")
             found.append(Mention(part, () if other else V.SIDES[m["s"]], m[0], False, other))
@@ -715,11 +726,20 @@ class Interpreter:
         s, e = c.window
         named = [m for m in a.moving if not m.ambiguous]
         sign = sign or next((D.SIGN_BY_NAME[x.name] for x in a.actions
-                             if x.name in D.SIGN_BY_NAME), None) or self.sign_of(c)
+                             if x.name in D.SIGN_BY_NAME), None) or self.sign_of(c) \
+            or next(iter(a.signs), None)
         vague = [m for m in a.mentions if m.ambiguous]     # "no raising of the hand"
         if vague and not named and (acting := self.acting_side(c, vague[0].part)):
             named = [Mention(vague[0].part, (acting,), vague[0].text, False)]   # the one that acts
             sign = sign or self.sign_of(c)
+        if not named and not a.actions and not a.mentions and sign is not None:
+            # "remove the bow", "no more raising": the part that does it (each side that does)
+            sides = tuple(self.acting(c, sign)) if sign.sided else ()
+            if sign.sided and not sides:
+                raise EditNotUnderstood(f"{r.text!r}: the source shows no {sign.gerund} to take "
+                                        f"away")
+            named = [Mention(next(p for p in V.PARTS if p.name == sign.part), sides,
+                             sign.gerund, False)]
         if named or not a.actions:
             if not named:
                 raise EditNotUnderstood(f"{r.text!r}: which {a.mentions[0].part.name}? say left, "
@@ -751,9 +771,11 @@ class Interpreter:
                         else None)
         steps = []
         # categories of the removed parts only (with the torso as a reference): the distance
-        # between the hands stays with the hand that goes on
-        cats = [cid for cid in self.edits.part_categories(body_parts) if
-                set(self.codebook.categories[cid].body_parts) - {"torso", "head"} <= set(body_parts)]
+        # between the hands stays with the hand that goes on, and the trunk's own tilts (pelvis
+        # vs shoulder) stay with the trunk (a bow in the wave's place)
+        cats = [cid for cid in self.edits.part_categories(body_parts)
+                if set(bps := self.codebook.categories[cid].body_parts) - {"torso", "head"}
+                <= set(body_parts) and bps[0] in body_parts]
         held = grid[rest, cats] if rest is not None else self.rest_levels(cats)
         for cid, level in zip(cats, held):
             new = [int(level)] * (e - s)
@@ -1087,9 +1109,10 @@ class Interpreter:
 
     def replaced(self, r: Reading) -> tuple | None:
         """"instead of waving", "in place of the wave", "instead of the right", "rather than
-        over the head": (the Sign replaced or None, its side or None), read before the rest."""
+        over the head", "replace the wave with a bow": (the Sign replaced or None, its side or
+        None), read before the rest."""
         signs = "|".join(f"(?P<{x.name}>{x.pattern})" for x in D.SIGNS)
-        pattern = (rf"(?:instead of|rather than|in place of) (?:(?:the|a|an|his|her) )?"
+        pattern = (rf"(?:instead of|rather than|in place of|{V.REPLACE}) (?:(?:the|a|an|his|her) )?"
                    rf"(?:(?P<side>left|right)(?: one| side| hand| arm| leg| foot)?|(?:{signs})"
                    rf"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet))?"
                    rf"|(?P<overhead>(?:over|above) (?:the |his |her )?head|up high))")

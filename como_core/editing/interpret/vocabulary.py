@@ -282,8 +282,16 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 # "stop waving halfway", "don't wave at the start", "no more walking": with an arm action or a
 # named part, take it away; with a walk or run, or alone ("stop at the end"), stop (STOP).
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
+# the nouns of the actions a removal verb takes ("drop the wave"; "drop the arms" lowers them)
+ACTION_NOUNS = r"wav\w*|bow\w*|kick\w*|clap\w*|jump\w*|hop\w*|punch\w*|squat\w*|rais\w*" \
+               r"|lift\w*|swing\w*|danc\w*|crouch\w*"
 REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
-          r"|do not|does not|doesn t|without|no more|leave out|give up")
+          r"|do not|does not|doesn t|without|no more|leave out|give up"
+          r"|(?:get|got|getting) rid of|tak(?:e|es|ing) (?:out|away|off)|eliminat\w*|omit\w*"
+          r"|ditch\w*|scrap\w*|cancel\w*|los(?:e|es|ing)|erase\w*|undo"
+          r"|shouldn t|should not|must not|mustn t|never|won t|will not|wouldn t|would not"
+          r"|(?:any ?more|any longer)$|(?<=\w )(?:still|motionless)$"
+          rf"|drop(?:s|ped|ping)?(?= (?:(?:the|his|her|that|all the|any) )?(?:\w+ )?(?:{ACTION_NOUNS})\b)")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
 STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still"
         r"|come(?:s)? to (?:a )?(?:stop|halt|standstill|rest)|stand(?:s|ing)? still"
@@ -294,12 +302,18 @@ STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still"
 #   instead: the named part takes the action, the part that did it stops;
 #   only: the named parts alone change (the plan's parts; the others are held);
 #   other/opposite: the side that does not act in the source (read with the body part).
-MODIFIERS = {"only": r"only|solely|alone|just|nothing but|not both|and not the other"
+MODIFIERS = {"only": r"only|solely|alone|just|nothing but|not both|and not the other|exclusively"
+                     r"|by (?:itself|themselves|himself|herself)|on (?:its|their|his|her) own"
+                     r"|and nothing else|no other"
                      r"|but not (?:the )?(?:left|right|other|opposite)(?: one| side| hand| arm| leg| foot)?",
-             "instead": r"instead(?: of)?|rather than|in place of|not the (?:left|right)(?: one)?"}
+             "instead": r"instead(?: of)?|rather than|in place of|not the (?:left|right)(?: one)?"
+                        r"|(?:switch|swap|chang)\w*(?: over)? to(?= (?:the |his |her )?(?:left|right)\b)"}
 OTHER_SIDE = r"other|opposite"
 # "switch hands", "swap legs": the paired part that does not act takes the action over
 SWITCH = r"switch(?:es|ed|ing)?|swap(?:s|ped|ping)?|trad(?:e|es|ing)|exchang(?:e|es|ing)|chang(?:e|es|ing)"
+# "replace the wave with a bow", "swap the right arm for the left": what follows is replaced
+REPLACE = r"replac(?:e|es|ed|ing)|substitut(?:e|es|ing)|swap(?:s|ped|ping)?|trad(?:e|es|ing)" \
+          r"|exchang(?:e|es|ing)"
 # nouns of an action: "the raising of the hand" names the hand as the moving part
 NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 
@@ -387,4 +401,6 @@ you your yourself like bit part stand stands standing with gap between across sa
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
 points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
+i me we us want wants wanted wanna d ll m ve re pls plz kindly okay ok hey um uh maybe thanks
+thank actually basically
 """.split())
