@@ -29,6 +29,7 @@ class Mention:
     text: str
     reference: bool               # "to the right shoulder": a point of reference, not moving
     other: bool = False           # "the other hand": its side is read from the source
+    one: bool = False             # "a hand", "one arm": either side will do
 
     @property
     def ambiguous(self) -> bool:

@@ -55,6 +55,8 @@ CANDIDATES = 4        # intents the matcher tries, closest first, for a pose tha
 POSE_MIN = 0.60       # a described pose is read from this similarity on (a pose takes the limbs far)
 # a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
 SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
+# a comparison that says what the person is doing ("as if asking a question"), not what it is like
+ACTING = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they) (?:is|are|was|were) )?\w+ing\b")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
 # like a sleepwalker" reads a straighten and a forward; the pose says where the hands go)
 POSE_OVER = (None, "direction", "contact", "pose")
@@ -200,13 +202,13 @@ class Interpreter:
                 raise EditNotUnderstood(f"the selection [{s}, {e}) is not inside the clip's "
                                         f"{L} steps")
             selection = (s, e)
-        clauses = self.split(instruction)
+        clauses, rest = self.without_rest(self.split(instruction))
         if not clauses:
             raise EditNotUnderstood("the instruction is empty; try e.g. 'raise the left hand "
                                     "at the end'")
         matcher = self.matcher or shared_matcher()
         steps: list = []
-        understood: list[str] = []
+        understood: list[str] = [f"'{said}' (the rest stays as it is)" for said in rest]
         notes: list[str] = []
         windows: list = []
         goals: list = []
@@ -256,14 +258,35 @@ class Interpreter:
 
     def split(self, instruction: str) -> list[str]:
         text = instruction.lower().replace("’", "'").replace("'", " ")
+        for pattern, written in V.SHORTHAND:
+            text = re.sub(pattern, written, text)
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
+        text = re.sub(V.PARTICLE_VERB, r"\g<verb> \g<particle>\g<object>", text)   # "take it out"
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
-                         rf"|,(?=\s*(?:{self.verbs})\b)"
+                         rf"|,(?=\s*(?:(?:only|just) )?(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
+
+    @staticmethod
+    def without_rest(clauses: list[str]) -> tuple[list[str], list[str]]:
+        """The clauses without what only says nothing else changes ("..., keep the rest",
+        "and leave everything else alone": the parts an edit does not name stay as they are
+        anyway), and those words."""
+        kept, said = [], []
+        for text in clauses:
+            m = re.search(rf"(?:^| )(?:and |but )?(?:{V.KEEP_REST})$", text)
+            if m:
+                said.append(m[0].strip())
+                text = text[:m.start()].strip()
+            if text:
+                kept.append(text)
+        if said and not kept:
+            raise EditNotUnderstood(f"understood {', '.join(repr(x) for x in said)} (the rest stays "
+                                    f"as it is); missing what to change")
+        return kept, said
 
     @staticmethod
     def ordered(steps: list[Step]) -> list[Step]:
@@ -324,6 +347,10 @@ class Interpreter:
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
         a.markers += [-1] if fewer else []
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
+        for m in a.mentions:           # "raise a hand": the one that moves more, else the right
+            if m.one:
+                m.sides = (self.mover(grid, m.part) or "R",)
+                r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (either will do)")
         if selection is not None:
             r.understood.append(f"selection {span(*selection)}")
         a.timed = selection is not None or said is not None
@@ -347,10 +374,16 @@ class Interpreter:
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
-            # the comparison must say the pose the rest reads as ("like a flamingo" does not
-            # illustrate a raised hand)
+            # the comparison must say the pose or the action the rest reads as ("like a
+            # flamingo" does not illustrate a raised hand; "like saying bye" does a wave); one
+            # that says what the person is doing ("as if asking a question") may also say
+            # the direction the rest reads as
+            actions = {x.name for x in c.a.actions}
+            doing = {d.name for d, _ in c.a.directions} if ACTING.match(m[0]) else set()
             intent = next((it for it in matcher.intents
-                           if c.pose is not None and it.args.get("pose") == c.pose), None)
+                           if c.pose is not None and it.args.get("pose") == c.pose
+                           or it.kind == "action" and it.args.get("action") in actions
+                           or it.kind == "direction" and it.args.get("direction") in doing), None)
             if intent is None or not matcher.ready or \
                     matcher.match(r.text, among=lambda it: it is intent).score < CLAUSE_MIN:
                 raise exc from None
@@ -582,7 +615,9 @@ class Interpreter:
                 if ref and re.search(rf"\b(?:{V.SWITCH})(?: over)? to (?:(?:the|his|her|their) )?$",
                                      before):
                     ref = None                  # "switch to the left hand": it takes over
-                found.append(Mention(part, sides, m[0], ref is not None, other))
+                one = not sides and not other and m["sg"] is not None and re.search(
+                    r"\b(?:a|one|either|any) $", before) is not None
+                found.append(Mention(part, sides, m[0], ref is not None, other, one))
         for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
                         rf"(?: one| side(?! of)|(?= instead$)|(?= (?:{V.STATE_VERBS}|{V.CLAUSE_VERBS})\b)|$)",
                         "body part"):
@@ -630,8 +665,9 @@ class Interpreter:
 
     def acting_side(self, c: Clause, part: V.Part) -> str | None:
         """The side whose part does the clause's action in the source (the one that does it
-        more when both do), else the side whose part moves the most; None when alike."""
-        sign = self.sign_of(c, part)
+        more when both do), else the one whose limb's codes show a one-sided action ("use the
+        other foot" on a kick), else the side whose part moves the most; None when alike."""
+        sign = self.sign_of(c, part) or self.shown_sign(c.grid, {D.LIMB.get(part.name)})
         if sign is None:
             return self.mover(c.grid, part)
         acting = self.acting(c, sign)
@@ -1126,10 +1162,17 @@ class Interpreter:
         """The sided action the source shows with the clause's limb ("use the left hand
         instead": whatever the right hand did)."""
         limbs = {D.LIMB.get(m.part.name) for m in c.a.moving}
+        # "use the other leg": when no code shows a kick, the leg that clearly moves more
+        return self.shown_sign(c.grid, limbs) or next(
+            (sign for sign in D.SIGNS if sign.sided and sign.part in limbs and c.other_side
+             and self.acting(c, sign)), None)
+
+    def shown_sign(self, grid, limbs: set) -> D.Sign | None:
+        """The first one-sided action done with one of ``limbs`` that the grid's codes show."""
         for sign in D.SIGNS:
             if sign.sided and sign.part in limbs:
                 try:
-                    if any(D.acting_sides(c.grid, sign, self.codebook).values()):
+                    if any(D.acting_sides(grid, sign, self.codebook).values()):
                         return sign
                 except D.Undetectable:
                     continue

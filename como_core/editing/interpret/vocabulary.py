@@ -26,7 +26,8 @@ class Part:
 
 
 PARTS: tuple[Part, ...] = (
-    Part("hand", r"hand|wrist|palm|fist", r"hands|wrists|palms|fists", ("{s}_wrist",), ("{side} hand",)),
+    Part("hand", r"hand|wrist|palm|fist|mitt|paw", r"hands|wrists|palms|fists|mitts|paws", ("{s}_wrist",),
+         ("{side} hand",)),
     Part("arm", r"arm", r"arms", ("{s}_elbow", "{s}_wrist"), ("{side} arm", "{side} hand")),
     Part("elbow", r"elbow", r"elbows", ("{s}_elbow",), ("{side} arm",)),
     Part("shoulder", r"shoulder", r"shoulders", ("{s}_shoulder",), ("{side} arm",)),
@@ -282,6 +283,16 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 # "stop waving halfway", "don't wave at the start", "no more walking": with an arm action or a
 # named part, take it away; with a walk or run, or alone ("stop at the end"), stop (STOP).
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
+# Chat shorthand, written out before anything else reads the text (pattern, replacement).
+SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
+             (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"))
+# A clause that only says nothing else changes ("..., keep the rest"): understood, no edit.
+KEEP_REST = (r"(?:(?:keep|leave)(?:ing)? )?(?:the rest|everything else|all else|the remainder)"
+             r"(?: of (?:it|the (?:clip|motion|animation)))?(?: (?:stays?|remains?|is|as (?:it )?is|the same"
+             r"|unchanged|untouched|alone|as before|as it was))*")
+# "take the kick out": a verb's particle after its object, put before it ("take out the kick")
+PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
+                 r" \w+(?: \w+)?) (?P<particle>out|away|off)\b(?=\s*(?:$|[,;.]|and\b|then\b|but\b))")
 # the nouns of the actions a removal verb takes ("drop the wave"; "drop the arms" lowers them)
 ACTION_NOUNS = r"wav\w*|bow\w*|kick\w*|clap\w*|jump\w*|hop\w*|punch\w*|squat\w*|rais\w*" \
                r"|lift\w*|swing\w*|danc\w*|crouch\w*"
@@ -302,11 +313,17 @@ STOP = (r"halt(?:s|ed|ing)?|freez(?:e|es|ing) in place|stay(?:s)? still"
 #   instead: the named part takes the action, the part that did it stops;
 #   only: the named parts alone change (the plan's parts; the others are held);
 #   other/opposite: the side that does not act in the source (read with the body part).
-MODIFIERS = {"only": r"only|solely|alone|just|nothing but|not both|and not the other|exclusively"
+# "just" restricts only before a side ("raise just the right arm"); elsewhere it is filler
+# ("he just stands there", "for just a second")
+MODIFIERS = {"only": r"only|solely|alone|just(?= (?:(?:the|his|her|one|a) )?(?:left|right|one|single)\b)"
+                     r"|nothing but|not both|and not the other|exclusively"
                      r"|by (?:itself|themselves|himself|herself)|on (?:its|their|his|her) own"
                      r"|and nothing else|no other"
                      r"|but not (?:the )?(?:left|right|other|opposite)(?: one| side| hand| arm| leg| foot)?",
-             "instead": r"instead(?: of)?|rather than|in place of|not the (?:left|right)(?: one)?"
+             "instead": r"instead(?: of)?|rather than|in place of|(?:would|d) rather|prefer(?:ably)?"
+                        r"|not (?:(?:the|his|her) )?(?:left|right)(?: one)?"
+                        r"|(?:do )?(?:the )?same(?: thing| motion| move)?(?: but)?(?= (?:(?:with|using|on) )?"
+                        r"(?:(?:the|his|her) )?(?:left|right|other|opposite)\b)"
                         r"|(?:switch|swap|chang)\w*(?: over)? to(?= (?:the |his |her )?(?:left|right)\b)"}
 OTHER_SIDE = r"other|opposite"
 # "switch hands", "swap legs": the paired part that does not act takes the action over
@@ -402,5 +419,5 @@ swap switch reach reaches reaching almost nearly loose loosely naturally freely 
 points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
 i me we us want wants wanted wanna d ll m ve re pls plz kindly okay ok hey um uh maybe thanks
-thank actually basically
+thank actually basically used doing
 """.split())
