@@ -945,6 +945,7 @@ class Interpreter:
         steps = self.edits.add(c.grid, c.window, actions, c.a.mentions, c.notes)
         self.parts_of_steps(c, steps, [x for x in actions], c.a.mentions)
         self.bend_goals(c, steps)
+        self.lift_goals(c, steps)
         for x in actions:                 # a crouch is held where the body goes, not only coded
             if x.name in P.ACTION_POSES:
                 pose = P.POSE_BY_NAME[P.ACTION_POSES[x.name]]
@@ -1133,6 +1134,29 @@ class Interpreter:
                 continue
             c.goals.append(MeasureGoal(cid, (s, s + len(new)), int(np.sign(delta.sum())),
                                        per_level * float(np.abs(delta).mean())))
+
+    def lift_goals(self, c: Clause, steps: list[Step]) -> None:
+        """A foot an action lifts off the floor (a kick): its height past the source's by
+        targets.LIFT on each run of steps whose codes lift it; where they lift both feet (a hop),
+        both feet's joints to a hop's height (targets.AIRBORNE)."""
+        lifted: dict[int, np.ndarray] = {}
+        for step in [st for st in steps if st.op.name == "set_codes"]:
+            cid = step.op.args["category"]
+            if self.codebook.categories[cid].type.name not in T.LIFT:
+                continue
+            s = step.op.args["start"]
+            new = np.asarray(step.op.args["levels"])
+            lifted[cid] = np.zeros(len(c.grid), bool)
+            lifted[cid][s:s + len(new)] = new > c.grid[s:s + len(new), cid]
+        if not lifted:
+            return
+        air = np.logical_and.reduce(list(lifted.values())) if len(lifted) > 1 else np.zeros(len(c.grid), bool)
+        for cid, mask in lifted.items():
+            margin = T.LIFT[self.codebook.categories[cid].type.name]
+            c.goals += [MeasureGoal(cid, run, 1, margin) for run in D.runs(mask & ~air, gap=0)]
+        for run in D.runs(air, gap=0):
+            c.goals += [JointGoal(joint.format(s=side), "floor", run, T.AIRBORNE_WITHIN, (0.0, height, 0.0))
+                        for side in ("L", "R") for joint, height in T.AIRBORNE]
 
     def together_goals(self, c: Clause, comparative: bool) -> None:
         """"feet together", "hands together": the two sides' joints within a distance."""

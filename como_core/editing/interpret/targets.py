@@ -119,6 +119,15 @@ REST = {("relpos_y", "R-wrist vs neck"): "below", ("relpos_y", "R-hand vs R-shou
 # Degrees past the last level: the margin per threshold type (its unit), and the ends a measure
 # cannot pass (level index, -1 the last): bending past 0 degrees, straighter than straight,
 # closer than touching, tilting past vertical or horizontal, below the floor.
+# An action that takes a foot off the floor (a hop, a kick): the foot's height past the
+# source's, in meters, on the steps its codes lift it (the code alone says only "above 10 cm",
+# and the refinement keeps feet near where the source had them)
+LIFT = {"ground": 0.15}
+# Both feet lifted at once (a hop): no foot bears the body, so each one's joints go up to a hop's
+# height above the floor (meters; JointGoals within AIRBORNE_WITHIN), which a height past the
+# source's alone does not reach between the sampled steps
+AIRBORNE = (("{s}_ankle", 0.20), ("{s}_foot", 0.16))
+AIRBORNE_WITHIN = 0.04
 MARGINS = {"angle": 15.0, "distance": 0.15, "relpos_x": 0.15, "relpos_y": 0.15,
            "relpos_z": 0.15, "orientation": 10.0, "ground": 0.05}
 
