@@ -34,6 +34,8 @@ class Sign:
     codes: dict                    # (type, category name) → the words that show it
     part: str = "arm"              # the vocabulary.PARTS part it is done with (a sided one: per side)
     min_run: int = 1               # steps it lasts at least (a walk's arm swing peaks for 1-2)
+    rest: str = "source"           # taken away, its part returns to: "source", a step of the
+                                   # source without it; "rest", the rest pose (targets.REST)
 
     @property
     def gerund(self) -> str:
@@ -62,7 +64,7 @@ SIGNS: tuple[Sign, ...] = (
     Sign("clap", r"clap(?:s|ped|ping)?", False,
          {("distance", "L-hand vs R-hand"): ("very close", "slightly close")}),
     Sign("bow", r"bow(?:s|ed|ing)?|lean(?:s|ed|ing)? forwards?", False,
-         {("relpos_z", "neck vs pelvis"): ("in front of",)}, part="torso"),
+         {("relpos_z", "neck vs pelvis"): ("in front of",)}, part="torso", rest="rest"),
     Sign("turn", r"turn(?:s|ed|ing)?|spin(?:s|ning)?", False,
          {("root_turn", "root"): ("turns right fast", "turns right", "turns left",
                                   "turns left fast")}),
@@ -73,6 +75,7 @@ SIGNS: tuple[Sign, ...] = (
          {("root_forward", "root"): ("moves forward fast", "moves forward at running speed")}),
 )
 SIGN_BY_NAME = {s.name: s for s in SIGNS}
+# (a bow's calm steps may still stoop: a tired or sad take)
 # the actions a direction names (vocabulary.DIRECTIONS by name): "no bowing" takes a bow away
 DIRECTION_SIGNS = {"lean forward": "bow", "raise": "raise"}
 # the limb a body part belongs to, for finding which sided action a part does

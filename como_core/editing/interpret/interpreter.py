@@ -812,6 +812,8 @@ class Interpreter:
         cats = [cid for cid in self.edits.part_categories(body_parts)
                 if set(bps := self.codebook.categories[cid].body_parts) - {"torso", "head"}
                 <= set(body_parts) and bps[0] in body_parts]
+        if sign is not None and sign.rest == "rest":
+            rest = None                              # the trunk upright, not as the source stoops
         held = grid[rest, cats] if rest is not None else self.rest_levels(cats)
         for cid, level in zip(cats, held):
             new = [int(level)] * (e - s)
@@ -820,6 +822,7 @@ class Interpreter:
                 steps.append(Step(Operation("set_codes", {"category": cid, "start": s,
                                                           "levels": new}),
                                   f"stop {who}: hold {where}"))
+        self.ground_goals(c, steps)
         return steps
 
     def cross_relations(self, grid, window, new: dict) -> list[tuple[Operation, str]]:
@@ -945,7 +948,7 @@ class Interpreter:
         steps = self.edits.add(c.grid, c.window, actions, c.a.mentions, c.notes)
         self.parts_of_steps(c, steps, [x for x in actions], c.a.mentions)
         self.bend_goals(c, steps)
-        self.lift_goals(c, steps)
+        self.ground_goals(c, steps)
         for x in actions:                 # a crouch is held where the body goes, not only coded
             if x.name in P.ACTION_POSES:
                 pose = P.POSE_BY_NAME[P.ACTION_POSES[x.name]]
@@ -1135,28 +1138,32 @@ class Interpreter:
             c.goals.append(MeasureGoal(cid, (s, s + len(new)), int(np.sign(delta.sum())),
                                        per_level * float(np.abs(delta).mean())))
 
-    def lift_goals(self, c: Clause, steps: list[Step]) -> None:
-        """A foot an action lifts off the floor (a kick): its height past the source's by
+    def ground_goals(self, c: Clause, steps: list[Step]) -> None:
+        """A foot an edit lifts off the floor (a kick): its height past the source's by
         targets.LIFT on each run of steps whose codes lift it; where they lift both feet (a hop),
-        both feet's joints to a hop's height (targets.AIRBORNE)."""
-        lifted: dict[int, np.ndarray] = {}
+        both feet's joints to a hop's height (targets.AIRBORNE); a foot put back on the floor
+        where the source lifted it (a kick taken away), its ankle at the floor (PLANTED)."""
+        lifted: dict[tuple[int, str, str], np.ndarray] = {}       # (category, side, kind) → steps
         for step in [st for st in steps if st.op.name == "set_codes"]:
-            cid = step.op.args["category"]
-            if self.codebook.categories[cid].type.name not in T.LIFT:
+            cat = self.codebook.categories[step.op.args["category"]]
+            if cat.type.name not in T.LIFT or len(cat.joints) != 1:
                 continue
-            s = step.op.args["start"]
-            new = np.asarray(step.op.args["levels"])
-            lifted[cid] = np.zeros(len(c.grid), bool)
-            lifted[cid][s:s + len(new)] = new > c.grid[s:s + len(new), cid]
-        if not lifted:
-            return
-        air = np.logical_and.reduce(list(lifted.values())) if len(lifted) > 1 else np.zeros(len(c.grid), bool)
-        for cid, mask in lifted.items():
+            side, kind = cat.joints[0].split("_", 1)
+            s, new = step.op.args["start"], np.asarray(step.op.args["levels"])
+            before = c.grid[s:s + len(new), cat.id]
+            c.goals += [JointGoal(joint.format(s=side), "floor", (s + a, s + b), T.AIRBORNE_WITHIN,
+                                  (0.0, height, 0.0))
+                        for a, b in D.runs(new < before, gap=0) for joint, height in T.PLANTED.get(kind, ())]
+            mask = np.zeros(len(c.grid), bool)
+            mask[s:s + len(new)] = new > before
+            lifted[cat.id, side, kind] = mask
+        feet = [m for (_, _, kind), m in lifted.items() if kind in T.PLANTED]
+        air = np.logical_and.reduce(feet) if len(feet) > 1 else np.zeros(len(c.grid), bool)
+        for (cid, _, _), mask in lifted.items():
             margin = T.LIFT[self.codebook.categories[cid].type.name]
             c.goals += [MeasureGoal(cid, run, 1, margin) for run in D.runs(mask & ~air, gap=0)]
-        for run in D.runs(air, gap=0):
-            c.goals += [JointGoal(joint.format(s=side), "floor", run, T.AIRBORNE_WITHIN, (0.0, height, 0.0))
-                        for side in ("L", "R") for joint, height in T.AIRBORNE]
+        c.goals += [JointGoal(joint.format(s=side), "floor", run, T.AIRBORNE_WITHIN, (0.0, height, 0.0))
+                    for run in D.runs(air, gap=0) for side in ("L", "R") for joint, height in T.AIRBORNE]
 
     def together_goals(self, c: Clause, comparative: bool) -> None:
         """"feet together", "hands together": the two sides' joints within a distance."""

@@ -114,11 +114,10 @@ REST = {("relpos_y", "R-wrist vs neck"): "below", ("relpos_y", "R-hand vs R-shou
         ("relpos_y", "R-hand vs R-hip"): "ignored", ("relpos_z", "R-hand vs torso"): "ignored",
         ("angle", "R-elbow"): "bent to almost 170 degrees",
         ("orientation", "R-shoulder vs R-elbow"): "vertical",
-        ("orientation", "R-elbow vs R-wrist"): "vertical"}
+        ("orientation", "R-elbow vs R-wrist"): "vertical",
+        # the trunk upright: where a bow goes away (detectors.Sign.rest)
+        ("orientation", "pelvis vs neck"): "vertical", ("relpos_z", "neck vs pelvis"): "ignored"}
 
-# Degrees past the last level: the margin per threshold type (its unit), and the ends a measure
-# cannot pass (level index, -1 the last): bending past 0 degrees, straighter than straight,
-# closer than touching, tilting past vertical or horizontal, below the floor.
 # An action that takes a foot off the floor (a hop, a kick): the foot's height past the
 # source's, in meters, on the steps its codes lift it (the code alone says only "above 10 cm",
 # and the refinement keeps feet near where the source had them)
@@ -128,6 +127,12 @@ LIFT = {"ground": 0.15}
 # source's alone does not reach between the sampled steps
 AIRBORNE = (("{s}_ankle", 0.20), ("{s}_foot", 0.16))
 AIRBORNE_WITHIN = 0.04
+# A foot an edit puts back on the floor where the source lifted it (a kick taken away): its
+# ankle this high above the floor (meters, within AIRBORNE_WITHIN)
+PLANTED = {"foot": (("{s}_ankle", 0.09),)}        # by the kind of the ground code's joint
+# Degrees past the last level: the margin per threshold type (its unit), and the ends a measure
+# cannot pass (level index, -1 the last): bending past 0 degrees, straighter than straight,
+# closer than touching, tilting past vertical or horizontal, below the floor.
 MARGINS = {"angle": 15.0, "distance": 0.15, "relpos_x": 0.15, "relpos_y": 0.15,
            "relpos_z": 0.15, "orientation": 10.0, "ground": 0.05}
 
