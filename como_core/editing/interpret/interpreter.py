@@ -809,12 +809,16 @@ class Interpreter:
         # categories of the removed parts only (with the torso as a reference): the distance
         # between the hands stays with the hand that goes on, and the trunk's own tilts (pelvis
         # vs shoulder) stay with the trunk (a bow in the wave's place)
+        # (the root's path is the trajectory's, not the trunk's: a bow taken away keeps it)
         cats = [cid for cid in self.edits.part_categories(body_parts)
                 if set(bps := self.codebook.categories[cid].body_parts) - {"torso", "head"}
-                <= set(body_parts) and bps[0] in body_parts]
-        if sign is not None and sign.rest == "rest":
-            rest = None                              # the trunk upright, not as the source stoops
+                <= set(body_parts) and bps[0] in body_parts
+                and self.codebook.categories[cid].type.name not in T.STILL]
         held = grid[rest, cats] if rest is not None else self.rest_levels(cats)
+        if sign is not None and sign.rest == "rest":     # the trunk upright, not as the source stoops
+            held = [level if rest is None else self.rest_levels([cid], int(level))[0]
+                    for cid, level in zip(cats, held)]
+            rest = None
         for cid, level in zip(cats, held):
             new = [int(level)] * (e - s)
             if (grid[s:e, cid] != new).any():
@@ -855,9 +859,9 @@ class Interpreter:
                 break
         return out
 
-    def rest_levels(self, cats: list[int]) -> list[int]:
-        """The arms' rest codes (targets.REST, mirrored for the left) where the table has one,
-        else the category's first non-extreme level."""
+    def rest_levels(self, cats: list[int], otherwise: int | None = None) -> list[int]:
+        """The rest codes (targets.REST, mirrored for the left) where the table has one, else
+        ``otherwise`` or the category's middle level."""
         table = {}
         for (type_name, name), word in T.REST.items():
             cat = self.edits.by_name.get((type_name, name))
@@ -867,7 +871,8 @@ class Interpreter:
             table[cat.id] = level
             mirror, (ml,) = self.edits.mirrored(cat, [level])
             table[mirror.id] = ml
-        return [table.get(cid, self.codebook.categories[cid].size // 2) for cid in cats]
+        return [table.get(cid, self.codebook.categories[cid].size // 2 if otherwise is None else otherwise)
+                for cid in cats]
 
     def build_contact(self, c: Clause) -> list[Step]:
         """A hand on a body point: a JointGoal per hand, and the codes that agree with it."""
