@@ -158,3 +158,104 @@ def test_a_thing_outside_the_motion_is_not_explained_away(instruction, thing):
     with pytest.raises(EditNotUnderstood, match=rf"not understood: .*'{thing}'"):
         interpret(instruction, grid, codebook=CB)
     assert interpret("kick forward", grid, codebook=CB).parts        # the action alone is fine
+
+
+# -- phrasings a user writes around the same edits (our own, in other styles than the cases) ----
+
+def _sample(shared_data, name: str) -> np.ndarray:
+    """A shared Bandai sample as `como edit` reads it: canonical joints at 20 fps."""
+    from como_core.canonical import resample_positions
+    from como_core.motion import CANONICAL_FPS
+
+    motion = load_motion(shared_data / "samples" / f"{name}.bvh")
+    return resample_positions(motion.joints, motion.fps, CANONICAL_FPS)
+
+
+def _up(joints: np.ndarray, side: str) -> np.ndarray:
+    """The frames where the side's hand is above its shoulder (a wave, a raise)."""
+    return height_over_shoulder(joints, side) > 0.0
+
+
+@pytest.mark.parametrize("instruction", ["get rid of the wave pls", "could you drop the waving",
+                                         "he shouldn't wave"])
+def test_a_wave_taken_away_in_other_words(shared_data, instruction):
+    source = _sample(shared_data, "dataset-2_wave-left-hand_normal_001")
+    plan, out = edit(source, instruction)
+    assert not any(line.startswith("  - wave (") for line in plan.describe().splitlines())   # not added
+    n = min(len(out), len(source))
+    waving = _up(source[:n], "L")
+    assert waving.mean() > 0.3                                          # the premise
+    assert (height_over_shoulder(out[:n], "L")[waving] < -0.1).mean() > 0.8
+
+
+def test_switching_to_the_named_hand_swaps_the_wave(shared_data):
+    source = _sample(shared_data, "dataset-2_wave-left-hand_normal_001")
+    plan, out = edit(source, "switch to the right hand")
+    n = min(len(out), len(source))
+    arm = [J[x] for x in ("R_shoulder", "R_elbow", "R_wrist")]
+    assert np.linalg.norm(body(out[:n])[:, arm] - mirrored(source[:n])[:, arm], axis=-1).mean() < 0.12
+    assert (height_over_shoulder(out[:n], "L")[_up(source[:n], "L")] < -0.1).mean() > 0.8
+
+
+def test_i_only_want_the_right_arm_going_up(shared_data):
+    source = _sample(shared_data, "dataset-2_raise-up-both-hands_active_001")
+    plan, out = edit(source, "I only want the right arm going up")
+    n = min(len(out), len(source))
+    raised = _up(source[:n], "L") & _up(source[:n], "R")
+    assert raised.mean() > 0.2                                          # the premise
+    right = [J[x] for x in ("R_elbow", "R_wrist")]
+    held = np.linalg.norm(body(out[:n])[:, right] - body(source[:n])[:, right], axis=-1)[raised]
+    assert held.mean() < 0.02
+    assert (height_over_shoulder(out[:n], "L")[raised] < -0.2).mean() > 0.8
+
+
+def _feet(joints: np.ndarray) -> np.ndarray:
+    """(T, 2) the lowest of each foot's ankle and toe joints above the floor."""
+    return np.stack([joints[:, [J[f"{s}_ankle"], J[f"{s}_foot"]], 1].min(axis=1) for s in "LR"], axis=1)
+
+
+def test_a_quick_hop_leaves_the_floor_at_the_start(shared_data):
+    source = _sample(shared_data, "dataset-1_walk_normal_001")
+    plan, out = edit(source, "put in a quick hop at the start")
+    assert "trajectory" not in plan.parts                               # a manner, not a speed
+    first = out[:len(out) // 3]
+    airborne = (_feet(first) >= 0.08).all(axis=1)
+    assert max((len(r) for r in "".join("x" if a else " " for a in airborne).split()), default=0) >= 3
+
+
+@pytest.mark.parametrize("instruction, side", [("take the kick out, leave the rest alone", None),
+                                               ("use his other leg", "L")])
+def test_a_kick_taken_out_or_given_to_the_other_leg(shared_data, instruction, side):
+    source = _sample(shared_data, "dataset-1_kick_normal_001")
+    kicking = np.argmax(_feet(source).max(axis=0))                     # the leg that kicks
+    assert (_feet(source)[:, kicking] > 0.3).mean() > 0.05              # the premise: 3 kicks
+    plan, out = edit(source, instruction)
+    up = _feet(out) > 0.3                                               # (T, 2) a foot up high
+    if side is None:
+        assert up.mean(axis=0).max() < 0.02                             # no foot kicks any more
+    else:
+        assert "LR"[kicking] != side and up[:, "LR".index(side)].mean() > 0.05
+        assert up[:, kicking].mean() < 0.02
+
+
+@pytest.mark.parametrize("instruction, word", [("keep the rest", "missing what to change"),
+                                               ("just make it better", "'better'"),
+                                               ("undo", "not understood: .undo."),
+                                               ("raise the left hand like a flamingo", "'flamingo'"),
+                                               ("take off his hat", "'hat'")])
+def test_words_that_ask_for_no_motion_edit_are_refused(instruction, word):
+    from como_core.editing.plan import EditNotUnderstood
+
+    grid = encode(load_motion(SAMPLES / "humanml3d_012314.npy").joints, codebook=CB)
+    with pytest.raises(EditNotUnderstood, match=word):
+        interpret(instruction, grid, codebook=CB)
+
+
+def test_filler_words_read_around_the_edit():
+    """"just" says "only" before a side, and nothing before a verb; "w/", "pls" and "keep the
+    rest" carry no edit of their own."""
+    grid = encode(load_motion(SAMPLES / "humanml3d_012314.npy").joints, codebook=CB)
+    plan = interpret("add a wave w/ the right mitt at the end pls, keep the rest", grid, codebook=CB)
+    assert set(plan.parts) == {"right arm", "right hand"}
+    plan = interpret("could you just raise the left hand at the end", grid, codebook=CB)
+    assert "(only)" not in plan.summary[0] and set(plan.parts) == {"left arm", "left hand"}

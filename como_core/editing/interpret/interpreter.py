@@ -64,7 +64,10 @@ POSE_OVER = (None, "direction", "contact", "pose")
 MOVES_MORE = 1.5
 # words the meaning matcher may never explain away: each changes what the edit means
 NEVER_GUESSED = frozenset("not never except but unless no nor without instead only other "
-                          "opposite neither".split())
+                          "opposite neither".split()
+                          # a judgement says no edit ("make it better" is not "slower")
+                          + "better worse nicer cooler prettier good bad great awesome best "
+                            "perfect".split())
 
 
 @functools.cache
@@ -156,7 +159,9 @@ class Clause:
 ANCHOR_KINDS = (
     ("mirror", lambda a: a.mirror),
     ("pause", lambda a: a.pause),
-    ("stop", lambda a: a.stop or ((a.stop_verb or a.remove) and not (a.moving or a.contacts or a.cut)
+    # "stop", "no more walking" ("don't stop" and a bare "no more" stop nothing)
+    ("stop", lambda a: a.stop or ((a.stop_verb or a.remove and a.actions) and not (a.stop_verb and a.remove)
+                                  and not (a.moving or a.contacts or a.cut)
                                   and all(x.locomotion for x in a.actions) and not a.signs)),
     ("cut", lambda a: a.cut and a.timed and not (a.actions or a.mentions or a.signs)),
     ("remove", lambda a: (a.remove or a.stop_verb or a.cut) and (a.actions or a.mentions or a.signs)),
@@ -328,6 +333,7 @@ class Interpreter:
         if replaced is not None:
             modifiers.setdefault("instead", 0)
         stop = bool(r.find(V.STOP, "stop"))
+        r.find(V.MANNER, "how the action looks")
         a = Anchors(
             whens=whens, said=said, replaced=replaced,
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
@@ -374,16 +380,17 @@ class Interpreter:
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
-            # the comparison must say the pose or the action the rest reads as ("like a
-            # flamingo" does not illustrate a raised hand; "like saying bye" does a wave); one
-            # that says what the person is doing ("as if asking a question") may also say
-            # the direction the rest reads as
-            actions = {x.name for x in c.a.actions}
-            doing = {d.name for d, _ in c.a.directions} if ACTING.match(m[0]) else set()
+            # the comparison must say the pose the rest reads as ("like a flamingo" does not
+            # illustrate a raised hand, nor "like a windmill" a wave); one that says what the
+            # person is doing may say its action or direction ("like saying bye": a wave; "as
+            # if asking a question": a raised hand)
+            doing = ACTING.match(m[0]) is not None
+            actions = {x.name for x in c.a.actions} if doing else set()
+            directions = {d.name for d, _ in c.a.directions} if doing else set()
             intent = next((it for it in matcher.intents
                            if c.pose is not None and it.args.get("pose") == c.pose
                            or it.kind == "action" and it.args.get("action") in actions
-                           or it.kind == "direction" and it.args.get("direction") in doing), None)
+                           or it.kind == "direction" and it.args.get("direction") in directions), None)
             if intent is None or not matcher.ready or \
                     matcher.match(r.text, among=lambda it: it is intent).score < CLAUSE_MIN:
                 raise exc from None
@@ -770,11 +777,11 @@ class Interpreter:
             sign = sign or self.sign_of(c)
         if not named and not a.actions and not a.mentions and sign is not None:
             # "remove the bow", "no more raising": the part that does it (each side that does)
-            sides = tuple(self.acting(c, sign)) if sign.sided else ()
-            if sign.sided and not sides:
+            doing = tuple(self.acting(c, sign)) if sign.sided else ()
+            if sign.sided and not doing:
                 raise EditNotUnderstood(f"{r.text!r}: the source shows no {sign.gerund} to take "
                                         f"away")
-            named = [Mention(next(p for p in V.PARTS if p.name == sign.part), sides,
+            named = [Mention(next(p for p in V.PARTS if p.name == sign.part), doing,
                              sign.gerund, False)]
         if named or not a.actions:
             if not named:
@@ -1185,7 +1192,8 @@ class Interpreter:
         None), read before the rest."""
         signs = "|".join(f"(?P<{x.name}>{x.pattern})" for x in D.SIGNS)
         pattern = (rf"(?:instead of|rather than|in place of|{V.REPLACE}) (?:(?:the|a|an|his|her) )?"
-                   rf"(?:(?P<side>left|right)(?: one| side| hand| arm| leg| foot)?|(?:{signs})"
+                   rf"(?:(?P<side>left|right)(?! and (?:the )?(?:left|right))(?: one| side| hand| arm| leg| foot)?"
+                   rf"|(?:{signs})"
                    rf"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet))?"
                    rf"|(?P<overhead>(?:over|above) (?:the |his |her )?head|up high))")
         for m in r.find(pattern, "instead of"):

@@ -296,10 +296,12 @@ PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:t
 # the nouns of the actions a removal verb takes ("drop the wave"; "drop the arms" lowers them)
 ACTION_NOUNS = r"wav\w*|bow\w*|kick\w*|clap\w*|jump\w*|hop\w*|punch\w*|squat\w*|rais\w*" \
                r"|lift\w*|swing\w*|danc\w*|crouch\w*"
+# "a quick hop", "a slow bow": how the action looks, not a speed edit of the window
+MANNER = rf"(?:quick|fast|slow|rapid|brief|short|tiny|small|big|sudden)\w*(?= (?:{ACTION_NOUNS})\b)"
 REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|leave out|give up"
           r"|(?:get|got|getting) rid of|tak(?:e|es|ing) (?:out|away|off)|eliminat\w*|omit\w*"
-          r"|ditch\w*|scrap\w*|cancel\w*|los(?:e|es|ing)|erase\w*|undo"
+          r"|ditch\w*|scrap\w*|cancel\w*|los(?:e|es|ing)|erase\w*"
           r"|shouldn t|should not|must not|mustn t|never|won t|will not|wouldn t|would not"
           r"|(?:any ?more|any longer)$|(?<=\w )(?:still|motionless)$"
           rf"|drop(?:s|ped|ping)?(?= (?:(?:the|his|her|that|all the|any) )?(?:\w+ )?(?:{ACTION_NOUNS})\b)")
