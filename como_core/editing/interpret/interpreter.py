@@ -626,7 +626,7 @@ class Interpreter:
                     r"\b(?:a|one|either|any) $", before) is not None
                 found.append(Mention(part, sides, m[0], ref is not None, other, one))
         for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
-                        rf"(?: one| side(?! of)|(?= instead$)|(?= (?:{V.STATE_VERBS}|{V.CLAUSE_VERBS})\b)|$)",
+                        rf"(?: one| side(?! of)|(?= instead\b)|(?= (?:{V.STATE_VERBS}|{V.CLAUSE_VERBS})\b)|$)",
                         "body part"):
             part = next((x.part for x in found if x.part.plural), V.PARTS[0])
             other = m["s"] in ("other", "opposite")

@@ -323,9 +323,11 @@ MODIFIERS = {"only": r"only|solely|alone|just(?= (?:(?:the|his|her|one|a) )?(?:l
                      r"|and nothing else|no other"
                      r"|but not (?:the )?(?:left|right|other|opposite)(?: one| side| hand| arm| leg| foot)?",
              "instead": r"instead(?: of)?|rather than|in place of|(?:would|d) rather|prefer(?:ably)?"
-                        r"|not (?:(?:the|his|her) )?(?:left|right)(?: one)?"
-                        r"|(?:do )?(?:the )?same(?: thing| motion| move)?(?: but)?(?= (?:(?:with|using|on) )?"
-                        r"(?:(?:the|his|her) )?(?:left|right|other|opposite)\b)"
+                        r"|not (?:(?:the|his|her|your|my) )?(?:left|right)(?: one| side| hand| arm| leg| foot)?"
+                        rf"|(?:do )?(?:the )?same(?: thing| motion| move| (?:{ACTION_NOUNS}))?(?: but)?"
+                        r"(?= (?:(?:with|using|on) )?(?:(?:the|his|her|your) )?(?:left|right|other|opposite)\b)"
+                        # "use the left hand" (no other verb): the named side takes the action over
+                        r"|(?:use|using)(?= (?:(?:the|his|her|your) )?(?:left|right) (?:hand|arm|leg|foot|one)s?$)"
                         r"|(?:switch|swap|chang)\w*(?: over)? to(?= (?:the |his |her )?(?:left|right)\b)"}
 OTHER_SIDE = r"other|opposite"
 # "switch hands", "swap legs": the paired part that does not act takes the action over
