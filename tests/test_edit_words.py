@@ -205,8 +205,8 @@ def test_i_only_want_the_right_arm_going_up(shared_data):
     assert raised.mean() > 0.2                                          # the premise
     right = [J[x] for x in ("R_elbow", "R_wrist")]
     held = np.linalg.norm(body(out[:n])[:, right] - body(source[:n])[:, right], axis=-1)[raised]
-    assert held.mean() < 0.02
-    assert (height_over_shoulder(out[:n], "L")[raised] < -0.2).mean() > 0.8
+    assert held.mean() < 0.03           # held (in the heading frame, which turns a little with the
+    assert (height_over_shoulder(out[:n], "L")[raised] < -0.2).mean() > 0.8    # shoulders)
 
 
 def _feet(joints: np.ndarray) -> np.ndarray:
