@@ -58,8 +58,10 @@ POSE_MIN = 0.60       # a described pose is read from this similarity on (a pose
 POSE_WORD_MIN = 0.42  # a word a pose explains when the pose is not the closest intent
 # a comparison that says how the rest of its clause looks: "like a sleepwalker", "as if ..."
 SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+$")
+# a side named with no part ("the left one"): its part is the source's
+LONE_SIDE = re.compile(r"(?:the )?(?:left|right)(?: one| side)?")
 # a comparison that says what the person is doing ("as if asking a question"), not what it is like
-ACTING = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they) (?:is|are|was|were) )?\w+ing\b")
+ACTING = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they)(?: is| are| was| were| s| re)? )?\w+ing\b")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
 # like a sleepwalker" reads a straighten and a forward; the pose says where the hands go)
 POSE_OVER = (None, "direction", "contact", "pose")
@@ -156,6 +158,7 @@ class Clause:
     other_side: bool = False      # "the other hand": the side that acts in the source hands over
     pose: str | None = None       # the described pose it placed the limbs in (poses.py)
     prefix: bool = False          # only a time or an "instead of": it anchors the next clause
+    moved: str | None = None      # the action a substitution hands to another side (its Sign)
 
 
 # The anchors' kind when the word tables explain the clause, first true row wins.
@@ -368,14 +371,46 @@ class Interpreter:
         a.markers += [-1] if fewer else []
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         for m in a.mentions:           # "raise a hand": the one that moves more, else the right
-            if m.one:
+            if m.one and not m.sides:
                 m.sides = (self.mover(grid, m.part) or "R",)
                 r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (either will do)")
         if selection is not None:
             r.understood.append(f"selection {span(*selection)}")
         a.timed = selection is not None or said is not None
         a.selected = selection is not None
+        self.lone_sides(r, a, grid)
         return a
+
+    def lone_sides(self, r: Reading, a: Anchors, grid) -> None:
+        """"do it with the left instead of the right": a side named alone, with nothing else to
+        say which limb, is the limb whose one-sided action the source shows (a kick: the leg)."""
+        if a.actions or a.directions or a.contacts or len(a.moving) > 1:
+            return
+        limb = self.one_sided_limb(grid)
+        for m in a.mentions:
+            if limb is not None and LONE_SIDE.fullmatch(m.text) and m.part is not limb:
+                m.part = limb
+                r.understood.append(f"'{m.text}' = the {limb.name} (one side's moves in the source)")
+
+    def one_sided_limb(self, grid) -> V.Part | None:
+        """The limb one side of which acts in the source: by a one-sided action's codes (one
+        side MOVES_MORE times the other's steps), else by its code changes (mover)."""
+        for sign in D.SIGNS:
+            if sign.sided:
+                try:
+                    n = D.acting_sides(grid, sign, self.codebook)
+                except D.Undetectable:
+                    continue
+                if max(n.values()) > MOVES_MORE * min(n.values()):
+                    return next(p for p in V.PARTS if p.name == sign.part)
+        gaps = {}
+        for name in ("arm", "leg"):
+            part = next(p for p in V.PARTS if p.name == name)
+            if self.mover(grid, part) is not None:
+                moves = self.moves(grid, part)
+                gaps[name] = abs(moves["L"] - moves["R"])
+        best = max(gaps, key=lambda k: gaps[k]) if gaps else None
+        return next(p for p in V.PARTS if p.name == best) if best else None
 
     def clause(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
                prefix: Anchors | None = None, wait: bool = True) -> Clause:
@@ -399,14 +434,15 @@ class Interpreter:
             # person is doing may say its action or direction ("like saying bye": a wave; "as
             # if asking a question": a raised hand)
             doing = ACTING.match(m[0]) is not None
-            actions = {x.name for x in c.a.actions} if doing else set()
-            directions = {d.name for d, _ in c.a.directions} if doing else set()
-            intent = next((it for it in matcher.intents
-                           if c.pose is not None and it.args.get("pose") == c.pose
-                           or it.kind == "action" and it.args.get("action") in actions
-                           or it.kind == "direction" and it.args.get("direction") in directions), None)
-            if intent is None or not matcher.ready or \
-                    matcher.match(r.text, among=lambda it: it is intent).score < CLAUSE_MIN:
+            said = {c.moved} | {x.name for x in D.SIGNS if _regex(x.pattern).search(r.text)}
+            actions = {x.name for x in c.a.actions} | said if doing else set()
+            directions = {d.name for d, _ in c.a.directions} | said if doing else set()
+            fitting = [it for it in matcher.intents
+                       if c.pose is not None and it.args.get("pose") == c.pose
+                       or it.kind == "action" and it.args.get("action") in actions
+                       or it.kind == "direction" and it.args.get("direction") in directions]
+            if not fitting or not matcher.ready or \
+                    matcher.match(r.text, among=lambda it: it in fitting).score < CLAUSE_MIN:
                 raise exc from None
             c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
             return c
@@ -450,6 +486,7 @@ class Interpreter:
         c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported],
                    match=match)
         self.resolve_other_side(c)
+        self.resolve_replaced_side(c)
         if kind in ("action", "direction") and ({"instead", "only"} & set(a.modifiers)
                                                 or c.other_side) and self.acting_elsewhere(c):
             kind = "substitute"              # the source does it on another side: move it over
@@ -648,7 +685,7 @@ class Interpreter:
                 before = r.text[:m.start()]
                 # "the other hand"; "switch hands": the other one takes over
                 other = m["s1"] in ("other", "opposite") or (
-                    not m["s1"] and re.search(rf"\b(?:{V.SWITCH}) (?:the )?$", before) is not None)
+                    not m["s1"] and re.search(rf"\b(?:{V.SWITCH}) (?:the |which )?$", before) is not None)
                 sides = () if other else tuple(dict.fromkeys(
                     s for word in (m["s1"], m["s2"]) if word for s in V.SIDES[word]))
                 if part.plural and not sides and m["pl"] and not other:
@@ -770,6 +807,17 @@ class Interpreter:
             m.other, c.other_side = False, True
             c.r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (the "
                                   f"{V.SIDE_NAMES[acting]} one acts in the source)")
+
+    def resolve_replaced_side(self, c: Clause) -> None:
+        """"instead of waving, hold the hand up": the hand is the one that did what is replaced."""
+        sign = (c.a.replaced or (None, None))[0]
+        if sign is None or not sign.sided:
+            return
+        for m in c.a.moving:
+            if m.ambiguous and D.LIMB.get(m.part.name) == sign.part and (acting := self.acting(c, sign)):
+                m.sides = tuple(acting)
+                c.r.understood.append(f"'{m.text}' = the {' and '.join(V.SIDE_NAMES[x] for x in acting)}"
+                                      f" one (it does the {sign.name} in the source)")
 
     # -- the builders, one per kind -------------------------------------------------------------
 
@@ -1273,7 +1321,7 @@ class Interpreter:
         signs = "|".join(f"(?P<{x.name}>{x.pattern})" for x in D.SIGNS)
         pattern = (rf"(?:instead of|rather than|in place of|{V.REPLACE}) (?:(?:the|a|an|his|her) )?"
                    rf"(?:(?P<side>left|right)(?! and (?:the )?(?:left|right))(?: one| side| hand| arm| leg| foot)?"
-                   rf"|(?:{signs})"
+                   rf"|(?:{signs})(?: (?:good ?bye|bye|hello|hi))?"
                    rf"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet))?"
                    rf"|(?P<overhead>(?:over|above) (?:the |his |her )?head|up high))")
         for m in r.find(pattern, "instead of"):
@@ -1286,10 +1334,11 @@ class Interpreter:
         """The sided action the source shows with the clause's limb ("use the left hand
         instead": whatever the right hand did)."""
         limbs = {D.LIMB.get(m.part.name) for m in c.a.moving}
-        # "use the other leg": when no code shows a kick, the leg that clearly moves more
+        # "use the other leg", "the left instead of the right": when no code shows a kick, the
+        # leg that clearly moves more
         return self.shown_sign(c.grid, limbs) or next(
-            (sign for sign in D.SIGNS if sign.sided and sign.part in limbs and c.other_side
-             and self.acting(c, sign)), None)
+            (sign for sign in D.SIGNS if sign.sided and sign.part in limbs and self.acting(c, sign)),
+            None)
 
     def shown_sign(self, grid, limbs: set) -> D.Sign | None:
         """The first one-sided action done with one of ``limbs`` that the grid's codes show."""
@@ -1306,7 +1355,8 @@ class Interpreter:
     def named_sides(c: Clause) -> set[str]:
         """The sides a substitution gives the action to: "only"/"just" names one part (the
         first: "wave just the right hand and leave the left one down")."""
-        moving = c.a.moving[:1] if "only" in c.a.modifiers else c.a.moving
+        moving = [m for m in c.a.moving if m.sides]
+        moving = moving[:1] if "only" in c.a.modifiers else moving
         return {s for m in moving for s in m.sides}
 
     def acting_elsewhere(self, c: Clause) -> bool:
@@ -1336,14 +1386,19 @@ class Interpreter:
     def mover(self, grid, part: V.Part) -> str | None:
         """The side whose paired part clearly moves more (MOVES_MORE times the code changes of
         the other in the categories of that side alone, so both sides count alike), or None."""
+        moves = self.moves(grid, part)
+        top = max(moves, key=lambda k: moves[k])
+        low = moves["R" if top == "L" else "L"]
+        return top if moves[top] > MOVES_MORE * low else None
+
+    def moves(self, grid, part: V.Part) -> dict[str, int]:
+        """Code changes per side (L, R) in the categories of that side's ``part`` alone."""
         moves = {}
         for side in ("L", "R"):
             own = set(Mention(part, (side,), "", False).body_parts())
             cats = [c.id for c in self.codebook.categories if set(c.body_parts) <= own]
             moves[side] = int((np.diff(grid[:, cats], axis=0) != 0).sum()) if cats else 0
-        top = max(moves, key=lambda k: moves[k])
-        low = moves["R" if top == "L" else "L"]
-        return top if moves[top] > MOVES_MORE * low else None
+        return moves
 
     def rest_steps(self, c: Clause, sign: D.Sign, sides, window) -> list[Step]:
         """Take a sided action away from ``sides`` over ``window`` (build_remove's rule)."""
@@ -1399,7 +1454,8 @@ class Interpreter:
                                     f"one-sided action with that part)")
         acting = [replaced_side] if replaced_side else [s for s in self.acting(c, sign)
                                                         if s not in named]
-        if not acting:
+        # "use both hands instead of just the one": the other side copies it, none stops
+        if not acting and not (len(named) > 1 and "instead" in c.a.modifiers):
             if "only" in c.a.modifiers:
                 c.notes.append(f"only: no other side shows {sign.gerund}; nothing else changes")
                 return []
@@ -1435,6 +1491,7 @@ class Interpreter:
                 c.goals.append(PoseGoal(tuple(limb[side]), c.window, hold_step=rest))
         c.r.understood.append(f"{sign.gerund} moves to the {' and '.join(V.SIDE_NAMES[x] for x in named)}"
                               f" side")
+        c.moved = sign.name
         return steps
 
     def swap_limbs(self, c: Clause, body_parts: list[str], what: str) -> list[Step]:

@@ -63,9 +63,9 @@ TIME_PHRASES: tuple[tuple[str, Rule], ...] = (
     # "from the start", "to the end": the clip's own ends, no window of their own
     (r"(?:from|since) the (?:very )?(?:start|beginning)|(?:to|until|till) the (?:very )?end",
      lambda m, L: When(m[0])),
-    (r"(?:in|for|during) the first half",
+    (r"(?:in|for|during|over) the first half",
      lambda m, L: When(m[0], 0, L // 2)),
-    (r"half ?way(?: through)?|in the second half|from the middle(?: on)?|after the middle",
+    (r"half ?way(?: through)?|(?:in|for|during|over) the second half|from the middle(?: on)?|after the middle",
      lambda m, L: When(m[0], L // 2)),
     (rf"(?:after|from|starting at|beginning at|at|by) {NUMBER} ?{UNIT}(?: on)?",
      lambda m, L: When(m[0], steps(m[1], m[2]))),

@@ -274,7 +274,8 @@ STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
              (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"))
 # A clause that only says nothing else changes ("..., keep the rest"): understood, no edit.
-KEEP_REST = (r"(?:(?:keep|leave)(?:ing)? )?(?:the rest|everything else|all else|the remainder)"
+KEEP_REST = (r"(?:keep|leave)(?:ing)? (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)"
+             r"|(?:(?:keep|leave)(?:ing)? )?(?:the rest|everything else|all else|the remainder)"
              r"(?: of (?:it|the (?:clip|motion|animation)))?(?: (?:stays?|remains?|is|as (?:it )?is|the same"
              r"|unchanged|untouched|alone|as before|as it was))*")
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
@@ -307,12 +308,14 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
 #   other/opposite: the side that does not act in the source (read with the body part).
 # "just" restricts only before a side ("raise just the right arm"); elsewhere it is filler
 # ("he just stands there", "for just a second")
-MODIFIERS = {"only": r"only|solely|alone|just(?= (?:(?:the|his|her|one|a) )?(?:left|right|one|single)\b)"
+MODIFIERS = {"only": r"only|solely|alone|(?<!instead of )just(?= (?:(?:the|his|her|one|a) )?(?:left|right|one|single)\b)"
                      r"|nothing but|not both|and not the other|exclusively"
                      r"|by (?:itself|themselves|himself|herself)|on (?:its|their|his|her) own"
                      r"|and nothing else|no other"
                      r"|but not (?:the )?(?:left|right|other|opposite)(?: one| side| hand| arm| leg| foot)?",
+             # "instead of just the one": the other side too (both named)
              "instead": r"instead(?: of)?|rather than|in place of|(?:would|d) rather|prefer(?:ably)?"
+                        r"|make it(?= (?:the )?(?:left|right|other|opposite)\b)"
                         r"|not (?:(?:the|his|her|your|my) )?(?:left|right)(?: one| side| hand| arm| leg| foot)?"
                         rf"|(?:do )?(?:the )?same(?: thing| motion| move| (?:{ACTION_NOUNS}))?(?: but)?"
                         r"(?= (?:(?:with|using|on) )?(?:(?:the|his|her|your) )?(?:left|right|other|opposite)\b)"
@@ -390,5 +393,5 @@ points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
 over around um umm uh uhh uhm erm er hmm hm ok okay okey basically actually kinda sorta maybe perhaps
 possibly pls plz thanks thank thx hey hi mate yeah yep kindly
-i me we us want wants wanted wanna d ll m ve re used doing
+i me we us want wants wanted wanna d ll m ve re used doing which
 """.split())
