@@ -308,7 +308,8 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
 #   other/opposite: the side that does not act in the source (read with the body part).
 # "just" restricts only before a side ("raise just the right arm"); elsewhere it is filler
 # ("he just stands there", "for just a second")
-MODIFIERS = {"only": r"only|solely|alone|(?<!instead of )just(?= (?:(?:the|his|her|one|a) )?(?:left|right|one|single)\b)"
+MODIFIERS = {"only": r"only|solely|alone"
+                     r"|(?<!instead of )just(?= (?:(?:the|his|her|one|a) )?(?:left|right|one|single)\b)"
                      r"|nothing but|not both|and not the other|exclusively"
                      r"|by (?:itself|themselves|himself|herself)|on (?:its|their|his|her) own"
                      r"|and nothing else|no other"
