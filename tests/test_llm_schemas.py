@@ -4,6 +4,7 @@ of the LLM protocol, against a real loopback server."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import pytest
 from test_llm_protocol import (
@@ -26,7 +27,7 @@ from como_core.editing.llm import prompts, schemas
 from como_core.editing.llm.client import DIALECTS, LLMTimeout
 from como_core.editing.llm.draft import draft_for
 from como_core.editing.llm.protocol import plan_with_llm
-from como_core.editing.plan import JointGoal, MeasureGoal, RootGoal
+from como_core.editing.plan import JointGoal, MeasureGoal, PoseGoal, RootGoal
 from como_core.paths import SAMPLES
 
 from llm_server import ScriptedLLM, Slow, Status
@@ -120,7 +121,9 @@ def test_goals_round_trip_into_the_plan(grid):
     goals = [{"kind": "joint", "joint": "L_wrist", "target": "L_hip", "within": 0.08,
               "offset": [0.05, 0, 0]},
              {"kind": "root", "max_speed": 0.1, "min_speed": None, "plant_feet": True},
-             {"kind": "measure", "category": NAMES[1], "direction": -1, "margin": 15}]
+             {"kind": "measure", "category": NAMES[1], "direction": -1, "margin": 15},
+             {"kind": "pose", "parts": ["right arm", "right hand"], "mirror": False, "hold_step": 1,
+              "within": 0.03}]
     answer = json.dumps({"categories": [], "parts": ["left hand", "trajectory"],
                          "goals": goals})
     with ScriptedLLM([answer]) as llm:
@@ -129,11 +132,13 @@ def test_goals_round_trip_into_the_plan(grid):
     assert plan.operations == () and plan.parts == ("left hand", "trajectory")
     assert plan.goals == (JointGoal("L_wrist", "L_hip", WINDOW, 0.08, (0.05, 0.0, 0.0)),
                           RootGoal(WINDOW, 0.1, None, True),
-                          MeasureGoal(ELBOW, WINDOW, -1, 15.0))
+                          MeasureGoal(ELBOW, WINDOW, -1, 15.0),
+                          PoseGoal(("right arm", "right hand"), WINDOW, False, 1, 0.03))
     assert any("goal:" in line and "L_hip" in line for line in plan.summary)
     assert schemas.goal_json(plan.goals[0], CB) == goals[0]
+    assert schemas.goal_json(plan.goals[3], CB) == goals[3]
     goal_schema = llm.bodies()[0]["response_format"]["json_schema"]["schema"]
-    assert _fits(goals[:2], goal_schema["properties"]["goals"])
+    assert _fits(goals[:2] + goals[3:], goal_schema["properties"]["goals"])
 
 
 BAD_GOALS = {
@@ -146,6 +151,10 @@ BAD_GOALS = {
     "speeds crossed": ({"kind": "root", "max_speed": 0.1, "min_speed": 1.0, "plant_feet": False},
                        "min_speed is above max_speed"),
     "no such kind": ({"kind": "teleport"}, "kind"),
+    "pose of no part": ({"kind": "pose", "parts": ["tail"], "mirror": True, "hold_step": None,
+                         "within": 0.03}, "parts must be a list of"),
+    "held past the window": ({"kind": "pose", "parts": ["left arm"], "mirror": False,
+                              "hold_step": 999, "within": 0.03}, "hold_step must be null or a step"),
     "margin not a number": ({"kind": "measure", "category": NAMES[1], "direction": 1,
                              "margin": "lots"}, "margin must be a number"),
 }
@@ -284,3 +293,29 @@ def test_the_dialect_setting(tmp_path):
     toml.write_text('base_url = "http://h:1/v1"\nmodel = "m"\ndialect = "xml"\n')
     with pytest.raises(LLMConfigError, match="llm.toml: dialect must be one of"):
         load_config(path=toml, env={})
+
+
+def test_a_substitution_draft_carries_its_pose_goals_to_the_model(shared_data):
+    """"use the right hand instead": the interpreter's draft holds PoseGoals (the arms swap);
+    the categories question shows them as the schema's "pose" goals, and they parse back."""
+    from como_core.canonical import resample_positions
+    from como_core.codebook import codebook_named
+    from como_core.editing.llm.answers import parse_goal
+    from como_core.formats import load_motion
+    from como_core.motion import CANONICAL_FPS
+    from como_core.posecodes import encode
+
+    cb = codebook_named("trajectory")
+    motion = load_motion(shared_data / "samples" / "dataset-2_wave-left-hand_normal_001.bvh")
+    levels = encode(resample_positions(motion.joints, motion.fps, CANONICAL_FPS), codebook=cb)
+    sketch = draft_for("use the right hand instead", levels, None, cb)
+    poses = [g for g in sketch.goals if isinstance(g, PoseGoal)]
+    assert len(poses) == 2 and all(g.mirror for g in poses)
+    prompt = prompts.categories_prompt("use the right hand instead", levels, sketch.window, cb,
+                                       list(sketch.categories), 12, sketch)
+    said = json.loads(prompt.split("goals: ", 1)[1].split("\n", 1)[0])
+    schema = schemas.categories_schema([schemas.compact_name(cb.categories[c])
+                                        for c in sketch.categories])
+    assert _fits(said, schema["properties"]["goals"])
+    back = [parse_goal(g, cb, sketch.window, "goal") for g in said if g["kind"] == "pose"]
+    assert back == [replace(g, steps=sketch.window) for g in poses]

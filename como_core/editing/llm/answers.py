@@ -17,7 +17,8 @@ from functools import lru_cache
 from typing import Any
 
 from ...codebook import Codebook
-from ..plan import EditNotUnderstood, Goal, JointGoal, MeasureGoal, RootGoal
+from ...skeleton import BODY_PARTS
+from ..plan import EditNotUnderstood, Goal, JointGoal, MeasureGoal, PoseGoal, RootGoal
 from . import schemas
 
 MAX_ANSWER_CHARS = 20_000      # longer answers are rejected unread
@@ -213,8 +214,26 @@ def _measure_goal(value: dict, codebook: Codebook, window, what: str) -> Measure
     return MeasureGoal(cid, window, value["direction"], margin)
 
 
+def _pose_goal(value: dict, codebook: Codebook, window, what: str) -> PoseGoal:
+    """Parts that play the source (mirrored, or held as at one step of it up to the window's
+    end: "instead", "only")."""
+    _expect_keys(value, ("kind", "parts", "mirror", "hold_step", "within"))
+    parts, hold = value["parts"], value["hold_step"]
+    if not isinstance(parts, list) or not parts or any(p not in BODY_PARTS for p in parts):
+        raise AnswerError(f"{what}: parts must be a list of {', '.join(BODY_PARTS)}")
+    if len(set(parts)) != len(parts):
+        raise AnswerError(f"{what}: parts names one twice")
+    if type(value["mirror"]) is not bool:
+        raise AnswerError(f"{what}: mirror must be true or false")
+    if hold is not None and (type(hold) is not int or not 0 <= hold < window[1]):
+        raise AnswerError(f"{what}: hold_step must be null or a step from 0 to {window[1] - 1}")
+    return PoseGoal(tuple(parts), window, value["mirror"], hold,
+                    _number(value["within"], f"{what}: within", 0.01, 0.5))
+
+
 # "kind" of an answer's goal → its parser (the kinds of schemas.GOAL_KINDS)
-GOAL_PARSERS: dict[str, Callable[..., Goal]] = {"joint": _joint_goal, "root": _root_goal, "measure": _measure_goal}
+GOAL_PARSERS: dict[str, Callable[..., Goal]] = {"joint": _joint_goal, "root": _root_goal,
+                                                "measure": _measure_goal, "pose": _pose_goal}
 
 
 def parse_goal(value: Any, codebook: Codebook, window: tuple[int, int], what: str) -> Goal:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from ...codebook import TRAJECTORY_TYPES, Category
 from ...skeleton import BODY_PARTS, SMPL22
-from ..plan import BODY_POINTS, Goal, JointGoal, MeasureGoal, RootGoal
+from ..plan import BODY_POINTS, Goal, JointGoal, MeasureGoal, PoseGoal, RootGoal
 
 PARTS = BODY_PARTS + ("trajectory",)    # EditPlan.parts: the body parts, and the root's path
 JOINTS = SMPL22.joints
@@ -69,7 +69,7 @@ def frames_schema(length: int) -> dict:
     return _object("frames", start=_step(range(length)), end=_step(range(1, length + 1)))
 
 
-GOAL_KINDS = {"joint": JointGoal, "root": RootGoal, "measure": MeasureGoal}
+GOAL_KINDS = {"joint": JointGoal, "root": RootGoal, "measure": MeasureGoal, "pose": PoseGoal}
 
 
 def goal_json(goal: Goal, codebook) -> dict:
@@ -81,6 +81,8 @@ def goal_json(goal: Goal, codebook) -> dict:
         fields["category"] = compact_name(codebook.categories[goal.category])
     if "offset" in fields:
         fields["offset"] = [_short(v) for v in fields["offset"]]
+    if isinstance(goal, PoseGoal):
+        fields["parts"] = list(goal.parts)
     return {"kind": kind, **{k: _short(v) for k, v in fields.items()}}
 
 
@@ -92,7 +94,8 @@ def _short(value):
 
 
 def goal_schemas(category_names: list[str]) -> dict:
-    """One goal of plan.py's three kinds, told apart by "kind"; steps come from the window."""
+    """One goal of plan.py's four kinds, told apart by "kind"; steps come from the window (a
+    pose's ``hold_step`` is a step of the source: checked on parse)."""
     return {"anyOf": [
         _object(kind={"type": "string", "enum": ["joint"]},
                 joint={"type": "string", "enum": list(JOINTS)},
@@ -104,6 +107,10 @@ def goal_schemas(category_names: list[str]) -> dict:
         _object(kind={"type": "string", "enum": ["measure"]},
                 category={"type": "string", "enum": list(category_names)},
                 direction={"type": "integer", "enum": [1, -1]}, margin=_number()),
+        _object(kind={"type": "string", "enum": ["pose"]},
+                parts=_list({"type": "string", "enum": list(BODY_PARTS)}),
+                mirror={"type": "boolean"}, hold_step={"type": ["integer", "null"]},
+                within=_number()),
     ]}
 
 
