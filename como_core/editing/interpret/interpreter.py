@@ -825,7 +825,10 @@ class Interpreter:
         c.parts |= set(ALL_PARTS)
 
     def build_mirror(self, c: Clause) -> list[Step]:
+        """The window's codes mirrored, and the body playing the source's mirror image (a
+        PoseGoal: the decoded mirror of the codes alone lands 15-25 cm off it)."""
         self.whole(c)
+        c.goals.append(PoseGoal(BODY_PARTS, c.window, mirror=True))
         return [Step(Operation("mirror_window", {"start": c.window[0], "end": c.window[1]}),
                      f"mirror {span(*c.window)} left/right")]
 
