@@ -1475,10 +1475,19 @@ class Interpreter:
         takers = [side for side in named
                   if D.shows(c.grid, sign, self.codebook, side)[s:e].mean() < least]
         steps: list[Step] = []
-        if takers and len(named) == 1:
+        said = c.a.directions or any(x.codes for x in c.a.actions)
+        if "only" in c.a.modifiers and said and c.a.timed:
+            # "for the last second, just the left arm up": over the time said the named side
+            # does what the clause says (as far as it does not already); a side that does it
+            # there stops
+            steps += self.build_direction(c) if c.a.directions else self.build_action(c)
+            stopped = [x for x in acting if x not in named
+                       and D.shows(c.grid, sign, self.codebook, x)[s:e].any()]
+            takers = []
+        elif takers and len(named) == 1:
             steps += self.swap_limbs(c, limb["L"] + limb["R"], sign.name)
             c.goals += [PoseGoal(tuple(limb[side]), c.window, mirror=True) for side in ("L", "R")]
-            stopped: list[str] = []
+            stopped = []
         else:
             for side in takers:          # both sides named: the other one copies the action
                 steps += self.copy_limb(c, limb["R" if side == "L" else "L"], sign.name)
