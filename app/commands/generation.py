@@ -18,6 +18,8 @@ def cmd_generate(args) -> int:
         keywords = parse_keywords(args.keyword)
     except ValueError as exc:
         raise MotionFormatError("--keyword", str(exc)) from None
+    if args.side_contrast < 0:
+        raise MotionFormatError("--side-contrast", f"{args.side_contrast}: the scale must be 0 or more (0: off)")
     if args.guidance < 0:
         raise MotionFormatError("--guidance", f"{args.guidance}: the scale must be 0 or more "
                                               "(1: no guidance)")
@@ -30,13 +32,18 @@ def cmd_generate(args) -> int:
     models = load_models(args.models)
     motions = generate_motions(models, args.text, keywords=keywords, seconds=args.seconds,
                                num_samples=args.num_samples, temperature=args.temperature,
-                               top_k=args.top_k, seed=args.seed, guidance=args.guidance)
+                               top_k=args.top_k, seed=args.seed, guidance=args.guidance,
+                               side_contrast=args.side_contrast)
     for k, motion in enumerate(motions):
         path = out if len(motions) == 1 else out.with_name(f"{out.stem}_{k}{out.suffix}")
         save_motion(motion, path, **options)
         print(f"wrote {path} ({motion.num_frames} frames, {motion.duration:.1f} s, "
               f"{len(motion.levels)} code steps)")
     return 0
+
+
+# --conform: decode_levels' conformance passes (models.decoder.CONFORM_PASSES)
+DECODE_CONFORM = {"all": True, "poses": ("poses",), "turns": ("turns",), "none": False}
 
 
 def cmd_decode(args) -> int:
@@ -63,7 +70,7 @@ def cmd_decode(args) -> int:
     import torch
 
     with torch.inference_mode():
-        joints = decoder.decode_levels(levels)
+        joints = decoder.decode_levels(levels, conform=DECODE_CONFORM[args.conform])
     motion = Motion(joints=joints, fps=CANONICAL_FPS, source=str(args.grid), source_format="decoded",
                     levels=levels, provenance={"decoded_from": str(args.grid)})
     save_motion(motion, out)
@@ -99,7 +106,7 @@ def cmd_package_default(args) -> int:
 
 def register(sub) -> None:
     """Add this module's commands to the `como` subcommand parser."""
-    from como_core.generation_options import DEFAULT_GUIDANCE, MAX_KEYWORD_CHARS
+    from como_core.generation_options import DEFAULT_GUIDANCE, DEFAULT_SIDE_CONTRAST, MAX_KEYWORD_CHARS
 
     p = sub.add_parser("generate", help="write a motion from text with the embedded default models")
     p.add_argument("text", help='what the person does, e.g. "a person waves with the left hand"')
@@ -113,6 +120,9 @@ def register(sub) -> None:
     p.add_argument("--guidance", type=float, default=DEFAULT_GUIDANCE,
                    help=f"classifier-free guidance scale on text and keywords (default "
                         f"{DEFAULT_GUIDANCE:g}; 1: none, higher follows them harder)")
+    p.add_argument("--side-contrast", type=float, default=DEFAULT_SIDE_CONTRAST, metavar="S",
+                   help="for a text that names a side, guidance away from the same text with left "
+                        f"and right swapped (default {DEFAULT_SIDE_CONTRAST:g}; 0: off)")
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0: repeatable results)")
     p.add_argument("--num-samples", type=int, default=1, help="write N samples as OUT_0, OUT_1, ...")
     p.add_argument("--temperature", type=float, default=1.0,
@@ -127,6 +137,9 @@ def register(sub) -> None:
     p.add_argument("grid", help="an .npz holding levels (L, categories), e.g. from `como encode` or a script")
     p.add_argument("-o", "--output", required=True, help="output .bvh (SMPL-22) or .npz (joints and levels)")
     p.add_argument("--models", default=None, help="folder with the decoder checkpoint (default: the bundled models)")
+    p.add_argument("--conform", choices=tuple(DECODE_CONFORM), default="all",
+                   help="what the network's motion is held to: the limbs to the pose codes and the turns "
+                        "to the turn codes (all, the default), one of them, or none (the network alone)")
     p.set_defaults(func=cmd_decode)
 
     p = sub.add_parser("package-default", help="write trained checkpoints as the embedded default (float16)")

@@ -35,7 +35,8 @@ class Sign:
     part: str = "arm"              # the vocabulary.PARTS part it is done with (a sided one: per side)
     min_run: int = 1               # steps it lasts at least (a walk's arm swing peaks for 1-2)
     rest: str = "source"           # taken away, its part returns to: "source", a step of the
-                                   # source without it; "rest", the rest pose (targets.REST)
+                                   # source without it; "rest", the rest pose (targets.REST:
+                                   # a tired or sad take's calm steps still stoop)
 
     @property
     def gerund(self) -> str:
@@ -46,7 +47,8 @@ class Sign:
 SIGNS: tuple[Sign, ...] = (
     # a hand at or above its shoulder (at rest and in a walk's swing it is well below)
     Sign("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?"
-         r"|(?:(?:the|his|her|their|a) )?(?:arms?|hands?) (?:go(?:es)?|comes?|moves?) up", True,
+         r"|(?:(?:the|his|her|their|a) )?(?:arms?|hands?) (?:go(?:es)?|comes?|moves?) up"
+         r"|(?<=they )(?:go|come|move) up|(?<=it )(?:goes|comes|moves) up", True,   # "when they go up"
          {("relpos_y", "R-hand vs R-shoulder"): ("ignored", "above")}, min_run=3),
     Sign("wave", r"wav(?:e|es|ed|ing)", True,
          {("relpos_y", "R-hand vs R-shoulder"): ("ignored", "above")}, min_run=3),
@@ -65,7 +67,8 @@ SIGNS: tuple[Sign, ...] = (
          {("distance", "L-hand vs R-hand"): ("very close", "slightly close")}),
     Sign("bow", r"bow(?:s|ed|ing)?|lean(?:s|ed|ing)? forwards?", False,
          {("relpos_z", "neck vs pelvis"): ("in front of",)}, part="torso", rest="rest"),
-    Sign("turn", r"turn(?:s|ed|ing)?|spin(?:s|ning)?", False,
+    Sign("turn", r"(?:go(?:es|ing)? )?(?:a)?round (?:the|a) (?:corner|bend)|turn(?:s|ed|ing)?"
+         r"(?: (?:the|a) corner| around| round)?|spin(?:s|ning)?", False,
          {("root_turn", "root"): ("turns right fast", "turns right", "turns left",
                                   "turns left fast")}),
     Sign("walk", r"walk(?:s|ed|ing)?|strid(?:e|es|ing)|march(?:es|ing)?", False,
@@ -75,9 +78,10 @@ SIGNS: tuple[Sign, ...] = (
          {("root_forward", "root"): ("moves forward fast", "moves forward at running speed")}),
 )
 SIGN_BY_NAME = {s.name: s for s in SIGNS}
-# (a bow's calm steps may still stoop: a tired or sad take)
 # the actions a direction names (vocabulary.DIRECTIONS by name): "no bowing" takes a bow away
 DIRECTION_SIGNS = {"lean forward": "bow", "raise": "raise"}
+# what a slow run's codes show instead: an elderly or tired jog moves forward at walking speed
+NEAREST = {"run": "walk"}
 # the limb a body part belongs to, for finding which sided action a part does
 LIMB = {"hand": "arm", "arm": "arm", "elbow": "arm", "shoulder": "arm", "leg": "leg",
         "foot": "leg", "knee": "leg", "hip": "leg"}
