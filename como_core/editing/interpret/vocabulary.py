@@ -340,7 +340,7 @@ PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
 # "keep the rest", "everything else the same": what the plan's parts hold anyway
 # ("the others", not "the other": "use the other leg" names a side)
-THE_REST = (r"(?:(?:keep|leave) )?(?:the rest|everything else|all else|the others|the remainder)"
+THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|all else|the others|the remainder)"
             r"(?: of (?:it|the (?:clip|motion|animation)))?"
             r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before))?"
             r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)")
