@@ -26,7 +26,8 @@ class Part:
 
 
 PARTS: tuple[Part, ...] = (
-    Part("hand", r"hand|wrist|palm|fist", r"hands|wrists|palms|fists", ("{s}_wrist",), ("{side} hand",)),
+    Part("hand", r"hand|wrist|palm|fist|mitt|paw", r"hands|wrists|palms|fists|mitts|paws", ("{s}_wrist",),
+         ("{side} hand",)),
     Part("arm", r"arm|forearm|biceps?", r"arms|forearms|biceps", ("{s}_elbow", "{s}_wrist"),
          ("{side} arm", "{side} hand")),
     Part("elbow", r"elbow", r"elbows", ("{s}_elbow",), ("{side} arm",)),
@@ -269,9 +270,24 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 # "stop waving halfway", "don't wave at the start", "no more walking": with an arm action or a
 # named part, take it away; with a walk or run, or alone ("stop at the end"), stop (STOP).
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
+# Chat shorthand, written out before anything else reads the text (pattern, replacement).
+SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
+             (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"))
+# "take the kick out": a verb's particle after its object, put before it ("take out the kick")
+PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
+                 r" \w+(?: \w+)?) (?P<particle>out|away|off)\b(?=\s*(?:$|[,;.]|and\b|then\b|but\b))")
+# the nouns of the actions a removal verb takes ("drop the wave"; "drop the arms" lowers them)
+ACTION_NOUNS = r"wav\w*|bow\w*|kick\w*|clap\w*|jump\w*|hop\w*|punch\w*|squat\w*|rais\w*" \
+               r"|lift\w*|swing\w*|danc\w*|crouch\w*"
+# "a quick hop", "a slow bow": how the action looks, not a speed edit of the window
+MANNER = rf"(?:quick|fast|slow|rapid|brief|short|tiny|small|big|sudden)\w*(?= (?:{ACTION_NOUNS})\b)"
 REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|leave out|give up"
-          r"|tak(?:e|es|ing) (?:out|away)|get(?:s|ting)? rid of")
+          r"|(?:get|gets|got|getting) rid of|tak(?:e|es|ing) (?:out|away|off)|eliminat\w*|omit\w*"
+          r"|ditch\w*|scrap\w*|cancel\w*|los(?:e|es|ing)|erase\w*"
+          r"|shouldn t|should not|must not|mustn t|never|won t|will not|wouldn t|would not"
+          r"|(?:any ?more|any longer)$|(?<=\w )(?:still|motionless)$"
+          rf"|drop(?:s|ped|ping)?(?= (?:(?:the|his|her|that|all the|any) )?(?:\w+ )?(?:{ACTION_NOUNS})\b)")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
 STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|ing)?"
         r"|freez(?:e|es|ing) in place|stay(?:s)? still"
@@ -285,12 +301,29 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
 #   instead: the named part takes the action, the part that did it stops;
 #   only: the named parts alone change (the plan's parts; the others are held);
 #   other/opposite: the side that does not act in the source (read with the body part).
-MODIFIERS = {"only": r"only|solely|alone|just|nothing but|not both|and not the other"
+# "just" restricts only before a side ("raise just the right arm"); elsewhere it is filler
+# ("he just stands there", "for just a second")
+MODIFIERS = {"only": r"only|solely|alone"
+                     r"|(?<!instead of )just(?= (?:(?:the|his|her|one|a) )?(?:left|right|one|single)\b)"
+                     r"|nothing but|not both|and not the other|exclusively"
+                     r"|by (?:itself|themselves|himself|herself)|on (?:its|their|his|her) own"
+                     r"|and nothing else|no other"
                      r"|but not (?:the )?(?:left|right|other|opposite)(?: one| side| hand| arm| leg| foot)?",
-             "instead": r"instead(?: of)?|rather than|in place of|not the (?:left|right)(?: one)?"}
+             # "instead of just the one": the other side too (both named)
+             "instead": r"instead(?: of)?|rather than|in place of|(?:would|d) rather|prefer(?:ably)?"
+                        r"|make it(?= (?:the )?(?:left|right|other|opposite)\b)"
+                        r"|not (?:(?:the|his|her|your|my) )?(?:left|right)(?: one| side| hand| arm| leg| foot)?"
+                        rf"|(?:do )?(?:the )?same(?: thing| motion| move| (?:{ACTION_NOUNS}))?(?: but)?"
+                        r"(?= (?:(?:with|using|on) )?(?:(?:the|his|her|your) )?(?:left|right|other|opposite)\b)"
+                        # "use the left hand" (no other verb): the named side takes the action over
+                        r"|(?:use|using)(?= (?:(?:the|his|her|your) )?(?:left|right) (?:hand|arm|leg|foot|one)s?$)"
+                        r"|(?:switch|swap|chang)\w*(?: over)? to(?= (?:the |his |her )?(?:left|right)\b)"}
 OTHER_SIDE = r"other|opposite"
 # "switch hands", "swap legs": the paired part that does not act takes the action over
 SWITCH = r"switch(?:es|ed|ing)?|swap(?:s|ped|ping)?|trad(?:e|es|ing)|exchang(?:e|es|ing)|chang(?:e|es|ing)"
+# "replace the wave with a bow", "swap the right arm for the left": what follows is replaced
+REPLACE = r"replac(?:e|es|ed|ing)|substitut(?:e|es|ing)|swap(?:s|ped|ping)?|trad(?:e|es|ing)" \
+          r"|exchang(?:e|es|ing)"
 # nouns of an action: "the raising of the hand" names the hand as the moving part
 NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 
@@ -306,8 +339,11 @@ PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 # where it already is: "wait a bit on the spot" (no edit of its own; "stay in place" is a STOP)
 IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
 # "keep the rest", "everything else the same": what the plan's parts hold anyway
-THE_REST = (r"(?:(?:keep|leave) )?(?:the rest|everything else|all else|the others?)"
-            r"(?: (?:the same|as (?:it )?is|as it was|unchanged|alone))?")
+# ("the others", not "the other": "use the other leg" names a side)
+THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|all else|the others|the remainder)"
+            r"(?: of (?:it|the (?:clip|motion|animation)))?"
+            r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before))?"
+            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)")
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
             r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
@@ -377,4 +413,5 @@ points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
 over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
+i we us want wants wanted wanna d ll m ve re used doing which
 """.split())
