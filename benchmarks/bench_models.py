@@ -56,9 +56,14 @@ def main() -> None:
     book = models.generator.codebook          # the decoder reads the same codebook's grids
     grid = rng.integers(0, book.sizes, size=(49, book.num_categories))
     t = best_of(lambda: models.decoder.decode_levels(grid), repeats=20)
-    print(f"decode 49 steps -> 196 frames (incl. features -> joints): {t * 1e3:.1f} ms (target <= 20 ms)")
+    print(f"decode 49 random steps -> 196 frames (incl. features -> joints): {t * 1e3:.1f} ms (target <= 20 ms)")
     text = "a person waves with the left hand"
-    generate_grids(models, text)  # embeds the text once (cached afterwards)
+    generated = generate_grids(models, text)[0]  # embeds the text once (cached afterwards)
+    # a generated grid is coherent, as real ones are: the passes' cost on what users decode
+    for conform, label in ((False, "the network alone"), (("turns",), "+ turns (the studio's live path)"),
+                           (True, "+ turns + poses (como decode, generation)")):
+        t = best_of(lambda conform=conform: models.decoder.decode_levels(generated, conform=conform), repeats=20)
+        print(f"decode a generated 49-step grid, {label}: {t * 1e3:.1f} ms (target <= 20 ms)")
     named = {"left hand": "left hand raised above the head"}   # names a state: a steered pass too
     # the text names a side: with side contrast on, the mirrored text's sequence joins the batch
     for label, keywords, guidance, contrast in (
