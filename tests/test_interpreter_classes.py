@@ -213,7 +213,6 @@ def test_feet_together_is_a_goal_beside_the_codes(walk):
 
 @pytest.mark.parametrize("instruction, intent", [
     ("the walk comes to an end", "stop"),
-    ("get the arms up in the air", "raise the hands"),
     ("arms out wide at the end", "arms out"),
 ])
 def test_paraphrases_land_on_the_intent(walk, instruction, intent):

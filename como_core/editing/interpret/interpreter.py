@@ -298,6 +298,7 @@ class Interpreter:
         if replaced is not None:
             modifiers.setdefault("instead", 0)
         stop = bool(r.find(V.STOP, "stop"))
+        folds = bool(r.find(V.FOLD, "direction: lean forward"))
         a = Anchors(
             whens=whens, said=said, replaced=replaced,
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
@@ -313,6 +314,8 @@ class Interpreter:
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
+        if folds and not any(d.default_part == "torso" for d, _ in a.directions):
+            a.directions.insert(0, (V.LEAN_FORWARD, "verb"))
         a.markers = [V.COMPARATIVE_MARKERS[m[0]]
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
         a.markers += [-1] if fewer else []
@@ -389,6 +392,8 @@ class Interpreter:
         c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported],
                    match=match)
         self.resolve_other_side(c)
+        if kind == "direction":
+            self.resolve_vague_sides(c)
         if kind in ("action", "direction") and ({"instead", "only"} & set(a.modifiers)
                                                 or c.other_side) and self.acting_elsewhere(c):
             kind = "substitute"              # the source does it on another side: move it over
@@ -543,7 +548,9 @@ class Interpreter:
         """(Contact, target sides) for "on the hips", "touch the left knee", ..."""
         found = []
         for contact in T.CONTACTS:
-            pattern = (rf"(?<!closer )(?<!nearer )(?:{T.CONTACT_LEAD})(?:(?:the|his|her|their|each"
+            # "bend at the waist" says where the body folds (a lean), not a contact
+            pattern = (rf"(?<!closer )(?<!nearer )(?<!bend )(?<!bends )(?<!bent )(?<!bending )"
+                       rf"(?:{T.CONTACT_LEAD})(?:(?:the|his|her|their|each"
                        rf"|both) )?(?:(?P<side>left|right|both|other|opposite) )?"
                        rf"(?:(?:the|his|her) )?(?:{contact.pattern})")
             for m in r.find(pattern, f"contact: {contact.name}"):
@@ -559,7 +566,7 @@ class Interpreter:
             forms = f"(?P<pl>{part.plural})|(?P<sg>{part.singular})" if part.plural else \
                 f"(?P<sg>{part.singular})"
             pattern = rf"(?:(?P<s1>left|right|both|{V.OTHER_SIDE})(?: and (?P<s2>left|right))? )?" \
-                      rf"(?:(?:the|his|her|their) )?(?:{forms})"
+                      rf"(?:(?:the|his|her|their|your|my) )?(?:{forms})"
             for m in r.find(pattern, "body part"):
                 before = r.text[:m.start()]
                 # "the other hand"; "switch hands": the other one takes over
@@ -569,7 +576,7 @@ class Interpreter:
                     s for word in (m["s1"], m["s2"]) if word for s in V.SIDES[word]))
                 if part.plural and not sides and m["pl"] and not other:
                     sides = ("L", "R")
-                ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their) )?$", before)
+                ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their|your|my) )?$", before)
                 if ref and re.search(rf"\b(?:{V.NOMINAL}) of (?:(?:the|his|her|their) )?$", before):
                     ref = None                  # "the raising of the hand": the hand moves
                 found.append(Mention(part, sides, m[0], ref is not None, other))
@@ -645,6 +652,22 @@ class Interpreter:
             m.other, c.other_side = False, True
             c.r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (the "
                                   f"{V.SIDE_NAMES[acting]} one acts in the source)")
+
+    def resolve_vague_sides(self, c: Clause) -> None:
+        """"lower the arm", "less knee bend": a paired part named without a side is the side
+        that acts (or moves the most) in the source; failing that, both for a joint's bend
+        (V.BOTH_WHEN_VAGUE: people bend both knees), else it stays vague and is asked about."""
+        for m in c.a.moving:
+            if not m.ambiguous or m.other:
+                continue
+            side = self.acting_side(c, m.part)
+            if side is not None:
+                m.sides = (side,)
+                c.r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[side]} one (it acts in "
+                                      f"the source)")
+            elif any(d.moves[0][0] in V.BOTH_WHEN_VAGUE for d, _ in c.a.directions):
+                m.sides = ("L", "R")
+                c.r.understood.append(f"'{m.text}' = both")
 
     # -- the builders, one per kind -------------------------------------------------------------
 

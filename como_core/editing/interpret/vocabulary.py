@@ -69,13 +69,15 @@ _BACKWARD = (("relpos_z", "behind"),)
 
 # In match order: longer phrases first, so that "lean back" is not read as "lean" + "back".
 DIRECTIONS: tuple[Direction, ...] = (
-    Direction("lean forward", r"bow(?:s|ed|ing)?(?: even)? (?:deeper|lower|further|farther|more)"
+    Direction("lean forward", r"bow(?:s|ed|ing)? (?:\w+ ){0,3}?(?:deeper|lower|further|farther|more)"
               r"(?: forwards?| down)?|(?:a )?deeper bow"
               r"|lean(?:s|ed|ing)? (?:further|more|even more|deeper) (?:forwards?|over)",
               "comparative", _FORWARD, "torso"),
     Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
     Direction("lean forward", r"lean(?:s|ed|ing)?(?: forwards?| over)?|bow(?:s|ed|ing)?"
-              r"|bend(?:s|ing)? (?:down|over|forwards?)", "verb", _FORWARD, "torso"),
+              r"|bend(?:s|ing)? (?:down|over|forwards?)"
+              r"|(?:bend|curve|round|curl)(?:s|ed|ing)? (?:the |your |his |her )?(?:back|spine|upper body|torso)"
+              r"|stoop(?:s|ed|ing)?(?: over| down| forwards?)?", "verb", _FORWARD, "torso"),
     Direction("bend", r"deeper|more bent", "comparative", _BEND),
     Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?|fold(?:s|ed|ing)?", "verb", _BEND),
     Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
@@ -84,7 +86,8 @@ DIRECTIONS: tuple[Direction, ...] = (
               "verb", _STRAIGHTEN),
     Direction("raise", r"higher", "comparative", _RAISE),
     Direction("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?|upwards?|up|high|above|overhead"
-              r"|skywards?|aloft|off the (?:ground|floor)|over(?= (?:the |his |her )?head)",
+              r"|skywards?|aloft|off the (?:ground|floor)|over(?= (?:the |his |her |your |their |my )?head)"
+              r"|(?:up )?in(?:to)? the air|pick(?:s|ed|ing)? up",
               "verb", _RAISE),
     # "lower the hand" is a verb; "keep the hand lower" a comparative
     Direction("lower", r"(?<=\w )lower", "comparative", _LOWER),
@@ -104,6 +107,17 @@ DIRECTIONS: tuple[Direction, ...] = (
               (("relpos_x", "at the right of"),)),
 )
 
+LEAN_FORWARD = next(d for d in DIRECTIONS if d.name == "lean forward" and d.kind == "verb")
+
+# "bend at the waist", "fold forward from the hips": the torso leans; read before the body parts
+# (the waist and hips are where it folds, not what moves)
+FOLD = (r"(?:bend(?:s|ing)?|bent|fold(?:s|ed|ing)?|hinge(?:s|d|ing)?|lean(?:s|ed|ing)?|tip(?:s|ped|ping)?)"
+        r"(?: over| down| forwards?)? (?:at|from) (?:the |your |his |her )?(?:waist|hips?)")
+
+# a paired part named without a side, when the source does not show which: both, for these
+# threshold types of a direction ("bend the knee more" in a walk)
+BOTH_WHEN_VAGUE = ("angle",)
+
 # "don't bend the knees as much", "not so high": (the negation, the degree) read as "less".
 NOT_AS_MUCH = (r"don t|dont|do not|does not|doesn t|not",
                r"(?:as|so|that|too) (?:much|far|deep(?:ly)?|high|wide|hard|low|bent)")
@@ -111,7 +125,8 @@ NOT_AS_MUCH = (r"don t|dont|do not|does not|doesn t|not",
 STATE_VERBS = r"stays?|remains?|keeps?|goes|go|comes?|hangs?|rests?|is|does|should"
 
 # Words that make any direction comparative; -1 turns it around ("less bent" = straighter).
-COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "less": -1}
+COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "less": -1,
+                       "shallower": -1}
 
 # "swing the arms more" (a part or an action with more/less and no direction): how much wider
 # its angles and distances swing about their median.
@@ -387,4 +402,5 @@ you your yourself like bit part stand stands standing with gap between across sa
 swap switch reach reaches reaching almost nearly loose loosely naturally freely normally point
 points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
+ur u ya yo pls plz kindly kinda sorta okay ok hey yeah alright maybe
 """.split())

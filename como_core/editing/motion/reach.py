@@ -24,7 +24,7 @@ LIMB_ENDS = ("_wrist", "_ankle")       # the ends of the two-bone limbs (shoulde
 LIMB_MIDDLES = ("_elbow", "_knee")
 
 
-def _heading_basis(joints: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+def heading_basis(joints: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     """(T, 3, 3) rows: the body's left, up and forward directions in world coordinates."""
     fwd = facing_directions(joints, skeleton)                                # (T, 3)
     left = np.stack([fwd[:, 2], np.zeros(len(fwd)), -fwd[:, 0]], axis=-1)
@@ -42,10 +42,10 @@ def goal_points(joints: np.ndarray, goal: JointGoal, skeleton: Skeleton = SMPL22
     else:
         base = j[:, skeleton.index(goal.target)]
     return base + np.einsum("k,tkd->td", np.asarray(goal.offset, np.float64),
-                            _heading_basis(j, skeleton))
+                            heading_basis(j, skeleton))
 
 
-def _weights(frames: tuple[int, int], T: int, ease: int) -> np.ndarray:
+def eased_weights(frames: tuple[int, int], T: int, ease: int) -> np.ndarray:
     """(T,) 1 over [a, b), a smoothstep down to 0 over ``ease`` frames each side."""
     t = np.arange(T)
     a, b = frames
@@ -79,17 +79,17 @@ def reach_goals(joints: np.ndarray, goals, movable: np.ndarray, codebook=None,
         a, b = max(0, step * steps[0]), min(T, step * steps[1])
         if a >= b or not movable[end]:
             continue
-        w = _weights((a, b), T, ease)[:, None]                                   # (T, 1)
+        w = eased_weights((a, b), T, ease)[:, None]                                   # (T, 1)
         if name.endswith(LIMB_ENDS) and movable[mid]:
             # bend towards the plan's aim for the middle joint, if it has one, else as it bent
             bend = next((h for h in joint_goals if h.joint == skeleton.joints[mid]), None)
             pole = goal_points(j, bend, skeleton) if bend is not None else j[:, mid]
             new_mid, new_end = two_bone(j[:, parents[mid]], j[:, mid], j[:, end], where(j), pole)
-            _move(j, mid, w * (new_mid - j[:, mid]), parents, keep=end)
-            _move(j, end, w * (new_end - j[:, end]), parents)
+            move_joint(j, mid, w * (new_mid - j[:, mid]), parents, keep=end)
+            move_joint(j, end, w * (new_end - j[:, end]), parents)
         elif name.endswith(LIMB_MIDDLES) and not any(c in aimed for c in _children(end, parents)):
             tip = _children(end, parents)[0]
-            _move(j, end, w * (_swing(j[:, mid], j[:, end], j[:, tip], where(j)) - j[:, end]),
+            move_joint(j, end, w * (_swing(j[:, mid], j[:, end], j[:, tip], where(j)) - j[:, end]),
                   parents, keep=tip)
     return j
 
@@ -122,13 +122,13 @@ def _children(k: int, parents) -> list[int]:
     return [c for c in range(len(parents)) if parents[c] == k]
 
 
-def _move(j: np.ndarray, k: int, delta: np.ndarray, parents, keep: int | None = None) -> None:
+def move_joint(j: np.ndarray, k: int, delta: np.ndarray, parents, keep: int | None = None) -> None:
     """Joint ``k`` moved by ``delta`` (T, 3) with everything below it, except the subtree from
     ``keep`` (a child the caller places itself, or holds)."""
     j[:, k] += delta
     for c in range(len(parents)):
-        held = keep is not None and (c == keep or _descends(c, keep, parents))
-        if _descends(c, k, parents) and not held:
+        held = keep is not None and (c == keep or descends(c, keep, parents))
+        if descends(c, k, parents) and not held:
             j[:, c] += delta
 
 
@@ -177,7 +177,7 @@ def _apart(goals, codebook, skeleton) -> list:
     return out
 
 
-def _descends(c: int, k: int, parents) -> bool:
+def descends(c: int, k: int, parents) -> bool:
     """Whether joint ``c`` lies below joint ``k`` in the tree."""
     while c >= 0:
         c = parents[c]

@@ -36,6 +36,7 @@ from ...posecodes import STEP
 from ...skeleton import SMPL22
 from ..parts import Hold
 from ..plan import RootGoal
+from .bend import bend_hinges
 from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet, released_feet
 from .physics import floor_heights
 from .reach import reach_goals, reached_codes
@@ -281,15 +282,25 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
     # limbs that goals place far from the draft are put near their targets first (reach.py);
     # where they moved, refinement holds the codes the reached pose reads as (the goal decides
     # where the hand goes, the codes only said roughly)
-    reached = reach_goals(draft, goals, Hold(parts, codebook.skeleton).joints, codebook, STEP)
+    hold = Hold(parts, codebook.skeleton)
+    reached = reach_goals(draft, goals, hold.joints, codebook, STEP)
     target_grid = reached_codes(reached, draft, edited_grid, codebook)
+    # knees and elbows the edit bends far are set there first (bend.py): refinement's steps
+    # are short, and a straightened stance knee needs the pelvis to rise
+    reached = bend_hinges(reached, rt.joints, target_grid, focus, goals, hold.joints, codebook,
+                          STEP, height_free=not hold.height)
     out = refine(reached, target_grid, steps, codebook, focus=focus, goals=tuple(goals),
                  parts=tuple(parts), reference=rt.joints, pace=rt.pace)
     # the goals' limbs back on their targets (refinement's first steps jostle a pose that
     # already holds), then the contacts and the root's goals once more: the codes may have
     # pulled a foot up
-    out = reach_goals(out, goals, Hold(parts, codebook.skeleton).joints, codebook, STEP)
-    return grounded(out, source_joints, source_grid, edited_grid, goals, parts)
+    out = reach_goals(out, goals, hold.joints, codebook, STEP)
+    out = grounded(out, source_joints, source_grid, edited_grid, goals, parts)
+    # the foot lock bends a straightened stance knee again (its hip stays): once more, the
+    # feet kept where the lock put them
+    bent = bend_hinges(out, rt.joints, target_grid, focus, goals, hold.joints, codebook, STEP,
+                       height_free=not hold.height)
+    return out if bent is out else lift_above_floor(bent)
 
 
 def crossfade_refined(decoder, source_joints: np.ndarray, source_grid: np.ndarray,
