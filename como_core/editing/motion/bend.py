@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..plan import JointGoal, MeasureGoal, RootGoal
+from ..plan import JointGoal, MeasureGoal, PoseGoal, RootGoal
 from .footing import EASE, two_bone
 from .physics import FLOOR_QUANTILE, contacts, floor_heights, foot_joints
 from .reach import descends, eased_weights, heading_basis, move_joint
@@ -100,7 +100,8 @@ def bend_hinges(draft: np.ndarray, reference, grid, focus, goals, movable: np.nd
     skeleton = codebook.skeleton
     j = np.asarray(draft, np.float64).copy()
     want = wanted_angles(j, reference, grid, focus, goals, codebook, step)
-    want = {m: w for m, w in want.items() if movable[m] and np.isfinite(w).any()}
+    placed = _placed_limbs(goals, skeleton)
+    want = {m: w for m, w in want.items() if movable[m] and m not in placed and np.isfinite(w).any()}
     if not want:
         return np.asarray(draft, np.float32)
     parents = skeleton.parents
@@ -170,6 +171,69 @@ def _above_floor(j, floor, parents) -> None:
         new_knee, new_ankle = two_bone(j[:, hip], j[:, knee], j[:, ankle], goal, j[:, knee])
         move_joint(j, knee, new_knee - j[:, knee], parents, keep=ankle)
         move_joint(j, ankle, new_ankle - j[:, ankle], parents)
+
+
+def lean_trunk(draft: np.ndarray, reference, goals, movable: np.ndarray, codebook,
+               step: int = 4, ease: int = EASE) -> np.ndarray:
+    """(T, J, 3): ``draft`` with the trunk turned forward or back about the pelvis (the body
+    above the hips: a bow bends there) until the neck is as far ahead of the pelvis as each
+    MeasureGoal on that offset asks (the reference's offset plus its margin, at most nearly
+    horizontal); the legs stay. Refinement's small steps fall short of a deep bow."""
+    skeleton = codebook.skeleton
+    j = np.asarray(draft, np.float64).copy()
+    T = len(j)
+    neck = skeleton.index("neck")
+    ref = None if reference is None else np.asarray(reference, np.float64)
+    trunk = [k for k in range(len(skeleton.joints)) if k == skeleton.index("spine1")
+             or descends(k, skeleton.index("spine1"), skeleton.parents)]
+    turn = np.zeros(T)
+    for g in goals:
+        cat = codebook.categories[g.category] if isinstance(g, MeasureGoal) else None
+        if cat is None or cat.type.name != "relpos_z" or set(cat.joints) != {"neck", "pelvis"} \
+                or ref is None or not movable[[neck, trunk[0]]].all():
+            continue
+        sign = 1.0 if cat.joints[0] == "neck" else -1.0
+        frames = np.arange(max(0, step * g.steps[0]), min(T, step * g.steps[1]))
+        frames = frames[np.isfinite(ref[frames]).all(axis=(1, 2))]
+        if not len(frames):
+            continue
+        basis = heading_basis(j, skeleton)                                   # (T, 3, 3)
+        ref_basis = heading_basis(ref[frames], skeleton)
+        v = j[frames, neck] - j[frames, 0]
+        ahead, up = (v * basis[frames, 2]).sum(-1), (v * basis[frames, 1]).sum(-1)
+        length = np.hypot(ahead, up)
+        was = ((ref[frames, neck] - ref[frames, 0]) * ref_basis[:, 2]).sum(-1)
+        goal = np.clip(was + sign * g.direction * g.margin, -0.5 * length, 0.97 * length)
+        now = np.arctan2(ahead, up)
+        aim = np.arcsin(goal / length)
+        more = (aim - now) * g.direction * sign > 0            # only where it falls short
+        turn[frames] = np.where(more, aim - now, turn[frames])
+    if not turn.any():
+        return np.asarray(draft, np.float32)
+    w = np.zeros(T)
+    w = np.maximum(w, _weights_of(turn != 0, ease))
+    turn = np.interp(np.arange(T), np.flatnonzero(turn != 0), turn[turn != 0]) * w
+    axis = heading_basis(j, skeleton)[:, 0]                  # the body's left: up turns forward
+    pivot = j[:, 0]
+    for k in trunk:
+        j[:, k] = pivot + _rotate(j[:, k] - pivot, axis, turn)
+    return j.astype(np.float32)
+
+
+def _placed_limbs(goals, skeleton) -> set[int]:
+    """The hinges whose limb a goal places: a JointGoal on its end (reach.py puts the wrist or
+    ankle there) or a PoseGoal on its part (the source's pose plays there)."""
+    out = set()
+    for k, name in enumerate(skeleton.joints):
+        below = [c for c in range(len(skeleton.parents)) if skeleton.parents[c] == k]
+        if not name.endswith(tuple(BEND_TOWARD)) or not below:
+            continue
+        end = skeleton.joints[below[0]]
+        if any(isinstance(g, JointGoal) and (g.joint == end or g.target == end != g.joint and g.joint != name)
+               for g in goals) or any(
+                isinstance(g, PoseGoal) and skeleton.body_part[k] in g.parts for g in goals):
+            out.add(k)
+    return out
 
 
 def _feet(parents, floor) -> list[list[int]]:

@@ -36,7 +36,7 @@ from ...posecodes import STEP
 from ...skeleton import SMPL22
 from ..parts import Hold
 from ..plan import RootGoal
-from .bend import bend_hinges
+from .bend import bend_hinges, lean_trunk
 from .footing import bound_root_speed, lift_above_floor, lock_feet, plant_feet, released_feet
 from .physics import floor_heights
 from .reach import reach_goals, reached_codes
@@ -287,6 +287,7 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
     target_grid = reached_codes(reached, draft, edited_grid, codebook)
     # knees and elbows the edit bends far are set there first (bend.py): refinement's steps
     # are short, and a straightened stance knee needs the pelvis to rise
+    reached = lean_trunk(reached, rt.joints, goals, hold.joints, codebook, STEP)
     reached = bend_hinges(reached, rt.joints, target_grid, focus, goals, hold.joints, codebook,
                           STEP, height_free=not hold.height)
     out = refine(reached, target_grid, steps, codebook, focus=focus, goals=tuple(goals),
