@@ -119,6 +119,9 @@ class Anchors:
     unsupported: list
     replaced: tuple | None = None     # "instead of waving": (Sign or None, side or None)
     pose: P.Pose | None = None        # a pose described freely (poses.py), from the meaning matcher
+    degrees: float | None = None      # an angle said in degrees ("bent at a right angle")
+    doing: list = field(default_factory=list)   # "the waving arm": actions that say which side
+    height: str | None = None         # "to shoulder height": a body point the hand goes to (T.HEIGHTS)
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
 
@@ -298,7 +301,14 @@ class Interpreter:
         if replaced is not None:
             modifiers.setdefault("instead", 0)
         stop = bool(r.find(V.STOP, "stop"))
-        folds = bool(r.find(V.FOLD, "direction: lean forward"))
+        early = [V.VERB_DIRECTIONS[name] for name, pattern in V.EARLY_DIRECTIONS
+                 if r.find(pattern, f"direction: {name}")]
+        angle = next((V.RIGHT_ANGLE if m[1] else float(m[2]) for m in r.find(V.ANGLE, "angle")), None)
+        doing = [x.name for x in V.ACTIONS if x.sided
+                 and r.find(rf"(?:{x.pattern}){V.ACTING_PART}", f"which side: the one that does {x.name}")]
+        doing += [name for name, pattern in V.ACTING_DIRECTIONS
+                  if r.find(rf"(?:{pattern}){V.ACTING_PART}", f"which side: the one that does {name}")]
+        height = next((m["h"] or m["h2"] for m in r.find(V.HEIGHT, "height")), None)
         a = Anchors(
             whens=whens, said=said, replaced=replaced,
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
@@ -314,11 +324,15 @@ class Interpreter:
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
-        if folds and not any(d.default_part == "torso" for d, _ in a.directions):
-            a.directions.insert(0, (V.LEAN_FORWARD, "verb"))
+        said = {d.name for d, _ in a.directions}
+        a.directions[:0] = [(d, "verb") for d in early if d.name not in said]
         a.markers = [V.COMPARATIVE_MARKERS[m[0]]
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
         a.markers += [-1] if fewer else []
+        a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
+        a.degrees = angle
+        a.doing = doing
+        a.height = height
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         if selection is not None:
             r.understood.append(f"selection {span(*selection)}")
@@ -343,6 +357,9 @@ class Interpreter:
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
+            if self.restates(m[0], grid, c):
+                c.r.understood.append(f"'{m[0]}' (a comparison: it says the same)")
+                return c
             # the comparison must say the pose the rest reads as ("like a flamingo" does not
             # illustrate a raised hand)
             intent = next((it for it in matcher.intents
@@ -352,6 +369,19 @@ class Interpreter:
                 raise exc from None
             c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
             return c
+
+    def restates(self, comparison: str, grid, c: Clause) -> bool:
+        """Whether a comparison only says again what the rest does ("raise the knee high, like
+        marching", "bend forward at the waist, like bowing"): every word of it is read by the
+        word tables (or is filler, V.SIMILE_FILLER) and what they read agrees with the rest: its
+        actions and directions are the rest's."""
+        words = Reading(re.sub(rf"^(?:{'|'.join(('like', 'as if', 'as though'))})\s*", "", comparison))
+        a = self.read(words, grid, None)
+        if [w for w in words.leftover() if w not in V.SIMILE_FILLER] or a.unsupported:
+            return False
+        said = {x.name for x in a.actions} | {d.name for d, _ in a.directions}
+        ours = {x.name for x in c.a.actions} | {d.name for d, _ in c.a.directions}
+        return bool(said) and said <= ours | {"walk"} and not (a.moods or a.contacts or a.mentions)
 
     def clause_once(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
                     prefix: Anchors | None = None, wait: bool = True,
@@ -660,7 +690,9 @@ class Interpreter:
         for m in c.a.moving:
             if not m.ambiguous or m.other:
                 continue
-            side = self.acting_side(c, m.part)
+            doing = [D.SIGN_BY_NAME[n] for n in c.a.doing if n in D.SIGN_BY_NAME]
+            acting = [s for sign in doing for s in self.acting(c, sign)]
+            side = acting[0] if len(set(acting)) == 1 else self.acting_side(c, m.part)
             if side is not None:
                 m.sides = (side,)
                 c.r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[side]} one (it acts in "
@@ -917,22 +949,72 @@ class Interpreter:
         return steps
 
     def build_direction(self, c: Clause) -> list[Step]:
+        if not c.a.moving and any(d.default_part for d, _ in c.a.directions):
+            # "bow way lower": a direction without a part of its own says how the other goes
+            c.a.directions = [(d, k) for d, k in c.a.directions if d.default_part]
         comparative = bool(c.a.markers) or any(k == "comparative" for _, k in c.a.directions)
         steps = self.edits.modify(c.r, c.grid, c.window, c.a.directions, c.a.mentions,
                                   comparative, c.a.strength, self.less(c))
         moving = c.a.moving or [Mention(p, (), p.name, False) for p in V.PARTS
                                 for d, _ in c.a.directions if p.name == d.default_part]
         c.parts |= {bp for m in moving for bp in m.body_parts()}
-        if comparative:
+        hinges = self.hinges_of(c) if c.a.degrees is not None else []
+        if c.a.degrees is not None and not hinges:
+            if not any(d.name in T.DEEP for d, _ in c.a.directions):
+                raise EditNotUnderstood(f"{c.r.text!r}: an angle in degrees is for a knee, an "
+                                        f"elbow or the trunk's lean")
+            # "bow almost 90 degrees": a deep bow (the goal's margin, past the source's)
+            c.a.strength = "strong" if c.a.degrees >= V.DEEP_DEGREES else c.a.strength
+        if hinges:
+            steps = self.at_degrees(c, steps, hinges)
+        elif comparative:
             self.degree_goals(c, steps)
         else:
             self.bend_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
-        if not comparative and not c.a.contacts:
+        if c.a.height is not None:
+            self.height_goals(c)
+        elif not comparative and not c.a.contacts:
             steps += self.direction_pose(c)
         self.apart_goals(c, comparative)
         return steps
+
+    def height_goals(self, c: Clause) -> None:
+        """"raise the arms to shoulder height": each named hand reaches out at the height of
+        that body point (targets.HEIGHTS: a JointGoal from its own shoulder)."""
+        hands = [(m, side) for m in c.a.moving if P.LIMB_OF.get(m.part.name) == "arm" for side in m.sides]
+        if not hands:
+            raise EditNotUnderstood(f"{c.r.text!r}: a height ('{c.a.height} height') is where a "
+                                    f"hand goes; name the hand or arm")
+        x, y, z = T.HEIGHTS[c.a.height]
+        for _, side in hands:
+            c.goals.append(JointGoal(f"{side}_wrist", f"{side}_shoulder", c.window, T.HEIGHT_WITHIN,
+                                     (x if side == "R" else -x, y, z)))
+
+    def hinges_of(self, c: Clause) -> list:
+        """The angle categories of the knees and elbows the clause's moving parts hold."""
+        hinges = []
+        for m in c.a.moving:
+            for joint in m.part.joints:
+                kind = joint.split("_", 1)[1]
+                for side in m.sides:
+                    cat = self.edits.by_name.get(("angle", f"{side}-{kind}"))
+                    if cat is not None and cat not in hinges:
+                        hinges.append(cat)
+        return hinges
+
+    def at_degrees(self, c: Clause, steps: list[Step], hinges: list) -> list[Step]:
+        """"keep the elbow bent at a right angle": the named hinges' angle codes set to the
+        level holding that angle over the window (bend.py then puts the joint inside it)."""
+        s, e = c.window
+        out = [st for st in steps if st.op.args.get("category") not in {h.id for h in hinges}]
+        for cat in hinges:
+            level = int(np.searchsorted(np.asarray(cat.type.cuts), c.a.degrees - 1e-6))
+            out.append(Step(Operation("set_codes", {"category": cat.id, "start": s,
+                                                    "levels": [level] * (e - s)}),
+                            f"{cat.meaning}: {cat.type.words[level]}"))
+        return out
 
     # -- poses: where the limbs go, relative to the body (poses.py) -----------------------------
 
@@ -963,7 +1045,9 @@ class Interpreter:
         leg), else both or, for a one-sided pose, the right one."""
         named = tuple(dict.fromkeys(side for m in c.a.moving if P.LIMB_OF.get(m.part.name) == pose.limb
                                     for side in m.sides))
-        if pose.support and named:
+        # "stand on the left leg": the right one lifts; "lift the left leg": the left one does
+        lifted = any(d.name == "raise" for d, _ in c.a.directions)
+        if pose.support and named and not lifted:
             if len(named) > 1:
                 raise EditNotUnderstood(f"{c.r.text!r}: '{pose.name}' stands on one {pose.limb}; "
                                         f"say which (left or right)")
@@ -1027,14 +1111,21 @@ class Interpreter:
                     c.goals.append(MeasureGoal(cat.id, c.window, sign, margin))
 
     def deep_goals(self, c: Clause) -> None:
-        """A bow is deeper than its code: a MeasureGoal past the source (targets.DEEP)."""
+        """A bow is deeper than its code: a MeasureGoal past the source (targets.DEEP); "bow
+        less" goes back from the source's by the type's margin (targets.MARGINS)."""
         for d, _ in c.a.directions:
             if d.name in T.DEEP and not any(isinstance(g, MeasureGoal) for g in c.goals):
                 type_name, name, direction, margin = T.DEEP[d.name]
                 cat = self.edits.by_name.get((type_name, name))
-                if cat is not None:
-                    strong = 1.5 if c.a.strength == "strong" or c.a.markers else 1.0
-                    c.goals.append(MeasureGoal(cat.id, c.window, direction, margin * strong))
+                if cat is None:
+                    continue
+                if self.less(c) < 0:
+                    margin = T.MARGINS.get(type_name, margin)
+                elif c.a.strength == "strong" or c.a.markers:
+                    margin *= 1.5
+                elif c.a.strength == "weak":
+                    margin *= 0.5
+                c.goals.append(MeasureGoal(cat.id, c.window, direction * self.less(c), margin))
 
     @staticmethod
     def less(c: Clause) -> int:

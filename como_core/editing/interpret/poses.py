@@ -166,6 +166,8 @@ DIRECTION_POSES = (
     (_ARM, frozenset({"spread", "straighten"}), "arms out to the sides", ()),
     (_ARM, frozenset({"lower"}), "arm hanging at the side", ()),
     (_FEET, frozenset({"spread"}), "feet apart", ()),
+    # "lift the right foot off the ground", "raise the left knee": that leg is the lifted one
+    (_FEET + ("knee",), frozenset({"raise"}), "stand on one leg", ()),
 )
 # actions of the vocabulary whose pose is held where the body goes (a crouch)
 ACTION_POSES = {"squat": "crouch"}

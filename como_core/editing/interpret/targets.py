@@ -126,10 +126,20 @@ MARGINS = {"angle": 15.0, "distance": 0.15, "relpos_x": 0.15, "relpos_y": 0.15,
 # pelvis (about 17 degrees); a bow or bending over is 30 degrees and more. Direction name →
 # (type, category name, direction, margin past the source).
 DEEP = {"lean forward": ("relpos_z", "neck vs pelvis", 1, 0.30),
-        "lean back": ("relpos_z", "neck vs pelvis", -1, 0.10)}
+        "lean back": ("relpos_z", "neck vs pelvis", -1, 0.10),
+        # upright: the trunk's tilt from the vertical well under the source's (bend.lean_trunk)
+        "stand upright": ("orientation", "pelvis vs neck", -1, 12.0)}
 # "bend the knees further", "less bend in the elbows": the angle itself moves this many degrees
 # past the source's per level shifted, on every frame (the codes' bins alone fall short: the
 # refinement reads them on sampled frames, and the decoder's bends are softer)
 MEASURED = {"angle": 7.0}
 BOUNDED = {("angle", 0), ("angle", -1), ("distance", 0), ("orientation", 0),
            ("orientation", -1), ("ground", 0)}
+
+
+# "raise the arms to shoulder height": where the wrist goes, from its own shoulder, by the body
+# point said (heading frame, right side; about an arm's length, so the arm reaches out there)
+HEIGHTS = {"shoulder": (0.0, 0.0, 0.55), "eye": (0.0, 0.2, 0.5), "head": (0.0, 0.25, 0.48),
+           "chest": (0.0, -0.15, 0.52), "belly": (0.0, -0.3, 0.45), "stomach": (0.0, -0.3, 0.45),
+           "waist": (0.0, -0.38, 0.38), "hip": (0.0, -0.42, 0.33)}
+HEIGHT_WITHIN = 0.10

@@ -26,17 +26,18 @@ class Part:
 
 
 PARTS: tuple[Part, ...] = (
-    Part("hand", r"hand|wrist|palm|fist", r"hands|wrists|palms|fists", ("{s}_wrist",), ("{side} hand",)),
+    Part("hand", r"hand|wrist|palm|fist|mitt|paw", r"hands|wrists|palms|fists|mitts|paws", ("{s}_wrist",),
+         ("{side} hand",)),
     Part("arm", r"arm", r"arms", ("{s}_elbow", "{s}_wrist"), ("{side} arm", "{side} hand")),
     Part("elbow", r"elbow", r"elbows", ("{s}_elbow",), ("{side} arm",)),
     Part("shoulder", r"shoulder", r"shoulders", ("{s}_shoulder",), ("{side} arm",)),
     Part("knee", r"knee", r"knees", ("{s}_knee",), ("{side} leg",)),
-    Part("leg", r"leg", r"legs", ("{s}_knee", "{s}_ankle", "{s}_foot"),
+    Part("leg", r"leg|shin|thigh", r"legs|shins|thighs", ("{s}_knee", "{s}_ankle", "{s}_foot"),
          ("{side} leg", "{side} foot")),
     Part("foot", r"foot|ankle", r"feet|ankles", ("{s}_foot", "{s}_ankle"), ("{side} foot",)),
     Part("hip", r"hip|waist", r"hips", ("{s}_hip",), ("{side} leg",)),
-    Part("head", r"head|neck", None, ("neck",), ("head",)),
-    Part("torso", r"torso|upper body|body|chest|trunk", None, ("neck",), ("torso", "head")),
+    Part("head", r"head|neck|noggin|skull", None, ("neck",), ("head",)),
+    Part("torso", r"torso|upper body|body|chest|trunk|spine", None, ("neck",), ("torso", "head")),
 )
 
 SIDES = {"left": ("L",), "right": ("R",), "both": ("L", "R")}
@@ -69,11 +70,12 @@ _BACKWARD = (("relpos_z", "behind"),)
 
 # In match order: longer phrases first, so that "lean back" is not read as "lean" + "back".
 DIRECTIONS: tuple[Direction, ...] = (
-    Direction("lean forward", r"bow(?:s|ed|ing)? (?:\w+ ){0,3}?(?:deeper|lower|further|farther|more)"
+    Direction("lean forward", r"bow(?:s|ed|ing)? (?:\w+ ){0,4}?(?:deeper|lower|further|farther|more)"
               r"(?: forwards?| down)?|(?:a )?deeper bow"
               r"|lean(?:s|ed|ing)? (?:further|more|even more|deeper) (?:forwards?|over)",
               "comparative", _FORWARD, "torso"),
     Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
+    Direction("stand upright", r"upright posture", "verb", (("relpos_z", "ignored"),), "torso"),
     Direction("lean forward", r"lean(?:s|ed|ing)?(?: forwards?| over)?|bow(?:s|ed|ing)?"
               r"|bend(?:s|ing)? (?:down|over|forwards?)"
               r"|(?:bend|curve|round|curl)(?:s|ed|ing)? (?:the |your |his |her )?(?:back|spine|upper body|torso)"
@@ -81,12 +83,13 @@ DIRECTIONS: tuple[Direction, ...] = (
     Direction("bend", r"deeper|more bent", "comparative", _BEND),
     Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?|fold(?:s|ed|ing)?", "verb", _BEND),
     Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
-    Direction("straighten", r"straighten(?:s|ed|ing)?|straight|extend(?:s|ed|ing)?|unbend"
-              r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?",
+    Direction("straighten", r"straighten(?:s|ed|ing)?(?: out)?|straight|extend(?:s|ed|ing)?|unbend"
+              r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?|stiff(?:en|ened|ly)?|rigid",
               "verb", _STRAIGHTEN),
     Direction("raise", r"higher", "comparative", _RAISE),
     Direction("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?|upwards?|up|high|above|overhead"
-              r"|skywards?|aloft|off the (?:ground|floor)|over(?= (?:the |his |her |your |their |my )?head)"
+              r"|skywards?|aloft|off the (?:ground|floor)"
+              r"|over(?= (?:the |his |her |your |their |my )?(?:head|noggin|skull))"
               r"|(?:up )?in(?:to)? the air|pick(?:s|ed|ing)? up",
               "verb", _RAISE),
     # "lower the hand" is a verb; "keep the hand lower" a comparative
@@ -107,12 +110,22 @@ DIRECTIONS: tuple[Direction, ...] = (
               (("relpos_x", "at the right of"),)),
 )
 
-LEAN_FORWARD = next(d for d in DIRECTIONS if d.name == "lean forward" and d.kind == "verb")
+VERB_DIRECTIONS = {d.name: d for d in reversed(DIRECTIONS) if d.kind == "verb"}
 
-# "bend at the waist", "fold forward from the hips": the torso leans; read before the body parts
-# (the waist and hips are where it folds, not what moves)
-FOLD = (r"(?:bend(?:s|ing)?|bent|fold(?:s|ed|ing)?|hinge(?:s|d|ing)?|lean(?:s|ed|ing)?|tip(?:s|ped|ping)?)"
-        r"(?: over| down| forwards?)? (?:at|from) (?:the |your |his |her )?(?:waist|hips?)")
+# Directions said in phrases that other tables would take apart, read before them all:
+# "bend at the waist" (the waist is where the torso folds, not what moves), "dont bend the knees"
+# (a state, not an action taken away), "stand up straight" (the trunk, not the legs).
+_PRONOUN = r"(?:him|her|them|yourself|himself|herself) "
+EARLY_DIRECTIONS = (
+    ("lean forward", r"(?:bend(?:s|ing)?|bent|fold(?:s|ed|ing)?|hinge(?:s|d|ing)?|lean(?:s|ed|ing)?"
+                     rf"|tip(?:s|ped|ping)?) (?:{_PRONOUN})?(?:(?:over|down|forwards?) )?"
+                     r"(?:at|from) (?:the |your |his |her )?(?:waist|hips?)"),
+    ("straighten", r"(?:no|not|don t|dont|do not|never|without|stop) (?:bent|bend(?:s|ing)?|bending)"
+                   r"(?= (?:the |his |her |your |any )?(?:elbows?|knees?|arms?|legs?)\b)"),
+    ("stand upright", r"(?:stand(?:s|ing)?|sit(?:s|ting)?) (?:up )?(?:straight|tall|upright)"
+                      r"|straighten(?:s|ed|ing)? (?:up|(?:the |your |his |her )?(?:back|spine))"
+                      r"|(?:no|not|don t|dont|stop|without) slouch(?:ing)?|straight back"),
+)
 
 # a paired part named without a side, when the source does not show which: both, for these
 # threshold types of a direction ("bend the knee more" in a walk)
@@ -126,7 +139,30 @@ STATE_VERBS = r"stays?|remains?|keeps?|goes|go|comes?|hangs?|rests?|is|does|shou
 
 # Words that make any direction comparative; -1 turns it around ("less bent" = straighter).
 COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "less": -1,
-                       "shallower": -1}
+                       "shallower": -1, "bigger": 1, "larger": 1, "smaller": -1}
+# "bent at a right angle", "90 degrees": a hinge's angle said in degrees (the first group)
+ANGLE = (r"(?:(?:at|to|about|around|almost|nearly|by) )?(?:a )?(right) angle"
+         r"|(?:(?:at|to|about|around|almost|nearly|by) )?(\d+) ?(?:degrees?|deg)")
+RIGHT_ANGLE = 90.0
+DEEP_DEGREES = 45.0          # a lean said in degrees from this on is a strong one
+# A comparison ("like marching", "like bowing to someone") that only restates the edit: these
+# words may stand in it besides the word tables' own
+SIMILE_FILLER = frozenset("someone somebody people he she s is was were doing does did".split())
+
+# "the waving arm", "the kicking leg": which side, by what it does in the source (an action's
+# word before a part's noun names the part, it adds no action)
+ACTING_PART = r"(?= (?:arm|hand|leg|foot|elbow|knee|wrist)s?\b)"
+
+# "the raised hand": a direction's word before a part's noun says which side (detectors' sign)
+ACTING_DIRECTIONS = (("raise", r"rais(?:ed|ing)|lift(?:ed|ing)|uplifted"),)
+
+# "raise the arms to shoulder height", "level with the head": where the hand goes up or down to
+HEIGHT = (r"(?:(?:up|down) )?(?:to|at|until|till) (?:about |around |roughly )?(?:the |your |his |her )?"
+          r"(?P<h>shoulder|head|chest|waist|hip|eye|belly|stomach)s? (?:height|level|high)"
+          r"|(?:level|even) with (?:the |your |his |her )?(?P<h2>shoulder|head|chest|waist|hip|eye)s?")
+
+# "the hand's not high enough": more of the direction it names
+NOT_ENOUGH = r"not(?= (?:\w+ ){0,2}enough\b)|enough"
 
 # "swing the arms more" (a part or an action with more/less and no direction): how much wider
 # its angles and distances swing about their median.
@@ -181,6 +217,7 @@ ANCHORS: dict[str, dict[str, tuple[str, ...]]] = {
     "below": {"wrist": ("neck", "shoulder")},
     "in front of": {"wrist": ("torso",), "foot": ("torso",), "neck": ("pelvis",)},
     "behind": {"wrist": ("torso",), "foot": ("torso",), "neck": ("pelvis",)},
+    "ignored": {"neck": ("pelvis",)},          # upright: the neck over the pelvis
     "at the left of": {"wrist": ("shoulder",), "foot": ("hip",), "neck": ("pelvis",)},
     "at the right of": {"wrist": ("shoulder",), "foot": ("hip",), "neck": ("pelvis",)},
 }
@@ -403,4 +440,5 @@ swap switch reach reaches reaching almost nearly loose loosely naturally freely 
 points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
 ur u ya yo pls plz kindly kinda sorta okay ok hey yeah alright maybe
+need needs needed thru whole entire every each comes come here
 """.split())

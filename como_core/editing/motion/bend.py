@@ -189,24 +189,31 @@ def lean_trunk(draft: np.ndarray, reference, goals, movable: np.ndarray, codeboo
     turn = np.zeros(T)
     for g in goals:
         cat = codebook.categories[g.category] if isinstance(g, MeasureGoal) else None
-        if cat is None or cat.type.name != "relpos_z" or set(cat.joints) != {"neck", "pelvis"} \
-                or ref is None or not movable[[neck, trunk[0]]].all():
+        if cat is None or cat.type.name not in ("relpos_z", "orientation") \
+                or set(cat.joints) != {"neck", "pelvis"} or ref is None \
+                or not movable[[neck, trunk[0]]].all():
             continue
-        sign = 1.0 if cat.joints[0] == "neck" else -1.0
         frames = np.arange(max(0, step * g.steps[0]), min(T, step * g.steps[1]))
         frames = frames[np.isfinite(ref[frames]).all(axis=(1, 2))]
         if not len(frames):
             continue
         basis = heading_basis(j, skeleton)                                   # (T, 3, 3)
-        ref_basis = heading_basis(ref[frames], skeleton)
         v = j[frames, neck] - j[frames, 0]
         ahead, up = (v * basis[frames, 2]).sum(-1), (v * basis[frames, 1]).sum(-1)
         length = np.hypot(ahead, up)
-        was = ((ref[frames, neck] - ref[frames, 0]) * ref_basis[:, 2]).sum(-1)
-        goal = np.clip(was + sign * g.direction * g.margin, -0.5 * length, 0.97 * length)
-        now = np.arctan2(ahead, up)
-        aim = np.arcsin(goal / length)
-        more = (aim - now) * g.direction * sign > 0            # only where it falls short
+        now = np.arctan2(ahead, up)                           # the trunk's forward tilt
+        w = ref[frames, neck] - ref[frames, 0]
+        was_ahead = (w * heading_basis(ref[frames], skeleton)[:, 2]).sum(-1)
+        if cat.type.name == "relpos_z":                       # the neck's offset ahead
+            sign = 1.0 if cat.joints[0] == "neck" else -1.0
+            goal = np.clip(was_ahead + sign * g.direction * g.margin, -0.5 * length, 0.97 * length)
+            aim = np.arcsin(goal / length)
+            want = g.direction * sign
+        else:                                                 # the tilt from the vertical
+            tilt = np.degrees(np.arccos(np.clip(w[:, 1] / np.linalg.norm(w, axis=-1), -1, 1)))
+            aim = np.sign(was_ahead) * np.radians(np.clip(tilt + g.direction * g.margin, 0, 85))
+            want = -np.sign(now) if g.direction < 0 else np.sign(now)
+        more = (aim - now) * want > 0                          # only where it falls short
         turn[frames] = np.where(more, aim - now, turn[frames])
     if not turn.any():
         return np.asarray(draft, np.float32)
