@@ -165,9 +165,12 @@ def test_lean_back_and_hand_forward(walk):
     assert touched(plan) - {cid("relpos_z", "L-hand vs R-hand")} == {cid("relpos_z", "R-hand vs torso")}
 
 
-def test_raise_the_left_knee_compares_it_with_the_other_knee(walk):
+def test_raise_the_left_knee_compares_it_with_the_other_knee_and_lifts_that_leg(walk):
     plan, out = run("raise the left knee", walk)
-    assert touched(plan) == {cid("relpos_y", "L-knee vs R-knee")}
+    assert cid("relpos_y", "L-knee vs R-knee") in touched(plan)
+    assert not {cid("relpos_y", n) for n in ("L-wrist vs neck", "R-wrist vs neck")} & touched(plan)
+    # the leg lifted (poses.py: on one leg, the named one up), not the other one
+    assert {g.joint for g in plan.goals} == {"L_knee", "L_ankle"}
 
 
 def test_spread_the_arms_sets_distances_between_both_sides(walk):

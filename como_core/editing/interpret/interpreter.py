@@ -324,8 +324,8 @@ class Interpreter:
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
-        said = {d.name for d, _ in a.directions}
-        a.directions[:0] = [(d, "verb") for d in early if d.name not in said]
+        read = {d.name for d, _ in a.directions}
+        a.directions[:0] = [(d, "verb") for d in early if d.name not in read]
         a.markers = [V.COMPARATIVE_MARKERS[m[0]]
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
         a.markers += [-1] if fewer else []
@@ -965,6 +965,8 @@ class Interpreter:
                                         f"elbow or the trunk's lean")
             # "bow almost 90 degrees": a deep bow (the goal's margin, past the source's)
             c.a.strength = "strong" if c.a.degrees >= V.DEEP_DEGREES else c.a.strength
+        if comparative and c.a.strength == "weak":
+            steps = self.slightly(c, steps)
         if hinges:
             steps = self.at_degrees(c, steps, hinges)
         elif comparative:
@@ -980,6 +982,22 @@ class Interpreter:
         self.apart_goals(c, comparative)
         return steps
 
+    def slightly(self, c: Clause, steps: list[Step]) -> list[Step]:
+        """"a bit lower", "slightly higher": a position's three levels are ±15 cm bands, so
+        even one level moves a hand 30 cm; a weak shift of such a code is a MeasureGoal of
+        targets.SLIGHTLY past the source instead."""
+        out = []
+        for st in steps:
+            cats = [self.codebook.categories[i] for i in st.op.args.get("categories", [])]
+            if st.op.name != "shift_levels" or not cats or any(cat.type.name not in T.SLIGHTLY
+                                                               for cat in cats):
+                out.append(st)
+                continue
+            for cat in cats:
+                c.goals.append(MeasureGoal(cat.id, c.window, int(np.sign(st.op.args["delta"])),
+                                           T.SLIGHTLY[cat.type.name]))
+        return out
+
     def height_goals(self, c: Clause) -> None:
         """"raise the arms to shoulder height": each named hand reaches out at the height of
         that body point (targets.HEIGHTS: a JointGoal from its own shoulder)."""
@@ -987,6 +1005,7 @@ class Interpreter:
         if not hands:
             raise EditNotUnderstood(f"{c.r.text!r}: a height ('{c.a.height} height') is where a "
                                     f"hand goes; name the hand or arm")
+        assert c.a.height is not None
         x, y, z = T.HEIGHTS[c.a.height]
         for _, side in hands:
             c.goals.append(JointGoal(f"{side}_wrist", f"{side}_shoulder", c.window, T.HEIGHT_WITHIN,
@@ -1007,6 +1026,7 @@ class Interpreter:
     def at_degrees(self, c: Clause, steps: list[Step], hinges: list) -> list[Step]:
         """"keep the elbow bent at a right angle": the named hinges' angle codes set to the
         level holding that angle over the window (bend.py then puts the joint inside it)."""
+        assert c.a.degrees is not None
         s, e = c.window
         out = [st for st in steps if st.op.args.get("category") not in {h.id for h in hinges}]
         for cat in hinges:

@@ -30,6 +30,7 @@ from .physics import FLOOR_QUANTILE, contacts, floor_heights, foot_joints
 from .reach import descends, eased_weights, heading_basis, move_joint
 
 INSIDE = 3.0                   # degrees inside a code's interval
+FLOOR_SLACK = 0.01             # m: a foot this far under its usual low point is not under the floor
 LIMITS = (15.0, 178.0)         # degrees: the hinge never folds or opens past these
 # where the lower bone goes when a hinge bends from straight (no plane to bend in): the knee
 # folds the shin backwards, the elbow the forearm forwards (heading-frame z)
@@ -152,17 +153,20 @@ def bend_hinges(draft: np.ndarray, reference, grid, focus, goals, movable: np.nd
             if descends(c, e, parents):
                 rel = j[:, c] - j[:, e]
                 j[:, c] = j[:, e] + _rotate(rel, axis, phi * weight)
-    _above_floor(j, floor, parents)
+    standing = {ankle: planted for ankle, (planted, _, _) in stance.items()}
+    _above_floor(j, floor, parents, standing)
     return j.astype(np.float32)
 
 
-def _above_floor(j, floor, parents) -> None:
+def _above_floor(j, floor, parents, standing) -> None:
     """In place: a foot the bend (or a lowered body) put under its floor heights (``floor``:
-    foot joint → height) raised to them by two-bone IK on its ankle (a swinging foot folds up
-    rather than the whole body rising, which would lift the standing foot too)."""
+    foot joint → height, less FLOOR_SLACK) raised to them by two-bone IK on its ankle (a
+    swinging foot folds up rather than the whole body rising, which would lift the standing
+    foot too); a standing foot (``standing``: ankle → (T,) bool) stays where it stands."""
     for foot in _feet(parents, floor):
         ankle = foot[0]
-        under = np.max([floor[k] - j[:, k, 1] for k in foot], axis=0)
+        under = np.max([floor[k] - FLOOR_SLACK - j[:, k, 1] for k in foot], axis=0)
+        under[standing.get(ankle, np.zeros(len(j), bool))] = 0.0
         if not (under > 0).any():
             continue
         knee, hip = parents[ankle], parents[parents[ankle]]
