@@ -309,6 +309,7 @@ class Interpreter:
         doing += [name for name, pattern in V.ACTING_DIRECTIONS
                   if r.find(rf"(?:{pattern}){V.ACTING_PART}", f"which side: the one that does {name}")]
         height = next((m["h"] or m["h2"] for m in r.find(V.HEIGHT, "height")), None)
+        r.find(V.LEVEL_OF, "its height")
         a = Anchors(
             whens=whens, said=said, replaced=replaced,
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
@@ -687,6 +688,17 @@ class Interpreter:
         """"lower the arm", "less knee bend": a paired part named without a side is the side
         that acts (or moves the most) in the source; failing that, both for a joint's bend
         (V.BOTH_WHEN_VAGUE: people bend both knees), else it stays vague and is asked about."""
+        if not c.a.moving and not any(d.default_part for d, _ in c.a.directions):
+            # "the raise should be much higher": the limb that does it in the source
+            for d, _ in c.a.directions:
+                sign = D.SIGN_BY_NAME.get(d.name)
+                acting = self.acting(c, sign) if sign is not None and sign.sided else []
+                part = next((p for p in V.PARTS if sign is not None and p.name == sign.part), None)
+                if acting and part is not None:
+                    c.a.mentions.append(Mention(part, tuple(acting), part.name, False))
+                    c.r.understood.append(f"the {' and '.join(V.SIDE_NAMES[s] for s in acting)} "
+                                          f"{part.name} (it does {d.name} in the source)")
+                    break
         for m in c.a.moving:
             if not m.ambiguous or m.other:
                 continue
@@ -1128,7 +1140,8 @@ class Interpreter:
                     if cat is None or any(j in placed for j in cat.joints) or any(
                             isinstance(g, MeasureGoal) and g.category == cat.id for g in c.goals):
                         continue
-                    c.goals.append(MeasureGoal(cat.id, c.window, sign, margin))
+                    # "not so wide": the comparative turned around
+                    c.goals.append(MeasureGoal(cat.id, c.window, sign * self.less(c), margin))
 
     def deep_goals(self, c: Clause) -> None:
         """A bow is deeper than its code: a MeasureGoal past the source (targets.DEEP); "bow

@@ -72,7 +72,8 @@ _BACKWARD = (("relpos_z", "behind"),)
 DIRECTIONS: tuple[Direction, ...] = (
     Direction("lean forward", r"bow(?:s|ed|ing)? (?:\w+ ){0,4}?(?:deeper|lower|further|farther|more)"
               r"(?: forwards?| down)?|(?:a )?deeper bow"
-              r"|lean(?:s|ed|ing)? (?:further|more|even more|deeper) (?:forwards?|over)",
+              r"|lean(?:s|ed|ing)? (?:further|more|even more|deeper) (?:forwards?|over)"
+              r"|bend(?:s|ing)? (?:further|farther|more|even more|deeper) (?:forwards?|over|down)",
               "comparative", _FORWARD, "torso"),
     Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
     Direction("stand upright", r"upright posture", "verb", (("relpos_z", "ignored"),), "torso"),
@@ -117,23 +118,29 @@ VERB_DIRECTIONS = {d.name: d for d in reversed(DIRECTIONS) if d.kind == "verb"}
 # (a state, not an action taken away), "stand up straight" (the trunk, not the legs).
 _PRONOUN = r"(?:him|her|them|yourself|himself|herself) "
 EARLY_DIRECTIONS = (
+    ("stand upright", r"(?:stand(?:s|ing)?|sit(?:s|ting)?) (?:up )?(?:straight|straighter|tall|taller|upright)"
+                      r"|straighten(?:s|ed|ing)? (?:up|(?:the |your |his |her )?(?:back|spine))"
+                      r"|(?:no|not|don t|dont|stop|without|never) slouch(?:ing)?|straight back"),
     ("lean forward", r"(?:bend(?:s|ing)?|bent|fold(?:s|ed|ing)?|hinge(?:s|d|ing)?|lean(?:s|ed|ing)?"
-                     rf"|tip(?:s|ped|ping)?) (?:{_PRONOUN})?(?:(?:over|down|forwards?) )?"
-                     r"(?:at|from) (?:the |your |his |her )?(?:waist|hips?)"),
+                     rf"|tip(?:s|ped|ping)?|tilt(?:s|ed|ing)?) (?:{_PRONOUN})?(?:(?:over|down|forwards?) )?"
+                     r"(?:at|from) (?:the |your |his |her )?(?:waist|hips?)"
+                     r"|hunch(?:es|ed|ing)? (?:over|forwards?)|slouch(?:es|ed|ing)?"),
     ("straighten", r"(?:no|not|don t|dont|do not|never|without|stop) (?:bent|bend(?:s|ing)?|bending)"
                    r"(?= (?:the |his |her |your |any )?(?:elbows?|knees?|arms?|legs?)\b)"),
-    ("stand upright", r"(?:stand(?:s|ing)?|sit(?:s|ting)?) (?:up )?(?:straight|tall|upright)"
-                      r"|straighten(?:s|ed|ing)? (?:up|(?:the |your |his |her )?(?:back|spine))"
-                      r"|(?:no|not|don t|dont|stop|without) slouch(?:ing)?|straight back"),
 )
+# "above shoulder level": the word after a body point that only says "the height of it"
+LEVEL_OF = "|".join(rf"(?<={p} )(?:level|height)|(?<={p}s )(?:level|height)"
+                    for p in ("shoulder", "head", "chest", "waist", "hip", "eye", "knee", "belly"))
 
 # a paired part named without a side, when the source does not show which: both, for these
 # threshold types of a direction ("bend the knee more" in a walk)
 BOTH_WHEN_VAGUE = ("angle",)
 
 # "don't bend the knees as much", "not so high": (the negation, the degree) read as "less".
-NOT_AS_MUCH = (r"don t|dont|do not|does not|doesn t|not",
-               r"(?:as|so|that|too) (?:much|far|deep(?:ly)?|high|wide|hard|low|bent)")
+# (A direction's own word stays for the direction table: "not so high" is less raised.)
+NOT_AS_MUCH = (r"don t|dont|do not|does not|doesn t|shouldn t|shouldnt|should not|not",
+               r"(?:as|so|that|too)(?: (?:much|far|deep(?:ly)?|hard))?(?= (?:high|wide|low|bent)\b)"
+               r"|(?:as|so|that|too) (?:much|far|deep(?:ly)?|hard)")
 # verbs of a state after a side ("..., the right one stays down"): a clause of its own
 STATE_VERBS = r"stays?|remains?|keeps?|goes|go|comes?|hangs?|rests?|is|does|should"
 
@@ -440,5 +447,5 @@ swap switch reach reaches reaching almost nearly loose loosely naturally freely 
 points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
 ur u ya yo pls plz kindly kinda sorta okay ok hey yeah alright maybe
-need needs needed thru whole entire every each comes come here
+need needs needed thru whole entire every each comes come here into
 """.split())
