@@ -94,10 +94,12 @@ def wanted_angles(draft, reference, grid, focus, goals, codebook, step: int = 4)
 
 
 def bend_hinges(draft: np.ndarray, reference, grid, focus, goals, movable: np.ndarray,
-                codebook, step: int = 4, ease: int = EASE, height_free: bool = True) -> np.ndarray:
+                codebook, step: int = 4, ease: int = EASE, height_free: bool = True,
+                on_prints: bool = False) -> np.ndarray:
     """(T, J, 3): ``draft`` with its asked hinges set (module doc). ``movable`` (J,) bool: the
     joints the plan may move (a hinge with a fixed joint is left alone); ``height_free``: the
-    pelvis may rise and drop (the plan names a leg)."""
+    pelvis may rise and drop (the plan names a leg); ``on_prints``: a standing foot goes where
+    the reference's stands (the path is the reference's), else it stays where it is."""
     skeleton = codebook.skeleton
     j = np.asarray(draft, np.float64).copy()
     want = wanted_angles(j, reference, grid, focus, goals, codebook, step)
@@ -123,9 +125,17 @@ def bend_hinges(draft: np.ndarray, reference, grid, focus, goals, movable: np.nd
             planted = on[:, [f.index(k) for k in foot_of]].any(axis=1) & np.isfinite(w)
             if planted.any():
                 foot = j[:, ankle].copy()             # the ankle stays where it stands
+                prints = _prints(reference, planted) if on_prints else np.zeros(len(j), bool)
+                foot[prints] = np.asarray(reference)[prints, ankle]
                 stance[ankle] = (planted, foot, _lift_for(j, m, foot, w, parents))
     if stance:
         _stand_at_bend(j, stance, want, skeleton, ease, _pelvis_lift(j, goals, step))
+    for ankle, (planted, _, _) in stance.items() if on_prints else ():
+        # the toes as the reference's on its prints: the foot stands as it stood, not sliding
+        prints = _prints(reference, planted)
+        for toe in next(foot for foot in skeleton.feet if foot[0] == ankle)[1:]:
+            ref = np.asarray(reference, np.float64)
+            j[prints, toe] = j[prints, ankle] + ref[prints, toe] - ref[prints, ankle]
     for m, w in want.items():
         a, e = parents[m], next(c for c in range(len(parents)) if parents[c] == m)
         free = np.isfinite(w)
@@ -146,6 +156,8 @@ def bend_hinges(draft: np.ndarray, reference, grid, focus, goals, movable: np.nd
         # turning v about u × v by +phi opens the angle between u and v
         phi = np.radians(np.where(free, np.nan_to_num(w) - now, 0.0))
         weight = _weights_of(free, ease)
+        if m in ankles and ankles[m] in stance:       # no jump where the foot leaves the floor
+            weight = weight * (1.0 - _weights_of(stance[ankles[m]][0], ease))
         new = _rotate(v, axis, phi * weight)
         move_joint(j, e, j[:, m] + new - j[:, e], parents)
         # the lower bone's own children turn with it (a forearm's hand, a shin's foot)
@@ -251,6 +263,13 @@ def _feet(parents, floor) -> list[list[int]]:
     """The feet among ``floor``'s joints, each as [ankle, joints below it]."""
     return [[k] + [c for c in floor if descends(c, k, parents)] for k in floor
             if not any(descends(k, o, parents) for o in floor)]
+
+
+def _prints(reference, planted) -> np.ndarray:
+    """(T,) the planted frames where the reference has a frame."""
+    if reference is None:
+        return np.zeros(len(planted), bool)
+    return planted & np.isfinite(np.asarray(reference, np.float64)).all(axis=(1, 2))
 
 
 def _stance(j, reference, skeleton) -> np.ndarray:

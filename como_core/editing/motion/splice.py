@@ -300,7 +300,7 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
     # the foot lock bends a straightened stance knee again (its hip stays): once more, the
     # feet kept where the lock put them
     bent = bend_hinges(out, rt.joints, target_grid, focus, goals, hold.joints, codebook, STEP,
-                       height_free=not hold.height)
+                       height_free=not hold.height, on_prints=hold.path)
     return out if bent is out else lift_above_floor(bent)
 
 
