@@ -27,7 +27,7 @@ import numpy as np
 from ..plan import JointGoal, MeasureGoal, PoseGoal, RootGoal
 from .footing import EASE, two_bone
 from .physics import FLOOR_QUANTILE, contacts, floor_heights, foot_joints
-from .reach import descends, eased_weights, heading_basis, move_joint
+from .reach import descends, heading_basis, move_joint
 
 INSIDE = 3.0                   # degrees inside a code's interval
 FLOOR_SLACK = 0.01             # m: a foot this far under its usual low point is not under the floor
@@ -161,10 +161,10 @@ def bend_hinges(draft: np.ndarray, reference, grid, focus, goals, movable: np.nd
         new = _rotate(v, axis, phi * weight)
         move_joint(j, e, j[:, m] + new - j[:, e], parents)
         # the lower bone's own children turn with it (a forearm's hand, a shin's foot)
-        for c in range(len(parents)):
-            if descends(c, e, parents):
-                rel = j[:, c] - j[:, e]
-                j[:, c] = j[:, e] + _rotate(rel, axis, phi * weight)
+        below = [c for c in range(len(parents)) if descends(c, e, parents)]
+        if below:
+            j[:, below] = j[:, e, None] + np.stack(
+                [_rotate(j[:, c] - j[:, e], axis, phi * weight) for c in below], axis=1)
     standing = {ankle: planted for ankle, (planted, _, _) in stance.items()}
     _above_floor(j, floor, parents, standing)
     return j.astype(np.float32)
@@ -344,12 +344,12 @@ def _stand_at_bend(j, stance, want, skeleton, ease, pelvis) -> None:
 
 def _weights_of(mask: np.ndarray, ease: int) -> np.ndarray:
     """(T,) 1 on the mask's frames, a smoothstep down to 0 over ``ease`` frames around them."""
-    out = np.zeros(len(mask))
     idx = np.flatnonzero(mask)
     if not len(idx):
-        return out
-    runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
-    for run in runs:
-        out = np.maximum(out, eased_weights((int(run[0]), int(run[-1]) + 1), len(mask), ease))
-    return out
+        return np.zeros(len(mask))
+    t = np.arange(len(mask))
+    k = np.clip(np.searchsorted(idx, t), 1, len(idx)) - 1                  # the mask frame before
+    gap = np.minimum(np.abs(t - idx[k]), np.abs(idx[np.minimum(k + 1, len(idx) - 1)] - t))
+    x = np.clip(1.0 - gap / max(ease, 1), 0.0, 1.0)                         # as reach.eased_weights
+    return x * x * (3 - 2 * x)
 
