@@ -1086,17 +1086,21 @@ class Interpreter:
         return out
 
     def height_goals(self, c: Clause) -> None:
-        """"raise the arms to shoulder height": each named hand reaches out at the height of
-        that body point (targets.HEIGHTS: a JointGoal from its own shoulder)."""
+        """"raise the arms to shoulder height": each named hand reaches out in front (to the
+        side, when the clause spreads the arms) at the height of that body point
+        (targets.HEIGHTS: a JointGoal from its own shoulder)."""
         hands = [(m, side) for m in c.a.moving if P.LIMB_OF.get(m.part.name) == "arm" for side in m.sides]
         if not hands:
             raise EditNotUnderstood(f"{c.r.text!r}: a height ('{c.a.height} height') is where a "
                                     f"hand goes; name the hand or arm")
         assert c.a.height is not None
         x, y, z = T.HEIGHTS[c.a.height]
+        sideways = any(d.name == "spread" for d, _ in c.a.directions)   # "out to the sides at ..."
         for _, side in hands:
+            out = 1.0 if side == "L" else -1.0                  # x is the body's left
+            offset = (out * z, y, 0.0) if sideways else (-out * x, y, z)
             c.goals.append(JointGoal(f"{side}_wrist", f"{side}_shoulder", c.window, T.HEIGHT_WITHIN,
-                                     (x if side == "R" else -x, y, z)))
+                                     offset))
 
     def hinges_of(self, c: Clause) -> list:
         """The angle categories of the knees and elbows the clause's moving parts hold."""

@@ -387,7 +387,7 @@ SYNONYMS = (
     (r"squeez(?:e|es|ed|ing)|pinch(?:es|ed|ing)?|squish(?:es|ed|ing)?", "bring"),
     (r"(?:shoulder|hip)s? (?:width|wide)(?: apart)?", "apart"),
     (r"stances?", "feet"),
-    (r"(?:up )?(?:to|at) (?:the )?shoulder (?:height|level)|shoulder high", "straight out"),
+    (r"shoulder high", "to shoulder height"),      # a height: HEIGHT reads it (targets.HEIGHTS)
     (r"(?:space|room|distance|spacing) (?=between)", "gap "),
     (r"(?:bigger|larger|greater|more|some|a) (?=gap)", "wider "),
     (r"(?<=gap )(between (?:the |his |her |their )?\w+) (?:bigger|larger|greater|wider)", r"\1 wider"),
