@@ -99,10 +99,17 @@ def test_a_bit_higher_is_a_small_lift_not_a_level(trajectory_walk):
                for g in plan.goals)
 
 
-def test_less_of_a_bow_leans_back_from_the_source(trajectory_walk):
+@pytest.mark.parametrize("instruction", ["a shallower bow", "the bow is too deep", "don't bow so deep"])
+def test_less_of_a_bow_leans_back_from_the_source(trajectory_walk, instruction):
     joints, grid = trajectory_walk
-    (goal,) = interpret("a shallower bow", grid, codebook=CB).goals
+    (goal,) = interpret(instruction, grid, codebook=CB).goals
     assert isinstance(goal, MeasureGoal) and goal.direction == -1
+
+
+def test_too_at_the_end_is_also_not_less(trajectory_walk):
+    joints, grid = trajectory_walk
+    plan = interpret("raise the left hand too", grid, codebook=CB)
+    assert not any("less" in line for line in plan.summary)
 
 
 @pytest.mark.parametrize("instruction, word", [

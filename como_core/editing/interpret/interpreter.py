@@ -345,6 +345,7 @@ class Interpreter:
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
         a.markers += [-1] if fewer else []
         a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
+        a.markers += [-1] if r.find(V.TOO, "comparative: less") else []
         a.degrees = angle
         a.doing = doing
         a.height = height

@@ -172,6 +172,10 @@ HEIGHT = (r"(?:(?:up|down) )?(?:to|at|until|till) (?:about |around |roughly )?(?
           r"(?P<h>shoulder|head|chest|waist|hip|eye|belly|stomach)s? (?:height|level|high)"
           r"|(?:level|even) with (?:the |your |his |her )?(?P<h2>shoulder|head|chest|waist|hip|eye)s?")
 
+# "the bow is too deep", "raising them way too much": less of it ("too" alone is "also"; a
+# direction's own word stays for the direction table)
+TOO = r"too(?= (?:high|low|wide|bent|far apart)\b)|too (?:much|far|deep(?:ly)?|hard|big|strong(?:ly)?)\b"
+
 # "the hand's not high enough": more of the direction it names
 NOT_ENOUGH = r"not(?= (?:\w+ ){0,2}enough\b)|enough"
 
