@@ -103,7 +103,7 @@ def bend_hinges(draft: np.ndarray, reference, grid, focus, goals, movable: np.nd
     skeleton = codebook.skeleton
     j = np.asarray(draft, np.float64).copy()
     want = wanted_angles(j, reference, grid, focus, goals, codebook, step)
-    placed = _placed_limbs(goals, skeleton)
+    placed = _placed_limbs(goals, codebook)
     want = {m: w for m, w in want.items() if movable[m] and m not in placed and np.isfinite(w).any()}
     if not want:
         return np.asarray(draft, np.float32)
@@ -243,18 +243,24 @@ def lean_trunk(draft: np.ndarray, reference, goals, movable: np.ndarray, codeboo
     return j.astype(np.float32)
 
 
-def _placed_limbs(goals, skeleton) -> set[int]:
+def _placed_limbs(goals, codebook) -> set[int]:
     """The hinges whose limb a goal places: a JointGoal on its end (reach.py puts the wrist or
-    ankle there) or a PoseGoal on its part (the source's pose plays there)."""
+    ankle there), a MeasureGoal on a distance to its joints (reach.py moves them apart or
+    together) or a PoseGoal on its part (the source's pose plays there)."""
+    skeleton = codebook.skeleton
+    spread = {n for g in goals if isinstance(g, MeasureGoal)
+              and codebook.categories[g.category].type.name == "distance"
+              for n in codebook.categories[g.category].joints}
     out = set()
     for k, name in enumerate(skeleton.joints):
         below = [c for c in range(len(skeleton.parents)) if skeleton.parents[c] == k]
         if not name.endswith(tuple(BEND_TOWARD)) or not below:
             continue
         end = skeleton.joints[below[0]]
-        if any(isinstance(g, JointGoal) and (g.joint == end or g.target == end != g.joint and g.joint != name)
-               for g in goals) or any(
-                isinstance(g, PoseGoal) and skeleton.body_part[k] in g.parts for g in goals):
+        aimed = any(isinstance(g, JointGoal) and (g.joint == end or g.target == end and g.joint != name)
+                    for g in goals)
+        posed = any(isinstance(g, PoseGoal) and skeleton.body_part[k] in g.parts for g in goals)
+        if aimed or posed or {name, end} & spread:
             out.add(k)
     return out
 
