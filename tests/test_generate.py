@@ -86,6 +86,9 @@ def test_cli_generate_writes_bvh_and_npz(tmp_path):
                          capture_output=True, text=True, timeout=WAIT_S)
     assert bad.returncode == 2 and "unknown body part" in bad.stderr and "left hand" in bad.stderr
     assert not (tmp_path / "x.bvh").exists()
+    bad = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "x.bvh"), "--side-contrast", "-1"],
+                         capture_output=True, text=True, timeout=WAIT_S)
+    assert bad.returncode == 2 and "--side-contrast" in bad.stderr and not (tmp_path / "x.bvh").exists()
 
 
 def test_a_repeated_prompt_never_loads_the_text_encoder(tmp_path):
@@ -117,7 +120,7 @@ from como_core.training.texts import clip_texts  # noqa: E402
 # walks; strict, so a content that starts passing must leave this list
 KNOWN_MISSES: frozenset[str] = frozenset({
     "backflip", "bow", "cartwheel", "crawl", "dance-short", "dance_a", "getup_faceup", "jump",
-    "kick", "punch", "roll", "slash", "spin", "spinkick", "walk-right",
+    "kick", "punch", "roll", "spin", "spinkick", "walk-right",
     "walk-turn-left", "walk-turn-right"})
 
 

@@ -75,6 +75,8 @@ REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
+# a side named with no part ("the left one"): its part is the source's
+LONE_SIDE = re.compile(r"(?:the )?(?:left|right)(?: one| side)?")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
 # like a sleepwalker" reads a straighten and a forward; the pose says where the hands go)
 POSE_OVER = (None, "direction", "contact", "pose")
@@ -82,7 +84,10 @@ POSE_OVER = (None, "direction", "contact", "pose")
 MOVES_MORE = 1.5
 # words the meaning matcher may never explain away: each changes what the edit means
 NEVER_GUESSED = frozenset("not never except but unless no nor without instead only other "
-                          "opposite neither".split())
+                          "opposite neither".split()
+                          # a judgement says no edit ("make it better" is not "slower")
+                          + "better worse nicer cooler prettier good bad great awesome best "
+                            "perfect".split())
 
 
 @functools.cache
@@ -150,6 +155,12 @@ class Anchors:
     def moving(self) -> list:
         return [m for m in self.mentions if not m.reference]
 
+    @property
+    def signs(self) -> list:
+        """The actions its directions name ("bowing", "the raise"), for taking them away."""
+        return [D.SIGN_BY_NAME[D.DIRECTION_SIGNS[d.name]] for d, _ in self.directions
+                if d.name in D.DIRECTION_SIGNS]
+
 
 @dataclass
 class Clause:
@@ -174,10 +185,12 @@ class Clause:
 ANCHOR_KINDS = (
     ("mirror", lambda a: a.mirror),
     ("pause", lambda a: a.pause),
-    ("stop", lambda a: a.stop or ((a.stop_verb or a.remove) and not (a.moving or a.contacts or a.cut)
-                                  and all(x.locomotion for x in a.actions))),
-    ("cut", lambda a: a.cut and a.timed and not (a.actions or a.mentions)),
-    ("remove", lambda a: (a.remove or a.stop_verb or a.cut) and (a.actions or a.mentions)),
+    # "stop", "no more walking" ("don't stop" and a bare "no more" stop nothing)
+    ("stop", lambda a: a.stop or ((a.stop_verb or a.remove and a.actions) and not (a.stop_verb and a.remove)
+                                  and not (a.moving or a.contacts or a.cut)
+                                  and all(x.locomotion for x in a.actions) and not a.signs)),
+    ("cut", lambda a: a.cut and a.timed and not (a.actions or a.mentions or a.signs)),
+    ("remove", lambda a: (a.remove or a.stop_verb or a.cut) and (a.actions or a.mentions or a.signs)),
     # a contact with no hand named beside a bow ("bow almost to the floor") is the bow's extent
     # ("reach down and touch the floor": a direction with no part named goes with the contact)
     ("contact", lambda a: a.contacts and (not a.directions or any(
@@ -291,13 +304,17 @@ class Interpreter:
 
     def split(self, instruction: str) -> list[str]:
         text = instruction.lower().replace("’", "'").replace("'", " ")
+        for pattern, written in V.SHORTHAND:
+            text = re.sub(pattern, written, text)
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
         for pattern, words in V.SYNONYMS:
             text = _regex(pattern).sub(words, text)
+        text = re.sub(V.PARTICLE_VERB, r"\g<verb> \g<particle>\g<object>", text)   # "take it out"
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
-                         rf"|,(?=\s*(?:{self.verbs})\b)"
-                         rf"|,(?=\s*(?:the )?(?:left|right|other|opposite) \w+ (?:{self.verbs}|{V.STATE_VERBS})\b))"
+                         rf"|,(?=\s*(?:(?:only|just) )?(?:{self.verbs})\b)"
+                         rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
+                         rf"(?:{self.verbs}|{V.STATE_VERBS})\b))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
 
@@ -336,6 +353,7 @@ class Interpreter:
         if fewer:
             r.find(V.NOT_AS_MUCH[0], "less")
             r.find(V.NOT_AS_MUCH[1], "less")
+        rest = bool(r.find(V.THE_REST, "the rest as it is"))     # before "alone" reads as "only"
         modifiers = {name: ms[0].start() for name, pattern in V.MODIFIERS.items()
                      if (ms := r.find(pattern, f"{name}"))}
         if replaced is not None:
@@ -350,6 +368,7 @@ class Interpreter:
                   if r.find(rf"(?:{pattern}){V.ACTING_PART}", f"which side: the one that does {name}")]
         height = next((m["h"] or m["h2"] for m in r.find(V.HEIGHT, "height")), None)
         r.find(V.LEVEL_OF, "its height")
+        r.find(V.MANNER, "how the action looks")
         a = Anchors(
             whens=whens, said=said, replaced=replaced,
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
@@ -360,7 +379,7 @@ class Interpreter:
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
         r.find(T.RECIPROCAL, "each other")
-        a.rest = bool(r.find(V.THE_REST, "the rest as it is"))
+        a.rest = rest
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
@@ -378,12 +397,48 @@ class Interpreter:
         a.doing = doing
         a.height = height
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
+        for m in a.mentions:           # "raise a hand": the one that moves more, else the right
+            if m.one and not m.sides:
+                m.sides = (self.mover(grid, m.part) or "R",)
+                r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (either will do)")
         if selection is not None:
             r.find(V.SELECTED, "selection")       # "slower in these frames"
             r.understood.append(f"selection {span(*selection)}")
         a.timed = selection is not None or said is not None
         a.selected = selection is not None
+        self.lone_sides(r, a, grid)
         return a
+
+    def lone_sides(self, r: Reading, a: Anchors, grid) -> None:
+        """"do it with the left instead of the right": a side named alone, with nothing else to
+        say which limb, is the limb whose one-sided action the source shows (a kick: the leg)."""
+        if a.actions or a.directions or a.contacts or len(a.moving) > 1:
+            return
+        limb = self.one_sided_limb(grid)
+        for m in a.mentions:
+            if limb is not None and LONE_SIDE.fullmatch(m.text) and m.part is not limb:
+                m.part = limb
+                r.understood.append(f"'{m.text}' = the {limb.name} (one side's moves in the source)")
+
+    def one_sided_limb(self, grid) -> V.Part | None:
+        """The limb one side of which acts in the source: by a one-sided action's codes (one
+        side MOVES_MORE times the other's steps), else by its code changes (mover)."""
+        for sign in D.SIGNS:
+            if sign.sided:
+                try:
+                    n = D.acting_sides(grid, sign, self.codebook)
+                except D.Undetectable:
+                    continue
+                if max(n.values()) > MOVES_MORE * min(n.values()):
+                    return next(p for p in V.PARTS if p.name == sign.part)
+        gaps = {}
+        for name in ("arm", "leg"):
+            part = next(p for p in V.PARTS if p.name == name)
+            if self.mover(grid, part) is not None:
+                moves = self.moves(grid, part)
+                gaps[name] = abs(moves["L"] - moves["R"])
+        best = max(gaps, key=lambda k: gaps[k]) if gaps else None
+        return next(p for p in V.PARTS if p.name == best) if best else None
 
     def clause(self, r: Reading, grid: np.ndarray, selection, matcher: IntentMatcher,
                prefix: Anchors | None = None, wait: bool = True) -> Clause:
@@ -517,6 +572,7 @@ class Interpreter:
         c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported],
                    match=match)
         self.resolve_other_side(c)
+        self.resolve_replaced_side(c)
         if kind == "direction":
             self.resolve_vague_sides(c)
         if kind in ("action", "direction") and ({"instead", "only"} & set(a.modifiers)
@@ -726,7 +782,7 @@ class Interpreter:
                 before = r.text[:m.start()]
                 # "the other hand"; "switch hands": the other one takes over
                 other = m["s1"] in ("other", "opposite") or (
-                    not m["s1"] and re.search(rf"\b(?:{V.SWITCH}) (?:the )?$", before) is not None)
+                    not m["s1"] and re.search(rf"\b(?:{V.SWITCH}) (?:the |which )?$", before) is not None)
                 sides = () if other else tuple(dict.fromkeys(
                     s for word in (m["s1"], m["s2"]) if word for s in V.SIDES[word]))
                 if part.plural and not sides and m["pl"] and not other:
@@ -734,10 +790,16 @@ class Interpreter:
                 ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their|your|my) )?$", before)
                 if ref and re.search(rf"\b(?:{V.NOMINAL}) of (?:(?:the|his|her|their) )?$", before):
                     ref = None                  # "the raising of the hand": the hand moves
-                found.append(Mention(part, sides, m[0], ref is not None, other))
+                if ref and re.search(rf"\b(?:{V.SWITCH})(?: over)? to (?:(?:the|his|her|their) )?$",
+                                     before):
+                    ref = None                  # "switch to the left hand": it takes over
+                one = not sides and not other and m["sg"] is not None and re.search(
+                    r"\b(?:a|one|either|any) $", before) is not None
+                found.append(Mention(part, sides, m[0], ref is not None, other, one))
         for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?<!each )(?<!one )"
                         rf"(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
-                        rf"(?: one| side(?! of)|(?= instead$)|$)", "body part"):
+                        rf"(?: one| side(?! of)|(?= instead\b)|(?= (?:{V.STATE_VERBS}|{V.CLAUSE_VERBS})\b)|$)",
+                        "body part"):
             part = next((x.part for x in found if x.part.plural), V.PARTS[0])
             other = m["s"] in ("other", "opposite")
             found.append(Mention(part, () if other else V.SIDES[m["s"]], m[0], False, other))
@@ -805,7 +867,9 @@ class Interpreter:
 
     def acting_side(self, c: Clause, part: V.Part) -> str | None:
         """The side whose part does the clause's action in the source (the one that does it
-        more when both do), else the side whose part moves the most; None when alike."""
+        more when both do), else the one whose limb's codes show its one-sided actions more
+        ("use the other foot" on a kick), else the side whose part moves the most; None when
+        alike."""
         sign = self.sign_of(c, part)
         if sign is None:
             # "do it with the opposite arm": what the source's limb does, a held raise included
@@ -845,6 +909,17 @@ class Interpreter:
             c.r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (the "
                                   f"{V.SIDE_NAMES[acting]} one acts in the source)")
 
+    def resolve_replaced_side(self, c: Clause) -> None:
+        """"instead of waving, hold the hand up": the hand is the one that did what is replaced."""
+        sign = (c.a.replaced or (None, None))[0]
+        if sign is None or not sign.sided:
+            return
+        for m in c.a.moving:
+            if m.ambiguous and D.LIMB.get(m.part.name) == sign.part and (acting := self.acting(c, sign)):
+                m.sides = tuple(acting)
+                c.r.understood.append(f"'{m.text}' = the {' and '.join(V.SIDE_NAMES[x] for x in acting)}"
+                                      f" one (it does the {sign.name} in the source)")
+
     def resolve_vague_sides(self, c: Clause) -> None:
         """"lower the arm", "less knee bend": a paired part named without a side is the side
         that acts (or moves the most) in the source; failing that, both for a joint's bend
@@ -880,7 +955,10 @@ class Interpreter:
         c.parts |= set(ALL_PARTS)
 
     def build_mirror(self, c: Clause) -> list[Step]:
+        """The window's codes mirrored, and the body playing the source's mirror image (a
+        PoseGoal: the decoded mirror of the codes alone lands 15-25 cm off it)."""
         self.whole(c)
+        c.goals.append(PoseGoal(BODY_PARTS, c.window, mirror=True))
         return [Step(Operation("mirror_window", {"start": c.window[0], "end": c.window[1]}),
                      f"mirror {span(*c.window)} left/right")]
 
@@ -948,11 +1026,20 @@ class Interpreter:
         s, e = c.window
         named = [m for m in a.moving if not m.ambiguous]
         sign = sign or next((D.SIGN_BY_NAME[x.name] for x in a.actions
-                             if x.name in D.SIGN_BY_NAME), None) or self.sign_of(c)
+                             if x.name in D.SIGN_BY_NAME), None) or self.sign_of(c) \
+            or next(iter(a.signs), None)
         vague = [m for m in a.mentions if m.ambiguous]     # "no raising of the hand"
         if vague and not named and (acting := self.acting_side(c, vague[0].part)):
             named = [Mention(vague[0].part, (acting,), vague[0].text, False)]   # the one that acts
             sign = sign or self.sign_of(c)
+        if not named and not a.actions and not a.mentions and sign is not None:
+            # "remove the bow", "no more raising": the part that does it (each side that does)
+            doing = tuple(self.acting(c, sign)) if sign.sided else ()
+            if sign.sided and not doing:
+                raise EditNotUnderstood(f"{r.text!r}: the source shows no {sign.gerund} to take "
+                                        f"away")
+            named = [Mention(next(p for p in V.PARTS if p.name == sign.part), doing,
+                             sign.gerund, False)]
         if named or not a.actions:
             if not named:
                 raise EditNotUnderstood(f"{r.text!r}: which {a.mentions[0].part.name}? say left, "
@@ -984,10 +1071,18 @@ class Interpreter:
                         else None)
         steps = []
         # categories of the removed parts only (with the torso as a reference): the distance
-        # between the hands stays with the hand that goes on
-        cats = [cid for cid in self.edits.part_categories(body_parts) if
-                set(self.codebook.categories[cid].body_parts) - {"torso", "head"} <= set(body_parts)]
+        # between the hands stays with the hand that goes on, and the trunk's own tilts (pelvis
+        # vs shoulder) stay with the trunk (a bow in the wave's place)
+        # (the root's path is the trajectory's, not the trunk's: a bow taken away keeps it)
+        cats = [cid for cid in self.edits.part_categories(body_parts)
+                if set(bps := self.codebook.categories[cid].body_parts) - {"torso", "head"}
+                <= set(body_parts) and bps[0] in body_parts
+                and self.codebook.categories[cid].type.name not in T.STILL]
         held = grid[rest, cats] if rest is not None else self.rest_levels(cats)
+        if sign is not None and sign.rest == "rest":     # the trunk upright, not as the source stoops
+            held = [level if rest is None else self.rest_levels([cid], int(level))[0]
+                    for cid, level in zip(cats, held)]
+            rest = None
         for cid, level in zip(cats, held):
             new = [int(level)] * (e - s)
             if (grid[s:e, cid] != new).any():
@@ -995,6 +1090,7 @@ class Interpreter:
                 steps.append(Step(Operation("set_codes", {"category": cid, "start": s,
                                                           "levels": new}),
                                   f"stop {who}: hold {where}"))
+        self.ground_goals(c, steps)
         return steps
 
     def cross_relations(self, grid, window, new: dict) -> list[tuple[Operation, str]]:
@@ -1027,9 +1123,9 @@ class Interpreter:
                 break
         return out
 
-    def rest_levels(self, cats: list[int]) -> list[int]:
-        """The arms' rest codes (targets.REST, mirrored for the left) where the table has one,
-        else the category's first non-extreme level."""
+    def rest_levels(self, cats: list[int], otherwise: int | None = None) -> list[int]:
+        """The rest codes (targets.REST, mirrored for the left) where the table has one, else
+        ``otherwise`` or the category's middle level."""
         table = {}
         for (type_name, name), word in T.REST.items():
             cat = self.edits.by_name.get((type_name, name))
@@ -1039,7 +1135,8 @@ class Interpreter:
             table[cat.id] = level
             mirror, (ml,) = self.edits.mirrored(cat, [level])
             table[mirror.id] = ml
-        return [table.get(cid, self.codebook.categories[cid].size // 2) for cid in cats]
+        return [table.get(cid, self.codebook.categories[cid].size // 2 if otherwise is None else otherwise)
+                for cid in cats]
 
     def build_contact(self, c: Clause) -> list[Step]:
         """A hand on a body point: a JointGoal per hand, and the codes that agree with it."""
@@ -1141,6 +1238,7 @@ class Interpreter:
         steps = self.edits.add(c.grid, c.window, actions, c.a.mentions, c.notes)
         self.parts_of_steps(c, steps, [x for x in actions], c.a.mentions)
         self.bend_goals(c, steps)
+        self.ground_goals(c, steps)
         for x in actions:                 # a crouch is held where the body goes, not only coded
             if x.name in P.ACTION_POSES:
                 pose = P.POSE_BY_NAME[P.ACTION_POSES[x.name]]
@@ -1430,6 +1528,33 @@ class Interpreter:
             c.goals.append(MeasureGoal(cid, (s, s + len(new)), int(np.sign(delta.sum())),
                                        per_level * float(np.abs(delta).mean())))
 
+    def ground_goals(self, c: Clause, steps: list[Step]) -> None:
+        """A foot an edit lifts off the floor (a kick): its height past the source's by
+        targets.LIFT on each run of steps whose codes lift it; where they lift both feet (a hop),
+        both feet's joints to a hop's height (targets.AIRBORNE); a foot put back on the floor
+        where the source lifted it (a kick taken away), its ankle at the floor (PLANTED)."""
+        lifted: dict[tuple[int, str, str], np.ndarray] = {}       # (category, side, kind) → steps
+        for step in [st for st in steps if st.op.name == "set_codes"]:
+            cat = self.codebook.categories[step.op.args["category"]]
+            if cat.type.name not in T.LIFT or len(cat.joints) != 1:
+                continue
+            side, kind = cat.joints[0].split("_", 1)
+            s, new = step.op.args["start"], np.asarray(step.op.args["levels"])
+            before = c.grid[s:s + len(new), cat.id]
+            c.goals += [JointGoal(joint.format(s=side), "floor", (s + a, s + b), T.AIRBORNE_WITHIN,
+                                  (0.0, height, 0.0))
+                        for a, b in D.runs(new < before, gap=0) for joint, height in T.PLANTED.get(kind, ())]
+            mask = np.zeros(len(c.grid), bool)
+            mask[s:s + len(new)] = new > before
+            lifted[cat.id, side, kind] = mask
+        feet = [m for (_, _, kind), m in lifted.items() if kind in T.PLANTED]
+        air = np.logical_and.reduce(feet) if len(feet) > 1 else np.zeros(len(c.grid), bool)
+        for (cid, _, _), mask in lifted.items():
+            margin = T.LIFT[self.codebook.categories[cid].type.name]
+            c.goals += [MeasureGoal(cid, run, 1, margin) for run in D.runs(mask & ~air, gap=0)]
+        c.goals += [JointGoal(joint.format(s=side), "floor", run, T.AIRBORNE_WITHIN, (0.0, height, 0.0))
+                    for run in D.runs(air, gap=0) for side in ("L", "R") for joint, height in T.AIRBORNE]
+
     def together_goals(self, c: Clause, comparative: bool) -> None:
         """"feet together", "hands together": the two sides' joints within a distance."""
         if comparative or not any(d.name == "bring together" for d, _ in c.a.directions):
@@ -1441,10 +1566,12 @@ class Interpreter:
 
     def replaced(self, r: Reading) -> tuple | None:
         """"instead of waving", "in place of the wave", "instead of the right", "rather than
-        over the head": (the Sign replaced or None, its side or None), read before the rest."""
+        over the head", "replace the wave with a bow": (the Sign replaced or None, its side or
+        None), read before the rest."""
         signs = "|".join(f"(?P<{x.name}>{x.pattern})" for x in D.SIGNS)
-        pattern = (rf"(?:instead of|rather than|in place of) (?:(?:the|a|an|his|her) )?"
-                   rf"(?:(?P<side>left|right)(?: one| side| hand| arm| leg| foot)?|(?:{signs})"
+        pattern = (rf"(?:instead of|rather than|in place of|{V.REPLACE}) (?:(?:the|a|an|his|her) )?"
+                   rf"(?:(?P<side>left|right)(?! and (?:the )?(?:left|right))(?: one| side| hand| arm| leg| foot)?"
+                   rf"|(?:{signs})(?: (?:good ?bye|bye|hello|hi))?"
                    rf"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet))?"
                    rf"|(?P<overhead>(?:over|above) (?:the |his |her )?head|up high))")
         for m in r.find(pattern, "instead of"):
@@ -1457,10 +1584,18 @@ class Interpreter:
         """The sided action the source shows with the clause's limb ("use the left hand
         instead": whatever the right hand did)."""
         limbs = {D.LIMB.get(m.part.name) for m in c.a.moving}
+        # "use the other leg", "the left instead of the right": when no code shows a kick, the
+        # leg that clearly moves more
+        return self.shown_sign(c.grid, limbs) or next(
+            (sign for sign in D.SIGNS if sign.sided and sign.part in limbs and self.acting(c, sign)),
+            None)
+
+    def shown_sign(self, grid, limbs: set) -> D.Sign | None:
+        """The first one-sided action done with one of ``limbs`` that the grid's codes show."""
         for sign in D.SIGNS:
             if sign.sided and sign.part in limbs:
                 try:
-                    if any(D.acting_sides(c.grid, sign, self.codebook).values()):
+                    if any(D.acting_sides(grid, sign, self.codebook).values()):
                         return sign
                 except D.Undetectable:
                     continue
@@ -1470,7 +1605,8 @@ class Interpreter:
     def named_sides(c: Clause) -> set[str]:
         """The sides a substitution gives the action to: "only"/"just" names one part (the
         first: "wave just the right hand and leave the left one down")."""
-        moving = c.a.moving[:1] if "only" in c.a.modifiers else c.a.moving
+        moving = [m for m in c.a.moving if m.sides]
+        moving = moving[:1] if "only" in c.a.modifiers else moving
         return {s for m in moving for s in m.sides}
 
     def acting_elsewhere(self, c: Clause) -> bool:
@@ -1500,14 +1636,19 @@ class Interpreter:
     def mover(self, grid, part: V.Part) -> str | None:
         """The side whose paired part clearly moves more (MOVES_MORE times the code changes of
         the other in the categories of that side alone, so both sides count alike), or None."""
+        moves = self.moves(grid, part)
+        top = max(moves, key=lambda k: moves[k])
+        low = moves["R" if top == "L" else "L"]
+        return top if moves[top] > MOVES_MORE * low else None
+
+    def moves(self, grid, part: V.Part) -> dict[str, int]:
+        """Code changes per side (L, R) in the categories of that side's ``part`` alone."""
         moves = {}
         for side in ("L", "R"):
             own = set(Mention(part, (side,), "", False).body_parts())
             cats = [c.id for c in self.codebook.categories if set(c.body_parts) <= own]
             moves[side] = int((np.diff(grid[:, cats], axis=0) != 0).sum()) if cats else 0
-        top = max(moves, key=lambda k: moves[k])
-        low = moves["R" if top == "L" else "L"]
-        return top if moves[top] > MOVES_MORE * low else None
+        return moves
 
     def rest_steps(self, c: Clause, sign: D.Sign, sides, window) -> list[Step]:
         """Take a sided action away from ``sides`` over ``window`` (build_remove's rule)."""
@@ -1563,7 +1704,8 @@ class Interpreter:
                                     f"one-sided action with that part)")
         acting = [replaced_side] if replaced_side else [s for s in self.acting(c, sign)
                                                         if s not in named]
-        if not acting:
+        # "use both hands instead of just the one": the other side copies it, none stops
+        if not acting and not (len(named) > 1 and "instead" in c.a.modifiers):
             if "only" in c.a.modifiers:
                 c.notes.append(f"only: no other side shows {sign.gerund}; nothing else changes")
                 return []
@@ -1580,10 +1722,19 @@ class Interpreter:
         takers = [side for side in named
                   if D.shows(c.grid, sign, self.codebook, side)[s:e].mean() < least]
         steps: list[Step] = []
-        if takers and len(named) == 1:
+        said = c.a.directions or any(x.codes for x in c.a.actions)
+        if "only" in c.a.modifiers and said and c.a.timed:
+            # "for the last second, just the left arm up": over the time said the named side
+            # does what the clause says (as far as it does not already); a side that does it
+            # there stops
+            steps += self.build_direction(c) if c.a.directions else self.build_action(c)
+            stopped = [x for x in acting if x not in named
+                       and D.shows(c.grid, sign, self.codebook, x)[s:e].any()]
+            takers = []
+        elif takers and len(named) == 1:
             steps += self.swap_limbs(c, limb["L"] + limb["R"], sign.name)
             c.goals += [PoseGoal(tuple(limb[side]), c.window, mirror=True) for side in ("L", "R")]
-            stopped: list[str] = []
+            stopped = []
         else:
             for side in takers:          # both sides named: the other one copies the action
                 steps += self.copy_limb(c, limb["R" if side == "L" else "L"], sign.name)
