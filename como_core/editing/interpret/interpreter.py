@@ -144,6 +144,9 @@ class Anchors:
     unsupported: list
     replaced: tuple | None = None     # "instead of waving": (Sign or None, side or None)
     pose: P.Pose | None = None        # a pose described freely (poses.py), from the meaning matcher
+    degrees: float | None = None      # an angle said in degrees ("bent at a right angle")
+    doing: list = field(default_factory=list)   # "the waving arm": actions that say which side
+    height: str | None = None         # "to shoulder height": a body point the hand goes to (T.HEIGHTS)
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
     rest: bool = False            # "keep the rest": what the plan's parts hold anyway
@@ -356,6 +359,15 @@ class Interpreter:
         if replaced is not None:
             modifiers.setdefault("instead", 0)
         stop = bool(r.find(V.STOP, "stop"))
+        early = [V.VERB_DIRECTIONS[name] for name, pattern in V.EARLY_DIRECTIONS
+                 if r.find(pattern, f"direction: {name}")]
+        angle = next((V.RIGHT_ANGLE if m[1] else float(m[2]) for m in r.find(V.ANGLE, "angle")), None)
+        doing = [x.name for x in V.ACTIONS if x.sided
+                 and r.find(rf"(?:{x.pattern}){V.ACTING_PART}", f"which side: the one that does {x.name}")]
+        doing += [name for name, pattern in V.ACTING_DIRECTIONS
+                  if r.find(rf"(?:{pattern}){V.ACTING_PART}", f"which side: the one that does {name}")]
+        height = next((m["h"] or m["h2"] for m in r.find(V.HEIGHT, "height")), None)
+        r.find(V.LEVEL_OF, "its height")
         r.find(V.MANNER, "how the action looks")
         a = Anchors(
             whens=whens, said=said, replaced=replaced,
@@ -374,9 +386,16 @@ class Interpreter:
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
+        read = {d.name for d, _ in a.directions}
+        a.directions[:0] = [(d, "verb") for d in early if d.name not in read]
         a.markers = [V.COMPARATIVE_MARKERS[m[0]]
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
         a.markers += [-1] if fewer else []
+        a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
+        a.markers += [-1] if r.find(V.TOO, "comparative: less") else []
+        a.degrees = angle
+        a.doing = doing
+        a.height = height
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         for m in a.mentions:           # "raise a hand": the one that moves more, else the right
             if m.one and not m.sides:
@@ -451,6 +470,9 @@ class Interpreter:
             if SIMILE_REASON.match(m[0]):     # why it is done: kept aside
                 c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")
                 return c
+            if self.restates(m[0], grid, c):
+                c.r.understood.append(f"'{m[0]}' (a comparison: it says the same)")
+                return c
             # the comparison must say the pose the rest reads as ("like a flamingo" does not
             # illustrate a raised hand)
             # (or the contact it reads as: "hands on hips like superman")
@@ -463,6 +485,19 @@ class Interpreter:
                 raise exc from None
             c.r.understood.append(f"'{m[0]}' (a comparison: how it looks)")
             return c
+
+    def restates(self, comparison: str, grid, c: Clause) -> bool:
+        """Whether a comparison only says again what the rest does ("raise the knee high, like
+        marching", "bend forward at the waist, like bowing"): every word of it is read by the
+        word tables (or is filler, V.SIMILE_FILLER) and what they read agrees with the rest: its
+        actions and directions are the rest's."""
+        words = Reading(re.sub(rf"^(?:{'|'.join(('like', 'as if', 'as though'))})\s*", "", comparison))
+        a = self.read(words, grid, None)
+        if [w for w in words.leftover() if w not in V.SIMILE_FILLER] or a.unsupported:
+            return False
+        said = {x.name for x in a.actions} | {d.name for d, _ in a.directions}
+        ours = {x.name for x in c.a.actions} | {d.name for d, _ in c.a.directions}
+        return bool(said) and said <= ours | {"walk"} and not (a.moods or a.contacts or a.mentions)
 
     def as_in_the_source(self, a: Anchors, grid) -> bool:
         """The clause only names the walk or run the source already does ("walk normally, then
@@ -538,6 +573,8 @@ class Interpreter:
                    match=match)
         self.resolve_other_side(c)
         self.resolve_replaced_side(c)
+        if kind == "direction":
+            self.resolve_vague_sides(c)
         if kind in ("action", "direction") and ({"instead", "only"} & set(a.modifiers)
                                                 or c.other_side) and self.acting_elsewhere(c):
             kind = "substitute"              # the source does it on another side: move it over
@@ -722,7 +759,9 @@ class Interpreter:
         """(Contact, target sides) for "on the hips", "touch the left knee", ..."""
         found = []
         for contact in T.CONTACTS:
-            pattern = (rf"(?<!closer )(?<!nearer )(?:{T.CONTACT_LEAD})(?:(?:the|his|her|their|each"
+            # "bend at the waist" says where the body folds (a lean), not a contact
+            pattern = (rf"(?<!closer )(?<!nearer )(?<!bend )(?<!bends )(?<!bent )(?<!bending )"
+                       rf"(?:{T.CONTACT_LEAD})(?:(?:the|his|her|their|each"
                        rf"|both) )?(?:(?P<side>left|right|both|other|opposite) )?"
                        rf"(?:(?:the|his|her) )?(?:{contact.pattern})")
             for m in r.find(pattern, f"contact: {contact.name}"):
@@ -738,7 +777,7 @@ class Interpreter:
             forms = f"(?P<pl>{part.plural})|(?P<sg>{part.singular})" if part.plural else \
                 f"(?P<sg>{part.singular})"
             pattern = rf"(?:(?P<s1>left|right|both|{V.OTHER_SIDE})(?: and (?P<s2>left|right))? )?" \
-                      rf"(?:(?:the|his|her|their) )?(?:{forms})"
+                      rf"(?:(?:the|his|her|their|your|my) )?(?:{forms})"
             for m in r.find(pattern, "body part"):
                 before = r.text[:m.start()]
                 # "the other hand"; "switch hands": the other one takes over
@@ -748,7 +787,7 @@ class Interpreter:
                     s for word in (m["s1"], m["s2"]) if word for s in V.SIDES[word]))
                 if part.plural and not sides and m["pl"] and not other:
                     sides = ("L", "R")
-                ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their) )?$", before)
+                ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their|your|my) )?$", before)
                 if ref and re.search(rf"\b(?:{V.NOMINAL}) of (?:(?:the|his|her|their) )?$", before):
                     ref = None                  # "the raising of the hand": the hand moves
                 if ref and re.search(rf"\b(?:{V.SWITCH})(?: over)? to (?:(?:the|his|her|their) )?$",
@@ -880,6 +919,35 @@ class Interpreter:
                 m.sides = tuple(acting)
                 c.r.understood.append(f"'{m.text}' = the {' and '.join(V.SIDE_NAMES[x] for x in acting)}"
                                       f" one (it does the {sign.name} in the source)")
+
+    def resolve_vague_sides(self, c: Clause) -> None:
+        """"lower the arm", "less knee bend": a paired part named without a side is the side
+        that acts (or moves the most) in the source; failing that, both for a joint's bend
+        (V.BOTH_WHEN_VAGUE: people bend both knees), else it stays vague and is asked about."""
+        if not c.a.moving and not any(d.default_part for d, _ in c.a.directions):
+            # "the raise should be much higher": the limb that does it in the source
+            for d, _ in c.a.directions:
+                sign = D.SIGN_BY_NAME.get(d.name)
+                acting = self.acting(c, sign) if sign is not None and sign.sided else []
+                part = next((p for p in V.PARTS if sign is not None and p.name == sign.part), None)
+                if acting and part is not None:
+                    c.a.mentions.append(Mention(part, tuple(acting), part.name, False))
+                    c.r.understood.append(f"the {' and '.join(V.SIDE_NAMES[s] for s in acting)} "
+                                          f"{part.name} (it does {d.name} in the source)")
+                    break
+        for m in c.a.moving:
+            if not m.ambiguous or m.other:
+                continue
+            doing = [D.SIGN_BY_NAME[n] for n in c.a.doing if n in D.SIGN_BY_NAME]
+            acting = [s for sign in doing for s in self.acting(c, sign)]
+            side = acting[0] if len(set(acting)) == 1 else self.acting_side(c, m.part)
+            if side is not None:
+                m.sides = (side,)
+                c.r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[side]} one (it acts in "
+                                      f"the source)")
+            elif any(d.moves[0][0] in V.BOTH_WHEN_VAGUE for d, _ in c.a.directions):
+                m.sides = ("L", "R")
+                c.r.understood.append(f"'{m.text}' = both")
 
     # -- the builders, one per kind -------------------------------------------------------------
 
@@ -1178,22 +1246,96 @@ class Interpreter:
         return steps
 
     def build_direction(self, c: Clause) -> list[Step]:
+        if not c.a.moving and any(d.default_part for d, _ in c.a.directions):
+            # "bow way lower": a direction without a part of its own says how the other goes
+            c.a.directions = [(d, k) for d, k in c.a.directions if d.default_part]
         comparative = bool(c.a.markers) or any(k == "comparative" for _, k in c.a.directions)
         steps = self.edits.modify(c.r, c.grid, c.window, c.a.directions, c.a.mentions,
                                   comparative, c.a.strength, self.less(c))
         moving = c.a.moving or [Mention(p, (), p.name, False) for p in V.PARTS
                                 for d, _ in c.a.directions if p.name == d.default_part]
         c.parts |= {bp for m in moving for bp in m.body_parts()}
-        if comparative:
+        hinges = self.hinges_of(c) if c.a.degrees is not None else []
+        if c.a.degrees is not None and not hinges:
+            if not any(d.name in T.DEEP for d, _ in c.a.directions):
+                raise EditNotUnderstood(f"{c.r.text!r}: an angle in degrees is for a knee, an "
+                                        f"elbow or the trunk's lean")
+            # "bow almost 90 degrees": a deep bow (the goal's margin, past the source's)
+            c.a.strength = "strong" if c.a.degrees >= V.DEEP_DEGREES else c.a.strength
+        if comparative and c.a.strength == "weak":
+            steps = self.slightly(c, steps)
+        if hinges:
+            steps = self.at_degrees(c, steps, hinges)
+        elif comparative:
             self.degree_goals(c, steps)
         else:
             self.bend_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
-        if not c.a.contacts and (not comparative or self.narrow_for_pose(c)):
+        if c.a.height is not None:
+            self.height_goals(c)
+        elif not c.a.contacts and (not comparative or self.narrow_for_pose(c)):
             steps += self.direction_pose(c)
         self.apart_goals(c, comparative)
         return steps
+
+    def slightly(self, c: Clause, steps: list[Step]) -> list[Step]:
+        """"a bit lower", "slightly higher": a position's three levels are ±15 cm bands, so
+        even one level moves a hand 30 cm; a weak shift of such a code is a MeasureGoal of
+        targets.SLIGHTLY past the source instead."""
+        out = []
+        for st in steps:
+            cats = [self.codebook.categories[i] for i in st.op.args.get("categories", [])]
+            if st.op.name != "shift_levels" or not cats or any(cat.type.name not in T.SLIGHTLY
+                                                               for cat in cats):
+                out.append(st)
+                continue
+            for cat in cats:
+                c.goals.append(MeasureGoal(cat.id, c.window, int(np.sign(st.op.args["delta"])),
+                                           T.SLIGHTLY[cat.type.name]))
+        return out
+
+    def height_goals(self, c: Clause) -> None:
+        """"raise the arms to shoulder height": each named hand reaches out in front (to the
+        side, when the clause spreads the arms) at the height of that body point
+        (targets.HEIGHTS: a JointGoal from its own shoulder)."""
+        hands = [(m, side) for m in c.a.moving if P.LIMB_OF.get(m.part.name) == "arm" for side in m.sides]
+        if not hands:
+            raise EditNotUnderstood(f"{c.r.text!r}: a height ('{c.a.height} height') is where a "
+                                    f"hand goes; name the hand or arm")
+        assert c.a.height is not None
+        x, y, z = T.HEIGHTS[c.a.height]
+        sideways = any(d.name == "spread" for d, _ in c.a.directions)   # "out to the sides at ..."
+        for _, side in hands:
+            out = 1.0 if side == "L" else -1.0                  # x is the body's left
+            offset = (out * z, y, 0.0) if sideways else (-out * x, y, z)
+            c.goals.append(JointGoal(f"{side}_wrist", f"{side}_shoulder", c.window, T.HEIGHT_WITHIN,
+                                     offset))
+
+    def hinges_of(self, c: Clause) -> list:
+        """The angle categories of the knees and elbows the clause's moving parts hold."""
+        hinges = []
+        for m in c.a.moving:
+            for joint in m.part.joints:
+                kind = joint.split("_", 1)[1]
+                for side in m.sides:
+                    cat = self.edits.by_name.get(("angle", f"{side}-{kind}"))
+                    if cat is not None and cat not in hinges:
+                        hinges.append(cat)
+        return hinges
+
+    def at_degrees(self, c: Clause, steps: list[Step], hinges: list) -> list[Step]:
+        """"keep the elbow bent at a right angle": the named hinges' angle codes set to the
+        level holding that angle over the window (bend.py then puts the joint inside it)."""
+        assert c.a.degrees is not None
+        s, e = c.window
+        out = [st for st in steps if st.op.args.get("category") not in {h.id for h in hinges}]
+        for cat in hinges:
+            level = int(np.searchsorted(np.asarray(cat.type.cuts), c.a.degrees - 1e-6))
+            out.append(Step(Operation("set_codes", {"category": cat.id, "start": s,
+                                                    "levels": [level] * (e - s)}),
+                            f"{cat.meaning}: {cat.type.words[level]}"))
+        return out
 
     def narrow_for_pose(self, c: Clause) -> bool:
         """A comparative whose pose (poses.WIDEN_TO_POSE) the source is still narrower than."""
@@ -1237,7 +1379,9 @@ class Interpreter:
         if pose.support and not named:        # "balance on the right foot": the contact words
             named = tuple(dict.fromkeys(side for contact, sides in c.a.contacts
                                         if P.LIMB_OF.get(contact.name) == pose.limb for side in sides))
-        if pose.support and named:
+        # "stand on the left leg": the right one lifts; "lift the left leg": the left one does
+        lifted = any(d.name == "raise" for d, _ in c.a.directions)
+        if pose.support and named and not lifted:
             if len(named) > 1:
                 raise EditNotUnderstood(f"{c.r.text!r}: '{pose.name}' stands on one {pose.limb}; "
                                         f"say which (left or right)")
@@ -1301,17 +1445,25 @@ class Interpreter:
                     if cat is None or any(j in placed for j in cat.joints) or any(
                             isinstance(g, MeasureGoal) and g.category == cat.id for g in c.goals):
                         continue
-                    c.goals.append(MeasureGoal(cat.id, c.window, sign, margin))
+                    # "not so wide": the comparative turned around
+                    c.goals.append(MeasureGoal(cat.id, c.window, sign * self.less(c), margin))
 
     def deep_goals(self, c: Clause) -> None:
-        """A bow is deeper than its code: a MeasureGoal past the source (targets.DEEP)."""
+        """A bow is deeper than its code: a MeasureGoal past the source (targets.DEEP); "bow
+        less" goes back from the source's by the type's margin (targets.MARGINS)."""
         for d, _ in c.a.directions:
             if d.name in T.DEEP and not any(isinstance(g, MeasureGoal) for g in c.goals):
                 type_name, name, direction, margin = T.DEEP[d.name]
                 cat = self.edits.by_name.get((type_name, name))
-                if cat is not None:
-                    strong = 1.5 if c.a.strength == "strong" or c.a.markers else 1.0
-                    c.goals.append(MeasureGoal(cat.id, c.window, direction, margin * strong))
+                if cat is None:
+                    continue
+                if self.less(c) < 0:
+                    margin = T.MARGINS.get(type_name, margin)
+                elif c.a.strength == "strong" or c.a.markers:
+                    margin *= 1.5
+                elif c.a.strength == "weak":
+                    margin *= 0.5
+                c.goals.append(MeasureGoal(cat.id, c.window, direction * self.less(c), margin))
 
     @staticmethod
     def less(c: Clause) -> int:

@@ -198,6 +198,8 @@ DIRECTION_POSES = (
     (_ARM, frozenset({"bring together", "move forward"}), "hands together in front", ("torso",)),
     (("knee", "leg"), frozenset({"bend", "lower"}), "crouch", ()),            # "down on bent knees"
     (_FEET, frozenset({"spread"}), "feet apart", ()),
+    # "lift the right foot off the ground", "raise the left knee": that leg is the lifted one
+    (_FEET + ("knee",), frozenset({"raise"}), "stand on one leg", ()),
 )
 # A comparative that names one of these poses takes the pose itself where the source is no
 # wider than the level given ("feet wider apart" from feet side by side: a wide stance, not

@@ -33,12 +33,12 @@ PARTS: tuple[Part, ...] = (
     Part("elbow", r"elbow", r"elbows", ("{s}_elbow",), ("{side} arm",)),
     Part("shoulder", r"shoulder", r"shoulders", ("{s}_shoulder",), ("{side} arm",)),
     Part("knee", r"knee", r"knees", ("{s}_knee",), ("{side} leg",)),
-    Part("leg", r"leg", r"legs", ("{s}_knee", "{s}_ankle", "{s}_foot"),
+    Part("leg", r"leg|shin|thigh", r"legs|shins|thighs", ("{s}_knee", "{s}_ankle", "{s}_foot"),
          ("{side} leg", "{side} foot")),
     Part("foot", r"foot|ankle", r"feet|ankles", ("{s}_foot", "{s}_ankle"), ("{side} foot",)),
     Part("hip", r"hip|waist", r"hips", ("{s}_hip",), ("{side} leg",)),
-    Part("head", r"head|neck", None, ("neck",), ("head",)),
-    Part("torso", r"torso|upper body|body|chest|trunk|belly|stomach|tummy", None, ("neck",),
+    Part("head", r"head|neck|noggin|skull", None, ("neck",), ("head",)),
+    Part("torso", r"torso|upper body|body|chest|trunk|spine|belly|stomach|tummy", None, ("neck",),
          ("torso", "head")),
 )
 
@@ -72,23 +72,29 @@ _BACKWARD = (("relpos_z", "behind"),)
 
 # In match order: longer phrases first, so that "lean back" is not read as "lean" + "back".
 DIRECTIONS: tuple[Direction, ...] = (
-    Direction("lean forward", r"bow(?:s|ed|ing)?(?: even)? (?:deeper|lower|further|farther|more)"
+    Direction("lean forward", r"bow(?:s|ed|ing)? (?:\w+ ){0,4}?(?:deeper|lower|further|farther|more)"
               r"(?: forwards?| down)?|(?:a )?deeper bow"
-              r"|lean(?:s|ed|ing)? (?:further|more|even more|deeper) (?:forwards?|over)",
+              r"|lean(?:s|ed|ing)? (?:further|more|even more|deeper) (?:forwards?|over)"
+              r"|bend(?:s|ing)? (?:further|farther|more|even more|deeper) (?:forwards?|over|down)",
               "comparative", _FORWARD, "torso"),
     Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
+    Direction("stand upright", r"upright posture", "verb", (("relpos_z", "ignored"),), "torso"),
     Direction("lean forward", r"lean(?:s|ed|ing)?(?: forwards?| over)?|bow(?:s|ed|ing)?"
-              r"|(?:bend|fold)(?:s|ing)? (?:down|over|forwards?)", "verb", _FORWARD, "torso"),
+              r"|(?:bend|fold)(?:s|ing)? (?:down|over|forwards?)"
+              r"|(?:bend|curve|round|curl)(?:s|ed|ing)? (?:the |your |his |her )?(?:back|spine|upper body|torso)"
+              r"|stoop(?:s|ed|ing)?(?: over| down| forwards?)?", "verb", _FORWARD, "torso"),
     Direction("bend", r"deeper|more bent", "comparative", _BEND),
     # ("fold the arms" crosses them: a pose, poses.py)
     Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?", "verb", _BEND),
     Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
-    Direction("straighten", r"straighten(?:s|ed|ing)?|straight|extend(?:s|ed|ing)?|unbend"
-              r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?",
+    Direction("straighten", r"straighten(?:s|ed|ing)?(?: out)?|straight|extend(?:s|ed|ing)?|unbend"
+              r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?|stiff(?:en|ened|ly)?|rigid",
               "verb", _STRAIGHTEN),
     Direction("raise", r"higher", "comparative", _RAISE),
     Direction("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?|upwards?|up|high|above|overhead"
-              r"|skywards?|aloft|off the (?:ground|floor)|over(?= (?:the |his |her )?head)",
+              r"|skywards?|aloft|off the (?:ground|floor)"
+              r"|over(?= (?:the |his |her |your |their |my )?(?:head|noggin|skull))"
+              r"|(?:up )?in(?:to)? the air|pick(?:s|ed|ing)? up",
               "verb", _RAISE),
     # "lower the hand" is a verb; "keep the hand lower" a comparative
     Direction("lower", r"(?<=\w )lower", "comparative", _LOWER),
@@ -109,14 +115,69 @@ DIRECTIONS: tuple[Direction, ...] = (
               (("relpos_x", "at the right of"),)),
 )
 
+VERB_DIRECTIONS = {d.name: d for d in reversed(DIRECTIONS) if d.kind == "verb"}
+
+# Directions said in phrases that other tables would take apart, read before them all:
+# "bend at the waist" (the waist is where the torso folds, not what moves), "dont bend the knees"
+# (a state, not an action taken away), "stand up straight" (the trunk, not the legs).
+_PRONOUN = r"(?:him|her|them|yourself|himself|herself) "
+EARLY_DIRECTIONS = (
+    ("stand upright", r"(?:stand(?:s|ing)?|sit(?:s|ting)?) (?:up )?(?:straight|straighter|tall|taller|upright)"
+                      r"|straighten(?:s|ed|ing)? (?:up|(?:the |your |his |her )?(?:back|spine))"
+                      r"|(?:no|not|don t|dont|stop|without|never) slouch(?:ing)?|straight back"),
+    ("lean forward", r"(?:bend(?:s|ing)?|bent|fold(?:s|ed|ing)?|hinge(?:s|d|ing)?|lean(?:s|ed|ing)?"
+                     rf"|tip(?:s|ped|ping)?|tilt(?:s|ed|ing)?) (?:{_PRONOUN})?(?:(?:over|down|forwards?) )?"
+                     r"(?:at|from) (?:the |your |his |her )?(?:waist|hips?)"
+                     r"|hunch(?:es|ed|ing)? (?:over|forwards?)|slouch(?:es|ed|ing)?"),
+    ("straighten", r"(?:no|not|don t|dont|do not|never|without|stop) (?:bent|bend(?:s|ing)?|bending)"
+                   r"(?= (?:the |his |her |your |any )?(?:elbows?|knees?|arms?|legs?)\b)"),
+)
+# "above shoulder level": the word after a body point that only says "the height of it"
+LEVEL_OF = "|".join(rf"(?<={p} )(?:level|height)|(?<={p}s )(?:level|height)"
+                    for p in ("shoulder", "head", "chest", "waist", "hip", "eye", "knee", "belly"))
+
+# a paired part named without a side, when the source does not show which: both, for these
+# threshold types of a direction ("bend the knee more" in a walk)
+BOTH_WHEN_VAGUE = ("angle",)
+
 # "don't bend the knees as much", "not so high": (the negation, the degree) read as "less".
-NOT_AS_MUCH = (r"don t|dont|do not|does not|doesn t|not",
-               r"(?:as|so|that|too) (?:much|far|deep(?:ly)?|high|wide|hard|low|bent)")
+# (A direction's own word stays for the direction table: "not so high" is less raised.)
+NOT_AS_MUCH = (r"don t|dont|do not|does not|doesn t|shouldn t|shouldnt|should not|not",
+               r"(?:as|so|that|too)(?: (?:much|far|deep(?:ly)?|hard))?(?= (?:high|wide|low|bent)\b)"
+               r"|(?:as|so|that|too) (?:much|far|deep(?:ly)?|hard)")
 # verbs of a state after a side ("..., the right one stays down"): a clause of its own
 STATE_VERBS = r"stays?|remains?|keeps?|goes|go|comes?|hangs?|rests?|is|does|should"
 
 # Words that make any direction comparative; -1 turns it around ("less bent" = straighter).
-COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "harder": 1, "less": -1}
+COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "harder": 1, "less": -1,
+                       "shallower": -1, "bigger": 1, "larger": 1, "smaller": -1}
+# "bent at a right angle", "90 degrees": a hinge's angle said in degrees (the first group)
+ANGLE = (r"(?:(?:at|to|about|around|almost|nearly|by) )?(?:a )?(right) angle"
+         r"|(?:(?:at|to|about|around|almost|nearly|by) )?(\d+) ?(?:degrees?|deg)")
+RIGHT_ANGLE = 90.0
+DEEP_DEGREES = 45.0          # a lean said in degrees from this on is a strong one
+# A comparison ("like marching", "like bowing to someone") that only restates the edit: these
+# words may stand in it besides the word tables' own
+SIMILE_FILLER = frozenset("someone somebody people he she s is was were doing does did".split())
+
+# "the waving arm", "the kicking leg": which side, by what it does in the source (an action's
+# word before a part's noun names the part, it adds no action)
+ACTING_PART = r"(?= (?:arm|hand|leg|foot|elbow|knee|wrist)s?\b)"
+
+# "the raised hand": a direction's word before a part's noun says which side (detectors' sign)
+ACTING_DIRECTIONS = (("raise", r"rais(?:ed|ing)|lift(?:ed|ing)|uplifted"),)
+
+# "raise the arms to shoulder height", "level with the head": where the hand goes up or down to
+HEIGHT = (r"(?:(?:up|down) )?(?:to|at|until|till) (?:about |around |roughly )?(?:the |your |his |her )?"
+          r"(?P<h>shoulder|head|chest|waist|hip|eye|belly|stomach)s? (?:height|level|high)"
+          r"|(?:level|even) with (?:the |your |his |her )?(?P<h2>shoulder|head|chest|waist|hip|eye)s?")
+
+# "the bow is too deep", "raising them way too much": less of it ("too" alone is "also"; a
+# direction's own word stays for the direction table)
+TOO = r"too(?= (?:high|low|wide|bent|far apart)\b)|too (?:much|far|deep(?:ly)?|hard|big|strong(?:ly)?)\b"
+
+# "the hand's not high enough": more of the direction it names
+NOT_ENOUGH = r"not(?= (?:\w+ ){0,2}enough\b)|enough"
 
 # "swing the arms more" (a part or an action with more/less and no direction): how much wider
 # its angles and distances swing about their median.
@@ -171,6 +232,7 @@ ANCHORS: dict[str, dict[str, tuple[str, ...]]] = {
     "below": {"wrist": ("neck", "shoulder")},
     "in front of": {"wrist": ("torso",), "foot": ("torso",), "neck": ("pelvis",)},
     "behind": {"wrist": ("torso",), "foot": ("torso",), "neck": ("pelvis",)},
+    "ignored": {"neck": ("pelvis",)},          # upright: the neck over the pelvis
     "at the left of": {"wrist": ("shoulder",), "foot": ("hip",), "neck": ("pelvis",)},
     "at the right of": {"wrist": ("shoulder",), "foot": ("hip",), "neck": ("pelvis",)},
 }
@@ -385,7 +447,7 @@ SYNONYMS = (
     (r"squeez(?:e|es|ed|ing)|pinch(?:es|ed|ing)?|squish(?:es|ed|ing)?", "bring"),
     (r"(?:shoulder|hip)s? (?:width|wide)(?: apart)?", "apart"),
     (r"stances?", "feet"),
-    (r"(?:up )?(?:to|at) (?:the )?shoulder (?:height|level)|shoulder high", "straight out"),
+    (r"shoulder high", "to shoulder height"),      # a height: HEIGHT reads it (targets.HEIGHTS)
     (r"(?:space|room|distance|spacing) (?=between)", "gap "),
     (r"(?:bigger|larger|greater|more|some|a) (?=gap)", "wider "),
     (r"(?<=gap )(between (?:the |his |her |their )?\w+) (?:bigger|larger|greater|wider)", r"\1 wider"),
@@ -413,5 +475,6 @@ points pointing place places placing set sets
 insert inserts inserting include includes including perform performs performing too
 over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
+ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
 """.split())
