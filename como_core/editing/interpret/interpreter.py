@@ -1219,7 +1219,9 @@ class Interpreter:
         goals: list = []
         steps = self.edits.moods(c.grid, c.window, c.a.moods, self.less(c), goals)
         self.parts_of_steps(c, steps)
-        if own and c.a.directions and c.a.moving:    # "bend the knees a little, kinda bouncy"
+        # "bend the knees a little, kinda bouncy"; "hunch over like an old man" (the trunk the
+        # direction implies): the direction said beside the mood is done as well
+        if own and c.a.directions and (c.a.moving or any(d.default_part for d, _ in c.a.directions)):
             try:
                 steps = self.build_direction(c) + steps
             except EditNotUnderstood:        # "sad, shoulders slumped": how the mood looks

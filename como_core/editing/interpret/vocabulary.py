@@ -128,7 +128,10 @@ EARLY_DIRECTIONS = (
     ("lean forward", r"(?:bend(?:s|ing)?|bent|fold(?:s|ed|ing)?|hinge(?:s|d|ing)?|lean(?:s|ed|ing)?"
                      rf"|tip(?:s|ped|ping)?|tilt(?:s|ed|ing)?) (?:{_PRONOUN})?(?:(?:over|down|forwards?) )?"
                      r"(?:at|from) (?:the |your |his |her )?(?:waist|hips?)"
-                     r"|hunch(?:es|ed|ing)? (?:over|forwards?)|slouch(?:es|ed|ing)?"),
+                     r"|hunch(?:es|ed|ing)? (?:over|forwards?)|slouch(?:es|ed|ing)?"
+                     # a curled back is a trunk folded forward ("back all curled up")
+                     r"|(?:back|spine)(?: (?:all|is|gets|so))? (?:curled|curved|rounded|hunched)(?: (?:up|over))?"
+                     r"|(?:curled|curved|rounded|hunched)(?: up)? (?:back|spine)|curl(?:s|ed|ing)? (?:up|over)"),
     ("straighten", r"(?:no|not|don t|dont|do not|never|without|stop) (?:bent|bend(?:s|ing)?|bending)"
                    r"(?= (?:the |his |her |your |any )?(?:elbows?|knees?|arms?|legs?)\b)"),
 )
