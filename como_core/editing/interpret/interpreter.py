@@ -1449,6 +1449,17 @@ class Interpreter:
                         continue
                     # "not so wide": the comparative turned around
                     c.goals.append(MeasureGoal(cat.id, c.window, sign * self.less(c), margin))
+                    self.level_goals(c, m.part.name)
+
+    def level_goals(self, c: Clause, part: str) -> None:
+        """The heights a sideways edit keeps (targets.LEVEL), where no direction moves them."""
+        if any(d.name in T.VERTICAL for d, _ in c.a.directions):
+            return
+        for key in T.LEVEL.get(part, ()):
+            cat = self.edits.by_name.get(key)
+            if cat is not None and not any(isinstance(g, MeasureGoal) and g.category == cat.id
+                                           for g in c.goals):
+                c.goals.append(MeasureGoal(cat.id, c.window, 1, 0.0))
 
     def deep_goals(self, c: Clause) -> None:
         """A bow is deeper than its code: a MeasureGoal past the source (targets.DEEP); "bow

@@ -106,6 +106,13 @@ APART = {"hand": (("L-hand vs R-hand", 0.25),), "arm": (("L-hand vs R-hand", 0.2
          "knee": (("L-knee vs R-knee", 0.25), ("L-foot vs R-foot", 0.22)),
          "foot": (("L-foot vs R-foot", 0.18),), "leg": (("L-foot vs R-foot", 0.18),)}
 
+# A spread or a gathering moves the two sides' joints sideways, not down: where no direction
+# says up or down, these heights (type, category name) stay at least the source's (a
+# MeasureGoal with no margin), or refinement finds the wider gap by dropping a hand.
+LEVEL = {"hand": (("relpos_y", "L-wrist vs neck"), ("relpos_y", "R-wrist vs neck")),
+         "arm": (("relpos_y", "L-wrist vs neck"), ("relpos_y", "R-wrist vs neck"))}
+VERTICAL = frozenset({"raise", "lower"})
+
 # Stopping: trajectory types → their word for standing still; the legs while standing.
 STILL = {"root_forward": "stands still", "root_lateral": "no sideways motion",
          "root_turn": "goes straight", "root_vertical": "stays level"}
