@@ -1449,7 +1449,7 @@ class Interpreter:
                         continue
                     # "not so wide": the comparative turned around
                     c.goals.append(MeasureGoal(cat.id, c.window, sign * self.less(c), margin))
-                    self.level_goals(c, m.part.name)
+                self.level_goals(c, m.part.name)
 
     def level_goals(self, c: Clause, part: str) -> None:
         """The heights a sideways edit keeps (targets.LEVEL), where no direction moves them."""

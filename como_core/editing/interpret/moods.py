@@ -55,7 +55,7 @@ MOODS: tuple[Mood, ...] = (
     # trunk wander sideways, busier, not wearier); a pace a third and more slower (tired and
     # elderly gaits are 30-40 % slower)
     Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
-         r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|slump(?:s|ed|ing)?"
+         r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|grand(?:pa|ma|dad|mother|father)|granny|geezer|pensioner|slump(?:s|ed|ing)?"
          r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable|bored"
          r"|worn out|drained|heavy|heavily|listless(?:ly)?|glum(?:ly)?|unhappy|down ?cast"
          r"|drag(?:s|ging)? (?:(?:your|his|her|their|the) )?(?:feet|self|yourself|himself|herself)"

@@ -433,6 +433,7 @@ UNSUPPORTED = (
 SYNONYMS = (
     (r"your|my|our|his|her|their|ur", "the"),      # one determiner for the tables to read
     (r"u", "you"), (r"w", "with"), (r"n", "and"), (r"abt", "about"),   # chat shorthand
+    (r"you know|ya know|y know|i mean", ""),                       # chat filler
     (r"noggin|skull|noodle|bonce|nut(?= with)", "head"),
     (r"knock ?kneed", "knees together"),
     (r"i (?:want|need|d like|would like)|i d love|i would love", "please"),
