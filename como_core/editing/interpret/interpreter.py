@@ -1222,10 +1222,14 @@ class Interpreter:
         # "bend the knees a little, kinda bouncy"; "hunch over like an old man" (the trunk the
         # direction implies): the direction said beside the mood is done as well
         if own and c.a.directions and (c.a.moving or any(d.default_part for d, _ in c.a.directions)):
+            said = len(c.goals)
             try:
                 steps = self.build_direction(c) + steps
             except EditNotUnderstood:        # "sad, shoulders slumped": how the mood looks
                 c.notes.append("the body parts named say how the mood looks")
+            # the direction's goals over its steps as the mood's slower pace plays them
+            resizes = [st.op for st in steps if st.op.name in RESIZES]
+            c.goals[said:] = [moved_goal(g, resizes) for g in c.goals[said:]]
         c.goals += goals
         c.parts |= {bp for g in goals for bp in self.codebook.categories[g.category].body_parts[:1]}
         return steps
