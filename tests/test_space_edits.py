@@ -55,3 +55,24 @@ def test_hands_further_apart_keep_their_height(bundled_decoder, trajectory_walk)
     assert _gap(out).mean() >= _gap(src).mean() + 0.2
     for wrist in ("L_wrist", "R_wrist"):     # sideways, not down
         assert _height(out, wrist).mean() >= _height(src, wrist).mean() - 0.03, wrist
+
+
+def _head(x):
+    """The head's offset from the neck: (forward, up) in the body's heading frame."""
+    v = x[:, SMPL22.index("head")] - x[:, SMPL22.index("neck")]
+    fwd = x[:, SMPL22.index("L_hip")] - x[:, SMPL22.index("R_hip")]   # the body's left
+    fwd = np.stack([-fwd[:, 2], np.zeros(len(x)), fwd[:, 0]], axis=-1)  # left × up: forward
+    fwd /= np.linalg.norm(fwd, axis=-1, keepdims=True)
+    return (v * fwd).sum(-1), v[:, 1]
+
+
+@pytest.mark.parametrize("instruction, sign", [("let his head droop down toward the chest", 1),
+                                               ("Chin up! Head held up, tipped back.", -1)])
+def test_the_head_goes_down_or_up_from_the_neck(bundled_decoder, trajectory_walk, instruction, sign):
+    plan, src, out = _edited(bundled_decoder, trajectory_walk, instruction)
+    assert "head" in plan.parts
+    (f0, u0), (f1, u1) = _head(src), _head(out[:len(src)])
+    # this walk's head joint is 10 cm from the neck, already 7 cm ahead of it: a nod brings it
+    # further ahead and down, a tip back behind and up
+    assert sign * (f1.mean() - f0.mean()) >= 0.025
+    assert sign * (u1.mean() - u0.mean()) <= -0.01

@@ -1252,6 +1252,9 @@ class Interpreter:
         return steps
 
     def build_direction(self, c: Clause) -> list[Step]:
+        if c.a.moving and all(m.part.name == "head" for m in c.a.moving) and all(
+                d.name in T.HEAD for d, _ in c.a.directions):
+            return self.head_goals(c)
         if not c.a.moving and any(d.default_part for d, _ in c.a.directions):
             # "bow way lower": a direction without a part of its own says how the other goes
             c.a.directions = [(d, k) for d, k in c.a.directions if d.default_part]
@@ -1454,6 +1457,16 @@ class Interpreter:
                     # "not so wide": the comparative turned around
                     c.goals.append(MeasureGoal(cat.id, c.window, sign * self.less(c), margin))
                 self.level_goals(c, m.part.name)
+
+    def head_goals(self, c: Clause) -> list[Step]:
+        """"hang the head", "head up": no codes say it; the head placed from the neck
+        (targets.HEAD), realized by refinement (the draft shows the codes' motion)."""
+        said = list(dict.fromkeys(T.HEAD[d.name] for d, _ in c.a.directions))
+        if len(said) != 1:
+            raise EditNotUnderstood(f"{c.r.text!r}: the head goes either up or down, not both")
+        c.goals.append(JointGoal("head", "neck", c.window, T.HEAD_WITHIN, said[0]))
+        c.parts.add("head")
+        return []
 
     def level_goals(self, c: Clause, part: str) -> None:
         """The heights a sideways edit keeps (targets.LEVEL), where no direction moves them."""

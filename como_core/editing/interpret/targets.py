@@ -113,6 +113,15 @@ LEVEL = {"hand": (("relpos_y", "L-wrist vs neck"), ("relpos_y", "R-wrist vs neck
          "arm": (("relpos_y", "L-wrist vs neck"), ("relpos_y", "R-wrist vs neck"))}
 VERTICAL = frozenset({"raise", "lower"})
 
+# The head has no codes: "hang the head", "head up" place it from the neck (a JointGoal,
+# heading frame: y up, z forward). Direction → offset (m). Skeletons differ: the head joint is
+# 6.5 cm over the neck and upright in the Bandai takes, 10 cm and tipped 55 degrees forward in
+# HumanML3D's; each point below is one a nod down (a tip back) reaches on both, and far
+# enough from both sources' heads for the goal to move them.
+HEAD = {"lower": (0.0, 0.01, 0.09), "lean forward": (0.0, 0.01, 0.09),
+        "raise": (0.0, 0.08, -0.03), "lean back": (0.0, 0.08, -0.03)}
+HEAD_WITHIN = 0.03
+
 # Stopping: trajectory types → their word for standing still; the legs while standing.
 STILL = {"root_forward": "stands still", "root_lateral": "no sideways motion",
          "root_turn": "goes straight", "root_vertical": "stays level"}

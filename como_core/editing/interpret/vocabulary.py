@@ -77,7 +77,8 @@ DIRECTIONS: tuple[Direction, ...] = (
               r"|lean(?:s|ed|ing)? (?:further|more|even more|deeper) (?:forwards?|over)"
               r"|bend(?:s|ing)? (?:further|farther|more|even more|deeper) (?:forwards?|over|down)",
               "comparative", _FORWARD, "torso"),
-    Direction("lean back", r"lean(?:s|ed|ing)? back(?:wards?)?", "verb", _BACKWARD, "torso"),
+    Direction("lean back", r"(?:lean(?:s|ed|ing)?|tip(?:s|ped|ping)?|tilt(?:s|ed|ing)?) back(?:wards?)?",
+              "verb", _BACKWARD, "torso"),
     Direction("stand upright", r"upright posture", "verb", (("relpos_z", "ignored"),), "torso"),
     Direction("lean forward", r"lean(?:s|ed|ing)?(?: forwards?| over)?|bow(?:s|ed|ing)?"
               r"|(?:bend|fold)(?:s|ing)? (?:down|over|forwards?)"
@@ -422,7 +423,7 @@ UNSUPPORTED = (
     (r"fingers?|thumbs?|make a fist|grip\w*|grab\w*|point(?:s|ing)? (?:at|to)",
      "there are no codes for fingers or grip"),
     (r"look(?:s|ed|ing)?|nod\w*|smil\w*|gaze|eyes?|face|tilt\w*",
-     "there are no codes for the head or face (the neck is only a reference point)"),
+     "there are no codes for the face, the gaze or the head's turn (the head only goes up or down)"),
     (r"distance|longer strides?|shorter strides?|across the room",
      "travelled distance and stride length are not codes (the decoder infers them)"),
 )
@@ -465,7 +466,7 @@ SYNONYMS = (
 STOPWORDS = frozenset("""
 pls plz kindly ok okay hey um uh hmm actually basically kinda sorta maybe overall everything whole thing things
 re ll ve m d posture manner style mood attitude demeanor demeanour vibe gait u ur n i im id ive
-hes shes theyre youre into around about or
+hes shes theyre youre into around about or toward towards
 a an the his her their its my your this that these those it he she they them person man woman
 character figure guy please should would could can will now just also and or then so while as
 is are be being do does make makes made let have has at on in of to with by for up hers own
