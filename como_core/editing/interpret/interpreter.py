@@ -1472,10 +1472,11 @@ class Interpreter:
         """The heights a sideways edit keeps (targets.LEVEL), where no direction moves them."""
         if any(d.name in T.VERTICAL for d, _ in c.a.directions):
             return
+        placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}    # a pose places them
         for key in T.LEVEL.get(part, ()):
             cat = self.edits.by_name.get(key)
-            if cat is not None and not any(isinstance(g, MeasureGoal) and g.category == cat.id
-                                           for g in c.goals):
+            if cat is not None and not any(j in placed for j in cat.joints) and not any(
+                    isinstance(g, MeasureGoal) and g.category == cat.id for g in c.goals):
                 c.goals.append(MeasureGoal(cat.id, c.window, 1, 0.0))
 
     def deep_goals(self, c: Clause) -> None:
