@@ -1875,6 +1875,9 @@ def describe_goal(goal) -> str:
         how = ("mirrored" if goal.mirror else "") + (f" as at step {goal.hold_step}"
                                                       if goal.hold_step is not None else "")
         return f"{', '.join(goal.parts)} play the source's pose ({how.strip()}), {span(*goal.steps)}"
+    if not goal.margin:                     # a level kept (targets.LEVEL)
+        return (f"category {goal.category} no {'lower' if goal.direction > 0 else 'higher'} "
+                f"than the source, {span(*goal.steps)}")
     return (f"category {goal.category} {'+' if goal.direction > 0 else '-'}{goal.margin:g} past "
             f"the source, {span(*goal.steps)}")
 
