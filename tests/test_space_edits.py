@@ -67,7 +67,8 @@ def _head(x):
 
 
 @pytest.mark.parametrize("instruction, sign", [("let his head droop down toward the chest", 1),
-                                               ("Chin up! Head held up, tipped back.", -1)])
+                                               ("Chin up! Head held up, tipped back.", -1),
+                                               ("slumped shoulders n head hanging low", 1)])
 def test_the_head_goes_down_or_up_from_the_neck(bundled_decoder, trajectory_walk, instruction, sign):
     plan, src, out = _edited(bundled_decoder, trajectory_walk, instruction)
     assert "head" in plan.parts

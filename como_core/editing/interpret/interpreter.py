@@ -1252,9 +1252,22 @@ class Interpreter:
         return steps
 
     def build_direction(self, c: Clause) -> list[Step]:
-        if c.a.moving and all(m.part.name == "head" for m in c.a.moving) and all(
-                d.name in T.HEAD for d, _ in c.a.directions):
-            return self.head_goals(c)
+        heads = [m for m in c.a.moving if m.part.name == "head"]
+        if heads and all(d.name in T.HEAD for d, _ in c.a.directions):
+            steps = self.head_goals(c)
+            others = [m for m in c.a.moving if m.part.name != "head"]
+            if not others:
+                return steps
+            # "shoulders slumped, head hanging": the head goes down; the rest where codes say it
+            said = c.a.mentions
+            c.a.mentions = [m for m in said if m not in heads]
+            try:
+                return steps + self.build_direction(c)
+            except EditNotUnderstood:
+                c.notes.append(f"only the head: no codes move the {', '.join(m.part.name for m in others)} that way")
+                return steps
+            finally:
+                c.a.mentions = said
         if not c.a.moving and any(d.default_part for d, _ in c.a.directions):
             # "bow way lower": a direction without a part of its own says how the other goes
             c.a.directions = [(d, k) for d, k in c.a.directions if d.default_part]
