@@ -314,7 +314,8 @@ class Interpreter:
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just) )?(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
-                         rf"(?:{self.verbs}|{V.STATE_VERBS})\b))"
+                         rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
+                         rf"|,(?=\s*{V.TOO_REMARK}))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
 
@@ -383,6 +384,7 @@ class Interpreter:
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
+        too = bool(r.find(V.TOO, "comparative: less"))   # before the strengths: "too much"
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
@@ -392,7 +394,7 @@ class Interpreter:
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
         a.markers += [-1] if fewer else []
         a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
-        a.markers += [-1] if r.find(V.TOO, "comparative: less") else []
+        a.markers += [-1] if too else []
         a.degrees = angle
         a.doing = doing
         a.height = height
@@ -688,7 +690,7 @@ class Interpreter:
         if "target" in args and not a.contacts:
             a.contacts = [(T.CONTACT_BY_NAME[args["target"]], ())]
         if "factor" in args and a.speed is None:
-            a.speed = float(args["factor"] ** PACE.STRENGTH[a.strength])
+            a.speed = PACE.strengthened(float(args["factor"]), a.strength)
         if "mood" in args and not a.moods:
             a.moods = [m for m in MOODS.MOODS if m.name == args["mood"]]
         if "pose" in args:
@@ -843,7 +845,7 @@ class Interpreter:
         # a strength word read later scales it; peek without consuming
         strength = next((name for name, pat in V.STRENGTHS if _regex(pat).search(r.text)),
                         "normal")
-        return float(found ** PACE.STRENGTH[strength])
+        return PACE.strengthened(float(found), strength)
 
     def directions(self, r: Reading) -> list[tuple[V.Direction, str]]:
         """(direction, kind) per direction named; comparative if any of its words is one."""

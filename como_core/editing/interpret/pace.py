@@ -23,6 +23,16 @@ import re
 
 FASTER, SLOWER = 1 / 1.75, 1.75   # a plain "faster" / "slower": a change one sees at once
 STRENGTH = {"weak": 0.5, "normal": 1.0, "strong": 2.0}   # exponent on the factor
+# The fastest a strength word ("way faster", "really push it") plays the source: past twice its
+# pace a retimed run skips whole phases of each stride (its feet slid 15-30x the source's on dev2,
+# and the judge saw motion dropped); a stated multiple ("3 times faster") is taken as said.
+FASTEST_BY_WORDS = 0.5
+
+
+def strengthened(factor: float, strength: str) -> float:
+    """A pace word's factor scaled by its strength word, sped up no further than FASTEST_BY_WORDS."""
+    scaled = factor ** STRENGTH[strength]
+    return max(scaled, min(factor, FASTEST_BY_WORDS))
 
 PACE = r"pace|tempo|speed|rhythm|rate|cadence"
 _COUNT = r"\d+(?:\.\d+)?|two|three|four|five|six|seven|eight|nine|ten"

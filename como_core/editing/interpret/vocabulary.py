@@ -176,6 +176,10 @@ HEIGHT = (r"(?:(?:up|down) )?(?:to|at|until|till) (?:about |around |roughly )?(?
 # direction's own word stays for the direction table)
 TOO = r"too(?= (?:high|low|wide|bent|far apart)\b)|too (?:much|far|deep(?:ly)?|hard|big|strong(?:ly)?)\b"
 
+# "..., he's raising them way too much": a remark on the source that says what is overdone, a
+# clause of its own (read with TOO, it agrees with the clause before it instead of opposing it)
+TOO_REMARK = r"(?:he|she|they|it) (?:s|is|are|re) \w+ing\b(?=[^,;]*\btoo\b)"
+
 # "the hand's not high enough": more of the direction it names
 NOT_ENOUGH = r"not(?= (?:\w+ ){0,2}enough\b)|enough"
 
