@@ -64,6 +64,10 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
 SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
                            r"|\w+ing\b)")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
+# ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
+# a bus", "as if greeting a friend"): it moves nothing the way a held sword would
+GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|beckon\w*"
+                        r"|call\w* (?:out )?to|wav\w* (?:at|to|down|over)|cheer\w* (?:for|on))\b")
 # (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
 INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
                        "everything nothing nobody".split())
@@ -467,7 +471,8 @@ class Interpreter:
             # a comparison that brings in a thing ("like he holds a sword") is no look or reason
             words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS and w not in INDEFINITE]
             near = matcher.match(r.text, words).outside if words else {}
-            if any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
+            aimed = SIMILE_REASON.match(m[0]) and GESTURE_AT.search(m[0])
+            if not aimed and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
                 raise exc from None
             if SIMILE_REASON.match(m[0]):     # why it is done: kept aside
                 c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")

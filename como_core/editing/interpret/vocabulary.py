@@ -185,7 +185,7 @@ NOT_ENOUGH = r"not(?= (?:\w+ ){0,2}enough\b)|enough"
 
 # "swing the arms more" (a part or an action with more/less and no direction): how much wider
 # its angles and distances swing about their median.
-AMPLIFY = 1.5
+AMPLIFY = 1.6
 AMPLIFIED_TYPES = ("angle", "distance")
 
 # "keep the knees bent": the state holds over the window (absolute, default throughout).
@@ -436,6 +436,7 @@ SYNONYMS = (
     (r"u", "you"), (r"w", "with"), (r"n", "and"), (r"abt", "about"),   # chat shorthand
     (r"noggin|skull|noodle|bonce|nut(?= with)", "head"),
     (r"knock ?kneed", "knees together"),
+    (r"sweeping", "swinging"), (r"sweeps?", "swing"),   # "a big sweeping arm": its swing
     (r"i (?:want|need|d like|would like)|i d love|i would love", "please"),
     (r"(?:walk|march|strut|stroll)(?:s|es|ing)? (?=with (?:the|both|a|an) )", ""),   # "walk with the arms folded"
     (r"stand(?:s|ing)? on (?=(?:the |one )?(?:left |right )?(?:leg|foot)\b)", "balance on "),
