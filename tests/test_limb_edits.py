@@ -120,3 +120,40 @@ def test_what_it_cannot_use_it_names(trajectory_walk, instruction, word):
     joints, grid = trajectory_walk
     with pytest.raises(EditNotUnderstood, match=word):
         interpret(instruction, grid, codebook=CB)
+
+
+def _arm_activity(x):
+    """Mean speed of both wrists relative to the pelvis (m per frame)."""
+    w = x[:, [SMPL22.index("L_wrist"), SMPL22.index("R_wrist")]] - x[:, :1]
+    return np.linalg.norm(np.diff(w, axis=0), axis=-1).mean()
+
+
+def test_a_bigger_sweeping_swing_aimed_at_something_far(bundled_decoder, trajectory_walk):
+    # "sweeping" is the swing; a cab hailed is where the gesture goes, not a thing held
+    plan, src, out = _edited(bundled_decoder, trajectory_walk,
+                             "bigger arm swings pls, big sweeping arms like she's hailing a cab")
+    assert any("(a reason or a mood" in line for line in plan.summary)
+    assert _arm_activity(out) >= 1.25 * _arm_activity(src)
+    _grounded(src, out)
+
+
+def test_a_remark_that_the_source_overdoes_it_agrees_with_the_edit(bundled_decoder, trajectory_walk):
+    # "..., she's swinging them far too much": less swing, read beside "arms down", not against it
+    plan, src, out = _edited(bundled_decoder, trajectory_walk,
+                             "arms down at the sides, she's swinging them far too much")
+    assert _arm_activity(out) <= 0.7 * _arm_activity(src)
+    wrists = [SMPL22.index("L_wrist"), SMPL22.index("R_wrist")]
+    shoulders = [SMPL22.index("L_shoulder"), SMPL22.index("R_shoulder")]
+    assert ((out[:, wrists, 1] - out[:, shoulders, 1]) <= -0.35).mean() >= 0.9
+    _grounded(src, out)
+
+
+def test_strength_words_speed_up_at_most_twice(bundled_decoder, trajectory_walk):
+    # "way faster, really hurry" is at most twice the pace; a stated "3 times" is taken as said
+    joints, _ = trajectory_walk
+    for instruction, ratio in (("walk way faster, really hurry", 0.5), ("walk 3 times faster", 1 / 3)):
+        plan, src, out = _edited(bundled_decoder, trajectory_walk, instruction)
+        assert abs(len(out) / len(joints) - ratio) <= 0.05, instruction
+        path = np.linalg.norm(np.diff(out[:, 0, [0, 2]], axis=0), axis=-1).sum()
+        source_path = np.linalg.norm(np.diff(joints[:, 0, [0, 2]], axis=0), axis=-1).sum()
+        assert path >= 0.85 * source_path, instruction          # the same walk, in less time
