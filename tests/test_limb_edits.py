@@ -157,3 +157,21 @@ def test_strength_words_speed_up_at_most_twice(bundled_decoder, trajectory_walk)
         path = np.linalg.norm(np.diff(out[:, 0, [0, 2]], axis=0), axis=-1).sum()
         source_path = np.linalg.norm(np.diff(joints[:, 0, [0, 2]], axis=0), axis=-1).sum()
         assert path >= 0.85 * source_path, instruction          # the same walk, in less time
+
+
+def test_swapped_arms_play_the_source_mirrored(bundled_decoder, trajectory_walk):
+    # the arms are placed on the mirror before refinement (reach.place_mirrored), not left to
+    # its few steps: each wrist and elbow, from the pelvis in the heading frame, is the mirror's
+    from como_core.editing.motion.reach import heading_basis
+    from como_core.skeleton import mirror_joints
+
+    plan, src, out = _edited(bundled_decoder, trajectory_walk, "mirror the whole clip left to right, pls")
+    assert any(getattr(g, "mirror", False) for g in plan.goals)
+    arms = [SMPL22.index(n) for n in ("L_elbow", "R_elbow", "L_wrist", "R_wrist")]
+
+    def local(x):
+        return np.einsum("tkd,tjd->tjk", heading_basis(x, SMPL22), x[:, arms] - x[:, :1])
+
+    gap = np.linalg.norm(local(out) - local(mirror_joints(src)), axis=-1)[8:-8]   # past the eases
+    assert gap.mean() <= 0.03 and np.percentile(gap, 95) <= 0.06
+    assert physics.penetration(out) >= -0.01

@@ -17,11 +17,12 @@ from ...canonical import facing_directions
 from ...codebook import VIRTUAL_JOINTS
 from ...posecodes import encode, sample_indices
 from ...skeleton import SMPL22, Skeleton
-from ..plan import JointGoal, MeasureGoal
+from ..plan import JointGoal, MeasureGoal, PoseGoal
 from .footing import EASE, reach_drop, spacing, two_bone
 
 LIMB_ENDS = ("_wrist", "_ankle")       # the ends of the two-bone limbs (shoulder/hip, elbow/knee)
 LIMB_MIDDLES = ("_elbow", "_knee")
+CARRYING = ("leg", "foot")             # body parts that stand on the floor (skeleton.BODY_PARTS)
 
 
 def heading_basis(joints: np.ndarray, skeleton: Skeleton) -> np.ndarray:
@@ -100,6 +101,35 @@ def reach_goals(joints: np.ndarray, goals, movable: np.ndarray, codebook=None,
             tip = _children(end, parents)[0]
             move_joint(j, end, w * (_swing(j[:, mid], j[:, end], j[:, tip], where(j)) - j[:, end]),
                   parents, keep=tip)
+    return j
+
+
+def place_mirrored(joints: np.ndarray, reference: np.ndarray, goals, movable: np.ndarray,
+                   skeleton: Skeleton = SMPL22, step: int = 4, ease: int = EASE) -> np.ndarray:
+    """(T, J, 3) with the parts of each mirrored PoseGoal put where the goal wants them: each
+    joint, relative to the pelvis in the heading frame, as the ``reference``'s (the source on the
+    output's clock) mirror joint, x negated, eased in and out over ``ease`` frames. Refinement's
+    few steps left a side swap 5-6 cm off the mirror (a mirrored punch lost its reach in front).
+    Legs and feet are left to the foot passes (footing.py): they carry the body, and placed
+    from the pelvis they fought the contacts (a mirrored kick lost its kick, its feet slid)."""
+    j = np.asarray(joints, np.float64).copy()
+    ref = np.asarray(reference, np.float64)
+    T = min(len(j), len(ref))
+    mirror = np.asarray(skeleton.mirror)
+    for g in goals:
+        if not isinstance(g, PoseGoal) or not g.mirror or g.hold_step is not None:
+            continue
+        named = np.asarray([k for k, p in enumerate(skeleton.body_part)
+                            if p in g.parts and not p.endswith(CARRYING) and k and movable[k]], int)
+        a, b = max(0, step * g.steps[0]), min(T, step * g.steps[1])
+        if not len(named) or a >= b:
+            continue
+        w = eased_weights((a, b), T, ease)[:, None, None]                       # (T, 1, 1)
+        local = np.einsum("tkd,tjd->tjk", heading_basis(ref[:T], skeleton),
+                          ref[:T, mirror[named]] - ref[:T, :1])                  # (T, n, 3)
+        local[..., 0] *= -1                                         # x is the body's left
+        target = j[:T, :1] + np.einsum("tjk,tkd->tjd", local, heading_basis(j[:T], skeleton))
+        j[:T, named] += w * (target - j[:T, named])
     return j
 
 

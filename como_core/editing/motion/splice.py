@@ -42,7 +42,7 @@ from ..plan import RootGoal
 from .bend import bend_hinges, lean_trunk
 from .footing import bound_root_speed, lift_above_floor, lock_feet, placed_feet, plant_feet, released_feet
 from .physics import floor_heights
-from .reach import reach_goals, reached_codes
+from .reach import place_mirrored, reach_goals, reached_codes
 from .retime import common_ends, fit_steps, retime
 
 DEFAULT_MARGIN = 6     # frames blended at each seam (0.3 s)
@@ -289,7 +289,8 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
     # where they moved, refinement holds the codes the reached pose reads as (the goal decides
     # where the hand goes, the codes only said roughly)
     hold = Hold(parts, codebook.skeleton)
-    reached = reach_goals(draft, goals, hold.joints, codebook, STEP)
+    reached = reach_goals(place_mirrored(draft, rt.joints, goals, hold.joints, codebook.skeleton, STEP),
+                          goals, hold.joints, codebook, STEP)
     target_grid = reached_codes(reached, draft, edited_grid, codebook)
     # knees and elbows the edit bends far are set there first (bend.py): refinement's steps
     # are short, and a straightened stance knee needs the pelvis to rise
@@ -301,7 +302,8 @@ def refine_spliced(draft: np.ndarray, source_joints: np.ndarray, source_grid: np
     # the goals' limbs back on their targets (refinement's first steps jostle a pose that
     # already holds), then the contacts and the root's goals once more: the codes may have
     # pulled a foot up
-    out = reach_goals(out, goals, hold.joints, codebook, STEP)
+    out = reach_goals(place_mirrored(out, rt.joints, goals, hold.joints, codebook.skeleton, STEP),
+                      goals, hold.joints, codebook, STEP)
     out = grounded(out, source_joints, source_grid, edited_grid, goals, parts)
     # the foot lock bends a straightened stance knee again (its hip stays): once more, the
     # feet kept where the lock put them
