@@ -64,6 +64,10 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
 SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
                            r"|\w+ing\b)")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
+# ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
+# a bus", "as if greeting a friend"): it moves nothing the way a held sword would
+GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|beckon\w*"
+                        r"|call\w* (?:out )?to|wav\w* (?:at|to|down|over)|cheer\w* (?:for|on))\b")
 # (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
 INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
                        "everything nothing nobody".split())
@@ -314,7 +318,8 @@ class Interpreter:
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just) )?(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
-                         rf"(?:{self.verbs}|{V.STATE_VERBS})\b))"
+                         rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
+                         rf"|,(?=\s*{V.TOO_REMARK}))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
 
@@ -379,10 +384,13 @@ class Interpreter:
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
         r.find(T.RECIPROCAL, "each other")
+        if a.mirror:
+            r.find(V.MIRROR_SIDES, "mirror")
         a.rest = rest
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
+        too = bool(r.find(V.TOO, "comparative: less"))   # before the strengths: "too much"
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
@@ -392,7 +400,7 @@ class Interpreter:
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
         a.markers += [-1] if fewer else []
         a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
-        a.markers += [-1] if r.find(V.TOO, "comparative: less") else []
+        a.markers += [-1] if too else []
         a.degrees = angle
         a.doing = doing
         a.height = height
@@ -465,7 +473,8 @@ class Interpreter:
             # a comparison that brings in a thing ("like he holds a sword") is no look or reason
             words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS and w not in INDEFINITE]
             near = matcher.match(r.text, words).outside if words else {}
-            if any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
+            aimed = SIMILE_REASON.match(m[0]) and GESTURE_AT.search(m[0])
+            if not aimed and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
                 raise exc from None
             if SIMILE_REASON.match(m[0]):     # why it is done: kept aside
                 c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")
@@ -688,7 +697,7 @@ class Interpreter:
         if "target" in args and not a.contacts:
             a.contacts = [(T.CONTACT_BY_NAME[args["target"]], ())]
         if "factor" in args and a.speed is None:
-            a.speed = float(args["factor"] ** PACE.STRENGTH[a.strength])
+            a.speed = PACE.strengthened(float(args["factor"]), a.strength)
         if "mood" in args and not a.moods:
             a.moods = [m for m in MOODS.MOODS if m.name == args["mood"]]
         if "pose" in args:
@@ -843,7 +852,7 @@ class Interpreter:
         # a strength word read later scales it; peek without consuming
         strength = next((name for name, pat in V.STRENGTHS if _regex(pat).search(r.text)),
                         "normal")
-        return float(found ** PACE.STRENGTH[strength])
+        return PACE.strengthened(float(found), strength)
 
     def directions(self, r: Reading) -> list[tuple[V.Direction, str]]:
         """(direction, kind) per direction named; comparative if any of its words is one."""

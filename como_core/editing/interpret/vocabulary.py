@@ -180,12 +180,16 @@ HEIGHT = (r"(?:(?:up|down) )?(?:to|at|until|till) (?:about |around |roughly )?(?
 # direction's own word stays for the direction table)
 TOO = r"too(?= (?:high|low|wide|bent|far apart)\b)|too (?:much|far|deep(?:ly)?|hard|big|strong(?:ly)?)\b"
 
+# "..., he's raising them way too much": a remark on the source that says what is overdone, a
+# clause of its own (read with TOO, it agrees with the clause before it instead of opposing it)
+TOO_REMARK = r"(?:he|she|they|it) (?:s|is|are|re) \w+ing\b(?=[^,;]*\btoo\b)"
+
 # "the hand's not high enough": more of the direction it names
 NOT_ENOUGH = r"not(?= (?:\w+ ){0,2}enough\b)|enough"
 
 # "swing the arms more" (a part or an action with more/less and no direction): how much wider
 # its angles and distances swing about their median.
-AMPLIFY = 1.5
+AMPLIFY = 1.6
 AMPLIFIED_TYPES = ("angle", "distance")
 
 # "keep the knees bent": the state holds over the window (absolute, default throughout).
@@ -397,6 +401,8 @@ NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite) side)?"
           r"|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides|flip (?:the )?sides"
           r"|(?:with|on|use|to) the (?:other|opposite) side")
+# "mirror the whole clip left to right": the sides a mirror swaps, said after it
+MIRROR_SIDES = r"(?:from )?(?:(?:the )?left to (?:the )?right|(?:the )?right to (?:the )?left)(?: side)?"
 PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|breather)"
          r"|(?:a |an )(?:short |brief |little |quick |small )?rest)"
          r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
@@ -437,6 +443,7 @@ SYNONYMS = (
     (r"you know|ya know|y know|i mean", ""),                       # chat filler
     (r"noggin|skull|noodle|bonce|nut(?= with)", "head"),
     (r"knock ?kneed", "knees together"),
+    (r"sweeping", "swinging"), (r"sweeps?", "swing"),   # "a big sweeping arm": its swing
     (r"i (?:want|need|d like|would like)|i d love|i would love", "please"),
     (r"(?:walk|march|strut|stroll)(?:s|es|ing)? (?=with (?:the|both|a|an) )", ""),   # "walk with the arms folded"
     (r"stand(?:s|ing)? on (?=(?:the |one )?(?:left |right )?(?:leg|foot)\b)", "balance on "),
