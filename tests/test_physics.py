@@ -204,3 +204,24 @@ def test_a_project_with_a_bad_goal_names_it(walk, tmp_path):
             z.writestr(n, json.dumps(meta) if n == "project.json" else data)
     with pytest.raises(MotionFormatError, match=r"goals\[0\]: field 'target': unknown joint 'nose'"):
         read_project(path)
+
+
+def test_a_landing_foot_eases_onto_its_contact(walk):
+    """A decoded foot that swings in 8 cm off the source's footprint is pulled onto it over the
+    ease frames before the heel strikes, not in the one frame where the contact begins (that
+    jump was a skate at every landing)."""
+    from como_core.editing.motion.footing import lock_feet
+
+    joints, _ = walk
+    ref = np.asarray(joints, np.float64)
+    ankle, toe = SMPL22.feet[0][0], SMPL22.feet[0][-1]
+    edited = ref.copy()
+    edited[:, [ankle, toe], 2] += 0.08                           # the left foot lands 8 cm ahead
+    out = lock_feet(edited, ref)
+    on = physics.contacts(ref)[:, list(physics.foot_joints()).index(ankle)]
+    onsets = np.flatnonzero(on[1:] & ~on[:-1]) + 1
+    assert len(onsets) >= 2                                      # the walk lands the foot
+    step = lambda j: np.linalg.norm(np.diff(j[:, ankle, [0, 2]], axis=0), axis=-1)   # noqa: E731
+    extra = (step(out) - step(ref))[onsets - 1]                  # the step into each contact frame
+    assert extra.max() < 0.04, extra                             # 8 cm in one frame before
+    assert np.abs(out[on, ankle][:, [0, 2]] - ref[on, ankle][:, [0, 2]]).max() < 1e-3   # on its print

@@ -128,6 +128,21 @@ def _bridged(mask: np.ndarray, gap: int) -> np.ndarray:
     return out
 
 
+def _eased_offsets(offset: np.ndarray, contact: np.ndarray) -> np.ndarray:
+    """(T, D) a contact's correction carried onto the frames around it: each frame off contact
+    takes the offset of its nearest contact frame (the caller's ease weight fades it). With the
+    correction on contact frames alone the ease had nothing to fade, and a landing foot jumped
+    from its own swing onto the contact's place in one frame (a skate at every heel strike)."""
+    at = np.flatnonzero(contact)
+    if not len(at) or contact.all():
+        return offset
+    frames = np.arange(len(offset))
+    hi = np.minimum(np.searchsorted(at, frames), len(at) - 1)
+    lo = np.maximum(hi - 1, 0)
+    nearest = np.where(np.abs(frames - at[lo]) <= np.abs(at[hi] - frames), at[lo], at[hi])
+    return np.where(contact[:, None], offset, offset[nearest])
+
+
 def two_bone(root, mid, end, target, pole):
     """Middle and end joints (T, 3) moved so the end reaches ``target`` (as near as the limb
     allows), bone lengths kept, the middle joint bending towards ``pole``."""
@@ -232,6 +247,8 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
             target[s:e, [0, 2]] = ref[s:e, ankle][:, [0, 2]] + shift[s:e]
             target[s:e, 1] = ref[s:e, ankle, 1]
         c = c | stance
+        here_xz = j[:, ankle][:, [0, 2]]
+        target[:, [0, 2]] = here_xz + _eased_offsets(target[:, [0, 2]] - here_xz, c)
         target[travel, 0], target[travel, 2] = j[travel, ankle, 0], j[travel, ankle, 2]
         shifts.append(shift)
         w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
