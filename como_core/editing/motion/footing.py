@@ -247,9 +247,10 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
             target[s:e, [0, 2]] = ref[s:e, ankle][:, [0, 2]] + shift[s:e]
             target[s:e, 1] = ref[s:e, ankle, 1]
         c = c | stance
-        here_xz = j[:, ankle][:, [0, 2]]
-        target[:, [0, 2]] = here_xz + _eased_offsets(target[:, [0, 2]] - here_xz, c)
         target[travel, 0], target[travel, 2] = j[travel, ankle, 0], j[travel, ankle, 2]
+        # a foot travelling to a goal's place (free there) eases into its stance's correction too
+        here_xz = j[:, ankle][:, [0, 2]]
+        target[:, [0, 2]] = here_xz + _eased_offsets(target[:, [0, 2]] - here_xz, c & ~travel)
         shifts.append(shift)
         w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
         w = np.clip(np.maximum(w * 2, c), 0, 1)                            # full weight on contact
