@@ -9,7 +9,8 @@ own contacts (the judge's contact rule applied to the edit, against the source o
 Columns: ``judge`` the benchmark's ratio; ``planted`` the same over the planted frames only
 (the frames the instruction lifts removed); ``own`` the mean speed on the edit's own contacts
 over the source's on its own (a retimed edit's contacts are its own frames, not the source's
-frames warped onto it). Dev splits only: this reads no test case.
+frames warped onto it). ``--retimed``: the retimed cases alone, judged with the warp and with
+the editor's exact frame map (retime.py's clock) instead. Dev splits only: this reads no test case.
 """
 
 from __future__ import annotations
@@ -26,7 +27,9 @@ from benchmarks.edits import physics as judge  # noqa: E402
 from benchmarks.edits.cases import load_clip  # noqa: E402
 from benchmarks.edits.checks import Pair  # noqa: E402
 from benchmarks.edits.harness import REFINED, BenchConfig, Editor, _selection, select_cases  # noqa: E402
-from como_core.posecodes import encode  # noqa: E402
+from como_core.editing.grid.ops import apply_plan  # noqa: E402
+from como_core.editing.motion.retime import common_ends  # noqa: E402
+from como_core.posecodes import STEP, encode  # noqa: E402
 
 PLANTED_CM = 2.0      # the edit's foot within this of the source's height: still planted
 
@@ -47,6 +50,26 @@ def split_case(source: np.ndarray, edit: np.ndarray) -> np.ndarray:
                      own_s.sum() / max(len(own_s), 1), own_e.sum() / max(len(own_e), 1)])
 
 
+def exact_map(num_frames: int, source_grid: np.ndarray, edited_grid: np.ndarray) -> np.ndarray:
+    """(T,) the edit frame that plays each source frame on the retimed clock (retime._play's
+    sampling inverted), clipped to the edit."""
+    p, q = common_ends(source_grid, edited_grid)
+    n, m = len(source_grid) - q - p, len(edited_grid) - q - p
+    t, a = np.arange(num_frames), STEP * p
+    inside = a + np.round((t - a + 0.5) * m / max(n, 1) - 0.5) if n else np.full(num_frames, a)
+    out = np.where(t < a, t, np.where(t < a + STEP * n, inside, t - STEP * (n - m)))
+    return np.clip(out, 0, STEP * len(edited_grid) - 1).astype(int)
+
+
+def retimed_sums(source: np.ndarray, edit: np.ndarray, fmap: np.ndarray) -> np.ndarray:
+    """(3,) the source's speed at its contacts, the edit's at the warp's frames, at ``fmap``'s."""
+    t, k = np.nonzero(judge.contacts(source))
+    fmap = np.minimum(fmap, len(edit) - 1)
+    e = judge.foot_speed(edit)
+    return np.array([judge.foot_speed(source)[t, k].sum(), e[Pair(source, edit).frame_map[t], k].sum(),
+                     e[fmap[t], k].sum()])
+
+
 def ratios(v: np.ndarray, n: int) -> str:
     return (f"judge {v[2] / v[1]:5.2f}  planted {v[5] / v[4]:5.2f} ({v[3] / v[0]:4.0%} of frames)  "
             f"own {v[7] / max(v[6], 1e-9):5.2f}  ({n} cases)")
@@ -57,24 +80,38 @@ def main(argv=None) -> int:
     ap.add_argument("--split", choices=("dev", "dev2"), required=True)
     ap.add_argument("--kind", action="append", default=[])
     ap.add_argument("--cases", action="store_true", help="a line per case too")
+    ap.add_argument("--retimed", action="store_true", help="retimed cases: the warp against the exact map")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     cfg = BenchConfig(split=args.split, kinds=tuple(args.kind))
     editor = Editor(cfg)
     per_kind: dict[str, list[np.ndarray]] = {}
+    retimed = np.zeros(3)
     for case in select_cases(cfg):
         if case["expect"] == "refuse":
             continue
         source = load_clip(case["clip"])
         grid = encode(source, codebook=editor.codebook)
         try:
-            edit = editor.edit(case["instruction"], source, grid, _selection(case, len(grid)))[REFINED][0]
+            result = editor.edit(case["instruction"], source, grid, _selection(case, len(grid)))
         except ValueError:                       # refused: no motion to judge
+            continue
+        edit = result[REFINED][0]
+        if args.retimed:
+            edited = apply_plan(grid, result["plan"], editor.codebook)
+            if len(edited) != len(grid):
+                v = retimed_sums(source, edit, exact_map(len(source), grid, edited))
+                retimed += v
+                if args.cases:
+                    print(f"{case['id']:26s} warp {v[1] / v[0]:5.2f}  exact {v[2] / v[0]:5.2f}", flush=True)
             continue
         v = split_case(source, edit)
         per_kind.setdefault(case["kind"], []).append(v)
         if args.cases and v[0]:
             print(f"{case['id']:26s} {ratios(v, 1)}  {case['instruction'][:48]!r}", flush=True)
+    if args.retimed:
+        print(f"retimed cases: warp {retimed[1] / retimed[0]:.2f}  exact map {retimed[2] / retimed[0]:.2f}")
+        return 0
     total = []
     for kind, rows in per_kind.items():
         rows = [r for r in rows if r[0]]
