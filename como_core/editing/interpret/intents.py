@@ -17,7 +17,7 @@ import numpy as np
 
 from ...codebook import Category, Codebook
 from ..grid.ops import stretched_length
-from ..plan import EditNotUnderstood, MeasureGoal, Operation
+from ..plan import EditNotUnderstood, JointGoal, MeasureGoal, Operation
 from . import vocabulary as V
 from .describe import span
 
@@ -146,12 +146,17 @@ class Edits:
                                                                  "factor": args[0] ** less}),
                                       f"{label}: play {span(s, e)} {args[0] ** less:.2g}x as long"))
                     continue
-                if kind == "past":
+                if kind in ("past", "hold"):
                     stretch = np.prod([x[1] ** less for x in mood.effects if x[0] == "stretch"])
                     after = (s, s + stretched_length(e - s, float(stretch)))
-                    if goals is not None:
+                    if goals is None:
+                        continue
+                    if kind == "past":
                         goals += [MeasureGoal(c.id, after, _toward(c, args[1]) * less, args[2])
                                   for key in args[0] if (c := self.by_name.get(key)) is not None]
+                    elif less > 0:           # a held joint has no "less" (a less proud head is the source's)
+                        joint, target, offset, within = args
+                        goals.append(JointGoal(joint, target, after, within, offset))
                     continue
                 parts, types = args[0], args[1]
                 moved = {j for p in V.PARTS if p.name in parts for j in

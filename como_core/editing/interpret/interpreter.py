@@ -33,7 +33,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ...codebook import PAPER_CODEBOOK, Codebook
-from ...skeleton import BODY_PARTS
+from ...skeleton import BODY_PARTS, SMPL22
 from ..grid.completion import CELL_OPS, completion
 from ..grid.ops import apply_operation, stretched_length
 from ..plan import EditNotUnderstood, EditPlan, JointGoal, MeasureGoal, Operation, PoseGoal, RootGoal, shift_goal
@@ -259,11 +259,17 @@ class Interpreter:
             if c.idle:
                 understood += c.r.understood
                 continue
-            steps += c.steps
+            # a mood said twice ("make it look sad. shoulders slumped"): one stretch, one goal
+            # each (two clauses' tired paces multiplied to 2.6x)
+            said = {(o.label, o.op.name, repr(o.op.args)): o.op for o in steps}
+            own = [said.get((st.label, st.op.name, repr(st.op.args)), st.op)
+                   for st in c.steps if st.op.name in RESIZES]
+            steps += [st for st in c.steps if st.op.name != "time_stretch"
+                      or (st.label, st.op.name, repr(st.op.args)) not in said]
             windows.append(c.window)
             understood += c.r.understood
             notes += c.notes
-            clause_goals.append((c.goals, [st.op for st in c.steps if st.op.name in RESIZES]))
+            clause_goals.append((c.goals, own))
             parts |= c.parts
         # a clause's goals are in the source's steps; another clause's stretch, pause or cut
         # moves them ("walk twice as fast, then halt at the end": the stop ends the shorter clip)
@@ -274,6 +280,7 @@ class Interpreter:
         if not windows:                      # "keep the rest" alone: nothing to do
             raise EditNotUnderstood(f"{instruction!r}: understood {', '.join(understood)}; "
                                     "missing what to change")
+        goals = list(dict.fromkeys(goals))
         steps = self.ordered(steps)
         parts |= {limb for p in parts for limb in LIMBS.get(p, ())}
         named = [p for p in ALL_PARTS if p in parts]
@@ -1209,7 +1216,11 @@ class Interpreter:
             except D.Undetectable:
                 continue
             if found is not None:
-                c.notes.append(f"the speed is about {sign.gerund}: {span(*found)}")
+                bps = [bp.format(side=side) for p in V.PARTS if p.name == sign.part
+                       for bp in p.body_parts for side in ("left", "right")]
+                found = D.movement_window(c.grid, found, self.edits.part_categories(bps))
+                c.notes.append(f"the speed is about {sign.gerund}, going into it and out: "
+                               f"{span(*found)}")
                 return found
         return None
 
@@ -1225,7 +1236,9 @@ class Interpreter:
             except EditNotUnderstood:        # "sad, shoulders slumped": how the mood looks
                 c.notes.append("the body parts named say how the mood looks")
         c.goals += goals
-        c.parts |= {bp for g in goals for bp in self.codebook.categories[g.category].body_parts[:1]}
+        c.parts |= {bp for g in goals for bp in (
+            self.codebook.categories[g.category].body_parts[:1] if isinstance(g, MeasureGoal)
+            else (SMPL22.body_part[SMPL22.index(g.joint)],))}
         return steps
 
     def build_amplify(self, c: Clause) -> list[Step]:

@@ -21,6 +21,8 @@ Effects, by their first word:
   ("stretch", factor): play the window slower (> 1) or faster
   ("past", categories, word, margin): past the source's measure towards the word, by a margin
   in the measure's units (degrees, meters)
+  ("hold", joint, target, offset, within): a joint held near another (a JointGoal: the codes
+  have no head, so a raised chin is the head straight over the neck)
 The legs' stride is the pace's business: swinging them less over the same path would make the
 feet slide.
 """
@@ -53,7 +55,7 @@ MOODS: tuple[Mood, ...] = (
     # a stoop: the neck 12 cm further in front of the pelvis than the source's (about 12° of
     # trunk), along the body's forward axis (a tilt from the vertical in any direction let the
     # trunk wander sideways, busier, not wearier); a pace a third and more slower (tired and
-    # elderly gaits are 30-40 % slower)
+    # elderly gaits are 30-40 % slower), and the head hanging forward 45° over the neck
     Mood("tired", r"tired(?:ly)?|exhausted|weary|wearily|sluggish(?:ly)?|lazy|lazily|sleepy"
          r"|sad(?:ly)?|depressed|lethargic(?:ally)?|fatigued|old|elderly|aged|slump(?:s|ed|ing)?"
          r"|hunch(?:ed|ing)?|droop(?:s|ed|ing|y)?|dejected(?:ly)?|gloomy|miserable|bored"
@@ -62,12 +64,16 @@ MOODS: tuple[Mood, ...] = (
          r"(?: along)?|stoop(?:s|ed|ing)?|(?:with )?a bad back|bent over with age|hunchback(?:ed)?"
          r"|out of (?:steam|breath|energy|gas)|running on empty|wiped out|knackered", (
              ("past", STOOP, "in front of", 0.12),
+             ("hold", "head", "neck", (0.0, 0.045, 0.045), 0.015),
              ("stretch", 1.6))),
-    # upright, not leaning back: the trunk's tilt from the vertical, less than the source's
+    # upright, not leaning back: the trunk's tilt from the vertical, less than the source's, and
+    # the head straight over the neck (chin up: the tilt alone, turned at the lumbar bone, left
+    # the head where it was; standing taller by the legs made the feet slide)
     Mood("proud", r"proud(?:ly)?|confident(?:ly)?|chest out|upright|tall|dignified|bold(?:ly)?"
          r"|regal(?:ly)?|majestic(?:ally)?|haughty|haughtily|self assured|straight backed"
          r"|with a straight back|head (?:held )?high|shoulders back|chin up|chest up|puffed up", (
-        ("past", TRUNK, "vertical", 6.0),)),
+        ("past", TRUNK, "vertical", 8.0),
+        ("hold", "head", "neck", (0.0, 0.065, 0.0), 0.01))),
     # the arms' swing left as the source's: narrowing its codes made the refined arms busier
     Mood("calm", r"calm(?:ly)?|relaxed(?:ly)?|gentle|gently|smooth(?:ly)?|peaceful(?:ly)?"
          r"|casual(?:ly)?|serene(?:ly)?|tranquil(?:ly)?|easy going|laid back|mellow|chill(?:ed)?", (
@@ -75,13 +81,13 @@ MOODS: tuple[Mood, ...] = (
     Mood("angry", r"angr(?:y|ily|ier)|aggressive(?:ly)?|furious(?:ly)?|forceful(?:ly)?|mad"
          r"|enraged|fierce(?:ly)?|irritated|annoyed|grump(?:y|ily)|stomp(?:s|ing)?|livid"
          r"|frustrated|in a rage|rage", BRISK),
-    # a crouched walk: the knees 18° past the source's bend on every frame (the pelvis drops
-    # 5-6 cm), slower
+    # a crouched walk: the knees 24° past the source's bend on every frame (the pelvis drops
+    # 5-7 cm; 18° dropped it 3.7-4.6 cm on the dev splits' walks), slower
     Mood("cautious", r"sneak(?:y|ily|ing|s)?(?: (?:around|about|along|up))?|stealth(?:y|ily)"
          r"|cautious(?:ly)?|careful(?:ly)?"
          r"|tipto(?:e|es|eing|ing)|on tiptoes?|creep(?:s|ing|y)?|quiet(?:ly)?|nervous(?:ly)?"
          r"|timid(?:ly)?|wary|warily|furtive(?:ly)?|on guard|prowl(?:s|ing)?"
          r"|like a (?:thief|spy|burglar|ninja)", (
-        ("past", BOTH_KNEES, BENT, 18.0),
+        ("past", BOTH_KNEES, BENT, 24.0),
         ("stretch", 1.4))),
 )

@@ -181,7 +181,7 @@ NOT_ENOUGH = r"not(?= (?:\w+ ){0,2}enough\b)|enough"
 
 # "swing the arms more" (a part or an action with more/less and no direction): how much wider
 # its angles and distances swing about their median.
-AMPLIFY = 1.5
+AMPLIFY = 2.0
 AMPLIFIED_TYPES = ("angle", "distance")
 
 # "keep the knees bent": the state holds over the window (absolute, default throughout).
