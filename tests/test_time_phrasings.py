@@ -10,6 +10,7 @@ import pytest
 
 from como_core.codebook import codebook_named
 from como_core.editing.grid import ops
+from como_core.editing.interpret import detectors as D
 from como_core.editing.interpret.interpreter import interpret
 from como_core.editing.motion import physics
 from como_core.editing.motion.splice import splice
@@ -43,6 +44,10 @@ def _lean(joints) -> np.ndarray:
     """(T,) degrees between the trunk (pelvis -> neck) and the vertical."""
     t = joints[:, J["neck"]] - joints[:, J["pelvis"]]
     return np.degrees(np.arccos(t[:, 1] / np.linalg.norm(t, axis=-1)))
+
+
+def ops_named(plan, name):
+    return [op for op in plan.operations if op.name == name]
 
 
 def _path(joints) -> float:
@@ -104,3 +109,43 @@ def test_a_clause_that_names_the_walk_itself_adds_nothing(trajectory_walk):
     plan = interpret("he walks normally and then comes to a stop, keep the rest", grid, codebook=CB)
     assert [g for g in plan.goals if isinstance(g, RootGoal)]            # the stop, and only it
     assert "trajectory" in plan.parts and not {"left arm", "right arm"} & set(plan.parts)
+
+
+def test_standing_tall_with_the_chin_up_lifts_the_head(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    plan, _, out = _edit(bundled_decoder, joints, grid, "stand tall with the chin up")
+    assert "head" in plan.parts and "left leg" not in plan.parts     # the legs keep their stride
+    head = J["head"]
+    assert out[:, head, 1].mean() >= joints[:, head, 1].mean() + 0.01
+    assert _lean(out).mean() <= _lean(joints).mean()
+    # the head sits straight over the neck, within 2 cm of the bone pointing up
+    up = out[:, head] - out[:, J["neck"]]
+    assert np.median(np.linalg.norm(up[:, [0, 2]], axis=-1)) <= 0.02
+
+
+def test_a_mood_said_in_two_sentences_slows_the_walk_once(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    plan, edited, out = _edit(bundled_decoder, joints, grid, "he looks sad. all slumped and weary")
+    (stretch,) = ops_named(plan, "time_stretch")
+    assert stretch.args["factor"] == pytest.approx(1.6) and len(edited) == round(1.6 * len(grid))
+    assert 1.4 * len(joints) <= len(out) <= 1.8 * len(joints)      # not 2.6x
+    head = J["head"]                                                 # the head hangs
+    assert out[:, head, 1].mean() <= joints[:, head, 1].mean() - 0.02
+
+
+def test_slowing_a_kick_slows_the_wind_up_too(bundled_decoder, bandai_samples):
+    path = next(p for p in bandai_samples if "kick" in p.name)
+    joints = load_motion(path).joints
+    grid = encode(joints, codebook=CB)
+    joints = joints[:4 * len(grid)]
+    run = D.action_window(grid, D.SIGN_BY_NAME["kick"], CB)
+    plan, _, out = _edit(bundled_decoder, joints, grid, "the kick's too rushed, do it slower")
+    s, e = plan.window
+    assert s < run[0] and e > run[1] and e - s < len(grid) / 2     # around the kick, not the clip
+    # the lifted foot takes longer from the window's start to its highest point
+    feet = [J["L_foot"], J["R_foot"]]
+    f0 = 4 * s
+    peak_src = f0 + int(joints[f0:4 * run[1], feet, 1].max(-1).argmax())
+    stretched = round((e - s) * plan.operations[-1].args["factor"])
+    peak_out = f0 + int(out[f0:4 * (s + stretched), feet, 1].max(-1).argmax())
+    assert peak_out - f0 >= 1.5 * (peak_src - f0), (peak_src, peak_out)

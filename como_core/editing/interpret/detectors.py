@@ -151,20 +151,23 @@ def action_window(grid, sign: Sign, codebook: Codebook, sides=("L", "R")
     return max(found, key=lambda r: (r[1] - r[0], -r[0])) if found else None
 
 
-def movement_window(grid, run: tuple[int, int], categories, gap: int = 3) -> tuple[int, int]:
+def movement_window(grid, run: tuple[int, int], categories, gap: int = 3,
+                    reach: float = 3.0) -> tuple[int, int]:
     """``run`` widened over the movement into and out of it: outwards while the categories'
     codes still change from step to step, through pauses of up to ``gap`` steps (a slow bow
-    leaves a bin only every few steps). Slowing "the bow" slows going down and coming up too;
-    the codes that show a bow hold only near its deepest."""
+    leaves a bin only every few steps), by at most ``reach`` times the run's length on each side
+    (a kick among steps: the legs' codes never rest). Slowing "the bow" slows going down and
+    coming up too; the codes that show a bow hold only near its deepest."""
     g = np.asarray(grid)[:, list(categories)]
     if g.shape[1] == 0:
         return run
     changes = np.r_[False, (g[1:] != g[:-1]).any(axis=1)]        # step i differs from i - 1
     s, e = run
-    while (back := next((k for k in range(s - 1, max(s - 1 - gap, 0) - 1, -1) if changes[k]),
-                        None)) is not None:
+    lo, hi = max(0, s - int(reach * (e - s))), min(len(g), e + int(reach * (e - s)))
+    while (back := next((k for k in range(s - 1, max(s - 1 - gap, lo) - 1, -1) if changes[k]),
+                        None)) is not None and back > lo:
         s = back - 1                                             # the step it changed from
-    while (ahead := next((k for k in range(e, min(e + gap, len(g))) if changes[k]), None)) is not None:
+    while (ahead := next((k for k in range(e, min(e + gap, hi)) if changes[k]), None)) is not None:
         e = ahead + 1
     return s, e
 
