@@ -149,3 +149,17 @@ def test_slowing_a_kick_slows_the_wind_up_too(bundled_decoder, bandai_samples):
     stretched = round((e - s) * plan.operations[-1].args["factor"])
     peak_out = f0 + int(out[f0:4 * (s + stretched), feet, 1].max(-1).argmax())
     assert peak_out - f0 >= 1.5 * (peak_src - f0), (peak_src, peak_out)
+
+
+def test_a_sleepwalker_holds_the_arms_out_in_front(bundled_decoder, trajectory_walk):
+    joints, grid = trajectory_walk
+    plan, _, out = _edit(bundled_decoder, joints, grid, "have him sleepwalk")
+    assert {"left arm", "right arm"} <= set(plan.parts) and "trajectory" not in plan.parts
+    assert len(out) >= 1.3 * len(joints)                            # slower
+    torso = out[:, [J["spine1"], J["spine2"], J["spine3"]]].mean(axis=1)
+    left = out[:, J["L_hip"]] - out[:, J["R_hip"]]
+    forward = np.cross(left * [1, 0, 1], [0.0, 1.0, 0.0])         # the hips' facing, level
+    forward /= np.linalg.norm(forward, axis=-1, keepdims=True)
+    for wrist in ("L_wrist", "R_wrist"):
+        ahead = ((out[:, J[wrist]] - torso) * forward).sum(-1)
+        assert (ahead >= 0.3).mean() >= 0.7, (wrist, np.percentile(ahead, [10, 50]))

@@ -31,6 +31,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .poses import POSES
+
 ARMS, LEGS, KNEES, HANDS, TORSO = ("arm",), ("leg",), ("knee",), ("hand",), ("torso",)  # PARTS
 TRUNK = (("orientation", "pelvis vs neck"),)        # the trunk's tilt from the vertical
 STOOP = (("relpos_z", "neck vs pelvis"),)           # the neck ahead of the pelvis
@@ -38,6 +40,15 @@ BOTH_KNEES = (("angle", "L-knee"), ("angle", "R-knee"))
 BENT = "bent to almost 10 degrees"                   # the knee angle's most bent word
 # arms swinging half as wide again, at a brisker pace (an energetic and an angry walk alike)
 BRISK = (("scale", ARMS, ("angle", "distance"), 1.5), ("stretch", 0.8))
+
+
+def _pose_holds(name: str) -> tuple[tuple, ...]:
+    """A pose of the pose table as "hold" effects on both sides (its aims are the right side's:
+    x mirrors for the left)."""
+    pose = next(p for p in POSES if p.name == name)
+    return tuple(("hold", a.joint.format(s=side), a.target.format(s=side),
+                  (a.offset[0] * sign + 0.0, a.offset[1], a.offset[2]), a.within)
+                 for side, sign in (("L", -1.0), ("R", 1.0)) for a in pose.aims)
 
 
 @dataclass(frozen=True)
@@ -89,5 +100,9 @@ MOODS: tuple[Mood, ...] = (
          r"|timid(?:ly)?|wary|warily|furtive(?:ly)?|on guard|prowl(?:s|ing)?"
          r"|like a (?:thief|spy|burglar|ninja)", (
         ("past", BOTH_KNEES, BENT, 24.0),
+        ("stretch", 1.4))),
+    # a zombie's (a sleepwalker's) walk: the arms held out in front, slower
+    Mood("zombie", r"zombies?|sleep ?walk(?:er|ing|s)?|undead|like a mummy", (
+        *_pose_holds("arms out in front"),
         ("stretch", 1.4))),
 )
