@@ -1250,6 +1250,10 @@ class Interpreter:
             # the direction's goals over its steps as the mood's slower pace plays them
             resizes = [st.op for st in steps if st.op.name in RESIZES]
             c.goals[said:] = [moved_goal(g, resizes) for g in c.goals[said:]]
+        # a joint the words place ("head hanging low") goes where they say, not where the mood's
+        # default puts it (two goals on one joint would pull it between them)
+        placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}
+        goals = [g for g in goals if not (isinstance(g, JointGoal) and g.joint in placed)]
         c.goals += goals
         c.parts |= {bp for g in goals for bp in (
             self.codebook.categories[g.category].body_parts[:1] if isinstance(g, MeasureGoal)
