@@ -211,6 +211,15 @@ ANCHOR_KINDS = (
 )
 
 
+def held_codes(grid: np.ndarray, cat, level: int, window: tuple[int, int], label: str) -> list[Step]:
+    """A set_codes step holding ``cat`` at ``level`` over ``window``; none when it already is."""
+    s, e = window
+    new = [level] * (e - s)
+    if not (grid[s:e, cat.id] != new).any():
+        return []
+    return [Step(Operation("set_codes", {"category": cat.id, "start": s, "levels": new}), label)]
+
+
 class Interpreter:
     """Reads instructions against one codebook."""
 
@@ -1185,21 +1194,12 @@ class Interpreter:
                 c.goals.append(JointGoal(f"{hand}_wrist", target, (s, e), contact.within,
                                          (x if hand == "R" else -x, y, z)))
                 c.parts |= {f"{V.SIDE_NAMES[hand]} arm", f"{V.SIDE_NAMES[hand]} hand"}
-                for (type_name, name), word in contact.codes.items():
-                    cat = self.edits.by_name.get((type_name, name))
-                    if cat is None:
-                        continue
-                    level = cat.type.words.index(word)
-                    if hand == "L":
-                        cat, (level,) = self.edits.mirrored(cat, [level])
+                for cat, level in self.table_codes(contact.codes, hand):
                     if not set(cat.body_parts) & {f"{V.SIDE_NAMES[hand]} arm",
                                                   f"{V.SIDE_NAMES[hand]} hand"}:
                         c.parts |= set(cat.body_parts)        # a bow to reach the floor
-                    new = [int(level)] * (e - s)
-                    if (c.grid[s:e, cat.id] != new).any():
-                        steps.append(Step(Operation("set_codes", {
-                            "category": cat.id, "start": s, "levels": new}),
-                            f"{V.SIDE_NAMES[hand]} hand on the {contact.name}"))
+                    steps += held_codes(c.grid, cat, level, (s, e),
+                                        f"{V.SIDE_NAMES[hand]} hand on the {contact.name}")
         return steps
 
     def build_speed(self, c: Clause) -> list[Step]:
@@ -1457,22 +1457,26 @@ class Interpreter:
                 x, y, z = aim.offset
                 c.goals.append(JointGoal(joint, target, (s, e), aim.within, (x * mirror, y, z)))
             c.parts |= {bp.format(side=V.SIDE_NAMES[side]) for bp in P.LIMB_PARTS[pose.limb]}
-            for (type_name, name), word in pose.codes.items():
-                cat = self.edits.by_name.get((type_name, name))
-                if cat is None:
-                    continue
-                level = cat.type.words.index(word)
-                if side == "L":
-                    cat, (level,) = self.edits.mirrored(cat, [level])
-                new = [int(level)] * (e - s)
-                if (c.grid[s:e, cat.id] != new).any():
-                    steps.append(Step(Operation("set_codes", {"category": cat.id, "start": s,
-                                                              "levels": new}),
-                                      f"{pose.name} ({V.SIDE_NAMES[side]})"))
+            for cat, level in self.table_codes(pose.codes, side):
+                steps += held_codes(c.grid, cat, level, (s, e), f"{pose.name} ({V.SIDE_NAMES[side]})")
         c.parts |= set(pose.extra_parts)
         c.pose = pose.name
         c.r.understood.append(f"pose: {pose.name} ({', '.join(V.SIDE_NAMES[x] for x in sides)})")
         return steps
+
+    def table_codes(self, codes: dict, side: str) -> list:
+        """A table row's codes, written for the right side ((type, name) → word), as (category,
+        level) pairs on ``side`` (mirrored for the left); categories this codebook lacks skipped."""
+        out = []
+        for (type_name, name), word in codes.items():
+            cat = self.edits.by_name.get((type_name, name))
+            if cat is None:
+                continue
+            level = cat.type.words.index(word)
+            if side == "L":
+                cat, (level,) = self.edits.mirrored(cat, [level])
+            out.append((cat, int(level)))
+        return out
 
     def apart_goals(self, c: Clause, comparative: bool) -> None:
         """"spread the knees", "hands closer together": the distance between the two sides'
