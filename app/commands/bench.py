@@ -102,8 +102,8 @@ def register(sub) -> None:
     bench_sub = p.add_subparsers(dest="bench_command", required=True, metavar="WHAT")
     p = bench_sub.add_parser("edits", help="held-out instructions judged on the output joints: success per kind, "
                                            "refusals, foot float/skate/penetration, unnamed-part change, latency")
-    p.add_argument("--split", choices=["test", "dev", "dev2", "all"], default="test",
-                   help="test (default; never tune on it), dev or dev2 (for tuning) or all")
+    p.add_argument("--split", choices=["test", "dev", "dev2", "dev3", "all"], default="test",
+                   help="test (default; never tune on it), dev, dev2 or dev3 (for tuning) or all")
     p.add_argument("--kind", action="append", metavar="K", help="only this kind of case (repeatable), e.g. stop")
     p.add_argument("--decoder", metavar="PATH", help="decoder checkpoint (default: como_core/assets/models/decoder)")
     p.add_argument("--llm", metavar="URL", help="plan with an OpenAI-compatible endpoint, as como edit --llm")

@@ -1,4 +1,4 @@
-"""The benchmark's cases: reading and validating cases_{test,dev,dev2}.jsonl, resolving their clips.
+"""The benchmark's cases: reading and validating cases_{test,dev,dev2,dev3}.jsonl, resolving their clips.
 
 One JSON object per line: ``id``, ``kind``, ``phrasing`` (the phrasing group: a phrasing is in one
 split only), ``clip``, ``instruction``, ``parts`` (the body parts the instruction names, plus
@@ -26,8 +26,8 @@ from .checks import CHECKS
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
-# dev2: a second tuning split, written later by engineers who had not read the interpreter.
-SPLITS = ("test", "dev", "dev2")
+# dev2, dev3: later tuning splits, each written by engineers who had not read the interpreter.
+SPLITS = ("test", "dev", "dev2", "dev3")
 EXPECT = ("edit", "refuse")
 REQUIRED = {"id": str, "kind": str, "phrasing": str, "clip": str, "instruction": str, "parts": list,
             "checks": list, "expect": str}
@@ -62,11 +62,11 @@ def validate_case(case: dict, where: str) -> None:
 
 
 def load_cases(split: str) -> list[dict]:
-    """The cases of one split ("test", "dev", "dev2") or of all of them ("all"), validated."""
+    """The cases of one split ("test", "dev", "dev2", "dev3") or of all of them ("all"), validated."""
     if split == "all":
         return [c for s in SPLITS if case_file(s).is_file() for c in load_cases(s)]
     if split not in SPLITS:
-        raise ValueError(f"unknown split {split!r} (test, dev, dev2, all)")
+        raise ValueError(f"unknown split {split!r} ({', '.join(SPLITS)}, all)")
     path = case_file(split)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: the edit benchmark's cases are not there (run from a checkout of the "

@@ -28,7 +28,7 @@ DRAFT, REFINED = "crossfade", "refine"
 
 @dataclass(frozen=True)
 class BenchConfig:
-    split: str = "test"                      # test, dev, dev2 or all
+    split: str = "test"                      # test, dev, dev2, dev3 or all
     kinds: tuple[str, ...] = ()              # only these kinds (empty: all)
     decoder: str | None = None               # checkpoint stem (None: the embedded default)
     margin: int = 6                          # crossfade frames at each seam, as `como edit`
