@@ -11,7 +11,9 @@ from app.cli import main
 from benchmarks.edits.cases import case_file, clip_path, load_cases, validate_case
 from como_core.paths import shared_data
 
-TEST, DEV, DEV2 = load_cases("test"), load_cases("dev"), load_cases("dev2")
+TEST, DEV = load_cases("test"), load_cases("dev")
+# the later tuning splits, each written blind to the interpreter after the ones before it
+LATER = {"dev2": load_cases("dev2"), "dev3": load_cases("dev3")}
 ALL = TEST + DEV
 needs_shared = pytest.mark.skipif(shared_data() is None, reason="needs the shared data (Bandai archives)")
 
@@ -34,19 +36,22 @@ def test_no_phrasing_in_both_splits():
     assert 0.4 <= len(TEST) / len(ALL) <= 0.6
 
 
-def test_dev2_shares_no_phrasing_with_the_other_splits():
-    """dev2 was written later, blind to the interpreter: none of its phrasings is in test or dev,
-    its ids and phrasing groups are its own, each on 2 clips."""
-    assert len(DEV2) >= 200 and len({c["kind"] for c in DEV2}) == 15
-    assert all(c["id"].startswith("dev2-") and c["phrasing"].startswith("dev2-") for c in DEV2)
-    assert not {c["instruction"] for c in DEV2} & {c["instruction"] for c in ALL}
-    assert not {c["phrasing"] for c in DEV2} & {c["phrasing"] for c in ALL}
-    assert len({c["id"] for c in DEV2 + ALL}) == len(DEV2 + ALL)
+@pytest.mark.parametrize("split", list(LATER))
+def test_later_splits_share_no_phrasing_with_the_earlier_ones(split):
+    """dev2 and dev3 were written later, blind to the interpreter: none of a later split's
+    phrasings is in an earlier split, its ids and phrasing groups are its own, each on 2 clips."""
+    cases = LATER[split]
+    earlier = ALL + [c for s in list(LATER)[:list(LATER).index(split)] for c in LATER[s]]
+    assert len(cases) >= 200 and len({c["kind"] for c in cases}) == 15
+    assert all(c["id"].startswith(f"{split}-") and c["phrasing"].startswith(f"{split}-") for c in cases)
+    assert not {c["instruction"] for c in cases} & {c["instruction"] for c in earlier}
+    assert not {c["phrasing"] for c in cases} & {c["phrasing"] for c in earlier}
+    assert len({c["id"] for c in cases + earlier}) == len(cases + earlier)
     clips = defaultdict(set)
-    for c in DEV2:
+    for c in cases:
         clips[c["phrasing"]].add((c["clip"], tuple(c.get("frames", ()))))
     assert all(len(v) == 2 for v in clips.values()), {k: v for k, v in clips.items() if len(v) != 2}
-    assert all((c["expect"] == "refuse") == (c["kind"] == "impossible") for c in DEV2)
+    assert all((c["expect"] == "refuse") == (c["kind"] == "impossible") for c in cases)
 
 
 def test_impossible_cases_expect_a_refusal_and_others_an_edit():
@@ -67,7 +72,7 @@ def test_validation_names_the_line_and_the_field(tmp_path):
 
 @needs_shared
 def test_every_clip_resolves():
-    for clip in sorted({c["clip"] for c in ALL + DEV2}):
+    for clip in sorted({c["clip"] for c in ALL + LATER["dev2"] + LATER["dev3"]}):
         assert clip_path(clip).is_file(), clip
 
 

@@ -125,13 +125,16 @@ def run_case(editor: Editor, case: dict) -> dict:
     try:
         result = editor.edit(case["instruction"], joints, grid, _selection(case, len(grid)),
                              editor.cfg.timing_repeats)
-    except (ValueError, OSError) as exc:      # EditNotUnderstood is a ValueError
+    except Exception as exc:                  # EditNotUnderstood is a ValueError
         spent = {"ms_plan": 1000 * (time.perf_counter() - t)}    # the time it took to give up
         if isinstance(exc, EditNotUnderstood):
             return {**rec, **spent, "outcome": "refused", "passed": case["expect"] == "refuse",
                     "reason": str(exc)}
-        # the CLI's "the edit failed": a fail, said why
-        return {**rec, **spent, "outcome": "error", "passed": False, "reason": f"{type(exc).__name__}: {exc}"}
+        # the CLI's "the edit failed" (or an editor crash, its "internal error"): a fail, said
+        # why, and the benchmark goes on to the next case
+        where = "" if isinstance(exc, (ValueError, OSError)) else "internal "
+        return {**rec, **spent, "outcome": "error", "passed": False,
+                "reason": f"{where}{type(exc).__name__}: {exc}"}
     plan = result["plan"]
     rec.update(plan=plan.describe().splitlines(), parts_planned=list(getattr(plan, "parts", ())),
                ms_plan=result["ms_plan"], ms_draft=result[DRAFT][1], ms_refined=result[REFINED][1])

@@ -1365,7 +1365,9 @@ class Interpreter:
         hinges = []
         for m in c.a.moving:
             for joint in m.part.joints:
-                kind = joint.split("_", 1)[1]
+                kind = joint.partition("_")[2]
+                if not kind:                  # spine, neck, head: no sided hinge
+                    continue
                 for side in m.sides:
                     cat = self.edits.by_name.get(("angle", f"{side}-{kind}"))
                     if cat is not None and cat not in hinges:
