@@ -77,7 +77,7 @@ def ratios(v: np.ndarray, n: int) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--split", choices=("dev", "dev2"), required=True)
+    ap.add_argument("--split", choices=("dev", "dev2", "dev3"), required=True)
     ap.add_argument("--kind", action="append", default=[])
     ap.add_argument("--cases", action="store_true", help="a line per case too")
     ap.add_argument("--retimed", action="store_true", help="retimed cases: the warp against the exact map")

@@ -248,9 +248,13 @@ def lock_feet(joints: np.ndarray, reference: np.ndarray, skeleton: Skeleton = SM
             target[s:e, 1] = ref[s:e, ankle, 1]
         c = c | stance
         target[travel, 0], target[travel, 2] = j[travel, ankle, 0], j[travel, ankle, 2]
-        # a foot travelling to a goal's place (free there) eases into its stance's correction too
-        here_xz = j[:, ankle][:, [0, 2]]
-        target[:, [0, 2]] = here_xz + _eased_offsets(target[:, [0, 2]] - here_xz, c & ~travel)
+        # a foot travelling to a goal's place (free there) eases into its stance's correction too.
+        # Around a contact the foot follows the reference's own path, moved as the contact is:
+        # it leaves and meets the footprint as the source's did. Carrying the contact's offset
+        # onto the edit's own swing instead let a swing that differs from the source's (a
+        # crouch-walk's folded leg) pull the foot off its print in a frame (a skate at toe-off)
+        along = np.where(known[:, None], ref[:, ankle][:, [0, 2]], j[:, ankle][:, [0, 2]])
+        target[:, [0, 2]] = along + _eased_offsets(target[:, [0, 2]] - along, c & ~travel)
         shifts.append(shift)
         w = np.convolve(c.astype(np.float64), np.ones(2 * ease + 1) / (2 * ease + 1), mode="same")
         w = np.clip(np.maximum(w * 2, c), 0, 1)                            # full weight on contact
@@ -310,7 +314,7 @@ EASE = 4         # frames over which a goal's limb travels to its place and back
 
 
 def placed_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int = 4,
-                codebook=None) -> np.ndarray:
+                codebook=None, floor: np.ndarray | None = None) -> np.ndarray:
     """(T, F) where goals set where a foot stands: a JointGoal on a foot joint, or a MeasureGoal
     on a distance to one ("a wider stance"); not a bend's angle, which moves the knee and
     leaves the feet to the contact lock."""
@@ -318,7 +322,7 @@ def placed_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int =
         if isinstance(g, MeasureGoal):
             return codebook is not None and codebook.categories[g.category].type.name == "distance"
         return isinstance(g, JointGoal)
-    return released_feet([g for g in goals if sets_place(g)], num_frames, skeleton, step, codebook)[1]
+    return released_feet([g for g in goals if sets_place(g)], num_frames, skeleton, step, codebook, floor)[1]
 
 
 # measures that bend a leg without moving its foot ("bend the knees more": the knee's angle)
@@ -326,7 +330,7 @@ STILL_FEET = ("angle",)
 
 
 def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int = 4,
-                  codebook=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  codebook=None, floor: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where the plan's goals move the feet themselves: (T, F) ``moving`` (the EASE frames
     either side of a goal's window, where the foot travels to its new place: no slide limit, no
     place on the floor), (T, F) ``placed`` (the window: the foot stands where the goal put it,
@@ -334,10 +338,15 @@ def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int
     per foot (the window and its ease: a goal holds the leg above the floor).
 
     A JointGoal whose joint or target is a foot's ankle or toe places that foot ("feet apart",
-    "feet together", "stand on one leg"); one aimed at the floor with a height above LIFT
-    lifts it; so does a MeasureGoal on a distance to a foot joint ("a wider stance"; with the
-    ``codebook`` that names its joints). Goals on the knees alone (a crouch: a knee aimed at a
+    "feet together", "stand on one leg"); one aimed at the floor more than LIFT above where
+    that joint stands (``floor``: physics.floor_heights, (F,); default 0) lifts it; one at its
+    standing height holds the foot on the floor where it is (a kick taken away, a crouch-walk's
+    swing put down) and releases nothing: freed, the lock let the stance around such a goal
+    slide (the ease frames before and after it are the source's toe-off and heel strike). A
+    MeasureGoal on a distance to a foot joint ("a wider stance"; with the ``codebook`` that
+    names its joints) places the foot too. Goals on the knees alone (a crouch: a knee aimed at a
     point above its ankle, a knee's angle) leave the feet where they stand. ``step``: frames per code step."""
+    stands = np.zeros(len(foot_joints(skeleton))) if floor is None else np.asarray(floor, np.float64)
     feet = [j for foot in skeleton.feet for j in foot]
     foot_names = {skeleton.joints[j] for j in feet}
     moving = np.zeros((num_frames, len(feet)), bool)
@@ -355,11 +364,13 @@ def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int
                      and codebook.categories[g.category].type.measure not in STILL_FEET else set())
             if not named & leg:
                 continue
+            on_floor = isinstance(g, JointGoal) and g.target == "floor" and g.joint in leg
+            if on_floor and g.offset[1] <= stands[feet.index(skeleton.index(g.joint))] + LIFT:
+                continue                                   # held where it stands
             a, b = max(0, step * g.steps[0]), min(num_frames, step * g.steps[1])
             placed[a:b, cols] = True
             for lo, hi in ((a - EASE, a), (b, b + EASE)):
                 moving[max(0, lo):max(0, min(num_frames, hi)), cols] = True
-            if isinstance(g, JointGoal) and g.target == "floor" and g.joint in leg \
-                    and g.offset[1] > LIFT:
+            if on_floor:
                 lifted[max(0, a - EASE):min(num_frames, b + EASE), k] = True
     return moving & ~placed, placed, lifted

@@ -202,7 +202,7 @@ class _Terms:
         self.floor_h = _f(floor)
         self.contact = None
         if feet_move:
-            free, _, lifted = released_feet(goals, f1, skeleton, STEP, codebook)   # placed: as the source
+            free, _, lifted = released_feet(goals, f1, skeleton, STEP, codebook, floor)   # placed: as the source
             self.contact = self._contacts(base, ref, f0, f1, aligned, known, floor, skeleton,
                                           None if pace is None else np.asarray(pace)[f0:f1],
                                           free[f0:f1], lifted[f0:f1])

@@ -213,11 +213,12 @@ def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndar
                 moved[STEP * g.steps[0]:STEP * g.steps[1]] = False
         # feet the goals place (apart, together, lifted) stand where they put them, or are free
         codebook = codebook_for(edited_grid)
-        moving, placed, lifted = released_feet(goals, len(out), codebook=codebook)
+        floor = floor_heights(src)
+        moving, placed, lifted = released_feet(goals, len(out), codebook=codebook, floor=floor)
         on_ground = feet_on_ground(edited_grid, base=rt.grid) & ~lifted
         out = lock_feet(out, ref, follow=hold.path, grounded=on_ground, frames=moved,
                         pace=rt.pace, placed=placed, moving=moving,
-                        stand=placed_feet(goals, len(out), codebook=codebook))
+                        stand=placed_feet(goals, len(out), codebook=codebook, floor=floor))
     return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
 
 
