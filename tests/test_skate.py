@@ -16,8 +16,8 @@ from benchmarks.edits.checks import Pair
 from como_core.codebook import codebook_named
 from como_core.editing.grid.ops import apply_plan
 from como_core.editing.interpret.interpreter import interpret
-from como_core.editing.motion.footing import released_feet
-from como_core.editing.motion.physics import floor_heights, foot_joints
+from como_core.editing.motion.footing import per_swing, released_feet
+from como_core.editing.motion.physics import contacts, floor_heights, foot_joints
 from como_core.editing.motion.splice import splice
 from como_core.editing.plan import JointGoal
 from como_core.formats import load_motion
@@ -95,3 +95,36 @@ def test_a_foot_held_on_the_floor_is_not_lifted_nor_freed(clips):
     assert not (moving.any() or placed.any() or lifted.any())
     moving, placed, lifted = released_feet([up], 24, floor=floor)
     assert lifted[4:16, 1].all() and placed[8:12, ankle].all() and moving[4:8, ankle].all()
+
+
+@pytest.mark.parametrize("instruction, knee", [
+    ("high-knee march, right leg", "R_knee"),                            # terse
+    ("he lift the left knee high each step when he walk", "L_knee"),     # a non-native speaker
+    ("knees up high with every step", None),                            # both
+])
+def test_a_march_lifts_each_swing_and_keeps_each_stance(clips, instruction, knee):
+    src = clips["walk"]
+    out = edit(src, instruction)
+    for k in (knee,) if knee else ("L_knee", "R_knee"):
+        j = SMPL22.index(k)
+        assert (out[:, j, 1] - src[:len(out), j, 1]).max() >= 0.15, k     # the knee comes up high
+    # held up through the whole walk, the foot was carried along at walking speed: 8-21x
+    assert planted_slide(src, out) <= 1.1
+
+
+def test_a_foot_lifted_without_steps_stays_up_through_its_window(clips):
+    src = clips["walk"]
+    out = edit(src, "get the right foot up off the floor for the last bit")
+    end = out[2 * len(out) // 3:, SMPL22.index("R_foot"), 1]
+    assert (end > 0.15).mean() >= 0.6                                     # not only on its swings
+
+
+def test_a_lift_on_each_step_is_one_goal_per_swing(clips):
+    src = clips["walk"][:128]
+    goal = JointGoal("R_ankle", "floor", (0, 32), 0.08, (0.0, 0.3, 0.0), swings=True)
+    pieces = per_swing((goal,), src)
+    assert len(pieces) >= 4 and all(g.swings and g.joint == "R_ankle" for g in pieces)
+    on = contacts(src, floor=floor_heights(src))[:, list(foot_joints()).index(SMPL22.index("R_ankle"))]
+    for g in pieces:                                                       # inside a swing
+        assert not on[4 * g.steps[0]:4 * g.steps[1]].any(), g.steps
+    assert per_swing((goal,), np.repeat(src[:1], 128, axis=0))[0].steps == (0, 32)   # standing: whole

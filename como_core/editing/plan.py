@@ -32,6 +32,9 @@ class JointGoal:
     ``target`` is a canonical joint name (skeleton.py) or a body point of ``BODY_POINTS``; the
     offset is in the body's heading frame (x: the body's left, y: up, z: forward), so "hand
     20 cm in front of the chest" is JointGoal("R_wrist", "spine3", (a, b), 0.08, (0, 0, 0.2)).
+    ``swings``: the goal holds only while the source has that leg's foot off the floor, on each
+    of its steps ("lift the knee high on every step"): the stances between stay planted
+    (splice.py splits it into one goal per swing).
     """
 
     joint: str
@@ -39,6 +42,7 @@ class JointGoal:
     steps: tuple[int, int]                          # code steps [start, end)
     within: float = 0.10                            # meters
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    swings: bool = False                            # only over the source's swings of that leg
 
 
 @dataclass(frozen=True)

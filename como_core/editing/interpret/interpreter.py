@@ -1323,6 +1323,13 @@ class Interpreter:
         if c.a.height is not None:
             self.height_goals(c)
         elif not c.a.contacts and (not comparative or self.narrow_for_pose(c)):
+            pose = self.pose_of_directions(c.a)
+            if pose is not None and self.on_each_step(c, pose):
+                # the lift on each step says it all: the directions' codes over the whole
+                # window ("knee above the other") would lift the leg through its stances too
+                legs = {n for m in c.a.moving for n in m.body_parts()}
+                steps = [st for st in steps if "category" not in st.op.args or not legs
+                         & set(self.codebook.categories[st.op.args["category"]].body_parts)]
             steps += self.direction_pose(c)
         self.apart_goals(c, comparative)
         return steps
@@ -1444,9 +1451,18 @@ class Interpreter:
                        f"{'lifted' if pose.support else 'used'}")
         return ("R",)
 
+    @staticmethod
+    def on_each_step(c: Clause, pose: P.Pose) -> bool:
+        """A pose that lifts a leg said of a walk's steps ("lift the right knee high on every
+        step, like marching"): the leg goes up on each of its own swings and stands between
+        (JointGoal.swings), with no codes held over the whole window, which would hold the
+        foot up through every stance while the body walks on."""
+        return pose.support and any(x.locomotion for x in c.a.actions)
+
     def pose_steps(self, c: Clause, pose: P.Pose, sides) -> list[Step]:
         s, e = c.window
         steps = []
+        stepwise = self.on_each_step(c, pose)
         have = {(g.joint, g.target) for g in c.goals if isinstance(g, JointGoal)}
         for side in sides:
             other = "L" if side == "R" else "R"
@@ -1457,9 +1473,9 @@ class Interpreter:
                     continue
                 have.add((joint, target))
                 x, y, z = aim.offset
-                c.goals.append(JointGoal(joint, target, (s, e), aim.within, (x * mirror, y, z)))
+                c.goals.append(JointGoal(joint, target, (s, e), aim.within, (x * mirror, y, z), stepwise))
             c.parts |= {bp.format(side=V.SIDE_NAMES[side]) for bp in P.LIMB_PARTS[pose.limb]}
-            for cat, level in self.table_codes(pose.codes, side):
+            for cat, level in () if stepwise else self.table_codes(pose.codes, side):
                 steps += held_codes(c.grid, cat, level, (s, e), f"{pose.name} ({V.SIDE_NAMES[side]})")
         c.parts |= set(pose.extra_parts)
         c.pose = pose.name
@@ -1910,7 +1926,7 @@ def describe_goal(goal) -> str:
     if isinstance(goal, JointGoal):
         off = "" if not any(goal.offset) else f" + ({', '.join(f'{v:g}' for v in goal.offset)}) m"
         return (f"{goal.joint} within {goal.within:g} m of {goal.target}{off}, "
-                f"{span(*goal.steps)}")
+                f"{'on each step of ' if goal.swings else ''}{span(*goal.steps)}")
     if isinstance(goal, RootGoal):
         limits = [f"speed <= {goal.max_speed:g} m/s" if goal.max_speed is not None else "",
                   f"speed >= {goal.min_speed:g} m/s" if goal.min_speed is not None else "",

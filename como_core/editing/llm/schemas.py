@@ -74,9 +74,11 @@ GOAL_KINDS = {"joint": JointGoal, "root": RootGoal, "measure": MeasureGoal, "pos
 
 def goal_json(goal: Goal, codebook) -> dict:
     """A plan's goal as an answer states it (the inverse of protocol.parse_goal): no steps,
-    since a goal holds over the edit's window; a measure names its category."""
+    since a goal holds over the edit's window, nor a joint goal's ``swings`` (the answers
+    cannot say it: a lift on every step is the offline interpreter's reading); a measure names
+    its category."""
     kind = next(k for k, cls in GOAL_KINDS.items() if isinstance(goal, cls))
-    fields = {k: v for k, v in vars(goal).items() if k != "steps"}
+    fields = {k: v for k, v in vars(goal).items() if k not in ("steps", "swings")}
     if isinstance(goal, MeasureGoal):
         fields["category"] = compact_name(codebook.categories[goal.category])
     if "offset" in fields:

@@ -8,11 +8,13 @@ about their ankles, and the body is lowered where a leg cannot reach.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ...motion import CANONICAL_FPS
 from ...skeleton import SMPL22, Skeleton
-from ..plan import JointGoal, MeasureGoal
+from ..plan import JointGoal, MeasureGoal, shift_goal
 from .physics import contacts, floor_heights, foot_joints
 
 
@@ -369,8 +371,44 @@ def released_feet(goals, num_frames: int, skeleton: Skeleton = SMPL22, step: int
                 continue                                   # held where it stands
             a, b = max(0, step * g.steps[0]), min(num_frames, step * g.steps[1])
             placed[a:b, cols] = True
-            for lo, hi in ((a - EASE, a), (b, b + EASE)):
+            # a lift on one swing of a walk (per_swing) eases within the swing: the stances
+            # either side stay the lock's
+            ease = 0 if isinstance(g, JointGoal) and g.swings else EASE
+            for lo, hi in ((a - ease, a), (b, b + ease)):
                 moving[max(0, lo):max(0, min(num_frames, hi)), cols] = True
             if on_floor:
-                lifted[max(0, a - EASE):min(num_frames, b + EASE), k] = True
+                lifted[max(0, a - ease):min(num_frames, b + ease), k] = True
     return moving & ~placed, placed, lifted
+
+
+def per_swing(goals, reference: np.ndarray, skeleton: Skeleton = SMPL22, step: int = 4) -> tuple:
+    """The goals with each ``swings`` JointGoal (plan.py: "lift the knee high on every step")
+    split into one goal per swing of its leg in ``reference`` (the source on the edit's clock):
+    the code steps inside each run of frames where neither the ankle nor the toe of that leg's
+    foot is in contact (the middle step of a swing shorter than two), within the goal's own
+    steps; each keeps ``swings`` (released_feet frees the foot over its steps only, so the
+    lock holds the stances on either side). A reference whose foot never leaves the floor
+    keeps the goal whole (a march in place from a standing clip: it holds the leg up)."""
+    if not any(isinstance(g, JointGoal) and g.swings for g in goals):
+        return tuple(goals)
+    ref = np.asarray(reference, np.float64)
+    on = contacts(ref, skeleton, floor_heights(ref, skeleton))                 # (T, F)
+    f = list(foot_joints(skeleton))
+    out = []
+    for g in goals:
+        if not (isinstance(g, JointGoal) and g.swings):
+            out.append(g)
+            continue
+        foot = next(foot for foot in skeleton.feet if skeleton.joints[foot[0]][:2] == g.joint[:2])
+        swing = ~on[:, [f.index(k) for k in foot]].any(axis=1)
+        runs = []
+        for a, b in _segments(swing):
+            s0, s1 = -(-a // step), b // step                                  # whole steps inside
+            if s1 <= s0:
+                s0 = s1 = (a + b) // 2 // step
+                s1 += 1
+            s0, s1 = max(s0, g.steps[0]), min(s1, g.steps[1])
+            if s1 > s0:
+                runs.append((s0, s1))
+        out += [shift_goal(g, a, b) for a, b in runs] if runs else [replace(g, swings=False)]
+    return tuple(out)

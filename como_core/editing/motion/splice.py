@@ -40,7 +40,7 @@ from ...skeleton import SMPL22
 from ..parts import Hold
 from ..plan import RootGoal
 from .bend import bend_hinges, lean_trunk
-from .footing import bound_root_speed, lift_above_floor, lock_feet, placed_feet, plant_feet, released_feet
+from .footing import bound_root_speed, lift_above_floor, lock_feet, per_swing, placed_feet, plant_feet, released_feet
 from .physics import floor_heights
 from .reach import place_mirrored, reach_goals, reached_codes
 from .retime import common_ends, fit_steps, retime
@@ -346,4 +346,5 @@ def splice(method: str, decoder, source_joints, source_grid, edited_grid,
         goals, parts = plan.goals, plan.parts
     if method not in SPLICES:
         raise ValueError(f"unknown splice {method!r} (known: {', '.join(SPLICES)})")
+    goals = per_swing(goals, retime(source_joints, source_grid, edited_grid).joints, step=STEP)
     return SPLICES[method](decoder, source_joints, source_grid, edited_grid, margin, goals=goals, parts=parts)
