@@ -1,16 +1,23 @@
 """Where the edit benchmark's skate ratio comes from: the judge (benchmarks/edits/physics.py)
 pools the foot speed at every contact frame of the source, mapped onto the edit; this script
-splits those frames, per kind, into the ones where the edit keeps the foot planted (within 2 cm
-of the source's height) and the ones the edit lifts, and also gives each motion's skate on its
-own contacts (the judge's contact rule applied to the edit, against the source on its own).
+splits those frames, per kind, by what moves the foot there:
+
+- ``lifted``: the edit's foot is more than 2 cm above the source's (the instruction lifts it:
+  a knee raised, a hop, a kick moved to the other leg);
+- ``placed``: the plan's goals move that foot there (footing.released_feet: feet apart or
+  together, their travel and their stance), on the floor;
+- ``retimed``: the rest of a case whose clock the edit changed (a faster window plays the same
+  slide in less time, and the judge's 3-frame smoothing reaches into the swings);
+- ``planted``: everything else, where the foot should stand as the source's did.
+
+Each class gives its frames, its ratio and its excess (edit minus source speed, summed, m/s ·
+frames: what it adds to the judge's numerator); ``own`` is the mean speed on the edit's own
+contacts over the source's on its own.
 
     .venv/bin/python benchmarks/bench_skate_split.py --split dev2 [--kind K ...] [--cases]
 
-Columns: ``judge`` the benchmark's ratio; ``planted`` the same over the planted frames only
-(the frames the instruction lifts removed); ``own`` the mean speed on the edit's own contacts
-over the source's on its own (a retimed edit's contacts are its own frames, not the source's
-frames warped onto it). ``--retimed``: the retimed cases alone, judged with the warp and with
-the editor's exact frame map (retime.py's clock) instead. Dev splits only: this reads no test case.
+``--retimed``: the retimed cases alone, judged with the warp and with the editor's exact frame
+map (retime.py's clock) instead. Dev splits only: this reads no test case.
 """
 
 from __future__ import annotations
@@ -28,26 +35,40 @@ from benchmarks.edits.cases import load_clip  # noqa: E402
 from benchmarks.edits.checks import Pair  # noqa: E402
 from benchmarks.edits.harness import REFINED, BenchConfig, Editor, _selection, select_cases  # noqa: E402
 from como_core.editing.grid.ops import apply_plan  # noqa: E402
+from como_core.editing.motion.footing import released_feet  # noqa: E402
+from como_core.editing.motion.physics import floor_heights, foot_joints  # noqa: E402
 from como_core.editing.motion.retime import common_ends  # noqa: E402
 from como_core.posecodes import STEP, encode  # noqa: E402
 
 PLANTED_CM = 2.0      # the edit's foot within this of the source's height: still planted
 
 
-def split_case(source: np.ndarray, edit: np.ndarray) -> np.ndarray:
-    """(8,) sums over one case: judged frames, source and edit speed there, planted frames,
-    source and edit speed there; the source's own contacts' speed sum and count, the edit's."""
+CLASSES = ("planted", "lifted", "placed", "retimed")
+
+
+def split_case(source: np.ndarray, edit: np.ndarray, placed: np.ndarray | None = None,
+               retimed: bool = False) -> np.ndarray:
+    """(4, 3) per class (CLASSES) over one case: judged frames, source and edit speed summed
+    there; ``placed`` (T', F) bool over the edit's frames in physics.foot_joints' order (the
+    foot joints a goal moves, footing.released_feet)."""
     pair = Pair(source, edit)
     on = judge.contacts(source)
     if 0 < len(source) - len(edit) < 4:        # the clip's last partial step, as the judge drops it
         on[len(edit):] = False
     t, k = np.nonzero(on)
-    rise = (edit[:, judge.FOOT_JOINTS, 1][pair.frame_map[t], k] - source[:, judge.FOOT_JOINTS, 1][t, k]) * 100
-    s, e = judge.foot_speed(source)[t, k], judge.foot_speed(edit)[pair.frame_map[t], k]
-    planted = rise < PLANTED_CM
-    own_s, own_e = judge.foot_speed(source)[on], judge.foot_speed(edit)[judge.contacts(edit)]
-    return np.array([len(t), s.sum(), e.sum(), planted.sum(), s[planted].sum(), e[planted].sum(),
-                     own_s.sum() / max(len(own_s), 1), own_e.sum() / max(len(own_e), 1)])
+    at = pair.frame_map[t]
+    rise = (edit[:, judge.FOOT_JOINTS, 1][at, k] - source[:, judge.FOOT_JOINTS, 1][t, k]) * 100
+    s, e = judge.foot_speed(source)[t, k], judge.foot_speed(edit)[at, k]
+    order = [list(foot_joints()).index(j) for j in judge.FOOT_JOINTS]       # judge's → lock's order
+    moved = np.zeros(len(t), bool) if placed is None else np.asarray(placed)[:, order][at, k]
+    cls = np.where(rise >= PLANTED_CM, 1, np.where(moved, 2, 3 if retimed else 0))
+    return np.array([[(cls == c).sum(), s[cls == c].sum(), e[cls == c].sum()] for c in range(len(CLASSES))])
+
+
+def own_contacts(source: np.ndarray, edit: np.ndarray) -> tuple[float, float]:
+    """Mean foot speed on each motion's own contacts (the judge's rule): source, edit."""
+    own_s, own_e = judge.foot_speed(source)[judge.contacts(source)], judge.foot_speed(edit)[judge.contacts(edit)]
+    return float(own_s.mean()) if len(own_s) else 0.0, float(own_e.mean()) if len(own_e) else 0.0
 
 
 def exact_map(num_frames: int, source_grid: np.ndarray, edited_grid: np.ndarray) -> np.ndarray:
@@ -70,9 +91,12 @@ def retimed_sums(source: np.ndarray, edit: np.ndarray, fmap: np.ndarray) -> np.n
                      e[fmap[t], k].sum()])
 
 
-def ratios(v: np.ndarray, n: int) -> str:
-    return (f"judge {v[2] / v[1]:5.2f}  planted {v[5] / v[4]:5.2f} ({v[3] / v[0]:4.0%} of frames)  "
-            f"own {v[7] / max(v[6], 1e-9):5.2f}  ({n} cases)")
+def ratios(v: np.ndarray, own: tuple[float, float], n: int) -> str:
+    """One line: the judge's ratio, each class's frames, ratio and excess, the own-contact ratio."""
+    total = v.sum(axis=0)
+    parts = [f"{name} {f:5.0f} fr {b / a if a else 0:5.2f}x {b - a:+6.1f}" for name, (f, a, b) in zip(CLASSES, v)]
+    tail = f" | own {own[1] / max(own[0], 1e-9):4.2f} ({n})"
+    return f"judge {total[2] / total[1]:5.2f} | " + " | ".join(parts) + tail
 
 
 def main(argv=None) -> int:
@@ -85,7 +109,7 @@ def main(argv=None) -> int:
     torch.set_num_threads(1)
     cfg = BenchConfig(split=args.split, kinds=tuple(args.kind))
     editor = Editor(cfg)
-    per_kind: dict[str, list[np.ndarray]] = {}
+    per_kind: dict[str, list] = {}
     retimed = np.zeros(3)
     for case in select_cases(cfg):
         if case["expect"] == "refuse":
@@ -97,37 +121,44 @@ def main(argv=None) -> int:
         except ValueError:                       # refused: no motion to judge
             continue
         edit = result[REFINED][0]
+        edited = apply_plan(grid, result["plan"], editor.codebook)
         if args.retimed:
-            edited = apply_plan(grid, result["plan"], editor.codebook)
             if len(edited) != len(grid):
                 v = retimed_sums(source, edit, exact_map(len(source), grid, edited))
                 retimed += v
                 if args.cases:
                     print(f"{case['id']:26s} warp {v[1] / v[0]:5.2f}  exact {v[2] / v[0]:5.2f}", flush=True)
             continue
-        v = split_case(source, edit)
-        per_kind.setdefault(case["kind"], []).append(v)
-        if args.cases and v[0]:
-            print(f"{case['id']:26s} {ratios(v, 1)}  {case['instruction'][:48]!r}", flush=True)
+        moving, placed, _ = released_feet(result["plan"].goals, len(edit), codebook=editor.codebook,
+                                          floor=floor_heights(source))
+        v = split_case(source, edit, moving | placed, len(edited) != len(grid))
+        own = own_contacts(source, edit)
+        per_kind.setdefault(case["kind"], []).append((v, own))
+        if args.cases and v[:, 0].sum():
+            print(f"{case['id']:26s} {ratios(v, own, 1)}  {case['instruction'][:48]!r}", flush=True)
     if args.retimed:
         print(f"retimed cases: warp {retimed[1] / retimed[0]:.2f}  exact map {retimed[2] / retimed[0]:.2f}")
         return 0
     total = []
     for kind, rows in per_kind.items():
-        rows = [r for r in rows if r[0]]
+        rows = [r for r in rows if r[0][:, 0].sum()]
         if rows:
-            print(f"{kind:14s} {ratios(_pooled(rows), len(rows))}")
+            print(f"{kind:13s} {ratios(*_pooled(rows), len(rows))}")
             total += rows
-    print(f"{'all':14s} {ratios(_pooled(total), len(total))}")
+    v, own = _pooled(total)
+    print(f"{'all':13s} {ratios(v, own, len(total))}")
+    planted = v[0]
+    print(f"planted frames alone: {planted[2] / planted[1]:.3f}x; with the retimed ones: "
+          f"{(planted[2] + v[3, 2]) / (planted[1] + v[3, 1]):.3f}x")
     return 0
 
 
-def _pooled(rows: list[np.ndarray]) -> np.ndarray:
-    """The sums added over cases; the own-contact means averaged, weighted by judged frames."""
-    a = np.sum(rows, axis=0)
-    w = np.array([r[0] for r in rows])
-    a[6:] = (np.array([r[6:] for r in rows]) * w[:, None]).sum(axis=0) / w.sum()
-    return a
+def _pooled(rows: list) -> tuple[np.ndarray, tuple[float, float]]:
+    """The class sums added over cases; the own-contact means averaged, weighted by judged frames."""
+    v = np.sum([r[0] for r in rows], axis=0)
+    w = np.array([r[0][:, 0].sum() for r in rows], float)
+    own = np.array([r[1] for r in rows])
+    return v, tuple((own * w[:, None]).sum(axis=0) / w.sum())
 
 
 if __name__ == "__main__":

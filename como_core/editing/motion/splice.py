@@ -38,7 +38,7 @@ from ...kinematics import bone_lengths, with_bone_lengths
 from ...posecodes import STEP
 from ...skeleton import SMPL22
 from ..parts import Hold
-from ..plan import RootGoal
+from ..plan import JointGoal, RootGoal
 from .bend import bend_hinges, lean_trunk
 from .footing import bound_root_speed, lift_above_floor, lock_feet, per_swing, placed_feet, plant_feet, released_feet
 from .physics import floor_heights
@@ -346,5 +346,6 @@ def splice(method: str, decoder, source_joints, source_grid, edited_grid,
         goals, parts = plan.goals, plan.parts
     if method not in SPLICES:
         raise ValueError(f"unknown splice {method!r} (known: {', '.join(SPLICES)})")
-    goals = per_swing(goals, retime(source_joints, source_grid, edited_grid).joints, step=STEP)
+    if any(isinstance(g, JointGoal) and g.swings for g in goals):       # "on every step"
+        goals = per_swing(goals, retime(source_joints, source_grid, edited_grid).joints, step=STEP)
     return SPLICES[method](decoder, source_joints, source_grid, edited_grid, margin, goals=goals, parts=parts)
