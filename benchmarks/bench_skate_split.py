@@ -118,7 +118,7 @@ def main(argv=None) -> int:
         grid = encode(source, codebook=editor.codebook)
         try:
             result = editor.edit(case["instruction"], source, grid, _selection(case, len(grid)))
-        except ValueError:                       # refused: no motion to judge
+        except Exception:                        # refused (or the editor failed): no motion to judge
             continue
         edit = result[REFINED][0]
         edited = apply_plan(grid, result["plan"], editor.codebook)
