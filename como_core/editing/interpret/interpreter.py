@@ -671,7 +671,7 @@ class Interpreter:
                 continue
             m = matcher.match(text, words, among=lambda it, intent=intent: it is intent)
             # a pose the clause is not closest to explains a word only when clearly close to it
-            if all(m.explains(w) and (w in m.intent_words or m.word_scores[w] >= POSE_WORD_MIN)
+            if all(m.explains(w) and (w in m.intent_words or m.word_scores.get(w, 0.0) >= POSE_WORD_MIN)
                    for w in words):
                 return m
         return top if fit else None
