@@ -80,17 +80,27 @@ def level_bounds(cuts, levels: np.ndarray, margin) -> Bounds:
     return Bounds(lo + m, hi - m)
 
 
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(..., 3) . (..., 3) -> (...); einsum, as numpy's reductions over a last axis of 3 are
+    slow (an ``abs().max(-1)`` on the rules' moves cost more than the projections)."""
+    return np.einsum("...i,...i->...", a, b)
+
+
+def _length(d: np.ndarray) -> np.ndarray:
+    return np.sqrt(_dot(d, d))
+
+
 def _shell(pm, po, lo, hi, normal):
     """pm moved radially so that |pm - po| lies in [lo, hi]."""
     d = pm - po
-    r = np.linalg.norm(d, axis=-1)
+    r = _length(d)
     want = np.clip(r, np.maximum(lo, 0.0), hi)
     return po + d * (want / np.maximum(r, 1e-9))[..., None]
 
 
 def _slab(pm, po, lo, hi, normal):
     """pm moved along the unit normal so that (pm - po) . normal lies in [lo, hi]."""
-    v = ((pm - po) * normal).sum(-1)
+    v = _dot(pm - po, normal)
     return pm + (np.clip(v, lo, hi) - v)[..., None] * normal
 
 
@@ -98,8 +108,8 @@ def _tilt(pm, po, lo, hi, normal):
     """pm turned about po in their vertical plane (distance kept) so that the segment's angle
     to the vertical (undirected, degrees) lies in [lo, hi]."""
     d = pm - po
-    r = np.linalg.norm(d, axis=-1, keepdims=True)
-    flat = np.linalg.norm(d[..., [0, 2]], axis=-1)
+    r = _length(d)[..., None]
+    flat = np.hypot(d[..., 0], d[..., 2])
     tilt = np.degrees(np.arctan2(flat, np.abs(d[..., 1])))
     want = np.radians(np.clip(tilt, lo, hi))
     h = np.where(flat[..., None] > 1e-6, d * [1.0, 0.0, 1.0] / np.maximum(flat, 1e-9)[..., None],
@@ -129,37 +139,59 @@ SHAPES: dict[str, Shape] = {
 BEND_MARGIN = 2.0           # degrees inside a bend level
 
 
-@dataclass
-class Rules:
-    """The rules of one shape: rule r moves joint me[r] towards keeping its category's level
-    with the joint other[r] (-1: the floor, the points' last row) where it stands; all (R,),
-    (R, S) or (R, S, 3)."""
-    shape: Shape
-    category: np.ndarray
-    me: np.ndarray
-    other: np.ndarray
-    weight: np.ndarray
-    lo: np.ndarray
-    hi: np.ndarray
-    normal: np.ndarray             # (R, S, 3) the slab's normal, or a vertical segment's lean
-
-    def targets(self, p: np.ndarray) -> np.ndarray:
-        """(R, S, 3) where each rule wants its joint on each step."""
-        return self.shape.project(p[self.me], p[self.other], self.lo, self.hi, self.normal)
+# Shape.normal -> which row of a step's heading frame (left, up, forward) a rule's normal is;
+# "axis" is the type's own heading axis, signed (swapping the joints negates the measurement)
+NORMAL_ROW = {"up": 1, "forward": 2}
 
 
-# Shape.normal -> (basis (S, 3, 3), axis (R,), sign (R,)) -> (R, S, 3)
-NORMALS: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] = {
-    "axis": lambda basis, axis, sign: basis[:, axis].transpose(1, 0, 2) * sign[:, None, None],
-    "up": lambda basis, axis, sign: np.broadcast_to([0.0, 1.0, 0.0], (len(axis), len(basis), 3)),
-    "forward": lambda basis, axis, sign: np.broadcast_to(basis[None, :, 2], (len(axis), len(basis), 3)),
-}
+@dataclass(frozen=True)
+class RuleTable:
+    """Every rule a codebook's rows give, one row each (the same for every grid): rule r moves
+    joint me[r] towards keeping its category's level with joint other[r] (-1: the floor's
+    origin, the points' last row). The rows of one projection lie together (``spans``), so a
+    sweep projects every rule of the body in one numpy call per projection."""
+    spans: tuple[tuple[Callable[..., np.ndarray], slice], ...]   # a projection and its rows
+    category: np.ndarray           # (R,) category of each rule (-1: the floor rule of a joint)
+    me: np.ndarray                 # (R,) the joint it moves
+    other: np.ndarray              # (R,) the joint it is measured against
+    normal: np.ndarray             # (R,) row of the heading frame its normal is (NORMAL_ROW)
+    sign: np.ndarray               # (R,) -1 where ``me`` is the category's second joint
+    weight: np.ndarray             # (R,) 1/2 where ``other`` moves too
+    margin: np.ndarray             # (R,) its shape's margin inside a level
+    lower: np.ndarray              # (R, levels) each level's lower edge (-inf for the first)
+    upper: np.ndarray              # (R, levels) and upper edge (inf for the last)
+    group: np.ndarray              # (R,) the joint group (``_groups``) it moves
+    scatter: np.ndarray            # (G, R) one-hot: the rules of each group
+
+    def bounds(self, levels: np.ndarray, now: np.ndarray, broken: np.ndarray,
+               floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(R, S) lowest and highest measurement each rule allows on each step: its level shrunk
+        by its margin (``_margin``), by at most a quarter of the level's width; a floor rule's
+        joint no lower than the floor or than it already is. ``now`` (S, K) the levels the
+        frames show before any move, ``broken`` (S,) the steps where one of them is not the
+        grid's, ``floor`` (P, S) the points' heights before any move."""
+        want = levels[:, self.category].T                                     # (R, S)
+        rows = np.arange(len(want))[:, None]
+        lo, hi = self.lower[rows, want], self.upper[rows, want]
+        span = np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf)
+        m = np.minimum(_margin(self.margin[:, None], now[:, self.category].T, want, broken[None]), span)
+        floor_rule = (self.category < 0)[:, None]
+        return (np.where(floor_rule, np.minimum(floor[self.me], 0.0), lo + m),
+                np.where(floor_rule, np.inf, hi - m))
+
+    def targets(self, p: np.ndarray, lo: np.ndarray, hi: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """(R, S, 3) where each rule wants its joint on each step, the points being p (P, S, 3)."""
+        pm, po = p[self.me], p[self.other]
+        out = np.empty_like(pm)
+        for project, rows in self.spans:
+            out[rows] = project(pm[rows], po[rows], lo[rows], hi[rows], normal[rows])
+        return out
 
 
-def _margin(margin: float, now: np.ndarray, levels: np.ndarray, broken: np.ndarray):
-    """(S,) the margin kept inside the level: all of it where the category's code is broken, a
-    share of it where the code holds on a step that moves anyway (``broken`` (S,): some code
-    of the step is), a hair where nothing on the step is broken, so such a step stays as it is."""
+def _margin(margin, now: np.ndarray, levels: np.ndarray, broken: np.ndarray):
+    """The margin kept inside the level: all of it where the category's code is broken, a
+    share of it where the code holds on a step that moves anyway (``broken``: some code of the
+    step is), a hair where nothing on the step is broken, so such a step stays as it is."""
     return np.where(now != levels, margin, np.where(broken, HELD * margin, HAIR))
 
 
@@ -167,45 +199,38 @@ HELD = 0.25                 # share of the margin kept inside a level that holds
 HAIR = 1e-6                 # inside a level on a step whose codes all hold (the measure's unit)
 
 
-@dataclass(frozen=True)
-class Layout:
-    """The rules of one shape that a codebook's rows give (the same for every grid)."""
-    shape: Shape
-    category: np.ndarray           # (R,) category of each rule
-    me: np.ndarray                 # (R,) the joint it moves
-    other: np.ndarray              # (R,) the joint it is measured against
-    sign: np.ndarray               # (R,) -1 where ``me`` is the category's second joint
-    axis: np.ndarray               # (R,) heading axis of a relative position
-    weight: np.ndarray             # (R,) 1/2 where ``other`` moves too
-    lower: np.ndarray              # (R, levels) each level's lower edge (-inf for the first)
-    upper: np.ndarray              # (R, levels) and upper edge (inf for the last)
-
-
 @lru_cache(maxsize=8)
-def _layouts(codebook: Codebook, parts: tuple[Limb, ...]) -> tuple[Layout, ...]:
-    group = _groups(parts)[1]
+def rule_table(codebook: Codebook, parts: tuple[Limb, ...]) -> RuleTable:
+    """The codebook's rows as rules on the limbs' joints (module doc), and a floor rule for
+    every moving joint (none goes under the floor, or lower than it already is)."""
+    groups, group = _groups(parts)
     width = int(codebook.sizes.max())
-    out = []
-    for measure, shape in SHAPES.items():
-        rows = []
-        for c in codebook.categories:
-            if c.type.measure != measure:
+    rows = []                      # (projection, category, me, other, normal, sign, weight, margin, lower, upper)
+    for c in codebook.categories:
+        shape = SHAPES.get(c.type.measure)
+        if shape is None:
+            continue
+        idx = [codebook.joint_names.index(j) for j in c.joints] + [-1]
+        cuts = np.asarray(c.type.cuts, np.float64)
+        lower = np.full(width, np.inf)
+        upper = np.full(width, np.inf)
+        lower[:len(cuts) + 1] = np.concatenate([[-np.inf], cuts])
+        upper[:len(cuts) + 1] = np.concatenate([cuts, [np.inf]])
+        for me, other, sign in ((idx[0], idx[1], 1.0), (idx[1], idx[0], -1.0)):
+            if me not in group or (other in group and group[other] == group[me]) or (other < 0 and sign < 0):
                 continue
-            idx = [codebook.joint_names.index(j) for j in c.joints] + [-1]
-            cuts = np.asarray(c.type.cuts, np.float64)
-            lower = np.full(width, np.inf)
-            upper = np.full(width, np.inf)
-            lower[:len(cuts) + 1] = np.concatenate([[-np.inf], cuts])
-            upper[:len(cuts) + 1] = np.concatenate([cuts, [np.inf]])
-            for me, other, sign in ((idx[0], idx[1], 1.0), (idx[1], idx[0], -1.0)):
-                if me not in group or (other in group and group[other] == group[me]) or (other < 0 and sign < 0):
-                    continue
-                rows.append((c.id, me, other, sign if shape.signed else 1.0, c.type.axis or 0,
-                             0.5 if other in group else 1.0, lower, upper))
-        if rows:
-            cols = list(zip(*rows))
-            out.append(Layout(shape, *(np.array(col) for col in cols)))
-    return tuple(out)
+            rows.append((shape.project, c.id, me, other, NORMAL_ROW.get(shape.normal, c.type.axis or 0),
+                         sign if shape.signed else 1.0, 0.5 if other in group else 1.0, shape.margin,
+                         lower, upper))
+    free = (np.full(width, -np.inf), np.full(width, np.inf))
+    rows += [(_slab, -1, k, -1, NORMAL_ROW["up"], 1.0, 1.0, 0.0, *free) for k in sorted(group)]
+    order = list(dict.fromkeys(r[0] for r in rows))                          # projections, first seen first
+    rows.sort(key=lambda r: order.index(r[0]))                               # stable: the rows of one together
+    cols = [np.array(col) for col in list(zip(*rows))[1:]]
+    kinds = [r[0] for r in rows]
+    spans = tuple((f, slice(kinds.index(f), len(kinds) - kinds[::-1].index(f))) for f in order)
+    gid = np.array([group[r[2]] for r in rows])
+    return RuleTable(spans, *cols, gid, np.eye(len(groups))[gid].T.copy())
 
 
 def _groups(parts: tuple[Limb, ...]) -> tuple[list[tuple[int, ...]], dict[int, int]]:
@@ -213,30 +238,6 @@ def _groups(parts: tuple[Limb, ...]) -> tuple[list[tuple[int, ...]], dict[int, i
     the group of every moving joint."""
     groups = [(limb.mid,) for limb in parts] + [limb.carried for limb in parts]
     return groups, {k: g for g, members in enumerate(groups) for k in members}
-
-
-def build_rules(codebook: Codebook, levels: np.ndarray, now: np.ndarray, broken: np.ndarray,
-                parts: tuple[Limb, ...], floor: np.ndarray, basis: np.ndarray) -> list[Rules]:
-    """Every category that names a moving joint, as rules (module doc), grouped by shape;
-    ``now`` (S, K) the levels the frames show before any move, ``broken`` (S,) the steps where
-    one of them is not the grid's; ``floor`` (P, S) the points' heights before any move;
-    ``basis`` (S, 3, 3) each step's heading frame."""
-    out = []
-    for lay in _layouts(codebook, parts):
-        want = levels[:, lay.category].T                                      # (R, S)
-        rows = np.arange(len(want))[:, None]
-        lo, hi = lay.lower[rows, want], lay.upper[rows, want]
-        span = np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf)
-        m = np.minimum(_margin(lay.shape.margin, now[:, lay.category].T, want, broken[None]), span)
-        out.append(Rules(lay.shape, lay.category, lay.me, lay.other, lay.weight, lo + m, hi - m,
-                         NORMALS[lay.shape.normal](basis, lay.axis, lay.sign)))
-    # and no moving joint under the floor (or lower than it already is)
-    moving = np.array(sorted(_groups(parts)[1]))
-    ones = np.ones(len(moving))
-    out.append(Rules(SHAPES["height"], np.full(len(moving), -1), moving, np.full(len(moving), -1), ones,
-                     np.minimum(floor[moving], 0.0), np.full(floor[moving].shape, np.inf),
-                     NORMALS["up"](basis, moving, ones)))
-    return out
 
 
 def bend_bounds(limb: Limb, levels: np.ndarray, now: np.ndarray, broken: np.ndarray, cuts,
@@ -271,18 +272,23 @@ class LimbSet:
 
 def _keep_limbs(p: np.ndarray, ls: LimbSet, bend: Bounds, lengths: tuple[np.ndarray, np.ndarray],
                 held: np.ndarray) -> None:
-    """Each limb's end within its bend's reach of the root, then both bones at their lengths
-    (the middle joint about the root, the end with its followers about the middle), in place;
-    bend, lengths and ``held`` (ends that stay: the middle joint only swings about the
-    root-to-end axis there) are (n, S)."""
-    end0 = p[ls.end]
-    end = _shell(end0, p[ls.root], bend.lo, bend.hi, None)
-    mid = _shell(p[ls.mid], p[ls.root], lengths[0], lengths[0], None)
-    for _ in range(2):                  # onto the circle where both bones keep their lengths
-        mid = np.where(held[..., None], _shell(_shell(mid, end0, lengths[1], lengths[1], None),
-                                               p[ls.root], lengths[0], lengths[0], None), mid)
-    p[ls.mid] = mid
-    end = np.where(held[..., None], end0, _shell(end, mid, lengths[1], lengths[1], None))
+    """Each limb put back together, in place: its end within its bend's reach of the root
+    (where the end is not ``held``: a planted foot stays), then the middle joint where both
+    bones keep their lengths, on the side the sweep moved it to (the two-bone closure; the
+    bend is then exactly the one the root-to-end distance gives). bend, lengths and ``held``
+    are (n, S)."""
+    root, end0 = p[ls.root], p[ls.end]
+    end = np.where(held[..., None], end0, _shell(end0, root, bend.lo, bend.hi, None))
+    a, b = lengths
+    reach = end - root
+    d = _length(reach).clip(1e-9)
+    u = reach / d[..., None]
+    side = p[ls.mid] - root
+    side = side - _dot(side, u)[..., None] * u
+    v = side / _length(side).clip(1e-9)[..., None]
+    d = np.clip(d, np.abs(a - b), a + b)
+    x = (a * a - b * b + d * d) / (2 * d)
+    p[ls.mid] = root + x[..., None] * u + np.sqrt(np.maximum(a * a - x * x, 0.0))[..., None] * v
     p[ls.end] = end
     p[ls.follower] += (end - end0)[ls.carrier]
 
@@ -319,8 +325,9 @@ def levels_of(frames: np.ndarray, codebook: Codebook) -> np.ndarray:
     static, sub = _static_part(codebook)
     m = measure_frames(np.asarray(frames, np.float32), sub)                  # (S, K')
     out = np.full((len(frames), codebook.num_categories), -1, np.int64)
-    for k, c in enumerate(static):
-        out[:, c.id] = c.type.quantize(m[:, k])
+    ids = np.array([c.id for c in static])
+    for g in sub.groups:                       # one quantize per threshold type
+        out[:, ids[g.columns]] = g.type.quantize(m[:, g.columns])
     return out
 
 
@@ -332,53 +339,59 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
     Averaged projections: every sweep moves each joint group by the mean of what its violated
     rules ask, then puts the limbs back together. Where the rules contradict each other (the
     fixed joints are not where the source had them), a round gives up each group's worst rule
-    on each step and solves again, so as many codes as possible hold rather than none quite."""
+    on each step and solves again, so as many codes as possible hold rather than none quite.
+    Each step is solved on its own (the rules bind joints of one frame), so a round solves only
+    the steps the last one left with a rule off, and a step whose codes all hold is skipped."""
     points = points_of(np.asarray(frames, np.float64), codebook)
     p0 = np.concatenate([points, np.zeros((1,) + points.shape[1:])])         # the floor's origin last
-    s = p0.shape[1]
-    groups, group = _groups(parts)
-    still = np.concatenate([np.zeros_like(frozen), frozen])                   # (G, S): planted knees swing
+    out = np.zeros_like(p0)
     now = levels_of(frames, codebook)
     broken = ((now != levels) & (now >= 0)).any(axis=1)                       # (S,)
-    rules = build_rules(codebook, levels, now, broken, parts, p0[..., 1], basis)
+    table = rule_table(codebook, parts)
+    groups, group = _groups(parts)
+    moving = np.array(sorted(group))
+    moving_group = np.array([group[k] for k in moving])
     ls = LimbSet.of(parts)
+    steps = np.flatnonzero(broken)
+    if not len(steps):
+        return out[:-1]
+    p0, frozen, basis, levels, now = p0[:, steps], frozen[:, steps], basis[steps], levels[steps], now[steps]
+    lo, hi = table.bounds(levels, now, np.ones(len(steps), bool), p0[..., 1])
+    normal = basis[:, table.normal].transpose(1, 0, 2) * table.sign[:, None, None]   # (R, S, 3)
     lengths = (np.linalg.norm(p0[ls.mid] - p0[ls.root], axis=-1), np.linalg.norm(p0[ls.end] - p0[ls.mid], axis=-1))
-    bends = [bend_bounds(limb, levels[:, limb.category], now[:, limb.category], broken,
-                          codebook.categories[limb.category].type.cuts, p0)
-             for limb in parts]
+    bends = [bend_bounds(limb, levels[:, limb.category], now[:, limb.category], np.ones(len(steps), bool),
+                         codebook.categories[limb.category].type.cuts, p0) for limb in parts]
     bend = Bounds(np.where(frozen, 0.0, [b.lo for b in bends]), np.where(frozen, np.inf, [b.hi for b in bends]))
-    members = [np.array(m) for m in groups]
-    gid = [np.array([group[k] for k in r.me]) for r in rules]
-    scatter = [np.eye(len(groups))[g].T for g in gid]                          # (G, R) one-hot each
-    active = [~still[g] for g in gid]                                         # (R, S) each
-    owner = np.concatenate(gid)
-    owned = [np.flatnonzero(owner == g) for g in range(len(groups))]       # each group's rules
-    splits = np.cumsum([len(g) for g in gid])[:-1]
-    p = p0
+    still = np.concatenate([np.zeros_like(frozen), frozen])                   # (G, S): planted knees swing
+    active = ~still[table.group]                                              # (R, S)
+    owned = [np.flatnonzero(table.group == g) for g in range(len(groups))]   # each group's rules
+    weight = table.weight[:, None]
+    cols = np.arange(len(steps))           # the steps still being solved, into the arrays above
     for _ in range(config.rounds):
-        p = p0.copy()
+        p = p0[:, cols].copy()
+        on = active[:, cols]
+        sub = (lo[:, cols], hi[:, cols], normal[:, cols])
+        limb_bend = Bounds(bend.lo[:, cols], bend.hi[:, cols])
+        limb_len = (lengths[0][:, cols], lengths[1][:, cols])
         for _ in range(config.iterations):
-            move = np.zeros((len(groups), s, 3))
-            count = np.zeros((len(groups), s))
-            for r, to, on in zip(rules, scatter, active):
-                d = (r.targets(p) - p[r.me]) * (r.weight[:, None] * on)[..., None]
-                move += np.einsum("gr,rsc->gsc", to, d)
-                count += to @ (on & (np.abs(d).max(-1) > 1e-6))
+            d = (table.targets(p, *sub) - p[table.me]) * (weight * on)[..., None]   # (R, S', 3)
+            move = np.tensordot(table.scatter, d, axes=1)                     # (G, S', 3)
+            count = table.scatter @ (on & (_dot(d, d) > 1e-12))   # rules that move it (over 1 um)
             step = config.relax * move / np.maximum(count, 1)[..., None]
-            for g, m in enumerate(members):
-                p[m] += step[g][None]
-            _keep_limbs(p, ls, bend, lengths, frozen)
+            p[moving] += step[moving_group]
+            _keep_limbs(p, ls, limb_bend, limb_len, frozen[:, cols])
             if np.abs(step).max() < 1e-4:   # settled (0.1 mm)
                 break
-        res = np.concatenate([np.where(on, np.linalg.norm(r.targets(p) - p[r.me], axis=-1), 0.0)
-                              for r, on in zip(rules, active)])                   # (R, S)
-        if not (res > config.tolerance).any():
+        out[:, steps[cols]] = p - p0[:, cols]
+        res = np.where(on, _length(table.targets(p, *sub) - p[table.me]), 0.0)  # (R, S')
+        off = (res > config.tolerance).any(axis=0)
+        if not off.any():
             break
         drop = np.zeros(res.shape, bool)
         for rows in owned:                 # each group's worst rule on each step gives way
-            if len(rows):
-                k = res[rows].argmax(axis=0)
-                worst = res[rows[k], np.arange(s)]
-                drop[rows[k], np.arange(s)] = worst > config.tolerance
-        active = [a & ~d for a, d in zip(active, np.split(drop, splits))]
-    return (p - p0)[:-1]
+            k = res[rows].argmax(axis=0)
+            worst = res[rows[k], np.arange(len(cols))]
+            drop[rows[k], np.arange(len(cols))] = worst > config.tolerance
+        active[:, cols] &= ~drop
+        cols = cols[off]
+    return out[:-1]
