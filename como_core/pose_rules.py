@@ -90,51 +90,60 @@ def _length(d: np.ndarray) -> np.ndarray:
     return np.sqrt(_dot(d, d))
 
 
-def _shell(pm, po, lo, hi, normal):
-    """pm moved radially so that |pm - po| lies in [lo, hi]."""
-    d = pm - po
+# Each projection takes the rules' segments d = me - other (R, S, 3), their limits (R, S) in the
+# projection's own terms (Shape.limits) and normals (R, S, 3), and returns how far to move ``me``.
+
+def _shell(d, lo, hi, normal):
+    """The move that puts |d| in [lo, hi] (lo >= 0), along d."""
     r = _length(d)
-    want = np.clip(r, np.maximum(lo, 0.0), hi)
-    return po + d * (want / np.maximum(r, 1e-9))[..., None]
+    return d * ((np.clip(r, lo, hi) - r) / np.maximum(r, 1e-9))[..., None]
 
 
-def _slab(pm, po, lo, hi, normal):
-    """pm moved along the unit normal so that (pm - po) . normal lies in [lo, hi]."""
-    v = _dot(pm - po, normal)
-    return pm + (np.clip(v, lo, hi) - v)[..., None] * normal
+def _slab(d, lo, hi, normal):
+    """The move along the unit normal that puts d . normal in [lo, hi]."""
+    v = _dot(d, normal)
+    return (np.clip(v, lo, hi) - v)[..., None] * normal
 
 
-def _tilt(pm, po, lo, hi, normal):
-    """pm turned about po in their vertical plane (distance kept) so that the segment's angle
-    to the vertical (undirected, degrees) lies in [lo, hi]."""
-    d = pm - po
-    r = _length(d)[..., None]
+def _tilt(d, lo, hi, normal):
+    """The turn of d in its vertical plane (length kept) that puts the cosine of its angle to
+    the vertical (undirected) in [lo, hi]; a vertical segment leans along ``normal``."""
+    r = _length(d)
+    c = np.abs(d[..., 1]) / np.maximum(r, 1e-9)
+    want = np.clip(c, lo, hi)
     flat = np.hypot(d[..., 0], d[..., 2])
-    tilt = np.degrees(np.arctan2(flat, np.abs(d[..., 1])))
-    want = np.radians(np.clip(tilt, lo, hi))
-    h = np.where(flat[..., None] > 1e-6, d * [1.0, 0.0, 1.0] / np.maximum(flat, 1e-9)[..., None],
-                 normal)                       # a vertical segment leans forward
-    up = np.where(d[..., 1] < 0, -1.0, 1.0)[..., None] * [0.0, 1.0, 0.0]
-    new = po + (np.sin(want)[..., None] * h + np.cos(want)[..., None] * up) * r
-    return np.where((np.abs(np.degrees(want) - tilt) < 1e-9)[..., None], pm, new)
+    h = np.where((flat > 1e-6)[..., None], d * (1.0 / np.maximum(flat, 1e-9))[..., None], normal)
+    new = h * (np.sqrt(1.0 - want * want) * r)[..., None]
+    new[..., 1] = np.copysign(want * r, d[..., 1])
+    return np.where((want != c)[..., None], new - d, 0.0)
+
+
+def _tilt_limits(lo, hi):
+    """Degrees from the vertical -> cosines (a larger angle, a smaller cosine)."""
+    return np.cos(np.radians(np.clip(hi, 0.0, 90.0))), np.cos(np.radians(np.clip(lo, 0.0, 90.0)))
+
+
+def _same(lo, hi):
+    return lo, hi
 
 
 @dataclass(frozen=True)
 class Shape:
     """How a category of one measure binds a moving joint."""
     margin: float                  # pulled this far inside the level, in the measure's unit
-    project: Callable[..., np.ndarray]   # (pm, po, lo, hi, normal) (R, S, 3) -> target of pm
+    project: Callable[..., np.ndarray]   # (d, lo, hi, normal) (R, S, 3) -> move of the joint
     normal: str                    # what ``normal`` is: the type's heading axis, up, or forward
     signed: bool                   # swapping the joints negates the measurement
+    limits: Callable[..., tuple] = _same   # a level's range (lo, hi) in project's own terms
 
 
 # measure -> shape; measures not here (the trajectory) are left to the network, and "angle"
 # binds the limb's own end through the law of cosines (``_bend_bounds``)
 SHAPES: dict[str, Shape] = {
-    "distance": Shape(0.015, _shell, "forward", False),
+    "distance": Shape(0.015, _shell, "forward", False, lambda lo, hi: (np.maximum(lo, 0.0), hi)),
     "offset": Shape(0.015, _slab, "axis", True),
     "height": Shape(0.01, _slab, "up", False),
-    "orientation": Shape(2.0, _tilt, "forward", False),
+    "orientation": Shape(2.0, _tilt, "forward", False, _tilt_limits),
 }
 BEND_MARGIN = 2.0           # degrees inside a bend level
 
@@ -150,7 +159,7 @@ class RuleTable:
     joint me[r] towards keeping its category's level with joint other[r] (-1: the floor's
     origin, the points' last row). The rows of one projection lie together (``spans``), so a
     sweep projects every rule of the body in one numpy call per projection."""
-    spans: tuple[tuple[Callable[..., np.ndarray], slice], ...]   # a projection and its rows
+    spans: tuple[tuple[tuple[Callable, Callable], slice], ...]   # (Shape.project, .limits), rows
     category: np.ndarray           # (R,) category of each rule (-1: the floor rule of a joint)
     me: np.ndarray                 # (R,) the joint it moves
     other: np.ndarray              # (R,) the joint it is measured against
@@ -176,15 +185,19 @@ class RuleTable:
         span = np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf)
         m = np.minimum(_margin(self.margin[:, None], now[:, self.category].T, want, broken[None]), span)
         floor_rule = (self.category < 0)[:, None]
-        return (np.where(floor_rule, np.minimum(floor[self.me], 0.0), lo + m),
-                np.where(floor_rule, np.inf, hi - m))
+        lo = np.where(floor_rule, np.minimum(floor[self.me], 0.0), lo + m)
+        hi = np.where(floor_rule, np.inf, hi - m)
+        for (_, limits), rows in self.spans:       # into each projection's own terms
+            lo[rows], hi[rows] = limits(lo[rows], hi[rows])
+        return lo, hi
 
-    def targets(self, p: np.ndarray, lo: np.ndarray, hi: np.ndarray, normal: np.ndarray) -> np.ndarray:
-        """(R, S, 3) where each rule wants its joint on each step, the points being p (P, S, 3)."""
-        pm, po = p[self.me], p[self.other]
-        out = np.empty_like(pm)
-        for project, rows in self.spans:
-            out[rows] = project(pm[rows], po[rows], lo[rows], hi[rows], normal[rows])
+    def moves(self, p: np.ndarray, lo: np.ndarray, hi: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """(R, S, 3) how far each rule wants its joint moved on each step, the points being
+        p (P, S, 3) and lo, hi the limits ``bounds`` gives."""
+        d = p[self.me] - p[self.other]
+        out = np.empty_like(d)
+        for (project, _), rows in self.spans:
+            out[rows] = project(d[rows], lo[rows], hi[rows], normal[rows])
         return out
 
 
@@ -205,7 +218,7 @@ def rule_table(codebook: Codebook, parts: tuple[Limb, ...]) -> RuleTable:
     every moving joint (none goes under the floor, or lower than it already is)."""
     groups, group = _groups(parts)
     width = int(codebook.sizes.max())
-    rows = []                      # (projection, category, me, other, normal, sign, weight, margin, lower, upper)
+    rows = []                      # (shape, category, me, other, normal, sign, weight, margin, lower, upper)
     for c in codebook.categories:
         shape = SHAPES.get(c.type.measure)
         if shape is None:
@@ -219,15 +232,16 @@ def rule_table(codebook: Codebook, parts: tuple[Limb, ...]) -> RuleTable:
         for me, other, sign in ((idx[0], idx[1], 1.0), (idx[1], idx[0], -1.0)):
             if me not in group or (other in group and group[other] == group[me]) or (other < 0 and sign < 0):
                 continue
-            rows.append((shape.project, c.id, me, other, NORMAL_ROW.get(shape.normal, c.type.axis or 0),
+            rows.append((shape, c.id, me, other, NORMAL_ROW.get(shape.normal, c.type.axis or 0),
                          sign if shape.signed else 1.0, 0.5 if other in group else 1.0, shape.margin,
                          lower, upper))
     free = (np.full(width, -np.inf), np.full(width, np.inf))
-    rows += [(_slab, -1, k, -1, NORMAL_ROW["up"], 1.0, 1.0, 0.0, *free) for k in sorted(group)]
-    order = list(dict.fromkeys(r[0] for r in rows))                          # projections, first seen first
-    rows.sort(key=lambda r: order.index(r[0]))                               # stable: the rows of one together
+    rows += [(SHAPES["height"], -1, k, -1, NORMAL_ROW["up"], 1.0, 1.0, 0.0, *free) for k in sorted(group)]
+    kinds = [(r[0].project, r[0].limits) for r in rows]    # shapes that project alike share a call
+    order = list(dict.fromkeys(kinds))                                       # first seen first
+    rows = [r for _, r in sorted(zip(kinds, rows), key=lambda kr: order.index(kr[0]))]   # stable
+    kinds.sort(key=order.index)
     cols = [np.array(col) for col in list(zip(*rows))[1:]]
-    kinds = [r[0] for r in rows]
     spans = tuple((f, slice(kinds.index(f), len(kinds) - kinds[::-1].index(f))) for f in order)
     gid = np.array([group[r[2]] for r in rows])
     return RuleTable(spans, *cols, gid, np.eye(len(groups))[gid].T.copy())
@@ -270,27 +284,28 @@ class LimbSet:
                    np.array([i for _, i in fol], dtype=np.intp))
 
 
-def _keep_limbs(p: np.ndarray, ls: LimbSet, bend: Bounds, lengths: tuple[np.ndarray, np.ndarray],
-                held: np.ndarray) -> None:
-    """Each limb put back together, in place: its end within its bend's reach of the root
-    (where the end is not ``held``: a planted foot stays), then the middle joint where both
-    bones keep their lengths, on the side the sweep moved it to (the two-bone closure; the
-    bend is then exactly the one the root-to-end distance gives). bend, lengths and ``held``
-    are (n, S)."""
+def _keep_limbs(p: np.ndarray, ls: LimbSet, reach: Bounds, lengths: tuple[np.ndarray, np.ndarray]) -> None:
+    """Each limb put back together, in place: its end within ``reach`` of the root (its bend's
+    range of root-to-end distances, within what the bones reach; all of it where the end is
+    held), then the middle joint where both bones (``lengths``: squared, (n, S) each) keep their
+    lengths, on the side the sweep moved it to (the two-bone closure: the bend is then exactly
+    the one the root-to-end distance gives)."""
     root, end0 = p[ls.root], p[ls.end]
-    end = np.where(held[..., None], end0, _shell(end0, root, bend.lo, bend.hi, None))
-    a, b = lengths
-    reach = end - root
-    d = _length(reach).clip(1e-9)
-    u = reach / d[..., None]
+    e = end0 - root
+    dist = _length(e)
+    want = np.clip(dist, reach.lo, reach.hi)
+    u = e / np.maximum(dist, 1e-9)[..., None]
+    moved = want != dist
+    if moved.any():
+        end = np.where(moved[..., None], root + u * want[..., None], end0)
+        p[ls.end] = end
+        p[ls.follower] += (end - end0)[ls.carrier]
+    a2, b2 = lengths
     side = p[ls.mid] - root
-    side = side - _dot(side, u)[..., None] * u
-    v = side / _length(side).clip(1e-9)[..., None]
-    d = np.clip(d, np.abs(a - b), a + b)
-    x = (a * a - b * b + d * d) / (2 * d)
-    p[ls.mid] = root + x[..., None] * u + np.sqrt(np.maximum(a * a - x * x, 0.0))[..., None] * v
-    p[ls.end] = end
-    p[ls.follower] += (end - end0)[ls.carrier]
+    side -= _dot(side, u)[..., None] * u
+    x = (a2 - b2 + want * want) / (2 * np.maximum(want, 1e-9))
+    h = np.sqrt(np.maximum(a2 - x * x, 0.0)) / np.maximum(_length(side), 1e-9)
+    p[ls.mid] = root + u * x[..., None] + side * h[..., None]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -299,8 +314,9 @@ def _keep_limbs(p: np.ndarray, ls: LimbSet, bend: Bounds, lengths: tuple[np.ndar
 
 @dataclass(frozen=True)
 class ConformConfig:
-    iterations: int = 8            # sweeps of averaged projections per round
-    rounds: int = 3                # solves, each giving up the worst contradicting rules
+    iterations: int = 8            # sweeps of averaged projections in the first round
+    later: int = 4                 # and in each later one (it goes on from the last round's joints)
+    rounds: int = 5                # rounds, each after the first without the worst contradicting rules
     relax: float = 2.0             # over-relaxation of each sweep's mean move (averaged projections creep)
     tolerance: float = 1e-3        # m (or degrees) a rule may still be off when solved
 
@@ -338,10 +354,11 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
 
     Averaged projections: every sweep moves each joint group by the mean of what its violated
     rules ask, then puts the limbs back together. Where the rules contradict each other (the
-    fixed joints are not where the source had them), a round gives up each group's worst rule
-    on each step and solves again, so as many codes as possible hold rather than none quite.
-    Each step is solved on its own (the rules bind joints of one frame), so a round solves only
-    the steps the last one left with a rule off, and a step whose codes all hold is skipped."""
+    fixed joints are not where the source had them), each joint group's worst rule on each step
+    gives way and the next round goes on from where the last one left the joints, so as many
+    codes as possible hold rather than none quite. Each step is solved on its own (the rules
+    bind joints of one frame), so a round solves only the steps the last one left with a rule
+    off, and a step whose codes all hold is skipped."""
     points = points_of(np.asarray(frames, np.float64), codebook)
     p0 = np.concatenate([points, np.zeros((1,) + points.shape[1:])])         # the floor's origin last
     out = np.zeros_like(p0)
@@ -358,32 +375,35 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
     p0, frozen, basis, levels, now = p0[:, steps], frozen[:, steps], basis[steps], levels[steps], now[steps]
     lo, hi = table.bounds(levels, now, np.ones(len(steps), bool), p0[..., 1])
     normal = basis[:, table.normal].transpose(1, 0, 2) * table.sign[:, None, None]   # (R, S, 3)
-    lengths = (np.linalg.norm(p0[ls.mid] - p0[ls.root], axis=-1), np.linalg.norm(p0[ls.end] - p0[ls.mid], axis=-1))
+    upper, lower = (np.linalg.norm(p0[ls.mid] - p0[ls.root], axis=-1), np.linalg.norm(p0[ls.end] - p0[ls.mid], axis=-1))
     bends = [bend_bounds(limb, levels[:, limb.category], now[:, limb.category], np.ones(len(steps), bool),
                          codebook.categories[limb.category].type.cuts, p0) for limb in parts]
-    bend = Bounds(np.where(frozen, 0.0, [b.lo for b in bends]), np.where(frozen, np.inf, [b.hi for b in bends]))
+    # each end's allowed distance from its root: the bend's range (all of it where the end is
+    # planted), within what the two bones reach
+    reach = Bounds(np.clip(np.where(frozen, 0.0, [b.lo for b in bends]), np.abs(upper - lower), upper + lower),
+                   np.clip(np.where(frozen, np.inf, [b.hi for b in bends]), np.abs(upper - lower), upper + lower))
+    lengths = (upper * upper, lower * lower)
     still = np.concatenate([np.zeros_like(frozen), frozen])                   # (G, S): planted knees swing
     active = ~still[table.group]                                              # (R, S)
     owned = [np.flatnonzero(table.group == g) for g in range(len(groups))]   # each group's rules
-    weight = table.weight[:, None]
     cols = np.arange(len(steps))           # the steps still being solved, into the arrays above
-    for _ in range(config.rounds):
-        p = p0[:, cols].copy()
+    p = p0.copy()
+    for round_ in range(config.rounds):
         on = active[:, cols]
+        share = (table.weight[:, None] * on)[..., None]                       # (R, S', 1)
         sub = (lo[:, cols], hi[:, cols], normal[:, cols])
-        limb_bend = Bounds(bend.lo[:, cols], bend.hi[:, cols])
+        limb_reach = Bounds(reach.lo[:, cols], reach.hi[:, cols])
         limb_len = (lengths[0][:, cols], lengths[1][:, cols])
-        for _ in range(config.iterations):
-            d = (table.targets(p, *sub) - p[table.me]) * (weight * on)[..., None]   # (R, S', 3)
-            move = np.tensordot(table.scatter, d, axes=1)                     # (G, S', 3)
-            count = table.scatter @ (on & (_dot(d, d) > 1e-12))   # rules that move it (over 1 um)
-            step = config.relax * move / np.maximum(count, 1)[..., None]
+        for _ in range(config.later if round_ else config.iterations):
+            d = table.moves(p, *sub) * share                                  # (R, S', 3)
+            count = table.scatter @ (_dot(d, d) > 1e-12)                      # rules that move it (over 1 um)
+            step = np.tensordot(table.scatter, d, axes=1) * (config.relax / np.maximum(count, 1))[..., None]
             p[moving] += step[moving_group]
-            _keep_limbs(p, ls, limb_bend, limb_len, frozen[:, cols])
+            _keep_limbs(p, ls, limb_reach, limb_len)
             if np.abs(step).max() < 1e-4:   # settled (0.1 mm)
                 break
         out[:, steps[cols]] = p - p0[:, cols]
-        res = np.where(on, _length(table.targets(p, *sub) - p[table.me]), 0.0)  # (R, S')
+        res = np.where(on, _length(table.moves(p, *sub)), 0.0)               # (R, S')
         off = (res > config.tolerance).any(axis=0)
         if not off.any():
             break
@@ -393,5 +413,5 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
             worst = res[rows[k], np.arange(len(cols))]
             drop[rows[k], np.arange(len(cols))] = worst > config.tolerance
         active[:, cols] &= ~drop
-        cols = cols[off]
+        cols, p = cols[off], p[:, off]    # the next round goes on from here, without those rules
     return out[:-1]
