@@ -37,7 +37,7 @@ from .canonical import facing_directions
 from .codebook import Codebook
 from .editing.motion.footing import two_bone
 from .editing.motion.physics import contacts, foot_joints
-from .pose_rules import ConformConfig, Limb, bend_bounds, levels_of, limbs, points_of, solve
+from .pose_rules import ConformConfig, Limb, LimbSet, bend_bounds, levels_of, limbs, points_of, solve
 from .posecodes import OFFSET, sample_indices
 from .units import STEP
 
@@ -102,53 +102,48 @@ def _spread(delta: np.ndarray, index: np.ndarray, basis_s: np.ndarray,
     return np.einsum("tji,tpj->pti", basis_t, spread)                       # back to world
 
 
-def _apply(joints: np.ndarray, limb: Limb, mid: np.ndarray, end: np.ndarray,
-           bend: np.ndarray) -> None:
-    """The limb moved, in place, by two-bone IK so that its end moves by ``end`` (T, 3) and
-    its middle joint towards its own move ``mid`` (bone lengths kept); ``bend`` (T, 3) is the
-    way the middle joint goes where the limb is straight (no bending plane of its own). A frame
-    (between the solved ones) where that would put a joint under the floor takes a smaller
-    share of the move, or none."""
-    rows = np.flatnonzero((np.abs(end).max(axis=-1) > 1e-7) | (np.abs(mid).max(axis=-1) > 1e-7))
-    moving = (limb.mid,) + limb.carried
+def _apply(joints: np.ndarray, ls: LimbSet, mid: np.ndarray, end: np.ndarray, bend: np.ndarray) -> None:
+    """Every limb moved at once, in place, by two-bone IK so that its end moves by ``end``
+    (T, n, 3) and its middle joint towards its own move ``mid`` (bone lengths kept); ``bend``
+    (T, n, 3) is the way the middle joint goes where the limb is straight (no bending plane of
+    its own). A frame (between the solved ones) where that would put a limb's joint under the
+    floor takes a smaller share of that limb's move, or none. (The limbs share no joint.)"""
+    todo = (np.abs(end).max(axis=-1) > 1e-7) | (np.abs(mid).max(axis=-1) > 1e-7)   # (T, n)
     for share in SHARES:
-        if not len(rows):
+        if not todo.any():
             return
-        before = joints[rows]
-        j = _ik(before, limb, share * mid[rows], share * end[rows], bend[rows])
-        ok = ~(j[:, moving, 1] < np.minimum(before[:, moving, 1], 0.0) - 1e-6).any(axis=1)
-        joints[rows[ok]] = j[ok]
-        rows = rows[~ok]
+        root, m, e = joints[:, ls.root], joints[:, ls.mid], joints[:, ls.end]
+        pole = m + share * mid
+        target = e + share * end
+        axis = target - root
+        axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True).clip(1e-9)
+        side = (pole - root) - ((pole - root) * axis).sum(-1, keepdims=True) * axis
+        pole = np.where(np.linalg.norm(side, axis=-1, keepdims=True) < 0.01, pole + 0.1 * bend, pole)
+        new_mid, new_end = two_bone(root, m, e, target, pole)
+        carried = joints[:, ls.follower] + (new_end - e)[:, ls.carrier]
+        floor = lambda before: np.minimum(before[..., 1], 0.0) - 1e-6       # noqa: E731
+        under = (new_mid[..., 1] < floor(m)) | (new_end[..., 1] < floor(e))
+        sunk = carried[..., 1] < floor(joints[:, ls.follower])
+        np.logical_or.at(under, (slice(None), ls.carrier), sunk)
+        ok = todo & ~under                                                    # (T, n)
+        joints[:, ls.mid] = np.where(ok[..., None], new_mid, m)
+        joints[:, ls.end] = np.where(ok[..., None], new_end, e)
+        joints[:, ls.follower] = np.where(ok[:, ls.carrier, None], carried, joints[:, ls.follower])
+        todo &= under
 
 
 SHARES = (1.0, 0.5, 0.25)   # of a frame's move tried in turn where the whole would go under the floor
 
 
-def _ik(j: np.ndarray, limb: Limb, mid: np.ndarray, end: np.ndarray, bend: np.ndarray) -> np.ndarray:
-    """Frames (n, J, 3) with the limb's end moved by ``end`` (n, 3) by two-bone IK, the middle
-    joint bending towards its own move ``mid``."""
-    j = j.copy()
-    root, m, e = j[:, limb.root], j[:, limb.mid], j[:, limb.end]
-    pole = m + mid
-    axis = e + end - root
-    axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True).clip(1e-9)
-    side = (pole - root) - ((pole - root) * axis).sum(-1, keepdims=True) * axis
-    pole = np.where(np.linalg.norm(side, axis=-1, keepdims=True) < 0.01, pole + 0.1 * bend, pole)
-    new_mid, new_end = two_bone(root, m, e, e + end, pole)
-    j[:, list(limb.followers)] += (new_end - e)[:, None]
-    j[:, limb.mid], j[:, limb.end] = new_mid, new_end
-    return j
-
-
-def _bend_direction(joints: np.ndarray, limb: Limb, basis_t: np.ndarray) -> np.ndarray:
-    """(T, 3) the clip's mean bending direction of the limb (in the heading frame), per frame."""
-    root, mid, end = joints[:, limb.root], joints[:, limb.mid], joints[:, limb.end]
+def _bend_direction(joints: np.ndarray, ls: LimbSet, basis_t: np.ndarray) -> np.ndarray:
+    """(T, n, 3) each limb's mean bending direction over the clip (in the heading frame), per frame."""
+    root, mid, end = joints[:, ls.root], joints[:, ls.mid], joints[:, ls.end]
     axis = end - root
     axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True).clip(1e-9)
     side = (mid - root) - ((mid - root) * axis).sum(-1, keepdims=True) * axis
-    mean = np.einsum("tij,tj->i", basis_t, side)
-    mean = mean / max(float(np.linalg.norm(mean)), 1e-9)
-    return np.einsum("tji,j->ti", basis_t, mean)
+    mean = np.einsum("tij,tnj->ni", basis_t, side)
+    mean = mean / np.linalg.norm(mean, axis=-1, keepdims=True).clip(1e-9)
+    return np.einsum("tji,nj->tni", basis_t, mean)
 
 
 def stance_drop(frames: np.ndarray, grid: np.ndarray, parts: tuple[Limb, ...], planted: np.ndarray,
@@ -236,8 +231,8 @@ def conform_poses(joints: np.ndarray, levels: np.ndarray, codebook: Codebook,
     if drop.any():
         out = _lower(out, _smooth_between(np.arange(len(out)), index, drop[:, None])[:, 0], parts, on_floor)
     delta = solve(codebook, grid, out[index], basis_t[index], parts, frozen, config)
-    moving = [k for limb in parts for k in (limb.mid, limb.end)]
-    spread = dict(zip(moving, _spread(delta[moving], index, basis_t[index], basis_t)))
-    for limb in parts:
-        _apply(out, limb, spread[limb.mid], spread[limb.end], _bend_direction(out, limb, basis_t))
+    ls = LimbSet.of(parts)
+    moving = np.concatenate([ls.mid, ls.end])
+    spread = _spread(delta[moving], index, basis_t[index], basis_t).transpose(1, 0, 2)   # (T, 2n, 3)
+    _apply(out, ls, spread[:, :len(parts)], spread[:, len(parts):], _bend_direction(out, ls, basis_t))
     return out.astype(np.asarray(joints).dtype)

@@ -108,14 +108,16 @@ def _slab(d, lo, hi, normal):
 def _tilt(d, lo, hi, normal):
     """The turn of d in its vertical plane (length kept) that puts the cosine of its angle to
     the vertical (undirected) in [lo, hi]; a vertical segment leans along ``normal``."""
-    r = _length(d)
+    flat = d.copy()
+    flat[..., 1] = 0.0
+    f = _length(flat)
+    r = np.sqrt(f * f + d[..., 1] * d[..., 1])
     c = np.abs(d[..., 1]) / np.maximum(r, 1e-9)
     want = np.clip(c, lo, hi)
-    flat = np.hypot(d[..., 0], d[..., 2])
-    h = np.where((flat > 1e-6)[..., None], d * (1.0 / np.maximum(flat, 1e-9))[..., None], normal)
-    new = h * (np.sqrt(1.0 - want * want) * r)[..., None]
-    new[..., 1] = np.copysign(want * r, d[..., 1])
-    return np.where((want != c)[..., None], new - d, 0.0)
+    h = np.where((f > 1e-6)[..., None], flat / np.maximum(f, 1e-9)[..., None], normal)
+    h *= (np.sqrt(1.0 - want * want) * r)[..., None]
+    h[..., 1] = np.copysign(want * r, d[..., 1])
+    return np.where((want != c)[..., None], h - d, 0.0)
 
 
 def _tilt_limits(lo, hi):
@@ -397,7 +399,8 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
         for _ in range(config.later if round_ else config.iterations):
             d = table.moves(p, *sub) * share                                  # (R, S', 3)
             count = table.scatter @ (_dot(d, d) > 1e-12)                      # rules that move it (over 1 um)
-            step = np.tensordot(table.scatter, d, axes=1) * (config.relax / np.maximum(count, 1))[..., None]
+            step = (table.scatter @ d.reshape(len(d), -1)).reshape(-1, *d.shape[1:])   # (G, S', 3)
+            step *= (config.relax / np.maximum(count, 1))[..., None]
             p[moving] += step[moving_group]
             _keep_limbs(p, ls, limb_reach, limb_len)
             if np.abs(step).max() < 1e-4:   # settled (0.1 mm)
