@@ -123,3 +123,42 @@ def test_pchip_is_scipys_monotone_cubic():
         y[knots // 2] = y[knots // 2 - 1]                 # a flat stretch: a zero slope there
         t = np.linspace(x[0], x[-1], 301)
         np.testing.assert_allclose(pchip(x, y, t), PchipInterpolator(x, y, axis=0)(t), atol=1e-10)
+
+
+@pytest.mark.parametrize("name", ["humanml3d", "kick", "spin"])
+def test_free_limbs_bend_as_the_grid_says(bundled_decoder, clips, name):
+    """A limb whose end is not planted ends up bent as its code says on every step: the solve
+    closes each limb exactly (both bones at their lengths, the bend the root-to-end distance
+    gives). Putting the bones back one after the other undid the bend: DeepMimic's elbows
+    held on a third of the steps."""
+    book = bundled_decoder.codebook
+    levels = encode(clips[name], book)
+    raw = bundled_decoder.decode_levels(levels, conform=False)
+    held = conform_poses(raw, levels, book)
+    index = sample_indices(len(raw))[:len(levels)]
+    planted = physics.contacts(raw)[index]                                  # (S, 4): L/R ankle, foot
+    for k, limb in enumerate(limbs(book)):
+        free = ~planted[:, [2 * k, 2 * k + 1]].any(axis=1) if k < 2 else np.ones(len(index), bool)
+        got = encode(held, book)[:len(levels), limb.category]
+        assert (got[free] == levels[free, limb.category]).mean() >= 0.95, (name, k)
+
+
+def test_the_limb_closure_keeps_bones_and_reach():
+    from como_core.pose_rules import Bounds, LimbSet, _keep_limbs
+
+    parts = limbs(TRAJECTORY_CODEBOOK)
+    ls = LimbSet.of(parts)
+    rng = np.random.default_rng(5)
+    s = 40
+    p = rng.normal(scale=0.4, size=(30, s, 3))
+    upper, lower = rng.uniform(0.2, 0.45, (2, len(parts), s))
+    lo = rng.uniform(np.abs(upper - lower), upper + lower)
+    reach = Bounds(lo, np.minimum(lo + rng.uniform(0, 0.1, lo.shape), upper + lower))
+    follower_offset = p[ls.follower] - p[ls.end][ls.carrier]
+    _keep_limbs(p, ls, reach, (upper ** 2, lower ** 2))
+    length = lambda a, b: np.linalg.norm(p[a] - p[b], axis=-1)      # noqa: E731
+    np.testing.assert_allclose(length(ls.mid, ls.root), upper, atol=1e-9)
+    np.testing.assert_allclose(length(ls.end, ls.mid), lower, atol=1e-9)
+    d = length(ls.end, ls.root)
+    assert ((d >= reach.lo - 1e-9) & (d <= reach.hi + 1e-9)).all()
+    np.testing.assert_allclose(p[ls.follower] - p[ls.end][ls.carrier], follower_offset, atol=1e-12)
