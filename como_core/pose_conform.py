@@ -147,7 +147,7 @@ def _bend_direction(joints: np.ndarray, ls: LimbSet, basis_t: np.ndarray) -> np.
 
 
 def stance_drop(frames: np.ndarray, grid: np.ndarray, parts: tuple[Limb, ...], planted: np.ndarray,
-                codebook: Codebook) -> np.ndarray:
+                codebook: Codebook, now: np.ndarray | None = None) -> np.ndarray:
     """(S,) how far to lower the body (m, negative: raise it) on each sampled frame (S, J, 3) so
     that the planted legs (``planted`` (limbs, S)) bend as their codes say, their feet staying:
     with the foot fixed a knee bends only as the hip comes down. Each planted leg allows an
@@ -156,7 +156,7 @@ def stance_drop(frames: np.ndarray, grid: np.ndarray, parts: tuple[Limb, ...], p
     where nothing is broken."""
     p = points_of(np.asarray(frames, np.float64), codebook)
     s = p.shape[1]
-    now = levels_of(frames, codebook)
+    now = levels_of(frames, codebook) if now is None else now                # (S, K) the frames' levels
     los, his, need = [], [], np.zeros(s, bool)
     for limb, on in zip(parts, planted):
         if not on.any():
@@ -227,10 +227,12 @@ def conform_poses(joints: np.ndarray, levels: np.ndarray, codebook: Codebook,
     on_floor = np.array([planted_t[:, [feet.index(k) for k in limb.carried if k in feet]].any(axis=1)
                          for limb in parts])                                  # (limbs, T)
     frozen = on_floor[:, index]
-    drop = stance_drop(out[index], grid, parts, frozen, codebook)
+    now = levels_of(out[index], codebook)
+    drop = stance_drop(out[index], grid, parts, frozen, codebook, now)
     if drop.any():
         out = _lower(out, _smooth_between(np.arange(len(out)), index, drop[:, None])[:, 0], parts, on_floor)
-    delta = solve(codebook, grid, out[index], basis_t[index], parts, frozen, config)
+        now = levels_of(out[index], codebook)
+    delta = solve(codebook, grid, out[index], basis_t[index], parts, frozen, config, now)
     ls = LimbSet.of(parts)
     moving = np.concatenate([ls.mid, ls.end])
     spread = _spread(delta[moving], index, basis_t[index], basis_t).transpose(1, 0, 2)   # (T, 2n, 3)

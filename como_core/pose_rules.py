@@ -37,6 +37,7 @@ class Limb:
         return (self.end,) + self.followers
 
 
+@lru_cache(maxsize=8)
 def limbs(codebook: Codebook) -> tuple[Limb, ...]:
     """One Limb per angle category whose three joints are a chain of the skeleton."""
     parents = codebook.skeleton.parents
@@ -90,19 +91,24 @@ def _length(d: np.ndarray) -> np.ndarray:
     return np.sqrt(_dot(d, d))
 
 
+def _clip(x: np.ndarray, lo, hi) -> np.ndarray:
+    """np.clip as two ufunc calls (np.clip's own checks cost several times more on these sizes)."""
+    return np.minimum(np.maximum(x, lo), hi)
+
+
 # Each projection takes the rules' segments d = me - other (R, S, 3), their limits (R, S) in the
 # projection's own terms (Shape.limits) and normals (R, S, 3), and returns how far to move ``me``.
 
 def _shell(d, lo, hi, normal):
     """The move that puts |d| in [lo, hi] (lo >= 0), along d."""
     r = _length(d)
-    return d * ((np.clip(r, lo, hi) - r) / np.maximum(r, 1e-9))[..., None]
+    return d * ((_clip(r, lo, hi) - r) / np.maximum(r, 1e-9))[..., None]
 
 
 def _slab(d, lo, hi, normal):
     """The move along the unit normal that puts d . normal in [lo, hi]."""
     v = _dot(d, normal)
-    return (np.clip(v, lo, hi) - v)[..., None] * normal
+    return (_clip(v, lo, hi) - v)[..., None] * normal
 
 
 def _tilt(d, lo, hi, normal):
@@ -113,7 +119,7 @@ def _tilt(d, lo, hi, normal):
     f = _length(flat)
     r = np.sqrt(f * f + d[..., 1] * d[..., 1])
     c = np.abs(d[..., 1]) / np.maximum(r, 1e-9)
-    want = np.clip(c, lo, hi)
+    want = _clip(c, lo, hi)
     h = np.where((f > 1e-6)[..., None], flat / np.maximum(f, 1e-9)[..., None], normal)
     h *= (np.sqrt(1.0 - want * want) * r)[..., None]
     h[..., 1] = np.copysign(want * r, d[..., 1])
@@ -295,7 +301,7 @@ def _keep_limbs(p: np.ndarray, ls: LimbSet, reach: Bounds, lengths: tuple[np.nda
     root, end0 = p[ls.root], p[ls.end]
     e = end0 - root
     dist = _length(e)
-    want = np.clip(dist, reach.lo, reach.hi)
+    want = _clip(dist, reach.lo, reach.hi)
     u = e / np.maximum(dist, 1e-9)[..., None]
     moved = want != dist
     if moved.any():
@@ -350,9 +356,11 @@ def levels_of(frames: np.ndarray, codebook: Codebook) -> np.ndarray:
 
 
 def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.ndarray,
-          parts: tuple[Limb, ...], frozen: np.ndarray, config: ConformConfig) -> np.ndarray:
+          parts: tuple[Limb, ...], frozen: np.ndarray, config: ConformConfig,
+          now: np.ndarray | None = None) -> np.ndarray:
     """(P, S, 3) displacements of the parser's points on the sampled frames (S, J, 3) that keep
-    the codes (module doc); ``frozen`` (len(parts), S) bool: limbs that stay on a step.
+    the codes (module doc); ``frozen`` (len(parts), S) bool: limbs that stay on a step; ``now``
+    the frames' levels where the caller has them (levels_of).
 
     Averaged projections: every sweep moves each joint group by the mean of what its violated
     rules ask, then puts the limbs back together. Where the rules contradict each other (the
@@ -364,7 +372,7 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
     points = points_of(np.asarray(frames, np.float64), codebook)
     p0 = np.concatenate([points, np.zeros((1,) + points.shape[1:])])         # the floor's origin last
     out = np.zeros_like(p0)
-    now = levels_of(frames, codebook)
+    now = levels_of(frames, codebook) if now is None else now
     broken = ((now != levels) & (now >= 0)).any(axis=1)                       # (S,)
     table = rule_table(codebook, parts)
     groups, group = _groups(parts)
