@@ -81,10 +81,13 @@ def level_bounds(cuts, levels: np.ndarray, margin) -> Bounds:
     return Bounds(lo + m, hi - m)
 
 
+# The solve keeps its vectors component first, (3, n, S): numpy broadcasts an (n, S) factor over
+# a leading axis of 3 several times faster than over a trailing one, and a dot product is one
+# einsum over contiguous planes (measured: ~5 against ~20 us per call on the rules' arrays).
+
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(..., 3) . (..., 3) -> (...); einsum, as numpy's reductions over a last axis of 3 are
-    slow (an ``abs().max(-1)`` on the rules' moves cost more than the projections)."""
-    return np.einsum("...i,...i->...", a, b)
+    """(3, n, S) . (3, n, S) -> (n, S)."""
+    return np.einsum("irs,irs->rs", a, b)
 
 
 def _length(d: np.ndarray) -> np.ndarray:
@@ -96,34 +99,36 @@ def _clip(x: np.ndarray, lo, hi) -> np.ndarray:
     return np.minimum(np.maximum(x, lo), hi)
 
 
-# Each projection takes the rules' segments d = me - other (R, S, 3), their limits (R, S) in the
-# projection's own terms (Shape.limits) and normals (R, S, 3), and returns how far to move ``me``.
+# Each projection takes the rules' segments d = me - other (3, R, S), their limits (R, S) in the
+# projection's own terms (Shape.limits) and normals (3, R, S), and returns how far to move ``me``.
 
 def _shell(d, lo, hi, normal):
     """The move that puts |d| in [lo, hi] (lo >= 0), along d."""
     r = _length(d)
-    return d * ((_clip(r, lo, hi) - r) / np.maximum(r, 1e-9))[..., None]
+    return d * ((_clip(r, lo, hi) - r) / np.maximum(r, 1e-9))
 
 
 def _slab(d, lo, hi, normal):
     """The move along the unit normal that puts d . normal in [lo, hi]."""
     v = _dot(d, normal)
-    return (_clip(v, lo, hi) - v)[..., None] * normal
+    return normal * (_clip(v, lo, hi) - v)
 
 
 def _tilt(d, lo, hi, normal):
     """The turn of d in its vertical plane (length kept) that puts the cosine of its angle to
     the vertical (undirected) in [lo, hi]; a vertical segment leans along ``normal``."""
-    flat = d.copy()
-    flat[..., 1] = 0.0
-    f = _length(flat)
-    r = np.sqrt(f * f + d[..., 1] * d[..., 1])
-    c = np.abs(d[..., 1]) / np.maximum(r, 1e-9)
+    f2 = d[0] * d[0] + d[2] * d[2]
+    f = np.sqrt(f2)
+    r = np.sqrt(f2 + d[1] * d[1])
+    c = np.abs(d[1]) / np.maximum(r, 1e-9)
     want = _clip(c, lo, hi)
-    h = np.where((f > 1e-6)[..., None], flat / np.maximum(f, 1e-9)[..., None], normal)
-    h *= (np.sqrt(1.0 - want * want) * r)[..., None]
-    h[..., 1] = np.copysign(want * r, d[..., 1])
-    return np.where((want != c)[..., None], h - d, 0.0)
+    level = np.sqrt(1.0 - want * want) * r / np.maximum(f, 1e-9)    # the horizontal part's new length / f
+    lean = f <= 1e-6
+    h = d * level
+    if lean.any():
+        h = np.where(lean, normal * (np.sqrt(1.0 - want * want) * r), h)
+    h[1] = np.copysign(want * r, d[1])
+    return np.where(want != c, h - d, 0.0)
 
 
 def _tilt_limits(lo, hi):
@@ -200,12 +205,12 @@ class RuleTable:
         return lo, hi
 
     def moves(self, p: np.ndarray, lo: np.ndarray, hi: np.ndarray, normal: np.ndarray) -> np.ndarray:
-        """(R, S, 3) how far each rule wants its joint moved on each step, the points being
-        p (P, S, 3) and lo, hi the limits ``bounds`` gives."""
-        d = p[self.me] - p[self.other]
+        """(3, R, S) how far each rule wants its joint moved on each step, the points being
+        p (3, P, S), lo and hi the limits ``bounds`` gives and normal (3, R, S)."""
+        d = p[:, self.me] - p[:, self.other]
         out = np.empty_like(d)
         for (project, _), rows in self.spans:
-            out[rows] = project(d[rows], lo[rows], hi[rows], normal[rows])
+            out[:, rows] = project(d[:, rows], lo[rows], hi[rows], normal[:, rows])
         return out
 
 
@@ -293,27 +298,27 @@ class LimbSet:
 
 
 def _keep_limbs(p: np.ndarray, ls: LimbSet, reach: Bounds, lengths: tuple[np.ndarray, np.ndarray]) -> None:
-    """Each limb put back together, in place: its end within ``reach`` of the root (its bend's
-    range of root-to-end distances, within what the bones reach; all of it where the end is
-    held), then the middle joint where both bones (``lengths``: squared, (n, S) each) keep their
-    lengths, on the side the sweep moved it to (the two-bone closure: the bend is then exactly
-    the one the root-to-end distance gives)."""
-    root, end0 = p[ls.root], p[ls.end]
+    """Each limb put back together, in place (p: (3, P, S)): its end within ``reach`` of the
+    root (its bend's range of root-to-end distances, within what the bones reach; all of it
+    where the end is held), then the middle joint where both bones (``lengths``: squared, (n, S)
+    each) keep their lengths, on the side the sweep moved it to (the two-bone closure: the bend
+    is then exactly the one the root-to-end distance gives)."""
+    root, end0 = p[:, ls.root], p[:, ls.end]
     e = end0 - root
     dist = _length(e)
     want = _clip(dist, reach.lo, reach.hi)
-    u = e / np.maximum(dist, 1e-9)[..., None]
+    u = e / np.maximum(dist, 1e-9)
     moved = want != dist
     if moved.any():
-        end = np.where(moved[..., None], root + u * want[..., None], end0)
-        p[ls.end] = end
-        p[ls.follower] += (end - end0)[ls.carrier]
+        end = np.where(moved, root + u * want, end0)
+        p[:, ls.end] = end
+        p[:, ls.follower] += (end - end0)[:, ls.carrier]
     a2, b2 = lengths
-    side = p[ls.mid] - root
-    side -= _dot(side, u)[..., None] * u
+    side = p[:, ls.mid] - root
+    side -= u * _dot(side, u)
     x = (a2 - b2 + want * want) / (2 * np.maximum(want, 1e-9))
     h = np.sqrt(np.maximum(a2 - x * x, 0.0)) / np.maximum(_length(side), 1e-9)
-    p[ls.mid] = root + u * x[..., None] + side * h[..., None]
+    p[:, ls.mid] = root + u * x + side * h
 
 
 # ----------------------------------------------------------------------------------------------
@@ -384,7 +389,7 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
         return out[:-1]
     p0, frozen, basis, levels, now = p0[:, steps], frozen[:, steps], basis[steps], levels[steps], now[steps]
     lo, hi = table.bounds(levels, now, np.ones(len(steps), bool), p0[..., 1])
-    normal = basis[:, table.normal].transpose(1, 0, 2) * table.sign[:, None, None]   # (R, S, 3)
+    normal = basis[:, table.normal].transpose(2, 1, 0) * table.sign[:, None]   # (3, R, S)
     upper, lower = (np.linalg.norm(p0[ls.mid] - p0[ls.root], axis=-1), np.linalg.norm(p0[ls.end] - p0[ls.mid], axis=-1))
     bends = [bend_bounds(limb, levels[:, limb.category], now[:, limb.category], np.ones(len(steps), bool),
                          codebook.categories[limb.category].type.cuts, p0) for limb in parts]
@@ -397,23 +402,23 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
     active = ~still[table.group]                                              # (R, S)
     owned = [np.flatnonzero(table.group == g) for g in range(len(groups))]   # each group's rules
     cols = np.arange(len(steps))           # the steps still being solved, into the arrays above
+    p0 = np.ascontiguousarray(p0.transpose(2, 0, 1))                         # (3, P, S) from here on
     p = p0.copy()
     for round_ in range(config.rounds):
         on = active[:, cols]
-        share = (table.weight[:, None] * on)[..., None]                       # (R, S', 1)
-        sub = (lo[:, cols], hi[:, cols], normal[:, cols])
+        share = table.weight[:, None] * on                                    # (R, S')
+        sub = (lo[:, cols], hi[:, cols], normal[:, :, cols])
         limb_reach = Bounds(reach.lo[:, cols], reach.hi[:, cols])
         limb_len = (lengths[0][:, cols], lengths[1][:, cols])
         for _ in range(config.later if round_ else config.iterations):
-            d = table.moves(p, *sub) * share                                  # (R, S', 3)
+            d = table.moves(p, *sub) * share                                  # (3, R, S')
             count = table.scatter @ (_dot(d, d) > 1e-12)                      # rules that move it (over 1 um)
-            step = (table.scatter @ d.reshape(len(d), -1)).reshape(-1, *d.shape[1:])   # (G, S', 3)
-            step *= (config.relax / np.maximum(count, 1))[..., None]
-            p[moving] += step[moving_group]
+            step = table.scatter @ d * (config.relax / np.maximum(count, 1))  # (3, G, S')
+            p[:, moving] += step[:, moving_group]
             _keep_limbs(p, ls, limb_reach, limb_len)
             if np.abs(step).max() < 1e-4:   # settled (0.1 mm)
                 break
-        out[:, steps[cols]] = p - p0[:, cols]
+        out[:, steps[cols]] = (p - p0[:, :, cols]).transpose(1, 2, 0)
         res = np.where(on, _length(table.moves(p, *sub)), 0.0)               # (R, S')
         off = (res > config.tolerance).any(axis=0)
         if not off.any():
@@ -424,5 +429,5 @@ def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.
             worst = res[rows[k], np.arange(len(cols))]
             drop[rows[k], np.arange(len(cols))] = worst > config.tolerance
         active[:, cols] &= ~drop
-        cols, p = cols[off], p[:, off]    # the next round goes on from here, without those rules
+        cols, p = cols[off], p[:, :, off]    # the next round goes on from here, without those rules
     return out[:-1]

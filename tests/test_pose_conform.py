@@ -150,15 +150,15 @@ def test_the_limb_closure_keeps_bones_and_reach():
     ls = LimbSet.of(parts)
     rng = np.random.default_rng(5)
     s = 40
-    p = rng.normal(scale=0.4, size=(30, s, 3))
+    p = rng.normal(scale=0.4, size=(3, 30, s))                             # component first
     upper, lower = rng.uniform(0.2, 0.45, (2, len(parts), s))
     lo = rng.uniform(np.abs(upper - lower), upper + lower)
     reach = Bounds(lo, np.minimum(lo + rng.uniform(0, 0.1, lo.shape), upper + lower))
-    follower_offset = p[ls.follower] - p[ls.end][ls.carrier]
+    follower_offset = p[:, ls.follower] - p[:, ls.end][:, ls.carrier]
     _keep_limbs(p, ls, reach, (upper ** 2, lower ** 2))
-    length = lambda a, b: np.linalg.norm(p[a] - p[b], axis=-1)      # noqa: E731
+    length = lambda a, b: np.linalg.norm(p[:, a] - p[:, b], axis=0)      # noqa: E731
     np.testing.assert_allclose(length(ls.mid, ls.root), upper, atol=1e-9)
     np.testing.assert_allclose(length(ls.end, ls.mid), lower, atol=1e-9)
     d = length(ls.end, ls.root)
     assert ((d >= reach.lo - 1e-9) & (d <= reach.hi + 1e-9)).all()
-    np.testing.assert_allclose(p[ls.follower] - p[ls.end][ls.carrier], follower_offset, atol=1e-12)
+    np.testing.assert_allclose(p[:, ls.follower] - p[:, ls.end][:, ls.carrier], follower_offset, atol=1e-12)
