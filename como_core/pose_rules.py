@@ -330,7 +330,7 @@ class ConformConfig:
     iterations: int = 8            # sweeps of averaged projections in the first round
     later: int = 4                 # and in each later one (it goes on from the last round's joints)
     rounds: int = 5                # rounds, each after the first without the worst contradicting rules
-    relax: float = 2.0             # over-relaxation of each sweep's mean move (averaged projections creep)
+    relax: float = 2.5             # over-relaxation of each sweep's mean move (averaged projections creep)
     tolerance: float = 1e-3        # m (or degrees) a rule may still be off when solved
 
 
