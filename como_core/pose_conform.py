@@ -15,7 +15,7 @@ towards or away from the vertical; the limb's own bend is a shell about its root
 cosines). The rules are solved together on the frames the parser reads, from where the network
 put the joints, by averaged projections; where they contradict each other (the torso is the
 network's, and the source's codes need not fit together on it) each joint group's worst rule
-gives way and the solve runs again (``solve``). A rule of a code that holds keeps a hair inside
+gives way and the solve goes on without it (``solve``). A rule of a code that holds keeps a hair inside
 its level, so a step whose codes all hold is not moved. A rule between two moving joints (hand
 vs hand) moves each by half.
 
@@ -124,7 +124,7 @@ def _apply(joints: np.ndarray, ls: LimbSet, mid: np.ndarray, end: np.ndarray, be
         floor = lambda before: np.minimum(before[..., 1], 0.0) - 1e-6       # noqa: E731
         under = (new_mid[..., 1] < floor(m)) | (new_end[..., 1] < floor(e))
         sunk = carried[..., 1] < floor(joints[:, ls.follower])
-        np.logical_or.at(under, (slice(None), ls.carrier), sunk)
+        np.logical_or.at(under.T, ls.carrier, sunk.T)                         # a follower sunk: its limb's
         ok = todo & ~under                                                    # (T, n)
         joints[:, ls.mid] = np.where(ok[..., None], new_mid, m)
         joints[:, ls.end] = np.where(ok[..., None], new_end, e)

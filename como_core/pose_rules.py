@@ -5,10 +5,12 @@ followers are the joints below it). Every category that names a limb's middle jo
 follower is a rule on that joint, by the shape its measure takes (``SHAPES``): a distance is a
 shell about the other joint, a relative position a slab across the body's heading axis, a height
 a slab across the vertical, an orientation a tilt towards or away from the vertical; the limb's
-own bend is a shell about its root (the law of cosines). ``solve`` finds the joints that keep
-them on each sampled frame (averaged projections, the worst contradicting rule of each joint
-group giving way round by round). The rows are read once per codebook (``Layout``); per grid
-only the levels' bounds are gathered.
+own bend is a shell about its root (the law of cosines), held exactly by closing the limb after
+every sweep. ``solve`` finds the joints that keep them on each sampled frame (averaged
+projections, the worst contradicting rule of each joint group giving way round by round, each
+round going on from the last). The rows are read once per codebook into one table
+(``rule_table``), so a sweep is one numpy call per projection for every rule of the body; per
+grid only the levels' bounds are gathered.
 """
 
 from __future__ import annotations
@@ -195,13 +197,13 @@ class RuleTable:
         want = levels[:, self.category].T                                     # (R, S)
         rows = np.arange(len(want))[:, None]
         lo, hi = self.lower[rows, want], self.upper[rows, want]
-        span = np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf)
-        m = np.minimum(_margin(self.margin[:, None], now[:, self.category].T, want, broken[None]), span)
+        quarter = np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf)
+        m = np.minimum(_margin(self.margin[:, None], now[:, self.category].T, want, broken[None]), quarter)
         floor_rule = (self.category < 0)[:, None]
         lo = np.where(floor_rule, np.minimum(floor[self.me], 0.0), lo + m)
         hi = np.where(floor_rule, np.inf, hi - m)
-        for (_, limits), rows in self.spans:       # into each projection's own terms
-            lo[rows], hi[rows] = limits(lo[rows], hi[rows])
+        for (_, limits), span in self.spans:       # into each projection's own terms
+            lo[span], hi[span] = limits(lo[span], hi[span])
         return lo, hi
 
     def moves(self, p: np.ndarray, lo: np.ndarray, hi: np.ndarray, normal: np.ndarray) -> np.ndarray:
@@ -254,10 +256,11 @@ def rule_table(codebook: Codebook, parts: tuple[Limb, ...]) -> RuleTable:
     order = list(dict.fromkeys(kinds))                                       # first seen first
     rows = [r for _, r in sorted(zip(kinds, rows), key=lambda kr: order.index(kr[0]))]   # stable
     kinds.sort(key=order.index)
-    cols = [np.array(col) for col in list(zip(*rows))[1:]]
+    names = ("category", "me", "other", "normal", "sign", "weight", "margin", "lower", "upper")
+    cols: dict[str, np.ndarray] = {n: np.array(c) for n, c in zip(names, list(zip(*rows))[1:])}
     spans = tuple((f, slice(kinds.index(f), len(kinds) - kinds[::-1].index(f))) for f in order)
-    gid = np.array([group[r[2]] for r in rows])
-    return RuleTable(spans, *cols, gid, np.eye(len(groups))[gid].T.copy())
+    gid = np.array([group[int(k)] for k in cols["me"]])
+    return RuleTable(spans, **cols, group=gid, scatter=np.eye(len(groups))[gid].T.copy())
 
 
 def _groups(parts: tuple[Limb, ...]) -> tuple[list[tuple[int, ...]], dict[int, int]]:
