@@ -135,5 +135,24 @@ OUTSIDE: tuple[str, ...] = tuple(e.strip() for e in (
     " a table; a bottle; a book; a stick; a weapon; a tool; a toy; a flag; a guitar; clothes;"
     " stairs; a house; a room; the kitchen; a river; the moon; a wall; a street;"
     " a dog; a cat; a horse; an animal; a friend; another person; a partner; the audience;"
-    " a crowd; a child; music; rain; fire; the weather; a colour").split(";"))
+    " a crowd; a child; music; rain; fire; the weather; a colour; a sound; a noise; a voice;"
+    " the camera; the lighting; the background").split(";"))
 
+
+# Words that say nothing about the edit: politeness, hedges, discourse fillers, intensifiers the
+# degree words do not read. A word the tables leave that is clearly closer to these than to
+# anything of MEANINGFUL or OUTSIDE is set aside ("honestly raise the left arm"), not refused.
+HARMLESS: tuple[str, ...] = tuple(e.strip() for e in (
+    "please; thanks; basically; really; just; maybe; kind of; sort of; actually; definitely;"
+    " very; quite; okay; yeah; hmm; i guess; anyway; simply; perhaps; of course; frankly;"
+    " seriously; surely; right now").split(";"))
+
+# ... and what a leftover word may name instead, which the edit cannot do or does differently: a
+# manner, a path, a repetition, a degree turned down ("barely"), the face and fingers (no pose
+# code moves them). They only keep a word from reading as harmless: whether it refuses is the
+# meaning matcher's to say.
+MEANINGFUL: tuple[str, ...] = tuple(e.strip() for e in (
+    "sideways; backwards; in a circle; clockwise; twisting; spinning; zigzag; gracefully;"
+    " diagonally; upside down; wobbly; smoothly; jerky; again; twice; several times; repeatedly;"
+    " hardly; barely; smile; wink; frown; fingers; eyes; mouth; blink; talk; sing; shout;"
+    " loudly").split(";"))

@@ -46,6 +46,7 @@ from . import vocabulary as V
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .semantic import CLAUSE_MIN, IntentMatcher, Match, shared_matcher
+from .spelling import shared_speller
 from .timing import TIME_PHRASES, TimeError, When, resolve
 
 ALL_PARTS = BODY_PARTS + ("trajectory",)
@@ -92,6 +93,13 @@ NEVER_GUESSED = frozenset("not never except but unless no nor without instead on
                           # a judgement says no edit ("make it better" is not "slower")
                           + "better worse nicer cooler prettier good bad great awesome best "
                             "perfect".split())
+
+
+def plain(text: str, idle) -> str:
+    """The clause as the meaning matcher reads it: without its fillers (V.DISCOURSE) and the
+    words set aside as harmless, which only dilute its likeness to the exemplars."""
+    kept = [w for w in text.split() if w not in idle and w not in V.DISCOURSE]
+    return " ".join(kept) or text
 
 
 @functools.cache
@@ -248,13 +256,13 @@ class Interpreter:
                 raise EditNotUnderstood(f"the selection [{s}, {e}) is not inside the clip's "
                                         f"{L} steps")
             selection = (s, e)
-        clauses = self.split(instruction)
+        clauses, fixed = self.split(instruction, wait)
         if not clauses:
             raise EditNotUnderstood("the instruction is empty; try e.g. 'raise the left hand "
                                     "at the end'")
         matcher = self.matcher or shared_matcher()
         steps: list = []
-        understood: list[str] = []
+        understood: list[str] = [f"'{wrong}' (read as '{right}')" for wrong, right in fixed]
         notes: list[str] = []
         windows: list = []
         goals: list = []
@@ -322,12 +330,14 @@ class Interpreter:
         return EditPlan(instruction, window, tuple(s.op for s in steps), tuple(summary),
                         goals=tuple(goals), parts=tuple(named))
 
-    def split(self, instruction: str) -> list[str]:
+    def split(self, instruction: str, wait: bool = True) -> tuple[list[str], list[tuple[str, str]]]:
+        """The clauses, normalized, and the misspelt words read as table words (spelling.py)."""
         text = instruction.lower().replace("’", "'").replace("'", " ")
         for pattern, written in V.SHORTHAND:
             text = re.sub(pattern, written, text)
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
+        text, fixed = shared_speller().correct_text(text, wait)
         for pattern, words in V.SYNONYMS:
             text = _regex(pattern).sub(words, text)
         text = re.sub(V.PARTICLE_VERB, r"\g<verb> \g<particle>\g<object>", text)   # "take it out"
@@ -337,7 +347,7 @@ class Interpreter:
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
                          rf"|,(?=\s*{V.TOO_REMARK}))"
                          rf"\s*", text)
-        return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
+        return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
     @staticmethod
     def ordered(steps: list[Step]) -> list[Step]:
@@ -574,8 +584,14 @@ class Interpreter:
         if (left or partless) and not a.unsupported:
             # the encoder is loaded only when a clause needs it: now, or in the background
             matcher.load() if wait else matcher.start()
+        # a hedge or filler the tables lack ("honestly", "totally") says nothing about the edit
+        idle = matcher.harmless([w for w in left if w not in NEVER_GUESSED]) \
+            if left and matcher.ready and not a.unsupported else {}
+        if idle:
+            r.understood += [f"'{w}' (filler)" for w in idle]
+            left = [w for w in left if w not in idle]
         if (left or partless) and matcher.ready and not a.unsupported:
-            match = self.best_match(matcher, meaning or r.text,
+            match = self.best_match(matcher, plain(meaning or r.text, idle),
                                     [w for w in left if w not in NEVER_GUESSED], a, kind)
             if match is not None:
                 kind = self.merge(a, match, kind)
@@ -1934,6 +1950,7 @@ def warm(codebook: Codebook = PAPER_CODEBOOK, wait: bool = True) -> Interpreter:
     """Build the interpreter and load the meaning matcher (in the background unless ``wait``)."""
     it = interpreter_for(codebook)
     shared_matcher().load() if wait else shared_matcher().start()
+    shared_speller().load() if wait else shared_speller().start()
     return it
 
 

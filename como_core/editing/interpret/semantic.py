@@ -15,16 +15,18 @@ the plan. The CLI and the benchmarks wait for it (``load()``).
 from __future__ import annotations
 
 import functools
-import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .exemplars import INTENTS, OUTSIDE, Intent
+from .exemplars import HARMLESS, INTENTS, MEANINGFUL, OUTSIDE, Intent
+from .lazy import LazyLoaded
 
 CLAUSE_MIN = 0.50     # a clause is read as the best intent from this cosine similarity on
 WORD_MIN = 0.35       # a word the tables lack counts as explained by the intent from here on
+HARMLESS_MIN = 0.45   # a word this close to a harmless one (a hedge, a filler) may be set aside ...
+HARMLESS_MARGIN = 0.05  # ... when it is this much closer to them than to anything meaningful
 RECENT = 256          # query embeddings remembered (the benchmark repeats instructions)
 
 
@@ -47,57 +49,38 @@ class Match:
         return frozenset(w for e in self.intent.exemplars for w in e.split())
 
 
-class IntentMatcher:
+class IntentMatcher(LazyLoaded):
     """The exemplar table embedded; ``match`` scores clauses against it."""
+    thread_name = "intent-matcher"
 
     def __init__(self, intents: tuple[Intent, ...] = INTENTS, encoder=None,
                  outside: tuple[str, ...] = OUTSIDE):
         self.intents = intents
         self.outside_texts = list(outside)
+        super().__init__()
         self._encoder = encoder           # a CachedEncoder; None: the default MiniLM one
-        self._lock = threading.Lock()
-        self._thread: threading.Thread | None = None
-        self.state = "not loaded"         # "loading", "ready", "failed: why"
         self.owner = np.array([i for i, it in enumerate(intents) for _ in it.exemplars])
         self.texts = [e for it in intents for e in it.exemplars]
         self.vectors: np.ndarray | None = None      # (N, D) unit rows, one per exemplar
         self.outside: np.ndarray | None = None      # (M, D) the things outside the motion
+        self.harmless_texts, self.meaningful_texts = list(HARMLESS), list(MEANINGFUL)
+        self.harmless_vectors: np.ndarray | None = None   # (H, D) fillers and hedges
+        self.meaningful_vectors: np.ndarray | None = None  # (K, D) what they are not
         self._recent: dict[str, np.ndarray] = {}    # query text → embedding, oldest first
 
-    @property
-    def ready(self) -> bool:
-        return self.state == "ready"
+    def _load(self) -> None:
+        """Load the encoder and embed the exemplars."""
+        if self._encoder is None:
+            from ...models.text_encoder import make_text_encoder
 
-    def load(self) -> IntentMatcher:
-        """Load the encoder and embed the exemplars (blocking; once)."""
-        with self._lock:
-            if self.state in ("ready",) or self.state.startswith("failed"):
-                return self
-            self.state = "loading"
-            try:
-                if self._encoder is None:
-                    from ...models.text_encoder import make_text_encoder
-
-                    self._encoder = make_text_encoder()
-                self.vectors = self._encoder.encode(self.texts)
-                if self.outside_texts:
-                    self.outside = self._encoder.encode(self.outside_texts)
-                self._encoder.save()             # the exemplars' embeddings, for the next process
-                self._encoder.encoder.encode(["stand still"])   # the model itself, not only the cache
-                self.state = "ready"
-            except Exception as exc:             # no torch / transformers / model: tables only
-                self.state = f"failed: {type(exc).__name__}: {exc}"
-        return self
-
-    def start(self) -> None:
-        """Load in a background thread (idempotent)."""
-        with self._lock:
-            if self._thread is not None or self.state != "not loaded":
-                return
-            # a daemon, like the studio's model loading: quitting never waits for it (a process
-            # that ends mid-load may abort in torch's teardown; tests load it synchronously)
-            self._thread = threading.Thread(target=self.load, name="intent-matcher", daemon=True)
-            self._thread.start()
+            self._encoder = make_text_encoder()
+        self.vectors = self._encoder.encode(self.texts)
+        if self.outside_texts:
+            self.outside = self._encoder.encode(self.outside_texts)
+        self.harmless_vectors = self._encoder.encode(self.harmless_texts)
+        self.meaningful_vectors = self._encoder.encode(self.meaningful_texts)
+        self._encoder.save()             # the exemplars' embeddings, for the next process
+        self._encoder.encoder.encode(["stand still"])   # the model itself, not only the cache
 
     def embed(self, texts: list[str]) -> np.ndarray:
         """(n, D) embeddings, the ones not seen lately encoded in one batch. Queries go to the
@@ -122,6 +105,19 @@ class IntentMatcher:
         for i in range(len(self.intents)):
             out[:, i] = sims[:, self.owner == i].max(axis=1)
         return out
+
+    def harmless(self, words: Sequence[str]) -> dict[str, float]:
+        """Of ``words``, those that say nothing about an edit (exemplars.HARMLESS), with their
+        similarity to the closest harmless exemplar."""
+        if not words or self.harmless_vectors is None or self.meaningful_vectors is None:
+            return {}
+        vectors = self.embed(list(words))
+        near = (vectors @ self.harmless_vectors.T).max(axis=1)
+        rivals = [vectors @ self.meaningful_vectors.T] + ([vectors @ self.outside.T]
+                                                          if self.outside is not None else [])
+        rival = np.concatenate(rivals, axis=1).max(axis=1)
+        return {w: float(h) for w, h, o in zip(words, near, rival)
+                if h >= HARMLESS_MIN and h >= o + HARMLESS_MARGIN}
 
     def match(self, clause: str, words: Sequence[str] = (), among=None) -> Match:
         """The intent closest to ``clause`` (of those ``among(intent)`` accepts, if given), with

@@ -469,6 +469,14 @@ SYNONYMS = (
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
 )
 
+# Words that only carry the conversation (politeness, hesitation, chat): the meaning matcher
+# reads a clause without them (they dilute its likeness to the exemplars)
+DISCOURSE = frozenset("""
+please pls plz kindly thanks thank thx ok okay okey alright hey hi um umm uh uhh uhm erm er hmm hm
+yeah yep yo ya mate actually basically kinda sorta maybe perhaps possibly lol lmao haha hehe tbh
+imo imho btw fyi idk
+""".split())
+
 # Words that carry no edit of their own.
 STOPWORDS = frozenset("""
 pls plz kindly ok okay hey um uh hmm actually basically kinda sorta maybe overall everything whole thing things
@@ -489,4 +497,4 @@ over around me himself herself themselves tight tightly um umm uh uhh uhm erm er
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
-""".split())
+""".split()) | DISCOURSE
