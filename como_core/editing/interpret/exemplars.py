@@ -127,7 +127,8 @@ INTENTS: tuple[Intent, ...] = (
 INTENT_KINDS = ("direction", "action", "contact", "stop", "remove", "speed", "mood", "mirror",
                 "pause", "cut", "pose")
 
-# What lies outside the motion: objects, animals, other people, places, weather. A word the tables
+# What lies outside the motion: objects, animals, other people, places, weather, sound, the camera,
+# the face and fingers (no pose code moves them). A word the tables
 # lack that is closer to one of these than to the matched intent names something the edit
 # cannot give ("kick the ball", "sit on a chair", "carry a bag"), so it is not explained away.
 OUTSIDE: tuple[str, ...] = tuple(e.strip() for e in (
@@ -136,7 +137,9 @@ OUTSIDE: tuple[str, ...] = tuple(e.strip() for e in (
     " stairs; a house; a room; the kitchen; a river; the moon; a wall; a street;"
     " a dog; a cat; a horse; an animal; a friend; another person; a partner; the audience;"
     " a crowd; a child; music; rain; fire; the weather; a colour; a sound; a noise; a voice;"
-    " the camera; the lighting; the background").split(";"))
+    " the camera; the lighting; the background; a loud shout; singing a song; talking out loud;"
+    " a smile on the face; a frown; winking an eye; wiggling the fingers; blinking the eyes"
+    ).split(";"))
 
 
 # Words that say nothing about the edit: politeness, hedges, discourse fillers, intensifiers the
@@ -148,11 +151,9 @@ HARMLESS: tuple[str, ...] = tuple(e.strip() for e in (
     " seriously; surely; right now").split(";"))
 
 # ... and what a leftover word may name instead, which the edit cannot do or does differently: a
-# manner, a path, a repetition, a degree turned down ("barely"), the face and fingers (no pose
-# code moves them). They only keep a word from reading as harmless: whether it refuses is the
-# meaning matcher's to say.
+# manner, a path, a repetition, a degree turned down ("barely"). They only keep a word from
+# reading as harmless: whether it refuses is the meaning matcher's to say.
 MEANINGFUL: tuple[str, ...] = tuple(e.strip() for e in (
     "sideways; backwards; in a circle; clockwise; twisting; spinning; zigzag; gracefully;"
     " diagonally; upside down; wobbly; smoothly; jerky; again; twice; several times; repeatedly;"
-    " hardly; barely; smile; wink; frown; fingers; eyes; mouth; blink; talk; sing; shout;"
-    " loudly").split(";"))
+    " hardly; barely").split(";"))

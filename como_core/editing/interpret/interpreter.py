@@ -63,7 +63,9 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
 # a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
 # "as if he ate too much", "like standing at attention"): it does not change what moves
 SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
-                           r"|\w+ing\b)")
+                           r"|\w+ing\b"
+                           # a subject of its own and its verb: "like the stomach hurts"
+                           r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b)")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
 # a bus", "as if greeting a friend"): it moves nothing the way a held sword would
@@ -77,6 +79,12 @@ INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody somet
 REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she|it|they|you)"
                     r"|for (?:balance|effect|fun|emphasis|stability)|(?:it|this|that) (?:feels|looks|seems))"
                     r"\b(?: \w+)*$")
+# a remark after the edit on how the source looks or what the edit is for, with its own subject
+# and verb ("..., it reads better", "that would be cool", "its dragging"): set aside when the rest
+# reads alone and the remark names no part, side or modifier (Interpreter.says_nothing)
+REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|were|would|will|d|ll"
+                    r"|just|kinda|really|looks?|feels?|seems?|reads?|gets?|goes|go))+ \w+(?: \w+)*$"
+                    r"|\b(?:feels|looks|seems)(?: \w+){1,3}$")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
@@ -546,13 +554,24 @@ class Interpreter:
         except (KeyError, D.Undetectable):
             return False
 
+    def says_nothing(self, remark: str, grid) -> bool:
+        """A remark that names no body part, side, contact, modifier or word the matcher may never
+        guess ("it reads better" does; "it should be the left one" does not)."""
+        words = Reading(remark)
+        try:
+            a = self.read(words, grid, None)
+        except EditNotUnderstood:
+            return False
+        return not (a.mentions or a.contacts or a.modifiers or a.actions or a.directions or a.whens
+                    or set(remark.split()) & (NEVER_GUESSED - {"better", "worse"}))
+
     def aside(self, r: Reading, grid, selection, matcher, prefix, wait) -> Clause | None:
         """The clause without a trailing reason (REASON, any edit) or comparison (SIMILE, an edit
         of MANNER only), when the rest reads alone; else None."""
-        for pattern, kinds in ((REASON, None), (SIMILE, MANNER)):
+        for pattern, kinds in ((REASON, None), (SIMILE, MANNER), (REMARK, None)):
             m = pattern.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
-            if m is None or not rest:
+            if m is None or not rest or pattern is REMARK and not self.says_nothing(m[0], grid):
                 continue
             c: Clause | None
             try:
@@ -607,6 +626,8 @@ class Interpreter:
             return Clause(r, a, grid, (0, len(grid)), idle=True)   # "..., keep the rest"
         if not unknown and kind is None and self.as_in_the_source(a, grid):
             return Clause(r, a, grid, (0, len(grid)), idle=True)   # "walk, then stop at the end"
+        if not unknown and kind is None and all(w in V.STOPWORDS or w in idle for w in r.text.split()):
+            return Clause(r, a, grid, (0, len(grid)), idle=True)   # "..., just that", "thanks!"
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))

@@ -5,8 +5,8 @@ A word is corrected only when it is no English word (pyspellchecker's English li
 "dancer" are words of their own, never "short" or "dance"), is none of the tables' own words,
 and one table word is closest to it (difflib's ratio, no tie) within one edit (a letter added,
 dropped, changed, or two swapped) from five letters on, two from LONG letters on; shorter words
-only when written without their vowels, as in chat ("ovr", "rght"). Anything else is left as it
-was, so the gate still names it.
+only with two letters swapped ("teh") or written without their vowels, as in chat ("ovr",
+"rght"). Anything else is left as it was, so the gate still names it.
 
 The tables' words are read off the tables themselves (every word their patterns and exemplars
 spell), so a new row brings its words with it. The English list takes about half a second to
@@ -37,6 +37,8 @@ def _strings(value, seen: set) -> list[str]:
     """Every string a table value holds (rows, tuples, dicts, dataclasses), once."""
     if isinstance(value, str):
         return [value]
+    if isinstance(value, re.Pattern):
+        return [value.pattern]
     if id(value) in seen or isinstance(value, (int, float, bool, type(None), ModuleType)) or callable(value):
         return []
     seen.add(id(value))
@@ -52,10 +54,11 @@ def _strings(value, seen: set) -> list[str]:
 @functools.cache
 def table_words() -> frozenset[str]:
     """The words (and pattern stems) the interpreter's tables spell."""
-    from . import detectors, exemplars, moods, pace, poses, targets, timing, vocabulary
+    from . import detectors, exemplars, interpreter, moods, pace, poses, targets, timing, vocabulary
 
     seen: set = set()
-    text = " ".join(s for module in (vocabulary, targets, detectors, timing, moods, pace, poses, exemplars)
+    modules = (vocabulary, targets, detectors, timing, moods, pace, poses, exemplars, interpreter)
+    text = " ".join(s for module in modules
                     for name, value in vars(module).items() if name.isupper()
                     for s in _strings(value, seen))
     return frozenset(re.findall(r"[a-z]{2,}", text))
@@ -108,6 +111,10 @@ class Speller(LazyLoaded):
             found = {w for w in english.edit_distance_1(word) if w in english and self.is_table_word(w)}
             if not found and len(word) >= LONG:
                 found = {w for w in english.edit_distance_2(word) if w in english and self.is_table_word(w)}
+            return closest(word, found)
+        swapped = {word[:i] + word[i + 1] + word[i] + word[i + 2:] for i in range(len(word) - 1)}
+        found = {w for w in swapped if self.in_tables(w) and w in english}   # "teh", "adn"
+        if found:
             return closest(word, found)
         if VOWELS.search(word[1:]) is None:        # "ovr", "rght": the vowels left out
             found = {w for w in table_words() if len(w) <= len(word) + 3 and w[0] == word[0]

@@ -199,7 +199,7 @@ KEEP = (r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain
         r"|leave(?:s)?|leaving")
 
 STRENGTHS = (
-    ("weak", r"slightly|a (?:little )?bit|a little|somewhat|a touch|a tad|mildly"),
+    ("weak", r"slightly|a (?:(?:little|tiny|wee) )?bit|a little|somewhat|a touch|a tad|mildly"),
     ("strong", r"deeply|fully|very|much|a lot|far|really|way|completely|all the way|extremely"
                r"|as (?:much|far|high) as possible"),
 )
@@ -342,7 +342,11 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 # Chat shorthand, written out before anything else reads the text (pattern, replacement).
 SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
-             (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"))
+             (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"),
+             # a side by its letter before a part ("R hand", "l/r arm"), as rigs name joints
+             (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "right"),
+             (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "left"),
+             (r"\bfwd\b", "forward"), (r"\bbwd\b|\bbkwd\b", "backward"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
 PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
                  r" \w+(?: \w+)?) (?P<particle>out|away|off)\b(?=\s*(?:$|[,;.]|and\b|then\b|but\b))")
@@ -474,7 +478,7 @@ SYNONYMS = (
 DISCOURSE = frozenset("""
 please pls plz kindly thanks thank thx ok okay okey alright hey hi um umm uh uhh uhm erm er hmm hm
 yeah yep yo ya mate actually basically kinda sorta maybe perhaps possibly lol lmao haha hehe tbh
-imo imho btw fyi idk
+imo imho btw fyi idk omg
 """.split())
 
 # Words that carry no edit of their own.
@@ -496,5 +500,5 @@ insert inserts inserting include includes including perform performs performing 
 over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
-i we us want wants wanted wanna d ll m ve re used doing which
+i we us want wants wanted wanna d ll m ve re used doing which must might
 """.split()) | DISCOURSE
