@@ -104,10 +104,11 @@ NEVER_GUESSED = frozenset("not never except but unless no nor without instead on
 
 
 def plain(text: str, idle) -> str:
-    """The clause as the meaning matcher reads it: without its fillers (V.DISCOURSE) and the
-    words set aside as harmless, which only dilute its likeness to the exemplars."""
-    kept = [w for w in text.split() if w not in idle and w not in V.DISCOURSE]
-    return " ".join(kept) or text
+    """The clause as the meaning matcher reads it: without its fillers (V.DISCOURSE), the words
+    set aside as harmless and the frame of the request (V.REQUEST), which only dilute its
+    likeness to the exemplars ("could you make him hold the palm out": 0.58, without: 0.81)."""
+    kept = " ".join(w for w in text.split() if w not in idle and w not in V.DISCOURSE)
+    return _regex(V.REQUEST).sub("", kept, count=1).strip() or text
 
 
 @functools.cache

@@ -481,6 +481,12 @@ yeah yep yo ya mate actually basically kinda sorta maybe perhaps possibly lol lm
 imo imho btw fyi idk omg
 """.split())
 
+# The frame a request comes in ("could you make him ...", "he should ...", "i d like him to ...",
+# read as "please him to"): the meaning matcher reads the edit without it, as the exemplars say it
+REQUEST = (r"^(?:(?:(?:can|could|would|will) you|please|so|just|now) )*"
+           r"(?:(?:make|have|let|get) (?:him|her|them|the (?:person|character|figure|guy|man|woman))"
+           r"(?: to)? |(?:him|her|them) to |(?:he|she|they) (?:should|must|needs? to|has to|can|could|would) )?")
+
 # Words that carry no edit of their own.
 STOPWORDS = frozenset("""
 pls plz kindly ok okay hey um uh hmm actually basically kinda sorta maybe overall everything whole thing things
