@@ -46,6 +46,7 @@ from . import vocabulary as V
 from .describe import STEPS_PER_SECOND, describe_change, span
 from .intents import Edits, Mention, Step
 from .semantic import CLAUSE_MIN, IntentMatcher, Match, shared_matcher
+from .spelling import shared_speller
 from .timing import TIME_PHRASES, TimeError, When, resolve
 
 ALL_PARTS = BODY_PARTS + ("trajectory",)
@@ -62,7 +63,9 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
 # a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
 # "as if he ate too much", "like standing at attention"): it does not change what moves
 SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
-                           r"|\w+ing\b)")
+                           r"|\w+ing\b"
+                           # a subject of its own and its verb: "like the stomach hurts"
+                           r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b)")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
 # a bus", "as if greeting a friend"): it moves nothing the way a held sword would
@@ -76,6 +79,12 @@ INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody somet
 REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she|it|they|you)"
                     r"|for (?:balance|effect|fun|emphasis|stability)|(?:it|this|that) (?:feels|looks|seems))"
                     r"\b(?: \w+)*$")
+# a remark after the edit on how the source looks or what the edit is for, with its own subject
+# and verb ("..., it reads better", "that would be cool", "its dragging"): set aside when the rest
+# reads alone and the remark names no part, side or modifier (Interpreter.says_nothing)
+REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|were|would|will|d|ll"
+                    r"|just|kinda|really|looks?|feels?|seems?|reads?|gets?|goes|go))+ \w+(?: \w+)*$"
+                    r"|\b(?:feels|looks|seems)(?: \w+){1,3}$")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
@@ -92,6 +101,14 @@ NEVER_GUESSED = frozenset("not never except but unless no nor without instead on
                           # a judgement says no edit ("make it better" is not "slower")
                           + "better worse nicer cooler prettier good bad great awesome best "
                             "perfect".split())
+
+
+def plain(text: str, idle) -> str:
+    """The clause as the meaning matcher reads it: without its fillers (V.DISCOURSE), the words
+    set aside as harmless and the frame of the request (V.REQUEST), which only dilute its
+    likeness to the exemplars ("could you make him hold the palm out": 0.58, without: 0.81)."""
+    kept = " ".join(w for w in text.split() if w not in idle and w not in V.DISCOURSE)
+    return _regex(V.REQUEST).sub("", kept, count=1).strip() or text
 
 
 @functools.cache
@@ -248,13 +265,13 @@ class Interpreter:
                 raise EditNotUnderstood(f"the selection [{s}, {e}) is not inside the clip's "
                                         f"{L} steps")
             selection = (s, e)
-        clauses = self.split(instruction)
+        clauses, fixed = self.split(instruction, wait)
         if not clauses:
             raise EditNotUnderstood("the instruction is empty; try e.g. 'raise the left hand "
                                     "at the end'")
         matcher = self.matcher or shared_matcher()
         steps: list = []
-        understood: list[str] = []
+        understood: list[str] = [f"'{wrong}' (read as '{right}')" for wrong, right in fixed]
         notes: list[str] = []
         windows: list = []
         goals: list = []
@@ -322,12 +339,14 @@ class Interpreter:
         return EditPlan(instruction, window, tuple(s.op for s in steps), tuple(summary),
                         goals=tuple(goals), parts=tuple(named))
 
-    def split(self, instruction: str) -> list[str]:
+    def split(self, instruction: str, wait: bool = True) -> tuple[list[str], list[tuple[str, str]]]:
+        """The clauses, normalized, and the misspelt words read as table words (spelling.py)."""
         text = instruction.lower().replace("’", "'").replace("'", " ")
         for pattern, written in V.SHORTHAND:
             text = re.sub(pattern, written, text)
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
+        text, fixed = shared_speller().correct_text(text, wait)
         for pattern, words in V.SYNONYMS:
             text = _regex(pattern).sub(words, text)
         text = re.sub(V.PARTICLE_VERB, r"\g<verb> \g<particle>\g<object>", text)   # "take it out"
@@ -337,7 +356,7 @@ class Interpreter:
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
                          rf"|,(?=\s*{V.TOO_REMARK}))"
                          rf"\s*", text)
-        return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
+        return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
     @staticmethod
     def ordered(steps: list[Step]) -> list[Step]:
@@ -536,13 +555,24 @@ class Interpreter:
         except (KeyError, D.Undetectable):
             return False
 
+    def says_nothing(self, remark: str, grid) -> bool:
+        """A remark that names no body part, side, contact, modifier or word the matcher may never
+        guess ("it reads better" does; "it should be the left one" does not)."""
+        words = Reading(remark)
+        try:
+            a = self.read(words, grid, None)
+        except EditNotUnderstood:
+            return False
+        return not (a.mentions or a.contacts or a.modifiers or a.actions or a.directions or a.whens
+                    or set(remark.split()) & (NEVER_GUESSED - {"better", "worse"}))
+
     def aside(self, r: Reading, grid, selection, matcher, prefix, wait) -> Clause | None:
         """The clause without a trailing reason (REASON, any edit) or comparison (SIMILE, an edit
         of MANNER only), when the rest reads alone; else None."""
-        for pattern, kinds in ((REASON, None), (SIMILE, MANNER)):
+        for pattern, kinds in ((REASON, None), (SIMILE, MANNER), (REMARK, None)):
             m = pattern.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
-            if m is None or not rest:
+            if m is None or not rest or pattern is REMARK and not self.says_nothing(m[0], grid):
                 continue
             c: Clause | None
             try:
@@ -574,8 +604,14 @@ class Interpreter:
         if (left or partless) and not a.unsupported:
             # the encoder is loaded only when a clause needs it: now, or in the background
             matcher.load() if wait else matcher.start()
+        # a hedge or filler the tables lack ("honestly", "totally") says nothing about the edit
+        idle = matcher.harmless([w for w in left if w not in NEVER_GUESSED]) \
+            if left and matcher.ready and not a.unsupported else {}
+        if idle:
+            r.understood += [f"'{w}' (filler)" for w in idle]
+            left = [w for w in left if w not in idle]
         if (left or partless) and matcher.ready and not a.unsupported:
-            match = self.best_match(matcher, meaning or r.text,
+            match = self.best_match(matcher, plain(meaning or r.text, idle),
                                     [w for w in left if w not in NEVER_GUESSED], a, kind)
             if match is not None:
                 kind = self.merge(a, match, kind)
@@ -591,6 +627,8 @@ class Interpreter:
             return Clause(r, a, grid, (0, len(grid)), idle=True)   # "..., keep the rest"
         if not unknown and kind is None and self.as_in_the_source(a, grid):
             return Clause(r, a, grid, (0, len(grid)), idle=True)   # "walk, then stop at the end"
+        if not unknown and kind is None and all(w in V.STOPWORDS or w in idle for w in r.text.split()):
+            return Clause(r, a, grid, (0, len(grid)), idle=True)   # "..., just that", "thanks!"
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))
@@ -1936,6 +1974,7 @@ def warm(codebook: Codebook = PAPER_CODEBOOK, wait: bool = True) -> Interpreter:
     """Build the interpreter and load the meaning matcher (in the background unless ``wait``)."""
     it = interpreter_for(codebook)
     shared_matcher().load() if wait else shared_matcher().start()
+    shared_speller().load() if wait else shared_speller().start()
     return it
 
 
