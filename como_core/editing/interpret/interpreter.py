@@ -41,6 +41,7 @@ from . import detectors as D
 from . import moods as MOODS
 from . import pace as PACE
 from . import poses as P
+from . import spelling as SPELLING
 from . import targets as T
 from . import vocabulary as V
 from .describe import STEPS_PER_SECOND, describe_change, span
@@ -99,6 +100,13 @@ def _regex(pattern: str) -> re.Pattern:
     return re.compile(rf"\b(?:{pattern})\b")
 
 
+def thesaurus(text: str) -> str:
+    """The text with vocabulary.SYNONYMS applied, in order."""
+    for pattern, words in V.SYNONYMS:
+        text = _regex(pattern).sub(words, text)
+    return text
+
+
 @dataclass
 class Reading:
     """One clause, and which of its characters the tables have explained so far."""
@@ -149,6 +157,7 @@ class Anchors:
     replaced: tuple | None = None     # "instead of waving": (Sign or None, side or None)
     pose: P.Pose | None = None        # a pose described freely (poses.py), from the meaning matcher
     degrees: float | None = None      # an angle said in degrees ("bent at a right angle")
+    amount: float | None = None       # a distance said in units, metres ("10 cm lower")
     doing: list = field(default_factory=list)   # "the waving arm": actions that say which side
     height: str | None = None         # "to shoulder height": a body point the hand goes to (T.HEIGHTS)
     timed: bool = False
@@ -262,7 +271,7 @@ class Interpreter:
         parts: set[str] = set()
         prefix = None
         for i, text in enumerate(clauses):
-            c = self.clause(Reading(text), grid, selection, matcher, prefix, wait)
+            c = self.clause_spelled(text, grid, selection, matcher, prefix, wait)
             if c.prefix:                     # only a time or an "instead of": for the next clause
                 if i == len(clauses) - 1:
                     raise self.not_understood(c.r, c.a, [], matcher)
@@ -327,9 +336,8 @@ class Interpreter:
         for pattern, written in V.SHORTHAND:
             text = re.sub(pattern, written, text)
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
-        text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
-        for pattern, words in V.SYNONYMS:
-            text = _regex(pattern).sub(words, text)
+        text = re.sub(r"[?!]", " , ", text)               # a question's end: a comma ("... hand? the right one")
+        text = thesaurus(re.sub(r"[^a-z0-9.;, ]+", " ", text))
         text = re.sub(V.PARTICLE_VERB, r"\g<verb> \g<particle>\g<object>", text)   # "take it out"
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just) )?(?:{self.verbs})\b)"
@@ -338,6 +346,22 @@ class Interpreter:
                          rf"|,(?=\s*{V.TOO_REMARK}))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
+
+    def clause_spelled(self, text: str, grid, selection, matcher: IntentMatcher,
+                       prefix: Anchors | None, wait: bool) -> Clause:
+        """One clause read; one it cannot read is read again with its unknown words respelled
+        (spelling.py: "kness", "shoud", "waaay"), and kept only when it is then understood whole."""
+        try:
+            return self.clause(Reading(text), grid, selection, matcher, prefix, wait)
+        except EditNotUnderstood as exc:
+            for fixed, fixes in SPELLING.respellings(text):
+                try:
+                    c = self.clause(Reading(thesaurus(fixed)), grid, selection, matcher, prefix, wait)
+                except EditNotUnderstood:
+                    continue
+                c.r.understood[:0] = [f"'{typo}' as '{word}' (spelling)" for typo, word in fixes]
+                return c
+            raise exc from None
 
     @staticmethod
     def ordered(steps: list[Step]) -> list[Step]:
@@ -382,12 +406,14 @@ class Interpreter:
         stop = bool(r.find(V.STOP, "stop"))
         early = [V.VERB_DIRECTIONS[name] for name, pattern in V.EARLY_DIRECTIONS
                  if r.find(pattern, f"direction: {name}")]
-        angle = next((V.RIGHT_ANGLE if m[1] else float(m[2]) for m in r.find(V.ANGLE, "angle")), None)
+        angle = next((V.RIGHT_ANGLE if m[1] else float(m[2] or m[3]) for m in r.find(V.ANGLE, "angle")), None)
         doing = [x.name for x in V.ACTIONS if x.sided
                  and r.find(rf"(?:{x.pattern}){V.ACTING_PART}", f"which side: the one that does {x.name}")]
         doing += [name for name, pattern in V.ACTING_DIRECTIONS
                   if r.find(rf"(?:{pattern}){V.ACTING_PART}", f"which side: the one that does {name}")]
         height = next((m["h"] or m["h2"] for m in r.find(V.HEIGHT, "height")), None)
+        amount = next((float(m[1]) * (1.0 if re.fullmatch(V.METRES, m[2]) else V.UNITS[m[2][0]])
+                       for m in r.find(V.AMOUNT, "amount")), None)
         r.find(V.LEVEL_OF, "its height")
         r.find(V.MANNER, "how the action looks")
         a = Anchors(
@@ -418,6 +444,10 @@ class Interpreter:
         a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
         a.markers += [-1] if too else []
         a.degrees = angle
+        a.amount = amount
+        if angle is not None and not a.directions and any(
+                m.part.name in V.HINGE_PARTS for m in a.moving):
+            a.directions = [(V.VERB_DIRECTIONS["bend"], "verb")]    # "elbows at 90": bent to it
         a.doing = doing
         a.height = height
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
@@ -815,7 +845,8 @@ class Interpreter:
                 ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their|your|my) )?$", before)
                 if ref and re.search(rf"\b(?:{V.NOMINAL}) of (?:(?:the|his|her|their) )?$", before):
                     ref = None                  # "the raising of the hand": the hand moves
-                if ref and re.search(rf"\b(?:{V.SWITCH})(?: over)? to (?:(?:the|his|her|their) )?$",
+                if ref and re.search(rf"\b(?:{V.SWITCH})(?: (?:it|them|that|this))?(?: over)? to "
+                                     r"(?:(?:the|his|her|their) )?$",
                                      before):
                     ref = None                  # "switch to the left hand": it takes over
                 one = not sides and not other and m["sg"] is not None and re.search(
@@ -1310,7 +1341,9 @@ class Interpreter:
                                         f"elbow or the trunk's lean")
             # "bow almost 90 degrees": a deep bow (the goal's margin, past the source's)
             c.a.strength = "strong" if c.a.degrees >= V.DEEP_DEGREES else c.a.strength
-        if comparative and c.a.strength == "weak":
+        if comparative and (c.a.amount is not None or c.a.degrees is not None and hinges):
+            steps, hinges = self.by_amount(c, steps), []
+        elif comparative and c.a.strength == "weak":
             steps = self.slightly(c, steps)
         if hinges:
             steps = self.at_degrees(c, steps, hinges)
@@ -1341,6 +1374,28 @@ class Interpreter:
             for cat in cats:
                 c.goals.append(MeasureGoal(cat.id, c.window, int(np.sign(st.op.args["delta"])),
                                            T.SLIGHTLY[cat.type.name]))
+        return out
+
+    def by_amount(self, c: Clause, steps: list[Step]) -> list[Step]:
+        """"10 cm lower", "bend the knees 20 degrees more": a comparative by a stated amount is a
+        MeasureGoal that far past the source (metres for distances and positions, degrees for
+        a hinge's angle) in place of the level shift."""
+        unit = "angle" if c.a.amount is None else "metres"
+        amount = c.a.degrees if c.a.amount is None else c.a.amount
+        assert amount is not None
+        out = []
+        for st in steps:
+            cats = [self.codebook.categories[i] for i in st.op.args.get("categories", [])]
+            fits = [cat for cat in cats if (cat.type.name == "angle") == (unit == "angle")
+                    and cat.type.name in T.STATED_UNITS]
+            if st.op.name != "shift_levels" or not fits:
+                out.append(st)
+                continue
+            for cat in fits:
+                c.goals.append(MeasureGoal(cat.id, c.window, int(np.sign(st.op.args["delta"])), float(amount)))
+        if len(out) == len(steps):
+            raise EditNotUnderstood(f"{c.r.text!r}: an amount in {'degrees' if unit == 'angle' else 'units'} "
+                                    "needs a measure it can move (a hand's height, a gap, a hinge's bend)")
         return out
 
     def height_goals(self, c: Clause) -> None:

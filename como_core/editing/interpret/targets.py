@@ -189,3 +189,6 @@ HEIGHTS = {"shoulder": (0.0, 0.0, 0.55), "eye": (0.0, 0.2, 0.5), "head": (0.0, 0
 HEIGHT_WITHIN = 0.10
 # "a bit higher": how far past the source's a weak comparative moves a three-level position
 SLIGHTLY = {"relpos_y": 0.12, "relpos_x": 0.12, "relpos_z": 0.12}
+# the types an amount said in units moves past the source ("10 cm lower", "20 degrees more"):
+# metres for positions and distances, degrees for a hinge's angle
+STATED_UNITS = ("relpos_x", "relpos_y", "relpos_z", "distance", "angle")

@@ -62,6 +62,7 @@ class Direction:
 
 
 _BEND = (("angle", "bent to almost 10 degrees"),)
+_LIMB = r"(?:the |both )?(?:left |right )?(?:arms?|legs?|knees?|elbows?)\b"   # "straighten up the legs"
 _STRAIGHTEN = (("angle", "straight"),)
 _RAISE = (("relpos_y", "above"), ("ground", "ground-ignored"))
 _LOWER = (("relpos_y", "below"), ("ground", "on the ground"))
@@ -86,9 +87,12 @@ DIRECTIONS: tuple[Direction, ...] = (
               r"|stoop(?:s|ed|ing)?(?: over| down| forwards?)?", "verb", _FORWARD, "torso"),
     Direction("bend", r"deeper|more bent", "comparative", _BEND),
     # ("fold the arms" crosses them: a pose, poses.py)
-    Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?", "verb", _BEND),
+    Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?"
+              r"|crook(?:s|ed|ing)?(?= (?:the |both )?(?:left |right )?(?:arms?|elbows?|legs?|knees?)\b)",
+              "verb", _BEND),
     Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
-    Direction("straighten", r"straighten(?:s|ed|ing)?(?: out)?|straight|extend(?:s|ed|ing)?|unbend"
+    Direction("straighten", rf"straighten(?:s|ed|ing)?(?: out| up(?= {_LIMB}))?"
+              r"|straight|extend(?:s|ed|ing)?|unbend"
               r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?|stiff(?:en|ened|ly)?|rigid",
               "verb", _STRAIGHTEN),
     Direction("raise", r"higher", "comparative", _RAISE),
@@ -124,9 +128,11 @@ VERB_DIRECTIONS = {d.name: d for d in reversed(DIRECTIONS) if d.kind == "verb"}
 _PRONOUN = r"(?:him|her|them|yourself|himself|herself) "
 EARLY_DIRECTIONS = (
     ("stand upright", r"(?:stand(?:s|ing)?|sit(?:s|ting)?) (?:up )?(?:straight|straighter|tall|taller|upright)"
-                      r"|straighten(?:s|ed|ing)? (?:up|(?:the |your |his |her )?(?:back|spine))"
+                      rf"|straighten(?:s|ed|ing)? (?:up(?! {_LIMB})"
+                      r"|(?:the |your |his |her )?(?:back|spine))"
                       r"|(?:no|not|don t|dont|stop|without|never) slouch(?:ing)?|straight back"),
     ("lean forward", r"(?:bend(?:s|ing)?|bent|fold(?:s|ed|ing)?|hinge(?:s|d|ing)?|lean(?:s|ed|ing)?"
+                     r"|break(?:s|ing)?|broken"
                      rf"|tip(?:s|ped|ping)?|tilt(?:s|ed|ing)?) (?:{_PRONOUN})?(?:(?:over|down|forwards?) )?"
                      r"(?:at|from) (?:the |your |his |her )?(?:waist|hips?)"
                      r"|hunch(?:es|ed|ing)? (?:over|forwards?)|slouch(?:es|ed|ing)?"
@@ -156,9 +162,13 @@ STATE_VERBS = r"stays?|remains?|keeps?|goes|go|comes?|hangs?|rests?|is|does|shou
 COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "harder": 1, "less": -1,
                        "shallower": -1, "bigger": 1, "larger": 1, "smaller": -1}
 # "bent at a right angle", "90 degrees": a hinge's angle said in degrees (the first group)
-ANGLE = (r"(?:(?:at|to|about|around|almost|nearly|by) )?(?:a )?(right) angle"
-         r"|(?:(?:at|to|about|around|almost|nearly|by) )?(\d+) ?(?:degrees?|deg)")
+ANGLE = (r"(?:(?:at|to|about|around|almost|nearly|by|until|till|up to|like) )?(?:a )?(right) angle"
+         r"|(?:(?:at|to|about|around|almost|nearly|by|until|till|up to|like) )?(\d+) ?(?:degrees?|degs?|deg)"
+         # "knees at 90": a bare number right after a hinge is its angle
+         r"|(?:(?<=knee )|(?<=knees )|(?<=elbow )|(?<=elbows ))(?:at|to) (\d+)"
+         r"(?! ?(?:s|secs?|seconds?|frames?|steps?|percent|times|x|cm|mm|m|inch\w*)\b)")
 RIGHT_ANGLE = 90.0
+HINGE_PARTS = ("knee", "elbow")   # an angle said of these with no verb is a bend to it
 DEEP_DEGREES = 45.0          # a lean said in degrees from this on is a strong one
 # A comparison ("like marching", "like bowing to someone") that only restates the edit: these
 # words may stand in it besides the word tables' own
@@ -198,11 +208,31 @@ AS_IF = r"as (?:if|though)"
 KEEP = (r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain(?:s|ing)?"
         r"|leave(?:s)?|leaving")
 
+# How much, as a small grammar: a small unit said with an optional size ("a tiny bit", "a
+# notch", "a hair"), a hedge ("barely", "ever so slightly"), a fraction ("half as much"); a
+# large amount, an extreme ("max", "all the way", "as far as he can") or a multiple ("twice as
+# wide", "3 times deeper"). A pace's multiple ("twice as fast") is read before, by pace.py.
+_SMALL_UNIT = r"bit|touch|tad|hair|smidge|smidgen|notch|nudge|fraction|skosh|little"
+_AS_FAR = r"(?:much|far|high|low|deep|wide|bent|hard|big|close|straight)"
 STRENGTHS = (
-    ("weak", r"slightly|a (?:little )?bit|a little|somewhat|a touch|a tad|mildly"),
-    ("strong", r"deeply|fully|very|much|a lot|far|really|way|completely|all the way|extremely"
-               r"|as (?:much|far|high) as possible"),
+    ("weak", rf"(?:just |only )?(?:a |one )(?:(?:tiny|teeny|wee|small|little|lil|little tiny|tiny little) )?"
+             rf"(?:{_SMALL_UNIT})"
+             r"|(?:ever so |very |just )?slightly|somewhat|mildly|marginally|(?:just |only )?barely|a little"
+             rf"|half as {_AS_FAR}|a little less|lil"),
+    ("strong", r"deep(?:ly)?|fully|very|much|a lot|lots|loads|tons|heaps|far|really|way|completely"
+               r"|all the way|extremely|totally|hugely|massively|super|properly|seriously"
+               r"|max(?:imum|imally|ed out)?|to the max|as (?:much|far|high|low|deep|wide) as"
+               r" (?:possible|(?:he|she|they|it|you) (?:can|could))"
+               r"|(?:twice|double|triple|thrice|(?:two|three|four|five|\d+) ?(?:times|x))"
+               rf"(?= (?:as {_AS_FAR}|more|further|deeper|higher|lower|wider|closer|straighter)\b)"),
 )
+# A distance said in units ("10 cm lower", "by 5 inches"): the edit moves the measure that far
+# past the source (a MeasureGoal), metres per unit.
+AMOUNT = (r"(?:by )?(\d+(?:\.\d+)?) ?(cm|centimet(?:er|re)s?|mm|millimet(?:er|re)s?|inch(?:es)?"
+          r"|in(?= (?:higher|lower|wider|closer|further|more|less|up|down|apart|forwards?|back)\b)"
+          r"|met(?:er|re)s?|m(?= (?:higher|lower|wider|closer|further|more|less|up|down|apart)\b))")
+UNITS = {"c": 0.01, "m": 0.001, "i": 0.0254}      # by the unit's first letter ("m": mm; metres below)
+METRES = r"met(?:er|re)s?|m"
 
 # Comparative shifts, in levels, per threshold type and strength (default: the other types).
 SHIFT_AMOUNTS = {
@@ -387,7 +417,10 @@ MODIFIERS = {"only": r"only|solely|alone"
                         r"(?= (?:(?:with|using|on) )?(?:(?:the|his|her|your) )?(?:left|right|other|opposite)\b)"
                         # "use the left hand" (no other verb): the named side takes the action over
                         r"|(?:use|using)(?= (?:(?:the|his|her|your) )?(?:left|right) (?:hand|arm|leg|foot|one)s?$)"
-                        r"|(?:switch|swap|chang)\w*(?: over)? to(?= (?:the |his |her )?(?:left|right)\b)"}
+                        r"|(?:switch|swap|chang)\w*(?: (?:it|them|that|this))?(?: over)? to"
+                        r"(?= (?:the |his |her )?(?:left|right)\b)"
+                        # "swap it around, the left hand does it": the next clause says which
+                        r"|(?:switch|swap|flip|revers)\w* (?:it|them|that|this)(?: (?:around|round|up|over))?$"}
 OTHER_SIDE = r"other|opposite"
 # "switch hands", "swap legs": the paired part that does not act takes the action over
 SWITCH = r"switch(?:es|ed|ing)?|swap(?:s|ped|ping)?|trad(?:e|es|ing)|exchang(?:e|es|ing)|chang(?:e|es|ing)"
@@ -414,8 +447,12 @@ IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
 # ("the others", not "the other": "use the other leg" names a side)
 THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|all else|the others|the remainder)"
             r"(?: of (?:it|the (?:clip|motion|animation)))?"
-            r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before))?"
-            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)")
+            r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before"
+            r"|(?:how|the way|like) it (?:is|was)|like before|as they (?:are|were)|(?:how|the way) they (?:are|were)))?"
+            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)"
+            # "nothing else changes", "don't touch anything else": the same, said the other way
+            r"|(?:(?:but|and) )?nothing else(?: (?:changes?|moves?|should (?:change|move)))?"
+            r"|(?:don t|dont|do not) (?:change|touch|move) anything else")
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
             r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
@@ -440,6 +477,19 @@ UNSUPPORTED = (
 SYNONYMS = (
     (r"your|my|our|his|her|their|ur", "the"),      # one determiner for the tables to read
     (r"u", "you"), (r"w", "with"), (r"n", "and"), (r"abt", "about"),   # chat shorthand
+    # a limb curled is bent all the way ("curl the arm"; a curled back leans: EARLY_DIRECTIONS)
+    (r"curl(?:s|ed|ing)?(?= (?:the |both )?(?:left |right )?(?:arms?|elbows?|legs?|knees?)\b)", "fully bend"),
+    # "only halfway up", "part of the way up": an arm raised to the horizontal (HEIGHT)
+    (r"(?:only |just )?(?:half ?way|part ?way|part of the way|half of the way|partially) up", "up to shoulder height"),
+    (r"sink(?:s|ing)?(?: down)?(?: (?:into|in|on))?(?= the (?:knees|legs)\b)", "bend"),
+    (r"(?:(?<=swap )|(?<=switch )|(?<=flip ))(?:l r|l and r|r l|r and l|left right|right left)", "sides"),
+    (r"gimme", "give me"), (r"lemme", "let me"), (r"gonna", "going to"), (r"fwds?", "forward"),
+    (r"bwds?|bkwds?", "backward"), (r"lil", "little"),
+    # "L arm", "R hand only", "L hand not R": the sides' initials (jargon)
+    (r"l(?= (?:hand|arm|leg|foot|knee|elbow|shoulder|hip|side|one|wrist)s?\b)|(?<=not )l$|(?<=not the )l$", "left"),
+    (r"r(?= (?:hand|arm|leg|foot|knee|elbow|shoulder|hip|side|one|wrist)s?\b)|(?<=not )r$|(?<=not the )r$", "right"),
+    # "bend the knee more, both of them": the part, both sides
+    (r"the (hand|arm|leg|foot|knee|elbow|shoulder)s? (.*?) ?(?:both|each) of them", r"both \1s \2"),
     (r"you know|ya know|y know|i mean", ""),                       # chat filler
     (r"noggin|skull|noodle|bonce|nut(?= with)", "head"),
     (r"knock ?kneed", "knees together"),
@@ -489,4 +539,5 @@ over around me himself herself themselves tight tightly um umm uh uhh uhm erm er
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
+must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto
 """.split())
