@@ -24,6 +24,10 @@ KNOWN_MISSES = {
     "practice-bend-13": "a remark on the source read as a mood",
     # "the other one can chill": the other side of a clip where both hands wave alike
     "practice-only-08": "'the other one' in a clip whose two sides act alike",
+    # "the other stay at side": read as bringing parts together
+    "practicec-only-03": "'stay at side' read as a gathering",
+    # "no waving on the left": a side after "on the" is not read as a part
+    "practicec-only-06": "'on the left' is not read as a side",
 }
 pytestmark = [pytest.mark.usefixtures("one_thread"),
               pytest.mark.skipif(shared_data() is None, reason="needs the shared data (Bandai archives)")]

@@ -113,6 +113,7 @@ class Reading:
     text: str
     used: list[tuple[int, int]] = field(default_factory=list)
     understood: list[str] = field(default_factory=list)
+    earlier: tuple[str, ...] = ()     # the sides the clauses before it named ("..., the other stays")
 
     def find(self, pattern: str, what: str | None = None) -> list[re.Match]:
         """Matches that overlap nothing explained yet; they become explained."""
@@ -270,8 +271,10 @@ class Interpreter:
         clause_goals: list[tuple[list, list]] = []    # (goals, the clause's own length changes)
         parts: set[str] = set()
         prefix = None
+        earlier: tuple[str, ...] = ()
         for i, text in enumerate(clauses):
-            c = self.clause_spelled(text, grid, selection, matcher, prefix, wait)
+            c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier)
+            earlier = tuple(dict.fromkeys(earlier + tuple(s for m in c.a.moving for s in m.sides)))
             if c.prefix:                     # only a time or an "instead of": for the next clause
                 if i == len(clauses) - 1:
                     raise self.not_understood(c.r, c.a, [], matcher)
@@ -348,15 +351,15 @@ class Interpreter:
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
 
     def clause_spelled(self, text: str, grid, selection, matcher: IntentMatcher,
-                       prefix: Anchors | None, wait: bool) -> Clause:
+                       prefix: Anchors | None, wait: bool, earlier: tuple[str, ...] = ()) -> Clause:
         """One clause read; one it cannot read is read again with its unknown words respelled
         (spelling.py: "kness", "shoud", "waaay"), and kept only when it is then understood whole."""
         try:
-            return self.clause(Reading(text), grid, selection, matcher, prefix, wait)
+            return self.clause(Reading(text, earlier=earlier), grid, selection, matcher, prefix, wait)
         except EditNotUnderstood as exc:
             for fixed, fixes in SPELLING.respellings(text):
                 try:
-                    c = self.clause(Reading(thesaurus(fixed)), grid, selection, matcher, prefix, wait)
+                    c = self.clause(Reading(thesaurus(fixed), earlier=earlier), grid, selection, matcher, prefix, wait)
                 except EditNotUnderstood:
                     continue
                 c.r.understood[:0] = [f"'{typo}' as '{word}' (spelling)" for typo, word in fixes]
@@ -510,7 +513,7 @@ class Interpreter:
             if m is None or not rest:
                 raise exc from None
             try:
-                c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait,
+                c = self.clause_once(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait,
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
@@ -576,9 +579,9 @@ class Interpreter:
                 continue
             c: Clause | None
             try:
-                c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait)
+                c = self.clause_once(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait)
             except EditNotUnderstood:
-                c = self.aside(Reading(rest), grid, selection, matcher, prefix, wait)
+                c = self.aside(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait)
             if c is not None and not c.prefix and (kinds is None or c.kind in kinds):
                 c.r.understood.append(f"'{m[0]}' (set aside: it says why or how it feels)")
                 return c
@@ -594,6 +597,7 @@ class Interpreter:
             a.timed = a.timed or prefix.timed
             a.replaced = a.replaced or prefix.replaced
             a.modifiers = {**prefix.modifiers, **a.modifiers}
+        self.other_than_earlier(r, a, grid)
         kind = next((name for name, holds in ANCHOR_KINDS if holds(a)), None)
         left = r.leftover()
         partless = kind == "direction" and not a.moving and not any(
@@ -854,7 +858,8 @@ class Interpreter:
                 found.append(Mention(part, sides, m[0], ref is not None, other, one))
         for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?<!each )(?<!one )"
                         rf"(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
-                        rf"(?: one| side(?! of)|(?= instead\b)|(?= (?:{V.STATE_VERBS}|{V.CLAUSE_VERBS})\b)|$)",
+                        rf"(?: one| side(?! of)|(?= (?:instead|only|alone|too|not)\b)"
+                        rf"|(?= (?:{V.STATE_VERBS}|{V.CLAUSE_VERBS})\b)|$)",
                         "body part"):
             part = next((x.part for x in found if x.part.plural), V.PARTS[0])
             other = m["s"] in ("other", "opposite")
@@ -964,6 +969,18 @@ class Interpreter:
             m.other, c.other_side = False, True
             c.r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (the "
                                   f"{V.SIDE_NAMES[acting]} one acts in the source)")
+
+    def other_than_earlier(self, r: Reading, a: Anchors, grid) -> None:
+        """"only the right hand goes up, the other stays down": where the source does not say
+        which side is the other (both act alike), the side not named by the clauses before; what
+        it does is this clause's own (no substitution)."""
+        if len(r.earlier) != 1:
+            return
+        for m in a.moving:
+            if m.other and self.acting_side(Clause(r, a, grid, (0, len(grid))), m.part) is None:
+                m.sides, m.other = (("L",) if r.earlier[0] == "R" else ("R",)), False
+                r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (the other "
+                                    "one was named before)")
 
     def resolve_replaced_side(self, c: Clause) -> None:
         """"instead of waving, hold the hand up": the hand is the one that did what is replaced."""

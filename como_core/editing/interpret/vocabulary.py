@@ -140,7 +140,10 @@ EARLY_DIRECTIONS = (
                      r"|(?:back|spine)(?: (?:all|is|gets|so))? (?:curled|curved|rounded|hunched)(?: (?:up|over))?"
                      r"|(?:curled|curved|rounded|hunched)(?: up)? (?:back|spine)|curl(?:s|ed|ing)? (?:up|over)"),
     ("straighten", r"(?:no|not|don t|dont|do not|never|without|stop) (?:bent|bend(?:s|ing)?|bending)"
-                   r"(?= (?:the |his |her |your |any )?(?:elbows?|knees?|arms?|legs?)\b)"),
+                   r"(?= (?:the |his |her |your |any )?(?:elbows?|knees?|arms?|legs?)\b)"
+                   # "don't let the elbows bend (at all)": the part between the negation and the verb
+                   r"|(?:don t|dont|do not|never|no) (?:let |allow |have |make )?(?:the |his |her |your |any )?"
+                   r"(?:(?:left|right|both) )?(?:elbows?|knees?|arms?|legs?) (?:to )?(?:bend|bending|bent)"),
 )
 # "above shoulder level": the word after a body point that only says "the height of it"
 LEVEL_OF = "|".join(rf"(?<={p} )(?:level|height)|(?<={p}s )(?:level|height)"
@@ -165,7 +168,7 @@ COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "harder
 ANGLE = (r"(?:(?:at|to|about|around|almost|nearly|by|until|till|up to|like) )?(?:a )?(right) angle"
          r"|(?:(?:at|to|about|around|almost|nearly|by|until|till|up to|like) )?(\d+) ?(?:degrees?|degs?|deg)"
          # "knees at 90": a bare number right after a hinge is its angle
-         r"|(?:(?<=knee )|(?<=knees )|(?<=elbow )|(?<=elbows ))(?:at|to) (\d+)"
+         r"|(?:(?<=knee )|(?<=knees )|(?<=elbow )|(?<=elbows )|(?<=bend )|(?<=bent )|(?<=flex ))(?:at|to) (\d+)"
          r"(?! ?(?:s|secs?|seconds?|frames?|steps?|percent|times|x|cm|mm|m|inch\w*)\b)")
 RIGHT_ANGLE = 90.0
 HINGE_PARTS = ("knee", "elbow")   # an angle said of these with no verb is a bend to it
@@ -216,10 +219,11 @@ _SMALL_UNIT = r"bit|touch|tad|hair|smidge|smidgen|notch|nudge|fraction|skosh|lit
 _AS_FAR = r"(?:much|far|high|low|deep|wide|bent|hard|big|close|straight)"
 STRENGTHS = (
     ("weak", rf"(?:just |only )?(?:a |one )(?:(?:tiny|teeny|wee|small|little|lil|little tiny|tiny little) )?"
-             rf"(?:{_SMALL_UNIT})"
+             rf"(?:{_SMALL_UNIT})|(?:a |the )?(?:very )?(?:slight|gentle|subtle|mild|soft|small)(?= \w+)"
              r"|(?:ever so |very |just )?slightly|somewhat|mildly|marginally|(?:just |only )?barely|a little"
              rf"|half as {_AS_FAR}|a little less|lil"),
-    ("strong", r"deep(?:ly)?|fully|very|much|a lot|lots|loads|tons|heaps|far|really|way|completely"
+    ("strong", r"a (?:good|fair|big|huge|great|whole|decent) (?:bit|deal|amount|lot|chunk)"
+               r"|deep(?:ly)?|fully|very|much|a lot|lots|loads|tons|heaps|far|really|way|completely"
                r"|all the way|extremely|totally|hugely|massively|super|properly|seriously"
                r"|max(?:imum|imally|ed out)?|to the max|as (?:much|far|high|low|deep|wide) as"
                r" (?:possible|(?:he|she|they|it|you) (?:can|could))"
@@ -423,7 +427,8 @@ MODIFIERS = {"only": r"only|solely|alone"
                         r"|(?:switch|swap|flip|revers)\w* (?:it|them|that|this)(?: (?:around|round|up|over))?$"}
 OTHER_SIDE = r"other|opposite"
 # "switch hands", "swap legs": the paired part that does not act takes the action over
-SWITCH = r"switch(?:es|ed|ing)?|swap(?:s|ped|ping)?|trad(?:e|es|ing)|exchang(?:e|es|ing)|chang(?:e|es|ing)"
+SWITCH = r"switch(?:es|ed|ing)?|swap(?:s|ped|ping)?|trad(?:e|es|ing)|exchang(?:e|es|ing)|chang(?:e|es|ing)" \
+         r"|flip(?:s|ped|ping)?"
 # "replace the wave with a bow", "swap the right arm for the left": what follows is replaced
 REPLACE = r"replac(?:e|es|ed|ing)|substitut(?:e|es|ing)|swap(?:s|ped|ping)?|trad(?:e|es|ing)" \
           r"|exchang(?:e|es|ing)"
@@ -450,6 +455,10 @@ THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|a
             r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before"
             r"|(?:how|the way|like) it (?:is|was)|like before|as they (?:are|were)|(?:how|the way) they (?:are|were)))?"
             r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)"
+            # "leave the left arm alone": a part the plan does not name is held anyway
+            r"|(?:keep|leave|let) (?:the |his |her )?(?:(?:left|right|other|both) )?"
+            r"(?:one|hands?|arms?|legs?|feet|foot|head)"
+            r" (?:alone|as (?:it|they) (?:is|are|was|were)|untouched|unchanged|the same|be)"
             # "nothing else changes", "don't touch anything else": the same, said the other way
             r"|(?:(?:but|and) )?nothing else(?: (?:changes?|moves?|should (?:change|move)))?"
             r"|(?:don t|dont|do not) (?:change|touch|move) anything else")
@@ -483,6 +492,19 @@ SYNONYMS = (
     (r"(?:only |just )?(?:half ?way|part ?way|part of the way|half of the way|partially) up", "up to shoulder height"),
     (r"sink(?:s|ing)?(?: down)?(?: (?:into|in|on))?(?= the (?:knees|legs)\b)", "bend"),
     (r"(?:(?<=swap )|(?<=switch )|(?<=flip ))(?:l r|l and r|r l|r and l|left right|right left)", "sides"),
+    (r"in stead", "instead"),
+    # "give the wave to the left hand": that side takes it over
+    (r"(?:giv|hand|pass|mov|shift|transfer)(?:e|es|ed|ing|s)? (?:the |that |this )?(?:\w+ )?(?:wave|waving|raise"
+     r"|raising|kick|kicking|punch|punching|lift|lifting|motion|move|movement|action) (?:over )?to"
+     r"(?= (?:the |his |her )?(?:left|right|other|opposite)\b)", "switch to"),
+    # "the wrong hand": the other one; "..., should be the right": that side, instead
+    (r"wrong(?= (?:hand|arm|leg|foot|side|one)s?\b)", "other"),
+    (r"(?:it )?(?:should|must|has to|ought to) (?:be|have been|use) (?=the (?:left|right)\b)", "instead "),
+    # "don't touch the left arm": it stays as it is (THE_REST)
+    (r"(?:don t|dont|do not|never) (?:touch|change|mess with|alter) (the |his |her )?"
+     r"((?:left|right) (?:hand|arm|leg|foot)s?)", r"leave the \2 alone"),
+    # "deeper on the bow": the bow is what goes deeper
+    (r"(deeper|lower|further|farther) (?:on|in|with|for|during|of) the bow(?:ing)?", r"bow \1"),
     (r"gimme", "give me"), (r"lemme", "let me"), (r"gonna", "going to"), (r"fwds?", "forward"),
     (r"bwds?|bkwds?", "backward"), (r"lil", "little"),
     # "L arm", "R hand only", "L hand not R": the sides' initials (jargon)
@@ -539,5 +561,5 @@ over around me himself herself themselves tight tightly um umm uh uhh uhm erm er
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
-must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto
+must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto flip
 """.split())
