@@ -705,7 +705,7 @@ class Interpreter:
                 continue
             m = matcher.match(text, words, among=lambda it, intent=intent: it is intent)
             # a pose the clause is not closest to explains a word only when clearly close to it
-            if all(m.explains(w) and (w in m.intent_words or m.word_scores[w] >= POSE_WORD_MIN)
+            if all(m.explains(w) and (w in m.intent_words or m.word_scores.get(w, 0.0) >= POSE_WORD_MIN)
                    for w in words):
                 return m
         return top if fit else None
@@ -1437,7 +1437,9 @@ class Interpreter:
         hinges = []
         for m in c.a.moving:
             for joint in m.part.joints:
-                kind = joint.split("_", 1)[1]
+                kind = joint.partition("_")[2]
+                if not kind:                  # spine, neck, head: no sided hinge
+                    continue
                 for side in m.sides:
                     cat = self.edits.by_name.get(("angle", f"{side}-{kind}"))
                     if cat is not None and cat not in hinges:
