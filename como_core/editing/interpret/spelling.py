@@ -19,6 +19,7 @@ import re
 MIN_LENGTH = 5        # shorter words are respelled only when stretched ("sooo") or run together
                       # ("alot"): "skid" is one letter from "skip", "slid" and "said"
 MAX_TRIES = 6         # respelled clauses tried, closest first
+RUN_ON = ("a", "in", "on", "at", "to")        # the small words typed onto the next ("backflip" is no typo)
 STRETCH = re.compile(r"([a-z])\1{2,}")          # a letter said three times or more
 
 
@@ -55,9 +56,9 @@ def candidates(word: str, known: frozenset[str]) -> list[str]:
         found += [w for w in (STRETCH.sub(r"\1", word), STRETCH.sub(r"\1\1", word)) if w in known]
         if not found:
             found += candidates(STRETCH.sub(r"\1", word), known)[:1]
-    if len(word) >= 4:                          # "alot", "abit": two words run together
-        found += [f"{word[:i]} {word[i:]}" for i in range(1, len(word) - 2)
-                  if word[:i] in known and word[i:] in known and (i >= 3 or word[:i] == "a")]
+    if len(word) >= 4:                          # "alot", "abit", "infront": a small word run on
+        found += [f"{word[:i]} {word[i:]}" for i in range(1, 3)
+                  if word[:i] in RUN_ON and word[i:] in known]
     if len(word) >= MIN_LENGTH:
         near = sorted(_edits(word) & known, key=lambda w: (w[0] != word[0], abs(len(w) - len(word)), w))
         found += [w for w in near if len(w) >= MIN_LENGTH - 1]     # "elbos": elbow

@@ -493,6 +493,7 @@ SYNONYMS = (
     (r"sink(?:s|ing)?(?: down)?(?: (?:into|in|on))?(?= the (?:knees|legs)\b)", "bend"),
     (r"(?:(?<=swap )|(?<=switch )|(?<=flip ))(?:l r|l and r|r l|r and l|left right|right left)", "sides"),
     (r"in stead", "instead"),
+    (r"flip(?:s|ped|ping)?(?= (?:the |which )?(?:hand|arm|leg|foot|side)s?\b)", "switch"),   # "flip which hand waves"
     # "give the wave to the left hand": that side takes it over
     (r"(?:giv|hand|pass|mov|shift|transfer)(?:e|es|ed|ing|s)? (?:the |that |this )?(?:\w+ )?(?:wave|waving|raise"
      r"|raising|kick|kicking|punch|punching|lift|lifting|motion|move|movement|action) (?:over )?to"
@@ -561,5 +562,5 @@ over around me himself herself themselves tight tightly um umm uh uhh uhm erm er
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
-must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto flip
+must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto
 """.split())
