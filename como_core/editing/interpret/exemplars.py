@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .moods import MOODS
 from .poses import POSES
 
 
@@ -108,13 +109,8 @@ INTENTS: tuple[Intent, ...] = (
     _i("faster", "speed", "faster; speed up; more quickly; hurry; accelerate; rush;"
        " at a quicker pace; increase the speed; pick up the pace; step on it; get a move on;"
        " up the tempo; briskly; in a hurry; double time; zip through it", factor=1 / 1.75),
-    _i("energetic", "mood", "energetic; with more energy; lively; excited; happy and bouncy;"
-       " vigorous; enthusiastic", mood="energetic"),
-    _i("tired", "mood", "tired; exhausted; sad; sluggish; weary; drained of energy; sleepy",
-       mood="tired"),
-    _i("calm", "mood", "calm; relaxed; gentle; smooth; peaceful; graceful; soft", mood="calm"),
-    _i("angry", "mood", "angry; aggressive; furious; forceful; mad; rage", mood="angry"),
-    _i("cautious", "mood", "cautious; sneaky; careful; stealthy; tiptoe; creep", mood="cautious"),
+    # -- moods: their own descriptions (moods.py)
+    *(Intent(m.name, "mood", m.exemplars, {"mood": m.name}) for m in MOODS if m.exemplars),
     _i("mirror", "mirror", "mirror the motion; swap left and right; flip the sides;"
        " do it with the opposite side"),
     _i("pause", "pause", "pause; wait a moment; hold still for a moment; freeze for a second;"

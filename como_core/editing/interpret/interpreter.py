@@ -355,7 +355,16 @@ class Interpreter:
                     s = Step(Operation("time_stretch", dict(s.op.args, factor=f)),
                              f"{merged[key].label}; {s.label} (together {f:.2g}x as long)")
                 merged[key] = s
-        return rest + sorted([*merged.values(), *resize], key=lambda s: -s.op.args["start"])
+        placed: list[Step] = []
+        for s in sorted([*merged.values(), *resize], key=lambda s: -s.op.args["start"]):
+            # a window that overlaps one already resized (a stretch inside another's window)
+            # ends where that resize moved its end (the grid is shorter or longer by then)
+            inside = [p.op for p in placed if p.op.args["start"] < s.op.args.get("end", -1)]
+            if inside and s.op.name != "insert_steps":
+                end = moved_step(s.op.args["end"], inside, end=True)
+                s = Step(Operation(s.op.name, dict(s.op.args, end=max(end, s.op.args["start"] + 1))), s.label)
+            placed.append(s)
+        return rest + placed
 
     # -- one clause -----------------------------------------------------------------------------
 
@@ -746,13 +755,17 @@ class Interpreter:
         # who does it: a pronoun, or the limb itself ("while the hand is waving")
         who = (r"(?:(?:he|she|they|it|the person|the figure|the man|the woman|the character"
                r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
-               r"(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps )?"
+               r"(?:to )?(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps "
+               r"|start |begin )?"
                r"(?:to |on )?")
-        what = (r"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)"
-                r"(?: up)?)?(?: hello| goodbye| bye| hi| around)?")
+        # the limb a one-sided action is done with ("while raising the hand"); after a walk or
+        # a turn a limb starts the edit ("while he walks the arms swing more")
+        limb = r"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)(?: up)?)?"
+        what = r"(?: hello| goodbye| bye| hi| around)?"
         out = []
         for sign in D.SIGNS:
-            for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern}){what}",
+            obj = (limb if sign.sided else "") + what
+            for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern}){obj}",
                             f"time: {sign.name}"):
                 try:
                     steps = D.action_steps(grid, sign, self.codebook)
@@ -841,8 +854,16 @@ class Interpreter:
             if (m := r.find(pattern, "speed")):
                 factor = float(rule(m[0]))
                 break
+        rate = None if factor is not None else next(
+            (PACE.rate(m) for m in r.find(PACE.RATE, "speed: a rate")), None)
         if factor is None:
             factor = self.pace_words(r)
+        if rate is not None and rate > 0:
+            # a rate beside a pace word is its amount ("slow the wave 2x": twice as slow);
+            # alone, a player's rate ("2x": twice as fast, "0.5x": half speed)
+            slow = factor is not None and factor > 1
+            factor = max(rate, 1 / rate) if slow else (
+                min(rate, 1 / rate) if factor is not None else 1 / rate)
         if factor is not None:
             r.find(PACE.PACE, "speed")       # "at a relaxed pace": the pace noun says nothing more
         return factor

@@ -4,6 +4,8 @@ Three tables, read in this order (the first that matches decides):
 
 1. ``MULTIPLES``: a stated amount — "3 times faster", "2x speed", "twice as long", "in half the
    time", "50 percent slower" (the clause's "%" was dropped with the other punctuation).
+   ``RATE``: a bare playback rate ("2x", "at 0.5x", "x1.5"): a rate by itself, an amount beside
+   a pace word ("slow the wave 2x" is twice as slow, not twice as fast).
 2. ``SPEEDS``: the words of a pace, as families rather than single words — the pace itself
    turned up or down ("pick up the pace", "lower the tempo", "at a brisker pace"), the plain
    comparatives and their synonyms ("quicker", "briskly", "slow-mo", "at a crawl"), and those
@@ -34,7 +36,7 @@ def strengthened(factor: float, strength: str) -> float:
     scaled = factor ** STRENGTH[strength]
     return max(scaled, min(factor, FASTEST_BY_WORDS))
 
-PACE = r"pace|tempo|speed|rhythm|rate|cadence"
+PACE = r"pace|tempo|speed|rhythm|rate|cadence|play ?back(?: speed| rate)?"
 _COUNT = r"\d+(?:\.\d+)?|two|three|four|five|six|seven|eight|nine|ten"
 _WORDS = {"two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8,
           "nine": 9, "ten": 10, "twice": 2, "double": 2, "triple": 3, "half": 0.5}
@@ -58,10 +60,21 @@ MULTIPLES = (
      lambda m: 0.5),
     (rf"twice as (?:slow(?:ly)?|long)|(?:at )?half (?:the )?(?:{PACE})|half as (?:fast|quick(?:ly)?)",
      lambda m: 2.0),
+    # music's "double time" and "half time": the beat twice and half as fast
+    (r"(?:at |in )?double[- ]?time", lambda m: 0.5),
+    (r"(?:at |in )?half[- ]?time", lambda m: 2.0),
     (rf"(?P<n>\d+) ?(?:percent |per cent )?(?P<w>{_QUICK}|{_SLOW})",
      lambda m: (1 / (1 + _count(m["n"]) / 100)) if re.fullmatch(_QUICK, m["w"])
      else 1 + _count(m["n"]) / 100),
 )
+
+# a bare playback rate: "2x", "at 0.5x", "x1.5", "1.5 x speed" (a video player's rate)
+RATE = r"(?:at |by )?(?:(?P<n>\d+(?:\.\d+)?) ?x|x ?(?P<n2>\d+(?:\.\d+)?))(?: (?:speed|the speed|faster))?"
+
+
+def rate(m) -> float:
+    return float(m["n"] or m["n2"])
+
 
 _UP = r"pick(?:s|ed|ing)? up|up|increas(?:e|es|ed|ing)|rais(?:e|es|ed|ing)|boost(?:s|ed|ing)?" \
       r"|quicken(?:s|ed|ing)?|ramp(?:s|ed|ing)? up|crank(?:s|ed|ing)? up"
@@ -74,6 +87,15 @@ SPEEDS = (
     # turned around: "less hurried", "not so fast"
     (rf"(?:less|not (?:so|as|too)) (?:{_QUICK}|hurried(?:ly)?|rushed|brisk(?:ly)?)", SLOWER),
     (rf"(?:less|not (?:so|as|too)) {_SLOW}", FASTER),
+    # a hurry denied: "no rush", "don't rush it", "without hurrying"
+    (r"(?:no|don t|dont|do not|never|without|not|no need to) (?:be )?(?:rush(?:ing|ed)?|hurr(?:y|ying|ied))"
+     r"|in no (?:rush|hurry)|not in a (?:rush|hurry)", SLOWER),
+    # a ramp: the pace building up or winding down over the window
+    (r"ramp(?:s|ed|ing)? (?:it )?up|build(?:s|ing)? up (?:the )?(?:speed|pace|momentum)"
+     r"|gather(?:s|ing)? (?:speed|pace|momentum)|pick(?:s|ed|ing)? up (?:speed|momentum)"
+     r"|gain(?:s|ing)? (?:speed|momentum)", FASTER),
+    (r"ramp(?:s|ed|ing)? (?:it )?down|wind(?:s|ing)? down|taper(?:s|ed|ing)? off|los(?:e|es|ing) (?:speed|momentum)",
+     SLOWER),
     # the pace itself, turned up or down, or said to be another
     (rf"(?:{_UP}) {_THE}(?:{PACE})|{_THE}(?:faster|quicker|brisk(?:er)?|higher|rapid|swift"
      rf"|speedier|hurried) (?:{PACE})", FASTER),
@@ -100,6 +122,9 @@ SPLIT_VERBS = (
 SPLIT_GAP = 3             # words a split verb's particle may come after it
 
 # "he's rushing", "it feels sluggish", "she is too slow": what is wrong with the source
-COMMENT = (r"(?:he|she|it|they|this|that) (?:s|is|are|feels|looks|seems|was|goes)"
-           r"(?: (?:a bit|kind of|kinda|too|so|very|way|really|a little))? "
-           rf"(?:{_QUICK}|{_SLOW}|rush(?:ing|ed)|hurr(?:ying|ied)|sluggish|dragg?ing|laggy|lagging)")
+_WRONG = rf"(?:{_QUICK}|{_SLOW}|rush(?:ing|ed)|hurr(?:ying|ied)|sluggish|dragg?ing?|laggy|lagging)"
+_DEGREE = r"(?:a bit|kind of|kinda|too|so|very|way|really|a little)"
+# after a noun ("the kick's too rushed") only with a degree word, and the noun stays to be read:
+# the remark is about the kick ("the end is faster" says what is wanted)
+COMMENT = (rf"(?:he|she|it|they|this|that) (?:s|is|are|feels|looks|seems|was|goes)(?: {_DEGREE})? {_WRONG}"
+           rf"|(?<=\w )(?:s|is|are|feels|looks|seems|was|goes) (?:way )?{_DEGREE} {_WRONG}")

@@ -56,12 +56,14 @@ Rule = Callable[[re.Match, int], When]
 TIME_PHRASES: tuple[tuple[str, Rule], ...] = (
     (rf"(?:from|between) {NUMBER} ?{UNIT}? ?(?:to|and|until|till) {NUMBER} ?{UNIT}",
      lambda m, L: When(m[0], steps(m[1], m[2] or m[4]), steps(m[3], m[4]))),
-    (rf"(?:(?:for|during|in|over|within) )?the first (?:{NUMBER} ?)?{UNIT}",
-     lambda m, L: When(m[0], 0, steps(m[1] or "1", m[2]))),
-    (rf"(?:(?:for|during|in|over|within) )?the (?:last|final) (?:{NUMBER} ?)?{UNIT}",
-     lambda m, L: When(m[0], L - steps(m[1] or "1", m[2]), L)),
+    # ("last 1s", terse, without its "the": a number says it is a span)
+    (rf"(?:(?:for|during|in|over|within) )?(?:the first (?:{NUMBER} ?)?|first {NUMBER} ?){UNIT}",
+     lambda m, L: When(m[0], 0, steps(m[1] or m[2] or "1", m[3]))),
+    (rf"(?:(?:for|during|in|over|within) )?(?:the (?:last|final) (?:{NUMBER} ?)?|(?:last|final) {NUMBER} ?){UNIT}",
+     lambda m, L: When(m[0], L - steps(m[1] or m[2] or "1", m[3]), L, anchor_end=True)),
     # "from the start", "to the end": the clip's own ends, no window of their own
-    (r"(?:from|since) the (?:very )?(?:start|beginning)|(?:to|until|till) the (?:very )?end",
+    (r"(?:from|since) the (?:very )?(?:start|beginning)|(?:to|until|till) the (?:very )?end"
+     r"|after ?wards?|after that|thereafter|after$",      # "idle after": from there on
      lambda m, L: When(m[0])),
     (r"(?:(?:in|for|during) )?the first half",
      lambda m, L: When(m[0], 0, L // 2)),
@@ -70,7 +72,7 @@ TIME_PHRASES: tuple[tuple[str, Rule], ...] = (
      lambda m, L: When(m[0], L // 2)),
     # "for a moment", "a beat": a short while, a second
     (r"for (?:a|one) (?:moment|beat|bit|little while|sec|second or so|while)|(?:for )?a split second"
-     r"|momentarily|briefly",
+     r"|momentarily|briefly|(?:a|one|some) (?:short |brief |little )?(?:moment|while|sec)s?",
      lambda m, L: When(m[0], duration=STEPS_PER_SECOND)),
     (rf"(?:after|from|starting at|beginning at|at|by) {NUMBER} ?{UNIT}(?: on)?",
      lambda m, L: When(m[0], steps(m[1], m[2]))),
@@ -79,16 +81,22 @@ TIME_PHRASES: tuple[tuple[str, Rule], ...] = (
     (rf"for (?:about |around |roughly )?{NUMBER} ?{UNIT}",
      lambda m, L: When(m[0], duration=steps(m[1], m[2]))),
     (r"(?:(?:at|in|near|towards?|during|for|through) )?the (?:very )?(?:start|beginning|opening)"
+     r"|(?:at|near|towards?) (?:start|beginning)"
      r"(?: (?:part|bit|section|moments?))?|the (?:first|early|opening) (?:part|bit|section|moments?)"
      r"|at first|initially|to begin with|to start with|early on",
      lambda m, L: When(m[0], 0, _third(L))),
     (r"(?:(?:at|in|near|towards?|during|for|through) )?the (?:very )?(?:end|ending|finish)"
+     r"|(?:at|near|towards?|by) (?:end|finish)"
      r"(?: (?:part|bit|section))?|the (?:last|final|closing) (?:part|bit|section|moments?|stretch)"
      r"|finally|at last|in the end",
      lambda m, L: When(m[0], L - _third(L), L, anchor_end=True)),
     (r"(?:in|at|around|during|for|through) the middle(?: (?:part|bit|section))?"
-     r"|mid ?way(?: through)?|the middle (?:part|bit|section)",
+     r"|mid ?way(?: through)?|the middle (?:part|bit|section)"
+     r"|(?:at |in )?mid(?: ?point| (?:clip|motion|animation|section|walk|run|take))?",
      lambda m, L: When(m[0], L // 3, max(L // 3 + 1, L - L // 3))),
+    # a bare span ("1s idle hold"), said after every phrase that gives it a place
+    (r"(\d+(?:\.\d+)?) ?(seconds?|secs?|s)(?: long)?",
+     lambda m, L: When(m[0], duration=steps(m[1], m[2]))),
     (r"throughout|the whole (?:time|clip|motion|way|thing)|all (?:the )?time"
      r"|the entire (?:time|clip|motion)|all along|always|constantly|at all times"
      r"|(?:in|for|during) this (?:bit|part|section|clip)",

@@ -201,6 +201,7 @@ KEEP = (r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain
 STRENGTHS = (
     ("weak", r"slightly|a (?:little )?bit|a little|somewhat|a touch|a tad|mildly"),
     ("strong", r"deeply|fully|very|much|a lot|far|really|way|completely|all the way|extremely"
+               r"|super|extra|incredibly|totally|hella|mega|massively"
                r"|as (?:much|far|high) as possible"),
 )
 
@@ -342,7 +343,12 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 # Chat shorthand, written out before anything else reads the text (pattern, replacement).
 SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
-             (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"))
+             (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"),
+             # contractions typed without their apostrophe ("hes waving", "its too quick")
+             (r"\b(he|she|that|what)s\b", r"\1 s"),
+             (r"\bits\b(?= (?:too|so|very|way|really|kinda|kind of|a bit|a little|not|just|like"
+              r"|\w+ing|\w+in)\b)", "it s"),
+             (r"\bfwd\b", "forward"), (r"\bbwd\b", "backward"), (r"\b(?:bc|cuz|coz)\b", "because"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
 PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
                  r" \w+(?: \w+)?) (?P<particle>out|away|off)\b(?=\s*(?:$|[,;.]|and\b|then\b|but\b))")
@@ -365,7 +371,26 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
         r"|come(?:s)? to (?:a )?(?:complete |full |dead |total )?(?:stop|halt|standstill|rest)"
         r"|stand(?:s|ing)? still"
         r"|stop(?:s|ped|ping)? (?:and )?stand(?:s|ing)?(?: still)?|stay(?:s)? (?:in place|put)"
-        r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place")
+        r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place"
+        # a stop said with its manner: "hard stop", "a full stop", "an abrupt stop"
+        r"|(?:an? )?(?:hard|full|complete|total|sudden|abrupt|clean|quick|proper) stop"
+        # motion denied: "not move anymore", "without moving", "no moving", "don't budge"
+        # (a part named after it moves no more: "don't move the left arm" takes its motion away)
+        r"|(?:not|never|don t|dont|do not|does not|doesn t|without|no) "
+        r"(?:\w+ )?(?:mov(?:e|es|ing)|budg(?:e|es|ing)|stir(?:s|ring)?)"
+        r"(?! (?:(?:the|his|her|its|their|both|left|right) )*(?:arms?|hands?|legs?|feet|foot|head|knees?|elbows?"
+        r"|torso|wrists?|shoulders?|hips?))"
+        r"(?: (?:any ?more|any longer|at all|again|more|after ?wards?|from (?:the|that|this) (?:spot|place)))?"
+        # standing where it is: "stand there", "stay there", "stay on the spot", "keep still"
+        r"|(?:stand(?:s|ing)?|stay(?:s|ing)?|wait(?:s|ing)?|remain(?:s|ing)?) (?:right )?(?:there|around|idle)"
+        r"|stay(?:s|ing)? (?:on|in|at) the (?:same )?(?:place|spot)"
+        r"|(?:keep(?:s|ing)?|hold(?:s|ing)?|remain(?:s|ing)?|be|stay(?:s|ing)?) (?:still|motionless|stationary)"
+        r"|motionless|stationary|(?:go(?:es)? |stay(?:s)? |be |an? )?idle(?: (?:pose|stance|loop))?"
+        r"|plant(?:s|ed|ing)?(?: (?:the |both )?feet)? (?:and )?(?:stay|stays|stand|stands|stop|stops)"
+        r"(?: (?:put|there|still))?|(?:the |both )?feet planted|plant(?:s|ed|ing)? (?:the |both )?feet"
+        # game engines: the root's motion zeroed
+        r"|(?:zero|kill|lock|freeze|no|stop|remove) (?:the )?root"
+        r"(?: (?:motion|velocity|movement|translation|speed))?")
 
 # Words that change what an edit means (issue 10, class 1): each is read, never ignored.
 #   instead: the named part takes the action, the part that did it stops;
@@ -407,6 +432,7 @@ PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|
          r"|(?:a |an )(?:short |brief |little |quick |small )?rest)"
          r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
+PAUSE = PAUSE.replace("freez(?:e|es|ing)", "freez(?:e|es|ing)(?! cold)")    # "freezing cold": a mood
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 # where it already is: "wait a bit on the spot" (no edit of its own; "stay in place" is a STOP)
 IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
@@ -467,6 +493,8 @@ SYNONYMS = (
      r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+    # a comparative said with "more" ("swing the arms more big"): the "more" alone says it
+    (r"more (?:big|large|huge)|(?<=swing )(?:bigger|larger)|(?<=swings )(?:bigger|larger)", "more"),
 )
 
 # Words that carry no edit of their own.
@@ -489,4 +517,6 @@ over around me himself herself themselves tight tightly um umm uh uhh uhm erm er
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
+lol lmao haha hehe heh omg idk btw tbh imo fyi xd pleeease pleease sth smth must gotta shall might may
+afterwards afterward thereafter
 """.split())
