@@ -399,9 +399,12 @@ def test_tired_stoops_and_slows_down(walk):
 
 def test_sneaking_crouches_on_every_frame(walk):
     plan, _ = run("sneak along quietly", walk)
-    knees = {g.category for g in plan.goals if isinstance(g, MeasureGoal)}
-    assert knees == {cid("angle", "L-knee"), cid("angle", "R-knee")}
-    assert all(g.direction == -1 and g.margin >= 10 for g in plan.goals)   # smaller angle: bent
+    knees = [g for g in plan.goals if isinstance(g, MeasureGoal) and g.category in
+             (cid("angle", "L-knee"), cid("angle", "R-knee"))]
+    assert len(knees) == 2 and all(g.direction == -1 and g.margin >= 10 for g in knees)  # bent
+    # and leaning into it: the neck ahead of the pelvis, over the same steps
+    (lean,) = [g for g in plan.goals if isinstance(g, MeasureGoal) and g.category == cid("relpos_z", "neck vs pelvis")]
+    assert lean.direction == 1 and lean.steps == knees[0].steps
 
 
 def test_less_energetic_inverts_the_mood(walk):

@@ -154,6 +154,8 @@ class Anchors:
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
     rest: bool = False            # "keep the rest": what the plan's parts hold anyway
+    goes_on: bool = False         # "then resume the walk": the motion goes on as it was
+    holds: bool = False           # "and holds it for a beat": the stop before it, held
 
     @property
     def moving(self) -> list:
@@ -208,6 +210,8 @@ ANCHOR_KINDS = (
     ("substitute", lambda a: ("instead" in a.modifiers or any(m.other for m in a.moving))
                              and a.moving),                        # "use the left hand instead"
     ("restrict", lambda a: "only" in a.modifiers and a.moving),        # "only the right hand"
+    # "hold pose at end", nothing else said: the body holds still (after a stop: that stop)
+    ("stop", lambda a: a.holds and not (a.moving or a.actions or a.directions or a.contacts)),
 )
 
 
@@ -261,6 +265,7 @@ class Interpreter:
         clause_goals: list[tuple[list, list]] = []    # (goals, the clause's own length changes)
         parts: set[str] = set()
         prefix = None
+        last = None                          # the kind of the clause before
         for i, text in enumerate(clauses):
             c = self.clause(Reading(text), grid, selection, matcher, prefix, wait)
             if c.prefix:                     # only a time or an "instead of": for the next clause
@@ -269,6 +274,9 @@ class Interpreter:
                 prefix, understood = c.a, understood + c.r.understood
                 continue
             prefix = None
+            # "stops dead ... and holds it for a beat": the hold is the stop said before it
+            if c.a.holds and c.kind == "stop" and not c.a.stop and last in ("stop", "pause"):
+                c.idle = True
             if c.idle:
                 understood += c.r.understood
                 continue
@@ -279,6 +287,7 @@ class Interpreter:
                    for st in c.steps if st.op.name in RESIZES]
             steps += [st for st in c.steps if st.op.name != "time_stretch"
                       or (st.label, st.op.name, repr(st.op.args)) not in said]
+            last = c.kind
             windows.append(c.window)
             understood += c.r.understood
             notes += c.notes
@@ -371,7 +380,10 @@ class Interpreter:
     def read(self, r: Reading, grid: np.ndarray, selection) -> Anchors:
         """The anchors of one clause, in reading order (what one table takes, the next cannot)."""
         L = len(grid)
+        goes_on = bool(r.find(V.CONTINUES, "the motion goes on as it was"))   # before "after he walks"
         whens = self.action_times(r, grid)
+        # "he never gets going": the whole clip (a stop)
+        whens += [When(m[0], 0, L) for m in r.find(V.NEVER_STARTS, "stop: the whole clip")]
         whens += [rule(m, L) for pattern, rule in TIME_PHRASES for m in r.find(pattern, "time")]
         try:
             said = resolve(whens, L)
@@ -388,7 +400,8 @@ class Interpreter:
                      if (ms := r.find(pattern, f"{name}"))}
         if replaced is not None:
             modifiers.setdefault("instead", 0)
-        stop = bool(r.find(V.STOP, "stop"))
+        stop = bool(r.find(V.STOP, "stop")) or any(w.phrase and _regex(V.NEVER_STARTS).fullmatch(w.phrase)
+                                                  for w in whens)
         early = [V.VERB_DIRECTIONS[name] for name, pattern in V.EARLY_DIRECTIONS
                  if r.find(pattern, f"direction: {name}")]
         angle = next((V.RIGHT_ANGLE if m[1] else float(m[2]) for m in r.find(V.ANGLE, "angle")), None)
@@ -404,7 +417,7 @@ class Interpreter:
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
             stop=stop, cut=bool(r.find(V.CUT, "cut")),
             stop_verb=bool(r.find(V.STOP_VERB, "stop")), remove=bool(r.find(V.REMOVE, "remove")),
-            moods=[mood for mood in MOODS.MOODS if r.find(mood.pattern, f"mood: {mood.name}")],
+            moods=(found_moods := self.moods_of(r))[0],
             contacts=self.contacts(r), mentions=self.mentions(r), speed=self.speed(r),
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
@@ -412,6 +425,10 @@ class Interpreter:
         if a.mirror:
             r.find(V.MIRROR_SIDES, "mirror")
         a.rest = rest
+        a.goes_on = goes_on
+        if a.moods:
+            r.find(MOODS.APPEARS, "how it looks")       # "make him look happy": no gaze
+        a.holds = bool(r.find(V.HOLD_IT, "held"))
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
@@ -426,6 +443,7 @@ class Interpreter:
         a.markers += [-1] if fewer else []
         a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
         a.markers += [-1] if too else []
+        a.markers += [-1] if found_moods[1] else []               # "not so sad" alone: less sad
         a.degrees = angle
         a.doing = doing
         a.height = height
@@ -593,6 +611,16 @@ class Interpreter:
             else:
                 match = None
         unknown = [w for w in left if w in NEVER_GUESSED or match is None or not match.explains(w)]
+        if unknown and kind is not None and matcher.ready and not a.unsupported \
+                and not set(unknown) & NEVER_GUESSED:
+            # words the reading does not need ("stop dead at fr 60", "for the vtuber model lol")
+            idle = matcher.weightless(r.text, unknown)
+            if len(idle) == len(unknown):
+                r.understood += [f"'{w}' (no edit of its own: the clause means the same without it)"
+                                 for w in idle]
+                unknown = []
+        if not unknown and kind is None and a.goes_on and not a.mentions:
+            return Clause(r, a, grid, (0, len(grid)), idle=True)   # "then let the last third play as it is"
         if not unknown and kind is None and (a.said or a.replaced or a.modifiers) \
                 and not (a.mentions or a.unsupported):
             return Clause(r, a, grid, (0, len(grid)), prefix=True)
@@ -753,7 +781,7 @@ class Interpreter:
                 r"|the moment|as soon as|in the middle of|at|on"
                 r"|(?:the |that )?(?:bit|part|moment|section|time) (?:where|when))")
         # who does it: a pronoun, or the limb itself ("while the hand is waving")
-        who = (r"(?:(?:he|she|they|it|the person|the figure|the man|the woman|the character"
+        who = (r"(?:(?:he|she|they|it|you|we|i|the person|the figure|the man|the woman|the character"
                r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
                r"(?:to )?(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps "
                r"|start |begin )?"
@@ -792,6 +820,15 @@ class Interpreter:
                 else:
                     out.append(When(m[0], s, e))
         return out
+
+    @staticmethod
+    def moods_of(r: Reading) -> tuple[list, bool]:
+        """The moods a clause names, and whether they are only the ones it says it does not
+        want ("not so sad": left out beside another mood, alone a mood turned down)."""
+        unwanted = [m for m in MOODS.MOODS
+                    if r.find(rf"{MOODS.NEGATED}(?:{m.pattern})", f"mood not wanted: {m.name}")]
+        wanted = [m for m in MOODS.MOODS if r.find(m.pattern, f"mood: {m.name}")]
+        return (wanted, False) if wanted or not unwanted else (unwanted, True)
 
     def contacts(self, r: Reading) -> list:
         """(Contact, target sides) for "on the hips", "touch the left knee", ..."""

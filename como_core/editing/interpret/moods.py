@@ -55,6 +55,12 @@ def _pose_holds(name: str) -> tuple[tuple, ...]:
                  for side, sign in (("L", -1.0), ("R", 1.0)) for a in pose.aims)
 
 
+# a mood said not to be wanted ("not so sad", "less gloomy"): before its words
+NEGATED = r"(?:not (?:so|as|too)|less|no longer|no more|stop being|not) (?:\w+ )?"
+# how a mood is said to look ("make him look happy", "it should read as exhausted"): no gaze
+APPEARS = r"look(?:s|ed|ing)?(?: like)?|seem(?:s|ed)?|appear(?:s|ed)?|feel(?:s|ing)?|read(?:s)? as|come(?:s)? across as"
+
+
 @dataclass(frozen=True)
 class Mood:
     name: str
@@ -68,7 +74,8 @@ class Mood:
 
 
 # upright and the head held up (proud's trunk and head), for the moods that carry themselves so
-UPRIGHT = (("past", TRUNK, "vertical", 8.0), ("hold", "head", "neck", (0.0, 0.065, 0.0), 0.01))
+HEAD_UP = ("hold", "head", "neck", (0.0, 0.065, 0.0), 0.01)   # the head straight over the neck
+UPRIGHT = (("past", TRUNK, "vertical", 8.0), HEAD_UP)
 # a slight stoop: the neck 6 cm further ahead of the pelvis (half the tired mood's)
 SLIGHT_STOOP = (("past", STOOP, "in front of", 0.06),)
 
@@ -77,7 +84,10 @@ MOODS: tuple[Mood, ...] = (
     Mood("energetic", r"energetic(?:ally)?|vigorous(?:ly)?|lively|excited(?:ly)?"
          r"|enthusiastic(?:ally)?|dynamic(?:ally)?|bouncy|powerful(?:ly)?|happ(?:y|ily)"
          r"|cheerful(?:ly)?|joyful(?:ly)?|peppy|perky|spirited|full of (?:energy|beans|life)"
-         r"|with (?:more |lots of |a lot of )?(?:energy|pep|vigou?r|gusto|zest)", BRISK,
+         r"|with (?:more |lots of |a lot of )?(?:energy|pep|vigou?r|gusto|zest)"
+         r"|bounc(?:e|es|ing)|spring(?:y|iness)|fired up|pumped(?: up)?|hyped|amped|giddy|playful(?:ly)?"
+         r"|like a (?:little )?kid|childlike|childish|(?:more )?energy"
+         r"|light(?: ?footed| on (?:the|his|her) feet)?(?!ly)", (*BRISK, HEAD_UP),
          "energetic; with more energy; lively; excited; happy and bouncy; vigorous; enthusiastic;"
          " cheerful and upbeat; full of life; thrilled; overjoyed"),
     # a stoop: the neck 12 cm further in front of the pelvis than the source's (about 12° of
@@ -100,7 +110,7 @@ MOODS: tuple[Mood, ...] = (
     # the head straight over the neck (chin up: the tilt alone, turned at the lumbar bone, left
     # the head where it was; standing taller by the legs made the feet slide)
     Mood("proud", r"proud(?:ly)?|pride|confiden(?:t|tly|ce)|self confiden(?:t|ce)|chest out|upright|tall"
-         r"|dignified|bold(?:ly)?"
+         r"|dignified|bold(?:ly)?|swagger(?:ing)?|cocky"
          r"|regal(?:ly)?|majestic(?:ally)?|haughty|haughtily|self assured|straight backed"
          r"|with a straight back|head (?:held )?high|shoulders back|chin up|chest up|puffed up", (
         ("past", TRUNK, "vertical", 8.0),
@@ -126,6 +136,7 @@ MOODS: tuple[Mood, ...] = (
          r"|hesitant(?:ly)?|uneasy|tense(?:ly)?"
          r"|like a (?:thief|spy|burglar|ninja)", (
         ("past", BOTH_KNEES, BENT, 24.0),
+        ("past", STOOP, "in front of", 0.08),         # a sneak leans into it
         ("stretch", 1.4)),
          "cautious; sneaky; careful; stealthy; tiptoe; creep; nervous; scared; anxious;"
          " trying not to be heard; like a thief in the night"),
@@ -157,7 +168,7 @@ MOODS: tuple[Mood, ...] = (
     # a march: upright, arms swinging wide, a brisk pace
     Mood("marching", r"soldiers?|military|marching|army|troops?|drill sergeant|cadet"
          r"|at attention|on parade|guardsman|like a guard", (
-             *UPRIGHT,
+             ("past", TRUNK, "vertical", 15.0), HEAD_UP,   # upright however the source stooped
              ("scale", ARMS, ("angle", "distance"), 1.5),
              ("stretch", 0.85)),
          "like a soldier; marching; military; on parade; at attention; a drill march"),

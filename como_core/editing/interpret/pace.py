@@ -36,11 +36,12 @@ def strengthened(factor: float, strength: str) -> float:
     scaled = factor ** STRENGTH[strength]
     return max(scaled, min(factor, FASTEST_BY_WORDS))
 
-PACE = r"pace|tempo|speed|rhythm|rate|cadence|play ?back(?: speed| rate)?"
+PACE = r"pace|tempo|speed|rhythm|rate|cadence|play ?back(?: speed| rate)?|retim(?:e|es|ed|ing)|time ?scale"
 _COUNT = r"\d+(?:\.\d+)?|two|three|four|five|six|seven|eight|nine|ten"
 _WORDS = {"two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8,
           "nine": 9, "ten": 10, "twice": 2, "double": 2, "triple": 3, "half": 0.5}
-_QUICK = r"fast(?:er)?|quick(?:er|ly)?|rapid(?:ly)?|speedier|swift(?:er|ly)?"
+_QUICK = r"fast(?:er)?|quick(?:er|ly)?|rapid(?:ly)?|speedier|swift(?:er|ly)?|zipp(?:y|ier)|snapp(?:y|ier|ily)" \
+         r"|nipp(?:y|ier)|pac(?:y|ier)|peppier"
 _SLOW = r"slow(?:er|ly)?"
 
 
@@ -58,7 +59,7 @@ MULTIPLES = (
      lambda m: 1 / _count(m["n"] or m["w"])),
     (r"(?:in )?half the time|twice as (?:fast|quick(?:ly)?|rapid(?:ly)?)",
      lambda m: 0.5),
-    (rf"twice as (?:slow(?:ly)?|long)|(?:at )?half (?:the )?(?:{PACE})|half as (?:fast|quick(?:ly)?)",
+    (rf"twice as (?:slow(?:ly)?|long)|(?:at )?half (?:of )?(?:the )?(?:{PACE})|half as (?:fast|quick(?:ly)?)",
      lambda m: 2.0),
     # music's "double time" and "half time": the beat twice and half as fast
     (r"(?:at |in )?double[- ]?time", lambda m: 0.5),
@@ -69,11 +70,14 @@ MULTIPLES = (
 )
 
 # a bare playback rate: "2x", "at 0.5x", "x1.5", "1.5 x speed" (a video player's rate)
-RATE = r"(?:at |by )?(?:(?P<n>\d+(?:\.\d+)?) ?x|x ?(?P<n2>\d+(?:\.\d+)?))(?: (?:speed|the speed|faster))?"
+# (a number after a rate's name too: "speed 0.5", Unity's "timescale 2")
+RATE = (r"(?:at |by |to )?(?:(?P<n>\d+(?:\.\d+)?) ?x|x ?(?P<n2>\d+(?:\.\d+)?))(?: (?:speed|the speed|faster))?"
+        r"|(?:play ?back |playback )?(?:speed|time ?scale|rate) (?:of |to |at |x )?(?P<n3>\d+(?:\.\d+)?)"
+        r"(?! ?(?:s|secs?|seconds?|frames?|fr|steps?|percent|per cent)\b)")
 
 
 def rate(m) -> float:
-    return float(m["n"] or m["n2"])
+    return float(m["n"] or m["n2"] or m["n3"])
 
 
 _UP = r"pick(?:s|ed|ing)? up|up|increas(?:e|es|ed|ing)|rais(?:e|es|ed|ing)|boost(?:s|ed|ing)?" \

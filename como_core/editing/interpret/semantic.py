@@ -24,6 +24,15 @@ import numpy as np
 from .exemplars import INTENTS, OUTSIDE, Intent
 
 CLAUSE_MIN = 0.50     # a clause is read as the best intent from this cosine similarity on
+# A word the tables and the intent leave unexplained carries no edit of its own when the clause
+# means the same without it: the clause's embedding barely moves when it is taken out (fillers,
+# "today", "the 3 s mark"; a thing or a new motion moves it: "hold a cup" 0.78, "the shirt"
+# 0.77), the word alone is near no intent (a motion word is for the tables: "backwards" 0.61 to
+# leaning back) and near nothing outside the motion.
+SAME_MEANING = 0.88   # the clause without the word, cosine to the clause with it, from here on
+WEIGHTLESS_MAX = 0.55  # the word alone: its closest intent below this
+OUTSIDE_WORD_MAX = 0.5  # the word alone: its closest thing outside the motion below this
+WEIGHTLESS_AT_MOST = 3  # words a clause may leave so (more: the clause says something else)
 WORD_MIN = 0.35       # a word the tables lack counts as explained by the intent from here on
 RECENT = 256          # query embeddings remembered (the benchmark repeats instructions)
 
@@ -122,6 +131,34 @@ class IntentMatcher:
         for i in range(len(self.intents)):
             out[:, i] = sims[:, self.owner == i].max(axis=1)
         return out
+
+    def weightless(self, clause: str, words: Sequence[str]) -> list[str]:
+        """Those of ``words`` (each a word of ``clause``) that carry no edit of their own: the
+        clause means the same without each and without all of them (SAME_MEANING), and each
+        alone is near no intent and nothing outside the motion, and the clause itself is nearer
+        an intent than anything outside the motion."""
+        import re
+
+        words = list(dict.fromkeys(words))
+        if not words or len(words) > WEIGHTLESS_AT_MOST:
+            return []
+        without = [" ".join(re.sub(rf"\b{re.escape(w)}\b", " ", clause).split()) for w in words]
+        every = clause
+        for w in words:
+            every = re.sub(rf"\b{re.escape(w)}\b", " ", every)
+        vectors = self.embed([clause, *without, " ".join(every.split()) or ".", *words])
+        n = len(words)
+        same = vectors[1:n + 2] @ vectors[0]
+        alone = vectors[n + 2:]
+        near_intent = self.per_intent(alone).max(axis=1)
+        near_outside = (alone @ self.outside.T).max(axis=1) if self.outside is not None else np.full(n, -1.0)
+        # a clause closer to a thing outside the motion than to any intent is about that thing
+        # ("add one more person who walks next to him"): none of its words is idle
+        if same[n] < SAME_MEANING or (self.outside is not None and float(
+                (vectors[0] @ self.outside.T).max()) >= float(self.per_intent(vectors[:1]).max())):
+            return []
+        return [w for k, w in enumerate(words) if same[k] >= SAME_MEANING
+                and near_intent[k] < WEIGHTLESS_MAX and near_outside[k] < OUTSIDE_WORD_MAX]
 
     def match(self, clause: str, words: Sequence[str] = (), among=None) -> Match:
         """The intent closest to ``clause`` (of those ``among(intent)`` accepts, if given), with

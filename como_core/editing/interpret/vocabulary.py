@@ -201,7 +201,7 @@ KEEP = (r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain
 STRENGTHS = (
     ("weak", r"slightly|a (?:little )?bit|a little|somewhat|a touch|a tad|mildly"),
     ("strong", r"deeply|fully|very|much|a lot|far|really|way|completely|all the way|extremely"
-               r"|super|extra|incredibly|totally|hella|mega|massively"
+               r"|super|extra|incredibly|totally|hella|mega|massively|a bunch|a ton|loads|tons"
                r"|as (?:much|far|high) as possible"),
 )
 
@@ -345,6 +345,7 @@ STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
              (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"),
              # contractions typed without their apostrophe ("hes waving", "its too quick")
+             (r"([a-z])\1{2,}", r"\1"),                 # "slooow", "wayyy": the letter once
              (r"\b(he|she|that|what)s\b", r"\1 s"),
              (r"\bits\b(?= (?:too|so|very|way|really|kinda|kind of|a bit|a little|not|just|like"
               r"|\w+ing|\w+in)\b)", "it s"),
@@ -388,6 +389,14 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
         r"|motionless|stationary|(?:go(?:es)? |stay(?:s)? |be |an? )?idle(?: (?:pose|stance|loop))?"
         r"|plant(?:s|ed|ing)?(?: (?:the |both )?feet)? (?:and )?(?:stay|stays|stand|stands|stop|stops)"
         r"(?: (?:put|there|still))?|(?:the |both )?feet planted|plant(?:s|ed|ing)? (?:the |both )?feet"
+        # never under way, planted, feet that stay on the floor
+        r"|plant(?:s|ed|ing)? (?:him|her|them|it) (?:on the spot|in place|there|down|to the (?:spot|floor|ground))"
+        r"|(?:the |both )?feet (?:don t|do not|never|won t|shouldn t) leave the (?:floor|ground)"
+        r"|(?:the |both )?feet (?:locked|glued|nailed|stuck|fixed)(?: (?:to|on) the (?:floor|ground))?"
+        r"|lock(?:s|ed|ing)? (?:the |both )?feet"
+        r"|blend(?:s|ed|ing)? (?:in)?to (?:an? |the )?(?:idle|stand(?:ing)?|rest)"
+        r"|stop(?:s|ped|ping)? (?:him|her|them|it) (?:dead|short|in (?:the|his|her|their|its) tracks)"
+        r"|in (?:the|his|her|their|its) tracks"
         # game engines: the root's motion zeroed
         r"|(?:zero|kill|lock|freeze|no|stop|remove) (?:the )?root"
         r"(?: (?:motion|velocity|movement|translation|speed))?")
@@ -433,6 +442,26 @@ PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|
          r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
 PAUSE = PAUSE.replace("freez(?:e|es|ing)", "freez(?:e|es|ing)(?! cold)")    # "freezing cold": a mood
+# "he never gets going": a stop over the whole clip
+NEVER_STARTS = (r"(?:never|doesn t|does not|don t|do not|won t) (?:gets?|get) (?:going|moving|started)"
+                r"|never (?:starts|begins|sets off) (?:walking|moving|running|to walk|to move|off)?")
+# "insert a 1 s hold mid-take": a hold said as a noun (its duration read before it)
+PAUSE += r"|(?:(?<=a )|(?<=an )|(?<= s )|(?<=sec )|(?<=second ))(?:hold|freeze)\b"
+# a clause that says the motion goes on as it was ("then resume the walk", "let the last third
+# play as it is", "rest at normal speed"): what stays, no edit of its own
+CONTINUES = (r"(?:then |and )?(?:resum(?:e|es|ed|ing)|continu(?:e|es|ed|ing)|carr(?:y|ies|ied) on"
+             r"|keep(?:s)? (?:on )?going|go(?:es)? on|mov(?:e|es) on|get(?:s)? going again"
+             r"|(?:start|starts|begin|begins) (?:moving |walking |running )?again"
+             r"|after(?: that)?(?: (?:he|she|they|it))? (?:walk|walks|run|runs|move|moves|goes) (?:again|on)"
+             r"|(?:walk|walks|run|runs|move|moves) (?:on|again)"
+             r"|(?:let )?(?:it )?play(?:s)? (?:as (?:it )?is|normally|as before|on|out)|as (?:it )?(?:is|was)|as before"
+             r"|(?:at )?(?:the )?(?:normal|regular|original|usual|same) (?:speed|pace|tempo|timing)|at 1 ?x"
+             r"|unchanged|untouched|as normal)")
+# "and holds it for a beat", "hold till end": the stop said before it, held (no edit of its own
+# after a stop or a pause); alone ("hold pose at end") a stop
+HOLD_IT = (r"hold(?:s|ing)?(?: (?:it|that|this|there|on|(?:the |that |this )?(?:pose|position|posture|stance)))?"
+           r"(?: (?:still|steady|there))?(?: like a (?:statue|stone|rock|mannequin|photo))?"
+           r"|(?:freeze|stay|stand) like a (?:statue|stone|rock|mannequin)")
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 # where it already is: "wait a bit on the spot" (no edit of its own; "stay in place" is a STOP)
 IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
@@ -441,10 +470,15 @@ IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
 THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|all else|the others|the remainder)"
             r"(?: of (?:it|the (?:clip|motion|animation)))?"
             r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before))?"
-            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)")
+            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)"
+            r"|(?:(?:but|and) )?(?<!to )(?<!a )(?:the )?rest(?: of (?:the |its )?(?:timing|clip|motion|it))?"
+            r"(?= (?:at|in|untouched|unchanged|as|the same|normal)\b)")
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
-            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
+            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here"
+            r"|(?:(?:in|for|over|during|across) )?(?:the )?(?:frames?|part|bit|section|steps?|range)"
+            r" (?:i|you|we) (?:highlighted|selected|marked|picked|chose|painted)"
+            r"|(?:(?:in|for|over|during|across) )?the highlighted (?:frames?|part|bit|section|steps?|range)")
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
 
 # -- what the codes cannot carry ----------------------------------------------------------------
@@ -493,6 +527,8 @@ SYNONYMS = (
      r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+    # "the last second or two": the longer span
+    (r"(?:a |one )?(second|sec) or two", "2 seconds"), (r"(\d+) or (\d+) (seconds?|secs?|s|frames?)", r"\2 \3"),
     # a comparative said with "more" ("swing the arms more big"): the "more" alone says it
     (r"more (?:big|large|huge)|(?<=swing )(?:bigger|larger)|(?<=swings )(?:bigger|larger)", "more"),
 )
@@ -518,5 +554,6 @@ basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx h
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
 lol lmao haha hehe heh omg idk btw tbh imo fyi xd pleeease pleease sth smth must gotta shall might may
+yay woohoo wow
 afterwards afterward thereafter
 """.split())
