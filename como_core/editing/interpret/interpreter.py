@@ -181,6 +181,8 @@ class Anchors:
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
     rest: bool = False            # "keep the rest": what the plan's parts hold anyway
+    goes_on: bool = False         # "then resume the walk": the motion goes on as it was
+    holds: bool = False           # "and holds it for a beat": the stop before it, held
 
     @property
     def moving(self) -> list:
@@ -235,6 +237,8 @@ ANCHOR_KINDS = (
     ("substitute", lambda a: ("instead" in a.modifiers or any(m.other for m in a.moving))
                              and a.moving),                        # "use the left hand instead"
     ("restrict", lambda a: "only" in a.modifiers and a.moving),        # "only the right hand"
+    # "hold pose at end", nothing else said: the body holds still (after a stop: that stop)
+    ("stop", lambda a: a.holds and not (a.moving or a.actions or a.directions or a.contacts)),
 )
 
 
@@ -289,6 +293,7 @@ class Interpreter:
         parts: set[str] = set()
         prefix = None
         earlier: tuple[str, ...] = ()
+        last = None                          # the kind of the clause before
         for i, text in enumerate(clauses):
             c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier)
             earlier = tuple(dict.fromkeys(earlier + tuple(s for m in c.a.moving for s in m.sides)))
@@ -298,6 +303,9 @@ class Interpreter:
                 prefix, understood = c.a, understood + c.r.understood
                 continue
             prefix = None
+            # "stops dead ... and holds it for a beat": the hold is the stop said before it
+            if c.a.holds and c.kind == "stop" and not c.a.stop and last in ("stop", "pause"):
+                c.idle = True
             if c.idle:
                 understood += c.r.understood
                 continue
@@ -308,6 +316,7 @@ class Interpreter:
                    for st in c.steps if st.op.name in RESIZES]
             steps += [st for st in c.steps if st.op.name != "time_stretch"
                       or (st.label, st.op.name, repr(st.op.args)) not in said]
+            last = c.kind
             windows.append(c.window)
             understood += c.r.understood
             notes += c.notes
@@ -402,14 +411,26 @@ class Interpreter:
                     s = Step(Operation("time_stretch", dict(s.op.args, factor=f)),
                              f"{merged[key].label}; {s.label} (together {f:.2g}x as long)")
                 merged[key] = s
-        return rest + sorted([*merged.values(), *resize], key=lambda s: -s.op.args["start"])
+        placed: list[Step] = []
+        for s in sorted([*merged.values(), *resize], key=lambda s: -s.op.args["start"]):
+            # a window that overlaps one already resized (a stretch inside another's window)
+            # ends where that resize moved its end (the grid is shorter or longer by then)
+            inside = [p.op for p in placed if p.op.args["start"] < s.op.args.get("end", -1)]
+            if inside and s.op.name != "insert_steps":
+                end = moved_step(s.op.args["end"], inside, end=True)
+                s = Step(Operation(s.op.name, dict(s.op.args, end=max(end, s.op.args["start"] + 1))), s.label)
+            placed.append(s)
+        return rest + placed
 
     # -- one clause -----------------------------------------------------------------------------
 
     def read(self, r: Reading, grid: np.ndarray, selection) -> Anchors:
         """The anchors of one clause, in reading order (what one table takes, the next cannot)."""
         L = len(grid)
+        goes_on = bool(r.find(V.CONTINUES, "the motion goes on as it was"))   # before "after he walks"
         whens = self.action_times(r, grid)
+        # "he never gets going": the whole clip (a stop)
+        whens += [When(m[0], 0, L) for m in r.find(V.NEVER_STARTS, "stop: the whole clip")]
         whens += [rule(m, L) for pattern, rule in TIME_PHRASES for m in r.find(pattern, "time")]
         try:
             said = resolve(whens, L)
@@ -426,7 +447,8 @@ class Interpreter:
                      if (ms := r.find(pattern, f"{name}"))}
         if replaced is not None:
             modifiers.setdefault("instead", 0)
-        stop = bool(r.find(V.STOP, "stop"))
+        stop = bool(r.find(V.STOP, "stop")) or any(w.phrase and _regex(V.NEVER_STARTS).fullmatch(w.phrase)
+                                                  for w in whens)
         early = [V.VERB_DIRECTIONS[name] for name, pattern in V.EARLY_DIRECTIONS
                  if r.find(pattern, f"direction: {name}")]
         angle = next((V.RIGHT_ANGLE if m[1] else float(m[2] or m[3]) for m in r.find(V.ANGLE, "angle")), None)
@@ -444,7 +466,7 @@ class Interpreter:
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
             stop=stop, cut=bool(r.find(V.CUT, "cut")),
             stop_verb=bool(r.find(V.STOP_VERB, "stop")), remove=bool(r.find(V.REMOVE, "remove")),
-            moods=[mood for mood in MOODS.MOODS if r.find(mood.pattern, f"mood: {mood.name}")],
+            moods=(found_moods := self.moods_of(r))[0],
             contacts=self.contacts(r), mentions=self.mentions(r), speed=self.speed(r),
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
@@ -452,6 +474,10 @@ class Interpreter:
         if a.mirror:
             r.find(V.MIRROR_SIDES, "mirror")
         a.rest = rest
+        a.goes_on = goes_on
+        if a.moods:
+            r.find(MOODS.APPEARS, "how it looks")       # "make him look happy": no gaze
+        a.holds = bool(r.find(V.HOLD_IT, "held"))
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
@@ -466,6 +492,7 @@ class Interpreter:
         a.markers += [-1] if fewer else []
         a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
         a.markers += [-1] if too else []
+        a.markers += [-1] if found_moods[1] else []               # "not so sad" alone: less sad
         a.degrees = angle
         a.amount = amount
         if angle is not None and not a.directions and any(
@@ -655,6 +682,16 @@ class Interpreter:
             else:
                 match = None
         unknown = [w for w in left if w in NEVER_GUESSED or match is None or not match.explains(w)]
+        if unknown and kind is not None and matcher.ready and not a.unsupported \
+                and not set(unknown) & NEVER_GUESSED:
+            # words the reading does not need ("stop dead at fr 60", "for the vtuber model lol")
+            idle = matcher.weightless(r.text, unknown)
+            if len(idle) == len(unknown):
+                r.understood += [f"'{w}' (no edit of its own: the clause means the same without it)"
+                                 for w in idle]
+                unknown = []
+        if not unknown and kind is None and a.goes_on and not a.mentions:
+            return Clause(r, a, grid, (0, len(grid)), idle=True)   # "then let the last third play as it is"
         if not unknown and kind is None and (a.said or a.replaced or a.modifiers) \
                 and not (a.mentions or a.unsupported):
             return Clause(r, a, grid, (0, len(grid)), prefix=True)
@@ -817,15 +854,19 @@ class Interpreter:
                 r"|the moment|as soon as|in the middle of|at|on"
                 r"|(?:the |that )?(?:bit|part|moment|section|time) (?:where|when))")
         # who does it: a pronoun, or the limb itself ("while the hand is waving")
-        who = (r"(?:(?:he|she|they|it|the person|the figure|the man|the woman|the character"
+        who = (r"(?:(?:he|she|they|it|you|we|i|the person|the figure|the man|the woman|the character"
                r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
-               r"(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps )?"
+               r"(?:to )?(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps "
+               r"|start |begin )?"
                r"(?:to |on )?")
-        what = (r"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)"
-                r"(?: up)?)?(?: hello| goodbye| bye| hi| around)?")
+        # the limb a one-sided action is done with ("while raising the hand"); after a walk or
+        # a turn a limb starts the edit ("while he walks the arms swing more")
+        limb = r"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)(?: up)?)?"
+        what = r"(?: hello| goodbye| bye| hi| around)?"
         out = []
         for sign in D.SIGNS:
-            for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern}){what}",
+            obj = (limb if sign.sided else "") + what
+            for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern}){obj}",
                             f"time: {sign.name}"):
                 try:
                     steps = D.action_steps(grid, sign, self.codebook)
@@ -852,6 +893,15 @@ class Interpreter:
                 else:
                     out.append(When(m[0], s, e))
         return out
+
+    @staticmethod
+    def moods_of(r: Reading) -> tuple[list, bool]:
+        """The moods a clause names, and whether they are only the ones it says it does not
+        want ("not so sad": left out beside another mood, alone a mood turned down)."""
+        unwanted = [m for m in MOODS.MOODS
+                    if r.find(rf"{MOODS.NEGATED}(?:{m.pattern})", f"mood not wanted: {m.name}")]
+        wanted = [m for m in MOODS.MOODS if r.find(m.pattern, f"mood: {m.name}")]
+        return (wanted, False) if wanted or not unwanted else (unwanted, True)
 
     def contacts(self, r: Reading) -> list:
         """(Contact, target sides) for "on the hips", "touch the left knee", ..."""
@@ -916,8 +966,16 @@ class Interpreter:
             if (m := r.find(pattern, "speed")):
                 factor = float(rule(m[0]))
                 break
+        rate = None if factor is not None else next(
+            (PACE.rate(m) for m in r.find(PACE.RATE, "speed: a rate")), None)
         if factor is None:
             factor = self.pace_words(r)
+        if rate is not None and rate > 0:
+            # a rate beside a pace word is its amount ("slow the wave 2x": twice as slow);
+            # alone, a player's rate ("2x": twice as fast, "0.5x": half speed)
+            slow = factor is not None and factor > 1
+            factor = max(rate, 1 / rate) if slow else (
+                min(rate, 1 / rate) if factor is not None else 1 / rate)
         if factor is not None:
             r.find(PACE.PACE, "speed")       # "at a relaxed pace": the pace noun says nothing more
         return factor

@@ -223,7 +223,8 @@ STRENGTHS = (
              r"|(?:ever so |very |just )?slightly|somewhat|mildly|marginally|(?:just |only )?barely|a little"
              rf"|half as {_AS_FAR}|a little less|lil"),
     ("strong", r"a (?:good|fair|big|huge|great|whole|decent) (?:bit|deal|amount|lot|chunk)|a (?:whole )?bunch"
-               r"|deep(?:ly)?|fully|very|much|a lot|lots|loads|tons|heaps|far|really|way|completely"
+               r"|deep(?:ly)?|fully|very|much|a lot|a ton|lots|loads|tons|heaps|far|really|way|completely"
+               r"|extra|incredibly|hella|mega"
                r"|all the way|extremely|totally|hugely|massively|super|properly|seriously"
                r"|max(?:imum|imally|ed out)?|to the max|as (?:much|far|high|low|deep|wide) as"
                r" (?:possible|(?:he|she|they|it|you) (?:can|could))"
@@ -380,7 +381,12 @@ SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "),
              # a side by its letter before a part ("R hand", "l/r arm"), as rigs name joints
              (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "right"),
              (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "left"),
-             (r"\bfwd\b", "forward"), (r"\bbwd\b|\bbkwd\b", "backward"))
+             # contractions typed without their apostrophe ("hes waving", "its too quick")
+             (r"([a-z])\1{2,}", r"\1"),                 # "slooow", "wayyy": the letter once
+             (r"\b(he|she|that|what)s\b", r"\1 s"),
+             (r"\bits\b(?= (?:too|so|very|way|really|kinda|kind of|a bit|a little|not|just|like"
+              r"|\w+ing|\w+in)\b)", "it s"),
+             (r"\bfwd\b", "forward"), (r"\bbwd\b|\bbkwd\b", "backward"), (r"\b(?:bc|cuz|coz)\b", "because"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
 PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
                  r" \w+(?: \w+)?) (?P<particle>out|away|off)\b(?=\s*(?:$|[,;.]|and\b|then\b|but\b))")
@@ -403,7 +409,34 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
         r"|come(?:s)? to (?:a )?(?:complete |full |dead |total )?(?:stop|halt|standstill|rest)"
         r"|stand(?:s|ing)? still"
         r"|stop(?:s|ped|ping)? (?:and )?stand(?:s|ing)?(?: still)?|stay(?:s)? (?:in place|put)"
-        r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place")
+        r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place"
+        # a stop said with its manner: "hard stop", "a full stop", "an abrupt stop"
+        r"|(?:an? )?(?:hard|full|complete|total|sudden|abrupt|clean|quick|proper) stop"
+        # motion denied: "not move anymore", "without moving", "no moving", "don't budge"
+        # (a part named after it moves no more: "don't move the left arm" takes its motion away)
+        r"|(?:not|never|don t|dont|do not|does not|doesn t|without|no) "
+        r"(?:\w+ )?(?:mov(?:e|es|ing)|budg(?:e|es|ing)|stir(?:s|ring)?)"
+        r"(?! (?:(?:the|his|her|its|their|both|left|right) )*(?:arms?|hands?|legs?|feet|foot|head|knees?|elbows?"
+        r"|torso|wrists?|shoulders?|hips?))"
+        r"(?: (?:any ?more|any longer|at all|again|more|after ?wards?|from (?:the|that|this) (?:spot|place)))?"
+        # standing where it is: "stand there", "stay there", "stay on the spot", "keep still"
+        r"|(?:stand(?:s|ing)?|stay(?:s|ing)?|wait(?:s|ing)?|remain(?:s|ing)?) (?:right )?(?:there|around|idle)"
+        r"|stay(?:s|ing)? (?:on|in|at) the (?:same )?(?:place|spot)"
+        r"|(?:keep(?:s|ing)?|hold(?:s|ing)?|remain(?:s|ing)?|be|stay(?:s|ing)?) (?:still|motionless|stationary)"
+        r"|motionless|stationary|(?:go(?:es)? |stay(?:s)? |be |an? )?idle(?: (?:pose|stance|loop))?"
+        r"|plant(?:s|ed|ing)?(?: (?:the |both )?feet)? (?:and )?(?:stay|stays|stand|stands|stop|stops)"
+        r"(?: (?:put|there|still))?|(?:the |both )?feet planted|plant(?:s|ed|ing)? (?:the |both )?feet"
+        # never under way, planted, feet that stay on the floor
+        r"|plant(?:s|ed|ing)? (?:him|her|them|it) (?:on the spot|in place|there|down|to the (?:spot|floor|ground))"
+        r"|(?:the |both )?feet (?:don t|do not|never|won t|shouldn t) leave the (?:floor|ground)"
+        r"|(?:the |both )?feet (?:locked|glued|nailed|stuck|fixed)(?: (?:to|on) the (?:floor|ground))?"
+        r"|lock(?:s|ed|ing)? (?:the |both )?feet"
+        r"|blend(?:s|ed|ing)? (?:in)?to (?:an? |the )?(?:idle|stand(?:ing)?|rest)"
+        r"|stop(?:s|ped|ping)? (?:him|her|them|it) (?:dead|short|in (?:the|his|her|their|its) tracks)"
+        r"|in (?:the|his|her|their|its) tracks"
+        # game engines: the root's motion zeroed
+        r"|(?:zero|kill|lock|freeze|no|stop|remove) (?:the )?root"
+        r"(?: (?:motion|velocity|movement|translation|speed))?")
 
 # Words that change what an edit means (issue 10, class 1): each is read, never ignored.
 #   instead: the named part takes the action, the part that did it stops;
@@ -449,6 +482,27 @@ PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|
          r"|(?:a |an )(?:short |brief |little |quick |small )?rest)"
          r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
+PAUSE = PAUSE.replace("freez(?:e|es|ing)", "freez(?:e|es|ing)(?! cold)")    # "freezing cold": a mood
+# "he never gets going": a stop over the whole clip
+NEVER_STARTS = (r"(?:never|doesn t|does not|don t|do not|won t) (?:gets?|get) (?:going|moving|started)"
+                r"|never (?:starts|begins|sets off) (?:walking|moving|running|to walk|to move|off)?")
+# "insert a 1 s hold mid-take": a hold said as a noun (its duration read before it)
+PAUSE += r"|(?:(?<=a )|(?<=an )|(?<= s )|(?<=sec )|(?<=second ))(?:hold|freeze)\b"
+# a clause that says the motion goes on as it was ("then resume the walk", "let the last third
+# play as it is", "rest at normal speed"): what stays, no edit of its own
+CONTINUES = (r"(?:then |and )?(?:resum(?:e|es|ed|ing)|continu(?:e|es|ed|ing)|carr(?:y|ies|ied) on"
+             r"|keep(?:s)? (?:on )?going|go(?:es)? on|mov(?:e|es) on|get(?:s)? going again"
+             r"|(?:start|starts|begin|begins) (?:moving |walking |running )?again"
+             r"|after(?: that)?(?: (?:he|she|they|it))? (?:walk|walks|run|runs|move|moves|goes) (?:again|on)"
+             r"|(?:walk|walks|run|runs|move|moves) (?:on|again)"
+             r"|(?:let )?(?:it )?play(?:s)? (?:as (?:it )?is|normally|as before|on|out)|as (?:it )?(?:is|was)|as before"
+             r"|(?:at )?(?:the )?(?:normal|regular|original|usual|same) (?:speed|pace|tempo|timing)|at 1 ?x"
+             r"|unchanged|untouched|as normal)")
+# "and holds it for a beat", "hold till end": the stop said before it, held (no edit of its own
+# after a stop or a pause); alone ("hold pose at end") a stop
+HOLD_IT = (r"hold(?:s|ing)?(?: (?:it|that|this|there|on|(?:the |that |this )?(?:pose|position|posture|stance)))?"
+           r"(?: (?:still|steady|there))?(?: like a (?:statue|stone|rock|mannequin|photo))?"
+           r"|(?:freeze|stay|stand) like a (?:statue|stone|rock|mannequin)")
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 # where it already is: "wait a bit on the spot" (no edit of its own; "stay in place" is a STOP)
 IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
@@ -465,10 +519,15 @@ THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|a
             r" (?:alone|as (?:it|they) (?:is|are|was|were)|untouched|unchanged|the same|be)"
             # "nothing else changes", "don't touch anything else": the same, said the other way
             r"|(?:(?:but|and) )?nothing else(?: (?:changes?|moves?|should (?:change|move)))?"
-            r"|(?:don t|dont|do not) (?:change|touch|move) anything else")
+            r"|(?:don t|dont|do not) (?:change|touch|move) anything else"
+            r"|(?:(?:but|and) )?(?<!to )(?<!a )(?:the )?rest(?: of (?:the |its )?(?:timing|clip|motion|it))?"
+            r"(?= (?:at|in|untouched|unchanged|as|the same|normal)\b)")
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
-            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
+            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here"
+            r"|(?:(?:in|for|over|during|across) )?(?:the )?(?:frames?|part|bit|section|steps?|range)"
+            r" (?:i|you|we) (?:highlighted|selected|marked|picked|chose|painted)"
+            r"|(?:(?:in|for|over|during|across) )?the highlighted (?:frames?|part|bit|section|steps?|range)")
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
 
 # -- what the codes cannot carry ----------------------------------------------------------------
@@ -544,6 +603,10 @@ SYNONYMS = (
      r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+    # "the last second or two": the longer span
+    (r"(?:a |one )?(second|sec) or two", "2 seconds"), (r"(\d+) or (\d+) (seconds?|secs?|s|frames?)", r"\2 \3"),
+    # a comparative said with "more" ("swing the arms more big"): the "more" alone says it
+    (r"more (?:big|large|huge)|(?<=swing )(?:bigger|larger)|(?<=swings )(?:bigger|larger)", "more"),
 )
 
 # Words that only carry the conversation (politeness, hesitation, chat): the meaning matcher
@@ -581,4 +644,6 @@ basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx h
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
 must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto
+omg idk btw tbh imo fyi xd pleeease pleease sth smth might may yay woohoo wow
+afterwards afterward thereafter
 """.split()) | DISCOURSE
