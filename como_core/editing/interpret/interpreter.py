@@ -79,6 +79,15 @@ REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
+# "the left hand on the hip and the right one up", "one hand on the head, the other on the
+# belly": each side's limb its own clause (else one clause gives both hands both goals); "the
+# other" then is the side the clause before named, not the source's other side
+_LIMB_WORDS = r"(?:one|hand|arm|foot|leg|knee|elbow|palm|fist|wrist)s?"
+PAIRED_CLAUSE = (rf"(?<!\bleft)(?<!\bright)(?<!\bleft )(?<!\bright ),?\s*\band\b"
+                 rf"(?=\s+(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
+                 rf" (?!and\b)\w)"
+                 rf"|,(?=\s*(?:and )?(?:the |his |her )?other(?: {_LIMB_WORDS})? (?!and\b)\w)")
+OTHER_ONE = re.compile(rf"^(?:and )?(?:the |his |her )?(other)\b( {_LIMB_WORDS}\b)?")
 # a side named with no part ("the left one"): its part is the source's
 LONE_SIDE = re.compile(r"(?:the )?(?:left|right)(?: one| side)?")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
@@ -261,8 +270,16 @@ class Interpreter:
         clause_goals: list[tuple[list, list]] = []    # (goals, the clause's own length changes)
         parts: set[str] = set()
         prefix = None
+        sides: tuple = ()                    # the limb sides the last clause named
+        limb = "hand"                        # and the limb
         for i, text in enumerate(clauses):
+            if len(sides) == 1 and (other := OTHER_ONE.match(text)):    # "..., the other one up"
+                side = V.SIDE_NAMES["L" if sides[0] == "R" else "R"]
+                text = (text[:other.start(1)] + side + ("" if other[2] else f" {limb}")
+                        + text[other.end(1):])
             c = self.clause(Reading(text), grid, selection, matcher, prefix, wait)
+            sides = tuple(dict.fromkeys(x for m in c.a.moving for x in m.sides))
+            limb = next((m.part.name for m in c.a.moving), limb)
             if c.prefix:                     # only a time or an "instead of": for the next clause
                 if i == len(clauses) - 1:
                     raise self.not_understood(c.r, c.a, [], matcher)
@@ -335,7 +352,8 @@ class Interpreter:
                          rf"|,(?=\s*(?:(?:only|just) )?(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
-                         rf"|,(?=\s*{V.TOO_REMARK}))"
+                         rf"|,(?=\s*{V.TOO_REMARK})"
+                         rf"|{PAIRED_CLAUSE})"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
 

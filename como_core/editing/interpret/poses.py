@@ -63,7 +63,8 @@ POSES: tuple[Pose, ...] = (
     Pose("arms out to the sides", "arm", _d(
         "arms out to the sides; spread the arms like wings; arms stretched sideways at shoulder"
         " height; a T pose; like an airplane; open the arms wide to the sides;"
-        " hold the arm out to the side"),
+        " hold the arm out to the side; arms like the letter T; stand like a scarecrow on its pole;"
+        " a cross shape with the arms; scarecrow arms"),
         (Aim("{s}_wrist", "{s}_shoulder", (-0.6, 0.0, 0.0), 0.12),
          Aim("{s}_elbow", "{s}_shoulder", (-0.3, 0.0, 0.0), 0.10)),
         {_ELBOW: _STRAIGHT, ("relpos_x", "R-hand vs R-shoulder"): "at the right of",
@@ -71,18 +72,22 @@ POSES: tuple[Pose, ...] = (
          agrees=frozenset({"spread", "straighten", "raise"})),
     Pose("arms up in a V", "arm", _d(
         "arms up in a V; raise the arms diagonally overhead; the arms up and out in a Y shape;"
-        " both arms raised wide apart above the head"),
+        " both arms raised wide apart above the head; a victory pose with the arms up in a V;"
+        " celebrate a win with both arms thrown up"),
         (Aim("{s}_wrist", "{s}_shoulder", (-0.42, 0.42, 0.0), 0.12),
          Aim("{s}_elbow", "{s}_shoulder", (-0.21, 0.21, 0.0), 0.10)),
         {_ELBOW: _STRAIGHT, ("relpos_y", "R-wrist vs neck"): "above",
          ("relpos_x", "R-hand vs R-shoulder"): "at the right of"},
          agrees=frozenset({"raise", "spread", "straighten"})),
     Pose("arms up, elbows bent", "arm", _d(
-        "hands up in surrender; hands up as if under arrest, a holdup or a stickup; hold the"
+        "hands up in surrender; hands up as if under arrest, a holdup, a robbery or a stickup;"
+        " don't shoot, hands where I can see them; hold the"
         " hands up beside the head with the elbows bent; make a muscle; flex the biceps; show off the muscles like a"
         " bodybuilder; elbows out at shoulder height, forearms pointing up"),
-        (Aim("{s}_wrist", "{s}_shoulder", (-0.30, 0.28, 0.02), 0.10),
-         Aim("{s}_elbow", "{s}_shoulder", (-0.28, 0.0, 0.0), 0.10)),
+        # (the upper arm out level, the forearm up: elbow and wrist about an upper arm and a
+        # forearm from the shoulder, so the elbow folds to about 90 degrees)
+        (Aim("{s}_wrist", "{s}_shoulder", (-0.25, 0.21, 0.02), 0.08),
+         Aim("{s}_elbow", "{s}_shoulder", (-0.24, 0.0, 0.0), 0.08)),
         {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 90 degrees",
          _UPPER: "horizontal", _FORE: "vertical"},
          agrees=frozenset({"raise", "bend", "spread"})),
@@ -133,6 +138,7 @@ POSES: tuple[Pose, ...] = (
          agrees=frozenset({"move back", "raise", "bend", "bring together"})),
     Pose("hands together in front", "arm", _d(
         "palms pressed together in front of the chest; hands together as in prayer;"
+        " praying hands; a namaste greeting;"
         " hold the hands together in front of the body"),
         (Aim("{s}_wrist", "spine3", (0.0, -0.02, 0.25), 0.07),),
         {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 60 degrees"},
@@ -155,6 +161,36 @@ POSES: tuple[Pose, ...] = (
          {("relpos_y", "R-wrist vs neck"): "above", _ELBOW: "bent to almost 30 degrees"},
          both=False,
          agrees=frozenset({"raise", "bend"})),
+    Pose("arms down and out in an A", "arm", _d(
+        "an A pose; arms angled down and out from the body; arms held out diagonally downward;"
+        " arms slightly away from the sides, like the letter A; a rest pose for rigging"),
+        (Aim("{s}_wrist", "{s}_shoulder", (-0.33, -0.34, 0.0), 0.10),
+         Aim("{s}_elbow", "{s}_shoulder", (-0.17, -0.17, 0.0), 0.08)),
+        {_ELBOW: _STRAIGHT, ("relpos_y", "R-hand vs R-shoulder"): "below",
+         ("relpos_x", "R-hand vs R-shoulder"): "at the right of"},
+         agrees=frozenset({"spread", "lower", "straighten"})),
+    Pose("shrug", "arm", _d(
+        "shrug; shrug with open palms; a shrug, palms up, as if saying who knows;"
+        " elbows at the sides, forearms out, palms turned up; an I don't know gesture"),
+        (Aim("{s}_wrist", "{s}_shoulder", (-0.16, -0.20, 0.18), 0.08),
+         Aim("{s}_elbow", "{s}_shoulder", (-0.06, -0.23, -0.02), 0.08)),
+        {_ELBOW: "bent to almost 90 degrees", ("relpos_y", "R-wrist vs neck"): "below",
+         ("relpos_z", "R-hand vs torso"): "in front of", _UPPER: "vertical", _FORE: "horizontal"},
+         agrees=frozenset({"raise", "bend", "spread", "move forward"})),
+    Pose("thinker", "arm", _d(
+        "the thinker pose; chin resting on the hand; hand under the chin, deep in thought;"
+        " stroke the chin thoughtfully; ponder with a fist at the chin; hmm, let me think"),
+        (Aim("{s}_wrist", "head", (-0.02, -0.05, 0.10), 0.07),),
+        {_ELBOW: "bent to almost 30 degrees", ("relpos_z", "R-hand vs torso"): "in front of"},
+         both=False,
+         agrees=frozenset({"raise", "bend"})),
+    Pose("fists on the hips", "arm", _d(
+        "a superhero pose; fists on the hips, chest out, like superman; a power pose;"
+        " stand proud with the hands on the hips; hands on hips like a hero"),
+        (Aim("{s}_wrist", "{s}_hip", (-0.08, 0.02, 0.0), 0.08),),
+        {("relpos_y", "R-hand vs R-hip"): "ignored", ("relpos_y", "R-wrist vs neck"): "below",
+         _ELBOW: "bent to almost 90 degrees"},
+         agrees=frozenset({"bend", "lower"})),
     Pose("feet apart", "leg", _d(
         "feet wide apart; a wide stance; legs spread apart; stand with the legs far apart;"
         " straddle; plant the feet wide"),

@@ -172,7 +172,7 @@ ACTING_PART = r"(?= (?:arm|hand|leg|foot|elbow|knee|wrist)s?\b)"
 ACTING_DIRECTIONS = (("raise", r"rais(?:ed|ing)|lift(?:ed|ing)|uplifted"),)
 
 # "raise the arms to shoulder height", "level with the head": where the hand goes up or down to
-HEIGHT = (r"(?:(?:up|down) )?(?:to|at|until|till) (?:about |around |roughly )?(?:the |your |his |her )?"
+HEIGHT = (r"(?:(?:up|down) )?(?:(?:to|at|until|till) )?(?:about |around |roughly )?(?:the |your |his |her )?"
           r"(?P<h>shoulder|head|chest|waist|hip|eye|belly|stomach)s? (?:height|level|high)"
           r"|(?:level|even) with (?:the |your |his |her )?(?P<h2>shoulder|head|chest|waist|hip|eye)s?")
 
@@ -342,7 +342,12 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 # Chat shorthand, written out before anything else reads the text (pattern, replacement).
 SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
-             (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"))
+             (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"),
+             # terse notes: "L hand", "R arm fwd", "hand -> head", "jump at end"
+             (r"\bl\b(?= (?:hand|arm|foot|leg|knee|elbow|shoulder|hip|wrist|ankle|palm|fist)s?\b)", "left"),
+             (r"\br\b(?= (?:hand|arm|foot|leg|knee|elbow|shoulder|hip|wrist|ankle|palm|fist)s?\b)", "right"),
+             (r"\bfwd\b", "forward"), (r"\bbwd\b", "backward"), (r"-+>|=>", " to "),
+             (r"\b(at|in|near|towards?|by|from) (start|beginning|end|middle)\b", r"\1 the \2"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
 PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
                  r" \w+(?: \w+)?) (?P<particle>out|away|off)\b(?=\s*(?:$|[,;.]|and\b|then\b|but\b))")
@@ -351,11 +356,11 @@ ACTION_NOUNS = r"wav\w*|bow\w*|kick\w*|clap\w*|jump\w*|hop\w*|punch\w*|squat\w*|
                r"|lift\w*|swing\w*|danc\w*|crouch\w*"
 # "a quick hop", "a slow bow": how the action looks, not a speed edit of the window
 MANNER = rf"(?:quick|fast|slow|rapid|brief|short|tiny|small|big|sudden)\w*(?= (?:{ACTION_NOUNS})\b)"
-REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
+REMOVE = (rf"no longer|no (?=\w+ing\b)|no (?=(?:more )?(?:{ACTION_NOUNS})\b)|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|leave out|give up"
           r"|(?:get|gets|got|getting) rid of|tak(?:e|es|ing) (?:out|away|off)|eliminat\w*|omit\w*"
           r"|ditch\w*|scrap\w*|cancel\w*|los(?:e|es|ing)|erase\w*"
-          r"|shouldn t|should not|must not|mustn t|never|won t|will not|wouldn t|would not"
+          r"|shouldn ?t|should not|must not|mustn ?t|never|won t|will not|wouldn ?t|would not|doesnt"
           r"|(?:any ?more|any longer)$|(?<=\w )(?:still|motionless)$"
           rf"|drop(?:s|ped|ping)?(?= (?:(?:the|his|her|that|all the|any) )?(?:\w+ )?(?:{ACTION_NOUNS})\b)")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
