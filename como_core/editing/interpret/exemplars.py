@@ -50,7 +50,8 @@ INTENTS: tuple[Intent, ...] = (
     _i("hands together", "direction", "bring the hands together; hands together; join the hands;"
        " press the palms together", direction="bring together", parts=("hand",)),
     _i("feet together", "direction", "feet together; put the feet together; close the legs;"
-       " bring the feet side by side; stand with the feet together",
+       " bring the feet side by side; stand with the feet together; heels together, first position;"
+       " feet glued together",
        direction="bring together", parts=("foot",)),
     _i("bend the knees", "direction", "bend the knees; flex the knees; knees bent;"
        " soften the knees; bend the legs", direction="bend", parts=("knee",)),

@@ -257,7 +257,7 @@ class Interpreter:
                 raise EditNotUnderstood(f"the selection [{s}, {e}) is not inside the clip's "
                                         f"{L} steps")
             selection = (s, e)
-        clauses = self.split(instruction)
+        clauses = self.joined_holds(self.split(instruction), grid)
         if not clauses:
             raise EditNotUnderstood("the instruction is empty; try e.g. 'raise the left hand "
                                     "at the end'")
@@ -356,6 +356,28 @@ class Interpreter:
                          rf"|{PAIRED_CLAUSE})"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
+
+    def joined_holds(self, clauses: list[str], grid) -> list[str]:
+        """Clauses that only say how long the one before holds ("..., hold whole clip", "...
+        and keep it there throughout", "hold it") read as part of it: their time is its time."""
+        out: list[str] = []
+        for text in clauses:
+            if out and self.only_holds(text, grid):
+                out[-1] = f"{out[-1]} {text}"
+            else:
+                out.append(text)
+        return out
+
+    def only_holds(self, text: str, grid) -> bool:
+        r = Reading(text)
+        try:
+            a = self.read(r, grid, None)
+        except EditNotUnderstood:
+            return False
+        said = a.mentions or a.directions or a.actions or a.contacts or a.moods or a.speed \
+            or a.stop or a.stop_verb or a.mirror or a.pause or a.cut or a.remove or a.replaced \
+            or a.modifiers or a.rest or a.unsupported
+        return not said and not r.leftover() and _regex(V.KEEP).search(text) is not None
 
     @staticmethod
     def ordered(steps: list[Step]) -> list[Step]:
@@ -689,7 +711,7 @@ class Interpreter:
                 continue
             m = matcher.match(text, words, among=lambda it, intent=intent: it is intent)
             # a pose the clause is not closest to explains a word only when clearly close to it
-            if all(m.explains(w) and (w in m.intent_words or m.word_scores[w] >= POSE_WORD_MIN)
+            if all(m.explains(w) and (m.says(w) or m.word_scores[w] >= POSE_WORD_MIN)
                    for w in words):
                 return m
         return top if fit else None

@@ -109,7 +109,8 @@ POSES: tuple[Pose, ...] = (
          agrees=frozenset({"raise", "straighten"})),
     Pose("arm hanging at the side", "arm", _d(
         "let the arm hang at the side; arms relaxed down by the sides; arms hanging loosely;"
-        " the arm limp beside the body; rest the arms at the sides; arms down at rest"),
+        " the arm limp beside the body; rest the arms at the sides; arms down at rest;"
+        " arms down at neutral, relaxed"),
         (Aim("{s}_wrist", "{s}_shoulder", (-0.05, -0.6, 0.0), 0.12),
          Aim("{s}_elbow", "{s}_shoulder", (-0.03, -0.3, 0.0), 0.10)),
         {_ELBOW: "bent to almost 170 degrees", ("relpos_y", "R-wrist vs neck"): "below",
@@ -145,7 +146,7 @@ POSES: tuple[Pose, ...] = (
          agrees=frozenset({"bring together", "move forward", "bend"})),
     Pose("elbows tucked in", "arm", _d(
         "elbows tucked in at the sides; keep the elbows close to the body; arms pressed against"
-        " the ribs; pin the elbows to the waist"),
+        " the ribs; pin the elbows to the waist; no flaring of the elbows"),
         (Aim("{s}_elbow", "{s}_shoulder", (0.02, -0.27, -0.02), 0.06),),
         {_UPPER: "vertical"},
          agrees=frozenset({"bring together", "lower", "bend"})),

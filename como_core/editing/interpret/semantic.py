@@ -15,6 +15,7 @@ the plan. The CLI and the benchmarks wait for it (``load()``).
 from __future__ import annotations
 
 import functools
+import re
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -40,11 +41,34 @@ class Match:
         """The intent's own word, or close to it and closer to it than to anything outside
         the motion (an object, a person, a place)."""
         score = self.word_scores.get(word, 0.0)
-        return word in self.intent_words or (score >= WORD_MIN and score > self.outside.get(word, -1.0))
+        return self.says(word) or (score >= WORD_MIN and score > self.outside.get(word, -1.0))
+
+    def says(self, word: str) -> bool:
+        """The word is one of the intent's exemplars' own, in another inflection ("tuck" of
+        "tucked", "flared" of "flaring", "t" of "a T pose")."""
+        return stem(word) in self.intent_words
 
     @property
     def intent_words(self) -> frozenset[str]:
-        return frozenset(w for e in self.intent.exemplars for w in e.split())
+        return exemplar_stems(self.intent.exemplars)
+
+
+@functools.cache
+def exemplar_stems(exemplars: tuple[str, ...]) -> frozenset[str]:
+    return frozenset(stem(w) for e in exemplars for w in re.findall(r"[a-z0-9]+", e.lower()))
+
+
+def stem(word: str) -> str:
+    """A crude English stem, enough to match a word against the exemplars' own: the common
+    inflections off (-ing, -ed, -es, -s), a doubled consonant undone."""
+    w = word.lower()
+    for end in ("ing", "ed", "es", "s"):
+        if len(w) > len(end) + 2 and w.endswith(end):
+            w = w[:-len(end)]
+            if len(w) > 2 and w[-1] == w[-2] and w[-1] not in "aeiouls":
+                w = w[:-1]             # "tapped" → "tap", not "call" → "cal"
+            break
+    return w.rstrip("e") or w
 
 
 class IntentMatcher:
@@ -135,12 +159,12 @@ class IntentMatcher:
         assert self.vectors is not None                              # per_intent checked it
         exemplar = self.texts[int(mine[np.argmax(self.vectors[mine] @ vectors[0])])]
         intent = self.intents[best]
-        known = Match(intent, 0, "", {}).intent_words
+        known = Match(intent, 0, "", {})
         word_scores = {w: float(scores[1 + k, best]) for k, w in enumerate(words)
-                       if w not in known}
+                       if not known.says(w)}
         outside = {} if self.outside is None else {
             w: float((vectors[1 + k] @ self.outside.T).max()) for k, w in enumerate(words)
-            if w not in known}
+            if not known.says(w)}
         return Match(intent, float(scores[0, best]), exemplar, word_scores, outside)
 
 

@@ -106,7 +106,7 @@ DIRECTIONS: tuple[Direction, ...] = (
     Direction("spread", r"spread(?:s|ing)?|apart|wide|open|widen(?:s|ed|ing)?"
               r"|out (?:to (?:the|both|either) sides?|sideways)|sideways", "verb", _SPREAD),
     Direction("bring together", r"closer|narrower|nearer", "comparative", _GATHER),
-    Direction("bring together", r"together|close|narrow|join", "verb", _GATHER),
+    Direction("bring together", r"together|close|closed|narrow|join", "verb", _GATHER),
     Direction("move forward", r"out (?:in front|ahead|forwards?)|forwards?|in front|(?:out )?front|ahead",
               "verb",
               _FORWARD),
@@ -346,6 +346,7 @@ SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "),
              # terse notes: "L hand", "R arm fwd", "hand -> head", "jump at end"
              (r"\bl\b(?= (?:hand|arm|foot|leg|knee|elbow|shoulder|hip|wrist|ankle|palm|fist)s?\b)", "left"),
              (r"\br\b(?= (?:hand|arm|foot|leg|knee|elbow|shoulder|hip|wrist|ankle|palm|fist)s?\b)", "right"),
+             (r"\bik(?: d|ed|ing)?\b", " "),                                   # "R hand IK'd to the head"
              (r"\bfwd\b", "forward"), (r"\bbwd\b", "backward"), (r"-+>|=>", " to "),
              (r"\b(at|in|near|towards?|by|from) (start|beginning|end|middle)\b", r"\1 the \2"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
@@ -420,7 +421,8 @@ IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
 THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|all else|the others|the remainder)"
             r"(?: of (?:it|the (?:clip|motion|animation)))?"
             r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before))?"
-            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)")
+            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)"
+            r"|rest(?: of (?:the )?(?:body|clip|motion))? (?:as (?:it )?is|unchanged|untouched|the same|alone)")
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
             r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
@@ -462,7 +464,10 @@ SYNONYMS = (
     (r"(?:stick|shove|stuff|jam)(?:s|ed|ing)?(?= (?:the|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",
      "put"),
     (r"squeez(?:e|es|ed|ing)|pinch(?:es|ed|ing)?|squish(?:es|ed|ing)?", "bring"),
+    (r"(?:past|beyond|wider than|more than|over|outside) (?:the )?(?:shoulder|hip)s? (?:width|wide)(?: apart)?",
+     "wide apart"),
     (r"(?:shoulder|hip)s? (?:width|wide)(?: apart)?", "apart"),
+    (r"two (?=(?:hands|feet|arms|legs|knees|elbows|fists|palms)\b)", "both "),   # "with two feet"
     (r"stances?", "feet"),
     (r"shoulder high", "to shoulder height"),      # a height: HEIGHT reads it (targets.HEIGHTS)
     (r"(?:space|room|distance|spacing) (?=between)", "gap "),
