@@ -3,6 +3,10 @@ notes, a non-native speaker, a chatty hobbyist), written before tuning and judge
 motion's joints by the edit benchmark's own harness and checks, on Bandai takes from the shared
 data (tests/fixtures/edits/practice_space.jsonl; `benchmarks/bench_practice.py` runs them all).
 
+practice_space_mechanisms.jsonl was written after tuning, in our own words, to pin the
+mechanisms added for them: a clause per side ("..., the other on the hip"), a trailing "hold
+it", a pose that places both arms differently (a dab), a bend over to reach the toes.
+
 The cases listed in ``OPEN`` are not asserted: they still refuse on words that are not this
 table's (a hedge, a typo, a trailing reason), the refusal gate's work; each says which word.
 """
@@ -16,7 +20,9 @@ import pytest
 from benchmarks.bench_practice import load_practice
 from benchmarks.edits.harness import BenchConfig, Editor, run_case
 
-PRACTICE = Path(__file__).parent / "fixtures" / "edits" / "practice_space.jsonl"
+FIXTURES = Path(__file__).parent / "fixtures" / "edits"
+PRACTICE = FIXTURES / "practice_space.jsonl"
+MECHANISMS = FIXTURES / "practice_space_mechanisms.jsonl"
 OPEN = {
     "space-pose-01": "'full' (the full clip)", "space-pose-02": "'must'",
     "space-pose-04": "typos: 'streched', 'infront', 'zombi'", "space-pose-11": "'must'",
@@ -26,7 +32,7 @@ OPEN = {
     "space-spread_close-10": "'must'",
     "space-add_remove-03": "'just keep the arm down': which arm (the waving one)",
 }
-CASES = [c for c in load_practice(PRACTICE) if c["id"] not in OPEN]
+CASES = [c for c in load_practice(PRACTICE) + load_practice(MECHANISMS) if c["id"] not in OPEN]
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 

@@ -86,7 +86,9 @@ _LIMB_WORDS = r"(?:one|hand|arm|foot|leg|knee|elbow|palm|fist|wrist)s?"
 PAIRED_CLAUSE = (rf"(?<!\bleft)(?<!\bright)(?<!\bleft )(?<!\bright ),?\s*\band\b"
                  rf"(?=\s+(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
                  rf" (?!and\b)\w)"
-                 rf"|,(?=\s*(?:and )?(?:the |his |her )?other(?: {_LIMB_WORDS})? (?!and\b)\w)")
+                 rf"|,(?=\s*(?:and )?(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
+                 rf" (?!and\b)\w)")
+A_POSE = re.compile(r"\bA[- ]?(?:pose|shape)\b")
 OTHER_ONE = re.compile(rf"^(?:and )?(?:the |his |her )?(other)\b( {_LIMB_WORDS}\b)?")
 # a side named with no part ("the left one"): its part is the source's
 LONE_SIDE = re.compile(r"(?:the )?(?:left|right)(?: one| side)?")
@@ -340,7 +342,8 @@ class Interpreter:
                         goals=tuple(goals), parts=tuple(named))
 
     def split(self, instruction: str) -> list[str]:
-        text = instruction.lower().replace("’", "'").replace("'", " ")
+        text = re.sub(A_POSE, "arms in an A shape", instruction)   # before "A" is an article
+        text = text.lower().replace("’", "'").replace("'", " ")
         for pattern, written in V.SHORTHAND:
             text = re.sub(pattern, written, text)
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
@@ -1240,6 +1243,10 @@ class Interpreter:
                         c.parts |= set(cat.body_parts)        # a bow to reach the floor
                     steps += held_codes(c.grid, cat, level, (s, e),
                                         f"{V.SIDE_NAMES[hand]} hand on the {contact.name}")
+            lean = self.edits.by_name.get(("relpos_z", "neck vs pelvis"))
+            if contact.bow and lean is not None:     # bend over to reach it (bend.lean_trunk)
+                c.goals.append(MeasureGoal(lean.id, (s, e), 1, contact.bow))
+                c.parts |= set(lean.body_parts)
         return steps
 
     def build_speed(self, c: Clause) -> list[Step]:
@@ -1498,7 +1505,9 @@ class Interpreter:
                 have.add((joint, target))
                 x, y, z = aim.offset
                 c.goals.append(JointGoal(joint, target, (s, e), aim.within, (x * mirror, y, z)))
-            c.parts |= {bp.format(side=V.SIDE_NAMES[side]) for bp in P.LIMB_PARTS[pose.limb]}
+            # a pose that places the other side's limb too (a dab) moves it
+            placed = {side} | ({other} if any(a.joint.startswith("{o}") for a in pose.aims) else set())
+            c.parts |= {bp.format(side=V.SIDE_NAMES[x]) for x in placed for bp in P.LIMB_PARTS[pose.limb]}
             for cat, level in self.table_codes(pose.codes, side):
                 steps += held_codes(c.grid, cat, level, (s, e), f"{pose.name} ({V.SIDE_NAMES[side]})")
         c.parts |= set(pose.extra_parts)

@@ -81,7 +81,7 @@ POSES: tuple[Pose, ...] = (
          agrees=frozenset({"raise", "spread", "straighten"})),
     Pose("arms up, elbows bent", "arm", _d(
         "hands up in surrender; hands up as if under arrest, a holdup, a robbery or a stickup;"
-        " don't shoot, hands where I can see them; hold the"
+        " don't shoot, hands where I can see them; stick em up; hold the"
         " hands up beside the head with the elbows bent; make a muscle; flex the biceps; show off the muscles like a"
         " bodybuilder; elbows out at shoulder height, forearms pointing up"),
         # (the upper arm out level, the forearm up: elbow and wrist about an upper arm and a
@@ -110,7 +110,7 @@ POSES: tuple[Pose, ...] = (
     Pose("arm hanging at the side", "arm", _d(
         "let the arm hang at the side; arms relaxed down by the sides; arms hanging loosely;"
         " the arm limp beside the body; rest the arms at the sides; arms down at rest;"
-        " arms down at neutral, relaxed"),
+        " arms down at neutral, relaxed; the arm down at the side; arms at the sides"),
         (Aim("{s}_wrist", "{s}_shoulder", (-0.05, -0.6, 0.0), 0.12),
          Aim("{s}_elbow", "{s}_shoulder", (-0.03, -0.3, 0.0), 0.10)),
         {_ELBOW: "bent to almost 170 degrees", ("relpos_y", "R-wrist vs neck"): "below",
@@ -126,7 +126,7 @@ POSES: tuple[Pose, ...] = (
          agrees=frozenset({"move back", "lower", "bend", "bring together"})),
     Pose("arms crossed", "arm", _d(
         "cross the arms; arms folded across the chest; fold the arms; arms folded; arms crossed in front of"
-        " the chest; hug yourself"),
+        " the chest; hug yourself; wrap the arms around yourself"),
         (Aim("{s}_wrist", "spine3", (0.13, -0.06, 0.16), 0.10),),
         {("relpos_z", "R-hand vs torso"): "in front of", _ELBOW: "bent to almost 50 degrees"},
          agrees=frozenset({"bend", "bring together", "move forward"})),
@@ -164,7 +164,8 @@ POSES: tuple[Pose, ...] = (
          agrees=frozenset({"raise", "bend"})),
     Pose("arms down and out in an A", "arm", _d(
         "an A pose; arms angled down and out from the body; arms held out diagonally downward;"
-        " arms slightly away from the sides, like the letter A; a rest pose for rigging"),
+        " arms slightly away from the sides, like the letter A; a rest pose for rigging;"
+        " arms in an A shape"),
         (Aim("{s}_wrist", "{s}_shoulder", (-0.33, -0.34, 0.0), 0.10),
          Aim("{s}_elbow", "{s}_shoulder", (-0.17, -0.17, 0.0), 0.08)),
         {_ELBOW: _STRAIGHT, ("relpos_y", "R-hand vs R-shoulder"): "below",
@@ -192,6 +193,25 @@ POSES: tuple[Pose, ...] = (
         {("relpos_y", "R-hand vs R-hip"): "ignored", ("relpos_y", "R-wrist vs neck"): "below",
          _ELBOW: "bent to almost 90 degrees"},
          agrees=frozenset({"bend", "lower"})),
+    Pose("boxing guard", "arm", _d(
+        "a boxer's guard; fists up in front of the face, elbows down; put the guard up;"
+        " hands up ready to fight; a fighting stance with the fists raised; cover up like a boxer"),
+        (Aim("{s}_wrist", "{s}_shoulder", (0.08, 0.12, 0.24), 0.08),
+         Aim("{s}_elbow", "{s}_shoulder", (0.0, -0.18, 0.14), 0.08)),
+        {_ELBOW: "bent to almost 40 degrees", ("relpos_z", "R-hand vs torso"): "in front of",
+         ("relpos_y", "R-wrist vs neck"): "ignored"},
+         agrees=frozenset({"raise", "bend", "move forward"})),
+    Pose("dab", "arm", _d(
+        "a dab; do a dab; hit the dab; dab like a footballer after a goal; the face buried in"
+        " the crook of one elbow, the other arm thrown out straight and up"),
+        # the posed arm out straight and up to its side; the other one folded across the face
+        (Aim("{s}_wrist", "{s}_shoulder", (-0.34, 0.32, 0.08), 0.10),
+         Aim("{s}_elbow", "{s}_shoulder", (-0.17, 0.16, 0.04), 0.08),
+         Aim("{o}_elbow", "head", (0.04, -0.03, 0.16), 0.08),
+         Aim("{o}_wrist", "{s}_shoulder", (0.0, 0.18, 0.14), 0.10)),
+        {_ELBOW: _STRAIGHT, ("relpos_y", "R-wrist vs neck"): "above"},
+        both=False,
+        agrees=frozenset({"raise", "straighten", "bend"})),
     Pose("feet apart", "leg", _d(
         "feet wide apart; a wide stance; legs spread apart; stand with the legs far apart;"
         " straddle; plant the feet wide"),

@@ -29,6 +29,8 @@ class Contact:
     codes: dict                          # (type, category name) → word, right hand
     pairing: str = "same"                # sided targets: "same" or "opposite" hand by default
     sided: bool = True                   # the target has a left and a right one
+    bow: float = 0.0                     # m the neck goes ahead of the pelvis past the source's:
+                                         # a target below a standing arm's reach (the toes)
 
 
 _ELBOW = ("angle", "R-elbow")
@@ -69,10 +71,10 @@ CONTACTS: tuple[Contact, ...] = (
             sided=False),
     Contact("toes", r"toes?|feet|foot", "{s}_foot", 0.12, (0.0, 0.0, 0.05),
             {("distance", "R-hand vs R-foot"): "very close",
-             ("relpos_z", "neck vs pelvis"): "in front of"}),
+             ("relpos_z", "neck vs pelvis"): "in front of"}, bow=0.45),
     Contact("floor", r"floor|ground", "floor", 0.08, (0.0, 0.0, 0.0),
             {("relpos_y", "R-wrist vs neck"): "below", ("relpos_z", "neck vs pelvis"):
-             "in front of"}, sided=False),
+             "in front of"}, sided=False, bow=0.45),
 )
 CONTACT_BY_NAME = {c.name: c for c in CONTACTS}
 
@@ -84,7 +86,7 @@ CONTACT_LEAD = (r"(?:on|onto|upon|against|to|at|across) (?:the )?(?:top of )?"
                 r"|hold(?:s|ing)? |clutch(?:es|ed|ing)? |grab(?:s|bed|bing)? |rub(?:s|bed|bing)? "
                 r"|clasp(?:s|ed|ing)? |cup(?:s|ped|ping)? |shield(?:s|ed|ing)? "
                 r"|over (?!(?:the |his |her |their )?head)(?:the )?"     # over the head: above it
-                r"|next to (?:the )?|beside (?:the )?")
+                r"|next to (?:the )?|beside (?:the )?|around (?:the )?")
 
 # Verbs that put a hand on a target when one is named ("rest the hand on the knee", "hold the
 # belly"); alone they say nothing.

@@ -346,6 +346,7 @@ SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "),
              # terse notes: "L hand", "R arm fwd", "hand -> head", "jump at end"
              (r"\bl\b(?= (?:hand|arm|foot|leg|knee|elbow|shoulder|hip|wrist|ankle|palm|fist)s?\b)", "left"),
              (r"\br\b(?= (?:hand|arm|foot|leg|knee|elbow|shoulder|hip|wrist|ankle|palm|fist)s?\b)", "right"),
+             (r"\bem\b", "them"),
              (r"\bik(?: d|ed|ing)?\b", " "),                                   # "R hand IK'd to the head"
              (r"\bfwd\b", "forward"), (r"\bbwd\b", "backward"), (r"-+>|=>", " to "),
              (r"\b(at|in|near|towards?|by|from) (start|beginning|end|middle)\b", r"\1 the \2"))
