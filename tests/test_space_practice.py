@@ -5,7 +5,8 @@ data (tests/fixtures/edits/practice_space.jsonl; `benchmarks/bench_practice.py` 
 
 practice_space_mechanisms.jsonl was written after tuning, in our own words, to pin the
 mechanisms added for them: a clause per side ("..., the other on the hip"), a trailing "hold
-it", a pose that places both arms differently (a dab), a bend over to reach the toes.
+it", a pose that places both arms differently (a dab), a bend over to reach the toes, a held
+pose that leaves out the swing, the palms' turn noted and the rest done.
 
 The cases listed in ``OPEN`` are not asserted: they still refuse on words that are not this
 table's (a hedge, a typo, a trailing reason), the refusal gate's work; each says which word.

@@ -165,6 +165,7 @@ class Anchors:
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
     rest: bool = False            # "keep the rest": what the plan's parts hold anyway
+    details: list = field(default_factory=list)   # said, no codes for it, the rest still done
 
     @property
     def moving(self) -> list:
@@ -418,6 +419,7 @@ class Interpreter:
             r.find(V.NOT_AS_MUCH[0], "less")
             r.find(V.NOT_AS_MUCH[1], "less")
         rest = bool(r.find(V.THE_REST, "the rest as it is"))     # before "alone" reads as "only"
+        details = [reason for pat, reason in V.DETAILS if r.find(pat, "a detail")]   # before the parts
         modifiers = {name: ms[0].start() for name, pattern in V.MODIFIERS.items()
                      if (ms := r.find(pattern, f"{name}"))}
         if replaced is not None:
@@ -463,6 +465,7 @@ class Interpreter:
         a.degrees = angle
         a.doing = doing
         a.height = height
+        a.details = details
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         for m in a.mentions:           # "raise a hand": the one that moves more, else the right
             if m.one and not m.sides:
@@ -637,7 +640,7 @@ class Interpreter:
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))
-        c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported],
+        c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported + a.details],
                    match=match)
         self.resolve_other_side(c)
         self.resolve_replaced_side(c)
@@ -648,6 +651,10 @@ class Interpreter:
             kind = "substitute"              # the source does it on another side: move it over
         if kind != "substitute" and a.replaced is not None:
             self.take_away_replaced(c)
+        if kind == "remove" and a.actions and self.pose_of_directions(a) is not None:
+            # "the arm hangs straight down, no swing": a pose held is the swing taken away
+            kind = "direction"
+            r.understood.append(f"a held pose, without {', '.join(x.name for x in a.actions)}")
         c.kind = kind
         try:
             c.steps += self.builders[kind](c)

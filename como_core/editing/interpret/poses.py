@@ -64,7 +64,7 @@ POSES: tuple[Pose, ...] = (
         "arms out to the sides; spread the arms like wings; arms stretched sideways at shoulder"
         " height; a T pose; like an airplane; open the arms wide to the sides;"
         " hold the arm out to the side; arms like the letter T; stand like a scarecrow on its pole;"
-        " a cross shape with the arms; scarecrow arms"),
+        " a cross shape with the arms; scarecrow arms; arms out, long through the fingertips"),
         (Aim("{s}_wrist", "{s}_shoulder", (-0.6, 0.0, 0.0), 0.12),
          Aim("{s}_elbow", "{s}_shoulder", (-0.3, 0.0, 0.0), 0.10)),
         {_ELBOW: _STRAIGHT, ("relpos_x", "R-hand vs R-shoulder"): "at the right of",
@@ -239,7 +239,7 @@ POSE_BY_NAME = {p.name: p for p in POSES}
 # Directions the word tables read on named parts that amount to one of the poses: (parts, the
 # directions said, all of them, the reference parts it may name) → pose. Absolute directions
 # only (a comparative stays a shift); no contact.
-_ARM, _FEET = ("hand", "arm"), ("foot", "leg")
+_ARM, _FEET = ("hand", "arm", "elbow"), ("foot", "leg")   # (an elbow said with its arm: "elbow extended")
 DIRECTION_POSES = (
     (_ARM, frozenset({"raise", "straighten"}), "arms straight up", ("head",)),
     (_ARM, frozenset({"move forward", "straighten"}), "arms out in front", ("torso",)),

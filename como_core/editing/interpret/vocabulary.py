@@ -442,6 +442,15 @@ UNSUPPORTED = (
      "travelled distance and stride length are not codes (the decoder infers them)"),
 )
 
+# Details of a pose the codes cannot state and that leave the rest of it as said ("arms in a T,
+# palms down"): read, noted as not done, the rest of the clause edited (unlike UNSUPPORTED,
+# whose words stop the meaning matcher from explaining the clause)
+DETAILS = (
+    (r"(?:with )?(?:the )?palms? (?:(?:facing|turned|pointing) (?:down|up|forwards?|out|in|each other"
+     r"|(?:to )?the (?:floor|ground|front|sky|ceiling))(?:wards?)?|down(?:wards?)?)",
+     "the palms' turn (there are no codes for the hand's orientation)"),
+)
+
 # A thesaurus for the words the tables read: (pattern, the words it means), applied in order to
 # the normalized clause text before it is read (so "let the arms dangle" reads as "hang"). Kept
 # to wordings with one meaning here; the meaning matcher covers the rest.
