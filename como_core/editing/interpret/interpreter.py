@@ -745,7 +745,11 @@ class Interpreter:
             # a described pose says more than the directions it reads as; its limb must be named
             pose = P.POSE_BY_NAME[match.intent.args["pose"]]
             # (a part that is no limb, "over the chest", is where the pose puts it)
-            return (kind in POSE_OVER and all(d.name in pose.agrees for d, _ in a.directions)
+            # ("elbows tucked in, no flaring": a removal of nothing the tables know says how
+            # the pose looks)
+            removes_nothing = kind == "remove" and not (a.actions or a.signs or a.replaced)
+            return ((kind in POSE_OVER or removes_nothing)
+                    and all(d.name in pose.agrees for d, _ in a.directions)
                     and all(P.LIMB_OF.get(m.part.name, pose.limb) == pose.limb for m in a.moving))
         return kind in (None, match.intent.kind)
 
@@ -1217,6 +1221,8 @@ class Interpreter:
         """A hand on a body point: a JointGoal per hand, and the codes that agree with it."""
         s, e = c.window
         movers = [m for m in c.a.moving if m.part.name in ("hand", "arm")]
+        elbow_out = any(m.part.name == "elbow" for m in c.a.moving) and \
+            any(d.name == "spread" for d, _ in c.a.directions)
         steps = []
         for contact, target_sides in c.a.contacts:
             hands = tuple(side for m in movers for side in m.sides)
@@ -1244,6 +1250,10 @@ class Interpreter:
                 c.goals.append(JointGoal(f"{hand}_wrist", target, (s, e), contact.within,
                                          (x if hand == "R" else -x, y, z)))
                 c.parts |= {f"{V.SIDE_NAMES[hand]} arm", f"{V.SIDE_NAMES[hand]} hand"}
+                if elbow_out:
+                    (ex, ey, ez), within = T.ELBOW_OUT
+                    c.goals.append(JointGoal(f"{hand}_elbow", f"{hand}_shoulder", (s, e), within,
+                                             (ex if hand == "R" else -ex, ey, ez)))
                 for cat, level in self.table_codes(contact.codes, hand):
                     if not set(cat.body_parts) & {f"{V.SIDE_NAMES[hand]} arm",
                                                   f"{V.SIDE_NAMES[hand]} hand"}:

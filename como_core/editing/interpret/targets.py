@@ -78,6 +78,10 @@ CONTACTS: tuple[Contact, ...] = (
 )
 CONTACT_BY_NAME = {c.name: c for c in CONTACTS}
 
+# "hand on the chest, elbow out": the hand's elbow out to its side while the hand stays
+# (a JointGoal from its shoulder, heading frame, right side; x mirrors)
+ELBOW_OUT = ((-0.22, -0.10, 0.02), 0.08)
+
 # The verbs and prepositions that put a hand on a target ("on the hips", "touch the knee").
 CONTACT_LEAD = (r"(?:on|onto|upon|against|to|at|across) (?:the )?(?:top of )?"
                 r"|cover(?:s|ed|ing)? "

@@ -104,7 +104,8 @@ DIRECTIONS: tuple[Direction, ...] = (
               _LOWER),
     Direction("spread", r"wider|further apart|farther apart", "comparative", _SPREAD),
     Direction("spread", r"spread(?:s|ing)?|apart|wide|open|widen(?:s|ed|ing)?"
-              r"|out (?:to (?:the|both|either) sides?|sideways)|sideways", "verb", _SPREAD),
+              r"|out (?:to (?:the|both|either) sides?|sideways)|sideways"
+              r"|(?<=elbow )out|(?<=elbows )out", "verb", _SPREAD),
     Direction("bring together", r"closer|narrower|nearer", "comparative", _GATHER),
     Direction("bring together", r"together|close|closed|narrow|join", "verb", _GATHER),
     Direction("move forward", r"out (?:in front|ahead|forwards?)|forwards?|in front|(?:out )?front|ahead",
@@ -470,6 +471,7 @@ SYNONYMS = (
     (r"(?:the )?(?:lower back|small of the back)", "the back"),
     (r"clasp(?:s|ed|ing)?(?= (?:the |both )?hands (?:together |in front))", "join"),
     (r"dangl(?:e|es|ed|ing)", "hang"),
+    (r"(?<=hand )flat(?= (?:on|against|over)\b)|(?<=hands )flat(?= (?:on|against|over)\b)", ""),   # a hand flat on ...
     (r"held", "hold"),
     (r"(?:stick|shove|stuff|jam)(?:s|ed|ing)?(?= (?:the|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",
      "put"),
