@@ -200,7 +200,7 @@ KEEP = (r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain
         r"|leave(?:s)?|leaving")
 
 STRENGTHS = (
-    ("weak", r"slightly|a (?:little )?bit|a little|somewhat|a touch|a tad|mildly"),
+    ("weak", r"slightly|a (?:(?:little|tiny|wee) )?bit|a little|somewhat|a touch|a tad|mildly"),
     ("strong", r"deeply|fully|very|much|a lot|far|really|way|completely|all the way|extremely"
                r"|as (?:much|far|high) as possible"),
 )
@@ -344,12 +344,12 @@ STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 # Chat shorthand, written out before anything else reads the text (pattern, replacement).
 SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
              (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"),
-             # terse notes: "L hand", "R arm fwd", "hand -> head", "jump at end"
-             (r"\bl\b(?= (?:hand|arm|foot|leg|knee|elbow|shoulder|hip|wrist|ankle|palm|fist)s?\b)", "left"),
-             (r"\br\b(?= (?:hand|arm|foot|leg|knee|elbow|shoulder|hip|wrist|ankle|palm|fist)s?\b)", "right"),
-             (r"\bem\b", "them"),
-             (r"\bik(?: d|ed|ing)?\b", " "),                                   # "R hand IK'd to the head"
-             (r"\bfwd\b", "forward"), (r"\bbwd\b", "backward"), (r"-+>|=>", " to "),
+             # a side by its letter before a part ("R hand", "l/r arm"), as rigs name joints
+             (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "right"),
+             (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "left"),
+             (r"\bfwd\b", "forward"), (r"\bbwd\b|\bbkwd\b", "backward"),
+             # terse notes: "stick em up", "R hand IK'd to the head", "hand -> head", "jump at end"
+             (r"\bem\b", "them"), (r"\bik(?: d|ed|ing)?\b", " "), (r"-+>|=>", " to "),
              (r"\b(at|in|near|towards?|by|from) (start|beginning|end|middle)\b", r"\1 the \2"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
 PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
@@ -491,6 +491,20 @@ SYNONYMS = (
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
 )
 
+# Words that only carry the conversation (politeness, hesitation, chat): the meaning matcher
+# reads a clause without them (they dilute its likeness to the exemplars)
+DISCOURSE = frozenset("""
+please pls plz kindly thanks thank thx ok okay okey alright hey hi um umm uh uhh uhm erm er hmm hm
+yeah yep yo ya mate actually basically kinda sorta maybe perhaps possibly lol lmao haha hehe tbh
+imo imho btw fyi idk omg
+""".split())
+
+# The frame a request comes in ("could you make him ...", "he should ...", "i d like him to ...",
+# read as "please him to"): the meaning matcher reads the edit without it, as the exemplars say it
+REQUEST = (r"^(?:(?:(?:can|could|would|will) you|please|so|just|now) )*"
+           r"(?:(?:make|have|let|get) (?:him|her|them|the (?:person|character|figure|guy|man|woman))"
+           r"(?: to)? |(?:him|her|them) to |(?:he|she|they) (?:should|must|needs? to|has to|can|could|would) )?")
+
 # Words that carry no edit of their own.
 STOPWORDS = frozenset("""
 pls plz kindly ok okay hey um uh hmm actually basically kinda sorta maybe overall everything whole thing things
@@ -510,5 +524,5 @@ insert inserts inserting include includes including perform performs performing 
 over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
-i we us want wants wanted wanna d ll m ve re used doing which
-""".split())
+i we us want wants wanted wanna d ll m ve re used doing which must might
+""".split()) | DISCOURSE
