@@ -89,6 +89,17 @@ REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|we
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
+# "the left hand on the hip and the right one up", "one hand on the head, the other on the
+# belly": each side's limb its own clause (else one clause gives both hands both goals); "the
+# other" then is the side the clause before named, not the source's other side
+_LIMB_WORDS = r"(?:one|hand|arm|foot|leg|knee|elbow|palm|fist|wrist)s?"
+PAIRED_CLAUSE = (rf"(?<!\bleft)(?<!\bright)(?<!\bleft )(?<!\bright ),?\s*\band\b"
+                 rf"(?=\s+(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
+                 rf" (?!and\b)\w)"
+                 rf"|,(?=\s*(?:and )?(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
+                 rf" (?!and\b)\w)")
+A_POSE = re.compile(r"\bA[- ]?(?:pose|shape)\b")
+OTHER_ONE = re.compile(rf"^(?:and )?(?:the |his |her )?(other)\b( {_LIMB_WORDS}\b)?")
 # a side named with no part ("the left one"): its part is the source's
 LONE_SIDE = re.compile(r"(?:the )?(?:left|right)(?: one| side)?")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
@@ -183,6 +194,7 @@ class Anchors:
     rest: bool = False            # "keep the rest": what the plan's parts hold anyway
     goes_on: bool = False         # "then resume the walk": the motion goes on as it was
     holds: bool = False           # "and holds it for a beat": the stop before it, held
+    details: list = field(default_factory=list)   # said, no codes for it, the rest still done
 
     @property
     def moving(self) -> list:
@@ -280,6 +292,7 @@ class Interpreter:
                                         f"{L} steps")
             selection = (s, e)
         clauses, fixed = self.split(instruction, wait)
+        clauses = self.joined_holds(clauses, grid)
         if not clauses:
             raise EditNotUnderstood("the instruction is empty; try e.g. 'raise the left hand "
                                     "at the end'")
@@ -294,9 +307,17 @@ class Interpreter:
         prefix = None
         earlier: tuple[str, ...] = ()
         last = None                          # the kind of the clause before
+        sides: tuple = ()                    # the limb sides the last clause named
+        limb = "hand"                        # and the limb
         for i, text in enumerate(clauses):
+            if len(sides) == 1 and (other := OTHER_ONE.match(text)):    # "..., the other one up"
+                side = V.SIDE_NAMES["L" if sides[0] == "R" else "R"]
+                text = (text[:other.start(1)] + side + ("" if other[2] else f" {limb}")
+                        + text[other.end(1):])
             c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier)
             earlier = tuple(dict.fromkeys(earlier + tuple(s for m in c.a.moving for s in m.sides)))
+            sides = tuple(dict.fromkeys(x for m in c.a.moving for x in m.sides))
+            limb = next((m.part.name for m in c.a.moving), limb)
             if c.prefix:                     # only a time or an "instead of": for the next clause
                 if i == len(clauses) - 1:
                     raise self.not_understood(c.r, c.a, [], matcher)
@@ -362,7 +383,8 @@ class Interpreter:
 
     def split(self, instruction: str, wait: bool = True) -> tuple[list[str], list[tuple[str, str]]]:
         """The clauses, normalized, and the misspelt words read as table words (spelling.py)."""
-        text = instruction.lower().replace("’", "'").replace("'", " ")
+        text = re.sub(A_POSE, "arms in an A shape", instruction)   # before "A" is an article
+        text = text.lower().replace("’", "'").replace("'", " ")
         for pattern, written in V.SHORTHAND:
             text = re.sub(pattern, written, text)
         text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
@@ -375,7 +397,8 @@ class Interpreter:
                          rf"|,(?=\s*(?:(?:only|just) )?(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
-                         rf"|,(?=\s*{V.TOO_REMARK}))"
+                         rf"|,(?=\s*{V.TOO_REMARK})"
+                         rf"|{PAIRED_CLAUSE})"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
@@ -394,6 +417,28 @@ class Interpreter:
                 c.r.understood[:0] = [f"'{typo}' (read as '{word}')" for typo, word in fixes]
                 return c
             raise exc from None
+
+    def joined_holds(self, clauses: list[str], grid) -> list[str]:
+        """Clauses that only say how long the one before holds ("..., hold whole clip", "...
+        and keep it there throughout", "hold it") read as part of it: their time is its time."""
+        out: list[str] = []
+        for text in clauses:
+            if out and self.only_holds(text, grid):
+                out[-1] = f"{out[-1]} {text}"
+            else:
+                out.append(text)
+        return out
+
+    def only_holds(self, text: str, grid) -> bool:
+        r = Reading(text)
+        try:
+            a = self.read(r, grid, None)
+        except EditNotUnderstood:
+            return False
+        said = a.mentions or a.directions or a.actions or a.contacts or a.moods or a.speed \
+            or a.stop or a.stop_verb or a.mirror or a.pause or a.cut or a.remove or a.replaced \
+            or a.modifiers or a.rest or a.unsupported
+        return not said and not r.leftover() and _regex(V.KEEP).search(text) is not None
 
     @staticmethod
     def ordered(steps: list[Step]) -> list[Step]:
@@ -443,6 +488,7 @@ class Interpreter:
             r.find(V.NOT_AS_MUCH[0], "less")
             r.find(V.NOT_AS_MUCH[1], "less")
         rest = bool(r.find(V.THE_REST, "the rest as it is"))     # before "alone" reads as "only"
+        details = [reason for pat, reason in V.DETAILS if r.find(pat, "a detail")]   # before the parts
         modifiers = {name: ms[0].start() for name, pattern in V.MODIFIERS.items()
                      if (ms := r.find(pattern, f"{name}"))}
         if replaced is not None:
@@ -500,6 +546,7 @@ class Interpreter:
             a.directions = [(V.VERB_DIRECTIONS["bend"], "verb")]    # "elbows at 90": bent to it
         a.doing = doing
         a.height = height
+        a.details = details
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         for m in a.mentions:           # "raise a hand": the one that moves more, else the right
             if m.one and not m.sides:
@@ -704,7 +751,7 @@ class Interpreter:
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))
-        c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported],
+        c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported + a.details],
                    match=match)
         self.resolve_other_side(c)
         self.resolve_replaced_side(c)
@@ -715,6 +762,10 @@ class Interpreter:
             kind = "substitute"              # the source does it on another side: move it over
         if kind != "substitute" and a.replaced is not None:
             self.take_away_replaced(c)
+        if kind == "remove" and a.actions and self.pose_of_directions(a) is not None:
+            # "the arm hangs straight down, no swing": a pose held is the swing taken away
+            kind = "direction"
+            r.understood.append(f"a held pose, without {', '.join(x.name for x in a.actions)}")
         c.kind = kind
         try:
             c.steps += self.builders[kind](c)
@@ -781,7 +832,7 @@ class Interpreter:
                 continue
             m = matcher.match(text, words, among=lambda it, intent=intent: it is intent)
             # a pose the clause is not closest to explains a word only when clearly close to it
-            if all(m.explains(w) and (w in m.intent_words or m.word_scores.get(w, 0.0) >= POSE_WORD_MIN)
+            if all(m.explains(w) and (m.says(w) or m.word_scores.get(w, 0.0) >= POSE_WORD_MIN)
                    for w in words):
                 return m
         return top if fit else None
@@ -805,7 +856,11 @@ class Interpreter:
             # a described pose says more than the directions it reads as; its limb must be named
             pose = P.POSE_BY_NAME[match.intent.args["pose"]]
             # (a part that is no limb, "over the chest", is where the pose puts it)
-            return (kind in POSE_OVER and all(d.name in pose.agrees for d, _ in a.directions)
+            # ("elbows tucked in, no flaring": a removal of nothing the tables know says how
+            # the pose looks)
+            removes_nothing = kind == "remove" and not (a.actions or a.signs or a.replaced)
+            return ((kind in POSE_OVER or removes_nothing)
+                    and all(d.name in pose.agrees for d, _ in a.directions)
                     and all(P.LIMB_OF.get(m.part.name, pose.limb) == pose.limb for m in a.moving))
         return kind in (None, match.intent.kind)
 
@@ -1312,6 +1367,8 @@ class Interpreter:
         """A hand on a body point: a JointGoal per hand, and the codes that agree with it."""
         s, e = c.window
         movers = [m for m in c.a.moving if m.part.name in ("hand", "arm")]
+        elbow_out = any(m.part.name == "elbow" for m in c.a.moving) and \
+            any(d.name == "spread" for d, _ in c.a.directions)
         steps = []
         for contact, target_sides in c.a.contacts:
             hands = tuple(side for m in movers for side in m.sides)
@@ -1339,12 +1396,20 @@ class Interpreter:
                 c.goals.append(JointGoal(f"{hand}_wrist", target, (s, e), contact.within,
                                          (x if hand == "R" else -x, y, z)))
                 c.parts |= {f"{V.SIDE_NAMES[hand]} arm", f"{V.SIDE_NAMES[hand]} hand"}
+                if elbow_out:
+                    (ex, ey, ez), within = T.ELBOW_OUT
+                    c.goals.append(JointGoal(f"{hand}_elbow", f"{hand}_shoulder", (s, e), within,
+                                             (ex if hand == "R" else -ex, ey, ez)))
                 for cat, level in self.table_codes(contact.codes, hand):
                     if not set(cat.body_parts) & {f"{V.SIDE_NAMES[hand]} arm",
                                                   f"{V.SIDE_NAMES[hand]} hand"}:
                         c.parts |= set(cat.body_parts)        # a bow to reach the floor
                     steps += held_codes(c.grid, cat, level, (s, e),
                                         f"{V.SIDE_NAMES[hand]} hand on the {contact.name}")
+            lean = self.edits.by_name.get(("relpos_z", "neck vs pelvis"))
+            if contact.bow and lean is not None:     # bend over to reach it (bend.lean_trunk)
+                c.goals.append(MeasureGoal(lean.id, (s, e), 1, contact.bow))
+                c.parts |= set(lean.body_parts)
         return steps
 
     def build_speed(self, c: Clause) -> list[Step]:
@@ -1643,7 +1708,9 @@ class Interpreter:
                 have.add((joint, target))
                 x, y, z = aim.offset
                 c.goals.append(JointGoal(joint, target, (s, e), aim.within, (x * mirror, y, z), stepwise))
-            c.parts |= {bp.format(side=V.SIDE_NAMES[side]) for bp in P.LIMB_PARTS[pose.limb]}
+            # a pose that places the other side's limb too (a dab) moves it
+            placed = {side} | ({other} if any(a.joint.startswith("{o}") for a in pose.aims) else set())
+            c.parts |= {bp.format(side=V.SIDE_NAMES[x]) for x in placed for bp in P.LIMB_PARTS[pose.limb]}
             for cat, level in () if stepwise else self.table_codes(pose.codes, side):
                 steps += held_codes(c.grid, cat, level, (s, e), f"{pose.name} ({V.SIDE_NAMES[side]})")
         c.parts |= set(pose.extra_parts)

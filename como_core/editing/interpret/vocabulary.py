@@ -93,7 +93,7 @@ DIRECTIONS: tuple[Direction, ...] = (
     Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
     Direction("straighten", rf"straighten(?:s|ed|ing)?(?: out| up(?= {_LIMB}))?"
               r"|straight|extend(?:s|ed|ing)?|unbend"
-              r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?|stiff(?:en|ened|ly)?|rigid",
+              r"|lock(?:s|ed|ing)?(?: out)?|stretch(?:es|ed|ing)?(?: out)?|stiff(?:en|ened|ly)?|rigid",
               "verb", _STRAIGHTEN),
     Direction("raise", r"higher", "comparative", _RAISE),
     Direction("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?|upwards?|up|high|above|overhead"
@@ -108,9 +108,10 @@ DIRECTIONS: tuple[Direction, ...] = (
               _LOWER),
     Direction("spread", r"wider|further apart|farther apart", "comparative", _SPREAD),
     Direction("spread", r"spread(?:s|ing)?|apart|wide|open|widen(?:s|ed|ing)?"
-              r"|out (?:to (?:the|both|either) sides?|sideways)|sideways", "verb", _SPREAD),
+              r"|out (?:to (?:the|both|either) sides?|sideways)|sideways"
+              r"|(?<=elbow )out|(?<=elbows )out", "verb", _SPREAD),
     Direction("bring together", r"closer|narrower|nearer", "comparative", _GATHER),
-    Direction("bring together", r"together|close|narrow|join", "verb", _GATHER),
+    Direction("bring together", r"together|close|closed|narrow|join", "verb", _GATHER),
     Direction("move forward", r"out (?:in front|ahead|forwards?)|forwards?|in front|(?:out )?front|ahead",
               "verb",
               _FORWARD),
@@ -185,7 +186,7 @@ ACTING_PART = r"(?= (?:arm|hand|leg|foot|elbow|knee|wrist)s?\b)"
 ACTING_DIRECTIONS = (("raise", r"rais(?:ed|ing)|lift(?:ed|ing)|uplifted"),)
 
 # "raise the arms to shoulder height", "level with the head": where the hand goes up or down to
-HEIGHT = (r"(?:(?:up|down) )?(?:to|at|until|till) (?:about |around |roughly )?(?:the |your |his |her )?"
+HEIGHT = (r"(?:(?:up|down) )?(?:(?:to|at|until|till) )?(?:about |around |roughly )?(?:the |your |his |her )?"
           r"(?P<h>shoulder|head|chest|waist|hip|eye|belly|stomach)s? (?:height|level|high)"
           r"|(?:level|even) with (?:the |your |his |her )?(?P<h2>shoulder|head|chest|waist|hip|eye)s?")
 
@@ -386,7 +387,10 @@ SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "),
              (r"\b(he|she|that|what)s\b", r"\1 s"),
              (r"\bits\b(?= (?:too|so|very|way|really|kinda|kind of|a bit|a little|not|just|like"
               r"|\w+ing|\w+in)\b)", "it s"),
-             (r"\bfwd\b", "forward"), (r"\bbwd\b|\bbkwd\b", "backward"), (r"\b(?:bc|cuz|coz)\b", "because"))
+             (r"\bfwd\b", "forward"), (r"\bbwd\b|\bbkwd\b", "backward"), (r"\b(?:bc|cuz|coz)\b", "because"),
+             # terse notes: "stick em up", "R hand IK'd to the head", "hand -> head", "jump at end"
+             (r"\bem\b", "them"), (r"\bik(?: d|ed|ing)?\b", " "), (r"-+>|=>", " to "),
+             (r"\b(at|in|near|towards?|by|from) (start|beginning|end|middle)\b", r"\1 the \2"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
 PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
                  r" \w+(?: \w+)?) (?P<particle>out|away|off)\b(?=\s*(?:$|[,;.]|and\b|then\b|but\b))")
@@ -395,11 +399,11 @@ ACTION_NOUNS = r"wav\w*|bow\w*|kick\w*|clap\w*|jump\w*|hop\w*|punch\w*|squat\w*|
                r"|lift\w*|swing\w*|danc\w*|crouch\w*"
 # "a quick hop", "a slow bow": how the action looks, not a speed edit of the window
 MANNER = rf"(?:quick|fast|slow|rapid|brief|short|tiny|small|big|sudden)\w*(?= (?:{ACTION_NOUNS})\b)"
-REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
+REMOVE = (rf"no longer|no (?=\w+ing\b)|no (?=(?:more )?(?:{ACTION_NOUNS})\b)|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|leave out|give up"
           r"|(?:get|gets|got|getting) rid of|tak(?:e|es|ing) (?:out|away|off)|eliminat\w*|omit\w*"
           r"|ditch\w*|scrap\w*|cancel\w*|los(?:e|es|ing)|erase\w*"
-          r"|shouldn t|should not|must not|mustn t|never|won t|will not|wouldn t|would not"
+          r"|shouldn ?t|should not|must not|mustn ?t|never|won t|will not|wouldn ?t|would not|doesnt"
           r"|(?:any ?more|any longer)$|(?<=\w )(?:still|motionless)$"
           rf"|drop(?:s|ped|ping)?(?= (?:(?:the|his|her|that|all the|any) )?(?:\w+ )?(?:{ACTION_NOUNS})\b)")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
@@ -521,7 +525,8 @@ THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|a
             r"|(?:(?:but|and) )?nothing else(?: (?:changes?|moves?|should (?:change|move)))?"
             r"|(?:don t|dont|do not) (?:change|touch|move) anything else"
             r"|(?:(?:but|and) )?(?<!to )(?<!a )(?:the )?rest(?: of (?:the |its )?(?:timing|clip|motion|it))?"
-            r"(?= (?:at|in|untouched|unchanged|as|the same|normal)\b)")
+            r"(?= (?:at|in|untouched|unchanged|as|the same|normal)\b)"
+            r"|rest(?: of (?:the )?(?:body|clip|motion))? (?:as (?:it )?is|unchanged|untouched|the same|alone)")
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
             r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here"
@@ -541,6 +546,15 @@ UNSUPPORTED = (
      "there are no codes for the face, the gaze or the head's turn (the head only goes up or down)"),
     (r"distance|longer strides?|shorter strides?|across the room",
      "travelled distance and stride length are not codes (the decoder infers them)"),
+)
+
+# Details of a pose the codes cannot state and that leave the rest of it as said ("arms in a T,
+# palms down"): read, noted as not done, the rest of the clause edited (unlike UNSUPPORTED,
+# whose words stop the meaning matcher from explaining the clause)
+DETAILS = (
+    (r"(?:with )?(?:the )?palms? (?:(?:facing|turned|pointing) (?:down|up|forwards?|out|in|each other"
+     r"|(?:to )?the (?:floor|ground|front|sky|ceiling))(?:wards?)?|down(?:wards?)?)",
+     "the palms' turn (there are no codes for the hand's orientation)"),
 )
 
 # A thesaurus for the words the tables read: (pattern, the words it means), applied in order to
@@ -589,11 +603,15 @@ SYNONYMS = (
     (r"(?:the )?(?:lower back|small of the back)", "the back"),
     (r"clasp(?:s|ed|ing)?(?= (?:the |both )?hands (?:together |in front))", "join"),
     (r"dangl(?:e|es|ed|ing)", "hang"),
+    (r"(?<=hand )flat(?= (?:on|against|over)\b)|(?<=hands )flat(?= (?:on|against|over)\b)", ""),   # a hand flat on ...
     (r"held", "hold"),
     (r"(?:stick|shove|stuff|jam)(?:s|ed|ing)?(?= (?:the|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",
      "put"),
     (r"squeez(?:e|es|ed|ing)|pinch(?:es|ed|ing)?|squish(?:es|ed|ing)?", "bring"),
+    (r"(?:past|beyond|wider than|more than|over|outside) (?:the )?(?:shoulder|hip)s? (?:width|wide)(?: apart)?",
+     "wide apart"),
     (r"(?:shoulder|hip)s? (?:width|wide)(?: apart)?", "apart"),
+    (r"two (?=(?:hands|feet|arms|legs|knees|elbows|fists|palms)\b)", "both "),   # "with two feet"
     (r"stances?", "feet"),
     (r"shoulder high", "to shoulder height"),      # a height: HEIGHT reads it (targets.HEIGHTS)
     (r"(?:space|room|distance|spacing) (?=between)", "gap "),
