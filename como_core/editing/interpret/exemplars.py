@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .moods import MOODS
 from .poses import POSES
 
 
@@ -50,7 +51,8 @@ INTENTS: tuple[Intent, ...] = (
     _i("hands together", "direction", "bring the hands together; hands together; join the hands;"
        " press the palms together", direction="bring together", parts=("hand",)),
     _i("feet together", "direction", "feet together; put the feet together; close the legs;"
-       " bring the feet side by side; stand with the feet together",
+       " bring the feet side by side; stand with the feet together; heels together, first position;"
+       " feet glued together",
        direction="bring together", parts=("foot",)),
     _i("bend the knees", "direction", "bend the knees; flex the knees; knees bent;"
        " soften the knees; bend the legs", direction="bend", parts=("knee",)),
@@ -108,13 +110,8 @@ INTENTS: tuple[Intent, ...] = (
     _i("faster", "speed", "faster; speed up; more quickly; hurry; accelerate; rush;"
        " at a quicker pace; increase the speed; pick up the pace; step on it; get a move on;"
        " up the tempo; briskly; in a hurry; double time; zip through it", factor=1 / 1.75),
-    _i("energetic", "mood", "energetic; with more energy; lively; excited; happy and bouncy;"
-       " vigorous; enthusiastic", mood="energetic"),
-    _i("tired", "mood", "tired; exhausted; sad; sluggish; weary; drained of energy; sleepy",
-       mood="tired"),
-    _i("calm", "mood", "calm; relaxed; gentle; smooth; peaceful; graceful; soft", mood="calm"),
-    _i("angry", "mood", "angry; aggressive; furious; forceful; mad; rage", mood="angry"),
-    _i("cautious", "mood", "cautious; sneaky; careful; stealthy; tiptoe; creep", mood="cautious"),
+    # -- moods: their own descriptions (moods.py)
+    *(Intent(m.name, "mood", m.exemplars, {"mood": m.name}) for m in MOODS if m.exemplars),
     _i("mirror", "mirror", "mirror the motion; swap left and right; flip the sides;"
        " do it with the opposite side"),
     _i("pause", "pause", "pause; wait a moment; hold still for a moment; freeze for a second;"
@@ -127,7 +124,8 @@ INTENTS: tuple[Intent, ...] = (
 INTENT_KINDS = ("direction", "action", "contact", "stop", "remove", "speed", "mood", "mirror",
                 "pause", "cut", "pose")
 
-# What lies outside the motion: objects, animals, other people, places, weather. A word the tables
+# What lies outside the motion: objects, animals, other people, places, weather, sound, the camera,
+# the face and fingers (no pose code moves them). A word the tables
 # lack that is closer to one of these than to the matched intent names something the edit
 # cannot give ("kick the ball", "sit on a chair", "carry a bag"), so it is not explained away.
 OUTSIDE: tuple[str, ...] = tuple(e.strip() for e in (
@@ -135,5 +133,24 @@ OUTSIDE: tuple[str, ...] = tuple(e.strip() for e in (
     " a table; a bottle; a book; a stick; a weapon; a tool; a toy; a flag; a guitar; clothes;"
     " stairs; a house; a room; the kitchen; a river; the moon; a wall; a street;"
     " a dog; a cat; a horse; an animal; a friend; another person; a partner; the audience;"
-    " a crowd; a child; music; rain; fire; the weather; a colour").split(";"))
+    " a crowd; a child; music; rain; fire; the weather; a colour; a sound; a noise; a voice;"
+    " the camera; the lighting; the background; a loud shout; singing a song; talking out loud;"
+    " a smile on the face; a frown; winking an eye; wiggling the fingers; blinking the eyes"
+    ).split(";"))
 
+
+# Words that say nothing about the edit: politeness, hedges, discourse fillers, intensifiers the
+# degree words do not read. A word the tables leave that is clearly closer to these than to
+# anything of MEANINGFUL or OUTSIDE is set aside ("honestly raise the left arm"), not refused.
+HARMLESS: tuple[str, ...] = tuple(e.strip() for e in (
+    "please; thanks; basically; really; just; maybe; kind of; sort of; actually; definitely;"
+    " very; quite; okay; yeah; hmm; i guess; anyway; simply; perhaps; of course; frankly;"
+    " seriously; surely; right now").split(";"))
+
+# ... and what a leftover word may name instead, which the edit cannot do or does differently: a
+# manner, a path, a repetition, a degree turned down ("barely"). They only keep a word from
+# reading as harmless: whether it refuses is the meaning matcher's to say.
+MEANINGFUL: tuple[str, ...] = tuple(e.strip() for e in (
+    "sideways; backwards; in a circle; clockwise; twisting; spinning; zigzag; gracefully;"
+    " diagonally; upside down; wobbly; smoothly; jerky; again; twice; several times; repeatedly;"
+    " hardly; barely").split(";"))

@@ -29,6 +29,8 @@ class Contact:
     codes: dict                          # (type, category name) → word, right hand
     pairing: str = "same"                # sided targets: "same" or "opposite" hand by default
     sided: bool = True                   # the target has a left and a right one
+    bow: float = 0.0                     # m the neck goes ahead of the pelvis past the source's:
+                                         # a target below a standing arm's reach (the toes)
 
 
 _ELBOW = ("angle", "R-elbow")
@@ -69,12 +71,16 @@ CONTACTS: tuple[Contact, ...] = (
             sided=False),
     Contact("toes", r"toes?|feet|foot", "{s}_foot", 0.12, (0.0, 0.0, 0.05),
             {("distance", "R-hand vs R-foot"): "very close",
-             ("relpos_z", "neck vs pelvis"): "in front of"}),
+             ("relpos_z", "neck vs pelvis"): "in front of"}, bow=0.45),
     Contact("floor", r"floor|ground", "floor", 0.08, (0.0, 0.0, 0.0),
             {("relpos_y", "R-wrist vs neck"): "below", ("relpos_z", "neck vs pelvis"):
-             "in front of"}, sided=False),
+             "in front of"}, sided=False, bow=0.45),
 )
 CONTACT_BY_NAME = {c.name: c for c in CONTACTS}
+
+# "hand on the chest, elbow out": the hand's elbow out to its side while the hand stays
+# (a JointGoal from its shoulder, heading frame, right side; x mirrors)
+ELBOW_OUT = ((-0.22, -0.10, 0.02), 0.08)
 
 # The verbs and prepositions that put a hand on a target ("on the hips", "touch the knee").
 CONTACT_LEAD = (r"(?:on|onto|upon|against|to|at|across) (?:the )?(?:top of )?"
@@ -84,7 +90,7 @@ CONTACT_LEAD = (r"(?:on|onto|upon|against|to|at|across) (?:the )?(?:top of )?"
                 r"|hold(?:s|ing)? |clutch(?:es|ed|ing)? |grab(?:s|bed|bing)? |rub(?:s|bed|bing)? "
                 r"|clasp(?:s|ed|ing)? |cup(?:s|ped|ping)? |shield(?:s|ed|ing)? "
                 r"|over (?!(?:the |his |her |their )?head)(?:the )?"     # over the head: above it
-                r"|next to (?:the )?|beside (?:the )?")
+                r"|next to (?:the )?|beside (?:the )?|around (?:the )?")
 
 # Verbs that put a hand on a target when one is named ("rest the hand on the knee", "hold the
 # belly"); alone they say nothing.
@@ -189,3 +195,6 @@ HEIGHTS = {"shoulder": (0.0, 0.0, 0.55), "eye": (0.0, 0.2, 0.5), "head": (0.0, 0
 HEIGHT_WITHIN = 0.10
 # "a bit higher": how far past the source's a weak comparative moves a three-level position
 SLIGHTLY = {"relpos_y": 0.12, "relpos_x": 0.12, "relpos_z": 0.12}
+# the types an amount said in units moves past the source ("10 cm lower", "20 degrees more"):
+# metres for positions and distances, degrees for a hinge's angle
+STATED_UNITS = ("relpos_x", "relpos_y", "relpos_z", "distance", "angle")
