@@ -58,12 +58,20 @@ def main() -> None:
     t = best_of(lambda: models.decoder.decode_levels(grid), repeats=20)
     print(f"decode 49 random steps -> 196 frames (incl. features -> joints): {t * 1e3:.1f} ms (target <= 20 ms)")
     text = "a person waves with the left hand"
-    generated = generate_grids(models, text)[0]  # embeds the text once (cached afterwards)
+    torch.manual_seed(0)                      # the same generated grid every run, 49 steps
+    generated = generate_grids(models, text, seconds=49 / 5)[0]  # embeds the text once (cached afterwards)
     # a generated grid is coherent, as real ones are: the passes' cost on what users decode
+    # CPU time too: on the shared machine wall time is mostly waiting for a core
     for conform, label in ((False, "the network alone"), (("turns",), "+ turns (the studio's live path)"),
                            (True, "+ turns + poses (como decode, generation)")):
-        t = best_of(lambda conform=conform: models.decoder.decode_levels(generated, conform=conform), repeats=20)
-        print(f"decode a generated 49-step grid, {label}: {t * 1e3:.1f} ms (target <= 20 ms)")
+        def decode(conform=conform):
+            return models.decoder.decode_levels(generated, conform=conform)
+        t = best_of(decode, repeats=20)
+        cpu = best_of(decode, repeats=20, clock=time.process_time)
+        print(f"decode a generated {len(generated)}-step grid, {label}: {t * 1e3:.1f} ms, CPU {cpu * 1e3:.1f} ms "
+              f"(target <= 20 ms)")
+    cpu = best_of(lambda: models.decoder.decode_levels(grid), repeats=20, clock=time.process_time)
+    print(f"decode 49 random steps, CPU: {cpu * 1e3:.1f} ms")
     named = {"left hand": "left hand raised above the head"}   # names a state: a steered pass too
     # the text names a side: with side contrast on, the mirrored text's sequence joins the batch
     for label, keywords, guidance, contrast in (
