@@ -98,6 +98,11 @@ class Speller(LazyLoaded):
         return any(word.endswith(e) and word[:len(word) - len(e)] in words
                    for e in ENDINGS if len(word) > len(e) + 2)
 
+    def is_english(self, word: str) -> bool:
+        """A word of the English list (loaded if need be): "pants" or "green" is no typo."""
+        self.load()
+        return self._english is not None and word in self._english
+
     def correct(self, word: str, wait: bool = True) -> str | None:
         """The table word ``word`` misspells; None when it is a word, or unclear. The English
         list is loaded when first needed (``wait``), else started in the background."""

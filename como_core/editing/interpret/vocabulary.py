@@ -62,6 +62,7 @@ class Direction:
 
 
 _BEND = (("angle", "bent to almost 10 degrees"),)
+_LIMB = r"(?:the |both )?(?:left |right )?(?:arms?|legs?|knees?|elbows?)\b"   # "straighten up the legs"
 _STRAIGHTEN = (("angle", "straight"),)
 _RAISE = (("relpos_y", "above"), ("ground", "ground-ignored"))
 _LOWER = (("relpos_y", "below"), ("ground", "on the ground"))
@@ -86,10 +87,13 @@ DIRECTIONS: tuple[Direction, ...] = (
               r"|stoop(?:s|ed|ing)?(?: over| down| forwards?)?", "verb", _FORWARD, "torso"),
     Direction("bend", r"deeper|more bent", "comparative", _BEND),
     # ("fold the arms" crosses them: a pose, poses.py)
-    Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?", "verb", _BEND),
+    Direction("bend", r"bend(?:s|ing)?|bent|flex(?:es|ed|ing)?"
+              r"|crook(?:s|ed|ing)?(?= (?:the |both )?(?:left |right )?(?:arms?|elbows?|legs?|knees?)\b)",
+              "verb", _BEND),
     Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
-    Direction("straighten", r"straighten(?:s|ed|ing)?(?: out)?|straight|extend(?:s|ed|ing)?|unbend"
-              r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?|stiff(?:en|ened|ly)?|rigid",
+    Direction("straighten", rf"straighten(?:s|ed|ing)?(?: out| up(?= {_LIMB}))?"
+              r"|straight|extend(?:s|ed|ing)?|unbend"
+              r"|lock(?:s|ed|ing)?(?: out)?|stretch(?:es|ed|ing)?(?: out)?|stiff(?:en|ened|ly)?|rigid",
               "verb", _STRAIGHTEN),
     Direction("raise", r"higher", "comparative", _RAISE),
     Direction("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?|upwards?|up|high|above|overhead"
@@ -104,9 +108,10 @@ DIRECTIONS: tuple[Direction, ...] = (
               _LOWER),
     Direction("spread", r"wider|further apart|farther apart", "comparative", _SPREAD),
     Direction("spread", r"spread(?:s|ing)?|apart|wide|open|widen(?:s|ed|ing)?"
-              r"|out (?:to (?:the|both|either) sides?|sideways)|sideways", "verb", _SPREAD),
+              r"|out (?:to (?:the|both|either) sides?|sideways)|sideways"
+              r"|(?<=elbow )out|(?<=elbows )out", "verb", _SPREAD),
     Direction("bring together", r"closer|narrower|nearer", "comparative", _GATHER),
-    Direction("bring together", r"together|close|narrow|join", "verb", _GATHER),
+    Direction("bring together", r"together|close|closed|narrow|join", "verb", _GATHER),
     Direction("move forward", r"out (?:in front|ahead|forwards?)|forwards?|in front|(?:out )?front|ahead",
               "verb",
               _FORWARD),
@@ -124,9 +129,11 @@ VERB_DIRECTIONS = {d.name: d for d in reversed(DIRECTIONS) if d.kind == "verb"}
 _PRONOUN = r"(?:him|her|them|yourself|himself|herself) "
 EARLY_DIRECTIONS = (
     ("stand upright", r"(?:stand(?:s|ing)?|sit(?:s|ting)?) (?:up )?(?:straight|straighter|tall|taller|upright)"
-                      r"|straighten(?:s|ed|ing)? (?:up|(?:the |your |his |her )?(?:back|spine))"
+                      rf"|straighten(?:s|ed|ing)? (?:up(?! {_LIMB})"
+                      r"|(?:the |your |his |her )?(?:back|spine))"
                       r"|(?:no|not|don t|dont|stop|without|never) slouch(?:ing)?|straight back"),
     ("lean forward", r"(?:bend(?:s|ing)?|bent|fold(?:s|ed|ing)?|hinge(?:s|d|ing)?|lean(?:s|ed|ing)?"
+                     r"|break(?:s|ing)?|broken"
                      rf"|tip(?:s|ped|ping)?|tilt(?:s|ed|ing)?) (?:{_PRONOUN})?(?:(?:over|down|forwards?) )?"
                      r"(?:at|from) (?:the |your |his |her )?(?:waist|hips?)"
                      r"|hunch(?:es|ed|ing)? (?:over|forwards?)|slouch(?:es|ed|ing)?"
@@ -134,7 +141,10 @@ EARLY_DIRECTIONS = (
                      r"|(?:back|spine)(?: (?:all|is|gets|so))? (?:curled|curved|rounded|hunched)(?: (?:up|over))?"
                      r"|(?:curled|curved|rounded|hunched)(?: up)? (?:back|spine)|curl(?:s|ed|ing)? (?:up|over)"),
     ("straighten", r"(?:no|not|don t|dont|do not|never|without|stop) (?:bent|bend(?:s|ing)?|bending)"
-                   r"(?= (?:the |his |her |your |any )?(?:elbows?|knees?|arms?|legs?)\b)"),
+                   r"(?= (?:the |his |her |your |any )?(?:elbows?|knees?|arms?|legs?)\b)"
+                   # "don't let the elbows bend (at all)": the part between the negation and the verb
+                   r"|(?:don t|dont|do not|never|no) (?:let |allow |have |make )?(?:the |his |her |your |any )?"
+                   r"(?:(?:left|right|both) )?(?:elbows?|knees?|arms?|legs?) (?:to )?(?:bend|bending|bent)"),
 )
 # "above shoulder level": the word after a body point that only says "the height of it"
 LEVEL_OF = "|".join(rf"(?<={p} )(?:level|height)|(?<={p}s )(?:level|height)"
@@ -156,9 +166,13 @@ STATE_VERBS = r"stays?|remains?|keeps?|goes|go|comes?|hangs?|rests?|is|does|shou
 COMPARATIVE_MARKERS = {"more": 1, "further": 1, "farther": 1, "even": 1, "harder": 1, "less": -1,
                        "shallower": -1, "bigger": 1, "larger": 1, "smaller": -1}
 # "bent at a right angle", "90 degrees": a hinge's angle said in degrees (the first group)
-ANGLE = (r"(?:(?:at|to|about|around|almost|nearly|by) )?(?:a )?(right) angle"
-         r"|(?:(?:at|to|about|around|almost|nearly|by) )?(\d+) ?(?:degrees?|deg)")
+ANGLE = (r"(?:(?:at|to|about|around|almost|nearly|by|until|till|up to|like) )?(?:a )?(right) angle"
+         r"|(?:(?:at|to|about|around|almost|nearly|by|until|till|up to|like) )?(\d+) ?(?:degrees?|degs?|deg)"
+         # "knees at 90": a bare number right after a hinge is its angle
+         r"|(?:(?<=knee )|(?<=knees )|(?<=elbow )|(?<=elbows )|(?<=bend )|(?<=bent )|(?<=flex ))(?:at|to) (\d+)"
+         r"(?! ?(?:s|secs?|seconds?|frames?|steps?|percent|times|x|cm|mm|m|inch\w*)\b)")
 RIGHT_ANGLE = 90.0
+HINGE_PARTS = ("knee", "elbow")   # an angle said of these with no verb is a bend to it
 DEEP_DEGREES = 45.0          # a lean said in degrees from this on is a strong one
 # A comparison ("like marching", "like bowing to someone") that only restates the edit: these
 # words may stand in it besides the word tables' own
@@ -172,7 +186,7 @@ ACTING_PART = r"(?= (?:arm|hand|leg|foot|elbow|knee|wrist)s?\b)"
 ACTING_DIRECTIONS = (("raise", r"rais(?:ed|ing)|lift(?:ed|ing)|uplifted"),)
 
 # "raise the arms to shoulder height", "level with the head": where the hand goes up or down to
-HEIGHT = (r"(?:(?:up|down) )?(?:to|at|until|till) (?:about |around |roughly )?(?:the |your |his |her )?"
+HEIGHT = (r"(?:(?:up|down) )?(?:(?:to|at|until|till) )?(?:about |around |roughly )?(?:the |your |his |her )?"
           r"(?P<h>shoulder|head|chest|waist|hip|eye|belly|stomach)s? (?:height|level|high)"
           r"|(?:level|even) with (?:the |your |his |her )?(?P<h2>shoulder|head|chest|waist|hip|eye)s?")
 
@@ -198,11 +212,33 @@ AS_IF = r"as (?:if|though)"
 KEEP = (r"keep(?:s|ing)?|hold(?:s|ing)?|stay(?:s|ing)?|remain(?:s|ing)?|maintain(?:s|ing)?"
         r"|leave(?:s)?|leaving")
 
+# How much, as a small grammar: a small unit said with an optional size ("a tiny bit", "a
+# notch", "a hair"), a hedge ("barely", "ever so slightly"), a fraction ("half as much"); a
+# large amount, an extreme ("max", "all the way", "as far as he can") or a multiple ("twice as
+# wide", "3 times deeper"). A pace's multiple ("twice as fast") is read before, by pace.py.
+_SMALL_UNIT = r"bit|touch|tad|hair|smidge|smidgen|notch|nudge|fraction|skosh|little"
+_AS_FAR = r"(?:much|far|high|low|deep|wide|bent|hard|big|close|straight)"
 STRENGTHS = (
-    ("weak", r"slightly|a (?:(?:little|tiny|wee) )?bit|a little|somewhat|a touch|a tad|mildly"),
-    ("strong", r"deeply|fully|very|much|a lot|far|really|way|completely|all the way|extremely"
-               r"|as (?:much|far|high) as possible"),
+    ("weak", rf"(?:just |only )?(?:a |one )(?:(?:tiny|teeny|wee|small|little|lil|little tiny|tiny little) )?"
+             rf"(?:{_SMALL_UNIT})|(?:a |the )?(?:very )?(?:slight|gentle|subtle|mild|soft|small)(?= \w+)"
+             r"|(?:ever so |very |just )?slightly|somewhat|mildly|marginally|(?:just |only )?barely|a little"
+             rf"|half as {_AS_FAR}|a little less|lil"),
+    ("strong", r"a (?:good|fair|big|huge|great|whole|decent) (?:bit|deal|amount|lot|chunk)|a (?:whole )?bunch"
+               r"|deep(?:ly)?|fully|very|much|a lot|a ton|lots|loads|tons|heaps|far|really|way|completely"
+               r"|extra|incredibly|hella|mega"
+               r"|all the way|extremely|totally|hugely|massively|super|properly|seriously"
+               r"|max(?:imum|imally|ed out)?|to the max|as (?:much|far|high|low|deep|wide) as"
+               r" (?:possible|(?:he|she|they|it|you) (?:can|could))"
+               r"|(?:twice|double|triple|thrice|(?:two|three|four|five|\d+) ?(?:times|x))"
+               rf"(?= (?:as {_AS_FAR}|more|further|deeper|higher|lower|wider|closer|straighter)\b)"),
 )
+# A distance said in units ("10 cm lower", "by 5 inches"): the edit moves the measure that far
+# past the source (a MeasureGoal), metres per unit.
+AMOUNT = (r"(?:by )?(\d+(?:\.\d+)?) ?(cm|centimet(?:er|re)s?|mm|millimet(?:er|re)s?|inch(?:es)?"
+          r"|in(?= (?:higher|lower|wider|closer|further|more|less|up|down|apart|forwards?|back)\b)"
+          r"|met(?:er|re)s?|m(?= (?:higher|lower|wider|closer|further|more|less|up|down|apart)\b))")
+UNITS = {"c": 0.01, "m": 0.001, "i": 0.0254}      # by the unit's first letter ("m": mm; metres below)
+METRES = r"met(?:er|re)s?|m"
 
 # Comparative shifts, in levels, per threshold type and strength (default: the other types).
 SHIFT_AMOUNTS = {
@@ -346,7 +382,15 @@ SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "),
              # a side by its letter before a part ("R hand", "l/r arm"), as rigs name joints
              (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "right"),
              (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "left"),
-             (r"\bfwd\b", "forward"), (r"\bbwd\b|\bbkwd\b", "backward"))
+             # contractions typed without their apostrophe ("hes waving", "its too quick")
+             (r"([a-z])\1{2,}", r"\1"),                 # "slooow", "wayyy": the letter once
+             (r"\b(he|she|that|what)s\b", r"\1 s"),
+             (r"\bits\b(?= (?:too|so|very|way|really|kinda|kind of|a bit|a little|not|just|like"
+              r"|\w+ing|\w+in)\b)", "it s"),
+             (r"\bfwd\b", "forward"), (r"\bbwd\b|\bbkwd\b", "backward"), (r"\b(?:bc|cuz|coz)\b", "because"),
+             # terse notes: "stick em up", "R hand IK'd to the head", "hand -> head", "jump at end"
+             (r"\bem\b", "them"), (r"\bik(?: d|ed|ing)?\b", " "), (r"-+>|=>", " to "),
+             (r"\b(at|in|near|towards?|by|from) (start|beginning|end|middle)\b", r"\1 the \2"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
 PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
                  r" \w+(?: \w+)?) (?P<particle>out|away|off)\b(?=\s*(?:$|[,;.]|and\b|then\b|but\b))")
@@ -355,11 +399,11 @@ ACTION_NOUNS = r"wav\w*|bow\w*|kick\w*|clap\w*|jump\w*|hop\w*|punch\w*|squat\w*|
                r"|lift\w*|swing\w*|danc\w*|crouch\w*"
 # "a quick hop", "a slow bow": how the action looks, not a speed edit of the window
 MANNER = rf"(?:quick|fast|slow|rapid|brief|short|tiny|small|big|sudden)\w*(?= (?:{ACTION_NOUNS})\b)"
-REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
+REMOVE = (rf"no longer|no (?=\w+ing\b)|no (?=(?:more )?(?:{ACTION_NOUNS})\b)|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|leave out|give up"
           r"|(?:get|gets|got|getting) rid of|tak(?:e|es|ing) (?:out|away|off)|eliminat\w*|omit\w*"
           r"|ditch\w*|scrap\w*|cancel\w*|los(?:e|es|ing)|erase\w*"
-          r"|shouldn t|should not|must not|mustn t|never|won t|will not|wouldn t|would not"
+          r"|shouldn ?t|should not|must not|mustn ?t|never|won t|will not|wouldn ?t|would not|doesnt"
           r"|(?:any ?more|any longer)$|(?<=\w )(?:still|motionless)$"
           rf"|drop(?:s|ped|ping)?(?= (?:(?:the|his|her|that|all the|any) )?(?:\w+ )?(?:{ACTION_NOUNS})\b)")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
@@ -369,7 +413,34 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
         r"|come(?:s)? to (?:a )?(?:complete |full |dead |total )?(?:stop|halt|standstill|rest)"
         r"|stand(?:s|ing)? still"
         r"|stop(?:s|ped|ping)? (?:and )?stand(?:s|ing)?(?: still)?|stay(?:s)? (?:in place|put)"
-        r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place")
+        r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place"
+        # a stop said with its manner: "hard stop", "a full stop", "an abrupt stop"
+        r"|(?:an? )?(?:hard|full|complete|total|sudden|abrupt|clean|quick|proper) stop"
+        # motion denied: "not move anymore", "without moving", "no moving", "don't budge"
+        # (a part named after it moves no more: "don't move the left arm" takes its motion away)
+        r"|(?:not|never|don t|dont|do not|does not|doesn t|without|no) "
+        r"(?:\w+ )?(?:mov(?:e|es|ing)|budg(?:e|es|ing)|stir(?:s|ring)?)"
+        r"(?! (?:(?:the|his|her|its|their|both|left|right) )*(?:arms?|hands?|legs?|feet|foot|head|knees?|elbows?"
+        r"|torso|wrists?|shoulders?|hips?))"
+        r"(?: (?:any ?more|any longer|at all|again|more|after ?wards?|from (?:the|that|this) (?:spot|place)))?"
+        # standing where it is: "stand there", "stay there", "stay on the spot", "keep still"
+        r"|(?:stand(?:s|ing)?|stay(?:s|ing)?|wait(?:s|ing)?|remain(?:s|ing)?) (?:right )?(?:there|around|idle)"
+        r"|stay(?:s|ing)? (?:on|in|at) the (?:same )?(?:place|spot)"
+        r"|(?:keep(?:s|ing)?|hold(?:s|ing)?|remain(?:s|ing)?|be|stay(?:s|ing)?) (?:still|motionless|stationary)"
+        r"|motionless|stationary|(?:go(?:es)? |stay(?:s)? |be |an? )?idle(?: (?:pose|stance|loop))?"
+        r"|plant(?:s|ed|ing)?(?: (?:the |both )?feet)? (?:and )?(?:stay|stays|stand|stands|stop|stops)"
+        r"(?: (?:put|there|still))?|(?:the |both )?feet planted|plant(?:s|ed|ing)? (?:the |both )?feet"
+        # never under way, planted, feet that stay on the floor
+        r"|plant(?:s|ed|ing)? (?:him|her|them|it) (?:on the spot|in place|there|down|to the (?:spot|floor|ground))"
+        r"|(?:the |both )?feet (?:don t|do not|never|won t|shouldn t) leave the (?:floor|ground)"
+        r"|(?:the |both )?feet (?:locked|glued|nailed|stuck|fixed)(?: (?:to|on) the (?:floor|ground))?"
+        r"|lock(?:s|ed|ing)? (?:the |both )?feet"
+        r"|blend(?:s|ed|ing)? (?:in)?to (?:an? |the )?(?:idle|stand(?:ing)?|rest)"
+        r"|stop(?:s|ped|ping)? (?:him|her|them|it) (?:dead|short|in (?:the|his|her|their|its) tracks)"
+        r"|in (?:the|his|her|their|its) tracks"
+        # game engines: the root's motion zeroed
+        r"|(?:zero|kill|lock|freeze|no|stop|remove) (?:the )?root"
+        r"(?: (?:motion|velocity|movement|translation|speed))?")
 
 # Words that change what an edit means (issue 10, class 1): each is read, never ignored.
 #   instead: the named part takes the action, the part that did it stops;
@@ -391,10 +462,14 @@ MODIFIERS = {"only": r"only|solely|alone"
                         r"(?= (?:(?:with|using|on) )?(?:(?:the|his|her|your) )?(?:left|right|other|opposite)\b)"
                         # "use the left hand" (no other verb): the named side takes the action over
                         r"|(?:use|using)(?= (?:(?:the|his|her|your) )?(?:left|right) (?:hand|arm|leg|foot|one)s?$)"
-                        r"|(?:switch|swap|chang)\w*(?: over)? to(?= (?:the |his |her )?(?:left|right)\b)"}
+                        r"|(?:switch|swap|chang)\w*(?: (?:it|them|that|this))?(?: over)? to"
+                        r"(?= (?:the |his |her )?(?:left|right)\b)"
+                        # "swap it around, the left hand does it": the next clause says which
+                        r"|(?:switch|swap|flip|revers)\w* (?:it|them|that|this)(?: (?:around|round|up|over))?$"}
 OTHER_SIDE = r"other|opposite"
 # "switch hands", "swap legs": the paired part that does not act takes the action over
-SWITCH = r"switch(?:es|ed|ing)?|swap(?:s|ped|ping)?|trad(?:e|es|ing)|exchang(?:e|es|ing)|chang(?:e|es|ing)"
+SWITCH = r"switch(?:es|ed|ing)?|swap(?:s|ped|ping)?|trad(?:e|es|ing)|exchang(?:e|es|ing)|chang(?:e|es|ing)" \
+         r"|flip(?:s|ped|ping)?"
 # "replace the wave with a bow", "swap the right arm for the left": what follows is replaced
 REPLACE = r"replac(?:e|es|ed|ing)|substitut(?:e|es|ing)|swap(?:s|ped|ping)?|trad(?:e|es|ing)" \
           r"|exchang(?:e|es|ing)"
@@ -411,6 +486,27 @@ PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|
          r"|(?:a |an )(?:short |brief |little |quick |small )?rest)"
          r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
+PAUSE = PAUSE.replace("freez(?:e|es|ing)", "freez(?:e|es|ing)(?! cold)")    # "freezing cold": a mood
+# "he never gets going": a stop over the whole clip
+NEVER_STARTS = (r"(?:never|doesn t|does not|don t|do not|won t) (?:gets?|get) (?:going|moving|started)"
+                r"|never (?:starts|begins|sets off) (?:walking|moving|running|to walk|to move|off)?")
+# "insert a 1 s hold mid-take": a hold said as a noun (its duration read before it)
+PAUSE += r"|(?:(?<=a )|(?<=an )|(?<= s )|(?<=sec )|(?<=second ))(?:hold|freeze)\b"
+# a clause that says the motion goes on as it was ("then resume the walk", "let the last third
+# play as it is", "rest at normal speed"): what stays, no edit of its own
+CONTINUES = (r"(?:then |and )?(?:resum(?:e|es|ed|ing)|continu(?:e|es|ed|ing)|carr(?:y|ies|ied) on"
+             r"|keep(?:s)? (?:on )?going|go(?:es)? on|mov(?:e|es) on|get(?:s)? going again"
+             r"|(?:start|starts|begin|begins) (?:moving |walking |running )?again"
+             r"|after(?: that)?(?: (?:he|she|they|it))? (?:walk|walks|run|runs|move|moves|goes) (?:again|on)"
+             r"|(?:walk|walks|run|runs|move|moves) (?:on|again)"
+             r"|(?:let )?(?:it )?play(?:s)? (?:as (?:it )?is|normally|as before|on|out)|as (?:it )?(?:is|was)|as before"
+             r"|(?:at )?(?:the )?(?:normal|regular|original|usual|same) (?:speed|pace|tempo|timing)|at 1 ?x"
+             r"|unchanged|untouched|as normal)")
+# "and holds it for a beat", "hold till end": the stop said before it, held (no edit of its own
+# after a stop or a pause); alone ("hold pose at end") a stop
+HOLD_IT = (r"hold(?:s|ing)?(?: (?:it|that|this|there|on|(?:the |that |this )?(?:pose|position|posture|stance)))?"
+           r"(?: (?:still|steady|there))?(?: like a (?:statue|stone|rock|mannequin|photo))?"
+           r"|(?:freeze|stay|stand) like a (?:statue|stone|rock|mannequin)")
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 # where it already is: "wait a bit on the spot" (no edit of its own; "stay in place" is a STOP)
 IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
@@ -418,11 +514,25 @@ IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
 # ("the others", not "the other": "use the other leg" names a side)
 THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|all else|the others|the remainder)"
             r"(?: of (?:it|the (?:clip|motion|animation)))?"
-            r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before))?"
-            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)")
+            r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before"
+            r"|(?:how|the way|like) it (?:is|was)|like before|as they (?:are|were)|(?:how|the way) they (?:are|were)))?"
+            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)"
+            # "leave the left arm alone": a part the plan does not name is held anyway
+            r"|(?:keep|leave|let) (?:the |his |her )?(?:(?:left|right|other|both) )?"
+            r"(?:one|hands?|arms?|legs?|feet|foot|head)"
+            r" (?:alone|as (?:it|they) (?:is|are|was|were)|untouched|unchanged|the same|be)"
+            # "nothing else changes", "don't touch anything else": the same, said the other way
+            r"|(?:(?:but|and) )?nothing else(?: (?:changes?|moves?|should (?:change|move)))?"
+            r"|(?:don t|dont|do not) (?:change|touch|move) anything else"
+            r"|(?:(?:but|and) )?(?<!to )(?<!a )(?:the )?rest(?: of (?:the |its )?(?:timing|clip|motion|it))?"
+            r"(?= (?:at|in|untouched|unchanged|as|the same|normal)\b)"
+            r"|rest(?: of (?:the )?(?:body|clip|motion))? (?:as (?:it )?is|unchanged|untouched|the same|alone)")
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
-            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
+            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here"
+            r"|(?:(?:in|for|over|during|across) )?(?:the )?(?:frames?|part|bit|section|steps?|range)"
+            r" (?:i|you|we) (?:highlighted|selected|marked|picked|chose|painted)"
+            r"|(?:(?:in|for|over|during|across) )?the highlighted (?:frames?|part|bit|section|steps?|range)")
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
 
 # -- what the codes cannot carry ----------------------------------------------------------------
@@ -438,12 +548,48 @@ UNSUPPORTED = (
      "travelled distance and stride length are not codes (the decoder infers them)"),
 )
 
+# Details of a pose the codes cannot state and that leave the rest of it as said ("arms in a T,
+# palms down"): read, noted as not done, the rest of the clause edited (unlike UNSUPPORTED,
+# whose words stop the meaning matcher from explaining the clause)
+DETAILS = (
+    (r"(?:with )?(?:the )?palms? (?:(?:facing|turned|pointing) (?:down|up|forwards?|out|in|each other"
+     r"|(?:to )?the (?:floor|ground|front|sky|ceiling))(?:wards?)?|down(?:wards?)?)",
+     "the palms' turn (there are no codes for the hand's orientation)"),
+)
+
 # A thesaurus for the words the tables read: (pattern, the words it means), applied in order to
 # the normalized clause text before it is read (so "let the arms dangle" reads as "hang"). Kept
 # to wordings with one meaning here; the meaning matcher covers the rest.
 SYNONYMS = (
     (r"your|my|our|his|her|their|ur", "the"),      # one determiner for the tables to read
     (r"u", "you"), (r"w", "with"), (r"n", "and"), (r"abt", "about"),   # chat shorthand
+    # a limb curled is bent all the way ("curl the arm"; a curled back leans: EARLY_DIRECTIONS)
+    (r"curl(?:s|ed|ing)?(?= (?:the |both )?(?:left |right )?(?:arms?|elbows?|legs?|knees?)\b)", "fully bend"),
+    # "only halfway up", "part of the way up": an arm raised to the horizontal (HEIGHT)
+    (r"(?:only |just )?(?:half ?way|part ?way|part of the way|half of the way|partially) up", "up to shoulder height"),
+    (r"sink(?:s|ing)?(?: down)?(?: (?:into|in|on))?(?= the (?:knees|legs)\b)", "bend"),
+    (r"(?:(?<=swap )|(?<=switch )|(?<=flip ))(?:l r|l and r|r l|r and l|left right|right left)", "sides"),
+    (r"in stead", "instead"),
+    (r"flip(?:s|ped|ping)?(?= (?:the |which )?(?:hand|arm|leg|foot|side)s?\b)", "switch"),   # "flip which hand waves"
+    # "give the wave to the left hand": that side takes it over
+    (r"(?:giv|hand|pass|mov|shift|transfer)(?:e|es|ed|ing|s)? (?:the |that |this )?(?:\w+ )?(?:wave|waving|raise"
+     r"|raising|kick|kicking|punch|punching|lift|lifting|motion|move|movement|action) (?:over )?to"
+     r"(?= (?:the |his |her )?(?:left|right|other|opposite)\b)", "switch to"),
+    # "the wrong hand": the other one; "..., should be the right": that side, instead
+    (r"wrong(?= (?:hand|arm|leg|foot|side|one)s?\b)", "other"),
+    (r"(?:it )?(?:should|must|has to|ought to) (?:be|have been|use) (?=the (?:left|right)\b)", "instead "),
+    # "don't touch the left arm": it stays as it is (THE_REST)
+    (r"(?:don t|dont|do not|never) (?:touch|change|mess with|alter) (the |his |her )?"
+     r"((?:left|right) (?:hand|arm|leg|foot)s?)", r"leave the \2 alone"),
+    # "deeper on the bow": the bow is what goes deeper
+    (r"(deeper|lower|further|farther) (?:on|in|with|for|during|of) the bow(?:ing)?", r"bow \1"),
+    (r"gimme", "give me"), (r"lemme", "let me"), (r"gonna", "going to"), (r"fwds?", "forward"),
+    (r"bwds?|bkwds?", "backward"), (r"lil", "little"),
+    # "L arm", "R hand only", "L hand not R": the sides' initials (jargon)
+    (r"l(?= (?:hand|arm|leg|foot|knee|elbow|shoulder|hip|side|one|wrist)s?\b)|(?<=not )l$|(?<=not the )l$", "left"),
+    (r"r(?= (?:hand|arm|leg|foot|knee|elbow|shoulder|hip|side|one|wrist)s?\b)|(?<=not )r$|(?<=not the )r$", "right"),
+    # "bend the knee more, both of them": the part, both sides
+    (r"the (hand|arm|leg|foot|knee|elbow|shoulder)s? (.*?) ?(?:both|each) of them", r"both \1s \2"),
     (r"you know|ya know|y know|i mean", ""),                       # chat filler
     (r"noggin|skull|noodle|bonce|nut(?= with)", "head"),
     (r"knock ?kneed", "knees together"),
@@ -457,11 +603,15 @@ SYNONYMS = (
     (r"(?:the )?(?:lower back|small of the back)", "the back"),
     (r"clasp(?:s|ed|ing)?(?= (?:the |both )?hands (?:together |in front))", "join"),
     (r"dangl(?:e|es|ed|ing)", "hang"),
+    (r"(?<=hand )flat(?= (?:on|against|over)\b)|(?<=hands )flat(?= (?:on|against|over)\b)", ""),   # a hand flat on ...
     (r"held", "hold"),
     (r"(?:stick|shove|stuff|jam)(?:s|ed|ing)?(?= (?:the|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",
      "put"),
     (r"squeez(?:e|es|ed|ing)|pinch(?:es|ed|ing)?|squish(?:es|ed|ing)?", "bring"),
+    (r"(?:past|beyond|wider than|more than|over|outside) (?:the )?(?:shoulder|hip)s? (?:width|wide)(?: apart)?",
+     "wide apart"),
     (r"(?:shoulder|hip)s? (?:width|wide)(?: apart)?", "apart"),
+    (r"two (?=(?:hands|feet|arms|legs|knees|elbows|fists|palms)\b)", "both "),   # "with two feet"
     (r"stances?", "feet"),
     (r"shoulder high", "to shoulder height"),      # a height: HEIGHT reads it (targets.HEIGHTS)
     (r"(?:space|room|distance|spacing) (?=between)", "gap "),
@@ -471,6 +621,10 @@ SYNONYMS = (
      r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+    # "the last second or two": the longer span
+    (r"(?:a |one )?(second|sec) or two", "2 seconds"), (r"(\d+) or (\d+) (seconds?|secs?|s|frames?)", r"\2 \3"),
+    # a comparative said with "more" ("swing the arms more big"): the "more" alone says it
+    (r"more (?:big|large|huge)|(?<=swing )(?:bigger|larger)|(?<=swings )(?:bigger|larger)", "more"),
 )
 
 # Words that only carry the conversation (politeness, hesitation, chat): the meaning matcher
@@ -506,5 +660,8 @@ insert inserts inserting include includes including perform performs performing 
 over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
-i we us want wants wanted wanna d ll m ve re used doing which must might
+i we us want wants wanted wanna d ll m ve re used doing which
+must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto
+omg idk btw tbh imo fyi xd pleeease pleease sth smth might may yay woohoo wow
+afterwards afterward thereafter
 """.split()) | DISCOURSE
