@@ -151,9 +151,9 @@ HARMLESS: tuple[str, ...] = tuple(e.strip() for e in (
     " seriously; surely; right now").split(";"))
 
 # ... and what a leftover word may name instead, which the edit cannot do or does differently: a
-# manner, a path, a repetition, a degree turned down ("barely"). They only keep a word from
-# reading as harmless: whether it refuses is the meaning matcher's to say.
+# manner, a path, a repetition, a degree turned down ("barely"), a shift in time. They only keep
+# a word from reading as harmless: whether it refuses is the meaning matcher's to say.
 MEANINGFUL: tuple[str, ...] = tuple(e.strip() for e in (
     "sideways; backwards; in a circle; clockwise; twisting; spinning; zigzag; gracefully;"
     " diagonally; upside down; wobbly; smoothly; jerky; again; twice; several times; repeatedly;"
-    " hardly; barely").split(";"))
+    " hardly; barely; earlier; later").split(";"))

@@ -65,12 +65,20 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
 SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
                            r"|\w+ing\b"
                            # a subject of its own and its verb: "like the stomach hurts"
-                           r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b)")
+                           r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b"
+                           # someone in a situation: "like a mom waiting for her kid"
+                           r"|(?:the|a|an) (?:\w+ ){1,2}(?:\w+ing|who|that)\b)")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
 # a bus", "as if greeting a friend"): it moves nothing the way a held sword would
 GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|beckon\w*"
                         r"|call\w* (?:out )?to|wav\w* (?:at|to|down|over)|cheer\w* (?:for|on))\b")
+# ... or unless it only says the situation the body is in, handling nothing ("like a mom waiting
+# for her kid", "like hes passing a friend on the street"); a thing held, carried, sat or stood
+# on, or played is part of the motion ("like he holds a sword", "as if carrying a box")
+HANDLES = re.compile(r"\b(?:hold\w*|carr\w*|grab\w*|grip\w*|wield\w*|swing\w*|lift\w*|push\w*"
+                     r"|pull\w*|throw\w*|catch\w*|kick\w*|hit\w*|sit\w*|sat|lean\w*|rid\w*|drag\w*"
+                     r"|pick\w*|hug\w*|balanc\w*|juggl\w*|play\w*|with|on)\b")
 # (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
 INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
                        "everything nothing nobody".split())
@@ -85,6 +93,8 @@ REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she
 REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|were|would|will|d|ll"
                     r"|just|kinda|really|looks?|feels?|seems?|reads?|gets?|goes|go))+ \w+(?: \w+)*$"
                     r"|\b(?:feels|looks|seems)(?: \w+){1,3}$")
+# a sentence of its own about the character ("he s late for his own wedding", "she s a righty")
+CHARACTER = re.compile(r"(?:he|she|they|hes|shes|theyre)\b")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
@@ -491,6 +501,11 @@ class Interpreter:
         try:
             return self.clause_once(r, grid, selection, matcher, prefix, wait)
         except EditNotUnderstood as exc:
+            # a sentence about who he is or why ("he s a general inspecting the troops", "she s
+            # a righty"): no edit of its own, when it names nothing the tables read
+            if CHARACTER.match(r.text) and (quiet := self.says_nothing(r.text, grid)) is not None:
+                quiet.r.understood.append(f"'{r.text}' (set aside: it says who or why, not what)")
+                return Clause(quiet.r, quiet.a, grid, (0, len(grid)), idle=True)
             aside = self.aside(r, grid, selection, matcher, prefix, wait)
             if aside is not None:
                 return aside
@@ -508,7 +523,7 @@ class Interpreter:
             # a comparison that brings in a thing ("like he holds a sword") is no look or reason
             words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS and w not in INDEFINITE]
             near = matcher.match(r.text, words).outside if words else {}
-            aimed = SIMILE_REASON.match(m[0]) and GESTURE_AT.search(m[0])
+            aimed = SIMILE_REASON.match(m[0]) and (GESTURE_AT.search(m[0]) or not HANDLES.search(m[0]))
             if not aimed and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
                 raise exc from None
             if SIMILE_REASON.match(m[0]):     # why it is done: kept aside
@@ -555,16 +570,30 @@ class Interpreter:
         except (KeyError, D.Undetectable):
             return False
 
-    def says_nothing(self, remark: str, grid) -> bool:
-        """A remark that names no body part, side, contact, modifier or word the matcher may never
-        guess ("it reads better" does; "it should be the left one" does not)."""
+    def reads_alone(self, word: str, grid) -> bool:
+        """Whether a table reads the word on its own (a side, a speed, a time): it means
+        something here even where the tables could not place it."""
+        r = Reading(word)
+        try:
+            self.read(r, grid, None)
+        except EditNotUnderstood:
+            return True
+        return bool(r.understood)
+
+    def says_nothing(self, remark: str, grid) -> Clause | None:
+        """A remark that names no body part, side, action, direction, time, mood, speed, stop or
+        word the matcher may never guess ("it reads better" says nothing; "it should be the left
+        one" does), read as an idle clause; else None."""
         words = Reading(remark)
         try:
             a = self.read(words, grid, None)
         except EditNotUnderstood:
-            return False
-        return not (a.mentions or a.contacts or a.modifiers or a.actions or a.directions or a.whens
+            return None
+        says = (a.mentions or a.contacts or a.modifiers or a.actions or a.directions or a.whens
+                    or a.moods or a.speed is not None or a.stop or a.stop_verb or a.pause or a.cut
+                    or a.remove or a.mirror or a.markers
                     or set(remark.split()) & (NEVER_GUESSED - {"better", "worse"}))
+        return None if says else Clause(words, a, grid, (0, len(grid)), idle=True)
 
     def aside(self, r: Reading, grid, selection, matcher, prefix, wait) -> Clause | None:
         """The clause without a trailing reason (REASON, any edit) or comparison (SIMILE, an edit
@@ -572,7 +601,7 @@ class Interpreter:
         for pattern, kinds in ((REASON, None), (SIMILE, MANNER), (REMARK, None)):
             m = pattern.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
-            if m is None or not rest or pattern is REMARK and not self.says_nothing(m[0], grid):
+            if m is None or not rest or pattern is REMARK and self.says_nothing(m[0], grid) is None:
                 continue
             c: Clause | None
             try:
@@ -605,7 +634,8 @@ class Interpreter:
             # the encoder is loaded only when a clause needs it: now, or in the background
             matcher.load() if wait else matcher.start()
         # a hedge or filler the tables lack ("honestly", "totally") says nothing about the edit
-        idle = matcher.harmless([w for w in left if w not in NEVER_GUESSED]) \
+        # (a table word the tables could not place, "right", "slowly", means something here)
+        idle = matcher.harmless([w for w in left if w not in NEVER_GUESSED and not self.reads_alone(w, grid)]) \
             if left and matcher.ready and not a.unsupported else {}
         if idle:
             r.understood += [f"'{w}' (filler)" for w in idle]
@@ -782,7 +812,7 @@ class Interpreter:
                 r"|the moment|as soon as|in the middle of|at|on"
                 r"|(?:the |that )?(?:bit|part|moment|section|time) (?:where|when))")
         # who does it: a pronoun, or the limb itself ("while the hand is waving")
-        who = (r"(?:(?:he|she|they|it|the person|the figure|the man|the woman|the character"
+        who = (r"(?:(?:he|she|they|it|you|i|hes|shes|theyre|youre|the person|the figure|the man|the woman|the character"
                r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
                r"(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps )?"
                r"(?:to |on )?")

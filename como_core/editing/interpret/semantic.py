@@ -89,9 +89,11 @@ class IntentMatcher(LazyLoaded):
         if missing:
             for t, v in zip(missing, self._encoder.encoder.encode(missing)):
                 self._recent[t] = v
-            while len(self._recent) > RECENT:
-                self._recent.pop(next(iter(self._recent)))
-        return np.stack([self._recent[t] for t in texts])
+        out = np.stack([self._recent[t] for t in texts])
+        # the oldest go only after this call's texts are read (one of them may be the oldest)
+        while len(self._recent) > RECENT:
+            self._recent.pop(next(iter(self._recent)))
+        return out
 
     def forget(self) -> None:
         """Drop the remembered query embeddings (for timing a fresh instruction)."""

@@ -344,8 +344,9 @@ STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
              (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"),
              # a side by its letter before a part ("R hand", "l/r arm"), as rigs name joints
-             (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "right"),
-             (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "left"),
+             (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle|side)s?\b)", "right"),
+             (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle|side)s?\b)", "left"),
+             (r"\br\b", "are"), (r"\blil\b", "little"),      # chat: "his legs r way too stiff"
              (r"\bfwd\b", "forward"), (r"\bbwd\b|\bbkwd\b", "backward"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
 PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
@@ -478,7 +479,7 @@ SYNONYMS = (
 DISCOURSE = frozenset("""
 please pls plz kindly thanks thank thx ok okay okey alright hey hi um umm uh uhh uhm erm er hmm hm
 yeah yep yo ya mate actually basically kinda sorta maybe perhaps possibly lol lmao haha hehe tbh
-imo imho btw fyi idk omg
+imo imho btw fyi idk omg oops rn bro dude guys buddy pal gonna gotta lemme legit lowkey super
 """.split())
 
 # The frame a request comes in ("could you make him ...", "he should ...", "i d like him to ...",
