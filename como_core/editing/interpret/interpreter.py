@@ -62,7 +62,8 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
                     r"(?=(?: the (?:left|right) one)?$)")       # "(the right one)" after it stays
 # a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
 # "as if he ate too much", "like standing at attention"): it does not change what moves
-SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
+SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody"
+                           r"|hes|shes|theyre|its|youre|im)\b"
                            r"|\w+ing\b"
                            # a subject of its own and its verb: "like the stomach hurts"
                            r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b"
@@ -93,8 +94,9 @@ REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she
 REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|were|would|will|d|ll"
                     r"|just|kinda|really|looks?|feels?|seems?|reads?|gets?|goes|go))+ \w+(?: \w+)*$"
                     r"|\b(?:feels|looks|seems)(?: \w+){1,3}$")
-# a sentence of its own about the character ("he s late for his own wedding", "she s a righty")
-CHARACTER = re.compile(r"(?:he|she|they|hes|shes|theyre)\b")
+# a sentence of its own about the character or the take ("he s late for his own wedding", "she s
+# a righty", "its the wrong one for the scene im making")
+CHARACTER = re.compile(r"(?:he|she|they|hes|shes|theyre|it|its|this|that)\b")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")

@@ -422,8 +422,11 @@ THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|a
             r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before))?"
             r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)")
 # the user's selection named in words ("slower in these frames"): the selection says where
-SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
-            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
+SELECTED = (r"(?:(?:in|for|over|during|across|on) )?(?:these|those|this|the selected|the marked)"
+            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here"
+            # "in the bit i selected", "the frames i highlighted"
+            r"|(?:(?:in|for|over|during|across|on) )?the (?:frames?|steps?|range|part|bit|section)"
+            r" (?:that )?(?:i|you|we) (?:selected|picked|highlighted|marked|chose)")
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
 
 # -- what the codes cannot carry ----------------------------------------------------------------
@@ -507,5 +510,5 @@ insert inserts inserting include includes including perform performs performing 
 over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
-i we us want wants wanted wanna d ll m ve re used doing which must might
+i we us want wants wanted wanna d ll m ve re used doing which must might did done
 """.split()) | DISCOURSE
