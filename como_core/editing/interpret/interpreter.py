@@ -79,7 +79,7 @@ GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|
 # on, or played is part of the motion ("like he holds a sword", "as if carrying a box")
 HANDLES = re.compile(r"\b(?:hold\w*|carr\w*|grab\w*|grip\w*|wield\w*|swing\w*|lift\w*|push\w*"
                      r"|pull\w*|throw\w*|catch\w*|kick\w*|hit\w*|sit\w*|sat|lean\w*|rid\w*|drag\w*"
-                     r"|pick\w*|hug\w*|balanc\w*|juggl\w*|play\w*|with|on)\b")
+                     r"|pick\w*|hug\w*|balanc\w*|juggl\w*|play\w*|stand\w* on|with)\b")
 # (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
 INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
                        "everything nothing nobody".split())
@@ -356,7 +356,10 @@ class Interpreter:
         text = instruction.lower().replace("’", "'").replace("'", " ")
         for pattern, written in V.SHORTHAND:
             text = re.sub(pattern, written, text)
-        text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
+        # sentence ends (keep 1.5); a question or exclamation ends one only before a sentence of
+        # its own ("... instead? the left one kinda blocks ..." goes on: "... hand? the right one")
+        text = re.sub(r"\.(?!\d)|[?!]+(?=\s+(?:he|she|hes|shes|it|its|they|theyre|i|im|this|that)\b)",
+                      " ; ", text)
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
         text, fixed = shared_speller().correct_text(text, wait)
         for pattern, words in V.SYNONYMS:
@@ -366,7 +369,9 @@ class Interpreter:
                          rf"|,(?=\s*(?:(?:only|just) )?(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
-                         rf"|,(?=\s*{V.TOO_REMARK}))"
+                         rf"|,(?=\s*{V.TOO_REMARK})"
+                         # a sentence of its own after a comma ("..., he knows the answer")
+                         rf"|,\s*(?:and )?(?=(?:he|she|hes|shes|theyre|its|it s)\b))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
