@@ -41,6 +41,7 @@ from . import detectors as D
 from . import moods as MOODS
 from . import pace as PACE
 from . import poses as P
+from . import respelling as RESPELLING
 from . import targets as T
 from . import vocabulary as V
 from .describe import STEPS_PER_SECOND, describe_change, span
@@ -100,6 +101,17 @@ CHARACTER = re.compile(r"(?:he|she|they|hes|shes|theyre|it|its|this|that)\b")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
+# "the left hand on the hip and the right one up", "one hand on the head, the other on the
+# belly": each side's limb its own clause (else one clause gives both hands both goals); "the
+# other" then is the side the clause before named, not the source's other side
+_LIMB_WORDS = r"(?:one|hand|arm|foot|leg|knee|elbow|palm|fist|wrist)s?"
+PAIRED_CLAUSE = (rf"(?<!\bleft)(?<!\bright)(?<!\bleft )(?<!\bright ),?\s*\band\b"
+                 rf"(?=\s+(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
+                 rf" (?!and\b)\w)"
+                 rf"|,(?=\s*(?:and )?(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
+                 rf" (?!and\b)\w)")
+A_POSE = re.compile(r"\bA[- ]?(?:pose|shape)\b")
+OTHER_ONE = re.compile(rf"^(?:and )?(?:the |his |her )?(other)\b( {_LIMB_WORDS}\b)?")
 # a side named with no part ("the left one"): its part is the source's
 LONE_SIDE = re.compile(r"(?:the )?(?:left|right)(?: one| side)?")
 # the anchors' kinds a described pose may take the place of ("stretch the arms out in front
@@ -128,12 +140,20 @@ def _regex(pattern: str) -> re.Pattern:
     return re.compile(rf"\b(?:{pattern})\b")
 
 
+def thesaurus(text: str) -> str:
+    """The text with vocabulary.SYNONYMS applied, in order."""
+    for pattern, words in V.SYNONYMS:
+        text = _regex(pattern).sub(words, text)
+    return text
+
+
 @dataclass
 class Reading:
     """One clause, and which of its characters the tables have explained so far."""
     text: str
     used: list[tuple[int, int]] = field(default_factory=list)
     understood: list[str] = field(default_factory=list)
+    earlier: tuple[str, ...] = ()     # the sides the clauses before it named ("..., the other stays")
 
     def find(self, pattern: str, what: str | None = None) -> list[re.Match]:
         """Matches that overlap nothing explained yet; they become explained."""
@@ -178,11 +198,15 @@ class Anchors:
     replaced: tuple | None = None     # "instead of waving": (Sign or None, side or None)
     pose: P.Pose | None = None        # a pose described freely (poses.py), from the meaning matcher
     degrees: float | None = None      # an angle said in degrees ("bent at a right angle")
+    amount: float | None = None       # a distance said in units, metres ("10 cm lower")
     doing: list = field(default_factory=list)   # "the waving arm": actions that say which side
     height: str | None = None         # "to shoulder height": a body point the hand goes to (T.HEIGHTS)
     timed: bool = False
     selected: bool = False        # the user's selection gives the window
     rest: bool = False            # "keep the rest": what the plan's parts hold anyway
+    goes_on: bool = False         # "then resume the walk": the motion goes on as it was
+    holds: bool = False           # "and holds it for a beat": the stop before it, held
+    details: list = field(default_factory=list)   # said, no codes for it, the rest still done
 
     @property
     def moving(self) -> list:
@@ -237,6 +261,8 @@ ANCHOR_KINDS = (
     ("substitute", lambda a: ("instead" in a.modifiers or any(m.other for m in a.moving))
                              and a.moving),                        # "use the left hand instead"
     ("restrict", lambda a: "only" in a.modifiers and a.moving),        # "only the right hand"
+    # "hold pose at end", nothing else said: the body holds still (after a stop: that stop)
+    ("stop", lambda a: a.holds and not (a.moving or a.actions or a.directions or a.contacts)),
 )
 
 
@@ -278,6 +304,7 @@ class Interpreter:
                                         f"{L} steps")
             selection = (s, e)
         clauses, fixed = self.split(instruction, wait)
+        clauses = self.joined_holds(clauses, grid)
         if not clauses:
             raise EditNotUnderstood("the instruction is empty; try e.g. 'raise the left hand "
                                     "at the end'")
@@ -290,14 +317,28 @@ class Interpreter:
         clause_goals: list[tuple[list, list]] = []    # (goals, the clause's own length changes)
         parts: set[str] = set()
         prefix = None
+        earlier: tuple[str, ...] = ()
+        last = None                          # the kind of the clause before
+        sides: tuple = ()                    # the limb sides the last clause named
+        limb = "hand"                        # and the limb
         for i, text in enumerate(clauses):
-            c = self.clause(Reading(text), grid, selection, matcher, prefix, wait)
+            if len(sides) == 1 and (other := OTHER_ONE.match(text)):    # "..., the other one up"
+                side = V.SIDE_NAMES["L" if sides[0] == "R" else "R"]
+                text = (text[:other.start(1)] + side + ("" if other[2] else f" {limb}")
+                        + text[other.end(1):])
+            c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier)
+            earlier = tuple(dict.fromkeys(earlier + tuple(s for m in c.a.moving for s in m.sides)))
+            sides = tuple(dict.fromkeys(x for m in c.a.moving for x in m.sides))
+            limb = next((m.part.name for m in c.a.moving), limb)
             if c.prefix:                     # only a time or an "instead of": for the next clause
                 if i == len(clauses) - 1:
                     raise self.not_understood(c.r, c.a, [], matcher)
                 prefix, understood = c.a, understood + c.r.understood
                 continue
             prefix = None
+            # "stops dead ... and holds it for a beat": the hold is the stop said before it
+            if c.a.holds and c.kind == "stop" and not c.a.stop and last in ("stop", "pause"):
+                c.idle = True
             if c.idle:
                 understood += c.r.understood
                 continue
@@ -308,6 +349,7 @@ class Interpreter:
                    for st in c.steps if st.op.name in RESIZES]
             steps += [st for st in c.steps if st.op.name != "time_stretch"
                       or (st.label, st.op.name, repr(st.op.args)) not in said]
+            last = c.kind
             windows.append(c.window)
             understood += c.r.understood
             notes += c.notes
@@ -353,27 +395,67 @@ class Interpreter:
 
     def split(self, instruction: str, wait: bool = True) -> tuple[list[str], list[tuple[str, str]]]:
         """The clauses, normalized, and the misspelt words read as table words (spelling.py)."""
-        text = instruction.lower().replace("’", "'").replace("'", " ")
+        text = re.sub(A_POSE, "arms in an A shape", instruction)   # before "A" is an article
+        text = text.lower().replace("’", "'").replace("'", " ")
         for pattern, written in V.SHORTHAND:
             text = re.sub(pattern, written, text)
-        # sentence ends (keep 1.5); a question or exclamation ends one only before a sentence of
-        # its own ("... instead? the left one kinda blocks ..." goes on: "... hand? the right one")
+        # sentence ends (keep 1.5); a question or exclamation ends one before a sentence of its own
+        # ("... instead? the left one kinda blocks ..."), else it is a comma ("... hand? the right one")
         text = re.sub(r"\.(?!\d)|[?!]+(?=\s+(?:he|she|hes|shes|it|its|they|theyre|i|im|this|that)\b)",
                       " ; ", text)
+        text = re.sub(r"[?!]", " , ", text)
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
         text, fixed = shared_speller().correct_text(text, wait)
-        for pattern, words in V.SYNONYMS:
-            text = _regex(pattern).sub(words, text)
+        text = thesaurus(text)
         text = re.sub(V.PARTICLE_VERB, r"\g<verb> \g<particle>\g<object>", text)   # "take it out"
         parts = re.split(rf"\s*(?:;|,?\s*\b(?:and )?then\b|,?\s*\band\b(?=\s+(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just) )?(?:{self.verbs})\b)"
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
                          rf"|,(?=\s*{V.TOO_REMARK})"
+                         rf"|{PAIRED_CLAUSE}"
                          # a sentence of its own after a comma ("..., he knows the answer")
                          rf"|,\s*(?:and )?(?=(?:he|she|hes|shes|theyre|its|it s)\b))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
+
+    def clause_spelled(self, text: str, grid, selection, matcher: IntentMatcher,
+                       prefix: Anchors | None, wait: bool, earlier: tuple[str, ...] = ()) -> Clause:
+        """One clause read; one it cannot read is read again with its unknown words respelled
+        (respelling.py: "kness", "shoud", "waaay"), and kept only when it is then understood whole."""
+        try:
+            return self.clause(Reading(text, earlier=earlier), grid, selection, matcher, prefix, wait)
+        except EditNotUnderstood as exc:
+            for fixed, fixes in RESPELLING.respellings(text):
+                try:
+                    c = self.clause(Reading(thesaurus(fixed), earlier=earlier), grid, selection, matcher, prefix, wait)
+                except EditNotUnderstood:
+                    continue
+                c.r.understood[:0] = [f"'{typo}' (read as '{word}')" for typo, word in fixes]
+                return c
+            raise exc from None
+
+    def joined_holds(self, clauses: list[str], grid) -> list[str]:
+        """Clauses that only say how long the one before holds ("..., hold whole clip", "...
+        and keep it there throughout", "hold it") read as part of it: their time is its time."""
+        out: list[str] = []
+        for text in clauses:
+            if out and self.only_holds(text, grid):
+                out[-1] = f"{out[-1]} {text}"
+            else:
+                out.append(text)
+        return out
+
+    def only_holds(self, text: str, grid) -> bool:
+        r = Reading(text)
+        try:
+            a = self.read(r, grid, None)
+        except EditNotUnderstood:
+            return False
+        said = a.mentions or a.directions or a.actions or a.contacts or a.moods or a.speed \
+            or a.stop or a.stop_verb or a.mirror or a.pause or a.cut or a.remove or a.replaced \
+            or a.modifiers or a.rest or a.unsupported
+        return not said and not r.leftover() and _regex(V.KEEP).search(text) is not None
 
     @staticmethod
     def ordered(steps: list[Step]) -> list[Step]:
@@ -391,14 +473,26 @@ class Interpreter:
                     s = Step(Operation("time_stretch", dict(s.op.args, factor=f)),
                              f"{merged[key].label}; {s.label} (together {f:.2g}x as long)")
                 merged[key] = s
-        return rest + sorted([*merged.values(), *resize], key=lambda s: -s.op.args["start"])
+        placed: list[Step] = []
+        for s in sorted([*merged.values(), *resize], key=lambda s: -s.op.args["start"]):
+            # a window that overlaps one already resized (a stretch inside another's window)
+            # ends where that resize moved its end (the grid is shorter or longer by then)
+            inside = [p.op for p in placed if p.op.args["start"] < s.op.args.get("end", -1)]
+            if inside and s.op.name != "insert_steps":
+                end = moved_step(s.op.args["end"], inside, end=True)
+                s = Step(Operation(s.op.name, dict(s.op.args, end=max(end, s.op.args["start"] + 1))), s.label)
+            placed.append(s)
+        return rest + placed
 
     # -- one clause -----------------------------------------------------------------------------
 
     def read(self, r: Reading, grid: np.ndarray, selection) -> Anchors:
         """The anchors of one clause, in reading order (what one table takes, the next cannot)."""
         L = len(grid)
+        goes_on = bool(r.find(V.CONTINUES, "the motion goes on as it was"))   # before "after he walks"
         whens = self.action_times(r, grid)
+        # "he never gets going": the whole clip (a stop)
+        whens += [When(m[0], 0, L) for m in r.find(V.NEVER_STARTS, "stop: the whole clip")]
         whens += [rule(m, L) for pattern, rule in TIME_PHRASES for m in r.find(pattern, "time")]
         try:
             said = resolve(whens, L)
@@ -411,19 +505,23 @@ class Interpreter:
             r.find(V.NOT_AS_MUCH[0], "less")
             r.find(V.NOT_AS_MUCH[1], "less")
         rest = bool(r.find(V.THE_REST, "the rest as it is"))     # before "alone" reads as "only"
+        details = [reason for pat, reason in V.DETAILS if r.find(pat, "a detail")]   # before the parts
         modifiers = {name: ms[0].start() for name, pattern in V.MODIFIERS.items()
                      if (ms := r.find(pattern, f"{name}"))}
         if replaced is not None:
             modifiers.setdefault("instead", 0)
-        stop = bool(r.find(V.STOP, "stop"))
+        stop = bool(r.find(V.STOP, "stop")) or any(w.phrase and _regex(V.NEVER_STARTS).fullmatch(w.phrase)
+                                                  for w in whens)
         early = [V.VERB_DIRECTIONS[name] for name, pattern in V.EARLY_DIRECTIONS
                  if r.find(pattern, f"direction: {name}")]
-        angle = next((V.RIGHT_ANGLE if m[1] else float(m[2]) for m in r.find(V.ANGLE, "angle")), None)
+        angle = next((V.RIGHT_ANGLE if m[1] else float(m[2] or m[3]) for m in r.find(V.ANGLE, "angle")), None)
         doing = [x.name for x in V.ACTIONS if x.sided
                  and r.find(rf"(?:{x.pattern}){V.ACTING_PART}", f"which side: the one that does {x.name}")]
         doing += [name for name, pattern in V.ACTING_DIRECTIONS
                   if r.find(rf"(?:{pattern}){V.ACTING_PART}", f"which side: the one that does {name}")]
         height = next((m["h"] or m["h2"] for m in r.find(V.HEIGHT, "height")), None)
+        amount = next((float(m[1]) * (1.0 if re.fullmatch(V.METRES, m[2]) else V.UNITS[m[2][0]])
+                       for m in r.find(V.AMOUNT, "amount")), None)
         r.find(V.LEVEL_OF, "its height")
         r.find(V.MANNER, "how the action looks")
         a = Anchors(
@@ -431,7 +529,7 @@ class Interpreter:
             mirror=bool(r.find(V.MIRROR, "mirror")), pause=bool(r.find(V.PAUSE, "pause")),
             stop=stop, cut=bool(r.find(V.CUT, "cut")),
             stop_verb=bool(r.find(V.STOP_VERB, "stop")), remove=bool(r.find(V.REMOVE, "remove")),
-            moods=[mood for mood in MOODS.MOODS if r.find(mood.pattern, f"mood: {mood.name}")],
+            moods=(found_moods := self.moods_of(r))[0],
             contacts=self.contacts(r), mentions=self.mentions(r), speed=self.speed(r),
             actions=[x for x in V.ACTIONS if r.find(x.pattern, f"action: {x.name}")],
             strength="normal", markers=[], directions=[], modifiers=modifiers, unsupported=[])
@@ -439,6 +537,10 @@ class Interpreter:
         if a.mirror:
             r.find(V.MIRROR_SIDES, "mirror")
         a.rest = rest
+        a.goes_on = goes_on
+        if a.moods:
+            r.find(MOODS.APPEARS, "how it looks")       # "make him look happy": no gaze
+        a.holds = bool(r.find(V.HOLD_IT, "held"))
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
@@ -453,9 +555,15 @@ class Interpreter:
         a.markers += [-1] if fewer else []
         a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
         a.markers += [-1] if too else []
+        a.markers += [-1] if found_moods[1] else []               # "not so sad" alone: less sad
         a.degrees = angle
+        a.amount = amount
+        if angle is not None and not a.directions and any(
+                m.part.name in V.HINGE_PARTS for m in a.moving):
+            a.directions = [(V.VERB_DIRECTIONS["bend"], "verb")]    # "elbows at 90": bent to it
         a.doing = doing
         a.height = height
+        a.details = details
         a.unsupported = [reason for pat, reason in V.UNSUPPORTED if r.find(pat)]
         for m in a.mentions:           # "raise a hand": the one that moves more, else the right
             if m.one and not m.sides:
@@ -521,7 +629,7 @@ class Interpreter:
             if m is None or not rest:
                 raise exc from None
             try:
-                c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait,
+                c = self.clause_once(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait,
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
@@ -612,9 +720,9 @@ class Interpreter:
                 continue
             c: Clause | None
             try:
-                c = self.clause_once(Reading(rest), grid, selection, matcher, prefix, wait)
+                c = self.clause_once(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait)
             except EditNotUnderstood:
-                c = self.aside(Reading(rest), grid, selection, matcher, prefix, wait)
+                c = self.aside(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait)
             if c is not None and not c.prefix and (kinds is None or c.kind in kinds):
                 c.r.understood.append(f"'{m[0]}' (set aside: it says why or how it feels)")
                 return c
@@ -630,6 +738,7 @@ class Interpreter:
             a.timed = a.timed or prefix.timed
             a.replaced = a.replaced or prefix.replaced
             a.modifiers = {**prefix.modifiers, **a.modifiers}
+        self.other_than_earlier(r, a, grid)
         kind = next((name for name, holds in ANCHOR_KINDS if holds(a)), None)
         left = r.leftover()
         partless = kind == "direction" and not a.moving and not any(
@@ -657,6 +766,16 @@ class Interpreter:
             else:
                 match = None
         unknown = [w for w in left if w in NEVER_GUESSED or match is None or not match.explains(w)]
+        if unknown and kind is not None and matcher.ready and not a.unsupported \
+                and not set(unknown) & NEVER_GUESSED:
+            # words the reading does not need ("stop dead at fr 60", "for the vtuber model lol")
+            spare = matcher.weightless(r.text, unknown)
+            if len(spare) == len(unknown):
+                r.understood += [f"'{w}' (no edit of its own: the clause means the same without it)"
+                                 for w in spare]
+                unknown = []
+        if not unknown and kind is None and a.goes_on and not a.mentions:
+            return Clause(r, a, grid, (0, len(grid)), idle=True)   # "then let the last third play as it is"
         if not unknown and kind is None and (a.said or a.replaced or a.modifiers) \
                 and not (a.mentions or a.unsupported):
             return Clause(r, a, grid, (0, len(grid)), prefix=True)
@@ -669,7 +788,7 @@ class Interpreter:
         if unknown or kind is None:
             raise self.not_understood(r, a, unknown, matcher)
         window = selection or a.said or (0, len(grid))
-        c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported],
+        c = Clause(r, a, grid, window, notes=[f"not done: {why}" for why in a.unsupported + a.details],
                    match=match)
         self.resolve_other_side(c)
         self.resolve_replaced_side(c)
@@ -680,6 +799,10 @@ class Interpreter:
             kind = "substitute"              # the source does it on another side: move it over
         if kind != "substitute" and a.replaced is not None:
             self.take_away_replaced(c)
+        if kind == "remove" and a.actions and self.pose_of_directions(a) is not None:
+            # "the arm hangs straight down, no swing": a pose held is the swing taken away
+            kind = "direction"
+            r.understood.append(f"a held pose, without {', '.join(x.name for x in a.actions)}")
         c.kind = kind
         try:
             c.steps += self.builders[kind](c)
@@ -746,7 +869,7 @@ class Interpreter:
                 continue
             m = matcher.match(text, words, among=lambda it, intent=intent: it is intent)
             # a pose the clause is not closest to explains a word only when clearly close to it
-            if all(m.explains(w) and (w in m.intent_words or m.word_scores.get(w, 0.0) >= POSE_WORD_MIN)
+            if all(m.explains(w) and (m.says(w) or m.word_scores.get(w, 0.0) >= POSE_WORD_MIN)
                    for w in words):
                 return m
         return top if fit else None
@@ -770,7 +893,11 @@ class Interpreter:
             # a described pose says more than the directions it reads as; its limb must be named
             pose = P.POSE_BY_NAME[match.intent.args["pose"]]
             # (a part that is no limb, "over the chest", is where the pose puts it)
-            return (kind in POSE_OVER and all(d.name in pose.agrees for d, _ in a.directions)
+            # ("elbows tucked in, no flaring": a removal of nothing the tables know says how
+            # the pose looks)
+            removes_nothing = kind == "remove" and not (a.actions or a.signs or a.replaced)
+            return ((kind in POSE_OVER or removes_nothing)
+                    and all(d.name in pose.agrees for d, _ in a.directions)
                     and all(P.LIMB_OF.get(m.part.name, pose.limb) == pose.limb for m in a.moving))
         return kind in (None, match.intent.kind)
 
@@ -819,15 +946,20 @@ class Interpreter:
                 r"|the moment|as soon as|in the middle of|at|on"
                 r"|(?:the |that )?(?:bit|part|moment|section|time) (?:where|when))")
         # who does it: a pronoun, or the limb itself ("while the hand is waving")
-        who = (r"(?:(?:he|she|they|it|you|i|hes|shes|theyre|youre|the person|the figure|the man|the woman|the character"
+        who = (r"(?:(?:he|she|they|it|you|we|i|hes|shes|theyre|youre|the person|the figure|the man"
+               r"|the woman|the character"
                r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
-               r"(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps )?"
+               r"(?:to )?(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps "
+               r"|start |begin )?"
                r"(?:to |on )?")
-        what = (r"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)"
-                r"(?: up)?)?(?: hello| goodbye| bye| hi| around)?")
+        # the limb a one-sided action is done with ("while raising the hand"); after a walk or
+        # a turn a limb starts the edit ("while he walks the arms swing more")
+        limb = r"(?: (?:the|his|her|their|a) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)(?: up)?)?"
+        what = r"(?: hello| goodbye| bye| hi| around)?"
         out = []
         for sign in D.SIGNS:
-            for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern}){what}",
+            obj = (limb if sign.sided else "") + what
+            for m in r.find(rf"{lead} {who}(?:(?:the|a|his|her|their) )?(?:{sign.pattern}){obj}",
                             f"time: {sign.name}"):
                 try:
                     steps = D.action_steps(grid, sign, self.codebook)
@@ -854,6 +986,15 @@ class Interpreter:
                 else:
                     out.append(When(m[0], s, e))
         return out
+
+    @staticmethod
+    def moods_of(r: Reading) -> tuple[list, bool]:
+        """The moods a clause names, and whether they are only the ones it says it does not
+        want ("not so sad": left out beside another mood, alone a mood turned down)."""
+        unwanted = [m for m in MOODS.MOODS
+                    if r.find(rf"{MOODS.NEGATED}(?:{m.pattern})", f"mood not wanted: {m.name}")]
+        wanted = [m for m in MOODS.MOODS if r.find(m.pattern, f"mood: {m.name}")]
+        return (wanted, False) if wanted or not unwanted else (unwanted, True)
 
     def contacts(self, r: Reading) -> list:
         """(Contact, target sides) for "on the hips", "touch the left knee", ..."""
@@ -890,7 +1031,8 @@ class Interpreter:
                 ref = re.search(rf"\b(?:{V.REFERENCE_WORDS}) (?:(?:the|his|her|their|your|my) )?$", before)
                 if ref and re.search(rf"\b(?:{V.NOMINAL}) of (?:(?:the|his|her|their) )?$", before):
                     ref = None                  # "the raising of the hand": the hand moves
-                if ref and re.search(rf"\b(?:{V.SWITCH})(?: over)? to (?:(?:the|his|her|their) )?$",
+                if ref and re.search(rf"\b(?:{V.SWITCH})(?: (?:it|them|that|this))?(?: over)? to "
+                                     r"(?:(?:the|his|her|their) )?$",
                                      before):
                     ref = None                  # "switch to the left hand": it takes over
                 one = not sides and not other and m["sg"] is not None and re.search(
@@ -898,7 +1040,8 @@ class Interpreter:
                 found.append(Mention(part, sides, m[0], ref is not None, other, one))
         for m in r.find(rf"(?<!to )(?<!of )(?<!to the )(?<!of the )(?<!each )(?<!one )"
                         rf"(?:the )?(?P<s>left|right|{V.OTHER_SIDE})"
-                        rf"(?: one| side(?! of)|(?= instead\b)|(?= (?:{V.STATE_VERBS}|{V.CLAUSE_VERBS})\b)|$)",
+                        rf"(?: one| side(?! of)|(?= (?:instead|only|alone|too|not)\b)"
+                        rf"|(?= (?:{V.STATE_VERBS}|{V.CLAUSE_VERBS})\b)|$)",
                         "body part"):
             part = next((x.part for x in found if x.part.plural), V.PARTS[0])
             other = m["s"] in ("other", "opposite")
@@ -916,8 +1059,16 @@ class Interpreter:
             if (m := r.find(pattern, "speed")):
                 factor = float(rule(m[0]))
                 break
+        rate = None if factor is not None else next(
+            (PACE.rate(m) for m in r.find(PACE.RATE, "speed: a rate")), None)
         if factor is None:
             factor = self.pace_words(r)
+        if rate is not None and rate > 0:
+            # a rate beside a pace word is its amount ("slow the wave 2x": twice as slow);
+            # alone, a player's rate ("2x": twice as fast, "0.5x": half speed)
+            slow = factor is not None and factor > 1
+            factor = max(rate, 1 / rate) if slow else (
+                min(rate, 1 / rate) if factor is not None else 1 / rate)
         if factor is not None:
             r.find(PACE.PACE, "speed")       # "at a relaxed pace": the pace noun says nothing more
         return factor
@@ -1008,6 +1159,18 @@ class Interpreter:
             m.other, c.other_side = False, True
             c.r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (the "
                                   f"{V.SIDE_NAMES[acting]} one acts in the source)")
+
+    def other_than_earlier(self, r: Reading, a: Anchors, grid) -> None:
+        """"only the right hand goes up, the other stays down": where the source does not say
+        which side is the other (both act alike), the side not named by the clauses before; what
+        it does is this clause's own (no substitution)."""
+        if len(r.earlier) != 1:
+            return
+        for m in a.moving:
+            if m.other and self.acting_side(Clause(r, a, grid, (0, len(grid))), m.part) is None:
+                m.sides, m.other = (("L",) if r.earlier[0] == "R" else ("R",)), False
+                r.understood.append(f"'{m.text}' = the {V.SIDE_NAMES[m.sides[0]]} one (the other "
+                                    "one was named before)")
 
     def resolve_replaced_side(self, c: Clause) -> None:
         """"instead of waving, hold the hand up": the hand is the one that did what is replaced."""
@@ -1242,6 +1405,8 @@ class Interpreter:
         """A hand on a body point: a JointGoal per hand, and the codes that agree with it."""
         s, e = c.window
         movers = [m for m in c.a.moving if m.part.name in ("hand", "arm")]
+        elbow_out = any(m.part.name == "elbow" for m in c.a.moving) and \
+            any(d.name == "spread" for d, _ in c.a.directions)
         steps = []
         for contact, target_sides in c.a.contacts:
             hands = tuple(side for m in movers for side in m.sides)
@@ -1269,12 +1434,20 @@ class Interpreter:
                 c.goals.append(JointGoal(f"{hand}_wrist", target, (s, e), contact.within,
                                          (x if hand == "R" else -x, y, z)))
                 c.parts |= {f"{V.SIDE_NAMES[hand]} arm", f"{V.SIDE_NAMES[hand]} hand"}
+                if elbow_out:
+                    (ex, ey, ez), within = T.ELBOW_OUT
+                    c.goals.append(JointGoal(f"{hand}_elbow", f"{hand}_shoulder", (s, e), within,
+                                             (ex if hand == "R" else -ex, ey, ez)))
                 for cat, level in self.table_codes(contact.codes, hand):
                     if not set(cat.body_parts) & {f"{V.SIDE_NAMES[hand]} arm",
                                                   f"{V.SIDE_NAMES[hand]} hand"}:
                         c.parts |= set(cat.body_parts)        # a bow to reach the floor
                     steps += held_codes(c.grid, cat, level, (s, e),
                                         f"{V.SIDE_NAMES[hand]} hand on the {contact.name}")
+            lean = self.edits.by_name.get(("relpos_z", "neck vs pelvis"))
+            if contact.bow and lean is not None:     # bend over to reach it (bend.lean_trunk)
+                c.goals.append(MeasureGoal(lean.id, (s, e), 1, contact.bow))
+                c.parts |= set(lean.body_parts)
         return steps
 
     def build_speed(self, c: Clause) -> list[Step]:
@@ -1385,7 +1558,9 @@ class Interpreter:
                                         f"elbow or the trunk's lean")
             # "bow almost 90 degrees": a deep bow (the goal's margin, past the source's)
             c.a.strength = "strong" if c.a.degrees >= V.DEEP_DEGREES else c.a.strength
-        if comparative and c.a.strength == "weak":
+        if comparative and (c.a.amount is not None or c.a.degrees is not None and hinges):
+            steps, hinges = self.by_amount(c, steps), []
+        elif comparative and c.a.strength == "weak":
             steps = self.slightly(c, steps)
         if hinges:
             steps = self.at_degrees(c, steps, hinges)
@@ -1398,6 +1573,13 @@ class Interpreter:
         if c.a.height is not None:
             self.height_goals(c)
         elif not c.a.contacts and (not comparative or self.narrow_for_pose(c)):
+            pose = self.pose_of_directions(c.a)
+            if pose is not None and self.on_each_step(c, pose):
+                # the lift on each step says it all: the directions' codes over the whole
+                # window ("knee above the other") would lift the leg through its stances too
+                legs = {n for m in c.a.moving for n in m.body_parts()}
+                steps = [st for st in steps if "category" not in st.op.args or not legs
+                         & set(self.codebook.categories[st.op.args["category"]].body_parts)]
             steps += self.direction_pose(c)
         self.apart_goals(c, comparative)
         return steps
@@ -1416,6 +1598,28 @@ class Interpreter:
             for cat in cats:
                 c.goals.append(MeasureGoal(cat.id, c.window, int(np.sign(st.op.args["delta"])),
                                            T.SLIGHTLY[cat.type.name]))
+        return out
+
+    def by_amount(self, c: Clause, steps: list[Step]) -> list[Step]:
+        """"10 cm lower", "bend the knees 20 degrees more": a comparative by a stated amount is a
+        MeasureGoal that far past the source (metres for distances and positions, degrees for
+        a hinge's angle) in place of the level shift."""
+        unit = "angle" if c.a.amount is None else "metres"
+        amount = c.a.degrees if c.a.amount is None else c.a.amount
+        assert amount is not None
+        out = []
+        for st in steps:
+            cats = [self.codebook.categories[i] for i in st.op.args.get("categories", [])]
+            fits = [cat for cat in cats if (cat.type.name == "angle") == (unit == "angle")
+                    and cat.type.name in T.STATED_UNITS]
+            if st.op.name != "shift_levels" or not fits:
+                out.append(st)
+                continue
+            for cat in fits:
+                c.goals.append(MeasureGoal(cat.id, c.window, int(np.sign(st.op.args["delta"])), float(amount)))
+        if len(out) == len(steps):
+            raise EditNotUnderstood(f"{c.r.text!r}: an amount in {'degrees' if unit == 'angle' else 'units'} "
+                                    "needs a measure it can move (a hand's height, a gap, a hinge's bend)")
         return out
 
     def height_goals(self, c: Clause) -> None:
@@ -1519,9 +1723,18 @@ class Interpreter:
                        f"{'lifted' if pose.support else 'used'}")
         return ("R",)
 
+    @staticmethod
+    def on_each_step(c: Clause, pose: P.Pose) -> bool:
+        """A pose that lifts a leg said of a walk's steps ("lift the right knee high on every
+        step, like marching"): the leg goes up on each of its own swings and stands between
+        (JointGoal.swings), with no codes held over the whole window, which would hold the
+        foot up through every stance while the body walks on."""
+        return pose.support and any(x.locomotion for x in c.a.actions)
+
     def pose_steps(self, c: Clause, pose: P.Pose, sides) -> list[Step]:
         s, e = c.window
         steps = []
+        stepwise = self.on_each_step(c, pose)
         have = {(g.joint, g.target) for g in c.goals if isinstance(g, JointGoal)}
         for side in sides:
             other = "L" if side == "R" else "R"
@@ -1532,9 +1745,11 @@ class Interpreter:
                     continue
                 have.add((joint, target))
                 x, y, z = aim.offset
-                c.goals.append(JointGoal(joint, target, (s, e), aim.within, (x * mirror, y, z)))
-            c.parts |= {bp.format(side=V.SIDE_NAMES[side]) for bp in P.LIMB_PARTS[pose.limb]}
-            for cat, level in self.table_codes(pose.codes, side):
+                c.goals.append(JointGoal(joint, target, (s, e), aim.within, (x * mirror, y, z), stepwise))
+            # a pose that places the other side's limb too (a dab) moves it
+            placed = {side} | ({other} if any(a.joint.startswith("{o}") for a in pose.aims) else set())
+            c.parts |= {bp.format(side=V.SIDE_NAMES[x]) for x in placed for bp in P.LIMB_PARTS[pose.limb]}
+            for cat, level in () if stepwise else self.table_codes(pose.codes, side):
                 steps += held_codes(c.grid, cat, level, (s, e), f"{pose.name} ({V.SIDE_NAMES[side]})")
         c.parts |= set(pose.extra_parts)
         c.pose = pose.name
@@ -1985,7 +2200,7 @@ def describe_goal(goal) -> str:
     if isinstance(goal, JointGoal):
         off = "" if not any(goal.offset) else f" + ({', '.join(f'{v:g}' for v in goal.offset)}) m"
         return (f"{goal.joint} within {goal.within:g} m of {goal.target}{off}, "
-                f"{span(*goal.steps)}")
+                f"{'on each step of ' if goal.swings else ''}{span(*goal.steps)}")
     if isinstance(goal, RootGoal):
         limits = [f"speed <= {goal.max_speed:g} m/s" if goal.max_speed is not None else "",
                   f"speed >= {goal.min_speed:g} m/s" if goal.min_speed is not None else "",
