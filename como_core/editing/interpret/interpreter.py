@@ -63,15 +63,24 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
                     r"(?=(?: the (?:left|right) one)?$)")       # "(the right one)" after it stays
 # a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
 # "as if he ate too much", "like standing at attention"): it does not change what moves
-SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
+SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody"
+                           r"|hes|shes|theyre|its|youre|im)\b"
                            r"|\w+ing\b"
                            # a subject of its own and its verb: "like the stomach hurts"
-                           r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b)")
+                           r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b"
+                           # someone in a situation: "like a mom waiting for her kid"
+                           r"|(?:the|a|an) (?:\w+ ){1,2}(?:\w+ing|who|that)\b)")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
 # a bus", "as if greeting a friend"): it moves nothing the way a held sword would
 GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|beckon\w*"
                         r"|call\w* (?:out )?to|wav\w* (?:at|to|down|over)|cheer\w* (?:for|on))\b")
+# ... or unless it only says the situation the body is in, handling nothing ("like a mom waiting
+# for her kid", "like hes passing a friend on the street"); a thing held, carried, sat or stood
+# on, or played is part of the motion ("like he holds a sword", "as if carrying a box")
+HANDLES = re.compile(r"\b(?:hold\w*|carr\w*|grab\w*|grip\w*|wield\w*|swing\w*|lift\w*|push\w*"
+                     r"|pull\w*|throw\w*|catch\w*|kick\w*|hit\w*|sit\w*|sat|lean\w*|rid\w*|drag\w*"
+                     r"|pick\w*|hug\w*|balanc\w*|juggl\w*|play\w*|stand\w* on|with)\b")
 # (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
 INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
                        "everything nothing nobody".split())
@@ -86,6 +95,9 @@ REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she
 REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|were|would|will|d|ll"
                     r"|just|kinda|really|looks?|feels?|seems?|reads?|gets?|goes|go))+ \w+(?: \w+)*$"
                     r"|\b(?:feels|looks|seems)(?: \w+){1,3}$")
+# a sentence of its own about the character or the take ("he s late for his own wedding", "she s
+# a righty", "its the wrong one for the scene im making")
+CHARACTER = re.compile(r"(?:he|she|they|hes|shes|theyre|it|its|this|that)\b")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
@@ -387,8 +399,11 @@ class Interpreter:
         text = text.lower().replace("’", "'").replace("'", " ")
         for pattern, written in V.SHORTHAND:
             text = re.sub(pattern, written, text)
-        text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
-        text = re.sub(r"[?!]", " , ", text)               # a question's end: a comma ("... hand? the right one")
+        # sentence ends (keep 1.5); a question or exclamation ends one before a sentence of its own
+        # ("... instead? the left one kinda blocks ..."), else it is a comma ("... hand? the right one")
+        text = re.sub(r"\.(?!\d)|[?!]+(?=\s+(?:he|she|hes|shes|it|its|they|theyre|i|im|this|that)\b)",
+                      " ; ", text)
+        text = re.sub(r"[?!]", " , ", text)
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
         text, fixed = shared_speller().correct_text(text, wait)
         text = thesaurus(text)
@@ -398,7 +413,9 @@ class Interpreter:
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
                          rf"|,(?=\s*{V.TOO_REMARK})"
-                         rf"|{PAIRED_CLAUSE})"
+                         rf"|{PAIRED_CLAUSE}"
+                         # a sentence of its own after a comma ("..., he knows the answer")
+                         rf"|,\s*(?:and )?(?=(?:he|she|hes|shes|theyre|its|it s)\b))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
@@ -599,6 +616,11 @@ class Interpreter:
         try:
             return self.clause_once(r, grid, selection, matcher, prefix, wait)
         except EditNotUnderstood as exc:
+            # a sentence about who he is or why ("he s a general inspecting the troops", "she s
+            # a righty"): no edit of its own, when it names nothing the tables read
+            if CHARACTER.match(r.text) and (quiet := self.says_nothing(r.text, grid)) is not None:
+                quiet.r.understood.append(f"'{r.text}' (set aside: it says who or why, not what)")
+                return Clause(quiet.r, quiet.a, grid, (0, len(grid)), idle=True)
             aside = self.aside(r, grid, selection, matcher, prefix, wait)
             if aside is not None:
                 return aside
@@ -616,7 +638,7 @@ class Interpreter:
             # a comparison that brings in a thing ("like he holds a sword") is no look or reason
             words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS and w not in INDEFINITE]
             near = matcher.match(r.text, words).outside if words else {}
-            aimed = SIMILE_REASON.match(m[0]) and GESTURE_AT.search(m[0])
+            aimed = SIMILE_REASON.match(m[0]) and (GESTURE_AT.search(m[0]) or not HANDLES.search(m[0]))
             if not aimed and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
                 raise exc from None
             if SIMILE_REASON.match(m[0]):     # why it is done: kept aside
@@ -663,16 +685,30 @@ class Interpreter:
         except (KeyError, D.Undetectable):
             return False
 
-    def says_nothing(self, remark: str, grid) -> bool:
-        """A remark that names no body part, side, contact, modifier or word the matcher may never
-        guess ("it reads better" does; "it should be the left one" does not)."""
+    def reads_alone(self, word: str, grid) -> bool:
+        """Whether a table reads the word on its own (a side, a speed, a time): it means
+        something here even where the tables could not place it."""
+        r = Reading(word)
+        try:
+            self.read(r, grid, None)
+        except EditNotUnderstood:
+            return True
+        return bool(r.understood)
+
+    def says_nothing(self, remark: str, grid) -> Clause | None:
+        """A remark that names no body part, side, action, direction, time, mood, speed, stop or
+        word the matcher may never guess ("it reads better" says nothing; "it should be the left
+        one" does), read as an idle clause; else None."""
         words = Reading(remark)
         try:
             a = self.read(words, grid, None)
         except EditNotUnderstood:
-            return False
-        return not (a.mentions or a.contacts or a.modifiers or a.actions or a.directions or a.whens
+            return None
+        says = (a.mentions or a.contacts or a.modifiers or a.actions or a.directions or a.whens
+                    or a.moods or a.speed is not None or a.stop or a.stop_verb or a.pause or a.cut
+                    or a.remove or a.mirror or a.markers
                     or set(remark.split()) & (NEVER_GUESSED - {"better", "worse"}))
+        return None if says else Clause(words, a, grid, (0, len(grid)), idle=True)
 
     def aside(self, r: Reading, grid, selection, matcher, prefix, wait) -> Clause | None:
         """The clause without a trailing reason (REASON, any edit) or comparison (SIMILE, an edit
@@ -680,7 +716,7 @@ class Interpreter:
         for pattern, kinds in ((REASON, None), (SIMILE, MANNER), (REMARK, None)):
             m = pattern.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
-            if m is None or not rest or pattern is REMARK and not self.says_nothing(m[0], grid):
+            if m is None or not rest or pattern is REMARK and self.says_nothing(m[0], grid) is None:
                 continue
             c: Clause | None
             try:
@@ -714,7 +750,8 @@ class Interpreter:
             # the encoder is loaded only when a clause needs it: now, or in the background
             matcher.load() if wait else matcher.start()
         # a hedge or filler the tables lack ("honestly", "totally") says nothing about the edit
-        idle = matcher.harmless([w for w in left if w not in NEVER_GUESSED]) \
+        # (a table word the tables could not place, "right", "slowly", means something here)
+        idle = matcher.harmless([w for w in left if w not in NEVER_GUESSED and not self.reads_alone(w, grid)]) \
             if left and matcher.ready and not a.unsupported else {}
         if idle:
             r.understood += [f"'{w}' (filler)" for w in idle]
@@ -909,7 +946,8 @@ class Interpreter:
                 r"|the moment|as soon as|in the middle of|at|on"
                 r"|(?:the |that )?(?:bit|part|moment|section|time) (?:where|when))")
         # who does it: a pronoun, or the limb itself ("while the hand is waving")
-        who = (r"(?:(?:he|she|they|it|you|we|i|the person|the figure|the man|the woman|the character"
+        who = (r"(?:(?:he|she|they|it|you|we|i|hes|shes|theyre|youre|the person|the figure|the man"
+               r"|the woman|the character"
                r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
                r"(?:to )?(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps "
                r"|start |begin )?"

@@ -380,8 +380,11 @@ STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
              (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"),
              # a side by its letter before a part ("R hand", "l/r arm"), as rigs name joints
-             (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "right"),
-             (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "left"),
+             (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle|side)s?\b)", "right"),
+             (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle|side)s?\b)", "left"),
+             # chat: "his legs r way too stiff" (a lone R is still a side: "L hand not R")
+             (r"\br\b(?= (?:way|too|so|very|kinda|really|all|not|a|the|\w+ing)\b)", "are"),
+             (r"\blil\b", "little"),
              # contractions typed without their apostrophe ("hes waving", "its too quick")
              (r"([a-z])\1{2,}", r"\1"),                 # "slooow", "wayyy": the letter once
              (r"\b(he|she|that|what)s\b", r"\1 s"),
@@ -632,7 +635,7 @@ SYNONYMS = (
 DISCOURSE = frozenset("""
 please pls plz kindly thanks thank thx ok okay okey alright hey hi um umm uh uhh uhm erm er hmm hm
 yeah yep yo ya mate actually basically kinda sorta maybe perhaps possibly lol lmao haha hehe tbh
-imo imho btw fyi idk omg
+imo imho btw fyi idk omg oops rn bro dude guys buddy pal gonna gotta lemme legit lowkey super
 """.split())
 
 # The frame a request comes in ("could you make him ...", "he should ...", "i d like him to ...",
@@ -660,7 +663,7 @@ insert inserts inserting include includes including perform performs performing 
 over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
-i we us want wants wanted wanna d ll m ve re used doing which
+i we us want wants wanted wanna d ll m ve re used doing which did done
 must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto
 omg idk btw tbh imo fyi xd pleeease pleease sth smth might may yay woohoo wow
 afterwards afterward thereafter
