@@ -12,8 +12,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from .codebook import TRAJECTORY_TYPES, Codebook
 from .generation_options import (  # noqa: F401
     DEFAULT_GUIDANCE,
+    DEFAULT_PATH_EMPHASIS,
     DEFAULT_PROFILE_STRENGTH,
     DEFAULT_SIDE_CONTRAST,
     MAX_GUIDANCE,
@@ -88,7 +90,8 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
                    top_k: int = 0, seed: int | None = 0,
                    guidance: float = DEFAULT_GUIDANCE,
                    profile_strength: float = DEFAULT_PROFILE_STRENGTH,
-                   side_contrast: float = DEFAULT_SIDE_CONTRAST) -> list[np.ndarray]:
+                   side_contrast: float = DEFAULT_SIDE_CONTRAST,
+                   path_emphasis: float = DEFAULT_PATH_EMPHASIS) -> list[np.ndarray]:
     """(L, 70) level grids for one text; keywords not given are masked.
 
     Sampling each category's code (temperature 1, a fixed seed) is the default: taking every
@@ -103,7 +106,8 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
     state's categories (keyword_states.keyword_categories) taken from the steered one. So the
     text's action (a walk's legs and path) comes from a pass the keyword did not pull towards the
     clips that show the state (raised hands stand still); the same composition as in training
-    (training/compose.py). 0 leaves keywords to the network alone.
+    (training/compose.py). 0 leaves keywords to the network alone. ``path_emphasis``: the path
+    categories' guidance and side-contrast terms are this many times the others' (guidance_scales).
     """
     keywords = keywords or {}
     strings = [text] + [keywords[p] for p in KEYWORD_PARTS if keywords.get(p)]
@@ -125,12 +129,42 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
         steps = max(2, int(round(seconds * STEPS_PER_SECOND)))
     keys = named_states(models, keywords) if profile_strength > 0 and models.keyword_profiles else []
     n = num_samples
-    contrast = {"contrast_text": vectors[-1:].expand(n, -1), "contrast": side_contrast} if sided else {}
+    guidance_s, contrast_s = guidance_scales(models.generator.codebook, guidance,
+                                             side_contrast, path_emphasis)
+    contrast = {"contrast_text": vectors[-1:].expand(n, -1), "contrast": contrast_s} if sided else {}
     return generate_steered(models.generator, models.keyword_profiles, [keys] * n,
                             vectors[:1].expand(n, -1), kw[None].expand(n, -1, -1),
                             present[None].expand(n, -1), profile_strength, num_steps=steps,
-                            temperature=temperature, top_k=top_k, seed=seed, guidance=guidance,
+                            temperature=temperature, top_k=top_k, seed=seed, guidance=guidance_s,
                             **contrast)
+
+
+def path_codes(book: Codebook) -> np.ndarray:
+    """Code ids of the codebook's path categories (the trajectory types': forward, sideways,
+    turn and vertical speed of the root); none in a codebook without them."""
+    return np.array([code for c in book.categories if c.type.name in TRAJECTORY_TYPES
+                     for code in range(c.offset, c.offset + c.size)], dtype=np.int64)
+
+
+def guidance_scales(book: Codebook, guidance: float, side_contrast: float,
+                    path_emphasis: float = DEFAULT_PATH_EMPHASIS):
+    """The generator's guidance and contrast scales: the plain numbers, or per code (K+1,)
+    where the path categories' terms are ``path_emphasis`` times the others'. In logits,
+    u + s (c - u) = c + (s - 1)(c - u): the path codes get s' = 1 + e (s - 1) and contrast e × k.
+    At guidance 1 (no unconditional sequence) and side contrast 0 those terms are absent.
+    Why: the text encoder puts "turns left" next to "turns right", so the path is where the
+    text's direction is faintest in the logits: "a person makes a right turn while walking"
+    drew right-turn codes on 15 % of its steps and left-turn ones on 5-8 % at guidance 2 (its
+    training clips: about 30 % and 4 %), too few and too mixed to turn; a larger scale for every
+    category overshoots the limbs (val FID 30-55 % worse at guidance 4)."""
+    codes = path_codes(book)
+    if path_emphasis == 1 or not len(codes):
+        return guidance, side_contrast
+    g = torch.full((book.num_codes + 1,), float(guidance))
+    g[codes] = 1 + path_emphasis * (guidance - 1)
+    k = torch.full((book.num_codes + 1,), float(side_contrast))
+    k[codes] = path_emphasis * side_contrast
+    return (g if guidance != 1 else guidance), (k if side_contrast > 0 else side_contrast)
 
 
 def generate_steered(generator: Generator, profiles: dict | None, keys: list[list[str]],
@@ -139,9 +173,11 @@ def generate_steered(generator: Generator, profiles: dict | None, keys: list[lis
     """``generator.generate`` for a batch (B rows) whose row i names the keyword states
     ``keys[i]``: each row that names some gets a steered copy in the same batch (its states'
     profiles × ``strength`` on the logits), and its grid is its own with those states'
-    categories from the copy (see generate_grids). Side contrast (``contrast_text`` for the B
-    rows) acts on the rows themselves, not on the copies: a copy gives only its state's limb,
-    which the profile sets, and a contrast sequence per copy cost a fifth more time."""
+    categories from the copy (see generate_grids). Guidance and side contrast (``contrast_text``
+    for the B rows) act on the rows themselves, not on the copies: a copy gives only its state's
+    limb, which the profile sets, so it needs neither an unconditional nor a contrast sequence
+    (each a fifth more time; without its unconditional partner the copy's limb met its state on
+    as many or more of the decoded steps: docs/RESULTS.md)."""
     steered = [i for i, k in enumerate(keys) if k] if profiles and strength > 0 else []
     if not steered or profiles is None:
         return generator.generate(text, keywords, present, **options)
@@ -151,7 +187,8 @@ def generate_steered(generator: Generator, profiles: dict | None, keys: list[lis
     bias = torch.zeros(len(rows), book.num_codes)
     for j, i in enumerate(steered):
         bias[b + j] = torch.from_numpy(profile_bias(profiles, keys[i], book, strength))
-    grids = generator.generate(text[rows], keywords[rows], present[rows], code_bias=bias, **options)
+    grids = generator.generate(text[rows], keywords[rows], present[rows], code_bias=bias,
+                               unguided=len(steered), **options)
     out = grids[:b]
     for j, i in enumerate(steered):
         out[i] = _with_state_codes(out[i], grids[b + j], keys[i], profiles, book)

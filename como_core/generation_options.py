@@ -17,6 +17,9 @@ DEFAULT_PROFILE_STRENGTH = 2.0
 # that name a side; 0: off. 1, chosen on the training sentences (benchmarks/sweep_contents.py) and
 # the val split's Table 1 (top-1 0.607 -> 0.648, FID 0.047 -> 0.045; docs/RESULTS.md)
 DEFAULT_SIDE_CONTRAST = 1.0
+# the path categories' (trajectory codes') guidance and side-contrast terms, times the others'
+# (generation.guidance_scales); 1: the same
+DEFAULT_PATH_EMPHASIS = 1.0
 
 
 def check_keyword(part: str, phrase: str) -> tuple[str, str]:

@@ -75,6 +75,33 @@ def test_side_contrast_moves_logits_away_from_the_contrast_text_only():
             CB.validate_levels(grid)
 
 
+def test_unguided_rows_sample_the_conditional_model():
+    """The last ``unguided`` rows get no unconditional partner: each is what guidance 1 writes
+    for it, while the rows before keep their guidance (argmax: no dependence on the batch)."""
+    torch.manual_seed(5)
+    model = Generator(TINY).eval()
+    text, kw, present = conditions(3)
+    mixed = model.generate(text, kw, present, num_steps=8, guidance=3.0, unguided=1)
+    guided = model.generate(text, kw, present, num_steps=8, guidance=3.0)
+    plain = model.generate(text, kw, present, num_steps=8, guidance=1.0)
+    assert np.array_equal(mixed[0], guided[0]) and np.array_equal(mixed[1], guided[1])
+    assert np.array_equal(mixed[2], plain[2]) and not np.array_equal(guided[2], plain[2])
+
+
+def test_sampling_draws_what_torch_multinomial_draws():
+    """The per-category draw is torch.multinomial's own (the same generator, the same numbers),
+    without its per-call checks."""
+    torch.manual_seed(6)
+    model = Generator(TINY).eval()
+    logits = torch.randn(3, CB.num_codes) * 3
+    z = logits[:, model.code_grid.clamp(min=0)].masked_fill(model.code_grid < 0, -float("inf"))
+    probs = torch.softmax(z, -1).flatten(0, 1)
+    for seed in range(5):
+        want = torch.multinomial(probs, 1, generator=torch.Generator().manual_seed(seed)).view(3, -1)
+        got = model._category_choice(logits, 1.0, 0, torch.Generator().manual_seed(seed))
+        assert torch.equal(got, want)
+
+
 def test_end_bit_stops_generation():
     torch.manual_seed(2)
     model = Generator(TINY).eval()

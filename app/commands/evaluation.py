@@ -14,7 +14,8 @@ def cmd_eval_table(args) -> int:
 
     cfg = eval_config(args.quick, split=args.split, runs=args.runs, clips=args.clips,
                       mm_texts=args.mm_texts, seed=args.seed, profile_strength=args.profile_strength,
-                      guidance=args.guidance, side_contrast=args.side_contrast)
+                      guidance=args.guidance, side_contrast=args.side_contrast,
+                      path_emphasis=args.path_emphasis)
     data = Path(args.data) if args.data else default_data_dir()
     return _run_report(lambda: evaluate_table(data, cfg, args.models, args.evaluator,
                                               threads=args.threads, progress=not args.no_progress),
@@ -65,7 +66,8 @@ def cmd_eval_keywords(args) -> int:
 
         torch.set_num_threads(args.threads)
     cfg = KeywordEvalConfig(seeds=args.seeds, guidance=args.guidance, seconds=args.seconds,
-                            realize=not args.decoder_only, side_contrast=args.side_contrast)
+                            realize=not args.decoder_only, side_contrast=args.side_contrast,
+                            sentences=args.sentences, path_emphasis=args.path_emphasis)
     data = Path(args.data) if args.data else default_data_dir()
     return _run_report(lambda: evaluate_keywords(cfg, args.models, args.evaluator, data),
                        report_lines, args.json)
@@ -92,6 +94,9 @@ def register(sub) -> None:
     p.add_argument("--side-contrast", type=float, metavar="S",
                    help="guidance away from the text with left and right swapped (default: "
                         "`como generate`'s)")
+    p.add_argument("--path-emphasis", type=float, metavar="E",
+                   help="the path codes' guidance and side-contrast terms times the others' "
+                        "(default: `como generate`'s)")
     p.add_argument("--json", metavar="OUT", help="also write the report (rows, intervals, every "
                                                  "run's values, provenance) to this JSON file")
     p.add_argument("--data", metavar="DIR", help="dataset folder (default: ~/.cache/como/dataset)")
@@ -103,7 +108,7 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_eval_table)
     eval_sub = p.add_subparsers(dest="eval_command", required=False, metavar="NETWORK")
     _register_eval_decoder(eval_sub)
-    from como_core.generation_options import DEFAULT_GUIDANCE, DEFAULT_SIDE_CONTRAST
+    from como_core.generation_options import DEFAULT_GUIDANCE, DEFAULT_PATH_EMPHASIS, DEFAULT_SIDE_CONTRAST
 
     p = eval_sub.add_parser("keywords", help="keyword adherence on held-out content × keyword "
                                              "pairs and recognizability per content label")
@@ -116,6 +121,12 @@ def register(sub) -> None:
                    help=f"guidance away from the side-swapped text (default {DEFAULT_SIDE_CONTRAST:g})")
     p.add_argument("--decoder-only", action="store_true",
                    help="leave keyword states to the decoder (no joint pass: como_core/keyword_poses.py)")
+    p.add_argument("--path-emphasis", type=float, default=DEFAULT_PATH_EMPHASIS, metavar="E",
+                   help=f"the path codes' guidance terms times the others' (default "
+                        f"{DEFAULT_PATH_EMPHASIS:g}; 1: the same)")
+    p.add_argument("--sentences", choices=["test", "train"], default="test",
+                   help="the contents' test-split sentences (default) or the training templates' "
+                        "(to choose settings on without looking at the test ones)")
     p.add_argument("--json", metavar="OUT", help="also write the report to this JSON file")
     p.add_argument("--models", metavar="DIR", help="decoder/generator folder (default: the bundled models)")
     p.add_argument("--evaluator", metavar="CKPT", help="evaluator checkpoint (default: assets/evaluator/evaluator)")

@@ -20,6 +20,9 @@ def cmd_generate(args) -> int:
         raise MotionFormatError("--keyword", str(exc)) from None
     if args.side_contrast < 0:
         raise MotionFormatError("--side-contrast", f"{args.side_contrast}: the scale must be 0 or more (0: off)")
+    if args.path_emphasis < 0:
+        raise MotionFormatError("--path-emphasis", f"{args.path_emphasis}: the factor must be 0 or more "
+                                                   "(1: the path guided as the rest)")
     if args.guidance < 0:
         raise MotionFormatError("--guidance", f"{args.guidance}: the scale must be 0 or more "
                                               "(1: no guidance)")
@@ -33,7 +36,7 @@ def cmd_generate(args) -> int:
     motions = generate_motions(models, args.text, keywords=keywords, seconds=args.seconds,
                                num_samples=args.num_samples, temperature=args.temperature,
                                top_k=args.top_k, seed=args.seed, guidance=args.guidance,
-                               side_contrast=args.side_contrast)
+                               side_contrast=args.side_contrast, path_emphasis=args.path_emphasis)
     for k, motion in enumerate(motions):
         path = out if len(motions) == 1 else out.with_name(f"{out.stem}_{k}{out.suffix}")
         save_motion(motion, path, **options)
@@ -106,7 +109,12 @@ def cmd_package_default(args) -> int:
 
 def register(sub) -> None:
     """Add this module's commands to the `como` subcommand parser."""
-    from como_core.generation_options import DEFAULT_GUIDANCE, DEFAULT_SIDE_CONTRAST, MAX_KEYWORD_CHARS
+    from como_core.generation_options import (
+        DEFAULT_GUIDANCE,
+        DEFAULT_PATH_EMPHASIS,
+        DEFAULT_SIDE_CONTRAST,
+        MAX_KEYWORD_CHARS,
+    )
 
     p = sub.add_parser("generate", help="write a motion from text with the embedded default models")
     p.add_argument("text", help='what the person does, e.g. "a person waves with the left hand"')
@@ -123,6 +131,10 @@ def register(sub) -> None:
     p.add_argument("--side-contrast", type=float, default=DEFAULT_SIDE_CONTRAST, metavar="S",
                    help="for a text that names a side, guidance away from the same text with left "
                         f"and right swapped (default {DEFAULT_SIDE_CONTRAST:g}; 0: off)")
+    p.add_argument("--path-emphasis", type=float, default=DEFAULT_PATH_EMPHASIS, metavar="E",
+                   help="the path codes' (forward, sideways, turn, vertical speed) guidance and "
+                        f"side-contrast terms times the others' (default {DEFAULT_PATH_EMPHASIS:g}; 1: "
+                        "the same): turns and side-steps go the way the text says")
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0: repeatable results)")
     p.add_argument("--num-samples", type=int, default=1, help="write N samples as OUT_0, OUT_1, ...")
     p.add_argument("--temperature", type=float, default=1.0,

@@ -1,12 +1,13 @@
 """Do keywords steer the generator, and does every content come out recognizably?
 
-    como eval keywords [--seeds 3] [--guidance S] [--json OUT]
+    como eval keywords [--seeds 3] [--guidance S] [--sentences test|train] [--json OUT]
 
 Two reports, both judged on the generated *joints* (decoded, then re-parsed into codes):
 
 - **Keyword adherence** on the held-out content × state pairs (training/compose.py: no clip of
   the content shows the state and no composite was made of them): for each pair, the text of the
-  content (test-split sentences, never trained on) with and without the state's phrase as the
+  content (test-split sentences, never trained on; ``sentences="train"`` takes the training
+  templates' instead, to choose settings on) with and without the state's phrase as the
   part's keyword; the share of the re-parsed steps that show the state, and whether the text's
   action still happens (the content's joint-level check, content_checks.py: a walk still travels).
 - **Recognizability per content**: each content label with a check, generated from a test-split
@@ -25,7 +26,7 @@ import numpy as np
 from ..content_checks import CONTENT_CHECKS, measure, recognizable
 from ..dataset_cache import load_split
 from ..generation import DEFAULT_MODEL_DIR, generate_motions, load_models
-from ..generation_options import DEFAULT_GUIDANCE, DEFAULT_SIDE_CONTRAST
+from ..generation_options import DEFAULT_GUIDANCE, DEFAULT_PATH_EMPHASIS, DEFAULT_SIDE_CONTRAST
 from ..keyword_states import STATE_BY_KEY, step_mask
 from ..models.evaluator import load_evaluator
 from ..posecodes import encode
@@ -43,23 +44,30 @@ class KeywordEvalConfig:
     seconds: float = 4.0              # length of the adherence generations (shares compare)
     realize: bool = True              # keyword states put into the joints (keyword_poses.py)
     side_contrast: float = DEFAULT_SIDE_CONTRAST
+    path_emphasis: float = DEFAULT_PATH_EMPHASIS
+    sentences: str = "test"           # "test": test-split templates; "train": the training ones,
+                                      # for choosing settings without looking at the test texts
 
 
-def _test_sentences(content: str, count: int) -> list[str]:
-    return clip_texts(content, None, key=f"eval/{content}", test=True, count=count)
+def _sentences(content: str, count: int, cfg: KeywordEvalConfig) -> list[str]:
+    if cfg.sentences not in ("test", "train"):
+        raise ValueError(f"sentences: {cfg.sentences!r} is not 'test' or 'train'")
+    return clip_texts(content, None, key=f"eval/{content}", test=cfg.sentences == "test",
+                      count=count)
 
 
 def _generate(models, text, keywords, seconds, seed, cfg):
     motion = generate_motions(models, text, keywords, realize=cfg.realize, seconds=seconds,
                               seed=seed, temperature=cfg.temperature, guidance=cfg.guidance,
-                              side_contrast=cfg.side_contrast)[0]
+                              side_contrast=cfg.side_contrast,
+                              path_emphasis=cfg.path_emphasis)[0]
     return motion.levels, motion.joints
 
 
 def content_motions(models, content: str, cfg: KeywordEvalConfig):
     """(grid, joints) for each seed: a content's test-split sentences (the first is kept as the
     label's sentence for retrieval), at the generator's own length."""
-    texts = _test_sentences(content, cfg.seeds + 1)[1:] or _test_sentences(content, 1)
+    texts = _sentences(content, cfg.seeds + 1, cfg)[1:] or _sentences(content, 1, cfg)
     for seed in range(cfg.seeds):
         yield _generate(models, texts[seed % len(texts)], {}, None, seed, cfg)
 
@@ -71,7 +79,7 @@ def adherence(models, cfg: KeywordEvalConfig, pairs=None) -> list[dict]:
     for content, key in sorted(pairs or held_out()):
         state = STATE_BY_KEY[key]
         phrase = state.phrasings[0]
-        texts = _test_sentences(content, cfg.seeds)
+        texts = _sentences(content, cfg.seeds, cfg)
         row = {"content": content, "state": key, "parts": list(state.parts), "phrase": phrase}
         for name, kw in (("with", {p: phrase for p in state.parts}), ("without", {})):
             shares, actions = [], []
@@ -89,7 +97,7 @@ def recognizability(models, evaluator, cfg: KeywordEvalConfig, contents=None,
                     real_seconds: dict[str, float] | None = None) -> dict[str, dict]:
     """Content → checks passed over the seeds, the check's values, retrieval ranks, seconds."""
     contents = sorted(contents or CONTENT_CHECKS)
-    labels = [_test_sentences(c, 1)[0] for c in contents]
+    labels = [_sentences(c, 1, cfg)[0] for c in contents]
     label_emb = evaluator.encode_texts(models.text_encoder.encode(labels))           # (N, E)
     models.text_encoder.save()
     out = {}
@@ -135,9 +143,11 @@ def evaluate_keywords(cfg: KeywordEvalConfig, model_dir=None, evaluator_path=Non
 def report_lines(report: dict) -> list[str]:
     cfg = report["config"]
     joint = "" if cfg.get("realize", True) else "; decoder alone, no joint pass"
+    texts = cfg.get("sentences", "test")
     lines = [f"keyword adherence on held-out pairs (share of re-parsed steps showing the state; "
              f"{cfg['seeds']} seeds, guidance {cfg['guidance']:g}, side contrast "
-             f"{cfg.get('side_contrast', 0):g}, {cfg['seconds']:g} s{joint}):"]
+             f"{cfg.get('side_contrast', 0):g}, path emphasis {cfg.get('path_emphasis', 1):g}, "
+             f"{cfg['seconds']:g} s{joint}, {texts} sentences):"]
     for r in report["adherence"]:
         act = lambda a: f"{sum(bool(x) for x in a)}/{len(a)}" if a[0] is not None else "-"  # noqa: E731
         lines.append(f"  {r['content']:<20} {', '.join(r['parts']):<20} \"{r['phrase']}\": "

@@ -38,8 +38,8 @@ import torch
 from tqdm import tqdm
 
 from ..dataset_cache import DatasetSplit, load_split
-from ..generation import DEFAULT_MODEL_DIR, generate_steered, load_models
-from ..generation_options import DEFAULT_GUIDANCE, DEFAULT_SIDE_CONTRAST
+from ..generation import DEFAULT_MODEL_DIR, generate_steered, guidance_scales, load_models
+from ..generation_options import DEFAULT_GUIDANCE, DEFAULT_PATH_EMPHASIS, DEFAULT_SIDE_CONTRAST
 from ..keyword_states import phrases_of, shares, slot_states
 from ..mirroring import mirror_text
 from ..models.checkpoint import read_checkpoint
@@ -68,6 +68,7 @@ class EvalConfig:
     temperature: float = 1.0      # generator sampling, as `como generate` does by default
     guidance: float = DEFAULT_GUIDANCE  # classifier-free guidance scale, as `como generate`
     side_contrast: float = DEFAULT_SIDE_CONTRAST  # away from the side-swapped text, as `como generate`
+    path_emphasis: float = DEFAULT_PATH_EMPHASIS  # the path codes' guidance terms, as `como generate`
     # keyword states' code profiles in the keyword row (as `como generate` uses them; 0: the
     # network alone, the default: the row's keywords are the states the clip's own codes show,
     # and imposing their time-free profiles lowered R-precision, docs/RESULTS.md)
@@ -178,6 +179,8 @@ def generate_grids(models, es: EvalSet, clips: np.ndarray, text_choice: np.ndarr
     ``clips[j]``, ``es.steps`` long. Entries are batched by length; a batch is generated to its
     longest and cut (the generator is causal and ignores End when given a length)."""
     order = np.argsort(es.steps[clips], kind="stable")
+    guidance, contrast = guidance_scales(models.generator.codebook, cfg.guidance, cfg.side_contrast,
+                                         cfg.path_emphasis)
     out: dict[int, np.ndarray] = {}
     for b, s in enumerate(range(0, len(order), cfg.batch)):
         pos = order[s:s + cfg.batch]
@@ -193,8 +196,8 @@ def generate_grids(models, es: EvalSet, clips: np.ndarray, text_choice: np.ndarr
         grids = generate_steered(models.generator, models.keyword_profiles, keys, text, kw, present,
                                  cfg.profile_strength, num_steps=int(n.max()),
                                  temperature=cfg.temperature, top_k=cfg.top_k,
-                                 seed=seed * 100_003 + b, guidance=cfg.guidance,
-                                 contrast_text=mirrored, contrast=cfg.side_contrast)
+                                 seed=seed * 100_003 + b, guidance=guidance,
+                                 contrast_text=mirrored, contrast=contrast)
         for p, g, k in zip(pos, grids, n):
             out[int(p)] = g[:int(k)]
     return [out[j] for j in range(len(clips))]

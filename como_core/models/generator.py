@@ -117,6 +117,9 @@ class Block(nn.Module):
 
 class Generator(nn.Module):
     code_grid: torch.Tensor    # (K, S) buffer: category k's code ids, -1 past its last code
+    code_index: torch.Tensor   # (K, S) the same ids, 0 past a category's last code (a gather index)
+    code_pad: torch.Tensor     # (K, S) 0 on a category's codes, -inf past them
+    code_offsets: torch.Tensor  # (K,) each category's first code id
 
     def __init__(self, cfg: GeneratorConfig, codebook: Codebook | None = None):
         super().__init__()
@@ -151,6 +154,11 @@ class Generator(nn.Module):
         for c, (start, size) in enumerate(zip(codebook.offsets, codebook.sizes)):
             grid[c, :size] = np.arange(start, start + size)
         self.register_buffer("code_grid", torch.as_tensor(grid), persistent=False)
+        # made once: at one token per step the sampler's small tensor ops cost more than its math
+        self.register_buffer("code_index", self.code_grid.clamp(min=0), persistent=False)
+        self.register_buffer("code_pad", torch.zeros(grid.shape).masked_fill(self.code_grid < 0, -math.inf),
+                             persistent=False)
+        self.register_buffer("code_offsets", torch.as_tensor(codebook.offsets), persistent=False)
 
     # ------------------------------------------------------------------ sequence building
 
@@ -194,49 +202,56 @@ class Generator(nn.Module):
 
     def _category_choice(self, logits, temperature, top_k, generator):
         """logits (B, K) → one level per category (B, 70): argmax, or sampled per category."""
-        z = logits[:, self.code_grid.clamp(min=0)]                           # (B, 70, S)
-        z = z.masked_fill(self.code_grid < 0, -math.inf)
+        z = logits[:, self.code_index] + self.code_pad                       # (B, 70, S)
         if temperature <= 0:
             return z.argmax(-1)
-        z = z / temperature
+        if temperature != 1:
+            z = z / temperature
         if top_k:
             kth = z.topk(min(top_k, z.shape[-1]), dim=-1).values[..., -1:]
             z = z.masked_fill(z < kth, -math.inf)
-        probs = F.softmax(z, -1).flatten(0, 1)                               # (B*70, S)
-        return torch.multinomial(probs, 1, generator=generator).view(logits.shape[0], -1)
+        probs = F.softmax(z, -1)                                             # (B, 70, S)
+        # torch.multinomial's own draw for one sample (argmax of p / q, q ~ Exp(1): the same
+        # numbers from the same generator) without its per-call input checks
+        race = torch.empty_like(probs).exponential_(1, generator=generator)
+        return (probs / race).argmax(-1)
 
     @torch.inference_mode()
     def generate(self, text, keywords, keyword_present, num_steps: int | None = None,
                  temperature: float = 0.0, top_k: int = 0, seed: int | None = None,
                  end_threshold: float = 0.5, min_steps: int = 2,
                  guidance: float = 1.0, code_bias: torch.Tensor | None = None,
-                 contrast_text: torch.Tensor | None = None, contrast: float = 0.0) -> list[np.ndarray]:
+                 contrast_text: torch.Tensor | None = None, contrast: float = 0.0,
+                 unguided: int = 0) -> list[np.ndarray]:
         """Write grids for a batch of conditions; returns a list of (L_i, 70) level arrays.
 
         num_steps: the grid length to write (End is then ignored); else stop at End or max_steps.
         temperature 0 takes each category's most likely code; above 0 it samples (top_k limits
         the choice within a category); seed makes sampling repeatable. guidance 1 samples the
-        conditional model as it is; above 1, classifier-free guidance of that scale. code_bias
+        conditional model as it is; above 1, classifier-free guidance of that scale (a number, or
+        a (K+1,) tensor of one scale per code and the End bit: generation.guidance_scales). code_bias
         (B, K), when given, is added to every step's code logits (keyword state profiles).
         contrast_text (M, E) with ``contrast`` > 0, for the first M ≤ B rows: a further sequence
         per such row, conditioned on it (the same keywords), rides in the batch, and the row's
-        logits move ``contrast`` × (conditional − it) further: away from what the contrast text
-        (the text with left and right swapped) would write.
+        logits move ``contrast`` (a number or per code) × (conditional − it) further: away from
+        what the contrast text (the text with left and right swapped) would write. ``unguided``:
+        the last that many
+        rows get no unconditional partner (their logits are the conditional ones, as at
+        guidance 1), which saves their sequences in the batch.
         """
         self.eval()
         gen = torch.Generator().manual_seed(seed) if seed is not None else None
         b = text.shape[0]
         limit = min(num_steps or self.cfg.max_steps, self.cfg.max_steps)
         x = self.conditions(text, keywords, keyword_present)                 # (B, 12, C)
-        guided = guidance != 1.0
-        contrasted = contrast_text is not None and contrast > 0
+        g = b - unguided if (torch.is_tensor(guidance) or guidance != 1.0) else 0
+        contrasted = contrast_text is not None and bool((torch.as_tensor(contrast) > 0).any())
         m = len(contrast_text) if contrast_text is not None and contrasted else 0
-        if guided:   # the unconditional sequences ride in the same batch: (2B, 12, C)
-            x = torch.cat([x, self.conditions(torch.zeros_like(text), keywords,
-                                              torch.zeros_like(keyword_present))])
-        if contrasted:   # and the contrast sequences after them: (B or 2B, + M, 12, C)
+        if g:   # the unconditional sequences ride in the same batch: (B + G, 12, C)
+            x = torch.cat([x, self.conditions(torch.zeros_like(text[:g]), keywords[:g],
+                                              torch.zeros_like(keyword_present[:g]))])
+        if contrasted:   # and the contrast sequences after them: (B + G + M, 12, C)
             x = torch.cat([x, self.conditions(contrast_text, keywords[:m], keyword_present[:m])])
-        copies = 2 if guided else 1
         cfg = self.cfg
         caches = [KVCache(len(x), cfg.heads, x.shape[1] + limit, cfg.width // cfg.heads)
                   for _ in self.blocks]
@@ -248,12 +263,14 @@ class Generator(nn.Module):
             pos += x.shape[1]
             for block, cache in zip(self.blocks, caches):
                 h = block.forward(h, cache)
-            logits = self.head(self.ln_f(h[:, -1]))                          # (copies × B + M, K+1)
+            logits = self.head(self.ln_f(h[:, -1]))                          # (B + G + M, K+1)
             cond = logits[:b]
             if contrasted:
                 logits, far = logits[:-m], cond[:m] - logits[-m:]
-            if guided:
-                logits = logits[b:2 * b] + guidance * (cond - logits[b:2 * b])  # (B, K+1)
+            if g:
+                u = logits[b:b + g]
+                guided = u + guidance * (cond[:g] - u)
+                logits = guided if g == b else torch.cat([guided, cond[g:]])      # (B, K+1)
             if contrasted:
                 logits = torch.cat([logits[:m] + contrast * far, logits[m:]])
             if code_bias is not None:
@@ -267,15 +284,14 @@ class Generator(nn.Module):
             levels = self._category_choice(logits[:, :-1], temperature, top_k, gen)
             out[:, t] = levels
             x = self.step_in(self.khot_input(levels))[:, None]               # (B, 1, C)
-            if copies > 1 or m:
-                x = torch.cat([x] * copies + [x[:m]])                        # (copies × B + M, 1, C)
+            if g or m:
+                x = torch.cat([x, x[:g], x[:m]])                             # (B + G + M, 1, C)
         return [out[i, : int(lengths[i])].numpy() for i in range(b)]
 
     def khot_input(self, levels: torch.Tensor, end: torch.Tensor | None = None) -> torch.Tensor:
         """(..., 70) levels → (..., K+1) K-hot with the End bit (0 unless ``end``)."""
-        offsets = torch.as_tensor(self.codebook.offsets, device=levels.device)
         khot = torch.zeros(*levels.shape[:-1], self.cfg.num_codes + 1, device=levels.device)
-        khot.scatter_(-1, levels + offsets, 1.0)
+        khot.scatter_(-1, levels + self.code_offsets.to(levels.device), 1.0)
         if end is not None:
             khot[..., -1] = end.float()
         return khot
