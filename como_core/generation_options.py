@@ -18,8 +18,12 @@ DEFAULT_PROFILE_STRENGTH = 2.0
 # the val split's Table 1 (top-1 0.607 -> 0.648, FID 0.047 -> 0.045; docs/RESULTS.md)
 DEFAULT_SIDE_CONTRAST = 1.0
 # the path categories' (trajectory codes') guidance and side-contrast terms, times the others'
-# (generation.guidance_scales); 1: the same
-DEFAULT_PATH_EMPHASIS = 1.0
+# (generation.guidance_scales); 1: the same. 3 (path guidance 4 and contrast 3 at the defaults),
+# chosen on the training sentences (benchmarks/sweep_contents.py --path-emphasis 1 3: 16 -> 19 of
+# 33 contents, none lower; on six seeds the turning walks 6/6 and 6/6 at path guidance 4 /
+# contrast 3, 5/6 and 5/6 at 4 / 2, 6/6 and 4/6 at 3 / 3, 2/6 and 3/6 before) and checked on the
+# val split's quick Table 1 (docs/RESULTS.md)
+DEFAULT_PATH_EMPHASIS = 3.0
 
 
 def check_keyword(part: str, phrase: str) -> tuple[str, str]:

@@ -89,6 +89,9 @@ def test_cli_generate_writes_bvh_and_npz(tmp_path):
     bad = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "x.bvh"), "--side-contrast", "-1"],
                          capture_output=True, text=True, timeout=WAIT_S)
     assert bad.returncode == 2 and "--side-contrast" in bad.stderr and not (tmp_path / "x.bvh").exists()
+    bad = subprocess.run(cmd[:7] + ["-o", str(tmp_path / "x.bvh"), "--path-emphasis", "-2"],
+                         capture_output=True, text=True, timeout=WAIT_S)
+    assert bad.returncode == 2 and "--path-emphasis" in bad.stderr and not (tmp_path / "x.bvh").exists()
 
 
 def test_a_repeated_prompt_never_loads_the_text_encoder(tmp_path):
@@ -116,12 +119,11 @@ from como_core.keyword_states import STATE_BY_KEY, step_mask  # noqa: E402
 from como_core.training.texts import clip_texts  # noqa: E402
 
 # contents the embedded generator does not yet make recognizably on 2 of 3 seeds (`como eval
-# keywords`, docs/RESULTS.md): mostly the single-clip DeepMimic actions and the sideways/turning
-# walks; strict, so a content that starts passing must leave this list
+# keywords`, docs/RESULTS.md): mostly the single-clip DeepMimic actions, a sideways and a turning
+# walk; strict, so a content that starts passing must leave this list
 KNOWN_MISSES: frozenset[str] = frozenset({
     "backflip", "bow", "cartwheel", "crawl", "dance-short", "dance_a", "getup_faceup", "jump",
-    "kick", "punch", "roll", "spin", "spinkick", "walk-right",
-    "walk-turn-left", "walk-turn-right"})
+    "kick", "punch", "roll", "spin", "spinkick", "walk-right", "walk-turn-right"})
 
 
 def _content_motions(models, content):

@@ -102,6 +102,23 @@ def test_sampling_draws_what_torch_multinomial_draws():
         assert torch.equal(got, want)
 
 
+def test_path_emphasis_scales_only_the_path_codes_guidance_terms():
+    from como_core.codebook import PAPER_CODEBOOK, TRAJECTORY_CODEBOOK
+    from como_core.generation import guidance_scales, path_codes
+
+    book = TRAJECTORY_CODEBOOK
+    path = path_codes(book)
+    assert len(path) == sum(c.size for c in book.categories[PAPER_CODEBOOK.num_categories:])
+    g, k = guidance_scales(book, 2.0, 1.0, 3.0)
+    others = np.setdiff1d(np.arange(book.num_codes + 1), path)          # the limbs and End
+    assert torch.all(g[path] == 4.0) and torch.all(g[others] == 2.0)    # u + 4 (c - u) = c + 3 (c - u)
+    assert torch.all(k[path] == 3.0) and torch.all(k[others] == 1.0)
+    assert guidance_scales(book, 2.0, 1.0, 1.0) == (2.0, 1.0)           # 1: as before, plain numbers
+    g, k = guidance_scales(book, 1.0, 0.0, 3.0)                          # no terms to scale
+    assert (g, k) == (1.0, 0.0)
+    assert len(path_codes(PAPER_CODEBOOK)) == 0 and guidance_scales(PAPER_CODEBOOK, 2.0, 1.0, 3.0) == (2.0, 1.0)
+
+
 def test_end_bit_stops_generation():
     torch.manual_seed(2)
     model = Generator(TINY).eval()
