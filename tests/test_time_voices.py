@@ -3,7 +3,8 @@ non-native speaker, a chatty hobbyist with typos), written before the interprete
 them, judged on the output joints by the edit benchmark's own checks (benchmarks/edits/checks.py)
 on the HumanML3D sample's walk. Each one was refused or missed before its mechanism was built:
 negated motion and standing words as a stop, bare rates and ramps as speeds, moods matched by
-their descriptions, chat contractions and fillers."""
+their descriptions, chat contractions and fillers, words whose removal leaves the clause's
+meaning (semantic.IntentMatcher.weightless), clauses that say the motion goes on."""
 
 from __future__ import annotations
 
@@ -39,7 +40,15 @@ CASES = [
     ("make him stand there for a sec at the end", [dict(c, window="last:20") for c in STOPPED_AT_END]),
     ("1s idle hold mid clip", STILL_IN_THE_MIDDLE),
     ("please make him to stand without moving in the middle for one second", STILL_IN_THE_MIDDLE),
-    # speed: a player's rate, a ramp, a hurry denied
+    # a word the edit does not need, a clause that says the walk goes on, a hold after a freeze
+    ("stop dead at fr 60, blend to idle, hold till end",
+     [dict(c, window=[66, None]) for c in STOPPED_AT_END]),
+    ("insert a 1 s hold mid-take, then resume the walk",
+     [{"type": "still_span", "window": "all", "min_frames": 16, "max_speed": 0.2}]),
+    ("and freeze on the halfway count, hold it like a statue",
+     [{"type": "still_span", "window": "frac:0.5:1", "min_frames": 20, "max_speed": 0.15}]),
+    # speed: a player's rate, a ramp, a hurry denied, the same pace said twice counted once
+    ("half tempo on the whole thing, slow and controlled", _ratio("all", lo=1.7, hi=2.4)),
     ("playback 1.5x", _ratio("all", hi=0.75)),
     ("0.5x", _ratio("all", lo=1.6)),
     ("ramp up toward the end", _ratio("end", hi=0.8)),
@@ -82,3 +91,12 @@ def test_a_remark_about_a_named_action_keeps_it_and_one_stretch_inside_another_a
     assert len(stretches) == 2
     edited = ops.apply_plan(grid, plan, CB)
     assert len(edited) > len(grid)
+
+
+def test_a_word_that_names_a_thing_is_never_dropped_as_filler(trajectory_walk):
+    from como_core.editing.plan import EditNotUnderstood
+
+    _, grid = trajectory_walk
+    for text in ("please add one more person who walk next to him", "stop at the wall and hold a cup"):
+        with pytest.raises(EditNotUnderstood):
+            interpret(text, grid, codebook=CB)

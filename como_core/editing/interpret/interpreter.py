@@ -63,6 +63,10 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
 # "as if he ate too much", "like standing at attention"): it does not change what moves
 SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
                            r"|\w+ing\b)")
+# ... or with a subject of its own, not the body ("like the sun's in his eyes", "like his team
+# just scored"): the things in it are the reason's, not something the body holds
+OTHER_SUBJECT = re.compile(r"(?:like|as if|as though) (?:the|his|her|their|a|an|some) (?:\w+ )?"
+                           r"(?:s|is|are|was|were|has|had|just)\b")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
 # a bus", "as if greeting a friend"): it moves nothing the way a held sword would
@@ -156,6 +160,7 @@ class Anchors:
     rest: bool = False            # "keep the rest": what the plan's parts hold anyway
     goes_on: bool = False         # "then resume the walk": the motion goes on as it was
     holds: bool = False           # "and holds it for a beat": the stop before it, held
+    stands: bool = False          # "he just stands there": a stop, unless it says how another edit looks
 
     @property
     def moving(self) -> list:
@@ -185,6 +190,7 @@ class Clause:
     prefix: bool = False          # only a time or an "instead of": it anchors the next clause
     kind: str | None = None       # the builder that wrote it (ANCHOR_KINDS, intents)
     idle: bool = False            # says only that the rest stays: no edit of its own
+    point: int | None = None      # a pause's step (a hold after it makes it last: a stop)
 
 
 # The anchors' kind when the word tables explain the clause, first true row wins.
@@ -192,7 +198,9 @@ ANCHOR_KINDS = (
     ("mirror", lambda a: a.mirror),
     ("pause", lambda a: a.pause),
     # "stop", "no more walking" ("don't stop" and a bare "no more" stop nothing)
-    ("stop", lambda a: a.stop or ((a.stop_verb or a.remove and a.actions) and not (a.stop_verb and a.remove)
+    ("stop", lambda a: a.stop or (a.stands and not (a.remove or a.moving or a.contacts or a.directions
+                                                     or any(not x.locomotion for x in a.actions)))
+                       or ((a.stop_verb or a.remove and a.actions) and not (a.stop_verb and a.remove)
                                   and not (a.moving or a.contacts or a.cut)
                                   and all(x.locomotion for x in a.actions) and not a.signs)),
     ("cut", lambda a: a.cut and a.timed and not (a.actions or a.mentions or a.signs)),
@@ -265,7 +273,7 @@ class Interpreter:
         clause_goals: list[tuple[list, list]] = []    # (goals, the clause's own length changes)
         parts: set[str] = set()
         prefix = None
-        last = None                          # the kind of the clause before
+        last: Clause | None = None           # the clause before
         for i, text in enumerate(clauses):
             c = self.clause(Reading(text), grid, selection, matcher, prefix, wait)
             if c.prefix:                     # only a time or an "instead of": for the next clause
@@ -274,8 +282,18 @@ class Interpreter:
                 prefix, understood = c.a, understood + c.r.understood
                 continue
             prefix = None
-            # "stops dead ... and holds it for a beat": the hold is the stop said before it
-            if c.a.holds and c.kind == "stop" and not c.a.stop and last in ("stop", "pause"):
+            # "stops dead ... and holds it for a beat": the hold is the stop said before it;
+            # "freeze on the halfway count, hold it like a statue": the freeze lasts, a stop
+            if c.a.holds and c.kind == "stop" and not c.a.stop and last is not None \
+                    and last.kind in ("stop", "pause"):
+                if last.kind == "pause" and last.point is not None and not any(w.duration for w in c.a.whens):
+                    steps = [st for st in steps if not any(st is x for x in last.steps)]
+                    clause_goals = [cg for cg in clause_goals if cg[0] is not last.goals]
+                    last.steps, last.goals, last.window = [], [], (last.point, len(grid))
+                    last.steps = self.build_stop(last)
+                    last.r.understood.append(f"'{c.r.text}' (the pause lasts: a stop)")
+                    steps += last.steps
+                    clause_goals.append((last.goals, []))
                 c.idle = True
             if c.idle:
                 understood += c.r.understood
@@ -287,7 +305,7 @@ class Interpreter:
                    for st in c.steps if st.op.name in RESIZES]
             steps += [st for st in c.steps if st.op.name != "time_stretch"
                       or (st.label, st.op.name, repr(st.op.args)) not in said]
-            last = c.kind
+            last = c
             windows.append(c.window)
             understood += c.r.understood
             notes += c.notes
@@ -360,7 +378,10 @@ class Interpreter:
             if s.op.name == "time_stretch":
                 key = (s.op.args["start"], s.op.args["end"])
                 if key in merged:
-                    f = merged[key].op.args["factor"] * s.op.args["factor"]
+                    f0, f1 = merged[key].op.args["factor"], s.op.args["factor"]
+                    # the same way twice ("half tempo, slow and controlled") is said once: the
+                    # stronger; opposite ways make up one another
+                    f = (max(f0, f1) if f0 > 1 else min(f0, f1)) if (f0 > 1) == (f1 > 1) else f0 * f1
                     s = Step(Operation("time_stretch", dict(s.op.args, factor=f)),
                              f"{merged[key].label}; {s.label} (together {f:.2g}x as long)")
                 merged[key] = s
@@ -429,6 +450,7 @@ class Interpreter:
         if a.moods:
             r.find(MOODS.APPEARS, "how it looks")       # "make him look happy": no gaze
         a.holds = bool(r.find(V.HOLD_IT, "held"))
+        a.stands = bool(r.find(V.STANDS, "stands where it is"))
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
@@ -517,9 +539,10 @@ class Interpreter:
             words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS and w not in INDEFINITE]
             near = matcher.match(r.text, words).outside if words else {}
             aimed = SIMILE_REASON.match(m[0]) and GESTURE_AT.search(m[0])
-            if not aimed and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
+            other = OTHER_SUBJECT.match(m[0])
+            if not (aimed or other) and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
                 raise exc from None
-            if SIMILE_REASON.match(m[0]):     # why it is done: kept aside
+            if SIMILE_REASON.match(m[0]) or other:     # why it is done: kept aside
                 c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")
                 return c
             if self.restates(m[0], grid, c):
@@ -1066,6 +1089,7 @@ class Interpreter:
         for cat, word in self.standing():
             block[:, cat.id] = cat.type.words.index(word)
         c.goals.append(RootGoal((s, s + n), max_speed=T.STOP_SPEED, plant_feet=True))
+        c.point = s
         return [Step(Operation("insert_steps", {"start": s, "steps": block.tolist()}),
                      f"pause {n} steps at step {s}, standing still")]
 
@@ -1308,6 +1332,10 @@ class Interpreter:
             # the direction's goals over its steps as the mood's slower pace plays them
             resizes = [st.op for st in steps if st.op.name in RESIZES]
             c.goals[said:] = [moved_goal(g, resizes) for g in c.goals[said:]]
+            # the words' own direction says how the body goes ("bend the knees more, sneaky
+            # like"): the mood keeps its pace and holds, not its measures on other parts
+            if any(st.label and not st.label.startswith(tuple(m.name for m in c.a.moods)) for st in steps):
+                goals = [g for g in goals if not isinstance(g, MeasureGoal)]
         # a joint the words place ("head hanging low") goes where they say, not where the mood's
         # default puts it (two goals on one joint would pull it between them)
         placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}

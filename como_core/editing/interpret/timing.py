@@ -82,6 +82,8 @@ TIME_PHRASES: tuple[tuple[str, Rule], ...] = (
      lambda m, L: When(m[0], duration=STEPS_PER_SECOND)),
     (rf"(?:after|from|starting at|beginning at|at|by) (?:the )?{NUMBER} ?{UNIT}(?: mark| point)?(?: on)?",
      lambda m, L: When(m[0], steps(m[1], m[2]))),
+    (r"(?:after|from|starting at|beginning at|at|by|on) (?:the )?(?:frame|fr|f) (\d+)",
+     lambda m, L: When(m[0], steps(m[1], "frame"))),
     (rf"(?:until|till|before|up to) {NUMBER} ?{UNIT}",
      lambda m, L: When(m[0], 0, steps(m[1], m[2]))),
     (rf"for (?:about |around |roughly )?{NUMBER} ?{UNIT}",

@@ -379,11 +379,10 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
         # (a part named after it moves no more: "don't move the left arm" takes its motion away)
         r"|(?:not|never|don t|dont|do not|does not|doesn t|without|no) "
         r"(?:\w+ )?(?:mov(?:e|es|ing)|budg(?:e|es|ing)|stir(?:s|ring)?)"
+        r"|(?:not|never) (?:walk|run|jog|go|step)(?:s|ing)?(?: (?:anywhere|any ?more|any further|on))?"
         r"(?! (?:(?:the|his|her|its|their|both|left|right) )*(?:arms?|hands?|legs?|feet|foot|head|knees?|elbows?"
         r"|torso|wrists?|shoulders?|hips?))"
         r"(?: (?:any ?more|any longer|at all|again|more|after ?wards?|from (?:the|that|this) (?:spot|place)))?"
-        # standing where it is: "stand there", "stay there", "stay on the spot", "keep still"
-        r"|(?:stand(?:s|ing)?|stay(?:s|ing)?|wait(?:s|ing)?|remain(?:s|ing)?) (?:right )?(?:there|around|idle)"
         r"|stay(?:s|ing)? (?:on|in|at) the (?:same )?(?:place|spot)"
         r"|(?:keep(?:s|ing)?|hold(?:s|ing)?|remain(?:s|ing)?|be|stay(?:s|ing)?) (?:still|motionless|stationary)"
         r"|motionless|stationary|(?:go(?:es)? |stay(?:s)? |be |an? )?idle(?: (?:pose|stance|loop))?"
@@ -442,6 +441,10 @@ PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|
          r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
 PAUSE = PAUSE.replace("freez(?:e|es|ing)", "freez(?:e|es|ing)(?! cold)")    # "freezing cold": a mood
+# standing where it is ("he just stands there", "wait there"): a stop when the clause says nothing
+# else; beside another edit ("get rid of the wave, he just stands there") how the rest looks
+STANDS = (r"(?:just |simply )?(?:stand(?:s|ing)?|stay(?:s|ing)?|wait(?:s|ing)?|remain(?:s|ing)?)"
+          r" (?:right )?(?:there|around|idle)")
 # "he never gets going": a stop over the whole clip
 NEVER_STARTS = (r"(?:never|doesn t|does not|don t|do not|won t) (?:gets?|get) (?:going|moving|started)"
                 r"|never (?:starts|begins|sets off) (?:walking|moving|running|to walk|to move|off)?")
@@ -527,6 +530,8 @@ SYNONYMS = (
      r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+    # "like half speed" restates the speed: no comparison
+    (r"like (?=(?:half|double|twice|quarter|\d+(?:\.\d+)? ?x)\b)", ""),
     # "the last second or two": the longer span
     (r"(?:a |one )?(second|sec) or two", "2 seconds"), (r"(\d+) or (\d+) (seconds?|secs?|s|frames?)", r"\2 \3"),
     # a comparative said with "more" ("swing the arms more big"): the "more" alone says it
@@ -554,6 +559,6 @@ basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx h
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
 lol lmao haha hehe heh omg idk btw tbh imo fyi xd pleeease pleease sth smth must gotta shall might may
-yay woohoo wow
+yay woohoo wow model rig avatar vtuber
 afterwards afterward thereafter
 """.split())
