@@ -38,9 +38,9 @@ from ...kinematics import bone_lengths, with_bone_lengths
 from ...posecodes import STEP
 from ...skeleton import SMPL22
 from ..parts import Hold
-from ..plan import RootGoal
+from ..plan import JointGoal, RootGoal
 from .bend import bend_hinges, lean_trunk
-from .footing import bound_root_speed, lift_above_floor, lock_feet, placed_feet, plant_feet, released_feet
+from .footing import bound_root_speed, lift_above_floor, lock_feet, per_swing, placed_feet, plant_feet, released_feet
 from .physics import floor_heights
 from .reach import place_mirrored, reach_goals, reached_codes
 from .retime import common_ends, fit_steps, retime
@@ -213,11 +213,12 @@ def grounded(joints: np.ndarray, source_joints: np.ndarray, source_grid: np.ndar
                 moved[STEP * g.steps[0]:STEP * g.steps[1]] = False
         # feet the goals place (apart, together, lifted) stand where they put them, or are free
         codebook = codebook_for(edited_grid)
-        moving, placed, lifted = released_feet(goals, len(out), codebook=codebook)
+        floor = floor_heights(src)
+        moving, placed, lifted = released_feet(goals, len(out), codebook=codebook, floor=floor)
         on_ground = feet_on_ground(edited_grid, base=rt.grid) & ~lifted
         out = lock_feet(out, ref, follow=hold.path, grounded=on_ground, frames=moved,
                         pace=rt.pace, placed=placed, moving=moving,
-                        stand=placed_feet(goals, len(out), codebook=codebook))
+                        stand=placed_feet(goals, len(out), codebook=codebook, floor=floor))
     return lift_above_floor(with_root_goals(out, goals, floor_heights(src)))
 
 
@@ -345,4 +346,6 @@ def splice(method: str, decoder, source_joints, source_grid, edited_grid,
         goals, parts = plan.goals, plan.parts
     if method not in SPLICES:
         raise ValueError(f"unknown splice {method!r} (known: {', '.join(SPLICES)})")
+    if any(isinstance(g, JointGoal) and g.swings for g in goals):       # "on every step"
+        goals = per_swing(goals, retime(source_joints, source_grid, edited_grid).joints, step=STEP)
     return SPLICES[method](decoder, source_joints, source_grid, edited_grid, margin, goals=goals, parts=parts)
