@@ -199,6 +199,7 @@ class Anchors:
     goes_on: bool = False         # "then resume the walk": the motion goes on as it was
     holds: bool = False           # "and holds it for a beat": the stop before it, held
     stands: bool = False          # "he just stands there": a stop, unless it says how another edit looks
+    remark: bool = False          # "it's going way too fast": what is wrong with the source (pace.COMMENT)
     details: list = field(default_factory=list)   # said, no codes for it, the rest still done
 
     @property
@@ -514,6 +515,7 @@ class Interpreter:
                      if (ms := r.find(pattern, f"{name}"))}
         if replaced is not None:
             modifiers.setdefault("instead", 0)
+        remark = bool(r.find(PACE.COMMENT, "a remark on the source"))
         stop = bool(r.find(V.STOP, "stop")) or any(w.phrase and _regex(V.NEVER_STARTS).fullmatch(w.phrase)
                                                   for w in whens)
         early = [V.VERB_DIRECTIONS[name] for name, pattern in V.EARLY_DIRECTIONS
@@ -542,6 +544,7 @@ class Interpreter:
             r.find(V.MIRROR_SIDES, "mirror")
         a.rest = rest
         a.goes_on = goes_on
+        a.remark = remark
         if a.moods:
             r.find(MOODS.APPEARS, "how it looks")       # "make him look happy": no gaze
         a.holds = bool(r.find(V.HOLD_IT, "held"))
@@ -760,7 +763,7 @@ class Interpreter:
                 r.understood += [f"'{w}' (no edit of its own: the clause means the same without it)"
                                  for w in weightless]
                 unknown = []
-        if not unknown and kind is None and a.goes_on and not a.mentions:
+        if not unknown and kind is None and (a.goes_on or a.remark) and not a.mentions:
             return Clause(r, a, grid, (0, len(grid)), idle=True)   # "then let the last third play as it is"
         if not unknown and kind is None and (a.said or a.replaced or a.modifiers) \
                 and not (a.mentions or a.unsupported):
@@ -1061,7 +1064,6 @@ class Interpreter:
     def pace_words(self, r: Reading) -> float | None:
         """A pace said in words ("pick up the pace", "slow it right down"), scaled by a strength
         word beside it."""
-        r.find(PACE.COMMENT, "a remark on the source")
         found = None
         for verb, particle, factor in PACE.SPLIT_VERBS:
             gap = rf"(?=(?: \w+){{0,{PACE.SPLIT_GAP}}}? {particle}\b)"
@@ -1227,6 +1229,11 @@ class Interpreter:
         # "after 2 s", "halfway" (a point, open to the clip's end) or no time: where it starts
         s = c.window[0] if part is None or c.a.selected else \
             min(len(c.grid), (max(0, math.floor(part.start)) + min(len(c.grid), math.ceil(part.end))) // 2)
+        if c.a.holds and not timed and not c.a.selected:
+            # "freeze on the halfway count, hold it like a statue": the freeze lasts, a stop
+            c.window = (s, len(c.grid))
+            c.notes.append("a pause that is held: a stop from there on")
+            return self.build_stop(c)
         block = np.repeat(c.grid[max(s - 1, 0)][None], n, axis=0)
         for cat, word in self.standing():
             block[:, cat.id] = cat.type.words.index(word)

@@ -131,5 +131,5 @@ _DEGREE = r"(?:a bit|kind of|kinda|too|so|very|way|really|a little)"
 # after a noun ("the kick's too rushed") only with a degree word, and the noun stays to be read:
 # the remark is about the kick ("the end is faster" says what is wanted)
 COMMENT = (rf"(?:he|she|it|they|this|that) (?:s|is|are|feels|looks|seems|was|goes)(?: going| getting| moving)?"
-           rf"(?: {_DEGREE})? {_WRONG}"
+           rf"(?: {_DEGREE}){{0,2}} {_WRONG}"
            rf"|(?<=\w )(?:s|is|are|feels|looks|seems|was|goes) (?:way )?{_DEGREE} {_WRONG}")

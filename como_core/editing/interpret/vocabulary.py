@@ -489,7 +489,8 @@ PAUSE = PAUSE.replace("freez(?:e|es|ing)", "freez(?:e|es|ing)(?! cold)")    # "f
 # standing where it is ("he just stands there", "wait there"): a stop when the clause says nothing
 # else; beside another edit ("get rid of the wave, he just stands there") how the rest looks
 STANDS = (r"(?:just |simply )?(?:stand(?:s|ing)?|stay(?:s|ing)?|wait(?:s|ing)?|remain(?:s|ing)?)"
-          r" (?:right )?(?:there|around|idle)")
+          r" (?:right )?(?:there|around|idle)"
+          r"|chill(?:s|ing|in)?(?: out)?|hang(?:s|ing)? (?:out|around)|lounging|loitering")
 # "he never gets going": a stop over the whole clip
 NEVER_STARTS = (r"(?:never|doesn t|does not|don t|do not|won t) (?:gets?|get) (?:going|moving|started)"
                 r"|never (?:starts|begins|sets off) (?:walking|moving|running|to walk|to move|off)?")
