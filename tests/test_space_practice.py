@@ -6,7 +6,8 @@ data (tests/fixtures/edits/practice_space.jsonl; `benchmarks/bench_practice.py` 
 practice_space_mechanisms.jsonl was written after tuning, in our own words, to pin the
 mechanisms added for them: a clause per side ("..., the other on the hip"), a trailing "hold
 it", a pose that places both arms differently (a dab), a bend over to reach the toes, a held
-pose that leaves out the swing, the palms' turn noted and the rest done.
+pose that leaves out the swing, the palms' turn noted and the rest done, a scene or a sentence
+about the character set aside (while a prop the body would handle still refuses).
 
 The cases listed in ``OPEN`` are not asserted: they still refuse on words that are not this
 table's (a hedge, a typo, a trailing reason), the refusal gate's work; each says which word.
@@ -52,3 +53,16 @@ def test_practice_phrasing_realized_on_the_joints(editor, case):
 def test_the_open_cases_are_cases_of_the_file():
     ids = {c["id"] for c in load_practice(PRACTICE)}
     assert set(OPEN) <= ids
+
+
+@pytest.mark.parametrize("instruction", ["raise the right hand like he holds a sword",
+                                         "put the left hand on the hip. he is holding a cup",
+                                         "walk like a waiter carrying a tray"])
+def test_a_comparison_that_has_the_body_handle_a_thing_still_refuses(editor, instruction):
+    from benchmarks.edits.cases import load_clip
+    from como_core.editing.plan import EditNotUnderstood
+    from como_core.posecodes import encode
+
+    joints = load_clip("dataset-2_walk_masculine_013")
+    with pytest.raises(EditNotUnderstood):
+        editor.plan(instruction, encode(joints, codebook=editor.codebook), None)

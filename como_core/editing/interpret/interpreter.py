@@ -62,11 +62,25 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
                     r"(?=(?: the (?:left|right) one)?$)")       # "(the right one)" after it stays
 # a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
 # "as if he ate too much", "like standing at attention"): it does not change what moves
-SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
+SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody"
+                           r"|hes|shes|theyre|youre|im)\b"
                            r"|\w+ing\b"
-                           # a subject of its own and its verb: "like the stomach hurts"
-                           r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b)")
+                           # a subject of its own and its verb: "like the stomach hurts", "like a
+                           # mom waiting for ...", "like a cowboy who ..."
+                           r"|(?:the|a|an) (?:\w+ )?\w+ (?:is|s|was|are|were|has|who|that|\w+s|\w+ing)\b)")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
+# ... when the comparison has the body handle it ("like he holds a sword", "as if riding a
+# horse"); a scene the person is in ("like a mom waiting for her kid", "as if passing a friend
+# on the street") brings nothing into the motion and is set aside as a reason or a look
+HANDLES = re.compile(r"\b(?:hold\w*|held|carr\w+|grab\w*|grip\w*|clutch\w*|swing\w*|throw\w*|threw"
+                     r"|toss\w*|kick\w*|hit\w*|punch\w*|rid(?:e|es|ing)|rode|sit\w* (?:on|in)|sat (?:on|in)"
+                     r"|lean\w* (?:on|against)|push\w*|pull\w*|drag\w*|drink\w*|eat\w*|us(?:e|es|ed|ing)"
+                     r"|play\w*|wear\w*|wore|wield\w*|lift\w*|pick\w* up|catch\w*|caught|shoot\w*"
+                     r"|dribbl\w*|juggl\w*|hug\w*|drive\w*|driving|climb\w*)\b")
+# a sentence of its own about the character, after the edit ("He's a general inspecting the
+# troops.", "He means every word."): set aside when it names nothing the tables read
+CHARACTER = re.compile(r"^(?:(?:he|she|they) (?:s|is|was|are|re|means?|mean|sees?|feels?|seems?|"
+                       r"looks?|wants?|has|just|d|would|really|kinda)|hes|shes|theyre)\b")
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
 # a bus", "as if greeting a friend"): it moves nothing the way a held sword would
 GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|beckon\w*"
@@ -541,6 +555,9 @@ class Interpreter:
             aside = self.aside(r, grid, selection, matcher, prefix, wait)
             if aside is not None:
                 return aside
+            if CHARACTER.match(r.text) and not HANDLES.search(r.text) and self.says_nothing(r.text, grid):
+                r.understood.append(f"'{r.text}' (set aside: about the character, not an edit)")
+                return Clause(r, self.read(Reading(r.text), grid, None), grid, (0, len(grid)), idle=True)
             m = SIMILE.search(r.text)
             rest = " ".join((r.text[:m.start()] + r.text[m.end():]).split()) if m else ""
             if m is None or not rest:
@@ -555,8 +572,8 @@ class Interpreter:
             # a comparison that brings in a thing ("like he holds a sword") is no look or reason
             words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS and w not in INDEFINITE]
             near = matcher.match(r.text, words).outside if words else {}
-            aimed = SIMILE_REASON.match(m[0]) and GESTURE_AT.search(m[0])
-            if not aimed and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
+            scene = SIMILE_REASON.match(m[0]) and (GESTURE_AT.search(m[0]) or not HANDLES.search(m[0]))
+            if not scene and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
                 raise exc from None
             if SIMILE_REASON.match(m[0]):     # why it is done: kept aside
                 c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")
