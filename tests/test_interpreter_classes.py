@@ -188,7 +188,9 @@ def test_a_degree_that_cannot_go_further_is_refused(walk):
 def test_both_hands_resting_on_the_hips(walk):
     plan = interpret("rest both hands on the hips in the middle", walk)
     goals = {(g.joint, g.target) for g in plan.goals}
-    assert goals == {("L_wrist", "L_hip"), ("R_wrist", "R_hip")}
+    # the hands on the hips, and their elbows out to the sides (akimbo, targets.CONTACTS)
+    assert goals == {("L_wrist", "L_hip"), ("R_wrist", "R_hip"),
+                     ("L_elbow", "L_shoulder"), ("R_elbow", "R_shoulder")}
     assert all(g.steps == plan.window == (13, 27) for g in plan.goals)
     assert set(plan.parts) == {"left arm", "left hand", "right arm", "right hand"}
 

@@ -79,6 +79,10 @@ HANDLES = re.compile(r"\b(?:hold\w*|held|carr\w+|grab\w*|grip\w*|clutch\w*|swing
                      r"|dribbl\w*|juggl\w*|hug\w*|drive\w*|driving|climb\w*)\b")
 # a sentence of its own about the character, after the edit ("He's a general inspecting the
 # troops.", "He means every word."): set aside when it names nothing the tables read
+# ... and a comparison of that kind at the end, after another one ("arms out like a big T,
+# kinda like hes waiting to get scanned at the airport"): the rest is read with its own
+TRAILING_SCENE = re.compile(r"(?:\b(?:kinda|kind of|sort of|sorta|just) )?\b(?:like|as if|as though)"
+                            r" (?:he|she|they|hes|shes|theyre)\b(?: \w+)*$")
 CHARACTER = re.compile(r"^(?:(?:he|she|they) (?:s|is|was|are|re|means?|mean|sees?|feels?|seems?|"
                        r"looks?|wants?|has|just|d|would|really|kinda)|hes|shes|theyre)\b")
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
@@ -558,6 +562,16 @@ class Interpreter:
             if CHARACTER.match(r.text) and not HANDLES.search(r.text) and self.says_nothing(r.text, grid):
                 r.understood.append(f"'{r.text}' (set aside: about the character, not an edit)")
                 return Clause(r, self.read(Reading(r.text), grid, None), grid, (0, len(grid)), idle=True)
+            scene = TRAILING_SCENE.search(r.text)
+            if scene is not None and scene.start() > 0 and not HANDLES.search(scene[0]):
+                try:
+                    c = self.clause(Reading(r.text[:scene.start()].strip()), grid, selection, matcher,
+                                    prefix, wait)
+                except EditNotUnderstood:
+                    pass
+                else:
+                    c.r.understood.append(f"'{scene[0]}' (a reason or a mood: not an edit of its own)")
+                    return c
             m = SIMILE.search(r.text)
             rest = " ".join((r.text[:m.start()] + r.text[m.end():]).split()) if m else ""
             if m is None or not rest:
@@ -1306,8 +1320,10 @@ class Interpreter:
                 c.goals.append(JointGoal(f"{hand}_wrist", target, (s, e), contact.within,
                                          (x if hand == "R" else -x, y, z)))
                 c.parts |= {f"{V.SIDE_NAMES[hand]} arm", f"{V.SIDE_NAMES[hand]} hand"}
-                if elbow_out:
-                    (ex, ey, ez), within = T.ELBOW_OUT
+                if elbow_out or contact.elbow:
+                    (ex, ey, ez), within = (contact.elbow or T.ELBOW_OUT[0]), T.ELBOW_OUT[1]
+                    if elbow_out:
+                        ex = min(ex, T.ELBOW_OUT[0][0])     # out, at least as far as it says
                     c.goals.append(JointGoal(f"{hand}_elbow", f"{hand}_shoulder", (s, e), within,
                                              (ex if hand == "R" else -ex, ey, ez)))
                 for cat, level in self.table_codes(contact.codes, hand):

@@ -147,7 +147,7 @@ POSES: tuple[Pose, ...] = (
     Pose("elbows tucked in", "arm", _d(
         "elbows tucked in at the sides; keep the elbows close to the body; arms pressed against"
         " the ribs; pin the elbows to the waist; no flaring of the elbows"),
-        (Aim("{s}_elbow", "{s}_shoulder", (0.02, -0.27, -0.02), 0.06),),
+        (Aim("{s}_elbow", "{s}_shoulder", (0.04, -0.24, -0.02), 0.04),),
         {_UPPER: "vertical"},
          agrees=frozenset({"bring together", "lower", "bend"})),
     Pose("salute", "arm", _d("salute; a military salute; hand to the forehead; touch the brow"

@@ -31,13 +31,15 @@ class Contact:
     sided: bool = True                   # the target has a left and a right one
     bow: float = 0.0                     # m the neck goes ahead of the pelvis past the source's:
                                          # a target below a standing arm's reach (the toes)
+    elbow: tuple[float, float, float] | None = None   # where the hand's elbow goes, from its
+                                         # shoulder (right side): akimbo's elbows stick out
 
 
 _ELBOW = ("angle", "R-elbow")
 CONTACTS: tuple[Contact, ...] = (
     Contact("hip", r"hips?|waist|hip bones?", "{s}_hip", 0.12, (-0.06, 0.0, 0.0),
             {("relpos_y", "R-hand vs R-hip"): "ignored", ("relpos_y", "R-wrist vs neck"): "below",
-             _ELBOW: "bent to almost 90 degrees"}),
+             _ELBOW: "bent to almost 90 degrees"}, elbow=(-0.20, -0.16, -0.03)),
     Contact("head", r"head|(?:top|back) of (?:the |his |her |their )?head", "head", 0.15,
             (0.0, 0.08, 0.0),
             {("relpos_y", "R-wrist vs neck"): "above", ("relpos_y", "R-hand vs R-shoulder"):
