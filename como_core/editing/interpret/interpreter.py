@@ -116,6 +116,8 @@ PAIRED_CLAUSE = (rf"(?<!\bleft)(?<!\bright)(?<!\bleft )(?<!\bright ),?\s*\band\b
                  rf" (?!and\b)\w)"
                  rf"|,(?=\s*(?:and )?(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
                  rf" (?!and\b)\w)")
+# ", he just stands there", ", she's proud": a new subject and its verb start a clause of their own
+NEW_SUBJECT = r",(?=\s*(?:and |but )?(?:he|she|they|hes|shes|theyre) \w)"
 A_POSE = re.compile(r"\bA[- ]?(?:pose|shape)\b")
 OTHER_ONE = re.compile(rf"^(?:and )?(?:the |his |her )?(other)\b( {_LIMB_WORDS}\b)?")
 # a side named with no part ("the left one"): its part is the source's
@@ -416,7 +418,7 @@ class Interpreter:
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
                          rf"|,(?=\s*{V.TOO_REMARK})"
-                         rf"|{PAIRED_CLAUSE})"
+                         rf"|{PAIRED_CLAUSE}|{NEW_SUBJECT})"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
@@ -1484,10 +1486,12 @@ class Interpreter:
         self.parts_of_steps(c, steps)
         # "bend the knees a little, kinda bouncy"; "hunch over like an old man" (the trunk the
         # direction implies): the direction said beside the mood is done as well
-        if own and c.a.directions and (c.a.moving or any(d.default_part for d, _ in c.a.directions)):
+        # ... and so is an action it adds ("a lil jump, like a happy hop": the jump, happily)
+        acts = own and any(x.codes for x in c.a.actions)
+        if acts or own and c.a.directions and (c.a.moving or any(d.default_part for d, _ in c.a.directions)):
             said = len(c.goals)
             try:
-                steps = self.build_direction(c) + steps
+                steps = (self.build_action(c) if acts else self.build_direction(c)) + steps
             except EditNotUnderstood:        # "sad, shoulders slumped": how the mood looks
                 c.notes.append("the body parts named say how the mood looks")
             # the direction's goals over its steps as the mood's slower pace plays them

@@ -603,6 +603,13 @@ SYNONYMS = (
     (r"(?:the )?(?:lower back|small of the back)", "the back"),
     (r"clasp(?:s|ed|ing)?(?= (?:the |both )?hands (?:together |in front))", "join"),
     (r"dangl(?:e|es|ed|ing)", "hang"),
+    # "rest of the body as is", "rest as is": the rest stays (before "as is" reads as going on)
+    (r"(?:the )?rest(?: of (?:the |his |her )?(?:body|clip|motion|it))? (?:as (?:it )?is|unchanged|untouched"
+     r"|the same|alone)", "keep the rest"),
+    # "heels together, feet glued": the feet side by side, not a stop (feet glued to the floor)
+    (r"(?:heels|ankles) together", "feet together"),
+    (r"feet glued together", "feet together"),
+    (r"(together),? (?:the |both )?feet glued(?! (?:to|on)\b)", r"\1"),
     (r"(?<=hand )flat(?= (?:on|against|over)\b)|(?<=hands )flat(?= (?:on|against|over)\b)", ""),   # a hand flat on ...
     (r"held", "hold"),
     (r"(?:stick|shove|stuff|jam)(?:s|ed|ing)?(?= (?:the|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",
