@@ -64,17 +64,20 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
 # a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
 # "as if he ate too much", "like standing at attention"): it does not change what moves
 SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody"
-                           r"|hes|shes|theyre|its|youre|im)\b"
+                           r"|hes|shes|theyre|youre|im)\b"
                            r"|\w+ing\b"
-                           # a subject of its own and its verb: "like the stomach hurts"
-                           r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b"
-                           # someone in a situation: "like a mom waiting for her kid"
-                           r"|(?:the|a|an) (?:\w+ ){1,2}(?:\w+ing|who|that)\b)")
+                           # a subject of its own and its verb: "like the stomach hurts", "like a
+                           # mom waiting for ...", "like a cowboy who ..."
+                           r"|(?:the|a|an) (?:\w+ )?\w+ (?:is|s|was|are|were|has|who|that|\w+s|\w+ing)\b)")
 # ... or with a subject of its own, not the body ("like the sun's in his eyes", "like his team
 # just scored"): the things in it are the reason's, not something the body holds
 OTHER_SUBJECT = re.compile(r"(?:like|as if|as though) (?:the|his|her|their|a|an|some) (?:\w+ )?"
                            r"(?:s|is|are|was|were|has|had|just)\b")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
+# a comparison about the character at the end, after another one ("arms out like a big T,
+# kinda like hes waiting to get scanned at the airport"): the rest is read with its own
+TRAILING_SCENE = re.compile(r"(?:\b(?:kinda|kind of|sort of|sorta|just) )?\b(?:like|as if|as though)"
+                            r" (?:he|she|they|hes|shes|theyre)\b(?: \w+)*$")
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
 # a bus", "as if greeting a friend"): it moves nothing the way a held sword would
 GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|beckon\w*"
@@ -84,7 +87,9 @@ GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|
 # on, or played is part of the motion ("like he holds a sword", "as if carrying a box")
 HANDLES = re.compile(r"\b(?:hold\w*|carr\w*|grab\w*|grip\w*|wield\w*|swing\w*|lift\w*|push\w*"
                      r"|pull\w*|throw\w*|catch\w*|kick\w*|hit\w*|sit\w*|sat|lean\w*|rid\w*|drag\w*"
-                     r"|pick\w*|hug\w*|balanc\w*|juggl\w*|play\w*|stand\w* on|with)\b")
+                     r"|pick\w*|hug\w*|balanc\w*|juggl\w*|play\w*|stand\w* on|with|held|threw|toss\w*"
+                     r"|punch\w*|rode|drink\w*|eat\w*|us(?:e|es|ed|ing)|wear\w*|wore|caught|shoot\w*"
+                     r"|dribbl\w*|driv\w*|climb\w*)\b")
 # (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
 INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
                        "everything nothing nobody".split())
@@ -114,6 +119,8 @@ PAIRED_CLAUSE = (rf"(?<!\bleft)(?<!\bright)(?<!\bleft )(?<!\bright ),?\s*\band\b
                  rf" (?!and\b)\w)"
                  rf"|,(?=\s*(?:and )?(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
                  rf" (?!and\b)\w)")
+# ", he just stands there", ", she's proud": a new subject and its verb start a clause of their own
+NEW_SUBJECT = r",(?=\s*(?:and |but )?(?:he|she|they|hes|shes|theyre) \w)"
 A_POSE = re.compile(r"\bA[- ]?(?:pose|shape)\b")
 OTHER_ONE = re.compile(rf"^(?:and )?(?:the |his |her )?(other)\b( {_LIMB_WORDS}\b)?")
 # a side named with no part ("the left one"): its part is the source's
@@ -432,7 +439,7 @@ class Interpreter:
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
                          rf"|,(?=\s*{V.TOO_REMARK})"
-                         rf"|{PAIRED_CLAUSE}"
+                         rf"|{PAIRED_CLAUSE}|{NEW_SUBJECT}"
                          # a sentence of its own after a comma ("..., he knows the answer")
                          rf"|,\s*(?:and )?(?=(?:he|she|hes|shes|theyre|its|it s)\b))"
                          rf"\s*", text)
@@ -643,12 +650,23 @@ class Interpreter:
         except EditNotUnderstood as exc:
             # a sentence about who he is or why ("he s a general inspecting the troops", "she s
             # a righty"): no edit of its own, when it names nothing the tables read
-            if CHARACTER.match(r.text) and (quiet := self.says_nothing(r.text, grid)) is not None:
+            if CHARACTER.match(r.text) and not HANDLES.search(r.text) \
+                    and (quiet := self.says_nothing(r.text, grid)) is not None:
                 quiet.r.understood.append(f"'{r.text}' (set aside: it says who or why, not what)")
                 return Clause(quiet.r, quiet.a, grid, (0, len(grid)), idle=True)
             aside = self.aside(r, grid, selection, matcher, prefix, wait)
             if aside is not None:
                 return aside
+            scene = TRAILING_SCENE.search(r.text)
+            if scene is not None and scene.start() > 0 and not HANDLES.search(scene[0]):
+                try:
+                    c = self.clause(Reading(r.text[:scene.start()].strip()), grid, selection, matcher,
+                                    prefix, wait)
+                except EditNotUnderstood:
+                    pass
+                else:
+                    c.r.understood.append(f"'{scene[0]}' (a reason or a mood: not an edit of its own)")
+                    return c
             m = SIMILE.search(r.text)
             rest = " ".join((r.text[:m.start()] + r.text[m.end():]).split()) if m else ""
             if m is None or not rest:
@@ -1465,8 +1483,10 @@ class Interpreter:
                 c.goals.append(JointGoal(f"{hand}_wrist", target, (s, e), contact.within,
                                          (x if hand == "R" else -x, y, z)))
                 c.parts |= {f"{V.SIDE_NAMES[hand]} arm", f"{V.SIDE_NAMES[hand]} hand"}
-                if elbow_out:
-                    (ex, ey, ez), within = T.ELBOW_OUT
+                if elbow_out or contact.elbow:
+                    (ex, ey, ez), within = (contact.elbow or T.ELBOW_OUT[0]), T.ELBOW_OUT[1]
+                    if elbow_out:
+                        ex = min(ex, T.ELBOW_OUT[0][0])     # out, at least as far as it says
                     c.goals.append(JointGoal(f"{hand}_elbow", f"{hand}_shoulder", (s, e), within,
                                              (ex if hand == "R" else -ex, ey, ez)))
                 for cat, level in self.table_codes(contact.codes, hand):
@@ -1520,10 +1540,12 @@ class Interpreter:
         self.parts_of_steps(c, steps)
         # "bend the knees a little, kinda bouncy"; "hunch over like an old man" (the trunk the
         # direction implies): the direction said beside the mood is done as well
-        if own and c.a.directions and (c.a.moving or any(d.default_part for d, _ in c.a.directions)):
+        # ... and so is an action it adds ("a lil jump, like a happy hop": the jump, happily)
+        acts = own and any(x.codes for x in c.a.actions)
+        if acts or own and c.a.directions and (c.a.moving or any(d.default_part for d, _ in c.a.directions)):
             said = len(c.goals)
             try:
-                steps = self.build_direction(c) + steps
+                steps = (self.build_action(c) if acts else self.build_direction(c)) + steps
             except EditNotUnderstood:        # "sad, shoulders slumped": how the mood looks
                 c.notes.append("the body parts named say how the mood looks")
             # the direction's goals over its steps as the mood's slower pace plays them
