@@ -75,8 +75,20 @@ INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody somet
 # a reason given after the edit ("... for balance", "... so nobody hears him", "..., it feels
 # sluggish"): it says why, not what, and is set aside when the rest is an edit of its own
 REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she|it|they|you)"
+                    # "..., he's supposed to be left handed in my story": a statement about him
+                    # (after "like" / "as if" it is a comparison: SIMILE_REASON, with its checks)
+                    r"|(?<!like )(?<!if )(?<!though )(?:he|she|they|i|we) (?:s|is|re|are|m|am|was|were|knows?|has|have"
+                    r"|wants?|feels?|thinks?"
+                    r"|doesn t|isn t|can t)\b(?= \w)"
                     r"|for (?:balance|effect|fun|emphasis|stability)|(?:it|this|that) (?:feels|looks|seems))"
                     r"\b(?: \w+)*$")
+# a sentence that only says who he is or why ("He's late for his own wedding.", "As if the
+# first one is still sore from yesterday."): set aside when the word tables read nothing in it
+CONTEXT = re.compile(r"^(?:(?:and|but|so|because|cause|coz|cuz) )?"
+                     r"(?:(?:he|she|they|it|i|we|you|this|that|there)"
+                     r" (?:s|is|re|are|m|am|was|were|has|have|had|knows?|wants?|needs?|feels?|looks?|seems?"
+                     r"|thinks?|just|kinda|doesn t|don t|isn t|can t|does|did|should|would|will)\b"
+                     r"|(?:as if|as though) )")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
@@ -272,8 +284,16 @@ class Interpreter:
         parts: set[str] = set()
         prefix = None
         earlier: tuple[str, ...] = ()
+        context: list[EditNotUnderstood] = []        # sentences set aside (CONTEXT)
         for i, text in enumerate(clauses):
-            c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier)
+            try:
+                c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier)
+            except EditNotUnderstood as exc:
+                if prefix is not None or not self.is_context(text, grid):
+                    raise
+                context.append(exc)
+                understood.append(f"'{text}' (set aside: it says who or why, not what moves)")
+                continue
             earlier = tuple(dict.fromkeys(earlier + tuple(s for m in c.a.moving for s in m.sides)))
             if c.prefix:                     # only a time or an "instead of": for the next clause
                 if i == len(clauses) - 1:
@@ -302,6 +322,8 @@ class Interpreter:
         for own_goals, own in clause_goals:
             others = [op for op in resizes if not any(op is x for x in own)]
             goals += [moved_goal(g, others) for g in own_goals]
+        if not windows and context:          # nothing but context: its own reason
+            raise context[0]
         if not windows:                      # "keep the rest" alone: nothing to do
             raise EditNotUnderstood(f"{instruction!r}: understood {', '.join(understood)}; "
                                     "missing what to change")
@@ -349,6 +371,18 @@ class Interpreter:
                          rf"|,(?=\s*{V.TOO_REMARK}))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")]
+
+    def is_context(self, text: str, grid) -> bool:
+        """A sentence that says who or why (CONTEXT) in which the word tables read no part, no
+        movement, no action, contact, mood or speed."""
+        if not CONTEXT.match(text):
+            return False
+        try:
+            a = self.read(Reading(text), grid, None)
+        except EditNotUnderstood:
+            return False
+        return not (a.mentions or a.directions or a.actions or a.contacts or a.moods or a.unsupported
+                    or a.speed is not None or a.stop or a.pause or a.mirror or a.cut or a.modifiers)
 
     def clause_spelled(self, text: str, grid, selection, matcher: IntentMatcher,
                        prefix: Anchors | None, wait: bool, earlier: tuple[str, ...] = ()) -> Clause:
@@ -436,6 +470,7 @@ class Interpreter:
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
         too = bool(r.find(V.TOO, "comparative: less"))   # before the strengths: "too much"
+        little = bool(r.find(V.TOO_LITTLE, "comparative: more"))    # "too small": more
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
@@ -445,6 +480,7 @@ class Interpreter:
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
         a.markers += [-1] if fewer else []
         a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
+        a.markers += [1] if little else []
         a.markers += [-1] if too else []
         a.degrees = angle
         a.amount = amount

@@ -93,7 +93,7 @@ DIRECTIONS: tuple[Direction, ...] = (
     Direction("straighten", r"straighter", "comparative", _STRAIGHTEN),
     Direction("straighten", rf"straighten(?:s|ed|ing)?(?: out| up(?= {_LIMB}))?"
               r"|straight|extend(?:s|ed|ing)?|unbend"
-              r"|lock(?:s|ed|ing)?|stretch(?:es|ed|ing)?(?: out)?|stiff(?:en|ened|ly)?|rigid",
+              r"|lock(?:s|ed|ing)?(?: out)?|stretch(?:es|ed|ing)?(?: out)?|stiff(?:en|ened|ly)?|rigid",
               "verb", _STRAIGHTEN),
     Direction("raise", r"higher", "comparative", _RAISE),
     Direction("raise", r"rais(?:e|es|ed|ing)|lift(?:s|ed|ing)?|upwards?|up|high|above|overhead"
@@ -195,10 +195,14 @@ TOO = r"too(?= (?:high|low|wide|bent|far apart)\b)|too (?:much|far|deep(?:ly)?|h
 
 # "..., he's raising them way too much": a remark on the source that says what is overdone, a
 # clause of its own (read with TOO, it agrees with the clause before it instead of opposing it)
-TOO_REMARK = r"(?:he|she|they|it) (?:s|is|are|re) \w+ing\b(?=[^,;]*\btoo\b)"
+TOO_REMARK = r"(?:he|she|they|it) (?:s|is|are|re) (?:\w+ing\b|(?=(?:\w+ ){0,2}too\b))(?=[^,;]*\btoo\b)"
 
 # "the hand's not high enough": more of the direction it names
 NOT_ENOUGH = r"not(?= (?:\w+ ){0,2}enough\b)|enough"
+# "the wave is too small", "it's kinda weak": more of it (read before the strengths)
+TOO_LITTLE = (r"(?:too|so|kinda|kind of|a bit|really|way too)"
+              r" (?:small|little|weak|tiny|timid|limp|shallow|short|subtle)"
+              r"|(?:(?<=is )|(?<=re )|(?<= s ))(?:small|weak|tiny|timid|limp)")
 
 # "swing the arms more" (a part or an action with more/less and no direction): how much wider
 # its angles and distances swing about their median.
@@ -224,7 +228,7 @@ STRENGTHS = (
              rf"|half as {_AS_FAR}|a little less|lil"),
     ("strong", r"a (?:good|fair|big|huge|great|whole|decent) (?:bit|deal|amount|lot|chunk)"
                r"|deep(?:ly)?|fully|very|much|a lot|lots|loads|tons|heaps|far|really|way|completely"
-               r"|all the way|extremely|totally|hugely|massively|super|properly|seriously"
+               r"|all the way|extremely|totally|hugely|massively|super|properly|seriously|real(?= \w+)"
                r"|max(?:imum|imally|ed out)?|to the max|as (?:much|far|high|low|deep|wide) as"
                r" (?:possible|(?:he|she|they|it|you) (?:can|could))"
                r"|(?:twice|double|triple|thrice|(?:two|three|four|five|\d+) ?(?:times|x))"
@@ -357,7 +361,9 @@ ACTIONS: tuple[Action, ...] = (
         ("relpos_y", "R-wrist vs neck"): ["below", "ignored", "ignored", "below"],
         ("relpos_y", "R-hand vs R-shoulder"): ["below", "ignored", "ignored", "below"],
     }, mode="once"),
-    Action("swing arms", r"swing(?:s|ing)?|pump(?:s|ed|ing)?", ("left arm", "right arm", "left hand", "right hand"),
+    Action("swing arms", r"swing(?:s|ing)?|pump(?:s|ed|ing)?"
+           r"|driv(?:e|es|ing)(?= (?:the |those |his |her )?(?:arms?|elbows?)\b)",
+           ("left arm", "right arm", "left hand", "right hand"),
            False),
     Action("dance", r"danc(?:e|es|ed|ing)",
            ("left arm", "right arm", "left leg", "right leg", "left foot", "right foot"), False),
@@ -385,7 +391,8 @@ ACTION_NOUNS = r"wav\w*|bow\w*|kick\w*|clap\w*|jump\w*|hop\w*|punch\w*|squat\w*|
                r"|lift\w*|swing\w*|danc\w*|crouch\w*"
 # "a quick hop", "a slow bow": how the action looks, not a speed edit of the window
 MANNER = rf"(?:quick|fast|slow|rapid|brief|short|tiny|small|big|sudden)\w*(?= (?:{ACTION_NOUNS})\b)"
-REMOVE = (r"no longer|no (?=\w+ing\b)|quit|ceas(?:e|es|ing)|don t|dont"
+REMOVE = (r"no longer|no (?=\w+ing\b)|no(?= (?:wave|raise|kick|bow|clap|jump|hop|punch|squat|lift|swing)s?$)"
+          r"|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|leave out|give up"
           r"|(?:get|gets|got|getting) rid of|tak(?:e|es|ing) (?:out|away|off)|eliminat\w*|omit\w*"
           r"|ditch\w*|scrap\w*|cancel\w*|los(?:e|es|ing)|erase\w*"
@@ -417,12 +424,13 @@ MODIFIERS = {"only": r"only|solely|alone"
              "instead": r"instead(?: of)?|rather than|in place of|(?:would|d) rather|prefer(?:ably)?"
                         r"|make it(?= (?:the )?(?:left|right|other|opposite)\b)"
                         r"|not (?:(?:the|his|her|your|my) )?(?:left|right)(?: one| side| hand| arm| leg| foot)?"
+                        r"|not (?:this|that|the same) one"
                         rf"|(?:do )?(?:the )?same(?: thing| motion| move| (?:{ACTION_NOUNS}))?(?: but)?"
                         r"(?= (?:(?:with|using|on) )?(?:(?:the|his|her|your) )?(?:left|right|other|opposite)\b)"
                         # "use the left hand" (no other verb): the named side takes the action over
                         r"|(?:use|using)(?= (?:(?:the|his|her|your) )?(?:left|right) (?:hand|arm|leg|foot|one)s?$)"
                         r"|(?:switch|swap|chang)\w*(?: (?:it|them|that|this))?(?: over)? to"
-                        r"(?= (?:the |his |her )?(?:left|right)\b)"
+                        r"(?= (?:the |his |her )?(?:left|right|other|opposite)\b)"
                         # "swap it around, the left hand does it": the next clause says which
                         r"|(?:switch|swap|flip|revers)\w* (?:it|them|that|this)(?: (?:around|round|up|over))?$"}
 OTHER_SIDE = r"other|opposite"
@@ -436,7 +444,7 @@ REPLACE = r"replac(?:e|es|ed|ing)|substitut(?:e|es|ing)|swap(?:s|ped|ping)?|trad
 NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 
 # Whole-step edits: mirror a window, pause (insert held steps), cut a window out.
-MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite) side)?"
+MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite|left|right) side)?"
           r"|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides|flip (?:the )?sides"
           r"|(?:with|on|use|to) the (?:other|opposite) side")
 # "mirror the whole clip left to right": the sides a mirror swaps, said after it
@@ -454,7 +462,7 @@ THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|a
             r"(?: of (?:it|the (?:clip|motion|animation)))?"
             r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before"
             r"|(?:how|the way|like) it (?:is|was)|like before|as they (?:are|were)|(?:how|the way) they (?:are|were)))?"
-            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)"
+            r"|(?:(?:keep|leave) (?:the )?(?:same )?|(?:the )?same )(?:timing|speed|pace|rhythm|tempo)"
             # "leave the left arm alone": a part the plan does not name is held anyway
             r"|(?:keep|leave|let) (?:the |his |her )?(?:(?:left|right|other|both) )?"
             r"(?:one|hands?|arms?|legs?|feet|foot|head)"
@@ -464,7 +472,10 @@ THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|a
             r"|(?:don t|dont|do not) (?:change|touch|move) anything else")
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
-            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here")
+            r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here"
+            r"|(?:(?:in|on|for|over) )?(?:the |this )?(?:bit|part|section|frames|range|clip)"
+            r" (?:i|you|we) (?:selected|picked|marked|chose|highlighted)"
+            r"|(?:(?:on|in|for|over|from) )?(?:frames?|fr) \d+(?: (?:to|through|thru|until))? \d+")
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
 
 # -- what the codes cannot carry ----------------------------------------------------------------
@@ -492,8 +503,27 @@ SYNONYMS = (
     (r"(?:only |just )?(?:half ?way|part ?way|part of the way|half of the way|partially) up", "up to shoulder height"),
     (r"sink(?:s|ing)?(?: down)?(?: (?:into|in|on))?(?= the (?:knees|legs)\b)", "bend"),
     (r"(?:(?<=swap )|(?<=switch )|(?<=flip ))(?:l r|l and r|r l|r and l|left right|right left)", "sides"),
-    (r"in stead", "instead"),
-    (r"flip(?:s|ped|ping)?(?= (?:the |which )?(?:hand|arm|leg|foot|side)s?\b)", "switch"),   # "flip which hand waves"
+    (r"in stead", "instead"), (r"but (?=instead|rather than)", ""),
+    # contractions typed without the apostrophe: "hes", "theyre" (a subject and its verb)
+    (r"hes", "he s"), (r"shes", "she s"), (r"theyre", "they re"), (r"thats", "that s"), (r"im", "i m"),
+    (r"rn|right now", ""),
+    # a learner's comparative: "more high", "more big" (the comparative itself)
+    (r"more high", "higher"), (r"more low", "lower"), (r"more (?:wide|open)", "wider"), (r"more big", "bigger"),
+    (r"more deep", "deeper"), (r"more (?:far|further)", "further"), (r"more close", "closer"),
+    (r"more straight", "straighter"), (r"more large", "larger"), (r"more small", "smaller"),
+    (r"another(?= \d)", "more"),
+    # angles in words ("bent at ninety")
+    (r"forty ?five", "45"), (r"twenty", "20"), (r"thirty", "30"), (r"forty", "40"), (r"fifty", "50"),
+    (r"sixty", "60"), (r"seventy", "70"), (r"eighty", "80"), (r"ninety", "90"),
+    (r"full(?:y)? extension|fully extended|full stretch", "fully straight"),
+    (r"(?:shoot|shot|fly|flies|flew|snap|pop|spring|shooting|flying|popping)(?:s|ing)? up", "goes up"),
+    (r"(?:glued|stuck|pinned|clamped) to", "at"),
+    # "the legs don't change", "the left arm shouldn't move": that part stays as it is (THE_REST)
+    (r"(the (?:left |right )?(?:legs?|arms?|hands?|feet|foot|head)) (?:don t|dont|do not|doesn t|does not|should not"
+     r"|shouldn t|must not|won t) (?:change|move)(?: (?:nothing|anything|at all))?", r"leave \1 alone"),
+    (r"sit(?:s|ting)? (?:down )?(?:in|into) (?:it|them|the knees|the legs)", "bend the knees"),
+    (r"flip(?:s|ped|ping)?(?= (?:the |which )?(?:hand|arm|leg|foot|side)s?\b)"
+     r"|(?:flip|mov)(?:s|e|ed|ing|ped|ping)?(?= (?:it|them) to)", "switch"),   # "flip which hand waves"
     # "give the wave to the left hand": that side takes it over
     (r"(?:giv|hand|pass|mov|shift|transfer)(?:e|es|ed|ing|s)? (?:the |that |this )?(?:\w+ )?(?:wave|waving|raise"
      r"|raising|kick|kicking|punch|punching|lift|lifting|motion|move|movement|action) (?:over )?to"
