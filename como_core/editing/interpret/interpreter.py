@@ -126,6 +126,12 @@ class Reading:
     used: list[tuple[int, int]] = field(default_factory=list)
     understood: list[str] = field(default_factory=list)
     earlier: tuple[str, ...] = ()     # the sides the clauses before it named ("..., the other stays")
+    before: tuple = ()                # the parts the clause before moved ("..., then back down")
+    after: int = 0                    # the step where the clause before ended
+
+    def again(self, text: str) -> Reading:
+        """Another text read in this one's place (what the clauses before said stays)."""
+        return Reading(text, earlier=self.earlier, before=self.before, after=self.after)
 
     def find(self, pattern: str, what: str | None = None) -> list[re.Match]:
         """Matches that overlap nothing explained yet; they become explained."""
@@ -284,10 +290,12 @@ class Interpreter:
         parts: set[str] = set()
         prefix = None
         earlier: tuple[str, ...] = ()
+        prev_parts: tuple = ()
+        prev_end = 0
         context: list[EditNotUnderstood] = []        # sentences set aside (CONTEXT)
         for i, text in enumerate(clauses):
             try:
-                c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier)
+                c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier, (prev_parts, prev_end))
             except EditNotUnderstood as exc:
                 if prefix is not None or not self.is_context(text, grid):
                     raise
@@ -295,6 +303,7 @@ class Interpreter:
                 understood.append(f"'{text}' (set aside: it says who or why, not what moves)")
                 continue
             earlier = tuple(dict.fromkeys(earlier + tuple(s for m in c.a.moving for s in m.sides)))
+            prev_parts, prev_end = tuple(c.a.moving), c.window[1]
             if c.prefix:                     # only a time or an "instead of": for the next clause
                 if i == len(clauses) - 1:
                     raise self.not_understood(c.r, c.a, [], matcher)
@@ -385,15 +394,19 @@ class Interpreter:
                     or a.speed is not None or a.stop or a.pause or a.mirror or a.cut or a.modifiers)
 
     def clause_spelled(self, text: str, grid, selection, matcher: IntentMatcher,
-                       prefix: Anchors | None, wait: bool, earlier: tuple[str, ...] = ()) -> Clause:
+                       prefix: Anchors | None, wait: bool, earlier: tuple[str, ...] = (),
+                       before: tuple = ((), 0)) -> Clause:
         """One clause read; one it cannot read is read again with its unknown words respelled
         (spelling.py: "kness", "shoud", "waaay"), and kept only when it is then understood whole."""
         try:
-            return self.clause(Reading(text, earlier=earlier), grid, selection, matcher, prefix, wait)
+            return self.clause(Reading(text, earlier=earlier, before=before[0], after=before[1]), grid, selection,
+                               matcher, prefix, wait)
         except EditNotUnderstood as exc:
             for fixed, fixes in SPELLING.respellings(text):
                 try:
-                    c = self.clause(Reading(thesaurus(fixed), earlier=earlier), grid, selection, matcher, prefix, wait)
+                    c = self.clause(Reading(thesaurus(fixed), earlier=earlier, before=before[0], after=before[1]),
+                                    grid, selection,
+                                    matcher, prefix, wait)
                 except EditNotUnderstood:
                     continue
                 c.r.understood[:0] = [f"'{typo}' as '{word}' (spelling)" for typo, word in fixes]
@@ -484,6 +497,8 @@ class Interpreter:
         a.markers += [-1] if too else []
         a.degrees = angle
         a.amount = amount
+        if height is not None and not a.directions:      # "R hand up to shoulder height": raised to it
+            a.directions = [(V.VERB_DIRECTIONS["raise" if T.HEIGHTS[height][1] > T.HEIGHT_LOW else "lower"], "verb")]
         if angle is not None and not a.directions and any(
                 m.part.name in V.HINGE_PARTS for m in a.moving):
             a.directions = [(V.VERB_DIRECTIONS["bend"], "verb")]    # "elbows at 90": bent to it
@@ -549,7 +564,7 @@ class Interpreter:
             if m is None or not rest:
                 raise exc from None
             try:
-                c = self.clause_once(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait,
+                c = self.clause_once(r.again(rest), grid, selection, matcher, prefix, wait,
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
@@ -615,9 +630,9 @@ class Interpreter:
                 continue
             c: Clause | None
             try:
-                c = self.clause_once(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait)
+                c = self.clause_once(r.again(rest), grid, selection, matcher, prefix, wait)
             except EditNotUnderstood:
-                c = self.aside(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait)
+                c = self.aside(r.again(rest), grid, selection, matcher, prefix, wait)
             if c is not None and not c.prefix and (kinds is None or c.kind in kinds):
                 c.r.understood.append(f"'{m[0]}' (set aside: it says why or how it feels)")
                 return c
@@ -634,6 +649,12 @@ class Interpreter:
             a.replaced = a.replaced or prefix.replaced
             a.modifiers = {**prefix.modifiers, **a.modifiers}
         self.other_than_earlier(r, a, grid)
+        if r.before and not a.mentions and a.directions and not any(d.default_part for d, _ in a.directions):
+            # "R hand up, then back down": a direction with no part is about the part before
+            a.mentions = [replace(m) for m in r.before]
+            r.understood.append("the " + ", ".join(m.text for m in a.mentions) + " (named before)")
+            if a.said is None and 0 < r.after < len(grid):       # and it comes after it
+                a.said, a.timed = (r.after, len(grid)), True
         kind = next((name for name, holds in ANCHOR_KINDS if holds(a)), None)
         left = r.leftover()
         partless = kind == "direction" and not a.moving and not any(
@@ -810,7 +831,7 @@ class Interpreter:
         """"while waving", "when he kicks", "during the turn", "after the jump": the steps where
         the source's codes show the action (detectors.py)."""
         lead = (r"(?:right |just |soon |shortly |immediately )?(?P<lead>while|whilst|when(?:ever)?|as"
-                r"|during|throughout|after|before|until|till|once|each time|every time"
+                r"|during|throughout|through|thru|after|before|until|till|once|each time|every time"
                 r"|the moment|as soon as|in the middle of|at|on"
                 r"|(?:the |that )?(?:bit|part|moment|section|time) (?:where|when))")
         # who does it: a pronoun, or the limb itself ("while the hand is waving")

@@ -223,7 +223,7 @@ _SMALL_UNIT = r"bit|touch|tad|hair|smidge|smidgen|notch|nudge|fraction|skosh|lit
 _AS_FAR = r"(?:much|far|high|low|deep|wide|bent|hard|big|close|straight)"
 STRENGTHS = (
     ("weak", rf"(?:just |only )?(?:a |one )(?:(?:tiny|teeny|wee|small|little|lil|little tiny|tiny little) )?"
-             rf"(?:{_SMALL_UNIT})|(?:a |the )?(?:very )?(?:slight|gentle|subtle|mild|soft|small)(?= \w+)"
+             rf"(?:{_SMALL_UNIT})|(?:a |the )?(?:very )?(?:slight|gentle|subtle|mild|small)(?= \w+)"
              r"|(?:ever so |very |just )?slightly|somewhat|mildly|marginally|(?:just |only )?barely|a little"
              rf"|half as {_AS_FAR}|a little less|lil"),
     ("strong", r"a (?:good|fair|big|huge|great|whole|decent) (?:bit|deal|amount|lot|chunk)"
@@ -381,7 +381,11 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 # named part, take it away; with a walk or run, or alone ("stop at the end"), stop (STOP).
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 # Chat shorthand, written out before anything else reads the text (pattern, replacement).
-SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
+_INITIAL = r"(?= (?:hand|arm|leg|foot|knee|elbow|shoulder|hip|side|one|wrist)s?\b)|(?<=not )(?:the )?{}(?!\s*\w)"
+SHORTHAND = (
+    # "L arm", "R hand only", "L hand not R": the sides' initials (jargon)
+    (r"\bl\b" + _INITIAL.format("l"), "left"), (r"\br\b" + _INITIAL.format("r"), "right"),
+    (r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
              (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
 PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
@@ -448,7 +452,8 @@ MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite|
           r"|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides|flip (?:the )?sides"
           r"|(?:with|on|use|to) the (?:other|opposite) side")
 # "mirror the whole clip left to right": the sides a mirror swaps, said after it
-MIRROR_SIDES = r"(?:from )?(?:(?:the )?left to (?:the )?right|(?:the )?right to (?:the )?left)(?: side)?"
+MIRROR_SIDES = (r"(?:from )?(?:(?:the )?left to (?:the )?right|(?:the )?right to (?:the )?left)(?: side)?"
+                r"|(?:to|on|onto) the (?:other|opposite|left|right) side")
 PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|breather)"
          r"|(?:a |an )(?:short |brief |little |quick |small )?rest)"
          r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
@@ -503,7 +508,20 @@ SYNONYMS = (
     (r"(?:only |just )?(?:half ?way|part ?way|part of the way|half of the way|partially) up", "up to shoulder height"),
     (r"sink(?:s|ing)?(?: down)?(?: (?:into|in|on))?(?= the (?:knees|legs)\b)", "bend"),
     (r"(?:(?<=swap )|(?<=switch )|(?<=flip ))(?:l r|l and r|r l|r and l|left right|right left)", "sides"),
-    (r"in stead", "instead"), (r"but (?=instead|rather than)", ""),
+    (r"in stead", "instead"), (r"(?<=then )back(?= (?:down|up)\b)", ""), (r"but (?=instead|rather than)", ""),
+    # "flip it to the other one": the other side does it
+    (r"(?:switch|flip|move|swap|put|give)(?:s|es|ed|ing|ped)? (?:it|them|that|this) (?:over )?(?:to|onto) the "
+     r"(other|opposite)(?: one| side)?", r"do it with the \1 one"),
+    # "increase the bow depth", "more amplitude on the raise": more of it
+    (r"(?:increase|deepen|boost|amp up|enlarge)(?:s|d)?(?: the)? (bow|wave|raise|lean|swing|kick|squat|crouch|bend)"
+     r"(?:ing)?(?: (?:depth|amplitude|size|range|extent|height))?", r"\1 more"),
+    (r"(?:more|bigger|larger|greater) (?:amplitude|range|extent|size)(?: (?:on|of|in|for))?", "more"),
+    (r"at (?:the|its) (?:peak|top|apex|highest point)", ""),
+    # how the rest stays while it moves: "with a flat back", "no flex past 20 degrees"
+    (r"with (?:a )?(?:flat|straight|neutral|long) (?:back|spine)", ""),
+    (r"(?:no|without|never) (?:flex|bend)(?:ing)? (?:past|beyond|more than|over) \d+ ?(?:degrees?|deg)", ""),
+    # "first 2 sec": the first seconds
+    (r"(?<!the )(first|last)(?= \d+ ?(?:s|sec|secs|seconds?)\b)", r"the \1"), (r"secs?", "seconds"),
     # contractions typed without the apostrophe: "hes", "theyre" (a subject and its verb)
     (r"hes", "he s"), (r"shes", "she s"), (r"theyre", "they re"), (r"thats", "that s"), (r"im", "i m"),
     (r"rn|right now", ""),
@@ -538,9 +556,6 @@ SYNONYMS = (
     (r"(deeper|lower|further|farther) (?:on|in|with|for|during|of) the bow(?:ing)?", r"bow \1"),
     (r"gimme", "give me"), (r"lemme", "let me"), (r"gonna", "going to"), (r"fwds?", "forward"),
     (r"bwds?|bkwds?", "backward"), (r"lil", "little"),
-    # "L arm", "R hand only", "L hand not R": the sides' initials (jargon)
-    (r"l(?= (?:hand|arm|leg|foot|knee|elbow|shoulder|hip|side|one|wrist)s?\b)|(?<=not )l$|(?<=not the )l$", "left"),
-    (r"r(?= (?:hand|arm|leg|foot|knee|elbow|shoulder|hip|side|one|wrist)s?\b)|(?<=not )r$|(?<=not the )r$", "right"),
     # "bend the knee more, both of them": the part, both sides
     (r"the (hand|arm|leg|foot|knee|elbow|shoulder)s? (.*?) ?(?:both|each) of them", r"both \1s \2"),
     (r"you know|ya know|y know|i mean", ""),                       # chat filler
@@ -592,5 +607,5 @@ over around me himself herself themselves tight tightly um umm uh uhh uhm erm er
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
-must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto
+must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto than
 """.split())
