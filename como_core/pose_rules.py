@@ -5,10 +5,12 @@ followers are the joints below it). Every category that names a limb's middle jo
 follower is a rule on that joint, by the shape its measure takes (``SHAPES``): a distance is a
 shell about the other joint, a relative position a slab across the body's heading axis, a height
 a slab across the vertical, an orientation a tilt towards or away from the vertical; the limb's
-own bend is a shell about its root (the law of cosines). ``solve`` finds the joints that keep
-them on each sampled frame (averaged projections, the worst contradicting rule of each joint
-group giving way round by round). The rows are read once per codebook (``Layout``); per grid
-only the levels' bounds are gathered.
+own bend is a shell about its root (the law of cosines), held exactly by closing the limb after
+every sweep. ``solve`` finds the joints that keep them on each sampled frame (averaged
+projections, the worst contradicting rule of each joint group giving way round by round, each
+round going on from the last). The rows are read once per codebook into one table
+(``rule_table``), so a sweep is one numpy call per projection for every rule of the body; per
+grid only the levels' bounds are gathered.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ class Limb:
         return (self.end,) + self.followers
 
 
+@lru_cache(maxsize=8)
 def limbs(codebook: Codebook) -> tuple[Limb, ...]:
     """One Limb per angle category whose three joints are a chain of the skeleton."""
     parents = codebook.skeleton.parents
@@ -80,86 +83,143 @@ def level_bounds(cuts, levels: np.ndarray, margin) -> Bounds:
     return Bounds(lo + m, hi - m)
 
 
-def _shell(pm, po, lo, hi, normal):
-    """pm moved radially so that |pm - po| lies in [lo, hi]."""
-    d = pm - po
-    r = np.linalg.norm(d, axis=-1)
-    want = np.clip(r, np.maximum(lo, 0.0), hi)
-    return po + d * (want / np.maximum(r, 1e-9))[..., None]
+# The solve keeps its vectors component first, (3, n, S): numpy broadcasts an (n, S) factor over
+# a leading axis of 3 several times faster than over a trailing one, and a dot product is one
+# einsum over contiguous planes (measured: ~5 against ~20 us per call on the rules' arrays).
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(3, n, S) . (3, n, S) -> (n, S)."""
+    return np.einsum("irs,irs->rs", a, b)
 
 
-def _slab(pm, po, lo, hi, normal):
-    """pm moved along the unit normal so that (pm - po) . normal lies in [lo, hi]."""
-    v = ((pm - po) * normal).sum(-1)
-    return pm + (np.clip(v, lo, hi) - v)[..., None] * normal
+def _length(d: np.ndarray) -> np.ndarray:
+    return np.sqrt(_dot(d, d))
 
 
-def _tilt(pm, po, lo, hi, normal):
-    """pm turned about po in their vertical plane (distance kept) so that the segment's angle
-    to the vertical (undirected, degrees) lies in [lo, hi]."""
-    d = pm - po
-    r = np.linalg.norm(d, axis=-1, keepdims=True)
-    flat = np.linalg.norm(d[..., [0, 2]], axis=-1)
-    tilt = np.degrees(np.arctan2(flat, np.abs(d[..., 1])))
-    want = np.radians(np.clip(tilt, lo, hi))
-    h = np.where(flat[..., None] > 1e-6, d * [1.0, 0.0, 1.0] / np.maximum(flat, 1e-9)[..., None],
-                 normal)                       # a vertical segment leans forward
-    up = np.where(d[..., 1] < 0, -1.0, 1.0)[..., None] * [0.0, 1.0, 0.0]
-    new = po + (np.sin(want)[..., None] * h + np.cos(want)[..., None] * up) * r
-    return np.where((np.abs(np.degrees(want) - tilt) < 1e-9)[..., None], pm, new)
+def _clip(x: np.ndarray, lo, hi) -> np.ndarray:
+    """np.clip as two ufunc calls (np.clip's own checks cost several times more on these sizes)."""
+    return np.minimum(np.maximum(x, lo), hi)
+
+
+# Each projection takes the rules' segments d = me - other (3, R, S), their limits (R, S) in the
+# projection's own terms (Shape.limits) and normals (3, R, S), and returns how far to move ``me``.
+
+def _shell(d, lo, hi, normal):
+    """The move that puts |d| in [lo, hi] (lo >= 0), along d."""
+    r = _length(d)
+    return d * ((_clip(r, lo, hi) - r) / np.maximum(r, 1e-9))
+
+
+def _slab(d, lo, hi, normal):
+    """The move along the unit normal that puts d . normal in [lo, hi]."""
+    v = _dot(d, normal)
+    return normal * (_clip(v, lo, hi) - v)
+
+
+def _tilt(d, lo, hi, normal):
+    """The turn of d in its vertical plane (length kept) that puts the cosine of its angle to
+    the vertical (undirected) in [lo, hi]; a vertical segment leans along ``normal``."""
+    f2 = d[0] * d[0] + d[2] * d[2]
+    f = np.sqrt(f2)
+    r = np.sqrt(f2 + d[1] * d[1])
+    c = np.abs(d[1]) / np.maximum(r, 1e-9)
+    want = _clip(c, lo, hi)
+    level = np.sqrt(1.0 - want * want) * r / np.maximum(f, 1e-9)    # the horizontal part's new length / f
+    lean = f <= 1e-6
+    h = d * level
+    if lean.any():
+        h = np.where(lean, normal * (np.sqrt(1.0 - want * want) * r), h)
+    h[1] = np.copysign(want * r, d[1])
+    return np.where(want != c, h - d, 0.0)
+
+
+def _tilt_limits(lo, hi):
+    """Degrees from the vertical -> cosines (a larger angle, a smaller cosine)."""
+    return np.cos(np.radians(np.clip(hi, 0.0, 90.0))), np.cos(np.radians(np.clip(lo, 0.0, 90.0)))
+
+
+def _same(lo, hi):
+    return lo, hi
 
 
 @dataclass(frozen=True)
 class Shape:
     """How a category of one measure binds a moving joint."""
     margin: float                  # pulled this far inside the level, in the measure's unit
-    project: Callable[..., np.ndarray]   # (pm, po, lo, hi, normal) (R, S, 3) -> target of pm
+    project: Callable[..., np.ndarray]   # (d, lo, hi, normal) (R, S, 3) -> move of the joint
     normal: str                    # what ``normal`` is: the type's heading axis, up, or forward
     signed: bool                   # swapping the joints negates the measurement
+    limits: Callable[..., tuple] = _same   # a level's range (lo, hi) in project's own terms
 
 
 # measure -> shape; measures not here (the trajectory) are left to the network, and "angle"
 # binds the limb's own end through the law of cosines (``_bend_bounds``)
 SHAPES: dict[str, Shape] = {
-    "distance": Shape(0.015, _shell, "forward", False),
+    "distance": Shape(0.015, _shell, "forward", False, lambda lo, hi: (np.maximum(lo, 0.0), hi)),
     "offset": Shape(0.015, _slab, "axis", True),
     "height": Shape(0.01, _slab, "up", False),
-    "orientation": Shape(2.0, _tilt, "forward", False),
+    "orientation": Shape(2.0, _tilt, "forward", False, _tilt_limits),
 }
 BEND_MARGIN = 2.0           # degrees inside a bend level
 
 
-@dataclass
-class Rules:
-    """The rules of one shape: rule r moves joint me[r] towards keeping its category's level
-    with the joint other[r] (-1: the floor, the points' last row) where it stands; all (R,),
-    (R, S) or (R, S, 3)."""
-    shape: Shape
-    category: np.ndarray
-    me: np.ndarray
-    other: np.ndarray
-    weight: np.ndarray
-    lo: np.ndarray
-    hi: np.ndarray
-    normal: np.ndarray             # (R, S, 3) the slab's normal, or a vertical segment's lean
-
-    def targets(self, p: np.ndarray) -> np.ndarray:
-        """(R, S, 3) where each rule wants its joint on each step."""
-        return self.shape.project(p[self.me], p[self.other], self.lo, self.hi, self.normal)
+# Shape.normal -> which row of a step's heading frame (left, up, forward) a rule's normal is;
+# "axis" is the type's own heading axis, signed (swapping the joints negates the measurement)
+NORMAL_ROW = {"up": 1, "forward": 2}
 
 
-# Shape.normal -> (basis (S, 3, 3), axis (R,), sign (R,)) -> (R, S, 3)
-NORMALS: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] = {
-    "axis": lambda basis, axis, sign: basis[:, axis].transpose(1, 0, 2) * sign[:, None, None],
-    "up": lambda basis, axis, sign: np.broadcast_to([0.0, 1.0, 0.0], (len(axis), len(basis), 3)),
-    "forward": lambda basis, axis, sign: np.broadcast_to(basis[None, :, 2], (len(axis), len(basis), 3)),
-}
+@dataclass(frozen=True)
+class RuleTable:
+    """Every rule a codebook's rows give, one row each (the same for every grid): rule r moves
+    joint me[r] towards keeping its category's level with joint other[r] (-1: the floor's
+    origin, the points' last row). The rows of one projection lie together (``spans``), so a
+    sweep projects every rule of the body in one numpy call per projection."""
+    spans: tuple[tuple[tuple[Callable, Callable], slice], ...]   # (Shape.project, .limits), rows
+    category: np.ndarray           # (R,) category of each rule (-1: the floor rule of a joint)
+    me: np.ndarray                 # (R,) the joint it moves
+    other: np.ndarray              # (R,) the joint it is measured against
+    normal: np.ndarray             # (R,) row of the heading frame its normal is (NORMAL_ROW)
+    sign: np.ndarray               # (R,) -1 where ``me`` is the category's second joint
+    weight: np.ndarray             # (R,) 1/2 where ``other`` moves too
+    margin: np.ndarray             # (R,) its shape's margin inside a level
+    lower: np.ndarray              # (R, levels) each level's lower edge (-inf for the first)
+    upper: np.ndarray              # (R, levels) and upper edge (inf for the last)
+    group: np.ndarray              # (R,) the joint group (``_groups``) it moves
+    scatter: np.ndarray            # (G, R) one-hot: the rules of each group
+
+    def bounds(self, levels: np.ndarray, now: np.ndarray, broken: np.ndarray,
+               floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(R, S) lowest and highest measurement each rule allows on each step: its level shrunk
+        by its margin (``_margin``), by at most a quarter of the level's width; a floor rule's
+        joint no lower than the floor or than it already is. ``now`` (S, K) the levels the
+        frames show before any move, ``broken`` (S,) the steps where one of them is not the
+        grid's, ``floor`` (P, S) the points' heights before any move."""
+        want = levels[:, self.category].T                                     # (R, S)
+        rows = np.arange(len(want))[:, None]
+        lo, hi = self.lower[rows, want], self.upper[rows, want]
+        quarter = np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf)
+        m = np.minimum(_margin(self.margin[:, None], now[:, self.category].T, want, broken[None]), quarter)
+        floor_rule = (self.category < 0)[:, None]
+        lo = np.where(floor_rule, np.minimum(floor[self.me], 0.0), lo + m)
+        hi = np.where(floor_rule, np.inf, hi - m)
+        for (_, limits), span in self.spans:       # into each projection's own terms
+            lo[span], hi[span] = limits(lo[span], hi[span])
+        return lo, hi
+
+    def moves(self, p: np.ndarray, lo: np.ndarray, hi: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """(3, R, S) how far each rule wants its joint moved on each step, the points being
+        p (3, P, S), lo and hi the limits ``bounds`` gives and normal (3, R, S)."""
+        d = p[:, self.me] - p[:, self.other]
+        out = np.empty_like(d)
+        for (project, _), rows in self.spans:
+            out[:, rows] = project(d[:, rows], lo[rows], hi[rows], normal[:, rows])
+        return out
 
 
-def _margin(margin: float, now: np.ndarray, levels: np.ndarray, broken: np.ndarray):
-    """(S,) the margin kept inside the level: all of it where the category's code is broken, a
-    share of it where the code holds on a step that moves anyway (``broken`` (S,): some code
-    of the step is), a hair where nothing on the step is broken, so such a step stays as it is."""
+def _margin(margin, now: np.ndarray, levels: np.ndarray, broken: np.ndarray):
+    """The margin kept inside the level: all of it where the category's code is broken, a
+    share of it where the code holds on a step that moves anyway (``broken``: some code of the
+    step is), a hair where nothing on the step is broken, so such a step stays as it is."""
     return np.where(now != levels, margin, np.where(broken, HELD * margin, HAIR))
 
 
@@ -167,45 +227,40 @@ HELD = 0.25                 # share of the margin kept inside a level that holds
 HAIR = 1e-6                 # inside a level on a step whose codes all hold (the measure's unit)
 
 
-@dataclass(frozen=True)
-class Layout:
-    """The rules of one shape that a codebook's rows give (the same for every grid)."""
-    shape: Shape
-    category: np.ndarray           # (R,) category of each rule
-    me: np.ndarray                 # (R,) the joint it moves
-    other: np.ndarray              # (R,) the joint it is measured against
-    sign: np.ndarray               # (R,) -1 where ``me`` is the category's second joint
-    axis: np.ndarray               # (R,) heading axis of a relative position
-    weight: np.ndarray             # (R,) 1/2 where ``other`` moves too
-    lower: np.ndarray              # (R, levels) each level's lower edge (-inf for the first)
-    upper: np.ndarray              # (R, levels) and upper edge (inf for the last)
-
-
 @lru_cache(maxsize=8)
-def _layouts(codebook: Codebook, parts: tuple[Limb, ...]) -> tuple[Layout, ...]:
-    group = _groups(parts)[1]
+def rule_table(codebook: Codebook, parts: tuple[Limb, ...]) -> RuleTable:
+    """The codebook's rows as rules on the limbs' joints (module doc), and a floor rule for
+    every moving joint (none goes under the floor, or lower than it already is)."""
+    groups, group = _groups(parts)
     width = int(codebook.sizes.max())
-    out = []
-    for measure, shape in SHAPES.items():
-        rows = []
-        for c in codebook.categories:
-            if c.type.measure != measure:
+    rows = []                      # (shape, category, me, other, normal, sign, weight, margin, lower, upper)
+    for c in codebook.categories:
+        shape = SHAPES.get(c.type.measure)
+        if shape is None:
+            continue
+        idx = [codebook.joint_names.index(j) for j in c.joints] + [-1]
+        cuts = np.asarray(c.type.cuts, np.float64)
+        lower = np.full(width, np.inf)
+        upper = np.full(width, np.inf)
+        lower[:len(cuts) + 1] = np.concatenate([[-np.inf], cuts])
+        upper[:len(cuts) + 1] = np.concatenate([cuts, [np.inf]])
+        for me, other, sign in ((idx[0], idx[1], 1.0), (idx[1], idx[0], -1.0)):
+            if me not in group or (other in group and group[other] == group[me]) or (other < 0 and sign < 0):
                 continue
-            idx = [codebook.joint_names.index(j) for j in c.joints] + [-1]
-            cuts = np.asarray(c.type.cuts, np.float64)
-            lower = np.full(width, np.inf)
-            upper = np.full(width, np.inf)
-            lower[:len(cuts) + 1] = np.concatenate([[-np.inf], cuts])
-            upper[:len(cuts) + 1] = np.concatenate([cuts, [np.inf]])
-            for me, other, sign in ((idx[0], idx[1], 1.0), (idx[1], idx[0], -1.0)):
-                if me not in group or (other in group and group[other] == group[me]) or (other < 0 and sign < 0):
-                    continue
-                rows.append((c.id, me, other, sign if shape.signed else 1.0, c.type.axis or 0,
-                             0.5 if other in group else 1.0, lower, upper))
-        if rows:
-            cols = list(zip(*rows))
-            out.append(Layout(shape, *(np.array(col) for col in cols)))
-    return tuple(out)
+            rows.append((shape, c.id, me, other, NORMAL_ROW.get(shape.normal, c.type.axis or 0),
+                         sign if shape.signed else 1.0, 0.5 if other in group else 1.0, shape.margin,
+                         lower, upper))
+    free = (np.full(width, -np.inf), np.full(width, np.inf))
+    rows += [(SHAPES["height"], -1, k, -1, NORMAL_ROW["up"], 1.0, 1.0, 0.0, *free) for k in sorted(group)]
+    kinds = [(r[0].project, r[0].limits) for r in rows]    # shapes that project alike share a call
+    order = list(dict.fromkeys(kinds))                                       # first seen first
+    rows = [r for _, r in sorted(zip(kinds, rows), key=lambda kr: order.index(kr[0]))]   # stable
+    kinds.sort(key=order.index)
+    names = ("category", "me", "other", "normal", "sign", "weight", "margin", "lower", "upper")
+    cols: dict[str, np.ndarray] = {n: np.array(c) for n, c in zip(names, list(zip(*rows))[1:])}
+    spans = tuple((f, slice(kinds.index(f), len(kinds) - kinds[::-1].index(f))) for f in order)
+    gid = np.array([group[int(k)] for k in cols["me"]])
+    return RuleTable(spans, **cols, group=gid, scatter=np.eye(len(groups))[gid].T.copy())
 
 
 def _groups(parts: tuple[Limb, ...]) -> tuple[list[tuple[int, ...]], dict[int, int]]:
@@ -213,30 +268,6 @@ def _groups(parts: tuple[Limb, ...]) -> tuple[list[tuple[int, ...]], dict[int, i
     the group of every moving joint."""
     groups = [(limb.mid,) for limb in parts] + [limb.carried for limb in parts]
     return groups, {k: g for g, members in enumerate(groups) for k in members}
-
-
-def build_rules(codebook: Codebook, levels: np.ndarray, now: np.ndarray, broken: np.ndarray,
-                parts: tuple[Limb, ...], floor: np.ndarray, basis: np.ndarray) -> list[Rules]:
-    """Every category that names a moving joint, as rules (module doc), grouped by shape;
-    ``now`` (S, K) the levels the frames show before any move, ``broken`` (S,) the steps where
-    one of them is not the grid's; ``floor`` (P, S) the points' heights before any move;
-    ``basis`` (S, 3, 3) each step's heading frame."""
-    out = []
-    for lay in _layouts(codebook, parts):
-        want = levels[:, lay.category].T                                      # (R, S)
-        rows = np.arange(len(want))[:, None]
-        lo, hi = lay.lower[rows, want], lay.upper[rows, want]
-        span = np.where(np.isfinite(hi - lo), (hi - lo) / 4, np.inf)
-        m = np.minimum(_margin(lay.shape.margin, now[:, lay.category].T, want, broken[None]), span)
-        out.append(Rules(lay.shape, lay.category, lay.me, lay.other, lay.weight, lo + m, hi - m,
-                         NORMALS[lay.shape.normal](basis, lay.axis, lay.sign)))
-    # and no moving joint under the floor (or lower than it already is)
-    moving = np.array(sorted(_groups(parts)[1]))
-    ones = np.ones(len(moving))
-    out.append(Rules(SHAPES["height"], np.full(len(moving), -1), moving, np.full(len(moving), -1), ones,
-                     np.minimum(floor[moving], 0.0), np.full(floor[moving].shape, np.inf),
-                     NORMALS["up"](basis, moving, ones)))
-    return out
 
 
 def bend_bounds(limb: Limb, levels: np.ndarray, now: np.ndarray, broken: np.ndarray, cuts,
@@ -269,22 +300,28 @@ class LimbSet:
                    np.array([i for _, i in fol], dtype=np.intp))
 
 
-def _keep_limbs(p: np.ndarray, ls: LimbSet, bend: Bounds, lengths: tuple[np.ndarray, np.ndarray],
-                held: np.ndarray) -> None:
-    """Each limb's end within its bend's reach of the root, then both bones at their lengths
-    (the middle joint about the root, the end with its followers about the middle), in place;
-    bend, lengths and ``held`` (ends that stay: the middle joint only swings about the
-    root-to-end axis there) are (n, S)."""
-    end0 = p[ls.end]
-    end = _shell(end0, p[ls.root], bend.lo, bend.hi, None)
-    mid = _shell(p[ls.mid], p[ls.root], lengths[0], lengths[0], None)
-    for _ in range(2):                  # onto the circle where both bones keep their lengths
-        mid = np.where(held[..., None], _shell(_shell(mid, end0, lengths[1], lengths[1], None),
-                                               p[ls.root], lengths[0], lengths[0], None), mid)
-    p[ls.mid] = mid
-    end = np.where(held[..., None], end0, _shell(end, mid, lengths[1], lengths[1], None))
-    p[ls.end] = end
-    p[ls.follower] += (end - end0)[ls.carrier]
+def _keep_limbs(p: np.ndarray, ls: LimbSet, reach: Bounds, lengths: tuple[np.ndarray, np.ndarray]) -> None:
+    """Each limb put back together, in place (p: (3, P, S)): its end within ``reach`` of the
+    root (its bend's range of root-to-end distances, within what the bones reach; all of it
+    where the end is held), then the middle joint where both bones (``lengths``: squared, (n, S)
+    each) keep their lengths, on the side the sweep moved it to (the two-bone closure: the bend
+    is then exactly the one the root-to-end distance gives)."""
+    root, end0 = p[:, ls.root], p[:, ls.end]
+    e = end0 - root
+    dist = _length(e)
+    want = _clip(dist, reach.lo, reach.hi)
+    u = e / np.maximum(dist, 1e-9)
+    moved = want != dist
+    if moved.any():
+        end = np.where(moved, root + u * want, end0)
+        p[:, ls.end] = end
+        p[:, ls.follower] += (end - end0)[:, ls.carrier]
+    a2, b2 = lengths
+    side = p[:, ls.mid] - root
+    side -= u * _dot(side, u)
+    x = (a2 - b2 + want * want) / (2 * np.maximum(want, 1e-9))
+    h = np.sqrt(np.maximum(a2 - x * x, 0.0)) / np.maximum(_length(side), 1e-9)
+    p[:, ls.mid] = root + u * x + side * h
 
 
 # ----------------------------------------------------------------------------------------------
@@ -293,9 +330,10 @@ def _keep_limbs(p: np.ndarray, ls: LimbSet, bend: Bounds, lengths: tuple[np.ndar
 
 @dataclass(frozen=True)
 class ConformConfig:
-    iterations: int = 8            # sweeps of averaged projections per round
-    rounds: int = 3                # solves, each giving up the worst contradicting rules
-    relax: float = 2.0             # over-relaxation of each sweep's mean move (averaged projections creep)
+    iterations: int = 8            # sweeps of averaged projections in the first round
+    later: int = 4                 # and in each later one (it goes on from the last round's joints)
+    rounds: int = 5                # rounds, each after the first without the worst contradicting rules
+    relax: float = 2.5             # over-relaxation of each sweep's mean move (averaged projections creep)
     tolerance: float = 1e-3        # m (or degrees) a rule may still be off when solved
 
 
@@ -319,66 +357,80 @@ def levels_of(frames: np.ndarray, codebook: Codebook) -> np.ndarray:
     static, sub = _static_part(codebook)
     m = measure_frames(np.asarray(frames, np.float32), sub)                  # (S, K')
     out = np.full((len(frames), codebook.num_categories), -1, np.int64)
-    for k, c in enumerate(static):
-        out[:, c.id] = c.type.quantize(m[:, k])
+    ids = np.array([c.id for c in static])
+    for g in sub.groups:                       # one quantize per threshold type
+        out[:, ids[g.columns]] = g.type.quantize(m[:, g.columns])
     return out
 
 
 def solve(codebook: Codebook, levels: np.ndarray, frames: np.ndarray, basis: np.ndarray,
-          parts: tuple[Limb, ...], frozen: np.ndarray, config: ConformConfig) -> np.ndarray:
+          parts: tuple[Limb, ...], frozen: np.ndarray, config: ConformConfig,
+          now: np.ndarray | None = None) -> np.ndarray:
     """(P, S, 3) displacements of the parser's points on the sampled frames (S, J, 3) that keep
-    the codes (module doc); ``frozen`` (len(parts), S) bool: limbs that stay on a step.
+    the codes (module doc); ``frozen`` (len(parts), S) bool: limbs that stay on a step; ``now``
+    the frames' levels where the caller has them (levels_of).
 
     Averaged projections: every sweep moves each joint group by the mean of what its violated
     rules ask, then puts the limbs back together. Where the rules contradict each other (the
-    fixed joints are not where the source had them), a round gives up each group's worst rule
-    on each step and solves again, so as many codes as possible hold rather than none quite."""
+    fixed joints are not where the source had them), each joint group's worst rule on each step
+    gives way and the next round goes on from where the last one left the joints, so as many
+    codes as possible hold rather than none quite. Each step is solved on its own (the rules
+    bind joints of one frame), so a round solves only the steps the last one left with a rule
+    off, and a step whose codes all hold is skipped."""
     points = points_of(np.asarray(frames, np.float64), codebook)
     p0 = np.concatenate([points, np.zeros((1,) + points.shape[1:])])         # the floor's origin last
-    s = p0.shape[1]
-    groups, group = _groups(parts)
-    still = np.concatenate([np.zeros_like(frozen), frozen])                   # (G, S): planted knees swing
-    now = levels_of(frames, codebook)
+    out = np.zeros_like(p0)
+    now = levels_of(frames, codebook) if now is None else now
     broken = ((now != levels) & (now >= 0)).any(axis=1)                       # (S,)
-    rules = build_rules(codebook, levels, now, broken, parts, p0[..., 1], basis)
+    table = rule_table(codebook, parts)
+    groups, group = _groups(parts)
+    moving = np.array(sorted(group))
+    moving_group = np.array([group[k] for k in moving])
     ls = LimbSet.of(parts)
-    lengths = (np.linalg.norm(p0[ls.mid] - p0[ls.root], axis=-1), np.linalg.norm(p0[ls.end] - p0[ls.mid], axis=-1))
-    bends = [bend_bounds(limb, levels[:, limb.category], now[:, limb.category], broken,
-                          codebook.categories[limb.category].type.cuts, p0)
-             for limb in parts]
-    bend = Bounds(np.where(frozen, 0.0, [b.lo for b in bends]), np.where(frozen, np.inf, [b.hi for b in bends]))
-    members = [np.array(m) for m in groups]
-    gid = [np.array([group[k] for k in r.me]) for r in rules]
-    scatter = [np.eye(len(groups))[g].T for g in gid]                          # (G, R) one-hot each
-    active = [~still[g] for g in gid]                                         # (R, S) each
-    owner = np.concatenate(gid)
-    owned = [np.flatnonzero(owner == g) for g in range(len(groups))]       # each group's rules
-    splits = np.cumsum([len(g) for g in gid])[:-1]
-    p = p0
-    for _ in range(config.rounds):
-        p = p0.copy()
-        for _ in range(config.iterations):
-            move = np.zeros((len(groups), s, 3))
-            count = np.zeros((len(groups), s))
-            for r, to, on in zip(rules, scatter, active):
-                d = (r.targets(p) - p[r.me]) * (r.weight[:, None] * on)[..., None]
-                move += np.einsum("gr,rsc->gsc", to, d)
-                count += to @ (on & (np.abs(d).max(-1) > 1e-6))
-            step = config.relax * move / np.maximum(count, 1)[..., None]
-            for g, m in enumerate(members):
-                p[m] += step[g][None]
-            _keep_limbs(p, ls, bend, lengths, frozen)
+    steps = np.flatnonzero(broken)
+    if not len(steps):
+        return out[:-1]
+    p0, frozen, basis, levels, now = p0[:, steps], frozen[:, steps], basis[steps], levels[steps], now[steps]
+    lo, hi = table.bounds(levels, now, np.ones(len(steps), bool), p0[..., 1])
+    normal = basis[:, table.normal].transpose(2, 1, 0) * table.sign[:, None]   # (3, R, S)
+    upper, lower = (np.linalg.norm(p0[ls.mid] - p0[ls.root], axis=-1), np.linalg.norm(p0[ls.end] - p0[ls.mid], axis=-1))
+    bends = [bend_bounds(limb, levels[:, limb.category], now[:, limb.category], np.ones(len(steps), bool),
+                         codebook.categories[limb.category].type.cuts, p0) for limb in parts]
+    # each end's allowed distance from its root: the bend's range (all of it where the end is
+    # planted), within what the two bones reach
+    reach = Bounds(np.clip(np.where(frozen, 0.0, [b.lo for b in bends]), np.abs(upper - lower), upper + lower),
+                   np.clip(np.where(frozen, np.inf, [b.hi for b in bends]), np.abs(upper - lower), upper + lower))
+    lengths = (upper * upper, lower * lower)
+    still = np.concatenate([np.zeros_like(frozen), frozen])                   # (G, S): planted knees swing
+    active = ~still[table.group]                                              # (R, S)
+    owned = [np.flatnonzero(table.group == g) for g in range(len(groups))]   # each group's rules
+    cols = np.arange(len(steps))           # the steps still being solved, into the arrays above
+    p0 = np.ascontiguousarray(p0.transpose(2, 0, 1))                         # (3, P, S) from here on
+    p = p0.copy()
+    for round_ in range(config.rounds):
+        on = active[:, cols]
+        share = table.weight[:, None] * on                                    # (R, S')
+        sub = (lo[:, cols], hi[:, cols], normal[:, :, cols])
+        limb_reach = Bounds(reach.lo[:, cols], reach.hi[:, cols])
+        limb_len = (lengths[0][:, cols], lengths[1][:, cols])
+        for _ in range(config.later if round_ else config.iterations):
+            d = table.moves(p, *sub) * share                                  # (3, R, S')
+            count = table.scatter @ (_dot(d, d) > 1e-12)                      # rules that move it (over 1 um)
+            step = table.scatter @ d * (config.relax / np.maximum(count, 1))  # (3, G, S')
+            p[:, moving] += step[:, moving_group]
+            _keep_limbs(p, ls, limb_reach, limb_len)
             if np.abs(step).max() < 1e-4:   # settled (0.1 mm)
                 break
-        res = np.concatenate([np.where(on, np.linalg.norm(r.targets(p) - p[r.me], axis=-1), 0.0)
-                              for r, on in zip(rules, active)])                   # (R, S)
-        if not (res > config.tolerance).any():
+        out[:, steps[cols]] = (p - p0[:, :, cols]).transpose(1, 2, 0)
+        res = np.where(on, _length(table.moves(p, *sub)), 0.0)               # (R, S')
+        off = (res > config.tolerance).any(axis=0)
+        if not off.any():
             break
         drop = np.zeros(res.shape, bool)
         for rows in owned:                 # each group's worst rule on each step gives way
-            if len(rows):
-                k = res[rows].argmax(axis=0)
-                worst = res[rows[k], np.arange(s)]
-                drop[rows[k], np.arange(s)] = worst > config.tolerance
-        active = [a & ~d for a, d in zip(active, np.split(drop, splits))]
-    return (p - p0)[:-1]
+            k = res[rows].argmax(axis=0)
+            worst = res[rows[k], np.arange(len(cols))]
+            drop[rows[k], np.arange(len(cols))] = worst > config.tolerance
+        active[:, cols] &= ~drop
+        cols, p = cols[off], p[:, :, off]    # the next round goes on from here, without those rules
+    return out[:-1]

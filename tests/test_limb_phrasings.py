@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from benchmarks.edits.cases import load_cases, validate_case
-from como_core.editing.interpret import spelling
+from como_core.editing.interpret import respelling as spelling
 from como_core.paths import shared_data
 
 PRACTICE = Path(__file__).parent / "fixtures" / "limb_practice.jsonl"
@@ -22,8 +22,6 @@ CASES = [json.loads(line) for line in PRACTICE.read_text().splitlines() if line.
 KNOWN_MISSES = {
     # "hes kinda hunching" is read as a tired mood, beside "stand tall" (a remark on the source)
     "practice-bend-13": "a remark on the source read as a mood",
-    # "the other one can chill": the other side of a clip where both hands wave alike
-    "practice-only-08": "'the other one' in a clip whose two sides act alike",
     # "the other stay at side": read as bringing parts together
     "practicec-only-03": "'stay at side' read as a gathering",
     # "no waving on the left": a side after "on the" is not read as a part
@@ -73,7 +71,7 @@ def test_respelling_is_said_and_never_explains_an_unknown_word(trajectory_walk):
     _, grid = trajectory_walk
     cb = codebook_named("trajectory")
     plan = interpret("bend the left elbwo a bit", grid, codebook=cb)
-    assert any("'elbwo' as 'elbow' (spelling)" in line for line in plan.summary)
+    assert any("'elbwo' (read as 'elbow')" in line for line in plan.summary)
     with pytest.raises(EditNotUnderstood, match="'windmil'"):
         interpret("raise the left hand like a windmil", grid, codebook=cb)
 

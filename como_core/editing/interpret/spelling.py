@@ -1,77 +1,146 @@
-"""Typos and stretched words, read as the word the tables know ("kness" → knees, "shoud" →
-should, "wavin" → waving, "waaay" → way, "alot" → a lot).
+"""Misspelt words read as the word of the tables they were meant to be ("straigten", "hault",
+"rigth", "ovr").
 
-Only a clause that would otherwise be refused is respelled, and a respelling is kept only when
-the respelled clause is understood whole; the plan says what it read each word as. So a word
-that is no typo of a table's word ("windmill", "cartwheel") is still refused, naming it.
+A word is corrected only when it is no English word (pyspellchecker's English list: "shirt" and
+"dancer" are words of their own, never "short" or "dance"), is none of the tables' own words,
+and one table word is closest to it (difflib's ratio, no tie) within one edit (a letter added,
+dropped, changed, or two swapped) from five letters on, two from LONG letters on; shorter words
+only with two letters swapped ("teh") or written without their vowels, as in chat ("ovr",
+"rght"). Anything else is left as it was, so the gate still names it.
 
-The lexicon is every word the interpreter's tables are written with (their source text: the
-patterns, exemplars, pose descriptions, stopwords), with the common inflections their
-patterns spell as groups ("wav(?:e|es|ed|ing)" gives wave, waves, waved, waving).
+The tables' words are read off the tables themselves (every word their patterns and exemplars
+spell), so a new row brings its words with it. The English list takes about half a second to
+load, so it loads when a word the tables lack first needs it (``load``), or in the background
+with the meaning matcher (``start``, the studio); until then misspellings stay as written.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
-import inspect
 import re
+from difflib import SequenceMatcher
+from types import ModuleType
 
-MIN_LENGTH = 5        # shorter words are respelled only when stretched ("sooo") or run together
-                      # ("alot"): "skid" is one letter from "skip", "slid" and "said"
-MAX_TRIES = 6         # respelled clauses tried, closest first
-RUN_ON = ("a", "in", "on", "at", "to")        # the small words typed onto the next ("backflip" is no typo)
-STRETCH = re.compile(r"([a-z])\1{2,}")          # a letter said three times or more
+from .lazy import LazyLoaded
+
+MIN_LETTERS = 5       # words this long may be one edit off
+LONG = 8              # ... and two edits from this many letters on
+SHORT_MIN = 3         # a word without vowels this long may be its table word's consonants
+# endings a pattern's stem takes ("rais(?:e|ing)", "slow(?:er|ly)?"): the word is the table's
+ENDINGS = ("", "s", "es", "ed", "d", "ing", "er", "ers", "ly", "e", "y", "ies", "ied")
+VOWELS = re.compile(r"[aeiou]")
+TIE = 0.005           # candidates this alike to the word are a tie: none is taken
+
+
+def _strings(value, seen: set) -> list[str]:
+    """Every string a table value holds (rows, tuples, dicts, dataclasses), once."""
+    if isinstance(value, str):
+        return [value]
+    if isinstance(value, re.Pattern):
+        return [value.pattern]
+    if id(value) in seen or isinstance(value, (int, float, bool, type(None), ModuleType)) or callable(value):
+        return []
+    seen.add(id(value))
+    if isinstance(value, dict):
+        return [s for k, v in value.items() for x in (k, v) for s in _strings(x, seen)]
+    if isinstance(value, (tuple, list, set, frozenset)):
+        return [s for x in value for s in _strings(x, seen)]
+    if dataclasses.is_dataclass(value):
+        return [s for f in dataclasses.fields(value) for s in _strings(getattr(value, f.name), seen)]
+    return []
 
 
 @functools.cache
-def lexicon() -> frozenset[str]:
-    """The words the tables are written with (see the module docstring)."""
-    from . import detectors, exemplars, moods, pace, poses, targets, timing, vocabulary
+def table_words() -> frozenset[str]:
+    """The words (and pattern stems) the interpreter's tables spell."""
+    from . import detectors, exemplars, interpreter, moods, pace, poses, targets, timing, vocabulary
 
-    words: set[str] = set(vocabulary.STOPWORDS)
-    for module in (vocabulary, timing, targets, moods, pace, detectors, poses, exemplars):
-        source = inspect.getsource(module)
-        words |= set(re.findall(r"[a-z]+", source))
-        for stem, ends in re.findall(r"\b([a-z]+)\(\?:([a-z|]+)\)\??", source):
-            words |= {stem + end for end in ends.split("|")}
-    return frozenset(w for w in words if len(w) > 1 or w in "ai")
-
-
-def _edits(word: str) -> set[str]:
-    """Every string one deletion, insertion, substitution or swap of neighbours away."""
-    letters = "abcdefghijklmnopqrstuvwxyz"
-    cuts = [(word[:i], word[i:]) for i in range(len(word) + 1)]
-    return ({a + b[1:] for a, b in cuts if b}
-            | {a + b[1] + b[0] + b[2:] for a, b in cuts if len(b) > 1}
-            | {a + c + b[1:] for a, b in cuts if b for c in letters}
-            | {a + c + b for a, b in cuts for c in letters})
+    seen: set = set()
+    modules = (vocabulary, targets, detectors, timing, moods, pace, poses, exemplars, interpreter)
+    text = " ".join(s for module in modules
+                    for name, value in vars(module).items() if name.isupper()
+                    for s in _strings(value, seen))
+    return frozenset(re.findall(r"[a-z]{2,}", text))
 
 
-def candidates(word: str, known: frozenset[str]) -> list[str]:
-    """What an unknown word may be a typo of, closest first (none for a known word or a number)."""
-    if word in known or not word.isalpha():
-        return []
-    found: list[str] = []
-    if STRETCH.search(word):                    # "waaay", "soooo", "reeeally"
-        found += [w for w in (STRETCH.sub(r"\1", word), STRETCH.sub(r"\1\1", word)) if w in known]
-        if not found:
-            found += candidates(STRETCH.sub(r"\1", word), known)[:1]
-    if len(word) >= 4:                          # "alot", "abit", "infront": a small word run on
-        found += [f"{word[:i]} {word[i:]}" for i in range(1, 3)
-                  if word[:i] in RUN_ON and word[i:] in known]
-    if len(word) >= MIN_LENGTH:
-        near = sorted(_edits(word) & known, key=lambda w: (w[0] != word[0], abs(len(w) - len(word)), w))
-        found += [w for w in near if len(w) >= MIN_LENGTH - 1]     # "elbos": elbow
-    return list(dict.fromkeys(found))
+def closest(word: str, found: set[str]) -> str | None:
+    """The one candidate most like ``word`` ("spred": "spread" over "speed"), None on a tie."""
+    ranked = sorted(((SequenceMatcher(None, word, w).ratio(), w) for w in found), reverse=True)
+    if not ranked or len(ranked) > 1 and ranked[0][0] - ranked[1][0] < TIE:
+        return None
+    return ranked[0][1]
 
 
-def respellings(text: str, known: frozenset[str] | None = None) -> list[tuple[str, list[tuple[str, str]]]]:
-    """The clause with its unknown words respelled, closest first: (text, [(typo, word)])."""
-    known = lexicon() if known is None else known
-    words = text.split()
-    options = [candidates(w, known)[:3] for w in words]
-    if not any(options):
-        return []
-    first = [o[0] if o else w for w, o in zip(words, options)]
-    tries = [first] + [first[:i] + [alt] + first[i + 1:] for i, o in enumerate(options) for alt in o[1:]]
-    return [(" ".join(t), [(w, f) for w, f in zip(words, t) if w != f]) for t in tries[:MAX_TRIES]]
+class Speller(LazyLoaded):
+    """Corrects the words the tables lack to the table word they were meant to be."""
+    thread_name = "speller"
+
+    def __init__(self):
+        super().__init__()
+        self._english = None
+
+    def _load(self) -> None:
+        from spellchecker import SpellChecker
+
+        self._english = SpellChecker(distance=1)
+
+    @staticmethod
+    def in_tables(word: str) -> bool:
+        from .vocabulary import STOPWORDS
+
+        return len(word) < SHORT_MIN or not word.isalpha() or word in STOPWORDS or word in table_words()
+
+    @staticmethod
+    def is_table_word(word: str) -> bool:
+        """A table word, or a table stem with one of its ENDINGS ("rais" + "e")."""
+        words = table_words()
+        return any(word.endswith(e) and word[:len(word) - len(e)] in words
+                   for e in ENDINGS if len(word) > len(e) + 2)
+
+    def is_english(self, word: str) -> bool:
+        """A word of the English list (loaded if need be): "pants" or "green" is no typo."""
+        self.load()
+        return self._english is not None and word in self._english
+
+    def correct(self, word: str, wait: bool = True) -> str | None:
+        """The table word ``word`` misspells; None when it is a word, or unclear. The English
+        list is loaded when first needed (``wait``), else started in the background."""
+        if self.in_tables(word):
+            return None
+        self.load() if wait else self.start()
+        english = self._english
+        if not self.ready or english is None or word in english:
+            return None
+        if len(word) >= MIN_LETTERS:
+            found = {w for w in english.edit_distance_1(word) if w in english and self.is_table_word(w)}
+            if not found and len(word) >= LONG:
+                found = {w for w in english.edit_distance_2(word) if w in english and self.is_table_word(w)}
+            return closest(word, found)
+        swapped = {word[:i] + word[i + 1] + word[i] + word[i + 2:] for i in range(len(word) - 1)}
+        found = {w for w in swapped if self.in_tables(w) and w in english}   # "teh", "adn"
+        if found:
+            return closest(word, found)
+        if VOWELS.search(word[1:]) is None:        # "ovr", "rght": the vowels left out
+            found = {w for w in table_words() if len(w) <= len(word) + 3 and w[0] == word[0]
+                     and VOWELS.sub("", w) == VOWELS.sub("", word) and w in english}
+            return closest(word, found)
+        return None
+
+    def correct_text(self, text: str, wait: bool = True) -> tuple[str, list[tuple[str, str]]]:
+        """``text`` with its misspelt words replaced, and the (written, read) pairs."""
+        fixed: list[tuple[str, str]] = []
+
+        def one(m: re.Match) -> str:
+            right = self.correct(m[0], wait)
+            if right is None:
+                return m[0]
+            fixed.append((m[0], right))
+            return right
+
+        return re.sub(r"[a-z]+", one, text), fixed
+
+
+@functools.lru_cache(maxsize=1)
+def shared_speller() -> Speller:
+    return Speller()

@@ -108,9 +108,10 @@ DIRECTIONS: tuple[Direction, ...] = (
               _LOWER),
     Direction("spread", r"wider|further apart|farther apart", "comparative", _SPREAD),
     Direction("spread", r"spread(?:s|ing)?|apart|wide|open|widen(?:s|ed|ing)?"
-              r"|out (?:to (?:the|both|either) sides?|sideways)|sideways", "verb", _SPREAD),
+              r"|out (?:to (?:the|both|either) sides?|sideways)|sideways"
+              r"|(?<=elbow )out|(?<=elbows )out", "verb", _SPREAD),
     Direction("bring together", r"closer|narrower|nearer", "comparative", _GATHER),
-    Direction("bring together", r"together|close|narrow|join", "verb", _GATHER),
+    Direction("bring together", r"together|close|closed|narrow|join", "verb", _GATHER),
     Direction("move forward", r"out (?:in front|ahead|forwards?)|forwards?|in front|(?:out )?front|ahead",
               "verb",
               _FORWARD),
@@ -185,7 +186,7 @@ ACTING_PART = r"(?= (?:arm|hand|leg|foot|elbow|knee|wrist)s?\b)"
 ACTING_DIRECTIONS = (("raise", r"rais(?:ed|ing)|lift(?:ed|ing)|uplifted"),)
 
 # "raise the arms to shoulder height", "level with the head": where the hand goes up or down to
-HEIGHT = (r"(?:(?:up|down) )?(?:to|at|until|till) (?:about |around |roughly )?(?:the |your |his |her )?"
+HEIGHT = (r"(?:(?:up|down) )?(?:(?:to|at|until|till) )?(?:about |around |roughly )?(?:the |your |his |her )?"
           r"(?P<h>shoulder|head|chest|waist|hip|eye|belly|stomach)s? (?:height|level|high)"
           r"|(?:level|even) with (?:the |your |his |her )?(?P<h2>shoulder|head|chest|waist|hip|eye)s?")
 
@@ -226,8 +227,9 @@ STRENGTHS = (
              rf"(?:{_SMALL_UNIT})|(?:a |the )?(?:very )?(?:slight|gentle|subtle|mild|small)(?= \w+)"
              r"|(?:ever so |very |just )?slightly|somewhat|mildly|marginally|(?:just |only )?barely|a little"
              rf"|half as {_AS_FAR}|a little less|lil"),
-    ("strong", r"a (?:good|fair|big|huge|great|whole|decent) (?:bit|deal|amount|lot|chunk)"
-               r"|deep(?:ly)?|fully|very|much|a lot|lots|loads|tons|heaps|far|really|way|completely"
+    ("strong", r"a (?:good|fair|big|huge|great|whole|decent) (?:bit|deal|amount|lot|chunk)|a (?:whole )?bunch"
+               r"|deep(?:ly)?|fully|very|much|a lot|a ton|lots|loads|tons|heaps|far|really|way|completely"
+               r"|extra|incredibly|hella|mega"
                r"|all the way|extremely|totally|hugely|massively|super|properly|seriously|real(?= \w+)"
                r"|max(?:imum|imally|ed out)?|to the max|as (?:much|far|high|low|deep|wide) as"
                r" (?:possible|(?:he|she|they|it|you) (?:can|could))"
@@ -381,12 +383,22 @@ CLAUSE_VERBS = (r"rais(?:e|es)|lift(?:s)?|lower(?:s)?|drop(?:s)?|bend(?:s)?|stra
 # named part, take it away; with a walk or run, or alone ("stop at the end"), stop (STOP).
 STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 # Chat shorthand, written out before anything else reads the text (pattern, replacement).
-_INITIAL = r"(?= (?:hand|arm|leg|foot|knee|elbow|shoulder|hip|side|one|wrist)s?\b)|(?<=not )(?:the )?{}(?!\s*\w)"
-SHORTHAND = (
-    # "L arm", "R hand only", "L hand not R": the sides' initials (jargon)
-    (r"\bl\b" + _INITIAL.format("l"), "left"), (r"\br\b" + _INITIAL.format("r"), "right"),
-    (r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
-             (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"))
+SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
+             (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"),
+             # a side by its letter before a part ("R hand", "l/r arm"), as rigs name joints
+             (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "right"),
+             (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "left"),
+             # ... and after "not" ending a phrase ("L hand not R")
+             (r"(?<=not )(?:the )?r\b(?!\s*\w)", "right"), (r"(?<=not )(?:the )?l\b(?!\s*\w)", "left"),
+             # contractions typed without their apostrophe ("hes waving", "its too quick")
+             (r"([a-z])\1{2,}", r"\1"),                 # "slooow", "wayyy": the letter once
+             (r"\b(he|she|that|what)s\b", r"\1 s"),
+             (r"\bits\b(?= (?:too|so|very|way|really|kinda|kind of|a bit|a little|not|just|like"
+              r"|\w+ing|\w+in)\b)", "it s"),
+             (r"\bfwd\b", "forward"), (r"\bbwd\b|\bbkwd\b", "backward"), (r"\b(?:bc|cuz|coz)\b", "because"),
+             # terse notes: "stick em up", "R hand IK'd to the head", "hand -> head", "jump at end"
+             (r"\bem\b", "them"), (r"\bik(?: d|ed|ing)?\b", " "), (r"-+>|=>", " to "),
+             (r"\b(at|in|near|towards?|by|from) (start|beginning|end|middle)\b", r"\1 the \2"))
 # "take the kick out": a verb's particle after its object, put before it ("take out the kick")
 PARTICLE_VERB = (r"\b(?P<verb>tak(?:e|es|ing)|cut(?:s|ting)?)(?P<object>(?: (?:the|his|her|that|this|a))?"
                  r" \w+(?: \w+)?) (?P<particle>out|away|off)\b(?=\s*(?:$|[,;.]|and\b|then\b|but\b))")
@@ -395,12 +407,11 @@ ACTION_NOUNS = r"wav\w*|bow\w*|kick\w*|clap\w*|jump\w*|hop\w*|punch\w*|squat\w*|
                r"|lift\w*|swing\w*|danc\w*|crouch\w*"
 # "a quick hop", "a slow bow": how the action looks, not a speed edit of the window
 MANNER = rf"(?:quick|fast|slow|rapid|brief|short|tiny|small|big|sudden)\w*(?= (?:{ACTION_NOUNS})\b)"
-REMOVE = (r"no longer|no (?=\w+ing\b)|no(?= (?:wave|raise|kick|bow|clap|jump|hop|punch|squat|lift|swing)s?$)"
-          r"|quit|ceas(?:e|es|ing)|don t|dont"
+REMOVE = (rf"no longer|no (?=\w+ing\b)|no (?=(?:more )?(?:{ACTION_NOUNS})\b)|quit|ceas(?:e|es|ing)|don t|dont"
           r"|do not|does not|doesn t|without|no more|leave out|give up"
           r"|(?:get|gets|got|getting) rid of|tak(?:e|es|ing) (?:out|away|off)|eliminat\w*|omit\w*"
           r"|ditch\w*|scrap\w*|cancel\w*|los(?:e|es|ing)|erase\w*"
-          r"|shouldn t|should not|must not|mustn t|never|won t|will not|wouldn t|would not"
+          r"|shouldn ?t|should not|must not|mustn ?t|never|won t|will not|wouldn ?t|would not|doesnt"
           r"|(?:any ?more|any longer)$|(?<=\w )(?:still|motionless)$"
           rf"|drop(?:s|ped|ping)?(?= (?:(?:the|his|her|that|all the|any) )?(?:\w+ )?(?:{ACTION_NOUNS})\b)")
 # Stopping the whole body: the trajectory stands still and the feet plant (targets.py).
@@ -410,7 +421,34 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
         r"|come(?:s)? to (?:a )?(?:complete |full |dead |total )?(?:stop|halt|standstill|rest)"
         r"|stand(?:s|ing)? still"
         r"|stop(?:s|ped|ping)? (?:and )?stand(?:s|ing)?(?: still)?|stay(?:s)? (?:in place|put)"
-        r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place")
+        r"|standstill|stand(?:s|ing)? in place|stop(?:s|ped|ping)? in place"
+        # a stop said with its manner: "hard stop", "a full stop", "an abrupt stop"
+        r"|(?:an? )?(?:hard|full|complete|total|sudden|abrupt|clean|quick|proper) stop"
+        # motion denied: "not move anymore", "without moving", "no moving", "don't budge"
+        # (a part named after it moves no more: "don't move the left arm" takes its motion away)
+        r"|(?:not|never|don t|dont|do not|does not|doesn t|without|no) "
+        r"(?:\w+ )?(?:mov(?:e|es|ing)|budg(?:e|es|ing)|stir(?:s|ring)?)"
+        r"(?! (?:(?:the|his|her|its|their|both|left|right) )*(?:arms?|hands?|legs?|feet|foot|head|knees?|elbows?"
+        r"|torso|wrists?|shoulders?|hips?))"
+        r"(?: (?:any ?more|any longer|at all|again|more|after ?wards?|from (?:the|that|this) (?:spot|place)))?"
+        # standing where it is: "stand there", "stay there", "stay on the spot", "keep still"
+        r"|(?:stand(?:s|ing)?|stay(?:s|ing)?|wait(?:s|ing)?|remain(?:s|ing)?) (?:right )?(?:there|around|idle)"
+        r"|stay(?:s|ing)? (?:on|in|at) the (?:same )?(?:place|spot)"
+        r"|(?:keep(?:s|ing)?|hold(?:s|ing)?|remain(?:s|ing)?|be|stay(?:s|ing)?) (?:still|motionless|stationary)"
+        r"|motionless|stationary|(?:go(?:es)? |stay(?:s)? |be |an? )?idle(?: (?:pose|stance|loop))?"
+        r"|plant(?:s|ed|ing)?(?: (?:the |both )?feet)? (?:and )?(?:stay|stays|stand|stands|stop|stops)"
+        r"(?: (?:put|there|still))?|(?:the |both )?feet planted|plant(?:s|ed|ing)? (?:the |both )?feet"
+        # never under way, planted, feet that stay on the floor
+        r"|plant(?:s|ed|ing)? (?:him|her|them|it) (?:on the spot|in place|there|down|to the (?:spot|floor|ground))"
+        r"|(?:the |both )?feet (?:don t|do not|never|won t|shouldn t) leave the (?:floor|ground)"
+        r"|(?:the |both )?feet (?:locked|glued|nailed|stuck|fixed)(?: (?:to|on) the (?:floor|ground))?"
+        r"|lock(?:s|ed|ing)? (?:the |both )?feet"
+        r"|blend(?:s|ed|ing)? (?:in)?to (?:an? |the )?(?:idle|stand(?:ing)?|rest)"
+        r"|stop(?:s|ped|ping)? (?:him|her|them|it) (?:dead|short|in (?:the|his|her|their|its) tracks)"
+        r"|in (?:the|his|her|their|its) tracks"
+        # game engines: the root's motion zeroed
+        r"|(?:zero|kill|lock|freeze|no|stop|remove) (?:the )?root"
+        r"(?: (?:motion|velocity|movement|translation|speed))?")
 
 # Words that change what an edit means (issue 10, class 1): each is read, never ignored.
 #   instead: the named part takes the action, the part that did it stops;
@@ -458,6 +496,27 @@ PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|
          r"|(?:a |an )(?:short |brief |little |quick |small )?rest)"
          r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
+PAUSE = PAUSE.replace("freez(?:e|es|ing)", "freez(?:e|es|ing)(?! cold)")    # "freezing cold": a mood
+# "he never gets going": a stop over the whole clip
+NEVER_STARTS = (r"(?:never|doesn t|does not|don t|do not|won t) (?:gets?|get) (?:going|moving|started)"
+                r"|never (?:starts|begins|sets off) (?:walking|moving|running|to walk|to move|off)?")
+# "insert a 1 s hold mid-take": a hold said as a noun (its duration read before it)
+PAUSE += r"|(?:(?<=a )|(?<=an )|(?<= s )|(?<=sec )|(?<=second ))(?:hold|freeze)\b"
+# a clause that says the motion goes on as it was ("then resume the walk", "let the last third
+# play as it is", "rest at normal speed"): what stays, no edit of its own
+CONTINUES = (r"(?:then |and )?(?:resum(?:e|es|ed|ing)|continu(?:e|es|ed|ing)|carr(?:y|ies|ied) on"
+             r"|keep(?:s)? (?:on )?going|go(?:es)? on|mov(?:e|es) on|get(?:s)? going again"
+             r"|(?:start|starts|begin|begins) (?:moving |walking |running )?again"
+             r"|after(?: that)?(?: (?:he|she|they|it))? (?:walk|walks|run|runs|move|moves|goes) (?:again|on)"
+             r"|(?:walk|walks|run|runs|move|moves) (?:on|again)"
+             r"|(?:let )?(?:it )?play(?:s)? (?:as (?:it )?is|normally|as before|on|out)|as (?:it )?(?:is|was)|as before"
+             r"|(?:at )?(?:the )?(?:normal|regular|original|usual|same) (?:speed|pace|tempo|timing)|at 1 ?x"
+             r"|unchanged|untouched|as normal)")
+# "and holds it for a beat", "hold till end": the stop said before it, held (no edit of its own
+# after a stop or a pause); alone ("hold pose at end") a stop
+HOLD_IT = (r"hold(?:s|ing)?(?: (?:it|that|this|there|on|(?:the |that |this )?(?:pose|position|posture|stance)))?"
+           r"(?: (?:still|steady|there))?(?: like a (?:statue|stone|rock|mannequin|photo))?"
+           r"|(?:freeze|stay|stand) like a (?:statue|stone|rock|mannequin)")
 PAUSE_SECONDS = 1.0          # a pause with no "for N seconds"
 # where it already is: "wait a bit on the spot" (no edit of its own; "stay in place" is a STOP)
 IN_PLACE = r"on the spot|in place|where (?:he|she|they|it) (?:is|are|stands?)"
@@ -474,12 +533,16 @@ THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|a
             r" (?:alone|as (?:it|they) (?:is|are|was|were)|untouched|unchanged|the same|be)"
             # "nothing else changes", "don't touch anything else": the same, said the other way
             r"|(?:(?:but|and) )?nothing else(?: (?:changes?|moves?|should (?:change|move)))?"
-            r"|(?:don t|dont|do not) (?:change|touch|move) anything else")
+            r"|(?:don t|dont|do not) (?:change|touch|move) anything else"
+            r"|(?:(?:but|and) )?(?<!to )(?<!a )(?:the )?rest(?: of (?:the |its )?(?:timing|clip|motion|it))?"
+            r"(?= (?:at|in|untouched|unchanged|as|the same|normal)\b)"
+            r"|rest(?: of (?:the )?(?:body|clip|motion))? (?:as (?:it )?is|unchanged|untouched|the same|alone)")
 # the user's selection named in words ("slower in these frames"): the selection says where
 SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selected|the marked)"
             r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here"
-            r"|(?:(?:in|on|for|over) )?(?:the |this )?(?:bit|part|section|frames|range|clip)"
-            r" (?:i|you|we) (?:selected|picked|marked|chose|highlighted)"
+            r"|(?:(?:in|for|over|during|across) )?(?:the )?(?:frames?|part|bit|section|steps?|range)"
+            r" (?:i|you|we) (?:highlighted|selected|marked|picked|chose|painted)"
+            r"|(?:(?:in|for|over|during|across) )?the highlighted (?:frames?|part|bit|section|steps?|range)"
             r"|(?:(?:on|in|for|over|from) )?(?:frames?|fr) \d+(?: (?:to|through|thru|until))? \d+")
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
 
@@ -494,6 +557,15 @@ UNSUPPORTED = (
      "there are no codes for the face, the gaze or the head's turn (the head only goes up or down)"),
     (r"distance|longer strides?|shorter strides?|across the room",
      "travelled distance and stride length are not codes (the decoder infers them)"),
+)
+
+# Details of a pose the codes cannot state and that leave the rest of it as said ("arms in a T,
+# palms down"): read, noted as not done, the rest of the clause edited (unlike UNSUPPORTED,
+# whose words stop the meaning matcher from explaining the clause)
+DETAILS = (
+    (r"(?:with )?(?:the )?palms? (?:(?:facing|turned|pointing) (?:down|up|forwards?|out|in|each other"
+     r"|(?:to )?the (?:floor|ground|front|sky|ceiling))(?:wards?)?|down(?:wards?)?)",
+     "the palms' turn (there are no codes for the hand's orientation)"),
 )
 
 # A thesaurus for the words the tables read: (pattern, the words it means), applied in order to
@@ -523,7 +595,7 @@ SYNONYMS = (
     # "first 2 sec": the first seconds
     (r"(?<!the )(first|last)(?= \d+ ?(?:s|sec|secs|seconds?)\b)", r"the \1"), (r"secs?", "seconds"),
     # contractions typed without the apostrophe: "hes", "theyre" (a subject and its verb)
-    (r"hes", "he s"), (r"shes", "she s"), (r"theyre", "they re"), (r"thats", "that s"), (r"im", "i m"),
+    (r"theyre", "they re"), (r"im", "i m"),
     (r"rn|right now", ""),
     # a learner's comparative: "more high", "more big" (the comparative itself)
     (r"more high", "higher"), (r"more low", "lower"), (r"more (?:wide|open)", "wider"), (r"more big", "bigger"),
@@ -571,11 +643,15 @@ SYNONYMS = (
     (r"(?:the )?(?:lower back|small of the back)", "the back"),
     (r"clasp(?:s|ed|ing)?(?= (?:the |both )?hands (?:together |in front))", "join"),
     (r"dangl(?:e|es|ed|ing)", "hang"),
+    (r"(?<=hand )flat(?= (?:on|against|over)\b)|(?<=hands )flat(?= (?:on|against|over)\b)", ""),   # a hand flat on ...
     (r"held", "hold"),
     (r"(?:stick|shove|stuff|jam)(?:s|ed|ing)?(?= (?:the|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",
      "put"),
     (r"squeez(?:e|es|ed|ing)|pinch(?:es|ed|ing)?|squish(?:es|ed|ing)?", "bring"),
+    (r"(?:past|beyond|wider than|more than|over|outside) (?:the )?(?:shoulder|hip)s? (?:width|wide)(?: apart)?",
+     "wide apart"),
     (r"(?:shoulder|hip)s? (?:width|wide)(?: apart)?", "apart"),
+    (r"two (?=(?:hands|feet|arms|legs|knees|elbows|fists|palms)\b)", "both "),   # "with two feet"
     (r"stances?", "feet"),
     (r"shoulder high", "to shoulder height"),      # a height: HEIGHT reads it (targets.HEIGHTS)
     (r"(?:space|room|distance|spacing) (?=between)", "gap "),
@@ -585,7 +661,25 @@ SYNONYMS = (
      r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+    # "the last second or two": the longer span
+    (r"(?:a |one )?(second|sec) or two", "2 seconds"), (r"(\d+) or (\d+) (seconds?|secs?|s|frames?)", r"\2 \3"),
+    # a comparative said with "more" ("swing the arms more big"): the "more" alone says it
+    (r"more (?:big|large|huge)|(?<=swing )(?:bigger|larger)|(?<=swings )(?:bigger|larger)", "more"),
 )
+
+# Words that only carry the conversation (politeness, hesitation, chat): the meaning matcher
+# reads a clause without them (they dilute its likeness to the exemplars)
+DISCOURSE = frozenset("""
+please pls plz kindly thanks thank thx ok okay okey alright hey hi um umm uh uhh uhm erm er hmm hm
+yeah yep yo ya mate actually basically kinda sorta maybe perhaps possibly lol lmao haha hehe tbh
+imo imho btw fyi idk omg
+""".split())
+
+# The frame a request comes in ("could you make him ...", "he should ...", "i d like him to ...",
+# read as "please him to"): the meaning matcher reads the edit without it, as the exemplars say it
+REQUEST = (r"^(?:(?:(?:can|could|would|will) you|please|so|just|now) )*"
+           r"(?:(?:make|have|let|get) (?:him|her|them|the (?:person|character|figure|guy|man|woman))"
+           r"(?: to)? |(?:him|her|them) to |(?:he|she|they) (?:should|must|needs? to|has to|can|could|would) )?")
 
 # Words that carry no edit of their own.
 STOPWORDS = frozenset("""
@@ -608,4 +702,6 @@ basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx h
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which
 must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto than
-""".split())
+omg idk btw tbh imo fyi xd pleeease pleease sth smth might may yay woohoo wow
+afterwards afterward thereafter
+""".split()) | DISCOURSE

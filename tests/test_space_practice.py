@@ -1,0 +1,54 @@
+"""Poses, contacts, spreads and added/removed actions in voices unlike the team's (terse game-dev
+notes, a non-native speaker, a chatty hobbyist), written before tuning and judged on the edited
+motion's joints by the edit benchmark's own harness and checks, on Bandai takes from the shared
+data (tests/fixtures/edits/practice_space.jsonl; `benchmarks/bench_practice.py` runs them all).
+
+practice_space_mechanisms.jsonl was written after tuning, in our own words, to pin the
+mechanisms added for them: a clause per side ("..., the other on the hip"), a trailing "hold
+it", a pose that places both arms differently (a dab), a bend over to reach the toes, a held
+pose that leaves out the swing, the palms' turn noted and the rest done.
+
+The cases listed in ``OPEN`` are not asserted: they still refuse on words that are not this
+table's (a hedge, a typo, a trailing reason), the refusal gate's work; each says which word.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from benchmarks.bench_practice import load_practice
+from benchmarks.edits.harness import BenchConfig, Editor, run_case
+
+FIXTURES = Path(__file__).parent / "fixtures" / "edits"
+PRACTICE = FIXTURES / "practice_space.jsonl"
+MECHANISMS = FIXTURES / "practice_space_mechanisms.jsonl"
+OPEN = {
+    "space-pose-01": "'full' (the full clip)", "space-pose-02": "'must'",
+    "space-pose-04": "typos: 'streched', 'infront', 'zombi'", "space-pose-11": "'must'",
+    "space-pose-16": "'big'", "space-contact-04": "'hungry', 'lol' (a reason)",
+    "space-contact-08": "'loud' (a reason)", "space-spread_close-02": "'togehter' (a typo)",
+    "space-spread_close-03": "'must'", "space-spread_close-08": "'teh' (a typo)",
+    "space-spread_close-10": "'must'",
+    "space-add_remove-03": "'just keep the arm down': which arm (the waving one)",
+}
+CASES = [c for c in load_practice(PRACTICE) + load_practice(MECHANISMS) if c["id"] not in OPEN]
+pytestmark = pytest.mark.usefixtures("one_thread")
+
+
+@pytest.fixture(scope="module")
+def editor(shared_data):
+    return Editor(BenchConfig(split="practice"))
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c["id"] for c in CASES])
+def test_practice_phrasing_realized_on_the_joints(editor, case):
+    rec = run_case(editor, case)
+    failed = [c for c in rec.get("checks", []) if not c["ok"]]
+    assert rec["passed"], (case["instruction"], rec.get("reason"), failed, rec.get("plan"))
+
+
+def test_the_open_cases_are_cases_of_the_file():
+    ids = {c["id"] for c in load_practice(PRACTICE)}
+    assert set(OPEN) <= ids
