@@ -71,9 +71,11 @@ OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
 # a bus", "as if greeting a friend"): it moves nothing the way a held sword would
 GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|beckon\w*"
-                        r"|call\w* (?:out )?to|wav\w* (?:at|to|down|over)|cheer\w* (?:for|on))\b")
+                        r"|call\w* (?:out )?to|wav\w* (?:at|to|down|over)|cheer\w* (?:for|on)"
+                        r"|get\w* (?:\w+ )?attention|attract\w*|catch\w* (?:\w+ )?eye)\b")
 # (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
-INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
+INDEFINITE = frozenset("someones somebodys anyones everyones "
+                       "someone somebody anyone anybody everyone everybody something anything "
                        "everything nothing nobody".split())
 # a reason given after the edit ("... for balance", "... so nobody hears him", "..., it feels
 # sluggish"): it says why, not what, and is set aside when the rest is an edit of its own

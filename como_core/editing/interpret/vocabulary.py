@@ -386,8 +386,8 @@ STOP_VERB = r"stop(?:s|ped|ping)?(?: (?:moving|doing))?"
 SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "), (r"\bn\b", "and"),
              (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bthx\b", "thanks"),
              # a side by its letter before a part ("R hand", "l/r arm"), as rigs name joints
-             (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "right"),
-             (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle)s?\b)", "left"),
+             (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle|side)s?\b)", "right"),
+             (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle|side)s?\b)", "left"),
              # ... and after "not" ending a phrase ("L hand not R")
              (r"(?<=not )(?:the )?r\b(?!\s*\w)", "right"), (r"(?<=not )(?:the )?l\b(?!\s*\w)", "left"),
              # contractions typed without their apostrophe ("hes waving", "its too quick")
