@@ -100,6 +100,8 @@ CONTEXT = re.compile(r"^(?:(?:and|but|so|because|cause|coz|cuz) )?"
 REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|were|would|will|d|ll"
                     r"|just|kinda|really|looks?|feels?|seems?|reads?|gets?|goes|go))+ \w+(?: \w+)*$"
                     r"|\b(?:feels|looks|seems)(?: \w+){1,3}$")
+# a statement before the edit that says why, joined by "so" ("he's proud, not sorry, so barely tip")
+LEAD_REASON = re.compile(r"^(?:he|she|they|it|i|we) (?:s|is|re|are|m|am|was|were|feels?|looks?)\b.*?\bso (?=\w)")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
@@ -594,7 +596,8 @@ class Interpreter:
         a.degrees = angle
         a.amount = amount
         if height is not None and not a.directions:      # "R hand up to shoulder height": raised to it
-            a.directions = [(V.VERB_DIRECTIONS["raise" if T.HEIGHTS[height][1] > T.HEIGHT_LOW else "lower"], "verb")]
+            up = T.HEIGHTS[height][1] > T.HEIGHT_LOW or all(m.part.name == "knee" for m in a.moving)
+            a.directions = [(V.VERB_DIRECTIONS["raise" if up else "lower"], "verb")]
         if angle is not None and not a.directions and any(
                 m.part.name in V.HINGE_PARTS for m in a.moving):
             a.directions = [(V.VERB_DIRECTIONS["bend"], "verb")]    # "elbows at 90": bent to it
@@ -743,6 +746,16 @@ class Interpreter:
                 c = self.aside(r.again(rest), grid, selection, matcher, prefix, wait)
             if c is not None and not c.prefix and (kinds is None or c.kind in kinds):
                 c.r.understood.append(f"'{m[0]}' (set aside: it says why or how it feels)")
+                return c
+        # "he's proud, not sorry, so barely tip from the waist": a statement first, then the edit
+        m = LEAD_REASON.match(r.text)
+        if m is not None and m.end() < len(r.text):
+            try:
+                c = self.clause_once(r.again(r.text[m.end():]), grid, selection, matcher, prefix, wait)
+            except EditNotUnderstood:
+                return None
+            if not c.prefix:
+                c.r.understood.append(f"'{m[0].strip()}' (set aside: it says why)")
                 return c
         return None
 
@@ -1592,8 +1605,11 @@ class Interpreter:
             self.bend_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
-        if c.a.height is not None:
+        knee_up = c.a.height in T.KNEE_HEIGHTS and all(m.part.name == "knee" for m in c.a.moving)
+        if c.a.height is not None and not knee_up:
             self.height_goals(c)
+        elif knee_up:                    # "right knee up to hip height": the knee lifted (the pose)
+            steps += self.direction_pose(c)
         elif not c.a.contacts and (not comparative or self.narrow_for_pose(c)):
             pose = self.pose_of_directions(c.a)
             if pose is not None and self.on_each_step(c, pose):

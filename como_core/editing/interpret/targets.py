@@ -193,6 +193,8 @@ HEIGHTS = {"shoulder": (0.0, 0.0, 0.55), "eye": (0.0, 0.2, 0.5), "head": (0.0, 0
            "chest": (0.0, -0.15, 0.52), "belly": (0.0, -0.3, 0.45), "stomach": (0.0, -0.3, 0.45),
            "waist": (0.0, -0.38, 0.38), "hip": (0.0, -0.42, 0.33)}
 HEIGHT_WITHIN = 0.10
+# a knee lifted "to hip / waist height" is the thigh up level: the leg lifted, no hand height
+KNEE_HEIGHTS = ("hip", "waist", "belly", "stomach")
 HEIGHT_LOW = -0.4     # a height said with no verb raises the hand to it, unless it is this low (the hip)
 # "a bit higher": how far past the source's a weak comparative moves a three-level position
 SLIGHTLY = {"relpos_y": 0.12, "relpos_x": 0.12, "relpos_z": 0.12}
