@@ -580,6 +580,19 @@ SYNONYMS = (
     (r"(?:only |just )?(?:half ?way|part ?way|part of the way|half of the way|partially) up", "up to shoulder height"),
     (r"sink(?:s|ing)?(?: down)?(?: (?:into|in|on))?(?= the (?:knees|legs)\b)", "bend"),
     (r"(?:(?<=swap )|(?<=switch )|(?<=flip ))(?:l r|l and r|r l|r and l|left right|right left)", "sides"),
+    # one gait in place of another is its pace (a run plays a walk's steps twice as fast; the
+    # codebook has no run of its own): "don't walk it, run it", "jog it instead of walking"
+    (r"(?:but )?(?:don t|dont|do not|no|not|instead of|rather than|stop) (?:the )?walk(?:ing|s)?(?: it)?,? (?:but )?"
+     r"(?:he )?"
+     r"(?:must |should |has to |can |could )?(?:to )?(?:just )?(?:run|jog|sprint)(?:s|ning|ging)?(?: it)?(?: instead)?"
+     r"|(?:run|jog|sprint)(?:s|ning|ging)?(?: it)? (?:instead of|rather than|not) (?:the )?walk(?:ing|s)?(?: it)?",
+     "twice as fast"),
+    (r"(?:but )?(?:don t|dont|do not|no|not|instead of|rather than|stop) (?:the )?(?:run|jog|sprint)(?:s|ning|ging)?"
+     r"(?: it)?,? "
+     r"(?:but )?(?:he )?(?:must |should |has to |can |could )?(?:to )?(?:just )?walk(?:s|ing)?(?: it)?(?: instead)?"
+     r"|walk(?:s|ing)?(?: it)? (?:instead of|rather than|not) (?:the )?(?:run|jog|sprint)(?:s|ning|ging)?(?: it)?",
+     "at half speed"),
+    (r"light on (?:the |his |her )?(?:toes|feet)", ""),       # how a run looks, not a hand on the toes
     (r"in stead", "instead"), (r"(?<=then )back(?= (?:down|up)\b)", ""), (r"but (?=instead|rather than)", ""),
     # "flip it to the other one": the other side does it
     (r"(?:switch|flip|move|swap|put|give)(?:s|es|ed|ing|ped)? (?:it|them|that|this) (?:over )?(?:to|onto) the "
