@@ -22,7 +22,6 @@ CASES = [json.loads(line) for line in PRACTICE.read_text().splitlines() if line.
 KNOWN_MISSES = {
     # "hes kinda hunching" is read as a tired mood, beside "stand tall" (a remark on the source)
     "practice-bend-13": "a remark on the source read as a mood",
-    # "the other one can chill": the other side of a clip where both hands wave alike
     # "the other stay at side": read as bringing parts together
     "practicec-only-03": "'stay at side' read as a gathering",
     # "no waving on the left": a side after "on the" is not read as a part
