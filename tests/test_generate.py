@@ -123,7 +123,7 @@ from como_core.training.texts import clip_texts  # noqa: E402
 # walk; strict, so a content that starts passing must leave this list
 KNOWN_MISSES: frozenset[str] = frozenset({
     "backflip", "bow", "cartwheel", "crawl", "dance-short", "dance_a", "getup_faceup", "jump",
-    "kick", "punch", "roll", "spin", "spinkick", "walk-right", "walk-turn-right"})
+    "kick", "punch", "roll", "spin", "walk-right", "walk-turn-right"})
 
 
 def _content_motions(models, content):
