@@ -5,8 +5,9 @@
 196 frames = 49 code steps. Generation writes exactly 49 steps (End ignored) so that runs compare;
 it is timed with classifier-free guidance on (the default scale: the conditional and the
 unconditional pass batched) and off (scale 1), without keywords and with one that names a keyword
-state (which adds the steered pass to the batch: generation.generate_grids), and with side
-contrast (the mirrored text's pass in the batch, for this text that names a side), in the same run.
+state (its limb set to the state's likeliest codes: generation.generate_steered; until issue 11's
+fourth pass a steered copy of the sequence rode in the batch), and with side contrast (the
+mirrored text's pass in the batch, for this text that names a side), in the same run.
 Also times decoding only an edited window (with context) against decoding the whole grid.
 """
 
@@ -64,7 +65,7 @@ def main() -> None:
                            (True, "+ turns + poses (como decode, generation)")):
         t = best_of(lambda conform=conform: models.decoder.decode_levels(generated, conform=conform), repeats=20)
         print(f"decode a generated 49-step grid, {label}: {t * 1e3:.1f} ms (target <= 20 ms)")
-    named = {"left hand": "left hand raised above the head"}   # names a state: a steered pass too
+    named = {"left hand": "left hand raised above the head"}   # names a state: its limb's codes set
     # the text names a side: with side contrast on, the mirrored text's sequence joins the batch
     for label, keywords, guidance, contrast in (
             ("no keywords, no side contrast", {}, DEFAULT_GUIDANCE, 0.0),

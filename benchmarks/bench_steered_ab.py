@@ -1,15 +1,17 @@
-"""A/B in one process: generation with a keyword that names a state, the batch as it was against
-as it is (issue 11's speed target: 196 frames + decode <= 150 ms with guidance on).
+"""A/B in one process: generation with a keyword that names a state, as it was against as it
+is (issue 11's speed target: 196 frames + decode <= 150 ms with guidance on).
 
     .venv/bin/python benchmarks/bench_steered_ab.py [--rounds 8] [--threads 1]
 
-"before": the steered copy with its own unconditional partner (5 sequences for a text that names
-a side: text, copy, two unconditional, the side contrast) and torch.multinomial per step, as the
-code was; "after": the copy without an unconditional partner (4 sequences) and the sampler's own
-draw (generator._category_choice: the same numbers). Both decode the grid as `como generate`
-does (decode_levels with its passes). Rounds alternate A and B so that the shared machine's load
-falls on both alike; the best CPU time (time.process_time) of each is reported, with the ratio.
-The no-keyword case (3 sequences, only the sampler differs) is timed the same way.
+"before": a steered copy of the sequence in the batch with the state's profile on its logits and
+its own unconditional partner (5 sequences for a text that names a side: text, copy, two
+unconditional, the side contrast), the state's categories spliced from the copy, torch.multinomial
+per step, as the code was; "after": generation.generate_steered (3 sequences: the state's
+categories set to their likeliest codes under the profile, no copy; the sampler's own draw, the
+same numbers as torch.multinomial). Both decode the grid as `como generate` does (decode_levels
+with its passes). Rounds alternate A and B so that the shared machine's load falls on both alike;
+the best CPU time (time.process_time) of each is reported, with the ratio. The no-keyword case (3
+sequences, only the sampler differs) is timed the same way.
 """
 
 from __future__ import annotations
@@ -24,8 +26,8 @@ import torch
 import torch.nn.functional as F
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from como_core.generation import load_models, named_states  # noqa: E402
-from como_core.keyword_states import profile_bias  # noqa: E402
+from como_core.generation import generate_steered, load_models, named_states  # noqa: E402
+from como_core.keyword_states import keyword_categories, profile_bias  # noqa: E402
 from como_core.mirroring import mirror_text  # noqa: E402
 from como_core.models.generator import KEYWORD_PARTS, Generator  # noqa: E402
 
@@ -59,21 +61,24 @@ def run(models, keywords, arm: str):
     options = dict(num_steps=49, temperature=1.0, seed=0, guidance=2.0, contrast_text=mirrored,
                    contrast=1.0)
     keys = named_states(models, keywords)
-    if keys:
-        rows = torch.tensor([0, 0])
-        bias = torch.zeros(2, book.num_codes)
-        bias[1] = torch.from_numpy(profile_bias(models.keyword_profiles, keys, book, 2.0))
-        options.update(code_bias=bias, unguided=1 if arm == "after" else 0)
-        text, kw, present = text[rows], kw[rows], present[rows]
-    if arm == "before":
-        original = Generator._category_choice
-        Generator._category_choice = multinomial_choice   # type: ignore[method-assign]
-        try:
+    if arm == "after":
+        grid = generate_steered(gen, models.keyword_profiles, [keys], text, kw, present, **options)[0]
+        return models.decoder.decode_levels(grid)
+    original = Generator._category_choice
+    Generator._category_choice = multinomial_choice   # type: ignore[method-assign]
+    try:
+        if keys:
+            rows = torch.tensor([0, 0])
+            bias = torch.zeros(2, book.num_codes)
+            bias[1] = torch.from_numpy(profile_bias(models.keyword_profiles, keys, book, 2.0))
+            plain, copy = gen.generate(text[rows], kw[rows], present[rows], code_bias=bias, **options)
+            cats = keyword_categories(models.keyword_profiles, keys, book)
+            grid = plain.copy()
+            grid[:, cats] = copy[:, cats]
+        else:
             grid = gen.generate(text, kw, present, **options)[0]
-        finally:
-            Generator._category_choice = original   # type: ignore[method-assign]
-    else:
-        grid = gen.generate(text, kw, present, **options)[0]
+    finally:
+        Generator._category_choice = original   # type: ignore[method-assign]
     return models.decoder.decode_levels(grid)
 
 

@@ -24,7 +24,7 @@ from .generation_options import (  # noqa: F401
     parse_keywords,
 )
 from .keyword_poses import realize_states
-from .keyword_states import STATE_BY_KEY, STATES, keyword_categories, ping_pong, profile_bias
+from .keyword_states import STATE_BY_KEY, STATES, keyword_categories, profile_bias
 from .mirroring import mirror_text
 from .models.checkpoint import read_checkpoint
 from .models.decoder import Decoder, load_decoder
@@ -99,14 +99,14 @@ def generate_grids(models: MotionModels, text: str, keywords: dict[str, str] | N
     ("walk forward" walked backwards in 1 of 3 phrasings; sampling got 39 of 39 checks right).
     Without ``seconds`` the length is the generator's length head's for the text (a generator
     without one stops at End). ``guidance``: the classifier-free guidance scale (1: none).
-    ``profile_strength``: a keyword that names a table state (named_states) steers through that
-    state's code profile (log p of each code of the limb while the state holds, measured on the
-    training data and carried in generator.json): a second pass, batched with the first, adds
-    the profile times this to its logits, and the returned grid is the plain pass's with the
-    state's categories (keyword_states.keyword_categories) taken from the steered one. So the
-    text's action (a walk's legs and path) comes from a pass the keyword did not pull towards the
-    clips that show the state (raised hands stand still); the same composition as in training
-    (training/compose.py). 0 leaves keywords to the network alone. ``path_emphasis``: the path
+    ``profile_strength``: a keyword that names a table state (named_states) sets that state's
+    limb: the state's categories (keyword_states.keyword_categories) take, on every step, their
+    likeliest codes while the state holds (its code profile, measured on the training data and
+    carried in generator.json); any value above 0 turns this on. The rest of the grid is the
+    network's for the text and keywords, so the text's action (a walk's legs and path) is not
+    pulled towards the clips that show the state (raised hands stand still), the same
+    composition as in training (training/compose.py). 0 leaves keywords to the network alone.
+    ``path_emphasis``: the path
     categories' guidance and side-contrast terms are this many times the others' (guidance_scales).
     """
     keywords = keywords or {}
@@ -171,39 +171,37 @@ def generate_steered(generator: Generator, profiles: dict | None, keys: list[lis
                      text: torch.Tensor, keywords: torch.Tensor, present: torch.Tensor,
                      strength: float = DEFAULT_PROFILE_STRENGTH, **options) -> list[np.ndarray]:
     """``generator.generate`` for a batch (B rows) whose row i names the keyword states
-    ``keys[i]``: each row that names some gets a steered copy in the same batch (its states'
-    profiles × ``strength`` on the logits), and its grid is its own with those states'
-    categories from the copy (see generate_grids). Guidance and side contrast (``contrast_text``
-    for the B rows) act on the rows themselves, not on the copies: a copy gives only its state's
-    limb, which the profile sets, so it needs neither an unconditional nor a contrast sequence
-    (each a fifth more time; without its unconditional partner the copy's limb met its state on
-    as many or more of the decoded steps: docs/RESULTS.md)."""
-    steered = [i for i, k in enumerate(keys) if k] if profiles and strength > 0 else []
-    if not steered or profiles is None:
-        return generator.generate(text, keywords, present, **options)
-
-    b, book = len(keys), generator.codebook
-    rows = torch.as_tensor(list(range(b)) + steered)
-    bias = torch.zeros(len(rows), book.num_codes)
-    for j, i in enumerate(steered):
-        bias[b + j] = torch.from_numpy(profile_bias(profiles, keys[i], book, strength))
-    grids = generator.generate(text[rows], keywords[rows], present[rows], code_bias=bias,
-                               unguided=len(steered), **options)
-    out = grids[:b]
-    for j, i in enumerate(steered):
-        out[i] = _with_state_codes(out[i], grids[b + j], keys[i], profiles, book)
-    return out
+    ``keys[i]``: with ``strength`` above 0, each such row's grid has those states' categories
+    (keyword_categories) set to the states' likeliest codes on every step (state_codes), and the
+    keyword slots the states speak for are masked for the network, so the rest of the grid is
+    what it writes for the text as without them (the network alone does not follow keywords,
+    docs/RESULTS.md, and two bent-knee phrases in the leg slots kept a raise's hand down on 3
+    of 6 seeds where it went up on 5 of 6 without them)."""
+    if profiles and strength > 0 and any(keys):
+        present = present.clone()
+        for i, named in enumerate(keys):
+            slots = {part for key in named for part in STATE_BY_KEY[key].parts}
+            present[i] &= torch.tensor([part not in slots for part in KEYWORD_PARTS])
+    grids = generator.generate(text, keywords, present, **options)
+    if not profiles or strength <= 0:
+        return grids
+    for i, named in enumerate(keys):
+        if named:
+            cats, codes = state_codes(profiles, named, generator.codebook)
+            grids[i] = grids[i].copy()
+            grids[i][:, cats] = codes
+    return grids
 
 
-def _with_state_codes(plain: np.ndarray, steered: np.ndarray, keys: list[str], profiles: dict,
-                      book) -> np.ndarray:
-    """The plain grid with the named states' categories from the steered one (played back and
-    forth to the plain one's length where End cut the two differently)."""
+def state_codes(profiles: dict, keys: list[str], book: Codebook) -> tuple[np.ndarray, np.ndarray]:
+    """The categories the named states set (keyword_categories) and, per category, its likeliest
+    level under the states' summed code profiles (log p of each level while the state holds, on
+    the training grids and their mirror images)."""
     cats = keyword_categories(profiles, keys, book)
-    rows = ping_pong(np.arange(len(steered)), len(plain))
-    out = plain.copy()
-    out[:, cats] = steered[rows][:, cats]
-    return out
+    bias = profile_bias(profiles, keys, book)
+    codes = [int(np.argmax(bias[book.categories[c].offset:book.categories[c].offset
+                                + book.categories[c].size])) for c in cats.tolist()]
+    return cats, np.array(codes, dtype=np.int64)
 
 
 def decode_grid(models: MotionModels, levels: np.ndarray, text: str = "",

@@ -10,8 +10,8 @@ from .skeleton import KEYWORD_PARTS
 DEFAULT_GUIDANCE = 2.0       # classifier-free guidance scale of `como generate` and the studio
 MAX_GUIDANCE = 6.0           # the studio slider's top; larger scales only add artifacts
 MAX_KEYWORD_CHARS = 80       # a keyword is a short phrase per body part
-# weight of a named keyword state's code profile on the logits (generation.generate_grids): 2
-# realized "walk" + "left hand raised above the head" on 80-100 % of steps where 1 gave 60-100 %
+# a named keyword state sets its limb's codes to the likeliest under its code profile
+# (generation.generate_steered) when this is above 0; 0 leaves keywords to the network alone
 DEFAULT_PROFILE_STRENGTH = 2.0
 # guidance away from the text with left and right swapped (generation.generate_grids), for texts
 # that name a side; 0: off. 1, chosen on the training sentences (benchmarks/sweep_contents.py) and

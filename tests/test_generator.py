@@ -75,19 +75,6 @@ def test_side_contrast_moves_logits_away_from_the_contrast_text_only():
             CB.validate_levels(grid)
 
 
-def test_unguided_rows_sample_the_conditional_model():
-    """The last ``unguided`` rows get no unconditional partner: each is what guidance 1 writes
-    for it, while the rows before keep their guidance (argmax: no dependence on the batch)."""
-    torch.manual_seed(5)
-    model = Generator(TINY).eval()
-    text, kw, present = conditions(3)
-    mixed = model.generate(text, kw, present, num_steps=8, guidance=3.0, unguided=1)
-    guided = model.generate(text, kw, present, num_steps=8, guidance=3.0)
-    plain = model.generate(text, kw, present, num_steps=8, guidance=1.0)
-    assert np.array_equal(mixed[0], guided[0]) and np.array_equal(mixed[1], guided[1])
-    assert np.array_equal(mixed[2], plain[2]) and not np.array_equal(guided[2], plain[2])
-
-
 def test_sampling_draws_what_torch_multinomial_draws():
     """The per-category draw is torch.multinomial's own (the same generator, the same numbers),
     without its per-call checks."""

@@ -15,6 +15,7 @@ from como_core.generation_options import MAX_KEYWORD_CHARS, parse_keywords
 from como_core.keyword_states import ping_pong
 from como_core.models.generator import Generator, GeneratorConfig
 from como_core.posecodes import encode
+from como_core.skeleton import KEYWORD_PARTS
 from como_core.training.compose import Composer, held_out
 from como_core.training.dataset import DatasetSplit
 from como_core.training.texts import bare_label
@@ -192,7 +193,7 @@ def test_a_one_sided_profile_leaves_out_the_steps_where_both_sides_show_it():
 
 
 
-def test_a_steered_copy_sets_the_state_and_leaves_the_rest_of_the_grid_to_the_text():
+def test_a_named_state_sets_its_limb_and_leaves_the_rest_of_the_grid_to_the_text():
     from como_core.generation import generate_steered
 
     torch.manual_seed(0)
@@ -201,12 +202,19 @@ def test_a_steered_copy_sets_the_state_and_leaves_the_rest_of_the_grid_to_the_te
     kw = torch.randn(2, TINY.num_keywords, TINY.text_dim)
     present = torch.rand(2, TINY.num_keywords) > 0.5
     profiles = {"left-hand-raised": {RAISED: [0.0, -30.0, -30.0]}}   # a profile that says "below"
-    # row 0 names the state, row 1 names none; argmax (temperature 0) does not depend on the batch
+    # row 0 names the state, row 1 names none
     out = generate_steered(model, profiles, [["left-hand-raised"], []], text, kw, present, 1.0,
                            num_steps=6)
     plain = model.generate(text, kw, present, num_steps=6)
     assert np.array_equal(out[1], plain[1])
     assert (out[0][:, RAISED] == 0).all() and not (plain[0][:, RAISED] == 0).all()
+    # the rest is what the network writes with the state's slot masked (it speaks for the left hand)
+    masked = present.clone()
+    masked[0, KEYWORD_PARTS.index("left hand")] = False
+    unnamed = model.generate(text, kw, masked, num_steps=6)
     cats = ks.keyword_categories(profiles, ["left-hand-raised"], CB)
     rest = np.setdiff1d(np.arange(CB.num_categories), cats)
-    assert np.array_equal(out[0][:, rest], plain[0][:, rest])
+    assert np.array_equal(out[0][:, rest], unnamed[0][:, rest])
+    off = generate_steered(model, profiles, [["left-hand-raised"], []], text, kw, present, 0.0,
+                           num_steps=6)                                   # strength 0: the network alone
+    assert all(np.array_equal(a, b) for a, b in zip(off, plain))

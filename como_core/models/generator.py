@@ -221,8 +221,7 @@ class Generator(nn.Module):
                  temperature: float = 0.0, top_k: int = 0, seed: int | None = None,
                  end_threshold: float = 0.5, min_steps: int = 2,
                  guidance: float = 1.0, code_bias: torch.Tensor | None = None,
-                 contrast_text: torch.Tensor | None = None, contrast: float = 0.0,
-                 unguided: int = 0) -> list[np.ndarray]:
+                 contrast_text: torch.Tensor | None = None, contrast: float = 0.0) -> list[np.ndarray]:
         """Write grids for a batch of conditions; returns a list of (L_i, 70) level arrays.
 
         num_steps: the grid length to write (End is then ignored); else stop at End or max_steps.
@@ -234,24 +233,22 @@ class Generator(nn.Module):
         contrast_text (M, E) with ``contrast`` > 0, for the first M ≤ B rows: a further sequence
         per such row, conditioned on it (the same keywords), rides in the batch, and the row's
         logits move ``contrast`` (a number or per code) × (conditional − it) further: away from
-        what the contrast text (the text with left and right swapped) would write. ``unguided``:
-        the last that many
-        rows get no unconditional partner (their logits are the conditional ones, as at
-        guidance 1), which saves their sequences in the batch.
+        what the contrast text (the text with left and right swapped) would write.
         """
         self.eval()
         gen = torch.Generator().manual_seed(seed) if seed is not None else None
         b = text.shape[0]
         limit = min(num_steps or self.cfg.max_steps, self.cfg.max_steps)
         x = self.conditions(text, keywords, keyword_present)                 # (B, 12, C)
-        g = b - unguided if (torch.is_tensor(guidance) or guidance != 1.0) else 0
+        guided = torch.is_tensor(guidance) or guidance != 1.0
         contrasted = contrast_text is not None and bool((torch.as_tensor(contrast) > 0).any())
         m = len(contrast_text) if contrast_text is not None and contrasted else 0
-        if g:   # the unconditional sequences ride in the same batch: (B + G, 12, C)
-            x = torch.cat([x, self.conditions(torch.zeros_like(text[:g]), keywords[:g],
-                                              torch.zeros_like(keyword_present[:g]))])
-        if contrasted:   # and the contrast sequences after them: (B + G + M, 12, C)
+        if guided:   # the unconditional sequences ride in the same batch: (2B, 12, C)
+            x = torch.cat([x, self.conditions(torch.zeros_like(text), keywords,
+                                              torch.zeros_like(keyword_present))])
+        if contrasted:   # and the contrast sequences after them: (B or 2B, + M, 12, C)
             x = torch.cat([x, self.conditions(contrast_text, keywords[:m], keyword_present[:m])])
+        copies = 2 if guided else 1
         cfg = self.cfg
         caches = [KVCache(len(x), cfg.heads, x.shape[1] + limit, cfg.width // cfg.heads)
                   for _ in self.blocks]
@@ -263,14 +260,12 @@ class Generator(nn.Module):
             pos += x.shape[1]
             for block, cache in zip(self.blocks, caches):
                 h = block.forward(h, cache)
-            logits = self.head(self.ln_f(h[:, -1]))                          # (B + G + M, K+1)
+            logits = self.head(self.ln_f(h[:, -1]))                          # (copies × B + M, K+1)
             cond = logits[:b]
             if contrasted:
                 logits, far = logits[:-m], cond[:m] - logits[-m:]
-            if g:
-                u = logits[b:b + g]
-                guided = u + guidance * (cond[:g] - u)
-                logits = guided if g == b else torch.cat([guided, cond[g:]])      # (B, K+1)
+            if guided:
+                logits = logits[b:2 * b] + guidance * (cond - logits[b:2 * b])  # (B, K+1)
             if contrasted:
                 logits = torch.cat([logits[:m] + contrast * far, logits[m:]])
             if code_bias is not None:
@@ -284,8 +279,8 @@ class Generator(nn.Module):
             levels = self._category_choice(logits[:, :-1], temperature, top_k, gen)
             out[:, t] = levels
             x = self.step_in(self.khot_input(levels))[:, None]               # (B, 1, C)
-            if g or m:
-                x = torch.cat([x, x[:g], x[:m]])                             # (B + G + M, 1, C)
+            if copies > 1 or m:
+                x = torch.cat([x] * copies + [x[:m]])                        # (copies × B + M, 1, C)
         return [out[i, : int(lengths[i])].numpy() for i in range(b)]
 
     def khot_input(self, levels: torch.Tensor, end: torch.Tensor | None = None) -> torch.Tensor:
