@@ -85,9 +85,10 @@ def register(sub) -> None:
     p.add_argument("--mm-texts", type=int, help="texts MModality generates 10 motions for (default 100)")
     p.add_argument("--seed", type=int, help="seed of run 1 (run k uses seed + k - 1; default 0)")
     p.add_argument("--profile-strength", type=float, metavar="S",
-                   help="weight of the keyword states' code profiles in the keyword row, as "
-                        "`como generate` applies them (default 0: the network alone; "
-                        "`como generate` uses 2)")
+                   help="above 0, the keyword row's named states set their limbs to their "
+                        "likeliest codes, as `como generate` does (default 0: the network alone; "
+                        "`como generate` uses 2; measured before issue 11's fourth pass as a "
+                        "weight on a steered copy's logits)")
     p.add_argument("--guidance", type=float, metavar="S",
                    help="classifier-free guidance scale of the generation rows (default: "
                         "`como generate`'s)")

@@ -11,8 +11,8 @@ Rows (each scored against the split's real motions and texts; metrics.py has the
 - ``generation``: the generator from one of the clip's texts and the clip's keywords (the
   body-part states its own codes show, keyword_states.py, in their first phrasing, and its mood),
   for the clip's length; categories sampled, with classifier-free guidance ``guidance``; with
-  ``profile_strength`` above 0 the states also steer through their code profiles, as in
-  `como generate` (by default the network alone reads the keywords).
+  ``profile_strength`` above 0 the states also set their limbs' codes (their profiles'
+  likeliest), as in `como generate` (by default the network alone reads the keywords).
 - ``generation_no_keywords``: the same with every keyword masked (text only).
 
 Per run (seed ``seed + run``) each clip gets one of its texts at random, the same for all rows.
