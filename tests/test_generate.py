@@ -123,7 +123,12 @@ from como_core.training.texts import clip_texts  # noqa: E402
 # walk; strict, so a content that starts passing must leave this list
 KNOWN_MISSES: frozenset[str] = frozenset({
     "backflip", "bow", "cartwheel", "crawl", "dance-short", "dance_a", "getup_faceup", "jump",
-    "kick", "punch", "roll", "spin", "spinkick", "walk-right", "walk-turn-right"})
+    "kick", "punch", "roll", "spin", "walk-right", "walk-turn-right"})
+# at the edge: spinkick passes on 1 of 3 seeds in `como eval keywords` and in this file alone, on 2
+# of 3 after the whole suite (the same seeds: seed 1 lifts the ankle 0.35 m, at the check's bound,
+# and float rounding that depends on what ran before puts it either side), so it is an expected
+# failure that may pass
+BORDERLINE: frozenset[str] = frozenset({"spinkick"})
 
 
 def _content_motions(models, content):
@@ -134,8 +139,8 @@ def _content_motions(models, content):
 
 
 @pytest.mark.parametrize("content", [
-    pytest.param(c, marks=pytest.mark.xfail(strict=True, reason="known miss, docs/RESULTS.md"))
-    if c in KNOWN_MISSES else c for c in sorted(CONTENT_CHECKS)])
+    pytest.param(c, marks=pytest.mark.xfail(strict=c not in BORDERLINE, reason="known miss, docs/RESULTS.md"))
+    if c in KNOWN_MISSES | BORDERLINE else c for c in sorted(CONTENT_CHECKS)])
 def test_every_content_generates_recognizably(models, content):
     passed = [recognizable(content, joints) for joints in _content_motions(models, content)]
     assert sum(passed) >= 2, passed
