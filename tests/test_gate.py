@@ -92,3 +92,38 @@ def test_words_outside_the_motion_still_refuse_naming_the_word(case_id, said):
 
     rec = run_case(editor(), practice()[case_id])
     assert rec["outcome"] == "refused" and said in rec["reason"], rec.get("reason")
+
+
+@functools.cache
+def _raise_grid():
+    from como_core.codebook import PAPER_CODEBOOK
+    from como_core.formats import load_motion
+    from como_core.paths import SAMPLES
+    from como_core.posecodes import encode
+
+    return encode(load_motion(SAMPLES / "deepmimic_walk.txt").joints, codebook=PAPER_CODEBOOK)
+
+
+def _ops(instruction: str):
+    from como_core.editing.interpret.interpreter import interpret
+
+    return [(op.name, repr(op.args)) for op in interpret(instruction, _raise_grid(), complete=False).operations]
+
+
+@pytest.mark.parametrize("said", ["raise the left hand. He's late for his own wedding.",
+                                  "raise the left hand, it reads better",
+                                  "raise the left hand? its for a scene im making",
+                                  "raise the left hand, like hes passing a friend on the street"])
+def test_a_sentence_or_simile_about_who_or_why_plans_the_same_edit(said):
+    assert _ops(said) == _ops("raise the left hand")
+
+
+@pytest.mark.parametrize("said, word", [("raise the left hand. it should be red", "red"),
+                                        ("raise the left hand. He's wearing a hat.", "hat"),
+                                        ("raise the left hand, he's holding a sword", "sword")])
+def test_a_remark_that_asks_for_something_or_names_a_thing_still_refuses(said, word):
+    from como_core.editing.interpret.interpreter import interpret
+    from como_core.editing.plan import EditNotUnderstood
+
+    with pytest.raises(EditNotUnderstood, match=f"'{word}'"):
+        interpret(said, _raise_grid(), complete=False)

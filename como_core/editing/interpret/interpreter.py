@@ -98,6 +98,9 @@ REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|we
 # a sentence of its own about the character or the take ("he s late for his own wedding", "she s
 # a righty", "its the wrong one for the scene im making")
 CHARACTER = re.compile(r"(?:he|she|they|hes|shes|theyre|it|its|this|that)\b")
+# ... but a remark that asks for something, or says what he wears or holds, is a request
+ASKS = re.compile(r"\b(?:should|must|needs? to|has to|have to|make|give|add|put|wear\w*|dress\w*"
+                  r"|hold\w*|carr\w*|turn\w* into|become\w*)\b")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
@@ -618,7 +621,7 @@ class Interpreter:
         except EditNotUnderstood as exc:
             # a sentence about who he is or why ("he s a general inspecting the troops", "she s
             # a righty"): no edit of its own, when it names nothing the tables read
-            if CHARACTER.match(r.text) and (quiet := self.says_nothing(r.text, grid)) is not None:
+            if CHARACTER.match(r.text) and (quiet := self.says_nothing(r.text, grid, matcher)) is not None:
                 quiet.r.understood.append(f"'{r.text}' (set aside: it says who or why, not what)")
                 return Clause(quiet.r, quiet.a, grid, (0, len(grid)), idle=True)
             aside = self.aside(r, grid, selection, matcher, prefix, wait)
@@ -695,10 +698,17 @@ class Interpreter:
             return True
         return bool(r.understood)
 
-    def says_nothing(self, remark: str, grid) -> Clause | None:
+    def says_nothing(self, remark: str, grid, matcher: IntentMatcher | None = None) -> Clause | None:
         """A remark that names no body part, side, action, direction, time, mood, speed, stop or
         word the matcher may never guess ("it reads better" says nothing; "it should be the left
-        one" does), read as an idle clause; else None."""
+        one" does), asks for nothing ("it should be red") and names nothing outside the motion
+        ("he s wearing a hat"), read as an idle clause; else None."""
+        if ASKS.search(remark):
+            return None
+        outside = [w for w in remark.split() if w not in V.STOPWORDS and w not in INDEFINITE]
+        if outside and (matcher is None or not matcher.ready or matcher.outside is None
+                        or float((matcher.embed(outside) @ matcher.outside.T).max()) >= OUTSIDE_MIN):
+            return None
         words = Reading(remark)
         try:
             a = self.read(words, grid, None)
@@ -716,7 +726,7 @@ class Interpreter:
         for pattern, kinds in ((REASON, None), (SIMILE, MANNER), (REMARK, None)):
             m = pattern.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
-            if m is None or not rest or pattern is REMARK and self.says_nothing(m[0], grid) is None:
+            if m is None or not rest or pattern is REMARK and self.says_nothing(m[0], grid, matcher) is None:
                 continue
             c: Clause | None
             try:
