@@ -121,6 +121,9 @@ REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|we
 # a sentence of its own about the character or the take ("he s late for his own wedding", "she s
 # a righty", "its the wrong one for the scene im making")
 CHARACTER = re.compile(r"(?:he|she|they|hes|shes|theyre|it|its|this|that)\b")
+# ... but a remark that asks for something, or says what he wears or holds, is a request
+ASKS = re.compile(r"\b(?:should|must|needs? to|has to|have to|make|give|add|put|wear\w*|dress\w*"
+                  r"|hold\w*|carr\w*|turn\w* into|become\w*)\b")
 # a statement before the edit that says why, joined by "so" ("he's proud, not sorry, so barely tip")
 LEAD_REASON = re.compile(r"^(?:he|she|they|it|i|we) (?:s|is|re|are|m|am|was|were|feels?|looks?)\b.*?\bso (?=\w)")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
@@ -475,9 +478,7 @@ class Interpreter:
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
                          rf"|,(?=\s*{V.TOO_REMARK})"
-                         rf"|{PAIRED_CLAUSE}|{NEW_SUBJECT}"
-                         # a sentence of its own after a comma ("..., he knows the answer")
-                         rf"|,\s*(?:and )?(?=(?:he|she|hes|shes|theyre|its|it s)\b))"
+                         rf"|{PAIRED_CLAUSE}|{NEW_SUBJECT})"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
@@ -709,7 +710,7 @@ class Interpreter:
             # a sentence about who he is or why ("he s a general inspecting the troops", "she s
             # a righty"): no edit of its own, when it names nothing the tables read
             if CHARACTER.match(r.text) and not HANDLES.search(r.text) \
-                    and (quiet := self.says_nothing(r.text, grid)) is not None:
+                    and (quiet := self.says_nothing(r.text, grid, matcher)) is not None:
                 quiet.r.understood.append(f"'{r.text}' (set aside: it says who or why, not what)")
                 return Clause(quiet.r, quiet.a, grid, (0, len(grid)), idle=True)
             aside = self.aside(r, grid, selection, matcher, prefix, wait)
@@ -797,10 +798,17 @@ class Interpreter:
             return True
         return bool(r.understood)
 
-    def says_nothing(self, remark: str, grid) -> Clause | None:
+    def says_nothing(self, remark: str, grid, matcher: IntentMatcher | None = None) -> Clause | None:
         """A remark that names no body part, side, action, direction, time, mood, speed, stop or
         word the matcher may never guess ("it reads better" says nothing; "it should be the left
-        one" does), read as an idle clause; else None."""
+        one" does), asks for nothing ("it should be red") and names nothing outside the motion
+        ("he s wearing a hat"), read as an idle clause; else None."""
+        if ASKS.search(remark):
+            return None
+        outside = [w for w in remark.split() if w not in V.STOPWORDS and w not in INDEFINITE]
+        if outside and (matcher is None or not matcher.ready or matcher.outside is None
+                        or float((matcher.embed(outside) @ matcher.outside.T).max()) >= OUTSIDE_MIN):
+            return None
         words = Reading(remark)
         try:
             a = self.read(words, grid, None)
@@ -818,7 +826,7 @@ class Interpreter:
         for pattern, kinds in ((REASON, None), (SIMILE, MANNER), (REMARK, None)):
             m = pattern.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
-            if m is None or not rest or pattern is REMARK and self.says_nothing(m[0], grid) is None:
+            if m is None or not rest or pattern is REMARK and self.says_nothing(m[0], grid, matcher) is None:
                 continue
             c: Clause | None
             try:
