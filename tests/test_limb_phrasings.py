@@ -20,10 +20,6 @@ PRACTICE = Path(__file__).parent / "fixtures" / "limb_practice.jsonl"
 CASES = [json.loads(line) for line in PRACTICE.read_text().splitlines() if line.strip()]
 # measured misses, kept as strict xfails so that a fix shows
 KNOWN_MISSES = {
-    # "hes kinda hunching" is read as a tired mood, beside "stand tall" (a remark on the source)
-    "practice-bend-13": "a remark on the source read as a mood",
-    # "the other stay at side": read as bringing parts together
-    "practicec-only-03": "'stay at side' read as a gathering",
     # "no waving on the left": a side after "on the" is not read as a part
     "practicec-only-06": "'on the left' is not read as a side",
 }

@@ -79,12 +79,16 @@ INDEFINITE = frozenset("someones somebodys anyones everyones "
                        "everything nothing nobody".split())
 # a reason given after the edit ("... for balance", "... so nobody hears him", "..., it feels
 # sluggish"): it says why, not what, and is set aside when the rest is an edit of its own
+# "..., he's supposed to be left handed in my story", "..., he's not sure he's allowed": a
+# statement about him after the edit (after "like" / "as if" it is a comparison: SIMILE_REASON,
+# with its checks); read without it first when the rest reads alone (a weak meaning match of the
+# whole clause, "stays at his side he's not sure" as a mirror, must not win over the edit)
+STATEMENT = (r"(?<!like )(?<!if )(?<!though )(?<!while )(?<!whilst )(?<!when )(?<!as )(?<!until )(?<!till )"
+             r"(?<!before )(?<!after )(?<!once )(?<!where )(?<!whenever )"
+             r"(?:he|she|they|i|we) (?:s|is|re|are|m|am|was|were|knows?|has|have"
+             r"|wants?|feels?|thinks?|doesn t|isn t|can t)\b(?= \w)")
 REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she|it|they|you)"
-                    # "..., he's supposed to be left handed in my story": a statement about him
-                    # (after "like" / "as if" it is a comparison: SIMILE_REASON, with its checks)
-                    r"|(?<!like )(?<!if )(?<!though )(?:he|she|they|i|we) (?:s|is|re|are|m|am|was|were|knows?|has|have"
-                    r"|wants?|feels?|thinks?"
-                    r"|doesn t|isn t|can t)\b(?= \w)"
+                    rf"|{STATEMENT}"
                     r"|for (?:balance|effect|fun|emphasis|stability)|(?:it|this|that) (?:feels|looks|seems))"
                     r"\b(?: \w+)*$")
 # a sentence that only says who he is or why ("He's late for his own wedding.", "As if the
@@ -653,6 +657,17 @@ class Interpreter:
         """One clause read and built; failing that, without its comparison ("like a
         sleepwalker", "as if ..."), which only says how the rest looks: the rest is read alone
         and matched by meaning with the comparison included."""
+        said = re.search(rf"\b(?:{STATEMENT})(?: \w+)*$", r.text)
+        rest = " ".join(r.text[:said.start()].split()) if said else ""
+        if rest:
+            try:
+                c = self.clause_once(r.again(rest), grid, selection, matcher, prefix, wait)
+            except EditNotUnderstood:
+                pass
+            else:
+                if not c.prefix and c.kind is not None:
+                    c.r.understood.append(f"'{said[0]}' (set aside: it says why)")
+                    return c
         try:
             return self.clause_once(r, grid, selection, matcher, prefix, wait)
         except EditNotUnderstood as exc:

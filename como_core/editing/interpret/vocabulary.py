@@ -621,6 +621,9 @@ SYNONYMS = (
     (r"full(?:y)? extension|fully extended|full stretch", "fully straight"),
     (r"(?:shoot|shot|fly|flies|flew|snap|pop|spring|shooting|flying|popping)(?:s|ing)? up", "goes up"),
     (r"(?:glued|stuck|pinned|clamped) to", "at"),
+    # "the right one stays at his side": it stays down (a limb at rest hangs at the side)
+    (r"(?:(?<=stays )|(?<=stay )|(?<=remains )|(?<=remain )|(?<=rests )|(?<=rest ))(?:at|by) (?:the )?side",
+     "down by the side"),
     # "the legs don't change", "the left arm shouldn't move": that part stays as it is (THE_REST)
     (r"(the (?:left |right )?(?:legs?|arms?|hands?|feet|foot|head)) (?:don t|dont|do not|doesn t|does not|should not"
      r"|shouldn t|must not|won t) (?:change|move)(?: (?:nothing|anything|at all))?", r"leave \1 alone"),
