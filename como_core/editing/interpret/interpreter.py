@@ -659,7 +659,7 @@ class Interpreter:
         and matched by meaning with the comparison included."""
         said = re.search(rf"\b(?:{STATEMENT})(?: \w+)*$", r.text)
         rest = " ".join(r.text[:said.start()].split()) if said else ""
-        if rest:
+        if said is not None and rest:
             try:
                 c = self.clause_once(r.again(rest), grid, selection, matcher, prefix, wait)
             except EditNotUnderstood:
@@ -820,10 +820,10 @@ class Interpreter:
         if unknown and kind is not None and matcher.ready and not a.unsupported \
                 and not set(unknown) & NEVER_GUESSED:
             # words the reading does not need ("stop dead at fr 60", "for the vtuber model lol")
-            idle = matcher.weightless(r.text, unknown)
-            if len(idle) == len(unknown):
+            spare = matcher.weightless(r.text, unknown)
+            if len(spare) == len(unknown):
                 r.understood += [f"'{w}' (no edit of its own: the clause means the same without it)"
-                                 for w in idle]
+                                 for w in spare]
                 unknown = []
         if not unknown and kind is None and a.goes_on and not a.mentions:
             return Clause(r, a, grid, (0, len(grid)), idle=True)   # "then let the last third play as it is"

@@ -400,7 +400,7 @@ def per_swing(goals, reference: np.ndarray, skeleton: Skeleton = SMPL22, step: i
             out.append(g)
             continue
         foot = next(foot for foot in skeleton.feet if skeleton.joints[foot[0]][:2] == g.joint[:2])
-        swing = ~on[:, [f.index(k) for k in foot]].any(axis=1)
+        swing = np.asarray(~on[:, [f.index(k) for k in foot]].any(axis=1))
         runs = []
         for a, b in _segments(swing):
             s0, s1 = -(-a // step), b // step                                  # whole steps inside
