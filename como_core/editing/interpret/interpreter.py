@@ -63,16 +63,34 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
                     r"(?=(?: the (?:left|right) one)?$)")       # "(the right one)" after it stays
 # a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
 # "as if he ate too much", "like standing at attention"): it does not change what moves
-SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
+SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody"
+                           r"|hes|shes|theyre|youre|im)\b"
                            r"|\w+ing\b"
-                           # a subject of its own and its verb: "like the stomach hurts"
-                           r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b)")
+                           # a subject of its own and its verb: "like the stomach hurts", "like a
+                           # mom waiting for ...", "like a cowboy who ..."
+                           r"|(?:the|a|an) (?:\w+ )?\w+ (?:is|s|was|are|were|has|who|that|\w+s|\w+ing)\b)")
+# ... or with a subject of its own, not the body ("like the sun's in his eyes", "like his team
+# just scored"): the things in it are the reason's, not something the body holds
+OTHER_SUBJECT = re.compile(r"(?:like|as if|as though) (?:the|his|her|their|a|an|some) (?:\w+ )?"
+                           r"(?:s|is|are|was|were|has|had|just)\b")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
+# a comparison about the character at the end, after another one ("arms out like a big T,
+# kinda like hes waiting to get scanned at the airport"): the rest is read with its own
+TRAILING_SCENE = re.compile(r"(?:\b(?:kinda|kind of|sort of|sorta|just) )?\b(?:like|as if|as though)"
+                            r" (?:he|she|they|hes|shes|theyre)\b(?: \w+)*$")
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
 # a bus", "as if greeting a friend"): it moves nothing the way a held sword would
 GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|beckon\w*"
                         r"|call\w* (?:out )?to|wav\w* (?:at|to|down|over)|cheer\w* (?:for|on)"
                         r"|get\w* (?:\w+ )?attention|attract\w*|catch\w* (?:\w+ )?eye)\b")
+# ... or unless it only says the situation the body is in, handling nothing ("like a mom waiting
+# for her kid", "like hes passing a friend on the street"); a thing held, carried, sat or stood
+# on, or played is part of the motion ("like he holds a sword", "as if carrying a box")
+HANDLES = re.compile(r"\b(?:hold\w*|carr\w*|grab\w*|grip\w*|wield\w*|swing\w*|lift\w*|push\w*"
+                     r"|pull\w*|throw\w*|catch\w*|kick\w*|hit\w*|sit\w*|sat|lean\w*|rid\w*|drag\w*"
+                     r"|pick\w*|hug\w*|balanc\w*|juggl\w*|play\w*|stand\w* on|with|held|threw|toss\w*"
+                     r"|punch\w*|rode|drink\w*|eat\w*|us(?:e|es|ed|ing)|wear\w*|wore|caught|shoot\w*"
+                     r"|dribbl\w*|driv\w*|climb\w*)\b")
 # (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
 INDEFINITE = frozenset("someones somebodys anyones everyones "
                        "someone somebody anyone anybody everyone everybody something anything "
@@ -104,6 +122,9 @@ CONTEXT = re.compile(r"^(?:(?:and|but|so|because|cause|coz|cuz) )?"
 REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|were|would|will|d|ll"
                     r"|just|kinda|really|looks?|feels?|seems?|reads?|gets?|goes|go))+ \w+(?: \w+)*$"
                     r"|\b(?:feels|looks|seems)(?: \w+){1,3}$")
+# a sentence of its own about the character or the take ("he s late for his own wedding", "she s
+# a righty", "its the wrong one for the scene im making")
+CHARACTER = re.compile(r"(?:he|she|they|hes|shes|theyre|it|its|this|that)\b")
 # a statement before the edit that says why, joined by "so" ("he's proud, not sorry, so barely tip")
 LEAD_REASON = re.compile(r"^(?:he|she|they|it|i|we) (?:s|is|re|are|m|am|was|were|feels?|looks?)\b.*?\bso (?=\w)")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
@@ -118,6 +139,8 @@ PAIRED_CLAUSE = (rf"(?<!\bleft)(?<!\bright)(?<!\bleft )(?<!\bright ),?\s*\band\b
                  rf" (?!and\b)\w)"
                  rf"|,(?=\s*(?:and )?(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
                  rf" (?!and\b)\w)")
+# ", he just stands there", ", she's proud": a new subject and its verb start a clause of their own
+NEW_SUBJECT = r",(?=\s*(?:and |but )?(?:he|she|they|hes|shes|theyre) \w)"
 A_POSE = re.compile(r"\bA[- ]?(?:pose|shape)\b")
 OTHER_ONE = re.compile(rf"^(?:and )?(?:the |his |her )?(other)\b( {_LIMB_WORDS}\b)?")
 # a side named with no part ("the left one"): its part is the source's
@@ -220,6 +243,8 @@ class Anchors:
     rest: bool = False            # "keep the rest": what the plan's parts hold anyway
     goes_on: bool = False         # "then resume the walk": the motion goes on as it was
     holds: bool = False           # "and holds it for a beat": the stop before it, held
+    stands: bool = False          # "he just stands there": a stop, unless it says how another edit looks
+    remark: bool = False          # "it's going way too fast": what is wrong with the source (pace.COMMENT)
     details: list = field(default_factory=list)   # said, no codes for it, the rest still done
 
     @property
@@ -250,6 +275,7 @@ class Clause:
     prefix: bool = False          # only a time or an "instead of": it anchors the next clause
     kind: str | None = None       # the builder that wrote it (ANCHOR_KINDS, intents)
     idle: bool = False            # says only that the rest stays: no edit of its own
+    point: int | None = None      # a pause's step (a hold after it makes it last: a stop)
 
 
 # The anchors' kind when the word tables explain the clause, first true row wins.
@@ -257,7 +283,9 @@ ANCHOR_KINDS = (
     ("mirror", lambda a: a.mirror),
     ("pause", lambda a: a.pause),
     # "stop", "no more walking" ("don't stop" and a bare "no more" stop nothing)
-    ("stop", lambda a: a.stop or ((a.stop_verb or a.remove and a.actions) and not (a.stop_verb and a.remove)
+    ("stop", lambda a: a.stop or (a.stands and not (a.remove or a.moving or a.contacts or a.directions
+                                                     or any(not x.locomotion for x in a.actions)))
+                       or ((a.stop_verb or a.remove and a.actions) and not (a.stop_verb and a.remove)
                                   and not (a.moving or a.contacts or a.cut)
                                   and all(x.locomotion for x in a.actions) and not a.signs)),
     ("cut", lambda a: a.cut and a.timed and not (a.actions or a.mentions or a.signs)),
@@ -332,10 +360,10 @@ class Interpreter:
         parts: set[str] = set()
         prefix = None
         earlier: tuple[str, ...] = ()
+        last: Clause | None = None           # the clause before
         prev_parts: tuple = ()
         prev_end = 0
         context: list[EditNotUnderstood] = []        # sentences set aside (CONTEXT)
-        last = None                          # the kind of the clause before
         sides: tuple = ()                    # the limb sides the last clause named
         limb = "hand"                        # and the limb
         for i, text in enumerate(clauses):
@@ -362,8 +390,18 @@ class Interpreter:
                 prefix, understood = c.a, understood + c.r.understood
                 continue
             prefix = None
-            # "stops dead ... and holds it for a beat": the hold is the stop said before it
-            if c.a.holds and c.kind == "stop" and not c.a.stop and last in ("stop", "pause"):
+            # "stops dead ... and holds it for a beat": the hold is the stop said before it;
+            # "freeze on the halfway count, hold it like a statue": the freeze lasts, a stop
+            if c.a.holds and c.kind == "stop" and not c.a.stop and last is not None \
+                    and last.kind in ("stop", "pause"):
+                if last.kind == "pause" and last.point is not None and not any(w.duration for w in c.a.whens):
+                    steps = [st for st in steps if not any(st is x for x in last.steps)]
+                    clause_goals = [cg for cg in clause_goals if cg[0] is not last.goals]
+                    last.steps, last.goals, last.window = [], [], (last.point, len(grid))
+                    last.steps = self.build_stop(last)
+                    last.r.understood.append(f"'{c.r.text}' (the pause lasts: a stop)")
+                    steps += last.steps
+                    clause_goals.append((last.goals, []))
                 c.idle = True
             if c.idle:
                 understood += c.r.understood
@@ -375,7 +413,7 @@ class Interpreter:
                    for st in c.steps if st.op.name in RESIZES]
             steps += [st for st in c.steps if st.op.name != "time_stretch"
                       or (st.label, st.op.name, repr(st.op.args)) not in said]
-            last = c.kind
+            last = c
             windows.append(c.window)
             understood += c.r.understood
             notes += c.notes
@@ -427,8 +465,11 @@ class Interpreter:
         text = text.lower().replace("’", "'").replace("'", " ")
         for pattern, written in V.SHORTHAND:
             text = re.sub(pattern, written, text)
-        text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
-        text = re.sub(r"[?!]", " , ", text)               # a question's end: a comma ("... hand? the right one")
+        # sentence ends (keep 1.5); a question or exclamation ends one before a sentence of its own
+        # ("... instead? the left one kinda blocks ..."), else it is a comma ("... hand? the right one")
+        text = re.sub(r"\.(?!\d)|[?!]+(?=\s+(?:he|she|hes|shes|it|its|they|theyre|i|im|this|that)\b)",
+                      " ; ", text)
+        text = re.sub(r"[?!]", " , ", text)
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
         text, fixed = shared_speller().correct_text(text, wait)
         text = thesaurus(text)
@@ -438,14 +479,17 @@ class Interpreter:
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
                          rf"|,(?=\s*{V.TOO_REMARK})"
-                         rf"|{PAIRED_CLAUSE})"
+                         rf"|{PAIRED_CLAUSE}|{NEW_SUBJECT}"
+                         # a sentence of its own after a comma ("..., he knows the answer")
+                         rf"|,\s*(?:and )?(?=(?:he|she|hes|shes|theyre|its|it s)\b))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
     def is_context(self, text: str, grid) -> bool:
         """A sentence that says who or why (CONTEXT) in which the word tables read no part, no
-        movement, no action, contact, mood or speed."""
-        if not CONTEXT.match(text):
+        movement, no action, contact, mood or speed, and the body handles nothing ("he is holding
+        a cup" is a prop: refused)."""
+        if not CONTEXT.match(text) or HANDLES.search(text):
             return False
         try:
             a = self.read(Reading(text), grid, None)
@@ -508,7 +552,10 @@ class Interpreter:
             if s.op.name == "time_stretch":
                 key = (s.op.args["start"], s.op.args["end"])
                 if key in merged:
-                    f = merged[key].op.args["factor"] * s.op.args["factor"]
+                    f0, f1 = merged[key].op.args["factor"], s.op.args["factor"]
+                    # the same way twice ("half tempo, slow and controlled") is said once: the
+                    # stronger; opposite ways make up one another
+                    f = (max(f0, f1) if f0 > 1 else min(f0, f1)) if (f0 > 1) == (f1 > 1) else f0 * f1
                     s = Step(Operation("time_stretch", dict(s.op.args, factor=f)),
                              f"{merged[key].label}; {s.label} (together {f:.2g}x as long)")
                 merged[key] = s
@@ -549,6 +596,7 @@ class Interpreter:
                      if (ms := r.find(pattern, f"{name}"))}
         if replaced is not None:
             modifiers.setdefault("instead", 0)
+        remark = bool(r.find(PACE.COMMENT, "a remark on the source"))
         stop = bool(r.find(V.STOP, "stop")) or any(w.phrase and _regex(V.NEVER_STARTS).fullmatch(w.phrase)
                                                   for w in whens)
         early = [V.VERB_DIRECTIONS[name] for name, pattern in V.EARLY_DIRECTIONS
@@ -577,9 +625,11 @@ class Interpreter:
             r.find(V.MIRROR_SIDES, "mirror")
         a.rest = rest
         a.goes_on = goes_on
+        a.remark = remark
         if a.moods:
             r.find(MOODS.APPEARS, "how it looks")       # "make him look happy": no gaze
         a.holds = bool(r.find(V.HOLD_IT, "held"))
+        a.stands = bool(r.find(V.STANDS, "stands where it is"))
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
@@ -671,9 +721,25 @@ class Interpreter:
         try:
             return self.clause_once(r, grid, selection, matcher, prefix, wait)
         except EditNotUnderstood as exc:
+            # a sentence about who he is or why ("he s a general inspecting the troops", "she s
+            # a righty"): no edit of its own, when it names nothing the tables read
+            if CHARACTER.match(r.text) and not HANDLES.search(r.text) \
+                    and (quiet := self.says_nothing(r.text, grid)) is not None:
+                quiet.r.understood.append(f"'{r.text}' (set aside: it says who or why, not what)")
+                return Clause(quiet.r, quiet.a, grid, (0, len(grid)), idle=True)
             aside = self.aside(r, grid, selection, matcher, prefix, wait)
             if aside is not None:
                 return aside
+            scene = TRAILING_SCENE.search(r.text)
+            if scene is not None and scene.start() > 0 and not HANDLES.search(scene[0]):
+                try:
+                    c = self.clause(Reading(r.text[:scene.start()].strip()), grid, selection, matcher,
+                                    prefix, wait)
+                except EditNotUnderstood:
+                    pass
+                else:
+                    c.r.understood.append(f"'{scene[0]}' (a reason or a mood: not an edit of its own)")
+                    return c
             m = SIMILE.search(r.text)
             rest = " ".join((r.text[:m.start()] + r.text[m.end():]).split()) if m else ""
             if m is None or not rest:
@@ -688,10 +754,11 @@ class Interpreter:
             # a comparison that brings in a thing ("like he holds a sword") is no look or reason
             words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS and w not in INDEFINITE]
             near = matcher.match(r.text, words).outside if words else {}
-            aimed = SIMILE_REASON.match(m[0]) and GESTURE_AT.search(m[0])
-            if not aimed and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
+            aimed = SIMILE_REASON.match(m[0]) and (GESTURE_AT.search(m[0]) or not HANDLES.search(m[0]))
+            other = OTHER_SUBJECT.match(m[0])
+            if not (aimed or other) and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
                 raise exc from None
-            if SIMILE_REASON.match(m[0]):     # why it is done: kept aside
+            if SIMILE_REASON.match(m[0]) or other:     # why it is done: kept aside
                 c.r.understood.append(f"'{m[0]}' (a reason or a mood: not an edit of its own)")
                 return c
             if self.restates(m[0], grid, c):
@@ -735,16 +802,30 @@ class Interpreter:
         except (KeyError, D.Undetectable):
             return False
 
-    def says_nothing(self, remark: str, grid) -> bool:
-        """A remark that names no body part, side, contact, modifier or word the matcher may never
-        guess ("it reads better" does; "it should be the left one" does not)."""
+    def reads_alone(self, word: str, grid) -> bool:
+        """Whether a table reads the word on its own (a side, a speed, a time): it means
+        something here even where the tables could not place it."""
+        r = Reading(word)
+        try:
+            self.read(r, grid, None)
+        except EditNotUnderstood:
+            return True
+        return bool(r.understood)
+
+    def says_nothing(self, remark: str, grid) -> Clause | None:
+        """A remark that names no body part, side, action, direction, time, mood, speed, stop or
+        word the matcher may never guess ("it reads better" says nothing; "it should be the left
+        one" does), read as an idle clause; else None."""
         words = Reading(remark)
         try:
             a = self.read(words, grid, None)
         except EditNotUnderstood:
-            return False
-        return not (a.mentions or a.contacts or a.modifiers or a.actions or a.directions or a.whens
+            return None
+        says = (a.mentions or a.contacts or a.modifiers or a.actions or a.directions or a.whens
+                    or a.moods or a.speed is not None or a.stop or a.stop_verb or a.pause or a.cut
+                    or a.remove or a.mirror or a.markers
                     or set(remark.split()) & (NEVER_GUESSED - {"better", "worse"}))
+        return None if says else Clause(words, a, grid, (0, len(grid)), idle=True)
 
     def aside(self, r: Reading, grid, selection, matcher, prefix, wait) -> Clause | None:
         """The clause without a trailing reason (REASON, any edit) or comparison (SIMILE, an edit
@@ -752,7 +833,7 @@ class Interpreter:
         for pattern, kinds in ((REASON, None), (SIMILE, MANNER), (REMARK, None)):
             m = pattern.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
-            if m is None or not rest or pattern is REMARK and not self.says_nothing(m[0], grid):
+            if m is None or not rest or pattern is REMARK and self.says_nothing(m[0], grid) is None:
                 continue
             c: Clause | None
             try:
@@ -802,7 +883,8 @@ class Interpreter:
             # the encoder is loaded only when a clause needs it: now, or in the background
             matcher.load() if wait else matcher.start()
         # a hedge or filler the tables lack ("honestly", "totally") says nothing about the edit
-        idle = matcher.harmless([w for w in left if w not in NEVER_GUESSED]) \
+        # (a table word the tables could not place, "right", "slowly", means something here)
+        idle = matcher.harmless([w for w in left if w not in NEVER_GUESSED and not self.reads_alone(w, grid)]) \
             if left and matcher.ready and not a.unsupported else {}
         if idle:
             r.understood += [f"'{w}' (filler)" for w in idle]
@@ -820,12 +902,12 @@ class Interpreter:
         if unknown and kind is not None and matcher.ready and not a.unsupported \
                 and not set(unknown) & NEVER_GUESSED:
             # words the reading does not need ("stop dead at fr 60", "for the vtuber model lol")
-            spare = matcher.weightless(r.text, unknown)
-            if len(spare) == len(unknown):
+            weightless = matcher.weightless(r.text, unknown)
+            if len(weightless) == len(unknown):
                 r.understood += [f"'{w}' (no edit of its own: the clause means the same without it)"
-                                 for w in spare]
+                                 for w in weightless]
                 unknown = []
-        if not unknown and kind is None and a.goes_on and not a.mentions:
+        if not unknown and kind is None and (a.goes_on or a.remark) and not a.mentions:
             return Clause(r, a, grid, (0, len(grid)), idle=True)   # "then let the last third play as it is"
         if not unknown and kind is None and (a.said or a.replaced or a.modifiers) \
                 and not (a.mentions or a.unsupported):
@@ -997,7 +1079,8 @@ class Interpreter:
                 r"|the moment|as soon as|in the middle of|at|on"
                 r"|(?:the |that )?(?:bit|part|moment|section|time) (?:where|when))")
         # who does it: a pronoun, or the limb itself ("while the hand is waving")
-        who = (r"(?:(?:he|she|they|it|you|we|i|the person|the figure|the man|the woman|the character"
+        who = (r"(?:(?:he|she|they|it|you|we|i|hes|shes|theyre|youre|the person|the figure|the man"
+               r"|the woman|the character"
                r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
                r"(?:to )?(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps "
                r"|start |begin )?"
@@ -1126,7 +1209,6 @@ class Interpreter:
     def pace_words(self, r: Reading) -> float | None:
         """A pace said in words ("pick up the pace", "slow it right down"), scaled by a strength
         word beside it."""
-        r.find(PACE.COMMENT, "a remark on the source")
         found = None
         for verb, particle, factor in PACE.SPLIT_VERBS:
             gap = rf"(?=(?: \w+){{0,{PACE.SPLIT_GAP}}}? {particle}\b)"
@@ -1292,10 +1374,16 @@ class Interpreter:
         # "after 2 s", "halfway" (a point, open to the clip's end) or no time: where it starts
         s = c.window[0] if part is None or c.a.selected else \
             min(len(c.grid), (max(0, math.floor(part.start)) + min(len(c.grid), math.ceil(part.end))) // 2)
+        if c.a.holds and not timed and not c.a.selected:
+            # "freeze on the halfway count, hold it like a statue": the freeze lasts, a stop
+            c.window = (s, len(c.grid))
+            c.notes.append("a pause that is held: a stop from there on")
+            return self.build_stop(c)
         block = np.repeat(c.grid[max(s - 1, 0)][None], n, axis=0)
         for cat, word in self.standing():
             block[:, cat.id] = cat.type.words.index(word)
         c.goals.append(RootGoal((s, s + n), max_speed=T.STOP_SPEED, plant_feet=True))
+        c.point = s
         return [Step(Operation("insert_steps", {"start": s, "steps": block.tolist()}),
                      f"pause {n} steps at step {s}, standing still")]
 
@@ -1484,8 +1572,10 @@ class Interpreter:
                 c.goals.append(JointGoal(f"{hand}_wrist", target, (s, e), contact.within,
                                          (x if hand == "R" else -x, y, z)))
                 c.parts |= {f"{V.SIDE_NAMES[hand]} arm", f"{V.SIDE_NAMES[hand]} hand"}
-                if elbow_out:
-                    (ex, ey, ez), within = T.ELBOW_OUT
+                if elbow_out or contact.elbow:
+                    (ex, ey, ez), within = (contact.elbow or T.ELBOW_OUT[0]), T.ELBOW_OUT[1]
+                    if elbow_out:
+                        ex = min(ex, T.ELBOW_OUT[0][0])     # out, at least as far as it says
                     c.goals.append(JointGoal(f"{hand}_elbow", f"{hand}_shoulder", (s, e), within,
                                              (ex if hand == "R" else -ex, ey, ez)))
                 for cat, level in self.table_codes(contact.codes, hand):
@@ -1539,15 +1629,21 @@ class Interpreter:
         self.parts_of_steps(c, steps)
         # "bend the knees a little, kinda bouncy"; "hunch over like an old man" (the trunk the
         # direction implies): the direction said beside the mood is done as well
-        if own and c.a.directions and (c.a.moving or any(d.default_part for d, _ in c.a.directions)):
+        # ... and so is an action it adds ("a lil jump, like a happy hop": the jump, happily)
+        acts = own and any(x.codes for x in c.a.actions)
+        if acts or own and c.a.directions and (c.a.moving or any(d.default_part for d, _ in c.a.directions)):
             said = len(c.goals)
             try:
-                steps = self.build_direction(c) + steps
+                steps = (self.build_action(c) if acts else self.build_direction(c)) + steps
             except EditNotUnderstood:        # "sad, shoulders slumped": how the mood looks
                 c.notes.append("the body parts named say how the mood looks")
             # the direction's goals over its steps as the mood's slower pace plays them
             resizes = [st.op for st in steps if st.op.name in RESIZES]
             c.goals[said:] = [moved_goal(g, resizes) for g in c.goals[said:]]
+            # the words' own direction says how the body goes ("bend the knees more, sneaky
+            # like"): the mood keeps its pace and holds, not its measures on other parts
+            if any(st.label and not st.label.startswith(tuple(m.name for m in c.a.moods)) for st in steps):
+                goals = [g for g in goals if not isinstance(g, MeasureGoal)]
         # a joint the words place ("head hanging low") goes where they say, not where the mood's
         # default puts it (two goals on one joint would pull it between them)
         placed = {g.joint for g in c.goals if isinstance(g, JointGoal)}

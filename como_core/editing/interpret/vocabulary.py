@@ -388,6 +388,9 @@ SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "),
              # a side by its letter before a part ("R hand", "l/r arm"), as rigs name joints
              (r"\br\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle|side)s?\b)", "right"),
              (r"\bl\b(?= ?(?:hand|arm|leg|foot|knee|elbow|wrist|shoulder|hip|ankle|side)s?\b)", "left"),
+             # chat: "his legs r way too stiff" (a lone R is still a side: "L hand not R")
+             (r"\br\b(?= (?:way|too|so|very|kinda|really|all|not|a|the|\w+ing)\b)", "are"),
+             (r"\blil\b", "little"),
              # ... and after "not" ending a phrase ("L hand not R")
              (r"(?<=not )(?:the )?r\b(?!\s*\w)", "right"), (r"(?<=not )(?:the )?l\b(?!\s*\w)", "left"),
              # contractions typed without their apostrophe ("hes waving", "its too quick")
@@ -428,11 +431,10 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
         # (a part named after it moves no more: "don't move the left arm" takes its motion away)
         r"|(?:not|never|don t|dont|do not|does not|doesn t|without|no) "
         r"(?:\w+ )?(?:mov(?:e|es|ing)|budg(?:e|es|ing)|stir(?:s|ring)?)"
+        r"|(?:not|never) (?:walk|run|jog|go|step)(?:s|ing)?(?: (?:anywhere|any ?more|any further|on))?"
         r"(?! (?:(?:the|his|her|its|their|both|left|right) )*(?:arms?|hands?|legs?|feet|foot|head|knees?|elbows?"
         r"|torso|wrists?|shoulders?|hips?))"
         r"(?: (?:any ?more|any longer|at all|again|more|after ?wards?|from (?:the|that|this) (?:spot|place)))?"
-        # standing where it is: "stand there", "stay there", "stay on the spot", "keep still"
-        r"|(?:stand(?:s|ing)?|stay(?:s|ing)?|wait(?:s|ing)?|remain(?:s|ing)?) (?:right )?(?:there|around|idle)"
         r"|stay(?:s|ing)? (?:on|in|at) the (?:same )?(?:place|spot)"
         r"|(?:keep(?:s|ing)?|hold(?:s|ing)?|remain(?:s|ing)?|be|stay(?:s|ing)?) (?:still|motionless|stationary)"
         r"|motionless|stationary|(?:go(?:es)? |stay(?:s)? |be |an? )?idle(?: (?:pose|stance|loop))?"
@@ -497,6 +499,11 @@ PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|
          r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
          r"|hold still|wait(?:s|ing)?")
 PAUSE = PAUSE.replace("freez(?:e|es|ing)", "freez(?:e|es|ing)(?! cold)")    # "freezing cold": a mood
+# standing where it is ("he just stands there", "wait there"): a stop when the clause says nothing
+# else; beside another edit ("get rid of the wave, he just stands there") how the rest looks
+STANDS = (r"(?:just |simply )?(?:stand(?:s|ing)?|stay(?:s|ing)?|wait(?:s|ing)?|remain(?:s|ing)?)"
+          r" (?:right )?(?:there|around|idle)"
+          r"|chill(?:s|ing|in)?(?: out)?|hang(?:s|ing)? (?:out|around)|lounging|loitering")
 # "he never gets going": a stop over the whole clip
 NEVER_STARTS = (r"(?:never|doesn t|does not|don t|do not|won t) (?:gets?|get) (?:going|moving|started)"
                 r"|never (?:starts|begins|sets off) (?:walking|moving|running|to walk|to move|off)?")
@@ -659,6 +666,13 @@ SYNONYMS = (
     (r"(?:the )?(?:lower back|small of the back)", "the back"),
     (r"clasp(?:s|ed|ing)?(?= (?:the |both )?hands (?:together |in front))", "join"),
     (r"dangl(?:e|es|ed|ing)", "hang"),
+    # "rest of the body as is", "rest as is": the rest stays (before "as is" reads as going on)
+    (r"(?:the )?rest(?: of (?:the |his |her )?(?:body|clip|motion|it))? (?:as (?:it )?is|unchanged|untouched"
+     r"|the same|alone)", "keep the rest"),
+    # "heels together, feet glued": the feet side by side, not a stop (feet glued to the floor)
+    (r"(?:heels|ankles) together", "feet together"),
+    (r"feet glued together", "feet together"),
+    (r"(together),? (?:the |both )?feet glued(?! (?:to|on)\b)", r"\1"),
     (r"(?<=hand )flat(?= (?:on|against|over)\b)|(?<=hands )flat(?= (?:on|against|over)\b)", ""),   # a hand flat on ...
     (r"held", "hold"),
     (r"(?:stick|shove|stuff|jam)(?:s|ed|ing)?(?= (?:the|both|left|right|one|an?) (?:\w+ )?(?:arms?|hands?))",
@@ -677,6 +691,8 @@ SYNONYMS = (
      r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+    # "like half speed" restates the speed: no comparison
+    (r"like (?=(?:half|double|twice|quarter|\d+(?:\.\d+)? ?x)\b)", ""),
     # "the last second or two": the longer span
     (r"(?:a |one )?(second|sec) or two", "2 seconds"), (r"(\d+) or (\d+) (seconds?|secs?|s|frames?)", r"\2 \3"),
     # a comparative said with "more" ("swing the arms more big"): the "more" alone says it
@@ -688,7 +704,7 @@ SYNONYMS = (
 DISCOURSE = frozenset("""
 please pls plz kindly thanks thank thx ok okay okey alright hey hi um umm uh uhh uhm erm er hmm hm
 yeah yep yo ya mate actually basically kinda sorta maybe perhaps possibly lol lmao haha hehe tbh
-imo imho btw fyi idk omg
+imo imho btw fyi idk omg oops rn bro dude guys buddy pal gonna gotta lemme legit lowkey super
 """.split())
 
 # The frame a request comes in ("could you make him ...", "he should ...", "i d like him to ...",
@@ -716,8 +732,8 @@ insert inserts inserting include includes including perform performs performing 
 over around me himself herself themselves tight tightly um umm uh uhh uhm erm er hmm hm ok okay okey
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
-i we us want wants wanted wanna d ll m ve re used doing which
+i we us want wants wanted wanna d ll m ve re used doing which did done
 must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto than
-omg idk btw tbh imo fyi xd pleeease pleease sth smth might may yay woohoo wow
+omg idk btw tbh imo fyi xd pleeease pleease sth smth might may yay woohoo wow model rig avatar vtuber
 afterwards afterward thereafter
 """.split()) | DISCOURSE
