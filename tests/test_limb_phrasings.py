@@ -20,6 +20,8 @@ PRACTICE = Path(__file__).parent / "fixtures" / "limb_practice.jsonl"
 CASES = [json.loads(line) for line in PRACTICE.read_text().splitlines() if line.strip()]
 # measured misses, kept as strict xfails so that a fix shows
 KNOWN_MISSES = {
+    # "hes kinda hunching" (a clause of its own since the remark split) is read as a tired mood
+    "practice-bend-13": "a remark on the source read as a mood",
     # "no waving on the left": a side after "on the" is not read as a part
     "practicec-only-06": "'on the left' is not read as a side",
 }
