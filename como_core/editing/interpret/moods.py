@@ -87,7 +87,7 @@ MOODS: tuple[Mood, ...] = (
          r"|with (?:more |lots of |a lot of )?(?:energy|pep|vigou?r|gusto|zest)"
          r"|bounc(?:e|es|ing)|spring(?:y|iness)|fired up|pumped(?: up)?|hyped|amped|giddy|playful(?:ly)?"
          r"|like a (?:little )?kid|childlike|childish|(?:more )?energy"
-         r"|light(?: ?footed| on (?:the|his|her) feet)?(?!ly)", (*BRISK, HEAD_UP),
+         r"|light(?: ?footed| on (?:the|his|her) feet)?(?!ly)", (*BRISK, *UPRIGHT),
          "energetic; with more energy; lively; excited; happy and bouncy; vigorous; enthusiastic;"
          " cheerful and upbeat; full of life; thrilled; overjoyed"),
     # a stoop: the neck 12 cm further in front of the pelvis than the source's (about 12° of
@@ -176,7 +176,7 @@ MOODS: tuple[Mood, ...] = (
     Mood("catwalk", r"like an? (?:fashion |runway |super ?)?model|(?:fashion|runway|super) ?models?"
          r"|cat ?walk|runway|fashion show|strut(?:s|ting)?"
          r"|sassy|diva|glamorous(?:ly)?|elegant(?:ly)?|classy|stylish(?:ly)?|sexy|seductive(?:ly)?", (
-             *UPRIGHT,
+             ("past", TRUNK, "vertical", 15.0), HEAD_UP,
              ("stretch", 1.1)),
          "like a model on a catwalk; strutting down the runway; elegant; glamorous; sassy; a fashion show walk"),
     # cold: arms hugging the body, hunched a little, a little slower

@@ -625,6 +625,9 @@ SYNONYMS = (
      r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+    # the gaze down or up is the head's (the codes have no eyes): "look down at his feet"
+    (r"look(?:s|ed|ing)? down(?: at (?:the )?(?:feet|floor|ground|toes|shoes))?", "head down"),
+    (r"look(?:s|ed|ing)? up(?: at (?:the )?(?:sky|ceiling|stars))?", "head up"),
     # "like half speed" restates the speed: no comparison
     (r"like (?=(?:half|double|twice|quarter|\d+(?:\.\d+)? ?x)\b)", ""),
     # "the last second or two": the longer span
