@@ -49,6 +49,8 @@ CASES = [
      [{"type": "still_span", "window": "frac:0.5:1", "min_frames": 20, "max_speed": 0.15}]),
     # speed: a player's rate, a ramp, a hurry denied, the same pace said twice counted once
     ("half tempo on the whole thing, slow and controlled", _ratio("all", lo=1.7, hi=2.4)),
+    ("tempo up last third", _ratio("end", hi=0.8)),
+    ("he go too quick, please more calm speed", _ratio("all", lo=1.2)),
     ("playback 1.5x", _ratio("all", hi=0.75)),
     ("0.5x", _ratio("all", lo=1.6)),
     ("ramp up toward the end", _ratio("end", hi=0.8)),

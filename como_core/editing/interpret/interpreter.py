@@ -547,6 +547,7 @@ class Interpreter:
         a.remark = remark
         if a.moods:
             r.find(MOODS.APPEARS, "how it looks")       # "make him look happy": no gaze
+            r.find(PACE.PACE, "the mood's pace")         # "a more calm speed": the mood's own
         a.holds = bool(r.find(V.HOLD_IT, "held"))
         a.stands = bool(r.find(V.STANDS, "stands where it is"))
         r.find(V.KEEP, "keep")            # "keep" says nothing more than the edit itself

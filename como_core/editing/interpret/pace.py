@@ -100,7 +100,8 @@ SPEEDS = (
      r"|gain(?:s|ing)? (?:speed|momentum)", FASTER),
     (r"ramp(?:s|ed|ing)? (?:it )?down|wind(?:s|ing)? down|taper(?:s|ed|ing)? off|los(?:e|es|ing) (?:speed|momentum)",
      SLOWER),
-    # the pace itself, turned up or down, or said to be another
+    # the pace itself, turned up or down, or said to be another ("tempo up", terse)
+    (rf"(?:{PACE}) (?:up|higher)", FASTER), (rf"(?:{PACE}) down", SLOWER),
     (rf"(?:{_UP}) {_THE}(?:{PACE})|{_THE}(?:faster|quicker|brisk(?:er)?|higher|rapid|swift"
      rf"|speedier|hurried) (?:{PACE})", FASTER),
     (rf"(?:{_DOWN}) {_THE}(?:{PACE})|{_THE}(?:slower|lower|gentler|leisurely|unhurried)"
@@ -130,6 +131,9 @@ _WRONG = rf"(?:{_QUICK}|{_SLOW}|rush(?:ing|ed)|hurr(?:ying|ied)|sluggish|dragg?i
 _DEGREE = r"(?:a bit|kind of|kinda|too|so|very|way|really|a little)"
 # after a noun ("the kick's too rushed") only with a degree word, and the noun stays to be read:
 # the remark is about the kick ("the end is faster" says what is wanted)
-COMMENT = (rf"(?:he|she|it|they|this|that) (?:s|is|are|feels|looks|seems|was|goes)(?: going| getting| moving)?"
+# ("can he go kinda slow mo" asks; "he go too quick" complains: after "go" only with "too")
+COMMENT = (rf"(?:he|she|it|they) (?:go|goes|moves?) (?:way )?too {_WRONG}"
+           rf"|(?:he|she|it|they|this|that) (?:s|is|are|feels|looks|seems|was|goes)"
+           r"(?: going| getting| moving)?"
            rf"(?: {_DEGREE}){{0,2}} {_WRONG}"
            rf"|(?<=\w )(?:s|is|are|feels|looks|seems|was|goes) (?:way )?{_DEGREE} {_WRONG}")

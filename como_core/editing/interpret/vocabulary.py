@@ -435,6 +435,7 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
         r"|(?:the |both )?feet (?:locked|glued|nailed|stuck|fixed)(?: (?:to|on) the (?:floor|ground))?"
         r"|lock(?:s|ed|ing)? (?:the |both )?feet"
         r"|blend(?:s|ed|ing)? (?:in)?to (?:an? |the )?(?:idle|stand(?:ing)?|rest)"
+        r"|(?:end|finish)(?:es|s)? (?:on|in|with) (?:an? |the )?(?:idle|stand(?:ing)?(?: still)?)"
         r"|stop(?:s|ped|ping)? (?:him|her|them|it) (?:dead|short|in (?:the|his|her|their|its) tracks)"
         r"|in (?:the|his|her|their|its) tracks"
         # game engines: the root's motion zeroed
