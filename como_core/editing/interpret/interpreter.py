@@ -63,33 +63,66 @@ SIMILE = re.compile(r"\b(?:like|as if|as though)\b(?! this| that)(?: \w+)+?"
                     r"(?=(?: the (?:left|right) one)?$)")       # "(the right one)" after it stays
 # a comparison that says why or in what mood, with its own subject or verb ("like he's shocked",
 # "as if he ate too much", "like standing at attention"): it does not change what moves
-SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody)\b"
+SIMILE_REASON = re.compile(r"(?:like|as if|as though) (?:(?:he|she|they|it|you|i|we|someone|somebody"
+                           r"|hes|shes|theyre|youre|im)\b"
                            r"|\w+ing\b"
-                           # a subject of its own and its verb: "like the stomach hurts"
-                           r"|(?:the|a|an) \w+ (?:is|s|was|are|were|has|\w+s)\b)")
+                           # a subject of its own and its verb: "like the stomach hurts", "like a
+                           # mom waiting for ...", "like a cowboy who ..."
+                           r"|(?:the|a|an) (?:\w+ )?\w+ (?:is|s|was|are|were|has|who|that|\w+s|\w+ing)\b)")
 # ... or with a subject of its own, not the body ("like the sun's in his eyes", "like his team
 # just scored"): the things in it are the reason's, not something the body holds
 OTHER_SUBJECT = re.compile(r"(?:like|as if|as though) (?:the|his|her|their|a|an|some) (?:\w+ )?"
                            r"(?:s|is|are|was|were|has|had|just)\b")
 OUTSIDE_MIN = 0.6     # a word of a comparison this close to a thing outside the motion refuses
+# a comparison about the character at the end, after another one ("arms out like a big T,
+# kinda like hes waiting to get scanned at the airport"): the rest is read with its own
+TRAILING_SCENE = re.compile(r"(?:\b(?:kinda|kind of|sort of|sorta|just) )?\b(?:like|as if|as though)"
+                            r" (?:he|she|they|hes|shes|theyre)\b(?: \w+)*$")
 # ... unless the thing is what a gesture is aimed at, far from the body ("like he's flagging down
 # a bus", "as if greeting a friend"): it moves nothing the way a held sword would
 GESTURE_AT = re.compile(r"\b(?:flag\w* (?:down|over)|hail\w*|greet\w*|signal\w*|beckon\w*"
-                        r"|call\w* (?:out )?to|wav\w* (?:at|to|down|over)|cheer\w* (?:for|on))\b")
+                        r"|call\w* (?:out )?to|wav\w* (?:at|to|down|over)|cheer\w* (?:for|on)"
+                        r"|get\w* (?:\w+ )?attention|attract\w*|catch\w* (?:\w+ )?eye)\b")
+# ... or unless it only says the situation the body is in, handling nothing ("like a mom waiting
+# for her kid", "like hes passing a friend on the street"); a thing held, carried, sat or stood
+# on, or played is part of the motion ("like he holds a sword", "as if carrying a box")
+HANDLES = re.compile(r"\b(?:hold\w*|carr\w*|grab\w*|grip\w*|wield\w*|swing\w*|lift\w*|push\w*"
+                     r"|pull\w*|throw\w*|catch\w*|kick\w*|hit\w*|sit\w*|sat|lean\w*|rid\w*|drag\w*"
+                     r"|pick\w*|hug\w*|balanc\w*|juggl\w*|play\w*|stand\w* on|with|held|threw|toss\w*"
+                     r"|punch\w*|rode|drink\w*|eat\w*|us(?:e|es|ed|ing)|wear\w*|wore|caught|shoot\w*"
+                     r"|dribbl\w*|driv\w*|climb\w*)\b")
 # (but "annoyed at someone" names nobody: indefinite pronouns bring in nothing)
-INDEFINITE = frozenset("someone somebody anyone anybody everyone everybody something anything "
+INDEFINITE = frozenset("someones somebodys anyones everyones "
+                       "someone somebody anyone anybody everyone everybody something anything "
                        "everything nothing nobody".split())
 # a reason given after the edit ("... for balance", "... so nobody hears him", "..., it feels
 # sluggish"): it says why, not what, and is set aside when the rest is an edit of its own
 REASON = re.compile(r"\b(?:because|since|so that|so (?:nobody|no one|that|he|she|it|they|you)"
+                    # "..., he's supposed to be left handed in my story": a statement about him
+                    # (after "like" / "as if" it is a comparison: SIMILE_REASON, with its checks)
+                    r"|(?<!like )(?<!if )(?<!though )(?:he|she|they|i|we) (?:s|is|re|are|m|am|was|were|knows?|has|have"
+                    r"|wants?|feels?|thinks?"
+                    r"|doesn t|isn t|can t)\b(?= \w)"
                     r"|for (?:balance|effect|fun|emphasis|stability)|(?:it|this|that) (?:feels|looks|seems))"
                     r"\b(?: \w+)*$")
+# a sentence that only says who he is or why ("He's late for his own wedding.", "As if the
+# first one is still sore from yesterday."): set aside when the word tables read nothing in it
+CONTEXT = re.compile(r"^(?:(?:and|but|so|because|cause|coz|cuz) )?"
+                     r"(?:(?:he|she|they|it|i|we|you|this|that|there)"
+                     r" (?:s|is|re|are|m|am|was|were|has|have|had|knows?|wants?|needs?|feels?|looks?|seems?"
+                     r"|thinks?|just|kinda|doesn t|don t|isn t|can t|does|did|should|would|will)\b"
+                     r"|(?:as if|as though) )")
 # a remark after the edit on how the source looks or what the edit is for, with its own subject
 # and verb ("..., it reads better", "that would be cool", "its dragging"): set aside when the rest
 # reads alone and the remark names no part, side or modifier (Interpreter.says_nothing)
 REMARK = re.compile(r"\b(?:it|its|this|that|which|they)(?: (?:s|is|are|re|was|were|would|will|d|ll"
                     r"|just|kinda|really|looks?|feels?|seems?|reads?|gets?|goes|go))+ \w+(?: \w+)*$"
                     r"|\b(?:feels|looks|seems)(?: \w+){1,3}$")
+# a sentence of its own about the character or the take ("he s late for his own wedding", "she s
+# a righty", "its the wrong one for the scene im making")
+CHARACTER = re.compile(r"(?:he|she|they|hes|shes|theyre|it|its|this|that)\b")
+# a statement before the edit that says why, joined by "so" ("he's proud, not sorry, so barely tip")
+LEAD_REASON = re.compile(r"^(?:he|she|they|it|i|we) (?:s|is|re|are|m|am|was|were|feels?|looks?)\b.*?\bso (?=\w)")
 # the kinds whose comparison only says how it feels ("like he forgot something", "as if she just
 # got good news"): the manner of the whole body, not a place a limb goes
 MANNER = ("mood", "speed", "stop", "pause")
@@ -102,6 +135,8 @@ PAIRED_CLAUSE = (rf"(?<!\bleft)(?<!\bright)(?<!\bleft )(?<!\bright ),?\s*\band\b
                  rf" (?!and\b)\w)"
                  rf"|,(?=\s*(?:and )?(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
                  rf" (?!and\b)\w)")
+# ", he just stands there", ", she's proud": a new subject and its verb start a clause of their own
+NEW_SUBJECT = r",(?=\s*(?:and |but )?(?:he|she|they|hes|shes|theyre) \w)"
 A_POSE = re.compile(r"\bA[- ]?(?:pose|shape)\b")
 OTHER_ONE = re.compile(rf"^(?:and )?(?:the |his |her )?(other)\b( {_LIMB_WORDS}\b)?")
 # a side named with no part ("the left one"): its part is the source's
@@ -146,6 +181,12 @@ class Reading:
     used: list[tuple[int, int]] = field(default_factory=list)
     understood: list[str] = field(default_factory=list)
     earlier: tuple[str, ...] = ()     # the sides the clauses before it named ("..., the other stays")
+    before: tuple = ()                # the parts the clause before moved ("..., then back down")
+    after: int = 0                    # the step where the clause before ended
+
+    def again(self, text: str) -> Reading:
+        """Another text read in this one's place (what the clauses before said stays)."""
+        return Reading(text, earlier=self.earlier, before=self.before, after=self.after)
 
     def find(self, pattern: str, what: str | None = None) -> list[re.Match]:
         """Matches that overlap nothing explained yet; they become explained."""
@@ -316,6 +357,9 @@ class Interpreter:
         prefix = None
         earlier: tuple[str, ...] = ()
         last: Clause | None = None           # the clause before
+        prev_parts: tuple = ()
+        prev_end = 0
+        context: list[EditNotUnderstood] = []        # sentences set aside (CONTEXT)
         sides: tuple = ()                    # the limb sides the last clause named
         limb = "hand"                        # and the limb
         for i, text in enumerate(clauses):
@@ -323,8 +367,17 @@ class Interpreter:
                 side = V.SIDE_NAMES["L" if sides[0] == "R" else "R"]
                 text = (text[:other.start(1)] + side + ("" if other[2] else f" {limb}")
                         + text[other.end(1):])
-            c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier)
+            try:
+                c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier,
+                                        (prev_parts, prev_end))
+            except EditNotUnderstood as exc:
+                if prefix is not None or not self.is_context(text, grid):
+                    raise
+                context.append(exc)
+                understood.append(f"'{text}' (set aside: it says who or why, not what moves)")
+                continue
             earlier = tuple(dict.fromkeys(earlier + tuple(s for m in c.a.moving for s in m.sides)))
+            prev_parts, prev_end = tuple(c.a.moving), c.window[1]
             sides = tuple(dict.fromkeys(x for m in c.a.moving for x in m.sides))
             limb = next((m.part.name for m in c.a.moving), limb)
             if c.prefix:                     # only a time or an "instead of": for the next clause
@@ -368,6 +421,8 @@ class Interpreter:
         for own_goals, own in clause_goals:
             others = [op for op in resizes if not any(op is x for x in own)]
             goals += [moved_goal(g, others) for g in own_goals]
+        if not windows and context:          # nothing but context: its own reason
+            raise context[0]
         if not windows:                      # "keep the rest" alone: nothing to do
             raise EditNotUnderstood(f"{instruction!r}: understood {', '.join(understood)}; "
                                     "missing what to change")
@@ -406,8 +461,11 @@ class Interpreter:
         text = text.lower().replace("’", "'").replace("'", " ")
         for pattern, written in V.SHORTHAND:
             text = re.sub(pattern, written, text)
-        text = re.sub(r"\.(?!\d)", " ; ", text)             # sentence ends; keep 1.5
-        text = re.sub(r"[?!]", " , ", text)               # a question's end: a comma ("... hand? the right one")
+        # sentence ends (keep 1.5); a question or exclamation ends one before a sentence of its own
+        # ("... instead? the left one kinda blocks ..."), else it is a comma ("... hand? the right one")
+        text = re.sub(r"\.(?!\d)|[?!]+(?=\s+(?:he|she|hes|shes|it|its|they|theyre|i|im|this|that)\b)",
+                      " ; ", text)
+        text = re.sub(r"[?!]", " , ", text)
         text = re.sub(r"[^a-z0-9.;, ]+", " ", text)
         text, fixed = shared_speller().correct_text(text, wait)
         text = thesaurus(text)
@@ -417,20 +475,39 @@ class Interpreter:
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
                          rf"|,(?=\s*{V.TOO_REMARK})"
-                         rf"|{PAIRED_CLAUSE})"
+                         rf"|{PAIRED_CLAUSE}|{NEW_SUBJECT}"
+                         # a sentence of its own after a comma ("..., he knows the answer")
+                         rf"|,\s*(?:and )?(?=(?:he|she|hes|shes|theyre|its|it s)\b))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
+    def is_context(self, text: str, grid) -> bool:
+        """A sentence that says who or why (CONTEXT) in which the word tables read no part, no
+        movement, no action, contact, mood or speed, and the body handles nothing ("he is holding
+        a cup" is a prop: refused)."""
+        if not CONTEXT.match(text) or HANDLES.search(text):
+            return False
+        try:
+            a = self.read(Reading(text), grid, None)
+        except EditNotUnderstood:
+            return False
+        return not (a.mentions or a.directions or a.actions or a.contacts or a.moods or a.unsupported
+                    or a.speed is not None or a.stop or a.pause or a.mirror or a.cut or a.modifiers)
+
     def clause_spelled(self, text: str, grid, selection, matcher: IntentMatcher,
-                       prefix: Anchors | None, wait: bool, earlier: tuple[str, ...] = ()) -> Clause:
+                       prefix: Anchors | None, wait: bool, earlier: tuple[str, ...] = (),
+                       before: tuple = ((), 0)) -> Clause:
         """One clause read; one it cannot read is read again with its unknown words respelled
         (respelling.py: "kness", "shoud", "waaay"), and kept only when it is then understood whole."""
         try:
-            return self.clause(Reading(text, earlier=earlier), grid, selection, matcher, prefix, wait)
+            return self.clause(Reading(text, earlier=earlier, before=before[0], after=before[1]), grid, selection,
+                               matcher, prefix, wait)
         except EditNotUnderstood as exc:
             for fixed, fixes in RESPELLING.respellings(text):
                 try:
-                    c = self.clause(Reading(thesaurus(fixed), earlier=earlier), grid, selection, matcher, prefix, wait)
+                    c = self.clause(Reading(thesaurus(fixed), earlier=earlier, before=before[0], after=before[1]),
+                                    grid, selection,
+                                    matcher, prefix, wait)
                 except EditNotUnderstood:
                     continue
                 c.r.understood[:0] = [f"'{typo}' (read as '{word}')" for typo, word in fixes]
@@ -554,6 +631,7 @@ class Interpreter:
         r.find(V.IN_PLACE, "in place")    # "wait a bit on the spot": where it already is
         r.find(V.AS_IF)                   # "as if tired" is "like ..." (a stopword): no edit
         too = bool(r.find(V.TOO, "comparative: less"))   # before the strengths: "too much"
+        little = bool(r.find(V.TOO_LITTLE, "comparative: more"))    # "too small": more
         a.strength = next((name for name, pat in V.STRENGTHS if r.find(pat, f"strength: {name}")),
                           "normal")
         a.directions = self.directions(r)        # before the markers: "lean even more forward"
@@ -563,10 +641,14 @@ class Interpreter:
                      for m in r.find("|".join(V.COMPARATIVE_MARKERS), "comparative")]
         a.markers += [-1] if fewer else []
         a.markers += [1] if r.find(V.NOT_ENOUGH, "comparative: more") else []
+        a.markers += [1] if little else []
         a.markers += [-1] if too else []
         a.markers += [-1] if found_moods[1] else []               # "not so sad" alone: less sad
         a.degrees = angle
         a.amount = amount
+        if height is not None and not a.directions:      # "R hand up to shoulder height": raised to it
+            up = T.HEIGHTS[height][1] > T.HEIGHT_LOW or all(m.part.name == "knee" for m in a.moving)
+            a.directions = [(V.VERB_DIRECTIONS["raise" if up else "lower"], "verb")]
         if angle is not None and not a.directions and any(
                 m.part.name in V.HINGE_PARTS for m in a.moving):
             a.directions = [(V.VERB_DIRECTIONS["bend"], "verb")]    # "elbows at 90": bent to it
@@ -625,15 +707,31 @@ class Interpreter:
         try:
             return self.clause_once(r, grid, selection, matcher, prefix, wait)
         except EditNotUnderstood as exc:
+            # a sentence about who he is or why ("he s a general inspecting the troops", "she s
+            # a righty"): no edit of its own, when it names nothing the tables read
+            if CHARACTER.match(r.text) and not HANDLES.search(r.text) \
+                    and (quiet := self.says_nothing(r.text, grid)) is not None:
+                quiet.r.understood.append(f"'{r.text}' (set aside: it says who or why, not what)")
+                return Clause(quiet.r, quiet.a, grid, (0, len(grid)), idle=True)
             aside = self.aside(r, grid, selection, matcher, prefix, wait)
             if aside is not None:
                 return aside
+            scene = TRAILING_SCENE.search(r.text)
+            if scene is not None and scene.start() > 0 and not HANDLES.search(scene[0]):
+                try:
+                    c = self.clause(Reading(r.text[:scene.start()].strip()), grid, selection, matcher,
+                                    prefix, wait)
+                except EditNotUnderstood:
+                    pass
+                else:
+                    c.r.understood.append(f"'{scene[0]}' (a reason or a mood: not an edit of its own)")
+                    return c
             m = SIMILE.search(r.text)
             rest = " ".join((r.text[:m.start()] + r.text[m.end():]).split()) if m else ""
             if m is None or not rest:
                 raise exc from None
             try:
-                c = self.clause_once(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait,
+                c = self.clause_once(r.again(rest), grid, selection, matcher, prefix, wait,
                                      meaning=r.text)
             except EditNotUnderstood:
                 raise exc from None           # the whole clause's reason, not the shorter one's
@@ -642,7 +740,7 @@ class Interpreter:
             # a comparison that brings in a thing ("like he holds a sword") is no look or reason
             words = [w for w in m[0].split()[1:] if w not in V.STOPWORDS and w not in INDEFINITE]
             near = matcher.match(r.text, words).outside if words else {}
-            aimed = SIMILE_REASON.match(m[0]) and GESTURE_AT.search(m[0])
+            aimed = SIMILE_REASON.match(m[0]) and (GESTURE_AT.search(m[0]) or not HANDLES.search(m[0]))
             other = OTHER_SUBJECT.match(m[0])
             if not (aimed or other) and any(near.get(w, 0.0) >= OUTSIDE_MIN for w in words):
                 raise exc from None
@@ -690,16 +788,30 @@ class Interpreter:
         except (KeyError, D.Undetectable):
             return False
 
-    def says_nothing(self, remark: str, grid) -> bool:
-        """A remark that names no body part, side, contact, modifier or word the matcher may never
-        guess ("it reads better" does; "it should be the left one" does not)."""
+    def reads_alone(self, word: str, grid) -> bool:
+        """Whether a table reads the word on its own (a side, a speed, a time): it means
+        something here even where the tables could not place it."""
+        r = Reading(word)
+        try:
+            self.read(r, grid, None)
+        except EditNotUnderstood:
+            return True
+        return bool(r.understood)
+
+    def says_nothing(self, remark: str, grid) -> Clause | None:
+        """A remark that names no body part, side, action, direction, time, mood, speed, stop or
+        word the matcher may never guess ("it reads better" says nothing; "it should be the left
+        one" does), read as an idle clause; else None."""
         words = Reading(remark)
         try:
             a = self.read(words, grid, None)
         except EditNotUnderstood:
-            return False
-        return not (a.mentions or a.contacts or a.modifiers or a.actions or a.directions or a.whens
+            return None
+        says = (a.mentions or a.contacts or a.modifiers or a.actions or a.directions or a.whens
+                    or a.moods or a.speed is not None or a.stop or a.stop_verb or a.pause or a.cut
+                    or a.remove or a.mirror or a.markers
                     or set(remark.split()) & (NEVER_GUESSED - {"better", "worse"}))
+        return None if says else Clause(words, a, grid, (0, len(grid)), idle=True)
 
     def aside(self, r: Reading, grid, selection, matcher, prefix, wait) -> Clause | None:
         """The clause without a trailing reason (REASON, any edit) or comparison (SIMILE, an edit
@@ -707,15 +819,25 @@ class Interpreter:
         for pattern, kinds in ((REASON, None), (SIMILE, MANNER), (REMARK, None)):
             m = pattern.search(r.text)
             rest = " ".join(r.text[:m.start()].split()) if m else ""
-            if m is None or not rest or pattern is REMARK and not self.says_nothing(m[0], grid):
+            if m is None or not rest or pattern is REMARK and self.says_nothing(m[0], grid) is None:
                 continue
             c: Clause | None
             try:
-                c = self.clause_once(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait)
+                c = self.clause_once(r.again(rest), grid, selection, matcher, prefix, wait)
             except EditNotUnderstood:
-                c = self.aside(Reading(rest, earlier=r.earlier), grid, selection, matcher, prefix, wait)
+                c = self.aside(r.again(rest), grid, selection, matcher, prefix, wait)
             if c is not None and not c.prefix and (kinds is None or c.kind in kinds):
                 c.r.understood.append(f"'{m[0]}' (set aside: it says why or how it feels)")
+                return c
+        # "he's proud, not sorry, so barely tip from the waist": a statement first, then the edit
+        m = LEAD_REASON.match(r.text)
+        if m is not None and m.end() < len(r.text):
+            try:
+                c = self.clause_once(r.again(r.text[m.end():]), grid, selection, matcher, prefix, wait)
+            except EditNotUnderstood:
+                return None
+            if not c.prefix:
+                c.r.understood.append(f"'{m[0].strip()}' (set aside: it says why)")
                 return c
         return None
 
@@ -730,6 +852,12 @@ class Interpreter:
             a.replaced = a.replaced or prefix.replaced
             a.modifiers = {**prefix.modifiers, **a.modifiers}
         self.other_than_earlier(r, a, grid)
+        if r.before and not a.mentions and a.directions and not any(d.default_part for d, _ in a.directions):
+            # "R hand up, then back down": a direction with no part is about the part before
+            a.mentions = [replace(m) for m in r.before]
+            r.understood.append("the " + ", ".join(m.text for m in a.mentions) + " (named before)")
+            if a.said is None and 0 < r.after < len(grid):       # and it comes after it
+                a.said, a.timed = (r.after, len(grid)), True
         kind = next((name for name, holds in ANCHOR_KINDS if holds(a)), None)
         left = r.leftover()
         partless = kind == "direction" and not a.moving and not any(
@@ -741,7 +869,8 @@ class Interpreter:
             # the encoder is loaded only when a clause needs it: now, or in the background
             matcher.load() if wait else matcher.start()
         # a hedge or filler the tables lack ("honestly", "totally") says nothing about the edit
-        idle = matcher.harmless([w for w in left if w not in NEVER_GUESSED]) \
+        # (a table word the tables could not place, "right", "slowly", means something here)
+        idle = matcher.harmless([w for w in left if w not in NEVER_GUESSED and not self.reads_alone(w, grid)]) \
             if left and matcher.ready and not a.unsupported else {}
         if idle:
             r.understood += [f"'{w}' (filler)" for w in idle]
@@ -932,11 +1061,12 @@ class Interpreter:
         """"while waving", "when he kicks", "during the turn", "after the jump": the steps where
         the source's codes show the action (detectors.py)."""
         lead = (r"(?:right |just |soon |shortly |immediately )?(?P<lead>while|whilst|when(?:ever)?|as"
-                r"|during|throughout|after|before|until|till|once|each time|every time"
+                r"|during|throughout|through|thru|after|before|until|till|once|each time|every time"
                 r"|the moment|as soon as|in the middle of|at|on"
                 r"|(?:the |that )?(?:bit|part|moment|section|time) (?:where|when))")
         # who does it: a pronoun, or the limb itself ("while the hand is waving")
-        who = (r"(?:(?:he|she|they|it|you|we|i|the person|the figure|the man|the woman|the character"
+        who = (r"(?:(?:he|she|they|it|you|we|i|hes|shes|theyre|youre|the person|the figure|the man"
+               r"|the woman|the character"
                r"|(?:the|his|her|their) (?:(?:left|right) )?(?:hands?|arms?|legs?|foot|feet)) )?"
                r"(?:to )?(?:is |s |are |re |was |were |does |did |starts |started |begins |began |keeps "
                r"|start |begin )?"
@@ -1428,8 +1558,10 @@ class Interpreter:
                 c.goals.append(JointGoal(f"{hand}_wrist", target, (s, e), contact.within,
                                          (x if hand == "R" else -x, y, z)))
                 c.parts |= {f"{V.SIDE_NAMES[hand]} arm", f"{V.SIDE_NAMES[hand]} hand"}
-                if elbow_out:
-                    (ex, ey, ez), within = T.ELBOW_OUT
+                if elbow_out or contact.elbow:
+                    (ex, ey, ez), within = (contact.elbow or T.ELBOW_OUT[0]), T.ELBOW_OUT[1]
+                    if elbow_out:
+                        ex = min(ex, T.ELBOW_OUT[0][0])     # out, at least as far as it says
                     c.goals.append(JointGoal(f"{hand}_elbow", f"{hand}_shoulder", (s, e), within,
                                              (ex if hand == "R" else -ex, ey, ez)))
                 for cat, level in self.table_codes(contact.codes, hand):
@@ -1483,10 +1615,12 @@ class Interpreter:
         self.parts_of_steps(c, steps)
         # "bend the knees a little, kinda bouncy"; "hunch over like an old man" (the trunk the
         # direction implies): the direction said beside the mood is done as well
-        if own and c.a.directions and (c.a.moving or any(d.default_part for d, _ in c.a.directions)):
+        # ... and so is an action it adds ("a lil jump, like a happy hop": the jump, happily)
+        acts = own and any(x.codes for x in c.a.actions)
+        if acts or own and c.a.directions and (c.a.moving or any(d.default_part for d, _ in c.a.directions)):
             said = len(c.goals)
             try:
-                steps = self.build_direction(c) + steps
+                steps = (self.build_action(c) if acts else self.build_direction(c)) + steps
             except EditNotUnderstood:        # "sad, shoulders slumped": how the mood looks
                 c.notes.append("the body parts named say how the mood looks")
             # the direction's goals over its steps as the mood's slower pace plays them
@@ -1568,8 +1702,11 @@ class Interpreter:
             self.bend_goals(c, steps)
         self.together_goals(c, comparative)
         self.deep_goals(c)
-        if c.a.height is not None:
+        knee_up = c.a.height in T.KNEE_HEIGHTS and all(m.part.name == "knee" for m in c.a.moving)
+        if c.a.height is not None and not knee_up:
             self.height_goals(c)
+        elif knee_up:                    # "right knee up to hip height": the knee lifted (the pose)
+            steps += self.direction_pose(c)
         elif not c.a.contacts and (not comparative or self.narrow_for_pose(c)):
             pose = self.pose_of_directions(c.a)
             if pose is not None and self.on_each_step(c, pose):

@@ -31,13 +31,15 @@ class Contact:
     sided: bool = True                   # the target has a left and a right one
     bow: float = 0.0                     # m the neck goes ahead of the pelvis past the source's:
                                          # a target below a standing arm's reach (the toes)
+    elbow: tuple[float, float, float] | None = None   # where the hand's elbow goes, from its
+                                         # shoulder (right side): akimbo's elbows stick out
 
 
 _ELBOW = ("angle", "R-elbow")
 CONTACTS: tuple[Contact, ...] = (
     Contact("hip", r"hips?|waist|hip bones?", "{s}_hip", 0.12, (-0.06, 0.0, 0.0),
             {("relpos_y", "R-hand vs R-hip"): "ignored", ("relpos_y", "R-wrist vs neck"): "below",
-             _ELBOW: "bent to almost 90 degrees"}),
+             _ELBOW: "bent to almost 90 degrees"}, elbow=(-0.20, -0.16, -0.03)),
     Contact("head", r"head|(?:top|back) of (?:the |his |her |their )?head", "head", 0.15,
             (0.0, 0.08, 0.0),
             {("relpos_y", "R-wrist vs neck"): "above", ("relpos_y", "R-hand vs R-shoulder"):
@@ -193,6 +195,9 @@ HEIGHTS = {"shoulder": (0.0, 0.0, 0.55), "eye": (0.0, 0.2, 0.5), "head": (0.0, 0
            "chest": (0.0, -0.15, 0.52), "belly": (0.0, -0.3, 0.45), "stomach": (0.0, -0.3, 0.45),
            "waist": (0.0, -0.38, 0.38), "hip": (0.0, -0.42, 0.33)}
 HEIGHT_WITHIN = 0.10
+# a knee lifted "to hip / waist height" is the thigh up level: the leg lifted, no hand height
+KNEE_HEIGHTS = ("hip", "waist", "belly", "stomach")
+HEIGHT_LOW = -0.4     # a height said with no verb raises the hand to it, unless it is this low (the hip)
 # "a bit higher": how far past the source's a weak comparative moves a three-level position
 SLIGHTLY = {"relpos_y": 0.12, "relpos_x": 0.12, "relpos_z": 0.12}
 # the types an amount said in units moves past the source ("10 cm lower", "20 degrees more"):
