@@ -446,6 +446,7 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
         r"|(?:the |both )?feet (?:locked|glued|nailed|stuck|fixed)(?: (?:to|on) the (?:floor|ground))?"
         r"|lock(?:s|ed|ing)? (?:the |both )?feet"
         r"|blend(?:s|ed|ing)? (?:in)?to (?:an? |the )?(?:idle|stand(?:ing)?|rest)"
+        r"|(?:end|finish)(?:es|s)? (?:on|in|with) (?:an? |the )?(?:idle|stand(?:ing)?(?: still)?)"
         r"|stop(?:s|ped|ping)? (?:him|her|them|it) (?:dead|short|in (?:the|his|her|their|its) tracks)"
         r"|in (?:the|his|her|their|its) tracks"
         # game engines: the root's motion zeroed
@@ -691,6 +692,9 @@ SYNONYMS = (
      r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+    # the gaze down or up is the head's (the codes have no eyes): "look down at his feet"
+    (r"look(?:s|ed|ing)? down(?: at (?:the )?(?:feet|floor|ground|toes|shoes))?", "head down"),
+    (r"look(?:s|ed|ing)? up(?: at (?:the )?(?:sky|ceiling|stars))?", "head up"),
     # "like half speed" restates the speed: no comparison
     (r"like (?=(?:half|double|twice|quarter|\d+(?:\.\d+)? ?x)\b)", ""),
     # "the last second or two": the longer span
