@@ -677,7 +677,10 @@ class Interpreter:
         word tables (or is filler, V.SIMILE_FILLER) and what they read agrees with the rest: its
         actions and directions are the rest's."""
         words = Reading(re.sub(rf"^(?:{'|'.join(('like', 'as if', 'as though'))})\s*", "", comparison))
-        a = self.read(words, grid, None)
+        try:
+            a = self.read(words, grid, None)
+        except EditNotUnderstood:            # "like very tired after he run": no time of the source's
+            return False
         if [w for w in words.leftover() if w not in V.SIMILE_FILLER] or a.unsupported:
             return False
         said = {x.name for x in a.actions} | {d.name for d, _ in a.directions}

@@ -608,6 +608,8 @@ SYNONYMS = (
      r"|the same|alone)", "keep the rest"),
     # "heels together, feet glued": the feet side by side, not a stop (feet glued to the floor)
     (r"(?:heels|ankles) together", "feet together"),
+    (r"(?:on|at|for) the (?:last|final) beats?", "at the very end"),     # animators' beats
+    (r"(?:on|at|for) the first beats?", "at the very start"),
     (r"feet glued together", "feet together"),
     (r"(together),? (?:the |both )?feet glued(?! (?:to|on)\b)", r"\1"),
     (r"(?<=hand )flat(?= (?:on|against|over)\b)|(?<=hands )flat(?= (?:on|against|over)\b)", ""),   # a hand flat on ...
