@@ -9,8 +9,7 @@ it", a pose that places both arms differently (a dab), a bend over to reach the 
 pose that leaves out the swing, the palms' turn noted and the rest done, a scene or a sentence
 about the character set aside (while a prop the body would handle still refuses).
 
-The cases listed in ``OPEN`` are not asserted: they still refuse on words that are not this
-table's (a hedge, a typo, a trailing reason), the refusal gate's work; each says which word.
+The cases listed in ``OPEN`` are not asserted: they still fail; each says why.
 """
 
 from __future__ import annotations
@@ -26,12 +25,8 @@ FIXTURES = Path(__file__).parent / "fixtures" / "edits"
 PRACTICE = FIXTURES / "practice_space.jsonl"
 MECHANISMS = FIXTURES / "practice_space_mechanisms.jsonl"
 OPEN = {
-    "space-pose-01": "'full' (the full clip)", "space-pose-02": "'must'",
-    "space-pose-04": "typos: 'streched', 'infront', 'zombi'", "space-pose-11": "'must'",
-    "space-pose-16": "'big'", "space-contact-04": "'hungry', 'lol' (a reason)",
-    "space-contact-08": "'loud' (a reason)", "space-spread_close-02": "'togehter' (a typo)",
-    "space-spread_close-03": "'must'", "space-spread_close-08": "'teh' (a typo)",
-    "space-spread_close-10": "'must'",
+    "space-spread_close-03": "the feet do not part on this 1.6 s raise (the MeasureGoal on their "
+                             "distance is asked, the planted feet stay)",
     "space-add_remove-03": "'just keep the arm down': which arm (the waving one)",
 }
 CASES = [c for c in load_practice(PRACTICE) + load_practice(MECHANISMS) if c["id"] not in OPEN]
