@@ -142,8 +142,6 @@ PAIRED_CLAUSE = (rf"(?<!\bleft)(?<!\bright)(?<!\bleft )(?<!\bright ),?\s*\band\b
                  rf" (?!and\b)\w)"
                  rf"|,(?=\s*(?:and )?(?:the |his |her )?(?:(?:left|right) {_LIMB_WORDS}|other(?: {_LIMB_WORDS})?)"
                  rf" (?!and\b)\w)")
-# ", he just stands there", ", she's proud": a new subject and its verb start a clause of their own
-NEW_SUBJECT = r",(?=\s*(?:and |but )?(?:he|she|they|hes|shes|theyre) \w)"
 A_POSE = re.compile(r"\bA[- ]?(?:pose|shape)\b")
 OTHER_ONE = re.compile(rf"^(?:and )?(?:the |his |her )?(other)\b( {_LIMB_WORDS}\b)?")
 # a side named with no part ("the left one"): its part is the source's
@@ -378,7 +376,7 @@ class Interpreter:
                 c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier,
                                         (prev_parts, prev_end))
             except EditNotUnderstood as exc:
-                if prefix is not None or not self.is_context(text, grid):
+                if prefix is not None or not self.is_context(text, grid, matcher):
                     raise
                 context.append(exc)
                 understood.append(f"'{text}' (set aside: it says who or why, not what moves)")
@@ -482,22 +480,18 @@ class Interpreter:
                          rf"|,(?=\s*(?:(?:only|just|but) )?(?:the )?(?:left|right|other|opposite)(?: \w+)? "
                          rf"(?:{self.verbs}|{V.STATE_VERBS})\b)"
                          rf"|,(?=\s*{V.TOO_REMARK})"
-                         rf"|{PAIRED_CLAUSE}|{NEW_SUBJECT})"
+                         rf"|{PAIRED_CLAUSE}"
+                         # a sentence of its own after a comma ("..., he knows the answer")
+                         rf"|,\s*(?:and )?(?=(?:he|she|hes|shes|theyre|its|it s)\b))"
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
-    def is_context(self, text: str, grid) -> bool:
-        """A sentence that says who or why (CONTEXT) in which the word tables read no part, no
-        movement, no action, contact, mood or speed, and the body handles nothing ("he is holding
-        a cup" is a prop: refused)."""
-        if not CONTEXT.match(text) or HANDLES.search(text):
-            return False
-        try:
-            a = self.read(Reading(text), grid, None)
-        except EditNotUnderstood:
-            return False
-        return not (a.mentions or a.directions or a.actions or a.contacts or a.moods or a.unsupported
-                    or a.speed is not None or a.stop or a.pause or a.mirror or a.cut or a.modifiers)
+    def is_context(self, text: str, grid, matcher: IntentMatcher) -> bool:
+        """A sentence that says who or why (CONTEXT) that names nothing the tables read, asks for
+        nothing and brings in nothing (says_nothing), and in which the body handles nothing ("he
+        is holding a cup" is a prop: refused)."""
+        return bool(CONTEXT.match(text)) and not HANDLES.search(text) \
+            and self.says_nothing(text, grid, matcher) is not None
 
     def clause_spelled(self, text: str, grid, selection, matcher: IntentMatcher,
                        prefix: Anchors | None, wait: bool, earlier: tuple[str, ...] = (),
@@ -785,7 +779,10 @@ class Interpreter:
         word tables (or is filler, V.SIMILE_FILLER) and what they read agrees with the rest: its
         actions and directions are the rest's."""
         words = Reading(re.sub(rf"^(?:{'|'.join(('like', 'as if', 'as though'))})\s*", "", comparison))
-        a = self.read(words, grid, None)
+        try:
+            a = self.read(words, grid, None)
+        except EditNotUnderstood:            # "like very tired after he run": no time of the source's
+            return False
         if [w for w in words.leftover() if w not in V.SIMILE_FILLER] or a.unsupported:
             return False
         said = {x.name for x in a.actions} | {d.name for d, _ in a.directions}
