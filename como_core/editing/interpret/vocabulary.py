@@ -196,10 +196,14 @@ TOO = r"too(?= (?:high|low|wide|bent|far apart)\b)|too (?:much|far|deep(?:ly)?|h
 
 # "..., he's raising them way too much": a remark on the source that says what is overdone, a
 # clause of its own (read with TOO, it agrees with the clause before it instead of opposing it)
-TOO_REMARK = r"(?:he|she|they|it) (?:s|is|are|re) \w+ing\b(?=[^,;]*\btoo\b)"
+TOO_REMARK = r"(?:he|she|they|it) (?:s|is|are|re) (?:\w+ing\b|(?=(?:\w+ ){0,2}too\b))(?=[^,;]*\btoo\b)"
 
 # "the hand's not high enough": more of the direction it names
 NOT_ENOUGH = r"not(?= (?:\w+ ){0,2}enough\b)|enough"
+# "the wave is too small", "it's kinda weak": more of it (read before the strengths)
+TOO_LITTLE = (r"(?:too|so|kinda|kind of|a bit|really|way too)"
+              r" (?:small|little|weak|tiny|timid|limp|shallow|short|subtle)"
+              r"|(?:(?<=is )|(?<=re )|(?<= s ))(?:small|weak|tiny|timid|limp)")
 
 # "swing the arms more" (a part or an action with more/less and no direction): how much wider
 # its angles and distances swing about their median.
@@ -220,13 +224,13 @@ _SMALL_UNIT = r"bit|touch|tad|hair|smidge|smidgen|notch|nudge|fraction|skosh|lit
 _AS_FAR = r"(?:much|far|high|low|deep|wide|bent|hard|big|close|straight)"
 STRENGTHS = (
     ("weak", rf"(?:just |only )?(?:a |one )(?:(?:tiny|teeny|wee|small|little|lil|little tiny|tiny little) )?"
-             rf"(?:{_SMALL_UNIT})|(?:a |the )?(?:very )?(?:slight|gentle|subtle|mild|soft|small)(?= \w+)"
+             rf"(?:{_SMALL_UNIT})|(?:a |the )?(?:very )?(?:slight|gentle|subtle|mild|small)(?= \w+)"
              r"|(?:ever so |very |just )?slightly|somewhat|mildly|marginally|(?:just |only )?barely|a little"
              rf"|half as {_AS_FAR}|a little less|lil"),
     ("strong", r"a (?:good|fair|big|huge|great|whole|decent) (?:bit|deal|amount|lot|chunk)|a (?:whole )?bunch"
                r"|deep(?:ly)?|fully|very|much|a lot|a ton|lots|loads|tons|heaps|far|really|way|completely"
                r"|extra|incredibly|hella|mega"
-               r"|all the way|extremely|totally|hugely|massively|super|properly|seriously"
+               r"|all the way|extremely|totally|hugely|massively|super|properly|seriously|real(?= \w+)"
                r"|max(?:imum|imally|ed out)?|to the max|as (?:much|far|high|low|deep|wide) as"
                r" (?:possible|(?:he|she|they|it|you) (?:can|could))"
                r"|(?:twice|double|triple|thrice|(?:two|three|four|five|\d+) ?(?:times|x))"
@@ -359,7 +363,9 @@ ACTIONS: tuple[Action, ...] = (
         ("relpos_y", "R-wrist vs neck"): ["below", "ignored", "ignored", "below"],
         ("relpos_y", "R-hand vs R-shoulder"): ["below", "ignored", "ignored", "below"],
     }, mode="once"),
-    Action("swing arms", r"swing(?:s|ing)?|pump(?:s|ed|ing)?", ("left arm", "right arm", "left hand", "right hand"),
+    Action("swing arms", r"swing(?:s|ing)?|pump(?:s|ed|ing)?"
+           r"|driv(?:e|es|ing)(?= (?:the |those |his |her )?(?:arms?|elbows?)\b)",
+           ("left arm", "right arm", "left hand", "right hand"),
            False),
     Action("dance", r"danc(?:e|es|ed|ing)",
            ("left arm", "right arm", "left leg", "right leg", "left foot", "right foot"), False),
@@ -385,6 +391,8 @@ SHORTHAND = ((r"\bw/o\b", " without "), (r"\bw/", " with "), (r"&|\+", " and "),
              # chat: "his legs r way too stiff" (a lone R is still a side: "L hand not R")
              (r"\br\b(?= (?:way|too|so|very|kinda|really|all|not|a|the|\w+ing)\b)", "are"),
              (r"\blil\b", "little"),
+             # ... and after "not" ending a phrase ("L hand not R")
+             (r"(?<=not )(?:the )?r\b(?!\s*\w)", "right"), (r"(?<=not )(?:the )?l\b(?!\s*\w)", "left"),
              # contractions typed without their apostrophe ("hes waving", "its too quick")
              (r"([a-z])\1{2,}", r"\1"),                 # "slooow", "wayyy": the letter once
              (r"\b(he|she|that|what)s\b", r"\1 s"),
@@ -438,6 +446,7 @@ STOP = (r"(?:grind(?:s|ing)? |screech(?:es|ing)? )?(?:to )?(?:a )?halt(?:s|ed|in
         r"|(?:the |both )?feet (?:locked|glued|nailed|stuck|fixed)(?: (?:to|on) the (?:floor|ground))?"
         r"|lock(?:s|ed|ing)? (?:the |both )?feet"
         r"|blend(?:s|ed|ing)? (?:in)?to (?:an? |the )?(?:idle|stand(?:ing)?|rest)"
+        r"|(?:end|finish)(?:es|s)? (?:on|in|with) (?:an? |the )?(?:idle|stand(?:ing)?(?: still)?)"
         r"|stop(?:s|ped|ping)? (?:him|her|them|it) (?:dead|short|in (?:the|his|her|their|its) tracks)"
         r"|in (?:the|his|her|their|its) tracks"
         # game engines: the root's motion zeroed
@@ -460,12 +469,13 @@ MODIFIERS = {"only": r"only|solely|alone"
              "instead": r"instead(?: of)?|rather than|in place of|(?:would|d) rather|prefer(?:ably)?"
                         r"|make it(?= (?:the )?(?:left|right|other|opposite)\b)"
                         r"|not (?:(?:the|his|her|your|my) )?(?:left|right)(?: one| side| hand| arm| leg| foot)?"
+                        r"|not (?:this|that|the same) one"
                         rf"|(?:do )?(?:the )?same(?: thing| motion| move| (?:{ACTION_NOUNS}))?(?: but)?"
                         r"(?= (?:(?:with|using|on) )?(?:(?:the|his|her|your) )?(?:left|right|other|opposite)\b)"
                         # "use the left hand" (no other verb): the named side takes the action over
                         r"|(?:use|using)(?= (?:(?:the|his|her|your) )?(?:left|right) (?:hand|arm|leg|foot|one)s?$)"
                         r"|(?:switch|swap|chang)\w*(?: (?:it|them|that|this))?(?: over)? to"
-                        r"(?= (?:the |his |her )?(?:left|right)\b)"
+                        r"(?= (?:the |his |her )?(?:left|right|other|opposite)\b)"
                         # "swap it around, the left hand does it": the next clause says which
                         r"|(?:switch|swap|flip|revers)\w* (?:it|them|that|this)(?: (?:around|round|up|over))?$"}
 OTHER_SIDE = r"other|opposite"
@@ -479,11 +489,12 @@ REPLACE = r"replac(?:e|es|ed|ing)|substitut(?:e|es|ing)|swap(?:s|ped|ping)?|trad
 NOMINAL = r"\w+ing|raise|lift|wave|bend|movement|motion|swing|use"
 
 # Whole-step edits: mirror a window, pause (insert held steps), cut a window out.
-MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite) side)?"
+MIRROR = (r"mirror(?:s|ed|ing)?(?: it)?(?: (?:to|on|onto) the (?:other|opposite|left|right) side)?"
           r"|swap (?:the )?(?:left and right|sides)|switch (?:the )?sides|flip (?:the )?sides"
           r"|(?:with|on|use|to) the (?:other|opposite) side")
 # "mirror the whole clip left to right": the sides a mirror swaps, said after it
-MIRROR_SIDES = r"(?:from )?(?:(?:the )?left to (?:the )?right|(?:the )?right to (?:the )?left)(?: side)?"
+MIRROR_SIDES = (r"(?:from )?(?:(?:the )?left to (?:the )?right|(?:the )?right to (?:the )?left)(?: side)?"
+                r"|(?:to|on|onto) the (?:other|opposite|left|right) side")
 PAUSE = (r"(?:(?:a |an )?(?:short |brief |little |quick |small )?(?:pause|break|breather)"
          r"|(?:a |an )(?:short |brief |little |quick |small )?rest)"
          r"(?= for| of| in| at| after| halfway| midway|$)|paus(?:e|es|ed|ing)|freez(?:e|es|ing)"
@@ -523,7 +534,7 @@ THE_REST = (r"(?:(?:but|and) )?(?:(?:keep|leave) )?(?:the rest|everything else|a
             r"(?: of (?:it|the (?:clip|motion|animation)))?"
             r"(?: (?:the same|as (?:it )?is|as it was|unchanged|untouched|alone|as before"
             r"|(?:how|the way|like) it (?:is|was)|like before|as they (?:are|were)|(?:how|the way) they (?:are|were)))?"
-            r"|(?:keep|leave) (?:the )?(?:same )?(?:timing|speed|pace|rhythm|tempo)"
+            r"|(?:(?:keep|leave) (?:the )?(?:same )?|(?:the )?same )(?:timing|speed|pace|rhythm|tempo)"
             # "leave the left arm alone": a part the plan does not name is held anyway
             r"|(?:keep|leave|let) (?:the |his |her )?(?:(?:left|right|other|both) )?"
             r"(?:one|hands?|arms?|legs?|feet|foot|head)"
@@ -539,7 +550,8 @@ SELECTED = (r"(?:(?:in|for|over|during|across) )?(?:these|those|this|the selecte
             r" (?:frames?|steps?|selection|range|part|bit|section)|(?:right )?here"
             r"|(?:(?:in|for|over|during|across) )?(?:the )?(?:frames?|part|bit|section|steps?|range)"
             r" (?:i|you|we) (?:highlighted|selected|marked|picked|chose|painted)"
-            r"|(?:(?:in|for|over|during|across) )?the highlighted (?:frames?|part|bit|section|steps?|range)")
+            r"|(?:(?:in|for|over|during|across) )?the highlighted (?:frames?|part|bit|section|steps?|range)"
+            r"|(?:(?:on|in|for|over|from) )?(?:frames?|fr) \d+(?: (?:to|through|thru|until))? \d+")
 CUT = r"cut(?: out)?|skip|delete|trim|remove"
 
 # -- what the codes cannot carry ----------------------------------------------------------------
@@ -576,8 +588,56 @@ SYNONYMS = (
     (r"(?:only |just )?(?:half ?way|part ?way|part of the way|half of the way|partially) up", "up to shoulder height"),
     (r"sink(?:s|ing)?(?: down)?(?: (?:into|in|on))?(?= the (?:knees|legs)\b)", "bend"),
     (r"(?:(?<=swap )|(?<=switch )|(?<=flip ))(?:l r|l and r|r l|r and l|left right|right left)", "sides"),
-    (r"in stead", "instead"),
-    (r"flip(?:s|ped|ping)?(?= (?:the |which )?(?:hand|arm|leg|foot|side)s?\b)", "switch"),   # "flip which hand waves"
+    # one gait in place of another is its pace (a run plays a walk's steps twice as fast; the
+    # codebook has no run of its own): "don't walk it, run it", "jog it instead of walking"
+    (r"(?:but )?(?:don t|dont|do not|no|not|instead of|rather than|stop) (?:the )?walk(?:ing|s)?(?: it)?,? (?:but )?"
+     r"(?:he )?"
+     r"(?:must |should |has to |can |could )?(?:to )?(?:just )?(?:run|jog|sprint)(?:s|ning|ging)?(?: it)?(?: instead)?"
+     r"|(?:run|jog|sprint)(?:s|ning|ging)?(?: it)? (?:instead of|rather than|not) (?:the )?walk(?:ing|s)?(?: it)?",
+     "twice as fast"),
+    (r"(?:but )?(?:don t|dont|do not|no|not|instead of|rather than|stop) (?:the )?(?:run|jog|sprint)(?:s|ning|ging)?"
+     r"(?: it)?,? "
+     r"(?:but )?(?:he )?(?:must |should |has to |can |could )?(?:to )?(?:just )?walk(?:s|ing)?(?: it)?(?: instead)?"
+     r"|walk(?:s|ing)?(?: it)? (?:instead of|rather than|not) (?:the )?(?:run|jog|sprint)(?:s|ning|ging)?(?: it)?",
+     "at half speed"),
+    (r"light on (?:the |his |her )?(?:toes|feet)", ""),       # how a run looks, not a hand on the toes
+    (r"in stead", "instead"), (r"(?<=then )back(?= (?:down|up)\b)", ""), (r"but (?=instead|rather than)", ""),
+    # "flip it to the other one": the other side does it
+    (r"(?:switch|flip|move|swap|put|give)(?:s|es|ed|ing|ped)? (?:it|them|that|this) (?:over )?(?:to|onto) the "
+     r"(other|opposite)(?: one| side)?", r"do it with the \1 one"),
+    # "increase the bow depth", "more amplitude on the raise": more of it
+    (r"(?:increase|deepen|boost|amp up|enlarge)(?:s|d)?(?: the)? (bow|wave|raise|lean|swing|kick|squat|crouch|bend)"
+     r"(?:ing)?(?: (?:depth|amplitude|size|range|extent|height))?", r"\1 more"),
+    (r"(?:more|bigger|larger|greater) (?:amplitude|range|extent|size)(?: (?:on|of|in|for))?", "more"),
+    (r"at (?:the|its) (?:peak|top|apex|highest point)", ""),
+    # how the rest stays while it moves: "with a flat back", "no flex past 20 degrees"
+    (r"with (?:a )?(?:flat|straight|neutral|long) (?:back|spine)", ""),
+    (r"(?:no|without|never) (?:flex|bend)(?:ing)? (?:past|beyond|more than|over) \d+ ?(?:degrees?|deg)", ""),
+    # "first 2 sec": the first seconds
+    (r"(?<!the )(first|last)(?= \d+ ?(?:s|sec|secs|seconds?)\b)", r"the \1"), (r"secs?", "seconds"),
+    # contractions typed without the apostrophe: "hes", "theyre" (a subject and its verb)
+    (r"theyre", "they re"), (r"im", "i m"),
+    (r"rn|right now", ""),
+    # a learner's comparative: "more high", "more big" (the comparative itself)
+    (r"more high", "higher"), (r"more low", "lower"), (r"more (?:wide|open)", "wider"), (r"more big", "bigger"),
+    (r"more deep", "deeper"), (r"more (?:far|further)", "further"), (r"more close", "closer"),
+    (r"more straight", "straighter"), (r"more large", "larger"), (r"more small", "smaller"),
+    (r"another(?= \d)", "more"),
+    # angles in words ("bent at ninety")
+    (r"forty ?five", "45"), (r"twenty", "20"), (r"thirty", "30"), (r"forty", "40"), (r"fifty", "50"),
+    (r"sixty", "60"), (r"seventy", "70"), (r"eighty", "80"), (r"ninety", "90"),
+    (r"full(?:y)? extension|fully extended|full stretch", "fully straight"),
+    (r"(?:shoot|shot|fly|flies|flew|snap|pop|spring|shooting|flying|popping)(?:s|ing)? up", "goes up"),
+    (r"(?:glued|stuck|pinned|clamped) to", "at"),
+    # "the right one stays at his side": it stays down (a limb at rest hangs at the side)
+    (r"(?:(?<=stays )|(?<=stay )|(?<=remains )|(?<=remain )|(?<=rests )|(?<=rest ))(?:at|by) (?:the )?side",
+     "down by the side"),
+    # "the legs don't change", "the left arm shouldn't move": that part stays as it is (THE_REST)
+    (r"(the (?:left |right )?(?:legs?|arms?|hands?|feet|foot|head)) (?:don t|dont|do not|doesn t|does not|should not"
+     r"|shouldn t|must not|won t) (?:change|move)(?: (?:nothing|anything|at all))?", r"leave \1 alone"),
+    (r"sit(?:s|ting)? (?:down )?(?:in|into) (?:it|them|the knees|the legs)", "bend the knees"),
+    (r"flip(?:s|ped|ping)?(?= (?:the |which )?(?:hand|arm|leg|foot|side)s?\b)"
+     r"|(?:flip|mov)(?:s|e|ed|ing|ped|ping)?(?= (?:it|them) to)", "switch"),   # "flip which hand waves"
     # "give the wave to the left hand": that side takes it over
     (r"(?:giv|hand|pass|mov|shift|transfer)(?:e|es|ed|ing|s)? (?:the |that |this )?(?:\w+ )?(?:wave|waving|raise"
      r"|raising|kick|kicking|punch|punching|lift|lifting|motion|move|movement|action) (?:over )?to"
@@ -592,9 +652,6 @@ SYNONYMS = (
     (r"(deeper|lower|further|farther) (?:on|in|with|for|during|of) the bow(?:ing)?", r"bow \1"),
     (r"gimme", "give me"), (r"lemme", "let me"), (r"gonna", "going to"), (r"fwds?", "forward"),
     (r"bwds?|bkwds?", "backward"), (r"lil", "little"),
-    # "L arm", "R hand only", "L hand not R": the sides' initials (jargon)
-    (r"l(?= (?:hand|arm|leg|foot|knee|elbow|shoulder|hip|side|one|wrist)s?\b)|(?<=not )l$|(?<=not the )l$", "left"),
-    (r"r(?= (?:hand|arm|leg|foot|knee|elbow|shoulder|hip|side|one|wrist)s?\b)|(?<=not )r$|(?<=not the )r$", "right"),
     # "bend the knee more, both of them": the part, both sides
     (r"the (hand|arm|leg|foot|knee|elbow|shoulder)s? (.*?) ?(?:both|each) of them", r"both \1s \2"),
     (r"you know|ya know|y know|i mean", ""),                       # chat filler
@@ -638,6 +695,9 @@ SYNONYMS = (
      r"|clos(?:e|es|ed|ing)|tighten(?:s|ed|ing)?(?: up)?) the gap", "closer"),
     (r"(?:increas(?:e|es|ed|ing)|enlarg(?:e|es|ed|ing)|widen(?:s|ed|ing)?) the gap", "wider"),
     (r"(?:smaller|less|tighter|narrower) (?=gap)", "closer "),
+    # the gaze down or up is the head's (the codes have no eyes): "look down at his feet"
+    (r"look(?:s|ed|ing)? down(?: at (?:the )?(?:feet|floor|ground|toes|shoes))?", "head down"),
+    (r"look(?:s|ed|ing)? up(?: at (?:the )?(?:sky|ceiling|stars))?", "head up"),
     # "like half speed" restates the speed: no comparison
     (r"like (?=(?:half|double|twice|quarter|\d+(?:\.\d+)? ?x)\b)", ""),
     # "the last second or two": the longer span
@@ -680,7 +740,7 @@ over around me himself herself themselves tight tightly um umm uh uhh uhm erm er
 basically actually kinda sorta maybe perhaps possibly pls plz thanks thank thx hey hi mate yeah yep kindly
 ur u ya yo need needs needed thru whole entire every each comes come here into alright
 i we us want wants wanted wanna d ll m ve re used doing which did done
-must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto
+must gotta shall ought lol lmao haha hehe heh nah meh dude bro yea yeah onto than
 omg idk btw tbh imo fyi xd pleeease pleease sth smth might may yay woohoo wow model rig avatar vtuber
 afterwards afterward thereafter
 """.split()) | DISCOURSE
