@@ -672,7 +672,7 @@ SYNONYMS = (
      r"|the same|alone)", "keep the rest"),
     # "heels together, feet glued": the feet side by side, not a stop (feet glued to the floor)
     (r"(?:heels|ankles) together", "feet together"),
-    (r"more far(?= (?:from|apart)\b)", "further apart"),          # "more far from each other"
+    (r"(?:more far|further)(?= from (?:each other|one another)\b)", "wider"),   # "more far from each other"
     (r"(?:on|at|for) the (?:last|final) beats?", "at the very end"),     # animators' beats
     (r"(?:on|at|for) the first beats?", "at the very start"),
     (r"feet glued together", "feet together"),
