@@ -374,7 +374,7 @@ class Interpreter:
                 c = self.clause_spelled(text, grid, selection, matcher, prefix, wait, earlier,
                                         (prev_parts, prev_end))
             except EditNotUnderstood as exc:
-                if prefix is not None or not self.is_context(text, grid):
+                if prefix is not None or not self.is_context(text, grid, matcher):
                     raise
                 context.append(exc)
                 understood.append(f"'{text}' (set aside: it says who or why, not what moves)")
@@ -482,11 +482,12 @@ class Interpreter:
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
-    def is_context(self, text: str, grid) -> bool:
+    def is_context(self, text: str, grid, matcher: IntentMatcher | None = None) -> bool:
         """A sentence that says who or why (CONTEXT) in which the word tables read no part, no
         movement, no action, contact, mood or speed, and the body handles nothing ("he is holding
-        a cup" is a prop: refused)."""
-        if not CONTEXT.match(text) or HANDLES.search(text):
+        a cup" is a prop: refused); nor does it ask for anything or name a thing outside the
+        motion (says_nothing: "it should be red" is refused)."""
+        if not CONTEXT.match(text) or HANDLES.search(text) or self.says_nothing(text, grid, matcher) is None:
             return False
         try:
             a = self.read(Reading(text), grid, None)
