@@ -486,12 +486,19 @@ class Interpreter:
                          rf"\s*", text)
         return [" ".join(p.replace(",", " ").split()) for p in parts if p and p.strip(" ,")], fixed
 
-    def is_context(self, text: str, grid, matcher: IntentMatcher) -> bool:
-        """A sentence that says who or why (CONTEXT) that names nothing the tables read, asks for
-        nothing and brings in nothing (says_nothing), and in which the body handles nothing ("he
-        is holding a cup" is a prop: refused)."""
-        return bool(CONTEXT.match(text)) and not HANDLES.search(text) \
-            and self.says_nothing(text, grid, matcher) is not None
+    def is_context(self, text: str, grid, matcher: IntentMatcher | None = None) -> bool:
+        """A sentence that says who or why (CONTEXT) in which the word tables read no part, no
+        movement, no action, contact, mood or speed, and the body handles nothing ("he is holding
+        a cup" is a prop: refused); nor does it ask for anything or name a thing outside the
+        motion (says_nothing: "it should be red" is refused)."""
+        if not CONTEXT.match(text) or HANDLES.search(text) or self.says_nothing(text, grid, matcher) is None:
+            return False
+        try:
+            a = self.read(Reading(text), grid, None)
+        except EditNotUnderstood:
+            return False
+        return not (a.mentions or a.directions or a.actions or a.contacts or a.moods or a.unsupported
+                    or a.speed is not None or a.stop or a.pause or a.mirror or a.cut or a.modifiers)
 
     def clause_spelled(self, text: str, grid, selection, matcher: IntentMatcher,
                        prefix: Anchors | None, wait: bool, earlier: tuple[str, ...] = (),
