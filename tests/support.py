@@ -36,3 +36,16 @@ def virtual_display(size: str):
 
     with VirtualDisplay(size) as name:
         yield name
+
+
+def refined_edit(decoder, walk, instruction: str, codebook):
+    """``instruction`` planned by the offline interpreter on ``walk`` (joints, grid) and spliced
+    with refinement: (plan, the source cut to the edit's length, the edited joints)."""
+    from como_core.editing.grid.ops import apply_plan
+    from como_core.editing.interpret.interpreter import interpret
+    from como_core.editing.motion.splice import splice
+
+    joints, grid = walk
+    plan = interpret(instruction, grid, codebook=codebook)
+    out = splice("refine", decoder, joints, grid, apply_plan(grid, plan, codebook), plan=plan)
+    return plan, joints[:len(out)], out

@@ -8,20 +8,16 @@ import numpy as np
 import pytest
 
 from como_core.codebook import codebook_named
-from como_core.editing.grid.ops import apply_plan
-from como_core.editing.interpret.interpreter import interpret
-from como_core.editing.motion.splice import splice
 from como_core.skeleton import SMPL22
+
+from support import refined_edit
 
 CB = codebook_named("trajectory")
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def _edited(decoder, walk, instruction):
-    joints, grid = walk
-    plan = interpret(instruction, grid, codebook=CB)
-    out = splice("refine", decoder, joints, grid, apply_plan(grid, plan, CB), plan=plan)
-    return plan, joints, out
+    return refined_edit(decoder, walk, instruction, CB)
 
 
 def _lean(x):
