@@ -491,14 +491,10 @@ class Interpreter:
         movement, no action, contact, mood or speed, and the body handles nothing ("he is holding
         a cup" is a prop: refused); nor does it ask for anything or name a thing outside the
         motion (says_nothing: "it should be red" is refused)."""
-        if not CONTEXT.match(text) or HANDLES.search(text) or self.says_nothing(text, grid, matcher) is None:
+        if not CONTEXT.match(text) or HANDLES.search(text):
             return False
-        try:
-            a = self.read(Reading(text), grid, None)
-        except EditNotUnderstood:
-            return False
-        return not (a.mentions or a.directions or a.actions or a.contacts or a.moods or a.unsupported
-                    or a.speed is not None or a.stop or a.pause or a.mirror or a.cut or a.modifiers)
+        quiet = self.says_nothing(text, grid, matcher)     # read once: its anchors say the rest
+        return quiet is not None and not quiet.a.unsupported
 
     def clause_spelled(self, text: str, grid, selection, matcher: IntentMatcher,
                        prefix: Anchors | None, wait: bool, earlier: tuple[str, ...] = (),
